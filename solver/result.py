@@ -1,0 +1,134 @@
+"""The result record of one approach-retraction cycle.
+
+Units contract: forces ``F`` in units of 3 pi R w (compressive positive), approach ``delta`` in Guduru
+units c_r^2 / R, ``D`` in units of eps (gap equation), contact radius ``C`` in units of c_r, pressure
+``P = p / (8 w / 3 eps)`` (attraction positive) on ``rho = r / sqrt(R eps)``, dissipated energy
+``W_d = loop integral of F dDelta`` in units of 3 pi w c_r^2.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class Branch:
+    """The recorded stable states of one direction (approach or retraction), in schedule order."""
+
+    d: np.ndarray
+    delta: np.ndarray
+    force: np.ndarray
+    contact_radius: np.ndarray
+    contact_fraction: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.d)
+
+    def to_dict(self) -> dict:
+        return {k: _jsonable(v) for k, v in asdict(self).items()}
+
+    @classmethod
+    def empty(cls) -> Branch:
+        z = np.zeros(0)
+        return cls(z, z.copy(), z.copy(), z.copy(), z.copy())
+
+
+@dataclass
+class Jump:
+    """An instability: at fixed ``d`` the state left its branch for another stable state."""
+
+    direction: str  # "approach" or "retraction"
+    d: float
+    delta: float
+    force_before: float
+    force_after: float
+    contact_radius_before: float
+    contact_radius_after: float
+
+
+@dataclass
+class Result:
+    """What :func:`solver.run_point` returns; see the module docstring for units."""
+
+    xi1: float
+    xi2: float
+    mu: float
+    delta_max: float
+    model: str
+    approach: Branch
+    retraction: Branch
+    pull_off_force: float
+    dissipated_energy: float
+    jumps: list[Jump]
+    converged: bool
+    status: str  # "ok" or "failed"
+    message: str = ""
+    warnings: list[str] = field(default_factory=list)
+    n_steps: int = 0
+    n_iterations: int = 0
+    max_residual: float = math.nan
+    wall_time_s: float = math.nan
+    resolution: dict = field(default_factory=dict)
+    model_reason: str = ""
+    #: label -> {"direction", "d", "rho", "pressure"}
+    pressures: dict = field(default_factory=dict)
+
+    @property
+    def n_jumps(self) -> int:
+        return len(self.jumps)
+
+    def summary(self) -> dict:
+        """The scalar part of the record, JSON-ready."""
+        return {
+            "xi1": self.xi1,
+            "xi2": self.xi2,
+            "mu": self.mu,
+            "delta_max": self.delta_max,
+            "model": self.model,
+            "model_reason": self.model_reason,
+            "pull_off_force": _num(self.pull_off_force),
+            "dissipated_energy": _num(self.dissipated_energy),
+            "converged": bool(self.converged),
+            "status": self.status,
+            "message": self.message,
+            "warnings": list(self.warnings),
+            "n_jumps": self.n_jumps,
+            "n_steps": int(self.n_steps),
+            "n_iterations": int(self.n_iterations),
+            "max_residual": _num(self.max_residual),
+            "wall_time_s": _num(self.wall_time_s),
+            "resolution": {k: _jsonable(v) for k, v in self.resolution.items()},
+        }
+
+    def to_dict(self, curves: bool = True) -> dict:
+        out = self.summary()
+        out["jumps"] = [{k: _jsonable(v) for k, v in asdict(j).items()} for j in self.jumps]
+        if curves:
+            out["approach"] = self.approach.to_dict()
+            out["retraction"] = self.retraction.to_dict()
+            out["pressures"] = {
+                k: {kk: _jsonable(vv) for kk, vv in v.items()} for k, v in self.pressures.items()
+            }
+        return out
+
+    def to_json(self, curves: bool = True, **kw) -> str:
+        return json.dumps(self.to_dict(curves=curves), **kw)
+
+
+def _num(x):
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def _jsonable(v):
+    if isinstance(v, np.ndarray):
+        return [_num(x) for x in v.tolist()] if v.dtype.kind == "f" else v.tolist()
+    if isinstance(v, (np.floating, float)):
+        return _num(v)
+    if isinstance(v, np.integer):
+        return int(v)
+    return v
