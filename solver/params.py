@@ -365,10 +365,29 @@ class PhysicalScene:
 
 #: The seed's test cases: (a1, a2, a3, mu), the published pull-off force and what the seed says of
 #: conditions (12) and (13).
+#: ``pressure_d`` are the D values of the seed's pressure figures (A2(c), A3(c)).
 SEED_CASES: dict[str, dict] = {
-    "A2": {"a": (-0.005, 0.2, 0.005, 1.0), "pull_off_seed": None, "monotonic": True},
-    "A3": {"a": (0.004, 0.02, 0.03, 2.2), "pull_off_seed": 0.55, "monotonic": False, "jump": True},
-    "A4": {"a": (0.08, 0.007, 0.025, 1.6), "pull_off_seed": 0.31, "monotonic": False, "jump": False},
+    "A2": {
+        "a": (-0.005, 0.2, 0.005, 1.0),
+        "pull_off_seed": None,  # "larger than its smooth counterpart" (Guduru: ~0.66)
+        "monotonic": True,
+        "jump": True,
+        "pressure_d": (-2.0, -1.0, 1.0, 2.0),
+    },
+    "A3": {
+        "a": (0.004, 0.02, 0.03, 2.2),
+        "pull_off_seed": 0.55,
+        "monotonic": False,
+        "jump": True,
+        "pressure_d": (-4.46, -3.24, -2.03),
+    },
+    "A4": {
+        "a": (0.08, 0.007, 0.025, 1.6),
+        "pull_off_seed": 0.31,
+        "monotonic": False,
+        "jump": False,
+        "pressure_d": (),
+    },
 }
 
 

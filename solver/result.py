@@ -24,17 +24,19 @@ class Branch:
     force: np.ndarray
     contact_radius: np.ndarray
     contact_fraction: np.ndarray
+    #: total energy (elastic + interaction) of each state, units (8 w / 3) R eps
+    energy: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.d)
 
     def to_dict(self) -> dict:
-        return {k: _jsonable(v) for k, v in asdict(self).items()}
+        return {k: _jsonable(v) for k, v in asdict(self).items() if v is not None}
 
     @classmethod
     def empty(cls) -> Branch:
         z = np.zeros(0)
-        return cls(z, z.copy(), z.copy(), z.copy(), z.copy())
+        return cls(z, z.copy(), z.copy(), z.copy(), z.copy(), z.copy())
 
 
 @dataclass

@@ -1,0 +1,209 @@
+"""Equilibrium at fixed approach D: Newton on the total energy, stability, and energy descent.
+
+Units contract: gap-equation units (``rho``, ``H``, ``D`` and ``u`` in eps, ``P`` in 8w/(3 eps)).
+
+The unknown is the surface displacement ``u`` on the annuli; the gap is ``H = g0 - D - u``.  The
+total energy (in units of (8w/3) R eps) is
+
+    Pi(u) = u^T S u / 2 + sum_i A_i Psi(H_i),    grad = S u - A P(H),    Hess = S + diag(A P'(H))
+
+(physics.md §1.5).  A state is a stable equilibrium under displacement control iff ``grad = 0`` and
+``Hess`` is positive definite; the Cholesky factorization that Newton needs anyway certifies the
+latter, so stability is checked at every accepted state, never assumed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sl
+
+from solver.axisym_operator import AxisymOperator
+from solver.interaction import lj_all
+
+_potrf = sl.lapack.dpotrf
+_potrs = sl.lapack.dpotrs
+
+
+@dataclass
+class State:
+    """A converged, stable equilibrium at approach ``d``."""
+
+    d: float
+    u: np.ndarray
+    h: np.ndarray
+    p: np.ndarray
+    force: float
+    energy: float
+    chol: np.ndarray  # Cholesky factor (upper) of the Hessian at (or within tol of) this state
+    dp: np.ndarray
+    iterations: int = 0
+    residual: float = 0.0
+
+
+class NotConverged(Exception):
+    """Newton did not reach a stable equilibrium (indefinite Hessian, H <= 0 or too many steps)."""
+
+
+class AxisymSystem:
+    """Substrate + interaction + undeformed gap: the energy and its derivatives at fixed D."""
+
+    def __init__(self, op: AxisymOperator, g0: np.ndarray):
+        self.op = op
+        self.g0 = np.asarray(g0, float)
+        self.n = op.n
+        self.area = op.area
+        self.stiff = op.stiffness
+        self.diag_idx = np.diag_indices(self.n)
+        self._p = np.empty(self.n)
+        self._dp = np.empty(self.n)
+        self._psi = np.empty(self.n)
+        self.scale = float(np.mean(np.diag(self.stiff)))
+
+    # --- pieces -------------------------------------------------------------------------------
+    def gap(self, u: np.ndarray, d: float) -> np.ndarray:
+        return self.g0 - d - u
+
+    def law(self, h: np.ndarray):
+        p, dp, psi = np.empty(self.n), np.empty(self.n), np.empty(self.n)
+        lj_all(h, p, dp, psi)
+        return p, dp, psi
+
+    def energy(self, u: np.ndarray, d: float) -> float:
+        h = self.gap(u, d)
+        if np.any(h <= 0.0):
+            return math.inf
+        p, dp, psi = self.law(h)
+        return 0.5 * float(u @ (self.stiff @ u)) + float(self.area @ psi)
+
+    def force(self, p: np.ndarray) -> float:
+        return self.op.force(p)
+
+    def hessian(self, dp: np.ndarray) -> np.ndarray:
+        hess = self.stiff.copy()
+        hess[self.diag_idx] += self.area * dp
+        return hess
+
+    def state(self, u, d, chol, iterations=0, residual=0.0) -> State:
+        h = self.gap(u, d)
+        p, dp, psi = self.law(h)
+        e = 0.5 * float(u @ (self.stiff @ u)) + float(self.area @ psi)
+        return State(d, u, h, p, self.force(p), e, chol, dp, iterations, residual)
+
+    # --- Newton (continuation corrector) ------------------------------------------------------
+    def newton(self, u0: np.ndarray, d: float, tol: float, max_iter: int) -> State:
+        """Pure Newton from ``u0``; succeeds only on a stable state (Hessian PD at every iterate).
+
+        Raises
+        ------
+        NotConverged
+            When an iterate has an indefinite Hessian (no stable state near ``u0``), a gap closes,
+            or ``max_iter`` is reached.
+        """
+        u = u0.copy()
+        for it in range(1, max_iter + 1):
+            h = self.gap(u, d)
+            if h.min() <= 0.0:
+                raise NotConverged("gap closed")
+            p, dp, _ = self.law(h)
+            grad = self.stiff @ u - self.area * p
+            chol, info = _potrf(self.hessian(dp), lower=0, clean=0, overwrite_a=1)
+            if info != 0:
+                raise NotConverged("Hessian indefinite")
+            step, info = _potrs(chol, -grad, lower=0)
+            # Keep H > 0: a step may close any gap by at most half (the H^-9 wall is stiff).
+            dh = -step
+            neg = dh < 0.0
+            if np.any(neg):
+                alpha = min(1.0, float(np.min(-0.5 * h[neg] / dh[neg])))
+            else:
+                alpha = 1.0
+            u = u + alpha * step
+            res = float(np.max(np.abs(step)))
+            if alpha == 1.0 and res < tol:
+                return self.state(u, d, chol, it, res)
+        raise NotConverged(f"no convergence in {max_iter} Newton iterations (last update {res:.2e})")
+
+    def tangent(self, s: State) -> np.ndarray:
+        """du/dD along the branch through ``s``: Hess du/dD = -A P'(H) (from d grad / dD)."""
+        t, info = _potrs(s.chol, -self.area * s.dp, lower=0)
+        return t
+
+    # --- energy descent (what the system does after an instability) ---------------------------
+    def minimize(self, u0: np.ndarray, d: float, tol: float, max_iter: int) -> State:
+        """Descend the energy from ``u0`` at fixed ``d`` to a stable state.
+
+        Newton steps on a Hessian shifted by ``tau I`` until it is positive definite (Levenberg-
+        Marquardt), with a backtracking line search on the energy; the shift goes to zero as the
+        iterate reaches a minimum, where the unshifted Cholesky certifies stability.
+        """
+        u = u0.copy()
+        e = self.energy(u, d)
+        if not math.isfinite(e):
+            raise NotConverged("start of energy descent has a closed gap")
+        tau = 1e-6 * self.scale
+        for it in range(1, max_iter + 1):
+            h = self.gap(u, d)
+            p, dp, _ = self.law(h)
+            grad = self.stiff @ u - self.area * p
+            hess = self.hessian(dp)
+            chol, info = _potrf(hess, lower=0, clean=0, overwrite_a=0)
+            shifted = info != 0
+            while info != 0:
+                # Not convex here: shift until positive definite (a trust-region-like step).
+                a = hess.copy()
+                a[self.diag_idx] += tau
+                chol, info = _potrf(a, lower=0, clean=0, overwrite_a=1)
+                if info != 0:
+                    tau *= 4.0
+            step, _ = _potrs(chol, -grad, lower=0)
+            dh = -step
+            neg = dh < 0.0
+            alpha = min(1.0, float(np.min(-0.5 * h[neg] / dh[neg]))) if np.any(neg) else 1.0
+            slope = float(grad @ step)
+            # Near a minimum the energy change of a Newton step is below round-off; there the
+            # quadratic model is trusted (no line search), as in any Newton-type minimizer.
+            local = not shifted and alpha == 1.0 and float(np.max(np.abs(step))) < 1e-3
+            e_new = self.energy(u + alpha * step, d)
+            while not local and alpha > 1e-12:
+                if e_new <= e + 1e-4 * alpha * slope:
+                    break
+                alpha *= 0.5
+                e_new = self.energy(u + alpha * step, d)
+            else:
+                if not local:
+                    raise NotConverged("energy descent stalled")
+            u = u + alpha * step
+            e = e_new
+            res = float(np.max(np.abs(alpha * step)))
+            if not shifted and alpha == 1.0 and res < tol:
+                return self.state(u, d, chol, it, res)
+            if shifted:
+                tau = max(tau / 2.0, 1e-6 * self.scale)
+        raise NotConverged(f"energy descent did not converge in {max_iter} iterations")
+
+    # --- the baseline of the benchmark --------------------------------------------------------
+    def newton_lu(self, u0: np.ndarray, d: float, tol: float, max_iter: int) -> State:
+        """Plain dense Newton on the gap equation H = g0 - D - C P(H) with numpy LU at every
+        iteration (the benchmark's baseline); stability is then checked by one Cholesky."""
+        c = self.op.compliance * self.area[None, :]
+        h = self.gap(u0, d)
+        eye = np.eye(self.n)
+        for it in range(1, max_iter + 1):
+            p, dp, _ = self.law(h)
+            r = h - (self.g0 - d) + c @ p
+            dh = np.linalg.solve(eye + c * dp[None, :], -r)
+            neg = dh < 0.0
+            alpha = min(1.0, float(np.min(-0.5 * h[neg] / dh[neg]))) if np.any(neg) else 1.0
+            h = h + alpha * dh
+            res = float(np.max(np.abs(dh)))
+            if alpha == 1.0 and res < tol:
+                u = self.g0 - d - h
+                p, dp, _ = self.law(h)
+                chol, info = _potrf(self.hessian(dp), lower=0, clean=0, overwrite_a=1)
+                if info != 0:
+                    raise NotConverged("converged to an unstable state")
+                return self.state(u, d, chol, it, res)
+        raise NotConverged(f"no convergence in {max_iter} LU-Newton iterations")

@@ -1,0 +1,204 @@
+"""``run_point``: one scene, one approach-retraction cycle, one :class:`~solver.result.Result`.
+
+Units contract: inputs as in :class:`solver.params.Scene` (Guduru units); outputs as in
+:mod:`solver.result` (F in 3 pi R w, Delta in c_r^2/R, W_d in 3 pi w c_r^2, D in eps).
+
+The CLI, the Dask sweep and the notebooks all call this function.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+from threadpoolctl import threadpool_limits
+
+from solver.axisym_operator import AxisymOperator, radial_mesh
+from solver.equilibrium import AxisymSystem
+from solver.params import DELTA_PER_D, Scene
+from solver.path import PathFollower, Track
+from solver.result import Branch, Jump, Result
+from solver.settings import Resolution, Settings
+
+MODEL_AXISYM = "axisym"
+
+
+#: D is measured from the configuration where the undeformed sphere and the ripple's crest on the
+#: axis are one equilibrium spacing apart (H = 1 at rho = 0 when D = 0), i.e. H = 1 - D + g0 - u.
+#: Two facts of the seed fix this offset: for A2 the approach and retraction states differ at
+#: D = -2 (Delta = -0.54) while they coincide there without it, and the A2 curve then lies on
+#: Guduru's, whose Delta = 0 is the touching configuration.  (physics.md writes H = -D + ...: its
+#: D is ours minus 1.)
+GAP_OFFSET = 1.0
+
+
+def initial_gap(scene: Scene, rho: np.ndarray) -> np.ndarray:
+    """Undeformed gap at D = 0: 1 + rho^2/2 + A_hat (1 - cos K rho) (A_hat < 0: central trough)."""
+    g0 = GAP_OFFSET + 0.5 * rho**2
+    if not scene.is_smooth:
+        g0 = g0 + scene.a_hat * (1.0 - np.cos(scene.k * rho))
+    return g0
+
+
+def ripple_surface(scene: Scene, rho: np.ndarray) -> np.ndarray:
+    """The rippled surface U_w = -A_hat (1 - cos K rho) (seed A7), in eps."""
+    return -scene.a_hat * (1.0 - np.cos(scene.k * rho)) if not scene.is_smooth else 0.0 * rho
+
+
+def schedule(res: Resolution, pressure_at=()) -> np.ndarray:
+    """D values from an integer counter: D_k = d_start + k d_d up to d_max, plus requested D."""
+    n = int(math.ceil((res.d_max - res.d_start) / res.d_d - 1e-9))
+    d = res.d_start + res.d_d * np.arange(n + 1)
+    d[-1] = min(d[-1], res.d_max) if n > 0 else d[-1]
+    d = np.concatenate([d[:-1], [res.d_max]])
+    extra = [x for x in pressure_at if res.d_start < x < res.d_max]
+    return np.unique(np.concatenate([d, extra]))
+
+
+def _branch(track: Track, mu: float, c_r: float) -> Branch:
+    d = np.asarray(track.d)
+    return Branch(
+        d=d,
+        delta=DELTA_PER_D * d / mu,
+        force=np.asarray(track.force),
+        contact_radius=np.asarray(track.contact_radius) / c_r,
+        contact_fraction=np.asarray(track.contact_fraction),
+        energy=np.asarray(track.energy),
+    )
+
+
+def loop_area(approach: Branch, retraction: Branch) -> float:
+    """W_d = loop integral of F dDelta over approach then retraction, closed at the start."""
+    delta = np.concatenate([approach.delta, retraction.delta, approach.delta[:1]])
+    force = np.concatenate([approach.force, retraction.force, approach.force[:1]])
+    return float(np.sum(0.5 * (force[1:] + force[:-1]) * np.diff(delta)))
+
+
+def resolution_warnings(scene: Scene, res: Resolution, auto: Resolution) -> list[str]:
+    """Flags for settings that cannot resolve the scene (never a silent number)."""
+    out = []
+    if res.d_rho > res.cohesive_zone / 3.0:
+        out.append(
+            f"under-resolved: d_rho = {res.d_rho:.3g} exceeds a third of the cohesive zone "
+            f"{res.cohesive_zone:.3g}; the contact edge advances element by element (lattice "
+            "trapping): pull-off and dissipation are mesh-dependent"
+        )
+    if math.isfinite(res.ripple_wavelength) and res.d_rho > res.ripple_wavelength / 8.0:
+        out.append(
+            f"under-resolved: d_rho = {res.d_rho:.3g} gives fewer than 8 elements per ripple "
+            f"wavelength {res.ripple_wavelength:.3g}"
+        )
+    if res.d_min_step > 4.0 * auto.d_min_step:
+        out.append(
+            f"coarse displacement control: folds are located only to dD = {res.d_min_step:.3g} "
+            f"(automatic: {auto.d_min_step:.3g}); stable segments shorter than a step are skipped"
+        )
+    if res.rho_fine < 0.8 * auto.rho_fine:
+        out.append(
+            f"small domain: rho_fine = {res.rho_fine:.3g} < automatic {auto.rho_fine:.3g}; the "
+            "interaction zone at delta_max may be cut off"
+        )
+    return out
+
+
+def run_point(
+    params: Scene | dict,
+    settings: Settings | dict | None = None,
+    *,
+    baseline: bool = False,
+    progress=None,
+) -> Result:
+    """Simulate the displacement-controlled approach-retraction cycle of one scene.
+
+    Parameters
+    ----------
+    params : Scene or dict
+        The scene (``xi1``, ``xi2``, ``mu``, ``delta_max``).
+    settings : Settings or dict, optional
+        Overrides of the automatic resolution (see :class:`solver.settings.Settings`).
+    baseline : bool
+        Use the plain dense-Newton (numpy LU every iteration, no predictor) corrector: the
+        benchmark's baseline.  Same physics, slower.
+
+    Returns
+    -------
+    Result
+        ``converged`` is True only if every step converged to a stable state; otherwise
+        ``status == "failed"`` and pull-off and dissipation are NaN.
+    """
+    t0 = time.perf_counter()
+    scene = params if isinstance(params, Scene) else Scene(**params)
+    if not isinstance(settings, Settings):
+        settings = Settings.from_dict(settings)
+    res = settings.resolve(scene)
+    auto = Settings(refine=settings.refine).resolve(scene)
+    warnings = resolution_warnings(scene, res, auto)
+    growth = 1.0 + (settings.tail_growth - 1.0) / settings.refine
+    edges = radial_mesh(res.d_rho, res.rho_fine, res.rho_max, growth)
+    n = edges.size - 1
+    resolution = res.to_dict() | {"n_nodes": n}
+    empty = Branch.empty()
+    if n > settings.max_nodes:
+        return Result(
+            **scene.to_dict(), model=MODEL_AXISYM, approach=empty, retraction=empty,
+            pull_off_force=math.nan, dissipated_energy=math.nan, jumps=[], converged=False,
+            status="failed", message=f"mesh of {n} annuli exceeds max_nodes = "
+            f"{settings.max_nodes}; raise max_nodes or coarsen d_rho", warnings=warnings,
+            resolution=resolution, wall_time_s=time.perf_counter() - t0,
+            model_reason="concentric ripples and a centred sphere: axisymmetric",
+        )  # fmt: skip
+    # One thread per process: small dense LAPACK calls lose badly to thread start-up.
+    with threadpool_limits(limits=1):
+        op = AxisymOperator.build(edges, scene.mu)
+        system = AxisymSystem(op, initial_gap(scene, op.rho))
+        sched = schedule(res, settings.pressure_at)
+        out = PathFollower(
+            system, sched, settings, res.d_min_step, baseline=baseline, progress=progress
+        ).run()
+    c_r = scene.c_r
+    approach = _branch(out.approach, scene.mu, c_r)
+    retraction = _branch(out.retraction, scene.mu, c_r)
+    jumps = [
+        Jump(
+            direction=j["direction"],
+            d=j["d"],
+            delta=DELTA_PER_D * j["d"] / scene.mu,
+            force_before=j["force_before"],
+            force_after=j["force_after"],
+            contact_radius_before=j["contact_radius_before"] / c_r,
+            contact_radius_after=j["contact_radius_after"] / c_r,
+        )
+        for j in out.jumps
+    ]
+    warnings += out.warnings
+    if out.converged and len(retraction):
+        pull_off = float(-np.min(retraction.force))
+        w_d = loop_area(approach, retraction)
+    else:
+        pull_off, w_d = math.nan, math.nan
+    resolution |= {
+        "n_schedule": int(sched.size),
+        "n_bisections": out.n_bisections,
+        "energy_drops": [j["energy_after"] - j["energy_before"] for j in out.jumps],
+    }
+    return Result(
+        **scene.to_dict(),
+        model=MODEL_AXISYM,
+        model_reason="concentric ripples and a centred sphere: axisymmetric radial mesh",
+        approach=approach,
+        retraction=retraction,
+        pull_off_force=pull_off,
+        dissipated_energy=w_d,
+        jumps=jumps,
+        converged=out.converged,
+        status="ok" if out.converged else "failed",
+        message=out.message,
+        warnings=warnings,
+        n_steps=len(approach) + len(retraction),
+        n_iterations=out.n_iterations,
+        max_residual=out.max_residual,
+        wall_time_s=time.perf_counter() - t0,
+        resolution=resolution,
+        pressures=out.pressures,
+    )

@@ -1,0 +1,226 @@
+"""Solver settings and the automatic resolution chosen from the scene.
+
+Units contract: lengths in ``sqrt(R eps)`` (``rho``), approaches in ``eps`` (``D``), as in the gap
+equation (see :mod:`solver.params`).
+
+"Model no more than a scene needs": the radial mesh spacing must resolve both the ripple wavelength
+and the Lennard-Jones cohesive zone at the contact edge, the fine mesh must hold the whole interaction
+zone at the deepest approach, and the displacement step must resolve each fold.  Every automatic
+choice can be overridden, and ``refine`` scales all of them at once (``refine = 2`` halves the
+spacing and the step and enlarges the domain; ``refine = 0.5`` is a cheap 2x coarser run).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field, fields
+
+from solver.params import DELTA_PER_D, Scene, check_value
+
+#: Irwin/Dugdale cohesive-zone length d / sqrt(R eps) = COHESIVE_ZONE * mu^(-3/2) (physics.md §5.3).
+COHESIVE_ZONE = 0.7455
+
+
+def cohesive_zone(mu: float) -> float:
+    """Length of the LJ cohesive (process) zone at a JKR-like edge, in units of sqrt(R eps)."""
+    return COHESIVE_ZONE * mu**-1.5
+
+
+def jkr_contact_radius(delta: float) -> float:
+    """JKR contact radius C (units c_r) on the stable branch at approach Delta (Guduru units)."""
+    # Delta(C) = C^2 - (2/3) sqrt(2C) increases for C > 18^(-1/3); bisect there.
+    lo, hi = 18.0 ** (-1.0 / 3.0), 10.0
+    if delta <= lo**2 - (2.0 / 3.0) * math.sqrt(2.0 * lo):
+        return lo
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        if mid**2 - (2.0 / 3.0) * math.sqrt(2.0 * mid) < delta:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Overrides of the automatic resolution and the solver tolerances.
+
+    Parameters
+    ----------
+    d_rho : float, optional
+        Radial spacing of the fine mesh (units sqrt(R eps)); default from the scene.
+    rho_fine : float, optional
+        Outer radius of the uniform fine mesh; default holds the interaction zone at ``delta_max``.
+    rho_max : float, optional
+        Outer radius of the geometrically graded tail; default ``max(rho_fine + 12, 20)``.
+    d_d : float, optional
+        Base displacement step in D (units eps); default from mu and the ripple period.
+    refine : float
+        Multiplies the resolution of every automatic choice (spacing and step divided by it,
+        domain multiplied by ``sqrt(refine)`` beyond the interaction zone).
+    bisect_levels : int
+        Halvings of a step allowed when a branch is about to fold (the fold is located to
+        ``d_d / 2**bisect_levels``).
+    tol : float
+        Newton converges when the largest displacement update is below ``tol`` (units eps).
+    max_iter : int
+        Newton iterations per continuation step before the step is halved.
+    max_descent_iter : int
+        Iterations of the energy descent (after an instability, or at the smallest step) before the
+        run stops as not converged.  ``Settings(max_iter=1, max_descent_iter=1)`` cannot converge:
+        use it to exercise failure handling.
+    max_nodes : int
+        Mesh size above which the run is refused as too expensive (and flagged).
+    pressure_at : tuple of float
+        D values at which to record the pressure distribution on approach and on retraction.
+    """
+
+    d_rho: float | None = None
+    rho_fine: float | None = None
+    rho_max: float | None = None
+    d_d: float | None = None
+    d_start: float | None = None
+    refine: float = 1.0
+    bisect_levels: int = 6
+    tol: float = 1e-7
+    max_iter: int = 30
+    max_descent_iter: int = 500
+    max_nodes: int = 3000
+    tail_growth: float = 1.05
+    pressure_at: tuple[float, ...] = field(default_factory=tuple)
+
+    def __post_init__(self):
+        for name in ("d_rho", "rho_fine", "rho_max", "d_d"):
+            v = getattr(self, name)
+            if v is not None:
+                check_value(name, v, 0.0, 1e3, lo_in=False)
+        if self.d_start is not None:
+            check_value("d_start", self.d_start, -1e3, 0.0)
+        check_value("refine", self.refine, 0.05, 20.0)
+        check_value("bisect_levels", self.bisect_levels, 0, 20)
+        check_value("tol", self.tol, 0.0, 1e-2, lo_in=False)
+        check_value("max_iter", self.max_iter, 1, 10000)
+        check_value("max_descent_iter", self.max_descent_iter, 1, 100000)
+        check_value("max_nodes", self.max_nodes, 10, 100000)
+        check_value("tail_growth", self.tail_growth, 1.0, 2.0, lo_in=False)
+        object.__setattr__(self, "pressure_at", tuple(float(x) for x in self.pressure_at))
+        object.__setattr__(self, "bisect_levels", int(self.bisect_levels))
+        object.__setattr__(self, "max_iter", int(self.max_iter))
+        object.__setattr__(self, "max_descent_iter", int(self.max_descent_iter))
+        object.__setattr__(self, "max_nodes", int(self.max_nodes))
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["pressure_at"] = list(self.pressure_at)
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict | None) -> Settings:
+        d = dict(d or {})
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(d) - known)
+        if unknown:
+            raise ValueError(f"unknown solver setting(s) {unknown}; known: {sorted(known)}")
+        if "pressure_at" in d:
+            d["pressure_at"] = tuple(d["pressure_at"])
+        return cls(**d)
+
+    def refined(self, factor: float = 2.0) -> Settings:
+        """The same settings with every automatic choice refined by ``factor``."""
+        d = self.to_dict()
+        d["refine"] = self.refine * factor
+        for name in ("d_rho", "d_d"):
+            if d[name] is not None:
+                d[name] = d[name] / factor
+        d["pressure_at"] = tuple(d["pressure_at"])
+        return Settings(**d)
+
+    def resolve(self, scene: Scene) -> Resolution:
+        """The mesh and schedule this scene gets (automatic where not overridden)."""
+        return Resolution.choose(scene, self)
+
+
+@dataclass(frozen=True)
+class Resolution:
+    """The numbers a run actually uses, and why (recorded in the result)."""
+
+    d_rho: float
+    rho_fine: float
+    rho_max: float
+    d_d: float
+    d_start: float
+    d_max: float
+    d_min_step: float
+    cohesive_zone: float
+    ripple_wavelength: float
+    reasons: dict
+
+    @classmethod
+    def choose(cls, scene: Scene, s: Settings) -> Resolution:
+        mu, ref = scene.mu, s.refine
+        d_coh = cohesive_zone(mu)
+        wl = scene.wavelength if not scene.is_smooth else math.inf
+        reasons = {}
+        # Spacing: 8 elements per cohesive zone keeps the edge from advancing element by element
+        # (lattice trapping, physics.md §5.4); 24 per ripple wavelength resolves the troughs.
+        cand = {"cohesive_zone/8": d_coh / 8.0, "cap": 0.1}
+        if math.isfinite(wl):
+            cand["ripple_wavelength/24"] = wl / 24.0
+        key = min(cand, key=cand.get)
+        d_rho = s.d_rho if s.d_rho is not None else cand[key] / ref
+        reasons["d_rho"] = "override" if s.d_rho is not None else f"{key}, refine {ref:g}"
+
+        # Fine mesh: the contact at delta_max (JKR estimate, widened by the ripple amplitude) plus
+        # a few cohesive zones; beyond it the gap opens and a graded tail carries the force range.
+        c_r = scene.c_r
+        amp = abs(scene.a_hat)
+        # (The LJ contact radius, H <= 1, stays below the JKR one: C ~ 1.2-1.4 at delta_max = 1.)
+        c_max = c_r * jkr_contact_radius(scene.delta_max)
+        d_max = scene.d_max
+        margin = ref**0.25
+        rho_fine_auto = max(1.1 * c_max + 2.0 * min(d_coh, 0.5 * c_r) + 2.0 * amp / c_r, 2.5)
+        rho_fine_auto *= margin
+        rho_fine = s.rho_fine if s.rho_fine is not None else rho_fine_auto
+        reasons["rho_fine"] = (
+            "override" if s.rho_fine is not None else "JKR contact at delta_max + 2 cohesive zones"
+        )
+        # Tail: the neglected load beyond rho_max is ~ (16/9) 2 / rho_max^4 (physics.md §5.3).
+        rho_max = s.rho_max if s.rho_max is not None else max(rho_fine + 12.0, 20.0) * math.sqrt(ref)
+        rho_max = max(rho_max, rho_fine * 1.01)
+        # Displacement step: 0.04 eps resolves the LJ force range; in Guduru units a step of
+        # 0.01 c_r^2/R resolves the JKR-like fold for large mu; 20 steps per ripple period of the
+        # force-displacement curve (Delta period ~ 2 C * 2 pi / xi1 at C ~ 1) resolve the folds.
+        cand = {"lj_range": 0.04, "jkr_fold": 0.01 * mu / DELTA_PER_D}
+        if not scene.is_smooth:
+            period_delta = 2.0 * 1.0 * 2.0 * math.pi / scene.xi1
+            cand["ripple_period/20"] = period_delta * mu / DELTA_PER_D / 20.0
+        key = max(("lj_range", "jkr_fold"), key=cand.get)  # the coarser of the two smooth limits
+        base = cand[key]
+        if "ripple_period/20" in cand and cand["ripple_period/20"] < base:
+            key, base = "ripple_period/20", cand["ripple_period/20"]
+        d_d = s.d_d if s.d_d is not None else base / ref
+        reasons["d_d"] = "override" if s.d_d is not None else f"{key}, refine {ref:g}"
+
+        # Start outside the jump-in distance (physics.md §5.4: a rigid gap of 3 + 3.7 mu); the
+        # trough of a central-trough ripple lowers the gap by up to 2|A_hat|.
+        # (D = 0 puts the rigid gap on the axis at H = 1; see solver.run.GAP_OFFSET.)
+        g0_min = 1.0 + (2.0 * scene.a_hat if scene.a_hat < 0 else 0.0)
+        d_start = s.d_start if s.d_start is not None else g0_min - (3.0 + 3.7 * mu)
+        return cls(
+            d_rho=float(d_rho),
+            rho_fine=float(rho_fine),
+            rho_max=float(rho_max),
+            d_d=float(d_d),
+            d_start=float(d_start),
+            d_max=float(d_max),
+            d_min_step=float(d_d / 2**s.bisect_levels),
+            cohesive_zone=float(d_coh),
+            ripple_wavelength=float(wl),
+            reasons=reasons,
+        )
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        if not math.isfinite(d["ripple_wavelength"]):
+            d["ripple_wavelength"] = None
+        return d

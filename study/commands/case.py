@@ -1,0 +1,31 @@
+"""``ripple case A2|A3|A4``: the seed's three test cases through the BEM."""
+
+from __future__ import annotations
+
+from solver.analytic import guduru_pull_off_load_control
+from solver.params import SEED_CASES, seed_case
+from solver.run import run_point
+from study.commands._point import add_solver_arguments, emit, progress_bar, settings_from_args
+
+HELP = "run one of the seed's cases (A2, A3, A4) and compare with the published pull-off"
+
+
+def add_arguments(p) -> None:
+    p.add_argument("case", type=str.upper, choices=sorted(SEED_CASES), help="seed case")
+    add_solver_arguments(p)
+
+
+def run(args) -> int:
+    scene = seed_case(args.case, delta_max=args.delta_max)
+    meta = SEED_CASES[args.case]
+    update, close = progress_bar()
+    try:
+        result = run_point(scene, settings_from_args(args, meta["pressure_d"]), progress=update)
+    finally:
+        close()
+    extra = {
+        "case": args.case,
+        "pull_off_seed": meta["pull_off_seed"],
+        "pull_off_guduru": guduru_pull_off_load_control(scene.xi1, scene.xi2),
+    }
+    return emit(result, args, extra)

@@ -1,0 +1,42 @@
+"""``ripple run``: one scene, given by (xi1, xi2) or by the seed's (a1, a2, a3), and mu."""
+
+from __future__ import annotations
+
+from solver.params import Scene
+from solver.run import run_point
+from study.commands._point import add_solver_arguments, emit, progress_bar, settings_from_args
+
+HELP = "run the BEM approach-retraction cycle for one scene"
+
+
+def add_arguments(p) -> None:
+    g = p.add_argument_group("scene (either xi1 and xi2, or a1, a2 and a3)")
+    g.add_argument("--xi1", type=float)
+    g.add_argument("--xi2", type=float)
+    g.add_argument("--a1", type=float)
+    g.add_argument("--a2", type=float)
+    g.add_argument("--a3", type=float)
+    p.add_argument("--mu", type=float, required=True, help="Tabor parameter")
+    p.add_argument("--pressure-at", type=float, nargs="*", default=(), metavar="D",
+                   help="D values at which to record pressure distributions")  # fmt: skip
+    add_solver_arguments(p)
+
+
+def scene_from_args(args) -> Scene:
+    xi = (args.xi1, args.xi2)
+    a = (args.a1, args.a2, args.a3)
+    if all(v is not None for v in xi) and all(v is None for v in a):
+        return Scene(xi1=args.xi1, xi2=args.xi2, mu=args.mu, delta_max=args.delta_max)
+    if all(v is not None for v in a) and all(v is None for v in xi):
+        return Scene.from_a(*a, mu=args.mu, delta_max=args.delta_max)
+    raise ValueError("give either --xi1 and --xi2, or --a1, --a2 and --a3 (not a mix)")
+
+
+def run(args) -> int:
+    scene = scene_from_args(args)
+    update, close = progress_bar()
+    try:
+        result = run_point(scene, settings_from_args(args, tuple(args.pressure_at)), progress=update)
+    finally:
+        close()
+    return emit(result, args)

@@ -1,0 +1,84 @@
+"""Figures of one run: the seed's Fig. A2-A4 (b) and (c), drawn with matplotlib's Agg backend.
+
+Units contract: F in 3 pi R w, Delta in c_r^2 / R (Guduru units); pressures P = p / (8w / 3 eps)
+on rho = r / sqrt(R eps) (gap-equation units), as in :mod:`solver.result`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from solver.analytic import analytic_cycle, guduru_delta, guduru_force, kesari_envelope  # noqa: E402
+from solver.result import Result  # noqa: E402
+
+
+def plot_force_curve(ax, result: Result, analytic: bool = True) -> None:
+    """F-Delta of the BEM run, with Guduru's curve and Kesari's envelope (JKR limit) over it."""
+    xi1, xi2 = result.xi1, result.xi2
+    if analytic:
+        c = np.linspace(1e-3, max(1.6, float(np.nanmax(result.approach.contact_radius)) + 0.3), 4000)
+        ax.plot(guduru_delta(c, xi1, xi2), guduru_force(c, xi1, xi2), color="0.55", lw=0.7,
+                label="Guduru (A1, A2)")  # fmt: skip
+        if xi2 != 0.0:
+            env = kesari_envelope(c, xi1, xi2, datum="centre")
+            for d, f in ((env.delta_lower, env.force_lower), (env.delta_upper, env.force_upper)):
+                ax.plot(d, f, color="tab:green", lw=0.8, ls="--")
+            ax.plot([], [], color="tab:green", lw=0.8, ls="--", label="Kesari envelope (A5, A6)")
+        cyc = analytic_cycle(xi1, xi2, delta_max=result.delta_max)
+        ax.axhline(-cyc.pull_off_force, color="0.55", lw=0.5, ls=":")
+    ax.plot(result.approach.delta, result.approach.force, color="tab:blue", lw=1.2, label="BEM approach")
+    ax.plot(result.retraction.delta, result.retraction.force, color="tab:red", lw=1.2,
+            label="BEM retraction")  # fmt: skip
+    for key, snap in result.pressures.items():
+        d = snap["d"]
+        br = result.approach if snap["direction"] == "approach" else result.retraction
+        i = int(np.argmin(np.abs(br.d - d)))
+        ax.plot(br.delta[i], br.force[i], "o", color="red", ms=4)
+    ax.set_xlabel(r"$\Delta = \alpha R / c_r^2$")
+    ax.set_ylabel(r"$F = f / (3\pi R w)$")
+    lo = min(-1.0, float(np.nanmin(result.retraction.force)) * 1.3) if len(result.retraction) else -1
+    hi = float(np.nanmax(result.approach.force)) * 1.15 if len(result.approach) else 1
+    ax.set_ylim(lo, max(hi, 0.5))
+    ax.set_xlim(min(-1.0, float(np.nanmin(result.retraction.delta)) if len(result.retraction) else -1),
+                result.delta_max * 1.05)  # fmt: skip
+    ax.axhline(0.0, color="k", lw=0.4)
+    ax.legend(fontsize=7, loc="upper left")
+    ax.set_title(
+        f"xi1={xi1:.3g}, xi2={xi2:.3g}, mu={result.mu:.3g}: "
+        f"F_c = {result.pull_off_force:.3f}, W_d = {result.dissipated_energy:.3f}",
+        fontsize=9,
+    )
+
+
+def plot_pressures(ax, result: Result) -> None:
+    """Pressure distributions P(rho) at the requested D (seed Fig. A2(c), A3(c))."""
+    styles = {"approach": "-", "retraction": "--"}
+    for key, snap in sorted(result.pressures.items(), key=lambda kv: (kv[1]["direction"], kv[1]["d"])):
+        ax.plot(snap["rho"], snap["pressure"], ls=styles[snap["direction"]], lw=1,
+                label=f"{snap['direction']} D = {snap['d']:g}")  # fmt: skip
+    rmax = max((float(np.max(np.where(np.abs(s["pressure"]) > 1e-3, s["rho"], 0.0))) for s in
+                result.pressures.values()), default=5.0)  # fmt: skip
+    ax.set_xlim(0, rmax * 1.1 if math.isfinite(rmax) and rmax > 0 else 5)
+    ax.set_xlabel(r"$\rho = r / \sqrt{R\epsilon}$")
+    ax.set_ylabel(r"$P = p / (8w / 3\epsilon)$ (tension > 0)")
+    ax.axhline(0.0, color="k", lw=0.4)
+    ax.legend(fontsize=7)
+
+
+def save_run_figure(result: Result, path: str) -> str:
+    """Write the F-Delta figure (and the pressure panel when pressures were recorded) to ``path``."""
+    n = 2 if result.pressures else 1
+    fig, axes = plt.subplots(1, n, figsize=(6.0 * n, 4.5), squeeze=False)
+    plot_force_curve(axes[0, 0], result)
+    if result.pressures:
+        plot_pressures(axes[0, 1], result)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
