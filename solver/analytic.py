@@ -70,7 +70,7 @@ def _struve_quad(n: int, z: float) -> float:
         0.0,
         0.5 * math.pi,
         limit=limit,
-        epsabs=1e-15,
+        epsabs=1e-13,  # tighter settings trip quad's roundoff detection near zeros of H_n
         epsrel=1e-12,
     )
     return pref * val

@@ -43,7 +43,7 @@ def disc_integral(r: np.ndarray, a: np.ndarray) -> np.ndarray:
 
 def radial_mesh(d_rho: float, rho_fine: float, rho_max: float, growth: float = 1.08) -> np.ndarray:
     """Annulus edges: uniform spacing ``d_rho`` to ``rho_fine``, then a geometric tail to ``rho_max``."""
-    n_fine = max(1, int(math.ceil(rho_fine / d_rho)))
+    n_fine = max(1, math.ceil(rho_fine / d_rho))
     edges = list(np.arange(n_fine + 1) * d_rho)
     step = d_rho
     while edges[-1] < rho_max:

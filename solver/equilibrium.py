@@ -75,7 +75,7 @@ class AxisymSystem:
         h = self.gap(u, d)
         if np.any(h <= 0.0):
             return math.inf
-        p, dp, psi = self.law(h)
+        _p, _dp, psi = self.law(h)
         return 0.5 * float(u @ (self.stiff @ u)) + float(self.area @ psi)
 
     def force(self, p: np.ndarray) -> float:
@@ -124,11 +124,13 @@ class AxisymSystem:
             res = float(np.max(np.abs(step)))
             if alpha == 1.0 and res < tol:
                 return self.state(u, d, chol, it, res)
-        raise NotConverged(f"no convergence in {max_iter} Newton iterations (last update {res:.2e})")
+        raise NotConverged(
+            f"no convergence in {max_iter} Newton iterations (last update {res:.2e})"
+        )
 
     def tangent(self, s: State) -> np.ndarray:
         """du/dD along the branch through ``s``: Hess du/dD = -A P'(H) (from d grad / dD)."""
-        t, info = _potrs(s.chol, -self.area * s.dp, lower=0)
+        t, _info = _potrs(s.chol, -self.area * s.dp, lower=0)
         return t
 
     # --- energy descent (what the system does after an instability) ---------------------------

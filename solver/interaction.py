@@ -3,7 +3,7 @@
 Units contract: gap ``H = h / eps``; traction ``P = p / (8 w / 3 eps)`` with attraction positive;
 energy per area ``Psi`` in units of ``(8 w / 3)`` so that ``dPsi/dH = P``.
 
-    P(H)   = H^-3 - H^-9              zero at H = 1, peak 4/(3 sqrt 3) at H = 3^(1/6)
+    P(H)   = H^-3 - H^-9              zero at H = 1, peak 2/(3 sqrt 3) at H = 3^(1/6)
     Psi(H) = -1/(2 H^2) + 1/(8 H^8)   Psi(1) = -3/8 (= -w in physical units)
     P'(H)  = -3 H^-4 + 9 H^-10
 """
@@ -14,7 +14,7 @@ import numba
 import numpy as np
 
 #: Peak tension P at H = 3^(1/6) (sigma_th = 16 w / (9 sqrt 3 eps) in physical units).
-PEAK_TRACTION = 4.0 / (3.0 * np.sqrt(3.0))
+PEAK_TRACTION = 2.0 / (3.0 * np.sqrt(3.0))
 #: Gap of peak tension.
 H_PEAK = 3.0 ** (1.0 / 6.0)
 

@@ -53,7 +53,9 @@ def _fmt_range(name: str) -> str:
     return f"{'[' if lo_in else '('}{lo:g}, {hi:g}{']' if hi_in else ')'}"
 
 
-def check_value(name: str, value: float, lo: float, hi: float, lo_in: bool = True, hi_in: bool = True):
+def check_value(
+    name: str, value: float, lo: float, hi: float, lo_in: bool = True, hi_in: bool = True
+):
     """Raise ``ValueError`` naming ``name``, its value and the allowed range unless it lies inside."""
     try:
         v = float(value)
@@ -107,7 +109,9 @@ class Scene:
     def __post_init__(self):
         for name in ("xi1", "xi2", "mu", "delta_max"):
             lo, hi, lo_in, hi_in = RANGES[name]
-            object.__setattr__(self, name, check_value(name, getattr(self, name), lo, hi, lo_in, hi_in))
+            object.__setattr__(
+                self, name, check_value(name, getattr(self, name), lo, hi, lo_in, hi_in)
+            )
         if self.xi1 == 0.0 and self.xi2 != 0.0:
             raise ValueError(
                 f"xi1 = 0 (infinite ripple wavelength) with xi2 = {self.xi2:g}: a ripple needs xi1 in "
@@ -198,7 +202,9 @@ class Scene:
         """The seed's (a1, a2, a3) for a given length ratio eps/R."""
         e = check_value("eps_over_r", eps_over_r, 0.0, 1.0, lo_in=False)
         if self.xi1 == 0.0:
-            raise ValueError("xi1 = 0: the a-groups need a finite ripple wavelength, xi1 in (0, 200]")
+            raise ValueError(
+                "xi1 = 0: the a-groups need a finite ripple wavelength, xi1 in (0, 200]"
+            )
         cr_over_r = CR_FACTOR * math.sqrt(self.mu * e)
         a2 = 2.0 * math.pi * cr_over_r / self.xi1
         a3 = 2.0 * math.pi * (self.mu * e) ** 1.5 / a2
@@ -244,7 +250,11 @@ def d_to_delta(d, mu):
 
 def delta_to_d(delta, mu):
     """D = mu Delta / (4 / 9 pi)^(2/3)."""
-    return np.asarray(delta, dtype=float) * mu / DELTA_PER_D if np.ndim(delta) else delta * mu / DELTA_PER_D
+    return (
+        np.asarray(delta, dtype=float) * mu / DELTA_PER_D
+        if np.ndim(delta)
+        else delta * mu / DELTA_PER_D
+    )
 
 
 def rho_to_c(rho, mu):
@@ -338,7 +348,9 @@ class PhysicalScene:
         return self.force_unit_n * self.delta_unit_m
 
     def scene(self, delta_max: float = 1.0, label: str = "") -> Scene:
-        xi1 = 0.0 if math.isinf(self.wavelength_m) else 2.0 * math.pi * self.c_r_m / self.wavelength_m
+        xi1 = (
+            0.0 if math.isinf(self.wavelength_m) else 2.0 * math.pi * self.c_r_m / self.wavelength_m
+        )
         xi2 = 3.0 * math.pi * self.amplitude_m * self.radius_m / (4.0 * self.c_r_m**2)
         if xi1 == 0.0:
             xi2 = 0.0

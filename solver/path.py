@@ -29,6 +29,8 @@ BRANCH_ABS = 2e-3
 #: After a failed step of the smallest size, an energy descent that moves u by more than this (eps)
 #: is a jump; the smallest physical jumps (a shallow trough closing) move u by ~2 A_hat >~ 0.1.
 JUMP_ABS = 0.02
+#: A continuation step may move u by at most MOVE_PER_D |dD| + JUMP_ABS.
+MOVE_PER_D = 3.0
 
 
 @dataclass
@@ -145,7 +147,11 @@ class PathFollower:
         else:
             dev = float(np.max(np.abs(new.u - u_pred)))
         if dev > BRANCH_REL * move + BRANCH_ABS:
-            return None  # converged, but onto another branch: treat as a fold ahead
+            return None  # converged, but far from the prediction: another branch
+        if float(np.max(np.abs(new.u - cur.u))) > MOVE_PER_D * abs(d - cur.d) + JUMP_ABS:
+            # Near a fold du/dD diverges and the prediction itself is unreliable; on a regular
+            # branch a surface point in contact moves with the sphere (|du/dD| ~ 1).
+            return None
         if not self.baseline:
             self._prev = (cur.d, t)
         return new
@@ -169,7 +175,14 @@ class PathFollower:
             # The branch ends between cur.d and d: the state jumps at fixed d.
             new = self.sys.minimize(cur.u, d, self.s.tol, self.s.max_descent_iter)
             change = float(np.max(np.abs(new.u - cur.u)))
-            if change > JUMP_ABS:
+            # A jump lowers the energy below the old branch's continuation over the bracket,
+            # dPi = (9 pi / 8) F dD (trapezoid; its error bounds the tolerance).  A steep but
+            # continuous stretch near a fold that the step test refused does not.
+            dd = d - cur.d
+            k = 9.0 * math.pi / 8.0
+            excess = new.energy - cur.energy - k * 0.5 * (new.force + cur.force) * dd
+            tol_e = k * abs(new.force - cur.force) * abs(dd) + 1e-10 * max(1.0, abs(cur.energy))
+            if change > 1e-3 and excess < -tol_e:
                 rc0, _ = contact_measures(self.sys.op.rho, self.sys.area, cur.h)
                 rc1, _ = contact_measures(self.sys.op.rho, self.sys.area, new.h)
                 self.jumps.append(
@@ -198,7 +211,9 @@ class PathFollower:
         app, ret = Track(), Track()
         warnings: list[str] = []
         try:
-            cur = self.sys.minimize(np.zeros(self.sys.n), sch[0], self.s.tol, self.s.max_descent_iter)
+            cur = self.sys.minimize(
+                np.zeros(self.sys.n), sch[0], self.s.tol, self.s.max_descent_iter
+            )
             self._record(app, cur, "approach")
             total = 2 * (len(sch) - 1)
             for k, d in enumerate(sch[1:], 1):
@@ -226,8 +241,16 @@ class PathFollower:
         except NotConverged as exc:
             ok, msg = False, f"not converged near D = {self._last_d(app, ret):.4g}: {exc}"
         return PathOutcome(
-            app, ret, self.jumps, self.pressures, self.n_iter, self.max_res, self.n_bisect, ok,
-            msg, warnings,
+            app,
+            ret,
+            self.jumps,
+            self.pressures,
+            self.n_iter,
+            self.max_res,
+            self.n_bisect,
+            ok,
+            msg,
+            warnings,
         )
 
     @staticmethod

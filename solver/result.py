@@ -50,6 +50,11 @@ class Jump:
     force_after: float
     contact_radius_before: float
     contact_radius_after: float
+    #: D of the last state on the old branch (the fold lies in [d_before, d])
+    d_before: float = float("nan")
+    #: total energy before (at d_before) and after (at d), units (8 w / 3) R eps
+    energy_before: float = float("nan")
+    energy_after: float = float("nan")
 
 
 @dataclass

@@ -48,7 +48,7 @@ def ripple_surface(scene: Scene, rho: np.ndarray) -> np.ndarray:
 
 def schedule(res: Resolution, pressure_at=()) -> np.ndarray:
     """D values from an integer counter: D_k = d_start + k d_d up to d_max, plus requested D."""
-    n = int(math.ceil((res.d_max - res.d_start) / res.d_d - 1e-9))
+    n = math.ceil((res.d_max - res.d_start) / res.d_d - 1e-9)
     d = res.d_start + res.d_d * np.arange(n + 1)
     d[-1] = min(d[-1], res.d_max) if n > 0 else d[-1]
     d = np.concatenate([d[:-1], [res.d_max]])
@@ -168,6 +168,9 @@ def run_point(
             force_after=j["force_after"],
             contact_radius_before=j["contact_radius_before"] / c_r,
             contact_radius_after=j["contact_radius_after"] / c_r,
+            d_before=j["d_before"],
+            energy_before=j["energy_before"],
+            energy_after=j["energy_after"],
         )
         for j in out.jumps
     ]
@@ -180,7 +183,6 @@ def run_point(
     resolution |= {
         "n_schedule": int(sched.size),
         "n_bisections": out.n_bisections,
-        "energy_drops": [j["energy_after"] - j["energy_before"] for j in out.jumps],
     }
     return Result(
         **scene.to_dict(),

@@ -161,11 +161,13 @@ class Resolution:
         d_coh = cohesive_zone(mu)
         wl = scene.wavelength if not scene.is_smooth else math.inf
         reasons = {}
-        # Spacing: 8 elements per cohesive zone keeps the edge from advancing element by element
-        # (lattice trapping, physics.md §5.4); 24 per ripple wavelength resolves the troughs.
-        cand = {"cohesive_zone/8": d_coh / 8.0, "cap": 0.1}
+        # Spacing: 5 elements per cohesive zone keep the edge from advancing element by element
+        # (lattice trapping, physics.md §5.4); 12 per ripple wavelength resolve the troughs.  The
+        # convergence study (benchmarks/convergence.py) shows F_c within 0.2% and W_d within 1%
+        # of a run refined 2x at these numbers.
+        cand = {"cohesive_zone/5": d_coh / 5.0, "cap": 0.12}
         if math.isfinite(wl):
-            cand["ripple_wavelength/24"] = wl / 24.0
+            cand["ripple_wavelength/12"] = wl / 12.0
         key = min(cand, key=cand.get)
         d_rho = s.d_rho if s.d_rho is not None else cand[key] / ref
         reasons["d_rho"] = "override" if s.d_rho is not None else f"{key}, refine {ref:g}"
@@ -185,19 +187,24 @@ class Resolution:
             "override" if s.rho_fine is not None else "JKR contact at delta_max + 2 cohesive zones"
         )
         # Tail: the neglected load beyond rho_max is ~ (16/9) 2 / rho_max^4 (physics.md §5.3).
-        rho_max = s.rho_max if s.rho_max is not None else max(rho_fine + 12.0, 20.0) * math.sqrt(ref)
+        rho_max = (
+            s.rho_max if s.rho_max is not None else max(rho_fine + 12.0, 20.0) * math.sqrt(ref)
+        )
         rho_max = max(rho_max, rho_fine * 1.01)
-        # Displacement step: 0.04 eps resolves the LJ force range; in Guduru units a step of
-        # 0.01 c_r^2/R resolves the JKR-like fold for large mu; 20 steps per ripple period of the
-        # force-displacement curve (Delta period ~ 2 C * 2 pi / xi1 at C ~ 1) resolve the folds.
-        cand = {"lj_range": 0.04, "jkr_fold": 0.01 * mu / DELTA_PER_D}
+        # Displacement step: 0.06 eps resolves the LJ force range at mu >= 1; in Guduru units a step of
+        # 0.015 c_r^2/R resolves the JKR-like fold for large mu; 12 steps per ripple period of the
+        # force-displacement curve (Delta period ~ 2 C * 2 pi / xi1 at C ~ 1) resolve its folds.
+        # Folds themselves are then located by bisection to d_d / 2**bisect_levels.
+        # For small mu the load is rigid-like, F(D) ~ Bradley with F'' ~ 10 at its minimum, so the
+        # step shrinks like sqrt(mu) to keep the sampled pull-off within ~0.1%.
+        cand = {"lj_range": 0.06 * min(1.0, math.sqrt(mu)), "jkr_fold": 0.015 * mu / DELTA_PER_D}
         if not scene.is_smooth:
             period_delta = 2.0 * 1.0 * 2.0 * math.pi / scene.xi1
-            cand["ripple_period/20"] = period_delta * mu / DELTA_PER_D / 20.0
+            cand["ripple_period/12"] = period_delta * mu / DELTA_PER_D / 12.0
         key = max(("lj_range", "jkr_fold"), key=cand.get)  # the coarser of the two smooth limits
         base = cand[key]
-        if "ripple_period/20" in cand and cand["ripple_period/20"] < base:
-            key, base = "ripple_period/20", cand["ripple_period/20"]
+        if "ripple_period/12" in cand and cand["ripple_period/12"] < base:
+            key, base = "ripple_period/12", cand["ripple_period/12"]
         d_d = s.d_d if s.d_d is not None else base / ref
         reasons["d_d"] = "override" if s.d_d is not None else f"{key}, refine {ref:g}"
 

@@ -11,18 +11,20 @@ import math
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from solver.analytic import analytic_cycle, guduru_delta, guduru_force, kesari_envelope  # noqa: E402
-from solver.result import Result  # noqa: E402
+from solver.analytic import analytic_cycle, guduru_delta, guduru_force, kesari_envelope
+from solver.result import Result
 
 
 def plot_force_curve(ax, result: Result, analytic: bool = True) -> None:
     """F-Delta of the BEM run, with Guduru's curve and Kesari's envelope (JKR limit) over it."""
     xi1, xi2 = result.xi1, result.xi2
     if analytic:
-        c = np.linspace(1e-3, max(1.6, float(np.nanmax(result.approach.contact_radius)) + 0.3), 4000)
+        c = np.linspace(
+            1e-3, max(1.6, float(np.nanmax(result.approach.contact_radius)) + 0.3), 4000
+        )
         ax.plot(guduru_delta(c, xi1, xi2), guduru_force(c, xi1, xi2), color="0.55", lw=0.7,
                 label="Guduru (A1, A2)")  # fmt: skip
         if xi2 != 0.0:
@@ -32,17 +34,21 @@ def plot_force_curve(ax, result: Result, analytic: bool = True) -> None:
             ax.plot([], [], color="tab:green", lw=0.8, ls="--", label="Kesari envelope (A5, A6)")
         cyc = analytic_cycle(xi1, xi2, delta_max=result.delta_max)
         ax.axhline(-cyc.pull_off_force, color="0.55", lw=0.5, ls=":")
-    ax.plot(result.approach.delta, result.approach.force, color="tab:blue", lw=1.2, label="BEM approach")
+    ax.plot(
+        result.approach.delta, result.approach.force, color="tab:blue", lw=1.2, label="BEM approach"
+    )
     ax.plot(result.retraction.delta, result.retraction.force, color="tab:red", lw=1.2,
             label="BEM retraction")  # fmt: skip
-    for key, snap in result.pressures.items():
+    for _key, snap in result.pressures.items():
         d = snap["d"]
         br = result.approach if snap["direction"] == "approach" else result.retraction
         i = int(np.argmin(np.abs(br.d - d)))
         ax.plot(br.delta[i], br.force[i], "o", color="red", ms=4)
     ax.set_xlabel(r"$\Delta = \alpha R / c_r^2$")
     ax.set_ylabel(r"$F = f / (3\pi R w)$")
-    lo = min(-1.0, float(np.nanmin(result.retraction.force)) * 1.3) if len(result.retraction) else -1
+    lo = (
+        min(-1.0, float(np.nanmin(result.retraction.force)) * 1.3) if len(result.retraction) else -1
+    )
     hi = float(np.nanmax(result.approach.force)) * 1.15 if len(result.approach) else 1
     ax.set_ylim(lo, max(hi, 0.5))
     ax.set_xlim(min(-1.0, float(np.nanmin(result.retraction.delta)) if len(result.retraction) else -1),
@@ -59,7 +65,9 @@ def plot_force_curve(ax, result: Result, analytic: bool = True) -> None:
 def plot_pressures(ax, result: Result) -> None:
     """Pressure distributions P(rho) at the requested D (seed Fig. A2(c), A3(c))."""
     styles = {"approach": "-", "retraction": "--"}
-    for key, snap in sorted(result.pressures.items(), key=lambda kv: (kv[1]["direction"], kv[1]["d"])):
+    for _key, snap in sorted(
+        result.pressures.items(), key=lambda kv: (kv[1]["direction"], kv[1]["d"])
+    ):
         ax.plot(snap["rho"], snap["pressure"], ls=styles[snap["direction"]], lw=1,
                 label=f"{snap['direction']} D = {snap['d']:g}")  # fmt: skip
     rmax = max((float(np.max(np.where(np.abs(s["pressure"]) > 1e-3, s["rho"], 0.0))) for s in

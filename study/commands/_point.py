@@ -54,7 +54,9 @@ def emit(result, args, extra: dict | None = None) -> int:
         print(json.dumps(out, default=float))
     else:
         print(f"model            {result.model} ({result.model_reason})")
-        print(f"scene            xi1 = {result.xi1:.6g}, xi2 = {result.xi2:.6g}, mu = {result.mu:.6g}")
+        print(
+            f"scene            xi1 = {result.xi1:.6g}, xi2 = {result.xi2:.6g}, mu = {result.mu:.6g}"
+        )
         print(f"status           {result.status} (converged: {result.converged}) {result.message}")
         print(f"pull-off F_c     {result.pull_off_force:.5f}   [3 pi R w]")
         print(f"dissipated W_d   {result.dissipated_energy:.5f}   [3 pi w c_r^2]")

@@ -36,7 +36,9 @@ def run(args) -> int:
     scene = scene_from_args(args)
     update, close = progress_bar()
     try:
-        result = run_point(scene, settings_from_args(args, tuple(args.pressure_at)), progress=update)
+        result = run_point(
+            scene, settings_from_args(args, tuple(args.pressure_at)), progress=update
+        )
     finally:
         close()
     return emit(result, args)

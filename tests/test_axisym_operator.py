@@ -1,0 +1,68 @@
+"""The axisymmetric Boussinesq operator and the LJ law, against closed forms."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy import integrate
+
+from solver.axisym_operator import AxisymOperator, disc_integral, radial_mesh
+from solver.interaction import H_PEAK, PEAK_TRACTION, lj_all, potential, traction, traction_slope
+
+
+def test_hertz_pressure_gives_parabolic_displacement():
+    # Hertz: int sqrt(1 - s^2/a^2) dA'/|x-x'| = (pi^2 / 4a)(2a^2 - r^2) inside the contact.
+    a, h = 2.0, 0.01
+    op = AxisymOperator.build(radial_mesh(h, 3.0, 6.0), mu=1.0)
+    coef = 8.0 / (3.0 * math.pi)
+    p = np.sqrt(np.clip(1.0 - (op.rho / a) ** 2, 0.0, None))
+    u = op.displacement(p) / coef
+    inside = op.rho < 0.95 * a
+    exact = math.pi**2 / (4 * a) * (2 * a**2 - op.rho[inside] ** 2)
+    # Piecewise-constant pressure at h = 0.01: physics.md reports 1.1e-4; the square-root edge of
+    # the Hertz pressure is the leading error, so allow 1e-3.
+    assert np.max(np.abs(u[inside] / exact - 1.0)) < 1e-3
+
+
+def test_disc_integral_limits():
+    # Centre of a disc: int dA/r = 2 pi a; far field: pi a^2 / r (a point load); on the rim: 4a.
+    assert disc_integral(0.0, 1.5) == pytest.approx(3.0 * math.pi, rel=1e-14)
+    assert disc_integral(1.5, 1.5) == pytest.approx(6.0, rel=1e-14)
+    assert disc_integral(200.0, 1.0) == pytest.approx(math.pi / 200.0, rel=1e-4)  # (a/r)^2 terms
+
+
+def test_compliance_symmetric_and_stiffness_is_its_inverse():
+    op = AxisymOperator.build(radial_mesh(0.05, 3.0, 15.0), mu=2.0)
+    assert np.array_equal(op.compliance, op.compliance.T)
+    # Inverse from the Cholesky factor: exact up to round-off times the condition number.
+    eye = op.stiffness @ op.compliance
+    assert np.max(np.abs(eye - np.eye(op.n))) < 1e-8
+
+
+def test_force_of_uniform_pressure_is_area():
+    op = AxisymOperator.build(radial_mesh(0.1, 2.0, 5.0), mu=1.0)
+    p = np.where(op.rho < 2.0, 1.0, 0.0)
+    # F = -(8/9pi) * pi * 2^2 exactly: the annuli tile the disc.
+    assert op.force(p) == pytest.approx(-8.0 / (9.0 * math.pi) * math.pi * 4.0, rel=1e-12)
+
+
+def test_lj_law_closed_forms():
+    h = np.linspace(0.7, 6.0, 500)
+    p, dp, psi = np.empty_like(h), np.empty_like(h), np.empty_like(h)
+    lj_all(h, p, dp, psi)
+    # numba kernel equals the numpy expressions to round-off
+    np.testing.assert_allclose(p, traction(h), rtol=1e-13, atol=1e-15)
+    np.testing.assert_allclose(dp, traction_slope(h), rtol=1e-13, atol=1e-15)
+    np.testing.assert_allclose(psi, potential(h), rtol=1e-13, atol=1e-15)
+    assert traction(1.0) == 0.0  # equilibrium spacing
+    # work of adhesion: int_1^inf P dH = 3/8 (= w in units of 8w/3), quadrature to 1e-10
+    w, _ = integrate.quad(traction, 1.0, np.inf, epsabs=1e-13)
+    assert w == pytest.approx(3.0 / 8.0, rel=1e-10)
+    assert potential(1.0) == pytest.approx(-3.0 / 8.0, rel=1e-15)
+    # peak tension at 3^(1/6): P' = 0 there, P = 2 / (3 sqrt 3) (sigma_th = 16 w / (9 sqrt 3 eps))
+    assert traction_slope(H_PEAK) == pytest.approx(0.0, abs=1e-14)
+    assert traction(H_PEAK) == pytest.approx(PEAK_TRACTION, rel=1e-14)
+    # Psi' = P (central differences, error ~ step^2 * Psi''' ~ 1e-8)
+    e = 1e-5
+    np.testing.assert_allclose((potential(h + e) - potential(h - e)) / (2 * e), traction(h),
+                               rtol=0, atol=1e-7)  # fmt: skip

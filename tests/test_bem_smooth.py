@@ -1,0 +1,185 @@
+"""The smooth LJ sphere: limits, Maugis-Dugdale, hysteresis and convergence."""
+
+import itertools
+
+import numpy as np
+import pytest
+
+from solver.axisym_operator import AxisymOperator, radial_mesh
+from solver.equilibrium import AxisymSystem
+from solver.maugis import LAMBDA_PER_MU, md_pull_off
+from solver.params import Scene
+from solver.run import initial_gap, run_point
+from solver.settings import Settings
+
+_cache = {}
+
+
+def smooth(mu, **kw):
+    key = (mu, tuple(sorted(kw.items())))
+    if key not in _cache:
+        _cache[key] = run_point(Scene(0.0, 0.0, mu), Settings(**kw))
+    return _cache[key]
+
+
+def test_rigid_limit_force_law():
+    # A nearly rigid half-space (mu -> 0): F(H0) = -(16/9)[1/(2 H0^2) - 1/(8 H0^8)] with H0 = 1 - D
+    # the gap on the axis (physics.md §5.6).  Error budget: elastic deflection ~ mu^(3/2) = 1e-6,
+    # midpoint quadrature of a smooth integrand at h = 0.02 (~1e-4), tail beyond rho = 40 (~1e-6).
+    mu = 1e-4
+    op = AxisymOperator.build(radial_mesh(0.02, 6.0, 40.0), mu)
+    sys_ = AxisymSystem(op, initial_gap(Scene(0, 0, mu), op.rho))
+    for d in (-1.0, -0.5, 0.0, 0.2):
+        st = sys_.minimize(np.zeros(op.n), d, 1e-10, 200)
+        h0 = 1.0 - d
+        exact = -(16.0 / 9.0) * (1.0 / (2 * h0**2) - 1.0 / (8 * h0**8))
+        assert st.force == pytest.approx(exact, rel=2e-3, abs=2e-4)
+
+
+def test_dmt_limit():
+    # Small mu: the pull-off tends to 2/3 (Bradley / DMT) from below.  At mu = 0.05 the elastic
+    # correction is ~0.6% (Maugis-Dugdale at matched stress gives 1.1% below), so allow 1.5%.
+    fc = smooth(0.05).pull_off_force
+    assert 2.0 / 3.0 * 0.985 < fc < 2.0 / 3.0
+    assert fc > smooth(0.1).pull_off_force
+
+
+@pytest.mark.parametrize("mu", [0.5, 1.0, 2.0])
+def test_above_maugis_dugdale_at_matched_peak_stress(mu):
+    # physics.md §4.3: at equal peak stress MD underestimates the LJ pull-off by a few per cent.
+    fc = smooth(mu).pull_off_force
+    fc_md = md_pull_off(LAMBDA_PER_MU * mu) / 3.0  # pi R w -> 3 pi R w
+    assert 0.0 < fc / fc_md - 1.0 < 0.08
+
+
+def test_pull_off_falls_monotonically_from_dmt_towards_jkr():
+    mus = [0.3, 0.5, 1.0, 2.0]
+    fc = [smooth(m).pull_off_force for m in mus]
+    assert all(a > b for a, b in itertools.pairwise(fc))
+    assert fc[0] < 2.0 / 3.0 and fc[-1] > 0.5
+
+
+def test_no_hysteresis_below_the_instability_threshold():
+    r = smooth(0.5)
+    assert r.converged and r.n_jumps == 0
+    # W_d of a reversible cycle is zero up to the trapezoid error of two identical curves (1e-4)
+    assert abs(r.dissipated_energy) < 1e-4
+
+
+def test_jumps_and_hysteresis_above_the_threshold():
+    r1, r2 = smooth(1.0), smooth(2.0)
+    for r in (r1, r2):
+        dirs = {j.direction for j in r.jumps}
+        assert dirs == {"approach", "retraction"}, "jump-in and jump-out both expected"
+        assert r.dissipated_energy > 0.0
+    assert r2.dissipated_energy > r1.dissipated_energy  # the loop grows with mu
+
+
+def test_approach_and_retraction_hit_identical_d():
+    r = smooth(1.0)
+    app, ret = set(r.approach.d.tolist()), set(r.retraction.d.tolist())
+    res = r.resolution
+    base = res["d_start"] + res["d_d"] * np.arange(res["n_schedule"] - 1)
+    # every scheduled D (an integer counter) is visited, bit-identically, in both directions
+    assert all(d in app and d in ret for d in base)
+
+
+def test_every_recorded_state_is_a_stable_minimum(monkeypatch):
+    # Independent of the solver's Cholesky test: the smallest Hessian eigenvalue of every recorded
+    # state is positive.  A continuation that followed unstable branches would record saddles.
+    import solver.path as path
+
+    seen = []
+    orig = path.PathFollower._record
+
+    def record(self, track, st, direction):
+        seen.append(np.linalg.eigvalsh(self.sys.hessian(st.dp))[0])
+        return orig(self, track, st, direction)
+
+    monkeypatch.setattr(path.PathFollower, "_record", record)
+    r = run_point(Scene(0.0, 0.0, 1.0), Settings(refine=0.5))
+    assert r.converged and len(seen) == r.n_steps
+    assert min(seen) > 0.0
+
+
+def test_newton_alone_converges_to_a_saddle_inside_the_bistable_range():
+    # Why stability must be checked: between jump-in and jump-out, plain Newton started between the
+    # two stable states finds the unstable (saddle) state as happily as a minimum.
+    r = smooth(1.0)
+    j_in = next(j for j in r.jumps if j.direction == "approach")
+    j_out = next(j for j in r.jumps if j.direction == "retraction")
+    d = 0.5 * (j_in.d + j_out.d)
+    scene = Scene(0.0, 0.0, 1.0)
+    res = Settings().resolve(scene)
+    op = AxisymOperator.build(radial_mesh(res.d_rho, res.rho_fine, res.rho_max), 1.0)
+    s = AxisymSystem(op, initial_gap(scene, op.rho))
+    far = s.minimize(np.zeros(op.n), d, 1e-9, 500)
+    c = 8.0 * 1.0 / (3.0 * np.pi)
+    # the contact state: descend from a guess that closes the gap to H = 1 inside rho < 1
+    lo = s.minimize(far.u + np.clip(far.h - 1.0, 0.0, None) * (op.rho < 1.0), d, 1e-9, 500)
+    assert abs(lo.force - far.force) > 0.05, "two stable states coexist at this D"
+    # plain Newton from a state between the two branches
+    u = 0.5 * (far.u + lo.u)
+    for _ in range(100):
+        h = s.gap(u, d)
+        p, dp, _ = s.law(h)
+        g = s.stiff @ u - s.area * p
+        u = u - np.linalg.solve(s.hessian(dp), g)
+    h = s.gap(u, d)
+    p, dp, _ = s.law(h)
+    assert np.max(np.abs(s.stiff @ u - s.area * p)) < 1e-9 * c  # an equilibrium ...
+    assert np.linalg.eigvalsh(s.hessian(dp))[0] < 0.0  # ... that is unstable
+
+
+def test_energy_balance_along_branches_and_drop_at_jumps():
+    # dPi/dD = -sum A P = (9 pi / 8) F on a stable branch: the trapezoid integral of F dD over the
+    # recorded states equals the energy change; error ~ dD^2 F'' per step, tight at dD = 0.01.
+    r = run_point(Scene(0.0, 0.0, 1.0), Settings(d_d=0.01))
+    k = 9.0 * np.pi / 8.0
+    for br, jumps in ((r.approach, [j for j in r.jumps if j.direction == "approach"]),
+                      (r.retraction, [j for j in r.jumps if j.direction == "retraction"])):  # fmt: skip
+        d, f, e = br.d, br.force, br.energy
+        cuts = [0] + [int(np.flatnonzero(d == j.d)[0]) for j in jumps] + [len(d)]
+        for a, b in itertools.pairwise(cuts):
+            seg = slice(a, b)
+            if b - a < 3:
+                continue
+            work = k * np.trapezoid(f[seg], d[seg])
+            assert e[b - 1] - e[a] == pytest.approx(work, rel=1e-4, abs=1e-6)
+        for j in jumps:
+            # the energy drops: below the old branch continued over the tiny bracket [d_before, d]
+            assert j.energy_after < j.energy_before + k * j.force_before * (j.d - j.d_before) - 1e-6
+
+
+def test_force_is_the_integral_of_the_pressure():
+    # F = -(16/9) int P rho drho: the trapezoid rule on the collocation points agrees with the
+    # solver's annulus sum to O(d_rho^2) (d_rho = 0.05 here).
+    r = run_point(Scene(0.0, 0.0, 1.0), Settings(refine=2, pressure_at=(0.5, 2.0)))
+    for snap in r.pressures.values():
+        br = r.approach if snap["direction"] == "approach" else r.retraction
+        f = br.force[int(np.flatnonzero(br.d == snap["d"])[0])]
+        rho, p = snap["rho"], snap["pressure"]
+        # trapezoid between collocation points, plus the disc inside the first point and the
+        # far-field tail P ~ rho^-6 beyond the last one
+        integral = np.trapezoid(p * rho, rho) + p[0] * rho[0] ** 2 / 2 + p[-1] * rho[-1] ** 2 / 4
+        # relative to the integral of |P|: compression and tension nearly cancel at some D
+        scale = (16.0 / 9.0) * np.trapezoid(np.abs(p) * rho, rho)
+        assert abs(-(16.0 / 9.0) * integral - f) < 5e-3 * scale
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("mu", [0.3, 0.5, 1.0, 2.0, 3.0, 5.0])
+def test_pull_off_mesh_converged(mu):
+    # The automatic resolution is within 0.2% of a run refined 2x in every setting.
+    a, b = smooth(mu), smooth(mu, refine=2.0)
+    assert a.converged and b.converged
+    assert a.pull_off_force == pytest.approx(b.pull_off_force, rel=2e-3)
+
+
+@pytest.mark.slow
+def test_curve_approaches_jkr_as_mu_grows():
+    # F-Delta tends to JKR (A4): the retraction force at the JKR load-control pull-off point
+    # Delta = -0.21 moves towards -1/2, and F_c towards 1/2, as mu grows.
+    fc = [smooth(m).pull_off_force for m in (1.0, 2.0, 5.0)]
+    assert abs(fc[2] - 0.5) < abs(fc[1] - 0.5) < abs(fc[0] - 0.5)
+    assert fc[2] - 0.5 < 0.02  # still a little above JKR at mu = 5 (physics.md §4.2)
