@@ -54,8 +54,6 @@ __all__ = [
     "struve_safe",
 ]
 
-_SQRT2 = math.sqrt(2.0)
-
 # --- Struve functions ---------------------------------------------------------------------------
 
 
@@ -642,7 +640,10 @@ def analytic_cycle(
       ``C = 18^(-1/3)``, ``Delta = -0.4368``, ``F = -5/18``).
 
     Touching at ``Delta = 0`` assumes the undeformed gap is smallest on the axis, true unless the
-    ripple curvature beats the sphere's (``beta < -1``), where Guduru's solution is invalid anyway.
+    ripple curvature beats the sphere's (``beta < -1``). For deep central troughs (``beta << -1``,
+    outside :func:`guduru_validity`) the jump-in then lands on a compressive state and the loop
+    integral can even come out negative: a symptom of the invalid full-contact assumption, not a
+    bug of the path. Over valid scenes ``W_d >= 0``.
 
     Parameters
     ----------

@@ -93,37 +93,63 @@ class AxisymSystem:
         return State(d, u, h, p, self.force(p), e, chol, dp, iterations, residual)
 
     # --- Newton (continuation corrector) ------------------------------------------------------
-    def newton(self, u0: np.ndarray, d: float, tol: float, max_iter: int) -> State:
-        """Pure Newton from ``u0``; succeeds only on a stable state (Hessian PD at every iterate).
+    def newton(
+        self,
+        u0: np.ndarray,
+        d: float,
+        tol: float,
+        max_iter: int,
+        chol: np.ndarray | None = None,
+    ) -> State:
+        """Newton from ``u0`` to a stable equilibrium at ``d``.
+
+        With ``chol`` (the Hessian factor of the previous state on the branch) the first
+        iterations are chord steps that reuse it: the prediction is close, so they contract fast,
+        and a fresh factorization is made only when they stop doing so.  The state is accepted only
+        after the Hessian *at the converged state* has been factorized: that Cholesky is the
+        stability certificate, and it serves the next tangent and chord steps.
 
         Raises
         ------
         NotConverged
             When an iterate has an indefinite Hessian (no stable state near ``u0``), a gap closes,
-            or ``max_iter`` is reached.
+            the converged state is unstable, or ``max_iter`` is reached.
         """
         u = u0.copy()
+        fresh = chol is None
+        last = np.inf
+        res = np.inf
         for it in range(1, max_iter + 1):
             h = self.gap(u, d)
             if h.min() <= 0.0:
                 raise NotConverged("gap closed")
             p, dp, _ = self.law(h)
             grad = self.stiff @ u - self.area * p
-            chol, info = _potrf(self.hessian(dp), lower=0, clean=0, overwrite_a=1)
-            if info != 0:
-                raise NotConverged("Hessian indefinite")
-            step, info = _potrs(chol, -grad, lower=0)
+            if chol is None:
+                chol, info = _potrf(self.hessian(dp), lower=0, clean=0, overwrite_a=1)
+                if info != 0:
+                    raise NotConverged("Hessian indefinite")
+                fresh = True
+            step, _info = _potrs(chol, -grad, lower=0)
             # Keep H > 0: a step may close any gap by at most half (the H^-9 wall is stiff).
             dh = -step
             neg = dh < 0.0
-            if np.any(neg):
-                alpha = min(1.0, float(np.min(-0.5 * h[neg] / dh[neg])))
-            else:
-                alpha = 1.0
+            alpha = min(1.0, float(np.min(-0.5 * h[neg] / dh[neg]))) if np.any(neg) else 1.0
             u = u + alpha * step
             res = float(np.max(np.abs(step)))
             if alpha == 1.0 and res < tol:
-                return self.state(u, d, chol, it, res)
+                h = self.gap(u, d)
+                if h.min() <= 0.0:
+                    raise NotConverged("gap closed")
+                p, dp, psi = self.law(h)
+                cert, info = _potrf(self.hessian(dp), lower=0, clean=0, overwrite_a=1)
+                if info != 0:
+                    raise NotConverged("converged to an unstable state")
+                e = 0.5 * float(u @ (self.stiff @ u)) + float(self.area @ psi)
+                return State(d, u, h, p, self.force(p), e, cert, dp, it + 1, res)
+            if not fresh and res > 0.25 * last:
+                chol = None  # the stale factor no longer contracts: refactorize
+            last = res
         raise NotConverged(
             f"no convergence in {max_iter} Newton iterations (last update {res:.2e})"
         )

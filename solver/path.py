@@ -118,10 +118,10 @@ class PathFollower:
                 }
 
     # --- one continuation step ----------------------------------------------------------------
-    def _correct(self, u0, d):
+    def _correct(self, u0, d, chol=None):
         if self.baseline:
             return self.sys.newton_lu(u0, d, self.s.tol, self.s.max_iter)
-        return self.sys.newton(u0, d, self.s.tol, self.s.max_iter)
+        return self.sys.newton(u0, d, self.s.tol, self.s.max_iter, chol=chol)
 
     def _try_step(self, cur: State, d: float) -> State | None:
         if self.baseline:
@@ -138,7 +138,7 @@ class PathFollower:
             u_pred = cur.u + du
             move = float(np.max(np.abs(du)))
         try:
-            new = self._correct(u_pred, d)
+            new = self._correct(u_pred, d, None if self.baseline else cur.chol)
         except NotConverged:
             return None
         if self.baseline:
