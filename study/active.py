@@ -1,0 +1,190 @@
+"""Adaptive sampling of the strengthening/weakening boundary with the surrogate's regime GP.
+
+The acquisition works on the regime GP ``s = ln(F_c / F_c,smooth(mu))`` (dimensionless; inputs
+``xi1``, ``xi2``, ``mu`` dimensionless, see :mod:`study.surrogate` for the units contract):
+
+* straddle (Bryan et al. 2005): ``a(x) = 1.96 sigma_s(x) - |mu_s(x)|``, large where the boundary
+  ``s = 0`` may pass and the GP is unsure of the sign;
+* maximum variance ``sigma_s(x)`` for a fraction of the picks, so that the design keeps exploring
+  regions where the straddle rule is confidently (but perhaps wrongly) certain.
+
+Both are evaluated on a dense scrambled Sobol candidate set inside the training box (the unit cube
+of the model's input transform): in 3-D that is cheaper and more robust than optimising the
+acquisition by gradients.  A batch for the cluster is built by a kriging believer loop (as emukit's
+``GreedyBatchPointCalculator``): the chosen point is added with ``y = predicted mean``, the GP is
+refit with ``optimizer=None`` (hyperparameters fixed), which shrinks ``sigma`` around it, and the
+next point is chosen.  Hyperparameters are refit once per batch, after the real evaluations.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy.stats import qmc
+from sklearn.gaussian_process import GaussianProcessRegressor
+
+from study.surrogate import Z95, Surrogate, _blas_threads, fit_store, load
+
+__all__ = [
+    "is_variance_pick",
+    "refine",
+    "select_batch",
+    "sobol_candidates",
+    "straddle",
+]
+
+
+def straddle(mean: np.ndarray, std: np.ndarray, threshold: float = 0.0, kappa: float = Z95):
+    """Straddle acquisition ``kappa sigma - |mean - threshold|`` (Bryan et al. 2005)."""
+    return kappa * np.asarray(std) - np.abs(np.asarray(mean) - threshold)
+
+
+def sobol_candidates(n: int, seed: int = 0, d: int = 3) -> np.ndarray:
+    """``n`` scrambled Sobol points in the unit cube (rounded up to a power of two for balance)."""
+    m = max(1, int(np.ceil(np.log2(max(n, 2)))))
+    return qmc.Sobol(d=d, scramble=True, seed=seed).random_base2(m)
+
+
+def is_variance_pick(i: int, fraction: float) -> bool:
+    """Whether the ``i``-th pick (0-based, counted over the whole refinement) is a max-variance one.
+
+    Spreads the variance picks evenly: pick ``i`` is one when ``floor((i + 1) f) > floor(i f)``.
+    """
+    if fraction <= 0:
+        return False
+    return int(np.floor((i + 1) * fraction)) > int(np.floor(i * fraction))
+
+
+def select_batch(
+    model: Surrogate,
+    q: int,
+    *,
+    n_candidates: int = 4096,
+    variance_fraction: float = 0.25,
+    seed: int = 0,
+    start_index: int = 0,
+    exclude_tol: float = 1e-6,
+) -> np.ndarray:
+    """Choose ``q`` new points (original units, ``(q, 3)``) by straddle/max-variance + believer.
+
+    Parameters
+    ----------
+    model : Surrogate
+        Fitted surrogate; its ``s`` GP drives the choice.
+    q : int
+        Number of points in the batch.
+    n_candidates : int
+        Size of the Sobol candidate set inside the training box.
+    variance_fraction : float
+        Fraction of picks made by maximum variance instead of straddle (0 to 1).
+    seed : int
+        Seed of the Sobol scrambling.
+    start_index : int
+        Global index of the first pick, so that variance picks stay evenly spread over batches.
+    exclude_tol : float
+        Candidates closer than this (unit-cube distance) to a training point are dropped, since a
+        re-run of an existing point teaches nothing.
+    """
+    if q < 1:
+        raise ValueError(f"batch size q = {q} must be >= 1")
+    if not 0.0 <= variance_fraction <= 1.0:
+        raise ValueError(f"variance_fraction = {variance_fraction} must be in [0, 1]")
+    C = sobol_candidates(max(n_candidates, 2 * q), seed=seed)
+    # The training box in u is [0, 1] per input, or the single value 0 for a constant input
+    # (e.g. a study at one mu): never propose points outside it.
+    C = C * np.array([s.u_max for s in model.inputs])
+    d_min = np.min(np.linalg.norm(C[:, None, :] - model.X_train[None, :, :], axis=-1), axis=1)
+    C = C[d_min > exclude_tol]
+    if len(C) < q:
+        raise ValueError(f"only {len(C)} candidates left for a batch of {q}; raise n_candidates")
+    gp0 = model.gps["s"]
+    X_aug = model.X_train.copy()
+    y_aug = model.y_train["s"].copy()
+    gp = gp0
+    chosen = []
+    with _blas_threads(len(X_aug) + q):
+        for i in range(q):
+            m, sd = gp.predict(C, return_std=True)
+            var_pick = is_variance_pick(start_index + i, variance_fraction)
+            j = int(np.argmax(sd if var_pick else straddle(m, sd)))
+            chosen.append(C[j])
+            # Kriging believer: pretend we observed the mean there, with hyperparameters fixed.
+            X_aug = np.vstack([X_aug, C[j]])
+            y_aug = np.append(y_aug, m[j])
+            C = np.delete(C, j, axis=0)
+            if i + 1 < q:
+                gp = GaussianProcessRegressor(
+                    kernel=gp0.kernel_, alpha=gp0.alpha, optimizer=None, normalize_y=True
+                ).fit(X_aug, y_aug)
+    return model.from_unit(np.asarray(chosen))
+
+
+def refine(
+    store_path: str | Path,
+    model: Surrogate | str | Path,
+    budget: int,
+    *,
+    batch: int | None = None,
+    n_candidates: int = 4096,
+    variance_fraction: float = 0.25,
+    seed: int = 0,
+    cv_folds: int | None = None,
+    extend: Callable[..., Any] | None = None,
+    sweep_kwargs: dict | None = None,
+    log: Callable[[str], None] | None = None,
+) -> tuple[Surrogate, np.ndarray]:
+    """Spend ``budget`` solver runs on the regime boundary, in batches, refitting after each.
+
+    Each batch is chosen by :func:`select_batch`, run through ``extend`` (default
+    :func:`study.sweep.extend_sweep`, which appends the points to the store and evaluates them on
+    the Dask cluster), and the surrogate is refit to the whole store (hyperparameters included,
+    cross-validation only after the last batch, since it is the expensive part).  Fit options
+    (restarts, seed, log transforms) are the model's own, so the refit stays comparable;
+    ``cv_folds=None`` also takes the model's.
+
+    Returns
+    -------
+    (Surrogate, ndarray)
+        The refit model and the ``(budget, 3)`` points that were added.
+    """
+    if budget < 1:
+        raise ValueError(f"budget = {budget} must be >= 1")
+    batch = budget if batch is None else batch
+    if batch < 1:
+        raise ValueError(f"batch = {batch} must be >= 1")
+    if extend is None:
+        from study.sweep import extend_sweep as extend
+    if not isinstance(model, Surrogate):
+        model = load(model)
+    opts = dict(model.fit_options)
+    fit_kw = {
+        "n_restarts": int(opts.get("n_restarts", 5)),
+        "random_state": int(opts.get("random_state", 0)),
+        "log_inputs": opts.get("log_inputs"),
+    }
+    folds = int(opts.get("cv_folds", 5)) if cv_folds is None else int(cv_folds)
+    added = []
+    done = 0
+    k = 0
+    while done < budget:
+        q = min(batch, budget - done)
+        pts = select_batch(
+            model,
+            q,
+            n_candidates=n_candidates,
+            variance_fraction=variance_fraction,
+            seed=seed + k,
+            start_index=done,
+        )
+        if log:
+            log(f"batch {k + 1}: {q} points -> {store_path}")
+        extend(str(store_path), pts, **(sweep_kwargs or {}))
+        added.append(pts)
+        done += q
+        k += 1
+        last = done >= budget
+        model = fit_store(store_path, cv_folds=folds if last else 0, **fit_kw)
+    return model, np.vstack(added)

@@ -1,0 +1,41 @@
+"""``ripple fit``: fit the GP surrogate to a sweep store, print and store its validation report."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+HELP = "fit the GP surrogate (F_c, W_d, regime) to a sweep store and write one JSON model file"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--store", required=True, help="sweep store (Zarr) to fit")
+    parser.add_argument("--out", required=True, help="model file to write (JSON)")
+    parser.add_argument("--folds", type=int, default=5, help="k of the k-fold validation; 0 skips")
+    parser.add_argument("--restarts", type=int, default=5, help="optimizer restarts per GP")
+    parser.add_argument("--seed", type=int, default=0, help="random state of restarts and folds")
+    parser.add_argument("--force", action="store_true", help="overwrite an existing --out file")
+    parser.add_argument("--json", action="store_true", help="print the report as JSON")
+
+
+def run(args: argparse.Namespace) -> int:
+    from study.surrogate import fit_store, format_report
+
+    out = Path(args.out)
+    if out.exists() and not args.force:
+        raise FileExistsError(f"{out} exists; pass --force to overwrite it")
+    if args.folds < 0 or args.folds == 1:
+        raise ValueError(f"--folds = {args.folds} must be 0 (skip) or >= 2")
+    if args.restarts < 0:
+        raise ValueError(f"--restarts = {args.restarts} must be >= 0")
+    model = fit_store(
+        args.store, n_restarts=args.restarts, random_state=args.seed, cv_folds=args.folds
+    )
+    model.save(out)
+    if args.json:
+        print(json.dumps({"model": str(out), **model.to_json()["validation"]}))
+    else:
+        print(format_report(model))
+        print(f"model written to {out}")
+    return 0

@@ -1,0 +1,65 @@
+"""``ripple refine``: add solver runs where the regime boundary is least certain, then refit."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+HELP = "adaptive sampling: run N new points at the uncertain regime boundary, refit the model"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--store", required=True, help="sweep store to extend")
+    parser.add_argument("--model", required=True, help="current model file (JSON)")
+    parser.add_argument("--budget", type=int, required=True, help="number of new solver runs")
+    parser.add_argument("--batch", type=int, default=None, help="points per cluster batch")
+    parser.add_argument("--out", default=None, help="new model file (default: overwrite --model)")
+    parser.add_argument(
+        "--variance-fraction",
+        type=float,
+        default=0.25,
+        help="fraction of picks by maximum variance instead of straddle (default 0.25)",
+    )
+    parser.add_argument("--candidates", type=int, default=4096, help="Sobol candidate set size")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the Sobol candidates")
+    parser.add_argument(
+        "--folds",
+        type=int,
+        default=None,
+        help="k-fold validation of the final fit (default: the model's)",
+    )
+    parser.add_argument("--workers", type=int, default=None, help="local Dask workers")
+    parser.add_argument("--scheduler", default=None, help="address of a running Dask scheduler")
+
+
+def run(args: argparse.Namespace) -> int:
+    from study.active import refine
+    from study.surrogate import format_report, load
+
+    if args.budget < 1:
+        raise ValueError(f"--budget = {args.budget} must be >= 1")
+    if args.batch is not None and args.batch < 1:
+        raise ValueError(f"--batch = {args.batch} must be >= 1")
+    if not Path(args.store).exists():
+        raise FileNotFoundError(f"store {args.store} does not exist")
+    model = load(args.model)
+    out = Path(args.out or args.model)
+    sweep_kwargs = {"workers": args.workers, "scheduler": args.scheduler}
+    new, pts = refine(
+        args.store,
+        model,
+        args.budget,
+        batch=args.batch,
+        n_candidates=args.candidates,
+        variance_fraction=args.variance_fraction,
+        seed=args.seed,
+        cv_folds=args.folds,
+        sweep_kwargs=sweep_kwargs,
+        log=lambda m: sys.stderr.write(f"ripple refine: {m}\n"),
+    )
+    new.save(out)
+    print(f"added {len(pts)} points to {args.store}")
+    print(format_report(new))
+    print(f"model written to {out}")
+    return 0

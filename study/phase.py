@@ -1,0 +1,192 @@
+"""Phase diagrams of the surrogate: strengthening vs weakening over (xi1, xi2) at fixed mu.
+
+Units contract: ``xi1``, ``xi2`` and ``mu`` are dimensionless (Guduru units); the colour is the
+strengthening ratio ``F_c / F_c,smooth(mu)`` (dimensionless, > 1: the ripple strengthens).
+
+Each panel shows, at one ``mu``:
+
+* the surrogate's ``F_c / F_c,smooth = exp(mean_s)`` on a diverging log colour scale centred at 1
+  (geometrically symmetric limits, so halving and doubling get equal contrast);
+* the boundary ``P(strengthening) = 0.5`` (solid) and its 95% band ``P = 0.025 / 0.975`` (shaded,
+  dashed edges);
+* the monotonicity limits of Guduru's solution, condition (12): ``beta = 4 xi1^2 xi2 / (3 pi)``
+  equal to -1 and to ``beta* = 4.60334``, i.e. ``xi2 = 3 pi beta / (4 xi1^2)``;
+* Johnson's jump-to-contact limit, condition (13): ``xi1 xi2^2 = 16 / 3^(3/2)``, i.e.
+  ``|xi2| = sqrt(3.0792 / xi1)``;
+* the training points whose ``mu`` lies near the panel's (within 10% of the transformed mu range).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from solver.params import ALPHA_J_CRIT, BETA_STAR
+from study.surrogate import Surrogate
+
+__all__ = ["default_mu_values", "jump_curve", "monotonicity_curve", "plot_phase_diagram"]
+
+#: xi1 xi2^2 at Johnson's threshold: 1 / alpha_J,crit^2 = 16 / 3^(3/2).
+JUMP_G = 1.0 / ALPHA_J_CRIT**2
+
+
+def monotonicity_curve(xi1: np.ndarray, beta: float) -> np.ndarray:
+    """``xi2`` on the line ``beta = 4 xi1^2 xi2 / (3 pi)`` (condition (12))."""
+    return 3.0 * math.pi * beta / (4.0 * np.asarray(xi1, dtype=float) ** 2)
+
+
+def jump_curve(xi1: np.ndarray) -> np.ndarray:
+    """``|xi2|`` on Johnson's jump-to-contact limit ``xi1 xi2^2 = 16 / 3^(3/2)`` (condition 13)."""
+    return np.sqrt(JUMP_G / np.asarray(xi1, dtype=float))
+
+
+def default_mu_values(model: Surrogate, n: int = 3) -> list[float]:
+    """``n`` values of mu spread over the training range (in the model's mu transform)."""
+    spec = model.inputs[2]
+    if spec.hi == spec.lo:
+        return [float(spec.inverse(spec.lo))]
+    u = np.linspace(0.0, 1.0, n + 2)[1:-1] if n > 1 else np.array([0.5])
+    return [float(v) for v in spec.from_unit(u)]
+
+
+def plot_phase_diagram(
+    model: Surrogate,
+    out: str | Path,
+    mu_values: Sequence[float] | None = None,
+    *,
+    n_grid: int = 160,
+    dpi: int = 120,
+    near: float = 0.1,
+) -> Path:
+    """Draw one panel per ``mu`` and save a PNG.
+
+    Parameters
+    ----------
+    model : Surrogate
+    out : path
+        PNG file to write.
+    mu_values : sequence of float, optional
+        The panels' mu (default: three values inside the training range).
+    n_grid : int
+        Grid points per axis of the xi1-xi2 map.
+    dpi : int
+    near : float
+        Training points with ``|u_mu - u_mu(panel)| <= near`` (unit-cube mu) are drawn.
+
+    Returns
+    -------
+    Path
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib import colors
+
+    mus = list(mu_values) if mu_values else default_mu_values(model)
+    for m in mus:
+        if not (math.isfinite(m) and m > 0):
+            raise ValueError(f"mu = {m!r} must be finite and > 0")
+    s1, s2, s3 = model.inputs
+    u = np.linspace(0.0, 1.0, n_grid)
+    x1, x2 = s1.from_unit(u), s2.from_unit(u)
+    G1, G2 = np.meshgrid(x1, x2)
+    Xraw = model.X_raw
+    U = model.X_train
+
+    preds = [model.predict(G1, G2, m) for m in mus]
+    ratios = [p.strengthening_ratio for p in preds]
+    # One colour scale for all panels, geometrically symmetric about 1.
+    r = max(float(np.max(np.abs(np.log(q)))) for q in ratios)
+    r = max(r, 1e-3)
+    norm = colors.LogNorm(vmin=math.exp(-r), vmax=math.exp(r))
+
+    n = len(mus)
+    # Layout in inches: panels 4.6 wide, a legend below whose rows depend on the figure width.
+    width = max(4.6 * n + 1.2, 7.0)
+    n_labels = 7
+    ncol = 6 if n > 1 else 3
+    bottom_in = 0.8 + 0.22 * math.ceil(n_labels / ncol)
+    height = 3.4 + bottom_in + 0.7
+    fig, axes = plt.subplots(1, n, figsize=(width, height), squeeze=False, sharey=True)
+    axes = axes[0]
+    mesh = None
+    for ax, m, p, ratio in zip(axes, mus, preds, ratios, strict=True):
+        mesh = ax.pcolormesh(G1, G2, ratio, cmap="RdBu_r", norm=norm, shading="auto")
+        P = p.p_strengthening
+        with matplotlib.rc_context({"hatch.linewidth": 0.5, "hatch.color": "0.35"}):
+            ax.contourf(G1, G2, P, levels=[0.025, 0.975], colors="none", hatches=["...."])
+        ax.contour(G1, G2, P, levels=[0.025, 0.975], colors="k", linewidths=0.7, linestyles="--")
+        ax.contour(G1, G2, P, levels=[0.5], colors="k", linewidths=1.6)
+        xs = np.geomspace(x1[0], x1[-1], 400) if s1.transform == "log10" else x1
+        xs = xs[xs > 0]
+        ylo, yhi = x2[0], x2[-1]
+        for beta, lab, ls in ((-1.0, "β = −1", "-"), (BETA_STAR, "β = β* = 4.603", "--")):
+            c = monotonicity_curve(xs, beta)
+            vis = "" if np.any((c >= ylo) & (c <= yhi)) else " (outside view)"
+            ax.plot(xs, c, color="tab:green", lw=1.3, ls=ls, label=f"(12) {lab}{vis}")
+        j = jump_curve(xs)
+        vis = "" if np.any(j <= max(abs(ylo), abs(yhi))) else " (outside view)"
+        ax.plot(xs, j, color="tab:purple", lw=1.3, ls="-.", label=f"(13) ξ1 ξ2² = 16/3^1.5{vis}")
+        ax.plot(xs, -j, color="tab:purple", lw=1.3, ls="-.")
+        um = s3.to_unit(np.array([m]))[0]
+        sel = np.abs(U[:, 2] - um) <= near
+        if sel.any():
+            ax.scatter(
+                Xraw[sel, 0],
+                Xraw[sel, 1],
+                s=12,
+                c="k",
+                marker="o",
+                edgecolors="w",
+                linewidths=0.5,
+                label="training (μ nearby)",
+                zorder=5,
+            )
+        if s1.transform == "log10":
+            ax.set_xscale("log")
+        ax.set_xlim(x1[0], x1[-1])
+        ax.set_ylim(x2[0], x2[-1])
+        extrap = bool(p.extrapolated.any())
+        ax.set_title(f"μ = {m:.3g}" + ("  (extrapolated μ)" if extrap else ""))
+        ax.set_xlabel("ξ1 (ripple wavenumber k c_r)")
+    axes[0].set_ylabel("ξ2 (ripple amplitude 3πAR / 4c_r²)")
+    # Legend entries for the contours, which have no artist labels of their own.
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    handles, labels = axes[0].get_legend_handles_labels()
+    handles += [
+        Line2D([], [], color="k", lw=1.6),
+        Patch(facecolor="none", edgecolor="k", hatch="....", ls="--"),
+    ]
+    labels += ["P(strengthening) = 0.5", "0.025 < P < 0.975"]
+    fig.legend(
+        handles,
+        labels,
+        loc="lower center",
+        ncol=ncol,
+        fontsize=8,
+        frameon=False,
+    )
+    fig.suptitle("Rippled sphere: strengthening (red) vs weakening (blue), GP surrogate")
+    right = 1.0 - 1.1 / width
+    bottom, top = bottom_in / height, 1.0 - 0.7 / height
+    fig.subplots_adjust(bottom=bottom, top=top, left=0.9 / width, right=right, wspace=0.08)
+    # Own axes for the colour bar, so that it never overlaps the last panel.
+    cax = fig.add_axes((right + 0.15 / width, bottom, 0.18 / width, top - bottom))
+    cb = fig.colorbar(mesh, cax=cax)
+    ticks = [
+        t for t in (0.5, 0.67, 0.8, 0.9, 1.0, 1.1, 1.25, 1.5, 2.0) if norm.vmin <= t <= norm.vmax
+    ]
+    cb.set_ticks(ticks)
+    cb.set_ticklabels([f"{t:g}" for t in ticks])
+    cb.minorticks_off()
+    cb.set_label("F_c / F_c,smooth")
+    out = Path(out)
+    fig.savefig(out, dpi=dpi)
+    plt.close(fig)
+    return out
