@@ -1,0 +1,208 @@
+"""Benchmark of the sweep machinery: throughput with 1 and 2 workers, parallel efficiency, and the
+per-point overhead against bare :func:`solver.run.run_point` calls in one process.
+
+Units contract: times in seconds, throughput in tasks (points + smooth references) per minute.
+
+Usage::
+
+    python benchmarks/bench_sweep.py [--xi1-num 3] [--workers 1 2] [--malloc-compare]
+
+The spec is the ``demo`` preset at reduced size (``--xi1-num`` values of xi1 over the same range,
+the same xi2 and mu).  Every cluster is warmed up first (imports, numba compilation) so the table
+compares steady-state costs:
+
+* ``bare``: ``run_point`` on every task in this process, one after another;
+* ``sweep N``: :func:`study.sweep.run_sweep` into a fresh store with N local worker processes
+  (time of the whole call: store creation, submission, writes, derived columns);
+* efficiency = T(1 worker) / (N T(N workers)); overhead = T(1 worker) / T(bare) - 1.
+
+Goals: efficiency >= 90 %, overhead < 5 %.  The machine (nproc, CPU model, load average) is printed:
+on a shared machine other jobs' load shows up as lost efficiency.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import tempfile
+import time
+from pathlib import Path
+
+# the bare runs get the same one-thread environment as the sweep's workers (set before numpy/numba
+# load), so the comparison is like for like
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import numpy as np  # noqa: E402
+
+
+def machine() -> str:
+    model = "unknown CPU"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
+    return (
+        f"nproc {os.cpu_count()} (affinity {len(os.sched_getaffinity(0))}), {model}, "
+        f"{platform.python_implementation()} {platform.python_version()}, "
+        f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}"
+    )
+
+
+def reduced_demo(xi1_num: int):
+    from study.spec import SweepSpec, load_preset
+
+    d = load_preset("demo").to_dict()
+    d["axes"]["xi1"] = {**d["axes"]["xi1"], "num": xi1_num}
+    d["description"] = f"demo at reduced size (xi1 num = {xi1_num})"
+    return SweepSpec.from_dict(d)
+
+
+def bare_time(spec) -> tuple[float, int, float]:
+    """(wall s, tasks, CPU s) of run_point on every task of the spec (smooth references
+    included), one after another in this process."""
+    from solver.params import Scene
+    from solver.run import run_point
+    from study.sweep import smooth_table_for
+
+    settings = spec.settings()
+    run_point(Scene(0.0, 0.0, 1.0, spec.delta_max), settings)  # warm-up: imports, numba
+    scenes = [Scene(0.0, 0.0, float(m), spec.delta_max) for m in smooth_table_for(spec)[0]]
+    scenes += [Scene(*map(float, p), spec.delta_max) for p in spec.points()]
+    t0, c0 = time.perf_counter(), time.process_time()
+    for sc in scenes:
+        run_point(sc, settings)
+    return time.perf_counter() - t0, len(scenes), time.process_time() - c0
+
+
+def _cpu() -> float:
+    import resource
+
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
+
+
+def _warm(client):
+    from study.workers import solve_point
+
+    futs = [
+        client.submit(solve_point, -1, 0.0, 0.0, 1.0, 1.0, {}, "warm", pure=False, workers=[w])
+        for w in client.nthreads()
+    ]
+    client.gather(futs)
+
+
+def sweep_time(spec, n_workers: int, *, dask_malloc: bool = False) -> tuple:
+    """(wall s of run_sweep, s the client spent writing, summed solver s in the workers, CPU s of
+    workers + client) with ``n_workers`` processes."""
+    import dask
+    import zarr
+    from distributed import Client, LocalCluster
+
+    from study import store as store_mod
+    from study.sweep import close_client, run_sweep, start_client
+    from study.workers import THREAD_ENV
+
+    if dask_malloc:  # dask's default worker env (MALLOC_TRIM_THRESHOLD_=65536) for comparison
+        env = dict(dask.config.get("distributed.nanny.pre-spawn-environ")) | THREAD_ENV
+        cfg = {
+            "distributed.nanny.pre-spawn-environ": env,
+            "distributed.worker.profile.enabled": False,
+        }
+        with dask.config.set(cfg):
+            cluster = LocalCluster(
+                n_workers=n_workers, threads_per_worker=1, processes=True, dashboard_address=":0"
+            )
+        client = Client(cluster)
+    else:
+        client, cluster = start_client(n_workers)
+    writes = [0.0]
+    orig = store_mod.StoreWriter.write_points
+
+    def timed(self, records):
+        t = time.perf_counter()
+        orig(self, records)
+        writes[0] += time.perf_counter() - t
+
+    store_mod.StoreWriter.write_points = timed
+    try:
+        _warm(client)
+        with tempfile.TemporaryDirectory() as tmp:
+            w0 = sum(client.run(_cpu).values())
+            t0, c0 = time.perf_counter(), _cpu()
+            s = run_sweep(spec, Path(tmp) / "b.zarr", client=client, progress=False)
+            dt = time.perf_counter() - t0
+            # CPU of the workers and of this process (client, scheduler, writer): robust to the
+            # load of other jobs, unlike wall time
+            cpu_workers = sum(client.run(_cpu).values()) - w0
+            cpu_client = _cpu() - c0
+            cpu = cpu_workers + cpu_client
+            g = zarr.open_group(str(Path(tmp) / "b.zarr"), mode="r")
+            solver_s = float(np.nansum(g["wall_time_s"][:]) + np.nansum(g["smooth_wall_time_s"][:]))
+        assert s["counts"]["done"] + s["counts"]["failed"] == spec.n_points
+    finally:
+        store_mod.StoreWriter.write_points = orig
+        close_client(client, cluster)
+    print(
+        f"  [{n_workers} worker(s){', dask malloc env' if dask_malloc else ''}] CPU s: workers "
+        f"{cpu_workers:.2f}, client process (client + scheduler + writer) {cpu_client:.2f}"
+    )
+    return dt, writes[0], solver_s, cpu
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--xi1-num", type=int, default=3, help="xi1 values of the reduced demo")
+    ap.add_argument("--workers", type=int, nargs="+", default=[1, 2])
+    ap.add_argument(
+        "--malloc-compare", action="store_true", help="also 1 worker with dask's malloc env"
+    )
+    args = ap.parse_args(argv)
+    spec = reduced_demo(args.xi1_num)
+    print(f"machine: {machine()}")
+    t_bare, n_tasks, c_bare = bare_time(spec)
+    print(f"spec: {spec.description}; {spec.n_points} points + smooth = {n_tasks} tasks")
+    nan = float("nan")
+    rows = [("bare run_point (before)", 1, t_bare, nan, t_bare, c_bare)]
+    times, cpus = {}, {}
+    for n in args.workers:
+        t, w, solver_s, cpu = sweep_time(spec, n)
+        times[n], cpus[n] = t, cpu
+        rows.append((f"sweep, {n} worker(s)", n, t, w, solver_s, cpu))
+    if args.malloc_compare:
+        rows.append(("sweep, 1 worker, dask malloc env", 1, *sweep_time(spec, 1, dask_malloc=True)))
+    t_bare2, _, c_bare2 = bare_time(spec)  # again: the load of a shared machine drifts
+    rows.append(("bare run_point (after)", 1, t_bare2, nan, t_bare2, c_bare2))
+    t_bare, c_bare = 0.5 * (t_bare + t_bare2), 0.5 * (c_bare + c_bare2)
+    print(
+        f"\n{'run':34s} {'workers':>7s} {'wall s':>8s} {'tasks/min':>10s} {'write ms/pt':>12s} "
+        f"{'solver s':>9s} {'CPU s':>8s}"
+    )
+    for name, n, t, w, solver_s, cpu in rows:
+        wr = f"{1e3 * w / spec.n_points:12.1f}" if np.isfinite(w) else f"{'-':>12s}"
+        print(
+            f"{name:34s} {n:7d} {t:8.2f} {60 * n_tasks / t:10.1f} {wr} {solver_s:9.2f} {cpu:8.2f}"
+        )
+    print(f"\nload average now: {os.getloadavg()[0]:.2f}")
+    if 1 in times:
+        over = times[1] / t_bare - 1.0
+        per = (times[1] - t_bare) / n_tasks
+        print(f"overhead, wall, 1 worker vs bare (mean of before/after): {100 * over:+.1f} % "
+              f"({1e3 * per:+.1f} ms per task)  [goal < 5 %]")  # fmt: skip
+        print(f"overhead, CPU (workers + client + scheduler) vs bare: "
+              f"{100 * (cpus[1] / c_bare - 1):+.1f} %")  # fmt: skip
+        for n, t in times.items():
+            if n > 1:
+                print(f"parallel efficiency, {n} workers: {100 * times[1] / (n * t):.1f} %  "
+                      "[goal >= 90 %]")  # fmt: skip
+    print("solver s: summed solver wall time of the tasks as the workers measured it")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,51 @@
+"""``ripple demo``: the main job end to end (sweep -> Zarr store -> surrogate -> phase diagram).
+
+A small built-in sweep over (xi1, xi2, mu) runs on a local Dask cluster (or ``--scheduler``), the
+GP surrogate is fitted to its store and the phase diagram of ripple strengthening / weakening is
+drawn.  Running it again resumes the store (finished points are not recomputed).
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+HELP = "run the demo study: sweep -> Zarr store -> GP surrogate -> phase-diagram PNG"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--out", default="ripple-demo", help="output folder (default ripple-demo)")
+    parser.add_argument("--preset", default="demo", help="built-in sweep (default demo)")
+    parser.add_argument("--workers", type=int, default=None, help="local worker processes")
+    parser.add_argument("--scheduler", default=None, help="address of a running Dask scheduler")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def run(args: argparse.Namespace) -> int:
+    from study.phase import plot_phase_diagram
+    from study.spec import load_preset
+    from study.surrogate import fit_store, format_report
+    from study.sweep import format_summary, run_sweep
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    store = out / f"{args.preset}.zarr"
+    print(f"[1/3] sweep '{args.preset}' -> {store}")
+    summary = run_sweep(
+        load_preset(args.preset),
+        store,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        progress=not args.no_progress,
+    )
+    print(format_summary(summary))
+    print(f"[2/3] GP surrogate <- {store}")
+    model = fit_store(store)
+    model_path = model.save(out / "model.json")
+    print(format_report(model))
+    print(f"model written to {model_path}")
+    png = out / "phase-diagram.png"
+    print(f"[3/3] phase diagram -> {png}")
+    plot_phase_diagram(model, png)
+    print(f"done: {store}, {model_path}, {png}")
+    return 0 if summary["counts"]["failed"] == 0 else 1

@@ -1,0 +1,48 @@
+"""``ripple sweep``: run or resume a parameter study into a Zarr store on Dask.
+
+Units contract: the spec's axes are the dimensionless xi1, xi2, mu (see :mod:`study.spec`); the store
+keeps the solver's units (see :mod:`study.store`).
+"""
+
+from __future__ import annotations
+
+import argparse
+
+HELP = "run or resume a parameter sweep (TOML spec or preset) into a Zarr store on Dask"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("spec", nargs="?", help="sweep spec (TOML); or use --preset")
+    parser.add_argument("--preset", help="a built-in spec instead of a file (demo, tiny)")
+    parser.add_argument("--store", required=True, help="Zarr store directory (created or resumed)")
+    parser.add_argument(
+        "--workers", type=int, default=None, help="local worker processes (default: all cores)"
+    )
+    parser.add_argument(
+        "--scheduler", default=None, help="address of a running Dask scheduler (tcp://host:port)"
+    )
+    parser.add_argument(
+        "--retry-failed", action="store_true", help="also rerun points stored as failed"
+    )
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def run(args: argparse.Namespace) -> int:
+    from study.spec import SweepSpec, load_preset
+    from study.sweep import format_summary, run_sweep
+
+    if (args.spec is None) == (args.preset is None):
+        raise ValueError("give either a spec file or --preset NAME (exactly one)")
+    if args.workers is not None and args.workers < 1:
+        raise ValueError(f"--workers = {args.workers} must be >= 1")
+    spec = load_preset(args.preset) if args.preset else SweepSpec.from_toml(args.spec)
+    summary = run_sweep(
+        spec,
+        args.store,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        retry_failed=args.retry_failed,
+        progress=not args.no_progress,
+    )
+    print(format_summary(summary))
+    return 0 if summary["counts"]["failed"] == 0 else 1

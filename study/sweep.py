@@ -1,0 +1,577 @@
+"""Run a parameter study on Dask: one task per point, the client the only writer of the store.
+
+Units contract: points are (xi1, xi2, mu) as in :mod:`solver.params`; the stored results keep the
+solver's units (forces in 3 pi R w, approach in c_r^2 / R, energies in 3 pi w c_r^2; see
+:mod:`study.store`).
+
+How a sweep runs
+----------------
+* Each task is one whole :func:`solver.run.run_point` call (:func:`study.workers.solve_point`):
+  approach and retraction warm-start from step to step, so a curve never splits across tasks.
+* Keys are ``bem-<index>-<runid>`` (``smooth-<index>-<runid>`` for the smooth references); a new run
+  id per invocation keeps Dask from handing back a stale or erred result of an earlier run.
+* The client keeps a sliding window of about 3x the worker threads in flight
+  (``as_completed(...).add``), writes the finished records (data first, status last; in batches
+  every few seconds so the writer stays cheap) and drops the futures.
+* A worker process that dies costs only its task, which the scheduler reruns (``allowed-failures``);
+  a solve that raises or does not converge comes back as a failed record and is stored as such.
+* Ctrl-C: records already received are written, outstanding tasks cancelled, derived columns updated,
+  and the store resumes with the same command (points not done are rerun; ``retry_failed`` also
+  reruns failed ones).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+import uuid
+import warnings
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from study.spec import SweepSpec, as_spec
+from study.store import (
+    DONE,
+    FAILED,
+    PENDING,
+    STATUS_NAMES,
+    StoreWriter,
+    create_store,
+    now_iso,
+    open_group,
+)
+from study.workers import THREAD_ENV, solve_point
+
+#: Smooth-reference table size when mu is sampled (log-spaced over the spec's mu range).
+N_SMOOTH_TABLE = 10
+#: Received records are written at least this often (seconds), or once FLUSH_N are buffered: a
+#: zarr write costs ~1-3 ms per array whatever its size, so batches keep the writer at a few ms per
+#: point.  Ctrl-C flushes the buffer; only a hard kill of the client loses (at most) these seconds.
+FLUSH_S = 5.0
+FLUSH_N = 64
+#: In-flight tasks per worker thread.
+WINDOW_PER_THREAD = 3
+
+
+def new_run_id() -> str:
+    """Short random id of one sweep invocation (part of every task key)."""
+    return uuid.uuid4().hex[:8]
+
+
+def smooth_table_for(spec: SweepSpec) -> tuple[np.ndarray, str]:
+    """The mu values of the smooth-sphere references a spec needs, and the table's kind.
+
+    ``exact`` when mu takes a finite set of values (a grid, or mu given as a list in a sampled spec);
+    ``table`` (``N_SMOOTH_TABLE`` log-spaced values over the bounds, interpolated cubic in log mu)
+    when mu itself is sampled.
+    """
+    mu, finite = spec.mu_values()
+    if finite:
+        return np.unique(mu), "exact"
+    return np.geomspace(mu[0], mu[1], N_SMOOTH_TABLE), "table"
+
+
+def start_client(workers: int | None = None, scheduler: str | None = None) -> tuple[Any, Any]:
+    """A Dask client: connect to ``scheduler`` or start a local process cluster.
+
+    Without ``scheduler``: ``LocalCluster(n_workers=workers or cores, threads_per_worker=1,
+    processes=True)`` with OMP/OpenBLAS/MKL/NUMBA threads pinned to 1 in each worker's environment
+    (``distributed.nanny.pre-spawn-environ``; dask sets the first three itself but not numba's),
+    dask's ``MALLOC_TRIM_THRESHOLD_`` left out and the workers' profiler off (both cost solver
+    time, see the comments).
+    With ``scheduler``: ``Client(scheduler)``, and nothing on that cluster is changed.
+
+    Returns
+    -------
+    (client, cluster)
+        ``cluster`` is None for an external scheduler; close both when done (:func:`close_client`).
+    """
+    import dask
+    from distributed import Client, LocalCluster
+
+    if scheduler:
+        return Client(scheduler), None
+    if workers is not None and (not isinstance(workers, int) or workers < 1):
+        raise ValueError(f"workers = {workers!r} must be an integer >= 1")
+    n = workers or len(os.sched_getaffinity(0))
+    env = dict(dask.config.get("distributed.nanny.pre-spawn-environ", default={}) or {})
+    env.update(THREAD_ENV)
+    # dask sets MALLOC_TRIM_THRESHOLD_=65536 to hand memory back to the OS; setting it switches
+    # off glibc's dynamic mmap threshold, so every solver array > 128 kB is mmap'ed and faulted in
+    # afresh: measured 2.6x slower per point (0.37 s -> 0.96 s, sys time 0 -> 0.33 s).  Our tasks
+    # return small records, so the memory it would trim is the solver's own reusable arena.
+    env.pop("MALLOC_TRIM_THRESHOLD_", None)
+    # the workers' statistical profiler (a stack sample every 10 ms) feeds only the dashboard;
+    # measured ~10-20 % extra worker CPU on this solver's many short numba/LAPACK calls
+    cfg = {"distributed.nanny.pre-spawn-environ": env, "distributed.worker.profile.enabled": False}
+    with dask.config.set(cfg):
+        cluster = LocalCluster(
+            n_workers=n,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=":0",  # a free port: other clusters may hold 8787
+        )
+    return Client(cluster), cluster
+
+
+def close_client(client, cluster) -> None:
+    """Close what :func:`start_client` opened."""
+    try:
+        client.close()
+    finally:
+        if cluster is not None:
+            cluster.close()
+
+
+def _check_spec(root, spec: SweepSpec, path) -> None:
+    stored = root.attrs.get("spec")
+    given = spec.canonical_json()
+    a, b = json.loads(stored), json.loads(given)
+    # the description is prose, not part of the study: editing it must not block a resume
+    a.pop("description", None)
+    b.pop("description", None)
+    if a == b:
+        return
+    diff = sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
+    raise ValueError(
+        f"{path} holds a different sweep (sections differ: {diff}); refusing to merge. "
+        f"Stored spec: {stored} -- given spec: {given}. Use the stored spec to resume "
+        "(see `ripple status`), or a new --store path."
+    )
+
+
+def _task_error_record(task: tuple, run_id: str, exc: BaseException) -> dict:
+    kind, index = task[0], task[1]
+    return {
+        "index": index,
+        "kind": kind,
+        "run_id": run_id,
+        "status": "failed",
+        "message": f"task error: {type(exc).__name__}: {exc}",
+        "traceback": "",
+        "converged": False,
+    }
+
+
+def _execute(
+    writer: StoreWriter,
+    tasks: list[tuple],
+    client,
+    run_id: str,
+    *,
+    progress: bool,
+    callback: Callable[[dict], None] | None,
+    window: int | None,
+    flush_s: float = FLUSH_S,
+) -> dict:
+    """Submit ``tasks`` ``(kind, index, xi1, xi2, mu)`` with a sliding window and write results."""
+    from distributed import as_completed
+    from tqdm.auto import tqdm
+
+    attrs = writer.root.attrs
+    settings, delta_max = dict(attrs["settings"]), float(attrs["delta_max"])
+    nthreads = sum(client.nthreads().values()) or 1
+    window = window or max(2, WINDOW_PER_THREAD * nthreads)
+    todo = iter(tasks)
+    pending: dict[str, tuple] = {}  # key -> (task, future), only for the tasks in flight
+    ac = as_completed()
+    counts = {"done": 0, "failed": 0, "smooth_done": 0, "smooth_failed": 0}
+
+    def submit_next() -> bool:
+        task = next(todo, None)
+        if task is None:
+            return False
+        kind, index, x1, x2, mu = task
+        key = f"{'bem' if kind == 'point' else 'smooth'}-{index}-{run_id}"
+        fut = client.submit(
+            solve_point,
+            index,
+            x1,
+            x2,
+            mu,
+            delta_max,
+            settings,
+            run_id,
+            kind,
+            key=key,
+            pure=False,
+            retries=1,  # infrastructure hiccups only: solver failures come back as records
+        )
+        pending[key] = (task, fut)
+        ac.add(fut)
+        return True
+
+    buf: dict[str, list] = {"point": [], "smooth": []}
+    last = time.monotonic()
+
+    def flush():
+        writer.write_smooth(buf["smooth"])
+        writer.write_points(buf["point"])
+        buf["point"].clear()
+        buf["smooth"].clear()
+
+    bar = tqdm(total=len(tasks), unit="pt", desc="sweep", disable=None if progress else True)
+    t0 = time.perf_counter()
+    interrupted = False
+    try:
+        for _ in range(window):
+            if not submit_next():
+                break
+        for fut in ac:
+            task, _ = pending.pop(fut.key)
+            try:
+                rec = fut.result()
+            except Exception as exc:
+                from distributed.client import FutureCancelledError
+
+                if isinstance(exc, FutureCancelledError):  # not run: stays pending
+                    continue
+                rec = _task_error_record(task, run_id, exc)
+            fut.release()
+            del fut  # drop the reference so the result leaves the worker's memory
+            kind = rec["kind"]
+            buf[kind].append(rec)
+            ok = rec["status"] == "done"
+            counts[("smooth_" if kind == "smooth" else "") + ("done" if ok else "failed")] += 1
+            submit_next()
+            now = time.monotonic()
+            if now - last >= flush_s or len(buf[kind]) >= FLUSH_N or not pending:
+                flush()
+                last = now
+            bar.set_postfix(
+                done=counts["done"] + counts["smooth_done"],
+                failed=counts["failed"] + counts["smooth_failed"],
+                refresh=False,
+            )
+            bar.update(1)
+            if callback is not None:
+                callback(rec)
+    except KeyboardInterrupt:
+        interrupted = True
+        raise
+    finally:
+        try:
+            flush()  # what was received is complete: keep it
+        finally:
+            bar.close()
+            if pending:
+                try:
+                    client.cancel([f for _, f in pending.values()])
+                except Exception:  # the cluster may already be gone; the store is what matters
+                    pass
+                pending.clear()
+            counts["wall_time_s"] = time.perf_counter() - t0
+            counts["interrupted"] = interrupted
+    return counts
+
+
+def _zero_counts() -> dict:
+    return {"done": 0, "failed": 0, "smooth_done": 0, "smooth_failed": 0, "wall_time_s": 0.0}
+
+
+def _summary(path, run: dict, counts: dict) -> dict:
+    root = open_group(path)
+    status = root["status"][:]
+    sstatus = root["smooth_status"][:]
+    n_run = counts["done"] + counts["failed"]
+    wall = counts["wall_time_s"]
+    return {
+        "store": str(path),
+        "run_id": run["run_id"],
+        "n_points": int(status.size),
+        "counts": {name: int(np.sum(status == c)) for c, name in STATUS_NAMES.items()},
+        "smooth_counts": {name: int(np.sum(sstatus == c)) for c, name in STATUS_NAMES.items()},
+        "run_points": n_run,
+        "run_done": counts["done"],
+        "run_failed": counts["failed"],
+        "run_smooth": counts["smooth_done"] + counts["smooth_failed"],
+        "wall_time_s": wall,
+        "points_per_min": 60.0 * (n_run + counts["smooth_done"] + counts["smooth_failed"]) / wall
+        if wall > 0
+        else float("nan"),
+        "workers": run.get("workers"),
+        "interrupted": counts.get("interrupted", False),
+    }
+
+
+def _run_tasks(
+    path,
+    select_points: np.ndarray,
+    select_smooth: np.ndarray,
+    *,
+    workers,
+    scheduler,
+    client,
+    progress,
+    callback,
+    window,
+    mode: str,
+) -> dict:
+    writer = StoreWriter(path)
+    pts = writer.points()
+    smu = writer.smooth_table()["mu"]
+    # smooth references first: cheap, and every point's ratio needs one
+    tasks = [("smooth", int(j), 0.0, 0.0, float(smu[j])) for j in select_smooth]
+    tasks += [("point", int(i), *map(float, pts[i])) for i in select_points]
+    run_id = new_run_id()
+    owned = None
+    if not tasks:  # nothing to do: no cluster to start
+        return _summary(path, {"run_id": run_id, "workers": 0}, _zero_counts())
+    if client is None:
+        client, cluster = start_client(workers, scheduler)
+        owned = (client, cluster)
+    run = {
+        "run_id": run_id,
+        "mode": mode,
+        "started": now_iso(),
+        "scheduler": scheduler or ("external client" if owned is None else "LocalCluster"),
+        "workers": len(client.nthreads()),
+        "n_tasks": len(tasks),
+        "settings": writer.root.attrs["settings"],
+    }
+    counts = _zero_counts()
+    try:
+        counts = _execute(
+            writer, tasks, client, run_id, progress=progress, callback=callback, window=window
+        )
+    finally:
+        try:
+            writer.update_derived()
+            run.update(
+                finished=now_iso(),
+                done=counts["done"],
+                failed=counts["failed"],
+                smooth_done=counts["smooth_done"],
+                smooth_failed=counts["smooth_failed"],
+                interrupted=bool(counts.get("interrupted", True)),
+                wall_time_s=counts["wall_time_s"],
+            )
+            writer.add_run(run)
+        finally:
+            if owned is not None:
+                close_client(*owned)
+    return _summary(path, run, counts)
+
+
+def run_sweep(
+    spec: SweepSpec | dict | str | Path,
+    store_path: str | Path,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    client=None,
+    retry_failed: bool = False,
+    progress: bool = True,
+    callback: Callable[[dict], None] | None = None,
+    window: int | None = None,
+) -> dict:
+    """Run (or resume) a sweep into a Zarr store.
+
+    Parameters
+    ----------
+    spec : SweepSpec, dict, path or preset name
+        The study (see :mod:`study.spec`).
+    store_path : str or Path
+        The store; created if missing.  An existing store must hold the same spec (canonical JSON),
+        and then only its points not yet done run (pending; with ``retry_failed`` also failed).
+    workers : int, optional
+        Local worker processes (default: the cores available).  Ignored with ``scheduler``/``client``.
+    scheduler : str, optional
+        Address of a running Dask scheduler to use instead of a local cluster.
+    client : distributed.Client, optional
+        An existing client to reuse (left open).
+    retry_failed : bool
+        Also rerun points (and smooth references) stored as failed.
+    progress : bool
+        Show a tqdm bar (only on a terminal).
+    callback : callable, optional
+        Called with each task record after it is received (e.g. to stop a sweep from a test).
+    window : int, optional
+        Tasks in flight (default 3x the worker threads).
+
+    Returns
+    -------
+    dict
+        Counts in the store by status, this run's done/failed counts, wall time, points per minute,
+        run id.
+
+    Raises
+    ------
+    ValueError
+        Invalid spec, or a store holding a different spec.
+    KeyboardInterrupt
+        After the store has been left consistent.
+    """
+    spec = as_spec(spec)
+    path = Path(store_path)
+    settings = spec.settings().to_dict()
+    if path.exists():
+        root = open_group(path, mode="r")
+        _check_spec(root, spec, path)
+        if dict(root.attrs.get("settings", {})) != settings:
+            warnings.warn(
+                f"{path}: the solver settings resolved now differ from the store's; resumed points "
+                "run with the store's settings",
+                stacklevel=2,
+            )
+    else:
+        smu, kind = smooth_table_for(spec)
+        create_store(
+            path,
+            spec_json=spec.canonical_json(),
+            settings=settings,
+            points=spec.points(),
+            smooth_mu=smu,
+            smooth_kind=kind,
+            grid_axes=spec.grid_axes() if spec.is_grid else None,
+            grid_index=spec.grid_index() if spec.is_grid else None,
+            delta_max=spec.delta_max,
+        )
+    root = open_group(path, mode="r")
+    want = [PENDING, FAILED] if retry_failed else [PENDING]
+    sel = np.flatnonzero(np.isin(root["status"][:], want))
+    ssel = np.flatnonzero(np.isin(root["smooth_status"][:], want))
+    return _run_tasks(
+        path,
+        sel,
+        ssel,
+        workers=workers,
+        scheduler=scheduler,
+        client=client,
+        progress=progress,
+        callback=callback,
+        window=window,
+        mode="retry-failed" if retry_failed else "sweep",
+    )
+
+
+def _smooth_needed(table_mu: np.ndarray, kind: str, new_mu: np.ndarray) -> np.ndarray:
+    """New smooth-reference mu for appended points: exact mu unless a 'table' (>= 4 entries)
+    already brackets it."""
+    new_mu = np.unique(new_mu)
+    have = np.asarray(table_mu, float)
+    covered = np.array([np.any(np.isclose(have, m, rtol=1e-12, atol=0.0)) for m in new_mu], bool)
+    if kind == "table" and have.size >= 4:
+        covered |= (new_mu >= have.min()) & (new_mu <= have.max())
+    return new_mu[~covered]
+
+
+def extend_sweep(
+    store_path: str | Path,
+    points: np.ndarray,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    client=None,
+    progress: bool = False,
+    callback: Callable[[dict], None] | None = None,
+) -> dict:
+    """Append off-grid points to an existing store and run them (plus any new smooth references).
+
+    Parameters
+    ----------
+    store_path : str or Path
+        An existing study store.
+    points : ndarray, shape (n, 3)
+        xi1, xi2, mu of the new points (validated like a :class:`solver.params.Scene`).  Points
+        already in the store are not appended again.
+    workers, scheduler, client, progress, callback
+        As for :func:`run_sweep`.
+
+    Returns
+    -------
+    dict
+        The :func:`run_sweep` summary plus ``indices`` (store row of every input point, in input
+        order) and ``n_appended``.  Also reruns points that were still pending.
+    """
+    from solver.params import Scene
+
+    pts = np.asarray(points, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 3:
+        raise ValueError(f"points has shape {pts.shape}; expected (n, 3) columns xi1, xi2, mu")
+    path = Path(store_path)
+    root = open_group(path, mode="r")
+    delta_max = float(root.attrs["delta_max"])
+    for i, (x1, x2, m) in enumerate(pts):
+        try:
+            Scene(x1, x2, m, delta_max)
+        except ValueError as exc:
+            raise ValueError(f"points[{i}] (xi1={x1:g}, xi2={x2:g}, mu={m:g}): {exc}") from None
+    writer = StoreWriter(path)
+    have = writer.points()
+    lookup = {tuple(p): i for i, p in enumerate(have.tolist())}
+    indices = np.full(len(pts), -1, dtype=np.int64)
+    new_rows: list[list[float]] = []
+    new_pos: dict[tuple, int] = {}
+    for k, p in enumerate(pts.tolist()):
+        t = tuple(p)
+        if t in lookup:
+            indices[k] = lookup[t]
+        elif t in new_pos:
+            indices[k] = -2 - new_pos[t]
+        else:
+            new_pos[t] = len(new_rows)
+            indices[k] = -2 - new_pos[t]
+            new_rows.append(p)
+    if new_rows:
+        rows = writer.append_points(np.array(new_rows))
+        neg = indices <= -2
+        indices[neg] = rows[-2 - indices[neg]]
+        smu = _smooth_needed(
+            writer.smooth_table()["mu"],
+            root.attrs.get("smooth_kind", "exact"),
+            np.array(new_rows)[:, 2],
+        )
+        if smu.size:
+            writer.append_smooth(smu)
+    root = open_group(path, mode="r")
+    sel = np.flatnonzero(root["status"][:] == PENDING)
+    ssel = np.flatnonzero(root["smooth_status"][:] == PENDING)
+    out = _run_tasks(
+        path,
+        sel,
+        ssel,
+        workers=workers,
+        scheduler=scheduler,
+        client=client,
+        progress=progress,
+        callback=callback,
+        window=None,
+        mode="extend",
+    )
+    out["indices"] = indices
+    out["n_appended"] = len(new_rows)
+    return out
+
+
+def format_summary(s: dict) -> str:
+    """Human-readable lines of a sweep summary (for the CLI)."""
+    c = s["counts"]
+    lines = [
+        f"store {s['store']} (run {s['run_id']}, {s['workers']} workers)",
+        f"  this run: {s['run_done']} done, {s['run_failed']} failed, {s['run_smooth']} smooth "
+        f"references in {s['wall_time_s']:.1f} s ({s['points_per_min']:.1f} tasks/min)",
+        f"  store: {s['n_points']} points: {c['done']} done, {c['failed']} failed, "
+        f"{c['pending']} pending; smooth references {s['smooth_counts']}",
+    ]
+    if s.get("interrupted"):
+        lines.append("  interrupted: rerun the same command to resume")
+    if c["failed"]:
+        lines.append("  failed points: see `ripple status` (rerun with --retry-failed)")
+    return "\n".join(lines)
+
+
+__all__ = [
+    "DONE",
+    "FAILED",
+    "PENDING",
+    "extend_sweep",
+    "format_summary",
+    "run_sweep",
+    "smooth_table_for",
+    "start_client",
+]

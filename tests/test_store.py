@@ -1,0 +1,207 @@
+"""The Zarr store: layout, the writer's records, readers (zarr, xarray, open_store); no cluster."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+
+import numpy as np
+import pytest
+import xarray as xr
+import zarr
+
+from study.spec import SweepSpec
+from study.store import (
+    CURVE_CHUNK,
+    DONE,
+    FAILED,
+    PENDING,
+    SCHEMA_VERSION,
+    StoreWriter,
+    create_store,
+    defer_sigint,
+    open_store,
+    smooth_interpolate,
+    smooth_reference,
+    store_summary,
+)
+
+SPEC = SweepSpec.from_dict(
+    {
+        "axes": {"xi1": [4.0, 8.0], "xi2": [0.0, 0.05, 0.1], "mu": [1.0, 2.0]},
+        "solver": {"refine": 0.5},
+    }
+)
+
+
+def _new(path, spec=SPEC):
+    return create_store(
+        path,
+        spec_json=spec.canonical_json(),
+        settings=spec.settings().to_dict(),
+        points=spec.points(),
+        smooth_mu=np.array([1.0, 2.0]),
+        smooth_kind="exact",
+        grid_axes=spec.grid_axes(),
+        grid_index=spec.grid_index(),
+        delta_max=spec.delta_max,
+    )
+
+
+def _record(index, n=20, status="done", kind="point", f=0.6):
+    d = np.linspace(-3.0, 1.0, n)
+    br = {
+        "d": d,
+        "delta": 0.3 * d,
+        "force": -f * np.tanh(d),
+        "contact_radius": np.sqrt(np.maximum(d, 0)),
+        "contact_fraction": np.ones(n),
+    }
+    rec = {
+        "index": index,
+        "kind": kind,
+        "run_id": "r1",
+        "status": status,
+        "converged": status == "done",
+        "message": "" if status == "done" else "Newton did not converge",
+        "traceback": "",
+        "pull_off_force": f,
+        "dissipated_energy": 0.1,
+        "n_iterations": 7,
+        "n_steps": 2 * n,
+        "n_jumps": 1,
+        "max_residual": 1e-9 if status == "done" else 0.3,
+        "wall_time_s": 0.5,
+        "model": "axisym",
+        "warnings": ["w1"],
+        "resolution": {"d_rho": 0.1},
+        "worker": "h:1",
+        "finished_at": "2026-01-01T00:00:00+00:00",
+    }
+    if status == "done":
+        rec["curves"] = {"approach": br, "retraction": {k: v[::-1] for k, v in br.items()}}
+    return rec
+
+
+def test_layout_readable_by_zarr_and_xarray(tmp_path):
+    path = tmp_path / "s.zarr"
+    _new(path)
+    root = zarr.open_group(str(path), mode="r")
+    assert root.metadata.zarr_format == 3
+    assert root.attrs["schema_version"] == SCHEMA_VERSION
+    assert json.loads(root.attrs["spec"]) == SPEC.to_dict()
+    assert root["status"].metadata.dimension_names == ("point",)
+    assert root["approach_force"].metadata.dimension_names == ("point", "step")
+    assert root["approach_force"].chunks == (1, CURVE_CHUNK)
+    assert root["message"].dtype.kind in "TU" or str(root["message"].dtype).startswith("Str")
+    n = SPEC.n_points
+    assert np.all(root["status"][:] == PENDING) and root["xi1"].shape == (n,)
+    ds = xr.open_zarr(str(path), consolidated=False)
+    assert ds.sizes["point"] == n and set(ds["xi1"].dims) == {"point"}
+    assert "smooth_pull_off_force" in ds and ds["smooth_mu"].dims == ("smooth",)
+    with pytest.raises(FileExistsError):
+        _new(path)
+
+
+def test_write_read_back_done_and_failed(tmp_path):
+    path = tmp_path / "s.zarr"
+    _new(path)
+    w = StoreWriter(path)
+    w.write_points([_record(3, n=20, f=0.7), _record(5, status="failed", f=0.123)])
+    w.write_smooth([_record(0, kind="smooth", f=0.55), _record(1, kind="smooth", f=0.52)])
+    w.update_derived()
+    ds = open_store(path, grid=False)
+    assert ds["status"].values[3] == "done" and ds["status"].values[5] == "failed"
+    assert ds["status_code"].values[0] == PENDING
+    assert ds["pull_off_force"].values[3] == 0.7
+    # a failed point never stores its (unconverged) number as valid, but keeps diagnostics
+    assert np.isnan(ds["pull_off_force"].values[5])
+    assert ds["n_iterations"].values[5] == 7 and ds["max_residual"].values[5] == 0.3
+    assert ds["message"].values[5] == "Newton did not converge"
+    assert not ds["converged"].values[5] and ds["converged"].values[3]
+    assert ds["approach_n"].values[3] == 20 and ds["approach_n"].values[5] == 0
+    f = ds["approach_force"].values[3]
+    np.testing.assert_array_equal(f[:20], _record(3, f=0.7)["curves"]["approach"]["force"])
+    assert np.all(np.isnan(f[20:])) and np.all(np.isnan(ds["approach_force"].values[5]))
+    assert json.loads(ds["warnings"].values[3]) == ["w1"]
+    assert json.loads(ds["resolution"].values[3]) == {"d_rho": 0.1}
+    # point 3 is (xi1=4, xi2=0.05, mu=2): ratio against the mu=2 smooth reference
+    assert ds["mu"].values[3] == 2.0
+    np.testing.assert_allclose(ds["strengthening_ratio"].values[3], 0.7 / 0.52)
+    assert np.isnan(ds["strengthening_ratio"].values[5])
+    assert ds["attempts"].values[3] == 1
+    # grid view: the same numbers on (xi1, xi2, mu)
+    g = open_store(path)
+    assert set(g["pull_off_force"].dims) == {"xi1", "xi2", "mu"}
+    assert g["pull_off_force"].sel(xi1=4.0, xi2=0.05, mu=2.0).item() == 0.7
+    assert g["status"].sel(xi1=4.0, xi2=0.05, mu=2.0).item() == "done"
+    assert g["approach_force"].dims == ("xi1", "xi2", "mu", "step")
+    s = store_summary(path)
+    assert s["counts"] == {"pending": 10, "done": 1, "failed": 1}
+    assert s["failed"][0]["message"] == "Newton did not converge"
+
+
+def test_long_curves_grow_the_store(tmp_path):
+    path = tmp_path / "s.zarr"
+    _new(path)
+    w = StoreWriter(path)
+    w.write_points([_record(0, n=CURVE_CHUNK + 7)])
+    assert w.curve_length == 2 * CURVE_CHUNK
+    ds = open_store(path, grid=False)
+    assert ds.sizes["step"] == 2 * CURVE_CHUNK and ds["retraction_n"].values[0] == CURVE_CHUNK + 7
+    assert np.isfinite(ds["retraction_force"].values[0, CURVE_CHUNK + 6])
+
+
+def test_append_points_and_smooth(tmp_path):
+    path = tmp_path / "s.zarr"
+    _new(path)
+    w = StoreWriter(path)
+    rows = w.append_points(np.array([[5.0, 0.07, 1.3]]))
+    srows = w.append_smooth([1.3])
+    assert list(rows) == [SPEC.n_points] and list(srows) == [2]
+    w.write_points([_record(int(rows[0]), f=0.61)])
+    w.write_smooth([_record(2, kind="smooth", f=0.54)])
+    w.update_derived()
+    ds = open_store(path)  # no longer a pure grid: point view by default
+    assert "point" in ds.dims and ds.sizes["point"] == SPEC.n_points + 1
+    assert ds["source"].values[-1] == 1 and ds["grid_index"].values[-1].tolist() == [-1, -1, -1]
+    np.testing.assert_allclose(ds["strengthening_ratio"].values[-1], 0.61 / 0.54)
+    with pytest.raises(ValueError, match="grid=True needs a pure grid store"):
+        open_store(path, grid=True)
+
+
+def test_smooth_interpolation():
+    mu = np.geomspace(0.5, 4.0, 10)
+    f = 0.5 + 0.1 * np.log(mu) ** 2  # smooth in log mu
+    st = np.full(10, DONE)
+    np.testing.assert_array_equal(smooth_interpolate(mu, f, st, mu), f)  # exact entries
+    x = np.array([0.7, 1.0, 3.3])
+    np.testing.assert_allclose(
+        smooth_interpolate(mu, f, st, x), 0.5 + 0.1 * np.log(x) ** 2, rtol=1e-3
+    )
+    assert np.all(np.isnan(smooth_interpolate(mu, f, st, [0.1, 5.0])))  # no extrapolation
+    st[3] = FAILED
+    assert np.isfinite(smooth_interpolate(mu, f, st, mu[3]))  # failed entry bridged by the spline
+    assert np.isnan(smooth_interpolate([1.0], [0.5], None, 1.5))
+
+
+def test_smooth_reference_from_store(tmp_path):
+    path = tmp_path / "s.zarr"
+    _new(path)
+    w = StoreWriter(path)
+    w.write_smooth([_record(0, kind="smooth", f=0.55), _record(1, kind="smooth", f=0.52)])
+    # two entries: the spline is linear in log mu
+    expect = [0.55, 0.52, 0.55 - 0.03 * np.log(1.5) / np.log(2.0)]
+    np.testing.assert_allclose(smooth_reference(path, [1.0, 2.0, 1.5]), expect, rtol=1e-12)
+    with pytest.raises(ValueError, match="quantity"):
+        smooth_reference(path, 1.0, quantity="force")
+
+
+def test_defer_sigint_finishes_the_block():
+    done = []
+    with pytest.raises(KeyboardInterrupt), defer_sigint():
+        os.kill(os.getpid(), signal.SIGINT)
+        done.append(1)  # still runs: the interrupt waits for the block's end
+    assert done == [1]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
