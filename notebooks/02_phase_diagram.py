@@ -1,0 +1,193 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # Strengthening or weakening: the phase diagram from a sweep and its surrogate
+#
+# 1. Open a sweep store with xarray: ``RIPPLE_STORE`` if set; otherwise build one with
+#    ``study.sweep.run_sweep`` in a temporary folder (an 80-point grid at ``refine = 0.5`` under
+#    ``RIPPLE_SMALL=1``, the ``demo`` preset otherwise).
+# 2. Fit the GP surrogate to it (``study.surrogate.fit_store``), or load ``RIPPLE_MODEL``.
+# 3. Draw the strengthening/weakening maps (``study.phase.plot_phase_diagram``), the surrogate's
+#    uncertainty, and where ``refine`` (``study.active``) would sample next.
+#
+# Units: ``xi1``, ``xi2``, ``mu`` dimensionless; ``F_c`` in ``3 pi R w``; the regime variable
+# ``s = ln(F_c / F_c,smooth(mu))`` (``s > 0``: the ripples strengthen the contact).
+
+# %%
+import os
+import tempfile
+import time
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use(os.environ.get("MPLBACKEND", "Agg"))
+import matplotlib.pyplot as plt
+import matplotlib.ticker
+import numpy as np
+from IPython.display import Image, display
+
+from study.active import select_batch
+from study.phase import jump_curve, monotonicity_curve, plot_phase_diagram
+from study.store import open_store
+from study.surrogate import fit_store, format_report, load
+from study.sweep import run_sweep
+
+SMALL = os.environ.get("RIPPLE_SMALL", "") not in ("", "0")
+OUT = Path(os.environ.get("RIPPLE_OUT", "out/notebooks"))
+OUT.mkdir(parents=True, exist_ok=True)
+WORKERS = min(2, len(os.sched_getaffinity(0)))
+print(f"small: {SMALL}, workers: {WORKERS}, figures in {OUT}")
+
+# %% [markdown]
+# ## The store
+
+# %%
+# A grid spanning both regimes: short, tall ripples weaken (A4-like), moderate ones strengthen.
+# F_c oscillates in xi1 (one fold per ripple period), so xi1 needs ~8 values over [2, 40]: with 4
+# the GP's length scales collapse to their lower bound (tried: the map degenerates into spots).
+SMALL_SPEC = {
+    "description": "notebook 02 (small): both regimes, coarse",
+    "axes": {
+        "xi1": {"min": 2.0, "max": 40.0, "num": 8, "scale": "log"},
+        "xi2": [0.0, 0.1, 0.2, 0.3, 0.4],
+        "mu": [1.0, 1.6],
+    },
+    "run": {"delta_max": 1.0},
+    "solver": {"refine": 0.5},
+}
+
+store_path = os.environ.get("RIPPLE_STORE")
+if store_path:
+    print("using RIPPLE_STORE =", store_path)
+else:
+    tmp = tempfile.mkdtemp(prefix="ripple-nb02-")
+    store_path = str(Path(tmp) / "study.zarr")
+    t0 = time.perf_counter()
+    summary = run_sweep(
+        SMALL_SPEC if SMALL else "demo", store_path, workers=WORKERS, progress=False
+    )
+    print(f"swept {store_path} in {time.perf_counter() - t0:.1f} s:", summary)
+
+# %%
+ds = open_store(store_path)
+display(ds)
+
+# %%
+# Strengthening ratio F_c / F_c,smooth per point (the sweep's derived column).
+flat = open_store(store_path, grid=False)
+order = np.lexsort((flat["xi2"].values, flat["xi1"].values, flat["mu"].values))
+print(f"{'mu':>5} {'xi1':>7} {'xi2':>6} {'F_c':>7} {'ratio':>7} {'status':>7}")
+for i in order:
+    print(
+        f"{float(flat['mu'][i]):5.2g} {float(flat['xi1'][i]):7.3g} {float(flat['xi2'][i]):6.3g} "
+        f"{float(flat['pull_off_force'][i]):7.4f} {float(flat['strengthening_ratio'][i]):7.3f} "
+        f"{flat['status'].values[i]!s:>7}"
+    )
+
+# %% [markdown]
+# ## The surrogate
+
+# %%
+model_path = os.environ.get("RIPPLE_MODEL")
+t0 = time.perf_counter()
+if model_path:
+    model = load(model_path)
+else:
+    model = fit_store(store_path, n_restarts=3 if SMALL else 5, cv_folds=0 if SMALL else 5)
+    model.save(OUT / "surrogate.json")
+print(f"surrogate ready in {time.perf_counter() - t0:.1f} s")
+print(format_report(model))
+
+# %% [markdown]
+# ## Strengthening / weakening maps
+# Colour: ``F_c / F_c,smooth``; solid line: ``P(strengthening) = 0.5``, hatched: its 95% band;
+# green: the monotonicity limits (12); purple: the jump-to-contact limit (13).
+
+# %%
+lo, hi = model.bounds["mu"]
+mus = [lo, hi] if hi > lo else [lo]
+path = plot_phase_diagram(model, OUT / "phase.png", mu_values=mus, n_grid=60 if SMALL else 160)
+display(Image(filename=str(path)))
+
+# %% [markdown]
+# ## Uncertainty, and where ``refine`` would sample next
+# Left: the regime GP's standard deviation ``sigma_s``; right: ``P(strengthening)``.  Crosses: the
+# next batch ``study.active.select_batch`` picks (straddle ``1.96 sigma - |mean|`` with a quarter
+# of max-variance picks), i.e. what ``ripple refine`` would run next, at any mu.
+
+# %%
+batch = select_batch(model, q=6, n_candidates=512 if SMALL else 4096, seed=0)
+print("next batch (xi1, xi2, mu):")
+print(np.array2string(batch, precision=3))
+
+mu_mid = float(np.sqrt(lo * hi))
+b1, b2 = model.bounds["xi1"], model.bounds["xi2"]
+x1 = np.geomspace(*b1, 80) if model.log_inputs["xi1"] else np.linspace(*b1, 80)
+x2 = np.linspace(*b2, 80)
+G1, G2 = np.meshgrid(x1, x2)
+pred = model.predict(G1, G2, mu_mid)
+fig, axes = plt.subplots(1, 2, figsize=(12, 4.6), sharey=True, layout="constrained")
+for ax, field, title, cmap in (
+    (axes[0], pred.s_std, "std of s = ln(F_c / F_c,smooth)", "viridis"),
+    (axes[1], pred.p_strengthening, "P(strengthening)", "RdBu_r"),
+):
+    m = ax.pcolormesh(G1, G2, field, cmap=cmap, shading="auto")
+    fig.colorbar(m, ax=ax, label=title)
+    ax.contour(G1, G2, pred.p_strengthening, levels=[0.5], colors="k", linewidths=1.2)
+    X = model.X_raw
+    ax.scatter(X[:, 0], X[:, 1], s=10, c="w", edgecolors="k", lw=0.5, label="training (all mu)")
+    ax.scatter(
+        batch[:, 0],
+        batch[:, 1],
+        marker="X",
+        s=90,
+        c="tab:orange",
+        edgecolors="k",
+        label="next batch (label: its mu)",
+    )
+    for x, y, mu_b in batch:
+        ax.annotate(
+            f"μ={mu_b:.2f}",
+            (x, y),
+            textcoords="offset points",
+            xytext=(6, 4),
+            fontsize=7,
+            color="w" if ax is axes[0] else "k",
+        )
+    xs = x1[x1 > 0]
+    ax.plot(xs, monotonicity_curve(xs, 4.60334), "g--", lw=1, label="(12) beta*")
+    ax.plot(xs, jump_curve(xs), color="tab:purple", ls="-.", lw=1, label="(13)")
+    if model.log_inputs["xi1"]:
+        ax.set_xscale("log")
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        ax.set_xticks([t for t in (1, 2, 3, 5, 10, 20, 30, 50, 100) if x1[0] <= t <= x1[-1]])
+        ax.xaxis.set_major_formatter(matplotlib.ticker.ScalarFormatter())
+    ax.set_xlim(x1[0], x1[-1])
+    ax.set_ylim(x2[0], x2[-1])
+    ax.set_xlabel("xi1")
+    ax.set_title(f"{title} at mu = {mu_mid:.3g}", fontsize=10)
+axes[0].set_ylabel("xi2")
+axes[1].legend(fontsize=7, loc="upper right")
+fig.savefig(OUT / "uncertainty.png", dpi=90)
+plt.close(fig)
+display(Image(filename=str(OUT / "uncertainty.png")))
+
+# %%
+# The map must show both regimes on this design (xi2 up to 0.4 at xi1 up to 40).
+ratio = flat["strengthening_ratio"].values
+ratio = ratio[np.isfinite(ratio)]
+print(f"measured ratio range: {ratio.min():.3f} .. {ratio.max():.3f}")
+assert ratio.min() < 1.0 < ratio.max(), "both strengthening and weakening points expected"
+assert batch.shape == (6, 3)

@@ -1,0 +1,727 @@
+"""Speed against accuracy: the work-precision table and chart of every model the project has.
+
+Units contract
+--------------
+Pull-off forces ``F_c`` are in units of ``3 pi R w`` (positive, the JKR smooth-sphere value is 1/2),
+dissipated energies ``W_d`` (loop integral of ``F dDelta``) in units of ``3 pi w c_r^2``; scenes are
+the dimensionless ``(xi1, xi2, mu)`` of :mod:`solver.params` with ``delta_max`` in ``c_r^2 / R``.
+Errors are relative, ``|q - q_ref| / |q_ref|``, against the axisymmetric BEM at
+``Settings(refine=REFERENCE_REFINE)``; wall times are seconds on one thread.
+
+Models
+------
+``guduru``
+    :func:`solver.analytic.analytic_cycle`: the displacement-controlled cycle on Guduru's folded
+    curve.  Zero-range (JKR) adhesion, full contact assumed: near-zero cost, but wrong where the
+    contact is partial (:func:`solver.analytic.guduru_validity`) and, for ``W_d``, wherever ``mu``
+    is not large (the LJ hysteresis vanishes as ``mu -> 0``; the JKR one does not).
+``axisym``
+    :func:`solver.run.run_point` on a ladder of ``Settings(refine=r)`` (mesh spacing, displacement
+    step and domain scaled together).
+``axisym-dD``
+    The same BEM with the automatic mesh (refine 1) and the displacement step ``d_d`` alone scaled
+    (``d_d = f d_d,auto``): what the D step costs or buys on its own.
+``fft2d``
+    The 2D FFT BEM (``Settings(model="2d", grid_n=n)``) on a ladder of small grids, on the scenes
+    with long ripples (:data:`FFT2D_SCENES`), when the package has it.
+``surrogate``
+    The GP surrogate (:mod:`study.surrogate`) queried at bench scenes it was not trained on.
+
+A model that is missing (no 2D BEM in the package, no surrogate file or store given) is skipped
+with an explicit reason in :attr:`BenchResult.skipped`; it never gets made-up numbers.
+
+Timings pin BLAS/numba threads to one (set before numpy is imported where this module is the
+entry point, and by :func:`threadpoolctl.threadpool_limits` around every timed call), because the
+solver's dense calls are small and a thread pool only adds noise.
+"""
+
+from __future__ import annotations
+
+import os
+
+# Benchmark-like code: one thread for every math library, before numpy is first imported (only
+# effective when this module is imported first, e.g. by ``ripple bench``; threadpoolctl below
+# covers the other case).
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import csv  # noqa: E402
+import importlib.util  # noqa: E402
+import math  # noqa: E402
+import time  # noqa: E402
+from collections.abc import Callable, Sequence  # noqa: E402
+from dataclasses import asdict, dataclass, field, fields  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+from threadpoolctl import threadpool_limits  # noqa: E402
+
+from solver.analytic import analytic_cycle  # noqa: E402
+from solver.params import Scene, seed_case  # noqa: E402
+from solver.result import Result  # noqa: E402
+from solver.run import run_point  # noqa: E402
+from solver.settings import Settings  # noqa: E402
+
+__all__ = [
+    "AXISYM_LADDER",
+    "DSTEP_LADDER",
+    "FFT2D_LADDER",
+    "REFERENCE_REFINE",
+    "BenchResult",
+    "Row",
+    "bench_scenes",
+    "fft2d_available",
+    "format_table",
+    "plot_work_precision",
+    "read_csv",
+    "run_bench",
+    "write_csv",
+]
+
+#: The reference: the axisymmetric BEM refined 2x in every automatic choice.  The convergence
+#: study (benchmarks/convergence.py) puts refine 1 within 0.2% (F_c) / 1% (W_d) of it, so errors
+#: down to ~1e-3 are meaningful; below that the chart shows the reference's own noise.
+REFERENCE_REFINE = 2.0
+#: Rungs of the axisymmetric BEM (``Settings(refine=r)``).
+AXISYM_LADDER: tuple[float, ...] = (0.35, 0.5, 0.7, 1.0, 1.4)
+AXISYM_LADDER_SMALL: tuple[float, ...] = (0.35, 0.5, 0.7, 1.0)
+#: Rungs of the D-step ladder: ``d_d = f d_d,auto`` on the automatic mesh (f = 1 is the
+#: ``refine = 1`` rung of the main ladder, so it is left out).
+DSTEP_LADDER: tuple[float, ...] = (4.0, 2.0, 0.5)
+DSTEP_LADDER_SMALL: tuple[float, ...] = (4.0, 2.0)
+#: Rungs of the 2D FFT BEM: cells per side (``Settings(grid_n=n)``), small grids only: measured on
+#: one thread, n = 32 takes ~8 s and n = 64 ~17-25 s per scene (smooth mu 1, A2).
+FFT2D_LADDER: tuple[int, ...] = (32, 48, 64)
+FFT2D_LADDER_SMALL: tuple[int, ...] = (24, 32)
+#: Scenes the 2D BEM runs: long ripples only.  Short ones (A3, A4, W: xi1 >= 27) need a cell a
+#: tenth of the wavelength, i.e. grids far beyond these rungs, and would only show aliasing.
+FFT2D_SCENES: tuple[str, ...] = ("smooth-mu1", "A2", "S")
+FFT2D_SCENES_SMALL: tuple[str, ...] = ("smooth-mu1", "A2")
+#: Errors are floored here on the log axis (a rung that reproduces the reference to round-off).
+ERROR_FLOOR = 1e-6
+#: Timings of sub-millisecond models are the best of this many calls.
+FAST_REPEATS = 5
+
+MODELS = ("guduru", "axisym", "axisym-dD", "fft2d", "surrogate")
+MODEL_LABELS = {
+    "guduru": "Guduru analytic (JKR limit, full contact)",
+    "axisym": "axisym BEM, refine ladder",
+    "axisym-dD": "axisym BEM, D-step ladder",
+    "fft2d": "2D FFT BEM, grid ladder",
+    "surrogate": "GP surrogate (held-out scenes)",
+}
+
+
+def bench_scenes(small: bool = False) -> dict[str, Scene]:
+    """The fixed scenes of the bench, by name.
+
+    Full set: the smooth sphere at mu 1 and 2, the seed's A2 (full contact, strengthening), A3
+    (non-monotonic gap, troughs jump in) and A4 (partial contact, weakening), a strengthening scene
+    ``S`` (xi1 = 10, xi2 = 0.1, mu = 1.5: monotonic gap, Guduru valid) and a weakening one ``W``
+    (xi1 = 30, xi2 = 0.3, mu = 1.2: (13) holds by a small margin, ``xi1 xi2^2 = 2.7 < 3.08``, so
+    Guduru's flag says valid, yet the BEM's contact is partial and F_c = 0.45 is below the
+    smooth sphere's, against Guduru's 1.75: where the validity flag is too permissive).  ``small``
+    keeps four of them (one per regime: smooth, full-contact ripple, partial contact, and ``S``)
+    so that the bench runs in about a minute on two cores.
+    """
+    scenes = {
+        "smooth-mu1": Scene(0.0, 0.0, 1.0, label="smooth-mu1"),
+        "smooth-mu2": Scene(0.0, 0.0, 2.0, label="smooth-mu2"),
+        "A2": seed_case("A2"),
+        "A3": seed_case("A3"),
+        "A4": seed_case("A4"),
+        "S": Scene(10.0, 0.1, 1.5, label="S"),
+        "W": Scene(30.0, 0.3, 1.2, label="W"),
+    }
+    if small:
+        return {k: scenes[k] for k in ("smooth-mu1", "A2", "A4", "S")}
+    return scenes
+
+
+@dataclass
+class Row:
+    """One (model, rung, scene) of the bench; see the module docstring for units."""
+
+    model: str
+    rung: str
+    rung_value: float
+    scene: str
+    xi1: float
+    xi2: float
+    mu: float
+    pull_off_force: float
+    dissipated_energy: float
+    ref_pull_off_force: float
+    ref_dissipated_energy: float
+    err_pull_off_force: float
+    err_dissipated_energy: float
+    wall_time_s: float
+    cpu_time_s: float = math.nan
+    status: str = "ok"
+    n_nodes: int = 0
+    valid: str = ""
+    note: str = ""
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass
+class BenchResult:
+    """Rows of the bench, the reference runs, and the models skipped (model -> reason)."""
+
+    rows: list[Row]
+    references: dict[str, Result]
+    skipped: dict[str, str] = field(default_factory=dict)
+    wall_time_s: float = math.nan
+    #: Scenes a model could not be asked about, and why (e.g. the smooth sphere, xi1 = 0, on a
+    #: surrogate with log10 xi1).
+    notes: list[str] = field(default_factory=list)
+
+    def models(self) -> list[str]:
+        return [m for m in MODELS if any(r.model == m for r in self.rows)]
+
+
+def _rel(value: float, ref: float) -> float:
+    if not (math.isfinite(value) and math.isfinite(ref)) or ref == 0.0:
+        return math.nan
+    return abs(value - ref) / abs(ref)
+
+
+def _row(model, rung, rung_value, name, scene, fc, wd, ref: Result, wall, **kw) -> Row:
+    return Row(
+        model=model,
+        rung=rung,
+        rung_value=float(rung_value),
+        scene=name,
+        xi1=scene.xi1,
+        xi2=scene.xi2,
+        mu=scene.mu,
+        pull_off_force=float(fc),
+        dissipated_energy=float(wd),
+        ref_pull_off_force=ref.pull_off_force,
+        ref_dissipated_energy=ref.dissipated_energy,
+        err_pull_off_force=_rel(fc, ref.pull_off_force),
+        err_dissipated_energy=_rel(wd, ref.dissipated_energy),
+        wall_time_s=float(wall),
+        **kw,
+    )
+
+
+def _best_time(fn: Callable[[], object], repeats: int = FAST_REPEATS):
+    """Best of ``repeats`` calls (sub-millisecond calls are dominated by scheduler noise)."""
+    best, cpu, out = math.inf, math.inf, None
+    for _ in range(repeats):
+        t0, c0 = time.perf_counter(), time.process_time()
+        with threadpool_limits(limits=1):
+            out = fn()
+        best = min(best, time.perf_counter() - t0)
+        cpu = min(cpu, time.process_time() - c0)
+    return out, best, cpu
+
+
+def _warm_up() -> None:
+    # The first solver call compiles numba kernels (~0.5 s); keep that out of every timing.
+    run_point(Scene(0.0, 0.0, 1.0), Settings(refine=0.35))
+
+
+def reference(scene: Scene, refine: float = REFERENCE_REFINE) -> Result:
+    """The refined axisymmetric BEM run every error is measured against."""
+    with threadpool_limits(limits=1):
+        return run_point(scene, Settings(refine=refine))
+
+
+# --- models -------------------------------------------------------------------------------------
+
+
+def guduru_rows(scenes: dict[str, Scene], refs: dict[str, Result]) -> list[Row]:
+    """Guduru's displacement-controlled cycle (zero-range adhesion; mu does not enter)."""
+    rows = []
+    for name, sc in scenes.items():
+        cyc, wall, cpu = _best_time(lambda sc=sc: analytic_cycle(sc.xi1, sc.xi2, sc.delta_max))
+        v = cyc.validity
+        rows.append(
+            _row(
+                "guduru",
+                "analytic",
+                0.0,
+                name,
+                sc,
+                cyc.pull_off_force,
+                cyc.dissipated_energy,
+                refs[name],
+                wall,
+                cpu_time_s=cpu,
+                valid="valid" if v.valid else "NOT valid",
+                note=v.reason,
+            )
+        )
+    return rows
+
+
+#: BEM rungs faster than this are rerun (up to BEM_REPEATS times, best time kept): on a shared
+#: machine a single sub-second timing can be off by 2x (measured: refine 0.35 slower than 0.5).
+BEM_REPEAT_BELOW_S = 0.5
+BEM_REPEATS = 3
+
+
+def _bem_row(model, rung, value, name, sc, settings, ref) -> Row:
+    # CPU time next to wall time: on a shared machine the wall time also counts waiting.
+    wall, cpu = math.inf, math.inf
+    for _ in range(BEM_REPEATS):
+        c0 = time.process_time()
+        with threadpool_limits(limits=1):
+            r = run_point(sc, settings)  # deterministic: every repeat gives the same numbers
+        wall, cpu = min(wall, r.wall_time_s), min(cpu, time.process_time() - c0)
+        if r.wall_time_s >= BEM_REPEAT_BELOW_S:
+            break
+    warn = [w.split(":")[0] for w in r.warnings]
+    return _row(
+        model,
+        rung,
+        value,
+        name,
+        sc,
+        r.pull_off_force,
+        r.dissipated_energy,
+        ref,
+        wall,
+        cpu_time_s=cpu,
+        status=r.status,
+        n_nodes=int(r.resolution.get("n_nodes", 0)),
+        note="; ".join(sorted(set(warn))),
+    )
+
+
+def axisym_rows(
+    scenes: dict[str, Scene], refs: dict[str, Result], ladder: Sequence[float] = AXISYM_LADDER
+) -> list[Row]:
+    """The axisymmetric BEM at ``Settings(refine=r)`` for every rung ``r``."""
+    return [
+        _bem_row("axisym", f"refine={r:g}", r, name, sc, Settings(refine=r), refs[name])
+        for r in ladder
+        for name, sc in scenes.items()
+    ]
+
+
+def dstep_rows(
+    scenes: dict[str, Scene], refs: dict[str, Result], ladder: Sequence[float] = DSTEP_LADDER
+) -> list[Row]:
+    """The axisymmetric BEM on the automatic mesh with ``d_d = f d_d,auto`` for every rung."""
+    rows = []
+    for f in ladder:
+        for name, sc in scenes.items():
+            d_d = f * Settings().resolve(sc).d_d
+            rows.append(
+                _bem_row("axisym-dD", f"dD={f:g}x auto", f, name, sc, Settings(d_d=d_d), refs[name])
+            )
+    return rows
+
+
+def fft2d_available() -> tuple[bool, str]:
+    """Whether the 2D FFT BEM can run: its modules exist and Settings accepts ``model``."""
+    missing = [
+        m
+        for m in ("solver.fft2d_operator", "solver.equilibrium2d")
+        if importlib.util.find_spec(m) is None
+    ]
+    if missing:
+        return False, f"2D FFT BEM not in the package (missing {', '.join(missing)})"
+    if "model" not in {f.name for f in fields(Settings)}:
+        return False, "2D FFT BEM modules exist but Settings has no 'model' field yet"
+    return True, ""
+
+
+def fft2d_rows(
+    scenes: dict[str, Scene], refs: dict[str, Result], ladder: Sequence[int] = FFT2D_LADDER
+) -> list[Row]:
+    """The 2D FFT BEM (``Settings(model="2d")``) on grids of ``n`` points per side."""
+    ok, why = fft2d_available()
+    if not ok:
+        raise RuntimeError(why)
+    names = {f.name for f in fields(Settings)}
+    # (Settings.grid_n: cells per side of the 2D grid.)
+    grid_key = next((k for k in ("grid_n", "n_grid") if k in names), None)
+    if grid_key is None:
+        raise RuntimeError("2D FFT BEM: Settings has no grid-size field this bench knows")
+    return [
+        _bem_row(
+            "fft2d",
+            f"{grid_key}={n}",
+            n,
+            name,
+            sc,
+            Settings(model="2d", **{grid_key: n}),
+            refs[name],
+        )
+        for n in ladder
+        for name, sc in scenes.items()
+    ]
+
+
+def surrogate_rows(
+    model, scenes: dict[str, Scene], refs: dict[str, Result], notes: list[str] | None = None
+) -> list[Row]:
+    """The surrogate at the bench scenes it was not trained on (training points are skipped).
+
+    ``model`` is a :class:`study.surrogate.Surrogate`.  A scene is "trained on" when a training
+    input lies within 1e-6 of it in the model's unit cube; the row's ``valid`` column says
+    ``extrapolated`` where the scene lies outside the training box.
+    """
+    rows = []
+    X = np.asarray(model.X_raw)
+    U = np.asarray(model.X_train)
+    for name, sc in scenes.items():
+        try:
+            u = model.to_unit(np.array([[sc.xi1, sc.xi2, sc.mu]]))
+        except ValueError as exc:
+            # e.g. xi1 = 0 (smooth sphere) on a log10 xi1 axis: the model cannot be asked.
+            if notes is not None:
+                notes.append(f"surrogate: {name} not queried: {exc}")
+            continue
+        if np.min(np.linalg.norm(U - u, axis=1)) < 1e-6:
+            if notes is not None:
+                notes.append(f"surrogate: {name} is a training point, not queried")
+            continue
+        try:
+            p, wall, cpu = _best_time(lambda sc=sc: model.predict(sc.xi1, sc.xi2, sc.mu))
+        except ValueError as exc:
+            if notes is not None:
+                notes.append(f"surrogate: {name} not queried: {exc}")
+            continue
+        extrap = bool(np.any(p.extrapolated))
+        rows.append(
+            _row(
+                "surrogate",
+                f"n_train={len(X)}",
+                len(X),
+                name,
+                sc,
+                float(p.pull_off_force),
+                float(p.dissipated_energy),
+                refs[name],
+                wall,
+                cpu_time_s=cpu,
+                valid="extrapolated" if extrap else "inside training box",
+                note=f"F_c std {float(p.pull_off_force_std):.3g}",
+            )
+        )
+    return rows
+
+
+def load_surrogate(model_path: str | Path | None = None, store_path: str | Path | None = None):
+    """The surrogate from a JSON file, or fitted to a store; ``(model, None)`` or ``(None, why)``."""
+    if model_path is None and store_path is None:
+        return None, "no surrogate given (pass --model MODEL.json or --store STORE)"
+    try:
+        from study import surrogate as sg
+    except ModuleNotFoundError as exc:
+        return None, f"study.surrogate not importable: {exc}"
+    if model_path is not None:
+        return sg.load(model_path), None
+    return sg.fit_store(store_path, cv_folds=0), None
+
+
+# --- the bench ----------------------------------------------------------------------------------
+
+
+def run_bench(
+    small: bool = False,
+    *,
+    model_path: str | Path | None = None,
+    store_path: str | Path | None = None,
+    surrogate=None,
+    scenes: dict[str, Scene] | None = None,
+    reference_refine: float = REFERENCE_REFINE,
+    models: Sequence[str] = MODELS,
+    log: Callable[[str], None] | None = None,
+) -> BenchResult:
+    """Run every available model on the bench scenes and measure error and wall time.
+
+    Parameters
+    ----------
+    small : bool
+        The cheap subset (:func:`bench_scenes` ``small``, shorter ladders, the 2D BEM at 24 and 32
+        cells on two scenes): about a minute on two cores.
+    model_path, store_path : path, optional
+        Surrogate JSON file, or a sweep store to fit one to (``cv_folds=0``).
+    surrogate : Surrogate, optional
+        An already fitted surrogate (takes precedence over the paths).
+    scenes : dict, optional
+        Override the scenes (name -> Scene).
+    reference_refine : float
+        ``refine`` of the reference runs (>= 2 for a meaningful reference).
+    models : sequence of str
+        Which of :data:`MODELS` to run (the others are listed in ``skipped`` as not requested).
+    log : callable, optional
+        Progress lines (e.g. ``print``).
+
+    Returns
+    -------
+    BenchResult
+    """
+    say = log or (lambda _msg: None)
+    t_all = time.perf_counter()
+    scenes = scenes if scenes is not None else bench_scenes(small)
+    _warm_up()
+    refs = {}
+    for name, sc in scenes.items():
+        refs[name] = reference(sc, reference_refine)
+        r = refs[name]
+        say(
+            f"reference {name}: F_c = {r.pull_off_force:.5f}, W_d = {r.dissipated_energy:.5f} "
+            f"({r.wall_time_s:.2f} s, refine {reference_refine:g}, {r.status})"
+        )
+    unknown = sorted(set(models) - set(MODELS))
+    if unknown:
+        raise ValueError(f"models {unknown} unknown; known: {', '.join(MODELS)}")
+    rows: list[Row] = []
+    notes: list[str] = []
+    skipped: dict[str, str] = {m: "not requested" for m in MODELS if m not in models}
+    if "guduru" in models:
+        rows += guduru_rows(scenes, refs)
+        say("guduru: done")
+    if "axisym" in models:
+        rows += axisym_rows(scenes, refs, AXISYM_LADDER_SMALL if small else AXISYM_LADDER)
+        say("axisym refine ladder: done")
+    if "axisym-dD" in models:
+        rows += dstep_rows(scenes, refs, DSTEP_LADDER_SMALL if small else DSTEP_LADDER)
+        say("axisym D-step ladder: done")
+    if "fft2d" in models:
+        ok, why = fft2d_available()
+        if ok:
+            keep = FFT2D_SCENES_SMALL if small else FFT2D_SCENES
+            sub = {k: v for k, v in scenes.items() if k in keep} or dict(list(scenes.items())[:1])
+            try:
+                rows += fft2d_rows(sub, refs, FFT2D_LADDER_SMALL if small else FFT2D_LADDER)
+                say("fft2d grid ladder: done")
+            except Exception as exc:  # a model in progress elsewhere: report, never fake
+                skipped["fft2d"] = f"2D FFT BEM failed: {type(exc).__name__}: {exc}"
+        else:
+            skipped["fft2d"] = why
+    if "surrogate" in models:
+        model, why = (
+            (surrogate, None) if surrogate is not None else load_surrogate(model_path, store_path)
+        )
+        if model is None:
+            skipped["surrogate"] = why
+        else:
+            srows = surrogate_rows(model, scenes, refs, notes)
+            if srows:
+                rows += srows
+            else:
+                skipped["surrogate"] = "every bench scene is a training point of the surrogate"
+    for m, why in skipped.items():
+        say(f"{m}: SKIPPED: {why}")
+    for n in notes:
+        say(n)
+    return BenchResult(rows, refs, skipped, time.perf_counter() - t_all, notes)
+
+
+# --- output -------------------------------------------------------------------------------------
+
+CSV_FIELDS = [f.name for f in fields(Row)]
+
+
+def write_csv(rows: Sequence[Row], path: str | Path) -> Path:
+    """One line per (model, rung, scene); NaN written as empty."""
+    path = Path(path)
+    with path.open("w", newline="", encoding="utf-8") as fh:
+        w = csv.DictWriter(fh, fieldnames=CSV_FIELDS)
+        w.writeheader()
+        for r in rows:
+            d = r.to_dict()
+            for k, v in d.items():
+                if isinstance(v, float):
+                    d[k] = "" if not math.isfinite(v) else f"{v:.8g}"
+            w.writerow(d)
+    return path
+
+
+def read_csv(path: str | Path) -> list[dict]:
+    """Rows of :func:`write_csv` as dicts (numbers as floats, empty as NaN)."""
+    out = []
+    num = {f.name for f in fields(Row) if f.type in ("float", "int")}
+    with Path(path).open(newline="", encoding="utf-8") as fh:
+        for d in csv.DictReader(fh):
+            out.append({k: (float(v) if v else math.nan) if k in num else v for k, v in d.items()})
+    return out
+
+
+def resolution_order(model: str, rung_value: float) -> float:
+    """Sort key of a rung from coarse to fine (the D-step ladder's factor scales the step up)."""
+    return 1.0 / rung_value if model == "axisym-dD" else rung_value
+
+
+def aggregate(rows: Sequence[Row]) -> list[dict]:
+    """Per (model, rung): mean wall time per scene, and the median and worst relative errors."""
+    out = []
+    keys = list(dict.fromkeys((r.model, r.rung) for r in rows))
+    for model, rung in keys:
+        sel = [r for r in rows if r.model == model and r.rung == rung]
+        d = {"model": model, "rung": rung, "rung_value": sel[0].rung_value, "n": len(sel)}
+        d["wall_time_s"] = float(np.mean([r.wall_time_s for r in sel]))
+        for q in ("err_pull_off_force", "err_dissipated_energy"):
+            v = np.array([getattr(r, q) for r in sel], dtype=float)
+            v = v[np.isfinite(v)]
+            d[q + "_median"] = float(np.median(v)) if v.size else math.nan
+            d[q + "_max"] = float(np.max(v)) if v.size else math.nan
+        out.append(d)
+    return out
+
+
+def format_table(bench: BenchResult) -> str:
+    """The aggregated table (one line per model and rung) plus the skipped models."""
+    lines = [
+        f"{'model':<10} {'rung':<14} {'scenes':>6} {'s/scene':>9} {'F_c err med':>11} "
+        f"{'F_c err max':>11} {'W_d err med':>11} {'W_d err max':>11}"
+    ]
+    for d in aggregate(bench.rows):
+        lines.append(
+            f"{d['model']:<10} {d['rung']:<14} {d['n']:>6d} {d['wall_time_s']:>9.3g} "
+            f"{d['err_pull_off_force_median']:>11.3g} {d['err_pull_off_force_max']:>11.3g} "
+            f"{d['err_dissipated_energy_median']:>11.3g} {d['err_dissipated_energy_max']:>11.3g}"
+        )
+    for m, why in bench.skipped.items():
+        lines.append(f"{m}: skipped: {why}")
+    lines += bench.notes
+    lines.append(
+        f"(errors relative to the axisym BEM at refine {REFERENCE_REFINE:g}; F_c in 3 pi R w, "
+        "W_d in 3 pi w c_r^2; one thread)"
+    )
+    return "\n".join(lines)
+
+
+_STYLE = {
+    "guduru": dict(color="0.35", marker="*", ms=11),
+    "axisym": dict(color="tab:blue", marker="o", ms=6),
+    "axisym-dD": dict(color="tab:cyan", marker="s", ms=5),
+    "fft2d": dict(color="tab:orange", marker="^", ms=6),
+    "surrogate": dict(color="tab:purple", marker="D", ms=6),
+}
+
+
+def plot_work_precision(bench: BenchResult, path: str | Path, *, dpi: int = 100) -> Path:
+    """Work-precision chart: relative error against seconds per scene, log-log.
+
+    Top row: worst case over the scenes (solid) and median (faint, dashed), one line per model,
+    one marker per rung, for ``F_c`` (left) and ``W_d`` (right).  Bottom row: ``F_c`` error of
+    every scene separately, per model, so that a model that fails on one regime shows where.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import matplotlib.ticker
+
+    agg = aggregate(bench.rows)
+    fig, axes = plt.subplots(1, 3, figsize=(15.0, 4.6))
+    for ax, q, title in (
+        (axes[0], "err_pull_off_force", "pull-off force F_c"),
+        (axes[1], "err_dissipated_energy", "dissipated energy W_d"),
+    ):
+        for m in bench.models():
+            sel = sorted(
+                (d for d in agg if d["model"] == m),
+                key=lambda d: resolution_order(d["model"], d["rung_value"]),
+            )
+            t = [d["wall_time_s"] for d in sel]
+            st = _STYLE[m]
+            n_sc = len({r.scene for r in bench.rows if r.model == m})
+            ax.plot(
+                t,
+                np.maximum([d[q + "_max"] for d in sel], ERROR_FLOOR),
+                ls="-",
+                lw=1.4,
+                label=f"{MODEL_LABELS[m]} ({n_sc} scenes)",
+                **st,
+            )
+            ax.plot(
+                t,
+                np.maximum([d[q + "_median"] for d in sel], ERROR_FLOOR),
+                ls="--",
+                lw=0.8,
+                alpha=0.45,
+                color=st["color"],
+                marker=st["marker"],
+                ms=st["ms"] * 0.6,
+            )
+            if m in ("axisym", "fft2d"):
+                for d, tt in zip(sel, t, strict=True):
+                    ax.annotate(
+                        f"{d['rung_value']:g}",
+                        (tt, max(d[q + "_max"], ERROR_FLOOR)),
+                        textcoords="offset points",
+                        xytext=(4, 4),
+                        fontsize=7,
+                        color=st["color"],
+                    )
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("wall time per scene [s] (one thread)")
+        ax.set_ylabel(f"relative error of {title.split()[-1]}")
+        ax.set_title(f"{title}: worst scene (solid), median (dashed)", fontsize=10)
+        ax.grid(True, which="major", alpha=0.3)
+        ax.axhline(0.01, color="k", lw=0.5, ls=":")
+    axes[0].legend(fontsize=7.5, loc="best")
+    # Per-scene F_c errors of each model against the scene's cost at each rung.
+    ax = axes[2]
+    scene_names = list(dict.fromkeys(r.scene for r in bench.rows))
+    cmap = plt.get_cmap("tab10")
+    for i, sname in enumerate(scene_names):
+        for m in ("axisym", "fft2d"):
+            sel = sorted(
+                (r for r in bench.rows if r.model == m and r.scene == sname),
+                key=lambda r: resolution_order(r.model, r.rung_value),
+            )
+            if sel:
+                ax.plot(
+                    [r.wall_time_s for r in sel],
+                    np.maximum([r.err_pull_off_force for r in sel], ERROR_FLOOR),
+                    color=cmap(i),
+                    marker=_STYLE[m]["marker"],
+                    ms=4,
+                    lw=1,
+                    ls="-" if m == "axisym" else ":",
+                    label=sname if m == "axisym" else None,
+                )
+        for m in ("guduru", "surrogate"):
+            for r in (r for r in bench.rows if r.model == m and r.scene == sname):
+                ax.plot(
+                    r.wall_time_s,
+                    max(r.err_pull_off_force, ERROR_FLOOR),
+                    marker=_STYLE[m]["marker"],
+                    color=cmap(i),
+                    ms=9 if m == "guduru" else 6,
+                    ls="none",
+                    mec="k",
+                    mew=0.5,
+                )
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("wall time [s] (one thread)")
+    ax.set_ylabel("relative error of F_c")
+    ax.set_title("F_c per scene: BEM ladder (lines), Guduru (*), surrogate (◆)", fontsize=10)
+    ax.grid(True, which="major", alpha=0.3)
+    ax.axhline(0.01, color="k", lw=0.5, ls=":")
+    ax.legend(fontsize=7.5, loc="best", title="scene", title_fontsize=7.5)
+    for ax in axes:
+        # Minor-tick labels of a short log axis overlap; decades are enough.
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        lo, hi = ax.get_xlim()
+        if hi / lo < 100.0:
+            mid = math.sqrt(lo * hi)
+            ax.set_xlim(mid / 10.0, mid * 10.0)
+    skipped = "; ".join(f"{m} skipped: {why}" for m, why in bench.skipped.items())
+    fig.suptitle(
+        f"Speed against accuracy (reference: axisym BEM at refine {REFERENCE_REFINE:g}; "
+        f"errors below {ERROR_FLOOR:g} drawn at {ERROR_FLOOR:g})",
+        fontsize=11,
+    )
+    if skipped:
+        fig.text(0.5, 0.005, skipped, ha="center", va="bottom", fontsize=7, color="0.3", wrap=True)
+    fig.tight_layout(rect=(0, 0.05 if skipped else 0, 1, 0.95))
+    path = Path(path)
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path
