@@ -66,6 +66,10 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         sys.stderr.write(f"ripple {args.command}: interrupted\n")
         return 130
+    except BrokenPipeError:
+        # the reader of our stdout went away (`ripple ... | head`): not an error of ours
+        sys.stderr.close()
+        return 0
 
 
 if __name__ == "__main__":
