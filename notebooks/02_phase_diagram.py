@@ -54,19 +54,8 @@ print(f"small: {SMALL}, workers: {WORKERS}, figures in {OUT}")
 # ## The store
 
 # %%
-# A grid spanning both regimes: short, tall ripples weaken (A4-like), moderate ones strengthen.
-# F_c oscillates in xi1 (one fold per ripple period), so xi1 needs ~8 values over [2, 40]: with 4
-# the GP's length scales collapse to their lower bound (tried: the map degenerates into spots).
-SMALL_SPEC = {
-    "description": "notebook 02 (small): both regimes, coarse",
-    "axes": {
-        "xi1": {"min": 2.0, "max": 40.0, "num": 8, "scale": "log"},
-        "xi2": [0.0, 0.1, 0.2, 0.3, 0.4],
-        "mu": [1.0, 1.6],
-    },
-    "run": {"delta_max": 1.0},
-    "solver": {"refine": 0.5},
-}
+# A grid spanning both regimes (see study/presets/small.toml for why xi1 needs 8 values).
+SMALL_SPEC = "small"
 
 store_path = os.environ.get("RIPPLE_STORE")
 if store_path:

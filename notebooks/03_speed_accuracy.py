@@ -69,16 +69,7 @@ print(f"small: {SMALL}, figures in {OUT}")
 # ``refine = 0.5`` (the design of notebook 02; ~20 s on 2 cores).
 
 # %%
-SPEC = {
-    "description": "notebook 03: surrogate training set (coarse)",
-    "axes": {
-        "xi1": {"min": 2.0, "max": 40.0, "num": 8, "scale": "log"},
-        "xi2": [0.0, 0.1, 0.2, 0.3, 0.4],
-        "mu": [1.0, 1.6],
-    },
-    "run": {"delta_max": 1.0},
-    "solver": {"refine": 0.5},
-}
+SPEC = "small"  # the built-in preset (study/presets/small.toml)
 t0 = time.perf_counter()
 model_path, store_path = os.environ.get("RIPPLE_MODEL"), os.environ.get("RIPPLE_STORE")
 if model_path:

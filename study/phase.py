@@ -81,6 +81,7 @@ def plot_phase_diagram(
     Path
     """
     import matplotlib
+    import matplotlib.ticker
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -148,6 +149,10 @@ def plot_phase_diagram(
             )
         if s1.transform == "log10":
             ax.set_xscale("log")
+            # plain numbers at 1-2-5 steps: the default minor labels of a short decade overlap
+            ticks = [t for t in (1, 2, 3, 5, 10, 20, 30, 50, 100, 200) if x1[0] <= t <= x1[-1]]
+            ax.set_xticks(ticks, [f"{t:g}" for t in ticks])
+            ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.set_xlim(x1[0], x1[-1])
         ax.set_ylim(x2[0], x2[-1])
         extrap = bool(p.extrapolated.any())
