@@ -42,6 +42,29 @@ class State:
     iterations: int = 0
     residual: float = 0.0
 
+    @property
+    def x(self) -> np.ndarray:
+        """The unknown the path follower combines: here the displacement itself."""
+        return self.u
+
+
+def contact_measures(rho: np.ndarray, area: np.ndarray, h: np.ndarray) -> tuple[float, float]:
+    """Contact radius: the outermost radius where the surfaces are within the repulsive range
+    (H <= 1), interpolated linearly between collocation points; contact fraction: the share of the
+    disc inside that radius where H <= 1 (partial contact in the ripple troughs lowers it)."""
+    inside = np.flatnonzero(h <= 1.0)
+    if inside.size == 0:
+        return 0.0, 0.0
+    i = inside[-1]
+    if i + 1 < rho.size:
+        h0, h1 = h[i], h[i + 1]
+        rc = rho[i] + (rho[i + 1] - rho[i]) * (1.0 - h0) / (h1 - h0)
+    else:
+        rc = rho[i]
+    disc = np.pi * rc**2
+    frac = float(np.sum(area[inside])) / disc if disc > 0 else 0.0
+    return float(rc), min(1.0, frac)
+
 
 class NotConverged(Exception):
     """Newton did not reach a stable equilibrium (indefinite Hessian, H <= 0 or too many steps)."""
@@ -60,11 +83,24 @@ class AxisymSystem:
         self._p = np.empty(self.n)
         self._dp = np.empty(self.n)
         self._psi = np.empty(self.n)
+        self.compliance = op.compliance
         self.scale = float(np.mean(np.diag(self.stiff)))
 
     # --- pieces -------------------------------------------------------------------------------
     def gap(self, u: np.ndarray, d: float) -> np.ndarray:
         return self.g0 - d - u
+
+    def displacement(self, x: np.ndarray) -> np.ndarray:
+        """The unknown is the displacement: identity (the 2D system maps forces to u here)."""
+        return x
+
+    def contact_measures(self, h: np.ndarray) -> tuple[float, float]:
+        """Contact radius and fraction (:func:`contact_measures` on this mesh)."""
+        return contact_measures(self.op.rho, self.area, h)
+
+    def pressure_snapshot(self, p: np.ndarray) -> dict:
+        """What a pressure record holds: radii and the pressure on the annuli."""
+        return {"rho": self.op.rho.copy(), "pressure": p.copy()}
 
     def law(self, h: np.ndarray):
         p, dp, psi = np.empty(self.n), np.empty(self.n), np.empty(self.n)
@@ -142,9 +178,12 @@ class AxisymSystem:
                 if h.min() <= 0.0:
                     raise NotConverged("gap closed")
                 p, dp, psi = self.law(h)
-                cert, info = _potrf(self.hessian(dp), lower=0, clean=0, overwrite_a=1)
-                if info != 0:
-                    raise NotConverged("converged to an unstable state")
+                if self.stable_by_bound(dp):
+                    cert = chol  # stability proved without a factorization; keep the last factor
+                else:
+                    cert, info = _potrf(self.hessian(dp), lower=0, clean=0, overwrite_a=1)
+                    if info != 0:
+                        raise NotConverged("converged to an unstable state")
                 e = 0.5 * float(u @ (self.stiff @ u)) + float(self.area @ psi)
                 return State(d, u, h, p, self.force(p), e, cert, dp, it + 1, res)
             if not fresh and res > 0.25 * last:
@@ -153,6 +192,21 @@ class AxisymSystem:
         raise NotConverged(
             f"no convergence in {max_iter} Newton iterations (last update {res:.2e})"
         )
+
+    def stable_by_bound(self, dp: np.ndarray, margin: float = 0.05) -> bool:
+        """A sufficient condition for a positive definite Hessian, at the cost of one mat-vec.
+
+        With ``W = diag(A P')`` split into ``W+ - W-``, ``S + W`` is congruent (by ``Cf^(1/2)``) to
+        ``I + Cf^(1/2) W Cf^(1/2)``, which dominates ``I - Cf^(1/2) W- Cf^(1/2)``; that is positive
+        definite if the spectral radius of the non-negative matrix ``W-^(1/2) Cf W-^(1/2)`` is
+        below 1, and its largest row sum bounds that radius (Perron-Frobenius).  The bound holds
+        whenever the attraction is weak against the elastic stiffness (out of contact); near a fold
+        it fails and the Cholesky factorization decides.
+        """
+        wn = np.sqrt(np.maximum(-self.area * dp, 0.0))
+        if not wn.any():
+            return True
+        return float(np.max(wn * (self.compliance @ wn))) < 1.0 - margin
 
     def tangent(self, s: State) -> np.ndarray:
         """du/dD along the branch through ``s``: Hess du/dD = -A P'(H) (from d grad / dD)."""

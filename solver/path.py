@@ -20,7 +20,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from solver.equilibrium import AxisymSystem, NotConverged, State
+from solver.equilibrium import AxisymSystem, NotConverged, State, contact_measures
+
+__all__ = ["PathFollower", "PathOutcome", "Track", "contact_measures"]
 
 #: A corrected state may differ from the tangent prediction by this fraction of the predicted move
 #: (plus an absolute floor) and still count as the same branch.  A jump changes u by O(0.1-1) eps.
@@ -58,26 +60,15 @@ class PathOutcome:
     warnings: list
 
 
-def contact_measures(rho: np.ndarray, area: np.ndarray, h: np.ndarray) -> tuple[float, float]:
-    """Contact radius: the outermost radius where the surfaces are within the repulsive range
-    (H <= 1), interpolated linearly between collocation points; contact fraction: the share of the
-    disc inside that radius where H <= 1 (partial contact in the ripple troughs lowers it)."""
-    inside = np.flatnonzero(h <= 1.0)
-    if inside.size == 0:
-        return 0.0, 0.0
-    i = inside[-1]
-    if i + 1 < rho.size:
-        h0, h1 = h[i], h[i + 1]
-        rc = rho[i] + (rho[i + 1] - rho[i]) * (1.0 - h0) / (h1 - h0)
-    else:
-        rc = rho[i]
-    disc = np.pi * rc**2
-    frac = float(np.sum(area[inside])) / disc if disc > 0 else 0.0
-    return float(rc), min(1.0, frac)
-
-
 class PathFollower:
-    """Walks the schedule on an :class:`AxisymSystem`; ``corrector`` picks Newton or the baseline."""
+    """Walks the schedule on a system; ``baseline`` picks the dense-LU corrector (axisymmetric only).
+
+    The system (:class:`~solver.equilibrium.AxisymSystem` or :class:`~solver.equilibrium2d.System2D`)
+    provides ``newton``, ``tangent``, ``minimize`` on its unknown vector ``State.x`` (the
+    displacement on the radial mesh; the nodal forces on the 2D grid), ``displacement(x)`` (the
+    surface displacement of an unknown, linear), ``contact_measures(h)`` and
+    ``pressure_snapshot(p)``.  Branch and jump tests compare displacements, in eps, either way.
+    """
 
     def __init__(
         self, system: AxisymSystem, schedule, settings, d_min_step: float, baseline=False,
@@ -99,7 +90,7 @@ class PathFollower:
 
     # --- recording ----------------------------------------------------------------------------
     def _record(self, track: Track, st: State, direction: str):
-        rc, frac = contact_measures(self.sys.op.rho, self.sys.area, st.h)
+        rc, frac = self.sys.contact_measures(st.h)
         track.d.append(st.d)
         track.force.append(st.force)
         track.energy.append(st.energy)
@@ -113,8 +104,7 @@ class PathFollower:
                 self.pressures[key] = {
                     "direction": direction,
                     "d": st.d,
-                    "rho": self.sys.op.rho.copy(),
-                    "pressure": st.p.copy(),
+                    **self.sys.pressure_snapshot(st.p),
                 }
 
     # --- one continuation step ----------------------------------------------------------------
@@ -125,20 +115,26 @@ class PathFollower:
 
     def _try_step(self, cur: State, d: float) -> State | None:
         if self.baseline:
-            u_pred = cur.u  # plain Newton from the previous state
+            x_pred = cur.x  # plain Newton from the previous state
             move = 0.0
         else:
             t = self.sys.tangent(cur)
             step = d - cur.d
-            du = t * step
+            dx = t * step
             if self._prev is not None and self._prev[0] != cur.d:
                 # Second-order predictor from the tangent of the previous state on this branch.
                 d_prev, t_prev = self._prev
-                du += 0.5 * step**2 * (t - t_prev) / (cur.d - d_prev)
+                dx += 0.5 * step**2 * (t - t_prev) / (cur.d - d_prev)
+            x_pred = cur.x + dx
+            # Branch tests compare displacements (eps) whatever the system's unknown is.
+            du = self.sys.displacement(dx)
             u_pred = cur.u + du
             move = float(np.max(np.abs(du)))
         try:
-            new = self._correct(u_pred, d, None if self.baseline else cur.chol)
+            # (the radial system reuses the last Hessian factor; the 2D one has none)
+            new = self._correct(
+                x_pred, d, getattr(cur, "chol", None) if not self.baseline else None
+            )
         except NotConverged:
             return None
         if self.baseline:
@@ -173,7 +169,7 @@ class PathFollower:
                 targets.append(0.5 * (cur.d + d))
                 continue
             # The branch ends between cur.d and d: the state jumps at fixed d.
-            new = self.sys.minimize(cur.u, d, self.s.tol, self.s.max_descent_iter)
+            new = self.sys.minimize(cur.x, d, self.s.tol, self.s.max_descent_iter)
             change = float(np.max(np.abs(new.u - cur.u)))
             # A jump lowers the energy below the old branch's continuation over the bracket,
             # dPi = (9 pi / 8) F dD (trapezoid; its error bounds the tolerance).  A steep but
@@ -183,8 +179,8 @@ class PathFollower:
             excess = new.energy - cur.energy - k * 0.5 * (new.force + cur.force) * dd
             tol_e = k * abs(new.force - cur.force) * abs(dd) + 1e-10 * max(1.0, abs(cur.energy))
             if change > 1e-3 and excess < -tol_e:
-                rc0, _ = contact_measures(self.sys.op.rho, self.sys.area, cur.h)
-                rc1, _ = contact_measures(self.sys.op.rho, self.sys.area, new.h)
+                rc0, _ = self.sys.contact_measures(cur.h)
+                rc1, _ = self.sys.contact_measures(new.h)
                 self.jumps.append(
                     {
                         "direction": direction,

@@ -81,7 +81,9 @@ class Result:
     wall_time_s: float = math.nan
     resolution: dict = field(default_factory=dict)
     model_reason: str = ""
-    #: label -> {"direction", "d", "rho", "pressure"}
+    #: label -> {"direction", "d", "rho", "pressure"}; on the 2D grid (model "2d") the profiles
+    #: through the sphere axis: "rho" the signed X of the cells, "pressure" along X and
+    #: "pressure_y" along Y
     pressures: dict = field(default_factory=dict)
 
     @property

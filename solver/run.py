@@ -4,10 +4,17 @@ Units contract: inputs as in :class:`solver.params.Scene` (Guduru units); output
 :mod:`solver.result` (F in 3 pi R w, Delta in c_r^2/R, W_d in 3 pi w c_r^2, D in eps).
 
 The CLI, the Dask sweep and the notebooks all call this function.
+
+The scene decides the model: a :class:`~solver.params.Scene` (concentric ripples about the sphere
+axis) runs on the axisymmetric radial mesh unless ``Settings(model="2d")``; a
+:class:`~solver.surface.Scene2D` with one-directional waviness, an off-centre sphere or a height map
+runs on the 2D FFT grid (:mod:`solver.equilibrium2d`).  ``Result.model`` says which ran and
+``Result.model_reason`` why.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 
@@ -19,9 +26,11 @@ from solver.equilibrium import AxisymSystem
 from solver.params import DELTA_PER_D, Scene
 from solver.path import PathFollower, Track
 from solver.result import Branch, Jump, Result
-from solver.settings import Resolution, Settings
+from solver.settings import Grid2D, Resolution, Settings
+from solver.surface import Scene2D
 
 MODEL_AXISYM = "axisym"
+MODEL_2D = "2d"
 
 
 #: D is measured from the configuration where the undeformed sphere and the ripple's crest on the
@@ -102,8 +111,43 @@ def resolution_warnings(scene: Scene, res: Resolution, auto: Resolution) -> list
     return out
 
 
+def choose_model(scene2d: Scene2D, settings: Settings) -> tuple[str, str]:
+    """Which solver a scene runs on, and why.
+
+    Raises
+    ------
+    ValueError
+        ``Settings(model="axisym")`` for a scene that is not axisymmetric.
+    """
+    geom = scene2d.why
+    if settings.model == "2d":
+        return MODEL_2D, f"{geom}: 2D grid requested (model = 2d)"
+    if scene2d.is_axisymmetric:
+        why = "axisymmetric radial mesh" + (
+            " (model = axisym)" if settings.model == "axisym" else ""
+        )
+        return MODEL_AXISYM, f"{geom}: {why}"
+    if settings.model == "axisym":
+        raise ValueError(
+            f"model = 'axisym' cannot run this scene ({geom}); use model = 'auto' or '2d'"
+        )
+    return MODEL_2D, f"{geom}: not axisymmetric, 2D FFT grid"
+
+
+def _as_scene(params) -> tuple[Scene, Scene2D]:
+    if isinstance(params, Scene2D):
+        return params.scene, params
+    if isinstance(params, Scene):
+        return params, Scene2D(params)
+    d = dict(params)
+    surface = d.pop("surface", None)
+    offset = d.pop("offset", (0.0, 0.0))
+    scene = Scene(**d)
+    return scene, Scene2D(scene, surface or "concentric", offset)
+
+
 def run_point(
-    params: Scene | dict,
+    params: Scene | Scene2D | dict,
     settings: Settings | dict | None = None,
     *,
     baseline: bool = False,
@@ -113,13 +157,15 @@ def run_point(
 
     Parameters
     ----------
-    params : Scene or dict
-        The scene (``xi1``, ``xi2``, ``mu``, ``delta_max``).
+    params : Scene, Scene2D or dict
+        The scene (``xi1``, ``xi2``, ``mu``, ``delta_max``; a dict may add ``surface`` and
+        ``offset``); a :class:`~solver.surface.Scene2D` for waviness, offsets and height maps.
     settings : Settings or dict, optional
-        Overrides of the automatic resolution (see :class:`solver.settings.Settings`).
+        Overrides of the automatic resolution (see :class:`solver.settings.Settings`), including
+        ``model`` ("auto", "axisym", "2d").
     baseline : bool
         Use the plain dense-Newton (numpy LU every iteration, no predictor) corrector: the
-        benchmark's baseline.  Same physics, slower.
+        benchmark's baseline.  Same physics, slower.  Axisymmetric model only.
 
     Returns
     -------
@@ -128,9 +174,14 @@ def run_point(
         ``status == "failed"`` and pull-off and dissipation are NaN.
     """
     t0 = time.perf_counter()
-    scene = params if isinstance(params, Scene) else Scene(**params)
+    scene, scene2d = _as_scene(params)
     if not isinstance(settings, Settings):
         settings = Settings.from_dict(settings)
+    model, reason = choose_model(scene2d, settings)
+    if model == MODEL_2D:
+        if baseline:
+            raise ValueError("baseline: the dense-LU baseline exists for model = 'axisym' only")
+        return _run_2d(scene2d, settings, reason, t0, progress)
     res = settings.resolve(scene)
     auto = Settings(refine=settings.refine).resolve(scene)
     warnings = resolution_warnings(scene, res, auto)
@@ -138,15 +189,10 @@ def run_point(
     edges = radial_mesh(res.d_rho, res.rho_fine, res.rho_max, growth)
     n = edges.size - 1
     resolution = res.to_dict() | {"n_nodes": n}
-    empty = Branch.empty()
     if n > settings.max_nodes:
-        return Result(
-            **scene.to_dict(), model=MODEL_AXISYM, approach=empty, retraction=empty,
-            pull_off_force=math.nan, dissipated_energy=math.nan, jumps=[], converged=False,
-            status="failed", message=f"mesh of {n} annuli exceeds max_nodes = "
-            f"{settings.max_nodes}; raise max_nodes or coarsen d_rho", warnings=warnings,
-            resolution=resolution, wall_time_s=time.perf_counter() - t0,
-            model_reason="concentric ripples and a centred sphere: axisymmetric",
+        return _refused(
+            scene, MODEL_AXISYM, reason, f"mesh of {n} annuli exceeds max_nodes = "
+            f"{settings.max_nodes}; raise max_nodes or coarsen d_rho", warnings, resolution, t0,
         )  # fmt: skip
     # One thread per process: small dense LAPACK calls lose badly to thread start-up.
     with threadpool_limits(limits=1):
@@ -156,6 +202,95 @@ def run_point(
         out = PathFollower(
             system, sched, settings, res.d_min_step, baseline=baseline, progress=progress
         ).run()
+    return _result(scene, MODEL_AXISYM, reason, out, sched, warnings, resolution, t0)
+
+
+def _refused(scene, model, reason, message, warnings, resolution, t0) -> Result:
+    empty = Branch.empty()
+    return Result(
+        **scene.to_dict(), model=model, approach=empty, retraction=empty,
+        pull_off_force=math.nan, dissipated_energy=math.nan, jumps=[], converged=False,
+        status="failed", message=message, warnings=warnings, resolution=resolution,
+        wall_time_s=time.perf_counter() - t0, model_reason=reason,
+    )  # fmt: skip
+
+
+def grid_gap(scene2d: Scene2D, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Undeformed gap at D = 0 on the 2D grid: GAP_OFFSET + rho^2/2 - U(x, y) (solver.surface)."""
+    return GAP_OFFSET + 0.5 * (x**2 + y**2) - scene2d.surface_height(x, y)
+
+
+def build_system_2d(scene2d: Scene2D, grid: Grid2D, workers: int = 1):
+    """The 2D system of a scene on a grid: FFT operator, gap and rigid far field."""
+    from solver.equilibrium2d import FarField, System2D
+    from solver.fft2d_operator import FreeFFTOperator
+
+    op = FreeFFTOperator(grid.n, grid.h, scene2d.scene.mu, workers=workers)
+    xx, yy = op.coordinates()
+    g0 = grid_gap(scene2d, xx, yy)
+    # Far field: the sphere over the plane at the mean surface height of the grid's border cells
+    # (the ripple's mean for ripples, the map's rim for a map); P there is ~1e-3 of the contact's.
+    rim = np.concatenate([g0[0], g0[-1], g0[1:-1, 0], g0[1:-1, -1]])
+    rim_rho2 = (
+        np.concatenate([xx[0], xx[-1], xx[1:-1, 0], xx[1:-1, -1]]) ** 2
+        + np.concatenate([yy[0], yy[-1], yy[1:-1, 0], yy[1:-1, -1]]) ** 2
+    )
+    level = float(np.mean(rim - GAP_OFFSET - 0.5 * rim_rho2))
+    far = FarField(0.5 * grid.n * grid.h, lambda rho: GAP_OFFSET + 0.5 * rho**2 + level)
+    return System2D(op, g0, far)
+
+
+def _run_2d(scene2d: Scene2D, settings: Settings, reason: str, t0: float, progress) -> Result:
+    scene = scene2d.scene
+    wl, amp = scene2d.length_scales()
+    grid = Grid2D.choose(scene, settings, wavelength=wl, amplitude=amp)
+    res = settings.resolve(scene)
+    auto = Settings(refine=settings.refine).resolve(scene)
+    warnings = list(grid.warnings)
+    if res.d_min_step > 4.0 * auto.d_min_step:
+        warnings.append(
+            f"coarse displacement control: folds are located only to dD = {res.d_min_step:.3g} "
+            f"(automatic: {auto.d_min_step:.3g}); stable segments shorter than a step are skipped"
+        )
+    if not scene2d.map_covers(0.5 * grid.side):
+        warnings.append(
+            "height map smaller than the grid: the surface is taken flat (U = 0) outside it"
+        )
+    resolution = {
+        "grid_n": grid.n,
+        "grid_h": grid.h,
+        "grid_side": grid.side,
+        "n_nodes": grid.n * grid.n,
+        "grid_h_wanted": grid.h_wanted,
+        "grid_side_wanted": grid.side_wanted,
+        "surface": scene2d.surface,
+        "offset": list(scene2d.offset),
+        "d_d": res.d_d,
+        "d_max": res.d_max,
+        "d_min_step": res.d_min_step,
+        "cohesive_zone": res.cohesive_zone,
+        "wavelength": wl if math.isfinite(wl) else None,
+        "reasons": dict(grid.reasons) | {"d_d": res.reasons["d_d"]},
+    }
+    if grid.n > settings.max_grid_n:
+        return _refused(
+            scene, MODEL_2D, reason, f"grid of {grid.n} x {grid.n} cells exceeds max_grid_n = "
+            f"{settings.max_grid_n}; raise max_grid_n or coarsen grid_h", warnings, resolution, t0,
+        )  # fmt: skip
+    with threadpool_limits(limits=1):
+        system = build_system_2d(scene2d, grid, settings.fft_workers)
+        # Start outside the jump-in distance (as Resolution.choose), from the grid's lowest gap.
+        if settings.d_start is None:
+            res = dataclasses.replace(res, d_start=float(system.g0.min()) - (3.0 + 3.7 * scene.mu))
+        resolution["d_start"] = res.d_start
+        sched = schedule(res, settings.pressure_at)
+        out = PathFollower(system, sched, settings, res.d_min_step, progress=progress).run()
+    resolution["n_fft"] = system.n_apply
+    resolution["n_cg"] = system.n_cg
+    return _result(scene, MODEL_2D, reason, out, sched, warnings, resolution, t0)
+
+
+def _result(scene, model, reason, out, sched, warnings, resolution, t0) -> Result:
     c_r = scene.c_r
     approach = _branch(out.approach, scene.mu, c_r)
     retraction = _branch(out.retraction, scene.mu, c_r)
@@ -186,8 +321,8 @@ def run_point(
     }
     return Result(
         **scene.to_dict(),
-        model=MODEL_AXISYM,
-        model_reason="concentric ripples and a centred sphere: axisymmetric radial mesh",
+        model=model,
+        model_reason=reason,
         approach=approach,
         retraction=retraction,
         pull_off_force=pull_off,

@@ -17,6 +17,9 @@ from dataclasses import asdict, dataclass, field, fields
 
 from solver.params import DELTA_PER_D, Scene, check_value
 
+#: Allowed values of ``Settings.model``.
+MODELS = ("auto", "axisym", "2d")
+
 #: Irwin/Dugdale cohesive-zone length d / sqrt(R eps) = COHESIVE_ZONE * mu^(-3/2) (physics.md §5.3).
 COHESIVE_ZONE = 0.7455
 
@@ -73,6 +76,17 @@ class Settings:
         Mesh size above which the run is refused as too expensive (and flagged).
     pressure_at : tuple of float
         D values at which to record the pressure distribution on approach and on retraction.
+    model : str
+        ``"auto"`` (the scene decides: concentric and centred runs axisymmetric, anything else on
+        the 2D grid), ``"axisym"`` or ``"2d"`` (a concentric scene on the 2D grid, e.g. to
+        validate it).
+    grid_n, grid_h : int, float, optional
+        2D grid: cells per side and cell side (units sqrt(R eps)); default from the scene
+        (:meth:`Grid2D.choose`).  Given one, the other follows from the automatic domain side.
+    max_grid_n : int
+        Largest automatic 2D grid; beyond it the spacing is coarsened and the result warns.
+    fft_workers : int
+        Threads of ``scipy.fft`` in the 2D operator.
     """
 
     d_rho: float | None = None
@@ -88,6 +102,11 @@ class Settings:
     max_nodes: int = 3000
     tail_growth: float = 1.05
     pressure_at: tuple[float, ...] = field(default_factory=tuple)
+    model: str = "auto"
+    grid_n: int | None = None
+    grid_h: float | None = None
+    max_grid_n: int = 256
+    fft_workers: int = 1
 
     def __post_init__(self):
         for name in ("d_rho", "rho_fine", "rho_max", "d_d"):
@@ -108,6 +127,17 @@ class Settings:
         object.__setattr__(self, "max_iter", int(self.max_iter))
         object.__setattr__(self, "max_descent_iter", int(self.max_descent_iter))
         object.__setattr__(self, "max_nodes", int(self.max_nodes))
+        if self.model not in MODELS:
+            raise ValueError(f"model = {self.model!r} is not one of {', '.join(MODELS)}")
+        if self.grid_n is not None:
+            check_value("grid_n", self.grid_n, 4, 4096)
+            object.__setattr__(self, "grid_n", int(self.grid_n))
+        if self.grid_h is not None:
+            check_value("grid_h", self.grid_h, 0.0, 10.0, lo_in=False)
+        check_value("max_grid_n", self.max_grid_n, 4, 4096)
+        object.__setattr__(self, "max_grid_n", int(self.max_grid_n))
+        check_value("fft_workers", self.fft_workers, 1, 256)
+        object.__setattr__(self, "fft_workers", int(self.fft_workers))
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -129,9 +159,11 @@ class Settings:
         """The same settings with every automatic choice refined by ``factor``."""
         d = self.to_dict()
         d["refine"] = self.refine * factor
-        for name in ("d_rho", "d_d"):
+        for name in ("d_rho", "d_d", "grid_h"):
             if d[name] is not None:
                 d[name] = d[name] / factor
+        if d["grid_n"] is not None:
+            d["grid_n"] = max(4, round(d["grid_n"] * factor))
         d["pressure_at"] = tuple(d["pressure_at"])
         return Settings(**d)
 
@@ -230,4 +262,138 @@ class Resolution:
         d = asdict(self)
         if not math.isfinite(d["ripple_wavelength"]):
             d["ripple_wavelength"] = None
+        return d
+
+
+#: The 2D domain side is at least this many maximum contact diameters ...  physics.md §5.3 asks
+#: for ~2.5 without a far-field model; with the rigid far field added analytically
+#: (solver.equilibrium2d.FarField) the smooth sphere at mu = 1 (h = 0.3) moves F_c and W_d by
+#: 0.06% between 2.8 and 1.6 contact diameters, so 2 keeps a margin at 64% of the cost of 2.5.
+DOMAIN_PER_CONTACT_DIAMETER = 2.0
+#: ... and the contact diameter plus this many cohesive zones and ripple amplitudes on each side
+#: (the attractive force range around the edge, as for the axisymmetric fine mesh).
+FORCE_RANGE_ZONES = 2.0
+
+
+def _odd(cells: float) -> int:
+    """The odd cell count >= ``cells`` (at least 5).  An odd grid has a cell centred on the sphere
+    axis; at coarse spacing the pull-off depends on it (smooth sphere, mu = 1, h = 0.3: 0.8%
+    between odd and even grids, the small contact at pull-off being a few cells across)."""
+    n = max(5, math.ceil(cells - 1e-9))
+    return n if n % 2 else n + 1
+
+
+@dataclass(frozen=True)
+class Grid2D:
+    """The 2D grid a scene gets: ``n x n`` square cells of side ``h`` centred on the sphere axis
+    (automatic grids have odd ``n``: a cell centred on the axis).
+
+    ``warnings`` lists what the grid cannot resolve (they go into the result); ``reasons`` says
+    where each number came from.
+    """
+
+    n: int
+    h: float
+    side: float
+    h_wanted: float
+    side_wanted: float
+    reasons: dict
+    warnings: tuple[str, ...]
+
+    @classmethod
+    def choose(
+        cls,
+        scene: Scene,
+        s: Settings,
+        wavelength: float | None = None,
+        amplitude: float | None = None,
+    ) -> Grid2D:
+        """Automatic grid (overridable by ``s.grid_n`` / ``s.grid_h``).
+
+        Parameters
+        ----------
+        scene : Scene
+            mu and delta_max set the cohesive zone and the contact size.
+        wavelength : float, optional
+            Shortest surface wavelength to resolve (units sqrt(R eps)); default the scene's ripple.
+        amplitude : float, optional
+            Surface amplitude (units eps) that widens the contact; default ``|A_hat|``.
+        """
+        ref = s.refine
+        d_coh = cohesive_zone(scene.mu)
+        wl = scene.wavelength if wavelength is None else wavelength
+        amp = abs(scene.a_hat) if amplitude is None else abs(amplitude)
+        # Spacing: the same candidates as the radial mesh (Resolution.choose) and for the same
+        # reasons (lattice trapping at the edge, resolved troughs).
+        cand = {"cohesive_zone/5": d_coh / 5.0, "cap": 0.12}
+        if math.isfinite(wl):
+            cand["wavelength/12"] = wl / 12.0
+        key = min(cand, key=cand.get)
+        h_auto = cand[key] / ref
+        # Domain: 2.5 maximum contact diameters (JKR estimate at delta_max, widened by the
+        # amplitude) or the diameter plus the force range, whichever is larger; the rigid far
+        # field beyond it is added analytically (solver.equilibrium2d.FarField).
+        c_max = scene.c_r * jkr_contact_radius(scene.delta_max) + 2.0 * amp / scene.c_r
+        side_auto = (
+            max(
+                DOMAIN_PER_CONTACT_DIAMETER * 2.0 * c_max,
+                2.0 * (c_max + FORCE_RANGE_ZONES * min(d_coh, 0.5 * scene.c_r) + 1.0),
+            )
+            * ref**0.25
+        )
+        reasons = {}
+        warnings = []
+        if s.grid_n is not None and s.grid_h is not None:
+            n, h = s.grid_n, s.grid_h
+            reasons["grid"] = "override (grid_n, grid_h)"
+        elif s.grid_h is not None:
+            h = s.grid_h
+            n = _odd(side_auto / h)
+            reasons["grid"] = "override grid_h; n from the automatic domain side"
+        elif s.grid_n is not None:
+            n = s.grid_n
+            h = side_auto / n
+            reasons["grid"] = "override grid_n; h from the automatic domain side"
+        else:
+            n = _odd(side_auto / h_auto)
+            h = h_auto
+            reasons["grid"] = (
+                f"h: {key}, refine {ref:g}; side: max(2.5 contact diameters, force range)"
+            )
+            if n > s.max_grid_n:
+                n = s.max_grid_n - (1 - s.max_grid_n % 2)
+                h = side_auto / n
+                warnings.append(
+                    f"grid capped at max_grid_n = {s.max_grid_n}: h = {h:.3g} instead of "
+                    f"{h_auto:.3g} ({key})"
+                )
+        if h > d_coh / 3.0:
+            warnings.append(
+                f"under-resolved: grid_h = {h:.3g} exceeds a third of the cohesive zone "
+                f"{d_coh:.3g}; the contact edge advances cell by cell (lattice trapping): pull-off "
+                "and dissipation are grid-dependent"
+            )
+        if math.isfinite(wl) and h > wl / 8.0:
+            warnings.append(
+                f"under-resolved: grid_h = {h:.3g} gives fewer than 8 cells per surface "
+                f"wavelength {wl:.3g}"
+            )
+        if n * h < 0.8 * side_auto:
+            warnings.append(
+                f"small domain: side = {n * h:.3g} < automatic {side_auto:.3g}; the interaction "
+                "zone at delta_max may be cut off"
+            )
+        return cls(
+            n=int(n),
+            h=float(h),
+            side=float(n * h),
+            h_wanted=float(h_auto),
+            side_wanted=float(side_auto),
+            reasons=reasons,
+            warnings=tuple(warnings),
+        )
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["warnings"] = list(self.warnings)
         return d

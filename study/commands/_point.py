@@ -13,13 +13,85 @@ def add_solver_arguments(p) -> None:
     p.add_argument("--refine", type=float, default=1.0, help="scale every automatic resolution")
     p.add_argument("--d-rho", type=float, default=None, help="radial spacing override")
     p.add_argument("--d-d", type=float, default=None, help="displacement step override (eps)")
+    p.add_argument("--model", choices=("auto", "axisym", "2d"), default="auto",
+                   help="solver: auto (the scene decides), axisym (radial mesh), 2d (FFT grid)")  # fmt: skip
+    p.add_argument("--grid-n", type=int, default=None, help="2D grid: cells per side override")
+    p.add_argument("--grid-h", type=float, default=None, help="2D grid: cell side override")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.add_argument("--curves", action="store_true", help="include the curves in the JSON")
     p.add_argument("--plot", metavar="PATH", default=None, help="write the F-Delta figure (PNG)")
 
 
+def add_surface_arguments(p) -> None:
+    """Scene options that need the 2D solver: waviness, an off-centre sphere, a height map."""
+    g = p.add_argument_group("2D surface (waviness, an offset or a height map: the 2D grid)")
+    g.add_argument("--surface", choices=("concentric", "waviness"), default=None,
+                   help="concentric ripples (default) or one-directional waviness along X with "
+                        "the same wavenumber and amplitude")  # fmt: skip
+    g.add_argument("--offset", type=float, nargs="+", default=None, metavar="X",
+                   help="sphere axis offset from the ripple centre (X [Y], units sqrt(R eps))")  # fmt: skip
+    g.add_argument("--height-map", default=None, metavar="FILE.npy",
+                   help="measured surface height U (2D .npy, toward the sphere positive)")  # fmt: skip
+    g.add_argument("--map-spacing", type=float, default=None, metavar="H",
+                   help="grid spacing of the height map (in --map-units)")  # fmt: skip
+    g.add_argument("--map-units", choices=("normalized", "physical"), default="normalized",
+                   help="height map in eps and sqrt(R eps) (normalized) or metres (physical: needs "
+                        "--radius --modulus --work --spacing; mu then follows from them)")  # fmt: skip
+    for name in ("radius", "modulus", "work", "spacing"):
+        g.add_argument(f"--{name}", type=float, default=None, help=argparse_help(name))
+
+
+def argparse_help(name: str) -> str:
+    return {
+        "radius": "sphere radius R (m), physical height map only",
+        "modulus": "combined modulus E* (Pa), physical height map only",
+        "work": "work of adhesion w (J/m^2), physical height map only",
+        "spacing": "LJ equilibrium spacing eps (m), physical height map only",
+    }[name]
+
+
+def surface_scene(scene, args):
+    """Wrap ``scene`` in a :class:`solver.surface.Scene2D` when the surface options ask for it."""
+    from solver.params import PhysicalScene
+    from solver.surface import Scene2D
+
+    surface = getattr(args, "surface", None)
+    offset = getattr(args, "offset", None)
+    hmap = getattr(args, "height_map", None)
+    if surface is None and offset is None and hmap is None:
+        return scene
+    if offset is not None and len(offset) > 2:
+        raise ValueError(f"offset takes X or X Y, got {len(offset)} values")
+    off = (*offset, 0.0)[:2] if offset else (0.0, 0.0)
+    if hmap is not None:
+        if surface is not None:
+            raise ValueError("surface: give either --surface or --height-map, not both")
+        if args.map_spacing is None:
+            raise ValueError("map_spacing: --height-map needs --map-spacing H")
+        phys = None
+        if args.map_units == "physical":
+            vals = [args.radius, args.modulus, args.work, args.spacing]
+            if any(v is None for v in vals):
+                raise ValueError(
+                    "physical: --map-units physical needs --radius --modulus --work --spacing"
+                )
+            phys = PhysicalScene(*vals)
+        return Scene2D.from_height_map_file(
+            hmap, args.map_spacing, scene.mu, scene.delta_max, args.map_units, phys, off
+        )
+    return Scene2D(scene, surface or "concentric", off)
+
+
 def settings_from_args(args, pressure_at=()) -> Settings:
-    return Settings(refine=args.refine, d_rho=args.d_rho, d_d=args.d_d, pressure_at=pressure_at)
+    return Settings(
+        refine=args.refine,
+        d_rho=args.d_rho,
+        d_d=args.d_d,
+        pressure_at=pressure_at,
+        model=getattr(args, "model", "auto"),
+        grid_n=getattr(args, "grid_n", None),
+        grid_h=getattr(args, "grid_h", None),
+    )
 
 
 def progress_bar():
@@ -62,8 +134,13 @@ def emit(result, args, extra: dict | None = None) -> int:
         print(f"dissipated W_d   {result.dissipated_energy:.5f}   [3 pi w c_r^2]")
         print(f"jumps            {result.n_jumps}")
         r = result.resolution
-        print(f"resolution       {r.get('n_nodes')} annuli, d_rho = {r.get('d_rho', 0):.4g}, "
-              f"dD = {r.get('d_d', 0):.4g}")  # fmt: skip
+        if result.model == "2d":
+            print(f"resolution       {r.get('grid_n')} x {r.get('grid_n')} cells, h = "
+                  f"{r.get('grid_h', 0):.4g}, side = {r.get('grid_side', 0):.4g}, "
+                  f"dD = {r.get('d_d', 0):.4g}")  # fmt: skip
+        else:
+            print(f"resolution       {r.get('n_nodes')} annuli, d_rho = {r.get('d_rho', 0):.4g}, "
+                  f"dD = {r.get('d_d', 0):.4g}")  # fmt: skip
         print(f"wall time        {result.wall_time_s:.2f} s")
         for k, v in (extra or {}).items():
             print(f"{k:<16} {v}")

@@ -5,7 +5,14 @@ from __future__ import annotations
 from solver.analytic import guduru_pull_off_load_control
 from solver.params import SEED_CASES, seed_case
 from solver.run import run_point
-from study.commands._point import add_solver_arguments, emit, progress_bar, settings_from_args
+from study.commands._point import (
+    add_solver_arguments,
+    add_surface_arguments,
+    emit,
+    progress_bar,
+    settings_from_args,
+    surface_scene,
+)
 
 HELP = "run one of the seed's cases (A2, A3, A4) and compare with the published pull-off"
 
@@ -13,6 +20,7 @@ HELP = "run one of the seed's cases (A2, A3, A4) and compare with the published 
 def add_arguments(p) -> None:
     p.add_argument("case", type=str.upper, choices=sorted(SEED_CASES), help="seed case")
     add_solver_arguments(p)
+    add_surface_arguments(p)
 
 
 def run(args) -> int:
@@ -20,7 +28,10 @@ def run(args) -> int:
     meta = SEED_CASES[args.case]
     update, close = progress_bar()
     try:
-        result = run_point(scene, settings_from_args(args, meta["pressure_d"]), progress=update)
+        result = run_point(
+            surface_scene(scene, args), settings_from_args(args, meta["pressure_d"]),
+            progress=update,
+        )  # fmt: skip
     finally:
         close()
     extra = {

@@ -4,7 +4,14 @@ from __future__ import annotations
 
 from solver.params import Scene
 from solver.run import run_point
-from study.commands._point import add_solver_arguments, emit, progress_bar, settings_from_args
+from study.commands._point import (
+    add_solver_arguments,
+    add_surface_arguments,
+    emit,
+    progress_bar,
+    settings_from_args,
+    surface_scene,
+)
 
 HELP = "run the BEM approach-retraction cycle for one scene"
 
@@ -20,9 +27,14 @@ def add_arguments(p) -> None:
     p.add_argument("--pressure-at", type=float, nargs="*", default=(), metavar="D",
                    help="D values at which to record pressure distributions")  # fmt: skip
     add_solver_arguments(p)
+    add_surface_arguments(p)
 
 
 def scene_from_args(args) -> Scene:
+    if getattr(args, "height_map", None) is not None and all(
+        v is None for v in (args.xi1, args.xi2, args.a1, args.a2, args.a3)
+    ):
+        return Scene(0.0, 0.0, mu=args.mu, delta_max=args.delta_max)  # the map is the surface
     xi = (args.xi1, args.xi2)
     a = (args.a1, args.a2, args.a3)
     if all(v is not None for v in xi) and all(v is None for v in a):
@@ -33,7 +45,7 @@ def scene_from_args(args) -> Scene:
 
 
 def run(args) -> int:
-    scene = scene_from_args(args)
+    scene = surface_scene(scene_from_args(args), args)
     update, close = progress_bar()
     try:
         result = run_point(

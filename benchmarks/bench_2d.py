@@ -1,0 +1,116 @@
+"""Speed of the 2D FFT BEM: one operator application against bare FFTs, and a full cycle against the
+axisymmetric solver on seed case A2 at equal pull-off error.
+
+Run: ``python benchmarks/bench_2d.py [--repeat 3] [--sizes 64 128 256] [--target 0.005]
+[--no-cycle]``.
+
+Part 1: for each grid ``n`` the time of ``FreeFFTOperator.apply`` (copy into the padded buffer,
+``rfft2``, multiply by the kernel's transform, ``irfft2``, crop) against a bare
+``scipy.fft.rfft2`` + ``irfft2`` of the same padded grid, in the same process (goal: within 3x).
+
+Part 2: F_c of A2 from the axisymmetric solver refined 4x is the reference; the radial solver at
+``refine`` 0.25 .. 1 and the 2D solver at ``grid_h`` 0.36 .. 0.12 are timed; for the error
+``--target`` the cheapest run of each that reaches it is picked and the time ratio quoted.
+Threads (BLAS, numba, scipy.fft workers) pinned to 1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+import scipy.fft as sfft
+from _common import machine
+
+from solver.fft2d_operator import FreeFFTOperator
+from solver.params import seed_case
+from solver.run import run_point
+from solver.settings import Settings
+
+
+def best(fn, repeat: int, inner: int) -> float:
+    """Best of ``repeat`` means over ``inner`` calls, seconds per call."""
+    out = np.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for _ in range(inner):
+            fn()
+        out = min(out, (time.perf_counter() - t0) / inner)
+    return out
+
+
+def bench_operator(sizes, repeat: int) -> None:
+    print(f"{'n':>5} {'pad':>5} {'apply ms':>9} {'bare fft ms':>12} {'ratio':>6}")
+    for n in sizes:
+        op = FreeFFTOperator(n, 0.1, 1.0, workers=1)
+        q = np.random.default_rng(0).standard_normal(n * n)
+        padded = np.zeros((op.pad, op.pad))
+        padded[:n, :n] = q.reshape(n, n)
+        khat = op.kernel_hat
+        shape = padded.shape
+
+        def bare(padded=padded, khat=khat, shape=shape):
+            sfft.irfft2(sfft.rfft2(padded, workers=1) * khat, s=shape, workers=1)
+
+        inner = max(3, int(2e6 / (n * n)))
+        t_op = best(lambda op=op, q=q: op.apply(q), repeat, inner)
+        t_bare = best(bare, repeat, inner)
+        print(f"{n:>5} {op.pad:>5} {t_op * 1e3:>9.3f} {t_bare * 1e3:>12.3f} {t_op / t_bare:>6.2f}")
+
+
+def timed(scene, settings, repeat: int):
+    bt, br = np.inf, None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        r = run_point(scene, settings)
+        dt = time.perf_counter() - t0
+        if dt < bt:
+            bt, br = dt, r
+    return bt, br
+
+
+def bench_cycle(target: float, repeat: int) -> None:
+    scene = seed_case("A2")
+    ref = run_point(scene, Settings(refine=4.0)).pull_off_force
+    print(f"A2 reference F_c = {ref:.5f} (axisymmetric, refine 4)")
+    print(f"{'model':<7} {'setting':<14} {'N':>7} {'seconds':>8} {'F_c':>8} {'error':>8}")
+    rows = {"axisym": [], "2d": []}
+    for refine in (0.25, 0.5, 1.0):
+        dt, r = timed(scene, Settings(refine=refine), repeat)
+        rows["axisym"].append((dt, abs(r.pull_off_force / ref - 1.0)))
+        print(f"{'axisym':<7} {'refine ' + str(refine):<14} {r.resolution['n_nodes']:>7} "
+              f"{dt:>8.2f} {r.pull_off_force:>8.5f} {rows['axisym'][-1][1]:>8.2e}")  # fmt: skip
+    for h in (0.36, 0.24, 0.16, 0.12):
+        dt, r = timed(scene, Settings(model="2d", grid_h=h), 1)
+        rows["2d"].append((dt, abs(r.pull_off_force / ref - 1.0)))
+        print(f"{'2d':<7} {'grid_h ' + str(h):<14} {r.resolution['n_nodes']:>7} {dt:>8.2f} "
+              f"{r.pull_off_force:>8.5f} {rows['2d'][-1][1]:>8.2e}", flush=True)  # fmt: skip
+    pick = {}
+    for model, rr in rows.items():
+        ok = [dt for dt, err in rr if err <= target]
+        pick[model] = min(ok) if ok else None
+    if pick["axisym"] and pick["2d"]:
+        print(
+            f"at F_c error <= {target:.2%}: axisym {pick['axisym']:.2f} s, 2d {pick['2d']:.2f} s, "
+            f"ratio 2d/axisym = {pick['2d'] / pick['axisym']:.0f}x"
+        )
+    else:
+        print(f"a model does not reach F_c error {target:.2%} on these grids: {pick}")
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--sizes", type=int, nargs="*", default=[64, 128, 256])
+    ap.add_argument("--target", type=float, default=0.005, help="F_c error to compare at")
+    ap.add_argument("--no-cycle", action="store_true")
+    args = ap.parse_args(argv)
+    print(f"machine: {machine()}; BLAS/numba/FFT threads pinned to 1")
+    bench_operator(args.sizes, args.repeat)
+    if not args.no_cycle:
+        bench_cycle(args.target, args.repeat)
+
+
+if __name__ == "__main__":
+    main()

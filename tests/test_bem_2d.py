@@ -1,0 +1,444 @@
+"""The 2D (non-axisymmetric) BEM: operator, linear algebra and stability, agreement with the radial
+solver, anisotropic scenes, model choice and the CLI."""
+
+import json
+import math
+import os
+
+import numpy as np
+import pytest
+from scipy.integrate import dblquad
+from scipy.sparse.linalg import LinearOperator, cg
+
+from solver.equilibrium import NotConverged
+from solver.equilibrium2d import System2D
+from solver.fft2d_operator import FreeFFTOperator, love_square
+from solver.params import PhysicalScene, Scene, seed_case
+from solver.run import GAP_OFFSET, build_system_2d, choose_model, run_point
+from solver.settings import Grid2D, Settings
+from solver.surface import Scene2D
+from study.cli import main
+
+_cache = {}
+
+
+def cached(scene, **kw):
+    key = (repr(scene), tuple(sorted(kw.items())))
+    if key not in _cache:
+        _cache[key] = run_point(scene, Settings(**kw))
+    return _cache[key]
+
+
+# --- operator ------------------------------------------------------------------------------------
+
+
+def test_love_formula_against_quadrature():
+    # Love's closed form against adaptive 2D quadrature of 1/r over the square (quadrature
+    # tolerance 1e-11; the singular self-term is checked against 8 a asinh(1)).
+    a = 0.5
+    assert love_square(0.0, 0.0, a) == pytest.approx(8 * a * math.asinh(1.0), rel=1e-14)
+    for x, y in [(1.3, 0.4), (3.0, -2.0), (0.0, 2.5)]:
+        ref, _ = dblquad(
+            lambda yy, xx, x=x, y=y: 1.0 / math.hypot(x - xx, y - yy), -a, a, -a, a, epsabs=1e-12,
+            epsrel=1e-12,
+        )  # fmt: skip
+        assert love_square(x, y, a) == pytest.approx(ref, rel=1e-10)
+
+
+@pytest.mark.parametrize("n", [7, 12])
+def test_fft_application_equals_dense_sum(n):
+    # Same kernel values summed directly: only FFT round-off separates them (1e-12 relative).
+    op = FreeFFTOperator(n, 0.3, 1.3)
+    q = np.random.default_rng(n).standard_normal(n * n)
+    dense = op.dense()
+    ref = dense @ q
+    assert np.max(np.abs(op.apply(q) - ref)) < 1e-12 * np.max(np.abs(ref))
+    # reciprocity: symmetric, and positive definite (the elastic energy is positive)
+    assert np.max(np.abs(dense - dense.T)) < 1e-14 * np.max(dense)
+    assert np.linalg.eigvalsh(dense)[0] > 0.0
+
+
+def test_hertz_pressure_reproduces_the_hertz_displacement():
+    # P = sqrt(1 - r^2/a^2) gives int P dA/|x - x'| = (pi^2 / 4a)(2a^2 - r^2) inside the disc.
+    # Piecewise-constant cells cut the square-root edge: the error falls like h^1.3 (3.6e-3,
+    # 1.5e-3, 6.0e-4 of the peak at h = 0.1, 0.05, 0.025); 2.5e-3 at h = 0.05 leaves a margin.
+    a, h = 1.0, 0.05
+    op = FreeFFTOperator(round(2.4 / h), h, 1.0)
+    xx, yy = op.coordinates()
+    r2 = xx**2 + yy**2
+    u = op.influence(np.sqrt(np.clip(1.0 - r2 / a**2, 0.0, None)))
+    exact = math.pi**2 / (4 * a) * (2 * a**2 - r2)
+    inside = r2 < a**2
+    assert np.max(np.abs(u - exact)[inside]) < 2.5e-3 * exact.max()
+
+
+def test_padding_is_free_space_not_periodic():
+    # A point force's displacement at the far corner equals coef / r: no periodic image adds to it.
+    n, h = 16, 0.5
+    op = FreeFFTOperator(n, h, 1.0)
+    q = np.zeros((n, n))
+    q[0, 0] = 1.0
+    u = op.apply(q)
+    r = math.hypot(*(op.x[-1] - op.x[0],) * 2)
+    # far field of a uniform square: 1/r up to O((h/r)^2) (relative 1e-4 here)
+    assert u[-1, -1] == pytest.approx(op.coef / r, rel=1e-3)
+
+
+# --- linear algebra and stability ------------------------------------------------------------------
+
+
+def _small_system(w_scale, n=10, h=0.4, mu=1.0, w_mean=0.0):
+    op = FreeFFTOperator(n, h, mu)
+    g0 = np.full(n * n, 2.0)
+    s = System2D(op, g0, lanczos_steps=n * n)
+    cf = op.dense()
+    stiff = np.linalg.inv(cf)
+    stiff = 0.5 * (stiff + stiff.T)
+    rng = np.random.default_rng(1)
+    w = (w_mean + w_scale * rng.uniform(-1.0, 1.0, n * n)) * op.area
+    return s, stiff, w
+
+
+def test_preconditioned_cg_solves_the_hessian_system():
+    # With C_f as preconditioner CG solves (S + W) du = b without forming S; dq is S du.
+    # a contact-like W: mostly stiff (P' ~ 6 at H = 1), partly attractive (P' >= -0.47)
+    s, stiff, w = _small_system(6.5, w_mean=6.0)
+    assert np.linalg.eigvalsh(stiff + np.diag(w))[0] > 0
+    b = np.random.default_rng(2).standard_normal(s.n)
+    du, dq, neg = s.solve(w, b, rtol=1e-12)
+    ref = np.linalg.solve(stiff + np.diag(w), b)
+    assert not neg
+    assert np.max(np.abs(du - ref)) < 1e-8 * np.max(np.abs(ref))
+    assert np.max(np.abs(dq - stiff @ ref)) < 1e-7 * np.max(np.abs(stiff @ ref))
+
+
+def test_stability_checks_agree_with_dense_eigenvalues():
+    # Lanczos on J = I + C_f W (S-inner product) gives the lowest eigenvalue of
+    # (S + W) v = lambda S v; a negative one means an unstable state, and CG reports the
+    # negative curvature.  Scan W through the loss of definiteness (lowest eigenvalue of S + W:
+    # 0.016, 0.0015, -0.041, -0.63 for these scales).
+    for scale in (0.1, 0.5, 1.0, 5.0):
+        s, stiff, w = _small_system(scale)
+        dense = np.linalg.eigvals(np.eye(s.n) + s.op.dense() @ np.diag(w)).real.min()
+        lam, _ = s.lowest_eigenvalue(w / s.area)
+        assert lam == pytest.approx(dense, abs=1e-8 * max(1.0, abs(dense)))
+        pd = np.linalg.eigvalsh(stiff + np.diag(w))[0] > 0
+        assert (lam > 0) == pd
+        if not pd:
+            _, _, neg = s.solve(w, np.ones(s.n), rtol=1e-14)
+            assert neg, "CG must meet the negative curvature"
+
+
+def test_bound_is_sufficient():
+    # the Perron-Frobenius bound certifies weak attraction and never an unstable state
+    assert _small_system(0.1)[0].stable_by_bound(_small_system(0.1)[2] / 0.16)
+    for scale in (0.05, 0.2, 0.5, 1.0, 5.0):
+        s, stiff, w = _small_system(scale)
+        if s.stable_by_bound(w / s.area):
+            assert np.linalg.eigvalsh(stiff + np.diag(w))[0] > 0
+
+
+def test_newton_refuses_a_saddle_that_energy_descent_leaves():
+    # Smooth sphere mu = 1 on a coarse grid, between jump-in and jump-out: Newton from the
+    # midpoint of the two stable states fails (the CG/Lanczos checks), descent ends on a minimum.
+    scene = Scene(0.0, 0.0, 1.0, delta_max=0.3)
+    grid = Grid2D.choose(scene, Settings(grid_h=0.3))
+    s = build_system_2d(Scene2D(scene), grid)
+    r = cached(scene, model="2d", grid_h=0.3)
+    j_in = next(j for j in r.jumps if j.direction == "approach")
+    j_out = next(j for j in r.jumps if j.direction == "retraction")
+    d = 0.5 * (j_in.d + j_out.d)
+    far = s.minimize(np.zeros(s.n), d, 1e-8, 500)
+    # the contact state: descend from a guess that closes the gap to H = 1 inside rho < 1 (its
+    # unknown, the nodal force S u, from C_f q = u by CG on the positive definite C_f)
+    u_guess = far.u + np.clip(far.h - 1.0, 0.0, None) * (s.rc < 1.0)
+    cf = LinearOperator((s.n, s.n), matvec=s.op.apply, dtype=float)
+    q_guess, info = cg(cf, u_guess, rtol=1e-10, maxiter=2000)
+    assert info == 0
+    near = s.minimize(q_guess, d, 1e-8, 500)
+    assert abs(near.force - far.force) > 0.05, "two stable states coexist at this D"
+    for st in (far, near):
+        assert not (st.min_eig <= 0.0)
+    with pytest.raises(NotConverged):
+        # plain Newton from between the two branches either diverges or hits the saddle: refused
+        s.newton(0.5 * (far.x + near.x), d, 1e-8, 40)
+
+
+def test_every_recorded_2d_state_is_a_stable_minimum(monkeypatch):
+    # Independent of the solver's checks (CG curvature, bound, Lanczos): the dense Hessian
+    # S + diag(A P') of every recorded state on a small grid is positive definite.  The coarse
+    # grid (h = 0.5, two thirds of a cohesive zone) makes the edge snap cell by cell: many small
+    # folds, each a chance to accept a saddle.
+    import solver.path as path
+
+    seen = []
+    orig = path.PathFollower._record
+
+    def record(self, track, st, direction):
+        if not hasattr(self.sys, "_stiff"):
+            cf = self.sys.op.dense()
+            self.sys._stiff = np.linalg.inv(0.5 * (cf + cf.T))
+        hess = self.sys._stiff + np.diag(self.sys.area * st.dp)
+        seen.append(np.linalg.eigvalsh(0.5 * (hess + hess.T))[0])
+        return orig(self, track, st, direction)
+
+    monkeypatch.setattr(path.PathFollower, "_record", record)
+    r = run_point(
+        Scene(0.0, 0.0, 1.0, delta_max=0.3), Settings(model="2d", grid_n=15, grid_h=0.5, d_d=0.1)
+    )
+    assert r.converged and len(seen) == r.n_steps and r.n_jumps >= 2
+    assert min(seen) > 0.0
+
+
+# --- against the radial solver -------------------------------------------------------------------
+
+
+def test_smooth_sphere_pull_off_matches_the_radial_solver():
+    # mu = 1, coarse grid h = 0.3 (0.4 cohesive zones): the 2D F_c is within 0.3% of the radial
+    # solver's (measured); 2% is the brief's allowance for the cell-by-cell advance of the edge.
+    scene = Scene(0.0, 0.0, 1.0, delta_max=0.3)
+    ax = cached(scene)
+    r2 = cached(scene, model="2d", grid_h=0.3)
+    assert ax.model == "axisym" and r2.model == "2d" and r2.converged
+    assert r2.pull_off_force == pytest.approx(ax.pull_off_force, rel=0.02)
+    assert {j.direction for j in r2.jumps} == {"approach", "retraction"}
+    assert r2.resolution["grid_n"] ** 2 == r2.resolution["n_nodes"]
+
+
+def test_energy_balance_on_the_2d_branches():
+    # dPi/dD = (9 pi / 8) F along a stable branch (far field included): trapezoid over the
+    # recorded states, error ~ dD^2 F'' per step.
+    r = cached(Scene(0.0, 0.0, 1.0, delta_max=0.3), model="2d", grid_h=0.3)
+    k = 9.0 * np.pi / 8.0
+    br = r.approach
+    cut = int(np.flatnonzero(br.d == next(j.d for j in r.jumps if j.direction == "approach"))[0])
+    d, f, e = br.d[:cut], br.force[:cut], br.energy[:cut]
+    assert e[-1] - e[0] == pytest.approx(k * np.trapezoid(f, d), rel=2e-3, abs=1e-5)
+
+
+# --- anisotropic scenes --------------------------------------------------------------------------
+
+
+def _deep_contact(scene2d, h=0.15, delta=0.6):
+    scene = scene2d.scene.with_(delta_max=delta)
+    s2 = Scene2D(scene, scene2d.surface, scene2d.offset)
+    grid = Grid2D.choose(scene, Settings(grid_h=h), *s2.length_scales())
+    s = build_system_2d(s2, grid)
+    # walk in by energy descents (jump-in included): each start keeps every gap open
+    x = np.zeros(s.n)
+    for d in np.linspace(float(s.g0.min()) - 1.5, scene.d_max, 7):
+        st = s.minimize(x, d, 1e-8, 800)
+        x = st.x
+    return s, st
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_waviness_elongates_the_contact(sign):
+    # U = -A_hat (1 - cos K X): the gap's curvature along X is 1 + A_hat K^2 (1.90 and 0.10 for
+    # A_hat = +-0.31, K = 1.70) against 1 along Y.  On a crest line (A_hat > 0) the contact is
+    # narrower across the waves, i.e. it spreads along the crest (Y); over a trough line the
+    # neighbouring crests (2 |A_hat| higher at X = +-1.85) stop it across the waves, so the
+    # elongation along X is weaker.  Measured at h = 0.15 and delta = 0.6: Y/X = 1.17 and 0.93
+    # (adhesion rounds the contact; Hertz ellipses would be more eccentric).  Each extent is
+    # quantized by a cell (~4%): require 10% and 5%.
+    scene = Scene(seed_case("A2").xi1, sign * 0.2, 1.0)
+    s, st = _deep_contact(Scene2D.waviness(scene))
+    ex, ey = s.contact_extents(st.h)
+    if sign > 0:
+        assert ey > 1.1 * ex
+    else:
+        assert ex > 1.05 * ey
+
+
+def test_waviness_reduces_to_the_smooth_sphere():
+    # As the amplitude goes to 0 the 2D waviness force at fixed D tends to the 2D smooth sphere's
+    # linearly in A_hat (measured 0.040, 0.011, 0.003 at xi2 = 0.08, 0.02, 0.005), and that one
+    # agrees with the radial solver within the grid's discretization (measured 0.2%; 1% allowed:
+    # contact counted cell by cell at h = 0.2).
+    base = Scene(seed_case("A2").xi1, 0.0, 1.0)
+    forces = []
+    for xi2 in (0.04, 0.01, 0.0):
+        _s, st = _deep_contact(Scene2D.waviness(base.with_(xi2=xi2)), h=0.2)
+        forces.append(st.force)
+    diffs = [abs(f - forces[-1]) for f in forces[:-1]]
+    assert diffs[1] < 0.4 * diffs[0]  # ~ linear: a quarter of the amplitude, a quarter off
+    # radial solver at the same D, walked in the same way
+    from solver.axisym_operator import AxisymOperator, radial_mesh
+    from solver.equilibrium import AxisymSystem
+    from solver.run import initial_gap
+
+    sc = base.with_(delta_max=0.6)
+    op = AxisymOperator.build(radial_mesh(0.05, 6.0, 30.0), 1.0)
+    ax = AxisymSystem(op, initial_gap(sc, op.rho))
+    u = np.zeros(op.n)
+    for d in np.linspace(GAP_OFFSET - 1.5, sc.d_max, 7):
+        st = ax.minimize(u, d, 1e-9, 500)
+        u = st.u
+    assert forces[-1] == pytest.approx(st.force, rel=1e-2)
+
+
+def test_offset_sphere_is_mirror_symmetric():
+    # Concentric ripples with the sphere off-centre by +X or -X: mirror images, equal forces.
+    scene = seed_case("A2").with_(delta_max=0.3)
+    f = []
+    for ox in (0.8, -0.8):
+        s2 = Scene2D(scene, "concentric", (ox, 0.0))
+        grid = Grid2D.choose(scene, Settings(grid_h=0.3))
+        s = build_system_2d(s2, grid)
+        f.append(s.minimize(np.zeros(s.n), 0.5, 1e-9, 500).force)
+    assert f[0] == pytest.approx(f[1], rel=1e-6)
+
+
+def test_height_map_interpolates_the_surface():
+    # A concentric ripple sampled at spacing 0.02 and interpolated bilinearly onto cells: error
+    # ~ (spacing K)^2 A_hat / 8 ~ 2e-5; in physical units the same map normalizes identically.
+    scene = seed_case("A2")
+    sp = 0.02
+    ax = (np.arange(801) - 400) * sp
+    xx, yy = np.meshgrid(ax, ax, indexing="ij")
+    ref = Scene2D(scene)
+    hmap = ref.surface_height(xx, yy)
+    s2 = Scene2D(Scene(0.0, 0.0, scene.mu), "height_map", height_map=hmap, map_spacing=sp)
+    pts = np.random.default_rng(0).uniform(-7.0, 7.0, (2, 500))
+    assert np.max(np.abs(s2.surface_height(*pts) - ref.surface_height(*pts))) < 1e-4
+    ph = PhysicalScene(1e-6, 1e9, 0.05, 1e-9)  # mu = 1.36
+    scale = math.sqrt(ph.radius_m * ph.spacing_m)
+    s3 = Scene2D(
+        Scene(0.0, 0.0, ph.mu), "height_map", height_map=hmap * ph.spacing_m,
+        map_spacing=sp * scale, map_units="physical", physical=ph,
+    )  # fmt: skip
+    assert np.allclose(s3.surface_height(*pts), s2.surface_height(*pts), atol=1e-12)
+    assert not s2.map_covers(9.0) and s2.map_covers(7.0)
+
+
+# --- model choice, settings, validation ----------------------------------------------------------
+
+
+def test_scene_decides_the_model():
+    sc = seed_case("A2")
+    assert choose_model(Scene2D(sc), Settings())[0] == "axisym"
+    assert choose_model(Scene2D(sc), Settings(model="2d"))[0] == "2d"
+    assert choose_model(Scene2D(sc, offset=(0.5, 0.0)), Settings())[0] == "2d"
+    m, why = choose_model(Scene2D.waviness(sc), Settings())
+    assert m == "2d" and "waviness" in why
+    # zero amplitude waviness is the smooth sphere: axisymmetric
+    assert choose_model(Scene2D.waviness(sc.smooth()), Settings())[0] == "axisym"
+    with pytest.raises(ValueError, match="model = 'axisym' cannot run"):
+        run_point(Scene2D.waviness(sc), Settings(model="axisym"))
+
+
+def test_settings_round_trip_and_validation():
+    s = Settings(model="2d", grid_n=32, grid_h=0.2)
+    assert Settings.from_dict(s.to_dict()) == s
+    assert s.refined(2.0).grid_n == 64 and s.refined(2.0).grid_h == pytest.approx(0.1)
+    with pytest.raises(ValueError, match="model"):
+        Settings(model="3d")
+    with pytest.raises(ValueError, match="grid_h"):
+        Settings(grid_h=-1.0)
+    with pytest.raises(ValueError, match="grid_n"):
+        Settings(grid_n=2)
+
+
+@pytest.mark.parametrize(
+    "kw, name",
+    [
+        ({"surface": "spiral"}, "surface"),
+        ({"offset": (200.0, 0.0)}, "offset_x"),
+        ({"surface": "height_map"}, "height_map"),
+        ({"surface": "height_map", "height_map": np.zeros((4, 4))}, "map_spacing"),
+        ({"surface": "height_map", "height_map": np.zeros(4), "map_spacing": 1.0}, "height_map"),
+        (
+            {"surface": "height_map", "height_map": np.zeros((4, 4)), "map_spacing": 1.0,
+             "map_units": "physical"},
+            "physical",
+        ),
+    ],
+)  # fmt: skip
+def test_bad_surface_names_the_parameter(kw, name):
+    with pytest.raises(ValueError, match=name):
+        Scene2D(Scene(1.0, 0.1, 1.0), **kw)
+
+
+def test_grid_cap_and_under_resolution_are_flagged():
+    # A3 at mu = 2.2 wants h = 0.046 over a ~19 wide square: more than a 64-cell grid
+    g = Grid2D.choose(seed_case("A3"), Settings(max_grid_n=64))
+    assert g.n == 63 and any("max_grid_n" in w for w in g.warnings)  # odd: a cell on the axis
+    assert any("under-resolved" in w for w in g.warnings)
+    r = run_point(Scene2D.waviness(seed_case("A3")), Settings(grid_n=300, max_grid_n=256))
+    assert r.status == "failed" and "max_grid_n" in r.message and r.model == "2d"
+
+
+def test_cli_runs_a_waviness_scene_in_2d(capsys, tmp_path):
+    argv = ["run", "--xi1", "3.27", "--xi2", "0.05", "--mu", "1", "--surface", "waviness",
+            "--grid-n", "20", "--delta-max", "0.1", "--d-d", "0.15", "--json"]  # fmt: skip
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["model"] == "2d" and "waviness" in out["model_reason"]
+    assert out["resolution"]["grid_n"] == 20
+    assert main([*argv[:-3], "--model", "axisym", "--json"]) == 2
+    assert "cannot run" in capsys.readouterr().err
+    # a height map file goes to the 2D solver too
+    f = tmp_path / "map.npy"
+    np.save(f, np.zeros((50, 50)))
+    argv = ["run", "--mu", "1", "--height-map", str(f), "--map-spacing", "0.5", "--grid-n", "16",
+            "--delta-max", "0.1", "--d-d", "0.15", "--json"]  # fmt: skip
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["model"] == "2d" and out["resolution"]["surface"] == "height_map"
+
+
+# --- convergence to the radial solver (slow) -----------------------------------------------------
+
+
+def _sequence(scene, hs):
+    """2D runs on grids ``hs`` against the radial solver refined 2x; relative errors of F_c, W_d."""
+    ref = cached(scene, refine=2.0)
+    out = []
+    for h in hs:
+        r = cached(scene, model="2d", grid_h=h)
+        assert r.converged, r.message
+        ef = r.pull_off_force / ref.pull_off_force - 1.0
+        ew = r.dissipated_energy / ref.dissipated_energy - 1.0
+        print(f"{scene.label or 'smooth'} h = {h}: n = {r.resolution['grid_n']}, F_c = "
+              f"{r.pull_off_force:.5f} ({ef:+.2e}), W_d = {r.dissipated_energy:.5f} ({ew:+.2e}), "
+              f"{r.wall_time_s:.0f} s")  # fmt: skip
+        out.append((abs(ef), abs(ew)))
+    return out
+
+
+@pytest.mark.slow
+def test_seed_case_a2_agrees_with_the_radial_solver_and_converges():
+    # 2D F_c and W_d against the radial solver refined 2x (itself within 0.2% in F_c and 1% in W_d
+    # of its own refinement) on grids h = 0.36 .. 0.12 (the automatic one): within 2% at the
+    # finest, and the F_c disagreement shrinks as the grid is refined.  Measured F_c: +0.9%,
+    # +0.024%, -0.037%, -0.019%: below h = 0.24 it sits at the radial reference's own level.
+    # W_d (-0.2% from h = 0.24 on) is compared at 2% only: it is a small difference of two curves.
+    errs = _sequence(seed_case("A2"), (0.36, 0.24, 0.16, 0.12))
+    assert errs[-1][0] < 0.02 and errs[-1][1] < 0.02
+    assert errs[-1][0] < 0.1 * errs[0][0]
+
+
+@pytest.mark.slow
+def test_smooth_sphere_2d_converges_to_the_radial_solver():
+    # measured F_c: -0.33%, -0.042%, -0.052% at h = 0.3, 0.2, 0.12; W_d -2.9%, -0.46%, -0.39%
+    errs = _sequence(Scene(0.0, 0.0, 1.0), (0.3, 0.2, 0.12))
+    assert errs[-1][0] < 0.005 and errs[-1][0] < errs[0][0]
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(
+    os.environ.get("RIPPLE_EXPENSIVE", "") in ("", "0"),
+    reason="~25 min on 2 cores (255^2 grid): set RIPPLE_EXPENSIVE=1 to run it",
+)
+def test_seed_case_a3_on_the_largest_grid():
+    # A3 (mu = 2.2, wavelength 0.65) wants h = 0.046 on a side of 17: more than the 256 cap; on
+    # the capped grid (255, h = 0.066: 2.9 cells per cohesive zone, 9.8 per wavelength) F_c agrees
+    # with the radial solver within 2% and better than on a 101-grid (h = 0.167, lattice trapping:
+    # many small jumps).  Measured: +0.8% (n = 101), -0.015% (n = 255); ~25 min on 2 cores.
+    sc = seed_case("A3")
+    ref = cached(sc, refine=2.0)
+    coarse = cached(sc, model="2d", max_grid_n=101)
+    fine = cached(sc, model="2d")
+    e = [abs(r.pull_off_force / ref.pull_off_force - 1.0) for r in (coarse, fine)]
+    assert fine.converged and e[1] < 0.02 and e[1] < e[0]
+    assert abs(fine.dissipated_energy / ref.dissipated_energy - 1.0) < 0.02
