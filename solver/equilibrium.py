@@ -70,6 +70,34 @@ class NotConverged(Exception):
     """Newton did not reach a stable equilibrium (indefinite Hessian, H <= 0 or too many steps)."""
 
 
+def step_limit(h: np.ndarray, du: np.ndarray) -> float:
+    """Largest fraction (<= 1) of the update ``du`` that closes no gap by more than half: the
+    H^-9 wall is stiff, and a full Newton step far from the solution can cross H = 0."""
+    dh = -du
+    neg = dh < 0.0
+    return min(1.0, float(np.min(-0.5 * h[neg] / dh[neg]))) if np.any(neg) else 1.0
+
+
+def backtrack(
+    energy, x: np.ndarray, direction: np.ndarray, d: float, e: float, slope: float, alpha: float,
+    local: bool,
+) -> tuple[float, float]:  # fmt: skip
+    """Armijo backtracking of ``energy(x + alpha direction, d)``: returns ``(alpha, energy)``.
+
+    ``local`` trusts the full step: near a minimum the energy change of a Newton step is below
+    round-off, as in any Newton-type minimizer.
+    """
+    e_new = energy(x + alpha * direction, d)
+    if local:
+        return alpha, e_new
+    while alpha > 1e-12:
+        if e_new <= e + 1e-4 * alpha * slope:
+            return alpha, e_new
+        alpha *= 0.5
+        e_new = energy(x + alpha * direction, d)
+    raise NotConverged("energy descent stalled")
+
+
 class AxisymSystem:
     """Substrate + interaction + undeformed gap: the energy and its derivatives at fixed D."""
 
@@ -167,10 +195,7 @@ class AxisymSystem:
                     raise NotConverged("Hessian indefinite")
                 fresh = True
             step, _info = _potrs(chol, -grad, lower=0)
-            # Keep H > 0: a step may close any gap by at most half (the H^-9 wall is stiff).
-            dh = -step
-            neg = dh < 0.0
-            alpha = min(1.0, float(np.min(-0.5 * h[neg] / dh[neg]))) if np.any(neg) else 1.0
+            alpha = step_limit(h, step)
             u = u + alpha * step
             res = float(np.max(np.abs(step)))
             if alpha == 1.0 and res < tol:
@@ -241,22 +266,10 @@ class AxisymSystem:
                 if info != 0:
                     tau *= 4.0
             step, _ = _potrs(chol, -grad, lower=0)
-            dh = -step
-            neg = dh < 0.0
-            alpha = min(1.0, float(np.min(-0.5 * h[neg] / dh[neg]))) if np.any(neg) else 1.0
-            slope = float(grad @ step)
-            # Near a minimum the energy change of a Newton step is below round-off; there the
-            # quadratic model is trusted (no line search), as in any Newton-type minimizer.
+            alpha = step_limit(h, step)
             local = not shifted and alpha == 1.0 and float(np.max(np.abs(step))) < 1e-3
-            e_new = self.energy(u + alpha * step, d)
-            while not local and alpha > 1e-12:
-                if e_new <= e + 1e-4 * alpha * slope:
-                    break
-                alpha *= 0.5
-                e_new = self.energy(u + alpha * step, d)
-            else:
-                if not local:
-                    raise NotConverged("energy descent stalled")
+            slope = float(grad @ step)
+            alpha, e_new = backtrack(self.energy, u, step, d, e, slope, alpha, local)
             u = u + alpha * step
             e = e_new
             res = float(np.max(np.abs(alpha * step)))
@@ -277,8 +290,7 @@ class AxisymSystem:
             p, dp, _ = self.law(h)
             r = h - (self.g0 - d) + c @ p
             dh = np.linalg.solve(eye + c * dp[None, :], -r)
-            neg = dh < 0.0
-            alpha = min(1.0, float(np.min(-0.5 * h[neg] / dh[neg]))) if np.any(neg) else 1.0
+            alpha = step_limit(h, -dh)
             h = h + alpha * dh
             res = float(np.max(np.abs(dh)))
             if alpha == 1.0 and res < tol:

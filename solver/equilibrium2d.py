@@ -58,7 +58,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import eigh_tridiagonal
 
-from solver.equilibrium import NotConverged
+from solver.equilibrium import NotConverged, backtrack, step_limit
 from solver.fft2d_operator import FreeFFTOperator
 from solver.interaction import lj_all
 
@@ -327,12 +327,6 @@ class System2D:
         return float(theta[0]), float(beta_last * abs(y0[-1])), y0 @ vs[:m], y0 @ svs[:m]
 
     # --- Newton (continuation corrector) ------------------------------------------------------
-    def _step_limit(self, h: np.ndarray, du: np.ndarray) -> float:
-        # Keep H > 0: a step may close any gap by at most half (the H^-9 wall is stiff).
-        dh = -du
-        neg = dh < 0.0
-        return min(1.0, float(np.min(-0.5 * h[neg] / dh[neg]))) if np.any(neg) else 1.0
-
     def stable_by_bound(self, dp: np.ndarray, margin: float = 0.05) -> bool:
         """A sufficient condition for ``S + W`` positive definite, at the cost of one FFT.
 
@@ -384,7 +378,7 @@ class System2D:
             du, dq, negative = self.solve(self.area * dp, -grad)
             if negative:
                 raise NotConverged("Hessian indefinite")
-            alpha = self._step_limit(h, du)
+            alpha = step_limit(h, du)
             x = x + alpha * dq
             u = self.displacement(x)  # re-synchronize u = C_f q (no drift from the recurrences)
             res = float(np.max(np.abs(alpha * du)))
@@ -431,18 +425,10 @@ class System2D:
                     raise NotConverged("energy descent: no positive-definite shift found")
             if not np.any(du):
                 du, dq = self.displacement(-grad), -grad  # preconditioned steepest descent
-            alpha = self._step_limit(h, du)
+            alpha = step_limit(h, du)
             slope = float(grad @ du)
             local = tau == 0.0 and alpha == 1.0 and float(np.max(np.abs(du))) < 1e-3
-            e_new = self.energy(x + alpha * dq, d)
-            while not local and alpha > 1e-12:
-                if e_new <= e + 1e-4 * alpha * slope:
-                    break
-                alpha *= 0.5
-                e_new = self.energy(x + alpha * dq, d)
-            else:
-                if not local:
-                    raise NotConverged("energy descent stalled")
+            alpha, e_new = backtrack(self.energy, x, dq, d, e, slope, alpha, local)
             x = x + alpha * dq
             u = self.displacement(x)
             e = e_new
