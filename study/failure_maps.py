@@ -114,13 +114,22 @@ class Verdict:
     rel_error: float
 
     @property
+    def guduru_applies(self) -> bool:
+        """The tool's verdict on Guduru's result for this scene: the a-priori conditions (12)/(13)
+        must hold *and* the BEM must show full contact.  Conditions (12)/(13) alone are too
+        permissive near Johnson's limit with a finite-range law (see the strict xfail in
+        tests/test_failure_maps.py), so the BEM's contact has the last word."""
+        return bool(self.valid and not self.partial)
+
+    @property
     def message(self) -> str:
         g = "valid" if self.valid else "NOT valid"
         c = "partial" if self.partial else "full"
+        verdict = "applies" if self.guduru_applies else "OUTSIDE its validity"
         return (
             f"Guduru {g} ({self.reason}); BEM contact {c} (fraction {self.contact_fraction:.2f} at "
             f"delta_max); F_c Guduru {self.fc_guduru:.3f} vs BEM {self.fc_bem:.3f} "
-            f"({100 * self.rel_error:.0f}% off)"
+            f"({100 * self.rel_error:.0f}% off): Guduru's result {verdict}"
         )
 
 

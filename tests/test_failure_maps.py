@@ -53,6 +53,21 @@ def test_guduru_flag_agrees_with_bem_near_the_jump_limit():
     assert v.consistent  # fails today: Guduru's flag says valid
 
 
+@pytest.mark.parametrize(
+    "scene, applies",
+    [
+        (seed_case("A2"), True),  # monotonic gap, full contact: Guduru within 5%
+        (seed_case("A4"), False),  # neither condition, ring contact
+        (Scene(30.0, 0.3, 1.2), False),  # (13) holds, yet the LJ contact is partial
+    ],
+)
+def test_tool_flags_guduru_outside_validity_where_the_bem_shows_partial_contact(scene, applies):
+    v = fm.analytic_verdict(scene, COARSE)
+    assert v.guduru_applies is applies
+    assert v.guduru_applies == (not v.partial)  # partial BEM contact always flags Guduru
+    assert ("OUTSIDE" in v.message) is (not applies)
+
+
 def test_analytic_map_small_grid(tmp_path):
     # 2 x 2 corners of the default map: one valid full-contact ripple, one A4-like ring contact.
     m = fm.analytic_error_map(mu=1.6, xi1=(6.0, 50.0), xi2=(0.05, 0.45), settings=COARSE)
