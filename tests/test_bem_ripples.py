@@ -48,8 +48,9 @@ def test_central_trough_is_flatter_at_the_centre():
     h = 1e-4
     g = initial_gap(s, np.array([0.0, h, 2 * h]))
     curv = (g[2] - 2 * g[1] + g[0]) / h**2
+    # second difference at h = 1e-4: truncation ~ h^2 g''''/12 ~ 1e-6, round-off ~ 1e-16/h^2 ~ 1e-8
     assert curv == pytest.approx(1.0 + 4 * s.xi1**2 * s.xi2 / (3 * math.pi), abs=1e-4)
-    assert curv == pytest.approx(0.013, abs=1e-3)
+    assert curv == pytest.approx(0.013, abs=1e-3)  # physics.md's 1 + beta = 0.013 (3 digits)
 
 
 def test_opposite_ripple_sign_weakens_case_a2():
@@ -67,6 +68,8 @@ def test_pressures_recorded_at_requested_d_in_both_directions():
     # the seed: two different equilibria coexist at D = -2 (Delta = -0.54) for A2
     fa = r.approach.force[r.approach.d == -2.0][0]
     fr = r.retraction.force[r.retraction.d == -2.0][0]
+    # separated (F ~ -0.2) against in contact (F ~ -0.6): a margin of 0.1 is far above the
+    # solver tolerance and far below the gap between the branches
     assert fr < fa - 0.1
 
 

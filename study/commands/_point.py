@@ -111,10 +111,7 @@ def progress_bar():
 
 
 def emit(result, args, extra: dict | None = None) -> int:
-    out = result.to_dict(curves=args.curves)
-    if not args.curves:
-        out.pop("jumps", None)
-        out["jumps"] = [vars(j) | {} for j in result.jumps]
+    out = result.to_dict(curves=args.curves)  # jumps are in it with or without curves
     if extra:
         out.update(extra)
     if args.plot:
