@@ -8,8 +8,10 @@ total energy (in units of (8w/3) R eps) is
     Pi(u) = u^T S u / 2 + sum_i A_i Psi(H_i),    grad = S u - A P(H),    Hess = S + diag(A P'(H))
 
 (physics.md §1.5).  A state is a stable equilibrium under displacement control iff ``grad = 0`` and
-``Hess`` is positive definite; the Cholesky factorization that Newton needs anyway certifies the
-latter, so stability is checked at every accepted state, never assumed.
+``Hess`` is positive definite; the factorization that Newton needs anyway certifies the latter, so
+stability is checked at every accepted state, never assumed.  Newton runs in the coordinates
+``z = L^-1 u`` of the compliance's Cholesky factor, where only the contact and cohesive zone's block
+of the Hessian needs factorizing (:mod:`solver.reduced_hessian`, with the rigorous tail bound).
 """
 
 from __future__ import annotations
@@ -20,11 +22,27 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sl
 
+from solver import reduced_kernels as kern
 from solver.axisym_operator import AxisymOperator
 from solver.interaction import lj_all
+from solver.reduced_hessian import ActiveFactor, CompliancePrefix
 
 _potrf = sl.lapack.dpotrf
 _potrs = sl.lapack.dpotrs
+
+#: Newton's inner solves: relative residual of the conjugate gradients (small enough that the outer
+#: iteration keeps Newton's quadratic convergence down to ``tol``) and the number of inner
+#: iterations after which an old preconditioning factor is rebuilt at the iterate.
+INNER_RTOL = 1e-6
+INNER_RTOL_MAX = 1e-2
+INNER_MAX = 6
+#: The tangent only predicts (Newton corrects), so it needs fewer digits.
+TANGENT_RTOL = 1e-4
+
+_NEWTON_FAILURES = {
+    kern.INDEFINITE: "Hessian indefinite",
+    kern.GAP_CLOSED: "gap closed",
+}
 
 
 @dataclass
@@ -37,7 +55,7 @@ class State:
     p: np.ndarray
     force: float
     energy: float
-    chol: np.ndarray  # Cholesky factor (upper) of the Hessian at (or within tol of) this state
+    chol: ActiveFactor | None  # active-set factor of the Hessian at (or within tol of) this state
     dp: np.ndarray
     iterations: int = 0
     residual: float = 0.0
@@ -113,6 +131,7 @@ class AxisymSystem:
         self._psi = np.empty(self.n)
         self.compliance = op.compliance
         self.scale = float(np.mean(np.diag(self.stiff)))
+        self.prefix = CompliancePrefix(self.compliance)
 
     # --- pieces -------------------------------------------------------------------------------
     def gap(self, u: np.ndarray, d: float) -> np.ndarray:
@@ -150,11 +169,19 @@ class AxisymSystem:
         hess[self.diag_idx] += self.area * dp
         return hess
 
-    def state(self, u, d, chol, iterations=0, residual=0.0) -> State:
+    def state(self, u, d, iterations=0, residual=0.0, factor=True) -> State:
+        """The state at ``u``, already known to be stable; ``factor`` adds its active factor (the
+        baseline, which never predicts, goes without)."""
         h = self.gap(u, d)
         p, dp, psi = self.law(h)
-        e = 0.5 * float(u @ (self.stiff @ u)) + float(self.area @ psi)
-        return State(d, u, h, p, self.force(p), e, chol, dp, iterations, residual)
+        z = self.prefix.to_z(u)
+        e = 0.5 * float(z @ z) + float(self.area @ psi)  # u^T S u = z^T z
+        fac = None
+        if factor:
+            fac = self.prefix.factor(self.area * dp, certify=True)
+            if fac is None:
+                raise NotConverged("converged to an unstable state")
+        return State(d, u, h, p, self.force(p), e, fac, dp, iterations, residual)
 
     # --- Newton (continuation corrector) ------------------------------------------------------
     def newton(
@@ -163,15 +190,19 @@ class AxisymSystem:
         d: float,
         tol: float,
         max_iter: int,
-        chol: np.ndarray | None = None,
+        chol: ActiveFactor | None = None,
     ) -> State:
         """Newton from ``u0`` to a stable equilibrium at ``d``.
 
-        With ``chol`` (the Hessian factor of the previous state on the branch) the first
-        iterations are chord steps that reuse it: the prediction is close, so they contract fast,
-        and a fresh factorization is made only when they stop doing so.  The state is accepted only
-        after the Hessian *at the converged state* has been factorized: that Cholesky is the
-        stability certificate, and it serves the next tangent and chord steps.
+        The iteration runs in ``z = L^-1 u`` (:mod:`solver.reduced_hessian`), where the Hessian is
+        ``M = I + L^T W L`` and only the contact and cohesive zone's block needs a factorization.
+        Each Newton step solves with the current ``M`` by conjugate gradients, preconditioned with
+        an active factor: ``chol`` (that of the previous state on the branch) while it keeps the
+        inner iterations few, a fresh one at the iterate once it does not.  The steps are exact
+        Newton steps up to the inner tolerance, so the outer iteration converges quadratically
+        whatever the factor's age.  The state is accepted only after stability *at the converged
+        state* has been proved (Perron-Frobenius bound, else the active factor with its tail
+        bound, else the whole mesh); that factor serves the next tangent and Newton steps.
 
         Raises
         ------
@@ -179,44 +210,52 @@ class AxisymSystem:
             When an iterate has an indefinite Hessian (no stable state near ``u0``), a gap closes,
             the converged state is unstable, or ``max_iter`` is reached.
         """
-        u = u0.copy()
+        pre = self.prefix
+        u = np.array(u0, dtype=float)
+        z = pre.to_z(u)
+        fac = chol
         fresh = chol is None
-        last = np.inf
-        res = np.inf
-        for it in range(1, max_iter + 1):
-            h = self.gap(u, d)
-            if h.min() <= 0.0:
-                raise NotConverged("gap closed")
-            p, dp, _ = self.law(h)
-            grad = self.stiff @ u - self.area * p
-            if chol is None:
-                chol, info = _potrf(self.hessian(dp), lower=0, clean=0, overwrite_a=1)
-                if info != 0:
-                    raise NotConverged("Hessian indefinite")
-                fresh = True
-            step, _info = _potrs(chol, -grad, lower=0)
-            alpha = step_limit(h, step)
-            u = u + alpha * step
-            res = float(np.max(np.abs(step)))
-            if alpha == 1.0 and res < tol:
+        res = np.full(1, np.inf)
+        done = 0
+        while done < max_iter:
+            if fac is None:
                 h = self.gap(u, d)
                 if h.min() <= 0.0:
                     raise NotConverged("gap closed")
-                p, dp, psi = self.law(h)
-                if self.stable_by_bound(dp):
-                    cert = chol  # stability proved without a factorization; keep the last factor
-                else:
-                    cert, info = _potrf(self.hessian(dp), lower=0, clean=0, overwrite_a=1)
-                    if info != 0:
-                        raise NotConverged("converged to an unstable state")
-                e = 0.5 * float(u @ (self.stiff @ u)) + float(self.area @ psi)
-                return State(d, u, h, p, self.force(p), e, cert, dp, it + 1, res)
-            if not fresh and res > 0.25 * last:
-                chol = None  # the stale factor no longer contracts: refactorize
-            last = res
+                fac = pre.factor(self.area * self.law(h)[1], certify=False)
+                if fac is None:
+                    raise NotConverged("Hessian indefinite")
+                fresh = True
+            status, it = kern.newton_core(
+                pre.lower, pre.lower32, fac.chol, fac.m, self.g0, d, self.area, z, u, tol, max_iter - done,
+                INNER_RTOL, INNER_RTOL_MAX, 200 if fresh else INNER_MAX, res,
+            )  # fmt: skip
+            done += it
+            if status == kern.OK:
+                return self._certified(u, z, d, fac, done + 1, float(res[0]))
+            if status == kern.REFACTOR and not fresh:
+                fac = None  # the old factor no longer preconditions well: rebuild it here
+                continue
+            if status == kern.MAX_ITER:
+                break
+            raise NotConverged(_NEWTON_FAILURES.get(status, "inner solve stalled"))
         raise NotConverged(
-            f"no convergence in {max_iter} Newton iterations (last update {res:.2e})"
+            f"no convergence in {max_iter} Newton iterations (last update {res[0]:.2e})"
         )
+
+    def _certified(self, u, z, d, fac, iterations, residual) -> State:
+        """The state at ``u`` once its stability is proved (else :class:`NotConverged`)."""
+        h = self.gap(u, d)
+        if h.min() <= 0.0:
+            raise NotConverged("gap closed")
+        p, dp, psi = self.law(h)
+        if fac is None or not self.stable_by_bound(dp):
+            fac = self.prefix.factor(self.area * dp, certify=True)
+            if fac is None:
+                raise NotConverged("converged to an unstable state")
+        # (stable by the bound: the last factor is kept for the chord and tangent steps)
+        e = 0.5 * float(z @ z) + float(self.area @ psi)
+        return State(d, u, h, p, self.force(p), e, fac, dp, iterations, residual)
 
     def stable_by_bound(self, dp: np.ndarray, margin: float = 0.05) -> bool:
         """A sufficient condition for a positive definite Hessian, at the cost of one mat-vec.
@@ -226,7 +265,7 @@ class AxisymSystem:
         definite if the spectral radius of the non-negative matrix ``W-^(1/2) Cf W-^(1/2)`` is
         below 1, and its largest row sum bounds that radius (Perron-Frobenius).  The bound holds
         whenever the attraction is weak against the elastic stiffness (out of contact); near a fold
-        it fails and the Cholesky factorization decides.
+        it fails and the active-set factorization decides.
         """
         wn = np.sqrt(np.maximum(-self.area * dp, 0.0))
         if not wn.any():
@@ -234,9 +273,20 @@ class AxisymSystem:
         return float(np.max(wn * (self.compliance @ wn))) < 1.0 - margin
 
     def tangent(self, s: State) -> np.ndarray:
-        """du/dD along the branch through ``s``: Hess du/dD = -A P'(H) (from d grad / dD)."""
-        t, _info = _potrs(s.chol, -self.area * s.dp, lower=0)
-        return t
+        """du/dD along the branch through ``s``: Hess du/dD = -A P'(H) (from d grad / dD).
+
+        In ``z`` the Hessian is ``M = I + L^T W L``, positive definite at a stable state: conjugate
+        gradients preconditioned with the state's active factor solve it to round-off in a few
+        iterations; a factor too old for that is rebuilt at the state first.
+        """
+        pre = self.prefix
+        w = self.area * s.dp
+        b = -pre.lt(w)
+        t, status = pre.solve_hess(w, b, s.chol, TANGENT_RTOL, INNER_MAX)
+        if status != "ok":
+            s.chol = pre.factor(w, certify=False)
+            t, status = pre.solve_hess(w, b, s.chol, TANGENT_RTOL, 200)
+        return pre.to_u(t)
 
     # --- energy descent (what the system does after an instability) ---------------------------
     def minimize(self, u0: np.ndarray, d: float, tol: float, max_iter: int) -> State:
@@ -274,7 +324,7 @@ class AxisymSystem:
             e = e_new
             res = float(np.max(np.abs(alpha * step)))
             if not shifted and alpha == 1.0 and res < tol:
-                return self.state(u, d, chol, it, res)
+                return self.state(u, d, it, res)
             if shifted:
                 tau = max(tau / 2.0, 1e-6 * self.scale)
         raise NotConverged(f"energy descent did not converge in {max_iter} iterations")
@@ -296,8 +346,8 @@ class AxisymSystem:
             if alpha == 1.0 and res < tol:
                 u = self.g0 - d - h
                 p, dp, _ = self.law(h)
-                chol, info = _potrf(self.hessian(dp), lower=0, clean=0, overwrite_a=1)
+                _chol, info = _potrf(self.hessian(dp), lower=0, clean=0, overwrite_a=1)
                 if info != 0:
                     raise NotConverged("converged to an unstable state")
-                return self.state(u, d, chol, it, res)
+                return self.state(u, d, it, res, factor=False)
         raise NotConverged(f"no convergence in {max_iter} LU-Newton iterations")

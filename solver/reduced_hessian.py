@@ -1,0 +1,153 @@
+"""Active-set factorization of the radial Hessian ``S + diag(w)`` and its stability certificate.
+
+Units contract: gap-equation units; ``w = A P'(H)`` (annulus area times the slope of the pressure
+law, units of the stiffness ``S``); vectors ``u`` in eps.
+
+With the compliance factorized once per run, ``Cf = L L^T`` (``L`` lower triangular, annuli in radial
+order), the coordinates ``z = L^-1 u`` turn the elastic energy into ``z^T z / 2`` and the Hessian into
+
+    M = L^T (S + W) L = I + L^T W L = I + sum_i w_i l_i l_i^T,        l_i = row i of L.
+
+Row ``i`` of ``L`` is zero beyond column ``i``, so the annuli of the contact and cohesive zone, a
+prefix ``i < m`` of the mesh, only touch the leading ``m x m`` block: ``M = diag(K, I) + E`` with
+
+    K = I_m + L_m^T W_m L_m,        E = sum_(i >= m) w_i l_i l_i^T,   ||E|| <= sum_(i >= m) |w_i| Cf_ii.
+
+Out there ``|w|`` is small (the law's tail), so ``m`` is a fraction of the mesh (a third to a half
+on the seed cases) and ``K`` costs a tenth of the full factorization or less.  ``diag(K, I)^-1``
+preconditions the conjugate-gradient solves of Newton's steps (:mod:`solver.reduced_kernels`), and
+it certifies stability rigorously: with ``eps_F = sum_(i >= m) max(-w_i, 0) Cf_ii`` (the trace of
+the negative part of ``E``, which bounds its norm),
+
+    lambda_min(M) >= min(lambda_min(K), 1) - eps_F,
+
+so a Cholesky factorization of ``K - eps_F I`` that succeeds (with ``eps_F < 1``) proves ``S + W``
+positive definite.  Where the bound is too crude (a state near a fold, ``lambda_min(M)`` comparable
+to the tail), ``m`` grows, up to the whole mesh (``E = 0``: exact).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sl
+
+from solver import reduced_kernels as kern
+
+_potrf = sl.lapack.dpotrf
+_lauum = sl.lapack.dlauum
+_trmv = sl.blas.dtrmv
+_trsv = sl.blas.dtrsv
+
+#: The tail left out of the active block may perturb ``M`` by at most this much (its trace bound):
+#: the chord iteration then contracts by about this factor per step, and the certificate loses
+#: at most this much of the spectrum.
+TAIL = 0.05
+
+
+@dataclass
+class ActiveFactor:
+    """Cholesky factor (lower, row-major for the compiled solves) of ``K - shift I`` on the leading
+    ``m`` annuli."""
+
+    m: int
+    chol: np.ndarray
+    shift: float
+
+
+class CompliancePrefix:
+    """``Cf = L L^T`` and the active-set factorizations of ``I + L^T W L`` built from it."""
+
+    def __init__(self, compliance: np.ndarray):
+        self.lower = np.asfortranarray(np.linalg.cholesky(compliance))
+        self.lower32 = self.lower.astype(np.float32, order="F")  # inner solves only
+        self.cf_diag = np.ascontiguousarray(np.diag(compliance))
+        self.n = compliance.shape[0]
+
+    # --- coordinates ----------------------------------------------------------------------------
+    def to_u(self, z: np.ndarray) -> np.ndarray:
+        """``u = L z``."""
+        return _trmv(self.lower, z, lower=1)
+
+    def to_z(self, u: np.ndarray) -> np.ndarray:
+        """``z = L^-1 u``."""
+        return _trsv(self.lower, u, lower=1)
+
+    def lt(self, f: np.ndarray) -> np.ndarray:
+        """``L^T f`` (a nodal force seen in ``z``)."""
+        return _trmv(self.lower, f, lower=1, trans=1)
+
+    def hess_z(self, w: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """``M t = t + L^T (w * L t)``."""
+        out, tmp = np.empty_like(t), np.empty_like(t)
+        kern.hess_mv(self.lower32, w, t, tmp, out)
+        return out
+
+    def solve_hess(
+        self, w: np.ndarray, b: np.ndarray, fac: ActiveFactor, rtol: float, max_iter: int
+    ) -> tuple[np.ndarray | None, str]:
+        """``M^-1 b`` by conjugate gradients preconditioned with ``diag(K, I)^-1``.
+
+        Returns ``(x, "ok")``; ``(None, "slow")`` when ``max_iter`` iterations do not reach the
+        relative residual ``rtol`` (the factor is too far from ``M``: rebuild it); ``(None,
+        "indefinite")`` when a search direction has non-positive curvature, which proves ``M``
+        (hence ``S + W``) not positive definite.  With a good factor a few iterations suffice: the
+        preconditioned spectrum is that of ``I`` plus the small tail and the factor's age.
+        """
+        b = np.ascontiguousarray(b, dtype=float)
+        x = np.empty_like(b)
+        status, _k = kern.pcg(self.lower32, fac.chol, fac.m, w, b, rtol, max_iter, x)
+        if status == kern.OK:
+            return x, "ok"
+        return None, "indefinite" if status == kern.INDEFINITE else "slow"
+
+    # --- the active block -----------------------------------------------------------------------
+    def prefix(self, w: np.ndarray, tail: float | None = None) -> int:
+        """Smallest ``m`` whose tail bound ``sum_(i >= m) |w_i| Cf_ii`` is at most ``tail``
+        (default :data:`TAIL`)."""
+        tail = TAIL if tail is None else tail
+        cum = np.cumsum((np.abs(w) * self.cf_diag)[::-1])
+        over = np.flatnonzero(cum > tail)
+        return self.n - int(over[0]) if over.size else 0
+
+    def factor(self, w: np.ndarray, certify: bool, m_min: int = 0) -> ActiveFactor | None:
+        """Factor the active block (at least ``m_min`` annuli) for ``w``; ``None`` when even the
+        whole mesh's Hessian is not positive definite.
+
+        With ``certify`` the factor is of ``K - eps_F I`` and its existence proves ``S + W``
+        positive definite (module docstring).  Without it the factor of ``K`` itself serves a
+        Newton step.  Either way, where the truncated block fails (the tail bound is too crude near
+        a fold) the whole mesh is taken, where the factorization is exact.
+        """
+        m = min(self.n, max(self.prefix(w), m_min))
+        tail = TAIL
+        while True:
+            shift = float(np.sum(np.maximum(-w[m:], 0.0) * self.cf_diag[m:])) if certify else 0.0
+            fac = self._factor_block(w, m, shift) if shift < 1.0 else None
+            if fac is not None or m == self.n:
+                return fac
+            # The bound failed (a state near a fold, lambda_min(M) ~ the tail): a block with a
+            # tenth of the tail, then the whole mesh, where the factorization is exact.
+            tail /= 10.0
+            m_next = self.prefix(w, tail) if tail > TAIL / 50.0 else self.n
+            m = max(m_next, min(self.n, m + 8))
+
+    def _factor_block(self, w: np.ndarray, m: int, shift: float) -> ActiveFactor | None:
+        if m == 0:
+            return ActiveFactor(0, np.empty((0, 0)), shift)
+        block = self.lower[:m, :m]
+        wm = w[:m]
+        # L_m^T W L_m from the two signed parts; each scaled factor stays lower triangular, so
+        # dlauum forms its Gram matrix at a third of a general product's cost.
+        k = np.zeros((m, m), order="F")
+        pos = wm > 0.0
+        if pos.any():
+            k += _lauum(np.sqrt(np.where(pos, wm, 0.0))[:, None] * block, lower=1)[0]
+        if not pos.all():
+            k -= _lauum(np.sqrt(np.where(pos, 0.0, -wm))[:, None] * block, lower=1)[0]
+        k[np.diag_indices(m)] += 1.0 - shift
+        chol, info = _potrf(k, lower=1, clean=0, overwrite_a=1)
+        if info != 0:
+            return None
+        return ActiveFactor(m, np.ascontiguousarray(chol), shift)

@@ -1,0 +1,182 @@
+"""Compiled inner loops of the radial Newton corrector in the coordinates ``z = L^-1 u``.
+
+Units contract: gap-equation units, as :mod:`solver.equilibrium` (``u``, ``H``, ``D`` in eps;
+``w = A P'(H)``); ``L`` is the lower Cholesky factor of the force compliance (``Cf = L L^T``) and
+``c`` the lower Cholesky factor (row-major) of the active block ``K - shift I`` of the Hessian
+``M = I + L^T W L`` (:mod:`solver.reduced_hessian`).
+
+One Newton step solves ``M dz = -grad_z`` by conjugate gradients preconditioned with
+``diag(K, I)^-1``.  A step costs a few passes over ``L``; in Python each pass came with a dozen
+array temporaries and calls, which cost more than the arithmetic at a few hundred annuli, so the
+loops live here; the matrix-vector products call BLAS through numba's ``np.dot``.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from solver.interaction import lj_all
+
+#: Status codes of :func:`newton_core` and :func:`pcg`.
+OK, REFACTOR, INDEFINITE, GAP_CLOSED, MAX_ITER, STALLED = 0, 1, 2, 3, 4, 5
+
+
+@numba.njit(cache=True)
+def lower_mv(lo, x, out):
+    """``out = L x`` (BLAS gemv over the whole square: at this size it beats a triangular loop)."""
+    out[:] = np.dot(lo, x)
+
+
+@numba.njit(cache=True)
+def lower_tmv(lo, x, out):
+    """``out = L^T x``."""
+    out[:] = np.dot(lo.T, x)
+
+
+#: Reassociation lets the triangular solves' dot products vectorize (4-8x at these sizes); no
+#: assumption about NaN or infinity is made, and the result is that of any BLAS to round-off.
+_FM = {"reassoc", "contract", "nsz", "arcp"}
+
+
+@numba.njit(cache=True, fastmath=_FM)
+def precondition(c, m, r, out):
+    """``out = diag(C C^T, I)^-1 r`` for the active block's lower Cholesky factor ``C`` (row-major:
+    both triangular solves then run along contiguous rows)."""
+    out[:] = r
+    for j in range(m):  # C y = r
+        row = c[j]
+        acc = 0.0
+        for k in range(j):
+            acc += row[k] * out[k]
+        out[j] = (out[j] - acc) / row[j]
+    for j in range(m - 1, -1, -1):  # C^T x = y
+        out[j] = out[j] / c[j, j]
+        xj = out[j]
+        row = c[j]
+        for k in range(j):
+            out[k] -= row[k] * xj
+
+
+@numba.njit(cache=True)
+def hess_mv(lo32, w, t, tmp, out):
+    """``out = M t = t + L^T (w * L t)`` with ``L`` in single precision (``tmp`` is workspace).
+
+    Only the conjugate-gradient solves use it: half the memory traffic of the dominant
+    matrix-vector products, and its relative error (~1e-7) is far below the inner tolerance; the
+    gradient, the displacement and the stability certificate stay in double precision.
+    """
+    v = np.dot(lo32, t.astype(np.float32))
+    for i in range(t.shape[0]):
+        tmp[i] = w[i] * v[i]
+    v = np.dot(lo32.T, tmp.astype(np.float32))
+    for i in range(t.shape[0]):
+        out[i] = t[i] + v[i]
+
+
+@numba.njit(cache=True)
+def pcg(lo32, c, m, w, b, rtol, max_iter, x):
+    """Solve ``M x = b`` by preconditioned conjugate gradients from ``x = 0``.
+
+    Returns ``(status, iterations)``: :data:`OK`; :data:`REFACTOR` when ``max_iter`` iterations
+    do not reach the relative residual ``rtol``; :data:`INDEFINITE` on a direction of non-positive
+    curvature (proof that ``M`` is not positive definite).
+    """
+    n = b.shape[0]
+    r = b.copy()
+    y = np.empty(n)
+    q = np.empty(n)
+    mq = np.empty(n)
+    tmp = np.empty(n)
+    x[:] = 0.0
+    precondition(c, m, r, y)
+    q[:] = y
+    ry = np.dot(r, y)
+    stop = rtol * rtol * np.dot(b, b)
+    for k in range(max_iter + 1):
+        if np.dot(r, r) <= stop:
+            return OK, k
+        if k == max_iter:
+            break
+        hess_mv(lo32, w, q, tmp, mq)
+        qmq = np.dot(q, mq)
+        if qmq <= 0.0:
+            return INDEFINITE, k
+        a = ry / qmq
+        for i in range(n):
+            x[i] += a * q[i]
+            r[i] -= a * mq[i]
+        precondition(c, m, r, y)
+        ry_new = np.dot(r, y)
+        beta = ry_new / ry
+        for i in range(n):
+            q[i] = y[i] + beta * q[i]
+        ry = ry_new
+    return REFACTOR, max_iter
+
+
+@numba.njit(cache=True)
+def _step_limit(h, du):
+    """Largest fraction (<= 1) of ``du`` that closes no gap by more than half (as
+    :func:`solver.equilibrium.step_limit`)."""
+    alpha = 1.0
+    for i in range(h.shape[0]):
+        if du[i] > 0.0:  # the gap H = g0 - D - u closes where u grows
+            a = 0.5 * h[i] / du[i]
+            if a < alpha:
+                alpha = a
+    return alpha
+
+
+@numba.njit(cache=True)
+def newton_core(
+    lo, lo32, c, m, g0, d, area, z, u, tol, max_iter, rtol_min, rtol_max, inner_max, res
+):  # fmt: skip
+    """Newton iterations on ``z`` (and ``u = L z``) at approach ``d``, in place.
+
+    ``res`` is a length-1 array holding the last update's max norm (in: that of the previous
+    call, ``inf`` at the start; out: the last one).  Returns ``(status, iterations)``:
+    :data:`OK` when a full step (no step limitation) updated ``u`` by less than ``tol``;
+    :data:`REFACTOR` when the inner solve needs more than ``inner_max`` iterations with this
+    factor; :data:`INDEFINITE`, :data:`GAP_CLOSED` or :data:`MAX_ITER` otherwise.
+    """
+    n = z.shape[0]
+    h = np.empty(n)
+    p = np.empty(n)
+    dp = np.empty(n)
+    psi = np.empty(n)
+    w = np.empty(n)
+    f = np.empty(n)
+    r = np.empty(n)
+    dz = np.empty(n)
+    du = np.empty(n)
+    for it in range(1, max_iter + 1):
+        hmin = np.inf
+        for i in range(n):
+            h[i] = g0[i] - d - u[i]
+            hmin = min(hmin, h[i])
+        if hmin <= 0.0:
+            return GAP_CLOSED, it
+        lj_all(h, p, dp, psi)
+        for i in range(n):
+            w[i] = area[i] * dp[i]
+            f[i] = area[i] * p[i]
+        lower_tmv(lo, f, r)
+        for i in range(n):
+            r[i] -= z[i]  # -grad_z = L^T A P - z
+        # Forcing term: loose far from the solution, tight near it (quadratic convergence).
+        rtol = min(rtol_max, max(rtol_min, res[0]))
+        status, _k = pcg(lo32, c, m, w, r, rtol, inner_max, dz)
+        if status != OK:
+            return status, it - 1
+        lower_mv(lo, dz, du)
+        alpha = _step_limit(h, du)
+        step = 0.0
+        for i in range(n):
+            z[i] += alpha * dz[i]
+            u[i] += alpha * du[i]
+            step = max(step, abs(du[i]))
+        res[0] = step
+        if alpha == 1.0 and step < tol:
+            return OK, it
+    return MAX_ITER, max_iter

@@ -1,0 +1,152 @@
+"""The active-set factorization of the radial Hessian: its certificate, solves and Newton."""
+
+import itertools
+
+import numpy as np
+import pytest
+
+from solver import reduced_hessian as rh
+from solver import reduced_kernels as kern
+from solver.axisym_operator import AxisymOperator, radial_mesh
+from solver.equilibrium import AxisymSystem, NotConverged
+from solver.params import seed_case
+from solver.run import initial_gap
+
+EPS32 = float(np.finfo(np.float32).eps)
+
+
+@pytest.fixture(scope="module")
+def rippled():
+    """A3 (ripples, partial contact, several folds) on a coarse mesh, and stable states from
+    far away into contact, found by energy descent (independent of the Newton corrector)."""
+    scene = seed_case("A3")
+    op = AxisymOperator.build(radial_mesh(0.12, 6.0, 16.0), scene.mu)
+    sys_ = AxisymSystem(op, initial_gap(scene, op.rho))
+    states, u = [], np.zeros(op.n)
+    for d in np.linspace(-4.0, 1.0, 11):
+        st = sys_.minimize(u, d, 1e-10, 400)
+        states.append(st)
+        u = st.u
+    return sys_, states
+
+
+def _weights(sys_, states):
+    """Hessian diagonals w = A P'(H) of the states, and scaled copies that push the attraction
+    through the stability limit (both definite and indefinite Hessians)."""
+    out = []
+    for st in states:
+        w = sys_.area * st.dp
+        for s in (1.0, 1.5, 2.5, 4.0, 8.0):
+            out.append(np.where(w < 0.0, s * w, w))
+    return out
+
+
+def _lam_min(sys_, w):
+    return np.linalg.eigvalsh(sys_.hessian(w / sys_.area))[0]
+
+
+def test_certificate_is_sound_and_complete(rippled):
+    # Sound: a certificate only where S + W is positive definite (the tail bound is rigorous).
+    # Complete: wherever it is (by a margin above round-off), the fallback to the whole mesh
+    # finds the certificate.  The weights include indefinite cases, so both directions are tried.
+    sys_, states = rippled
+    pre = sys_.prefix
+    n_pd = n_ind = 0
+    for w in _weights(sys_, states):
+        lam = _lam_min(sys_, w)
+        fac = pre.factor(w, certify=True)
+        scale = np.abs(np.linalg.eigvalsh(sys_.hessian(w / sys_.area))).max()
+        if lam > 1e-9 * scale:
+            n_pd += 1
+            assert fac is not None
+        elif lam < -1e-9 * scale:
+            n_ind += 1
+            assert fac is None
+    assert n_pd > 10 and n_ind > 5  # both kinds were exercised
+
+
+def test_prefix_is_the_shortest_with_a_small_tail(rippled):
+    sys_, states = rippled
+    pre = sys_.prefix
+    for w in _weights(sys_, states)[::3]:
+        m = pre.prefix(w)
+        tail = np.abs(w) * pre.cf_diag
+        assert tail[m:].sum() <= rh.TAIL
+        if m > 0:
+            assert tail[m - 1 :].sum() > rh.TAIL
+
+
+def test_hessian_product_and_preconditioner(rippled):
+    sys_, states = rippled
+    pre = sys_.prefix
+    lo = pre.lower
+    rng = np.random.default_rng(0)
+    w = sys_.area * states[-1].dp
+    t = rng.standard_normal(sys_.n)
+    exact = t + lo.T @ (w * (lo @ t))
+    # single-precision L: error ~ n eps32 (|L|^2 |w| |t|) elementwise sums
+    bound = 4 * sys_.n * EPS32 * (np.abs(lo).T @ (np.abs(w) * (np.abs(lo) @ np.abs(t))))
+    assert np.all(np.abs(pre.hess_z(w, t) - exact) <= bound + 1e-15)
+    fac = pre.factor(w, certify=False)
+    k = np.eye(fac.m) + lo[: fac.m, : fac.m].T @ (w[: fac.m, None] * lo[: fac.m, : fac.m])
+    out = np.empty(sys_.n)
+    kern.precondition(fac.chol, fac.m, t, out)
+    # two triangular solves: backward stable, error ~ cond(K) eps64
+    cond = np.linalg.cond(k)
+    assert np.allclose(out[: fac.m], np.linalg.solve(k, t[: fac.m]), rtol=50 * cond * 2.2e-16)
+    assert np.array_equal(out[fac.m :], t[fac.m :])
+
+
+def test_conjugate_gradients_solve_and_detect_indefiniteness(rippled):
+    sys_, states = rippled
+    pre = sys_.prefix
+    lo = pre.lower
+    rng = np.random.default_rng(1)
+    for w in _weights(sys_, states)[::4]:
+        m_exact = np.eye(sys_.n) + lo.T @ (w[:, None] * lo)
+        lam, vec = np.linalg.eigh(m_exact)
+        fac = pre.factor(np.maximum(w, 0.0), certify=False)  # a definite preconditioner
+        if lam[0] > 0:
+            b = rng.standard_normal(sys_.n)
+            x, status = pre.solve_hess(w, b, fac, 1e-8, 500)
+            assert status == "ok"
+            # CG's residual is that of the single-precision operator; the two differ by about
+            # n eps32 |M| |x| (the hess_z bound above), which dominates the requested 1e-8.
+            r = np.linalg.norm(m_exact @ x - b)
+            slack = 4 * sys_.n * EPS32 * np.abs(m_exact).max() * np.linalg.norm(x)
+            assert r <= 1e-8 * np.linalg.norm(b) + slack
+        else:
+            # Along the negative eigenvector the first search direction has negative curvature
+            # unless the preconditioner turns it; either way CG must never claim convergence.
+            x, status = pre.solve_hess(w, vec[:, 0], fac, 1e-8, 500)
+            assert status in ("indefinite", "slow") or np.linalg.norm(
+                m_exact @ x - vec[:, 0]
+            ) <= 1e-6 * np.linalg.norm(vec[:, 0])
+
+
+def test_newton_returns_the_energy_minimum_it_starts_near(rippled):
+    # Newton from a perturbed stable state converges back to it (same basin, tolerance 1e-7 on the
+    # update) with a vanishing gradient, and its certificate agrees with the dense eigenvalues.
+    sys_, states = rippled
+    rng = np.random.default_rng(2)
+    for st in states[4:]:
+        u0 = st.u + 1e-3 * rng.standard_normal(sys_.n)
+        new = sys_.newton(u0, st.d, 1e-9, 60)
+        assert np.max(np.abs(new.u - st.u)) < 1e-6
+        grad = sys_.stiff @ new.u - sys_.area * new.p
+        assert np.max(np.abs(grad)) < 1e-6 * np.max(np.abs(sys_.area * new.p)) + 1e-12
+        assert _lam_min(sys_, sys_.area * new.dp) > 0.0
+        assert new.energy == pytest.approx(st.energy, rel=1e-9, abs=1e-12)
+
+
+def test_newton_refuses_a_saddle(rippled):
+    # Started at the midpoint of two coexisting minima (a saddle region), Newton either reaches
+    # one of them or refuses; it never returns a state whose Hessian is indefinite.
+    sys_, states = rippled
+    for a, b in itertools.pairwise(states):
+        d = 0.5 * (a.d + b.d)
+        try:
+            st = sys_.newton(0.5 * (a.u + b.u), d, 1e-9, 40)
+        except NotConverged:
+            continue
+        assert _lam_min(sys_, sys_.area * st.dp) > 0.0
