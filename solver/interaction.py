@@ -19,7 +19,7 @@ PEAK_TRACTION = 2.0 / (3.0 * np.sqrt(3.0))
 H_PEAK = 3.0 ** (1.0 / 6.0)
 
 
-@numba.njit(cache=True, fastmath=False)
+@numba.njit(cache=True, nogil=True, fastmath=False)
 def lj_all(h, p, dp, psi):
     """Fill ``p``, ``dp`` and ``psi`` with P(H), P'(H) and Psi(H) in one pass over ``h``."""
     for i in range(h.shape[0]):

@@ -22,13 +22,13 @@ from solver.interaction import lj_all
 OK, REFACTOR, INDEFINITE, GAP_CLOSED, MAX_ITER, STALLED = 0, 1, 2, 3, 4, 5
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def lower_mv(lo, x, out):
     """``out = L x`` (BLAS gemv over the whole square: at this size it beats a triangular loop)."""
     out[:] = np.dot(lo, x)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def lower_tmv(lo, x, out):
     """``out = L^T x``."""
     out[:] = np.dot(lo.T, x)
@@ -39,7 +39,7 @@ def lower_tmv(lo, x, out):
 _FM = {"reassoc", "contract", "nsz", "arcp"}
 
 
-@numba.njit(cache=True, fastmath=_FM)
+@numba.njit(cache=True, nogil=True, fastmath=_FM)
 def precondition(c, m, r, out):
     """``out = diag(C C^T, I)^-1 r`` for the active block's lower Cholesky factor ``C`` (row-major:
     both triangular solves then run along contiguous rows)."""
@@ -58,7 +58,7 @@ def precondition(c, m, r, out):
             out[k] -= row[k] * xj
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def hess_mv(lo32, w, t, tmp, out):
     """``out = M t = t + L^T (w * L t)`` with ``L`` in single precision (``tmp`` is workspace).
 
@@ -74,7 +74,7 @@ def hess_mv(lo32, w, t, tmp, out):
         out[i] = t[i] + v[i]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def pcg(lo32, c, m, w, b, rtol, max_iter, x):
     """Solve ``M x = b`` by preconditioned conjugate gradients from ``x = 0``.
 
@@ -115,7 +115,7 @@ def pcg(lo32, c, m, w, b, rtol, max_iter, x):
     return REFACTOR, max_iter
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _step_limit(h, du):
     """Largest fraction (<= 1) of ``du`` that closes no gap by more than half (as
     :func:`solver.equilibrium.step_limit`)."""
@@ -128,7 +128,7 @@ def _step_limit(h, du):
     return alpha
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def newton_core(
     lo, lo32, c, m, g0, d, area, z, u, tol, max_iter, rtol_min, rtol_max, inner_max, res
 ):  # fmt: skip

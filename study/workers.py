@@ -29,11 +29,21 @@ THREAD_ENV = {
 TRACEBACK_LINES = 12
 
 
-def _limit_threads():
-    """Pin BLAS/OpenMP pools (threadpoolctl) and numba to one thread inside this process."""
+_PINNED: list = []  # the process-wide threadpool limit, once set (kept referenced on purpose)
+
+
+def _pin_threads_once() -> None:
+    """Pin the BLAS/OpenMP pools (threadpoolctl) and numba to one thread in this process, once.
+
+    The limit persists for the process (a worker runs one single-threaded task at a time); doing it
+    per task cost ~3.5 ms a call (threadpoolctl walks the loaded libraries), a few per cent of a
+    short solve.  Called after the solver's imports, so every pool it loads is covered.
+    """
+    if _PINNED:
+        return
     from threadpoolctl import threadpool_limits
 
-    ctx = threadpool_limits(limits=1)
+    _PINNED.append(threadpool_limits(limits=1))
     try:
         import sys
 
@@ -43,7 +53,6 @@ def _limit_threads():
             numba.set_num_threads(1)
     except Exception:  # numba without a threading layer: nothing to pin
         pass
-    return ctx
 
 
 def _record_from_result(res, record: dict) -> dict:
@@ -117,21 +126,21 @@ def solve_point(
         "traceback": "",
         "converged": False,
     }
-    with _limit_threads():
-        try:
-            from solver.params import Scene
-            from solver.run import run_point
-            from solver.settings import Settings
+    try:
+        from solver.params import Scene
+        from solver.run import run_point
+        from solver.settings import Settings
 
-            res = run_point(Scene(xi1, xi2, mu, delta_max), Settings.from_dict(settings))
-            _record_from_result(res, record)
-        except Exception as exc:  # a point that raises is a failed result, not a task error
-            tb = traceback.format_exc().strip().splitlines()
-            record.update(
-                status="failed",
-                message=f"{type(exc).__name__}: {exc}",
-                traceback="\n".join(tb[-TRACEBACK_LINES:]),
-            )
+        _pin_threads_once()
+        res = run_point(Scene(xi1, xi2, mu, delta_max), Settings.from_dict(settings))
+        _record_from_result(res, record)
+    except Exception as exc:  # a point that raises is a failed result, not a task error
+        tb = traceback.format_exc().strip().splitlines()
+        record.update(
+            status="failed",
+            message=f"{type(exc).__name__}: {exc}",
+            traceback="\n".join(tb[-TRACEBACK_LINES:]),
+        )
     record["task_time_s"] = time.perf_counter() - t0
     # the solver's own time where it has one (a cost model wants that), else the whole call's
     wt = record.get("solver_time_s")

@@ -120,6 +120,8 @@ def test_tiny_end_to_end(tiny_store, dask_client):
     # threads pinned in every worker
     for info in dask_client.run(worker_info).values():
         assert info["env"]["NUMBA_NUM_THREADS"] == "1" and info["env"]["OMP_NUM_THREADS"] == "1"
+        # ... and the pools themselves, pinned once per process by the first task, stay at 1
+        assert info["threadpools"] and all(n == 1 for _, n in info["threadpools"])
     # the same command again runs nothing
     again = run_sweep("tiny", path, client=dask_client, progress=False)
     assert again["run_points"] == 0 and again["counts"]["done"] == spec.n_points
