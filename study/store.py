@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import contextlib
 import datetime as _dt
+import functools
 import json
 import math
 import platform
@@ -108,14 +109,38 @@ def now_iso() -> str:
     return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
 
 
+#: Key in :func:`versions` -> installed distribution it reports.
+_DISTRIBUTIONS = {
+    "solver": "ripple-adhesion",
+    "numpy": "numpy",
+    "scipy": "scipy",
+    "numba": "numba",
+    "zarr": "zarr",
+    "dask": "dask",
+    "distributed": "distributed",
+    "xarray": "xarray",
+}
+
+
 def versions() -> dict[str, str]:
-    """Versions of the package and of the libraries that shape the numbers or the store."""
+    """Versions of the package and of the libraries that shape the numbers or the store.
+
+    Read from the installed distributions' metadata: importing the libraries only to ask them cost
+    ~0.9 s per sweep in the client (xarray, distributed), time during which no task runs.
+    """
+    return dict(_versions())
+
+
+@functools.cache
+def _versions() -> dict[str, str]:
+    from importlib import metadata
+
     out = {"python": sys.version.split()[0], "platform": platform.platform()}
-    for mod in ("solver", "numpy", "scipy", "numba", "zarr", "dask", "distributed", "xarray"):
+    for key, dist in _DISTRIBUTIONS.items():
         try:
-            out[mod] = str(__import__(mod).__version__)
+            out[key] = metadata.version(dist)
         except Exception:  # an optional library missing must not stop a sweep
-            out[mod] = "n/a"
+            out[key] = "n/a"
     return out
 
 
@@ -514,8 +539,6 @@ def smooth_interpolate(
     -------
     ndarray of float, the shape of ``mu``.
     """
-    from scipy.interpolate import CubicSpline
-
     mu = np.asarray(mu, dtype=float)
     tm = np.asarray(table_mu, dtype=float)
     tv = np.asarray(values, dtype=float)
@@ -537,6 +560,9 @@ def smooth_interpolate(
     if tm.size >= 2:
         inside = np.isnan(flat) & (flat_mu >= tm[0]) & (flat_mu <= tm[-1])
         if inside.any():
+            # imported here: a grid's exact entries need no spline, and the import costs ~0.4 s
+            from scipy.interpolate import CubicSpline
+
             spline = CubicSpline(np.log(tm), tv)
             flat[inside] = spline(np.log(flat_mu[inside]))
     return flat.reshape(mu.shape)

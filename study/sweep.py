@@ -181,9 +181,12 @@ def _execute(
     ac = as_completed()
     counts = {"done": 0, "failed": 0, "smooth_done": 0, "smooth_failed": 0}
 
+    exhausted = [False]
+
     def submit_next() -> bool:
         task = next(todo, None)
         if task is None:
+            exhausted[0] = True
             return False
         kind, index, x1, x2, mu = task
         key = f"{'bem' if kind == 'point' else 'smooth'}-{index}-{run_id}"
@@ -239,7 +242,9 @@ def _execute(
             counts[("smooth_" if kind == "smooth" else "") + ("done" if ok else "failed")] += 1
             submit_next()
             now = time.monotonic()
-            if now - last >= flush_s or len(buf[kind]) >= FLUSH_N or not pending:
+            # Once nothing is left to submit, write as results come: the writes then overlap the
+            # last tasks instead of following them (a batch held back to the end is pure overhead).
+            if now - last >= flush_s or len(buf[kind]) >= FLUSH_N or not pending or exhausted[0]:
                 flush()
                 last = now
             bar.set_postfix(
