@@ -14,7 +14,9 @@ compares steady-state costs:
 * ``bare``: ``run_point`` on every task in this process, one after another;
 * ``sweep N``: :func:`study.sweep.run_sweep` into a fresh store with N local worker processes
   (time of the whole call: store creation, submission, writes, derived columns);
-* efficiency = T(1 worker) / (N T(N workers)); overhead = T(1 worker) / T(bare) - 1.
+* efficiency = T(1 worker) / (N T(N workers)) (whole calls); per-point overhead = T_loop(1 worker) /
+  T(bare) - 1, with T_loop the task loop (first submission to last write); the fixed cost of a
+  sweep (store creation, derived columns, summary) is printed beside it.
 
 Goals: efficiency >= 90 %, overhead < 5 %.  The machine (nproc, CPU model, load average) is printed:
 on a shared machine other jobs' load shows up as lost efficiency.
@@ -98,8 +100,8 @@ def _warm(client):
 
 
 def sweep_time(spec, n_workers: int, *, dask_malloc: bool = False) -> tuple:
-    """(wall s of run_sweep, s the client spent writing, summed solver s in the workers, CPU s of
-    workers + client) with ``n_workers`` processes."""
+    """(wall s of run_sweep, wall s of its task loop, s the client spent writing, summed solver s
+    in the workers, CPU s of workers + client) with ``n_workers`` processes."""
     import dask
     import zarr
     from distributed import Client, LocalCluster
@@ -137,6 +139,7 @@ def sweep_time(spec, n_workers: int, *, dask_malloc: bool = False) -> tuple:
             t0, c0 = time.perf_counter(), _cpu()
             s = run_sweep(spec, Path(tmp) / "b.zarr", client=client, progress=False)
             dt = time.perf_counter() - t0
+            loop = float(s["wall_time_s"])  # first submission to last write
             # CPU of the workers and of this process (client, scheduler, writer): robust to the
             # load of other jobs, unlike wall time
             cpu_workers = sum(client.run(_cpu).values()) - w0
@@ -152,7 +155,7 @@ def sweep_time(spec, n_workers: int, *, dask_malloc: bool = False) -> tuple:
         f"  [{n_workers} worker(s){', dask malloc env' if dask_malloc else ''}] CPU s: workers "
         f"{cpu_workers:.2f}, client process (client + scheduler + writer) {cpu_client:.2f}"
     )
-    return dt, writes[0], solver_s, cpu
+    return dt, loop, writes[0], solver_s, cpu
 
 
 def main(argv=None) -> int:
@@ -169,13 +172,14 @@ def main(argv=None) -> int:
     print(f"spec: {spec.description}; {spec.n_points} points + smooth = {n_tasks} tasks")
     nan = float("nan")
     rows = [("bare run_point (before)", 1, t_bare, nan, t_bare, c_bare)]
-    times, cpus = {}, {}
+    times, loops, cpus = {}, {}, {}
     for n in args.workers:
-        t, w, solver_s, cpu = sweep_time(spec, n)
-        times[n], cpus[n] = t, cpu
+        t, loop, w, solver_s, cpu = sweep_time(spec, n)
+        times[n], loops[n], cpus[n] = t, loop, cpu
         rows.append((f"sweep, {n} worker(s)", n, t, w, solver_s, cpu))
     if args.malloc_compare:
-        rows.append(("sweep, 1 worker, dask malloc env", 1, *sweep_time(spec, 1, dask_malloc=True)))
+        t, _loop, *rest = sweep_time(spec, 1, dask_malloc=True)
+        rows.append(("sweep, 1 worker, dask malloc env", 1, t, *rest))
     t_bare2, _, c_bare2 = bare_time(spec)  # again: the load of a shared machine drifts
     rows.append(("bare run_point (after)", 1, t_bare2, nan, t_bare2, c_bare2))
     t_bare, c_bare = 0.5 * (t_bare + t_bare2), 0.5 * (c_bare + c_bare2)
@@ -190,10 +194,13 @@ def main(argv=None) -> int:
         )
     print(f"\nload average now: {os.getloadavg()[0]:.2f}")
     if 1 in times:
-        over = times[1] / t_bare - 1.0
-        per = (times[1] - t_bare) / n_tasks
-        print(f"overhead, wall, 1 worker vs bare (mean of before/after): {100 * over:+.1f} % "
-              f"({1e3 * per:+.1f} ms per task)  [goal < 5 %]")  # fmt: skip
+        over = loops[1] / t_bare - 1.0
+        per = (loops[1] - t_bare) / n_tasks
+        print(f"per-point overhead, wall, 1 worker's task loop vs bare (mean of before/after): "
+              f"{100 * over:+.1f} % ({1e3 * per:+.1f} ms per task)  [goal < 5 %]")  # fmt: skip
+        print(f"fixed cost per sweep (store creation, derived columns, summary): "
+              f"{times[1] - loops[1]:.2f} s; whole call vs bare: "
+              f"{100 * (times[1] / t_bare - 1):+.1f} %")  # fmt: skip
         print(f"overhead, CPU (workers + client + scheduler) vs bare: "
               f"{100 * (cpus[1] / c_bare - 1):+.1f} %")  # fmt: skip
         for n, t in times.items():

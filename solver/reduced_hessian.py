@@ -139,13 +139,17 @@ class CompliancePrefix:
         block = self.lower[:m, :m]
         wm = w[:m]
         # L_m^T W L_m from the two signed parts; each scaled factor stays lower triangular, so
-        # dlauum forms its Gram matrix at a third of a general product's cost.
-        k = np.zeros((m, m), order="F")
-        pos = wm > 0.0
-        if pos.any():
-            k += _lauum(np.sqrt(np.where(pos, wm, 0.0))[:, None] * block, lower=1)[0]
-        if not pos.all():
-            k -= _lauum(np.sqrt(np.where(pos, 0.0, -wm))[:, None] * block, lower=1)[0]
+        # dlauum forms its Gram matrix at a third of a general product's cost.  The repulsive
+        # (positive) rows end at the contact edge, and row i touches columns <= i only, so their
+        # part lives in the leading block up to the last of them.
+        neg = np.sqrt(np.maximum(-wm, 0.0))
+        k = _lauum(neg[:, None] * block, lower=1)[0]
+        k *= -1.0
+        pos = np.flatnonzero(wm > 0.0)
+        if pos.size:
+            p = int(pos[-1]) + 1
+            sp = np.sqrt(np.maximum(wm[:p], 0.0))
+            k[:p, :p] += _lauum(sp[:, None] * block[:p, :p], lower=1)[0]
         k[np.diag_indices(m)] += 1.0 - shift
         chol, info = _potrf(k, lower=1, clean=0, overwrite_a=1)
         if info != 0:
