@@ -7,24 +7,28 @@ Units contract: inputs xi1, xi2, mu dimensionless; F_c in 3 pi R w; s = ln(F_c /
 2. ``design`` (cheap analytic oracle with a wavy regime boundary): for the same number of
    evaluations, a uniform grid vs a coarse grid + straddle refinement (study.active), scored by the
    fraction of a held-out Sobol set whose regime (sign of s) the surrogate gets right.
-3. ``real`` (optional, ``--real``): the same comparison with the real solver on a tiny domain
-   (mu = 1 fixed, ~300 solver runs on a local Dask cluster, about a minute).
+3. ``real`` (optional, ``--real``): the same comparison with the real solver on a small domain
+   (xi1 in [2, 10], xi2 in [-0.25, 0.25], mu = 1): 16, 25 and 36 runs, five refinement seeds,
+   2048 held-out solver runs (~2600 runs and ~200 refits in all: about 10 minutes on one worker
+   of a 2-core VM).
 
 Run::
 
-    python benchmarks/bench_surrogate.py            # 1 and 2
-    python benchmarks/bench_surrogate.py --real     # 1, 2 and 3
+    python benchmarks/bench_surrogate.py                                  # 1 and 2
+    python benchmarks/bench_surrogate.py --real --workers 1 [--ablation]  # 1, 2 and 3
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
+from _common import machine  # sets OMP/OpenBLAS/MKL/numba threads to 1 unless set
 from scipy.stats import qmc
 
 from study import surrogate_eval
@@ -74,9 +78,12 @@ def grid(n: tuple[int, int, int], domain=DOMAIN) -> np.ndarray:
 def fit_toy(X, **kw):
     fc, wd = oracle(X)
     smu = np.linspace(*DOMAIN["mu"], 9)
+    # The toy's s is not 0 at xi2 = 0 (its boundary is one wavy sheet, not the solver's smooth-
+    # sphere plane plus branches), so the regime GP is fitted without that limit here.
     return fit_arrays(
-        X, fc, wd, (smu, oracle_smooth(smu)), cv_folds=0, n_restarts=kw.pop("n_restarts", 3), **kw
-    )
+        X, fc, wd, (smu, oracle_smooth(smu)), cv_folds=0, n_restarts=kw.pop("n_restarts", 3),
+        smooth_limit=False, **kw,
+    )  # fmt: skip
 
 
 def regime_accuracy(model, X_test, s_true) -> float:
@@ -152,70 +159,141 @@ def bench_design_toy(seeds=(0, 1, 2), batch: int = 6) -> dict:
 
 # --- 3. design comparison, real solver ------------------------------------------------------------
 
+REAL_DOMAIN = {"xi1": (2.0, 10.0), "xi2": (-0.25, 0.25)}
+REAL_BASE = {"run": {"delta_max": 1.0}, "solver": {"refine": 0.5}}
 
-def bench_design_real(workers: int = 2) -> dict:
+
+def _real_spec(axes, sample=None):
+    sp = {**REAL_BASE, "axes": {**axes, "mu": [1.0]}}
+    if sample:
+        sp["sample"] = sample
+    return sp
+
+
+def _lin(k, n):
+    return np.linspace(*REAL_DOMAIN[k], n).tolist()
+
+
+def bench_design_real(
+    workers: int | None = None,
+    budgets=(16, 25, 36),
+    seeds=(0, 100, 200, 300, 400),
+    n_test: int = 2048,
+    ablation: bool = False,
+) -> dict:
+    """Refined against uniform designs on the real solver at mu = 1, same runs, same held-out set.
+
+    * held out: ``n_test`` scrambled Sobol points (seed 99; its first 256 are the set used before
+      the smooth-sphere limit), from the same solver settings, scored by the sign of s (none lies
+      on xi2 = 0, so every point has a regime);
+    * uniform: the ``n x n`` linspace grid a user would write (for odd n it spends n runs on the
+      xi2 = 0 row, where s = 0 is already known), and an ``N``-point Sobol sample (seed 7);
+    * refined: an 8-point Sobol start (seed ``k`` for the ``k``-th run) plus ``N - 8`` points
+      picked by ``study.active.refine`` in batches of 4 (candidate seed ``seeds[k]``);
+    * every design is fitted by the same ``fit_store`` defaults (smooth-sphere limit included).
+
+    ``ablation`` adds, at the middle budget, the refinement from a 3 x 3 grid with and without the
+    smooth-sphere limit (the start that lost to the 5 x 5 grid before the limit).
+    """
+    import shutil
+
     from study.store import open_store
     from study.surrogate import fit_store
     from study.sweep import close_client, run_sweep, start_client
 
-    dom = {"xi1": (2.0, 10.0), "xi2": (-0.25, 0.25)}
-    base = {"run": {"delta_max": 1.0}, "solver": {"refine": 0.5}}
     client, cluster = start_client(workers=workers)
     t0 = time.perf_counter()
+    kw = {"client": client, "progress": False}
+    res: dict = {"budgets": {}}
     try:
         with tempfile.TemporaryDirectory() as d:
             d = Path(d)
-
-            def spec(axes, sample=None):
-                sp = {**base, "axes": {**axes, "mu": [1.0]}}
-                if sample:
-                    sp["sample"] = sample
-                return sp
-
-            bounds = {k: {"min": lo, "max": hi} for k, (lo, hi) in dom.items()}
-            run_sweep(spec(bounds, {"method": "sobol", "n": 256, "seed": 99}), d / "t.zarr",
-                      client=client, progress=False)  # fmt: skip
+            bounds = {k: {"min": lo, "max": hi} for k, (lo, hi) in REAL_DOMAIN.items()}
+            sample = {"method": "sobol", "n": n_test, "seed": 99}
+            run_sweep(_real_spec(bounds, sample), d / "t.zarr", **kw)
             test = open_store(d / "t.zarr", grid=False)
             ok = test["status"].values == "done"
             X_test = np.column_stack([test[k].values for k in ("xi1", "xi2", "mu")])[ok]
             s_test = np.log(test["strengthening_ratio"].values[ok])
+            res["n_test"] = int(ok.sum())
+            res["fraction_strengthening_test"] = float(np.mean(s_test > 0))
+            # |s| below the solver's discretisation error (~1e-3) is a coin flip; counted, not
+            # excluded (the comparison keeps them for both designs)
+            res["n_test_within_1e-3_of_boundary"] = int(np.sum(np.abs(s_test) < 1e-3))
 
-            def lin(k, n):
-                return np.linspace(*dom[k], n).tolist()
+            def score(model):
+                return regime_accuracy(model, X_test, s_test)
 
-            n_eval = 25
-            run_sweep(spec({"xi1": lin("xi1", 5), "xi2": lin("xi2", 5)}), d / "g.zarr",
-                      client=client, progress=False)  # fmt: skip
-            acc_grid = regime_accuracy(fit_store(d / "g.zarr", cv_folds=0), X_test, s_test)
-            run_sweep(spec({"xi1": lin("xi1", 3), "xi2": lin("xi2", 3)}), d / "r.zarr",
-                      client=client, progress=False)  # fmt: skip
-            model = fit_store(d / "r.zarr", cv_folds=0)
-            model, _ = refine(
-                d / "r.zarr", model, n_eval - 9, batch=4, cv_folds=0,
-                sweep_kwargs={"client": client},
-            )  # fmt: skip
-            acc_ref = regime_accuracy(model, X_test, s_test)
+            starts = []
+            for k in range(len(seeds)):
+                starts.append(d / f"init{k}.zarr")
+                run_sweep(
+                    _real_spec(bounds, {"method": "sobol", "n": 8, "seed": k}), starts[-1], **kw
+                )
+
+            def refined(start, n_total, seed, **fit_kw):
+                tag = "".join(f"-{k}{v}" for k, v in sorted(fit_kw.items()))
+                path = d / f"r-{start.stem}-{n_total}-{seed}{tag}.zarr"
+                shutil.copytree(start, path)
+                model = fit_store(path, cv_folds=0, **fit_kw)
+                n_start = len(model.X_train)
+                model, _ = refine(
+                    path, model, n_total - n_start, batch=4, seed=seed, cv_folds=0,
+                    sweep_kwargs={"client": client},
+                )  # fmt: skip
+                return score(model)
+
+            for n_total in budgets:
+                n = round(n_total**0.5)
+                assert n * n == n_total, "budgets must be squares (the uniform grid is n x n)"
+                g = d / f"g{n}.zarr"
+                run_sweep(_real_spec({"xi1": _lin("xi1", n), "xi2": _lin("xi2", n)}), g, **kw)
+                sob = d / f"s{n}.zarr"
+                run_sweep(
+                    _real_spec(bounds, {"method": "sobol", "n": n_total, "seed": 7}), sob, **kw
+                )
+                acc_ref = [refined(st, n_total, sd) for st, sd in zip(starts, seeds, strict=True)]
+                res["budgets"][n_total] = {
+                    "uniform_grid": score(fit_store(g, cv_folds=0)),
+                    "grid": f"{n}x{n}",
+                    "uniform_sobol": score(fit_store(sob, cv_folds=0)),
+                    "refined": acc_ref,
+                    "refined_mean": float(np.mean(acc_ref)),
+                    "refined_min": float(np.min(acc_ref)),
+                }
+                print(f"real, {n_total} runs: {res['budgets'][n_total]}", file=sys.stderr)
+            if ablation:
+                n_total = budgets[len(budgets) // 2]
+                run_sweep(_real_spec({"xi1": _lin("xi1", 3), "xi2": _lin("xi2", 3)}),
+                          d / "g3.zarr", **kw)  # fmt: skip
+                res["ablation"] = {
+                    "n_evaluations": n_total,
+                    "refined_from_3x3": [refined(d / "g3.zarr", n_total, sd) for sd in seeds],
+                    "refined_from_3x3_no_smooth_limit": [
+                        refined(d / "g3.zarr", n_total, sd, smooth_limit=False) for sd in seeds
+                    ],
+                }
     finally:
         close_client(client, cluster)
-    return {
-        "n_evaluations": n_eval,
-        "n_test": len(X_test),
-        "fraction_strengthening_test": float(np.mean(s_test > 0)),
-        "uniform_grid_5x5": acc_grid,
-        "refined_9_plus_16": acc_ref,
-        "wall_s": time.perf_counter() - t0,
-    }
+    res["seeds"] = list(seeds)
+    res["wall_s"] = time.perf_counter() - t0
+    return res
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--real", action="store_true", help="also run the real-solver comparison")
+    ap.add_argument("--workers", type=int, default=None, help="local Dask workers (--real)")
+    ap.add_argument(
+        "--ablation", action="store_true", help="--real: also refine from a 3x3 grid, +- the limit"
+    )
     ap.add_argument("--model", default=None, help="time queries on this model file instead")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
     res = {"queries": bench_queries(model_path=args.model), "design_toy": bench_design_toy()}
     if args.real:
-        res["design_real"] = bench_design_real()
+        res["design_real"] = bench_design_real(workers=args.workers, ablation=args.ablation)
+    res["machine"] = machine()
     if args.json:
         print(json.dumps(res, indent=1))
         return 0
@@ -234,10 +312,25 @@ def main(argv=None) -> int:
     if "design_real" in res:
         r = res["design_real"]
         print(
-            f"design (real solver, mu = 1, {r['n_evaluations']} evaluations, {r['n_test']} "
-            f"held-out): uniform grid {r['uniform_grid_5x5']:.3f}, refined "
-            f"{r['refined_9_plus_16']:.3f} ({r['wall_s']:.0f} s)"
+            f"design (real solver, mu = 1, {r['n_test']} held-out, "
+            f"{r['fraction_strengthening_test']:.2f} strengthening; refined = 8 + picks, "
+            f"seeds {r['seeds']}):"
         )
+        for n_total, b in r["budgets"].items():
+            print(
+                f"  {n_total} runs: uniform grid {b['grid']} {b['uniform_grid']:.3f}, Sobol "
+                f"{b['uniform_sobol']:.3f}, refined {b['refined_mean']:.3f} (min "
+                f"{b['refined_min']:.3f}; {', '.join(f'{a:.3f}' for a in b['refined'])})"
+            )
+        if "ablation" in r:
+            a = r["ablation"]
+            print(
+                f"  ablation, {a['n_evaluations']} runs from a 3x3 grid: with the limit "
+                f"{', '.join(f'{x:.3f}' for x in a['refined_from_3x3'])}; without "
+                f"{', '.join(f'{x:.3f}' for x in a['refined_from_3x3_no_smooth_limit'])}"
+            )
+        print(f"  ({r['wall_s']:.0f} s)")
+    print(f"machine: {res['machine']}")
     return 0
 
 

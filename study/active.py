@@ -14,26 +14,34 @@ acquisition by gradients.  A batch for the cluster is built by a kriging believe
 ``GreedyBatchPointCalculator``): the chosen point is added with ``y = predicted mean``, the GP is
 refit with ``optimizer=None`` (hyperparameters fixed), which shrinks ``sigma`` around it, and the
 next point is chosen.  Hyperparameters are refit once per batch, after the real evaluations.
+
+The regime GP knows ``s(xi1, 0, mu) = 0`` (see :class:`study.surrogate.LinearFactor`): its std
+vanishes on the ``xi2 = 0`` plane, so neither rule spends runs there, and an initial design need
+not either (``benchmarks/bench_surrogate.py --real`` starts from an 8-point Sobol sample).
+Candidates are drawn inside the training box unless ``bounds`` says otherwise, so the initial
+design should span the range of interest.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import json
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from scipy.stats import qmc
-from sklearn.gaussian_process import GaussianProcessRegressor
 
-from study.surrogate import Z95, Surrogate, _blas_threads, fit_store, load
+from study.surrogate import Z95, Surrogate, _blas_threads, fit_store, load, refit_fixed
 
 __all__ = [
+    "candidate_box",
     "is_variance_pick",
     "refine",
     "select_batch",
     "sobol_candidates",
     "straddle",
+    "study_bounds",
 ]
 
 
@@ -58,6 +66,41 @@ def is_variance_pick(i: int, fraction: float) -> bool:
     return int(np.floor((i + 1) * fraction)) > int(np.floor(i * fraction))
 
 
+def candidate_box(
+    model: Surrogate, bounds: Mapping[str, tuple[float, float]] | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Lower and upper corners, in the model's unit cube, of the box candidates are drawn from.
+
+    The training box is ``[0, 1]`` per input, or the single value 0 for a constant input (e.g. a
+    study at one mu).  ``bounds`` replaces it per input (original units), e.g. by the study's own
+    domain when the data do not reach its edges yet; outside the training box the GP extrapolates,
+    and its variance says so.
+    """
+    lo = np.zeros(len(model.inputs))
+    hi = np.array([s.u_max for s in model.inputs])
+    for j, spec in enumerate(model.inputs):
+        if bounds is None or spec.name not in bounds:
+            continue
+        a, b = (float(v) for v in bounds[spec.name])
+        if not (np.isfinite(a) and np.isfinite(b) and a <= b):
+            raise ValueError(f"bounds[{spec.name!r}] = ({a:g}, {b:g}) is not a finite interval")
+        lo[j], hi[j] = spec.to_unit(np.array(a)), spec.to_unit(np.array(b))
+    return lo, hi
+
+
+def study_bounds(store_path: str | Path) -> dict[str, tuple[float, float]]:
+    """The domain a store's spec declares: ``{name: (min, max)}`` per axis (grids: their extent)."""
+    from study.spec import SweepSpec
+    from study.store import open_group
+
+    spec = SweepSpec.from_dict(json.loads(open_group(Path(store_path), mode="r").attrs["spec"]))
+    out = {}
+    for name, ax in spec.axes.items():
+        vals = np.asarray(ax.grid_values() if not ax.is_sampled else (ax.min, ax.max), float)
+        out[name] = (float(vals.min()), float(vals.max()))
+    return out
+
+
 def select_batch(
     model: Surrogate,
     q: int,
@@ -67,6 +110,7 @@ def select_batch(
     seed: int = 0,
     start_index: int = 0,
     exclude_tol: float = 1e-6,
+    bounds: Mapping[str, tuple[float, float]] | None = None,
 ) -> np.ndarray:
     """Choose ``q`` new points (original units, ``(q, 3)``) by straddle/max-variance + believer.
 
@@ -87,15 +131,17 @@ def select_batch(
     exclude_tol : float
         Candidates closer than this (unit-cube distance) to a training point are dropped, since a
         re-run of an existing point teaches nothing.
+    bounds : dict, optional
+        ``{name: (lo, hi)}`` in original units: the box the candidates fill (e.g. the study's
+        domain, :func:`study_bounds`); inputs not named, and all by default, use the training box.
     """
     if q < 1:
         raise ValueError(f"batch size q = {q} must be >= 1")
     if not 0.0 <= variance_fraction <= 1.0:
         raise ValueError(f"variance_fraction = {variance_fraction} must be in [0, 1]")
     C = sobol_candidates(max(n_candidates, 2 * q), seed=seed)
-    # The training box in u is [0, 1] per input, or the single value 0 for a constant input
-    # (e.g. a study at one mu): never propose points outside it.
-    C = C * np.array([s.u_max for s in model.inputs])
+    lo, hi = candidate_box(model, bounds)
+    C = lo + C * (hi - lo)
     d_min = np.min(np.linalg.norm(C[:, None, :] - model.X_train[None, :, :], axis=-1), axis=1)
     C = C[d_min > exclude_tol]
     if len(C) < q:
@@ -116,9 +162,8 @@ def select_batch(
             y_aug = np.append(y_aug, m[j])
             C = np.delete(C, j, axis=0)
             if i + 1 < q:
-                gp = GaussianProcessRegressor(
-                    kernel=gp0.kernel_, alpha=gp0.alpha, optimizer=None, normalize_y=True
-                ).fit(X_aug, y_aug)
+                # same GP class, kernel tree (the smooth-sphere factor included) and nugget
+                gp = refit_fixed(gp0, X_aug, y_aug)
     return model.from_unit(np.asarray(chosen))
 
 
@@ -131,6 +176,7 @@ def refine(
     n_candidates: int = 4096,
     variance_fraction: float = 0.25,
     seed: int = 0,
+    bounds: Mapping[str, tuple[float, float]] | None = None,
     cv_folds: int | None = None,
     extend: Callable[..., Any] | None = None,
     sweep_kwargs: dict | None = None,
@@ -143,7 +189,8 @@ def refine(
     the Dask cluster), and the surrogate is refit to the whole store (hyperparameters included,
     cross-validation only after the last batch, since it is the expensive part).  Fit options
     (restarts, seed, log transforms) are the model's own, so the refit stays comparable;
-    ``cv_folds=None`` also takes the model's.
+    ``cv_folds=None`` also takes the model's.  ``bounds`` is passed to :func:`select_batch`
+    (default: the training box; :func:`study_bounds` gives the store's declared domain).
 
     Returns
     -------
@@ -165,6 +212,10 @@ def refine(
         "random_state": int(opts.get("random_state", 0)),
         "log_inputs": opts.get("log_inputs"),
     }
+    # A model written before the option existed (format version 1) is refit with the limit,
+    # unless it mapped xi2 through log10 (the limit needs xi2 = 0 inside a linear map).
+    old_log_xi2 = bool((fit_kw["log_inputs"] or {}).get("xi2", False))
+    fit_kw["smooth_limit"] = bool(opts.get("smooth_limit", not old_log_xi2))
     folds = int(opts.get("cv_folds", 5)) if cv_folds is None else int(cv_folds)
     added = []
     done = 0
@@ -178,6 +229,7 @@ def refine(
             variance_fraction=variance_fraction,
             seed=seed + k,
             start_index=done,
+            bounds=bounds,
         )
         if log:
             log(f"batch {k + 1}: {q} points -> {store_path}")

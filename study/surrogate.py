@@ -25,7 +25,13 @@ with kernel ``ConstantKernel * Matern(nu=2.5, one length scale per input) + Whit
   natural continuous regime variable (the boundary is its zero level set), its mean and std give
   ``P(strengthening) = Phi(mean_s / std_s)`` without propagating the reference's interpolation
   error, and the GP can pick length scales that suit the boundary rather than the overall force
-  level (which is dominated by the ``mu`` dependence shared with the smooth sphere).
+  level (which is dominated by the ``mu`` dependence shared with the smooth sphere).  Its kernel
+  carries the smooth-sphere limit ``s(xi1, 0, mu) = 0`` (zero amplitude is the smooth sphere): a
+  fixed factor ``(u_xi2 - u_0)(u_xi2' - u_0)`` times the Matern (:class:`LinearFactor`), so the GP
+  is ``s = xi2 h(x)`` and the strengthening/weakening switch across ``xi2 = 0`` costs no solver
+  runs; its targets are scaled but not centred (:class:`ScaleOnlyGPR`), and its length scales are
+  bounded below by :data:`S_LENGTH_SCALE_MIN` = 0.1 (``smooth_limit=False`` drops the factor, not
+  the bound).
 
 Inputs are mapped to the unit cube of the training bounding box, after ``log10`` for inputs that
 span more than a decade with a positive minimum (usually ``mu`` and ``xi1``; ``xi2`` can be zero or
@@ -65,23 +71,32 @@ from sklearn.gaussian_process.kernels import (
 )
 
 __all__ = [
+    "READABLE_VERSIONS",
     "SCHEMA_NAME",
     "SCHEMA_VERSION",
+    "LinearFactor",
     "Prediction",
+    "ScaleOnlyGPR",
     "Surrogate",
     "default_kernel",
     "fit_arrays",
     "fit_dataset",
     "fit_store",
     "format_report",
+    "gp_normalisation",
     "kernel_from_spec",
     "kernel_to_spec",
     "load",
+    "refit_fixed",
+    "regime_kernel",
     "training_arrays",
 ]
 
 SCHEMA_NAME = "ripple-adhesion-surrogate"
-SCHEMA_VERSION = 1
+#: Version 2 added the ``LinearFactor`` kernel class and ``normalize_y = "scale"`` (the regime GP's
+#: smooth-sphere limit); version 1 files are a subset of version 2 and are still read.
+SCHEMA_VERSION = 2
+READABLE_VERSIONS = (1, 2)
 
 INPUTS = ("xi1", "xi2", "mu")
 #: GP name -> name of the quantity in original units.
@@ -98,6 +113,17 @@ S_TIE = 1e-9
 DEFAULT_RESTARTS = 5
 DEFAULT_SEED = 0
 DEFAULT_FOLDS = 5
+#: Lower bound of the regime GP's length scales (unit cube; the other GPs keep 1e-2).  A length
+#: scale below a tenth of the box is not resolved by designs of a few dozen points (spacing 0.15-0.3
+#: in 2-3 inputs), yet fits to such real designs sometimes preferred it: a second likelihood mode in
+#: xi2 (0.05 against 0.37, under 1 nat apart, driven by the kink where the detachment changes near
+#: xi1 = 6.6, xi2 < -0.15), with which the GP reverts to its prior mean between the points and
+#: misclassifies a third of the box.  Measured at mu = 1 with 25 runs refined from a 3 x 3 grid,
+#: five seeds, 2048 held-out points: with the bound at 1e-2 one seed ended at 0.57, at 0.05 one at
+#: 0.70, at 0.1 all five at 0.96-0.98 (benchmarks/bench_surrogate.py --real --ablation).  Regime
+#: boundaries finer than ~0.1 of the box are smoothed; lower it for a store dense enough to
+#: resolve them.
+S_LENGTH_SCALE_MIN = 0.1
 
 
 # --------------------------------------------------------------------------------------------
@@ -118,6 +144,58 @@ def default_kernel(n_dim: int = 3) -> Kernel:
     ) + WhiteKernel(1e-6, (1e-10, 1e-1))
 
 
+class LinearFactor(Kernel):
+    """``k(a, b) = (a[dim] - zero) (b[dim] - zero)``: a fixed rank-one kernel (no hyperparameters).
+
+    As a factor of a product kernel it makes every sample path of the GP vanish on the plane
+    ``x[dim] = zero``: the regime GP uses it with ``dim = 1`` (xi2) and ``zero`` the unit-cube
+    coordinate of ``xi2 = 0``, because a ripple of zero amplitude is the smooth sphere, so
+    ``s(xi1, 0, mu) = 0`` exactly (the solver returns the smooth run's F_c bit for bit there).  The
+    GP is then ``s = xi2 h(x)`` with ``h`` a stationary GP: the sign change of ``s`` across
+    ``xi2 = 0`` costs no runs, and the sign elsewhere is the sign of ``xi2 h``.
+    """
+
+    def __init__(self, dim: int = 1, zero: float = 0.0):
+        self.dim = dim
+        self.zero = zero
+
+    def _f(self, X) -> np.ndarray:
+        return np.atleast_2d(X)[:, self.dim] - self.zero
+
+    def __call__(self, X, Y=None, eval_gradient=False):
+        a = self._f(X)
+        if Y is not None and eval_gradient:
+            raise ValueError("Gradient can only be evaluated when Y is None.")
+        K = np.outer(a, a if Y is None else self._f(Y))
+        if eval_gradient:
+            return K, np.empty((len(a), len(a), 0))
+        return K
+
+    def diag(self, X) -> np.ndarray:
+        return self._f(X) ** 2
+
+    def is_stationary(self) -> bool:
+        return False
+
+    def __repr__(self) -> str:
+        return f"LinearFactor(dim={self.dim}, zero={self.zero:.4g})"
+
+
+def regime_kernel(zero_u: float | None, n_dim: int = 3) -> Kernel:
+    """Kernel of the regime GP ``s``.
+
+    ``LinearFactor(1, zero_u) * ConstantKernel * Matern(nu=2.5, ARD) + WhiteKernel`` when
+    ``zero_u`` (the unit-cube xi2 of the smooth sphere) is given, else the default kernel's form
+    without the factor; length scales bounded below by :data:`S_LENGTH_SCALE_MIN`.
+    """
+    k = ConstantKernel(1.0, (1e-3, 1e3)) * Matern(
+        length_scale=np.ones(n_dim), length_scale_bounds=(S_LENGTH_SCALE_MIN, 1e2), nu=2.5
+    )
+    if zero_u is not None:
+        k = Product(LinearFactor(1, float(zero_u)), k)
+    return k + WhiteKernel(1e-6, (1e-10, 1e-1))
+
+
 def _bounds_to_json(b) -> Any:
     if isinstance(b, str):
         if b != "fixed":
@@ -135,11 +213,13 @@ def kernel_to_spec(k: Kernel) -> dict:
     """A JSON-ready tree of the whitelisted kernel classes with their (fitted) parameters.
 
     Raises ``ValueError`` for any class outside Sum, Product, ConstantKernel, Matern, WhiteKernel,
-    RBF.  ``type(...) is`` rather than ``isinstance`` because Matern subclasses RBF.
+    RBF, LinearFactor.  ``type(...) is`` rather than ``isinstance`` because Matern subclasses RBF.
     """
     t = type(k)
     if t is Sum or t is Product:
         return {"class": t.__name__, "k1": kernel_to_spec(k.k1), "k2": kernel_to_spec(k.k2)}
+    if t is LinearFactor:
+        return {"class": "LinearFactor", "dim": int(k.dim), "zero": float(k.zero)}
     if t is ConstantKernel:
         return {
             "class": "ConstantKernel",
@@ -200,6 +280,11 @@ def kernel_from_spec(node: Any) -> Kernel:
         )
     if cls == "WhiteKernel":
         return WhiteKernel(_num(node, "noise_level"), _bounds_from_json(node["noise_level_bounds"]))
+    if cls == "LinearFactor":
+        dim = node["dim"]
+        if isinstance(dim, bool) or not isinstance(dim, int) or not 0 <= dim < len(INPUTS):
+            raise ValueError(f"LinearFactor.dim = {dim!r} must be an input index 0..2")
+        return LinearFactor(dim, _num(node, "zero"))
     if cls in ("Matern", "RBF"):
         ls = np.asarray(node["length_scale"], dtype=float)
         if not np.all(np.isfinite(ls)) or np.any(ls <= 0):
@@ -213,15 +298,58 @@ def kernel_from_spec(node: Any) -> Kernel:
     raise ValueError(f"kernel class {cls!r} is not in the whitelist")
 
 
-def _make_gpr(kernel: Kernel, *, optimize: bool, n_restarts: int, seed: int, nugget: float):
-    return GaussianProcessRegressor(
+class ScaleOnlyGPR(GaussianProcessRegressor):
+    """A GPR whose targets are divided by their RMS but not centred (``normalize_y = "scale"``).
+
+    ``normalize_y=True`` would add the training mean back to every prediction, which breaks a
+    kernel whose sample paths vanish on a plane (:class:`LinearFactor`): the GP's prior mean must
+    stay 0 there.  Predictions are scaled back by ``y_scale_`` (set by :meth:`fit`).
+    """
+
+    def fit(self, X, y):
+        y = np.asarray(y, dtype=float)
+        r = float(np.sqrt(np.mean(y**2))) if y.size else 1.0
+        self.y_scale_ = r if r > 10.0 * np.finfo(float).eps else 1.0
+        return super().fit(X, y / self.y_scale_)
+
+    def predict(self, X, return_std=False, return_cov=False):
+        out = super().predict(X, return_std=return_std, return_cov=return_cov)
+        r = self.y_scale_
+        if not (return_std or return_cov):
+            return out * r
+        m, second = out
+        return m * r, second * (r if return_std else r * r)
+
+
+def _make_gpr(
+    kernel: Kernel,
+    *,
+    optimize: bool,
+    n_restarts: int,
+    seed: int,
+    nugget: float,
+    normalize: bool | str = True,
+):
+    """A GPR; ``normalize=True``: scikit-learn's ``normalize_y``; ``"scale"``: :class:`ScaleOnlyGPR`."""
+    if normalize not in (True, "scale"):
+        raise ValueError(f"normalize_y = {normalize!r} must be true or 'scale'")
+    cls = ScaleOnlyGPR if normalize == "scale" else GaussianProcessRegressor
+    return cls(
         kernel=kernel,
         alpha=nugget,
         optimizer="fmin_l_bfgs_b" if optimize else None,
         n_restarts_optimizer=n_restarts if optimize else 0,
-        normalize_y=True,
+        normalize_y=normalize is True,
         random_state=seed,
     )
+
+
+def refit_fixed(gp: GaussianProcessRegressor, X, y) -> GaussianProcessRegressor:
+    """A copy of ``gp`` (same class, nugget, normalisation) refit to ``(X, y)`` at its fitted
+    hyperparameters (``optimizer=None``), e.g. for a kriging-believer update."""
+    from sklearn.base import clone
+
+    return clone(gp).set_params(kernel=gp.kernel_, optimizer=None, n_restarts_optimizer=0).fit(X, y)
 
 
 _BOUND_RE = re.compile(
@@ -245,7 +373,7 @@ def _blas_threads(n: int):
     return threadpool_limits(1, user_api="blas")
 
 
-def _fit_gpr(X, y, *, n_restarts, seed, nugget=1e-10, kernel=None):
+def _fit_gpr(X, y, *, n_restarts, seed, nugget=1e-10, kernel=None, normalize=True):
     """Fit one GP; returns it and the hyperparameters that ended on a bound (a warning sign)."""
     gp = _make_gpr(
         kernel if kernel is not None else default_kernel(X.shape[1]),
@@ -253,6 +381,7 @@ def _fit_gpr(X, y, *, n_restarts, seed, nugget=1e-10, kernel=None):
         n_restarts=n_restarts,
         seed=seed,
         nugget=nugget,
+        normalize=normalize,
     )
     with warnings.catch_warnings(record=True) as caught, _blas_threads(len(X)):
         warnings.simplefilter("always", ConvergenceWarning)
@@ -275,6 +404,13 @@ def _y_norm(y: np.ndarray) -> tuple[float, float]:
     """The (mean, std) normalize_y uses; a zero std is replaced by 1 as scikit-learn does."""
     m, s = float(np.mean(y)), float(np.std(y))
     return m, (s if s > 10.0 * np.finfo(float).eps else 1.0)
+
+
+def gp_normalisation(gp: GaussianProcessRegressor, y: np.ndarray) -> tuple[float, float]:
+    """``(y_mean, y_std)`` of a fitted GP: prediction ``= y_std * k alpha + y_mean``."""
+    if isinstance(gp, ScaleOnlyGPR):
+        return 0.0, float(gp.y_scale_)
+    return _y_norm(y)
 
 
 # --------------------------------------------------------------------------------------------
@@ -637,13 +773,13 @@ class Surrogate:
         for name, out in TARGETS.items():
             gp = self.gps[name]
             y = self.y_train[name]
-            y_mean, y_std = _y_norm(y)
+            y_mean, y_std = gp_normalisation(gp, y)
             targets[name] = {
                 "output": out,
                 "transform": self.transforms[name],
                 "kernel": kernel_to_spec(gp.kernel_),
                 "nugget": float(gp.alpha),
-                "normalize_y": True,
+                "normalize_y": "scale" if isinstance(gp, ScaleOnlyGPR) else True,
                 "y_mean": y_mean,
                 "y_std": y_std,
                 "y_train": y.tolist(),
@@ -722,6 +858,7 @@ def _cross_validate(
     folds: int,
     n_restarts: int,
     seed: int,
+    gp_setup: Mapping[str, tuple[Kernel | None, bool | str]] | None = None,
 ) -> dict:
     """k-fold CV of each GP: RMSE in transformed space, 95% coverage, F_c and regime errors."""
     from sklearn.model_selection import KFold
@@ -733,7 +870,15 @@ def _cross_validate(
     kf = KFold(n_splits=folds, shuffle=True, random_state=seed)
     for train, test in kf.split(U):
         for name in TARGETS:
-            gp, _ = _fit_gpr(U[train], Y[name][train], n_restarts=n_restarts, seed=seed)
+            kernel, norm = (gp_setup or {}).get(name, (None, True))
+            gp, _ = _fit_gpr(
+                U[train],
+                Y[name][train],
+                n_restarts=n_restarts,
+                seed=seed,
+                kernel=kernel,
+                normalize=norm,
+            )
             pred[name][test], psd[name][test] = gp.predict(U[test], return_std=True)
     out: dict[str, Any] = {"method": "k-fold", "folds": folds, "n_points": n, "seed": seed}
     tgt = {}
@@ -781,6 +926,7 @@ def fit_arrays(
     cv_folds: int = DEFAULT_FOLDS,
     log_inputs: Mapping[str, bool] | None = None,
     wd_scale: float | None = None,
+    smooth_limit: bool = True,
     training: dict | None = None,
     store_path: str | None = None,
 ) -> Surrogate:
@@ -805,6 +951,10 @@ def fit_arrays(
         Force ``log10`` on/off per input; default: log where the range spans > 1 decade, min > 0.
     wd_scale : float, optional
         Scale of the ``asinh`` transform of ``W_d``; default the median positive ``W_d``.
+    smooth_limit : bool
+        Build ``s(xi1, 0, mu) = 0`` (zero amplitude is the smooth sphere) into the regime GP with a
+        :class:`LinearFactor` in xi2 (which then stays linear).  True for solver data; switch it off
+        only for data that do not have this limit (e.g. an analytic toy).
 
     Returns
     -------
@@ -829,6 +979,11 @@ def fit_arrays(
         bad = ~(np.isfinite(fs) & (fs > 0))
         fs[bad] = smooth(X[bad, 2])
 
+    smooth_limit = bool(smooth_limit)
+    if smooth_limit:
+        if log_inputs is not None and log_inputs.get("xi2"):
+            raise ValueError("smooth_limit needs a linear xi2 (xi2 = 0 must be inside its map)")
+        log_inputs = {**(log_inputs or {}), "xi2": False}
     specs = _choose_input_specs(X, log_inputs)
     transforms = _target_transforms(wd, wd_scale)
     U = np.column_stack([s.to_unit(X[:, j]) for j, s in enumerate(specs)])
@@ -837,9 +992,19 @@ def fit_arrays(
         "asinh_dissipated_energy": _forward_target(transforms["asinh_dissipated_energy"], wd),
         "s": np.log(fc) - np.log(fs),
     }
+    # kernel and normalisation per GP (None: default_kernel, normalize_y)
+    zero_u = float(specs[1].to_unit(np.array(0.0))) if smooth_limit else None
+    gp_setup: dict[str, tuple[Kernel | None, bool | str]] = {
+        "log_pull_off_force": (None, True),
+        "asinh_dissipated_energy": (None, True),
+        "s": (regime_kernel(zero_u, X.shape[1]), "scale" if smooth_limit else True),
+    }
     gps, at_bound = {}, {}
     for name in TARGETS:
-        gps[name], at_bound[name] = _fit_gpr(U, Y[name], n_restarts=n_restarts, seed=random_state)
+        kernel, norm = gp_setup[name]
+        gps[name], at_bound[name] = _fit_gpr(
+            U, Y[name], n_restarts=n_restarts, seed=random_state, kernel=kernel, normalize=norm
+        )
     validation: dict[str, Any] = {}
     if cv_folds and cv_folds > 1:
         validation = _cross_validate(
@@ -851,6 +1016,7 @@ def fit_arrays(
             folds=cv_folds,
             n_restarts=n_restarts,
             seed=random_state,
+            gp_setup=gp_setup,
         )
     validation["hyperparameters"] = {
         name: {
@@ -869,6 +1035,7 @@ def fit_arrays(
         "cv_folds": cv_folds,
         "log_inputs": {s.name: s.transform == "log10" for s in specs},
         "wd_scale": transforms["asinh_dissipated_energy"]["scale"],
+        "smooth_limit": smooth_limit,
     }
     return Surrogate(
         specs,
@@ -1030,10 +1197,11 @@ def from_json(obj: Mapping) -> Surrogate:
     name, version = schema.get("name"), schema.get("version")
     if name != SCHEMA_NAME:
         raise ValueError(f"schema name is {name!r}, expected {SCHEMA_NAME!r}")
-    if version != SCHEMA_VERSION:
+    if isinstance(version, bool) or version not in READABLE_VERSIONS:
         raise ValueError(
-            f"schema version {version!r} is not supported (this code reads version "
-            f"{SCHEMA_VERSION}); refit the model or use a matching ripple-adhesion"
+            f"schema version {version!r} is not supported (this code reads versions "
+            f"{', '.join(map(str, READABLE_VERSIONS))}); refit the model or use a matching "
+            "ripple-adhesion"
         )
     specs = []
     for i, s in enumerate(_req(obj, "inputs", "the top level")):
@@ -1066,18 +1234,21 @@ def from_json(obj: Mapping) -> Surrogate:
             raise ValueError(f"targets.{name}.transform kind {tr.get('kind')!r} unknown")
         kernel = kernel_from_spec(_req(t, "kernel", f"targets.{name}"))
         nugget = float(t.get("nugget", 1e-10))
-        gp = _make_gpr(kernel, optimize=False, n_restarts=0, seed=0, nugget=nugget)
+        norm = t.get("normalize_y", True)
+        if norm is not True and norm != "scale":
+            raise ValueError(f"targets.{name}.normalize_y = {norm!r} must be true or 'scale'")
+        gp = _make_gpr(kernel, optimize=False, n_restarts=0, seed=0, nugget=nugget, normalize=norm)
         gp.fit(U, y)  # optimizer=None: recomputes L_ and alpha_ at the stored hyperparameters
         # Integrity: the stored weights must reproduce the refit's mean at the training inputs
         # (the mean there is well conditioned even when alpha_ itself is not).
         y_mean, y_std = float(_req(t, "y_mean", name)), float(_req(t, "y_std", name))
+        ref_mean, ref_std = gp_normalisation(gp, y)
         K = gp.kernel_(U)
         m_stored = K @ a
         m_refit = K @ gp.alpha_
         if np.max(np.abs(m_stored - m_refit)) > 1e-6 * max(1.0, np.max(np.abs(m_refit))) or (
-            # private attributes of the GPR, read only to check the file (absent: skip)
-            abs(y_mean - getattr(gp, "_y_train_mean", y_mean)) > 1e-9 * max(1.0, abs(y_mean))
-            or abs(y_std - getattr(gp, "_y_train_std", y_std)) > 1e-9 * max(1.0, y_std)
+            abs(y_mean - ref_mean) > 1e-9 * max(1.0, abs(y_mean))
+            or abs(y_std - ref_std) > 1e-9 * max(1.0, y_std)
         ):
             raise ValueError(
                 f"targets.{name}: stored alpha_/y normalisation are inconsistent with "

@@ -9,6 +9,8 @@ with ``u`` the input transform to the unit cube, ``U`` the stored training input
 unit cube), ``k`` the stored kernel tree and ``alpha`` the stored ``alpha_`` weights.  It is short
 on purpose so that it can be rewritten in another language line by line; it does not compute the
 predictive standard deviation (that needs the Cholesky factor, i.e. a refit, see the format doc).
+It reads format versions 1 and 2 (version 2 adds the ``LinearFactor`` kernel class and stores
+``y_mean = 0`` for the regime GP, which the formula above needs no change for).
 
 Units contract: inputs ``xi1``, ``xi2``, ``mu`` are dimensionless (Guduru units); the pull-off
 force is returned in units of 3 pi R w, the dissipated energy in units of 3 pi w c_r^2, and ``s`` is
@@ -87,6 +89,10 @@ def kernel_cross(node: dict, u: np.ndarray, U: np.ndarray) -> np.ndarray:
         return np.zeros((len(u), len(U)))
     if cls in ("Matern", "RBF"):
         return _matern_or_rbf(node, u, U)
+    if cls == "LinearFactor":
+        # (u_d - zero)(U_d - zero): the regime GP's factor that vanishes at xi2 = 0 (version 2)
+        d, z = int(node["dim"]), float(node["zero"])
+        return np.outer(u[:, d] - z, U[:, d] - z)
     raise ValueError(f"kernel class {cls!r} is not in the whitelist")
 
 

@@ -78,11 +78,14 @@ def test_refine_spends_budget_in_batches(coarse_model, monkeypatch, tmp_path):
         return {"n_appended": len(points)}
 
     def fake_fit_store(path, **kw):
+        state["kw"] = kw
         return fit_dataset(toy_dataset(state["X"]), **{**kw, "n_restarts": 1})
 
     monkeypatch.setattr(active, "fit_store", fake_fit_store)
     model, added = active.refine(tmp_path, coarse_model, 7, batch=3, extend=fake_extend, cv_folds=3)
     assert state["calls"] == [3, 3, 1]
+    # refits keep the model's own options, the smooth-sphere limit of the regime GP included
+    assert state["kw"]["smooth_limit"] is True and state["kw"]["log_inputs"]["xi2"] is False
     assert added.shape == (7, 3) and len(model.X_train) == 24 + 7
     assert "targets" in model.validation  # cross-validated after the last batch only
 
@@ -127,3 +130,47 @@ def test_constant_input_stays_constant():
     np.testing.assert_array_equal(pts[:, 2], 1.0)
     p = model.predict(3.0, 0.1, [1.0, 1.5])
     assert p.outside["mu"].tolist() == [False, True]
+
+
+def test_candidate_box_follows_the_given_bounds(coarse_model):
+    """``bounds`` replaces the training box per input; picks stay inside it."""
+    lo, hi = active.candidate_box(coarse_model)
+    np.testing.assert_array_equal(lo, 0.0)
+    np.testing.assert_array_equal(hi, [s.u_max for s in coarse_model.inputs])
+    b = {"xi2": (-0.5, 0.25)}
+    pts = select_batch(coarse_model, 6, bounds=b, variance_fraction=0.5, seed=2)
+    assert np.all((pts[:, 1] >= -0.5 - 1e-12) & (pts[:, 1] <= 0.25 + 1e-12))
+    U = coarse_model.to_unit(pts)  # the other inputs keep the training box
+    assert np.all((U[:, [0, 2]] >= -1e-12) & (U[:, [0, 2]] <= 1 + 1e-12))
+    with pytest.raises(ValueError, match="finite interval"):
+        active.candidate_box(coarse_model, {"xi2": (0.3, -0.3)})
+
+
+def test_study_bounds_reads_the_spec(tmp_path):
+    from study.spec import SweepSpec
+    from study.store import create_store
+
+    spec = SweepSpec.from_dict(
+        {
+            "axes": {
+                "xi1": {"min": 2.0, "max": 10.0},
+                "xi2": {"min": -0.25, "max": 0.25},
+                "mu": [1.0],
+            },
+            "sample": {"method": "sobol", "n": 8, "seed": 0},
+        }
+    )
+    create_store(
+        tmp_path / "s.zarr",
+        spec_json=spec.canonical_json(),
+        settings=spec.settings().to_dict(),
+        points=spec.points(),
+        smooth_mu=np.array([1.0]),
+        smooth_kind="exact",
+        delta_max=spec.delta_max,
+    )
+    b = active.study_bounds(tmp_path / "s.zarr")
+    # the declared domain, not the extent of the 8 points (which stay inside it)
+    assert b["xi1"] == (2.0, 10.0) and b["xi2"] == (-0.25, 0.25)
+    assert b["mu"] == (1.0, 1.0)
+    assert np.all((spec.points()[:, 1] > -0.25) & (spec.points()[:, 1] < 0.25))

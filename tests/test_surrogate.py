@@ -24,13 +24,17 @@ from study.surrogate import (
     SCHEMA_NAME,
     SCHEMA_VERSION,
     TARGETS,
+    LinearFactor,
+    ScaleOnlyGPR,
     Surrogate,
     fit_arrays,
     fit_dataset,
     format_report,
+    gp_normalisation,
     kernel_from_spec,
     kernel_to_spec,
     load,
+    refit_fixed,
 )
 
 # --- toy data -----------------------------------------------------------------------------------
@@ -44,8 +48,10 @@ def toy_smooth(mu):
 
 
 def toy_s(xi1, xi2, mu):
-    """Regime variable with a curved boundary in (xi1, xi2) that moves with mu."""
-    return 0.8 * np.tanh(xi2 * (1.2 - 0.6 * np.log10(xi1)) + 0.1 * np.log(mu))
+    """Regime variable with the solver's smooth-sphere limit ``s(xi1, 0, mu) = 0`` (zero amplitude
+    is the smooth sphere) and a second boundary branch, curved in (xi1, xi2) and moving with mu."""
+    xi2 = np.asarray(xi2, dtype=float)
+    return 0.8 * np.tanh(xi2 * (1.2 - np.log10(xi1) + 0.2 * np.log(mu) + 0.5 * xi2))
 
 
 def toy(xi1, xi2, mu):
@@ -145,8 +151,8 @@ def test_gp_interpolates_training_data_within_noise(toy_model, target):
     gp = toy_model.gps[target]
     y = toy_model.y_train[target]
     m, sd = gp.predict(toy_model.X_train, return_std=True)
-    noise = gp.kernel_.k2.noise_level  # normalised units (normalize_y)
-    y_std = np.std(y)
+    noise = gp.kernel_.k2.noise_level  # normalised units (normalize_y, or the RMS for s)
+    y_std = gp_normalisation(gp, y)[1]
     # At a training point the posterior mean misses y by sigma_n^2 alpha_i and the std is about
     # sigma_n; 3 sigma_n (in target units) covers both, and 1e-8 y_std absorbs round-off of the
     # Cholesky solve when the fitted noise sits at its 1e-10 floor.
@@ -241,7 +247,7 @@ def test_json_round_trip_gives_identical_predictions(toy_model, model_file):
 def test_file_is_plain_json_with_whitelisted_kernels(model_file):
     obj = json.loads(model_file.read_text())
     assert obj["schema"] == {"name": SCHEMA_NAME, "version": SCHEMA_VERSION}
-    allowed = {"Sum", "Product", "ConstantKernel", "Matern", "WhiteKernel", "RBF"}
+    allowed = {"Sum", "Product", "ConstantKernel", "Matern", "WhiteKernel", "RBF", "LinearFactor"}
 
     def classes(node):
         yield node["class"]
@@ -272,6 +278,83 @@ def test_numpy_evaluator_equals_sklearn(toy_model, model_file):
     np.testing.assert_allclose(
         got["dissipated_energy"][pos], ref.dissipated_energy[pos], rtol=1e-10, atol=1e-10
     )
+
+
+def test_linear_factor_spec_round_trip():
+    from sklearn.gaussian_process.kernels import Matern
+
+    k = LinearFactor(1, 0.37) * (2.0 * Matern([0.3, 0.5, 2.0], nu=2.5))
+    k2 = kernel_from_spec(json.loads(json.dumps(kernel_to_spec(k))))
+    X = np.random.default_rng(1).random((7, 3))
+    np.testing.assert_array_equal(k(X), k2(X))
+    # the factor vanishes on its plane: rows and columns of points with x_1 = zero are 0
+    X[2, 1] = 0.37
+    assert np.all(k(X)[2] == 0.0) and np.all(k(X)[:, 2] == 0.0)
+
+
+def test_regime_gp_is_zero_on_the_smooth_sphere_plane(toy_model):
+    """xi2 = 0 is the smooth sphere: s = 0 there whatever xi1, mu, with no training point there."""
+    assert isinstance(toy_model.gps["s"], ScaleOnlyGPR)
+    assert toy_model.fit_options["smooth_limit"] is True
+    assert not np.any(toy_model.X_raw[:, 1] == 0.0)  # the toy sample has no point on the plane
+    xi1, _, mu = query_points(seed=3)
+    p = toy_model.predict(xi1, 0.0, mu)
+    # The factor (u - u0) is exactly 0.0 on the plane (the same float expression as u0), so the
+    # mean is exactly zero, not merely small; the std is the white-noise floor alone.
+    assert np.all(p.s == 0.0) and np.all(p.p_strengthening == 0.5)
+    gp = toy_model.gps["s"]
+    floor = math.sqrt(gp.kernel_.k2.noise_level) * gp.y_scale_
+    assert np.all(p.s_std <= floor * (1 + 1e-9))
+    # off the plane the sign of s follows the toy's (which has the same limit) away from its
+    # boundaries: |s| > 0.1 is more than 10x the model's held-out RMSE of s (validation ~0.01)
+    xi2 = np.random.default_rng(4).uniform(-1.0, 1.0, xi1.size)
+    q = toy_model.predict(xi1, xi2, mu)
+    s_true = toy_s(xi1, xi2, mu)
+    far = np.abs(s_true) > 0.1
+    assert np.all((q.s[far] > 0) == (s_true[far] > 0))
+
+
+def test_smooth_limit_off_is_the_plain_kernel():
+    X = toy_points(24, seed=6)
+    fc, wd = toy(*X.T)
+    smu = np.geomspace(0.3, 10.0, 12)
+    m = fit_arrays(X, fc, wd, (smu, toy_smooth(smu)), n_restarts=0, cv_folds=0, smooth_limit=False)
+    t = m.to_json()["targets"]["s"]
+    assert "LinearFactor" not in json.dumps(t["kernel"]) and t["normalize_y"] is True
+    assert m.fit_options["smooth_limit"] is False
+    with pytest.raises(ValueError, match="linear xi2"):
+        fit_arrays(X, fc, wd, (smu, toy_smooth(smu)), log_inputs={"xi2": True}, cv_folds=0)
+
+
+def test_version_1_file_still_loads(tmp_path):
+    """A version-1 file (no LinearFactor, normalize_y true) is a version-2 file without the new
+    features: it loads and predicts as the model that wrote it."""
+    X = toy_points(24, seed=7)
+    fc, wd = toy(*X.T)
+    smu = np.geomspace(0.3, 10.0, 12)
+    m = fit_arrays(X, fc, wd, (smu, toy_smooth(smu)), n_restarts=0, cv_folds=0, smooth_limit=False)
+    obj = m.to_json()
+    obj["schema"]["version"] = 1
+    del obj["fit_options"]["smooth_limit"]
+    path = tmp_path / "v1.json"
+    path.write_text(json.dumps(obj))
+    pts = query_points(seed=8)
+    a, b = m.predict(*pts), load(path).predict(*pts)
+    # same refit at the same hyperparameters: round-off only, as for the round-trip test
+    np.testing.assert_allclose(a.s, b.s, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(a.s_std, b.s_std, rtol=1e-10, atol=1e-12)
+
+
+def test_refit_fixed_keeps_class_and_hyperparameters(toy_model):
+    gp = toy_model.gps["s"]
+    g2 = refit_fixed(gp, toy_model.X_train, toy_model.y_train["s"])
+    assert type(g2) is ScaleOnlyGPR and g2.kernel_ == gp.kernel_
+    U = toy_model.to_unit(np.column_stack(query_points(seed=9)))
+    m1, s1 = gp.predict(U, return_std=True)
+    m2, s2 = g2.predict(U, return_std=True)
+    # same data, same hyperparameters, same Cholesky: round-off only
+    np.testing.assert_allclose(m2, m1, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(s2, s1, rtol=1e-10, atol=1e-12)
 
 
 def test_kernel_spec_round_trip_and_whitelist():
@@ -305,6 +388,10 @@ def _corrupt(obj: dict, how: str) -> str:
         del obj["X_train"]
     elif how == "nonfinite":
         obj["targets"]["log_pull_off_force"]["y_train"][3] = None
+    elif how == "normalize":
+        obj["targets"]["s"]["normalize_y"] = "centre"
+    elif how == "factor_dim":
+        obj["targets"]["s"]["kernel"]["k1"]["k1"]["dim"] = 7
     return json.dumps(obj)
 
 
@@ -319,6 +406,8 @@ def _corrupt(obj: dict, how: str) -> str:
         ("alpha_tampered", "inconsistent"),
         ("missing", "missing 'X_train'"),
         ("nonfinite", "y_train"),
+        ("normalize", "normalize_y"),
+        ("factor_dim", "LinearFactor.dim"),
     ],
 )
 def test_corrupted_or_wrong_version_file_is_a_clear_error(model_file, tmp_path, how, what):
@@ -485,7 +574,7 @@ def test_cross_validation_error_on_a_small_real_sweep(tmp_path, capsys, dask_cli
 
 
 #: Measured on this spec (2026-12, refine = 0.5): median relative error 0.9%, RMSE(ln F_c) 0.027,
-#: coverage of s 0.92, regime accuracy 0.96.  Thresholds leave about a factor 2-3 (and 0.1 on the
+#: coverage of s 0.94, regime accuracy 0.92 with the smooth-sphere limit (0.92 and 0.96 without).  Thresholds leave about a factor 2-3 (and 0.1 on the
 #: fractions, i.e. 5 of 48 points) for solver-setting changes, not for a broken fit.
 REAL_THRESHOLDS = {
     "median_rel_error": 0.03,
