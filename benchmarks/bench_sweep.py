@@ -5,7 +5,7 @@ Units contract: times in seconds, throughput in tasks (points + smooth reference
 
 Usage::
 
-    python benchmarks/bench_sweep.py [--xi1-num 3] [--workers 1 2] [--malloc-compare]
+    python benchmarks/bench_sweep.py [--xi1-num 3] [--workers 1 2] [--repeat 3] [--malloc-compare]
 
 The spec is the ``demo`` preset at reduced size (``--xi1-num`` values of xi1 over the same range,
 the same xi2 and mu).  Every cluster is warmed up first (imports, numba compilation) so the table
@@ -14,7 +14,13 @@ compares steady-state costs:
 * ``bare``: ``run_point`` on every task in this process, one after another;
 * ``sweep N``: :func:`study.sweep.run_sweep` into a fresh store with N local worker processes
   (time of the whole call: store creation, submission, writes, derived columns);
-* efficiency = T(1 worker) / (N T(N workers)) (whole calls); per-point overhead = T_loop(1 worker) /
+* every configuration is run ``--repeat`` times, interleaved; the table shows the best time of
+  each, and the overhead and efficiency are medians of the ratios within each repetition (whose
+  runs are a minute apart: on a shared VM a CPU's speed drifts by +-25 % over minutes);
+* ``plain processes, N``: the tasks split over N bare processes (multiprocessing, no Dask, no
+  store): the scaling the machine itself allows N independent solver processes;
+* efficiency = T(1 worker) / (N T(N workers)) (whole calls), and that of the plain processes
+  T(bare) / (N T(plain N)); per-point overhead = T_loop(1 worker) /
   T(bare) - 1, with T_loop the task loop (first submission to last write); the fixed cost of a
   sweep (store creation, derived columns, summary) is printed beside it.
 
@@ -80,6 +86,55 @@ def bare_time(spec) -> tuple[float, int, float]:
     for sc in scenes:
         run_point(sc, settings)
     return time.perf_counter() - t0, len(scenes), time.process_time() - c0
+
+
+def _task_scenes(spec) -> list[tuple]:
+    from study.sweep import smooth_table_for
+
+    out = [(0.0, 0.0, float(m), spec.delta_max) for m in smooth_table_for(spec)[0]]
+    return out + [(*map(float, p), spec.delta_max) for p in spec.points()]
+
+
+def _plain_worker(scenes, settings, ready, go, done):
+    from solver.params import Scene
+    from solver.run import run_point
+    from solver.settings import Settings
+
+    st = Settings.from_dict(settings)
+    run_point(Scene(0.0, 0.0, 1.0, scenes[0][3]), st)  # warm-up: imports, numba
+    ready.put(os.getpid())
+    go.wait()
+    for sc in scenes:
+        run_point(Scene(*sc), st)
+    done.put(os.getpid())
+
+
+def plain_processes_time(spec, n: int) -> float:
+    """Wall s of the tasks split round-robin over ``n`` plain processes (multiprocessing, no Dask,
+    nothing written): what the hardware gives ``n`` independent solver processes.  On a VM whose
+    vCPUs share a physical core, or on a busy host, this alone falls short of ideal scaling."""
+    import multiprocessing as mp
+
+    ctx = mp.get_context("spawn")
+    scenes = _task_scenes(spec)
+    settings = spec.settings().to_dict()
+    ready, done, go = ctx.Queue(), ctx.Queue(), ctx.Event()
+    procs = [
+        ctx.Process(target=_plain_worker, args=(scenes[k::n], settings, ready, go, done))
+        for k in range(n)
+    ]
+    for p in procs:
+        p.start()
+    for _ in procs:
+        ready.get()
+    t0 = time.perf_counter()
+    go.set()
+    for _ in procs:
+        done.get()
+    dt = time.perf_counter() - t0
+    for p in procs:
+        p.join()
+    return dt
 
 
 def _cpu() -> float:
@@ -165,48 +220,73 @@ def main(argv=None) -> int:
     ap.add_argument(
         "--malloc-compare", action="store_true", help="also 1 worker with dask's malloc env"
     )
+    ap.add_argument(
+        "--repeat", type=int, default=3, help="interleaved repetitions; the best of each is kept"
+    )
     args = ap.parse_args(argv)
     spec = reduced_demo(args.xi1_num)
     print(f"machine: {machine()}")
-    t_bare, n_tasks, c_bare = bare_time(spec)
-    print(f"spec: {spec.description}; {spec.n_points} points + smooth = {n_tasks} tasks")
     nan = float("nan")
-    rows = [("bare run_point (before)", 1, t_bare, nan, t_bare, c_bare)]
-    times, loops, cpus = {}, {}, {}
-    for n in args.workers:
-        t, loop, w, solver_s, cpu = sweep_time(spec, n)
-        times[n], loops[n], cpus[n] = t, loop, cpu
-        rows.append((f"sweep, {n} worker(s)", n, t, w, solver_s, cpu))
-    if args.malloc_compare:
-        t, _loop, *rest = sweep_time(spec, 1, dask_malloc=True)
-        rows.append(("sweep, 1 worker, dask malloc env", 1, t, *rest))
-    t_bare2, _, c_bare2 = bare_time(spec)  # again: the load of a shared machine drifts
-    rows.append(("bare run_point (after)", 1, t_bare2, nan, t_bare2, c_bare2))
-    t_bare, c_bare = 0.5 * (t_bare + t_bare2), 0.5 * (c_bare + c_bare2)
+    # Interleaved repetitions, best of each: on a shared VM the speed of a CPU drifts by tens of per
+    # cent within minutes, and the best run is the one least disturbed by what else the host runs.
+    best: dict = {}
+    paired: dict = {"overhead": [], "efficiency": {}, "plain": {}}
+    for rep in range(args.repeat):
+        t, n_tasks, c = bare_time(spec)
+        if rep == 0:
+            print(f"spec: {spec.description}; {spec.n_points} points + smooth = {n_tasks} tasks")
+        runs = [("bare run_point", 0, (t, t, nan, t, c))]
+        for n in args.workers:
+            runs.append((f"sweep, {n} worker(s)", n, sweep_time(spec, n)))
+        for n in args.workers:
+            if n > 1:
+                tp = plain_processes_time(spec, n)
+                runs.append((f"plain processes, {n} (no Dask)", -n, (tp, tp, nan, nan, nan)))
+        this = {key: row for _name, key, row in runs}
+        # ratios within one repetition: its runs are a minute apart, under the same conditions
+        if 1 in this:
+            paired["overhead"].append(this[1][1] / t - 1.0)
+            for n in args.workers:
+                if n > 1:
+                    paired["efficiency"].setdefault(n, []).append(this[1][0] / (n * this[n][0]))
+                    paired["plain"].setdefault(n, []).append(t / (n * this[-n][0]))
+        if args.malloc_compare:
+            runs.append(
+                ("sweep, 1 worker, dask malloc env", -1, sweep_time(spec, 1, dask_malloc=True))
+            )
+        for name, key, row in runs:
+            if key not in best or row[0] < best[key][1][0]:
+                best[key] = (name, row)
     print(
-        f"\n{'run':34s} {'workers':>7s} {'wall s':>8s} {'tasks/min':>10s} {'write ms/pt':>12s} "
-        f"{'solver s':>9s} {'CPU s':>8s}"
+        f"\nbest of {args.repeat}:\n{'run':34s} {'workers':>7s} {'wall s':>8s} {'tasks/min':>10s} "
+        f"{'write ms/pt':>12s} {'solver s':>9s} {'CPU s':>8s}"
     )
-    for name, n, t, w, solver_s, cpu in rows:
+    for key, (name, (t, _loop, w, solver_s, cpu)) in best.items():
         wr = f"{1e3 * w / spec.n_points:12.1f}" if np.isfinite(w) else f"{'-':>12s}"
+        nw = abs(key) if isinstance(key, int) and key else 1
         print(
-            f"{name:34s} {n:7d} {t:8.2f} {60 * n_tasks / t:10.1f} {wr} {solver_s:9.2f} {cpu:8.2f}"
+            f"{name:34s} {nw:7d} {t:8.2f} {60 * n_tasks / t:10.1f} {wr} {solver_s:9.2f} {cpu:8.2f}"
         )
     print(f"\nload average now: {os.getloadavg()[0]:.2f}")
-    if 1 in times:
-        over = loops[1] / t_bare - 1.0
-        per = (loops[1] - t_bare) / n_tasks
-        print(f"per-point overhead, wall, 1 worker's task loop vs bare (mean of before/after): "
+    t_bare, c_bare = best[0][1][0], best[0][1][4]
+    if 1 in best:
+        t1, loop1, _w, _s, cpu1 = best[1][1]
+        over = float(np.median(paired["overhead"]))
+        per = over * t_bare / n_tasks
+        print(f"per-point overhead, wall, 1 worker's task loop vs bare, median of the "
+              f"{args.repeat} paired ratios {[f'{100 * x:+.1f}' for x in paired['overhead']]}: "
               f"{100 * over:+.1f} % ({1e3 * per:+.1f} ms per task)  [goal < 5 %]")  # fmt: skip
         print(f"fixed cost per sweep (store creation, derived columns, summary): "
-              f"{times[1] - loops[1]:.2f} s; whole call vs bare: "
-              f"{100 * (times[1] / t_bare - 1):+.1f} %")  # fmt: skip
+              f"{t1 - loop1:.2f} s; whole call vs bare: {100 * (t1 / t_bare - 1):+.1f} %")  # fmt: skip
         print(f"overhead, CPU (workers + client + scheduler) vs bare: "
-              f"{100 * (cpus[1] / c_bare - 1):+.1f} %")  # fmt: skip
-        for n, t in times.items():
+              f"{100 * (cpu1 / c_bare - 1):+.1f} %")  # fmt: skip
+        for n in args.workers:
             if n > 1:
-                print(f"parallel efficiency, {n} workers: {100 * times[1] / (n * t):.1f} %  "
-                      "[goal >= 90 %]")  # fmt: skip
+                effs, hws = paired["efficiency"][n], paired["plain"][n]
+                eff, hw = float(np.median(effs)), float(np.median(hws))
+                print(f"parallel efficiency, {n} workers, median of "
+                      f"{[f'{100 * x:.1f}' for x in effs]}: {100 * eff:.1f} %  [goal >= 90 %]; "
+                      f"{n} plain processes (no Dask, the machine's own scaling): {100 * hw:.1f} %")  # fmt: skip
     print("solver s: summed solver wall time of the tasks as the workers measured it")
     return 0
 

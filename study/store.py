@@ -34,7 +34,9 @@ import numpy as np
 if TYPE_CHECKING:
     import xarray as xr
 
-SCHEMA_VERSION = 1
+#: 2: the curves of a branch in one array ``(point, field, step)`` (one chunk per point and
+#: branch instead of one per field: a fifth of the chunk writes).  1: one array per field.
+SCHEMA_VERSION = 2
 #: status code -> name; the store keeps the codes (int8), readers decode them.
 STATUS_NAMES: dict[int, str] = {0: "pending", 1: "done", 2: "failed"}
 STATUS_CODES: dict[str, int] = {v: k for k, v in STATUS_NAMES.items()}
@@ -271,17 +273,20 @@ def create_store(
             ["point"],
             {"description": f"length of the {br} curve"},
         )
-        for f in CURVE_FIELDS:
-            _arr(
-                root,
-                f"{br}_{f}",
-                (n, CURVE_CHUNK),
-                (1, CURVE_CHUNK),
-                "f8",
-                np.nan,
-                ["point", "step"],
-                {"units": UNITS[f], "description": f"{br} branch {f}, NaN-padded to step"},
-            )
+        _arr(
+            root,
+            br,
+            (n, len(CURVE_FIELDS), CURVE_CHUNK),
+            (1, len(CURVE_FIELDS), CURVE_CHUNK),
+            "f8",
+            np.nan,
+            ["point", "field", "step"],
+            {
+                "fields": list(CURVE_FIELDS),
+                "units": {f: UNITS[f] for f in CURVE_FIELDS},
+                "description": f"{br} branch: the fields' curves, NaN-padded to step",
+            },
+        )
     m = len(smooth_mu)
     sc = (SMOOTH_CHUNK,)
     a = _arr(root, "smooth_mu", (m,), sc, "f8", np.nan, ["smooth"], {"units": UNITS["mu"]})
@@ -329,8 +334,15 @@ def open_group(path: str | Path, mode: str = "r") -> Any:
     root = zarr.open_group(str(path), mode=mode)
     ver = root.attrs.get("schema_version")
     if ver != SCHEMA_VERSION:
+        hint = (
+            " (one array per curve field, written by version 0.1.0 before the curves of a branch "
+            "were merged); it is left as it is: rerun the sweep into a new store"
+            if ver == 1
+            else ""
+        )
         raise ValueError(
-            f"{path}: schema_version = {ver!r}; this code reads schema version {SCHEMA_VERSION}"
+            f"{path}: schema_version = {ver!r}; this code reads schema version "
+            f"{SCHEMA_VERSION}{hint}"
         )
     return root
 
@@ -360,7 +372,7 @@ class StoreWriter:
 
     @property
     def curve_length(self) -> int:
-        return self._a["approach_force"].shape[1]
+        return self._a["approach"].shape[2]
 
     def status(self) -> np.ndarray:
         return self._a["status"][:]
@@ -411,9 +423,8 @@ class StoreWriter:
             return
         new = int(math.ceil(length / CURVE_CHUNK) * CURVE_CHUNK)
         for br in BRANCHES:
-            for f in CURVE_FIELDS:
-                a = self._a[f"{br}_{f}"]
-                a.resize((a.shape[0], new))
+            a = self._a[br]
+            a.resize((a.shape[0], a.shape[1], new))
 
     # --- records --------------------------------------------------------------------------------
     def write_points(self, records: list[dict]):
@@ -455,13 +466,13 @@ class StoreWriter:
             self._ensure_curve_length(max(max(v) for v in lengths.values()))
             width = self.curve_length
             for br in BRANCHES:
-                for f in CURVE_FIELDS:
-                    block = np.full((len(records), width), np.nan)
-                    for k, (r, ok_) in enumerate(zip(records, ok, strict=True)):
-                        if ok_ and r.get("curves"):
-                            block[k] = _pad(np.asarray(r["curves"][br][f], float), width)
-                    # whole rows: one chunk per point, so no write depends on a neighbour's
-                    a[f"{br}_{f}"].oindex[idx, :] = block
+                block = np.full((len(records), len(CURVE_FIELDS), width), np.nan)
+                for k, (r, ok_) in enumerate(zip(records, ok, strict=True)):
+                    if ok_ and r.get("curves"):
+                        for j, f in enumerate(CURVE_FIELDS):
+                            block[k, j] = _pad(np.asarray(r["curves"][br][f], float), width)
+                # whole rows: one chunk per point, so no write depends on a neighbour's
+                a[br].oindex[idx, :, :] = block
                 a[f"{br}_n"].vindex[idx] = np.array(lengths[br], dtype=np.int32)
             # status last: a point reads as done only once everything above is on disk
             a["status"].vindex[idx] = np.where(ok, DONE, FAILED).astype(np.int8)
@@ -632,8 +643,18 @@ def open_store(path: str | Path, grid: bool | None = None) -> xr.Dataset:
     # scalars are small: load them; curves stay lazy (dask) until asked for
     ds = ds[sorted(ds.data_vars)]
     for v in [*ds.data_vars, *ds.coords]:
-        if ds[v].dims != ("point", "step"):
+        if "step" not in ds[v].dims:
             ds[v] = ds[v].load()
+    # a branch's curves as one variable per field (lazy): approach_force etc. on (point, step)
+    for br in BRANCHES:
+        fields = list(root[br].attrs["fields"])
+        units = dict(root[br].attrs["units"])
+        for j, f in enumerate(fields):
+            da = ds[br].isel(field=j, drop=True)
+            da.attrs = {"units": units[f], "description": f"{br} branch {f}, NaN-padded to step"}
+            ds[f"{br}_{f}"] = da
+        ds = ds.drop_vars(br)
+    ds = ds[sorted(ds.data_vars)]
     ds["status_code"] = ds["status"].load()
     ds["status"] = ("point", _decode_status(ds["status_code"].values))
     ds["smooth_status_code"] = ds["smooth_status"].load()

@@ -182,6 +182,7 @@ def _execute(
     counts = {"done": 0, "failed": 0, "smooth_done": 0, "smooth_failed": 0}
 
     exhausted = [False]
+    wave_flushed = [False]
 
     def submit_next() -> bool:
         task = next(todo, None)
@@ -242,9 +243,12 @@ def _execute(
             counts[("smooth_" if kind == "smooth" else "") + ("done" if ok else "failed")] += 1
             submit_next()
             now = time.monotonic()
-            # Once nothing is left to submit, write as results come: the writes then overlap the
-            # last tasks instead of following them (a batch held back to the end is pure overhead).
-            if now - last >= flush_s or len(buf[kind]) >= FLUSH_N or not pending or exhausted[0]:
+            # When the last wave starts (nothing left to submit, a task per worker thread or
+            # fewer in flight), write what is buffered: the write then overlaps the last tasks
+            # instead of following them; each batch has a fixed cost (~45 ms), so only once.
+            last_wave = exhausted[0] and len(pending) <= nthreads and not wave_flushed[0]
+            if now - last >= flush_s or len(buf[kind]) >= FLUSH_N or not pending or last_wave:
+                wave_flushed[0] = wave_flushed[0] or last_wave
                 flush()
                 last = now
             bar.set_postfix(

@@ -14,6 +14,7 @@ import zarr
 from study.spec import SweepSpec
 from study.store import (
     CURVE_CHUNK,
+    CURVE_FIELDS,
     DONE,
     FAILED,
     PENDING,
@@ -92,8 +93,10 @@ def test_layout_readable_by_zarr_and_xarray(tmp_path):
     assert root.attrs["schema_version"] == SCHEMA_VERSION
     assert json.loads(root.attrs["spec"]) == SPEC.to_dict()
     assert root["status"].metadata.dimension_names == ("point",)
-    assert root["approach_force"].metadata.dimension_names == ("point", "step")
-    assert root["approach_force"].chunks == (1, CURVE_CHUNK)
+    # one array per branch, one chunk per point: a point's write never touches a neighbour's chunk
+    assert root["approach"].metadata.dimension_names == ("point", "field", "step")
+    assert root["approach"].chunks == (1, len(CURVE_FIELDS), CURVE_CHUNK)
+    assert root["approach"].attrs["fields"] == list(CURVE_FIELDS)
     assert root["message"].dtype.kind in "TU" or str(root["message"].dtype).startswith("Str")
     n = SPEC.n_points
     assert np.all(root["status"][:] == PENDING) and root["xi1"].shape == (n,)
@@ -205,3 +208,18 @@ def test_defer_sigint_finishes_the_block():
         done.append(1)  # still runs: the interrupt waits for the block's end
     assert done == [1]
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def test_an_old_layout_is_refused_and_left_alone(tmp_path):
+    # A schema-1 store (one array per curve field) is not resumed or misread: a clear message,
+    # and nothing in it changes.
+    path = tmp_path / "old.zarr"
+    _new(path)
+    zarr.open_group(str(path), mode="r+").attrs["schema_version"] = 1
+    before = sorted(p.name for p in path.rglob("*"))
+    with pytest.raises(ValueError, match=r"schema_version = 1.*rerun the sweep into a new store"):
+        StoreWriter(path)
+    with pytest.raises(ValueError, match="schema_version = 1"):
+        open_store(path)
+    assert sorted(p.name for p in path.rglob("*")) == before
+    assert zarr.open_group(str(path), mode="r").attrs["schema_version"] == 1

@@ -259,10 +259,11 @@ def test_extend_sweep_appends_off_grid_points(tmp_path, dask_client):
 @cluster
 @pytest.mark.timeout(180)
 def test_cli_sigint_leaves_a_resumable_store(tmp_path, dask_client):
-    # 16 points of ~0.5-2 s on one worker: still running when Ctrl-C arrives
+    # 48 points of ~0.2-1 s on one worker: still running when Ctrl-C arrives (sent as soon as the
+    # first results are on disk)
     spec = tmp_path / "s.toml"
     spec.write_text(
-        "[axes]\nxi1 = [12.0, 24.0]\nxi2 = [0.05, 0.1, 0.2, 0.3]\nmu = [1.5, 2.0]\n"
+        "[axes]\nxi1 = [12.0, 24.0, 36.0]\nxi2 = [0.05, 0.1, 0.2, 0.3]\nmu = [1.5, 2.0, 2.5, 3.0]\n"
         "[run]\ndelta_max = 1.0\n"
     )
     path = tmp_path / "cli.zarr"
@@ -272,7 +273,13 @@ def test_cli_sigint_leaves_a_resumable_store(tmp_path, dask_client):
         t0 = time.monotonic()
         while not (path / "status" / "zarr.json").exists() and time.monotonic() - t0 < 60:
             time.sleep(0.2)
-        time.sleep(5.0)  # cluster start-up and a few points
+        while time.monotonic() - t0 < 90:  # cluster start-up, then the first written batch
+            try:
+                if (zarr.open_group(str(path), mode="r")["status"][:] == DONE).any():
+                    break
+            except Exception:  # caught mid-write by the sweep: look again
+                pass
+            time.sleep(0.2)
         assert proc.poll() is None, "the sweep ended before the interrupt"
         proc.send_signal(signal.SIGINT)
         _, err = proc.communicate(timeout=60)
