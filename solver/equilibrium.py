@@ -294,28 +294,35 @@ class AxisymSystem:
 
         Newton steps on a Hessian shifted by ``tau I`` until it is positive definite (Levenberg-
         Marquardt), with a backtracking line search on the energy; the shift goes to zero as the
-        iterate reaches a minimum, where the unshifted Cholesky certifies stability.
+        iterate reaches a minimum.  Unshifted steps come from the active factor and conjugate
+        gradients where they can (a descent direction is required), shifted ones from the dense
+        Cholesky; the converged state is certified like Newton's (:meth:`state`).
         """
         u = u0.copy()
         e = self.energy(u, d)
         if not math.isfinite(e):
             raise NotConverged("start of energy descent has a closed gap")
         tau = 1e-6 * self.scale
+        pre = self.prefix
         for it in range(1, max_iter + 1):
             h = self.gap(u, d)
             p, dp, _ = self.law(h)
             grad = self.stiff @ u - self.area * p
-            hess = self.hessian(dp)
-            chol, info = _potrf(hess, lower=0, clean=0, overwrite_a=0)
-            shifted = info != 0
-            while info != 0:
-                # Not convex here: shift until positive definite (a trust-region-like step).
-                a = hess.copy()
-                a[self.diag_idx] += tau
-                chol, info = _potrf(a, lower=0, clean=0, overwrite_a=1)
-                if info != 0:
-                    tau *= 4.0
-            step, _ = _potrs(chol, -grad, lower=0)
+            # Where the Hessian is positive definite, the Newton step in z = L^-1 u from the active
+            # factor and conjugate gradients (cheap); where not, the shifted dense factorization.
+            step, shifted = self._convex_step(pre, dp, grad), False
+            if step is None:
+                hess = self.hessian(dp)
+                chol, info = _potrf(hess, lower=0, clean=0, overwrite_a=0)
+                shifted = info != 0
+                while info != 0:
+                    # Not convex here: shift until positive definite (a trust-region-like step).
+                    a = hess.copy()
+                    a[self.diag_idx] += tau
+                    chol, info = _potrf(a, lower=0, clean=0, overwrite_a=1)
+                    if info != 0:
+                        tau *= 4.0
+                step, _ = _potrs(chol, -grad, lower=0)
             alpha = step_limit(h, step)
             local = not shifted and alpha == 1.0 and float(np.max(np.abs(step))) < 1e-3
             slope = float(grad @ step)
@@ -328,6 +335,20 @@ class AxisymSystem:
             if shifted:
                 tau = max(tau / 2.0, 1e-6 * self.scale)
         raise NotConverged(f"energy descent did not converge in {max_iter} iterations")
+
+    def _convex_step(self, pre, dp, grad) -> np.ndarray | None:
+        """The Newton step ``-Hess^-1 grad`` if the Hessian is positive definite (by the active
+        factor and conjugate gradients, in ``z``), else None."""
+        w = self.area * dp
+        fac = pre.factor(w, certify=False)
+        if fac is None:
+            return None
+        dz, status = pre.solve_hess(w, -pre.lt(grad), fac, 1e-10, 200)
+        if status != "ok":
+            return None
+        step = pre.to_u(dz)
+        # CG need not meet a direction of negative curvature: take only a descent direction
+        return step if float(grad @ step) < 0.0 else None
 
     # --- the baseline of the benchmark --------------------------------------------------------
     def newton_lu(self, u0: np.ndarray, d: float, tol: float, max_iter: int) -> State:
