@@ -276,6 +276,9 @@ def main(argv=None) -> int:
         print(f"per-point overhead, wall, 1 worker's task loop vs bare, median of the "
               f"{args.repeat} paired ratios {[f'{100 * x:+.1f}' for x in paired['overhead']]}: "
               f"{100 * over:+.1f} % ({1e3 * per:+.1f} ms per task)  [goal < 5 %]")  # fmt: skip
+        print(f"time the 1 worker spent outside run_point (dispatch, records, gaps), task loop "
+              f"against its summed solver wall time: {100 * (loop1 / best[1][1][3] - 1):+.1f} % "
+              "(immune to the VM's drift, blind to interference inside run_point)")  # fmt: skip
         print(f"fixed cost per sweep (store creation, derived columns, summary): "
               f"{t1 - loop1:.2f} s; whole call vs bare: {100 * (t1 / t_bare - 1):+.1f} %")  # fmt: skip
         print(f"overhead, CPU (workers + client + scheduler) vs bare: "
