@@ -10,9 +10,11 @@ radius ``r`` (physics.md §1.4), piecewise-constant pressure on annuli ``[b_j, b
 collocation at the annulus midpoints.
 
 Why a dense matrix and not a fast transform: a concentric scene needs at most a few hundred to a
-couple of thousand annuli; at that size the dense compliance is built once per run in milliseconds,
-and the Newton solve needs the dense Hessian ``S + diag(A P')`` anyway (its Cholesky factor doubles as
-the stability certificate), so a fast matrix-vector product would not lower the cost of a step.
+couple of thousand annuli; at that size the dense compliance (and its Cholesky factor ``L``, which
+:mod:`solver.reduced_hessian` turns into Newton's coordinates) is built once per run in
+milliseconds, a mat-vec with it costs microseconds, and what a step costs is the factorization of
+the contact zone's block of the Hessian (the stability certificate), which a fast transform would
+not lower.
 """
 
 from __future__ import annotations

@@ -170,18 +170,16 @@ class AxisymSystem:
         return hess
 
     def state(self, u, d, iterations=0, residual=0.0, factor=True) -> State:
-        """The state at ``u``, already known to be stable; ``factor`` adds its active factor (the
-        baseline, which never predicts, goes without)."""
+        """The state at ``u``, its stability proved (:meth:`_certified`); ``factor=False`` skips
+        the proof and the active factor (the baseline, which never predicts, checked stability by
+        its own Cholesky)."""
+        z = self.prefix.to_z(u)
+        if factor:
+            return self._certified(u, z, d, None, iterations, residual)
         h = self.gap(u, d)
         p, dp, psi = self.law(h)
-        z = self.prefix.to_z(u)
         e = 0.5 * float(z @ z) + float(self.area @ psi)  # u^T S u = z^T z
-        fac = None
-        if factor:
-            fac = self.prefix.factor(self.area * dp, certify=True)
-            if fac is None:
-                raise NotConverged("converged to an unstable state")
-        return State(d, u, h, p, self.force(p), e, fac, dp, iterations, residual)
+        return State(d, u, h, p, self.force(p), e, None, dp, iterations, residual)
 
     # --- Newton (continuation corrector) ------------------------------------------------------
     def newton(
@@ -253,8 +251,8 @@ class AxisymSystem:
             fac = self.prefix.factor(self.area * dp, certify=True)
             if fac is None:
                 raise NotConverged("converged to an unstable state")
-        # (stable by the bound: the last factor is kept for the chord and tangent steps)
-        e = 0.5 * float(z @ z) + float(self.area @ psi)
+        # (stable by the bound: the last factor is kept to precondition the next steps)
+        e = 0.5 * float(z @ z) + float(self.area @ psi)  # u^T S u = z^T z
         return State(d, u, h, p, self.force(p), e, fac, dp, iterations, residual)
 
     def stable_by_bound(self, dp: np.ndarray, margin: float = 0.05) -> bool:
@@ -286,6 +284,8 @@ class AxisymSystem:
         if status != "ok":
             s.chol = pre.factor(w, certify=False)
             t, status = pre.solve_hess(w, b, s.chol, TANGENT_RTOL, 200)
+            if status != "ok":
+                raise NotConverged(f"tangent solve failed ({status})")
         return pre.to_u(t)
 
     # --- energy descent (what the system does after an instability) ---------------------------

@@ -41,8 +41,8 @@ _trmv = sl.blas.dtrmv
 _trsv = sl.blas.dtrsv
 
 #: The tail left out of the active block may perturb ``M`` by at most this much (its trace bound):
-#: the chord iteration then contracts by about this factor per step, and the certificate loses
-#: at most this much of the spectrum.
+#: the preconditioned Hessian is then within this of the identity (a fresh factor), and the
+#: certificate loses at most this much of the spectrum.
 TAIL = 0.05
 
 

@@ -353,6 +353,14 @@ def _pad(values: np.ndarray, length: int) -> np.ndarray:
     return out
 
 
+def _batch(records: list[dict]) -> tuple[list[dict], np.ndarray, np.ndarray]:
+    """Records sorted by row, their rows, and which are done."""
+    records = sorted(records, key=lambda r: r["index"])
+    idx = np.array([r["index"] for r in records])
+    ok = np.array([r["status"] == "done" for r in records])
+    return records, idx, ok
+
+
 class StoreWriter:
     """The one writer of a store: appends points, writes records (data first, status last)."""
 
@@ -435,9 +443,7 @@ class StoreWriter:
         """
         if not records:
             return
-        records = sorted(records, key=lambda r: r["index"])
-        idx = np.array([r["index"] for r in records])
-        ok = np.array([r["status"] == "done" for r in records])
+        records, idx, ok = _batch(records)
         a = self._a
         with defer_sigint():
             old_attempts = a["attempts"].vindex[idx]
@@ -481,9 +487,7 @@ class StoreWriter:
         """Write smooth-reference task records (``index`` is the row of the smooth table)."""
         if not records:
             return
-        records = sorted(records, key=lambda r: r["index"])
-        idx = np.array([r["index"] for r in records])
-        ok = np.array([r["status"] == "done" for r in records])
+        records, idx, ok = _batch(records)
         a = self._a
         with defer_sigint():
             old_attempts = a["smooth_attempts"].vindex[idx]

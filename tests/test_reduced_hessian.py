@@ -125,8 +125,11 @@ def test_conjugate_gradients_solve_and_detect_indefiniteness(rippled):
 
 
 def test_newton_returns_the_energy_minimum_it_starts_near(rippled):
-    # Newton from a perturbed stable state converges back to it (same basin, tolerance 1e-7 on the
-    # update) with a vanishing gradient, and its certificate agrees with the dense eigenvalues.
+    # Newton from a perturbed stable state converges back to it with a vanishing gradient, and its
+    # certificate agrees with the dense eigenvalues.  Both solves stop at updates below 1e-9 / 1e-10;
+    # these states are near-critical (smallest Hessian eigenvalue ~1e-2 of the stiffness scale),
+    # which can amplify that to ~1e-7 in u: 1e-6 leaves a factor 10.  The gradient is the Hessian
+    # times that error, small against the contact pressures; the energy is flat to second order.
     sys_, states = rippled
     rng = np.random.default_rng(2)
     for st in states[4:]:
@@ -143,10 +146,13 @@ def test_newton_refuses_a_saddle(rippled):
     # Started at the midpoint of two coexisting minima (a saddle region), Newton either reaches
     # one of them or refuses; it never returns a state whose Hessian is indefinite.
     sys_, states = rippled
+    returned = 0
     for a, b in itertools.pairwise(states):
         d = 0.5 * (a.d + b.d)
         try:
             st = sys_.newton(0.5 * (a.u + b.u), d, 1e-9, 40)
         except NotConverged:
             continue
+        returned += 1
         assert _lam_min(sys_, sys_.area * st.dp) > 0.0
+    assert returned > 0  # the check above was exercised, not only the refusals
