@@ -1,28 +1,33 @@
 """Benchmark of the sweep machinery: throughput with 1 and 2 workers, parallel efficiency, and the
-per-point overhead against bare :func:`solver.run.run_point` calls in one process.
+per-point overhead against bare :func:`solver.run.run_point` calls in a plain process.
 
 Units contract: times in seconds, throughput in tasks (points + smooth references) per minute.
 
 Usage::
 
-    python benchmarks/bench_sweep.py [--xi1-num 3] [--workers 1 2] [--repeat 3] [--malloc-compare]
+    python benchmarks/bench_sweep.py [--xi1-num 3] [--workers 1 2] [--repeat 5] [--pin both]
 
 The spec is the ``demo`` preset at reduced size (``--xi1-num`` values of xi1 over the same range,
-the same xi2 and mu).  Every cluster is warmed up first (imports, numba compilation) so the table
+the same xi2 and mu).  Every process is warmed up first (imports, numba compilation) so the table
 compares steady-state costs:
 
-* ``bare``: ``run_point`` on every task in this process, one after another;
+* ``bare``: ``run_point`` on every task, one after another, in a plain process with no Dask
+  threads beside it (the bare solver, nothing else);
 * ``sweep N``: :func:`study.sweep.run_sweep` into a fresh store with N local worker processes
   (time of the whole call: store creation, submission, writes, derived columns);
-* every configuration is run ``--repeat`` times, interleaved; the table shows the best time of
-  each, and the overhead and efficiency are medians of the ratios within each repetition (whose
-  runs are a minute apart: on a shared VM a CPU's speed drifts by +-25 % over minutes);
 * ``plain processes, N``: the tasks split over N bare processes (multiprocessing, no Dask, no
   store): the scaling the machine itself allows N independent solver processes;
+* ``--pin``: everything once without CPU pinning (``ripple sweep``'s default) and once pinned
+  (``--pin-cpus``: each worker on a CPU of its own, the client on the rest; the bare and plain
+  processes on the same CPUs as the workers, like for like);
+* every configuration is run ``--repeat`` times, interleaved, the order of the two modes
+  reversed every other repetition; the overhead and efficiency are medians (with quartiles) of the
+  ratios within each repetition, whose runs are seconds apart: on a shared VM a CPU's speed drifts
+  by +-25 % over minutes;
 * efficiency = T(1 worker) / (N T(N workers)) (whole calls), and that of the plain processes
-  T(bare) / (N T(plain N)); per-point overhead = T_loop(1 worker) /
-  T(bare) - 1, with T_loop the task loop (first submission to last write); the fixed cost of a
-  sweep (store creation, derived columns, summary) is printed beside it.
+  T(bare) / (N T(plain N)); per-point overhead = T_loop(1 worker) / T(bare) - 1, with T_loop the
+  task loop (first submission to last write); the fixed cost of a sweep (store creation, derived
+  columns, summary) is printed beside it.
 
 Goals: efficiency >= 90 %, overhead < 5 %.  The machine (nproc, CPU model, load average) is printed:
 on a shared machine other jobs' load shows up as lost efficiency.
@@ -71,23 +76,6 @@ def reduced_demo(xi1_num: int):
     return SweepSpec.from_dict(d)
 
 
-def bare_time(spec) -> tuple[float, int, float]:
-    """(wall s, tasks, CPU s) of run_point on every task of the spec (smooth references
-    included), one after another in this process."""
-    from solver.params import Scene
-    from solver.run import run_point
-    from study.sweep import smooth_table_for
-
-    settings = spec.settings()
-    run_point(Scene(0.0, 0.0, 1.0, spec.delta_max), settings)  # warm-up: imports, numba
-    scenes = [Scene(0.0, 0.0, float(m), spec.delta_max) for m in smooth_table_for(spec)[0]]
-    scenes += [Scene(*map(float, p), spec.delta_max) for p in spec.points()]
-    t0, c0 = time.perf_counter(), time.process_time()
-    for sc in scenes:
-        run_point(sc, settings)
-    return time.perf_counter() - t0, len(scenes), time.process_time() - c0
-
-
 def _task_scenes(spec) -> list[tuple]:
     from study.sweep import smooth_table_for
 
@@ -95,32 +83,41 @@ def _task_scenes(spec) -> list[tuple]:
     return out + [(*map(float, p), spec.delta_max) for p in spec.points()]
 
 
-def _plain_worker(scenes, settings, ready, go, done):
+def _plain_worker(scenes, settings, cpu, ready, go, done):
     from solver.params import Scene
     from solver.run import run_point
     from solver.settings import Settings
 
+    if cpu is not None:
+        os.sched_setaffinity(0, {cpu})
     st = Settings.from_dict(settings)
     run_point(Scene(0.0, 0.0, 1.0, scenes[0][3]), st)  # warm-up: imports, numba
     ready.put(os.getpid())
     go.wait()
+    c0 = time.process_time()
     for sc in scenes:
         run_point(Scene(*sc), st)
-    done.put(os.getpid())
+    done.put(time.process_time() - c0)
 
 
-def plain_processes_time(spec, n: int) -> float:
-    """Wall s of the tasks split round-robin over ``n`` plain processes (multiprocessing, no Dask,
-    nothing written): what the hardware gives ``n`` independent solver processes.  On a VM whose
-    vCPUs share a physical core, or on a busy host, this alone falls short of ideal scaling."""
+def plain_processes_time(spec, n: int, *, pin: bool = False) -> tuple[float, float]:
+    """(wall s, CPU s) of the tasks split round-robin over ``n`` plain processes (multiprocessing,
+    no Dask, nothing written).  ``n = 1`` is the bare baseline: ``run_point`` on every task, one
+    after another, in a process with no Dask threads beside it.  For ``n > 1`` it is what the
+    hardware gives ``n`` independent solver processes (on a VM whose vCPUs share a physical core,
+    or on a busy host, this alone falls short of ideal scaling).  With ``pin`` the processes take
+    the CPUs that ``start_client(n, pin_cpus=True)`` gives its workers."""
     import multiprocessing as mp
+
+    from study.affinity import available_cpus, plan
 
     ctx = mp.get_context("spawn")
     scenes = _task_scenes(spec)
     settings = spec.settings().to_dict()
+    cpus = plan(n, available_cpus())[0] if pin else [None] * n
     ready, done, go = ctx.Queue(), ctx.Queue(), ctx.Event()
     procs = [
-        ctx.Process(target=_plain_worker, args=(scenes[k::n], settings, ready, go, done))
+        ctx.Process(target=_plain_worker, args=(scenes[k::n], settings, cpus[k], ready, go, done))
         for k in range(n)
     ]
     for p in procs:
@@ -129,12 +126,11 @@ def plain_processes_time(spec, n: int) -> float:
         ready.get()
     t0 = time.perf_counter()
     go.set()
-    for _ in procs:
-        done.get()
+    cpu = sum(done.get() for _ in procs)
     dt = time.perf_counter() - t0
     for p in procs:
         p.join()
-    return dt
+    return dt, cpu
 
 
 def _cpu() -> float:
@@ -154,7 +150,7 @@ def _warm(client):
     client.gather(futs)
 
 
-def sweep_time(spec, n_workers: int, *, dask_malloc: bool = False) -> tuple:
+def sweep_time(spec, n_workers: int, *, dask_malloc: bool = False, pin: bool = False) -> tuple:
     """(wall s of run_sweep, wall s of its task loop, s the client spent writing, summed solver s
     in the workers, CPU s of workers + client) with ``n_workers`` processes."""
     import dask
@@ -177,7 +173,7 @@ def sweep_time(spec, n_workers: int, *, dask_malloc: bool = False) -> tuple:
             )
         client = Client(cluster)
     else:
-        client, cluster = start_client(n_workers)
+        client, cluster = start_client(n_workers, pin_cpus=pin)
     writes = [0.0]
     orig = store_mod.StoreWriter.write_points
 
@@ -207,10 +203,163 @@ def sweep_time(spec, n_workers: int, *, dask_malloc: bool = False) -> tuple:
         store_mod.StoreWriter.write_points = orig
         close_client(client, cluster)
     print(
-        f"  [{n_workers} worker(s){', dask malloc env' if dask_malloc else ''}] CPU s: workers "
+        f"  [{n_workers} worker(s){', pinned' if pin else ''}"
+        f"{', dask malloc env' if dask_malloc else ''}] CPU s: workers "
         f"{cpu_workers:.2f}, client process (client + scheduler + writer) {cpu_client:.2f}"
     )
     return dt, loop, writes[0], solver_s, cpu
+
+
+def _bare_server(settings, cpu, inbox, outbox):
+    """A bare process that runs the scenes it is sent, one list at a time, and reports the wall
+    time of each list (None stops it)."""
+    from solver.params import Scene
+    from solver.run import run_point
+    from solver.settings import Settings
+
+    if cpu is not None:
+        os.sched_setaffinity(0, {cpu})
+    st = Settings.from_dict(settings)
+    run_point(Scene(0.0, 0.0, 1.0, 1.0), st)  # warm-up: imports, numba
+    outbox.put("ready")
+    while (scenes := inbox.get()) is not None:
+        t0 = time.perf_counter()
+        for sc in scenes:
+            run_point(Scene(*sc), st)
+        outbox.put(time.perf_counter() - t0)
+
+
+def interleaved_overhead(spec, *, pin: bool, block: int, repeat: int) -> dict:
+    """Per-point overhead with the bare runs and the sweep interleaved block by block.
+
+    A warm 1-worker cluster and a warm bare process wait side by side (idle, so they do not
+    disturb each other); blocks of ``block`` tasks run alternately on each, the order reversed
+    every other block, through the sweep's own task loop (:func:`study.sweep._execute`: sliding
+    window, ``as_completed``, records, batched writes).  Block pairs are seconds apart, so the VM's
+    drift (tens of seconds to minutes) cancels in their ratio.  A block's sweep time runs from its
+    first submission to its last result received; the write that follows it, which a long sweep
+    pays once, is reported apart.  Each block still pays the first dispatch and the writes within
+    it at a block's rate, so this overstates a long sweep's per-point overhead a little.
+    """
+    import multiprocessing as mp
+
+    from study.affinity import available_cpus, plan
+    from study.store import StoreWriter
+    from study.sweep import _execute, close_client, create_store_for, start_client, task_list
+
+    ctx = mp.get_context("spawn")
+    cpu = plan(1, available_cpus())[0][0] if pin else None
+    inbox, outbox = ctx.Queue(), ctx.Queue()
+    proc = ctx.Process(
+        target=_bare_server, args=(spec.settings().to_dict(), cpu, inbox, outbox), daemon=True
+    )
+    proc.start()
+    client, cluster = start_client(1, pin_cpus=pin)
+    pairs, final = [], []
+    try:
+        _warm(client)
+        assert outbox.get(timeout=300) == "ready"
+        for rep in range(repeat):
+            with tempfile.TemporaryDirectory() as tmp:
+                path = Path(tmp) / "i.zarr"
+                create_store_for(spec, path)
+                writer = StoreWriter(path)
+                tasks = task_list(
+                    writer, np.arange(spec.n_points), np.arange(len(writer.smooth_table()["mu"]))
+                )
+                for b, k in enumerate(range(0, len(tasks), block)):
+                    chunk = tasks[k : k + block]
+                    scenes = [(x1, x2, m, spec.delta_max) for _kind, _i, x1, x2, m in chunk]
+                    times = {}
+                    for arm in ("bare", "sweep") if (rep + b) % 2 == 0 else ("sweep", "bare"):
+                        if arm == "bare":
+                            inbox.put(scenes)
+                            times[arm] = outbox.get()
+                        else:
+                            c = _execute(
+                                writer, chunk, client, f"i{rep}", progress=False,
+                                callback=None, window=None,
+                            )  # fmt: skip
+                            # to the last result received: a long sweep writes its final batch
+                            # once (its fixed cost), not once per block
+                            times[arm] = c["last_result_s"]
+                            final.append(c["wall_time_s"] - c["last_result_s"])
+                    pairs.append((times["bare"], times["sweep"]))
+    finally:
+        inbox.put(None)
+        proc.join(timeout=30)
+        close_client(client, cluster)
+    bare, sweep = np.array(pairs).T
+    # bootstrap over block pairs: how far the VM's noise leaves the ratio of sums uncertain
+    rng = np.random.default_rng(0)
+    idx = rng.integers(0, len(pairs), size=(4000, len(pairs)))
+    boot = sweep[idx].sum(axis=1) / bare[idx].sum(axis=1) - 1
+    return {"ci90": np.percentile(boot, [5, 95]),"pairs": len(pairs), "sum_ratio": sweep.sum() / bare.sum() - 1, "ratios": sweep / bare - 1,
+            "bare_s": bare.sum(), "sweep_s": sweep.sum(), "final_write_s": np.median(final)}  # fmt: skip
+
+
+def _one_repetition(spec, workers, pin: bool) -> dict:
+    """Every configuration once: key 0 the bare baseline, n > 0 a sweep with n workers, -n the
+    plain processes; values (wall s, task-loop s, write s, solver s, CPU s)."""
+    nan = float("nan")
+    t, c = plain_processes_time(spec, 1, pin=pin)
+    runs = {0: (t, t, nan, t, c)}
+    for n in workers:
+        runs[n] = sweep_time(spec, n, pin=pin)
+    for n in workers:
+        if n > 1:
+            tp, cp = plain_processes_time(spec, n, pin=pin)
+            runs[-n] = (tp, tp, nan, nan, cp)
+    return runs
+
+
+def _label(key: int) -> str:
+    if key == 0:
+        return "bare run_point (plain process)"
+    if key > 0:
+        return f"sweep, {key} worker(s)"
+    return f"plain processes, {-key} (no Dask)"
+
+
+def _quartiles(x) -> str:
+    q = np.percentile(100 * np.asarray(x), [25, 50, 75])
+    return f"{q[1]:+.1f} % (quartiles {q[0]:+.1f} .. {q[2]:+.1f})"
+
+
+def report(spec, n_tasks: int, reps: list[dict], pin: bool) -> None:
+    """Best-of table and the medians of the ratios within each repetition."""
+    tag = "pinned (workers on a CPU each, client on the rest)" if pin else "not pinned"
+    best = {k: min((r[k] for r in reps), key=lambda row: row[0]) for k in reps[0]}
+    print(
+        f"\n== {tag}: best of {len(reps)} ==\n{'run':34s} {'workers':>7s} {'wall s':>8s} "
+        f"{'tasks/min':>10s} {'write ms/pt':>12s} {'solver s':>9s} {'CPU s':>8s}"
+    )
+    for key, (t, _loop, w, solver_s, cpu) in best.items():
+        wr = f"{1e3 * w / spec.n_points:12.1f}" if np.isfinite(w) else f"{'-':>12s}"
+        print(
+            f"{_label(key):34s} {abs(key) or 1:7d} {t:8.2f} {60 * n_tasks / t:10.1f} {wr} "
+            f"{solver_s:9.2f} {cpu:8.2f}"
+        )
+    if 1 in best:
+        over = [r[1][1] / r[0][0] - 1 for r in reps]
+        outside = [r[1][1] / r[1][3] - 1 for r in reps]
+        cpu_over = [r[1][4] / r[0][4] - 1 for r in reps]
+        fixed = [r[1][0] - r[1][1] for r in reps]
+        print(f"per-point overhead, wall, 1 worker's task loop vs the bare process, median of "
+              f"{len(reps)} paired ratios {[f'{100 * x:+.1f}' for x in over]}: "
+              f"{_quartiles(over)}, {1e3 * np.median(over) * best[0][0] / n_tasks:+.1f} ms "
+              "per task  [goal < 5 %]")  # fmt: skip
+        print(f"  of which outside run_point (dispatch, records, gaps; task loop vs the solver "
+              f"time the worker measured, immune to the drift): {_quartiles(outside)}")  # fmt: skip
+        print(f"  CPU (workers + client + scheduler) vs bare: {_quartiles(cpu_over)}; fixed cost "
+              f"per sweep (store, derived columns): {np.median(fixed):.2f} s")  # fmt: skip
+    for n in (k for k in best if k > 1):
+        eff = [r[1][0] / (n * r[n][0]) for r in reps]
+        hw = [r[0][0] / (n * r[-n][0]) for r in reps]
+        print(f"parallel efficiency, {n} workers, T(1 worker) / ({n} T({n} workers)), median of "
+              f"{[f'{100 * x:.1f}' for x in eff]}: {100 * np.median(eff):.1f} %  [goal >= 90 %]; "
+              f"{n} plain processes (no Dask, the machine's own scaling): "
+              f"{100 * np.median(hw):.1f} %")  # fmt: skip
 
 
 def main(argv=None) -> int:
@@ -218,78 +367,56 @@ def main(argv=None) -> int:
     ap.add_argument("--xi1-num", type=int, default=3, help="xi1 values of the reduced demo")
     ap.add_argument("--workers", type=int, nargs="+", default=[1, 2])
     ap.add_argument(
-        "--malloc-compare", action="store_true", help="also 1 worker with dask's malloc env"
+        "--pin",
+        choices=("off", "on", "both"),
+        default="both",
+        help="CPU pinning of the local cluster (and of the plain processes alike)",
     )
     ap.add_argument(
-        "--repeat", type=int, default=3, help="interleaved repetitions; the best of each is kept"
+        "--malloc-compare", action="store_true", help="also 1 worker with dask's malloc env"
+    )
+    ap.add_argument("--repeat", type=int, default=5, help="interleaved repetitions")
+    ap.add_argument(
+        "--block", type=int, default=11, help="tasks per block of the interleaved overhead run"
+    )
+    ap.add_argument(
+        "--block-repeat", type=int, default=3, help="passes over the tasks, interleaved overhead"
     )
     args = ap.parse_args(argv)
     spec = reduced_demo(args.xi1_num)
+    n_tasks = len(_task_scenes(spec))
     print(f"machine: {machine()}")
-    nan = float("nan")
-    # Interleaved repetitions, best of each: on a shared VM the speed of a CPU drifts by tens of per
-    # cent within minutes, and the best run is the one least disturbed by what else the host runs.
-    best: dict = {}
-    paired: dict = {"overhead": [], "efficiency": {}, "plain": {}}
+    print(f"spec: {spec.description}; {spec.n_points} points + smooth = {n_tasks} tasks")
+    modes = {"off": [False], "on": [True], "both": [False, True]}[args.pin]
+    reps: dict = {m: [] for m in modes}
+    # Interleaved repetitions, the order reversed every other one: on a shared VM a CPU's speed
+    # drifts by tens of per cent within minutes, so only ratios within one repetition (runs seconds
+    # apart) are compared, and the reversal cancels a steady drift between the two modes.
     for rep in range(args.repeat):
-        t, n_tasks, c = bare_time(spec)
-        if rep == 0:
-            print(f"spec: {spec.description}; {spec.n_points} points + smooth = {n_tasks} tasks")
-        runs = [("bare run_point", 0, (t, t, nan, t, c))]
-        for n in args.workers:
-            runs.append((f"sweep, {n} worker(s)", n, sweep_time(spec, n)))
-        for n in args.workers:
-            if n > 1:
-                tp = plain_processes_time(spec, n)
-                runs.append((f"plain processes, {n} (no Dask)", -n, (tp, tp, nan, nan, nan)))
-        this = {key: row for _name, key, row in runs}
-        # ratios within one repetition: its runs are a minute apart, under the same conditions
-        if 1 in this:
-            paired["overhead"].append(this[1][1] / t - 1.0)
-            for n in args.workers:
-                if n > 1:
-                    paired["efficiency"].setdefault(n, []).append(this[1][0] / (n * this[n][0]))
-                    paired["plain"].setdefault(n, []).append(t / (n * this[-n][0]))
+        for pin in modes if rep % 2 == 0 else modes[::-1]:
+            reps[pin].append(_one_repetition(spec, args.workers, pin))
         if args.malloc_compare:
-            runs.append(
-                ("sweep, 1 worker, dask malloc env", -1, sweep_time(spec, 1, dask_malloc=True))
+            sweep_time(spec, 1, dask_malloc=True)
+    inter = {}
+    if 1 in args.workers and args.block_repeat > 0:
+        for pin in modes:
+            inter[pin] = interleaved_overhead(
+                spec, pin=pin, block=args.block, repeat=args.block_repeat
             )
-        for name, key, row in runs:
-            if key not in best or row[0] < best[key][1][0]:
-                best[key] = (name, row)
-    print(
-        f"\nbest of {args.repeat}:\n{'run':34s} {'workers':>7s} {'wall s':>8s} {'tasks/min':>10s} "
-        f"{'write ms/pt':>12s} {'solver s':>9s} {'CPU s':>8s}"
-    )
-    for key, (name, (t, _loop, w, solver_s, cpu)) in best.items():
-        wr = f"{1e3 * w / spec.n_points:12.1f}" if np.isfinite(w) else f"{'-':>12s}"
-        nw = abs(key) if isinstance(key, int) and key else 1
-        print(
-            f"{name:34s} {nw:7d} {t:8.2f} {60 * n_tasks / t:10.1f} {wr} {solver_s:9.2f} {cpu:8.2f}"
-        )
     print(f"\nload average now: {os.getloadavg()[0]:.2f}")
-    t_bare, c_bare = best[0][1][0], best[0][1][4]
-    if 1 in best:
-        t1, loop1, _w, _s, cpu1 = best[1][1]
-        over = float(np.median(paired["overhead"]))
-        per = over * t_bare / n_tasks
-        print(f"per-point overhead, wall, 1 worker's task loop vs bare, median of the "
-              f"{args.repeat} paired ratios {[f'{100 * x:+.1f}' for x in paired['overhead']]}: "
-              f"{100 * over:+.1f} % ({1e3 * per:+.1f} ms per task)  [goal < 5 %]")  # fmt: skip
-        print(f"time the 1 worker spent outside run_point (dispatch, records, gaps), task loop "
-              f"against its summed solver wall time: {100 * (loop1 / best[1][1][3] - 1):+.1f} % "
-              "(immune to the VM's drift, blind to interference inside run_point)")  # fmt: skip
-        print(f"fixed cost per sweep (store creation, derived columns, summary): "
-              f"{t1 - loop1:.2f} s; whole call vs bare: {100 * (t1 / t_bare - 1):+.1f} %")  # fmt: skip
-        print(f"overhead, CPU (workers + client + scheduler) vs bare: "
-              f"{100 * (cpu1 / c_bare - 1):+.1f} %")  # fmt: skip
-        for n in args.workers:
-            if n > 1:
-                effs, hws = paired["efficiency"][n], paired["plain"][n]
-                eff, hw = float(np.median(effs)), float(np.median(hws))
-                print(f"parallel efficiency, {n} workers, median of "
-                      f"{[f'{100 * x:.1f}' for x in effs]}: {100 * eff:.1f} %  [goal >= 90 %]; "
-                      f"{n} plain processes (no Dask, the machine's own scaling): {100 * hw:.1f} %")  # fmt: skip
+    for pin in modes:
+        if args.repeat > 0:
+            report(spec, n_tasks, reps[pin], pin)
+        if pin in inter:
+            r = inter[pin]
+            print(f"per-point overhead, 1 worker, {'pinned' if pin else 'not pinned'}, bare and "
+                  f"sweep interleaved in blocks of {args.block} tasks ({r['pairs']} block pairs, "
+                  f"{r['bare_s']:.1f} s bare, {r['sweep_s']:.1f} s sweep): sum of sweep / sum of "
+                  f"bare {100 * r['sum_ratio']:+.1f} % (bootstrap 90 % interval "
+                  f"{100 * r['ci90'][0]:+.1f} .. {100 * r['ci90'][1]:+.1f}); block ratios "
+                  f"{_quartiles(r['ratios'])}  "
+                  f"[goal < 5 %]; final write after the last result {1e3 * r['final_write_s']:.0f}"
+                  " ms (once per sweep, not counted)")  # fmt: skip
     print("solver s: summed solver wall time of the tasks as the workers measured it")
     return 0
 

@@ -8,6 +8,8 @@ How a sweep runs
 ----------------
 * Each task is one whole :func:`solver.run.run_point` call (:func:`study.workers.solve_point`):
   approach and retraction warm-start from step to step, so a curve never splits across tasks.
+  The record travels back as one pickled bytes object (:func:`study.workers.solve_point_packed`),
+  cheaper for the worker's event loop than Dask's value-by-value packing of a dict.
 * Keys are ``bem-<index>-<runid>`` (``smooth-<index>-<runid>`` for the smooth references); a new run
   id per invocation keeps Dask from handing back a stale or erred result of an earlier run.
 * The client keeps a sliding window of about 3x the worker threads in flight
@@ -44,7 +46,7 @@ from study.store import (
     now_iso,
     open_group,
 )
-from study.workers import THREAD_ENV, solve_point
+from study.workers import THREAD_ENV, solve_point_packed, unpack_record
 
 #: Smooth-reference table size when mu is sampled (log-spaced over the spec's mu range).
 N_SMOOTH_TABLE = 10
@@ -55,6 +57,19 @@ FLUSH_S = 5.0
 FLUSH_N = 64
 #: In-flight tasks per worker thread.
 WINDOW_PER_THREAD = 3
+#: Dask's housekeeping clocks for a local cluster, slowed down.  Idle, at dask's defaults (event
+#: loop health tick every 20 ms, memory monitor every 100 ms, system monitor every 500 ms) a worker
+#: process used 2.4 % of a CPU and the client process (scheduler, nannies) 4.4 %; with these, 0.3 %
+#: and 0.6 % (measured, /proc CPU times over 10 s).  That CPU is taken from the solves: a worker's
+#: event loop shares the solver's core and GIL.  The cost: a blocked event loop is reported after
+#: seconds instead of 20 ms, memory limits are checked once a second (a solve's memory is small and
+#: steady), the dashboard's system plots update every 2 s.
+QUIET_CLOCKS = {
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.tick.limit": "5s",
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.admin.system-monitor.interval": "2s",
+}
 
 
 def new_run_id() -> str:
@@ -75,14 +90,19 @@ def smooth_table_for(spec: SweepSpec) -> tuple[np.ndarray, str]:
     return np.geomspace(mu[0], mu[1], N_SMOOTH_TABLE), "table"
 
 
-def start_client(workers: int | None = None, scheduler: str | None = None) -> tuple[Any, Any]:
+def start_client(
+    workers: int | None = None, scheduler: str | None = None, *, pin_cpus: bool = False
+) -> tuple[Any, Any]:
     """A Dask client: connect to ``scheduler`` or start a local process cluster.
 
     Without ``scheduler``: ``LocalCluster(n_workers=workers or cores, threads_per_worker=1,
     processes=True)`` with OMP/OpenBLAS/MKL/NUMBA threads pinned to 1 in each worker's environment
     (``distributed.nanny.pre-spawn-environ``; dask sets the first three itself but not numba's),
-    dask's ``MALLOC_TRIM_THRESHOLD_`` left out and the workers' profiler off (both cost solver
-    time, see the comments).
+    dask's ``MALLOC_TRIM_THRESHOLD_`` left out, the workers' profiler off and dask's housekeeping
+    clocks slowed (:data:`QUIET_CLOCKS`; all three cost solver time, see the comments).
+    With ``pin_cpus``: each local worker process is pinned to a CPU of its own and this process
+    (client, scheduler, nannies, writer) to the CPUs left over, until :func:`close_client`
+    (:mod:`study.affinity`: a solve then keeps its core and cache; Linux only).
     With ``scheduler``: ``Client(scheduler)``, and nothing on that cluster is changed.
 
     Returns
@@ -94,6 +114,11 @@ def start_client(workers: int | None = None, scheduler: str | None = None) -> tu
     from distributed import Client, LocalCluster
 
     if scheduler:
+        if pin_cpus:
+            raise ValueError(
+                "pin_cpus applies to a local cluster only: an external cluster is left as it is "
+                "(pin its workers where they start, e.g. with the batch system's CPU binding)"
+            )
         return Client(scheduler), None
     if workers is not None and (not isinstance(workers, int) or workers < 1):
         raise ValueError(f"workers = {workers!r} must be an integer >= 1")
@@ -107,7 +132,11 @@ def start_client(workers: int | None = None, scheduler: str | None = None) -> tu
     env.pop("MALLOC_TRIM_THRESHOLD_", None)
     # the workers' statistical profiler (a stack sample every 10 ms) feeds only the dashboard;
     # measured ~10-20 % extra worker CPU on this solver's many short numba/LAPACK calls
-    cfg = {"distributed.nanny.pre-spawn-environ": env, "distributed.worker.profile.enabled": False}
+    cfg = {
+        "distributed.nanny.pre-spawn-environ": env,
+        "distributed.worker.profile.enabled": False,
+        **QUIET_CLOCKS,
+    }
     with dask.config.set(cfg):
         cluster = LocalCluster(
             n_workers=n,
@@ -115,16 +144,40 @@ def start_client(workers: int | None = None, scheduler: str | None = None) -> tu
             processes=True,
             dashboard_address=":0",  # a free port: other clusters may hold 8787
         )
-    return Client(cluster), cluster
+    client = Client(cluster)
+    if pin_cpus:
+        try:
+            _pin_local(client, cluster, n)
+        except BaseException:
+            close_client(client, cluster)
+            raise
+    return client, cluster
+
+
+def _pin_local(client, cluster, n: int) -> None:
+    from study import affinity
+
+    worker_cpus, client_cpus = affinity.plan(n, affinity.available_cpus())
+    # the plugin pins every worker now and any worker a nanny restarts later
+    client.register_plugin(affinity.PinWorkerCPU(worker_cpus))
+    cluster._ripple_affinity = affinity.thread_affinities()  # restored by close_client
+    affinity.pin_process(None, set(client_cpus))
 
 
 def close_client(client, cluster) -> None:
-    """Close what :func:`start_client` opened."""
+    """Close what :func:`start_client` opened (and give this process its CPUs back)."""
     try:
         client.close()
     finally:
         if cluster is not None:
-            cluster.close()
+            try:
+                cluster.close()
+            finally:
+                saved = getattr(cluster, "_ripple_affinity", None)
+                if saved:
+                    from study.affinity import restore
+
+                    restore(saved)
 
 
 def _check_spec(root, spec: SweepSpec, path) -> None:
@@ -192,7 +245,7 @@ def _execute(
         kind, index, x1, x2, mu = task
         key = f"{'bem' if kind == 'point' else 'smooth'}-{index}-{run_id}"
         fut = client.submit(
-            solve_point,
+            solve_point_packed,
             index,
             x1,
             x2,
@@ -219,7 +272,7 @@ def _execute(
         buf["smooth"].clear()
 
     bar = tqdm(total=len(tasks), unit="pt", desc="sweep", disable=None if progress else True)
-    t0 = time.perf_counter()
+    t0 = t_last = time.perf_counter()
     interrupted = False
     try:
         for _ in range(window):
@@ -228,13 +281,14 @@ def _execute(
         for fut in ac:
             task, _ = pending.pop(fut.key)
             try:
-                rec = fut.result()
+                rec = unpack_record(fut.result())
             except Exception as exc:
                 from distributed.client import FutureCancelledError
 
                 if isinstance(exc, FutureCancelledError):  # not run: stays pending
                     continue
                 rec = _task_error_record(task, run_id, exc)
+            t_last = time.perf_counter()
             fut.release()
             del fut  # drop the reference so the result leaves the worker's memory
             kind = rec["kind"]
@@ -274,6 +328,8 @@ def _execute(
                     pass
                 pending.clear()
             counts["wall_time_s"] = time.perf_counter() - t0
+            # first submission to the last result received: the task loop without the final write
+            counts["last_result_s"] = t_last - t0
             counts["interrupted"] = interrupted
     return counts
 
@@ -307,6 +363,15 @@ def _summary(path, run: dict, counts: dict) -> dict:
     }
 
 
+def task_list(writer: StoreWriter, select_points, select_smooth) -> list[tuple]:
+    """The tasks ``(kind, index, xi1, xi2, mu)`` of the selected rows of a store, smooth references
+    first (cheap, and every point's ratio needs one)."""
+    pts = writer.points()
+    smu = writer.smooth_table()["mu"]
+    tasks = [("smooth", int(j), 0.0, 0.0, float(smu[j])) for j in select_smooth]
+    return tasks + [("point", int(i), *map(float, pts[i])) for i in select_points]
+
+
 def _run_tasks(
     path,
     select_points: np.ndarray,
@@ -319,19 +384,16 @@ def _run_tasks(
     callback,
     window,
     mode: str,
+    pin_cpus: bool = False,
 ) -> dict:
     writer = StoreWriter(path)
-    pts = writer.points()
-    smu = writer.smooth_table()["mu"]
-    # smooth references first: cheap, and every point's ratio needs one
-    tasks = [("smooth", int(j), 0.0, 0.0, float(smu[j])) for j in select_smooth]
-    tasks += [("point", int(i), *map(float, pts[i])) for i in select_points]
+    tasks = task_list(writer, select_points, select_smooth)
     run_id = new_run_id()
     owned = None
     if not tasks:  # nothing to do: no cluster to start
         return _summary(path, {"run_id": run_id, "workers": 0}, _zero_counts())
     if client is None:
-        client, cluster = start_client(workers, scheduler)
+        client, cluster = start_client(workers, scheduler, pin_cpus=pin_cpus)
         owned = (client, cluster)
     run = {
         "run_id": run_id,
@@ -339,6 +401,7 @@ def _run_tasks(
         "started": now_iso(),
         "scheduler": scheduler or ("external client" if owned is None else "LocalCluster"),
         "workers": len(client.nthreads()),
+        "pin_cpus": bool(pin_cpus and owned is not None),
         "n_tasks": len(tasks),
         "settings": writer.root.attrs["settings"],
     }
@@ -366,6 +429,22 @@ def _run_tasks(
     return _summary(path, run, counts)
 
 
+def create_store_for(spec: SweepSpec, path: str | Path):
+    """A new store for ``spec`` at ``path``, every point and smooth reference pending."""
+    smu, kind = smooth_table_for(spec)
+    return create_store(
+        path,
+        spec_json=spec.canonical_json(),
+        settings=spec.settings().to_dict(),
+        points=spec.points(),
+        smooth_mu=smu,
+        smooth_kind=kind,
+        grid_axes=spec.grid_axes() if spec.is_grid else None,
+        grid_index=spec.grid_index() if spec.is_grid else None,
+        delta_max=spec.delta_max,
+    )
+
+
 def run_sweep(
     spec: SweepSpec | dict | str | Path,
     store_path: str | Path,
@@ -377,6 +456,7 @@ def run_sweep(
     progress: bool = True,
     callback: Callable[[dict], None] | None = None,
     window: int | None = None,
+    pin_cpus: bool = False,
 ) -> dict:
     """Run (or resume) a sweep into a Zarr store.
 
@@ -401,6 +481,9 @@ def run_sweep(
         Called with each task record after it is received (e.g. to stop a sweep from a test).
     window : int, optional
         Tasks in flight (default 3x the worker threads).
+    pin_cpus : bool
+        Pin the local cluster's workers to a CPU each and the client to the rest (see
+        :func:`start_client`); only when this call starts the cluster.
 
     Returns
     -------
@@ -428,18 +511,7 @@ def run_sweep(
                 stacklevel=2,
             )
     else:
-        smu, kind = smooth_table_for(spec)
-        create_store(
-            path,
-            spec_json=spec.canonical_json(),
-            settings=settings,
-            points=spec.points(),
-            smooth_mu=smu,
-            smooth_kind=kind,
-            grid_axes=spec.grid_axes() if spec.is_grid else None,
-            grid_index=spec.grid_index() if spec.is_grid else None,
-            delta_max=spec.delta_max,
-        )
+        create_store_for(spec, path)
     root = open_group(path, mode="r")
     want = [PENDING, FAILED] if retry_failed else [PENDING]
     sel = np.flatnonzero(np.isin(root["status"][:], want))
@@ -455,6 +527,7 @@ def run_sweep(
         callback=callback,
         window=window,
         mode="retry-failed" if retry_failed else "sweep",
+        pin_cpus=pin_cpus,
     )
 
 
@@ -478,6 +551,7 @@ def extend_sweep(
     client=None,
     progress: bool = False,
     callback: Callable[[dict], None] | None = None,
+    pin_cpus: bool = False,
 ) -> dict:
     """Append off-grid points to an existing store and run them (plus any new smooth references).
 
@@ -488,7 +562,7 @@ def extend_sweep(
     points : ndarray, shape (n, 3)
         xi1, xi2, mu of the new points (validated like a :class:`solver.params.Scene`).  Points
         already in the store are not appended again.
-    workers, scheduler, client, progress, callback
+    workers, scheduler, client, progress, callback, pin_cpus
         As for :func:`run_sweep`.
 
     Returns
@@ -551,6 +625,7 @@ def extend_sweep(
         callback=callback,
         window=None,
         mode="extend",
+        pin_cpus=pin_cpus,
     )
     out["indices"] = indices
     out["n_appended"] = len(new_rows)

@@ -14,6 +14,7 @@ than unpickling a function, and numba's cache is shared.
 from __future__ import annotations
 
 import os
+import pickle
 import socket
 import time
 import traceback
@@ -147,6 +148,22 @@ def solve_point(
     record["wall_time_s"] = wt if wt is not None and wt == wt else record["task_time_s"]
     record["finished_at"] = now_iso()
     return record
+
+
+def solve_point_packed(*args, **kwargs) -> bytes:
+    """:func:`solve_point`, its record pickled into one bytes object for the trip to the client.
+
+    Dask serializes a returned dict value by value (a record: 23-33 frames, ~0.6 ms to pack and
+    ~0.8 ms to unpack), in the worker's event loop, which shares the solver's core and GIL; one
+    bytes frame costs ~0.04 ms.  Only the sweep's own client unpickles it (:func:`unpack_record`),
+    from its own workers, as Dask itself does with task results; nothing pickled is stored.
+    """
+    return pickle.dumps(solve_point(*args, **kwargs), protocol=pickle.HIGHEST_PROTOCOL)
+
+
+def unpack_record(payload) -> dict:
+    """The record of :func:`solve_point_packed` (a dict passes through unchanged)."""
+    return pickle.loads(payload) if isinstance(payload, bytes | bytearray) else payload
 
 
 def worker_info() -> dict:

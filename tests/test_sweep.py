@@ -22,7 +22,7 @@ from solver.run import run_point
 from study.spec import SweepSpec, load_preset
 from study.store import DONE, PENDING, open_store, store_summary
 from study.sweep import extend_sweep, run_sweep, smooth_table_for
-from study.workers import solve_point, worker_info
+from study.workers import solve_point, solve_point_packed, unpack_record, worker_info
 
 cluster = pytest.mark.cluster
 
@@ -53,6 +53,22 @@ def test_task_wrapper_returns_failed_records():
     ok = solve_point(2, 4.0, 0.05, 1.0, 1.0, {"refine": 0.5}, "r")
     assert ok["status"] == "done" and ok["converged"] and ok["pull_off_force"] > 0
     assert len(ok["curves"]["approach"]["force"]) == ok["curves"]["approach"]["d"].size
+
+
+def test_packed_record_round_trips_exactly():
+    args = (2, 4.0, 0.05, 1.0, 1.0, {"refine": 0.5}, "r")
+    payload = solve_point_packed(*args)
+    assert isinstance(payload, bytes)
+    rec = unpack_record(payload)
+    ref = solve_point(*args)
+    volatile = {"task_time_s", "wall_time_s", "solver_time_s", "finished_at"}
+    assert {k: v for k, v in rec.items() if k not in volatile | {"curves"}} == {
+        k: v for k, v in ref.items() if k not in volatile | {"curves"}
+    }
+    for br in ("approach", "retraction"):  # the same solve, deterministic: bit for bit
+        for f, v in ref["curves"][br].items():
+            np.testing.assert_array_equal(rec["curves"][br][f], v)
+    assert unpack_record(ref) is ref  # a plain record passes through
 
 
 def test_mismatched_spec_is_refused(tmp_path):
@@ -146,6 +162,24 @@ def test_store_equals_run_point(tiny_store):
             got = ds[f"{br}_{f}"].values[i]
             np.testing.assert_allclose(got[:n], getattr(getattr(res, br), f), rtol=1e-12)
             assert np.all(np.isnan(got[n:]))
+
+
+def _worker_clocks() -> dict:
+    import dask
+
+    from study.sweep import QUIET_CLOCKS
+
+    return {k: dask.config.get(k) for k in QUIET_CLOCKS}
+
+
+@cluster
+def test_local_cluster_workers_run_with_the_quiet_clocks(dask_client):
+    # dask's 20 ms tick and 100 ms memory monitor cost an idle worker ~2 % of a CPU, taken from the
+    # solver that shares its core and GIL; the local cluster's workers must get the slower clocks
+    from study.sweep import QUIET_CLOCKS
+
+    for got in dask_client.run(_worker_clocks).values():
+        assert got == QUIET_CLOCKS
 
 
 @cluster

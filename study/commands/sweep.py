@@ -24,6 +24,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--retry-failed", action="store_true", help="also rerun points stored as failed"
     )
+    parser.add_argument(
+        "--pin-cpus",
+        action="store_true",
+        help="local cluster: pin each worker to a CPU of its own, the client to the rest (Linux)",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -33,6 +38,8 @@ def run(args: argparse.Namespace) -> int:
 
     if (args.spec is None) == (args.preset is None):
         raise ValueError("give either a spec file or --preset NAME (exactly one)")
+    if args.pin_cpus and args.scheduler:
+        raise ValueError("--pin-cpus applies to a local cluster only; drop it with --scheduler")
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers = {args.workers} must be >= 1")
     spec = load_preset(args.preset) if args.preset else SweepSpec.from_toml(args.spec)
@@ -43,6 +50,7 @@ def run(args: argparse.Namespace) -> int:
         scheduler=args.scheduler,
         retry_failed=args.retry_failed,
         progress=not args.no_progress,
+        pin_cpus=args.pin_cpus,
     )
     print(format_summary(summary))
     return 0 if summary["counts"]["failed"] == 0 else 1
