@@ -23,7 +23,7 @@ from distributed.diagnostics.plugin import WorkerPlugin
 
 def available_cpus() -> list[int]:
     """The CPUs this process may run on, sorted."""
-    if not hasattr(os, "sched_getaffinity"):
+    if not (hasattr(os, "sched_getaffinity") and hasattr(os, "sched_setaffinity")):
         raise ValueError("pin_cpus needs Linux (os.sched_setaffinity); leave it off here")
     return sorted(os.sched_getaffinity(0))
 

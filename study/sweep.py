@@ -123,6 +123,11 @@ def start_client(
     if workers is not None and (not isinstance(workers, int) or workers < 1):
         raise ValueError(f"workers = {workers!r} must be an integer >= 1")
     n = workers or len(os.sched_getaffinity(0))
+    pin_plan = None
+    if pin_cpus:  # planned (and refused where unsupported) before any process starts
+        from study.affinity import available_cpus, plan
+
+        pin_plan = plan(n, available_cpus())
     env = dict(dask.config.get("distributed.nanny.pre-spawn-environ", default={}) or {})
     env.update(THREAD_ENV)
     # dask sets MALLOC_TRIM_THRESHOLD_=65536 to hand memory back to the OS; setting it switches
@@ -145,19 +150,18 @@ def start_client(
             dashboard_address=":0",  # a free port: other clusters may hold 8787
         )
     client = Client(cluster)
-    if pin_cpus:
+    if pin_plan is not None:
         try:
-            _pin_local(client, cluster, n)
+            _pin_local(client, cluster, *pin_plan)
         except BaseException:
             close_client(client, cluster)
             raise
     return client, cluster
 
 
-def _pin_local(client, cluster, n: int) -> None:
+def _pin_local(client, cluster, worker_cpus: list[int], client_cpus: list[int]) -> None:
     from study import affinity
 
-    worker_cpus, client_cpus = affinity.plan(n, affinity.available_cpus())
     # the plugin pins every worker now and any worker a nanny restarts later
     client.register_plugin(affinity.PinWorkerCPU(worker_cpus))
     cluster._ripple_affinity = affinity.thread_affinities()  # restored by close_client

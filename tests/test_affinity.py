@@ -49,6 +49,17 @@ def test_pin_cpus_refused_for_an_external_scheduler():
         start_client(scheduler="tcp://127.0.0.1:1", pin_cpus=True)
 
 
+def test_pin_cpus_refused_without_affinity_support_before_any_process_starts(monkeypatch):
+    import distributed
+
+    started = []
+    monkeypatch.setattr(distributed, "LocalCluster", lambda *a, **k: started.append(1))
+    monkeypatch.delattr(os, "sched_setaffinity", raising=False)
+    with pytest.raises(ValueError, match="needs Linux"):
+        start_client(1, pin_cpus=True)
+    assert not started  # refused up front: no cluster was started and torn down
+
+
 def test_cli_refuses_pin_cpus_with_scheduler(tmp_path, capsys):
     from study.cli import main
 
