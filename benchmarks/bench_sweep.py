@@ -6,6 +6,7 @@ Units contract: times in seconds, throughput in tasks (points + smooth reference
 Usage::
 
     python benchmarks/bench_sweep.py [--xi1-num 3] [--workers 1 2] [--repeat 5] [--pin both]
+                                     [--block 11] [--block-repeat 3] [--malloc-compare]
 
 The spec is the ``demo`` preset at reduced size (``--xi1-num`` values of xi1 over the same range,
 the same xi2 and mu).  Every process is warmed up first (imports, numba compilation) so the table
@@ -27,7 +28,11 @@ compares steady-state costs:
 * efficiency = T(1 worker) / (N T(N workers)) (whole calls), and that of the plain processes
   T(bare) / (N T(plain N)); per-point overhead = T_loop(1 worker) / T(bare) - 1, with T_loop the
   task loop (first submission to last write); the fixed cost of a sweep (store creation, derived
-  columns, summary) is printed beside it.
+  columns, summary) is printed beside it;
+* the per-point overhead is also measured block-interleaved (:func:`interleaved_overhead`): a
+  warm 1-worker cluster and a warm bare process take blocks of ``--block`` tasks in turn,
+  seconds apart, ``--block-repeat`` passes; ratio of the summed times with a bootstrap interval.
+  Whole runs scatter by more than the goal on a drifting VM; this is the number to quote.
 
 Goals: efficiency >= 90 %, overhead < 5 %.  The machine (nproc, CPU model, load average) is printed:
 on a shared machine other jobs' load shows up as lost efficiency.
@@ -83,7 +88,9 @@ def _task_scenes(spec) -> list[tuple]:
     return out + [(*map(float, p), spec.delta_max) for p in spec.points()]
 
 
-def _plain_worker(scenes, settings, cpu, ready, go, done):
+def _bare_runner(settings: dict, cpu: int | None):
+    """In a fresh process: pin it to ``cpu`` (None: leave it free), warm up (imports, numba) and
+    return a function that runs a list of scene tuples one after another."""
     from solver.params import Scene
     from solver.run import run_point
     from solver.settings import Settings
@@ -91,12 +98,21 @@ def _plain_worker(scenes, settings, cpu, ready, go, done):
     if cpu is not None:
         os.sched_setaffinity(0, {cpu})
     st = Settings.from_dict(settings)
-    run_point(Scene(0.0, 0.0, 1.0, scenes[0][3]), st)  # warm-up: imports, numba
+    run_point(Scene(0.0, 0.0, 1.0, 1.0), st)
+
+    def run(scenes):
+        for sc in scenes:
+            run_point(Scene(*sc), st)
+
+    return run
+
+
+def _plain_worker(scenes, settings, cpu, ready, go, done):
+    run = _bare_runner(settings, cpu)
     ready.put(os.getpid())
     go.wait()
     c0 = time.process_time()
-    for sc in scenes:
-        run_point(Scene(*sc), st)
+    run(scenes)
     done.put(time.process_time() - c0)
 
 
@@ -158,14 +174,15 @@ def sweep_time(spec, n_workers: int, *, dask_malloc: bool = False, pin: bool = F
     from distributed import Client, LocalCluster
 
     from study import store as store_mod
-    from study.sweep import close_client, run_sweep, start_client
+    from study.sweep import QUIET_CLOCKS, close_client, run_sweep, start_client
     from study.workers import THREAD_ENV
 
-    if dask_malloc:  # dask's default worker env (MALLOC_TRIM_THRESHOLD_=65536) for comparison
+    if dask_malloc:  # start_client's cluster but with dask's MALLOC_TRIM_THRESHOLD_=65536 kept
         env = dict(dask.config.get("distributed.nanny.pre-spawn-environ")) | THREAD_ENV
         cfg = {
             "distributed.nanny.pre-spawn-environ": env,
             "distributed.worker.profile.enabled": False,
+            **QUIET_CLOCKS,
         }
         with dask.config.set(cfg):
             cluster = LocalCluster(
@@ -213,19 +230,11 @@ def sweep_time(spec, n_workers: int, *, dask_malloc: bool = False, pin: bool = F
 def _bare_server(settings, cpu, inbox, outbox):
     """A bare process that runs the scenes it is sent, one list at a time, and reports the wall
     time of each list (None stops it)."""
-    from solver.params import Scene
-    from solver.run import run_point
-    from solver.settings import Settings
-
-    if cpu is not None:
-        os.sched_setaffinity(0, {cpu})
-    st = Settings.from_dict(settings)
-    run_point(Scene(0.0, 0.0, 1.0, 1.0), st)  # warm-up: imports, numba
+    run = _bare_runner(settings, cpu)
     outbox.put("ready")
     while (scenes := inbox.get()) is not None:
         t0 = time.perf_counter()
-        for sc in scenes:
-            run_point(Scene(*sc), st)
+        run(scenes)
         outbox.put(time.perf_counter() - t0)
 
 
@@ -294,8 +303,15 @@ def interleaved_overhead(spec, *, pin: bool, block: int, repeat: int) -> dict:
     rng = np.random.default_rng(0)
     idx = rng.integers(0, len(pairs), size=(4000, len(pairs)))
     boot = sweep[idx].sum(axis=1) / bare[idx].sum(axis=1) - 1
-    return {"ci90": np.percentile(boot, [5, 95]),"pairs": len(pairs), "sum_ratio": sweep.sum() / bare.sum() - 1, "ratios": sweep / bare - 1,
-            "bare_s": bare.sum(), "sweep_s": sweep.sum(), "final_write_s": np.median(final)}  # fmt: skip
+    return {
+        "pairs": len(pairs),
+        "sum_ratio": sweep.sum() / bare.sum() - 1,
+        "ci90": np.percentile(boot, [5, 95]),
+        "ratios": sweep / bare - 1,
+        "bare_s": bare.sum(),
+        "sweep_s": sweep.sum(),
+        "final_write_s": np.median(final),
+    }
 
 
 def _one_repetition(spec, workers, pin: bool) -> dict:
