@@ -1,0 +1,74 @@
+"""Every constant and conversion between the package's unit systems, written once.
+
+Units contract
+--------------
+Two dimensionless systems (derived in ``docs/physics.md``):
+
+* Guduru/JKR units (the seed's A1-A6): lengths in the JKR radius ``c_r = (9 pi R^2 w / 4 E*)^(1/3)``,
+  approach ``Delta = delta R / c_r^2``, load ``F = f / (3 pi R w)`` (compressive positive), contact
+  radius ``C = c / c_r``, energies in ``3 pi w c_r^2``.
+* Gap-equation (Greenwood) units of the BEM: lateral ``rho = r / sqrt(R eps)``, vertical
+  ``H = h / eps``, approach ``D = delta / eps``, pressure ``P = p / (8 w / 3 eps)`` (the LJ law's
+  peak-stress scale), energies in ``(8 w / 3) R eps``.
+
+The Tabor parameter ``mu = (R w^2 / E*^2 eps^3)^(1/3)`` links them: ``c_r = CR_FACTOR sqrt(mu)
+sqrt(R eps)``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+#: (9 pi / 4)^(1/3): c_r in units of sqrt(R eps) per sqrt(mu).
+CR_FACTOR = (9.0 * math.pi / 4.0) ** (1.0 / 3.0)
+#: (4 / 9 pi)^(2/3): Delta = DELTA_PER_D * D / mu.
+DELTA_PER_D = (4.0 / (9.0 * math.pi)) ** (2.0 / 3.0)
+#: 2 (4 / 9 pi)^(5/3): an energy in (8 w / 3) R eps is WD_PER_ENERGY * E / mu in 3 pi w c_r^2,
+#: the unit of the loop area (since c_r^2 = (9 pi / 4)^(2/3) mu R eps).
+WD_PER_ENERGY = 2.0 * (4.0 / (9.0 * math.pi)) ** (5.0 / 3.0)
+#: 4 / (3 pi) (9 pi / 4)^(2/3): A_hat = AHAT_PER_XI2 * mu * xi2.
+AHAT_PER_XI2 = 4.0 / (3.0 * math.pi) * CR_FACTOR**2
+#: -8 / (9 pi): the load F (3 pi R w, compressive positive) of a unit of integrated P over rho-area;
+#: F = FORCE_PER_P * sum(area * P), the tensile LJ pressure being positive P.
+FORCE_PER_P = -8.0 / (9.0 * math.pi)
+#: 9 pi / 8 = -1 / FORCE_PER_P: the energy balance dPi/dD = ENERGY_PER_FD * F in the BEM's units.
+ENERGY_PER_FD = -1.0 / FORCE_PER_P
+#: Irwin/Dugdale cohesive-zone length at a JKR-like edge: d / sqrt(R eps) = COHESIVE_ZONE * mu^(-3/2)
+#: (docs/physics.md, the cohesive zone).
+COHESIVE_ZONE = 0.7455
+
+
+def d_to_delta(d, mu):
+    """Delta = (4 / 9 pi)^(2/3) D / mu (the seed's mapping)."""
+    return DELTA_PER_D * np.asarray(d, dtype=float) / mu if np.ndim(d) else DELTA_PER_D * d / mu
+
+
+def delta_to_d(delta, mu):
+    """D = mu Delta / (4 / 9 pi)^(2/3)."""
+    return (
+        np.asarray(delta, dtype=float) * mu / DELTA_PER_D
+        if np.ndim(delta)
+        else delta * mu / DELTA_PER_D
+    )
+
+
+def rho_to_c(rho, mu):
+    """Contact radius C = c / c_r from rho = r / sqrt(R eps)."""
+    return np.asarray(rho) / (CR_FACTOR * math.sqrt(mu))
+
+
+def c_to_rho(c, mu):
+    """rho = C c_r / sqrt(R eps) from the contact radius C = c / c_r."""
+    return np.asarray(c) * (CR_FACTOR * math.sqrt(mu))
+
+
+def energy_to_wd(energy, mu):
+    """An energy in (8 w / 3) R eps (the BEM's) in the loop area's unit 3 pi w c_r^2."""
+    return WD_PER_ENERGY * energy / mu
+
+
+def cohesive_zone(mu: float) -> float:
+    """Cohesive-zone length in sqrt(R eps): COHESIVE_ZONE * mu^(-3/2)."""
+    return COHESIVE_ZONE * mu**-1.5
