@@ -7,8 +7,8 @@ import pytest
 
 from solver.axisym_operator import AxisymOperator, radial_mesh
 from solver.equilibrium import AxisymSystem
-from solver.maugis import LAMBDA_PER_MU, md_pull_off
 from solver.params import Scene
+from solver.reference.maugis import LAMBDA_PER_MU, md_pull_off
 from solver.run import initial_gap, run_point
 from solver.settings import Settings
 

@@ -1,4 +1,4 @@
-"""The Maugis-Dugdale reference (solver.maugis) checked on its own before it serves as one.
+"""The Maugis-Dugdale reference (solver.reference.maugis) checked on its own before it serves as one.
 
 Independent references: its two limits in closed form (Bradley/DMT, P = A^3 - 2 with pull-off 2;
 JKR, P = A^3 - sqrt(6 A^3) with pull-off 3/2, both in Maugis's units pi w R and
@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 from solver.interaction import PEAK_TRACTION
-from solver.maugis import LAMBDA_PER_MU, md_load, md_pull_off
 from solver.params import PhysicalScene
+from solver.reference.maugis import LAMBDA_PER_MU, md_load, md_pull_off
 
 
 def test_pull_off_limits_dmt_and_jkr():

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 from scipy import integrate, optimize, special
 
-from solver import analytic
-from solver.analytic import (
+from solver.params import seed_case
+from solver.reference import (
     analytic_cycle,
     energy_release_rate,
     guduru_ddelta_dc,
@@ -27,9 +27,9 @@ from solver.analytic import (
     jkr_force,
     kesari_envelope,
     load_control_pull_off,
+    struve,
     struve_safe,
 )
-from solver.params import seed_case
 
 C_PULL_LOAD = 2.0 ** (-1.0 / 3.0)  # JKR load-control pull-off radius
 C_DETACH = 18.0 ** (-1.0 / 3.0)  # JKR displacement-control detachment radius
@@ -85,7 +85,7 @@ def test_struve_fallback_for_every_order(monkeypatch, n):
     z = np.array([0.0, 0.7, 5.0, 33.3, 250.0])
     want = special.struve(n, z)
     # Make scipy fail everywhere: every value must then come from the quadrature fallback.
-    monkeypatch.setattr(analytic.special, "struve", lambda n, z: np.full(np.shape(z), np.nan))
+    monkeypatch.setattr(struve.special, "struve", lambda n, z: np.full(np.shape(z), np.nan))
     got = struve_safe(n, z)
     # Fallback vs scipy where scipy is fine: quadrature accuracy (~1e-13), 1e-10 relative margin.
     np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-13)

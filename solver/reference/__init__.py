@@ -1,0 +1,46 @@
+"""Analytic references: JKR, Guduru's full-contact solution (with its Struve functions and
+validity verdict), Kesari's envelope, the displacement-controlled cycle on Guduru's curve, and
+the Maugis-Dugdale sphere.  Each lives in its own module; this package re-exports their public
+names.  Units: Guduru units (:mod:`solver.units`), Maugis units in :mod:`solver.reference.maugis`.
+"""
+
+from solver.reference.cycle import AnalyticCycle, AnalyticJump, CyclePath, analytic_cycle
+from solver.reference.guduru import (
+    PullOff,
+    Validity,
+    energy_release_rate,
+    guduru_ddelta_dc,
+    guduru_delta,
+    guduru_dforce_dc,
+    guduru_force,
+    guduru_hertz_force,
+    guduru_pull_off_load_control,
+    guduru_validity,
+    load_control_pull_off,
+)
+from solver.reference.jkr import jkr_delta, jkr_force
+from solver.reference.kesari import Envelope, kesari_envelope
+from solver.reference.struve import struve_safe
+
+__all__ = [
+    "AnalyticCycle",
+    "AnalyticJump",
+    "CyclePath",
+    "Envelope",
+    "PullOff",
+    "Validity",
+    "analytic_cycle",
+    "energy_release_rate",
+    "guduru_ddelta_dc",
+    "guduru_delta",
+    "guduru_dforce_dc",
+    "guduru_force",
+    "guduru_hertz_force",
+    "guduru_pull_off_load_control",
+    "guduru_validity",
+    "jkr_delta",
+    "jkr_force",
+    "kesari_envelope",
+    "load_control_pull_off",
+    "struve_safe",
+]

@@ -1,0 +1,358 @@
+"""The displacement-controlled approach-retraction cycle along Guduru's folded curve (JKR limit):
+the stable states visited, the jumps at its folds, pull-off and the loop area.
+
+Units contract
+--------------
+Guduru units (:mod:`solver.units`): contact radius ``C = c / c_r``, approach ``Delta = delta R / c_r^2``
+(``delta > 0`` pushes the sphere in), load ``F = f / (3 pi R w)`` compressive positive (pull-off
+forces are reported positive, ``F_c = -min F``), ripple ``xi1 = k c_r``, ``xi2 = 3 pi A R / (4 c_r^2)``.
+The Tabor parameter does not enter: these are zero-range (JKR-limit) references.
+Dissipated energy ``W_d`` (loop integral of ``F dDelta``) in units of ``3 pi w c_r^2``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import optimize
+
+from solver.params import RANGES, check_value
+from solver.reference.guduru import (
+    Validity,
+    check_ripple,
+    guduru_ddelta_dc,
+    guduru_delta,
+    guduru_dforce_dc,
+    guduru_force,
+    guduru_validity,
+    roots_of,
+    sample_grid,
+    scalar_fn,
+)
+
+__all__ = ["AnalyticCycle", "AnalyticJump", "CyclePath", "analytic_cycle"]
+
+
+@dataclass
+class CyclePath:
+    """Stable states visited in one direction, in the order visited (jumps appear as two consecutive
+    entries with the same ``delta``)."""
+
+    delta: np.ndarray
+    force: np.ndarray
+    c: np.ndarray
+
+    def to_dict(self) -> dict:
+        return {k: [float(x) for x in getattr(self, k)] for k in ("delta", "force", "c")}
+
+
+@dataclass(frozen=True)
+class AnalyticJump:
+    """An instability at fixed ``delta``: the contact radius jumps from ``c_before`` to ``c_after``
+    (``c = 0`` is the separated state)."""
+
+    direction: str  # "approach" or "retraction"
+    delta: float
+    force_before: float
+    force_after: float
+    c_before: float
+    c_after: float
+
+
+@dataclass
+class AnalyticCycle:
+    """The displacement-controlled approach-retraction cycle on Guduru's curve (JKR limit).
+
+    ``pull_off_force`` is ``-min F`` over the retraction path (positive; 0.5 for JKR);
+    ``dissipated_energy`` the loop integral of ``F dDelta`` (positive, units ``3 pi w c_r^2``);
+    ``jumps`` includes the jump into contact and the final detachment.
+    """
+
+    xi1: float
+    xi2: float
+    delta_max: float
+    c_max: float
+    approach: CyclePath
+    retraction: CyclePath
+    jumps: list[AnalyticJump]
+    pull_off_force: float
+    pull_off_c: float
+    dissipated_energy: float
+    detach_delta: float
+    validity: Validity = field(repr=False)
+
+    @property
+    def n_jumps(self) -> int:
+        return len(self.jumps)
+
+    def summary(self) -> dict:
+        """Scalars, JSON-ready."""
+        return {
+            "xi1": self.xi1,
+            "xi2": self.xi2,
+            "delta_max": self.delta_max,
+            "c_max": self.c_max,
+            "pull_off_force": self.pull_off_force,
+            "pull_off_c": self.pull_off_c,
+            "dissipated_energy": self.dissipated_energy,
+            "detach_delta": self.detach_delta,
+            "n_jumps": self.n_jumps,
+            "valid": self.validity.valid,
+        }
+
+    def to_dict(self, curves: bool = True) -> dict:
+        out = self.summary()
+        out["validity"] = self.validity.to_dict()
+        out["jumps"] = [vars(j).copy() for j in self.jumps]
+        if curves:
+            out["approach"] = self.approach.to_dict()
+            out["retraction"] = self.retraction.to_dict()
+        return out
+
+
+class _Curve:
+    """Guduru's curve sampled on a grid, with its folds (zeros of dDelta/dC) located exactly."""
+
+    def __init__(self, xi1: float, xi2: float, c_max: float, points_per_period: int):
+        self.xi1, self.xi2 = xi1, xi2
+        self.c = sample_grid(xi1, c_max, points_per_period)
+        self.delta = guduru_delta(self.c, xi1, xi2)
+        self.force = guduru_force(self.c, xi1, xi2)
+        self.d_fun = scalar_fn(guduru_delta, xi1, xi2)
+        self.f_fun = scalar_fn(guduru_force, xi1, xi2)
+        self.dd_fun = scalar_fn(guduru_ddelta_dc, xi1, xi2)
+        self.df_fun = scalar_fn(guduru_dforce_dc, xi1, xi2)
+        self.folds = np.array(
+            roots_of(self.dd_fun, self.c, guduru_ddelta_dc(self.c, xi1, xi2)), dtype=float
+        )
+
+    @property
+    def c_max(self) -> float:
+        return float(self.c[-1])
+
+    def branch(self, c0: float) -> tuple[float, float]:
+        """The stable interval (between folds) containing ``c0``; its upper end is ``inf`` beyond
+        the last fold found on the grid."""
+        k = int(np.searchsorted(self.folds, c0))
+        lo = self.folds[k - 1] if k > 0 else 0.0
+        hi = self.folds[k] if k < len(self.folds) else math.inf
+        return float(lo), float(hi)
+
+    def cross_up(self, c_from: float, level: float) -> float | None:
+        """Smallest ``C > c_from`` where Delta rises through ``level``: where the contact stops
+        growing at fixed Delta = level (the contact grows while Delta > Delta_eq(C))."""
+        i = int(np.searchsorted(self.c, c_from, side="right"))
+        above = np.nonzero(self.delta[i:] > level)[0]
+        if len(above) == 0:
+            return None
+        j = i + int(above[0])
+        lo = self.c[j - 1] if j > i else c_from
+        return optimize.brentq(lambda x: self.d_fun(x) - level, lo, self.c[j], xtol=1e-14)
+
+    def cross_down(self, c_from: float, level: float) -> float | None:
+        """Largest ``C < c_from`` where Delta falls below ``level`` going to smaller C: where the
+        contact stops shrinking at fixed Delta = level; ``None`` means it shrinks to zero."""
+        i = int(np.searchsorted(self.c, c_from, side="left"))
+        below = np.nonzero(self.delta[:i] < level)[0]
+        if len(below) == 0:
+            return None
+        j = int(below[-1])
+        hi = self.c[j + 1] if j + 1 < i else c_from
+        return optimize.brentq(lambda x: self.d_fun(x) - level, self.c[j], hi, xtol=1e-14)
+
+    def samples(self, a: float, b: float) -> np.ndarray:
+        """Grid points strictly inside (a, b) plus both ends, ascending."""
+        inner = self.c[(self.c > a) & (self.c < b)]
+        return np.concatenate([[a], inner, [b]])
+
+    def work(self, a: float, b: float) -> float:
+        """int_a^b F dDelta along the curve = int_a^b F(C) Delta'(C) dC (composite Gauss-Legendre,
+        panels no longer than a quarter ripple period: the integrand is smooth on a branch)."""
+        if b <= a:
+            return 0.0
+        h = 0.05 if self.xi1 == 0.0 else min(0.05, 0.5 * math.pi / self.xi1)
+        n = max(1, math.ceil((b - a) / h))
+        x, w = np.polynomial.legendre.leggauss(16)
+        edges = np.linspace(a, b, n + 1)
+        mid = 0.5 * (edges[1:] + edges[:-1])[:, None]
+        half = 0.5 * (edges[1:] - edges[:-1])[:, None]
+        cc = (mid + half * x).ravel()
+        g = guduru_force(cc, self.xi1, self.xi2) * guduru_ddelta_dc(cc, self.xi1, self.xi2)
+        return float(np.sum((half * w).ravel() * g))
+
+    def min_force(self, a: float, b: float) -> tuple[float, float]:
+        """Minimum of F over [a, b] and where: ends plus the zeros of dF/dC inside."""
+        cs = self.samples(a, b)
+        cand = [a, b, *roots_of(self.df_fun, cs, guduru_dforce_dc(cs, self.xi1, self.xi2))]
+        vals = [self.f_fun(x) for x in cand]
+        k = int(np.argmin(vals))
+        return float(vals[k]), float(cand[k])
+
+
+class _NeedLargerGrid(Exception):
+    pass
+
+
+def _trace(curve: _Curve, delta_max: float, delta_in: float):
+    # Approach: separated (F = 0) until the surfaces touch at Delta = delta_in; the zero-size
+    # contact then grows at fixed Delta (Gamma < 1 while Delta > Delta_eq(C)) to the first
+    # up-crossing.
+    jumps: list[AnalyticJump] = []
+    app_c: list[np.ndarray] = []
+    work = 0.0
+    c_land = curve.cross_up(0.0, delta_in)
+    if c_land is None:
+        raise _NeedLargerGrid
+    jumps.append(AnalyticJump("approach", delta_in, 0.0, curve.f_fun(c_land), 0.0, c_land))
+    while True:
+        _, hi = curve.branch(c_land)
+        top = min(hi, curve.c_max)
+        if curve.d_fun(top) >= delta_max:
+            c_top = optimize.brentq(lambda x: curve.d_fun(x) - delta_max, c_land, top, xtol=1e-14)
+            app_c.append(curve.samples(c_land, c_top))
+            work += curve.work(c_land, c_top)
+            break
+        if not math.isfinite(hi):
+            raise _NeedLargerGrid
+        app_c.append(curve.samples(c_land, hi))
+        work += curve.work(c_land, hi)
+        d_fold = curve.d_fun(hi)
+        c_next = curve.cross_up(hi, d_fold)
+        if c_next is None:
+            raise _NeedLargerGrid
+        jumps.append(
+            AnalyticJump("approach", d_fold, curve.f_fun(hi), curve.f_fun(c_next), hi, c_next)
+        )
+        c_land = c_next
+
+    # Retraction from the top: down the stable branch; at its lower fold the contact shrinks at
+    # fixed Delta to the next down-crossing, or to zero (detachment, F = 0 afterwards).
+    ret_c: list[np.ndarray] = []
+    f_min, c_at_min = math.inf, math.nan
+    c_cur = c_top
+    while True:
+        lo, _ = curve.branch(c_cur)
+        ret_c.append(curve.samples(lo, c_cur)[::-1])
+        work -= curve.work(lo, c_cur)
+        fm, cm = curve.min_force(lo, c_cur)
+        if fm < f_min:
+            f_min, c_at_min = fm, cm
+        d_fold = curve.d_fun(lo)
+        c_next = curve.cross_down(lo, d_fold)
+        f_after = curve.f_fun(c_next) if c_next is not None else 0.0
+        jumps.append(
+            AnalyticJump("retraction", d_fold, curve.f_fun(lo), f_after, lo, c_next or 0.0)
+        )
+        if c_next is None:
+            detach = d_fold
+            break
+        c_cur = c_next
+    return app_c, ret_c, jumps, work, f_min, c_at_min, detach
+
+
+def _path(curve: _Curve, pieces: list[np.ndarray], head: list[float], tail: list[float]):
+    """Concatenate branch samples, with separated states (F = 0, C = 0) at the Deltas ``head``
+    before and ``tail`` after them."""
+    c = np.concatenate(pieces)
+    d = guduru_delta(c, curve.xi1, curve.xi2)
+    f = guduru_force(c, curve.xi1, curve.xi2)
+    z_head, z_tail = np.zeros(len(head)), np.zeros(len(tail))
+    return CyclePath(
+        delta=np.concatenate([head, d, tail]),
+        force=np.concatenate([z_head, f, z_tail]),
+        c=np.concatenate([z_head, c, z_tail]),
+    )
+
+
+def analytic_cycle(
+    xi1: float,
+    xi2: float,
+    delta_max: float = 1.0,
+    c_max: float | None = None,
+    points_per_period: int = 64,
+) -> AnalyticCycle:
+    """Quasi-static displacement-controlled approach to ``delta_max`` and retraction on Guduru's
+    folded curve (A1, A2), zero-range (JKR) adhesion.
+
+    Method. The curve is parametrized by the contact radius ``C``. At fixed ``Delta`` the
+    contact grows where ``Delta > Delta_eq(C)`` (``Gamma < 1``) and shrinks where
+    ``Delta < Delta_eq(C)``, so a state is stable iff ``dDelta/dC > 0``; folds are the zeros of
+    ``dDelta/dC`` (found on a grid with ``points_per_period`` points per ripple period
+    ``2 pi / xi1``, refined by brentq).
+
+    * Approach: separated (``F = 0``) until the sphere touches the surface on the axis at
+      ``Delta = 0``; the zero-size contact then grows at fixed ``Delta`` to the first ``C`` where
+      ``Delta(C)`` rises through 0 (JKR: ``C = (8/9)^(1/3)``, ``F = -4/9``). Then along the stable
+      branch; at each fold (local maximum of ``Delta(C)``) the contact jumps at fixed ``Delta``
+      to the first larger ``C`` where ``Delta(C)`` rises through the fold value.
+    * Retraction from ``delta_max``: down the stable branch; at each fold (local minimum) the
+      contact jumps at fixed ``Delta`` to the largest smaller ``C`` where ``Delta(C)`` falls
+      through the fold value, or, if there is none, detaches (``F = 0``; JKR:
+      ``C = 18^(-1/3)``, ``Delta = -0.4368``, ``F = -5/18``).
+
+    Touching at ``Delta = 0`` assumes the undeformed gap is smallest on the axis, true unless the
+    ripple curvature beats the sphere's (``beta < -1``). For deep central troughs (``beta << -1``,
+    outside :func:`guduru_validity`) the jump-in then lands on a compressive state and the loop
+    integral can even come out negative: a symptom of the invalid full-contact assumption, not a
+    bug of the path. Over valid scenes ``W_d >= 0``.
+
+    Parameters
+    ----------
+    xi1, xi2 : float
+        Ripple wavenumber and amplitude (``xi2 = 0``: JKR).
+    delta_max : float
+        Deepest approach, in ``(0, 5]``.
+    c_max : float, optional
+        Largest contact radius of the grid. By default it is found (and enlarged as needed) so that
+        the approach reaches ``delta_max``; an explicit value too small for that raises ValueError.
+    points_per_period : int
+        Grid points per ripple period (>= 16).
+
+    Returns
+    -------
+    AnalyticCycle
+        ``pull_off_force = -min F`` on the retraction path (positive; 0.5 for JKR, reached at
+        ``C = 2^(-1/3)`` before the detachment at ``F = -5/18``), ``dissipated_energy`` = loop
+        integral of ``F dDelta`` (approach then retraction; jumps at fixed Delta add nothing).
+    """
+    xi1, xi2 = check_ripple(xi1, xi2)
+    delta_max = check_value("delta_max", delta_max, *RANGES["delta_max"])
+    if int(points_per_period) < 16:
+        raise ValueError(f"points_per_period = {points_per_period!r} is outside [16, inf)")
+    explicit = c_max is not None
+    if explicit:
+        c_max = check_value("c_max", c_max, 0.0, 1e3, lo_in=False)
+    else:
+        # JKR contact at delta_max plus room for ripple excursions (Kesari amplitude, offset).
+        c_max = 1.5 * math.sqrt(delta_max + 1.0) + 4.0 * abs(xi2) * max(1.0, xi1) ** 0.25
+    while True:
+        curve = _Curve(xi1, xi2, c_max, int(points_per_period))
+        try:
+            app_c, ret_c, jumps, work, f_min, c_at_min, detach = _trace(curve, delta_max, 0.0)
+            break
+        except _NeedLargerGrid:
+            if explicit or c_max > 1e3:
+                raise ValueError(
+                    f"c_max = {c_max:g} is too small: the approach does not reach delta_max = "
+                    f"{delta_max:g} on the curve (xi1 = {xi1:g}, xi2 = {xi2:g})"
+                ) from None
+            c_max *= 1.5
+    d_start = min(detach, 0.0) - 0.1
+    approach = _path(curve, app_c, [d_start, 0.0], [])
+    retraction = _path(curve, ret_c, [], [detach, d_start])
+    return AnalyticCycle(
+        xi1=xi1,
+        xi2=xi2,
+        delta_max=delta_max,
+        c_max=curve.c_max,
+        approach=approach,
+        retraction=retraction,
+        jumps=jumps,
+        pull_off_force=-min(f_min, 0.0),
+        pull_off_c=c_at_min if f_min < 0.0 else 0.0,
+        dissipated_energy=work,
+        detach_delta=detach,
+        validity=guduru_validity(xi1, xi2),
+    )

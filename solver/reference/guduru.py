@@ -1,0 +1,245 @@
+"""Guduru's full-contact solution for the concentrically rippled sphere (seed A1-A3), its
+validity verdict (conditions 12 and 13) and the load-controlled pull-off.
+
+Units contract
+--------------
+Guduru units (:mod:`solver.units`): contact radius ``C = c / c_r``, approach ``Delta = delta R / c_r^2``
+(``delta > 0`` pushes the sphere in), load ``F = f / (3 pi R w)`` compressive positive (pull-off
+forces are reported positive, ``F_c = -min F``), ripple ``xi1 = k c_r``, ``xi2 = 3 pi A R / (4 c_r^2)``.
+The Tabor parameter does not enter: these are zero-range (JKR-limit) references.
+
+Guduru's solution assumes one simply connected (full) contact disc. Where that assumption fails
+(:func:`guduru_validity`) the curves are still computed, but they do not describe the physics.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+from scipy import optimize
+
+from solver.params import RANGES, Condition, check_value, jump_to_contact, monotonicity
+from solver.reference.jkr import jkr_delta
+from solver.reference.struve import struve_safe
+
+__all__ = [
+    "PullOff",
+    "Validity",
+    "energy_release_rate",
+    "guduru_ddelta_dc",
+    "guduru_delta",
+    "guduru_dforce_dc",
+    "guduru_force",
+    "guduru_hertz_force",
+    "guduru_pull_off_load_control",
+    "guduru_validity",
+    "load_control_pull_off",
+]
+
+
+def _struve01(C, xi1):
+    z = xi1 * np.asarray(C, dtype=float)
+    return z, struve_safe(0, z), struve_safe(1, z)
+
+
+def guduru_delta(C, xi1: float, xi2: float):
+    """Approach on the equilibrium curve, seed (A1):
+    ``Delta = C^2 - (2/3) sqrt(2 C) + (2/3) xi1 xi2 C H0(xi1 C)``."""
+    C = np.asarray(C, dtype=float)
+    if xi2 == 0.0:
+        return jkr_delta(C)
+    _, h0, _ = _struve01(C, xi1)
+    return jkr_delta(C) + (2.0 / 3.0) * xi1 * xi2 * C * h0
+
+
+def guduru_hertz_force(C, xi1: float, xi2: float):
+    """The adhesionless (Hertz-like) load ``F_H = C^3 + xi2 C [xi1 C H0(xi1 C) - H1(xi1 C)]`` that
+    keeps a contact of radius ``C`` at the approach of (A1) without the JKR flat-punch term.
+
+    This is the seed's ``C^3 + (2/(3 pi)) xi1^2 xi2 C^3 + xi2 C H1 - xi1 xi2 C^2 H2`` rewritten
+    with the recurrence ``H0 + H2 = (2/z) H1 + 2 z / (3 pi)``: one Struve order fewer, and no
+    cancellation between the two ``C^3`` ripple terms.
+    """
+    C = np.asarray(C, dtype=float)
+    if xi2 == 0.0:
+        return C**3
+    z, h0, h1 = _struve01(C, xi1)
+    return C**3 + xi2 * C * (z * h0 - h1)
+
+
+def guduru_force(C, xi1: float, xi2: float):
+    """Load on the equilibrium curve, seed (A2): ``F = F_H(C) - sqrt(2 C^3)``."""
+    C = np.asarray(C, dtype=float)
+    return guduru_hertz_force(C, xi1, xi2) - np.sqrt(2.0 * C**3)
+
+
+def guduru_ddelta_dc(C, xi1: float, xi2: float):
+    """``dDelta/dC`` along (A1), from ``H0' = 2/pi - H1``:
+    ``2 C - sqrt(2 / C) / 3 + (2/3) xi1 xi2 [H0 + z (2/pi - H1)]``, ``z = xi1 C``.
+
+    A state on the curve is stable under displacement control iff this is positive.
+    """
+    C = np.asarray(C, dtype=float)
+    base = 2.0 * C - np.sqrt(2.0 / C) / 3.0
+    if xi2 == 0.0:
+        return base
+    z, h0, h1 = _struve01(C, xi1)
+    return base + (2.0 / 3.0) * xi1 * xi2 * (h0 + z * (2.0 / math.pi - h1))
+
+
+def guduru_dforce_dc(C, xi1: float, xi2: float):
+    """``dF/dC`` along (A2): ``3 C^2 - 3 sqrt(C / 2) + xi1 xi2 C [H0 + z (2/pi - H1)]``.
+
+    A state on the curve is stable under load control iff this is positive.
+    """
+    C = np.asarray(C, dtype=float)
+    base = 3.0 * C**2 - 3.0 * np.sqrt(0.5 * C)
+    if xi2 == 0.0:
+        return base
+    z, h0, h1 = _struve01(C, xi1)
+    return base + xi1 * xi2 * C * (h0 + z * (2.0 / math.pi - h1))
+
+
+def energy_release_rate(C, F, xi1: float, xi2: float):
+    """Dimensionless energy release rate ``Gamma = G / w = (F_H(C) - F)^2 / (2 C^3)``, seed (A3).
+
+    At a fixed contact radius ``C``, ``Gamma = 1`` on the equilibrium curve (A2). A load below
+    it (more tensile, ``F < F_H - sqrt(2 C^3)``) gives ``Gamma > 1``: the interface crack at the
+    contact edge advances and the contact shrinks. A load between the curve and ``F_H`` gives
+    ``Gamma < 1``: the contact grows. Above ``F_H`` the edge is in compression; the square then
+    hides the sign of the stress intensity factor (the contact grows there as well).
+
+    Parameters
+    ----------
+    C : float or array_like
+        Contact radius ``c / c_r`` (> 0).
+    F : float or array_like
+        Applied load ``f / (3 pi R w)``, compressive positive.
+    xi1, xi2 : float
+        Ripple wavenumber and amplitude.
+
+    Returns
+    -------
+    float or numpy.ndarray
+    """
+    C = np.asarray(C, dtype=float)
+    return (guduru_hertz_force(C, xi1, xi2) - np.asarray(F, dtype=float)) ** 2 / (2.0 * C**3)
+
+
+@dataclass(frozen=True)
+class Validity:
+    """Whether Guduru's full-contact solution applies: it does if the gap is monotonic (condition
+    12) or the ripple troughs jump into contact (condition 13)."""
+
+    valid: bool
+    monotonicity: Condition
+    jump_to_contact: Condition
+    reason: str
+
+    def to_dict(self) -> dict:
+        return {
+            "valid": self.valid,
+            "reason": self.reason,
+            "monotonicity": self.monotonicity.to_dict(),
+            "jump_to_contact": self.jump_to_contact.to_dict(),
+        }
+
+
+def guduru_validity(xi1: float, xi2: float) -> Validity:
+    """Verdict on Guduru's solution for the ripple ``(xi1, xi2)``; see :class:`Validity`."""
+    m = monotonicity(xi1, xi2)
+    j = jump_to_contact(xi1, xi2)
+    if m.holds:
+        reason = "gap is monotonic (12): the contact stays one disc"
+    elif j.holds:
+        reason = "gap not monotonic, but the troughs jump into contact (13): full contact"
+    else:
+        reason = "neither (12) nor (13) holds: partial (ring) contact, Guduru's solution not valid"
+    return Validity(
+        valid=bool(m.holds or j.holds), monotonicity=m, jump_to_contact=j, reason=reason
+    )
+
+
+class PullOff(NamedTuple):
+    """Load-controlled pull-off: ``force = -min F`` (positive), at contact radius ``c`` and
+    approach ``delta``."""
+
+    force: float
+    c: float
+    delta: float
+
+
+def sample_grid(
+    xi1: float, c_max: float, points_per_period: int, c_min: float = 1e-4
+) -> np.ndarray:
+    # Geometric near C = 0 (where sqrt(C) terms vary fastest), uniform beyond; the uniform step
+    # resolves the ripple period 2 pi / xi1 with `points_per_period` points.
+    h = 0.01 if xi1 == 0.0 else min(0.01, 2.0 * math.pi / xi1 / points_per_period)
+    c_knee = min(0.05, c_max)
+    head = np.geomspace(c_min, c_knee, 60)
+    n = max(2, math.ceil((c_max - c_knee) / h) + 1)
+    tail = np.linspace(c_knee, c_max, n)
+    return np.unique(np.concatenate([head, tail]))
+
+
+def roots_of(fun, c: np.ndarray, vals: np.ndarray) -> list[float]:
+    """Sign changes of ``vals`` sampled at ``c``, refined with brentq on the scalar ``fun``."""
+    s = np.sign(vals)
+    idx = np.nonzero(s[:-1] * s[1:] < 0)[0]
+    return [optimize.brentq(fun, c[i], c[i + 1], xtol=1e-14, rtol=1e-14) for i in idx]
+
+
+def scalar_fn(f, xi1, xi2):
+    return lambda c: float(f(np.array([c]), xi1, xi2)[0])
+
+
+def check_ripple(xi1: float, xi2: float) -> tuple[float, float]:
+    xi1 = check_value("xi1", xi1, *RANGES["xi1"])
+    xi2 = check_value("xi2", xi2, *RANGES["xi2"])
+    if xi1 == 0.0 and xi2 != 0.0:
+        raise ValueError(
+            f"xi1 = 0 (infinite ripple wavelength) with xi2 = {xi2:g}: a ripple needs xi1 in "
+            f"(0, {RANGES['xi1'][1]:g}]; use xi2 = 0 for the smooth sphere"
+        )
+    return xi1, xi2
+
+
+def load_control_pull_off(
+    xi1: float, xi2: float, c_max: float = 5.0, points_per_period: int = 64
+) -> PullOff:
+    """Guduru's load-controlled pull-off: the global minimum of (A2) over ``0 < C <= c_max``.
+
+    Under load control the contact radius only decreases while the load is lowered and each fold
+    of ``F(C)`` is crossed by a jump to smaller ``C``; detachment happens when the load passes the
+    lowest value of ``F`` on ``(0, C_start]``. ``c_max`` stands for the largest contact reached.
+
+    Returns
+    -------
+    PullOff
+        ``force = -min F`` (positive; 0.5 for JKR, at ``C = 2^(-1/3)``).
+    """
+    xi1, xi2 = check_ripple(xi1, xi2)
+    c_max = check_value("c_max", c_max, 0.0, 1e3, lo_in=False)
+    c = sample_grid(xi1, c_max, points_per_period)
+    f = guduru_force(c, xi1, xi2)
+    i = int(np.argmin(f))
+    c_best, f_best = float(c[i]), float(f[i])
+    if 0 < i < len(c) - 1:
+        # Refine the grid minimum at the zero of dF/dC in the bracketing cells.
+        df = scalar_fn(guduru_dforce_dc, xi1, xi2)
+        lo, hi = c[i - 1], c[i + 1]
+        if df(lo) < 0.0 < df(hi):
+            c_best = optimize.brentq(df, lo, hi, xtol=1e-14, rtol=1e-14)
+            f_best = min(f_best, float(guduru_force(np.array([c_best]), xi1, xi2)[0]))
+    return PullOff(
+        force=-f_best, c=c_best, delta=float(guduru_delta(np.array([c_best]), xi1, xi2)[0])
+    )
+
+
+def guduru_pull_off_load_control(xi1: float, xi2: float, c_max: float = 5.0) -> float:
+    """``F_c = -min_{C <= c_max} F(C)`` of (A2), reported positive (physics.md §4.4: 0.6618 for the
+    seed case A2, 0.5706 for A3, 0.5 for JKR). See :func:`load_control_pull_off`."""
+    return load_control_pull_off(xi1, xi2, c_max).force
