@@ -70,6 +70,8 @@ from sklearn.gaussian_process.kernels import (
     WhiteKernel,
 )
 
+from study import smooth_reference
+
 __all__ = [
     "READABLE_VERSIONS",
     "SCHEMA_NAME",
@@ -527,9 +529,10 @@ def _inverse_derivative(tr: dict, y: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class SmoothTable:
-    """The solver's smooth-sphere pull-off ``F_c,smooth(mu)``, interpolated linearly in
-    ``(ln mu, ln F)`` and clamped at the table's ends (F_c,smooth tends to constants in the DMT and
-    JKR limits, so clamping is the safe extrapolation)."""
+    """The solver's smooth-sphere pull-off ``F_c,smooth(mu)`` by the one rule of
+    :mod:`study.smooth_reference`: linear in ``(ln mu, ln F)``, exact at the nodes, clamped at the
+    table's ends (F_c,smooth tends to constants in the DMT and JKR limits, so clamping is the safe
+    extrapolation)."""
 
     mu: np.ndarray
     pull_off_force: np.ndarray
@@ -545,26 +548,20 @@ class SmoothTable:
             if arr.ndim != 2 or 2 not in arr.shape:
                 raise ValueError("smooth_table must be (mu, F) arrays, an (m, 2) array or a dict")
             mu, f = (arr[:, 0], arr[:, 1]) if arr.shape[1] == 2 else (arr[0], arr[1])
-        mu, f = np.asarray(mu, dtype=float).ravel(), np.asarray(f, dtype=float).ravel()
-        ok = np.isfinite(mu) & np.isfinite(f) & (mu > 0) & (f > 0)
-        mu, f = mu[ok], f[ok]
+        # One value per mu (duplicates from re-runs are averaged in log).
+        mu, f = smooth_reference.clean_table(mu, f, log=True)
         if mu.size == 0:
             raise ValueError("smooth-sphere table has no finite positive (mu, F_c) entries")
-        order = np.argsort(mu)
-        mu, f = mu[order], f[order]
-        # One value per mu (duplicates from re-runs are averaged in log).
-        umu, inv = np.unique(mu, return_inverse=True)
-        lf = np.bincount(inv, np.log(f)) / np.bincount(inv)
-        return cls(umu, np.exp(lf))
+        return cls(mu, f)
 
     def __call__(self, mu) -> np.ndarray:
-        return np.exp(np.interp(np.log(mu), np.log(self.mu), np.log(self.pull_off_force)))
+        return smooth_reference.pull_off_force(self.mu, self.pull_off_force, mu, outside="clamp")
 
     def to_json(self) -> dict:
         return {
             "mu": self.mu.tolist(),
             "pull_off_force": self.pull_off_force.tolist(),
-            "interpolation": "linear in (ln mu, ln F), clamped at the ends",
+            "interpolation": smooth_reference.PULL_OFF_RULE,
         }
 
 

@@ -31,6 +31,8 @@ from pathlib import Path
 
 import numpy as np
 
+from study import smooth_reference
+
 __all__ = ["kernel_cross", "latent_mean", "load_json", "mean", "to_unit_cube"]
 
 
@@ -116,15 +118,10 @@ def _inverse(transform: dict, y: np.ndarray) -> np.ndarray:
 
 
 def smooth_pull_off(model: dict, mu) -> np.ndarray:
-    """Smooth-sphere pull-off force: linear interpolation of ln F in ln mu (clamped at the ends)."""
+    """Smooth-sphere pull-off force from ``smooth_table``: linear in (ln mu, ln F), the node's value
+    at a node, clamped at the ends (the one rule of :mod:`study.smooth_reference`, numpy only)."""
     tab = model["smooth_table"]
-    return np.exp(
-        np.interp(
-            np.log(np.asarray(mu, dtype=float)),
-            np.log(np.asarray(tab["mu"], dtype=float)),
-            np.log(np.asarray(tab["pull_off_force"], dtype=float)),
-        )
-    )
+    return smooth_reference.pull_off_force(tab["mu"], tab["pull_off_force"], mu, outside="clamp")
 
 
 def mean(model: dict, xi1, xi2, mu) -> dict[str, np.ndarray]:
