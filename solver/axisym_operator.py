@@ -26,6 +26,8 @@ import numpy as np
 import scipy.linalg as sl
 from scipy.special import ellipe, ellipk
 
+from solver.units import FORCE_PER_P
+
 
 def disc_integral(r: np.ndarray, a: np.ndarray) -> np.ndarray:
     """Integral of dA'/|x - x'| over a uniform disc of radius ``a`` at radius ``r`` (broadcasts)."""
@@ -103,4 +105,4 @@ class AxisymOperator:
 
     def force(self, pressure: np.ndarray) -> float:
         """Normalized load F = f / (3 pi R w) = -(8 / 9 pi) sum_j A_j P_j (compressive positive)."""
-        return -8.0 / (9.0 * math.pi) * float(self.area @ pressure)
+        return FORCE_PER_P * float(self.area @ pressure)

@@ -30,6 +30,8 @@ import math
 import numpy as np
 import scipy.fft as sfft
 
+from solver.units import FORCE_PER_P
+
 
 def _phi(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """Phi(X, Y) = X asinh(Y/|X|) + Y asinh(X/|Y|), each term 0 where its prefactor is 0."""
@@ -147,4 +149,4 @@ class FreeFFTOperator:
 
     def force(self, pressure: np.ndarray) -> float:
         """Normalized load F = -(8 / 9 pi) sum_cells P h^2 (compressive positive), grid part only."""
-        return -8.0 / (9.0 * math.pi) * self.area * float(np.sum(pressure))
+        return FORCE_PER_P * self.area * float(np.sum(pressure))

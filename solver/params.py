@@ -28,15 +28,8 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-#: (9 pi / 4)^(1/3): c_r in units of sqrt(R eps) per sqrt(mu).
-CR_FACTOR = (9.0 * math.pi / 4.0) ** (1.0 / 3.0)
-#: (4 / 9 pi)^(2/3): Delta = DELTA_PER_D * D / mu.
-DELTA_PER_D = (4.0 / (9.0 * math.pi)) ** (2.0 / 3.0)
-#: 2 (4 / 9 pi)^(5/3): an energy in (8 w / 3) R eps is WD_PER_ENERGY * E / mu in 3 pi w c_r^2,
-#: the unit of the loop area (since c_r^2 = (9 pi / 4)^(2/3) mu R eps).
-WD_PER_ENERGY = 2.0 * (4.0 / (9.0 * math.pi)) ** (5.0 / 3.0)
-#: 4 / (3 pi) (9 pi / 4)^(2/3): A_hat = AHAT_PER_XI2 * mu * xi2.
-AHAT_PER_XI2 = 4.0 / (3.0 * math.pi) * CR_FACTOR**2
+from solver.units import AHAT_PER_XI2, CR_FACTOR, DELTA_PER_D, delta_to_d
+
 #: beta* = -x*/sin x*, x* the first positive root of tan x = x: upper end of the monotonicity range.
 BETA_STAR = 4.603338848751700
 #: Johnson's threshold 3^(3/4)/4 on alpha_J; troughs jump into contact above it.
@@ -49,11 +42,6 @@ RANGES: dict[str, tuple[float, float, bool, bool]] = {
     "mu": (0.0, 20.0, False, True),
     "delta_max": (0.0, 5.0, False, True),
 }
-
-
-def _fmt_range(name: str) -> str:
-    lo, hi, lo_in, hi_in = RANGES[name]
-    return f"{'[' if lo_in else '('}{lo:g}, {hi:g}{']' if hi_in else ')'}"
 
 
 def check_value(
@@ -241,28 +229,6 @@ class Scene:
             jump_to_contact=jump_to_contact(self.xi1, self.xi2).to_dict(),
         )
         return out
-
-
-# --- approach and load conversions -----------------------------------------------------------
-
-
-def d_to_delta(d, mu):
-    """Delta = (4 / 9 pi)^(2/3) D / mu (the seed's mapping)."""
-    return DELTA_PER_D * np.asarray(d, dtype=float) / mu if np.ndim(d) else DELTA_PER_D * d / mu
-
-
-def delta_to_d(delta, mu):
-    """D = mu Delta / (4 / 9 pi)^(2/3)."""
-    return (
-        np.asarray(delta, dtype=float) * mu / DELTA_PER_D
-        if np.ndim(delta)
-        else delta * mu / DELTA_PER_D
-    )
-
-
-def rho_to_c(rho, mu):
-    """Contact radius C = c / c_r from rho = r / sqrt(R eps)."""
-    return np.asarray(rho) / (CR_FACTOR * math.sqrt(mu))
 
 
 # --- validity conditions of Guduru's solution -------------------------------------------------

@@ -28,10 +28,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from solver.adaptive_mesh import FITS, OUTSIDE
-from solver.equilibrium import AxisymSystem, NotConverged, State, contact_measures
 from solver.remesh import REMESH_CLOSE, Remesher, RemeshOutcome
+from solver.settings import Resolution
+from solver.status import NOT_CONVERGED, NOT_DETACHED, Flag, NotConverged
+from solver.system.protocol import System, SystemState
+from solver.units import ENERGY_PER_FD
 
-__all__ = ["PathFollower", "PathOutcome", "Track", "contact_measures"]
+__all__ = ["JumpRecord", "PathFollower", "PathOutcome", "Track", "schedule"]
 
 #: A corrected state may differ from the tangent prediction by this fraction of the predicted move
 #: (plus an absolute floor) and still count as the same branch.  A jump changes u by O(0.1-1) eps.
@@ -55,6 +58,36 @@ MAX_REMESH_CHAIN = 10
 #: the fastest regular point moves at ~mu (measured: the 90th percentile of |du/dD| over the
 #: accepted steps is 1.0, 1.0, 1.7, 2.4 at mu = 1, 2, 3, 4).
 MOVE_PER_D = 3.0
+
+
+def schedule(res: Resolution, pressure_at=()) -> np.ndarray:
+    """D values from an integer counter: D_k = d_start + k d_d up to d_max, plus requested D."""
+    n = math.ceil((res.d_max - res.d_start) / res.d_d - 1e-9)
+    d = res.d_start + res.d_d * np.arange(n + 1)
+    d[-1] = min(d[-1], res.d_max) if n > 0 else d[-1]
+    d = np.concatenate([d[:-1], [res.d_max]])
+    extra = [x for x in pressure_at if res.d_start < x < res.d_max]
+    return np.unique(np.concatenate([d, extra]))
+
+
+@dataclass
+class JumpRecord:
+    """A jump as the path follower finds it, in gap-equation units (``D`` in eps, contact radii
+    in sqrt(R eps), energies in (8 w / 3) R eps); :meth:`solver.result.Jump.from_record` converts."""
+
+    direction: str  # "approach" or "retraction"
+    d: float  # where the state jumped
+    d_before: float  # the last state on the old branch (the fold lies in [d_before, d])
+    force_before: float
+    force_after: float
+    contact_radius_before: float
+    contact_radius_after: float
+    energy_before: float
+    energy_after: float
+    #: energy released below the old branch's continuation
+    dissipation: float
+    #: largest change of the surface displacement (eps)
+    size: float
 
 
 @dataclass
@@ -82,22 +115,18 @@ class PathOutcome:
     warnings: list
     #: element-scale snaps of the edge (descents at the smallest step that were no jump)
     n_snaps: int = 0
+    #: the failure's code (solver.status) when ``converged`` is False, else ""
+    code: str = ""
 
 
 class PathFollower:
-    """Walks the schedule on a system; ``baseline`` picks the dense-LU corrector (axisymmetric only).
-
-    The system (:class:`~solver.equilibrium.AxisymSystem` or :class:`~solver.equilibrium2d.System2D`)
-    provides ``newton``, ``tangent``, ``predict`` (a predictor of its own, or None for the
-    tangent's), ``minimize`` on its unknown vector ``State.x`` (the
-    displacement on the radial mesh; the nodal forces on the 2D grid), ``displacement(x)`` (the
-    surface displacement of an unknown, linear), ``contact_measures(h)`` and
-    ``pressure_snapshot(p)``.  Branch and jump tests compare displacements, in eps, either way.
-    """
+    """Walks the schedule on a :class:`~solver.system.protocol.System` (the radial mesh's, the 2D
+    grid's or the benchmark's dense-LU baseline).  Branch and jump tests compare displacements,
+    in eps, whatever the system's unknown is."""
 
     def __init__(
-        self, system: AxisymSystem, schedule, settings, d_min_step: float, baseline=False,
-        progress=None, mu: float = 1.0, remesher: Remesher | None = None,
+        self, system: System, schedule, settings, d_min_step: float, progress=None,
+        mu: float = 1.0, remesher: Remesher | None = None,
     ):  # fmt: skip
         self.sys = system
         self.move_per_d = MOVE_PER_D * max(1.0, mu)
@@ -108,20 +137,19 @@ class PathFollower:
         self.schedule = np.asarray(schedule, float)
         self.s = settings
         self.d_min = d_min_step
-        self.baseline = baseline
         self.pressure_at = set(settings.pressure_at)
         self.n_iter = 0
         self.max_res = 0.0
         self.n_bisect = 0
         self.n_snaps = 0
-        self.jumps: list[dict] = []
+        self.jumps: list[JumpRecord] = []
         self.pressures: dict = {}
         self._prev: tuple[float, np.ndarray] | None = None
-        self._history: list[State] = []  # the states before ``cur`` on this branch (two)
+        self._history: list[SystemState] = []  # the states before ``cur`` on this branch (two)
         self._remesh: RemeshOutcome | None = None  # the new mesh the last accepted step asks for
 
     # --- recording ----------------------------------------------------------------------------
-    def _record(self, track: Track, st: State, direction: str):
+    def _record(self, track: Track, st: SystemState, direction: str):
         rc, frac = self.sys.contact_measures(st.h)
         track.d.append(st.d)
         track.force.append(st.force)
@@ -140,7 +168,7 @@ class PathFollower:
                 }
 
     # --- the moving mesh ----------------------------------------------------------------------
-    def _switch(self, out: RemeshOutcome, same_state: bool = True) -> State:
+    def _switch(self, out: RemeshOutcome, same_state: bool = True) -> SystemState:
         """Continue on the new mesh of ``out``.  ``same_state``: the energy offset of carrying the
         state over keeps the recorded energy continuous (a branch's state, resolved on both
         meshes: the offset is their discretizations' difference, ~1e-5 of W_d's unit).  A state a
@@ -154,7 +182,7 @@ class PathFollower:
         self._prev, self._history = None, []  # the branch history lives on the old mesh
         return out.state
 
-    def _settle(self, st: State, direction: str, jump: str) -> State:
+    def _settle(self, st: SystemState, direction: str, jump: str) -> SystemState:
         """Rebuild the mesh around ``st`` until it resolves it (after a jump the descent on a new
         mesh may carry the edge on, out of its fine zone again).
 
@@ -175,13 +203,12 @@ class PathFollower:
             return st
         if jump == "extend":
             rc1, _ = self.sys.contact_measures(st.h)
-            self.jumps[-1] |= {
-                "force_after": st.force,
-                "contact_radius_after": rc1,
-                "energy_after": st.energy + self.energy_offset,
-            }
+            last = self.jumps[-1]
+            last.force_after = st.force
+            last.contact_radius_after = rc1
+            last.energy_after = st.energy + self.energy_offset
             # (at the same D, with the offset unchanged: what the descent went on to release)
-            self.jumps[-1]["dissipation"] += first.energy - st.energy
+            last.dissipation += first.energy - st.energy
         elif jump == "record" and moved > REMESH_CLOSE:
             self._record_jump(direction, first, sys0, e0, st, moved)
         return st
@@ -192,22 +219,24 @@ class PathFollower:
         rc1, _ = self.sys.contact_measures(after.h)
         e_after = after.energy + self.energy_offset
         self.jumps.append(
-            {
-                "direction": direction,
-                "d": before.d,
-                "d_before": before.d,
-                "force_before": before.force,
-                "force_after": after.force,
-                "contact_radius_before": rc0,
-                "contact_radius_after": rc1,
-                "energy_before": e_before,
-                "energy_after": e_after,
-                "dissipation": e_before - e_after,
-                "size": size,
-            }
+            JumpRecord(
+                direction=direction,
+                d=before.d,
+                d_before=before.d,
+                force_before=before.force,
+                force_after=after.force,
+                contact_radius_before=rc0,
+                contact_radius_after=rc1,
+                energy_before=e_before,
+                energy_after=e_after,
+                dissipation=e_before - e_after,
+                size=size,
+            )
         )
 
-    def _check_mesh(self, cur: State, new: State, d: float) -> tuple[bool, RemeshOutcome | None]:
+    def _check_mesh(
+        self, cur: SystemState, new: SystemState, d: float
+    ) -> tuple[bool, RemeshOutcome | None]:
         """Whether the mesh resolves the step's new state ``(ok, remesh)``: refused (``ok`` False)
         when the step was too long for the fine zone, or when the state, solved again on a new
         mesh around it, is not there (the finer discretization's branch ended within the step);
@@ -226,7 +255,7 @@ class PathFollower:
             return False, None
         return True, out
 
-    def _remeshed(self, st: State, out: RemeshOutcome | None, direction: str) -> State:
+    def _remeshed(self, st: SystemState, out: RemeshOutcome | None, direction: str) -> SystemState:
         """Go on with the remeshed state; where it moved off ``st`` (the new mesh holds no stable
         state near it: its branch ended before the old mesh's, at the smallest step) the descent
         on the new mesh is a jump at ``st.d``, recorded with the energy it released."""
@@ -241,14 +270,10 @@ class PathFollower:
         return new
 
     # --- one continuation step ----------------------------------------------------------------
-    def _correct(self, u0, d, chol=None):
-        if self.baseline:
-            return self.sys.newton_lu(u0, d, self.s.tol, self.s.max_iter)
-        return self.sys.newton(u0, d, self.s.tol, self.s.max_iter, chol=chol)
-
-    def _try_step(self, cur: State, d: float) -> State | None:
-        if self.baseline:
-            x_pred = cur.x  # plain Newton from the previous state
+    def _try_step(self, cur: SystemState, d: float) -> SystemState | None:
+        predicts = self.sys.predicts
+        if not predicts:
+            x_pred = cur.x  # plain Newton from the previous state (the dense-LU baseline)
             move = 0.0
         else:
             t = self.sys.tangent(cur)
@@ -271,12 +296,10 @@ class PathFollower:
             move = float(np.max(np.abs(du)))
         try:
             # (the radial system reuses the last Hessian factor; the 2D one has none)
-            new = self._correct(
-                x_pred, d, getattr(cur, "chol", None) if not self.baseline else None
-            )
+            new = self.sys.newton(x_pred, d, self.s.tol, self.s.max_iter, chol=cur.chol)
         except NotConverged:
             return None
-        if self.baseline:
+        if not predicts:
             move = float(np.max(np.abs(new.u - cur.u)))
             dev = 0.0 if move < 0.1 else math.inf
         else:
@@ -301,29 +324,31 @@ class PathFollower:
         ok, remesh = self._check_mesh(cur, new, d)
         if not ok:
             return None  # the step was too long for the mesh: a shorter one
-        if not self.baseline:
+        if predicts:
             self._prev = (cur.d, t)
             self._history = [*self._history[-1:], cur]
         self._remesh = remesh
         return new
 
     @staticmethod
-    def _energy_excess(cur: State, new: State) -> tuple[float, float]:
+    def _energy_excess(cur: SystemState, new: SystemState) -> tuple[float, float]:
         """``(excess, tol)``: the energy of ``new`` less that of ``cur`` continued along its branch,
         ``dPi = (9 pi / 8) F dD`` by the trapezoid rule over ``[cur.d, new.d]``, and a bound of the
         trapezoid's error.  A jump lowers the energy below the continuation: ``excess < -tol``."""
         dd = new.d - cur.d
-        k = 9.0 * math.pi / 8.0
+        k = ENERGY_PER_FD
         excess = new.energy - cur.energy - k * 0.5 * (new.force + cur.force) * dd
         tol_e = k * abs(new.force - cur.force) * abs(dd) + 1e-10 * max(1.0, abs(cur.energy))
         return excess, tol_e
 
-    def _energy_drop(self, cur: State, new: State) -> bool:
+    def _energy_drop(self, cur: SystemState, new: SystemState) -> bool:
         """True when ``new`` lies below the continuation of ``cur``'s branch (a jump)."""
         excess, tol_e = self._energy_excess(cur, new)
         return excess < -tol_e
 
-    def advance(self, cur: State, d_target: float, track: Track, direction: str) -> State:
+    def advance(
+        self, cur: SystemState, d_target: float, track: Track, direction: str
+    ) -> SystemState:
         """Move from ``cur`` to ``d_target`` on the current branch, bisecting towards folds and
         jumping where the branch ends."""
         targets = [d_target]
@@ -350,19 +375,19 @@ class PathFollower:
                 rc0, _ = self.sys.contact_measures(cur.h)
                 rc1, _ = self.sys.contact_measures(new.h)
                 self.jumps.append(
-                    {
-                        "direction": direction,
-                        "d": d,
-                        "d_before": cur.d,
-                        "force_before": cur.force,
-                        "force_after": new.force,
-                        "contact_radius_before": rc0,
-                        "contact_radius_after": rc1,
-                        "energy_before": cur.energy + self.energy_offset,
-                        "energy_after": new.energy + self.energy_offset,
-                        "dissipation": -excess,
-                        "size": change,
-                    }
+                    JumpRecord(
+                        direction=direction,
+                        d=d,
+                        d_before=cur.d,
+                        force_before=cur.force,
+                        force_after=new.force,
+                        contact_radius_before=rc0,
+                        contact_radius_after=rc1,
+                        energy_before=cur.energy + self.energy_offset,
+                        energy_after=new.energy + self.energy_offset,
+                        dissipation=-excess,
+                        size=change,
+                    )
                 )
                 self._prev, self._history = None, []  # a new branch: no history
                 cur = self._settle(new, direction, "extend")
@@ -412,12 +437,16 @@ class PathFollower:
                     k += 1
                     cur = self.advance(cur, sch[0] - k * step, ret, "retraction")
                 warnings.append(
-                    f"not detached at the schedule's start D = {sch[0]:.3g}; retraction extended "
-                    f"to D = {cur.d:.3g}"
+                    Flag(
+                        NOT_DETACHED,
+                        f"not detached at the schedule's start D = {sch[0]:.3g}; retraction "
+                        f"extended to D = {cur.d:.3g}",
+                    )
                 )
-            ok, msg = True, ""
+            ok, msg, code = True, "", ""
         except NotConverged as exc:
-            ok, msg = False, f"not converged near D = {self._last_d(app, ret):.4g}: {exc}"
+            ok, code = False, NOT_CONVERGED
+            msg = f"not converged near D = {self._last_d(app, ret):.4g}: {exc}"
         return PathOutcome(
             app,
             ret,
@@ -430,6 +459,7 @@ class PathFollower:
             msg,
             warnings,
             self.n_snaps,
+            code,
         )
 
     @staticmethod

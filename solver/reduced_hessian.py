@@ -34,6 +34,7 @@ import numpy as np
 import scipy.linalg as sl
 
 from solver import reduced_kernels as kern
+from solver.status import INDEFINITE, OK, SLOW
 
 _potrf = sl.lapack.dpotrf
 _lauum = sl.lapack.dlauum
@@ -89,9 +90,9 @@ class CompliancePrefix:
     ) -> tuple[np.ndarray | None, str]:
         """``M^-1 b`` by conjugate gradients preconditioned with ``diag(K, I)^-1``.
 
-        Returns ``(x, "ok")``; ``(None, "slow")`` when ``max_iter`` iterations do not reach the
+        Returns ``(x, OK)``; ``(None, SLOW)`` when ``max_iter`` iterations do not reach the
         relative residual ``rtol`` (the factor is too far from ``M``: rebuild it); ``(None,
-        "indefinite")`` when a search direction has non-positive curvature, which proves ``M``
+        INDEFINITE)`` (codes of :mod:`solver.status`) when a search direction has non-positive curvature, which proves ``M``
         (hence ``S + W``) not positive definite.  With a good factor a few iterations suffice: the
         preconditioned spectrum is that of ``I`` plus the small tail and the factor's age.
         """
@@ -99,8 +100,8 @@ class CompliancePrefix:
         x = np.empty_like(b)
         status, _k = kern.pcg(self.lower32, fac.chol, fac.m, w, b, rtol, max_iter, x)
         if status == kern.OK:
-            return x, "ok"
-        return None, "indefinite" if status == kern.INDEFINITE else "slow"
+            return x, OK
+        return None, INDEFINITE if status == kern.INDEFINITE else SLOW
 
     # --- the active block -----------------------------------------------------------------------
     def prefix(self, w: np.ndarray, tail: float | None = None) -> int:

@@ -18,8 +18,12 @@ import numpy as np
 
 from solver.interaction import lj_all
 
-#: Status codes of :func:`newton_core` and :func:`pcg`.
-OK, REFACTOR, INDEFINITE, GAP_CLOSED, MAX_ITER, STALLED = 0, 1, 2, 3, 4, 5
+# Status codes of :func:`newton_core` and :func:`pcg` (solver.status: FROM_KERNEL names them).
+from solver.status import K_GAP_CLOSED as GAP_CLOSED
+from solver.status import K_INDEFINITE as INDEFINITE
+from solver.status import K_MAX_ITER as MAX_ITER
+from solver.status import K_OK as OK
+from solver.status import K_REFACTOR as REFACTOR
 
 
 @numba.njit(cache=True, nogil=True)

@@ -31,7 +31,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from solver.adaptive_mesh import MeshPlan, Zone, refinement_set
-from solver.equilibrium import AxisymSystem, NotConverged, State
+from solver.status import NotConverged
+from solver.system.axisym import AxisymSystem, State
 
 #: Gaps beyond this (eps) carry less than 3e-3 of the peak traction: a change there is no jump
 #: (and the two meshes' last nodes differ, so the far tail is compared by extrapolation).

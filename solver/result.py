@@ -14,6 +14,9 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from solver.status import Flag
+from solver.units import WD_PER_ENERGY, d_to_delta
+
 
 @dataclass
 class Branch:
@@ -59,6 +62,24 @@ class Jump:
     #: of W_d: under displacement control the loop area is the sum over the cycle's jumps)
     dissipated_energy: float = float("nan")
 
+    @classmethod
+    def from_record(cls, rec, mu: float, rho_per_c: float) -> Jump:
+        """The jump of a :class:`solver.path.JumpRecord` (gap-equation units) in this record's
+        units; ``rho_per_c`` is c_r in sqrt(R eps)."""
+        return cls(
+            direction=rec.direction,
+            d=rec.d,
+            delta=d_to_delta(rec.d, mu),
+            force_before=rec.force_before,
+            force_after=rec.force_after,
+            contact_radius_before=rec.contact_radius_before / rho_per_c,
+            contact_radius_after=rec.contact_radius_after / rho_per_c,
+            d_before=rec.d_before,
+            energy_before=rec.energy_before,
+            energy_after=rec.energy_after,
+            dissipated_energy=WD_PER_ENERGY * rec.dissipation / mu,
+        )
+
 
 @dataclass
 class Result:
@@ -77,7 +98,8 @@ class Result:
     converged: bool
     status: str  # "ok" or "failed"
     message: str = ""
-    warnings: list[str] = field(default_factory=list)
+    #: what the result should be read with (codes of solver.status; each a str, its message)
+    warnings: list[Flag] = field(default_factory=list)
     n_steps: int = 0
     n_iterations: int = 0
     max_residual: float = math.nan
@@ -88,6 +110,13 @@ class Result:
     #: through the sphere axis: "rho" the signed X of the cells, "pressure" along X and
     #: "pressure_y" along Y
     pressures: dict = field(default_factory=dict)
+    #: the failure's code (solver.status) when ``status == "failed"``, else ""
+    code: str = ""
+
+    @property
+    def warning_codes(self) -> list[str]:
+        """The codes of :attr:`warnings`, for matching."""
+        return [Flag.from_any(w).code for w in self.warnings]
 
     @property
     def n_jumps(self) -> int:
@@ -106,8 +135,9 @@ class Result:
             "dissipated_energy": _num(self.dissipated_energy),
             "converged": bool(self.converged),
             "status": self.status,
+            "code": self.code,
             "message": self.message,
-            "warnings": list(self.warnings),
+            "warnings": [Flag.from_any(w).to_dict() for w in self.warnings],
             "n_jumps": self.n_jumps,
             "n_steps": int(self.n_steps),
             "n_iterations": int(self.n_iterations),

@@ -15,7 +15,16 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, field, fields
 
-from solver.params import CR_FACTOR, DELTA_PER_D, Scene, check_value
+from solver.params import Scene, check_value
+from solver.status import (
+    COARSE_STEP,
+    GRID_CAPPED,
+    SMALL_DOMAIN,
+    UNDER_RESOLVED_RIPPLE,
+    UNDER_RESOLVED_ZONE,
+    Flag,
+)
+from solver.units import COHESIVE_ZONE, CR_FACTOR, DELTA_PER_D, cohesive_zone
 
 #: Allowed values of ``Settings.model``.
 MODELS = ("auto", "axisym", "2d")
@@ -33,15 +42,6 @@ FINE_MARGIN = 8.0
 REMESH_TRIGGER = 2.0
 #: Coarse spacing of the adaptive mesh: at least the JKR radius over this (0.24 at mu = 10).
 CONTACT_PER_CAP = 25.0
-
-#: Irwin/Dugdale cohesive-zone length d / sqrt(R eps) = COHESIVE_ZONE * mu^(-3/2) (physics.md §5.3).
-COHESIVE_ZONE = 0.7455
-
-
-def cohesive_zone(mu: float) -> float:
-    """Length of the LJ cohesive (process) zone at a JKR-like edge, in units of sqrt(R eps)."""
-    return COHESIVE_ZONE * mu**-1.5
-
 
 #: Elements per cohesive zone at and below mu = 5.
 ELEMENTS_PER_ZONE = 5.0
@@ -334,9 +334,55 @@ class Resolution:
         return d
 
 
+def coarse_step_flags(res: Resolution, auto: Resolution) -> list[Flag]:
+    """A flag where the smallest displacement step is much coarser than the automatic one."""
+    if res.d_min_step > 4.0 * auto.d_min_step:
+        return [
+            Flag(
+                COARSE_STEP,
+                f"coarse displacement control: folds are located only to dD = "
+                f"{res.d_min_step:.3g} (automatic: {auto.d_min_step:.3g}); stable segments "
+                "shorter than a step are skipped",
+            )
+        ]
+    return []
+
+
+def resolution_flags(res: Resolution, auto: Resolution) -> list[Flag]:
+    """Flags for radial-mesh settings that cannot resolve the scene (never a silent number)."""
+    out = []
+    if res.d_rho > res.cohesive_zone / 3.0:
+        out.append(
+            Flag(
+                UNDER_RESOLVED_ZONE,
+                f"under-resolved: d_rho = {res.d_rho:.3g} exceeds a third of the cohesive zone "
+                f"{res.cohesive_zone:.3g}; the contact edge advances element by element (lattice "
+                "trapping): pull-off and dissipation are mesh-dependent",
+            )
+        )
+    if math.isfinite(res.ripple_wavelength) and res.d_rho > res.ripple_wavelength / 8.0:
+        out.append(
+            Flag(
+                UNDER_RESOLVED_RIPPLE,
+                f"under-resolved: d_rho = {res.d_rho:.3g} gives fewer than 8 elements per ripple "
+                f"wavelength {res.ripple_wavelength:.3g}",
+            )
+        )
+    out += coarse_step_flags(res, auto)
+    if res.rho_fine < 0.8 * auto.rho_fine:
+        out.append(
+            Flag(
+                SMALL_DOMAIN,
+                f"small domain: rho_fine = {res.rho_fine:.3g} < automatic {auto.rho_fine:.3g}; "
+                "the interaction zone at delta_max may be cut off",
+            )
+        )
+    return out
+
+
 #: The 2D domain side is at least this many maximum contact diameters ...  physics.md §5.3 asks
 #: for ~2.5 without a far-field model; with the rigid far field added analytically
-#: (solver.equilibrium2d.FarField) the smooth sphere at mu = 1 (h = 0.3) moves F_c and W_d by
+#: (solver.system.system2d.FarField) the smooth sphere at mu = 1 (h = 0.3) moves F_c and W_d by
 #: 0.06% between 2.8 and 1.6 contact diameters, so 2 keeps a margin at 64% of the cost of 2.5.
 DOMAIN_PER_CONTACT_DIAMETER = 2.0
 #: ... and the contact diameter plus this many cohesive zones and ripple amplitudes on each side
@@ -367,7 +413,7 @@ class Grid2D:
     h_wanted: float
     side_wanted: float
     reasons: dict
-    warnings: tuple[str, ...]
+    warnings: tuple[Flag, ...]
 
     @classmethod
     def choose(
@@ -433,24 +479,36 @@ class Grid2D:
                 n = s.max_grid_n - (1 - s.max_grid_n % 2)
                 h = side_auto / n
                 warnings.append(
-                    f"grid capped at max_grid_n = {s.max_grid_n}: h = {h:.3g} instead of "
-                    f"{h_auto:.3g} ({key})"
+                    Flag(
+                        GRID_CAPPED,
+                        f"grid capped at max_grid_n = {s.max_grid_n}: h = {h:.3g} instead of "
+                        f"{h_auto:.3g} ({key})",
+                    )
                 )
         if h > d_coh / 3.0:
             warnings.append(
-                f"under-resolved: grid_h = {h:.3g} exceeds a third of the cohesive zone "
-                f"{d_coh:.3g}; the contact edge advances cell by cell (lattice trapping): pull-off "
-                "and dissipation are grid-dependent"
+                Flag(
+                    UNDER_RESOLVED_ZONE,
+                    f"under-resolved: grid_h = {h:.3g} exceeds a third of the cohesive zone "
+                    f"{d_coh:.3g}; the contact edge advances cell by cell (lattice trapping): "
+                    "pull-off and dissipation are grid-dependent",
+                )
             )
         if math.isfinite(wl) and h > wl / 8.0:
             warnings.append(
-                f"under-resolved: grid_h = {h:.3g} gives fewer than 8 cells per surface "
-                f"wavelength {wl:.3g}"
+                Flag(
+                    UNDER_RESOLVED_RIPPLE,
+                    f"under-resolved: grid_h = {h:.3g} gives fewer than 8 cells per surface "
+                    f"wavelength {wl:.3g}",
+                )
             )
         if n * h < 0.8 * side_auto:
             warnings.append(
-                f"small domain: side = {n * h:.3g} < automatic {side_auto:.3g}; the interaction "
-                "zone at delta_max may be cut off"
+                Flag(
+                    SMALL_DOMAIN,
+                    f"small domain: side = {n * h:.3g} < automatic {side_auto:.3g}; the "
+                    "interaction zone at delta_max may be cut off",
+                )
             )
         return cls(
             n=int(n),
@@ -464,5 +522,5 @@ class Grid2D:
 
     def to_dict(self) -> dict:
         d = asdict(self)
-        d["warnings"] = list(self.warnings)
+        d["warnings"] = [w.to_dict() for w in self.warnings]
         return d

@@ -7,7 +7,7 @@ Lateral lengths in ``sqrt(R eps)`` (``X, Y``), heights in ``eps``, as in the gap
 :mod:`solver.params`).  The elastic surface's height ``U`` (positive toward the sphere) enters the
 undeformed gap with a minus sign, ``g0 = GAP_OFFSET + rho^2 / 2 - U`` (``rho`` measured from the
 sphere axis), so that the concentric ripple ``U = -A_hat (1 - cos K r)`` reproduces the radial
-solver's ``g0`` (:func:`solver.run.initial_gap`).
+solver's ``g0`` (:func:`initial_gap`).
 
 * ``concentric``: ``U = -A_hat (1 - cos K r)``, ``r`` measured from the ripple centre, which sits at
   ``offset`` from the sphere axis (``offset`` in sqrt(R eps)).
@@ -34,6 +34,14 @@ import numpy as np
 from scipy.interpolate import RegularGridInterpolator
 
 from solver.params import PhysicalScene, Scene, check_value
+
+#: D is measured from the configuration where the undeformed sphere and the ripple's crest on the
+#: axis are one equilibrium spacing apart (H = 1 at rho = 0 when D = 0), i.e. H = 1 - D + g0 - u.
+#: Two facts of the seed fix this offset: for A2 the approach and retraction states differ at
+#: D = -2 (Delta = -0.54) while they coincide there without it, and the A2 curve then lies on
+#: Guduru's, whose Delta = 0 is the touching configuration.  (physics.md writes H = -D + ...: its
+#: D is ours minus 1.)
+GAP_OFFSET = 1.0
 
 #: Surface kinds of :class:`Scene2D`.
 SURFACES = ("concentric", "waviness", "height_map")
@@ -224,3 +232,25 @@ class Scene2D:
                 "map_units": self.map_units,
             }
         return out
+
+
+# --- the undeformed gap -----------------------------------------------------------------------
+
+
+def initial_gap(scene: Scene, rho: np.ndarray) -> np.ndarray:
+    """Undeformed gap at D = 0 on the radial mesh: 1 + rho^2/2 + A_hat (1 - cos K rho)
+    (A_hat < 0: central trough)."""
+    g0 = GAP_OFFSET + 0.5 * rho**2
+    if not scene.is_smooth:
+        g0 = g0 + scene.a_hat * (1.0 - np.cos(scene.k * rho))
+    return g0
+
+
+def ripple_surface(scene: Scene, rho: np.ndarray) -> np.ndarray:
+    """The rippled surface U_w = -A_hat (1 - cos K rho) (seed A7), in eps."""
+    return -scene.a_hat * (1.0 - np.cos(scene.k * rho)) if not scene.is_smooth else 0.0 * rho
+
+
+def grid_gap(scene2d: Scene2D, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Undeformed gap at D = 0 on the 2D grid: GAP_OFFSET + rho^2/2 - U(x, y)."""
+    return GAP_OFFSET + 0.5 * (x**2 + y**2) - scene2d.surface_height(x, y)

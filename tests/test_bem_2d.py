@@ -10,13 +10,14 @@ import pytest
 from scipy.integrate import dblquad
 from scipy.sparse.linalg import LinearOperator, cg
 
-from solver.equilibrium import NotConverged
-from solver.equilibrium2d import System2D
+from solver import status
 from solver.fft2d_operator import FreeFFTOperator, love_square
 from solver.params import PhysicalScene, Scene, seed_case
-from solver.run import GAP_OFFSET, build_system_2d, choose_model, run_point
+from solver.run import choose_model, run_point
 from solver.settings import Grid2D, Settings
-from solver.surface import Scene2D
+from solver.status import NotConverged
+from solver.surface import GAP_OFFSET, Scene2D
+from solver.system.system2d import System2D
 from study.cli import main
 from study.failure_maps import contact_fraction_at_max
 
@@ -144,7 +145,7 @@ def test_newton_refuses_a_saddle_that_energy_descent_leaves():
     # midpoint of the two stable states fails (the CG/Lanczos checks), descent ends on a minimum.
     scene = Scene(0.0, 0.0, 1.0, delta_max=0.3)
     grid = Grid2D.choose(scene, Settings(grid_h=0.3))
-    s = build_system_2d(Scene2D(scene), grid)
+    s = System2D.build(Scene2D(scene), grid)
     r = cached(scene, model="2d", grid_h=0.3)
     j_in = next(j for j in r.jumps if j.direction == "approach")
     j_out = next(j for j in r.jumps if j.direction == "retraction")
@@ -241,7 +242,7 @@ def _deep_contact(scene2d, h=0.15, delta=0.6):
     scene = scene2d.scene.with_(delta_max=delta)
     s2 = Scene2D(scene, scene2d.surface, scene2d.offset)
     grid = Grid2D.choose(scene, Settings(grid_h=h), *s2.length_scales())
-    s = build_system_2d(s2, grid)
+    s = System2D.build(s2, grid)
     # walk in by energy descents (jump-in included): each start keeps every gap open
     x = np.zeros(s.n)
     for d in np.linspace(float(s.g0.min()) - 1.5, scene.d_max, 7):
@@ -282,8 +283,8 @@ def test_waviness_reduces_to_the_smooth_sphere():
     assert diffs[1] < 0.4 * diffs[0]  # ~ linear: a quarter of the amplitude, a quarter off
     # radial solver at the same D, walked in the same way
     from solver.axisym_operator import AxisymOperator, radial_mesh
-    from solver.equilibrium import AxisymSystem
-    from solver.run import initial_gap
+    from solver.surface import initial_gap
+    from solver.system.axisym import AxisymSystem
 
     sc = base.with_(delta_max=0.6)
     op = AxisymOperator.build(radial_mesh(0.05, 6.0, 30.0), 1.0)
@@ -302,7 +303,7 @@ def test_offset_sphere_is_mirror_symmetric():
     for ox in (0.8, -0.8):
         s2 = Scene2D(scene, "concentric", (ox, 0.0))
         grid = Grid2D.choose(scene, Settings(grid_h=0.3))
-        s = build_system_2d(s2, grid)
+        s = System2D.build(s2, grid)
         f.append(s.minimize(np.zeros(s.n), 0.5, 1e-9, 500).force)
     assert f[0] == pytest.approx(f[1], rel=1e-6)
 
@@ -380,10 +381,12 @@ def test_bad_surface_names_the_parameter(kw, name):
 def test_grid_cap_and_under_resolution_are_flagged():
     # A3 at mu = 2.2 wants h = 0.046 over a ~19 wide square: more than a 64-cell grid
     g = Grid2D.choose(seed_case("A3"), Settings(max_grid_n=64))
-    assert g.n == 63 and any("max_grid_n" in w for w in g.warnings)  # odd: a cell on the axis
-    assert any("under-resolved" in w for w in g.warnings)
+    codes = [w.code for w in g.warnings]
+    assert g.n == 63 and status.GRID_CAPPED in codes  # odd: a cell on the axis
+    assert status.UNDER_RESOLVED_ZONE in codes
     r = run_point(Scene2D.waviness(seed_case("A3")), Settings(grid_n=300, max_grid_n=256))
-    assert r.status == "failed" and "max_grid_n" in r.message and r.model == "2d"
+    assert r.status == "failed" and r.code == status.TOO_LARGE and r.model == "2d"
+    assert "max_grid_n" in r.message  # the message names the setting to change
 
 
 def test_cli_runs_a_waviness_scene_in_2d(capsys, tmp_path):

@@ -7,10 +7,12 @@ import math
 import numpy as np
 import pytest
 
+from solver import status
 from solver.analytic import guduru_pull_off_load_control
 from solver.params import Scene, seed_case
-from solver.run import initial_gap, run_point
+from solver.run import run_point
 from solver.settings import Settings
+from solver.surface import initial_gap
 from study.cli import main
 
 
@@ -89,29 +91,31 @@ def test_pressures_recorded_at_requested_d_in_both_directions():
 
 def test_under_resolved_mesh_is_flagged():
     r = run_point(Scene(0.0, 0.0, 3.0), Settings(d_rho=0.3))
-    assert any("under-resolved" in w and "cohesive zone" in w for w in r.warnings)
+    assert status.UNDER_RESOLVED_ZONE in r.warning_codes, r.warnings
 
 
 def test_ripple_under_resolved_is_flagged():
     s = seed_case("A3")
     r = run_point(s, Settings(d_rho=s.wavelength / 4))
-    assert any("per ripple wavelength" in w for w in r.warnings)
+    assert status.UNDER_RESOLVED_RIPPLE in r.warning_codes, r.warnings
 
 
 def test_d_step_that_skips_folds_is_flagged():
     r = run_point(Scene(0.0, 0.0, 1.0), Settings(d_d=1.0, bisect_levels=0))
-    assert any("folds are located only" in w for w in r.warnings)
+    assert status.COARSE_STEP in r.warning_codes, r.warnings
 
 
 def test_solve_that_cannot_converge_is_reported_not_stored():
     r = run_point(Scene(0.0, 0.0, 1.0), Settings(max_iter=1, max_descent_iter=1))
-    assert not r.converged and r.status == "failed" and "not converged" in r.message
+    assert not r.converged and r.status == "failed" and r.code == status.NOT_CONVERGED
+    assert "not converged" in r.message
     assert math.isnan(r.pull_off_force) and math.isnan(r.dissipated_energy)
 
 
 def test_mesh_too_large_is_refused():
     r = run_point(Scene(0.0, 0.0, 1.0), Settings(d_rho=0.001, max_nodes=500))
-    assert r.status == "failed" and "max_nodes" in r.message
+    assert r.status == "failed" and r.code == status.TOO_LARGE
+    assert "max_nodes" in r.message  # the message names the setting to change
 
 
 @pytest.mark.parametrize(

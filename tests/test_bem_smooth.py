@@ -6,11 +6,12 @@ import numpy as np
 import pytest
 
 from solver.axisym_operator import AxisymOperator, radial_mesh
-from solver.equilibrium import AxisymSystem
 from solver.params import Scene
 from solver.reference.maugis import LAMBDA_PER_MU, md_pull_off
-from solver.run import initial_gap, run_point
+from solver.run import run_point
 from solver.settings import Settings
+from solver.surface import initial_gap
+from solver.system.axisym import AxisymSystem
 
 _cache = {}
 

@@ -15,12 +15,14 @@ from itertools import pairwise
 import numpy as np
 import pytest
 
+from solver import status
 from solver.adaptive_mesh import FITS, H_HI, H_LO, OUTSIDE, REMESH, MeshPlan, refinement_set
 from solver.analytic import analytic_cycle, guduru_pull_off_load_control
 from solver.params import Scene, seed_case
 from solver.run import run_point
-from solver.settings import Settings, cohesive_zone, elements_per_zone
+from solver.settings import Settings, elements_per_zone
 from solver.transport import edge_positions, predict_gap
+from solver.units import cohesive_zone
 from study.jkr_limit import extrapolate_mu
 
 A2 = seed_case("A2")
@@ -201,10 +203,10 @@ def test_coarse_mesh_on_the_jkr_side_says_its_dissipation_is_mesh_made():
     # of a tenth; the result says so.  The automatic mesh (2 snaps in 142 steps) does not.
     coarse = smooth(5.0, d_rho=cohesive_zone(5.0) / 3.0)
     assert coarse.resolution["n_snaps"] > 0.2 * coarse.resolution["n_schedule"]
-    assert any(w.startswith("mesh artefacts") for w in coarse.warnings)
+    assert status.MESH_ARTEFACTS in coarse.warning_codes, coarse.warnings
     auto = smooth(5.0)
     assert auto.resolution["n_snaps"] < 10
-    assert not any(w.startswith("mesh artefacts") for w in auto.warnings)
+    assert status.MESH_ARTEFACTS not in auto.warning_codes, auto.warnings
 
 
 def test_mu_beyond_the_supported_range_is_refused_by_name():

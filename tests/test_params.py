@@ -13,18 +13,15 @@ import pytest
 from solver.params import (
     ALPHA_J_CRIT,
     BETA_STAR,
-    DELTA_PER_D,
     RANGES,
     SEED_CASES,
     PhysicalScene,
     Scene,
-    d_to_delta,
-    delta_to_d,
     jump_to_contact,
     monotonicity,
-    rho_to_c,
     seed_case,
 )
+from solver.units import DELTA_PER_D, d_to_delta, delta_to_d, rho_to_c
 
 #: The largest Tabor parameter a scene accepts, as solver.params states it.
 MU_MAX = RANGES["mu"][1]

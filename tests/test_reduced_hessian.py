@@ -8,9 +8,10 @@ import pytest
 from solver import reduced_hessian as rh
 from solver import reduced_kernels as kern
 from solver.axisym_operator import AxisymOperator, radial_mesh
-from solver.equilibrium import AxisymSystem, NotConverged
 from solver.params import seed_case
-from solver.run import initial_gap
+from solver.status import NotConverged
+from solver.surface import initial_gap
+from solver.system.axisym import AxisymSystem
 
 EPS32 = float(np.finfo(np.float32).eps)
 

@@ -1,0 +1,111 @@
+"""The result record of a run, assembled from what the path follower walked.
+
+Units contract: in, the path follower's gap-equation units (:class:`solver.path.PathOutcome`:
+``D`` in eps, contact radii in sqrt(R eps), energies in (8 w / 3) R eps); out, those of
+:mod:`solver.result` (F in 3 pi R w, Delta in c_r^2 / R, C in c_r, W_d in 3 pi w c_r^2).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from solver.params import Scene
+from solver.path import PathOutcome, Track
+from solver.result import Branch, Jump, Result
+from solver.status import MESH_ARTEFACTS, TOO_LARGE, Flag
+from solver.units import d_to_delta
+
+#: A result warns of mesh artefacts when the edge snapped over elements at more than this share of
+#: the schedule's steps.  Measured on the smooth sphere at mu = 5 (142 steps; W_d against
+#: refine = 2): with 5 elements per cohesive zone 2 snaps and -0.15%, with 3 elements 48 snaps and
+#: +0.14%; with 2 elements no snaps (the edge then jumps several elements at once, which the
+#: under-resolved flag reports) and +11%.  A snap releases less energy than the trapezoid rule
+#: resolves, so the count, not an energy, is what a run can report; the convergence table is the
+#: measure of the dissipation it costs.
+SNAP_SHARE = 0.1
+
+
+def branch(track: Track, mu: float, c_r: float) -> Branch:
+    """A direction's recorded states in the result's units (``c_r`` in sqrt(R eps))."""
+    d = np.asarray(track.d)
+    return Branch(
+        d=d,
+        delta=d_to_delta(d, mu),
+        force=np.asarray(track.force),
+        contact_radius=np.asarray(track.contact_radius) / c_r,
+        contact_fraction=np.asarray(track.contact_fraction),
+        energy=np.asarray(track.energy),
+    )
+
+
+def loop_area(approach: Branch, retraction: Branch) -> float:
+    """W_d = loop integral of F dDelta over approach then retraction, closed at the start."""
+    delta = np.concatenate([approach.delta, retraction.delta, approach.delta[:1]])
+    force = np.concatenate([approach.force, retraction.force, approach.force[:1]])
+    return float(np.sum(0.5 * (force[1:] + force[:-1]) * np.diff(delta)))
+
+
+def refused(scene: Scene, model, reason, message, warnings, resolution, t0) -> Result:
+    """The record of a run refused before it started (its mesh or grid exceeds the cap)."""
+    empty = Branch.empty()
+    return Result(
+        **scene.to_dict(), model=model, approach=empty, retraction=empty,
+        pull_off_force=math.nan, dissipated_energy=math.nan, jumps=[], converged=False,
+        status="failed", message=message, warnings=warnings, resolution=resolution,
+        wall_time_s=time.perf_counter() - t0, model_reason=reason, code=TOO_LARGE,
+    )  # fmt: skip
+
+
+def assemble(
+    scene: Scene, model: str, reason: str, out: PathOutcome, sched: np.ndarray,
+    warnings: list[Flag], resolution: dict, t0: float,
+) -> Result:  # fmt: skip
+    """The :class:`Result` of a walked cycle: pull-off and loop area only where it converged."""
+    c_r = scene.c_r
+    approach = branch(out.approach, scene.mu, c_r)
+    retraction = branch(out.retraction, scene.mu, c_r)
+    jumps = [Jump.from_record(j, scene.mu, c_r) for j in out.jumps]
+    warnings = [*warnings, *out.warnings]
+    if out.converged and len(retraction):
+        pull_off = float(-np.min(retraction.force))
+        w_d = loop_area(approach, retraction)
+    else:
+        pull_off, w_d = math.nan, math.nan
+    resolution |= {
+        "n_schedule": int(sched.size),
+        "n_bisections": out.n_bisections,
+        "n_snaps": out.n_snaps,
+    }
+    if out.n_snaps > SNAP_SHARE * sched.size:
+        warnings.append(
+            Flag(
+                MESH_ARTEFACTS,
+                f"mesh artefacts: the contact edge snapped element by element {out.n_snaps} "
+                f"times over {sched.size} schedule steps (lattice trapping): pull-off and "
+                "dissipation may be mesh-dependent; check them against Settings(refine=2)",
+            )
+        )
+    return Result(
+        **scene.to_dict(),
+        model=model,
+        model_reason=reason,
+        approach=approach,
+        retraction=retraction,
+        pull_off_force=pull_off,
+        dissipated_energy=w_d,
+        jumps=jumps,
+        converged=out.converged,
+        status="ok" if out.converged else "failed",
+        message=out.message,
+        warnings=warnings,
+        n_steps=len(approach) + len(retraction),
+        n_iterations=out.n_iterations,
+        max_residual=out.max_residual,
+        wall_time_s=time.perf_counter() - t0,
+        resolution=resolution,
+        pressures=out.pressures,
+        code=out.code,
+    )

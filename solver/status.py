@@ -1,0 +1,121 @@
+"""One vocabulary for what went wrong or deserves a warning: a code and a message.
+
+Units contract: none (codes and text).
+
+From the numba kernels (integer codes, below: numba needs plain ints) through the linear solves,
+Newton and the path follower up to :attr:`solver.result.Result.warnings`, every failure or flag
+carries one of the string codes of this module; tests and analysis match codes, people read
+messages.  A :class:`Flag` is a ``str`` (its message) with a ``.code``, so printing a warning
+shows its text and JSON records carry both (``{"code": ..., "message": ...}``).
+"""
+
+from __future__ import annotations
+
+# --- integer codes of the numba kernels (solver.reduced_kernels) -----------------------------
+#: Kernel status codes, returned by ``newton_core`` and ``pcg``.
+K_OK, K_REFACTOR, K_INDEFINITE, K_GAP_CLOSED, K_MAX_ITER, K_STALLED = 0, 1, 2, 3, 4, 5
+
+# --- codes ------------------------------------------------------------------------------------
+#: A solve or step that succeeded.
+OK = "ok"
+#: Preconditioned CG needs a fresh factor (too many inner iterations with the old one).
+SLOW = "slow"
+REFACTOR = "refactor"
+#: A direction of non-positive curvature: no stable state near the iterate.
+INDEFINITE = "indefinite"
+#: A gap closed (H <= 0): the iterate crossed the repulsive wall.
+GAP_CLOSED = "gap_closed"
+#: The iteration limit was reached.
+MAX_ITER = "max_iterations"
+#: An inner solve or a line search made no progress.
+STALLED = "stalled"
+#: Newton converged to a state that is not a minimum.
+UNSTABLE = "unstable"
+#: The tangent's linear solve failed.
+TANGENT_FAILED = "tangent_failed"
+#: The run did not converge (the result's failure; its message says where and why).
+NOT_CONVERGED = "not_converged"
+#: The run was refused before it started (the mesh or grid exceeds its cap).
+TOO_LARGE = "too_large"
+
+# warnings of a converged run
+#: The element (cell) spacing exceeds a third of the cohesive zone: lattice trapping.
+UNDER_RESOLVED_ZONE = "under_resolved_zone"
+#: Fewer than 8 elements (cells) per ripple (surface) wavelength.
+UNDER_RESOLVED_RIPPLE = "under_resolved_ripple"
+#: The smallest displacement step is much coarser than the automatic one.
+COARSE_STEP = "coarse_step"
+#: The domain is smaller than the automatic one: the interaction zone may be cut off.
+SMALL_DOMAIN = "small_domain"
+#: The 2D grid was capped at max_grid_n.
+GRID_CAPPED = "grid_capped"
+#: The height map does not cover the grid (flat outside).
+MAP_SMALL = "map_small"
+#: The contact edge snapped over elements at many steps (mesh artefacts).
+MESH_ARTEFACTS = "mesh_artefacts"
+#: Not detached at the schedule's start: the retraction was extended.
+NOT_DETACHED = "not_detached"
+
+#: The kernels' integer codes in this vocabulary.
+FROM_KERNEL = {
+    K_OK: OK,
+    K_REFACTOR: REFACTOR,
+    K_INDEFINITE: INDEFINITE,
+    K_GAP_CLOSED: GAP_CLOSED,
+    K_MAX_ITER: MAX_ITER,
+    K_STALLED: STALLED,
+}
+
+
+class Flag(str):
+    """A message (the string itself) with its :attr:`code`.
+
+    Equal to its message as a string, so ``print`` and text matching keep working; match codes.
+    """
+
+    code: str
+
+    def __new__(cls, code: str, message: str) -> Flag:
+        obj = super().__new__(cls, message)
+        obj.code = code
+        return obj
+
+    def __getnewargs__(self) -> tuple[str, str]:  # pickling (Dask moves results between processes)
+        return (self.code, str(self))
+
+    @property
+    def message(self) -> str:
+        return str(self)
+
+    def __repr__(self) -> str:
+        return f"Flag({self.code!r}, {str(self)!r})"
+
+    def to_dict(self) -> dict:
+        return {"code": self.code, "message": str(self)}
+
+    @classmethod
+    def from_any(cls, value) -> Flag:
+        """A flag from a record: a ``{"code", "message"}`` mapping, a Flag, or the plain message
+        of older records (code ``""``)."""
+        if isinstance(value, Flag):
+            return value
+        if isinstance(value, dict):
+            return cls(str(value.get("code", "")), str(value.get("message", "")))
+        return cls("", str(value))
+
+
+def codes(flags) -> list[str]:
+    """The codes of a list of flags (plain strings count as code ``""``)."""
+    return [getattr(f, "code", "") for f in flags]
+
+
+class NotConverged(Exception):
+    """No stable equilibrium was reached; ``code`` says why (one of this module's codes)."""
+
+    def __init__(self, code: str, message: str):
+        super().__init__(message)
+        self.code = code
+
+    @property
+    def flag(self) -> Flag:
+        return Flag(self.code, str(self))

@@ -1,0 +1,40 @@
+"""Line-search pieces shared by the radial and the 2D systems' Newton and energy descents.
+
+Units contract: gap-equation units (``H`` and ``u`` in eps); energies as the caller's.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from solver.status import STALLED, NotConverged
+
+__all__ = ["backtrack", "step_limit"]
+
+
+def step_limit(h: np.ndarray, du: np.ndarray) -> float:
+    """Largest fraction (<= 1) of the update ``du`` that closes no gap by more than half: the
+    H^-9 wall is stiff, and a full Newton step far from the solution can cross H = 0."""
+    dh = -du
+    neg = dh < 0.0
+    return min(1.0, float(np.min(-0.5 * h[neg] / dh[neg]))) if np.any(neg) else 1.0
+
+
+def backtrack(
+    energy, x: np.ndarray, direction: np.ndarray, d: float, e: float, slope: float, alpha: float,
+    local: bool,
+) -> tuple[float, float]:  # fmt: skip
+    """Armijo backtracking of ``energy(x + alpha direction, d)``: returns ``(alpha, energy)``.
+
+    ``local`` trusts the full step: near a minimum the energy change of a Newton step is below
+    round-off, as in any Newton-type minimizer.
+    """
+    e_new = energy(x + alpha * direction, d)
+    if local:
+        return alpha, e_new
+    while alpha > 1e-12:
+        if e_new <= e + 1e-4 * alpha * slope:
+            return alpha, e_new
+        alpha *= 0.5
+        e_new = energy(x + alpha * direction, d)
+    raise NotConverged(STALLED, "energy descent stalled")

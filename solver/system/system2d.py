@@ -1,0 +1,515 @@
+"""Equilibrium of the 2D (non-axisymmetric) BEM at fixed approach D, in compliance form.
+
+Units contract
+--------------
+Gap-equation units (physics.md §1.2): lateral ``X, Y`` in sqrt(R eps), ``H``, ``D`` and ``u`` in eps,
+``P`` in 8w/(3 eps); nodal force ``q = h^2 P``-like (cell area in X units); energy in
+(8w/3) R eps; ``F`` in 3 pi R w (compressive positive).
+
+Formulation
+-----------
+The energy of physics.md §1.5 on the grid, with stiffness ``S = C_f^-1`` that is never formed:
+
+    Pi(u) = u^T S u / 2 + A sum_i Psi(H_i) + Pi_far(D),   H = g0 - D - u,
+    grad  = S u - A P(H),        Hess = S + W,   W = diag(A P'(H)).
+
+The unknown is ``q = S u`` (the elastic nodal forces), so that ``u = C_f q`` costs one FFT and the
+gradient ``q - A P`` and the energy ``q.u / 2 + ...`` need no inverse.  Newton's system
+``(S + W) du = -grad`` is solved by conjugate gradients **preconditioned with C_f**: every search
+direction ``p`` is built from preconditioned residuals ``z = C_f r`` whose S-image is ``r`` itself,
+so ``S p`` (and ``dq = S du``) follow from the same recurrences, and each CG iteration costs one
+application of ``C_f``.  The preconditioned operator ``C_f^(1/2) (S + W) C_f^(1/2) = I +
+C_f^(1/2) W C_f^(1/2)`` is well conditioned (the cell-scale stiffness dominates ``W`` at short
+wavelengths, the contact's ``W`` at long ones), so CG takes tens of iterations, not ``O(n)``.
+
+Stability
+---------
+CG on ``S + W`` is valid exactly when ``S + W`` is positive definite, i.e. when the state is stable
+under displacement control.  Two checks, both on the exact operator:
+
+* CG stops as soon as a direction has ``p^T (S + W) p <= 0``: a proof of instability (a Rayleigh
+  quotient), so Newton fails and the path follower bisects towards the fold.
+* Every accepted state is certified: first by a Perron-Frobenius bound on the attractive part of
+  ``W`` (:meth:`System2D.stable_by_bound`, one FFT, sufficient, holds away from folds); where it
+  does not hold, by a Lanczos run (``lanczos_steps`` steps, full reorthogonalization, in
+  the S-inner product in which ``J = I + C_f W`` is self-adjoint) on ``J``, whose eigenvalues are
+  those of ``(S + W) v = lambda S v``: positive iff the Hessian is positive definite.  The start
+  vector mixes the tangent's right-hand side ``A P'`` (the contact's breathing mode, which is what
+  goes soft at a fold) with a fixed random vector (so non-symmetric modes are not missed by
+  symmetry).  The smallest Ritz value is an upper bound of the smallest eigenvalue; it is negative
+  only for an unstable state, and for the isolated lowest eigenvalue near a fold it converges in a
+  few tens of steps.  A state is accepted if it is positive; the value is kept (``State2D.min_eig``).
+
+Far field
+---------
+Outside the grid square the half-space is treated as rigid (its deflection there is ~1e-2 of the
+gap): the far-field interaction energy and force of the sphere over the rest of the plane are added
+exactly by a radial quadrature (:class:`FarField`); they depend on D only, so they leave the
+equilibrium unchanged but keep ``dPi/dD = (9 pi / 8) F`` and the force comparable with the radial
+solver, whose mesh reaches rho = 20.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import eigh_tridiagonal
+
+from solver.fft2d_operator import FreeFFTOperator
+from solver.interaction import lj_all
+from solver.settings import Grid2D
+from solver.status import GAP_CLOSED, INDEFINITE, MAX_ITER, UNSTABLE, NotConverged
+from solver.surface import GAP_OFFSET, Scene2D, grid_gap
+from solver.system.descent import backtrack, step_limit
+from solver.units import FORCE_PER_P
+
+
+@dataclass
+class State2D:
+    """A converged, stable equilibrium at approach ``d`` on the 2D grid (flat arrays, ``n^2``)."""
+
+    d: float
+    x: np.ndarray  # the unknown: elastic nodal forces q = S u
+    u: np.ndarray
+    h: np.ndarray
+    p: np.ndarray
+    force: float
+    energy: float
+    dp: np.ndarray
+    iterations: int = 0
+    residual: float = 0.0
+    #: smallest Ritz value of J = I + C_f W (> 0: stable; NaN where the cheap bound certified it)
+    min_eig: float = math.nan
+    cg_iterations: int = 0  # the system's cumulative CG iteration count when this state was made
+    _tangent: np.ndarray | None = None
+    #: no factorization on the grid (the radial system's states carry their Hessian factor here)
+    chol: None = None
+
+
+class FarField:
+    """Rigid far field: interaction of the sphere with the plane outside the grid square.
+
+    Parameters
+    ----------
+    half_side : float
+        Half the side of the grid square (units sqrt(R eps)).
+    gap : callable
+        Undeformed gap at D = 0 as a function of the distance rho from the axis.
+    rho_out : float
+        Outer radius of the quadrature; the load beyond it is ~(16/9) 2 / rho_out^4.
+    """
+
+    def __init__(
+        self, half_side: float, gap: Callable[[np.ndarray], np.ndarray], rho_out: float = 60.0,
+        n: int = 6000,
+    ):  # fmt: skip
+        s = float(half_side)
+        # Arc length of the circle of radius rho outside the square [-s, s]^2: 8 rho acos(s/rho)
+        # between s and s sqrt(2), the whole circle beyond.  The acos has a square-root onset at
+        # rho = s, so the nodes are graded as s + (rho_out - s) t^2.
+        t = (np.arange(n) + 0.5) / n
+        dt = 1.0 / n
+        rho = s + (rho_out - s) * t**2
+        drho = 2.0 * (rho_out - s) * t * dt
+        arc = np.where(
+            rho < s * math.sqrt(2.0),
+            8.0 * rho * np.arccos(np.clip(s / rho, -1.0, 1.0)),
+            2.0 * math.pi * rho,
+        )
+        self.weights = arc * drho
+        self.g = np.asarray(gap(rho), float)
+        self.rho = rho
+        self._cache: tuple[float, float, float] | None = None
+
+    def _eval(self, d: float) -> tuple[float, float]:
+        if self._cache is None or self._cache[0] != d:
+            h = self.g - d
+            p, dp, psi = np.empty_like(h), np.empty_like(h), np.empty_like(h)
+            lj_all(h, p, dp, psi)
+            self._cache = (d, float(self.weights @ psi), FORCE_PER_P * float(self.weights @ p))
+        return self._cache[1], self._cache[2]
+
+    def energy(self, d: float) -> float:
+        """Interaction energy outside the square, units (8w/3) R eps."""
+        return self._eval(d)[0]
+
+    def force(self, d: float) -> float:
+        """Load carried outside the square, units 3 pi R w."""
+        return self._eval(d)[1]
+
+
+class System2D:
+    """Grid half-space + LJ interaction + undeformed gap: the energy and its derivatives at fixed D.
+
+    Implements :class:`solver.system.protocol.System`.  The unknown passed around (``x``, ``u0`` of ``newton``) is the
+    nodal-force vector ``q = S u``; ``displacement(q) = C_f q``.
+
+    Parameters
+    ----------
+    op : FreeFFTOperator
+        The half-space.
+    g0 : ndarray
+        Undeformed gap at D = 0 on the cells (``n x n`` or flat).
+    far : FarField, optional
+        Rigid far field outside the square (omitted: the grid alone).
+    cg_rtol : float
+        Relative reduction of the preconditioned residual norm per Newton solve.  Inexact Newton:
+        each iteration then shrinks the error by ~1e-4, so the predictor's ~1e-3 error reaches
+        ``tol`` in 2-3 iterations, with a third of the CG work of 1e-6 (same F_c to 1e-10).
+    cg_maxiter : int
+        CG iterations per solve.
+    lanczos_steps : int
+        Lanczos steps of the stability check at each accepted state.
+    """
+
+    #: Newton starts from the tangent's prediction and the branch test compares with it.
+    predicts = True
+
+    @classmethod
+    def build(cls, scene2d: Scene2D, grid: Grid2D, workers: int = 1) -> System2D:
+        """The 2D system of a scene on a grid: FFT operator, gap and rigid far field."""
+        op = FreeFFTOperator(grid.n, grid.h, scene2d.scene.mu, workers=workers)
+        xx, yy = op.coordinates()
+        g0 = grid_gap(scene2d, xx, yy)
+        # Far field: the sphere over the plane at the mean surface height of the grid's border
+        # cells (the ripple's mean for ripples, the map's rim for a map); P there is ~1e-3 of the
+        # contact's.
+        rim = np.concatenate([g0[0], g0[-1], g0[1:-1, 0], g0[1:-1, -1]])
+        rim_rho2 = (
+            np.concatenate([xx[0], xx[-1], xx[1:-1, 0], xx[1:-1, -1]]) ** 2
+            + np.concatenate([yy[0], yy[-1], yy[1:-1, 0], yy[1:-1, -1]]) ** 2
+        )
+        level = float(np.mean(rim - GAP_OFFSET - 0.5 * rim_rho2))
+        far = FarField(0.5 * grid.n * grid.h, lambda rho: GAP_OFFSET + 0.5 * rho**2 + level)
+        return cls(op, g0, far)
+
+    def __init__(
+        self,
+        op: FreeFFTOperator,
+        g0: np.ndarray,
+        far: FarField | None = None,
+        cg_rtol: float = 1e-4,
+        cg_maxiter: int = 400,
+        lanczos_steps: int = 24,
+    ):
+        self.op = op
+        self.n = op.size
+        self.g0 = np.ascontiguousarray(np.asarray(g0, float).ravel())
+        if self.g0.size != self.n:
+            raise ValueError(f"g0 has {self.g0.size} values for a grid of {self.n} cells")
+        self.area = op.area
+        self.far = far
+        self.cg_rtol = float(cg_rtol)
+        self.cg_maxiter = int(cg_maxiter)
+        self.lanczos_steps = int(lanczos_steps)
+        xx, yy = op.coordinates()
+        self.xc = xx.ravel()
+        self.yc = yy.ravel()
+        self.rc = np.hypot(self.xc, self.yc)
+        rng = np.random.default_rng(12345)
+        self._noise = rng.standard_normal(self.n)
+        self.n_apply = 0
+        self.n_cg = 0
+
+    # --- pieces -------------------------------------------------------------------------------
+    def displacement(self, x: np.ndarray) -> np.ndarray:
+        """``u = C_f x`` (one FFT application)."""
+        self.n_apply += 1
+        return self.op.apply(x)
+
+    def gap(self, u: np.ndarray, d: float) -> np.ndarray:
+        return self.g0 - d - u
+
+    def law(self, h: np.ndarray):
+        p, dp, psi = np.empty(self.n), np.empty(self.n), np.empty(self.n)
+        lj_all(h, p, dp, psi)
+        return p, dp, psi
+
+    def _far(self, d: float) -> tuple[float, float]:
+        if self.far is None:
+            return 0.0, 0.0
+        return self.far.energy(d), self.far.force(d)
+
+    def energy(self, x: np.ndarray, d: float, u: np.ndarray | None = None) -> float:
+        """Pi at unknown ``x`` (``u = C_f x`` may be passed to save the FFT); inf if a gap closes."""
+        if u is None:
+            u = self.displacement(x)
+        h = self.gap(u, d)
+        if np.any(h <= 0.0):
+            return math.inf
+        _p, _dp, psi = self.law(h)
+        return 0.5 * float(x @ u) + self.area * float(np.sum(psi)) + self._far(d)[0]
+
+    def force(self, p: np.ndarray, d: float) -> float:
+        return FORCE_PER_P * self.area * float(np.sum(p)) + self._far(d)[1]
+
+    def state(self, x, u, d, iterations=0, residual=0.0, min_eig=math.nan) -> State2D:
+        h = self.gap(u, d)
+        p, dp, psi = self.law(h)
+        e = 0.5 * float(x @ u) + self.area * float(np.sum(psi)) + self._far(d)[0]
+        return State2D(
+            d, x, u, h, p, self.force(p, d), e, dp, iterations, residual, min_eig, self.n_cg
+        )
+
+    # --- linear algebra -----------------------------------------------------------------------
+    def solve(
+        self, w: np.ndarray, b: np.ndarray, shift: float = 0.0, rtol: float | None = None
+    ) -> tuple[np.ndarray, np.ndarray, bool]:
+        """Solve ``((1 + shift) S + diag(w)) du = b`` by CG preconditioned with ``C_f``.
+
+        Returns
+        -------
+        du, dq : ndarray
+            The solution and its S-image ``S du`` (carried by the recurrences).
+        negative : bool
+            True if a direction of non-positive curvature was met (the operator is not positive
+            definite); ``du`` is then the last iterate before it (a descent direction, Steihaug).
+        """
+        rtol = self.cg_rtol if rtol is None else rtol
+        x = np.zeros(self.n)
+        sx = np.zeros(self.n)
+        r = b.copy()
+        z = self.displacement(r)
+        rz = float(r @ z)
+        if rz <= 0.0:
+            return x, sx, rz < 0.0
+        stop = rtol**2 * rz
+        p = z
+        sp = r.copy()
+        c = 1.0 + shift
+        for _ in range(self.cg_maxiter):
+            self.n_cg += 1
+            ap = c * sp + w * p
+            pap = float(p @ ap)
+            if pap <= 0.0:
+                return x, sx, True
+            a = rz / pap
+            x += a * p
+            sx += a * sp
+            r -= a * ap
+            z = self.displacement(r)
+            rz_new = float(r @ z)
+            if rz_new <= stop:
+                break
+            beta = rz_new / rz
+            rz = rz_new
+            p = z + beta * p
+            sp = r + beta * sp
+        return x, sx, False
+
+    def lowest_eigenvalue(self, dp: np.ndarray, steps: int | None = None) -> tuple[float, float]:
+        """Smallest Ritz value of ``J = I + C_f W`` (and its residual bound) by Lanczos."""
+        lam, resid, _v, _sv = self._lanczos(dp, steps)
+        return lam, resid
+
+    def _lanczos(self, dp: np.ndarray, steps: int | None = None):
+        """Lanczos on ``J``: lowest Ritz value, its residual bound, Ritz vector and its S-image.
+
+        ``J`` is self-adjoint in the S-inner product ``<a, b> = a^T S b``; Lanczos vectors are
+        generated as ``v = C_f r`` so that their S-images are known (``S J v = S v + W v``).
+        Eigenvalues of ``J`` are those of ``(S + W) v = lambda S v``: all > 0 iff stable.
+        """
+        k = min(self.lanczos_steps if steps is None else steps, self.n)
+        w = self.area * dp
+        r0 = w / max(float(np.linalg.norm(w)), 1e-300) + self._noise / math.sqrt(self.n)
+        v = self.displacement(r0)
+        sv = r0
+        nrm = math.sqrt(float(v @ sv))
+        v, sv = v / nrm, sv / nrm
+        vs = np.empty((k + 1, self.n))
+        svs = np.empty((k + 1, self.n))
+        vs[0], svs[0] = v, sv
+        alphas, betas = [], []
+        beta_last = 0.0
+        for j in range(k):
+            jv = v + self.displacement(w * v)
+            sjv = sv + w * v
+            a = float(jv @ sv)
+            alphas.append(a)
+            wv, swv = jv, sjv
+            # Full reorthogonalization (twice is enough): keeps ghost copies out of the Ritz set.
+            for _ in range(2):
+                cc = svs[: j + 1] @ wv
+                wv = wv - cc @ vs[: j + 1]
+                swv = swv - cc @ svs[: j + 1]
+            b = math.sqrt(max(float(wv @ swv), 0.0))
+            beta_last = b
+            if b <= 1e-12 * max(1.0, abs(a)):
+                break
+            if j + 1 < k:
+                betas.append(b)
+                v, sv = wv / b, swv / b
+                vs[j + 1], svs[j + 1] = v, sv
+        m = len(alphas)
+        theta, y = eigh_tridiagonal(np.array(alphas), np.array(betas[: m - 1]))
+        y0 = y[:, 0]
+        return float(theta[0]), float(beta_last * abs(y0[-1])), y0 @ vs[:m], y0 @ svs[:m]
+
+    # --- Newton (continuation corrector) ------------------------------------------------------
+    def stable_by_bound(self, dp: np.ndarray, margin: float = 0.05) -> bool:
+        """A sufficient condition for ``S + W`` positive definite, at the cost of one FFT.
+
+        With ``W = W+ - W-``, ``S + W`` is congruent to ``I + C_f^(1/2) W C_f^(1/2)``, which
+        dominates ``I - C_f^(1/2) W- C_f^(1/2)``; that is positive definite if the spectral radius
+        of the non-negative matrix ``W-^(1/2) C_f W-^(1/2)`` is below 1, and its largest row sum
+        bounds that radius (Perron-Frobenius; ``C_f`` has positive entries).  It holds whenever the
+        attraction is weak against the elastic stiffness; near a fold it fails and Lanczos decides.
+        """
+        wn = np.sqrt(np.maximum(-self.area * dp, 0.0))
+        if not wn.any():
+            return True
+        return float(np.max(wn * self.displacement(wn))) < 1.0 - margin
+
+    def _accept(self, x, u, d, it, res) -> State2D:
+        h = self.gap(u, d)
+        _p, dp, _ = self.law(h)
+        if self.stable_by_bound(dp):
+            return self.state(x, u, d, it, res, math.nan)
+        lam, _resid, v, sv = self._lanczos(dp)
+        if not lam > 0.0:
+            self._unstable_mode = (v, sv)
+            raise NotConverged(
+                UNSTABLE, f"converged to an unstable state (lowest eigenvalue {lam:.3g})"
+            )
+        return self.state(x, u, d, it, res, lam)
+
+    def newton(
+        self, x0: np.ndarray, d: float, tol: float, max_iter: int, chol: None = None
+    ) -> State2D:
+        """Newton from the unknown ``x0`` (nodal forces); succeeds only on a stable state.
+
+        ``chol`` is accepted for the path follower's interface (the radial system reuses its
+        Hessian factor); there is no factorization in 2D and it is ignored.
+
+        Raises
+        ------
+        NotConverged
+            When CG meets negative curvature, a gap closes, the Lanczos check finds the converged
+            state unstable, or ``max_iter`` is reached.
+        """
+        x = np.array(x0, float)
+        u = self.displacement(x)
+        res = math.inf
+        for it in range(1, max_iter + 1):
+            h = self.gap(u, d)
+            if h.min() <= 0.0:
+                raise NotConverged(GAP_CLOSED, "gap closed")
+            p, dp, _ = self.law(h)
+            grad = x - self.area * p
+            du, dq, negative = self.solve(self.area * dp, -grad)
+            if negative:
+                raise NotConverged(INDEFINITE, "Hessian indefinite")
+            alpha = step_limit(h, du)
+            x = x + alpha * dq
+            u = self.displacement(x)  # re-synchronize u = C_f q (no drift from the recurrences)
+            res = float(np.max(np.abs(alpha * du)))
+            if alpha == 1.0 and res < tol:
+                return self._accept(x, u, d, it, res)
+        raise NotConverged(
+            MAX_ITER, f"no convergence in {max_iter} Newton iterations (last update {res:.2e})"
+        )
+
+    def predict(self, s: State2D, t: np.ndarray, step: float, history: list) -> None:
+        """No transport predictor on the grid: the path follower uses the tangent."""
+        return None
+
+    def tangent(self, s: State2D) -> np.ndarray:
+        """dq/dD along the branch through ``s``: (S + W) du/dD = -A P'(H), dq/dD = S du/dD."""
+        if s._tangent is None:
+            w = self.area * s.dp
+            # the predictor needs ~1e-6 relative; its error is corrected by Newton anyway
+            _du, dq, _neg = self.solve(w, -w, rtol=min(self.cg_rtol, 1e-6))
+            s._tangent = dq
+        return s._tangent
+
+    # --- energy descent (what the system does after an instability) ---------------------------
+    def minimize(self, x0: np.ndarray, d: float, tol: float, max_iter: int) -> State2D:
+        """Descend the energy from ``x0`` at fixed ``d`` to a stable state.
+
+        Newton-CG on the Hessian shifted by ``tau S`` (Levenberg-Marquardt in the energy metric)
+        until CG meets no negative curvature, with a backtracking (Armijo) line search on the
+        energy; ``tau`` relaxes to zero near a minimum, where the Lanczos check certifies it.
+        """
+        x = np.array(x0, float)
+        u = self.displacement(x)
+        e = self.energy(x, d, u)
+        if not math.isfinite(e):
+            raise NotConverged(GAP_CLOSED, "start of energy descent has a closed gap")
+        tau = 0.0
+        for it in range(1, max_iter + 1):
+            h = self.gap(u, d)
+            p, dp, _ = self.law(h)
+            grad = x - self.area * p
+            w = self.area * dp
+            while True:
+                du, dq, negative = self.solve(w, -grad, shift=tau)
+                if not negative:
+                    break
+                tau = max(4.0 * tau, 1e-2)
+                if tau > 1e8:
+                    raise NotConverged(
+                        INDEFINITE, "energy descent: no positive-definite shift found"
+                    )
+            if not np.any(du):
+                du, dq = self.displacement(-grad), -grad  # preconditioned steepest descent
+            alpha = step_limit(h, du)
+            slope = float(grad @ du)
+            local = tau == 0.0 and alpha == 1.0 and float(np.max(np.abs(du))) < 1e-3
+            alpha, e_new = backtrack(self.energy, x, dq, d, e, slope, alpha, local)
+            x = x + alpha * dq
+            u = self.displacement(x)
+            e = e_new
+            res = float(np.max(np.abs(alpha * du)))
+            if tau == 0.0 and alpha == 1.0 and res < tol:
+                try:
+                    return self._accept(x, u, d, it, res)
+                except NotConverged:
+                    # A saddle reached by Newton steps: leave it along the unstable mode (the
+                    # side of lower energy), then descend on the shifted model.
+                    v, sv = self._unstable_mode
+                    sc = 0.05 / max(float(np.max(np.abs(v))), 1e-300)
+                    cands = [(self.energy(x + sg * sc * sv, d), sg) for sg in (1.0, -1.0)]
+                    e, sg = min(cands)
+                    x = x + sg * sc * sv
+                    u = self.displacement(x)
+                    tau = 1e-2
+            elif tau > 0.0:
+                tau = tau / 2.0 if tau > 1e-3 else 0.0
+        raise NotConverged(MAX_ITER, f"energy descent did not converge in {max_iter} iterations")
+
+    # --- what the path follower records -------------------------------------------------------
+    def contact_mask(self, h: np.ndarray) -> np.ndarray:
+        """Cells within the repulsive range (H <= 1)."""
+        return h <= 1.0
+
+    def contact_measures(self, h: np.ndarray) -> tuple[float, float]:
+        """Equivalent contact radius ``sqrt(A_c / pi)`` (``A_c``: area of cells with H <= 1) and
+        contact fraction ``A_c / (pi r_out^2)``, ``r_out`` the outermost contact cell's distance
+        from the axis plus half a cell (partial contact in troughs lowers it)."""
+        m = self.contact_mask(h)
+        if not np.any(m):
+            return 0.0, 0.0
+        a_c = self.area * float(np.count_nonzero(m))
+        r_out = float(np.max(self.rc[m])) + 0.5 * self.op.h
+        return math.sqrt(a_c / math.pi), min(1.0, a_c / (math.pi * r_out**2))
+
+    def contact_extents(self, h: np.ndarray) -> tuple[float, float]:
+        """Extent of the contact (H <= 1) along X and along Y (units sqrt(R eps))."""
+        m = self.contact_mask(h)
+        if not np.any(m):
+            return 0.0, 0.0
+        xs, ys = self.xc[m], self.yc[m]
+        return float(np.ptp(xs)) + self.op.h, float(np.ptp(ys)) + self.op.h
+
+    def pressure_snapshot(self, p: np.ndarray) -> dict:
+        """Pressure profiles through the sphere axis along X (``rho``, ``pressure``) and along Y
+        (``pressure_y``); with an even grid the two central rows are averaged."""
+        n = self.op.n
+        g = p.reshape(n, n)
+        mid = (n - 1) // 2, n // 2
+        along_x = 0.5 * (g[:, mid[0]] + g[:, mid[1]])
+        along_y = 0.5 * (g[mid[0], :] + g[mid[1], :])
+        return {"rho": self.op.x.copy(), "pressure": along_x, "pressure_y": along_y}
