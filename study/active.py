@@ -222,7 +222,7 @@ def refine(
     old_log_xi2 = bool((fit_kw["log_inputs"] or {}).get("xi2", False))
     fit_kw["smooth_limit"] = bool(opts.get("smooth_limit", not old_log_xi2))
     folds = int(opts.get("cv_folds", 5)) if cv_folds is None else int(cv_folds)
-    from study.lease import held
+    from study.store.lease import held
     from study.sweep import new_run_id
 
     notices = log or (lambda m: None)

@@ -2,8 +2,8 @@
 
 Each command module defines ``HELP`` (one line), ``add_arguments(parser)`` and ``run(args) -> int``.
 Errors the user can fix (``ValueError``, ``FileNotFoundError``, ``FileExistsError``) and a store
-whose writer lease another process holds (:class:`study.lease.LeaseError`) end the program with exit
-status 2 and one line on stderr, never a traceback.
+whose writer lease another process holds (:class:`study.store.lease.LeaseError`) end the program
+with exit status 2 and one line on stderr, never a traceback.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import argparse
 import importlib
 import sys
 
-from study.lease import LeaseError  # stdlib only: costs the CLI's start nothing
+from study.store.lease import LeaseError  # stdlib only: costs the CLI's start nothing
 
 #: subcommand -> module in study.commands
 COMMANDS = {

@@ -21,10 +21,13 @@ How a sweep runs
   and the store resumes with the same command (points not done are rerun; ``retry_failed`` also
   reruns failed ones).
 * One writer per store: :func:`run_sweep` and :func:`extend_sweep` take the store's writer lease
-  (:mod:`study.lease`) before they read which points to run, and keep it until the run's
-  provenance record is written; a second writer is refused (:class:`study.lease.LeaseHeld`) or,
-  with ``wait``, waits.  Every write of the store (records, appended rows, derived columns,
-  provenance) checks the lease is still held.
+  (:mod:`study.store.lease`) before they read which points to run, and keep it until the run's
+  provenance record is written; a second writer is refused
+  (:class:`study.store.lease.LeaseHeld`) or, with ``wait``, waits.  Every write of the store
+  (records, appended rows, derived columns, provenance) checks the lease is still held.
+* When a sweep finishes or stops (done, Ctrl-C, an error), still under the lease, the store's
+  consolidated metadata is written (:func:`study.store.writer.consolidate`), so plain
+  ``xarray.open_zarr`` opens it without a warning.
 """
 
 from __future__ import annotations
@@ -41,19 +44,13 @@ from typing import Any
 
 import numpy as np
 
-from study import lease as _lease
+from solver.threads import THREAD_ENV
 from study.spec import SweepSpec, as_spec
-from study.store import (
-    DONE,
-    FAILED,
-    PENDING,
-    STATUS_NAMES,
-    StoreWriter,
-    create_store,
-    now_iso,
-    open_group,
-)
-from study.workers import THREAD_ENV, solve_point_packed, unpack_record
+from study.store import lease as _lease
+from study.store.provenance import now_iso
+from study.store.schema import DONE, FAILED, PENDING, STATUS_NAMES, open_group
+from study.store.writer import StoreWriter, consolidated_on_exit, create_store
+from study.workers import solve_point_packed, unpack_record
 
 #: Smooth-reference table size when mu is sampled (log-spaced over the spec's mu range).
 N_SMOOTH_TABLE = 10
@@ -503,8 +500,9 @@ def run_sweep(
         Pin the local cluster's workers to a CPU each and the client to the rest (see
         :func:`start_client`); only when this call starts the cluster.
     wait : bool or float
-        If another process holds the store's writer lease (:mod:`study.lease`): False refuses at
-        once, True waits until it is released or stale, a number waits that many seconds at most.
+        If another process holds the store's writer lease (:mod:`study.store.lease`): False
+        refuses at once, True waits until it is released or stale, a number waits that many
+        seconds at most.
     log : callable, optional
         Receives the lease's notices (taking over a stale lease, waiting); default: stderr.
 
@@ -518,7 +516,7 @@ def run_sweep(
     ------
     ValueError
         Invalid spec, or a store holding a different spec.
-    study.lease.LeaseHeld
+    study.store.lease.LeaseHeld
         Another live process writes the store (at once, or after ``wait`` seconds).
     KeyboardInterrupt
         After the store has been left consistent.
@@ -530,7 +528,10 @@ def run_sweep(
     run_id = new_run_id()
     # the lease before anything is read: the points to run are chosen by its holder alone, so two
     # sweeps never compute the same point, and creating a new store is exclusive too
-    with _lease.held(path, run_id=run_id, command=mode, wait=wait, log=log or _stderr) as lease:
+    with (
+        _lease.held(path, run_id=run_id, command=mode, wait=wait, log=log or _stderr) as lease,
+        consolidated_on_exit(path, lease),
+    ):
         if path.exists():
             root = open_group(path, mode="r")
             _check_spec(root, spec, path)
@@ -615,7 +616,7 @@ def extend_sweep(
     ------
     ValueError
         ``points`` of the wrong shape or outside the scene's domain (nothing is written).
-    study.lease.LeaseHeld
+    study.store.lease.LeaseHeld
         Another live process writes the store.
     """
     from solver.params import Scene
@@ -632,7 +633,10 @@ def extend_sweep(
         except ValueError as exc:
             raise ValueError(f"points[{i}] (xi1={x1:g}, xi2={x2:g}, mu={m:g}): {exc}") from None
     run_id = new_run_id()
-    with _lease.held(path, run_id=run_id, command="extend", wait=wait, log=log or _stderr) as lease:
+    with (
+        _lease.held(path, run_id=run_id, command="extend", wait=wait, log=log or _stderr) as lease,
+        consolidated_on_exit(path, lease),
+    ):
         writer = StoreWriter(path, lease=lease)
         have = writer.points()
         lookup = {tuple(p): i for i, p in enumerate(have.tolist())}

@@ -1,4 +1,4 @@
-"""One writer per store: the writer lease (study.lease) with real processes.
+"""One writer per store: the writer lease (study.store.lease) with real processes.
 
 A helper process holds a store's lease (``HOLDER`` below: it takes the lease, prints ``held`` and
 keeps it until a line arrives on its stdin, or until it is killed), so "another writer is busy" is
@@ -26,10 +26,10 @@ import numpy as np
 import pytest
 import zarr
 
-from study import lease as lease_mod
-from study.lease import LeaseHeld, LeaseLost, acquire, lease_path, read_lease
 from study.spec import load_preset
 from study.store import DONE, PENDING, StoreWriter, open_store, store_summary
+from study.store import lease as lease_mod
+from study.store.lease import LeaseHeld, LeaseLost, acquire, lease_path, read_lease
 from study.sweep import create_store_for, extend_sweep, run_sweep
 
 cluster = pytest.mark.cluster
@@ -38,7 +38,7 @@ START_S = 120.0
 
 HOLDER = """
 import sys
-from study.lease import acquire
+from study.store.lease import acquire
 lease = acquire(sys.argv[1], run_id=sys.argv[2], command="test-holder")
 print("held", flush=True)
 sys.stdin.readline()
@@ -298,7 +298,7 @@ def test_status_shows_the_live_writer(tmp_path, capsys):
 PAUSING_WRITER = """
 import sys
 import numpy as np
-from study import lease
+from study.store import lease
 from study.store import StoreWriter
 
 def _record(index, n=10, status="done", kind="point", f=0.6):

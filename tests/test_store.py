@@ -5,11 +5,13 @@ from __future__ import annotations
 import json
 import os
 import signal
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 import xarray as xr
 import zarr
+from store_helpers import is_consolidated, plain_open
 
 from study.spec import SweepSpec
 from study.store import (
@@ -20,11 +22,11 @@ from study.store import (
     PENDING,
     SCHEMA_VERSION,
     StoreWriter,
+    consolidated_on_exit,
     create_store,
     defer_sigint,
     open_store,
     smooth_interpolate,
-    smooth_reference,
     store_summary,
 )
 
@@ -190,15 +192,17 @@ def test_smooth_interpolation():
 
 
 def test_smooth_reference_from_store(tmp_path):
+    # F_c,smooth at any mu from a store: its table through the reader, then the interpolation
     path = tmp_path / "s.zarr"
     _new(path)
     w = StoreWriter(path)
     w.write_smooth([_record(0, kind="smooth", f=0.55), _record(1, kind="smooth", f=0.52)])
+    ds = open_store(path, grid=False)
+    tab = (ds["smooth_mu"].values, ds["smooth_pull_off_force"].values)
+    got = smooth_interpolate(*tab, ds["smooth_status_code"].values, [1.0, 2.0, 1.5])
     # two entries: the spline is linear in log mu
     expect = [0.55, 0.52, 0.55 - 0.03 * np.log(1.5) / np.log(2.0)]
-    np.testing.assert_allclose(smooth_reference(path, [1.0, 2.0, 1.5]), expect, rtol=1e-12)
-    with pytest.raises(ValueError, match="quantity"):
-        smooth_reference(path, 1.0, quantity="force")
+    np.testing.assert_allclose(got, expect, rtol=1e-12)
 
 
 def test_defer_sigint_finishes_the_block():
@@ -223,3 +227,51 @@ def test_an_old_layout_is_refused_and_left_alone(tmp_path):
         open_store(path)
     assert sorted(p.name for p in path.rglob("*")) == before
     assert zarr.open_group(str(path), mode="r").attrs["schema_version"] == 1
+
+
+def test_consolidated_metadata_when_the_writing_ends(tmp_path):
+    path = tmp_path / "s.zarr"
+    _new(path)
+    with consolidated_on_exit(path):
+        w = StoreWriter(path)
+        w.write_points([_record(3, n=CURVE_CHUNK + 7, f=0.7)])  # the curves grow: a resize
+        w.append_points(np.array([[5.0, 0.07, 1.3]]))  # so does point
+    ds = plain_open(path)
+    live = zarr.open_group(str(path), mode="r", use_consolidated=False)
+    assert ds.sizes["point"] == SPEC.n_points + 1 == live["status"].shape[0]
+    assert ds.sizes["step"] == 2 * CURVE_CHUNK and set(ds["xi1"].dims) == {"point"}
+    assert ds.attrs["schema_version"] == SCHEMA_VERSION
+    for name in ("status", "pull_off_force", "xi1", "mu"):
+        np.testing.assert_array_equal(ds[name].values, live[name][:])
+    np.testing.assert_array_equal(ds["approach"].values, live["approach"][:])
+    # the next writer takes the copy away before it changes anything: plain xarray then reads
+    # the arrays themselves (with xarray's warning) instead of shapes that are going stale
+    StoreWriter(path).write_points([_record(0, f=0.6)])
+    assert not is_consolidated(path)
+    with pytest.warns(RuntimeWarning, match="consolidated metadata"):
+        assert xr.open_zarr(str(path))["status"].values[0] == DONE
+    assert open_store(path, grid=False)["status"].values[0] == "done"
+
+
+def test_consolidated_metadata_when_the_writing_stops(tmp_path):
+    path = tmp_path / "s.zarr"
+    _new(path)
+    # Ctrl-C (or any error) on its way out: the store is consolidated as it was left
+    with pytest.raises(KeyboardInterrupt), consolidated_on_exit(path):
+        StoreWriter(path).write_points([_record(2, f=0.65)])
+        raise KeyboardInterrupt
+    assert plain_open(path)["status"].values[2] == DONE
+    # a lost lease writes nothing, not even the metadata, and the error that stopped it stands
+    lost = SimpleNamespace(lost="taken over", check=lambda: None)
+    StoreWriter(path).write_points([_record(4, f=0.6)])  # drops the copy
+    with pytest.raises(RuntimeError, match="stop"), consolidated_on_exit(path, lost):
+        raise RuntimeError("stop")
+    assert not is_consolidated(path)
+    # a store of another schema version is left as it is
+    old = tmp_path / "old.zarr"
+    _new(old)
+    zarr.open_group(str(old), mode="r+").attrs["schema_version"] = 1
+    before = (old / "zarr.json").read_text()
+    with pytest.raises(ValueError, match="schema_version = 1"), consolidated_on_exit(old):
+        StoreWriter(old)
+    assert (old / "zarr.json").read_text() == before

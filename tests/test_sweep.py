@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 import xarray as xr
 import zarr
+from store_helpers import plain_open
 
 from solver.params import Scene
 from solver.run import run_point
@@ -130,8 +131,9 @@ def test_tiny_end_to_end(tiny_store, dask_client):
     np.testing.assert_allclose(ds["strengthening_ratio"].sel(xi2=0.0).values, 1.0, rtol=1e-12)
     assert np.all(np.isfinite(ds["strengthening_ratio"].values))
     assert ds["smooth_pull_off_force"].sizes["smooth"] == 2
-    # plain readers
+    # plain readers; the finished sweep left consolidated metadata: open_zarr without a warning
     assert xr.open_zarr(str(path), consolidated=False).sizes["point"] == spec.n_points
+    assert plain_open(path)["status"].values.tolist() == [DONE] * spec.n_points
     assert zarr.open_group(str(path), mode="r")["status"][:].tolist() == [DONE] * spec.n_points
     # threads pinned in every worker
     for info in dask_client.run(worker_info).values():
@@ -238,6 +240,8 @@ def test_interrupt_then_resume(tmp_path, dask_client):
     assert np.all(before["status"][~done] == PENDING)
     prov = store_summary(path)["provenance"]
     assert prov["runs"][-1]["interrupted"]
+    # the stopped sweep consolidated the store as it left it
+    np.testing.assert_array_equal(plain_open(path)["status"].values, before["status"])
     s = run_sweep(FAULT_SPEC, path, client=dask_client, progress=False)
     after = _snapshot(path)
     assert s["counts"] == {"pending": 0, "done": n, "failed": 0}
@@ -286,6 +290,8 @@ def test_extend_sweep_appends_off_grid_points(tmp_path, dask_client):
     assert ds["source"].values[-1] == 1 and ds["status"].values[-1] == "done"
     assert 1.2 in ds["smooth_mu"].values
     assert np.isfinite(ds["strengthening_ratio"].values[-1])
+    plain = plain_open(path)  # consolidated again after the append: the new shapes
+    assert plain.sizes["point"] == n0 + 1 and 1.2 in plain["smooth_mu"].values
     with pytest.raises(ValueError, match=r"points\[0\]"):
         extend_sweep(path, np.array([[0.0, 0.1, 1.0]]), client=dask_client)
 
@@ -325,6 +331,7 @@ def test_cli_sigint_leaves_a_resumable_store(tmp_path, dask_client):
     assert b"interrupted" in err
     st = zarr.open_group(str(path), mode="r")["status"][:]
     assert set(st.tolist()) <= {PENDING, DONE} and (st == PENDING).any()
+    np.testing.assert_array_equal(plain_open(path)["status"].values, st)  # Ctrl-C consolidated
     before = _snapshot(path)
     s = run_sweep(SweepSpec.from_toml(spec), path, client=dask_client, progress=False)
     assert s["counts"]["done"] == st.size and s["run_done"] == (st == PENDING).sum()

@@ -1,5 +1,5 @@
 """``ripple status``: what a study store holds (counts by status, failures, spec, provenance) and
-which process writes it now (the writer lease, :mod:`study.lease`); it never takes the lease.
+which process writes it now (the writer lease, :mod:`study.store.lease`); it never takes the lease.
 
 Units contract: as in :mod:`study.store` (the solver's units).
 """
@@ -65,7 +65,7 @@ def _lease_line(lease: dict | None) -> str:
     """The writer: who holds the store's lease, or that nobody writes it."""
     if lease is None:
         return "writer: none (no process holds the lease)"
-    from study.lease import describe
+    from study.store.lease import describe
 
     state = (
         f"stale: {lease['stale']}; the next writer takes it over" if lease.get("stale") else "live"

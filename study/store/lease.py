@@ -36,12 +36,14 @@ succeed) and the record that was renamed is compared with the one judged stale; 
 moved by mistake is put back.  A holder that finds its lease gone or replaced (it was paused for
 longer than :data:`STALE_S`, e.g. a suspended job on another host) marks it lost, and its next
 store write raises :class:`LeaseLost` instead of writing.
+
+No units (times are seconds and UTC ISO strings).  Standard library only: the CLI imports
+:class:`LeaseError` at its start.
 """
 
 from __future__ import annotations
 
 import contextlib
-import datetime as _dt
 import errno
 import getpass
 import json
@@ -53,6 +55,8 @@ import uuid
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
+
+from study.store.provenance import now_iso
 
 #: Seconds between refreshes of a held lease.
 REFRESH_S = 15.0
@@ -98,11 +102,6 @@ def lease_path(store: str | Path) -> Path:
     """
     p = Path(store).expanduser().resolve()
     return p.with_name(p.name + ".lease")
-
-
-def _now_iso(t: float | None = None) -> str:
-    t = time.time() if t is None else t
-    return _dt.datetime.fromtimestamp(t, _dt.UTC).isoformat(timespec="seconds")
 
 
 def _proc_start(pid: int) -> int | None:
@@ -299,7 +298,7 @@ class Lease:
                 )
                 return
             t = time.time()
-            self.record.update(fields, refreshed=_now_iso(t), refreshed_unix=t)
+            self.record.update(fields, refreshed=now_iso(t), refreshed_unix=t)
             _replace(self.path, json.dumps(self.record, indent=1).encode())
 
     def check(self) -> None:
@@ -366,8 +365,8 @@ def _record(store: Path, run_id: str, command: str, refresh_s: float, stale_s: f
         "user": user,
         "run_id": run_id,
         "command": command,
-        "started": _now_iso(t),
-        "refreshed": _now_iso(t),
+        "started": now_iso(t),
+        "refreshed": now_iso(t),
         "refreshed_unix": t,
         "refresh_s": refresh_s,
         "stale_after_s": stale_s,

@@ -1,0 +1,84 @@
+"""The Zarr v3 store of a parameter study: one module per job.
+
+* :mod:`study.store.schema`: schema version, status and source codes, arrays, units, chunks;
+  :func:`open_group` (a store of ours, this version).
+* :mod:`study.store.provenance`: the provenance record (time stamps, host, versions), built once
+  for stores and model files alike.
+* :mod:`study.store.signals`: Ctrl-C held back during a write.
+* :mod:`study.store.writer`: :func:`create_store`, :class:`StoreWriter` (the one writer: data
+  first, status last), :func:`consolidate` (the consolidated metadata written when a sweep ends).
+* :mod:`study.store.smooth`: the smooth-sphere columns at each point's mu and the ratio.
+* :mod:`study.store.reader`: :func:`open_store` (the xarray view of a status snapshot),
+  :func:`store_summary`.
+* :mod:`study.store.lease`: the writer lease (one writer per store).
+
+Units contract: the solver's units throughout (see :mod:`study.store.schema`).
+
+The names below are exported lazily: ``from study.store.lease import LeaseError`` (the CLI's
+start) and ``from study.store.schema import DONE`` import no numpy, zarr or xarray.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+#: public name -> the module that defines it
+_EXPORTS = {
+    **dict.fromkeys(
+        (
+            "BRANCHES",
+            "CURVE_CHUNK",
+            "CURVE_FIELDS",
+            "DERIVED",
+            "DESCRIPTIONS",
+            "DONE",
+            "FAILED",
+            "PENDING",
+            "POINT_CHUNK",
+            "POINT_FLOATS",
+            "POINT_INTS",
+            "POINT_STRINGS",
+            "SCHEMA_VERSION",
+            "SMOOTH_CHUNK",
+            "SMOOTH_FLOATS",
+            "SMOOTH_INTS",
+            "SMOOTH_STRINGS",
+            "SOURCE_NAMES",
+            "STATUS_CODES",
+            "STATUS_NAMES",
+            "UNITS",
+            "VALID_ONLY",
+            "open_group",
+        ),
+        "schema",
+    ),
+    **dict.fromkeys(("now_iso", "provenance", "versions"), "provenance"),
+    "defer_sigint": "signals",
+    **dict.fromkeys(
+        (
+            "StoreWriter",
+            "consolidate",
+            "consolidated_on_exit",
+            "create_store",
+            "drop_consolidated",
+        ),
+        "writer",
+    ),
+    **dict.fromkeys(("derived_columns", "smooth_interpolate"), "smooth"),
+    **dict.fromkeys(("is_pure_grid", "open_store", "store_summary"), "reader"),
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str):
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'study.store' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"study.store.{module}"), name)
+    globals()[name] = value  # once: later look-ups skip this function
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})

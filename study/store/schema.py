@@ -1,0 +1,149 @@
+"""What a study store holds: its schema version, status and source codes, arrays, units, chunks.
+
+Units contract: the units each quantity is stored in (:data:`UNITS`), the solver's own (see
+:mod:`solver.result`): forces in 3 pi R w (compressive positive), approach ``delta`` in
+c_r^2 / R, ``d`` in eps, contact radius in c_r, dissipated energy in 3 pi w c_r^2; the scene axes
+xi1, xi2, mu dimensionless.
+
+Layout (schema version :data:`SCHEMA_VERSION` = 2; see ``docs/store.md``): a flat ``point``
+dimension with coordinate arrays ``xi1``, ``xi2``, ``mu``; per-point scalars; the curves of a
+branch in one array ``approach`` / ``retraction`` on ``(point, field, step)`` with lengths
+``approach_n`` / ``retraction_n``; the smooth-sphere reference table on ``smooth``; group
+attributes for the spec, the solver settings, units and provenance.
+
+Standard library only (zarr is imported by :func:`open_group` when it runs): the lease and the
+CLI import this package without paying for numpy or zarr.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+#: 2: the curves of a branch in one array ``(point, field, step)`` (one chunk per point and
+#: branch instead of one per field: a fifth of the chunk writes).  1: one array per field.
+SCHEMA_VERSION = 2
+#: status code -> name; the store keeps the codes (int8), readers decode them.
+STATUS_NAMES: dict[int, str] = {0: "pending", 1: "done", 2: "failed"}
+STATUS_CODES: dict[str, int] = {v: k for k, v in STATUS_NAMES.items()}
+PENDING, DONE, FAILED = 0, 1, 2
+#: source code -> name: where a point came from.
+SOURCE_NAMES: dict[int, str] = {0: "spec", 1: "extend"}
+#: Chunk length along ``point`` and ``smooth`` for the scalar arrays.
+POINT_CHUNK = 512
+SMOOTH_CHUNK = 64
+#: Initial padded curve length (grown with resize when a curve is longer).
+CURVE_CHUNK = 512
+BRANCHES = ("approach", "retraction")
+CURVE_FIELDS = ("d", "delta", "force", "contact_radius", "contact_fraction")
+
+UNITS = {
+    "xi1": "k c_r (dimensionless ripple wavenumber)",
+    "xi2": "3 pi A R / (4 c_r^2) (dimensionless ripple amplitude)",
+    "mu": "Tabor parameter (R w^2 / (E*^2 eps^3))^(1/3)",
+    "delta_max": "c_r^2 / R",
+    "force": "3 pi R w, compressive positive",
+    "pull_off_force": "3 pi R w (magnitude of the most tensile load on retraction)",
+    "dissipated_energy": "3 pi w c_r^2 (loop integral of F dDelta)",
+    "d": "eps (gap-equation approach D)",
+    "delta": "c_r^2 / R (Guduru approach Delta)",
+    "contact_radius": "c_r",
+    "contact_fraction": "dimensionless",
+    "wall_time_s": "seconds",
+}
+
+# The per-point scalar arrays by kind; the float fills are NaN so that pending and failed points
+# never read as valid numbers.
+POINT_FLOATS = (
+    "pull_off_force",
+    "dissipated_energy",
+    "pull_off_smooth",
+    "dissipated_energy_smooth",
+    "strengthening_ratio",
+    "wall_time_s",
+    "max_residual",
+)
+#: derived from the smooth table (never written from a record; see StoreWriter.update_derived).
+DERIVED = ("pull_off_smooth", "dissipated_energy_smooth", "strengthening_ratio")
+POINT_INTS = ("n_iterations", "n_steps", "n_jumps", "attempts")
+POINT_STRINGS = ("message", "traceback", "warnings", "model", "run_id", "worker", "finished_at")
+#: what a failed point keeps: diagnostics, never the (unconverged) physics numbers.
+VALID_ONLY = ("pull_off_force", "dissipated_energy")
+SMOOTH_FLOATS = ("pull_off_force", "dissipated_energy", "wall_time_s", "max_residual")
+SMOOTH_INTS = ("n_iterations", "attempts")
+SMOOTH_STRINGS = ("message", "traceback", "run_id")
+DESCRIPTIONS = {
+    "xi1": "ripple wavenumber xi1 = k c_r",
+    "xi2": "ripple amplitude xi2 = 3 pi A R / (4 c_r^2)",
+    "mu": "Tabor parameter",
+    "status": "0 pending, 1 done, 2 failed (written last)",
+    "source": "0 from the spec, 1 appended by extend_sweep",
+    "grid_index": "index of the point on the grid axes (xi1, xi2, mu); -1 off the grid",
+    "pull_off_force": "pull-off force F_c (NaN unless status is done)",
+    "dissipated_energy": "dissipated energy of the cycle (NaN unless done)",
+    "pull_off_smooth": "smooth-sphere pull-off F_c,smooth at the same mu (from the smooth table)",
+    "dissipated_energy_smooth": "smooth-sphere dissipated energy at the same mu",
+    "strengthening_ratio": "F_c / F_c,smooth (> 1: the ripples strengthen)",
+    "converged": "the solver converged at every step",
+    "attempts": "how many times a result was written for this point",
+    "run_id": "the sweep run that wrote the point",
+    "message": "solver message, or the error of a failed point",
+    "traceback": "last lines of the traceback of a point that raised",
+    "warnings": "JSON list of solver warnings",
+    "resolution": "JSON of the resolution the solver chose",
+}
+
+
+def point_unit(name: str) -> str | None:
+    """The unit of the per-point array ``name`` (its smooth and derived columns included)."""
+    for key in ("pull_off", "dissipated_energy", "wall_time_s"):
+        if name.startswith(key):
+            return UNITS["pull_off_force" if key == "pull_off" else key]
+    return UNITS.get(name)
+
+
+def open_group(path: str | Path, mode: str = "r") -> Any:
+    """Open an existing store's root group, checking it is one of ours (this schema version).
+
+    The metadata is always read from the arrays themselves, never from the consolidated copy a
+    finished sweep leaves (:func:`study.store.writer.consolidate`): the snapshot rule of the
+    readers and every resize of the writer need the shapes as they are on disk now, and a
+    consolidated copy is stale from the first write of the next run.
+
+    Parameters
+    ----------
+    path : str or Path
+        The store directory.
+    mode : {"r", "r+"}
+        Zarr's access mode.
+
+    Returns
+    -------
+    zarr.Group
+
+    Raises
+    ------
+    FileNotFoundError
+        No store at ``path``.
+    ValueError
+        A store of another schema version (left as it is).
+    """
+    import zarr
+
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"no store at {path}")
+    root = zarr.open_group(str(path), mode=mode, use_consolidated=False)
+    ver = root.attrs.get("schema_version")
+    if ver != SCHEMA_VERSION:
+        hint = (
+            " (one array per curve field, written by version 0.1.0 before the curves of a branch "
+            "were merged); it is left as it is: rerun the sweep into a new store"
+            if ver == 1
+            else ""
+        )
+        raise ValueError(
+            f"{path}: schema_version = {ver!r}; this code reads schema version "
+            f"{SCHEMA_VERSION}{hint}"
+        )
+    return root

@@ -1,0 +1,32 @@
+"""Ctrl-C held back while a store write is in progress, so the write completes.
+
+No units.  Standard library only.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import signal
+import threading
+from collections.abc import Iterator
+
+
+@contextlib.contextmanager
+def defer_sigint() -> Iterator[None]:
+    """Hold Ctrl-C until the block ends, then raise :class:`KeyboardInterrupt` (main thread only).
+
+    A write of several arrays (a batch of points: data first, status last) is never cut in the
+    middle; the interrupt arrives right after it.  In another thread signals cannot be handled,
+    and the block runs as it is.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught: list = []
+    old = signal.signal(signal.SIGINT, lambda *a: caught.append(a))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old)
+        if caught:
+            raise KeyboardInterrupt

@@ -1,0 +1,500 @@
+"""The one writer of a study store: creating it, writing records, growing it, consolidating it.
+
+Units contract: records carry the solver's units (see :mod:`study.store.schema`: forces in
+3 pi R w, approach in c_r^2 / R, energies in 3 pi w c_r^2, scene axes dimensionless) and are stored
+as they come.
+
+Only one process (the sweep's client, holding the store's writer lease, :mod:`study.store.lease`)
+writes, and it writes a point's data first and its ``status`` last, so a point marked done is
+always complete; Ctrl-C is held back during each write (:func:`study.store.signals.defer_sigint`).
+When a sweep finishes or stops, :func:`consolidate` writes the consolidated metadata plain
+``xarray.open_zarr`` reads; the first write of the next writer (:class:`StoreWriter`) removes it
+again, since it goes stale with the first resize.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import math
+import os
+import warnings
+from collections.abc import Iterable, Iterator, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from study.store.provenance import now_iso, provenance
+from study.store.schema import (
+    BRANCHES,
+    CURVE_CHUNK,
+    CURVE_FIELDS,
+    DERIVED,
+    DESCRIPTIONS,
+    DONE,
+    FAILED,
+    PENDING,
+    POINT_CHUNK,
+    POINT_FLOATS,
+    POINT_INTS,
+    POINT_STRINGS,
+    SCHEMA_VERSION,
+    SMOOTH_CHUNK,
+    SMOOTH_FLOATS,
+    SMOOTH_INTS,
+    SMOOTH_STRINGS,
+    SOURCE_NAMES,
+    STATUS_NAMES,
+    UNITS,
+    VALID_ONLY,
+    open_group,
+    point_unit,
+)
+from study.store.signals import defer_sigint
+from study.store.smooth import derived_columns
+
+
+def _arr(group, name, shape, chunks, dtype, fill, dims, attrs=None):
+    attrs = dict(attrs or {})
+    if name in DESCRIPTIONS:
+        attrs.setdefault("description", DESCRIPTIONS[name])
+    return group.create_array(
+        name,
+        shape=shape,
+        chunks=chunks,
+        dtype=dtype,
+        fill_value=fill,
+        dimension_names=dims,
+        attributes=attrs,
+    )
+
+
+def create_store(
+    path: str | Path,
+    *,
+    spec_json: str,
+    settings: dict,
+    points: np.ndarray,
+    smooth_mu: np.ndarray,
+    smooth_kind: str,
+    grid_axes: dict[str, np.ndarray] | None = None,
+    grid_index: np.ndarray | None = None,
+    delta_max: float = 1.0,
+) -> Any:
+    """Create a new store with every point pending; refuse if ``path`` exists.
+
+    Parameters
+    ----------
+    path : str or Path
+        Directory of the Zarr v3 store (must not exist).
+    spec_json : str
+        Canonical JSON of the :class:`study.spec.SweepSpec`.
+    settings : dict
+        ``Settings.to_dict()`` of the runs.
+    points : ndarray, shape (n, 3)
+        xi1, xi2, mu of each point.
+    smooth_mu : ndarray
+        mu of the smooth-sphere reference runs.
+    smooth_kind : {"exact", "table"}
+        ``exact``: the table holds every mu of the points; ``table``: a log-spaced table that is
+        interpolated (cubic in log mu).
+    grid_axes, grid_index : optional
+        The grid's axes and each point's index on them (grid specs).
+    delta_max : float
+        The runs' deepest approach (Guduru units).
+
+    Returns
+    -------
+    zarr.Group
+    """
+    import zarr
+
+    path = Path(path)
+    if path.exists():
+        raise FileExistsError(f"{path} exists; resume it with the same spec or choose a new path")
+    n = len(points)
+    root = zarr.open_group(str(path), mode="w-", zarr_format=3)
+    pc = (POINT_CHUNK,)
+    for k, name in enumerate(("xi1", "xi2", "mu")):
+        a = _arr(root, name, (n,), pc, "f8", np.nan, ["point"], {"units": UNITS[name]})
+        a[:] = points[:, k]
+    _arr(root, "status", (n,), pc, "i1", PENDING, ["point"], {"codes": STATUS_NAMES})
+    _arr(root, "source", (n,), pc, "i1", 0, ["point"], {"codes": SOURCE_NAMES})
+    gi = _arr(root, "grid_index", (n, 3), (POINT_CHUNK, 3), "i4", -1, ["point", "grid_axis"])
+    gi.attrs["grid_axis"] = ["xi1", "xi2", "mu"]
+    if grid_index is not None:
+        gi[:] = grid_index
+    coords = {"coordinates": "xi1 xi2 mu"}  # lets plain xarray.open_zarr attach the coordinates
+    for name in POINT_FLOATS:
+        unit = point_unit(name)
+        _arr(
+            root,
+            name,
+            (n,),
+            pc,
+            "f8",
+            np.nan,
+            ["point"],
+            {**coords, **({"units": unit} if unit else {})},
+        )
+    for name in POINT_INTS:
+        _arr(root, name, (n,), pc, "i4", 0 if name == "attempts" else -1, ["point"], coords)
+    _arr(root, "converged", (n,), pc, "bool", False, ["point"], coords)
+    for name in (*POINT_STRINGS, "resolution"):
+        _arr(root, name, (n,), pc, str, "", ["point"], coords)
+    for br in BRANCHES:
+        _arr(
+            root,
+            f"{br}_n",
+            (n,),
+            pc,
+            "i4",
+            0,
+            ["point"],
+            {"description": f"length of the {br} curve"},
+        )
+        _arr(
+            root,
+            br,
+            (n, len(CURVE_FIELDS), CURVE_CHUNK),
+            (1, len(CURVE_FIELDS), CURVE_CHUNK),
+            "f8",
+            np.nan,
+            ["point", "field", "step"],
+            {
+                "fields": list(CURVE_FIELDS),
+                "units": {f: UNITS[f] for f in CURVE_FIELDS},
+                "description": f"{br} branch: the fields' curves, NaN-padded to step",
+            },
+        )
+    m = len(smooth_mu)
+    sc = (SMOOTH_CHUNK,)
+    a = _arr(root, "smooth_mu", (m,), sc, "f8", np.nan, ["smooth"], {"units": UNITS["mu"]})
+    a[:] = smooth_mu
+    _arr(root, "smooth_status", (m,), sc, "i1", PENDING, ["smooth"], {"codes": STATUS_NAMES})
+    for name in SMOOTH_FLOATS:
+        _arr(root, f"smooth_{name}", (m,), sc, "f8", np.nan, ["smooth"])
+    for name in SMOOTH_INTS:
+        _arr(root, f"smooth_{name}", (m,), sc, "i4", 0 if name == "attempts" else -1, ["smooth"])
+    for name in SMOOTH_STRINGS:
+        _arr(root, f"smooth_{name}", (m,), sc, str, "", ["smooth"])
+    prov = provenance(runs=[])
+    root.attrs.update(
+        {
+            "schema_version": SCHEMA_VERSION,
+            "package": prov["package"],
+            "package_version": prov["package_version"],
+            "units": UNITS,
+            "status_codes": {str(k): v for k, v in STATUS_NAMES.items()},
+            "spec": spec_json,
+            "settings": settings,
+            "delta_max": float(delta_max),
+            "grid": None
+            if grid_axes is None
+            else {"axes": {k: [float(x) for x in v] for k, v in grid_axes.items()}},
+            "smooth_kind": smooth_kind,
+            # the same record a model file keeps, plus when it was last written and its runs
+            "provenance": {**prov, "updated": prov["created"]},
+        }
+    )
+    return root
+
+
+def _pad(values: np.ndarray, length: int) -> np.ndarray:
+    out = np.full(length, np.nan)
+    out[: len(values)] = values
+    return out
+
+
+def _batch(records: list[dict]) -> tuple[list[dict], np.ndarray, np.ndarray]:
+    """Records sorted by row, their rows, and which are done."""
+    records = sorted(records, key=lambda r: r["index"])
+    idx = np.array([r["index"] for r in records])
+    ok = np.array([r["status"] == "done" for r in records])
+    return records, idx, ok
+
+
+class StoreWriter:
+    """The one writer of a store: appends points, writes records (data first, status last).
+
+    Parameters
+    ----------
+    path : str or Path
+        An existing store.
+    lease : study.store.lease.Lease, optional
+        The store's writer lease, held by the caller (the sweep functions take it).  Every write
+        first checks it is still held and raises :class:`study.store.lease.LeaseLost` if not, so
+        a writer that was overtaken never writes again.  None: no check (tests, benchmarks that
+        own a store nobody else sees).
+
+    Opening a writer removes the store's consolidated metadata (:func:`drop_consolidated`);
+    :func:`consolidate` writes it again when the writing is over.
+    """
+
+    def __init__(self, path: str | Path, lease: Any = None):
+        self.path = Path(path)
+        self.lease = lease
+        self.root = open_group(path, mode="r+")
+        self._guard()
+        # from here on the metadata changes (resizes, attributes): a consolidated copy left by
+        # the last run would show plain xarray the old shapes, so it goes until this run ends
+        drop_consolidated(self.path)
+        self._a = {name: arr for name, arr in self.root.arrays()}
+
+    def _guard(self) -> None:
+        if self.lease is not None:
+            self.lease.check()
+
+    # --- sizes ----------------------------------------------------------------------------------
+    @property
+    def n_points(self) -> int:
+        return self._a["status"].shape[0]
+
+    @property
+    def n_smooth(self) -> int:
+        return self._a["smooth_status"].shape[0]
+
+    @property
+    def curve_length(self) -> int:
+        return self._a["approach"].shape[2]
+
+    def status(self) -> np.ndarray:
+        return self._a["status"][:]
+
+    def smooth_table(self) -> dict[str, np.ndarray]:
+        return {
+            "mu": self._a["smooth_mu"][:],
+            "status": self._a["smooth_status"][:],
+            "pull_off_force": self._a["smooth_pull_off_force"][:],
+            "dissipated_energy": self._a["smooth_dissipated_energy"][:],
+        }
+
+    def points(self) -> np.ndarray:
+        return np.stack([self._a[k][:] for k in ("xi1", "xi2", "mu")], axis=1)
+
+    # --- growth ---------------------------------------------------------------------------------
+    def _grow(self, names: Iterable[str], n_new: int, dim0: int):
+        for name in names:
+            a = self._a[name]
+            a.resize((dim0 + n_new, *a.shape[1:]))
+
+    def append_points(self, points: np.ndarray) -> np.ndarray:
+        """Append off-grid points (pending, source ``extend``); return their indices."""
+        self._guard()
+        n0, k = self.n_points, len(points)
+        names = [n for n, a in self._a.items() if not n.startswith("smooth_")]
+        with defer_sigint():
+            # coordinates before the resize of status: a reader never sees a point without them
+            self._grow([n for n in names if n != "status"], k, n0)
+            for j, name in enumerate(("xi1", "xi2", "mu")):
+                self._a[name][n0:] = points[:, j]
+            self._a["source"][n0:] = 1
+            self._grow(["status"], k, n0)
+        return np.arange(n0, n0 + k)
+
+    def append_smooth(self, mu: Sequence[float]) -> np.ndarray:
+        """Append smooth-sphere reference entries (pending); return their indices."""
+        self._guard()
+        m0, k = self.n_smooth, len(mu)
+        names = [n for n in self._a if n.startswith("smooth_") and n != "smooth_status"]
+        with defer_sigint():
+            self._grow(names, k, m0)
+            self._a["smooth_mu"][m0:] = np.asarray(mu, dtype=float)
+            self._grow(["smooth_status"], k, m0)
+        return np.arange(m0, m0 + k)
+
+    def _ensure_curve_length(self, length: int):
+        cur = self.curve_length
+        if length <= cur:
+            return
+        new = int(math.ceil(length / CURVE_CHUNK) * CURVE_CHUNK)
+        for br in BRANCHES:
+            a = self._a[br]
+            a.resize((a.shape[0], a.shape[1], new))
+
+    # --- records --------------------------------------------------------------------------------
+    def write_points(self, records: list[dict]):
+        """Write task records of sweep points: every data array first, ``status`` last.
+
+        ``records`` are the dicts :func:`study.workers.solve_point` returns (``index`` is the
+        point's row).  Failed records get NaN in the valid-value arrays and keep diagnostics.
+        """
+        if not records:
+            return
+        self._guard()
+        records, idx, ok = _batch(records)
+        a = self._a
+        with defer_sigint():
+            old_attempts = a["attempts"].vindex[idx]
+            for name in POINT_FLOATS:
+                if name in DERIVED:
+                    continue  # derived; see update_derived
+                vals = np.array([float(r.get(name, np.nan)) for r in records])
+                if name in VALID_ONLY:
+                    vals = np.where(ok, vals, np.nan)
+                a[name].vindex[idx] = vals
+            for name in ("n_iterations", "n_steps", "n_jumps"):
+                a[name].vindex[idx] = np.array([int(r.get(name, -1)) for r in records])
+            a["attempts"].vindex[idx] = old_attempts + 1
+            a["converged"].vindex[idx] = np.array([bool(r.get("converged")) for r in records])
+            for name in (*POINT_STRINGS, "resolution"):
+                vals = [r.get(name, "") for r in records]
+                vals = [v if isinstance(v, str) else json.dumps(v) for v in vals]
+                a[name].vindex[idx] = np.array(vals, dtype=object).astype(str)
+            lengths = {
+                br: [
+                    len(r["curves"][br]["force"]) if ok_ and r.get("curves") else 0
+                    for r, ok_ in zip(records, ok, strict=True)
+                ]
+                for br in BRANCHES
+            }
+            self._ensure_curve_length(max(max(v) for v in lengths.values()))
+            width = self.curve_length
+            for br in BRANCHES:
+                block = np.full((len(records), len(CURVE_FIELDS), width), np.nan)
+                for k, (r, ok_) in enumerate(zip(records, ok, strict=True)):
+                    if ok_ and r.get("curves"):
+                        for j, f in enumerate(CURVE_FIELDS):
+                            block[k, j] = _pad(np.asarray(r["curves"][br][f], float), width)
+                # whole rows: one chunk per point, so no write depends on a neighbour's
+                a[br].oindex[idx, :, :] = block
+                a[f"{br}_n"].vindex[idx] = np.array(lengths[br], dtype=np.int32)
+            # status last: a point reads as done only once everything above is on disk
+            a["status"].vindex[idx] = np.where(ok, DONE, FAILED).astype(np.int8)
+
+    def write_smooth(self, records: list[dict]):
+        """Write smooth-reference task records (``index`` is the row of the smooth table)."""
+        if not records:
+            return
+        self._guard()
+        records, idx, ok = _batch(records)
+        a = self._a
+        with defer_sigint():
+            old_attempts = a["smooth_attempts"].vindex[idx]
+            for name in SMOOTH_FLOATS:
+                vals = np.array([float(r.get(name, np.nan)) for r in records])
+                if name in VALID_ONLY:
+                    vals = np.where(ok, vals, np.nan)
+                a[f"smooth_{name}"].vindex[idx] = vals
+            a["smooth_n_iterations"].vindex[idx] = np.array(
+                [int(r.get("n_iterations", -1)) for r in records]
+            )
+            a["smooth_attempts"].vindex[idx] = old_attempts + 1
+            for name in SMOOTH_STRINGS:
+                vals = np.array([str(r.get(name, "")) for r in records], dtype=object).astype(str)
+                a[f"smooth_{name}"].vindex[idx] = vals
+            a["smooth_status"].vindex[idx] = np.where(ok, DONE, FAILED).astype(np.int8)
+
+    def update_derived(self):
+        """Recompute ``pull_off_smooth``, ``dissipated_energy_smooth`` and ``strengthening_ratio``.
+
+        Derived from the smooth table, so it is safe to rerun at any time (the sweep does so at
+        the end of every run, interrupted or not).
+        """
+        self._guard()
+        a = self._a
+        cols = derived_columns(
+            self.smooth_table(), a["mu"][:], a["pull_off_force"][:], a["status"][:] == DONE
+        )
+        with defer_sigint():
+            for name in DERIVED:
+                a[name][:] = cols[name]
+
+    def add_run(self, run: dict):
+        """Append a run record to the provenance and stamp ``updated``.
+
+        A read-modify-write of the group's attributes: it runs under the writer lease, and reads
+        the attributes afresh from disk (the group object caches the ones of its opening).
+        """
+        self._guard()
+        self.root = open_group(self.path, mode="r+")
+        prov = dict(self.root.attrs["provenance"])
+        runs = [r for r in prov.get("runs", []) if r.get("run_id") != run.get("run_id")]
+        prov["runs"] = [*runs, run]
+        prov["updated"] = now_iso()
+        with defer_sigint():
+            self.root.attrs["provenance"] = prov
+
+
+# --- consolidated metadata ------------------------------------------------------------------------
+
+#: zarr warns on every consolidation that v3 consolidated metadata is not in the Zarr spec yet
+#: (zarr-python and xarray read it; other implementations may ignore it and read the arrays).
+_NOT_IN_SPEC = "Consolidated metadata is currently not part"
+
+
+def consolidate(path: str | Path, lease: Any = None) -> None:
+    """Write the store's consolidated metadata, so that plain ``xarray.open_zarr`` opens it as it
+    is now, without the warning about a store that has none.
+
+    Run when a sweep finishes or stops (:func:`consolidated_on_exit`).  The copy is valid until
+    the next writer opens the store (:class:`StoreWriter` removes it).
+
+    Parameters
+    ----------
+    path : str or Path
+        The store.
+    lease : study.store.lease.Lease, optional
+        The writer lease held by the caller; checked first (a lost lease writes nothing).
+
+    Raises
+    ------
+    study.store.lease.LeaseLost
+        The lease was taken over.
+    ValueError
+        Not a store of this schema version (left as it is).
+    """
+    import zarr
+
+    if lease is not None:
+        lease.check()
+    open_group(path)  # ours, of this schema: another store is left alone
+    with defer_sigint(), warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=_NOT_IN_SPEC, category=UserWarning)
+        zarr.consolidate_metadata(str(path))
+
+
+def drop_consolidated(path: str | Path) -> None:
+    """Remove the consolidated metadata from the root's ``zarr.json`` (a no-op if there is none).
+
+    Edited directly, as the file it is (a temporary file renamed into place, so a reader sees the
+    old or the new document, never half of one): zarr-python has no call that removes it, and
+    rewriting the group's attributes drops it only as a side effect of how zarr 3.1 serialises.
+    """
+    meta = Path(path) / "zarr.json"
+    doc = json.loads(meta.read_text(encoding="utf-8"))
+    if doc.get("consolidated_metadata") is None:
+        return
+    doc.pop("consolidated_metadata")
+    tmp = meta.with_name(f".zarr.json.{os.getpid()}.tmp")
+    with defer_sigint():
+        tmp.write_text(json.dumps(doc, indent=2), encoding="utf-8")
+        os.replace(tmp, meta)
+
+
+@contextlib.contextmanager
+def consolidated_on_exit(path: str | Path, lease: Any = None) -> Iterator[None]:
+    """Consolidate the store's metadata when the block ends, however it ends.
+
+    On a clean end a failure to consolidate raises.  While an exception (Ctrl-C, a failed run, a
+    lost lease) is on its way out it is not replaced: a lost lease writes nothing, a store that
+    is not one of ours (another schema version, refused) is left alone, and any other failure to
+    consolidate only warns.  A store that does not exist (yet) is skipped.
+    """
+    try:
+        yield
+    except BaseException:
+        if Path(path).exists() and (lease is None or not lease.lost):
+            try:
+                consolidate(path, lease)
+            except ValueError:  # not a store of this schema: the refusal is the message
+                pass
+            except Exception as exc:  # the original error is the one to see
+                warnings.warn(
+                    f"{path}: consolidated metadata not written ({exc})", RuntimeWarning, 2
+                )
+        raise
+    else:
+        if Path(path).exists():
+            consolidate(path, lease)
