@@ -17,7 +17,7 @@ import time
 from _common import machine
 
 from solver.params import Scene, seed_case
-from solver.run import run_point
+from solver.run import run_baseline, run_point
 
 SCENES = {
     "smooth mu=1": Scene(0.0, 0.0, 1.0, label="smooth"),
@@ -31,7 +31,7 @@ def best_of(scene, repeat, baseline=False):
     best = None
     for _ in range(repeat):
         t0 = time.perf_counter()
-        r = run_point(scene, baseline=baseline)
+        r = run_baseline(scene) if baseline else run_point(scene)
         dt = time.perf_counter() - t0
         if best is None or dt < best[0]:
             best = (dt, r)

@@ -11,7 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from solver.params import RANGES
+from solver.params import RANGES, seed_case
+from solver.reference import analytic_cycle, guduru_pull_off_load_control
 from study.cli import main
 
 
@@ -109,16 +110,19 @@ def test_analytic_jkr_json(capsys):
     assert d["units"]["force"] == "3 pi R w"
 
 
-@pytest.mark.parametrize(("case", "f_c"), [("A2", 0.6618), ("A3", 0.5706)])
-def test_analytic_seed_cases(case, f_c, capsys):
+@pytest.mark.parametrize("case", ["A2", "A3"])
+def test_analytic_seed_cases(case, capsys):
+    # The CLI prints what the API computes (the physics is pinned in tests/test_reference.py:
+    # test_seed_cases_published_pull_off); JSON carries full precision.
     rc, out, _ = _run(["analytic", "--case", case, "--json"], capsys)
     d = json.loads(out)
     assert rc == 0
-    # The minimum of (A2), found by tests/test_analytic.py's quadrature route too (to 1e-9);
-    # printed to 4 decimals here (half a unit: 5e-5).
-    assert d["load_control_pull_off_force"] == pytest.approx(f_c, abs=5e-5)
-    assert d["pull_off_force"] == pytest.approx(f_c, abs=5e-5)  # same minimum for these cases
-    assert d["valid"] is True and d["dissipated_energy"] > 0
+    s = seed_case(case)
+    cy = analytic_cycle(s.xi1, s.xi2, delta_max=s.delta_max)
+    assert d["load_control_pull_off_force"] == guduru_pull_off_load_control(s.xi1, s.xi2)
+    assert d["pull_off_force"] == cy.pull_off_force
+    assert d["dissipated_energy"] == cy.dissipated_energy
+    assert d["valid"] is cy.validity.valid is True
 
 
 def test_analytic_flags_invalid_case(capsys):

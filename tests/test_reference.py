@@ -244,6 +244,17 @@ def test_guduru_load_control_pull_off_seed_cases(case):
         assert p.force == pytest.approx(0.662, abs=5e-4)  # the README's "Guduru's 0.662"
 
 
+@pytest.mark.parametrize(("case", "f_c"), [("A2", 0.6618), ("A3", 0.5706)])
+def test_seed_cases_published_pull_off(case, f_c):
+    # The seed's published Guduru pull-off, printed to 4 decimals (half a unit: 5e-5); for these
+    # full-contact cases the displacement-controlled cycle detaches from the same minimum of (A2).
+    xi1, xi2 = _seed(case)
+    assert guduru_pull_off_load_control(xi1, xi2) == pytest.approx(f_c, abs=5e-5)
+    cy = analytic_cycle(xi1, xi2, delta_max=1.0)
+    assert cy.pull_off_force == pytest.approx(f_c, abs=5e-5)
+    assert cy.validity.valid and cy.dissipated_energy > 0
+
+
 def test_guduru_pull_off_enhances_adhesion_for_valid_cases():
     # The seed: ripples of case A2 and A3 raise the pull-off above the smooth 0.5.
     assert guduru_pull_off_load_control(*_seed("A2")) > 0.5
