@@ -85,7 +85,8 @@ def smooth_table_for(spec: SweepSpec) -> tuple[np.ndarray, str]:
     """The mu values of the smooth-sphere references a spec needs, and the table's kind.
 
     ``exact`` when mu takes a finite set of values (a grid, or mu given as a list in a sampled spec);
-    ``table`` (``N_SMOOTH_TABLE`` log-spaced values over the bounds, interpolated cubic in log mu)
+    ``table`` (``N_SMOOTH_TABLE`` log-spaced values over the bounds, interpolated by the rule of
+    :mod:`study.smooth_reference`)
     when mu itself is sampled.
     """
     mu, finite = spec.mu_values()

@@ -13,6 +13,7 @@ import xarray as xr
 import zarr
 from store_helpers import is_consolidated, plain_open
 
+from study import smooth_reference
 from study.spec import SweepSpec
 from study.store import (
     CURVE_CHUNK,
@@ -182,13 +183,28 @@ def test_smooth_interpolation():
     st = np.full(10, DONE)
     np.testing.assert_array_equal(smooth_interpolate(mu, f, st, mu), f)  # exact entries
     x = np.array([0.7, 1.0, 3.3])
+    # the one rule (study.smooth_reference), linear in (ln mu, ln F): its error is at most
+    # h^2 / 8 max|(ln F)''| = 2.7e-3 here (h = ln 8 / 9; the cubic spline it replaced: 1e-3)
+    h = np.log(8.0) / 9
     np.testing.assert_allclose(
-        smooth_interpolate(mu, f, st, x), 0.5 + 0.1 * np.log(x) ** 2, rtol=1e-3
+        smooth_interpolate(mu, f, st, x), 0.5 + 0.1 * np.log(x) ** 2, rtol=h**2 / 8 * 0.4
+    )
+    np.testing.assert_array_equal(
+        smooth_interpolate(mu, f, st, x), smooth_reference.pull_off_force(mu, f, x, outside="nan")
     )
     assert np.all(np.isnan(smooth_interpolate(mu, f, st, [0.1, 5.0])))  # no extrapolation
     st[3] = FAILED
-    assert np.isfinite(smooth_interpolate(mu, f, st, mu[3]))  # failed entry bridged by the spline
+    # a failed entry is no node: its neighbours are bridged (geometric mean half-way in ln mu)
+    np.testing.assert_allclose(smooth_interpolate(mu, f, st, mu[3]), np.sqrt(f[2] * f[4]))
     assert np.isnan(smooth_interpolate([1.0], [0.5], None, 1.5))
+    # W_d: linear in (ln mu, W_d), so the zeros of a cycle without jumps stay zeros, never < 0
+    wd = np.array([0.0, 0.0, 0.01, 0.03])
+    w = smooth_interpolate([0.5, 1.0, 2.0, 4.0], wd, None, [0.7, 1.5, 3.0], "dissipated_energy")
+    t = np.log(1.5) / np.log(2.0)  # 1.5 and 3.0 lie this far into their intervals in ln mu
+    np.testing.assert_allclose(w, [0.0, 0.01 * t, 0.01 + 0.02 * t])
+    assert w[0] == 0.0
+    with pytest.raises(ValueError, match="quantity"):
+        smooth_interpolate(mu, f, st, 1.0, "force")
 
 
 def test_smooth_reference_from_store(tmp_path):
@@ -200,8 +216,9 @@ def test_smooth_reference_from_store(tmp_path):
     ds = open_store(path, grid=False)
     tab = (ds["smooth_mu"].values, ds["smooth_pull_off_force"].values)
     got = smooth_interpolate(*tab, ds["smooth_status_code"].values, [1.0, 2.0, 1.5])
-    # two entries: the spline is linear in log mu
-    expect = [0.55, 0.52, 0.55 - 0.03 * np.log(1.5) / np.log(2.0)]
+    # two entries: linear in (ln mu, ln F) between them
+    t = np.log(1.5) / np.log(2.0)
+    expect = [0.55, 0.52, np.exp((1 - t) * np.log(0.55) + t * np.log(0.52))]
     np.testing.assert_allclose(got, expect, rtol=1e-12)
 
 

@@ -5,62 +5,61 @@ table stores them; the strengthening ratio ``F_c / F_c,smooth`` is dimensionless
 
 The writer (:meth:`study.store.writer.StoreWriter.update_derived`) and the readers
 (:func:`study.store.reader.open_store`) compute the derived columns here, by the same steps, so a
-store read mid-run and a store at rest agree.
+store read mid-run and a store at rest agree; between the table's nodes by the rule the surrogate's
+fit and evaluator also use (:mod:`study.smooth_reference`).
 """
 
 from __future__ import annotations
 
+from typing import Literal
+
 import numpy as np
 
+from study import smooth_reference
 from study.store.schema import DONE
+
+Quantity = Literal["pull_off_force", "dissipated_energy"]
+_RULES = {
+    "pull_off_force": smooth_reference.pull_off_force,
+    "dissipated_energy": smooth_reference.dissipated_energy,
+}
 
 
 def smooth_interpolate(
-    table_mu: np.ndarray, values: np.ndarray, status: np.ndarray | None, mu
+    table_mu: np.ndarray,
+    values: np.ndarray,
+    status: np.ndarray | None,
+    mu,
+    quantity: Quantity = "pull_off_force",
 ) -> np.ndarray:
-    """Smooth-sphere reference at ``mu`` from a table: exact entries where mu matches, else a cubic
-    spline in log mu through the done entries (no extrapolation: NaN outside the table).
+    """Smooth-sphere reference at ``mu`` from a store's table, by the one rule of
+    :mod:`study.smooth_reference`: the node's value at a node, between nodes linear in
+    ``(ln mu, ln F)`` (pull-off force) or ``(ln mu, W_d)`` (dissipated energy), and NaN outside
+    the table (a derived column never claims a reference that was not run).
 
     Parameters
     ----------
     table_mu, values : ndarray
-        The table (``smooth_mu`` and e.g. ``smooth_pull_off_force``).
+        The table (``smooth_mu`` and ``smooth_pull_off_force`` or ``smooth_dissipated_energy``).
     status : ndarray or None
         ``smooth_status``; only entries with code 1 (done) are used.  None: all finite entries.
     mu : float or array_like
         Where to evaluate.
+    quantity : {"pull_off_force", "dissipated_energy"}
+        What ``values`` are (it picks the rule's form).
 
     Returns
     -------
     ndarray of float, the shape of ``mu``.
     """
-    mu = np.asarray(mu, dtype=float)
+    rule = _RULES.get(quantity)
+    if rule is None:
+        raise ValueError(f"quantity = {quantity!r}; allowed: {sorted(_RULES)}")
     tm = np.asarray(table_mu, dtype=float)
     tv = np.asarray(values, dtype=float)
-    use = np.isfinite(tm) & np.isfinite(tv) & (tm > 0)
-    if status is not None:
-        use &= np.asarray(status) == DONE
-    tm, tv = tm[use], tv[use]
-    out = np.full(mu.shape, np.nan)
-    if tm.size == 0:
-        return out
-    tm, first = np.unique(tm, return_index=True)
-    tv = tv[first]
-    flat_mu, flat = mu.ravel(), out.ravel()
-    # exact entries first: a grid's own mu values never go through the spline
-    j = np.searchsorted(tm, flat_mu).clip(0, tm.size - 1)
-    for cand in (j, (j - 1).clip(0)):
-        hit = np.isclose(tm[cand], flat_mu, rtol=1e-12, atol=0.0) & np.isnan(flat)
-        flat[hit] = tv[cand[hit]]
-    if tm.size >= 2:
-        inside = np.isnan(flat) & (flat_mu >= tm[0]) & (flat_mu <= tm[-1])
-        if inside.any():
-            # imported here: a grid's exact entries need no spline, and the import costs ~0.4 s
-            from scipy.interpolate import CubicSpline
-
-            spline = CubicSpline(np.log(tm), tv)
-            flat[inside] = spline(np.log(flat_mu[inside]))
-    return flat.reshape(mu.shape)
+    if status is not None:  # a failed or pending entry is no node: its neighbours are bridged
+        tv = np.where(np.asarray(status) == DONE, tv, np.nan)
+    return rule(tm, tv, mu, outside="nan")
 
 
 def derived_columns(
@@ -83,7 +82,9 @@ def derived_columns(
         ``pull_off_smooth``, ``dissipated_energy_smooth`` and ``strengthening_ratio``.
     """
     fs = smooth_interpolate(table["mu"], table["pull_off_force"], table["status"], mu)
-    ws = smooth_interpolate(table["mu"], table["dissipated_energy"], table["status"], mu)
+    ws = smooth_interpolate(
+        table["mu"], table["dissipated_energy"], table["status"], mu, "dissipated_energy"
+    )
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.where(done, np.asarray(pull_off_force, float) / fs, np.nan)
     return {"pull_off_smooth": fs, "dissipated_energy_smooth": ws, "strengthening_ratio": ratio}

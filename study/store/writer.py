@@ -98,7 +98,7 @@ def create_store(
         mu of the smooth-sphere reference runs.
     smooth_kind : {"exact", "table"}
         ``exact``: the table holds every mu of the points; ``table``: a log-spaced table that is
-        interpolated (cubic in log mu).
+        interpolated (:mod:`study.smooth_reference`).
     grid_axes, grid_index : optional
         The grid's axes and each point's index on them (grid specs).
     delta_max : float
