@@ -23,10 +23,10 @@ import numpy as np
 import scipy.fft as sfft
 from _common import machine
 
-from solver.fft2d_operator import FreeFFTOperator
 from solver.params import seed_case
 from solver.run import run_point
 from solver.settings import Settings
+from solver.substrate.fft2d import FreeFFTOperator
 
 
 def best(fn, repeat: int, inner: int) -> float:

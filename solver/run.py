@@ -23,7 +23,6 @@ from collections.abc import Callable
 import numpy as np
 
 from solver.adaptive_mesh import MeshPlan
-from solver.axisym_operator import radial_mesh
 from solver.params import Scene
 from solver.path import PathFollower, schedule
 from solver.record import assemble, refused
@@ -31,6 +30,7 @@ from solver.remesh import Remesher
 from solver.result import Result
 from solver.settings import Grid2D, Settings, coarse_step_flags, resolution_flags
 from solver.status import MAP_SMALL, Flag
+from solver.substrate.axisym import radial_mesh
 from solver.surface import Scene2D
 from solver.system.axisym import AxisymSystem
 from solver.threads import single_thread

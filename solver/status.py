@@ -11,7 +11,7 @@ shows its text and JSON records carry both (``{"code": ..., "message": ...}``).
 
 from __future__ import annotations
 
-# --- integer codes of the numba kernels (solver.reduced_kernels) -----------------------------
+# --- integer codes of the numba kernels (solver.system.reduced_kernels) -----------------------------
 #: Kernel status codes, returned by ``newton_core`` and ``pcg``.
 K_OK, K_REFACTOR, K_INDEFINITE, K_GAP_CLOSED, K_MAX_ITER, K_STALLED = 0, 1, 2, 3, 4, 5
 

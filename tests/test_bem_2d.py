@@ -11,11 +11,11 @@ from scipy.integrate import dblquad
 from scipy.sparse.linalg import LinearOperator, cg
 
 from solver import status
-from solver.fft2d_operator import FreeFFTOperator, love_square
 from solver.params import PhysicalScene, Scene, seed_case
 from solver.run import choose_model, run_point
 from solver.settings import Grid2D, Settings
 from solver.status import NotConverged
+from solver.substrate.fft2d import FreeFFTOperator, love_square
 from solver.surface import GAP_OFFSET, Scene2D
 from solver.system.system2d import System2D
 from study.cli import main
@@ -282,7 +282,7 @@ def test_waviness_reduces_to_the_smooth_sphere():
     diffs = [abs(f - forces[-1]) for f in forces[:-1]]
     assert diffs[1] < 0.4 * diffs[0]  # ~ linear: a quarter of the amplitude, a quarter off
     # radial solver at the same D, walked in the same way
-    from solver.axisym_operator import AxisymOperator, radial_mesh
+    from solver.substrate.axisym import AxisymOperator, radial_mesh
     from solver.surface import initial_gap
     from solver.system.axisym import AxisymSystem
 

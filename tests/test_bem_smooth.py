@@ -5,11 +5,11 @@ import itertools
 import numpy as np
 import pytest
 
-from solver.axisym_operator import AxisymOperator, radial_mesh
 from solver.params import Scene
 from solver.reference.maugis import LAMBDA_PER_MU, md_pull_off
 from solver.run import run_point
 from solver.settings import Settings
+from solver.substrate.axisym import AxisymOperator, radial_mesh
 from solver.surface import initial_gap
 from solver.system.axisym import AxisymSystem
 

@@ -5,12 +5,12 @@ import itertools
 import numpy as np
 import pytest
 
-from solver import reduced_hessian as rh
-from solver import reduced_kernels as kern
-from solver.axisym_operator import AxisymOperator, radial_mesh
 from solver.params import seed_case
 from solver.status import NotConverged
+from solver.substrate.axisym import AxisymOperator, radial_mesh
 from solver.surface import initial_gap
+from solver.system import reduced_hessian as rh
+from solver.system import reduced_kernels as kern
 from solver.system.axisym import AxisymSystem
 
 EPS32 = float(np.finfo(np.float32).eps)

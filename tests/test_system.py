@@ -16,7 +16,7 @@ from solver.system.system2d import System2D
 
 def _axisym(scene: Scene) -> AxisymSystem:
     res = Settings().resolve(scene)
-    from solver.axisym_operator import radial_mesh
+    from solver.substrate.axisym import radial_mesh
 
     return AxisymSystem.build(scene, radial_mesh(res.d_rho, res.rho_fine, res.rho_max, 1.05))
 

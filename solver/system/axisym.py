@@ -11,7 +11,7 @@ total energy (in units of (8w/3) R eps) is
 ``Hess`` is positive definite; the factorization that Newton needs anyway certifies the latter, so
 stability is checked at every accepted state, never assumed.  Newton runs in the coordinates
 ``z = L^-1 u`` of the compliance's Cholesky factor, where only the contact and cohesive zone's block
-of the Hessian needs factorizing (:mod:`solver.reduced_hessian`, with the rigorous tail bound).
+of the Hessian needs factorizing (:mod:`solver.system.reduced_hessian`, with the rigorous tail bound).
 """
 
 from __future__ import annotations
@@ -22,11 +22,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sl
 
-from solver import reduced_kernels as kern
-from solver.axisym_operator import AxisymOperator
 from solver.interaction import lj_all
 from solver.params import Scene
-from solver.reduced_hessian import ActiveFactor, CompliancePrefix
 from solver.status import (
     FROM_KERNEL,
     GAP_CLOSED,
@@ -40,8 +37,11 @@ from solver.status import (
     UNSTABLE,
     NotConverged,
 )
+from solver.substrate.axisym import AxisymOperator
 from solver.surface import initial_gap
+from solver.system import reduced_kernels as kern
 from solver.system.descent import backtrack, step_limit
+from solver.system.reduced_hessian import ActiveFactor, CompliancePrefix
 from solver.transport import predict_gap
 
 _potrf = sl.lapack.dpotrf
@@ -189,7 +189,7 @@ class AxisymSystem:
     ) -> State:
         """Newton from ``u0`` to a stable equilibrium at ``d``.
 
-        The iteration runs in ``z = L^-1 u`` (:mod:`solver.reduced_hessian`), where the Hessian is
+        The iteration runs in ``z = L^-1 u`` (:mod:`solver.system.reduced_hessian`), where the Hessian is
         ``M = I + L^T W L`` and only the contact and cohesive zone's block needs a factorization.
         Each Newton step solves with the current ``M`` by conjugate gradients, preconditioned with
         an active factor: ``chol`` (that of the previous state on the branch) while it keeps the

@@ -58,10 +58,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import eigh_tridiagonal
 
-from solver.fft2d_operator import FreeFFTOperator
 from solver.interaction import lj_all
 from solver.settings import Grid2D
 from solver.status import GAP_CLOSED, INDEFINITE, MAX_ITER, UNSTABLE, NotConverged
+from solver.substrate.fft2d import FreeFFTOperator
 from solver.surface import GAP_OFFSET, Scene2D, grid_gap
 from solver.system.descent import backtrack, step_limit
 from solver.units import FORCE_PER_P

@@ -15,7 +15,7 @@ prefix ``i < m`` of the mesh, only touch the leading ``m x m`` block: ``M = diag
 
 Out there ``|w|`` is small (the law's tail), so ``m`` is a fraction of the mesh (a third to a half
 on the seed cases) and ``K`` costs a tenth of the full factorization or less.  ``diag(K, I)^-1``
-preconditions the conjugate-gradient solves of Newton's steps (:mod:`solver.reduced_kernels`), and
+preconditions the conjugate-gradient solves of Newton's steps (:mod:`solver.system.reduced_kernels`), and
 it certifies stability rigorously: with ``eps_F = sum_(i >= m) max(-w_i, 0) Cf_ii`` (the trace of
 the negative part of ``E``, which bounds its norm),
 
@@ -33,8 +33,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sl
 
-from solver import reduced_kernels as kern
 from solver.status import INDEFINITE, OK, SLOW
+from solver.system import reduced_kernels as kern
 
 _potrf = sl.lapack.dpotrf
 _lauum = sl.lapack.dlauum

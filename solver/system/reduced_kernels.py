@@ -3,7 +3,7 @@
 Units contract: gap-equation units, as :mod:`solver.equilibrium` (``u``, ``H``, ``D`` in eps;
 ``w = A P'(H)``); ``L`` is the lower Cholesky factor of the force compliance (``Cf = L L^T``) and
 ``c`` the lower Cholesky factor (row-major) of the active block ``K - shift I`` of the Hessian
-``M = I + L^T W L`` (:mod:`solver.reduced_hessian`).
+``M = I + L^T W L`` (:mod:`solver.system.reduced_hessian`).
 
 One Newton step solves ``M dz = -grad_z`` by conjugate gradients preconditioned with
 ``diag(K, I)^-1``.  A step costs a few passes over ``L``; in Python each pass came with a dozen

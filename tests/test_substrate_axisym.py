@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from scipy import integrate
 
-from solver.axisym_operator import AxisymOperator, disc_integral, radial_mesh
 from solver.interaction import H_PEAK, PEAK_TRACTION, lj_all, potential, traction, traction_slope
+from solver.substrate.axisym import AxisymOperator, disc_integral, radial_mesh
 
 
 def test_hertz_pressure_gives_parabolic_displacement():
