@@ -5,8 +5,9 @@ Units contract: inputs xi1, xi2, mu dimensionless; F_c in 3 pi R w; s = ln(F_c /
 1. ``queries``: 10^4 vectorised ``Surrogate.predict`` calls' worth of points (mean, std,
    probabilities, flags for all three GPs) and the pure-numpy mean evaluator, best of 5.
 2. ``design`` (cheap analytic oracle with a wavy regime boundary): for the same number of
-   evaluations, a uniform grid vs a coarse grid + straddle refinement (study.active), scored by the
-   fraction of a held-out Sobol set whose regime (sign of s) the surrogate gets right.
+   evaluations, a uniform grid vs a coarse grid + straddle refinement (study.surrogate.active),
+   scored by the fraction of a held-out Sobol set whose regime (sign of s) the surrogate gets
+   right.
 3. ``real`` (optional, ``--real``): the same comparison with the real solver on a small domain
    (xi1 in [2, 10], xi2 in [-0.25, 0.25], mu = 1): 16, 25 and 36 runs, five refinement seeds,
    2048 held-out solver runs (~2600 runs and ~200 refits in all: about 10 minutes on one worker
@@ -31,9 +32,9 @@ import numpy as np
 from _common import machine  # sets OMP/OpenBLAS/MKL/numba threads to 1 unless set
 from scipy.stats import qmc
 
-from study import surrogate_eval
-from study.active import refine, select_batch
+from study.surrogate import eval as surrogate_eval
 from study.surrogate import fit_arrays, load
+from study.surrogate.active import refine, select_batch
 
 DOMAIN = {"xi1": (2.0, 20.0), "xi2": (-0.3, 0.3), "mu": (1.0, 3.0)}
 
@@ -189,7 +190,7 @@ def bench_design_real(
     * uniform: the ``n x n`` linspace grid a user would write (for odd n it spends n runs on the
       xi2 = 0 row, where s = 0 is already known), and an ``N``-point Sobol sample (seed 7);
     * refined: an 8-point Sobol start (seed ``k`` for the ``k``-th run) plus ``N - 8`` points
-      picked by ``study.active.refine`` in batches of 4 (candidate seed ``seeds[k]``);
+      picked by ``study.surrogate.active.refine`` in batches of 4 (candidate seed ``seeds[k]``);
     * every design is fitted by the same ``fit_store`` defaults (smooth-sphere limit included).
 
     ``ablation`` adds, at the middle budget, the refinement from a 3 x 3 grid with and without the

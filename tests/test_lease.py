@@ -148,11 +148,13 @@ def test_second_writer_refused_at_once_naming_the_holder(tmp_path, monkeypatch):
             run_sweep("tiny", path, retry_failed=True, progress=False)
         with pytest.raises(LeaseHeld, match="run holder01"):
             extend_sweep(path, np.array([[4.0, 0.07, 1.0]]))
-        import study.active
+        import study.surrogate.active
 
-        monkeypatch.setattr(study.active, "load", lambda m: SimpleNamespace(fit_options={}))
+        monkeypatch.setattr(
+            study.surrogate.active, "load", lambda m: SimpleNamespace(fit_options={})
+        )
         with pytest.raises(LeaseHeld, match="run holder01"):
-            study.active.refine(path, "model.json", 1)
+            study.surrogate.active.refine(path, "model.json", 1)
         assert zarr.open_group(str(path), mode="r")["status"].shape == before
         assert read_lease(path)["pid"] == holder.pid  # the refused writers left it alone
     finally:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from test_surrogate import toy_dataset, toy_points
+from conftest import toy_dataset, toy_points
 
 from solver.params import BETA_STAR, jump_to_contact, monotonicity
 from study.cli import main

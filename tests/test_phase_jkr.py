@@ -1,7 +1,7 @@
 """The JKR side of the study: the `jkr` preset, Guduru's regime field and its overlay on the map.
 
 No BEM runs here: the field is analytic (a few cycles of Guduru's curve) and the map's model is the
-toy surrogate of test_surrogate.
+toy surrogate of conftest.py.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 import pytest
-from test_surrogate import toy_dataset, toy_points
+from conftest import toy_dataset, toy_points
 
 from solver.analytic import guduru_validity
 from solver.params import seed_case

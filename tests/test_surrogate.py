@@ -1,134 +1,35 @@
-"""Property tests of the GP surrogate (scikit-learn test_gpr style: properties, not numbers).
+"""Property tests of the GP surrogate's fit and predictions (scikit-learn test_gpr style:
+properties, not numbers).
 
-Most tests use a synthetic Dataset built from an analytic toy function with the store's variables
-(legitimate for properties of the GP: interpolation, round trip, coverage); the cross-validation
-threshold is checked on a small real sweep (``slow``, ``cluster``).
+Most tests use the analytic toy of ``conftest.py`` with the store's variables (legitimate for
+properties of the GP: interpolation, coverage, the smooth-sphere limit); the cross-validation
+threshold is checked on a small real sweep (``slow``, ``cluster``).  The model file and its
+evaluator: ``test_surrogate_io.py``; kernels: ``test_surrogate_kernels.py``; the CLI:
+``test_surrogate_cli.py``; adaptive sampling: ``test_surrogate_active.py``.
 """
 
 from __future__ import annotations
 
-import io
 import json
 import math
-import sys
-from pathlib import Path
+import warnings
 
 import numpy as np
 import pytest
-import xarray as xr
-from scipy.stats import qmc
+from conftest import query_points, toy, toy_points, toy_s, toy_smooth
 
-from study import surrogate_eval
 from study.cli import main
 from study.surrogate import (
-    SCHEMA_NAME,
-    SCHEMA_VERSION,
     TARGETS,
-    LinearFactor,
     ScaleOnlyGPR,
-    Surrogate,
     fit_arrays,
-    fit_dataset,
     format_report,
     gp_normalisation,
-    kernel_from_spec,
-    kernel_to_spec,
     load,
     refit_fixed,
 )
-
-# --- toy data -----------------------------------------------------------------------------------
-
-TOY_BOUNDS = {"xi1": (0.5, 30.0), "xi2": (-1.0, 1.0), "mu": (0.5, 6.0)}
-
-
-def toy_smooth(mu):
-    """A smooth-sphere pull-off with the right limits (DMT 2/3 at small mu, JKR 1/2 at large)."""
-    return 0.5 + np.exp(-np.asarray(mu, dtype=float)) / 6.0
-
-
-def toy_s(xi1, xi2, mu):
-    """Regime variable with the solver's smooth-sphere limit ``s(xi1, 0, mu) = 0`` (zero amplitude
-    is the smooth sphere) and a second boundary branch, curved in (xi1, xi2) and moving with mu."""
-    xi2 = np.asarray(xi2, dtype=float)
-    return 0.8 * np.tanh(xi2 * (1.2 - np.log10(xi1) + 0.2 * np.log(mu) + 0.5 * xi2))
-
-
-def toy(xi1, xi2, mu):
-    fc = toy_smooth(mu) * np.exp(toy_s(xi1, xi2, mu))
-    # exact zeros below mu = 1, as hysteresis-free points of the solver have
-    wd = 0.3 * np.maximum(0.0, np.asarray(mu) - 1.0) ** 2 * (1.0 + np.asarray(xi2) ** 2)
-    return fc, wd
-
-
-def toy_points(n: int, seed: int = 0) -> np.ndarray:
-    u = qmc.Sobol(3, seed=seed).random_base2(math.ceil(math.log2(n)))[:n]
-    (a1, b1), (a2, b2), (a3, b3) = TOY_BOUNDS.values()
-    return np.column_stack(
-        [
-            10 ** (np.log10(a1) + u[:, 0] * np.log10(b1 / a1)),
-            a2 + u[:, 1] * (b2 - a2),
-            10 ** (np.log10(a3) + u[:, 2] * np.log10(b3 / a3)),
-        ]
-    )
-
-
-def toy_dataset(X: np.ndarray, n_failed: int = 0, n_unconverged: int = 0) -> xr.Dataset:
-    """A Dataset shaped like ``study.store.open_store(path, grid=False)``."""
-    n = len(X)
-    fc, wd = toy(X[:, 0], X[:, 1], X[:, 2])
-    status = np.array(["done"] * n, dtype="<U7")
-    conv = np.ones(n, bool)
-    status[:n_failed] = "failed"
-    fc[:n_failed] = np.nan
-    wd[:n_failed] = np.nan
-    conv[n_failed : n_failed + n_unconverged] = False
-    smu = np.geomspace(0.3, 10.0, 12)
-    return xr.Dataset(
-        {
-            "pull_off_force": ("point", fc),
-            "dissipated_energy": ("point", wd),
-            "pull_off_smooth": ("point", toy_smooth(X[:, 2])),
-            "strengthening_ratio": ("point", fc / toy_smooth(X[:, 2])),
-            "status": ("point", status),
-            "converged": ("point", conv),
-            "smooth_pull_off_force": ("smooth", toy_smooth(smu)),
-            "smooth_status": ("smooth", np.array(["done"] * len(smu))),
-        },
-        coords={
-            "xi1": ("point", X[:, 0]),
-            "xi2": ("point", X[:, 1]),
-            "mu": ("point", X[:, 2]),
-            "smooth_mu": ("smooth", smu),
-        },
-    )
-
-
-@pytest.fixture(scope="module")
-def toy_model() -> Surrogate:
-    X = toy_points(72)
-    # 3 failed + 2 unconverged points must be excluded and counted.  Two restarts instead of the
-    # default five keep the suite fast; the properties below hold at any optimum.
-    return fit_dataset(toy_dataset(X, n_failed=3, n_unconverged=2), cv_folds=4, n_restarts=2)
-
-
-@pytest.fixture(scope="module")
-def model_file(toy_model, tmp_path_factory):
-    path = tmp_path_factory.mktemp("model") / "toy.json"
-    toy_model.save(path)
-    return path
-
-
-def query_points(n=200, seed=5, pad=0.0):
-    """Random points in (and with ``pad`` > 0 partly outside) the toy box."""
-    rng = np.random.default_rng(seed)
-    (a1, b1), (a2, b2), (a3, b3) = TOY_BOUNDS.values()
-    return (
-        10 ** rng.uniform(np.log10(a1) - pad, np.log10(b1) + pad, n),
-        rng.uniform(a2 - pad, b2 + pad, n),
-        10 ** rng.uniform(np.log10(a3) - pad, np.log10(b3) + pad, n),
-    )
-
+from study.surrogate import transforms as tt
+from study.surrogate.gpr import NOT_CONVERGED, fit_gpr, hyperparameters_at_bound
 
 # --- fitting --------------------------------------------------------------------------------------
 
@@ -228,70 +129,6 @@ def test_smooth_reference_is_the_table(toy_model):
     )
 
 
-# --- export -------------------------------------------------------------------------------------
-
-
-def test_json_round_trip_gives_identical_predictions(toy_model, model_file):
-    loaded = load(model_file)
-    pts = query_points(pad=0.3)  # include extrapolated points: far from data the same holds
-    a, b = toy_model.predict(*pts), loaded.predict(*pts)
-    for key in a.keys():
-        if key in ("extrapolated",):
-            np.testing.assert_array_equal(a[key], b[key])
-            continue
-        # Refit with optimizer=None at the stored hyperparameters (JSON floats round-trip
-        # exactly) recomputes the same Cholesky factor: agreement to round-off, 1e-10 asked.
-        np.testing.assert_allclose(a[key], b[key], rtol=1e-10, atol=1e-12, err_msg=key)
-
-
-def test_file_is_plain_json_with_whitelisted_kernels(model_file):
-    obj = json.loads(model_file.read_text())
-    assert obj["schema"] == {"name": SCHEMA_NAME, "version": SCHEMA_VERSION}
-    allowed = {"Sum", "Product", "ConstantKernel", "Matern", "WhiteKernel", "RBF", "LinearFactor"}
-
-    def classes(node):
-        yield node["class"]
-        for k in ("k1", "k2"):
-            if k in node:
-                yield from classes(node[k])
-
-    for t in obj["targets"].values():
-        assert set(classes(t["kernel"])) <= allowed
-        assert len(t["alpha_"]) == len(obj["X_train"]) == len(t["y_train"])
-    prov = obj["provenance"]
-    assert {"package_version", "sklearn_version", "numpy_version", "created"} <= set(prov)
-    assert "targets" in obj["validation"] and "n_excluded" in obj["training"]
-
-
-def test_numpy_evaluator_equals_sklearn(toy_model, model_file):
-    assert "sklearn" not in open(surrogate_eval.__file__).read().replace("scikit-learn", "")
-    mdl = surrogate_eval.load_json(model_file)
-    pts = query_points(seed=11, pad=0.2)
-    ref = toy_model.predict(*pts)
-    got = surrogate_eval.mean(mdl, *pts)
-    for key in ("pull_off_force", "s", "pull_off_smooth"):
-        # Same formula k(x, X) alpha * y_std + y_mean, different summation order: round-off
-        # only (|alpha| up to ~1e4 with a 1e-10 noise floor leaves ~1e-12 absolute).
-        np.testing.assert_allclose(got[key], ref[key], rtol=1e-10, atol=1e-10, err_msg=key)
-    # W_d: the evaluator does not clip at 0 (documented); compare where the median is positive
-    pos = ref.dissipated_energy > 0
-    np.testing.assert_allclose(
-        got["dissipated_energy"][pos], ref.dissipated_energy[pos], rtol=1e-10, atol=1e-10
-    )
-
-
-def test_linear_factor_spec_round_trip():
-    from sklearn.gaussian_process.kernels import Matern
-
-    k = LinearFactor(1, 0.37) * (2.0 * Matern([0.3, 0.5, 2.0], nu=2.5))
-    k2 = kernel_from_spec(json.loads(json.dumps(kernel_to_spec(k))))
-    X = np.random.default_rng(1).random((7, 3))
-    np.testing.assert_array_equal(k(X), k2(X))
-    # the factor vanishes on its plane: rows and columns of points with x_1 = zero are 0
-    X[2, 1] = 0.37
-    assert np.all(k(X)[2] == 0.0) and np.all(k(X)[:, 2] == 0.0)
-
-
 def test_regime_gp_is_zero_on_the_smooth_sphere_plane(toy_model):
     """xi2 = 0 is the smooth sphere: s = 0 there whatever xi1, mu, with no training point there."""
     assert isinstance(toy_model.gps["s"], ScaleOnlyGPR)
@@ -326,25 +163,6 @@ def test_smooth_limit_off_is_the_plain_kernel():
         fit_arrays(X, fc, wd, (smu, toy_smooth(smu)), log_inputs={"xi2": True}, cv_folds=0)
 
 
-def test_version_1_file_still_loads(tmp_path):
-    """A version-1 file (no LinearFactor, normalize_y true) is a version-2 file without the new
-    features: it loads and predicts as the model that wrote it."""
-    X = toy_points(24, seed=7)
-    fc, wd = toy(*X.T)
-    smu = np.geomspace(0.3, 10.0, 12)
-    m = fit_arrays(X, fc, wd, (smu, toy_smooth(smu)), n_restarts=0, cv_folds=0, smooth_limit=False)
-    obj = m.to_json()
-    obj["schema"]["version"] = 1
-    del obj["fit_options"]["smooth_limit"]
-    path = tmp_path / "v1.json"
-    path.write_text(json.dumps(obj))
-    pts = query_points(seed=8)
-    a, b = m.predict(*pts), load(path).predict(*pts)
-    # same refit at the same hyperparameters: round-off only, as for the round-trip test
-    np.testing.assert_allclose(a.s, b.s, rtol=1e-10, atol=1e-12)
-    np.testing.assert_allclose(a.s_std, b.s_std, rtol=1e-10, atol=1e-12)
-
-
 def test_refit_fixed_keeps_class_and_hyperparameters(toy_model):
     gp = toy_model.gps["s"]
     g2 = refit_fixed(gp, toy_model.X_train, toy_model.y_train["s"])
@@ -357,181 +175,59 @@ def test_refit_fixed_keeps_class_and_hyperparameters(toy_model):
     np.testing.assert_allclose(s2, s1, rtol=1e-10, atol=1e-12)
 
 
-def test_kernel_spec_round_trip_and_whitelist():
-    from sklearn.gaussian_process.kernels import RBF, DotProduct, Matern, WhiteKernel
+# --- target transforms ----------------------------------------------------------------------------
 
-    k = 2.0 * RBF([0.3, 2.0]) + WhiteKernel(1e-3) + Matern(0.5, nu=1.5)
-    k2 = kernel_from_spec(json.loads(json.dumps(kernel_to_spec(k))))
-    X = np.random.default_rng(0).random((6, 2))
-    np.testing.assert_array_equal(k(X), k2(X))
-    with pytest.raises(ValueError, match="whitelist"):
-        kernel_to_spec(DotProduct())
-    with pytest.raises(ValueError, match="whitelist"):
-        kernel_from_spec({"class": "os.system", "k1": {}})
+TRANSFORM_SPECS = [{"kind": "log"}, {"kind": "asinh", "scale": 0.03}, {"kind": "identity"}]
 
 
-def _corrupt(obj: dict, how: str) -> str:
-    if how == "truncated":
-        return json.dumps(obj)[:500]
-    obj = json.loads(json.dumps(obj))
-    if how == "version":
-        obj["schema"]["version"] = SCHEMA_VERSION + 1
-    elif how == "name":
-        obj["schema"]["name"] = "something-else"
-    elif how == "kernel":
-        obj["targets"]["s"]["kernel"]["k2"]["class"] = "ExpSineSquared"
-    elif how == "alpha_length":
-        obj["targets"]["s"]["alpha_"] = obj["targets"]["s"]["alpha_"][:-1]
-    elif how == "alpha_tampered":
-        obj["targets"]["s"]["alpha_"][0] += 1.0
-    elif how == "missing":
-        del obj["X_train"]
-    elif how == "nonfinite":
-        obj["targets"]["log_pull_off_force"]["y_train"][3] = None
-    elif how == "normalize":
-        obj["targets"]["s"]["normalize_y"] = "centre"
-    elif how == "factor_dim":
-        obj["targets"]["s"]["kernel"]["k1"]["k1"]["dim"] = 7
-    return json.dumps(obj)
+@pytest.mark.parametrize("spec", TRANSFORM_SPECS, ids=lambda s: s["kind"])
+def test_transform_table_inverts_and_differentiates(spec):
+    v = np.array([1e-3, 0.02, 0.5, 2.0]) if spec["kind"] == "log" else np.array([0.0, 0.01, 0.5])
+    y = tt.forward(spec, v)
+    np.testing.assert_allclose(tt.inverse(spec, y), v, rtol=1e-13, atol=1e-16)
+    # Central differences of the inverse at h = 1e-6: truncation h^2/6 times the third
+    # derivative (~1e-13 relative here) and round-off eps/h (~1e-10): 1e-7 leaves room for both.
+    h = 1e-6
+    fd = (tt.inverse(spec, y + h) - tt.inverse(spec, y - h)) / (2 * h)
+    np.testing.assert_allclose(tt.inverse_derivative(spec, y), fd, rtol=1e-7)
 
 
-@pytest.mark.parametrize(
-    ("how", "what"),
-    [
-        ("truncated", "not a valid JSON"),
-        ("version", "schema version"),
-        ("name", "schema name"),
-        ("kernel", "whitelist"),
-        ("alpha_length", "do not match"),
-        ("alpha_tampered", "inconsistent"),
-        ("missing", "missing 'X_train'"),
-        ("nonfinite", "y_train"),
-        ("normalize", "normalize_y"),
-        ("factor_dim", "LinearFactor.dim"),
-    ],
-)
-def test_corrupted_or_wrong_version_file_is_a_clear_error(model_file, tmp_path, how, what):
-    bad = tmp_path / f"bad_{how}.json"
-    bad.write_text(_corrupt(json.loads(model_file.read_text()), how))
-    with pytest.raises(ValueError) as exc:
-        load(bad)
-    msg = str(exc.value)
-    assert str(bad) in msg and what in msg
+def test_transform_kinds_are_the_table():
+    assert set(tt.KINDS) == {"log", "asinh", "identity"}
+    with pytest.raises(ValueError, match="unknown"):
+        tt.inverse({"kind": "sqrt"}, np.ones(2))
 
 
-def test_missing_model_file(tmp_path):
-    with pytest.raises(FileNotFoundError):
-        load(tmp_path / "nope.json")
+# --- the fit's warning signs ----------------------------------------------------------------------
 
 
-# --- CLI --------------------------------------------------------------------------------------
+def test_warning_signs_come_from_the_fitted_kernel():
+    """A target that is pure noise drives hyperparameters to their bounds: the signs name them
+    from the fitted kernel, by scikit-learn's own test, and no ConvergenceWarning leaks out."""
+    rng = np.random.default_rng(0)
+    U = rng.random((12, 3))
+    y = rng.normal(size=12)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a warning that escapes the fit fails the test
+        gp, signs = fit_gpr(U, y, n_restarts=1, seed=0)
+    at_bound = hyperparameters_at_bound(gp.kernel_)
+    assert at_bound, "pure noise should end some hyperparameter on a bound"
+    assert signs == sorted(set(at_bound) | ({NOT_CONVERGED} & set(signs)))
+    k = gp.kernel_
+    close = np.isclose(k.bounds, np.atleast_2d(k.theta).T)
+    assert len(at_bound) == int(close.any(axis=1).sum())
 
 
-def _run_cli(argv, capsys, stdin: str | None = None, monkeypatch=None):
-    if stdin is not None:
-        monkeypatch.setattr(sys, "stdin", io.StringIO(stdin))
-    rc = main(argv)
-    out, err = capsys.readouterr()
-    return rc, out, err
+def test_at_bound_names_dimension_and_side():
+    from sklearn.gaussian_process.kernels import RBF, WhiteKernel
 
-
-def test_query_cli_args_json(model_file, toy_model, capsys):
-    rc, out, err = _run_cli(
-        [
-            "query",
-            "--model",
-            str(model_file),
-            "--xi1",
-            "1",
-            "4",
-            "--xi2",
-            "0.3",
-            "--mu",
-            "2",
-            "--json",
-        ],
-        capsys,
-    )
-    assert rc == 0 and err == ""
-    recs = [json.loads(line) for line in out.splitlines()]
-    assert len(recs) == 2
-    ref = toy_model.predict([1.0, 4.0], 0.3, 2.0)
-    np.testing.assert_allclose([r["pull_off_force"] for r in recs], ref.pull_off_force, 1e-12)
-    assert all(r["extrapolated"] is False and r["outside"] == [] for r in recs)
-
-
-def test_query_cli_human_warns_on_extrapolation(model_file, capsys):
-    rc, out, err = _run_cli(
-        ["query", "--model", str(model_file), "--xi1", "500", "--xi2", "0.1", "--mu", "1"], capsys
-    )
-    assert rc == 0
-    assert "warning: extrapolating" in err and "xi1 = 500" in err
-    assert out.splitlines()[-1].rstrip().endswith("xi1")
-
-
-@pytest.mark.parametrize("fmt", ["csv", "jsonl"])
-def test_query_cli_stdin(model_file, toy_model, capsys, monkeypatch, fmt):
-    pts = [(1.0, 0.2, 1.0), (10.0, -0.4, 3.0), (2.0, 0.0, 100.0)]
-    if fmt == "csv":
-        text = "xi1,xi2,mu\n" + "\n".join(",".join(map(str, p)) for p in pts) + "\n"
-    else:
-        text = "\n".join(json.dumps(dict(zip(("xi1", "xi2", "mu"), p, strict=True))) for p in pts)
-    rc, out, err = _run_cli(
-        ["query", "--model", str(model_file), "--stdin", fmt], capsys, text, monkeypatch
-    )
-    assert rc == 0 and err == ""  # machine mode: the flag is in the record, stderr stays quiet
-    recs = [json.loads(line) for line in out.splitlines()]
-    ref = toy_model.predict(*np.array(pts).T)
-    np.testing.assert_allclose([r["s"] for r in recs], ref.s, rtol=1e-12, atol=1e-14)
-    assert [r["extrapolated"] for r in recs] == [False, False, True]
-    assert recs[2]["outside"] == ["mu"]
-
-
-@pytest.mark.parametrize(
-    ("argv_extra", "stdin", "what"),
-    [
-        (["--stdin", "jsonl"], '{"xi1": 1, "xi2": 0.1}\n', "missing mu"),
-        (["--stdin", "jsonl"], "not json\n", "line 1: not JSON"),
-        (["--stdin", "csv"], "a,b,c\n1,2,3\n", "header"),
-        (["--stdin", "csv"], "xi1,xi2,mu\n1,x,2\n", "line 2 xi2"),
-        (["--xi1", "1", "--xi2", "0.1"], None, "required"),
-        (["--xi1", "1", "2", "--xi2", "0.1", "0.2", "0.3", "--mu", "1"], None, "equal counts"),
-        (["--xi1", "-1", "--xi2", "0.1", "--mu", "1"], None, "> 0"),
-    ],
-)
-def test_query_cli_bad_input_exits_2(model_file, capsys, monkeypatch, argv_extra, stdin, what):
-    rc, out, err = _run_cli(
-        ["query", "--model", str(model_file), *argv_extra], capsys, stdin, monkeypatch
-    )
-    assert rc == 2 and out == ""
-    assert len(err.strip().splitlines()) == 1 and what in err
-
-
-def test_query_cli_corrupt_model_exits_2(tmp_path, capsys):
-    bad = tmp_path / "m.json"
-    bad.write_text('{"schema": {"name": "ripple-adhesion-surrogate", "version": 99}}')
-    rc, _, err = _run_cli(
-        ["query", "--model", str(bad), "--xi1", "1", "--xi2", "0", "--mu", "1"], capsys
-    )
-    assert rc == 2 and "schema version 99" in err and str(bad) in err
-
-
-def test_fit_cli_on_a_store_like_dataset(tmp_path, capsys, monkeypatch):
-    """``ripple fit`` end to end, with ``open_store`` swapped for the toy Dataset."""
-    import study.store
-
-    ds = toy_dataset(toy_points(40), n_failed=2)
-    monkeypatch.setattr(study.store, "open_store", lambda path, grid=None: ds)
-    store = tmp_path / "toy.zarr"
-    store.mkdir()
-    out = tmp_path / "m.json"
-    argv = ["fit", "--store", str(store), "--out", str(out), "--folds", "2", "--restarts", "1"]
-    rc, text, err = _run_cli(argv, capsys)
-    assert rc == 0, err
-    assert "2-fold cross-validation" in text and "2 excluded" in text and out.exists()
-    assert Path(load(out).provenance["store"]) == store.resolve()
-    rc, _, err = _run_cli(argv, capsys)  # refuses to overwrite without --force
-    assert rc == 2 and "--force" in err
+    k = RBF(1.0, (1e-2, 1e2)) + WhiteKernel(1e-3, (1e-6, 1.0))
+    assert hyperparameters_at_bound(k) == []
+    k = RBF([1e-2, 3.0], (1e-2, 1e2)) + WhiteKernel(1.0, (1e-6, 1.0))
+    assert hyperparameters_at_bound(k) == [
+        "k1__length_scale[0] (lower)",
+        "k2__noise_level[0] (upper)",
+    ]
 
 
 # --- real sweep -------------------------------------------------------------------------------

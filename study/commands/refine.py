@@ -39,8 +39,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from study.active import refine
     from study.surrogate import format_report, load
+    from study.surrogate.active import refine
 
     if args.budget < 1:
         raise ValueError(f"--budget = {args.budget} must be >= 1")

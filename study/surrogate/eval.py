@@ -1,7 +1,7 @@
 """Reference evaluator of the surrogate's mean in pure numpy (no scikit-learn).
 
 This file is the executable half of ``docs/surrogate-format.md``: it reads the JSON model written by
-:func:`study.surrogate.Surrogate.save` and evaluates the posterior mean of each Gaussian process as
+:meth:`study.surrogate.Surrogate.save` and evaluates the posterior mean of each Gaussian process as
 
     m(x) = y_std * (k(u(x), U) . alpha) + y_mean,     then the inverse target transform,
 
@@ -10,7 +10,10 @@ unit cube), ``k`` the stored kernel tree and ``alpha`` the stored ``alpha_`` wei
 on purpose so that it can be rewritten in another language line by line; it does not compute the
 predictive standard deviation (that needs the Cholesky factor, i.e. a refit, see the format doc).
 It reads format versions 1 and 2 (version 2 adds the ``LinearFactor`` kernel class and stores
-``y_mean = 0`` for the regime GP, which the formula above needs no change for).
+``y_mean = 0`` for the regime GP, which the formula above needs no change for).  The inverse
+target transforms are the table of :mod:`study.surrogate.transforms` and the smooth-sphere
+reference the rule of :mod:`study.smooth_reference`, both numpy only, the same ones the fit uses;
+importing this module imports neither scikit-learn nor scipy.
 
 Units contract: inputs ``xi1``, ``xi2``, ``mu`` are dimensionless (Guduru units); the pull-off
 force is returned in units of 3 pi R w, the dissipated energy in units of 3 pi w c_r^2, and ``s`` is
@@ -18,7 +21,7 @@ the dimensionless ``ln(F_c / F_c,smooth(mu))``.
 
 Usage::
 
-    from study.surrogate_eval import load_json, mean
+    from study.surrogate.eval import load_json, mean
     model = load_json("model.json")
     out = mean(model, xi1, xi2, mu)   # dict: pull_off_force, dissipated_energy, s, pull_off_smooth
 """
@@ -32,8 +35,9 @@ from pathlib import Path
 import numpy as np
 
 from study import smooth_reference
+from study.surrogate import transforms
 
-__all__ = ["kernel_cross", "latent_mean", "load_json", "mean", "to_unit_cube"]
+__all__ = ["kernel_cross", "latent_mean", "load_json", "mean", "smooth_pull_off", "to_unit_cube"]
 
 
 def load_json(path: str | Path) -> dict:
@@ -106,17 +110,6 @@ def latent_mean(model: dict, target: str, u: np.ndarray) -> np.ndarray:
     return gp["y_std"] * (k @ np.asarray(gp["alpha_"], dtype=float)) + gp["y_mean"]
 
 
-def _inverse(transform: dict, y: np.ndarray) -> np.ndarray:
-    kind = transform["kind"]
-    if kind == "log":
-        return np.exp(y)
-    if kind == "asinh":
-        return transform["scale"] * np.sinh(y)
-    if kind == "identity":
-        return y
-    raise ValueError(f"target transform {kind!r} unknown")
-
-
 def smooth_pull_off(model: dict, mu) -> np.ndarray:
     """Smooth-sphere pull-off force from ``smooth_table``: linear in (ln mu, ln F), the node's value
     at a node, clamped at the ends (the one rule of :mod:`study.smooth_reference`, numpy only)."""
@@ -133,7 +126,7 @@ def mean(model: dict, xi1, xi2, mu) -> dict[str, np.ndarray]:
     u = to_unit_cube(model, xi1, xi2, mu)
     out = {}
     for name, gp in model["targets"].items():
-        out[gp["output"]] = _inverse(gp["transform"], latent_mean(model, name, u))
+        out[gp["output"]] = transforms.inverse(gp["transform"], latent_mean(model, name, u))
     mu_flat = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (xi1, xi2, mu)))[2].ravel()
     out["pull_off_smooth"] = smooth_pull_off(model, mu_flat)
     return out

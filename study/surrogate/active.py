@@ -1,7 +1,7 @@
 """Adaptive sampling of the strengthening/weakening boundary with the surrogate's regime GP.
 
 The acquisition works on the regime GP ``s = ln(F_c / F_c,smooth(mu))`` (dimensionless; inputs
-``xi1``, ``xi2``, ``mu`` dimensionless, see :mod:`study.surrogate` for the units contract):
+``xi1``, ``xi2``, ``mu`` dimensionless, see :mod:`study.surrogate.model` for the units contract):
 
 * straddle (Bryan et al. 2005): ``a(x) = 1.96 sigma_s(x) - |mu_s(x)|``, large where the boundary
   ``s = 0`` may pass and the GP is unsure of the sign;
@@ -15,9 +15,9 @@ acquisition by gradients.  A batch for the cluster is built by a kriging believe
 refit with ``optimizer=None`` (hyperparameters fixed), which shrinks ``sigma`` around it, and the
 next point is chosen.  Hyperparameters are refit once per batch, after the real evaluations.
 
-The regime GP knows ``s(xi1, 0, mu) = 0`` (see :class:`study.surrogate.LinearFactor`): its std
-vanishes on the ``xi2 = 0`` plane, so neither rule spends runs there, and an initial design need
-not either (``benchmarks/bench_surrogate.py --real`` starts from an 8-point Sobol sample).
+The regime GP knows ``s(xi1, 0, mu) = 0`` (see :class:`study.surrogate.kernels.LinearFactor`):
+its std vanishes on the ``xi2 = 0`` plane, so neither rule spends runs there, and an initial design
+need not either (``benchmarks/bench_surrogate.py --real`` starts from an 8-point Sobol sample).
 Candidates are drawn inside the training box unless ``bounds`` says otherwise, so the initial
 design should span the range of interest.
 """
@@ -32,7 +32,10 @@ from typing import Any
 import numpy as np
 from scipy.stats import qmc
 
-from study.surrogate import Z95, Surrogate, _blas_threads, fit_store, load, refit_fixed
+from study.surrogate.fit import fit_store
+from study.surrogate.gpr import blas_threads, refit_fixed
+from study.surrogate.io import load
+from study.surrogate.model import Z95, Surrogate
 
 __all__ = [
     "candidate_box",
@@ -151,7 +154,7 @@ def select_batch(
     y_aug = model.y_train["s"].copy()
     gp = gp0
     chosen = []
-    with _blas_threads(len(X_aug) + q):
+    with blas_threads(len(X_aug) + q):
         for i in range(q):
             m, sd = gp.predict(C, return_std=True)
             var_pick = is_variance_pick(start_index + i, variance_fraction)
@@ -193,7 +196,7 @@ def refine(
     ``cv_folds=None`` also takes the model's.  ``bounds`` is passed to :func:`select_batch`
     (default: the training box; :func:`study_bounds` gives the store's declared domain).
 
-    The whole refinement holds the store's writer lease (:mod:`study.lease`; ``wait`` as for
+    The whole refinement holds the store's writer lease (:mod:`study.store.lease`; ``wait`` as for
     :func:`study.sweep.run_sweep`): no other sweep writes between a batch and the refit that
     chooses the next one, and each batch's ``extend`` runs under the same lease.
 
@@ -227,58 +230,26 @@ def refine(
 
     notices = log or (lambda m: None)
     with held(store_path, run_id=new_run_id(), command="refine", wait=wait, log=notices):
-        return _refine_batches(
-            store_path,
-            model,
-            budget,
-            batch,
-            n_candidates,
-            variance_fraction,
-            seed,
-            bounds,
-            folds,
-            fit_kw,
-            extend,
-            sweep_kwargs,
-            log,
-        )
-
-
-def _refine_batches(
-    store_path,
-    model,
-    budget,
-    batch,
-    n_candidates,
-    variance_fraction,
-    seed,
-    bounds,
-    folds,
-    fit_kw,
-    extend,
-    sweep_kwargs,
-    log,
-) -> tuple[Surrogate, np.ndarray]:
-    added = []
-    done = 0
-    k = 0
-    while done < budget:
-        q = min(batch, budget - done)
-        pts = select_batch(
-            model,
-            q,
-            n_candidates=n_candidates,
-            variance_fraction=variance_fraction,
-            seed=seed + k,
-            start_index=done,
-            bounds=bounds,
-        )
-        if log:
-            log(f"batch {k + 1}: {q} points -> {store_path}")
-        extend(str(store_path), pts, **(sweep_kwargs or {}))
-        added.append(pts)
-        done += q
-        k += 1
-        last = done >= budget
-        model = fit_store(store_path, cv_folds=folds if last else 0, **fit_kw)
-    return model, np.vstack(added)
+        added = []
+        done = 0
+        k = 0
+        while done < budget:
+            q = min(batch, budget - done)
+            pts = select_batch(
+                model,
+                q,
+                n_candidates=n_candidates,
+                variance_fraction=variance_fraction,
+                seed=seed + k,
+                start_index=done,
+                bounds=bounds,
+            )
+            if log:
+                log(f"batch {k + 1}: {q} points -> {store_path}")
+            extend(str(store_path), pts, **(sweep_kwargs or {}))
+            added.append(pts)
+            done += q
+            k += 1
+            last = done >= budget
+            model = fit_store(store_path, cv_folds=folds if last else 0, **fit_kw)
+        return model, np.vstack(added)

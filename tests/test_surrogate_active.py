@@ -1,15 +1,16 @@
-"""Adaptive sampling: the straddle rule finds the regime boundary; refine spends its budget."""
+"""Adaptive sampling (``study.surrogate.active``): the straddle rule finds the regime boundary;
+refine spends its budget."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 import xarray as xr
-from test_surrogate import toy_dataset, toy_points, toy_s
+from conftest import toy_dataset, toy_points, toy_s
 
-import study.active as active
-from study.active import is_variance_pick, select_batch, sobol_candidates, straddle
+import study.surrogate.active as active
 from study.surrogate import fit_dataset
+from study.surrogate.active import is_variance_pick, select_batch, sobol_candidates, straddle
 
 
 @pytest.fixture(scope="module")

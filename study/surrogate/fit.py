@@ -1,0 +1,352 @@
+"""Fit the surrogate to a sweep store, a store-like Dataset, or clean arrays.
+
+Units contract
+--------------
+Inputs ``xi1``, ``xi2``, ``mu`` are dimensionless; ``F_c`` in units of 3 pi R w (> 0), ``W_d`` in
+units of 3 pi w c_r^2 (>= 0), ``s = ln(F_c / F_c,smooth(mu))`` dimensionless.
+
+Model
+-----
+Three independent :class:`~sklearn.gaussian_process.GaussianProcessRegressor` (one per target,
+because a multi-output GPR shares one kernel and the targets have different length scales), each
+with kernel ``ConstantKernel * Matern(nu=2.5, one length scale per input) + WhiteKernel``,
+``normalize_y=True`` and ``n_restarts_optimizer`` restarts from a fixed ``random_state``:
+
+* ``log_pull_off_force``: ``ln F_c``; ``F_c`` is positive and varies by factors, so the log is
+  smoother.
+* ``asinh_dissipated_energy``: ``asinh(W_d / scale)``, ``scale`` the median of the positive
+  ``W_d``; behaves like a log for large ``W_d`` but is finite at the exact zeros of hysteresis-free
+  points.
+* ``s``: ``ln(F_c / F_c,smooth(mu))`` with ``F_c,smooth`` the solver's smooth-sphere pull-off at the
+  same ``mu``.  We fit ``s`` directly rather than deriving it from the ``ln F_c`` GP: it is the
+  natural continuous regime variable (the boundary is its zero level set), its mean and std give
+  ``P(strengthening) = Phi(mean_s / std_s)`` without propagating the reference's interpolation
+  error, and the GP can pick length scales that suit the boundary rather than the overall force
+  level (which is dominated by the ``mu`` dependence shared with the smooth sphere).  Its kernel
+  carries the smooth-sphere limit ``s(xi1, 0, mu) = 0`` (zero amplitude is the smooth sphere): a
+  fixed factor ``(u_xi2 - u_0)(u_xi2' - u_0)`` times the Matern
+  (:class:`~study.surrogate.kernels.LinearFactor`), so the GP is ``s = xi2 h(x)`` and the
+  strengthening/weakening switch across ``xi2 = 0`` costs no solver runs; its targets are scaled
+  but not centred (:class:`~study.surrogate.gpr.ScaleOnlyGPR`), and its length scales are bounded
+  below by :data:`~study.surrogate.kernels.S_LENGTH_SCALE_MIN` = 0.1 (``smooth_limit=False`` drops
+  the factor, not the bound).
+
+Inputs are mapped to the unit cube of the training bounding box (:mod:`study.surrogate.inputs`).
+The target transforms (:mod:`study.surrogate.transforms`) are done by hand because
+``TransformedTargetRegressor`` drops ``return_std`` (scikit-learn#24638).  ``F_c,smooth`` between
+the smooth table's nodes follows :mod:`study.smooth_reference`, the rule the store and the
+evaluator use.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import platform
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from sklearn.gaussian_process.kernels import Kernel
+
+from study.surrogate import transforms as tt
+from study.surrogate.gpr import fit_gpr
+from study.surrogate.inputs import INPUTS, choose_input_specs
+from study.surrogate.kernels import regime_kernel
+from study.surrogate.model import SmoothTable, Surrogate
+from study.surrogate.transforms import TARGETS, target_transforms
+from study.surrogate.validation import cross_validate
+
+__all__ = [
+    "DEFAULT_FOLDS",
+    "DEFAULT_RESTARTS",
+    "DEFAULT_SEED",
+    "fit_arrays",
+    "fit_dataset",
+    "fit_store",
+    "training_arrays",
+]
+
+DEFAULT_RESTARTS = 5
+DEFAULT_SEED = 0
+DEFAULT_FOLDS = 5
+
+
+def _provenance(store_path: str | None) -> dict:
+    import scipy
+    import sklearn
+
+    try:
+        from importlib.metadata import version
+
+        pkg = version("ripple-adhesion")
+    except Exception:  # not installed: fall back to the source tree's version
+        import solver
+
+        pkg = solver.__version__
+    return {
+        "package": "ripple-adhesion",
+        "package_version": pkg,
+        "sklearn_version": sklearn.__version__,
+        "numpy_version": np.__version__,
+        "scipy_version": scipy.__version__,
+        "python_version": platform.python_version(),
+        "store": None if store_path is None else str(store_path),
+        "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+    }
+
+
+def fit_arrays(
+    X,
+    y_fc,
+    y_wd,
+    smooth_table,
+    *,
+    y_smooth=None,
+    n_restarts: int = DEFAULT_RESTARTS,
+    random_state: int = DEFAULT_SEED,
+    cv_folds: int = DEFAULT_FOLDS,
+    log_inputs: Mapping[str, bool] | None = None,
+    wd_scale: float | None = None,
+    smooth_limit: bool = True,
+    training: dict | None = None,
+    store_path: str | None = None,
+) -> Surrogate:
+    """Fit the three GPs to clean arrays and cross-validate them.
+
+    Parameters
+    ----------
+    X : array (n, 3)
+        Columns ``xi1, xi2, mu`` (dimensionless).
+    y_fc, y_wd : array (n,)
+        Pull-off force (> 0, units 3 pi R w) and dissipated energy (units 3 pi w c_r^2).
+    smooth_table : SmoothTable, dict ``{"mu", "pull_off_force"}``, or (m, 2) array
+        The solver's smooth-sphere pull-off per ``mu``.
+    y_smooth : array (n,), optional
+        Smooth-sphere pull-off at each point's ``mu`` (as the store records it); interpolated from
+        ``smooth_table`` when omitted.
+    n_restarts, random_state
+        Optimizer restarts and their seed (fixed, for reproducible fits).
+    cv_folds : int
+        Folds of the validation; 0 or 1 skips it (for intermediate refits).
+    log_inputs : dict, optional
+        Force ``log10`` on/off per input; default: log where the range spans > 1 decade, min > 0.
+    wd_scale : float, optional
+        Scale of the ``asinh`` transform of ``W_d``; default the median positive ``W_d``.
+    smooth_limit : bool
+        Build ``s(xi1, 0, mu) = 0`` (zero amplitude is the smooth sphere) into the regime GP with a
+        :class:`LinearFactor` in xi2 (which then stays linear).  True for solver data; switch it off
+        only for data that do not have this limit (e.g. an analytic toy).
+
+    Returns
+    -------
+    Surrogate
+    """
+    X = np.asarray(X, dtype=float)
+    if X.ndim != 2 or X.shape[1] != 3:
+        raise ValueError(f"X must have shape (n, 3) with columns xi1, xi2, mu; got {X.shape}")
+    fc = np.asarray(y_fc, dtype=float).ravel()
+    wd = np.asarray(y_wd, dtype=float).ravel()
+    if not (len(fc) == len(wd) == len(X)):
+        raise ValueError(f"lengths differ: X {len(X)}, y_fc {len(fc)}, y_wd {len(wd)}")
+    if len(X) < 4:
+        raise ValueError(f"need at least 4 usable points to fit a surrogate, got {len(X)}")
+    if not (np.all(np.isfinite(X)) and np.all(np.isfinite(fc)) and np.all(np.isfinite(wd))):
+        raise ValueError("X, y_fc and y_wd must be finite (drop failed points first)")
+    if np.any(fc <= 0):
+        raise ValueError("pull-off forces must be > 0 (units 3 pi R w, tensile positive)")
+    smooth = SmoothTable.from_any(smooth_table)
+    fs = smooth(X[:, 2]) if y_smooth is None else np.asarray(y_smooth, dtype=float).ravel()
+    if y_smooth is not None:
+        bad = ~(np.isfinite(fs) & (fs > 0))
+        fs[bad] = smooth(X[bad, 2])
+
+    smooth_limit = bool(smooth_limit)
+    if smooth_limit:
+        if log_inputs is not None and log_inputs.get("xi2"):
+            raise ValueError("smooth_limit needs a linear xi2 (xi2 = 0 must be inside its map)")
+        log_inputs = {**(log_inputs or {}), "xi2": False}
+    specs = choose_input_specs(X, log_inputs)
+    transforms = target_transforms(wd, wd_scale)
+    U = np.column_stack([s.to_unit(X[:, j]) for j, s in enumerate(specs)])
+    Y = {
+        "log_pull_off_force": tt.forward(transforms["log_pull_off_force"], fc),
+        "asinh_dissipated_energy": tt.forward(transforms["asinh_dissipated_energy"], wd),
+        "s": np.log(fc) - np.log(fs),
+    }
+    # kernel and normalisation per GP (None: default_kernel, normalize_y)
+    zero_u = float(specs[1].to_unit(np.array(0.0))) if smooth_limit else None
+    gp_setup: dict[str, tuple[Kernel | None, bool | str]] = {
+        "log_pull_off_force": (None, True),
+        "asinh_dissipated_energy": (None, True),
+        "s": (regime_kernel(zero_u, X.shape[1]), "scale" if smooth_limit else True),
+    }
+    gps, at_bound = {}, {}
+    for name in TARGETS:
+        kernel, norm = gp_setup[name]
+        gps[name], at_bound[name] = fit_gpr(
+            U, Y[name], n_restarts=n_restarts, seed=random_state, kernel=kernel, normalize=norm
+        )
+    validation: dict[str, Any] = {}
+    if cv_folds and cv_folds > 1:
+        validation = cross_validate(
+            U,
+            Y,
+            fc,
+            np.log(fs),
+            X[:, 1] == 0.0,
+            folds=cv_folds,
+            n_restarts=n_restarts,
+            seed=random_state,
+            gp_setup=gp_setup,
+        )
+    validation["hyperparameters"] = {
+        name: {
+            "kernel": str(gps[name].kernel_),
+            "at_bound": at_bound[name],
+            "log_marginal_likelihood": float(gps[name].log_marginal_likelihood_value_),
+        }
+        for name in TARGETS
+    }
+    training = dict(training or {})
+    training.setdefault("n_points", len(X))
+    training.setdefault("n_excluded", 0)
+    fit_options = {
+        "n_restarts": n_restarts,
+        "random_state": random_state,
+        "cv_folds": cv_folds,
+        "log_inputs": {s.name: s.transform == "log10" for s in specs},
+        "wd_scale": transforms["asinh_dissipated_energy"]["scale"],
+        "smooth_limit": smooth_limit,
+    }
+    return Surrogate(
+        specs,
+        transforms,
+        gps,
+        U,
+        Y,
+        smooth,
+        validation=validation,
+        training=training,
+        provenance=_provenance(store_path),
+        fit_options=fit_options,
+    )
+
+
+def _var(ds, *names):
+    for n in names:
+        if n in ds.variables:
+            return ds[n]
+    return None
+
+
+def training_arrays(ds) -> dict[str, Any]:
+    """Pull the usable points and the smooth-sphere table out of a store Dataset.
+
+    A point is used when its status is ``'done'``, it converged, and its pull-off force is finite
+    and positive and its dissipated energy finite.  Points with ``xi1 == 0`` (smooth-sphere rows, if
+    the store keeps them among the points) feed the smooth table, not the GP: their ``xi1`` is
+    meaningless and would forbid the log transform.
+
+    Returns a dict with ``X, y_fc, y_wd, y_smooth, smooth_table, training`` (the counts).
+    """
+    X = np.column_stack([np.asarray(ds[n].values, dtype=float).ravel() for n in INPUTS])
+    n = len(X)
+    fc = np.asarray(ds["pull_off_force"].values, dtype=float).ravel()
+    wd = np.asarray(ds["dissipated_energy"].values, dtype=float).ravel()
+    status = (
+        np.asarray(ds["status"].values).astype(str).ravel()
+        if "status" in ds.variables
+        else np.full(n, "done")
+    )
+    conv = (
+        np.asarray(ds["converged"].values).astype(bool).ravel()
+        if "converged" in ds.variables
+        else np.ones(n, bool)
+    )
+    fsv = _var(ds, "pull_off_smooth")
+    fs = np.asarray(fsv.values, dtype=float).ravel() if fsv is not None else np.full(n, np.nan)
+
+    done = status == "done"
+    smooth_rows = done & (X[:, 0] == 0.0)
+    finite = np.isfinite(fc) & (fc > 0) & np.isfinite(wd) & np.all(np.isfinite(X), axis=1)
+    use = done & conv & finite & ~smooth_rows
+    counts = {
+        "n_total": int(n),
+        "n_points": int(use.sum()),
+        "n_excluded": int((~use & ~smooth_rows).sum()),
+        "n_pending": int((status == "pending").sum()),
+        "n_failed": int((status == "failed").sum()),
+        "n_unconverged": int((done & ~conv).sum()),
+        "n_nonfinite": int((done & conv & ~finite & ~smooth_rows).sum()),
+        "n_smooth_rows": int(smooth_rows.sum()),
+    }
+
+    # Smooth-sphere table: the store's own table when present, else the per-point references.
+    tmu = _var(ds, "smooth_mu")
+    tfc = _var(ds, "smooth_pull_off_force")
+    tst = _var(ds, "smooth_status")
+    mus, fss = [], []
+    if tmu is not None and tfc is not None:
+        t_ok = np.ones(tmu.size, bool)
+        if tst is not None:  # only finished reference runs
+            t_ok = np.asarray(tst.values).astype(str).ravel() == "done"
+        mus.append(np.asarray(tmu.values, dtype=float).ravel()[t_ok])
+        fss.append(np.asarray(tfc.values, dtype=float).ravel()[t_ok])
+        counts["smooth_table_source"] = "store table (smooth_mu, smooth_pull_off_force)"
+    else:
+        sel = done & np.isfinite(fs) & (fs > 0)
+        mus.append(X[sel, 2])
+        fss.append(fs[sel])
+        if smooth_rows.any():
+            mus.append(X[smooth_rows & conv & finite, 2])
+            fss.append(fc[smooth_rows & conv & finite])
+        counts["smooth_table_source"] = "per-point pull_off_smooth"
+    mu_t, fs_t = np.concatenate(mus), np.concatenate(fss)
+    if not np.any(np.isfinite(fs_t) & (fs_t > 0)):
+        raise ValueError("the store has no smooth-sphere pull-off force (smooth table is empty)")
+    return {
+        "X": X[use],
+        "y_fc": fc[use],
+        "y_wd": wd[use],
+        "y_smooth": fs[use],
+        "smooth_table": SmoothTable.from_any({"mu": mu_t, "pull_off_force": fs_t}),
+        "training": counts,
+    }
+
+
+def fit_dataset(ds, *, store_path: str | None = None, **kwargs) -> Surrogate:
+    """Fit a surrogate to a store-like Dataset (see :func:`training_arrays`); kwargs as
+    :func:`fit_arrays`."""
+    arr = training_arrays(ds)
+    if arr["training"]["n_points"] < 4:
+        c = arr["training"]
+        raise ValueError(
+            f"{store_path or 'dataset'}: only {c['n_points']} usable points "
+            f"({c['n_excluded']} excluded, {c['n_pending']} pending); need at least 4"
+        )
+    return fit_arrays(
+        arr["X"],
+        arr["y_fc"],
+        arr["y_wd"],
+        arr["smooth_table"],
+        y_smooth=arr["y_smooth"],
+        training=arr["training"],
+        store_path=store_path,
+        **kwargs,
+    )
+
+
+def fit_store(store_path: str | Path, **kwargs) -> Surrogate:
+    """Open a sweep store with :func:`study.store.open_store` and fit the surrogate to it.
+
+    Keyword arguments are passed to :func:`fit_arrays` (``n_restarts``, ``random_state``,
+    ``cv_folds``, ``log_inputs``, ``wd_scale``).
+    """
+    from study.store import open_store
+
+    p = Path(store_path)
+    if not p.exists():
+        raise FileNotFoundError(f"store {p} does not exist")
+    ds = open_store(str(p), grid=False)
+    return fit_dataset(ds, store_path=str(p.resolve()), **kwargs)

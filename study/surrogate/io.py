@@ -1,0 +1,220 @@
+"""The surrogate's model file: one versioned JSON document (no pickle), written and read back.
+
+Units contract: as :mod:`study.surrogate.model` (inputs dimensionless, ``F_c`` in 3 pi R w, ``W_d``
+in 3 pi w c_r^2, ``s`` dimensionless); the file states them under ``"units"``.  The format is
+``docs/surrogate-format.md``; :mod:`study.surrogate.eval` evaluates its mean in pure numpy.
+
+Format versions: version 2 added the ``LinearFactor`` kernel class and ``normalize_y = "scale"``
+(the regime GP's smooth-sphere limit); version 1 files are a subset of version 2 and are still
+read (``tests/data/surrogate_v1.json`` was written by the version-1 code).  Loading rebuilds each
+GP at its stored hyperparameters (``optimizer=None``) from the stored training data and checks
+that the stored weights reproduce the refit's mean.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from collections.abc import Mapping
+from pathlib import Path
+
+import numpy as np
+
+from study.surrogate.gpr import ScaleOnlyGPR, gp_normalisation, make_gpr
+from study.surrogate.inputs import INPUTS, InputSpec
+from study.surrogate.kernels import kernel_from_spec, kernel_to_spec
+from study.surrogate.model import SmoothTable, Surrogate
+from study.surrogate.transforms import KINDS, TARGETS
+
+__all__ = [
+    "READABLE_VERSIONS",
+    "SCHEMA_NAME",
+    "SCHEMA_VERSION",
+    "from_json",
+    "load",
+    "save",
+    "to_json",
+]
+
+SCHEMA_NAME = "ripple-adhesion-surrogate"
+#: Version 2 added the ``LinearFactor`` kernel class and ``normalize_y = "scale"`` (the regime GP's
+#: smooth-sphere limit); version 1 files are a subset of version 2 and are still read.
+SCHEMA_VERSION = 2
+READABLE_VERSIONS = (1, 2)
+
+
+def to_json(model: Surrogate) -> dict:
+    """The model as a JSON-ready dict (the format of ``docs/surrogate-format.md``)."""
+    targets = {}
+    for name, out in TARGETS.items():
+        gp = model.gps[name]
+        y = model.y_train[name]
+        y_mean, y_std = gp_normalisation(gp, y)
+        targets[name] = {
+            "output": out,
+            "transform": model.transforms[name],
+            "kernel": kernel_to_spec(gp.kernel_),
+            "nugget": float(gp.alpha),
+            "normalize_y": "scale" if isinstance(gp, ScaleOnlyGPR) else True,
+            "y_mean": y_mean,
+            "y_std": y_std,
+            "y_train": y.tolist(),
+            "alpha_": np.asarray(gp.alpha_, dtype=float).ravel().tolist(),
+            "log_marginal_likelihood": float(gp.log_marginal_likelihood_value_),
+        }
+    return {
+        "schema": {"name": SCHEMA_NAME, "version": SCHEMA_VERSION},
+        "units": {
+            "inputs": "xi1, xi2, mu dimensionless (Guduru/JKR units)",
+            "pull_off_force": "3 pi R w",
+            "dissipated_energy": "3 pi w c_r^2",
+            "s": "ln(F_c / F_c,smooth(mu)), dimensionless",
+        },
+        "inputs": [s.to_json() for s in model.inputs],
+        "X_train": model.X_train.tolist(),
+        "X_train_raw": model.X_raw.tolist(),
+        "targets": targets,
+        "smooth_table": model.smooth.to_json(),
+        "validation": model.validation,
+        "training": model.training,
+        "fit_options": model.fit_options,
+        "provenance": model.provenance,
+    }
+
+
+def save(model: Surrogate, path: str | Path) -> Path:
+    """Write ``model`` as JSON (atomically: a temporary file renamed into place)."""
+    path = Path(path)
+    text = json.dumps(to_json(model), indent=1, allow_nan=False)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text + "\n", encoding="utf-8")
+    os.replace(tmp, path)
+    return path
+
+
+def _req(d: Mapping, key: str, where: str):
+    if not isinstance(d, Mapping) or key not in d:
+        raise ValueError(f"missing '{key}' in {where}")
+    return d[key]
+
+
+def _finite_array(v, what: str, ndim: int) -> np.ndarray:
+    try:
+        a = np.asarray(v, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{what} is not a numeric array") from None
+    if a.ndim != ndim or not np.all(np.isfinite(a)):
+        raise ValueError(f"{what} must be a finite {ndim}-d array")
+    return a
+
+
+def from_json(obj: Mapping) -> Surrogate:
+    """Rebuild a :class:`Surrogate` from the JSON object (see :func:`load`)."""
+    schema = _req(obj, "schema", "the top level")
+    name, version = schema.get("name"), schema.get("version")
+    if name != SCHEMA_NAME:
+        raise ValueError(f"schema name is {name!r}, expected {SCHEMA_NAME!r}")
+    if isinstance(version, bool) or version not in READABLE_VERSIONS:
+        raise ValueError(
+            f"schema version {version!r} is not supported (this code reads versions "
+            f"{', '.join(map(str, READABLE_VERSIONS))}); refit the model or use a matching "
+            "ripple-adhesion"
+        )
+    specs = []
+    for i, s in enumerate(_req(obj, "inputs", "the top level")):
+        nm = _req(s, "name", f"inputs[{i}]")
+        tr = _req(s, "transform", f"inputs[{i}]")
+        if nm != INPUTS[i] or tr not in ("log10", "linear"):
+            raise ValueError(f"inputs[{i}] = {nm!r}/{tr!r}; expected {INPUTS[i]!r} log10|linear")
+        lo, hi = float(_req(s, "lo", nm)), float(_req(s, "hi", nm))
+        if not (math.isfinite(lo) and math.isfinite(hi) and hi >= lo):
+            raise ValueError(f"inputs[{i}] bounds lo={lo}, hi={hi} are not a finite interval")
+        specs.append(InputSpec(nm, tr, lo, hi))
+    if len(specs) != 3:
+        raise ValueError(f"expected 3 inputs, found {len(specs)}")
+    U = _finite_array(_req(obj, "X_train", "the top level"), "X_train", 2)
+    if U.shape[1] != 3:
+        raise ValueError(f"X_train has {U.shape[1]} columns, expected 3")
+    tg = _req(obj, "targets", "the top level")
+    gps, Y, transforms = {}, {}, {}
+    for name in TARGETS:
+        t = _req(tg, name, "targets")
+        y = _finite_array(_req(t, "y_train", f"targets.{name}"), f"targets.{name}.y_train", 1)
+        a = _finite_array(_req(t, "alpha_", f"targets.{name}"), f"targets.{name}.alpha_", 1)
+        if len(y) != len(U) or len(a) != len(U):
+            raise ValueError(
+                f"targets.{name}: y_train ({len(y)}) / alpha_ ({len(a)}) do not match "
+                f"X_train ({len(U)} rows)"
+            )
+        tr = _req(t, "transform", f"targets.{name}")
+        if tr.get("kind") not in KINDS:
+            raise ValueError(f"targets.{name}.transform kind {tr.get('kind')!r} unknown")
+        kernel = kernel_from_spec(_req(t, "kernel", f"targets.{name}"))
+        nugget = float(t.get("nugget", 1e-10))
+        norm = t.get("normalize_y", True)
+        if norm is not True and norm != "scale":
+            raise ValueError(f"targets.{name}.normalize_y = {norm!r} must be true or 'scale'")
+        gp = make_gpr(kernel, optimize=False, n_restarts=0, seed=0, nugget=nugget, normalize=norm)
+        gp.fit(U, y)  # optimizer=None: recomputes L_ and alpha_ at the stored hyperparameters
+        # Integrity: the stored weights must reproduce the refit's mean at the training inputs
+        # (the mean there is well conditioned even when alpha_ itself is not).
+        y_mean, y_std = float(_req(t, "y_mean", name)), float(_req(t, "y_std", name))
+        ref_mean, ref_std = gp_normalisation(gp, y)
+        K = gp.kernel_(U)
+        m_stored = K @ a
+        m_refit = K @ gp.alpha_
+        if np.max(np.abs(m_stored - m_refit)) > 1e-6 * max(1.0, np.max(np.abs(m_refit))) or (
+            abs(y_mean - ref_mean) > 1e-9 * max(1.0, abs(y_mean))
+            or abs(y_std - ref_std) > 1e-9 * max(1.0, y_std)
+        ):
+            raise ValueError(
+                f"targets.{name}: stored alpha_/y normalisation are inconsistent with "
+                "X_train, y_train and the kernel (file edited or corrupted)"
+            )
+        gps[name], Y[name], transforms[name] = gp, y, tr
+    st = _req(obj, "smooth_table", "the top level")
+    smooth = SmoothTable.from_any(
+        {"mu": _req(st, "mu", "smooth_table"), "pull_off_force": st["pull_off_force"]}
+    )
+    return Surrogate(
+        specs,
+        transforms,
+        gps,
+        U,
+        Y,
+        smooth,
+        validation=obj.get("validation", {}),
+        training=obj.get("training", {}),
+        provenance=obj.get("provenance", {}),
+        fit_options=obj.get("fit_options", {}),
+    )
+
+
+def load(path: str | Path) -> Surrogate:
+    """Load a JSON model file written by :meth:`Surrogate.save`.
+
+    The GPs are rebuilt with ``optimizer=None`` and the stored fitted kernels and refit to the
+    stored training data, which is deterministic; predictions equal the saved model's.
+
+    Raises
+    ------
+    FileNotFoundError
+        If the file does not exist.
+    ValueError
+        If the file is not valid JSON, has another schema name or version, or is inconsistent;
+        the message names the file and what is wrong.
+    """
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"model file {path} does not exist")
+    try:
+        obj = json.loads(path.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise ValueError(f"{path}: not a valid JSON model file ({exc})") from None
+    if not isinstance(obj, Mapping):
+        raise ValueError(f"{path}: not a surrogate model (top level is not an object)")
+    try:
+        return from_json(obj)
+    except (ValueError, TypeError, KeyError, AttributeError, IndexError) as exc:
+        raise ValueError(f"{path}: {exc}") from None

@@ -1,0 +1,222 @@
+"""The surrogate's kernels and their JSON spec (a whitelist of classes, no pickle).
+
+Units contract: kernels act on inputs in the unit cube of the training box (dimensionless, see
+:mod:`study.surrogate.inputs`); length scales are in those units, so the bounds (1e-2, 1e2) mean
+the same thing in every dimension, and a constant or noise level is in units of the normalised
+target (``normalize_y``, or the RMS for the regime GP).
+
+* :func:`default_kernel`: ``ConstantKernel * Matern(nu=2.5, ARD) + WhiteKernel`` for ``ln F_c``
+  and ``asinh(W_d / scale)``.
+* :func:`regime_kernel`: the regime GP ``s``'s, with the smooth-sphere limit ``s(xi1, 0, mu) = 0``
+  carried by the fixed factor :class:`LinearFactor` and length scales bounded below by
+  :data:`S_LENGTH_SCALE_MIN`.
+* :func:`kernel_to_spec` / :func:`kernel_from_spec`: the JSON tree of a (fitted) kernel, the
+  format of ``docs/surrogate-format.md``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+from sklearn.gaussian_process.kernels import (
+    RBF,
+    ConstantKernel,
+    Kernel,
+    Matern,
+    Product,
+    Sum,
+    WhiteKernel,
+)
+
+from study.surrogate.inputs import INPUTS
+
+__all__ = [
+    "S_LENGTH_SCALE_MIN",
+    "LinearFactor",
+    "default_kernel",
+    "kernel_from_spec",
+    "kernel_to_spec",
+    "regime_kernel",
+]
+
+#: Lower bound of the regime GP's length scales (unit cube; the other GPs keep 1e-2).  A length
+#: scale below a tenth of the box is not resolved by designs of a few dozen points (spacing 0.15-0.3
+#: in 2-3 inputs), yet fits to such real designs sometimes preferred it: a second likelihood mode in
+#: xi2 (0.05 against 0.37, under 1 nat apart, driven by the kink where the detachment changes near
+#: xi1 = 6.6, xi2 < -0.15), with which the GP reverts to its prior mean between the points and
+#: misclassifies a third of the box.  Measured at mu = 1 with 25 runs refined from a 3 x 3 grid,
+#: five seeds, 2048 held-out points: with the bound at 1e-2 one seed ended at 0.57, at 0.05 one at
+#: 0.70, at 0.1 all five at 0.96-0.98 (benchmarks/bench_surrogate.py --real --ablation).  Regime
+#: boundaries finer than ~0.1 of the box are smoothed; lower it for a store dense enough to
+#: resolve them.
+S_LENGTH_SCALE_MIN = 0.1
+
+
+def default_kernel(n_dim: int = 3) -> Kernel:
+    """``ConstantKernel * Matern(nu=2.5, ARD) + WhiteKernel`` with finite bounds.
+
+    Finite bounds are needed by the optimizer restarts (they draw log-uniformly inside them).  The
+    length-scale bounds (1e-2, 1e2) mean the same thing in every dimension because inputs live in
+    the unit cube; the noise bound is relative to the standardised target (``normalize_y``), and
+    the BEM output is deterministic up to solver tolerance, so the noise floor may go down to 1e-10.
+    """
+    return ConstantKernel(1.0, (1e-3, 1e3)) * Matern(
+        length_scale=np.ones(n_dim), length_scale_bounds=(1e-2, 1e2), nu=2.5
+    ) + WhiteKernel(1e-6, (1e-10, 1e-1))
+
+
+class LinearFactor(Kernel):
+    """``k(a, b) = (a[dim] - zero) (b[dim] - zero)``: a fixed rank-one kernel (no hyperparameters).
+
+    As a factor of a product kernel it makes every sample path of the GP vanish on the plane
+    ``x[dim] = zero``: the regime GP uses it with ``dim = 1`` (xi2) and ``zero`` the unit-cube
+    coordinate of ``xi2 = 0``, because a ripple of zero amplitude is the smooth sphere, so
+    ``s(xi1, 0, mu) = 0`` exactly (the solver returns the smooth run's F_c bit for bit there).  The
+    GP is then ``s = xi2 h(x)`` with ``h`` a stationary GP: the sign change of ``s`` across
+    ``xi2 = 0`` costs no runs, and the sign elsewhere is the sign of ``xi2 h``.
+    """
+
+    def __init__(self, dim: int = 1, zero: float = 0.0):
+        self.dim = dim
+        self.zero = zero
+
+    def _f(self, X) -> np.ndarray:
+        return np.atleast_2d(X)[:, self.dim] - self.zero
+
+    def __call__(self, X, Y=None, eval_gradient=False):
+        a = self._f(X)
+        if Y is not None and eval_gradient:
+            raise ValueError("Gradient can only be evaluated when Y is None.")
+        K = np.outer(a, a if Y is None else self._f(Y))
+        if eval_gradient:
+            return K, np.empty((len(a), len(a), 0))
+        return K
+
+    def diag(self, X) -> np.ndarray:
+        return self._f(X) ** 2
+
+    def is_stationary(self) -> bool:
+        return False
+
+    def __repr__(self) -> str:
+        return f"LinearFactor(dim={self.dim}, zero={self.zero:.4g})"
+
+
+def regime_kernel(zero_u: float | None, n_dim: int = 3) -> Kernel:
+    """Kernel of the regime GP ``s``.
+
+    ``LinearFactor(1, zero_u) * ConstantKernel * Matern(nu=2.5, ARD) + WhiteKernel`` when
+    ``zero_u`` (the unit-cube xi2 of the smooth sphere) is given, else the default kernel's form
+    without the factor; length scales bounded below by :data:`S_LENGTH_SCALE_MIN`.
+    """
+    k = ConstantKernel(1.0, (1e-3, 1e3)) * Matern(
+        length_scale=np.ones(n_dim), length_scale_bounds=(S_LENGTH_SCALE_MIN, 1e2), nu=2.5
+    )
+    if zero_u is not None:
+        k = Product(LinearFactor(1, float(zero_u)), k)
+    return k + WhiteKernel(1e-6, (1e-10, 1e-1))
+
+
+def _bounds_to_json(b) -> Any:
+    if isinstance(b, str):
+        if b != "fixed":
+            raise ValueError(f"unknown bounds {b!r}")
+        return b
+    return np.asarray(b, dtype=float).tolist()
+
+
+def _ls_to_json(v) -> Any:
+    a = np.asarray(v, dtype=float)
+    return float(a) if a.ndim == 0 else a.tolist()
+
+
+def kernel_to_spec(k: Kernel) -> dict:
+    """A JSON-ready tree of the whitelisted kernel classes with their (fitted) parameters.
+
+    Raises ``ValueError`` for any class outside Sum, Product, ConstantKernel, Matern, WhiteKernel,
+    RBF, LinearFactor.  ``type(...) is`` rather than ``isinstance`` because Matern subclasses RBF.
+    """
+    t = type(k)
+    if t is Sum or t is Product:
+        return {"class": t.__name__, "k1": kernel_to_spec(k.k1), "k2": kernel_to_spec(k.k2)}
+    if t is LinearFactor:
+        return {"class": "LinearFactor", "dim": int(k.dim), "zero": float(k.zero)}
+    if t is ConstantKernel:
+        return {
+            "class": "ConstantKernel",
+            "constant_value": float(k.constant_value),
+            "constant_value_bounds": _bounds_to_json(k.constant_value_bounds),
+        }
+    if t is WhiteKernel:
+        return {
+            "class": "WhiteKernel",
+            "noise_level": float(k.noise_level),
+            "noise_level_bounds": _bounds_to_json(k.noise_level_bounds),
+        }
+    if t is Matern:
+        nu = float(k.nu)
+        return {
+            "class": "Matern",
+            "length_scale": _ls_to_json(k.length_scale),
+            "length_scale_bounds": _bounds_to_json(k.length_scale_bounds),
+            # JSON has no Infinity; nu = inf (the RBF limit) is written as a string.
+            "nu": "inf" if math.isinf(nu) else nu,
+        }
+    if t is RBF:
+        return {
+            "class": "RBF",
+            "length_scale": _ls_to_json(k.length_scale),
+            "length_scale_bounds": _bounds_to_json(k.length_scale_bounds),
+        }
+    raise ValueError(f"kernel class {t.__name__} is not in the export whitelist")
+
+
+def _num(node: dict, key: str) -> float:
+    v = node[key]
+    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+        raise ValueError(f"{node['class']}.{key} = {v!r} is not a finite number")
+    return float(v)
+
+
+def _bounds_from_json(v):
+    if v == "fixed":
+        return v
+    a = np.asarray(v, dtype=float)
+    if not np.all(np.isfinite(a)) or a.shape[-1] != 2:
+        raise ValueError(f"bad bounds {v!r}")
+    return tuple(a) if a.ndim == 1 else a
+
+
+def kernel_from_spec(node: Any) -> Kernel:
+    """Rebuild a kernel from :func:`kernel_to_spec`'s tree; only whitelisted classes are built."""
+    if not isinstance(node, Mapping) or "class" not in node:
+        raise ValueError(f"kernel node must be an object with a 'class', got {type(node).__name__}")
+    cls = node["class"]
+    if cls in ("Sum", "Product"):
+        k1, k2 = kernel_from_spec(node["k1"]), kernel_from_spec(node["k2"])
+        return Sum(k1, k2) if cls == "Sum" else Product(k1, k2)
+    if cls == "ConstantKernel":
+        return ConstantKernel(
+            _num(node, "constant_value"), _bounds_from_json(node["constant_value_bounds"])
+        )
+    if cls == "WhiteKernel":
+        return WhiteKernel(_num(node, "noise_level"), _bounds_from_json(node["noise_level_bounds"]))
+    if cls == "LinearFactor":
+        dim = node["dim"]
+        if isinstance(dim, bool) or not isinstance(dim, int) or not 0 <= dim < len(INPUTS):
+            raise ValueError(f"LinearFactor.dim = {dim!r} must be an input index 0..2")
+        return LinearFactor(dim, _num(node, "zero"))
+    if cls in ("Matern", "RBF"):
+        ls = np.asarray(node["length_scale"], dtype=float)
+        if not np.all(np.isfinite(ls)) or np.any(ls <= 0):
+            raise ValueError(f"{cls}.length_scale = {node['length_scale']!r} must be finite > 0")
+        ls_arg = float(ls) if ls.ndim == 0 else ls
+        bounds = _bounds_from_json(node["length_scale_bounds"])
+        if cls == "RBF":
+            return RBF(ls_arg, bounds)
+        nu = math.inf if node["nu"] == "inf" else _num(node, "nu")
+        return Matern(ls_arg, bounds, nu=nu)
+    raise ValueError(f"kernel class {cls!r} is not in the whitelist")

@@ -1,0 +1,281 @@
+"""The fitted surrogate: three GPs, their transforms, the smooth-sphere table, and its predictions.
+
+Units contract
+--------------
+Inputs ``xi1`` (ripple wavenumber k c_r), ``xi2`` (ripple amplitude 3 pi A R / (4 c_r^2)) and ``mu``
+(Tabor parameter) are dimensionless.  The pull-off force ``F_c`` is in units of 3 pi R w (positive,
+the JKR smooth-sphere value is 1/2), the dissipated energy ``W_d`` in units of 3 pi w c_r^2, and the
+regime variable ``s = ln(F_c / F_c,smooth(mu))`` is dimensionless (``s > 0``: the ripple
+strengthens the contact).
+
+:class:`Surrogate` holds one GP per target of :data:`~study.surrogate.transforms.TARGETS` (fit by
+:mod:`study.surrogate.fit`, read and written by :mod:`study.surrogate.io`) and predicts a
+:class:`Prediction`; :class:`SmoothTable` is the smooth-sphere reference by the rule of
+:mod:`study.smooth_reference`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from scipy.special import ndtr
+from sklearn.gaussian_process import GaussianProcessRegressor
+
+from study import smooth_reference
+from study.surrogate import transforms as tt
+from study.surrogate.gpr import blas_threads
+from study.surrogate.inputs import INPUTS, InputSpec
+from study.surrogate.transforms import TARGETS
+
+__all__ = ["Z95", "Prediction", "SmoothTable", "Surrogate"]
+
+#: Two-sided 95% normal quantile.
+Z95 = 1.959963984540054
+
+
+@dataclass(frozen=True)
+class SmoothTable:
+    """The solver's smooth-sphere pull-off ``F_c,smooth(mu)`` by the one rule of
+    :mod:`study.smooth_reference`: linear in ``(ln mu, ln F)``, exact at the nodes, clamped at the
+    table's ends (F_c,smooth tends to constants in the DMT and JKR limits, so clamping is the safe
+    extrapolation)."""
+
+    mu: np.ndarray
+    pull_off_force: np.ndarray
+
+    @classmethod
+    def from_any(cls, table) -> SmoothTable:
+        if isinstance(table, SmoothTable):
+            return table
+        if isinstance(table, Mapping):
+            mu, f = table["mu"], table["pull_off_force"]
+        else:
+            arr = np.asarray(table, dtype=float)
+            if arr.ndim != 2 or 2 not in arr.shape:
+                raise ValueError("smooth_table must be (mu, F) arrays, an (m, 2) array or a dict")
+            mu, f = (arr[:, 0], arr[:, 1]) if arr.shape[1] == 2 else (arr[0], arr[1])
+        # One value per mu (duplicates from re-runs are averaged in log).
+        mu, f = smooth_reference.clean_table(mu, f, log=True)
+        if mu.size == 0:
+            raise ValueError("smooth-sphere table has no finite positive (mu, F_c) entries")
+        return cls(mu, f)
+
+    def __call__(self, mu) -> np.ndarray:
+        return smooth_reference.pull_off_force(self.mu, self.pull_off_force, mu, outside="clamp")
+
+    def to_json(self) -> dict:
+        return {
+            "mu": self.mu.tolist(),
+            "pull_off_force": self.pull_off_force.tolist(),
+            "interpolation": smooth_reference.PULL_OFF_RULE,
+        }
+
+
+@dataclass
+class Prediction:
+    """Predictions at broadcast inputs; every array has the broadcast shape of ``(xi1, xi2, mu)``.
+
+    ``pull_off_force`` and ``dissipated_energy`` are the medians (back-transformed latent means);
+    ``*_lo95``/``*_hi95`` the back-transformed 95% predictive interval; ``*_std`` the delta-method
+    standard deviation in original units.  ``s``/``s_std`` are in the regime variable itself,
+    ``p_strengthening = Phi(s / s_std)``.  ``outside[name]`` is True where that input lies outside
+    the training bounds (transformed space), ``extrapolated`` is their union.  ``dissipated_energy``
+    and its interval are clipped at 0 (W_d >= 0).  Standard deviations
+    include the fitted white-noise level (the spread of a new solver run, not only of the latent
+    mean).
+    """
+
+    xi1: np.ndarray
+    xi2: np.ndarray
+    mu: np.ndarray
+    pull_off_force: np.ndarray
+    pull_off_force_std: np.ndarray
+    pull_off_force_lo95: np.ndarray
+    pull_off_force_hi95: np.ndarray
+    dissipated_energy: np.ndarray
+    dissipated_energy_std: np.ndarray
+    dissipated_energy_lo95: np.ndarray
+    dissipated_energy_hi95: np.ndarray
+    s: np.ndarray
+    s_std: np.ndarray
+    p_strengthening: np.ndarray
+    pull_off_smooth: np.ndarray
+    strengthening_ratio: np.ndarray
+    extrapolated: np.ndarray
+    outside: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def __getitem__(self, key: str):
+        return getattr(self, key)
+
+    def keys(self) -> list[str]:
+        return [k for k in self.__dataclass_fields__ if k != "outside"]
+
+    def to_dict(self) -> dict[str, np.ndarray]:
+        d = {k: getattr(self, k) for k in self.keys()}
+        d.update({f"outside_{k}": v for k, v in self.outside.items()})
+        return d
+
+    def records(self) -> list[dict]:
+        """One JSON-ready dict per point (flattened in C order)."""
+        flat = {k: np.ravel(getattr(self, k)) for k in self.keys()}
+        out_flat = {k: np.ravel(v) for k, v in self.outside.items()}
+        recs = []
+        for i in range(flat["xi1"].size):
+            r = {
+                k: (bool(v[i]) if v.dtype == bool else float(v[i]))
+                for k, v in flat.items()
+                if k != "extrapolated"
+            }
+            r["extrapolated"] = bool(flat["extrapolated"][i])
+            r["outside"] = [k for k, v in out_flat.items() if v[i]]
+            recs.append(r)
+        return recs
+
+
+class Surrogate:
+    """Three fitted GPs plus the transforms, smooth-sphere table, validation and provenance.
+
+    Build it with :func:`fit_store`, :func:`fit_dataset`, :func:`fit_arrays` or :func:`load`.
+    """
+
+    def __init__(
+        self,
+        inputs: list[InputSpec],
+        transforms: dict[str, dict],
+        gps: dict[str, GaussianProcessRegressor],
+        X_train: np.ndarray,
+        y_train: dict[str, np.ndarray],
+        smooth: SmoothTable,
+        *,
+        validation: dict | None = None,
+        training: dict | None = None,
+        provenance: dict | None = None,
+        fit_options: dict | None = None,
+    ):
+        self.inputs = inputs
+        self.transforms = transforms
+        self.gps = gps
+        self.X_train = X_train
+        self.y_train = y_train
+        self.smooth = smooth
+        self.validation = validation or {}
+        self.training = training or {}
+        self.provenance = provenance or {}
+        self.fit_options = fit_options or {}
+
+    # --- transforms ---------------------------------------------------------------------------
+    @property
+    def log_inputs(self) -> dict[str, bool]:
+        return {s.name: s.transform == "log10" for s in self.inputs}
+
+    @property
+    def bounds(self) -> dict[str, tuple[float, float]]:
+        """Training bounds in original units."""
+        return {s.name: (float(s.inverse(s.lo)), float(s.inverse(s.hi))) for s in self.inputs}
+
+    @property
+    def X_raw(self) -> np.ndarray:
+        """Training inputs in original units, ``(n, 3)``."""
+        return self.from_unit(self.X_train)
+
+    def to_unit(self, X: np.ndarray) -> np.ndarray:
+        X = np.asarray(X, dtype=float)
+        return np.column_stack([s.to_unit(X[:, j]) for j, s in enumerate(self.inputs)])
+
+    def from_unit(self, U: np.ndarray) -> np.ndarray:
+        U = np.asarray(U, dtype=float)
+        return np.column_stack([s.from_unit(U[:, j]) for j, s in enumerate(self.inputs)])
+
+    # --- prediction ---------------------------------------------------------------------------
+    def predict_latent(self, U: np.ndarray, target: str) -> tuple[np.ndarray, np.ndarray]:
+        """Mean and std of one GP in its transformed space at unit-cube inputs ``U`` (n, 3)."""
+        return self.gps[target].predict(U, return_std=True)
+
+    def predict(self, xi1, xi2, mu) -> Prediction:
+        """Predict at broadcastable arrays of inputs.
+
+        Raises
+        ------
+        ValueError
+            If an input is not finite or is <= 0 for a log-transformed input.
+        """
+        arrs = []
+        for name, v in zip(INPUTS, (xi1, xi2, mu), strict=True):
+            try:
+                a = np.asarray(v, dtype=float)
+            except (TypeError, ValueError):
+                raise ValueError(f"{name} must be numeric, got {v!r}") from None
+            if not np.all(np.isfinite(a)):
+                raise ValueError(f"{name} must be finite, got {v!r}")
+            arrs.append(a)
+        try:
+            b = np.broadcast_arrays(*arrs)
+        except ValueError:
+            shapes = ", ".join(f"{n}{a.shape}" for n, a in zip(INPUTS, arrs, strict=True))
+            raise ValueError(f"inputs do not broadcast: {shapes}") from None
+        shape = b[0].shape
+        X = np.column_stack([a.ravel() for a in b])
+        U = self.to_unit(X)
+        # Tolerance so that training points on the box faces are not flagged after log/exp.
+        tol = 1e-9
+        outside = {
+            s.name: ((U[:, j] < -tol) | (U[:, j] > s.u_max + tol)).reshape(shape)
+            for j, s in enumerate(self.inputs)
+        }
+        extrap = np.zeros(shape, dtype=bool)
+        for v in outside.values():
+            extrap |= v
+        res = {}
+        for name, out in TARGETS.items():
+            with blas_threads(len(self.X_train)):
+                m, sd = self.predict_latent(U, name)
+            tr = self.transforms[name]
+            res[out] = tt.inverse(tr, m).reshape(shape)
+            res[out + "_std"] = (np.abs(tt.inverse_derivative(tr, m)) * sd).reshape(shape)
+            res[out + "_lo95"] = tt.inverse(tr, m - Z95 * sd).reshape(shape)
+            res[out + "_hi95"] = tt.inverse(tr, m + Z95 * sd).reshape(shape)
+            res[out + "_latent"] = (m.reshape(shape), sd.reshape(shape))
+        # W_d >= 0 physically; asinh admits negatives, so the tails are clipped at zero.
+        for k in ("dissipated_energy", "dissipated_energy_lo95", "dissipated_energy_hi95"):
+            res[k] = np.maximum(res[k], 0.0)
+        s_m, s_sd = res["s_latent"]
+        return Prediction(
+            xi1=b[0].copy(),
+            xi2=b[1].copy(),
+            mu=b[2].copy(),
+            pull_off_force=res["pull_off_force"],
+            pull_off_force_std=res["pull_off_force_std"],
+            pull_off_force_lo95=res["pull_off_force_lo95"],
+            pull_off_force_hi95=res["pull_off_force_hi95"],
+            dissipated_energy=res["dissipated_energy"],
+            dissipated_energy_std=res["dissipated_energy_std"],
+            dissipated_energy_lo95=res["dissipated_energy_lo95"],
+            dissipated_energy_hi95=res["dissipated_energy_hi95"],
+            s=s_m,
+            s_std=s_sd,
+            p_strengthening=ndtr(s_m / np.maximum(s_sd, 1e-300)),
+            pull_off_smooth=self.smooth(b[2]),
+            strengthening_ratio=np.exp(s_m),
+            extrapolated=extrap,
+            outside=outside,
+        )
+
+    # --- export -------------------------------------------------------------------------------
+    def to_json(self) -> dict:
+        """The model as a JSON-ready dict (the format of ``docs/surrogate-format.md``)."""
+        from study.surrogate.io import to_json
+
+        return to_json(self)
+
+    def save(self, path: str | Path) -> Path:
+        """Write the model as JSON (atomically: a temporary file renamed into place)."""
+        from study.surrogate.io import save
+
+        return save(self, path)
+
+    def __repr__(self) -> str:
+        b = ", ".join(f"{k}=[{lo:g}, {hi:g}]" for k, (lo, hi) in self.bounds.items())
+        return f"Surrogate(n={len(self.X_train)}, {b})"

@@ -1,0 +1,54 @@
+"""The human-readable validation report of a fitted surrogate (what ``ripple fit`` prints).
+
+Units contract: RMSEs in each GP's transformed space (dimensionless), the pull-off force's
+median relative error and the regime accuracy as fractions; input bounds in original
+(dimensionless) units.
+"""
+
+from __future__ import annotations
+
+from study.surrogate.model import Surrogate
+
+__all__ = ["format_report"]
+
+
+def format_report(model: Surrogate) -> str:
+    """Human-readable validation report (what ``ripple fit`` prints)."""
+    v, t = model.validation, model.training
+    lines = [
+        f"surrogate: {t.get('n_points', len(model.X_train))} training points, "
+        f"{t.get('n_excluded', 0)} excluded"
+        + (
+            f" ({t.get('n_failed', 0)} failed, {t.get('n_unconverged', 0)} unconverged, "
+            f"{t.get('n_nonfinite', 0)} non-finite), {t.get('n_pending', 0)} pending"
+            if "n_failed" in t
+            else ""
+        ),
+        "inputs: "
+        + ", ".join(
+            f"{s.name} {s.transform} [{lo:g}, {hi:g}]"
+            for s, (lo, hi) in zip(model.inputs, model.bounds.values(), strict=True)
+        ),
+    ]
+    if "targets" in v:
+        lines.append(f"{v['folds']}-fold cross-validation (seed {v['seed']}):")
+        lines.append(f"  {'target':<26}{'RMSE':>10}{'RMSE/std':>10}{'cover95':>9}")
+        for name, r in v["targets"].items():
+            lines.append(
+                f"  {name:<26}{r['rmse']:>10.4g}{r['rmse_over_std']:>10.3f}{r['coverage95']:>9.3f}"
+            )
+        lines.append(
+            f"  pull-off force: median relative error {v['pull_off_force_median_rel_error']:.3%}"
+        )
+        if v.get("regime_accuracy") is not None:
+            lines.append(
+                f"  regime: {v['regime_accuracy']:.3f} of {v['n_regime_scored']} held-out points "
+                f"classified right (via ln F_c GP: {v['regime_accuracy_via_pull_off']:.3f}; "
+                f"{v['n_regime_ties']} smooth-sphere points not scored)"
+            )
+    else:
+        lines.append("cross-validation: skipped")
+    for name, h in v.get("hyperparameters", {}).items():
+        extra = f"  [at bound: {', '.join(h['at_bound'])}]" if h["at_bound"] else ""
+        lines.append(f"  {name}: {h['kernel']}{extra}")
+    return "\n".join(lines)

@@ -1,0 +1,90 @@
+"""k-fold cross-validation of the surrogate's GPs.
+
+Units contract: inputs in the unit cube (dimensionless); each GP's errors in its transformed space
+(``ln F_c``, ``asinh(W_d / scale)``, ``s``: dimensionless); the pull-off force's relative error
+and the regime accuracy (the fraction of held-out points whose sign of ``s`` is right) are
+dimensionless fractions.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+from sklearn.gaussian_process.kernels import Kernel
+
+from study.surrogate.gpr import fit_gpr
+from study.surrogate.model import Z95
+from study.surrogate.transforms import TARGETS
+
+__all__ = ["S_TIE", "cross_validate"]
+
+#: |s| below this counts as "on the boundary" in the regime score (smooth-sphere points have s = 0).
+S_TIE = 1e-9
+
+
+def cross_validate(
+    U: np.ndarray,
+    Y: dict[str, np.ndarray],
+    fc: np.ndarray,
+    log_fs: np.ndarray,
+    smooth_input: np.ndarray,
+    *,
+    folds: int,
+    n_restarts: int,
+    seed: int,
+    gp_setup: Mapping[str, tuple[Kernel | None, bool | str]] | None = None,
+) -> dict:
+    """k-fold CV of each GP: RMSE in transformed space, 95% coverage, F_c and regime errors."""
+    from sklearn.model_selection import KFold
+
+    n = len(U)
+    folds = min(folds, n)
+    pred = {k: np.empty(n) for k in TARGETS}
+    psd = {k: np.empty(n) for k in TARGETS}
+    kf = KFold(n_splits=folds, shuffle=True, random_state=seed)
+    for train, test in kf.split(U):
+        for name in TARGETS:
+            kernel, norm = (gp_setup or {}).get(name, (None, True))
+            gp, _ = fit_gpr(
+                U[train],
+                Y[name][train],
+                n_restarts=n_restarts,
+                seed=seed,
+                kernel=kernel,
+                normalize=norm,
+            )
+            pred[name][test], psd[name][test] = gp.predict(U[test], return_std=True)
+    out: dict[str, Any] = {"method": "k-fold", "folds": folds, "n_points": n, "seed": seed}
+    tgt = {}
+    for name in TARGETS:
+        r = pred[name] - Y[name]
+        tgt[name] = {
+            "rmse": float(np.sqrt(np.mean(r**2))),
+            # RMSE relative to the spread of the target: 0 is perfect, 1 is no better than a
+            # constant, so it compares across targets with different units.
+            "rmse_over_std": float(np.sqrt(np.mean(r**2)) / max(np.std(Y[name]), 1e-300)),
+            "coverage95": float(np.mean(np.abs(r) <= Z95 * psd[name])),
+        }
+    out["targets"] = tgt
+    fc_pred = np.exp(pred["log_pull_off_force"])
+    out["pull_off_force_median_rel_error"] = float(np.median(np.abs(fc_pred - fc) / fc))
+    s_true = Y["s"]
+    # xi2 = 0 is the smooth sphere itself (s = 0 up to solver noise): no regime to classify.
+    scored = (np.abs(s_true) > S_TIE) & ~smooth_input
+    out["n_regime_scored"] = int(scored.sum())
+    out["n_regime_ties"] = int((~scored).sum())
+    if scored.any():
+        st = s_true[scored] > 0
+        out["regime_accuracy"] = float(np.mean((pred["s"][scored] > 0) == st))
+        # The same classification from the ln F_c GP minus the reference, to back the choice of
+        # a dedicated s GP with a number.
+        s_alt = pred["log_pull_off_force"][scored] - log_fs[scored]
+        out["regime_accuracy_via_pull_off"] = float(np.mean((s_alt > 0) == st))
+        out["fraction_strengthening"] = float(np.mean(st))
+    else:
+        out["regime_accuracy"] = None
+        out["regime_accuracy_via_pull_off"] = None
+        out["fraction_strengthening"] = None
+    return out
