@@ -1,5 +1,10 @@
 """The surrogate's model file: JSON round trip, format versions, corrupted files, and the
 pure-numpy evaluator (``study.surrogate.io``, ``study.surrogate.eval``).
+
+``tests/data/surrogate_v1.json`` and ``surrogate_v2.json`` were written by the code of format
+versions 1 (commit 061558d) and 2 (before ``study/surrogate/`` became a package), each with its
+writer's own predictions beside it (``*_expected.json``): old files must load and predict as
+their writer did.
 """
 
 from __future__ import annotations
@@ -7,6 +12,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,6 +20,8 @@ from conftest import query_points, toy, toy_points, toy_smooth
 
 from study.surrogate import SCHEMA_NAME, SCHEMA_VERSION, fit_arrays, load
 from study.surrogate import eval as surrogate_eval
+
+DATA = Path(__file__).parent / "data"
 
 
 def test_json_round_trip_gives_identical_predictions(toy_model, toy_model_file):
@@ -136,6 +144,21 @@ def test_corrupted_or_wrong_version_file_is_a_clear_error(toy_model_file, tmp_pa
 def test_missing_model_file(tmp_path):
     with pytest.raises(FileNotFoundError):
         load(tmp_path / "nope.json")
+
+
+@pytest.mark.parametrize("version", [1, 2])
+def test_files_written_by_older_code_load_and_predict_as_written(version):
+    path = DATA / f"surrogate_v{version}.json"
+    exp = json.loads((DATA / f"surrogate_v{version}_expected.json").read_text())
+    p = load(path).predict(*exp["query"])
+    assert p.extrapolated.tolist() == exp["extrapolated"]
+    for key, ref in exp["prediction"].items():
+        # The writer's own predictions; the reader refits at the stored hyperparameters, so the
+        # Cholesky factor is recomputed: round-off only (1e-10, as for the round trip).
+        np.testing.assert_allclose(p[key], ref, rtol=1e-10, atol=1e-12, err_msg=key)
+    got = surrogate_eval.mean(surrogate_eval.load_json(path), *exp["query"])
+    for key in ("pull_off_force", "s", "pull_off_smooth"):
+        np.testing.assert_allclose(got[key], exp["prediction"][key], rtol=1e-10, atol=1e-10)
 
 
 def test_evaluator_imports_neither_sklearn_nor_scipy():
