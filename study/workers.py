@@ -9,51 +9,109 @@ record with ``status = "failed"``, its message and diagnostics, so the client st
 (Dask's ``retries``/``allowed-failures`` stay reserved for infrastructure failures such as a dying
 worker process).  This module lives in the package (not ``__main__``) so workers import it rather
 than unpickling a function, and numba's cache is shared.
+
+Compiled once per host: a fresh install has no numba cache, and every worker's first task used to
+compile the kernels at the same time (~9 s of one core each here; 27 s each for 4 workers on 2
+cores).  :func:`warm_up` runs first in each worker process: the first process on the host to get
+the compile lock (a file lock in the temporary directory) solves a tiny smooth-sphere scene, which
+compiles every kernel and writes numba's cache; the others wait for it and then load that cache.
 """
 
 from __future__ import annotations
 
+import hashlib
 import os
 import pickle
 import socket
+import tempfile
 import time
 import traceback
+from contextlib import contextmanager
+from pathlib import Path
 
-#: Thread-count variables pinned to 1 per worker (one single-threaded task per core).
-THREAD_ENV = {
-    "OMP_NUM_THREADS": "1",
-    "OPENBLAS_NUM_THREADS": "1",
-    "MKL_NUM_THREADS": "1",
-    "NUMBA_NUM_THREADS": "1",
-}
+# THREAD_ENV stays importable from here (study.sweep and benchmarks/bench_sweep.py use it)
+from solver.threads import THREAD_ENV, pin_pools
+
 #: Lines of traceback kept with a failed record.
 TRACEBACK_LINES = 12
+#: The warm-up scene (xi1, xi2, mu, delta_max) and settings: the smooth sphere at mu = 1 on a
+#: coarse mesh, 0.02 s once compiled, reaches every kernel signature the sweeps use (checked for
+#: smooth, rippled and 2D points: the same three compiled signatures).
+WARMUP_SCENE = (0.0, 0.0, 1.0, 1.0)
+WARMUP_SETTINGS = {"refine": 0.5}
+
+_WARM: list[float] = []  # seconds this process spent in warm_up, once it has run
 
 
-_PINNED: list = []  # the process-wide threadpool limit, once set (kept referenced on purpose)
+def compile_lock_path() -> Path:
+    """The host-local lock file that serializes the first compilation of the kernels.
 
-
-def _pin_threads_once() -> None:
-    """Pin the BLAS/OpenMP pools (threadpoolctl) and numba to one thread in this process, once.
-
-    The limit persists for the process (a worker runs one single-threaded task at a time); doing it
-    per task cost ~3.5 ms a call (threadpoolctl walks the loaded libraries), a few per cent of a
-    short solve.  Called after the solver's imports, so every pool it loads is covered.
+    One per solver installation and numba cache directory (processes that share a cache share the
+    lock); in the temporary directory, so it is per host (a file lock on a network file system may
+    not work, and each host then compiles once for itself).
     """
-    if _PINNED:
-        return
-    from threadpoolctl import threadpool_limits
+    import solver
 
-    _PINNED.append(threadpool_limits(limits=1))
+    key = f"{Path(solver.__file__).resolve().parent}|{os.environ.get('NUMBA_CACHE_DIR', '')}"
+    digest = hashlib.sha1(key.encode()).hexdigest()[:12]
+    return Path(tempfile.gettempdir()) / f"ripple-numba-{digest}.lock"
+
+
+def _warm_solve() -> None:
+    from solver.params import Scene
+    from solver.run import run_point
+    from solver.settings import Settings
+
+    run_point(Scene(*WARMUP_SCENE), Settings.from_dict(WARMUP_SETTINGS))
+
+
+@contextmanager
+def _compile_turn():
+    """Run the body holding the host's compile lock if nobody holds it; else wait until the holder
+    lets go (its compilation has then written the cache) and run the body unlocked."""
     try:
-        import sys
+        import fcntl
 
-        if "numba" in sys.modules:
-            import numba
+        # read-only suffices for flock, and opens a lock file another user created
+        fd = os.open(compile_lock_path(), os.O_RDONLY | os.O_CREAT, 0o666)
+    except (ImportError, OSError):  # no POSIX file locks (Windows) or no lock file: unserialized
+        yield
+        return
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:  # another process compiles: wait for it, then load its cache
+            fcntl.flock(fd, fcntl.LOCK_SH)
+            fcntl.flock(fd, fcntl.LOCK_UN)
+        yield
+    finally:
+        os.close(fd)  # releases the lock, also if the body raised
 
-            numba.set_num_threads(1)
-    except Exception:  # numba without a threading layer: nothing to pin
-        pass
+
+def warm_up() -> float:
+    """Compile, or load from numba's cache, the solver's kernels in this process, once.
+
+    The first process on the host to take the compile lock compiles and so writes the cache; a
+    process that finds the lock taken waits until it is released, then loads that cache (its own
+    warm-up then takes ~0.4 s).  Without POSIX file locks every process compiles for itself, as
+    before.  A warm-up solve that raises is ignored: the task's own solve then compiles, and reports
+    the problem if there is one.
+
+    Returns
+    -------
+    float
+        Seconds spent here by this call (0 once this process is warm).
+    """
+    if _WARM:
+        return 0.0
+    t0 = time.perf_counter()
+    with _compile_turn():
+        try:
+            _warm_solve()
+        except Exception:  # see above: the real solve reports it
+            pass
+    _WARM.append(time.perf_counter() - t0)
+    return _WARM[-1]
 
 
 def _record_from_result(res, record: dict) -> dict:
@@ -114,7 +172,9 @@ def solve_point(
     dict
         ``index``, ``kind``, ``status`` ('done' or 'failed'), ``message``, ``traceback``, the scalars
         (``pull_off_force``, ``dissipated_energy``, ``n_iterations``, ...), ``curves`` for done runs,
-        ``wall_time_s`` (the solver's, else the whole call's), ``task_time_s``, ``worker`` (host:pid) and ``finished_at``.
+        ``wall_time_s`` (the solver's, else the whole call's), ``task_time_s`` (warm-up included),
+        ``warmup_s`` (compiling or loading the kernels, :func:`warm_up`: nonzero only in a worker
+        process's first task), ``worker`` (host:pid) and ``finished_at``.
     """
     from study.store import now_iso
 
@@ -126,13 +186,15 @@ def solve_point(
         "worker": f"{socket.gethostname()}:{os.getpid()}",
         "traceback": "",
         "converged": False,
+        "warmup_s": 0.0,
     }
     try:
         from solver.params import Scene
         from solver.run import run_point
         from solver.settings import Settings
 
-        _pin_threads_once()
+        pin_pools()
+        record["warmup_s"] = warm_up()  # the kernels, compiled once per host (module docstring)
         res = run_point(Scene(xi1, xi2, mu, delta_max), Settings.from_dict(settings))
         _record_from_result(res, record)
     except Exception as exc:  # a point that raises is a failed result, not a task error
