@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import os
+import platform
 
-for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
-    os.environ.setdefault(_var, "1")
+from solver.threads import pin_environment
 
-import platform  # noqa: E402
+# one thread per math library, before a benchmark imports numpy (the first import of every script)
+pin_environment()
 
 
 def machine() -> str:

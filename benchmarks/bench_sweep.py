@@ -47,10 +47,11 @@ import tempfile
 import time
 from pathlib import Path
 
+from solver.threads import THREAD_ENV, pin_environment
+
 # the bare runs get the same one-thread environment as the sweep's workers (set before numpy/numba
 # load), so the comparison is like for like
-for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
-    os.environ.setdefault(_var, "1")
+pin_environment()
 
 import numpy as np  # noqa: E402
 
@@ -173,9 +174,8 @@ def sweep_time(spec, n_workers: int, *, dask_malloc: bool = False, pin: bool = F
     import zarr
     from distributed import Client, LocalCluster
 
-    from study import store as store_mod
+    from study.store import writer as store_mod
     from study.sweep import QUIET_CLOCKS, close_client, run_sweep, start_client
-    from study.workers import THREAD_ENV
 
     if dask_malloc:  # start_client's cluster but with dask's MALLOC_TRIM_THRESHOLD_=65536 kept
         env = dict(dask.config.get("distributed.nanny.pre-spawn-environ")) | THREAD_ENV
@@ -253,7 +253,7 @@ def interleaved_overhead(spec, *, pin: bool, block: int, repeat: int) -> dict:
     import multiprocessing as mp
 
     from study.affinity import available_cpus, plan
-    from study.store import StoreWriter
+    from study.store.writer import StoreWriter
     from study.sweep import _execute, close_client, create_store_for, start_client, task_list
 
     ctx = mp.get_context("spawn")

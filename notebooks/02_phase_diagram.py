@@ -18,7 +18,7 @@
 #    ``study.sweep.run_sweep`` in a temporary folder (an 80-point grid at ``refine = 0.5`` under
 #    ``RIPPLE_SMALL=1``, the ``demo`` preset otherwise).
 # 2. Fit the GP surrogate to it (``study.surrogate.fit_store``), or load ``RIPPLE_MODEL``.
-# 3. Draw the strengthening/weakening maps (``study.phase.plot_phase_diagram``), the surrogate's
+# 3. Draw the strengthening/weakening maps (``study.plots.plot_phase_diagram``), the surrogate's
 #    uncertainty, and where ``refine`` (``study.active``) would sample next.
 #
 # Units: ``xi1``, ``xi2``, ``mu`` dimensionless; ``F_c`` in ``3 pi R w``; the regime variable
@@ -39,7 +39,8 @@ import numpy as np
 from IPython.display import Image, display
 
 from study.active import select_batch
-from study.phase import jump_curve, monotonicity_curve, plot_phase_diagram
+from study.phase import jump_curve, monotonicity_curve
+from study.plots import plot_phase_diagram
 from study.store import open_store
 from study.surrogate import fit_store, format_report, load
 from study.sweep import run_sweep

@@ -31,12 +31,12 @@
 
 # %%
 # ruff: noqa: E402 (the thread pins must precede the numpy import)
-import os
+from solver.threads import pin_environment
 
 # Benchmark: one thread per math library, before numpy is imported.
-for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
-    os.environ.setdefault(var, "1")
+pin_environment()
 
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -53,6 +53,7 @@ from solver.params import Scene, seed_case
 from solver.settings import Settings
 from study import accuracy as acc
 from study import failure_maps as fm
+from study import plots
 from study.store import open_store
 from study.surrogate import fit_store, load
 from study.sweep import run_sweep
@@ -95,7 +96,7 @@ print(
 # %%
 bench = acc.run_bench(small=SMALL, surrogate=model, log=print)
 acc.write_csv(bench.rows, OUT / "work_precision.csv")
-acc.plot_work_precision(bench, OUT / "work_precision.png")
+plots.plot_work_precision(bench, OUT / "work_precision.png")
 print(acc.format_table(bench))
 print(f"bench: {bench.wall_time_s:.1f} s")
 display(Image(filename=str(OUT / "work_precision.png")))
@@ -124,7 +125,7 @@ for sc in dict.fromkeys(r.scene for r in bench.rows):
 # %%
 t0 = time.perf_counter()
 amap = fm.analytic_error_map(mu=1.6, settings=Settings(refine=0.5))
-fm.plot_analytic_map(amap, path=OUT / "failure_analytic.png")
+plots.plot_analytic_map(amap, path=OUT / "failure_analytic.png")
 print(amap.table())
 print(f"map (a): {time.perf_counter() - t0:.1f} s")
 display(Image(filename=str(OUT / "failure_analytic.png")))
@@ -153,7 +154,7 @@ if SMALL:
     rmap = fm.refinement_map(mu=(1.0, 2.0), xi1=(5.0, 20.0), xi2=0.1)
 else:
     rmap = fm.refinement_map(mu=(1.0, 2.0, 3.0), xi1=(5.0, 20.0, 40.0), xi2=0.1)
-fig = fm.plot_refinement_map(rmap, OUT / "failure_refinement.png")
+fig = plots.plot_refinement_map(rmap, OUT / "failure_refinement.png")
 plt.close(fig)
 print(rmap.table())
 print(
@@ -186,7 +187,7 @@ print(
     f"{int(hold.extrapolated.sum())} of 2 outside"
 )
 fig, ax = plt.subplots(figsize=(5.5, 4.4))
-fm.plot_surrogate_holdout(hold, ax)
+plots.plot_surrogate_holdout(hold, ax)
 fig.tight_layout()
 fig.savefig(OUT / "failure_surrogate.png", dpi=90)
 plt.close(fig)

@@ -23,30 +23,29 @@ Models
     (``d_d = f d_d,auto``): what the D step costs or buys on its own.
 ``fft2d``
     The 2D FFT BEM (``Settings(model="2d", grid_n=n)``) on a ladder of small grids, on the scenes
-    with long ripples (:data:`FFT2D_SCENES`), when the package has it.
+    with long ripples (:data:`FFT2D_SCENES`).
 ``surrogate``
     The GP surrogate (:mod:`study.surrogate`) queried at bench scenes it was not trained on.
 
-A model that is missing (no 2D BEM in the package, no surrogate file or store given) is skipped
-with an explicit reason in :attr:`BenchResult.skipped`; it never gets made-up numbers.
+A model that is missing (no surrogate file or store given) or not requested is skipped with an
+explicit reason in :attr:`BenchResult.skipped`; it never gets made-up numbers.  The chart is
+drawn by :func:`study.plots.work_precision.plot_work_precision`.
 
-Timings pin BLAS/numba threads to one (set before numpy is imported where this module is the
-entry point, and by :func:`threadpoolctl.threadpool_limits` around every timed call), because the
-solver's dense calls are small and a thread pool only adds noise.
+Timings pin BLAS/numba threads to one (:mod:`solver.threads`: the environment set before numpy is
+imported where this module is the entry point, and :func:`solver.threads.single_thread` around
+every timed call), because the solver's dense calls are small and a thread pool only adds noise.
 """
 
 from __future__ import annotations
 
-import os
+# Benchmark-like code: one thread for every math library, set before numpy is first imported
+# where this module is the entry point (e.g. ``ripple bench``); single_thread() around every
+# timed call covers the other case.
+from solver.threads import pin_environment, single_thread
 
-# Benchmark-like code: one thread for every math library, before numpy is first imported (only
-# effective when this module is imported first, e.g. by ``ripple bench``; threadpoolctl below
-# covers the other case).
-for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
-    os.environ.setdefault(_var, "1")
+pin_environment()
 
 import csv  # noqa: E402
-import importlib.util  # noqa: E402
 import math  # noqa: E402
 import time  # noqa: E402
 from collections.abc import Callable, Sequence  # noqa: E402
@@ -54,10 +53,9 @@ from dataclasses import asdict, dataclass, field, fields  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
-from threadpoolctl import threadpool_limits  # noqa: E402
 
-from solver.analytic import analytic_cycle  # noqa: E402
 from solver.params import Scene, seed_case  # noqa: E402
+from solver.reference import analytic_cycle  # noqa: E402
 from solver.result import Result  # noqa: E402
 from solver.run import run_point  # noqa: E402
 from solver.settings import Settings  # noqa: E402
@@ -70,9 +68,7 @@ __all__ = [
     "BenchResult",
     "Row",
     "bench_scenes",
-    "fft2d_available",
     "format_table",
-    "plot_work_precision",
     "read_csv",
     "run_bench",
     "write_csv",
@@ -213,7 +209,7 @@ def _best_time(fn: Callable[[], object], repeats: int = FAST_REPEATS):
     best, cpu, out = math.inf, math.inf, None
     for _ in range(repeats):
         t0, c0 = time.perf_counter(), time.process_time()
-        with threadpool_limits(limits=1):
+        with single_thread():
             out = fn()
         best = min(best, time.perf_counter() - t0)
         cpu = min(cpu, time.process_time() - c0)
@@ -227,7 +223,7 @@ def _warm_up() -> None:
 
 def reference(scene: Scene, refine: float = REFERENCE_REFINE) -> Result:
     """The refined axisymmetric BEM run every error is measured against."""
-    with threadpool_limits(limits=1):
+    with single_thread():
         return run_point(scene, Settings(refine=refine))
 
 
@@ -270,7 +266,7 @@ def _bem_row(model, rung, value, name, sc, settings, ref) -> Row:
     wall, cpu = math.inf, math.inf
     for _ in range(BEM_REPEATS):
         c0 = time.process_time()
-        with threadpool_limits(limits=1):
+        with single_thread():
             r = run_point(sc, settings)  # deterministic: every repeat gives the same numbers
         wall, cpu = min(wall, r.wall_time_s), min(cpu, time.process_time() - c0)
         if r.wall_time_s >= BEM_REPEAT_BELOW_S:
@@ -318,42 +314,12 @@ def dstep_rows(
     return rows
 
 
-def fft2d_available() -> tuple[bool, str]:
-    """Whether the 2D FFT BEM can run: its modules exist and Settings accepts ``model``."""
-    missing = [
-        m
-        for m in ("solver.fft2d_operator", "solver.equilibrium2d")
-        if importlib.util.find_spec(m) is None
-    ]
-    if missing:
-        return False, f"2D FFT BEM not in the package (missing {', '.join(missing)})"
-    if "model" not in {f.name for f in fields(Settings)}:
-        return False, "2D FFT BEM modules exist but Settings has no 'model' field yet"
-    return True, ""
-
-
 def fft2d_rows(
     scenes: dict[str, Scene], refs: dict[str, Result], ladder: Sequence[int] = FFT2D_LADDER
 ) -> list[Row]:
-    """The 2D FFT BEM (``Settings(model="2d")``) on grids of ``n`` points per side."""
-    ok, why = fft2d_available()
-    if not ok:
-        raise RuntimeError(why)
-    names = {f.name for f in fields(Settings)}
-    # (Settings.grid_n: cells per side of the 2D grid.)
-    grid_key = next((k for k in ("grid_n", "n_grid") if k in names), None)
-    if grid_key is None:
-        raise RuntimeError("2D FFT BEM: Settings has no grid-size field this bench knows")
+    """The 2D FFT BEM (``Settings(model="2d", grid_n=n)``) on grids of ``n`` cells per side."""
     return [
-        _bem_row(
-            "fft2d",
-            f"{grid_key}={n}",
-            n,
-            name,
-            sc,
-            Settings(model="2d", **{grid_key: n}),
-            refs[name],
-        )
+        _bem_row("fft2d", f"grid_n={n}", n, name, sc, Settings(model="2d", grid_n=n), refs[name])
         for n in ladder
         for name, sc in scenes.items()
     ]
@@ -488,17 +454,10 @@ def run_bench(
         rows += dstep_rows(scenes, refs, DSTEP_LADDER_SMALL if small else DSTEP_LADDER)
         say("axisym D-step ladder: done")
     if "fft2d" in models:
-        ok, why = fft2d_available()
-        if ok:
-            keep = FFT2D_SCENES_SMALL if small else FFT2D_SCENES
-            sub = {k: v for k, v in scenes.items() if k in keep} or dict(list(scenes.items())[:1])
-            try:
-                rows += fft2d_rows(sub, refs, FFT2D_LADDER_SMALL if small else FFT2D_LADDER)
-                say("fft2d grid ladder: done")
-            except Exception as exc:  # a model in progress elsewhere: report, never fake
-                skipped["fft2d"] = f"2D FFT BEM failed: {type(exc).__name__}: {exc}"
-        else:
-            skipped["fft2d"] = why
+        keep = FFT2D_SCENES_SMALL if small else FFT2D_SCENES
+        sub = {k: v for k, v in scenes.items() if k in keep} or dict(list(scenes.items())[:1])
+        rows += fft2d_rows(sub, refs, FFT2D_LADDER_SMALL if small else FFT2D_LADDER)
+        say("fft2d grid ladder: done")
     if "surrogate" in models:
         model, why = (
             (surrogate, None) if surrogate is not None else load_surrogate(model_path, store_path)
@@ -590,138 +549,3 @@ def format_table(bench: BenchResult) -> str:
         "W_d in 3 pi w c_r^2; one thread)"
     )
     return "\n".join(lines)
-
-
-_STYLE = {
-    "guduru": dict(color="0.35", marker="*", ms=11),
-    "axisym": dict(color="tab:blue", marker="o", ms=6),
-    "axisym-dD": dict(color="tab:cyan", marker="s", ms=5),
-    "fft2d": dict(color="tab:orange", marker="^", ms=6),
-    "surrogate": dict(color="tab:purple", marker="D", ms=6),
-}
-
-
-def plot_work_precision(bench: BenchResult, path: str | Path, *, dpi: int = 100) -> Path:
-    """Work-precision chart: relative error against seconds per scene, log-log.
-
-    Top row: worst case over the scenes (solid) and median (faint, dashed), one line per model,
-    one marker per rung, for ``F_c`` (left) and ``W_d`` (right).  Bottom row: ``F_c`` error of
-    every scene separately, per model, so that a model that fails on one regime shows where.
-    """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import matplotlib.ticker
-
-    agg = aggregate(bench.rows)
-    fig, axes = plt.subplots(1, 3, figsize=(15.0, 4.6))
-    for ax, q, title in (
-        (axes[0], "err_pull_off_force", "pull-off force F_c"),
-        (axes[1], "err_dissipated_energy", "dissipated energy W_d"),
-    ):
-        for m in bench.models():
-            sel = sorted(
-                (d for d in agg if d["model"] == m),
-                key=lambda d: resolution_order(d["model"], d["rung_value"]),
-            )
-            t = [d["wall_time_s"] for d in sel]
-            st = _STYLE[m]
-            n_sc = len({r.scene for r in bench.rows if r.model == m})
-            ax.plot(
-                t,
-                np.maximum([d[q + "_max"] for d in sel], ERROR_FLOOR),
-                ls="-",
-                lw=1.4,
-                label=f"{MODEL_LABELS[m]} ({n_sc} scenes)",
-                **st,
-            )
-            ax.plot(
-                t,
-                np.maximum([d[q + "_median"] for d in sel], ERROR_FLOOR),
-                ls="--",
-                lw=0.8,
-                alpha=0.45,
-                color=st["color"],
-                marker=st["marker"],
-                ms=st["ms"] * 0.6,
-            )
-            if m in ("axisym", "fft2d"):
-                for d, tt in zip(sel, t, strict=True):
-                    ax.annotate(
-                        f"{d['rung_value']:g}",
-                        (tt, max(d[q + "_max"], ERROR_FLOOR)),
-                        textcoords="offset points",
-                        xytext=(4, 4),
-                        fontsize=7,
-                        color=st["color"],
-                    )
-        ax.set_xscale("log")
-        ax.set_yscale("log")
-        ax.set_xlabel("wall time per scene [s] (one thread)")
-        ax.set_ylabel(f"relative error of {title.split()[-1]}")
-        ax.set_title(f"{title}: worst scene (solid), median (dashed)", fontsize=10)
-        ax.grid(True, which="major", alpha=0.3)
-        ax.axhline(0.01, color="k", lw=0.5, ls=":")
-    axes[0].legend(fontsize=7.5, loc="best")
-    # Per-scene F_c errors of each model against the scene's cost at each rung.
-    ax = axes[2]
-    scene_names = list(dict.fromkeys(r.scene for r in bench.rows))
-    cmap = plt.get_cmap("tab10")
-    for i, sname in enumerate(scene_names):
-        for m in ("axisym", "fft2d"):
-            sel = sorted(
-                (r for r in bench.rows if r.model == m and r.scene == sname),
-                key=lambda r: resolution_order(r.model, r.rung_value),
-            )
-            if sel:
-                ax.plot(
-                    [r.wall_time_s for r in sel],
-                    np.maximum([r.err_pull_off_force for r in sel], ERROR_FLOOR),
-                    color=cmap(i),
-                    marker=_STYLE[m]["marker"],
-                    ms=4,
-                    lw=1,
-                    ls="-" if m == "axisym" else ":",
-                    label=sname if m == "axisym" else None,
-                )
-        for m in ("guduru", "surrogate"):
-            for r in (r for r in bench.rows if r.model == m and r.scene == sname):
-                ax.plot(
-                    r.wall_time_s,
-                    max(r.err_pull_off_force, ERROR_FLOOR),
-                    marker=_STYLE[m]["marker"],
-                    color=cmap(i),
-                    ms=9 if m == "guduru" else 6,
-                    ls="none",
-                    mec="k",
-                    mew=0.5,
-                )
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel("wall time [s] (one thread)")
-    ax.set_ylabel("relative error of F_c")
-    ax.set_title("F_c per scene: BEM ladder (lines), Guduru (*), surrogate (◆)", fontsize=10)
-    ax.grid(True, which="major", alpha=0.3)
-    ax.axhline(0.01, color="k", lw=0.5, ls=":")
-    ax.legend(fontsize=7.5, loc="best", title="scene", title_fontsize=7.5)
-    for ax in axes:
-        # Minor-tick labels of a short log axis overlap; decades are enough.
-        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
-        lo, hi = ax.get_xlim()
-        if hi / lo < 100.0:
-            mid = math.sqrt(lo * hi)
-            ax.set_xlim(mid / 10.0, mid * 10.0)
-    skipped = "; ".join(f"{m} skipped: {why}" for m, why in bench.skipped.items())
-    fig.suptitle(
-        f"Speed against accuracy (reference: axisym BEM at refine {REFERENCE_REFINE:g}; "
-        f"errors below {ERROR_FLOOR:g} drawn at {ERROR_FLOOR:g})",
-        fontsize=11,
-    )
-    if skipped:
-        fig.text(0.5, 0.005, skipped, ha="center", va="bottom", fontsize=7, color="0.3", wrap=True)
-    fig.tight_layout(rect=(0, 0.05 if skipped else 0, 1, 0.95))
-    path = Path(path)
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
-    return path

@@ -13,15 +13,17 @@ Predicted costs are seconds on one thread.
 Three maps
 ----------
 (a) :func:`analytic_error_map`: ``|F_c,Guduru - F_c,BEM| / F_c,BEM`` over ``(xi1, xi2)`` at one
-    ``mu``, with the monotonicity (12) and jump-to-contact (13) limits drawn over it, and the BEM's
-    contact fraction at ``delta_max`` marking where the contact is partial.
+    ``mu``, with the flags of the monotonicity (12) and jump-to-contact (13) conditions, and the
+    BEM's contact fraction at ``delta_max`` marking where the contact is partial.
     :func:`analytic_verdict` checks one scene: Guduru's validity flag against the BEM's contact.
 (b) :func:`refinement_map`: the relative change of ``F_c`` and ``W_d`` between ``refine = 1`` (the
     automatic settings) or ``refine = 0.5`` (the sweep presets' cheap setting) and ``refine = 2``
     over ``(mu, xi1)``, and the predicted cost of the automatic settings (:func:`predicted_cost`,
-    a power law fitted to the map's own runs).
+    a power law fitted to the map's own runs; over a wider range :func:`cost_map`).
 (c) :func:`surrogate_holdout`: the surrogate at held-out scenes against fresh BEM runs, as
     z-scores in the GP's own (log) space, with its extrapolation flag.
+
+The numbers only: :mod:`study.plots.failure_maps` draws the three maps.
 """
 
 from __future__ import annotations
@@ -32,18 +34,21 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from threadpoolctl import threadpool_limits
 
-from solver.analytic import analytic_cycle, guduru_validity
 from solver.axisym_operator import radial_mesh
 from solver.params import Scene
+from solver.path import schedule
+from solver.reference import analytic_cycle, guduru_validity
 from solver.result import Result
-from solver.run import run_point, schedule
+from solver.run import run_point
 from solver.settings import Settings
+from solver.status import UNDER_RESOLVED_RIPPLE, UNDER_RESOLVED_ZONE
+from solver.threads import single_thread
 
 __all__ = [
     "FULL_CONTACT",
     "AnalyticMap",
+    "CostMap",
     "CostModel",
     "Holdout",
     "RefinementMap",
@@ -51,10 +56,8 @@ __all__ = [
     "analytic_error_map",
     "analytic_verdict",
     "contact_fraction_at_max",
+    "cost_map",
     "fit_cost_model",
-    "plot_analytic_map",
-    "plot_refinement_map",
-    "plot_surrogate_holdout",
     "predicted_cost",
     "predicted_size",
     "refinement_map",
@@ -67,6 +70,8 @@ __all__ = [
 FULL_CONTACT = 0.9
 #: A relative change of F_c above this between a setting and refine 2 means "needs refinement".
 REFINE_TOL = 0.01
+#: The warnings that mark a run under-resolved (:mod:`solver.status` codes).
+UNDER_RESOLVED = frozenset({UNDER_RESOLVED_ZONE, UNDER_RESOLVED_RIPPLE})
 
 DEFAULT_XI1 = tuple(float(x) for x in np.geomspace(3.0, 50.0, 5))
 DEFAULT_XI2 = (-0.15, 0.05, 0.25, 0.45)
@@ -78,7 +83,7 @@ def _say(log):
 
 
 def _run(scene: Scene, settings: Settings) -> Result:
-    with threadpool_limits(limits=1):
+    with single_thread():
         return run_point(scene, settings)
 
 
@@ -257,102 +262,6 @@ def analytic_error_map(
     )
 
 
-def _edges(v: np.ndarray, log: bool) -> np.ndarray:
-    """Cell edges around grid values (geometric midpoints on a log axis)."""
-    t = np.log(v) if log else v
-    mid = 0.5 * (t[1:] + t[:-1])
-    e = np.concatenate([[t[0] - (mid[0] - t[0])], mid, [t[-1] + (t[-1] - mid[-1])]])
-    return np.exp(e) if log else e
-
-
-def plot_analytic_map(m: AnalyticMap, ax=None, path=None, *, dpi: int = 100):
-    """Draw map (a): log10 relative F_c error of Guduru's model with conditions (12), (13).
-
-    Cells are coloured by the error; ``x`` marks partial contact in the BEM, ``o`` full contact;
-    a white outline marks cells Guduru's validity flag calls valid.  Returns the axes (and writes
-    ``path`` when given).
-    """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import matplotlib.ticker
-    from matplotlib import colors
-
-    from study.phase import jump_curve, monotonicity_curve
-
-    own = ax is None
-    if own:
-        fig, ax = plt.subplots(figsize=(6.4, 5.6))
-    else:
-        fig = ax.figure
-    # Below ~1% the coarse BEM's own error (refine 0.5: 1-3%) dominates: floor the colour there.
-    err = np.maximum(m.rel_error, 1e-2)
-    e1, e2 = _edges(m.xi1, True), _edges(m.xi2, False)
-    mesh = ax.pcolormesh(
-        e1, e2, err, cmap="magma_r", norm=colors.LogNorm(1e-2, max(10.0, err.max()))
-    )
-    fig.colorbar(mesh, ax=ax, label="|F_c,Guduru − F_c,BEM| / F_c,BEM")
-    G1, G2 = np.meshgrid(m.xi1, m.xi2)
-    part = m.partial
-    ax.scatter(
-        G1[part],
-        G2[part],
-        marker="x",
-        c="tab:cyan",
-        s=40,
-        lw=1.6,
-        label=f"BEM contact fraction < {FULL_CONTACT:g} (partial)",
-    )
-    ax.scatter(
-        G1[~part],
-        G2[~part],
-        marker="o",
-        facecolors="none",
-        edgecolors="tab:cyan",
-        s=40,
-        lw=1.4,
-        label="BEM full contact",
-    )
-    for i in range(m.xi2.size):
-        for j in range(m.xi1.size):
-            ax.annotate(
-                f"{m.rel_error[i, j]:.2g}",
-                (m.xi1[j], m.xi2[i]),
-                textcoords="offset points",
-                xytext=(0, 9),
-                ha="center",
-                fontsize=7,
-                color="k",
-            )
-    xs = np.geomspace(e1[0], e1[-1], 300)
-    for beta, ls, lab in ((-1.0, "-", "(12) β = −1"), (4.60334, "--", "(12) β = β* = 4.603")):
-        ax.plot(xs, monotonicity_curve(xs, beta), color="tab:green", lw=1.6, ls=ls, label=lab)
-    j = jump_curve(xs)
-    ax.plot(xs, j, color="tab:blue", lw=1.6, ls="-.", label="(13) |ξ2| = (3.0792/ξ1)^½")
-    ax.plot(xs, -j, color="tab:blue", lw=1.6, ls="-.")
-    ax.set_xscale("log")
-    ax.set_xlim(e1[0], e1[-1])
-    ax.set_ylim(e2[0], e2[-1])
-    ax.set_xlabel("ξ1 = k c_r")
-    ax.set_ylabel("ξ2 = 3πAR / (4 c_r²)")
-    ax.set_title(
-        f"(a) Guduru's F_c error against the BEM (μ = {m.mu:g}, refine "
-        f"{m.settings.get('refine', 1):g})",
-        fontsize=10,
-    )
-    ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
-    ax.set_xticks([t for t in (1, 2, 3, 5, 10, 20, 30, 50, 100, 200) if e1[0] <= t <= e1[-1]])
-    ax.xaxis.set_major_formatter(matplotlib.ticker.ScalarFormatter())
-    ax.legend(fontsize=6.5, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2, frameon=False)
-    if path is not None:
-        fig.tight_layout()
-        fig.savefig(path, dpi=dpi)
-        if own:
-            plt.close(fig)
-    return ax
-
-
 # --- (b) the BEM's resolution ---------------------------------------------------------------------
 
 
@@ -500,7 +409,7 @@ def refinement_map(
                 tt[r][i, j] = res.wall_time_s
                 nn[r][i, j] = res.resolution.get("n_nodes", np.nan)
                 ns[r][i, j] = res.resolution.get("n_schedule", np.nan)
-                ur[r][i, j] = any(w.startswith("under-resolved") for w in res.warnings)
+                ur[r][i, j] = bool(UNDER_RESOLVED & set(res.warning_codes))
                 say(
                     f"refine {r:g} mu {m:g} xi1 {a:g}: F_c {res.pull_off_force:.5f}, "
                     f"{res.wall_time_s:.2f} s, {int(nn[r][i, j])} annuli"
@@ -515,100 +424,46 @@ def refinement_map(
     return RefinementMap(m_arr, x_arr, float(xi2), refines, fc, wd, tt, nn, ns, ur, cost)
 
 
-def _plain_log_ticks(ax) -> None:
-    """Plain-number ticks on log axes (the default minor labels of a short decade overlap)."""
-    import matplotlib.ticker as mt
+@dataclass
+class CostMap:
+    """Predicted seconds of the automatic settings over a ``(mu, xi1)`` grid at one ``xi2``, and
+    where ``refine = 2`` would be refused by ``max_nodes`` (arrays ``(n_mu, n_xi1)``)."""
 
-    nice = (0.5, 1, 2, 3, 5, 10, 20, 30, 50, 100, 200)
-    for axis, (lo, hi) in ((ax.xaxis, ax.get_xlim()), (ax.yaxis, ax.get_ylim())):
-        axis.set_minor_formatter(mt.NullFormatter())
-        axis.set_ticks([t for t in nice if lo <= t <= hi])
-        axis.set_major_formatter(mt.ScalarFormatter())
+    mu: np.ndarray
+    xi1: np.ndarray
+    xi2: float
+    seconds: np.ndarray
+    refine2_refused: np.ndarray
 
 
-def plot_refinement_map(
-    m: RefinementMap,
-    path=None,
-    *,
-    cost_mu: Sequence[float] | None = None,
-    cost_xi1: Sequence[float] | None = None,
-    dpi: int = 100,
-):
-    """Draw map (b): F_c change of each coarser level against the finest, and the predicted cost
-    of the automatic settings over a wider ``(mu, xi1)`` range (dashed: where refine 2 would be
-    refused by ``max_nodes``).  Returns the figure."""
-    import matplotlib
+def cost_map(
+    m: RefinementMap, mu: Sequence[float] | None = None, xi1: Sequence[float] | None = None
+) -> CostMap:
+    """The refinement map's cost model extrapolated over a wider ``(mu, xi1)`` range.
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from matplotlib import colors
+    Parameters
+    ----------
+    m : RefinementMap
+        With its fitted :attr:`RefinementMap.cost` (not None).
+    mu, xi1 : sequence of float, optional
+        The grid (default: 40 log-spaced values each over mu 0.7-3 and xi1 2-60).
 
-    levels = m.refines[:-1]
-    fig, axes = plt.subplots(1, len(levels) + 1, figsize=(4.6 * (len(levels) + 1), 4.2))
-    norm = colors.LogNorm(1e-5, 1e-1)
-    e1, em = _edges(m.xi1, True), _edges(m.mu, True)
-    for ax, r in zip(axes, levels, strict=False):
-        ch = np.maximum(m.change(r), 1e-5)
-        mesh = ax.pcolormesh(e1, em, ch, cmap="viridis", norm=norm)
-        for i in range(m.mu.size):
-            for j in range(m.xi1.size):
-                flag = m.change(r)[i, j] > REFINE_TOL
-                ax.annotate(
-                    f"{m.change(r)[i, j]:.1e}\n{m.wall_time_s[r][i, j]:.2g} s"
-                    + ("\nUR" if m.under_resolved[r][i, j] else ""),
-                    (m.xi1[j], m.mu[i]),
-                    ha="center",
-                    va="center",
-                    fontsize=7,
-                    color="w" if ch[i, j] < 3e-3 else "k",
-                    fontweight="bold" if flag else None,
-                )
-        ax.set_xscale("log")
-        ax.set_yscale("log")
-        ax.set_xlabel("ξ1")
-        ax.set_ylabel("μ")
-        _plain_log_ticks(ax)
-        ax.set_title(
-            f"(b) |ΔF_c| / F_c, refine {r:g} vs {m.reference:g} (ξ2 = {m.xi2:g})", fontsize=9
-        )
-        fig.colorbar(mesh, ax=ax, label="relative change of F_c")
-    ax = axes[-1]
-    if m.cost is not None:
-        mus = np.geomspace(0.7, 3.0, 40) if cost_mu is None else np.asarray(cost_mu, float)
-        xs = np.geomspace(2.0, 60.0, 40) if cost_xi1 is None else np.asarray(cost_xi1, float)
-        C = np.array(
-            [[predicted_cost(Scene(a, m.xi2, mu), Settings(), m.cost) for a in xs] for mu in mus]
-        )
-        refused = np.array(
-            [
-                [
-                    predicted_size(Scene(a, m.xi2, mu), Settings(refine=2.0))[0]
-                    > Settings().max_nodes
-                    for a in xs
-                ]
-                for mu in mus
-            ]
-        )
-        cm = ax.pcolormesh(xs, mus, C, cmap="cividis", norm=colors.LogNorm(), shading="auto")
-        cs = ax.contour(xs, mus, C, levels=[0.3, 1, 3, 10, 30, 100], colors="w", linewidths=0.7)
-        ax.clabel(cs, fmt="%g s", fontsize=7)
-        if refused.any():
-            ax.contour(xs, mus, refused.astype(float), levels=[0.5], colors="r", linestyles="--")
-            ax.plot([], [], "r--", label="refine 2 > max_nodes")
-            ax.legend(fontsize=7, loc="lower left")
-        fig.colorbar(cm, ax=ax, label="predicted s (refine 1)")
-        G1, G2 = np.meshgrid(m.xi1, m.mu)
-        ax.scatter(G1, G2, c="r", s=12, label="measured")
-        ax.set_xscale("log")
-        ax.set_yscale("log")
-        ax.set_xlabel("ξ1")
-        ax.set_ylabel("μ")
-        _plain_log_ticks(ax)
-        ax.set_title(f"predicted cost of refine 1 (extrapolated)\n{m.cost}", fontsize=6.5)
-    fig.tight_layout()
-    if path is not None:
-        fig.savefig(path, dpi=dpi)
-    return fig
+    Returns
+    -------
+    CostMap
+    """
+    if m.cost is None:
+        raise ValueError("the refinement map has no fitted cost model")
+    mus = np.geomspace(0.7, 3.0, 40) if mu is None else np.asarray(mu, float)
+    xs = np.geomspace(2.0, 60.0, 40) if xi1 is None else np.asarray(xi1, float)
+    auto, fine = Settings(), Settings(refine=2.0)
+    seconds = np.array(
+        [[predicted_cost(Scene(a, m.xi2, u), auto, m.cost) for a in xs] for u in mus]
+    )
+    refused = np.array(
+        [[predicted_size(Scene(a, m.xi2, u), fine)[0] > auto.max_nodes for a in xs] for u in mus]
+    )
+    return CostMap(mus, xs, m.xi2, seconds, refused)
 
 
 # --- (c) the surrogate ----------------------------------------------------------------------------
@@ -677,33 +532,3 @@ def surrogate_holdout(
         np.asarray(p.extrapolated, bool),
         time.perf_counter() - t0,
     )
-
-
-def plot_surrogate_holdout(h: Holdout, ax=None):
-    """Map (c): held-out |error| against predicted std (log-log); z = ±1, ±2 as guides."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    if ax is None:
-        _, ax = plt.subplots(figsize=(5.0, 4.2))
-    err = np.abs(h.fc_mean - h.fc_bem)
-    inside = ~h.extrapolated
-    ax.scatter(h.fc_std[inside], err[inside], c="tab:purple", label="inside training box")
-    if h.extrapolated.any():
-        ax.scatter(h.fc_std[~inside], err[~inside], c="tab:red", marker="^", label="extrapolated")
-    lo = min(float(np.min(h.fc_std)), float(np.min(err[err > 0], initial=1.0))) * 0.5
-    hi = max(float(np.max(h.fc_std)), float(np.max(err))) * 2
-    s = np.geomspace(lo, hi, 10)
-    for k, ls in ((1, "-"), (2, "--")):
-        ax.plot(s, k * s, color="0.4", ls=ls, lw=0.8, label=f"|error| = {k} std")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel("predicted std of F_c [3πRw]")
-    ax.set_ylabel("|F_c,GP − F_c,BEM| [3πRw]")
-    ax.set_title(
-        f"(c) surrogate held-out: {100 * h.coverage():.0f}% within |z| ≤ 1.96", fontsize=10
-    )
-    ax.legend(fontsize=7)
-    return ax

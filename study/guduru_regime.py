@@ -4,7 +4,7 @@ Units contract: ``xi1``, ``xi2`` dimensionless (Guduru units, see :mod:`solver.p
 in ``c_r^2 / R``; pull-off forces ``F_c`` in ``3 pi R w`` (positive); the regime variable
 ``s = ln(F_c / F_c,JKR)`` is dimensionless with ``F_c,JKR = 1/2``, the smooth sphere's pull-off in
 the same limit.  Numbers in, numbers out: no plotting here (the overlay is drawn by
-:mod:`study.phase`).
+:mod:`study.plots.phase`).
 
 The pull-off is the displacement-controlled one of :func:`solver.analytic.analytic_cycle` (the
 sweep's BEM cycles are displacement controlled too), so ``s > 0`` (strengthening) where Guduru's

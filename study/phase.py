@@ -1,51 +1,50 @@
-"""Phase diagrams of the surrogate: strengthening vs weakening over (xi1, xi2) at fixed mu.
+"""Phase diagrams of the surrogate, the numbers: strengthening vs weakening over (xi1, xi2) at
+fixed mu, and the condition curves drawn over them.
 
-Units contract: ``xi1``, ``xi2`` and ``mu`` are dimensionless (Guduru units); the colour is the
-strengthening ratio ``F_c / F_c,smooth(mu)`` (dimensionless, > 1: the ripple strengthens).
+Units contract: ``xi1``, ``xi2`` and ``mu`` are dimensionless (Guduru units); the strengthening
+ratio ``F_c / F_c,smooth(mu)`` is dimensionless (> 1: the ripple strengthens).
 
-Each panel shows, at one ``mu``:
+What a panel at one ``mu`` holds (:func:`phase_panels`), drawn by
+:func:`study.plots.phase.phase_figure`:
 
-* the surrogate's ``F_c / F_c,smooth = exp(mean_s)`` on a diverging log colour scale centred at 1
-  (geometrically symmetric limits, so halving and doubling get equal contrast);
-* the boundary ``P(strengthening) = 0.5`` (solid) and its 95% band ``P = 0.025 / 0.975`` (shaded,
-  dashed edges);
+* the surrogate's ``F_c / F_c,smooth = exp(mean_s)`` on a grid uniform in the model's input
+  transforms, and its ``P(strengthening)`` (boundary at 0.5, 95% band 0.025 / 0.975);
+* the training points whose ``mu`` lies near the panel's (within 10% of the transformed mu range).
+
+The curves over every panel:
+
 * the monotonicity limits of Guduru's solution, condition (12): ``beta = 4 xi1^2 xi2 / (3 pi)``
-  equal to -1 and to ``beta* = 4.60334``, i.e. ``xi2 = 3 pi beta / (4 xi1^2)``;
+  equal to -1 and to ``beta* = 4.60334``, i.e. ``xi2 = 3 pi beta / (4 xi1^2)``
+  (:func:`monotonicity_curve`);
 * Johnson's jump-to-contact limit, condition (13): ``xi1 xi2^2 = 16 / 3^(3/2)``, i.e.
-  ``|xi2| = sqrt(3.0792 / xi1)``;
-* the training points whose ``mu`` lies near the panel's (within 10% of the transformed mu range);
-* optionally (``guduru=``) Guduru's zero-range boundary, his displacement-controlled ``F_c = 1/2``
-  (the smooth JKR value), computed by :mod:`study.guduru_regime`, with the region where his
-  full-contact solution is invalid hatched: how far the JKR-limit theory carries at this mu.
-
-Drawing only: the numbers come from the surrogate and from :mod:`study.guduru_regime`.
+  ``|xi2| = sqrt(3.0792 / xi1)`` (:func:`jump_curve`);
+* optionally Guduru's zero-range boundary, his displacement-controlled ``F_c = 1/2`` (the smooth
+  JKR value) with the region where his full-contact solution is invalid: the field from
+  :func:`guduru_field_for` (:mod:`study.guduru_regime`).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from pathlib import Path
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from solver.params import ALPHA_J_CRIT, BETA_STAR
-from study.surrogate import Surrogate
+from solver.params import ALPHA_J_CRIT
+
+if TYPE_CHECKING:  # the type only: importing the surrogate costs scikit-learn
+    from study.surrogate import Surrogate
 
 __all__ = [
+    "PhasePanel",
     "default_mu_values",
-    "draw_guduru_boundary",
     "guduru_field_for",
     "jump_curve",
     "monotonicity_curve",
-    "phase_figure",
-    "plot_phase_diagram",
+    "phase_panels",
 ]
-
-#: Guduru's boundary: a gold line with a black edge, visible on both ends of the diverging map.
-GUDURU_COLOR = "gold"
-#: Hatch of the region where Guduru's full-contact solution does not apply.
-GUDURU_INVALID_HATCH = "////"
 
 #: xi1 xi2^2 at Johnson's threshold: 1 / alpha_J,crit^2 = 16 / 3^(3/2).
 JUMP_G = 1.0 / ALPHA_J_CRIT**2
@@ -99,108 +98,66 @@ def guduru_field_for(model: Surrogate, n_xi1: int = 40, n_xi2: int = 30, delta_m
     return guduru_regime(x1, x2, delta_max)
 
 
-def draw_guduru_boundary(ax, regime) -> dict:
-    """Draw Guduru's ``F_c = 1/2`` boundary on ``ax`` and hatch where his solution is invalid.
+@dataclass(frozen=True)
+class PhasePanel:
+    """The surrogate's phase map at one ``mu`` on an ``(n_grid, n_grid)`` grid (rows follow xi2).
 
-    Parameters
+    Attributes
     ----------
-    ax : matplotlib.axes.Axes
-    regime : study.guduru_regime.GuduruRegime
-
-    Returns
-    -------
-    dict
-        ``"valid"``: the contour set of the boundary where Guduru's solution applies (solid);
-        ``"invalid"``: the same level where it does not (dotted); ``"hatch"``: the filled contour
-        set hatching the invalid region (None if the whole grid is valid).
+    mu : float
+    xi1, xi2 : ndarray, shape (n_grid,)
+        The grid's axes, uniform in the model's input transforms.
+    ratio : ndarray, shape (n_grid, n_grid)
+        ``F_c / F_c,smooth(mu)``, the surrogate's median.
+    p_strengthening : ndarray, shape (n_grid, n_grid)
+        The surrogate's probability that the ratio exceeds 1.
+    extrapolated : bool
+        Some of the panel lies outside the training box (e.g. ``mu`` beyond the training range).
+    train_xi1, train_xi2 : ndarray
+        The training points whose transformed ``mu`` lies within ``near`` of the panel's.
+    log_xi1 : bool
+        The model's xi1 input is log10-transformed (the map is drawn on a log axis).
     """
-    import matplotlib
-    from matplotlib import patheffects
 
-    G1, G2 = np.meshgrid(regime.xi1, regime.xi2)
-    s = np.ma.masked_invalid(regime.s)
-    edge = [patheffects.withStroke(linewidth=3.2, foreground="k")]
-    # Solid where the theory holds, dotted where it is computed but does not describe the physics.
-    valid = ax.contour(
-        G1, G2, np.ma.masked_where(~regime.valid, s), levels=[0.0], colors=GUDURU_COLOR,
-        linewidths=1.8, zorder=4,
-    )  # fmt: skip
-    invalid = ax.contour(
-        G1, G2, np.ma.masked_where(regime.valid, s), levels=[0.0], colors=GUDURU_COLOR,
-        linewidths=1.4, linestyles=":", zorder=4,
-    )  # fmt: skip
-    for cs in (valid, invalid):
-        cs.set_path_effects(edge)
-    hatch = None
-    if not regime.valid.all():
-        with matplotlib.rc_context({"hatch.linewidth": 0.6, "hatch.color": "0.25"}):
-            hatch = ax.contourf(
-                G1, G2, (~regime.valid).astype(float), levels=[0.5, 1.5], colors="none",
-                hatches=[GUDURU_INVALID_HATCH], zorder=3,
-            )  # fmt: skip
-    return {"valid": valid, "invalid": invalid, "hatch": hatch}
+    mu: float
+    xi1: np.ndarray
+    xi2: np.ndarray
+    ratio: np.ndarray
+    p_strengthening: np.ndarray
+    extrapolated: bool
+    train_xi1: np.ndarray
+    train_xi2: np.ndarray
+    log_xi1: bool
 
 
-def plot_phase_diagram(
-    model: Surrogate,
-    out: str | Path,
-    mu_values: Sequence[float] | None = None,
-    *,
-    n_grid: int = 160,
-    dpi: int = 120,
-    near: float = 0.1,
-    guduru=None,
-) -> Path:
-    """Draw one panel per ``mu`` and save a PNG (see :func:`phase_figure` for the arguments).
-
-    Returns
-    -------
-    Path
-    """
-    import matplotlib.pyplot as plt
-
-    fig = phase_figure(model, mu_values, n_grid=n_grid, near=near, guduru=guduru)
-    out = Path(out)
-    fig.savefig(out, dpi=dpi)
-    plt.close(fig)
-    return out
-
-
-def phase_figure(
+def phase_panels(
     model: Surrogate,
     mu_values: Sequence[float] | None = None,
     *,
     n_grid: int = 160,
     near: float = 0.1,
-    guduru=None,
-):
-    """The phase-diagram figure, one panel per ``mu``.
+) -> list[PhasePanel]:
+    """The surrogate's phase map at each ``mu`` (see :class:`PhasePanel`).
 
     Parameters
     ----------
     model : Surrogate
     mu_values : sequence of float, optional
-        The panels' mu (default: three values inside the training range).
+        The panels' mu (default: :func:`default_mu_values`, three inside the training range).
     n_grid : int
         Grid points per axis of the xi1-xi2 map.
     near : float
-        Training points with ``|u_mu - u_mu(panel)| <= near`` (unit-cube mu) are drawn.
-    guduru : study.guduru_regime.GuduruRegime, optional
-        Guduru's regime field (e.g. from :func:`guduru_field_for`): its ``F_c = 1/2`` boundary and
-        invalid region are drawn over every panel (the field does not depend on mu).
+        Training points with ``|u_mu - u_mu(panel)| <= near`` (unit-cube mu) belong to a panel.
 
     Returns
     -------
-    matplotlib.figure.Figure
-        The caller saves and closes it.
+    list of PhasePanel
+
+    Raises
+    ------
+    ValueError
+        A ``mu`` that is not finite and positive.
     """
-    import matplotlib
-    import matplotlib.ticker
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from matplotlib import colors
-
     mus = list(mu_values) if mu_values else default_mu_values(model)
     for m in mus:
         if not (math.isfinite(m) and m > 0):
@@ -209,122 +166,22 @@ def phase_figure(
     u = np.linspace(0.0, 1.0, n_grid)
     x1, x2 = s1.from_unit(u), s2.from_unit(u)
     G1, G2 = np.meshgrid(x1, x2)
-    Xraw = model.X_raw
-    U = model.X_train
-
-    preds = [model.predict(G1, G2, m) for m in mus]
-    ratios = [p.strengthening_ratio for p in preds]
-    # One colour scale for all panels, geometrically symmetric about 1.
-    r = max(float(np.max(np.abs(np.log(q)))) for q in ratios)
-    r = max(r, 1e-3)
-    norm = colors.LogNorm(vmin=math.exp(-r), vmax=math.exp(r))
-
-    n = len(mus)
-    # Layout in inches: panels 4.6 wide, a legend below whose rows depend on the figure width.
-    width = max(4.6 * n + 1.2, 7.0)
-    n_labels = 7 + (3 if guduru is not None else 0)
-    # the Guduru entries are long: two columns keep a one-panel legend inside the figure
-    ncol = 6 if n > 1 else (2 if guduru is not None else 3)
-    bottom_in = 0.8 + 0.22 * math.ceil(n_labels / ncol)
-    top_in = 0.7 + (0.25 if guduru is not None else 0.0)  # a second title line
-    height = 3.4 + bottom_in + top_in
-    fig, axes = plt.subplots(1, n, figsize=(width, height), squeeze=False, sharey=True)
-    axes = axes[0]
-    mesh = None
-    for ax, m, p, ratio in zip(axes, mus, preds, ratios, strict=True):
-        mesh = ax.pcolormesh(G1, G2, ratio, cmap="RdBu_r", norm=norm, shading="auto")
-        P = p.p_strengthening
-        with matplotlib.rc_context({"hatch.linewidth": 0.5, "hatch.color": "0.35"}):
-            ax.contourf(G1, G2, P, levels=[0.025, 0.975], colors="none", hatches=["...."])
-        ax.contour(G1, G2, P, levels=[0.025, 0.975], colors="k", linewidths=0.7, linestyles="--")
-        ax.contour(G1, G2, P, levels=[0.5], colors="k", linewidths=1.6)
-        if guduru is not None:
-            draw_guduru_boundary(ax, guduru)
-        xs = np.geomspace(x1[0], x1[-1], 400) if s1.transform == "log10" else x1
-        xs = xs[xs > 0]
-        ylo, yhi = x2[0], x2[-1]
-        for beta, lab, ls in ((-1.0, "β = −1", "-"), (BETA_STAR, "β = β* = 4.603", "--")):
-            c = monotonicity_curve(xs, beta)
-            vis = "" if np.any((c >= ylo) & (c <= yhi)) else " (outside view)"
-            ax.plot(xs, c, color="tab:green", lw=1.3, ls=ls, label=f"(12) {lab}{vis}")
-        j = jump_curve(xs)
-        vis = "" if np.any(j <= max(abs(ylo), abs(yhi))) else " (outside view)"
-        ax.plot(xs, j, color="tab:purple", lw=1.3, ls="-.", label=f"(13) ξ1 ξ2² = 16/3^1.5{vis}")
-        ax.plot(xs, -j, color="tab:purple", lw=1.3, ls="-.")
-        um = s3.to_unit(np.array([m]))[0]
-        sel = np.abs(U[:, 2] - um) <= near
-        if sel.any():
-            ax.scatter(
-                Xraw[sel, 0],
-                Xraw[sel, 1],
-                s=12,
-                c="k",
-                marker="o",
-                edgecolors="w",
-                linewidths=0.5,
-                label="training (μ nearby)",
-                zorder=5,
+    Xraw, U = model.X_raw, model.X_train
+    panels = []
+    for m in mus:
+        p = model.predict(G1, G2, m)
+        sel = np.abs(U[:, 2] - s3.to_unit(np.array([m]))[0]) <= near
+        panels.append(
+            PhasePanel(
+                mu=float(m),
+                xi1=x1,
+                xi2=x2,
+                ratio=np.asarray(p.strengthening_ratio),
+                p_strengthening=np.asarray(p.p_strengthening),
+                extrapolated=bool(np.any(p.extrapolated)),
+                train_xi1=Xraw[sel, 0],
+                train_xi2=Xraw[sel, 1],
+                log_xi1=s1.transform == "log10",
             )
-        if s1.transform == "log10":
-            ax.set_xscale("log")
-            # plain numbers at 1-2-5 steps: the default minor labels of a short decade overlap
-            ticks = [t for t in (1, 2, 3, 5, 10, 20, 30, 50, 100, 200) if x1[0] <= t <= x1[-1]]
-            ax.set_xticks(ticks, [f"{t:g}" for t in ticks])
-            ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
-        ax.set_xlim(x1[0], x1[-1])
-        ax.set_ylim(x2[0], x2[-1])
-        extrap = bool(p.extrapolated.any())
-        ax.set_title(f"μ = {m:.3g}" + ("  (extrapolated μ)" if extrap else ""))
-        ax.set_xlabel("ξ1 (ripple wavenumber k c_r)")
-    axes[0].set_ylabel("ξ2 (ripple amplitude 3πAR / 4c_r²)")
-    # Legend entries for the contours, which have no artist labels of their own.
-    from matplotlib.lines import Line2D
-    from matplotlib.patches import Patch
-
-    handles, labels = axes[0].get_legend_handles_labels()
-    handles += [
-        Line2D([], [], color="k", lw=1.6),
-        Patch(facecolor="none", edgecolor="k", hatch="....", ls="--"),
-    ]
-    labels += ["BEM (GP): P(strengthening) = 0.5", "0.025 < P < 0.975"]
-    if guduru is not None:
-        from matplotlib import patheffects
-
-        edge = [patheffects.withStroke(linewidth=3.2, foreground="k")]
-        handles += [
-            Line2D([], [], color=GUDURU_COLOR, lw=1.8, path_effects=edge),
-            Line2D([], [], color=GUDURU_COLOR, lw=1.4, ls=":", path_effects=edge),
-            Patch(facecolor="none", edgecolor="0.25", hatch=GUDURU_INVALID_HATCH),
-        ]
-        labels += [
-            "Guduru (JKR limit): F_c = 1/2",
-            "Guduru's F_c = 1/2 where his solution is invalid",
-            "Guduru invalid: neither (12) nor (13)",
-        ]
-    fig.legend(
-        handles,
-        labels,
-        loc="lower center",
-        ncol=ncol,
-        fontsize=8,
-        frameon=False,
-    )
-    title = "Rippled sphere: strengthening (red) vs weakening (blue), GP surrogate"
-    if guduru is not None:
-        title += f"\nover Guduru's zero-range boundary (Δ_max = {guduru.delta_max:g})"
-    fig.suptitle(title)
-    right = 1.0 - 1.1 / width
-    bottom, top = bottom_in / height, 1.0 - top_in / height
-    fig.subplots_adjust(bottom=bottom, top=top, left=0.9 / width, right=right, wspace=0.08)
-    # Own axes for the colour bar, so that it never overlaps the last panel.
-    cax = fig.add_axes((right + 0.15 / width, bottom, 0.18 / width, top - bottom))
-    cb = fig.colorbar(mesh, cax=cax)
-    # Past a factor ~2 either way (the JKR side reaches 3.6) the fine ticks near 1 would overlap.
-    fine = (0.5, 0.67, 0.8, 0.9, 1.0, 1.1, 1.25, 1.5, 2.0)
-    coarse = (0.25, 0.33, 0.5, 0.67, 1.0, 1.5, 2.0, 3.0, 4.0)
-    ticks = [t for t in (fine if r <= math.log(2.2) else coarse) if norm.vmin <= t <= norm.vmax]
-    cb.set_ticks(ticks)
-    cb.set_ticklabels([f"{t:g}" for t in ticks])
-    cb.minorticks_off()
-    cb.set_label("F_c / F_c,smooth(μ)  (BEM, GP)")
-    return fig
+        )
+    return panels

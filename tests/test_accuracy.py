@@ -118,9 +118,7 @@ def test_small_bench_outputs(small_bench):
     assert len(keys) == len(set(keys))
     scenes = set(acc.bench_scenes(small=True))
     n_axisym = len(acc.AXISYM_LADDER_SMALL) + len(acc.DSTEP_LADDER_SMALL) + 1
-    n_fft = 0
-    if acc.fft2d_available()[0]:
-        n_fft = len(acc.FFT2D_LADDER_SMALL) * len(acc.FFT2D_SCENES_SMALL)
+    n_fft = len(acc.FFT2D_LADDER_SMALL) * len(acc.FFT2D_SCENES_SMALL)  # the 2D BEM is always there
     assert len(rows) == len(scenes) * n_axisym + n_fft
     assert {r["scene"] for r in rows} == scenes
 

@@ -12,10 +12,12 @@ import math
 import numpy as np
 import pytest
 
+from solver import status
 from solver.params import Scene, seed_case
 from solver.run import run_point
 from solver.settings import Settings
 from study import failure_maps as fm
+from study.plots.failure_maps import plot_analytic_map, plot_surrogate_holdout
 
 COARSE = Settings(refine=0.5)
 
@@ -79,28 +81,29 @@ def test_analytic_map_small_grid(tmp_path):
     # (50, 0.45): neither condition; partial contact; error measured ~300%.
     assert not m.valid[1, 1] and m.partial[1, 1] and m.rel_error[1, 1] > 1.0
     path = tmp_path / "a.png"
-    fm.plot_analytic_map(m, path=path)
+    plot_analytic_map(m, path=path)
     assert path.stat().st_size > 10_000
 
 
 # --- (b) the BEM's resolution -------------------------------------------------------------------
 
 
-def test_under_resolved_mesh_is_flagged():
-    # d_rho = 0.5 against a cohesive zone of 0.746 at mu = 1 (limit: a third, 0.249).
+def test_coarse_mesh_at_mu_1_is_flagged_under_resolved():
+    # d_rho = 0.5 against a cohesive zone of 0.746 at mu = 1 (limit: a third, 0.249).  (Named
+    # apart from test_bem_ripples' check at mu = 3, which had the same name.)
     r = run_point(Scene(0.0, 0.0, 1.0), Settings(d_rho=0.5))
-    assert any(w.startswith("under-resolved") for w in r.warnings), r.warnings
+    assert status.UNDER_RESOLVED_ZONE in r.warning_codes, r.warnings
 
 
-def test_under_resolved_ripple_is_flagged():
+def test_under_resolved_ripple_of_a4_is_flagged():
     # A4's wavelength is 0.29 sqrt(R eps): d_rho = 0.06 gives < 8 elements per wavelength.
     r = run_point(seed_case("A4"), Settings(d_rho=0.06))
-    assert any("per ripple wavelength" in w for w in r.warnings), r.warnings
+    assert status.UNDER_RESOLVED_RIPPLE in r.warning_codes, r.warnings
 
 
 def test_automatic_settings_not_flagged():
     r = run_point(seed_case("A2"), Settings())
-    assert not [w for w in r.warnings if w.startswith("under-resolved")]
+    assert not fm.UNDER_RESOLVED & set(r.warning_codes), r.warnings
 
 
 def test_predicted_size_matches_run():
@@ -171,5 +174,5 @@ def test_surrogate_holdout_zscores(small_surrogate):
     # |z| < 3 is the 99.7% band of a calibrated Gaussian.
     assert np.all(np.abs(h.z[:2]) < 3.0)
     assert 0.0 <= h.coverage() <= 1.0
-    ax = fm.plot_surrogate_holdout(h)
+    ax = plot_surrogate_holdout(h)
     assert ax.get_title().startswith("(c)")

@@ -8,7 +8,7 @@ from conftest import toy_dataset, toy_points
 
 from solver.params import BETA_STAR, jump_to_contact, monotonicity
 from study.cli import main
-from study.phase import default_mu_values, jump_curve, monotonicity_curve
+from study.phase import default_mu_values, jump_curve, monotonicity_curve, phase_panels
 from study.surrogate import fit_dataset
 
 
@@ -63,3 +63,23 @@ def test_phase_diagram_defaults_and_errors(model_file, tmp_path, capsys):
     assert "png" in capsys.readouterr().err
     rc = main(["phase-diagram", "--model", str(model_file), "--out", str(out), "--mu", "50"])
     assert rc == 0 and "outside the training range" in capsys.readouterr().err
+
+
+def test_phase_panels_are_the_surrogates_numbers(model_file):
+    from study.surrogate import load
+
+    model = load(model_file)
+    lo, hi = model.bounds["mu"]
+    inside, beyond = phase_panels(model, [lo * (hi / lo) ** 0.5, 2 * hi], n_grid=12)
+    assert inside.ratio.shape == inside.p_strengthening.shape == (12, 12)
+    G1, G2 = np.meshgrid(inside.xi1, inside.xi2)  # rows follow xi2, as contour() expects
+    p = model.predict(G1, G2, inside.mu)
+    np.testing.assert_array_equal(inside.ratio, p.strengthening_ratio)
+    np.testing.assert_array_equal(inside.p_strengthening, p.p_strengthening)
+    # the grid spans the training box; a mu beyond the training range is flagged
+    assert (inside.xi1[0], inside.xi1[-1]) == pytest.approx(model.bounds["xi1"])
+    assert not inside.extrapolated and beyond.extrapolated
+    # the training points drawn on a panel are those with mu near the panel's
+    assert inside.train_xi1.size == inside.train_xi2.size > 0
+    with pytest.raises(ValueError, match="must be finite and > 0"):
+        phase_panels(model, [0.0])

@@ -1,4 +1,5 @@
-"""The JKR side of the study: the `jkr` preset, Guduru's regime field and its overlay on the map.
+"""The JKR side of the study: the `jkr` preset, Guduru's regime field and the map's `--guduru`
+overlay (its drawing is checked in test_plots.py).
 
 No BEM runs here: the field is analytic (a few cycles of Guduru's curve) and the map's model is the
 toy surrogate of conftest.py.
@@ -10,7 +11,6 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 from conftest import toy_dataset, toy_points
@@ -18,8 +18,7 @@ from conftest import toy_dataset, toy_points
 from solver.analytic import guduru_validity
 from solver.params import seed_case
 from study.cli import main
-from study.guduru_regime import JKR_PULL_OFF, GuduruRegime, guduru_pull_off, guduru_regime
-from study.phase import draw_guduru_boundary, phase_figure
+from study.guduru_regime import JKR_PULL_OFF, guduru_pull_off, guduru_regime
 from study.spec import load_preset, preset_names
 from study.surrogate import fit_dataset
 
@@ -27,16 +26,6 @@ from study.surrogate import fit_dataset
 @pytest.fixture(scope="module")
 def toy_model():
     return fit_dataset(toy_dataset(toy_points(32, seed=1)), cv_folds=0, n_restarts=1)
-
-
-def synthetic_regime(valid_all: bool = False) -> GuduruRegime:
-    """A field with a known zero line ``xi2 = 0.01 xi1`` and an invalid corner (xi1 > 20)."""
-    x1 = np.geomspace(2.0, 40.0, 12)
-    x2 = np.linspace(0.0, 0.4, 9)
-    G1, G2 = np.meshgrid(x1, x2)
-    s = G2 - 0.01 * G1
-    valid = np.ones_like(s, bool) if valid_all else G1 < 20.0
-    return GuduruRegime(x1, x2, JKR_PULL_OFF * np.exp(s), s, valid, 1.0)
 
 
 def test_jkr_preset_parses_and_spans_the_jkr_side():
@@ -106,58 +95,6 @@ def test_guduru_regime_validity_mask_is_guduru_validity():
 def test_guduru_regime_bad_axes_name_the_parameter(xi1, xi2, match):
     with pytest.raises(ValueError, match=match):
         guduru_regime(xi1, xi2)
-
-
-def test_draw_guduru_boundary_draws_the_zero_contour_and_hatches_invalid():
-    reg = synthetic_regime()
-    fig, ax = plt.subplots()
-    try:
-        art = draw_guduru_boundary(ax, reg)
-        for key in ("valid", "invalid"):
-            segs = [s for s in art[key].allsegs[0] if len(s)]
-            # the zero line crosses both the valid (xi1 < 20) and the invalid part of the grid
-            assert segs, key
-            pts = np.concatenate(segs)
-            # and it is the field's zero: xi2 = 0.01 xi1 (linear field, exact up to interpolation
-            # along a log-spaced xi1)
-            np.testing.assert_allclose(pts[:, 1], 0.01 * pts[:, 0], atol=0.01)
-            assert (pts[:, 0] < 20.0).all() if key == "valid" else (pts[:, 0] > 15.0).all()
-        # the invalid region is hatched
-        assert art["hatch"] is not None and art["hatch"].hatches == ["////"]
-        # all three are on the axes (not drawn into a stray figure)
-        assert {art["valid"], art["invalid"], art["hatch"]} <= set(ax.collections)
-    finally:
-        plt.close(fig)
-    fig, ax = plt.subplots()
-    try:
-        # nothing to hatch where the whole grid is valid
-        assert draw_guduru_boundary(ax, synthetic_regime(valid_all=True))["hatch"] is None
-    finally:
-        plt.close(fig)
-
-
-def test_phase_figure_with_guduru_overlay_has_labelled_lines(toy_model):
-    fig = phase_figure(toy_model, [2.0], n_grid=24, guduru=synthetic_regime())
-    try:
-        ax = fig.axes[0]
-        assert ax.get_xlabel().startswith("ξ1") and ax.get_ylabel().startswith("ξ2")
-        labels = [t.get_text() for t in fig.legends[0].get_texts()]
-        # the reader can tell the BEM's boundary from Guduru's, and what the hatching means
-        assert "BEM (GP): P(strengthening) = 0.5" in labels
-        assert "Guduru (JKR limit): F_c = 1/2" in labels
-        assert any("Guduru invalid" in t for t in labels)
-        # gold contour lines are on the panel (Guduru's), besides the black BEM ones
-        golds = [
-            c
-            for c in ax.collections
-            if hasattr(c, "get_edgecolor")
-            and len(c.get_edgecolor())
-            and np.allclose(c.get_edgecolor()[0][:3], matplotlib.colors.to_rgb("gold"))
-        ]
-        assert golds
-        assert "Guduru" in fig._suptitle.get_text()
-    finally:
-        plt.close(fig)
 
 
 def test_phase_diagram_command_guduru_flag(toy_model, tmp_path, capsys):

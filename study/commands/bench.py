@@ -9,15 +9,14 @@ without ``--model``/``--store``) are skipped with a message, never filled in.
 
 from __future__ import annotations
 
-import os
+import argparse
+import sys
+from pathlib import Path
+
+from solver.threads import pin_environment
 
 # One thread for every math library before numpy is imported by the solver (timings).
-for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
-    os.environ.setdefault(_var, "1")
-
-import argparse  # noqa: E402
-import sys  # noqa: E402
-from pathlib import Path  # noqa: E402
+pin_environment()
 
 HELP = "benchmarks: 'accuracy' draws error against wall time for every model (work-precision)"
 
@@ -38,7 +37,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args) -> int:
-    from study.accuracy import format_table, plot_work_precision, run_bench, write_csv
+    from study.accuracy import format_table, run_bench, write_csv
+    from study.plots.work_precision import plot_work_precision
 
     for name, path in (("--model", args.model), ("--store", args.store)):
         if path is not None and not Path(path).exists():

@@ -22,7 +22,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from study.phase import plot_phase_diagram
+    from study.plots.phase import plot_phase_diagram
     from study.spec import load_preset
     from study.surrogate import fit_store, format_report
     from study.sweep import format_summary, run_sweep

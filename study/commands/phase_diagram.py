@@ -38,7 +38,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from study.phase import plot_phase_diagram
+    from study.plots.phase import plot_phase_diagram
     from study.surrogate import load
 
     if args.grid < 8:

@@ -20,7 +20,7 @@ start) and ``from study.store.schema import DONE`` import no numpy, zarr or xarr
 
 from __future__ import annotations
 
-import importlib
+from study._lazy import lazy_exports
 
 #: public name -> the module that defines it
 _EXPORTS = {
@@ -71,14 +71,4 @@ _EXPORTS = {
 __all__ = sorted(_EXPORTS)
 
 
-def __getattr__(name: str):
-    module = _EXPORTS.get(name)
-    if module is None:
-        raise AttributeError(f"module 'study.store' has no attribute {name!r}")
-    value = getattr(importlib.import_module(f"study.store.{module}"), name)
-    globals()[name] = value  # once: later look-ups skip this function
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *__all__})
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, globals())

@@ -7,15 +7,15 @@ on rho = r / sqrt(R eps) (gap-equation units), as in :mod:`solver.result`.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 
-from solver.analytic import analytic_cycle, guduru_delta, guduru_force, kesari_envelope
+from solver.reference import analytic_cycle, guduru_delta, guduru_force, kesari_envelope
 from solver.result import Result
+from study.plots._axes import plt
+
+__all__ = ["plot_force_curve", "plot_pressures", "run_figure", "save_run_figure"]
 
 
 def plot_force_curve(ax, result: Result, analytic: bool = True) -> None:
@@ -79,14 +79,26 @@ def plot_pressures(ax, result: Result) -> None:
     ax.legend(fontsize=7)
 
 
-def save_run_figure(result: Result, path: str) -> str:
-    """Write the F-Delta figure (and the pressure panel when pressures were recorded) to ``path``."""
+def run_figure(result: Result):
+    """The F-Delta panel of a run, and the pressure panel beside it when pressures were recorded.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        6 x 4.5 inches per panel; the caller saves and closes it.
+    """
     n = 2 if result.pressures else 1
     fig, axes = plt.subplots(1, n, figsize=(6.0 * n, 4.5), squeeze=False)
     plot_force_curve(axes[0, 0], result)
     if result.pressures:
         plot_pressures(axes[0, 1], result)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    return fig
+
+
+def save_run_figure(result: Result, path: str | Path, *, dpi: int = 110) -> str | Path:
+    """Write :func:`run_figure` to ``path`` (PNG at ``dpi``) and return ``path``."""
+    fig = run_figure(result)
+    fig.savefig(path, dpi=dpi)
     plt.close(fig)
     return path
