@@ -88,6 +88,9 @@ class JumpRecord:
     dissipation: float
     #: largest change of the surface displacement (eps)
     size: float
+    #: with a stage spring (solver.loading): the stage position at the jump (eps); NaN under
+    #: displacement control (the jump is at fixed D) and under load control (at fixed load)
+    stage: float = math.nan
 
 
 @dataclass

@@ -15,7 +15,7 @@ import numpy as np
 from solver.params import Scene
 from solver.path import PathOutcome, Track
 from solver.result import Branch, Jump, Result
-from solver.status import MESH_ARTEFACTS, TOO_LARGE, Flag
+from solver.status import MESH_ARTEFACTS, NO_LOOP, TOO_LARGE, Flag
 from solver.units import d_to_delta
 
 #: A result warns of mesh artefacts when the edge snapped over elements at more than this share of
@@ -28,16 +28,20 @@ from solver.units import d_to_delta
 SNAP_SHARE = 0.1
 
 
-def branch(track: Track, mu: float, c_r: float) -> Branch:
-    """A direction's recorded states in the result's units (``c_r`` in sqrt(R eps))."""
+def branch(track: Track, mu: float, c_r: float, stiffness: float = math.inf) -> Branch:
+    """A direction's recorded states in the result's units (``c_r`` in sqrt(R eps)); with a stage
+    spring (``0 < stiffness < inf``) the stage positions ``Delta + F / K`` too."""
     d = np.asarray(track.d)
+    delta = d_to_delta(d, mu)
+    force = np.asarray(track.force)
     return Branch(
         d=d,
-        delta=d_to_delta(d, mu),
-        force=np.asarray(track.force),
+        delta=delta,
+        force=force,
         contact_radius=np.asarray(track.contact_radius) / c_r,
         contact_fraction=np.asarray(track.contact_fraction),
         energy=np.asarray(track.energy),
+        stage=delta + force / stiffness if 0.0 < stiffness < math.inf else None,
     )
 
 
@@ -61,19 +65,32 @@ def refused(scene: Scene, model, reason, message, warnings, resolution, t0) -> R
 
 def assemble(
     scene: Scene, model: str, reason: str, out: PathOutcome, sched: np.ndarray,
-    warnings: list[Flag], resolution: dict, t0: float,
+    warnings: list[Flag], resolution: dict, t0: float, stiffness: float = math.inf,
 ) -> Result:  # fmt: skip
-    """The :class:`Result` of a walked cycle: pull-off and loop area only where it converged."""
+    """The :class:`Result` of a walked cycle: pull-off and loop area only where it converged
+    (and the loop only where it closes: not under load control, ``stiffness == 0``)."""
     c_r = scene.c_r
-    approach = branch(out.approach, scene.mu, c_r)
-    retraction = branch(out.retraction, scene.mu, c_r)
+    approach = branch(out.approach, scene.mu, c_r, stiffness)
+    retraction = branch(out.retraction, scene.mu, c_r, stiffness)
     jumps = [Jump.from_record(j, scene.mu, c_r) for j in out.jumps]
     warnings = [*warnings, *out.warnings]
     if out.converged and len(retraction):
         pull_off = float(-np.min(retraction.force))
+        # With a spring the trapezoid loop of F dDelta equals that of F dStage (F dF telescopes
+        # over a closed loop), the stage's work: the energy the jumps released.
         w_d = loop_area(approach, retraction)
     else:
         pull_off, w_d = math.nan, math.nan
+    if stiffness == 0.0:
+        w_d = math.nan
+        warnings.append(
+            Flag(
+                NO_LOOP,
+                "load control: after detachment the sphere does not come back (the applied "
+                "tension does unbounded work), so the cycle has no closed loop and W_d is "
+                "undefined (null)",
+            )
+        )
     resolution |= {
         "n_schedule": int(sched.size),
         "n_bisections": out.n_bisections,
@@ -108,4 +125,5 @@ def assemble(
         resolution=resolution,
         pressures=out.pressures,
         code=out.code,
+        stiffness=stiffness,
     )

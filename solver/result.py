@@ -29,6 +29,8 @@ class Branch:
     contact_fraction: np.ndarray
     #: total energy (elastic + interaction) of each state, units (8 w / 3) R eps
     energy: np.ndarray | None = None
+    #: stage position of each state with a stage spring (0 < K < inf), units c_r^2 / R
+    stage: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.d)
@@ -61,6 +63,15 @@ class Jump:
     #: energy the jump released below the old branch's continuation, units 3 pi w c_r^2 (those
     #: of W_d: under displacement control the loop area is the sum over the cycle's jumps)
     dissipated_energy: float = float("nan")
+    #: with a stage spring: the stage position at the jump (c_r^2 / R), NaN otherwise (left out
+    #: of the JSON)
+    stage: float = float("nan")
+
+    def to_dict(self) -> dict:
+        d = {k: _jsonable(v) for k, v in asdict(self).items()}
+        if not math.isfinite(self.stage):
+            del d["stage"]
+        return d
 
     @classmethod
     def from_record(cls, rec, mu: float, rho_per_c: float) -> Jump:
@@ -78,7 +89,43 @@ class Jump:
             energy_before=rec.energy_before,
             energy_after=rec.energy_after,
             dissipated_energy=WD_PER_ENERGY * rec.dissipation / mu,
+            stage=d_to_delta(rec.stage, mu),
         )
+
+
+@dataclass
+class Curve:
+    """The whole equilibrium curve in arc-length order (:mod:`solver.continuation`), stable and
+    unstable branches alike; units as :class:`Branch`.  ``n_negative`` counts the Hessian's
+    negative eigenvalues under displacement control (``stable``: none)."""
+
+    d: np.ndarray
+    delta: np.ndarray
+    force: np.ndarray
+    contact_radius: np.ndarray
+    energy: np.ndarray
+    n_negative: np.ndarray
+    #: what the tracing says of itself (mesh, steps, wall time, how it ended)
+    info: dict = field(default_factory=dict)
+
+    @property
+    def stable(self) -> np.ndarray:
+        return np.asarray(self.n_negative) == 0
+
+    def __len__(self) -> int:
+        return len(self.d)
+
+    def to_dict(self) -> dict:
+        return {
+            "delta": _jsonable(np.asarray(self.delta, float)),
+            "force": _jsonable(np.asarray(self.force, float)),
+            "contact_radius": _jsonable(np.asarray(self.contact_radius, float)),
+            "stable": [bool(x) for x in self.stable],
+            "n_negative": [int(x) for x in self.n_negative],
+            "d": _jsonable(np.asarray(self.d, float)),
+            "energy": _jsonable(np.asarray(self.energy, float)),
+            "info": {k: _jsonable(v) for k, v in self.info.items()},
+        }
 
 
 @dataclass
@@ -112,6 +159,10 @@ class Result:
     pressures: dict = field(default_factory=dict)
     #: the failure's code (solver.status) when ``status == "failed"``, else ""
     code: str = ""
+    #: stage spring K (3 pi R w / (c_r^2 / R)); inf: displacement control, 0: load control
+    stiffness: float = math.inf
+    #: ``Settings(branches="all")``: the whole equilibrium curve, unstable branches included
+    equilibrium: Curve | None = None
 
     @property
     def warning_codes(self) -> list[str]:
@@ -144,14 +195,16 @@ class Result:
             "max_residual": _num(self.max_residual),
             "wall_time_s": _num(self.wall_time_s),
             "resolution": {k: _jsonable(v) for k, v in self.resolution.items()},
-        }
+        } | ({"stiffness": self.stiffness} if math.isfinite(self.stiffness) else {})
 
     def to_dict(self, curves: bool = True) -> dict:
         out = self.summary()
-        out["jumps"] = [{k: _jsonable(v) for k, v in asdict(j).items()} for j in self.jumps]
+        out["jumps"] = [j.to_dict() for j in self.jumps]
         if curves:
             out["approach"] = self.approach.to_dict()
             out["retraction"] = self.retraction.to_dict()
+            if self.equilibrium is not None:
+                out["equilibrium"] = self.equilibrium.to_dict()
             out["pressures"] = {
                 k: {kk: _jsonable(vv) for kk, vv in v.items()} for k, v in self.pressures.items()
             }

@@ -17,12 +17,14 @@ runs on the 2D FFT grid (:mod:`solver.system.system2d`).  ``Result.model`` says 
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from collections.abc import Callable
 
 import numpy as np
 
 from solver.adaptive_mesh import MeshPlan
+from solver.loading import StageFollower
 from solver.params import Scene
 from solver.path import PathFollower, schedule
 from solver.record import assemble, refused
@@ -34,6 +36,7 @@ from solver.substrate.axisym import radial_mesh
 from solver.surface import Scene2D
 from solver.system.axisym import AxisymSystem
 from solver.threads import single_thread
+from solver.units import stiffness_to_bem
 
 #: The predictor carries an edge's profile along over this many cohesive zones (solver.transport):
 #: the translating region is many zones wide; at mu = 10, 8 zones left the taper's slope in the
@@ -111,6 +114,8 @@ def run_point(
         settings = Settings.from_dict(settings)
     model, reason = choose_model(scene2d, settings)
     if model == MODEL_2D:
+        if not math.isinf(settings.stiffness):
+            raise ValueError("stiffness: a stage spring is implemented on the radial mesh only")
         return _run_2d(scene2d, settings, reason, t0, progress)
     return run_axisym(scene, settings, reason, t0, progress)
 
@@ -160,16 +165,27 @@ def run_axisym(
                 settings.max_descent_iter,
             )  # fmt: skip
         sched = schedule(res, settings.pressure_at)
-        out = PathFollower(
-            system, sched, settings, res.d_min_step, progress=progress, mu=scene.mu,
-            remesher=remesher,
-        ).run()  # fmt: skip
+        if math.isinf(settings.stiffness):
+            out = PathFollower(
+                system, sched, settings, res.d_min_step, progress=progress, mu=scene.mu,
+                remesher=remesher,
+            ).run()  # fmt: skip
+        else:
+            follower = StageFollower(
+                system, sched, settings, res.d_min_step, stiffness_to_bem(settings.stiffness, scene.mu),
+                res.d_d, float(np.min(system.g0)), progress=progress, mu=scene.mu,
+                remesher=remesher,
+            )  # fmt: skip
+            out = follower.run()
+            sched = follower.schedule
     if remesher is not None:
         resolution |= {
             "n_remesh": remesher.n_remesh,
             "n_nodes_max": max(n, remesher.max_nodes),
         }
-    return assemble(scene, MODEL_AXISYM, reason, out, sched, warnings, resolution, t0)
+    return assemble(
+        scene, MODEL_AXISYM, reason, out, sched, warnings, resolution, t0, settings.stiffness
+    )
 
 
 def run_baseline(params: Scene | dict, settings: Settings | dict | None = None) -> Result:

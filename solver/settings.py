@@ -28,6 +28,9 @@ from solver.units import COHESIVE_ZONE, CR_FACTOR, DELTA_PER_D, cohesive_zone
 
 #: Allowed values of ``Settings.model``.
 MODELS = ("auto", "axisym", "2d")
+#: Allowed values of ``Settings.branches``: the stable path the instrument walks, or the whole
+#: equilibrium curve as well (solver.continuation).
+BRANCHES = ("stable", "all")
 #: Allowed values of ``Settings.mesh``.
 MESHES = ("auto", "uniform", "adaptive")
 #: ``mesh = "auto"`` moves an adaptive mesh with the edge from this mu on.  Below it the fine zone
@@ -125,6 +128,13 @@ class Settings:
         Radial mesh: ``"uniform"`` (spacing ``d_rho`` up to ``rho_fine``), ``"adaptive"`` (spacing
         ``d_rho`` only around the contact edges, moving with them: :mod:`solver.adaptive_mesh`) or
         ``"auto"`` (adaptive from ``mu >= MU_ADAPTIVE`` on).
+    stiffness : float
+        Stiffness K of the spring between the stage and the sphere, in units of the force unit
+        over the approach unit, ``3 pi R w / (c_r^2 / R)`` (:mod:`solver.loading`): ``inf``
+        (default) is displacement control, ``0`` load control; radial mesh only.
+    branches : str
+        ``"stable"`` (default): the states the instrument visits; ``"all"``: the whole equilibrium
+        curve as well, unstable branches included (:mod:`solver.continuation`).
     """
 
     d_rho: float | None = None
@@ -146,6 +156,8 @@ class Settings:
     max_grid_n: int = 256
     fft_workers: int = 1
     mesh: str = "auto"
+    stiffness: float = math.inf
+    branches: str = "stable"
 
     def __post_init__(self):
         for name in ("d_rho", "rho_fine", "rho_max", "d_d"):
@@ -170,6 +182,14 @@ class Settings:
             raise ValueError(f"model = {self.model!r} is not one of {', '.join(MODELS)}")
         if self.mesh not in MESHES:
             raise ValueError(f"mesh = {self.mesh!r} is not one of {', '.join(MESHES)}")
+        k = float(self.stiffness)
+        if math.isnan(k) or k < 0.0:
+            raise ValueError(
+                f"stiffness = {self.stiffness!r} is outside [0, inf] (0: load control)"
+            )
+        object.__setattr__(self, "stiffness", k)
+        if self.branches not in BRANCHES:
+            raise ValueError(f"branches = {self.branches!r} is not one of {', '.join(BRANCHES)}")
         if self.grid_n is not None:
             check_value("grid_n", self.grid_n, 4, 4096)
             object.__setattr__(self, "grid_n", int(self.grid_n))
@@ -183,6 +203,12 @@ class Settings:
     def to_dict(self) -> dict:
         d = asdict(self)
         d["pressure_at"] = list(self.pressure_at)
+        # Displacement control and the stable path are what every record before these fields
+        # ran: leave them out there, so those records (stores, models) stay as they were.
+        if math.isinf(self.stiffness):
+            del d["stiffness"]
+        if self.branches == "stable":
+            del d["branches"]
         return d
 
     @classmethod
@@ -447,7 +473,7 @@ class Grid2D:
         h_auto = cand[key] / ref
         # Domain: 2.5 maximum contact diameters (JKR estimate at delta_max, widened by the
         # amplitude) or the diameter plus the force range, whichever is larger; the rigid far
-        # field beyond it is added analytically (solver.equilibrium2d.FarField).
+        # field beyond it is added analytically (solver.system.system2d.FarField).
         c_max = scene.c_r * jkr_contact_radius(scene.delta_max) + 2.0 * amp / scene.c_r
         side_auto = (
             max(

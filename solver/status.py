@@ -55,6 +55,12 @@ MAP_SMALL = "map_small"
 MESH_ARTEFACTS = "mesh_artefacts"
 #: Not detached at the schedule's start: the retraction was extended.
 NOT_DETACHED = "not_detached"
+#: Load control: the sphere detached and does not come back, so the cycle has no loop (W_d null).
+NO_LOOP = "no_loop"
+#: The whole equilibrium curve ran on a fixed mesh where the path would have moved one.
+FIXED_MESH = "fixed_mesh"
+#: The whole equilibrium curve could not be traced (the stable path is unaffected).
+CURVE_FAILED = "curve_failed"
 
 #: The kernels' integer codes in this vocabulary.
 FROM_KERNEL = {

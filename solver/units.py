@@ -69,6 +69,14 @@ def energy_to_wd(energy, mu):
     return WD_PER_ENERGY * energy / mu
 
 
+def stiffness_to_bem(k, mu):
+    """A stage spring's stiffness K (force unit over the Delta unit, 3 pi R w / (c_r^2 / R)) in the
+    BEM's units, energy per D^2 ((8 w / 3) R eps / eps^2): the spring energy (1/2) K' (S - D)^2 with
+    ``K' = ENERGY_PER_FD * DELTA_PER_D * K / mu`` (from F = K (S_Delta - Delta) and
+    ENERGY_PER_FD F = K' (S - D)); ``inf`` stays ``inf``."""
+    return ENERGY_PER_FD * DELTA_PER_D * k / mu
+
+
 def cohesive_zone(mu: float) -> float:
     """Cohesive-zone length in sqrt(R eps): COHESIVE_ZONE * mu^(-3/2)."""
     return COHESIVE_ZONE * mu**-1.5
