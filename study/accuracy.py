@@ -11,9 +11,9 @@ Errors are relative, ``|q - q_ref| / |q_ref|``, against the axisymmetric BEM at
 Models
 ------
 ``guduru``
-    :func:`solver.analytic.analytic_cycle`: the displacement-controlled cycle on Guduru's folded
+    :func:`solver.reference.analytic_cycle`: the displacement-controlled cycle on Guduru's folded
     curve.  Zero-range (JKR) adhesion, full contact assumed: near-zero cost, but wrong where the
-    contact is partial (:func:`solver.analytic.guduru_validity`) and, for ``W_d``, wherever ``mu``
+    contact is partial (:func:`solver.reference.guduru_validity`) and, for ``W_d``, wherever ``mu``
     is not large (the LJ hysteresis vanishes as ``mu -> 0``; the JKR one does not).
 ``axisym``
     :func:`solver.run.run_point` on a ladder of ``Settings(refine=r)`` (mesh spacing, displacement

@@ -35,7 +35,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from solver.axisym_operator import radial_mesh
 from solver.params import Scene
 from solver.path import schedule
 from solver.reference import analytic_cycle, guduru_validity
@@ -43,6 +42,7 @@ from solver.result import Result
 from solver.run import run_point
 from solver.settings import Settings
 from solver.status import UNDER_RESOLVED_RIPPLE, UNDER_RESOLVED_ZONE
+from solver.substrate.axisym import radial_mesh
 from solver.threads import single_thread
 
 __all__ = [

@@ -6,9 +6,9 @@ in ``c_r^2 / R``; pull-off forces ``F_c`` in ``3 pi R w`` (positive); the regime
 the same limit.  Numbers in, numbers out: no plotting here (the overlay is drawn by
 :mod:`study.plots.phase`).
 
-The pull-off is the displacement-controlled one of :func:`solver.analytic.analytic_cycle` (the
+The pull-off is the displacement-controlled one of :func:`solver.reference.analytic_cycle` (the
 sweep's BEM cycles are displacement controlled too), so ``s > 0`` (strengthening) where Guduru's
-``F_c > 1/2`` and ``s < 0`` (weakening) below.  Where :func:`solver.analytic.guduru_validity` says
+``F_c > 1/2`` and ``s < 0`` (weakening) below.  Where :func:`solver.reference.guduru_validity` says
 the full-contact assumption fails the field is still computed, and ``valid`` marks it False.
 """
 
@@ -19,8 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from solver.analytic import analytic_cycle, guduru_validity
 from solver.params import RANGES, check_value
+from solver.reference import analytic_cycle, guduru_validity
 
 __all__ = ["JKR_PULL_OFF", "GuduruRegime", "guduru_pull_off", "guduru_regime"]
 

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from solver import status
-from solver.analytic import guduru_pull_off_load_control
 from solver.params import Scene, seed_case
+from solver.reference import guduru_pull_off_load_control
 from solver.run import run_point
 from solver.settings import Settings
 from solver.surface import initial_gap

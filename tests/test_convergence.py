@@ -22,8 +22,8 @@ from dataclasses import dataclass
 
 import pytest
 
-from solver.analytic import guduru_pull_off_load_control
 from solver.params import Scene, seed_case
+from solver.reference import guduru_pull_off_load_control
 
 #: The convergence study's criteria (README, benchmarks/convergence.py states the same numbers).
 FC_REL = 1e-3  # "F_c within 0.1%"

@@ -17,8 +17,8 @@ import pytest
 
 from solver import status
 from solver.adaptive_mesh import FITS, H_HI, H_LO, OUTSIDE, REMESH, MeshPlan, refinement_set
-from solver.analytic import analytic_cycle, guduru_pull_off_load_control
 from solver.params import Scene, seed_case
+from solver.reference import analytic_cycle, guduru_pull_off_load_control
 from solver.run import run_point
 from solver.settings import Settings, elements_per_zone
 from solver.transport import edge_positions, predict_gap

@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 from conftest import toy_dataset, toy_points
 
-from solver.analytic import guduru_validity
 from solver.params import seed_case
+from solver.reference import guduru_validity
 from study.cli import main
 from study.guduru_regime import JKR_PULL_OFF, guduru_pull_off, guduru_regime
 from study.spec import load_preset, preset_names

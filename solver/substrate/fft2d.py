@@ -13,7 +13,7 @@ Lateral coordinates ``X = x / sqrt(R eps)``, cell side ``h`` in the same unit; d
 (Love's formula for uniform pressure on a square; self-influence ``8 a asinh(1)``).  The operator
 ``C_f = coef I / h^2`` (``u = C_f q``) is the force compliance: a convolution with an even kernel,
 hence symmetric, and positive definite (the elastic energy ``q^T C_f q / 2`` is positive).  There is
-no explicit stiffness matrix in 2D; see :mod:`solver.equilibrium2d` for how the Newton systems are
+no explicit stiffness matrix in 2D; see :mod:`solver.system.system2d` for how the Newton systems are
 solved with ``C_f`` alone.
 
 Why zero padding to ``m x m``, ``m >= 2n - 1`` (the next FFT-friendly length, about ``2n``): the

@@ -1,6 +1,6 @@
 """Compiled inner loops of the radial Newton corrector in the coordinates ``z = L^-1 u``.
 
-Units contract: gap-equation units, as :mod:`solver.equilibrium` (``u``, ``H``, ``D`` in eps;
+Units contract: gap-equation units, as :mod:`solver.system.axisym` (``u``, ``H``, ``D`` in eps;
 ``w = A P'(H)``); ``L`` is the lower Cholesky factor of the force compliance (``Cf = L L^T``) and
 ``c`` the lower Cholesky factor (row-major) of the active block ``K - shift I`` of the Hessian
 ``M = I + L^T W L`` (:mod:`solver.system.reduced_hessian`).
@@ -122,7 +122,7 @@ def pcg(lo32, c, m, w, b, rtol, max_iter, x):
 @numba.njit(cache=True, nogil=True)
 def _step_limit(h, du):
     """Largest fraction (<= 1) of ``du`` that closes no gap by more than half (as
-    :func:`solver.equilibrium.step_limit`)."""
+    :func:`solver.system.axisym.step_limit`)."""
     alpha = 1.0
     for i in range(h.shape[0]):
         if du[i] > 0.0:  # the gap H = g0 - D - u closes where u grows

@@ -11,7 +11,7 @@ import argparse
 import json
 import sys
 
-from solver.analytic import analytic_cycle, load_control_pull_off
+from solver.reference import analytic_cycle, load_control_pull_off
 from study.commands.params import add_scene_arguments, clean, scene_from_args
 
 HELP = "Guduru's analytic pull-off, dissipated energy and jumps for a ripple (JKR limit)"

@@ -102,7 +102,7 @@ def clean(obj):
 
 def describe(args) -> dict:
     """Everything ``ripple params`` reports, JSON-ready."""
-    from solver.analytic import guduru_validity
+    from solver.reference import guduru_validity
 
     scene, a, source = scene_from_args(args)
     out = scene.describe()
