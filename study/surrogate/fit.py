@@ -40,8 +40,6 @@ evaluator use.
 
 from __future__ import annotations
 
-import datetime as _dt
-import platform
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -73,27 +71,18 @@ DEFAULT_FOLDS = 5
 
 
 def _provenance(store_path: str | None) -> dict:
-    import scipy
-    import sklearn
+    """The model file's provenance: the one record of :func:`study.store.provenance.provenance`,
+    with the keys docs/surrogate-format.md names (library versions, the store fitted)."""
+    from study.store.provenance import provenance, versions
 
-    try:
-        from importlib.metadata import version
-
-        pkg = version("ripple-adhesion")
-    except Exception:  # not installed: fall back to the source tree's version
-        import solver
-
-        pkg = solver.__version__
-    return {
-        "package": "ripple-adhesion",
-        "package_version": pkg,
-        "sklearn_version": sklearn.__version__,
-        "numpy_version": np.__version__,
-        "scipy_version": scipy.__version__,
-        "python_version": platform.python_version(),
-        "store": None if store_path is None else str(store_path),
-        "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
-    }
+    v = versions()
+    return provenance(
+        sklearn_version=v["scikit-learn"],
+        numpy_version=v["numpy"],
+        scipy_version=v["scipy"],
+        python_version=v["python"],
+        store=None if store_path is None else str(store_path),
+    )
 
 
 def fit_arrays(
