@@ -1,12 +1,7 @@
 """The displacement-controlled approach-retraction cycle along Guduru's folded curve (JKR limit):
 the stable states visited, the jumps at its folds, pull-off and the loop area.
 
-Units contract
---------------
-Guduru units (:mod:`solver.units`): contact radius ``C = c / c_r``, approach ``Delta = delta R / c_r^2``
-(``delta > 0`` pushes the sphere in), load ``F = f / (3 pi R w)`` compressive positive (pull-off
-forces are reported positive, ``F_c = -min F``), ripple ``xi1 = k c_r``, ``xi2 = 3 pi A R / (4 c_r^2)``.
-The Tabor parameter does not enter: these are zero-range (JKR-limit) references.
+Units contract: Guduru units, as :mod:`solver.reference` states them.
 Dissipated energy ``W_d`` (loop integral of ``F dDelta``) in units of ``3 pi w c_r^2``.
 """
 

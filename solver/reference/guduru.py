@@ -1,12 +1,7 @@
 """Guduru's full-contact solution for the concentrically rippled sphere (seed A1-A3), its
 validity verdict (conditions 12 and 13) and the load-controlled pull-off.
 
-Units contract
---------------
-Guduru units (:mod:`solver.units`): contact radius ``C = c / c_r``, approach ``Delta = delta R / c_r^2``
-(``delta > 0`` pushes the sphere in), load ``F = f / (3 pi R w)`` compressive positive (pull-off
-forces are reported positive, ``F_c = -min F``), ripple ``xi1 = k c_r``, ``xi2 = 3 pi A R / (4 c_r^2)``.
-The Tabor parameter does not enter: these are zero-range (JKR-limit) references.
+Units contract: Guduru units, as :mod:`solver.reference` states them.
 
 Guduru's solution assumes one simply connected (full) contact disc. Where that assumption fails
 (:func:`guduru_validity`) the curves are still computed, but they do not describe the physics.

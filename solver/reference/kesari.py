@@ -1,11 +1,6 @@
 """Kesari's envelope of Guduru's oscillating curve (seed A5, A6).
 
-Units contract
---------------
-Guduru units (:mod:`solver.units`): contact radius ``C = c / c_r``, approach ``Delta = delta R / c_r^2``
-(``delta > 0`` pushes the sphere in), load ``F = f / (3 pi R w)`` compressive positive (pull-off
-forces are reported positive, ``F_c = -min F``), ripple ``xi1 = k c_r``, ``xi2 = 3 pi A R / (4 c_r^2)``.
-The Tabor parameter does not enter: these are zero-range (JKR-limit) references.
+Units contract: Guduru units, as :mod:`solver.reference` states them.
 """
 
 from __future__ import annotations
