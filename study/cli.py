@@ -14,21 +14,34 @@ import sys
 
 from study.store.lease import LeaseError  # stdlib only: costs the CLI's start nothing
 
-#: subcommand -> module in study.commands
+#: subcommand -> (module in study.commands, its one-line help: the module's ``HELP``, which
+#: tests/test_cli_startup.py checks).  The table lets ``ripple --help`` and the parse of one
+#: command import only that command's module (each imports only what it uses, at run time).
 COMMANDS = {
-    "params": "params",
-    "analytic": "analytic",
-    "case": "case",
-    "run": "run",
-    "sweep": "sweep",
-    "status": "status",
-    "fit": "fit",
-    "query": "query",
-    "refine": "refine",
-    "phase-diagram": "phase_diagram",
-    "demo": "demo",
-    "bench": "bench",
-}
+    "params": ("params", "convert a scene between (a1, a2, a3, mu), (xi1, xi2, mu) and (A_hat, K); "
+               "check (12), (13)"),
+    "analytic": ("analytic", "Guduru's analytic pull-off, dissipated energy and jumps for a ripple "
+                 "(JKR limit)"),
+    "case": ("case", "run one of the seed's cases (A2, A3, A4) and compare with the published "
+             "pull-off"),
+    "run": ("run", "run the BEM approach-retraction cycle for one scene"),
+    "sweep": ("sweep", "run or resume a parameter sweep (TOML spec or preset) into a Zarr store on "
+              "Dask"),
+    "status": ("status", "show a sweep store's counts by status, failed points, spec, provenance "
+               "and live writer"),
+    "fit": ("fit", "fit the GP surrogate (F_c, W_d, regime) to a sweep store and write one JSON "
+            "model file"),
+    "query": ("query", "query a surrogate model: F_c, W_d, regime probability, with extrapolation "
+              "flags"),
+    "refine": ("refine", "adaptive sampling: run N new points at the uncertain regime boundary, "
+               "refit the model"),
+    "phase-diagram": ("phase_diagram", "plot the surrogate's strengthening/weakening map over "
+                      "(xi1, xi2), one panel per mu"),
+    "demo": ("demo", "run the demo study: sweep -> Zarr store -> GP surrogate -> phase-diagram "
+             "PNG"),
+    "bench": ("bench", "benchmarks: 'accuracy' draws error against wall time for every model "
+              "(work-precision)"),
+}  # fmt: skip
 
 
 class _Parser(argparse.ArgumentParser):
@@ -37,29 +50,48 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
-def _available():
-    out = {}
-    for name, mod in COMMANDS.items():
-        try:
-            out[name] = importlib.import_module(f"study.commands.{mod}")
-        except ModuleNotFoundError as exc:
-            if exc.name != f"study.commands.{mod}":
-                raise
-    return out
+def _module(name: str):
+    """The command module of subcommand ``name``, or None where this install lacks it."""
+    mod = COMMANDS[name][0]
+    try:
+        return importlib.import_module(f"study.commands.{mod}")
+    except ModuleNotFoundError as exc:
+        if exc.name != f"study.commands.{mod}":
+            raise
+        return None
 
 
-def build_parser() -> argparse.ArgumentParser:
+def _chosen(argv: list[str] | None) -> str | None:
+    """The subcommand named in ``argv`` (the first word that is one), or None."""
+    for a in sys.argv[1:] if argv is None else argv:
+        if a in COMMANDS:
+            return a
+        if not a.startswith("-"):
+            return None  # argparse will say that this is no command
+    return None
+
+
+def build_parser(argv: list[str] | None = None, *, every: bool = False) -> argparse.ArgumentParser:
+    """The ``ripple`` parser.  Only the command ``argv`` names (or, with ``every``, each one) gets
+    its full options, so only its module is imported; the others are listed with their help."""
     parser = _Parser(prog="ripple", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    for name, mod in _available().items():
-        p = sub.add_parser(name, help=mod.HELP, description=mod.HELP)
-        mod.add_arguments(p)
-        p.set_defaults(_run=mod.run)
+    chosen = _chosen(argv)
+    for name, (_, text) in COMMANDS.items():
+        if every or name == chosen:
+            mod = _module(name)
+            if mod is None:
+                continue
+            p = sub.add_parser(name, help=mod.HELP, description=mod.HELP)
+            mod.add_arguments(p)
+            p.set_defaults(_run=mod.run)
+        else:
+            sub.add_parser(name, help=text, description=text, add_help=False)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    args = build_parser(argv).parse_args(argv)
     try:
         return int(args._run(args) or 0)
     except (ValueError, FileNotFoundError, FileExistsError, KeyError, LeaseError) as exc:

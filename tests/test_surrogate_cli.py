@@ -27,7 +27,7 @@ def test_query_cli_args_json(toy_model_file, toy_model, capsys):
     rc, out, err = _run_cli(
         [
             "query",
-            "--model",
+            "--surrogate",
             str(toy_model_file),
             "--xi1",
             "1",
@@ -50,7 +50,7 @@ def test_query_cli_args_json(toy_model_file, toy_model, capsys):
 
 def test_query_cli_human_warns_on_extrapolation(toy_model_file, capsys):
     rc, out, err = _run_cli(
-        ["query", "--model", str(toy_model_file), "--xi1", "500", "--xi2", "0.1", "--mu", "1"],
+        ["query", "--surrogate", str(toy_model_file), "--xi1", "500", "--xi2", "0.1", "--mu", "1"],
         capsys,
     )
     assert rc == 0
@@ -66,7 +66,7 @@ def test_query_cli_stdin(toy_model_file, toy_model, capsys, monkeypatch, fmt):
     else:
         text = "\n".join(json.dumps(dict(zip(("xi1", "xi2", "mu"), p, strict=True))) for p in pts)
     rc, out, err = _run_cli(
-        ["query", "--model", str(toy_model_file), "--stdin", fmt], capsys, text, monkeypatch
+        ["query", "--surrogate", str(toy_model_file), "--stdin", fmt], capsys, text, monkeypatch
     )
     assert rc == 0 and err == ""  # machine mode: the flag is in the record, stderr stays quiet
     recs = [json.loads(line) for line in out.splitlines()]
@@ -79,28 +79,71 @@ def test_query_cli_stdin(toy_model_file, toy_model, capsys, monkeypatch, fmt):
 @pytest.mark.parametrize(
     ("argv_extra", "stdin", "what"),
     [
-        (["--stdin", "jsonl"], '{"xi1": 1, "xi2": 0.1}\n', "missing mu"),
-        (["--stdin", "jsonl"], "not json\n", "line 1: not JSON"),
         (["--stdin", "csv"], "a,b,c\n1,2,3\n", "header"),
-        (["--stdin", "csv"], "xi1,xi2,mu\n1,x,2\n", "line 2 xi2"),
+        (["--stdin", "jsonl"], "\n\n", "no points"),
         (["--xi1", "1", "--xi2", "0.1"], None, "required"),
         (["--xi1", "1", "2", "--xi2", "0.1", "0.2", "0.3", "--mu", "1"], None, "equal counts"),
         (["--xi1", "-1", "--xi2", "0.1", "--mu", "1"], None, "> 0"),
+        (["--radius", "1e-6", "--xi1", "1", "--xi2", "0.1", "--mu", "1"], None, "needs --si"),
+        (["--si", "--radius", "1e-6"], None, "--modulus"),
     ],
 )
 def test_query_cli_bad_input_exits_2(toy_model_file, capsys, monkeypatch, argv_extra, stdin, what):
     rc, out, err = _run_cli(
-        ["query", "--model", str(toy_model_file), *argv_extra], capsys, stdin, monkeypatch
+        ["query", "--surrogate", str(toy_model_file), *argv_extra], capsys, stdin, monkeypatch
     )
     assert rc == 2 and out == ""
     assert len(err.strip().splitlines()) == 1 and what in err
+
+
+@pytest.mark.parametrize(
+    ("fmt", "text", "what"),
+    [
+        ("jsonl", '{"xi1": 1, "xi2": 0.1}\n', "line 2: missing mu"),
+        ("jsonl", "not json\n", "line 2: not JSON"),
+        ("jsonl", '{"xi1": -1, "xi2": 0.1, "mu": 1}\n', "line 2: xi1 must be > 0"),
+        ("csv", "1,x,2\n", "line 3 xi2"),
+    ],
+)
+def test_query_cli_stream_answers_a_bad_line_and_goes_on(
+    toy_model_file, toy_model, capsys, monkeypatch, fmt, text, what
+):
+    """A bad line gets an error object on its own output line (with its line number); the lines
+    around it are answered (exit status 1 at the end)."""
+    good = {"xi1": 2.0, "xi2": 0.1, "mu": 1.5}
+    row = json.dumps(good) + "\n" if fmt == "jsonl" else "2,0.1,1.5\n"
+    pre = row if fmt == "jsonl" else "xi1,xi2,mu\n" + row  # the bad line: 2 (jsonl), 3 (csv)
+    rc, out, err = _run_cli(
+        ["query", "--surrogate", str(toy_model_file), "--stdin", fmt],
+        capsys,
+        pre + text + row,
+        monkeypatch,
+    )
+    assert rc == 1 and err == ""
+    recs = [json.loads(line) for line in out.splitlines()]
+    assert len(recs) == 3
+    bad = recs[1]
+    assert set(bad) == {"line", "error"} and bad["line"] == 2 + (fmt == "csv"), bad
+    assert what in bad["error"], bad
+    ref = toy_model.predict(2.0, 0.1, 1.5)
+    for r in (recs[0], recs[2]):
+        assert r["pull_off_force"] == pytest.approx(float(ref.pull_off_force), rel=1e-12)
+
+
+def test_query_cli_model_is_a_deprecated_alias(toy_model_file, capsys):
+    argv = ["query", "--model", str(toy_model_file), "--xi1", "2", "--xi2", "0.1", "--mu", "1.5"]
+    rc, out, err = _run_cli([*argv, "--json"], capsys)
+    assert rc == 0 and json.loads(out)["xi1"] == 2.0
+    assert err.count("\n") == 1 and "deprecated" in err and "--surrogate" in err
+    rc, _, err = _run_cli([*argv, "--surrogate", str(toy_model_file)], capsys)
+    assert rc == 2 and "once" in err
 
 
 def test_query_cli_corrupt_model_exits_2(tmp_path, capsys):
     bad = tmp_path / "m.json"
     bad.write_text('{"schema": {"name": "ripple-adhesion-surrogate", "version": 99}}')
     rc, _, err = _run_cli(
-        ["query", "--model", str(bad), "--xi1", "1", "--xi2", "0", "--mu", "1"], capsys
+        ["query", "--surrogate", str(bad), "--xi1", "1", "--xi2", "0", "--mu", "1"], capsys
     )
     assert rc == 2 and "schema version 99" in err and str(bad) in err
 
@@ -119,5 +162,111 @@ def test_fit_cli_on_a_store_like_dataset(tmp_path, capsys, monkeypatch):
     assert rc == 0, err
     assert "2-fold cross-validation" in text and "2 excluded" in text and out.exists()
     assert Path(load(out).provenance["store"]) == store.resolve()
-    rc, _, err = _run_cli(argv, capsys)  # refuses to overwrite without --force
-    assert rc == 2 and "--force" in err
+    # Every command overwrites its outputs (the store is resumed, never overwritten); --force is
+    # still accepted, with a note that it is no longer needed.
+    out.write_text("{}")
+    rc, _, err = _run_cli(argv, capsys)
+    assert rc == 0 and err == "" and load(out).X_train.shape[0] > 0
+    rc, _, err = _run_cli([*argv, "--force"], capsys)
+    assert rc == 0 and "no longer needed" in err
+
+
+# --- physical units: ripple query --si ------------------------------------------------------------
+
+#: R, E*, w, eps in SI with mu = 1.63 (inside the toy box); the ripple xi1 ~ 9.9, xi2 ~ 0.098.
+_SI = {
+    "radius": 1e-6,
+    "modulus": 3e9,
+    "work_of_adhesion": 0.05,
+    "eps": 4e-10,
+    "amplitude": 1e-10,
+    "wavelength": 3.1e-8,
+}
+
+
+def _si_argv(model_file, **over):
+    vals = {**_SI, **over}
+    argv = ["query", "--surrogate", str(model_file), "--si"]
+    for k, v in vals.items():
+        if v is not None:
+            argv += [f"--{k.replace('_', '-')}", str(v)]
+    return argv
+
+
+def test_query_si_converts_with_physical_scene(toy_model_file, toy_model, capsys):
+    from solver.params import PhysicalScene
+
+    rc, out, err = _run_cli([*_si_argv(toy_model_file), "--json"], capsys)
+    assert rc == 0 and err == "", err
+    r = json.loads(out)
+    phys = PhysicalScene(1e-6, 3e9, 0.05, 4e-10, 1e-10, 3.1e-8)
+    sc = phys.scene()
+    assert (r["xi1"], r["xi2"], r["mu"], r["delta_max"]) == (sc.xi1, sc.xi2, sc.mu, 1.0)
+    ref = toy_model.predict(sc.xi1, sc.xi2, sc.mu)
+    assert r["pull_off_force"] == pytest.approx(float(ref.pull_off_force), rel=1e-12)
+    assert r["pull_off_force_newton"] == pytest.approx(
+        float(phys.force_n(ref.pull_off_force)), rel=1e-12
+    )
+    assert r["dissipated_energy_joule"] == pytest.approx(
+        float(phys.energy_j(ref.dissipated_energy)), rel=1e-12
+    )
+    assert r["extrapolated"] is False and r["applicable_model"] == "surrogate"
+    assert r["notes"] == []
+    # the same keys in JSON lines on stdin, and the deepest approach in metres
+    line = json.dumps({**_SI, "delta_max_m": 0.5 * phys.delta_unit_m})
+    rc2, out2, _ = _run_cli_stdin(toy_model_file, line + "\n", capsys)
+    r2 = json.loads(out2)
+    assert rc2 == 0 and set(r2) == set(r) and r2["delta_max"] == pytest.approx(0.5, rel=1e-12)
+    assert any("delta_max" in n for n in r2["notes"])
+
+
+def _run_cli_stdin(model_file, text, capsys):
+    old = sys.stdin
+    sys.stdin = io.StringIO(text)
+    try:
+        return _run_cli(["query", "--surrogate", str(model_file), "--si", "--stdin", "jsonl"],
+                        capsys)  # fmt: skip
+    finally:
+        sys.stdin = old
+
+
+@pytest.mark.parametrize(
+    ("eps", "model", "command"),
+    [
+        (8e-11, "bem", "ripple run"),  # mu = 8.2: above the box [0.5, 6], below the JKR side
+        (4e-11, "guduru", "ripple analytic"),  # mu = 16.3 >= 10 and (12) holds: the JKR limit
+        (1.5e-9, "bem", "ripple run"),  # mu = 0.43: below the box
+    ],
+)
+def test_query_si_outside_the_mu_box_names_the_model(toy_model_file, capsys, eps, model, command):
+    from solver.params import PhysicalScene
+
+    mu = PhysicalScene(1e-6, 3e9, 0.05, eps).mu
+    rc, out, err = _run_cli([*_si_argv(toy_model_file, eps=eps), "--json"], capsys)
+    assert rc == 0, err
+    r = json.loads(out)
+    assert r["mu"] == pytest.approx(mu, rel=1e-12)
+    assert r["extrapolated"] and "mu" in r["outside"]
+    assert r["applicable_model"] == model and r["applicable_command"].startswith(command)
+    assert any("outside" in n or "box" in n for n in r["notes"])
+
+
+def test_query_si_beyond_the_solver_range(toy_model_file, capsys):
+    """mu = 33 (> 20, which Scene refuses) is still answered: Guduru where his solution is
+    valid, no model where neither (12) nor (13) holds."""
+    rc, out, err = _run_cli([*_si_argv(toy_model_file, eps=2e-11), "--json"], capsys)
+    r = json.loads(out)
+    assert rc == 0 and r["mu"] > 20 and r["applicable_model"] == "guduru", err
+    # a deep ripple with a non-monotonic gap whose troughs do not close: (12), (13) both fail
+    rc, out, _ = _run_cli(
+        [*_si_argv(toy_model_file, eps=2e-11, amplitude=5e-10, wavelength=1e-8), "--json"],
+        capsys,
+    )
+    r = json.loads(out)
+    assert rc == 0 and r["applicable_model"] == "none" and "extrapolate" in r["notes"][-1], r
+
+
+def test_query_si_human_table(toy_model_file, capsys):
+    rc, out, err = _run_cli(_si_argv(toy_model_file), capsys)
+    assert rc == 0 and err == ""
+    assert " N (95%" in out and " J (95%" in out and "applicable model  surrogate" in out

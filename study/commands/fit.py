@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 HELP = "fit the GP surrogate (F_c, W_d, regime) to a sweep store and write one JSON model file"
@@ -11,11 +12,13 @@ HELP = "fit the GP surrogate (F_c, W_d, regime) to a sweep store and write one J
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--store", required=True, help="sweep store (Zarr) to fit")
-    parser.add_argument("--out", required=True, help="model file to write (JSON)")
+    parser.add_argument("--out", required=True, help="model file to write (JSON; overwritten)")
     parser.add_argument("--folds", type=int, default=5, help="k of the k-fold validation; 0 skips")
     parser.add_argument("--restarts", type=int, default=5, help="optimizer restarts per GP")
     parser.add_argument("--seed", type=int, default=0, help="random state of restarts and folds")
-    parser.add_argument("--force", action="store_true", help="overwrite an existing --out file")
+    # Every command overwrites its output files (the store alone is resumed, never overwritten):
+    # --force is still accepted, with a note.
+    parser.add_argument("--force", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--json", action="store_true", help="print the report as JSON")
 
 
@@ -23,8 +26,10 @@ def run(args: argparse.Namespace) -> int:
     from study.surrogate import fit_store, format_report
 
     out = Path(args.out)
-    if out.exists() and not args.force:
-        raise FileExistsError(f"{out} exists; pass --force to overwrite it")
+    if args.force:
+        sys.stderr.write(
+            "ripple fit: note: --force is no longer needed (outputs are overwritten)\n"
+        )
     if args.folds < 0 or args.folds == 1:
         raise ValueError(f"--folds = {args.folds} must be 0 (skip) or >= 2")
     if args.restarts < 0:

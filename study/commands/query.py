@@ -1,20 +1,40 @@
 """``ripple query``: evaluate a surrogate model file at points given as arguments or on stdin.
 
+The query path is numpy only: :mod:`study.surrogate.eval` (the reference evaluator of
+``docs/surrogate-format.md``) answers, with the same numbers as :meth:`Surrogate.predict`, and
+neither scikit-learn nor scipy is imported.
+
 With ``--stdin csv`` (header ``xi1,xi2,mu``) or ``--stdin jsonl`` (objects with keys ``xi1``,
-``xi2``, ``mu``) it reads points from standard input and writes one JSON object per point on
-standard output, for other codes' pipes.  Every answer carries ``extrapolated`` and ``outside`` (the
-inputs outside the training box); human mode also warns on stderr.
+``xi2``, ``mu``) it reads points from standard input and writes one JSON object per input line on
+standard output as soon as that line is read (flushed), so that another program can keep the pipe
+open and ask one scene at a time.  A bad line gets ``{"line": n, "error": "..."}`` on its own
+output line and the stream goes on (exit status 1 at the end if any line was bad).  Every answer
+carries ``extrapolated`` and ``outside`` (the inputs outside the training box); human mode also
+warns on stderr.
+
+With ``--si`` the scene is physical (SI units: ``--radius --modulus --work-of-adhesion --eps
+--amplitude --wavelength [--delta-max-m]``, or those keys on stdin) and the answer adds the
+dimensionless scene, ``pull_off_force_newton``, ``dissipated_energy_joule`` and, where ``mu`` lies
+outside the model's box, the model that applies there (:mod:`study.surrogate.physical`).
+
+Units contract: ``xi1``, ``xi2``, ``mu`` dimensionless; ``F_c`` in 3 pi R w, ``W_d`` in
+3 pi w c_r^2 (SI mode: also newtons and joules).
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
-import io
 import json
+import math
 import sys
 
-import numpy as np
+from solver.threads import pin_environment
+
+# One BLAS thread before numpy loads: the evaluator's Cholesky factors are a few hundred rows,
+# where a second OpenBLAS thread costs more than it gives (measured on the shared 2-core
+# machine: 0.27 s per 252-row factor with the default threads, ~1 ms with one).
+pin_environment()
 
 HELP = "query a surrogate model: F_c, W_d, regime probability, with extrapolation flags"
 
@@ -28,19 +48,72 @@ _HUMAN = (
     ("p_strengthening", "P(strong)"),
     ("pull_off_smooth", "F_c,smooth"),
 )
+_XI = ("xi1", "xi2", "mu")
+#: SI option -> help; the stdin keys are the option names with '_' (see study.surrogate.physical).
+_SI_OPTIONS = {
+    "radius": "sphere radius R (m)",
+    "modulus": "combined modulus E* (Pa)",
+    "work-of-adhesion": "work of adhesion w (J/m^2)",
+    "eps": "Lennard-Jones equilibrium spacing eps (m)",
+    "amplitude": "ripple amplitude A (m, signed: < 0 is a central trough; 0 smooth)",
+    "wavelength": "ripple wavelength lambda (m; inf for a smooth sphere)",
+    "delta-max-m": "deepest approach delta_max (m; default: Delta_max = 1, i.e. c_r^2/R)",
+}
+
+
+def add_surrogate_argument(parser: argparse.ArgumentParser, required: bool = True) -> None:
+    """``--surrogate FILE``, with ``--model FILE`` still accepted (deprecated: see
+    :func:`surrogate_path`)."""
+    parser.add_argument(
+        "--surrogate", metavar="FILE", default=None, help="surrogate model file from `ripple fit`"
+    )
+    parser.add_argument("--model", dest="model_file", default=None, help=argparse.SUPPRESS)
+    parser.set_defaults(_surrogate_required=required)
+
+
+def surrogate_path(args: argparse.Namespace, command: str) -> str | None:
+    """The surrogate file of ``--surrogate`` (or of the deprecated ``--model``, with a one-line
+    note on stderr).
+
+    Raises
+    ------
+    ValueError
+        Both given, or neither where the command needs one.
+    """
+    new, old = args.surrogate, getattr(args, "model_file", None)
+    if new is not None and old is not None:
+        raise ValueError("give the surrogate once: --surrogate FILE (--model FILE is deprecated)")
+    if old is not None:
+        sys.stderr.write(
+            f"ripple {command}: note: --model FILE is deprecated here; use --surrogate FILE\n"
+        )
+        return old
+    if new is None and getattr(args, "_surrogate_required", True):
+        raise ValueError("--surrogate FILE is required (a model file written by `ripple fit`)")
+    return new
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--model", required=True, help="model file written by `ripple fit`")
+    add_surrogate_argument(parser)
     parser.add_argument("--xi1", type=float, nargs="+", help="ripple wavenumber(s) xi1")
     parser.add_argument("--xi2", type=float, nargs="+", help="ripple amplitude(s) xi2")
     parser.add_argument("--mu", type=float, nargs="+", help="Tabor parameter(s) mu")
     parser.add_argument(
         "--stdin",
         choices=("csv", "jsonl"),
-        help="read points from stdin (CSV with header xi1,xi2,mu, or JSON lines); JSON lines out",
+        help="read points from stdin (CSV with a header, or JSON lines) and answer each line as "
+        "it comes: JSON lines out, flushed",
     )
     parser.add_argument("--json", action="store_true", help="JSON lines on stdout")
+    g = parser.add_argument_group(
+        "physical scene (--si: SI units in; newtons, joules and the dimensionless scene out)"
+    )
+    g.add_argument("--si", action="store_true", help="the scene in SI units (the options below)")
+    for name, text in _SI_OPTIONS.items():
+        g.add_argument(f"--{name}", type=float, default=None, help=text)
+
+
+# --- parsing one input line -------------------------------------------------------------------
 
 
 def _number(v, what: str) -> float:
@@ -50,75 +123,149 @@ def _number(v, what: str) -> float:
         x = float(v)
     except (TypeError, ValueError):
         raise ValueError(f"{what}: {v!r} is not a number") from None
-    if not np.isfinite(x):
+    if math.isnan(x) or (math.isinf(x) and what.split()[-1] != "wavelength"):
         raise ValueError(f"{what}: {v!r} is not finite")
     return x
 
 
-def read_points(text: str, fmt: str) -> np.ndarray:
-    """Parse stdin text into an ``(n, 3)`` array; ``ValueError`` names the bad line."""
-    rows = []
-    if fmt == "csv":
-        reader = csv.DictReader(io.StringIO(text))
-        fields = [f.strip() for f in (reader.fieldnames or [])]
-        missing = [k for k in ("xi1", "xi2", "mu") if k not in fields]
-        if missing:
-            raise ValueError(f"CSV header must name xi1,xi2,mu; missing {', '.join(missing)}")
-        reader.fieldnames = fields
-        for i, row in enumerate(reader, start=2):
-            rows.append([_number(row[k], f"line {i} {k}") for k in ("xi1", "xi2", "mu")])
-    else:
-        for i, line in enumerate(text.splitlines(), start=1):
-            if not line.strip():
-                continue
-            try:
-                obj = json.loads(line)
-            except json.JSONDecodeError as exc:
-                raise ValueError(f"line {i}: not JSON ({exc.msg})") from None
-            if not isinstance(obj, dict):
-                raise ValueError(f"line {i}: expected an object with xi1, xi2, mu")
-            miss = [k for k in ("xi1", "xi2", "mu") if k not in obj]
-            if miss:
-                raise ValueError(f"line {i}: missing {', '.join(miss)}")
-            rows.append([_number(obj[k], f"line {i} {k}") for k in ("xi1", "xi2", "mu")])
-    if not rows:
+def _keys(si: bool) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """(required, optional) keys of one input line."""
+    if si:
+        names = tuple(k.replace("-", "_") for k in _SI_OPTIONS)
+        return names[:-1], names[-1:]
+    return _XI, ()
+
+
+def _parse_json(line: str, i: int, si: bool) -> dict:
+    try:
+        obj = json.loads(line)
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"line {i}: not JSON ({exc.msg})") from None
+    need, opt = _keys(si)
+    if not isinstance(obj, dict):
+        raise ValueError(f"line {i}: expected an object with {', '.join(need)}")
+    miss = [k for k in need if k not in obj]
+    if miss:
+        raise ValueError(f"line {i}: missing {', '.join(miss)}")
+    return {k: _number(obj[k], f"line {i} {k}") for k in (*need, *opt) if obj.get(k) is not None}
+
+
+def _csv_header(line: str, si: bool) -> list[str]:
+    fields = [f.strip() for f in next(csv.reader([line]), [])]
+    need, _ = _keys(si)
+    missing = [k for k in need if k not in fields]
+    if missing:
+        raise ValueError(f"CSV header must name {','.join(need)}; missing {', '.join(missing)}")
+    return fields
+
+
+def _parse_csv(line: str, i: int, fields: list[str], si: bool) -> dict:
+    row = next(csv.reader([line]), [])
+    if len(row) != len(fields):
+        raise ValueError(f"line {i}: {len(row)} values for {len(fields)} columns")
+    cells = dict(zip(fields, (c.strip() for c in row), strict=True))
+    need, opt = _keys(si)
+    return {k: _number(cells[k], f"line {i} {k}") for k in (*need, *opt) if cells.get(k, "") != ""}
+
+
+# --- answering --------------------------------------------------------------------------------
+
+
+def _answer(model: dict, values: dict, si: bool) -> dict:
+    from study.surrogate import eval as ev
+
+    if si:
+        from study.surrogate.physical import si_record
+
+        return si_record(model, values)
+    return ev.records(ev.predict(model, *(values[k] for k in _XI)))[0]
+
+
+def _stream(model: dict, fmt: str, si: bool) -> int:
+    """Answer stdin line by line: one output line per non-blank input line, flushed."""
+    out, bad, fields, n = sys.stdout, 0, None, 0
+    i = 0
+    while True:
+        line = sys.stdin.readline()
+        if not line:
+            break
+        i += 1
+        if not line.strip():
+            continue  # a blank line asks nothing
+        if fmt == "csv" and fields is None:
+            fields = _csv_header(line, si)  # a bad header: nothing can be read, exit 2
+            continue
+        n += 1
+        try:
+            values = _parse_json(line, i, si) if fmt == "jsonl" else _parse_csv(line, i, fields, si)
+            rec = _answer(model, values, si)
+        except ValueError as exc:
+            msg = str(exc)
+            bad += 1
+            rec = {"line": i, "error": msg if msg.startswith(f"line {i}") else f"line {i}: {msg}"}
+        out.write(json.dumps(rec, allow_nan=False) + "\n")
+        out.flush()
+    if n == 0:
         raise ValueError("no points on stdin")
-    return np.asarray(rows, dtype=float)
+    return 1 if bad else 0
+
+
+def _si_values(args: argparse.Namespace) -> dict:
+    return {k.replace("-", "_"): getattr(args, k.replace("-", "_")) for k in _SI_OPTIONS}
 
 
 def run(args: argparse.Namespace) -> int:
-    from study.surrogate import load
+    from study.surrogate import eval as ev
 
+    path = surrogate_path(args, "query")
     given = [a is not None for a in (args.xi1, args.xi2, args.mu)]
+    si_given = [k for k, v in _si_values(args).items() if v is not None]
+    if si_given and not args.si:
+        raise ValueError(f"--{si_given[0].replace('_', '-')} needs --si (a physical scene)")
+    if args.si and any(given):
+        raise ValueError("--si takes the scene in SI units; drop --xi1/--xi2/--mu")
     if args.stdin:
-        if any(given):
-            raise ValueError("give points either as --xi1/--xi2/--mu or on --stdin, not both")
-        P = read_points(sys.stdin.read(), args.stdin)
-        xi1, xi2, mu = P[:, 0], P[:, 1], P[:, 2]
-    else:
-        if not all(given):
-            raise ValueError("--xi1, --xi2 and --mu are all required (or use --stdin csv|jsonl)")
-        xi1, xi2, mu = (np.asarray(v, dtype=float) for v in (args.xi1, args.xi2, args.mu))
-        lens = {len(xi1), len(xi2), len(mu)} - {1}
-        if len(lens) > 1:
-            raise ValueError(
-                f"--xi1/--xi2/--mu have {len(xi1)}/{len(xi2)}/{len(mu)} values; give equal "
-                "counts or single values (which are repeated)"
-            )
-    model = load(args.model)
-    recs = model.predict(xi1, xi2, mu).records()
-    if args.stdin or args.json:
-        out = sys.stdout
-        for r in recs:
-            out.write(json.dumps(r, allow_nan=False) + "\n")
+        if any(given) or si_given:
+            raise ValueError("give points either as options or on --stdin, not both")
+        model = ev.load(path)
+        return _stream(model, args.stdin, args.si)
+    if args.si:
+        model = ev.load(path)
+        rec = _answer(model, _si_values(args), si=True)
+        if args.json:
+            print(json.dumps(rec, allow_nan=False))
+        else:
+            _print_si(rec)
         return 0
+    if not all(given):
+        raise ValueError(
+            "--xi1, --xi2 and --mu are all required (or use --si, or --stdin csv|jsonl)"
+        )
+    lens = {len(args.xi1), len(args.xi2), len(args.mu)} - {1}
+    if len(lens) > 1:
+        raise ValueError(
+            f"--xi1/--xi2/--mu have {len(args.xi1)}/{len(args.xi2)}/{len(args.mu)} values; give "
+            "equal counts or single values (which are repeated)"
+        )
+    model = ev.load(path)
+    recs = ev.records(ev.predict(model, args.xi1, args.xi2, args.mu))
+    if args.json:
+        for r in recs:
+            sys.stdout.write(json.dumps(r, allow_nan=False) + "\n")
+        return 0
+    b = ev.bounds(model)
     for r in recs:
         if r["extrapolated"]:
-            b = model.bounds
             what = ", ".join(
                 f"{k} = {r[k]:g} outside [{b[k][0]:g}, {b[k][1]:g}]" for k in r["outside"]
             )
             sys.stderr.write(f"ripple query: warning: extrapolating ({what})\n")
+        if "mu" in r["outside"]:
+            from study.surrogate.physical import applicable_model
+
+            where = applicable_model(r["xi1"], r["xi2"], r["mu"], b["mu"])
+            cmd = f": {where['command']}" if where["command"] else ""
+            sys.stderr.write(f"ripple query: note: {where['note']}{cmd}\n")
     head = f"{'xi1':>9} {'xi2':>9} {'mu':>8} " + " ".join(f"{h:>10}" for _, h in _HUMAN)
     print(head + "  extrap")
     for r in recs:
@@ -126,3 +273,37 @@ def run(args: argparse.Namespace) -> int:
         flag = ",".join(r["outside"]) if r["extrapolated"] else "-"
         print(f"{r['xi1']:>9.4g} {r['xi2']:>9.4g} {r['mu']:>8.4g} {vals}  {flag}")
     return 0
+
+
+def _print_si(r: dict) -> None:
+    f_ci = f"{r['pull_off_force_newton_lo95']:.4g} .. {r['pull_off_force_newton_hi95']:.4g} N"
+    e_ci = f"{r['dissipated_energy_joule_lo95']:.4g} .. {r['dissipated_energy_joule_hi95']:.4g} J"
+    cmd = f" ({r['applicable_command']})" if r["applicable_command"] else ""
+    rows = [
+        (
+            "scene",
+            f"xi1 = {r['xi1']:.6g}, xi2 = {r['xi2']:.6g}, mu = {r['mu']:.6g}, "
+            f"delta_max = {r['delta_max']:.6g}",
+        ),
+        (
+            "pull-off F_c",
+            f"{r['pull_off_force']:.6g} [3 pi R w] = {r['pull_off_force_newton']:.6g} N "
+            f"(95%: {f_ci})",
+        ),
+        (
+            "dissipated W_d",
+            f"{r['dissipated_energy']:.6g} [3 pi w c_r^2] = "
+            f"{r['dissipated_energy_joule']:.6g} J (95%: {e_ci})",
+        ),
+        (
+            "regime",
+            f"s = {r['s']:.4g} +- {r['s_std']:.2g}, P(strengthening) = "
+            f"{r['p_strengthening']:.3g}, F_c / F_c,smooth = {r['strengthening_ratio']:.4g}",
+        ),
+        ("extrapolated", ", ".join(r["outside"]) if r["extrapolated"] else "no"),
+        ("applicable model", r["applicable_model"] + cmd),
+    ]
+    for k, v in rows:
+        print(f"{k:<17} {v}")
+    for n in r["notes"]:
+        sys.stderr.write(f"ripple query: note: {n}\n")

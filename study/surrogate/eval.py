@@ -1,16 +1,22 @@
-"""Reference evaluator of the surrogate's mean in pure numpy (no scikit-learn).
+"""Reference evaluator of the surrogate in pure numpy (no scikit-learn, no scipy).
 
 This file is the executable half of ``docs/surrogate-format.md``: it reads the JSON model written by
-:meth:`study.surrogate.Surrogate.save` and evaluates the posterior mean of each Gaussian process as
+:meth:`study.surrogate.Surrogate.save` and evaluates, for each Gaussian process, the posterior mean
 
     m(x) = y_std * (k(u(x), U) . alpha) + y_mean,     then the inverse target transform,
 
 with ``u`` the input transform to the unit cube, ``U`` the stored training inputs (already in the
-unit cube), ``k`` the stored kernel tree and ``alpha`` the stored ``alpha_`` weights.  It is short
-on purpose so that it can be rewritten in another language line by line; it does not compute the
-predictive standard deviation (that needs the Cholesky factor, i.e. a refit, see the format doc).
+unit cube), ``k`` the stored kernel tree and ``alpha`` the stored ``alpha_`` weights, and the
+predictive standard deviation
+
+    sigma(x) = y_std * sqrt(max(0, k(u, u) - v . v)),   L v = k(U, u),   L L^T = K(U, U) + nugget I,
+
+from the Cholesky factor ``L`` of the training covariance (the WhiteKernel's noise level on its
+diagonal, and in ``k(u, u)``), recomputed here from the stored kernel and training inputs.
+:func:`predict` returns every quantity ``ripple query`` prints, with the key names it prints.
+It is short on purpose so that it can be rewritten in another language line by line.
 It reads format versions 1 and 2 (version 2 adds the ``LinearFactor`` kernel class and stores
-``y_mean = 0`` for the regime GP, which the formula above needs no change for).  The inverse
+``y_mean = 0`` for the regime GP, which the formulas above need no change for).  The inverse
 target transforms are the table of :mod:`study.surrogate.transforms` and the smooth-sphere
 reference the rule of :mod:`study.smooth_reference`, both numpy only, the same ones the fit uses;
 importing this module imports neither scikit-learn nor scipy.
@@ -21,9 +27,11 @@ the dimensionless ``ln(F_c / F_c,smooth(mu))``.
 
 Usage::
 
-    from study.surrogate.eval import load_json, mean
+    from study.surrogate.eval import load, load_json, mean, predict, records
     model = load_json("model.json")
     out = mean(model, xi1, xi2, mu)   # dict: pull_off_force, dissipated_energy, s, pull_off_smooth
+    model = load("model.json")        # checked (schema, shapes, weights) and factored once
+    recs = records(predict(model, xi1, xi2, mu))   # one dict per point, as ripple query prints
 """
 
 from __future__ import annotations
@@ -37,7 +45,58 @@ import numpy as np
 from study import smooth_reference
 from study.surrogate import transforms
 
-__all__ = ["kernel_cross", "latent_mean", "load_json", "mean", "smooth_pull_off", "to_unit_cube"]
+__all__ = [
+    "BOX_TOL",
+    "OUTPUT_KEYS",
+    "READABLE_VERSIONS",
+    "SCHEMA_NAME",
+    "Z95",
+    "bounds",
+    "check",
+    "kernel_auto",
+    "kernel_cross",
+    "kernel_diag",
+    "latent",
+    "latent_mean",
+    "load",
+    "load_json",
+    "mean",
+    "outside_box",
+    "predict",
+    "records",
+    "smooth_pull_off",
+    "to_unit_cube",
+]
+
+#: Two-sided 95% normal quantile (Phi^-1(0.975)); the intervals are m -/+ Z95 sigma.
+Z95 = 1.959963984540054
+#: Box test tolerance in unit-cube coordinates: a training point on a face stays inside after
+#: log10 and back.
+BOX_TOL = 1e-9
+SCHEMA_NAME = "ripple-adhesion-surrogate"
+READABLE_VERSIONS = (1, 2)
+#: The keys of one prediction (one answer line of ``ripple query``), in their order; ``outside``
+#: (the names of the inputs outside the training box) comes last.
+OUTPUT_KEYS = (
+    "xi1",
+    "xi2",
+    "mu",
+    "pull_off_force",
+    "pull_off_force_std",
+    "pull_off_force_lo95",
+    "pull_off_force_hi95",
+    "dissipated_energy",
+    "dissipated_energy_std",
+    "dissipated_energy_lo95",
+    "dissipated_energy_hi95",
+    "s",
+    "s_std",
+    "p_strengthening",
+    "pull_off_smooth",
+    "strengthening_ratio",
+    "extrapolated",
+    "outside",
+)
 
 
 def load_json(path: str | Path) -> dict:
@@ -129,4 +188,297 @@ def mean(model: dict, xi1, xi2, mu) -> dict[str, np.ndarray]:
         out[gp["output"]] = transforms.inverse(gp["transform"], latent_mean(model, name, u))
     mu_flat = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (xi1, xi2, mu)))[2].ravel()
     out["pull_off_smooth"] = smooth_pull_off(model, mu_flat)
+    return out
+
+
+# --- the full prediction: standard deviations, intervals, probabilities, the box ------------------
+
+
+def kernel_auto(node: dict, U: np.ndarray) -> np.ndarray:
+    """Training covariance ``K(U, U)`` of the stored kernel tree, white noise on its diagonal."""
+    cls = node["class"]
+    if cls == "Sum":
+        return kernel_auto(node["k1"], U) + kernel_auto(node["k2"], U)
+    if cls == "Product":
+        return kernel_auto(node["k1"], U) * kernel_auto(node["k2"], U)
+    if cls == "WhiteKernel":
+        # k(X) of a white-noise kernel is noise_level * I: it counts between a training point and
+        # itself (the training covariance, the prior variance), never across points.
+        return float(node["noise_level"]) * np.eye(len(U))
+    return kernel_cross(node, U, U)
+
+
+def kernel_diag(node: dict, u: np.ndarray) -> np.ndarray:
+    """Prior variances ``k(u_i, u_i)`` (white noise included), shape ``(len(u),)``."""
+    cls = node["class"]
+    if cls == "Sum":
+        return kernel_diag(node["k1"], u) + kernel_diag(node["k2"], u)
+    if cls == "Product":
+        return kernel_diag(node["k1"], u) * kernel_diag(node["k2"], u)
+    if cls == "ConstantKernel":
+        return np.full(len(u), float(node["constant_value"]))
+    if cls == "WhiteKernel":
+        return np.full(len(u), float(node["noise_level"]))
+    if cls in ("Matern", "RBF"):
+        _matern_or_rbf(node, u[:1], u[:1])  # rejects an unsupported nu like kernel_cross
+        return np.ones(len(u))
+    if cls == "LinearFactor":
+        d, z = int(node["dim"]), float(node["zero"])
+        return (u[:, d] - z) ** 2
+    raise ValueError(f"kernel class {cls!r} is not in the whitelist")
+
+
+def _cholesky(model: dict, target: str) -> np.ndarray:
+    gp = model["targets"][target]
+    U = np.asarray(model["X_train"], dtype=float)
+    K = kernel_auto(gp["kernel"], U)
+    K[np.diag_indices_from(K)] += float(gp.get("nugget", 1e-10))
+    try:
+        return np.linalg.cholesky(K)
+    except np.linalg.LinAlgError:
+        raise ValueError(
+            f"targets.{target}: training covariance is not positive definite"
+        ) from None
+
+
+def _factor(model: dict, target: str) -> np.ndarray:
+    """The Cholesky factor of one target, computed once per model dict (cached under ``_L``)."""
+    cache = model.setdefault("_L", {})
+    if target not in cache:
+        cache[target] = _cholesky(model, target)
+    return cache[target]
+
+
+def latent(model: dict, target: str, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Posterior mean and standard deviation of one target's GP in its transformed space."""
+    gp = model["targets"][target]
+    U = np.asarray(model["X_train"], dtype=float)
+    k = kernel_cross(gp["kernel"], u, U)
+    m = gp["y_std"] * (k @ np.asarray(gp["alpha_"], dtype=float)) + gp["y_mean"]
+    v = np.linalg.solve(_factor(model, target), k.T)  # L v = k(U, u), L lower triangular
+    var = kernel_diag(gp["kernel"], u) - np.einsum("ij,ij->j", v, v)
+    # Round-off can leave a tiny negative variance at a training point: it is 0.
+    return m, gp["y_std"] * np.sqrt(np.maximum(var, 0.0))
+
+
+def outside_box(model: dict, u: np.ndarray) -> dict[str, np.ndarray]:
+    """Per input, True where ``u < -BOX_TOL`` or ``u > (hi - lo) / scale + BOX_TOL``."""
+    out = {}
+    for j, spec in enumerate(model["inputs"]):
+        u_max = (float(spec["hi"]) - float(spec["lo"])) / float(spec["scale"])
+        out[spec["name"]] = (u[:, j] < -BOX_TOL) | (u[:, j] > u_max + BOX_TOL)
+    return out
+
+
+def _phi(x: np.ndarray) -> np.ndarray:
+    """Standard normal CDF, Phi(x) = erfc(-x / sqrt 2) / 2."""
+    return np.array([0.5 * math.erfc(-float(t) / math.sqrt(2.0)) for t in np.ravel(x)])
+
+
+def _inputs(model: dict, xi1, xi2, mu) -> list[np.ndarray]:
+    cols = []
+    for spec, v in zip(model["inputs"], (xi1, xi2, mu), strict=True):
+        name = spec["name"]
+        try:
+            a = np.asarray(v, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"{name} must be numeric, got {v!r}") from None
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"{name} must be finite, got {v!r}")
+        if spec["transform"] == "log10" and np.any(a <= 0):
+            raise ValueError(f"{name} must be > 0 (the model uses log10 {name})")
+        cols.append(a)
+    try:
+        return [c.ravel() for c in np.broadcast_arrays(*cols)]
+    except ValueError:
+        shapes = ", ".join(
+            f"{s['name']}{c.shape}" for s, c in zip(model["inputs"], cols, strict=True)
+        )
+        raise ValueError(f"inputs do not broadcast: {shapes}") from None
+
+
+def predict(model: dict, xi1, xi2, mu) -> dict[str, np.ndarray]:
+    """Everything ``ripple query`` prints, flattened over the broadcast inputs.
+
+    Keys: :data:`OUTPUT_KEYS` (``outside`` as ``outside_<input>`` boolean arrays).  For each GP
+    the median ``v = inverse(m)``, ``v_lo95, v_hi95 = inverse(m -/+ Z95 sigma)``,
+    ``v_std = |d inverse/dy (m)| sigma`` (delta method, original units); ``dissipated_energy`` and
+    its interval clipped at 0; ``s``, ``s_std`` the regime GP's ``m``, ``sigma`` themselves;
+    ``p_strengthening = Phi(m_s / max(sigma_s, 1e-300))``; ``strengthening_ratio = exp(m_s)``;
+    ``pull_off_smooth`` the smooth table's rule (clamped).
+
+    Raises
+    ------
+    ValueError
+        If an input is not finite, or <= 0 where the model maps it by log10.
+    """
+    x1, x2, m3 = _inputs(model, xi1, xi2, mu)
+    u = to_unit_cube(model, x1, x2, m3)
+    out: dict[str, np.ndarray] = {"xi1": x1.copy(), "xi2": x2.copy(), "mu": m3.copy()}
+    lat = {}
+    for name, gp in model["targets"].items():
+        m, sd = latent(model, name, u)
+        lat[gp["output"]] = (m, sd)
+        tr, key = gp["transform"], gp["output"]
+        out[key] = transforms.inverse(tr, m)
+        out[key + "_std"] = np.abs(transforms.inverse_derivative(tr, m)) * sd
+        out[key + "_lo95"] = transforms.inverse(tr, m - Z95 * sd)
+        out[key + "_hi95"] = transforms.inverse(tr, m + Z95 * sd)
+    # W_d >= 0 physically; asinh admits negatives, so the median and the interval are clipped.
+    for k in ("dissipated_energy", "dissipated_energy_lo95", "dissipated_energy_hi95"):
+        out[k] = np.maximum(out[k], 0.0)
+    s_m, s_sd = lat["s"]
+    out["s"], out["s_std"] = s_m, s_sd
+    out.pop("s_lo95", None), out.pop("s_hi95", None)
+    out["p_strengthening"] = _phi(s_m / np.maximum(s_sd, 1e-300))
+    out["pull_off_smooth"] = smooth_pull_off(model, m3)
+    out["strengthening_ratio"] = np.exp(s_m)
+    box = outside_box(model, u)
+    out["extrapolated"] = np.logical_or.reduce(list(box.values()))
+    out.update({f"outside_{k}": v for k, v in box.items()})
+    return out
+
+
+def records(pred: dict[str, np.ndarray]) -> list[dict]:
+    """One JSON-ready dict per point of :func:`predict`, keys in :data:`OUTPUT_KEYS` order."""
+    names = [k[len("outside_") :] for k in pred if k.startswith("outside_")]
+    recs = []
+    for i in range(len(pred["xi1"])):
+        r = {k: float(pred[k][i]) for k in OUTPUT_KEYS[:-2]}
+        r["extrapolated"] = bool(pred["extrapolated"][i])
+        r["outside"] = [n for n in names if pred[f"outside_{n}"][i]]
+        recs.append(r)
+    return recs
+
+
+# --- a checked model: what a loader must refuse ---------------------------------------------------
+
+
+def _where(cond: bool, msg: str) -> None:
+    if not cond:
+        raise ValueError(msg)
+
+
+def check(model: dict) -> dict:
+    """Refuse a model dict a reader of versions 1 and 2 must not evaluate; return it factored.
+
+    Checks the schema name and version, the three inputs, the shapes, the transform kinds, the
+    kernel classes, and (as :func:`study.surrogate.load` does) that the stored ``alpha_``,
+    ``y_mean`` and ``y_std`` are those the stored kernel and training data give.
+
+    Raises
+    ------
+    ValueError
+        One line naming what is wrong.
+    """
+    _where(isinstance(model, dict), "not a surrogate model (top level is not an object)")
+    schema = model.get("schema")
+    _where(isinstance(schema, dict), "missing 'schema' in the top level")
+    name, version = schema.get("name"), schema.get("version")
+    _where(name == SCHEMA_NAME, f"schema name is {name!r}, expected {SCHEMA_NAME!r}")
+    _where(
+        not isinstance(version, bool) and version in READABLE_VERSIONS,
+        f"schema version {version!r} is not supported (this code reads versions "
+        f"{', '.join(map(str, READABLE_VERSIONS))}); refit the model or use a matching "
+        "ripple-adhesion",
+    )
+    for key in ("inputs", "X_train", "targets", "smooth_table"):
+        _where(key in model, f"missing '{key}' in the top level")
+    inputs = model["inputs"]
+    _where(isinstance(inputs, list) and len(inputs) == 3, "expected 3 inputs")
+    for i, (spec, want) in enumerate(zip(inputs, ("xi1", "xi2", "mu"), strict=True)):
+        _where(isinstance(spec, dict), f"inputs[{i}] is not an object")
+        for key in ("name", "transform", "lo", "hi", "scale"):
+            _where(key in spec, f"missing '{key}' in inputs[{i}]")
+        _where(
+            spec["name"] == want and spec["transform"] in ("log10", "linear"),
+            f"inputs[{i}] = {spec['name']!r}/{spec['transform']!r}; expected {want!r} log10|linear",
+        )
+        lo, hi, sc = (float(spec[k]) for k in ("lo", "hi", "scale"))
+        _where(
+            math.isfinite(lo) and math.isfinite(hi) and hi >= lo and sc > 0,
+            f"inputs[{i}] bounds lo={lo}, hi={hi}, scale={sc} are not a finite interval",
+        )
+    try:
+        U = np.asarray(model["X_train"], dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError("X_train is not a numeric array") from None
+    _where(U.ndim == 2 and U.shape[1] == 3 and np.all(np.isfinite(U)), "X_train must be (n, 3)")
+    for tname in ("log_pull_off_force", "asinh_dissipated_energy", "s"):
+        _where(tname in model["targets"], f"missing '{tname}' in targets")
+        gp = model["targets"][tname]
+        for key in ("output", "transform", "kernel", "y_mean", "y_std", "y_train", "alpha_"):
+            _where(key in gp, f"missing '{key}' in targets.{tname}")
+        y = np.asarray(gp["y_train"], dtype=float)
+        a = np.asarray(gp["alpha_"], dtype=float)
+        _where(
+            y.shape == a.shape == (len(U),) and np.all(np.isfinite(y)) and np.all(np.isfinite(a)),
+            f"targets.{tname}: y_train ({y.size}) / alpha_ ({a.size}) do not match "
+            f"X_train ({len(U)} rows)",
+        )
+        transforms.inverse(gp["transform"], np.zeros(1))  # unknown kind: ValueError
+        norm = gp.get("normalize_y", True)
+        _where(
+            norm is True or norm == "scale",
+            f"targets.{tname}.normalize_y = {norm!r} must be true or 'scale'",
+        )
+        # The normalisation and the weights the data give (scikit-learn's normalize_y: the mean
+        # and the population std, a std below 10 eps taken as 1; "scale": no mean, the RMS).
+        eps10 = 10.0 * np.finfo(float).eps
+        if norm is True:
+            ref_mean, ref_std = float(np.mean(y)), float(np.std(y))
+        else:
+            ref_mean, ref_std = 0.0, float(np.sqrt(np.mean(y**2)))
+        ref_std = ref_std if ref_std > eps10 else 1.0
+        y_mean, y_std = float(gp["y_mean"]), float(gp["y_std"])
+        L = _factor(model, tname)
+        refit = np.linalg.solve(L.T, np.linalg.solve(L, (y - ref_mean) / ref_std))
+        K = kernel_auto(gp["kernel"], U)
+        m_stored, m_refit = K @ a, K @ refit
+        _where(
+            np.max(np.abs(m_stored - m_refit)) <= 1e-6 * max(1.0, np.max(np.abs(m_refit)))
+            and abs(y_mean - ref_mean) <= 1e-9 * max(1.0, abs(y_mean))
+            and abs(y_std - ref_std) <= 1e-9 * max(1.0, y_std),
+            f"targets.{tname}: stored alpha_/y normalisation are inconsistent with X_train, "
+            "y_train and the kernel (file edited or corrupted)",
+        )
+    st = model["smooth_table"]
+    _where(
+        isinstance(st, dict) and "mu" in st and "pull_off_force" in st,
+        "missing 'mu' or 'pull_off_force' in smooth_table",
+    )
+    return model
+
+
+def load(path: str | Path) -> dict:
+    """Read, :func:`check` and factor a model file; errors name the file (one line).
+
+    Raises
+    ------
+    FileNotFoundError
+        If the file does not exist.
+    ValueError
+        If it is not JSON or :func:`check` refuses it.
+    """
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"model file {path} does not exist")
+    try:
+        obj = json.loads(path.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise ValueError(f"{path}: not a valid JSON model file ({exc})") from None
+    try:
+        return check(obj)
+    except (ValueError, TypeError, KeyError, AttributeError, IndexError) as exc:
+        raise ValueError(f"{path}: {exc}") from None
+
+
+def bounds(model: dict) -> dict[str, tuple[float, float]]:
+    """The training box in original units, ``{name: (lo, hi)}``."""
+    out = {}
+    for spec in model["inputs"]:
+        lo, hi = float(spec["lo"]), float(spec["hi"])
+        if spec["transform"] == "log10":
+            lo, hi = 10.0**lo, 10.0**hi
+        out[spec["name"]] = (lo, hi)
     return out
