@@ -104,7 +104,7 @@ def test_csv_round_trip(quick_bench, tmp_path):
 
 
 def test_bench_unknown_model_file_is_a_clean_error(tmp_path, capsys):
-    rc = main(["bench", "accuracy", "--small", "--out", str(tmp_path), "--model", "nope.json"])
+    rc = main(["bench", "accuracy", "--small", "--out", str(tmp_path), "--surrogate", "nope.json"])
     assert rc == 2
     assert "nope.json" in capsys.readouterr().err
 

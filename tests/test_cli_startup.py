@@ -47,7 +47,7 @@ def test_query_imports_numpy_only(toy_model_file):
         f"main(['query', '--surrogate', {str(toy_model_file)!r}, '--xi1', '10', '--xi2', '0.1', "
         "'--mu', '1.5', '--json'])"
     )
-    assert heavy == ["numpy"] and commands == ["study.commands.query"]
+    assert heavy == ["numpy"] and commands == ["study.commands._surrogate", "study.commands.query"]
 
 
 def test_query_si_imports_numpy_only(toy_model_file):

@@ -274,14 +274,14 @@ def test_status_shows_the_live_writer(tmp_path, capsys):
 
     path = tmp_path / "s.zarr"
     _tiny_store(path)
-    assert main(["status", str(path)]) == 0
+    assert main(["status", str(path)]) == 0  # the store as a positional argument, as before
     assert "writer: none" in capsys.readouterr().out
     holder, _ = _holder(path, "live0001")
     try:
-        assert main(["status", str(path)]) == 0
+        assert main(["status", "--store", str(path)]) == 0
         line = next(x for x in capsys.readouterr().out.splitlines() if x.startswith("writer:"))
         assert "run live0001" in line and f"pid {holder.pid}" in line and line.endswith("(live)")
-        assert main(["status", str(path), "--json"]) == 0
+        assert main(["status", "--store", str(path), "--json"]) == 0
         lease = json.loads(capsys.readouterr().out)["lease"]
         assert lease["pid"] == holder.pid and lease["stale"] is None
         holder.send_signal(signal.SIGKILL)

@@ -40,7 +40,9 @@ def test_phase_diagram_command_writes_png(model_file, tmp_path, capsys):
     import matplotlib.image as mpimg
 
     out = tmp_path / "pd.png"
-    rc = main(["phase-diagram", "--model", str(model_file), "--out", str(out), "--mu", "1", "3"])
+    rc = main(
+        ["phase-diagram", "--surrogate", str(model_file), "--out", str(out), "--mu", "1", "3"]
+    )
     assert rc == 0 and out.stat().st_size > 0
     img = mpimg.imread(out)
     # two panels side by side: wider than tall, RGB(A), at least a few hundred pixels
@@ -56,12 +58,13 @@ def test_phase_diagram_defaults_and_errors(model_file, tmp_path, capsys):
     mus = default_mu_values(load(model_file))
     assert len(mus) == 3 and all(0.5 <= m <= 6.0 for m in mus)
     out = tmp_path / "d.png"
-    assert main(["phase-diagram", "--model", str(model_file), "--out", str(out)]) == 0
+    assert main(["phase-diagram", "--surrogate", str(model_file), "--out", str(out)]) == 0
     assert (
-        main(["phase-diagram", "--model", str(model_file), "--out", str(tmp_path / "x.pdf")]) == 2
+        main(["phase-diagram", "--surrogate", str(model_file), "--out", str(tmp_path / "x.pdf")])
+        == 2
     )
     assert "png" in capsys.readouterr().err
-    rc = main(["phase-diagram", "--model", str(model_file), "--out", str(out), "--mu", "50"])
+    rc = main(["phase-diagram", "--surrogate", str(model_file), "--out", str(out), "--mu", "50"])
     assert rc == 0 and "outside the training range" in capsys.readouterr().err
 
 

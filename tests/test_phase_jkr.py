@@ -101,7 +101,7 @@ def test_phase_diagram_command_guduru_flag(toy_model, tmp_path, capsys):
     model = toy_model.save(tmp_path / "m.json")
     out = tmp_path / "g.png"
     # a 4 x 4 field: 16 analytic cycles over the toy's box, ~1-2 s
-    args = ["phase-diagram", "--model", str(model), "--out", str(out), "--mu", "2"]
+    args = ["phase-diagram", "--surrogate", str(model), "--out", str(out), "--mu", "2"]
     assert main([*args, "--guduru", "--guduru-grid", "4", "4", "--grid", "16"]) == 0
     assert out.stat().st_size > 0
     # --delta-max only means something for the overlay: refused without it, naming the flag

@@ -113,7 +113,17 @@ def test_refine_cli_on_a_real_store(tmp_path, capsys, dask_client):
     run_sweep(spec, store, client=dask_client, progress=False)
     m0, m1 = tmp_path / "m0.json", tmp_path / "m1.json"
     assert main(["fit", "--store", str(store), "--out", str(m0), "--folds", "0"]) == 0
-    argv = ["refine", "--store", str(store), "--model", str(m0), "--budget", "4", "--batch", "2"]
+    argv = [
+        "refine",
+        "--store",
+        str(store),
+        "--surrogate",
+        str(m0),
+        "--budget",
+        "4",
+        "--batch",
+        "2",
+    ]
     # through --scheduler: the CLI connects to the session's cluster instead of starting one
     sched = dask_client.scheduler.address
     assert main([*argv, "--out", str(m1), "--scheduler", sched]) == 0

@@ -5,12 +5,14 @@ from __future__ import annotations
 import argparse
 import sys
 
+from study.commands._surrogate import add_surrogate_argument, surrogate_path
+
 HELP = "plot the surrogate's strengthening/weakening map over (xi1, xi2), one panel per mu"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--model", required=True, help="model file written by `ripple fit`")
-    parser.add_argument("--out", required=True, help="PNG file to write")
+    add_surrogate_argument(parser)
+    parser.add_argument("--out", required=True, help="PNG file to write (overwritten)")
     parser.add_argument("--mu", type=float, nargs="+", default=None, help="panel mu values")
     parser.add_argument("--grid", type=int, default=160, help="grid points per axis")
     parser.add_argument("--dpi", type=int, default=120)
@@ -45,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--grid = {args.grid} must be >= 8")
     if not str(args.out).lower().endswith(".png"):
         raise ValueError(f"--out {args.out} must be a .png file")
-    model = load(args.model)
+    model = load(surrogate_path(args, "phase-diagram"))
     lo, hi = model.bounds["mu"]
     for m in args.mu or []:
         if not lo <= m <= hi:

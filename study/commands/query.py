@@ -30,6 +30,7 @@ import math
 import sys
 
 from solver.threads import pin_environment
+from study.commands._surrogate import add_surrogate_argument, surrogate_path
 
 # One BLAS thread before numpy loads: the evaluator's Cholesky factors are a few hundred rows,
 # where a second OpenBLAS thread costs more than it gives (measured on the shared 2-core
@@ -59,38 +60,6 @@ _SI_OPTIONS = {
     "wavelength": "ripple wavelength lambda (m; inf for a smooth sphere)",
     "delta-max-m": "deepest approach delta_max (m; default: Delta_max = 1, i.e. c_r^2/R)",
 }
-
-
-def add_surrogate_argument(parser: argparse.ArgumentParser, required: bool = True) -> None:
-    """``--surrogate FILE``, with ``--model FILE`` still accepted (deprecated: see
-    :func:`surrogate_path`)."""
-    parser.add_argument(
-        "--surrogate", metavar="FILE", default=None, help="surrogate model file from `ripple fit`"
-    )
-    parser.add_argument("--model", dest="model_file", default=None, help=argparse.SUPPRESS)
-    parser.set_defaults(_surrogate_required=required)
-
-
-def surrogate_path(args: argparse.Namespace, command: str) -> str | None:
-    """The surrogate file of ``--surrogate`` (or of the deprecated ``--model``, with a one-line
-    note on stderr).
-
-    Raises
-    ------
-    ValueError
-        Both given, or neither where the command needs one.
-    """
-    new, old = args.surrogate, getattr(args, "model_file", None)
-    if new is not None and old is not None:
-        raise ValueError("give the surrogate once: --surrogate FILE (--model FILE is deprecated)")
-    if old is not None:
-        sys.stderr.write(
-            f"ripple {command}: note: --model FILE is deprecated here; use --surrogate FILE\n"
-        )
-        return old
-    if new is None and getattr(args, "_surrogate_required", True):
-        raise ValueError("--surrogate FILE is required (a model file written by `ripple fit`)")
-    return new
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -6,15 +6,19 @@ import argparse
 import sys
 from pathlib import Path
 
+from study.commands._surrogate import add_surrogate_argument, surrogate_path
+
 HELP = "adaptive sampling: run N new points at the uncertain regime boundary, refit the model"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--store", required=True, help="sweep store to extend")
-    parser.add_argument("--model", required=True, help="current model file (JSON)")
+    add_surrogate_argument(parser)
     parser.add_argument("--budget", type=int, required=True, help="number of new solver runs")
     parser.add_argument("--batch", type=int, default=None, help="points per cluster batch")
-    parser.add_argument("--out", default=None, help="new model file (default: overwrite --model)")
+    parser.add_argument(
+        "--out", default=None, help="new model file (default: overwrite the --surrogate file)"
+    )
     parser.add_argument(
         "--variance-fraction",
         type=float,
@@ -48,8 +52,9 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--batch = {args.batch} must be >= 1")
     if not Path(args.store).exists():
         raise FileNotFoundError(f"store {args.store} does not exist")
-    model = load(args.model)
-    out = Path(args.out or args.model)
+    path = surrogate_path(args, "refine")
+    model = load(path)
+    out = Path(args.out or path)
     sweep_kwargs = {"workers": args.workers, "scheduler": args.scheduler}
     new, pts = refine(
         args.store,

@@ -13,7 +13,9 @@ HELP = "show a sweep store's counts by status, failed points, spec, provenance a
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("path", help="Zarr store of a sweep")
+    parser.add_argument("--store", default=None, help="Zarr store of a sweep")
+    # The store as a positional argument, as before --store was the one spelling.
+    parser.add_argument("path", nargs="?", default=None, help=argparse.SUPPRESS)
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
 
 
@@ -76,6 +78,8 @@ def _lease_line(lease: dict | None) -> str:
 def run(args: argparse.Namespace) -> int:
     from study.store import store_summary
 
-    s = store_summary(args.path)
+    if (args.store is None) == (args.path is None):
+        raise ValueError("give the store once: --store STORE (or as the one argument)")
+    s = store_summary(args.store or args.path)
     print(json.dumps(s, indent=2, sort_keys=True) if args.json else format_status(s))
     return 0
