@@ -15,7 +15,7 @@
 # # Strengthening or weakening: the phase diagram from a sweep and its surrogate
 #
 # 1. Open a sweep store with xarray: ``RIPPLE_STORE`` if set; otherwise build one with
-#    ``study.sweep.run_sweep`` in a temporary folder (an 80-point grid at ``refine = 0.5`` under
+#    ``ripple sweep`` in a temporary folder (an 80-point grid at ``refine = 0.5`` under
 #    ``RIPPLE_SMALL=1``, the ``demo`` preset otherwise).
 # 2. Fit the GP surrogate to it (``study.surrogate.fit_store``), or load ``RIPPLE_MODEL``.
 # 3. Draw the strengthening/weakening maps (``study.plots.plot_phase_diagram``), the surrogate's
@@ -26,6 +26,9 @@
 
 # %%
 import os
+import shlex
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -43,7 +46,6 @@ from study.phase import jump_curve, monotonicity_curve
 from study.plots import plot_phase_diagram
 from study.store import open_store
 from study.surrogate import fit_store, format_report, load
-from study.sweep import run_sweep
 
 SMALL = os.environ.get("RIPPLE_SMALL", "") not in ("", "0")
 OUT = Path(os.environ.get("RIPPLE_OUT", "out/notebooks"))
@@ -64,11 +66,22 @@ if store_path:
 else:
     tmp = tempfile.mkdtemp(prefix="ripple-nb02-")
     store_path = str(Path(tmp) / "study.zarr")
+    # The sweep runs in a process of its own, as from a shell.  Dask's local worker processes
+    # start by re-running the main script (Python's "spawn" start method): run as
+    # `python notebooks/02_phase_diagram.py`, that is this file, whose cells cannot sit under an
+    # `if __name__ == "__main__":` guard, and a cluster started from here fails ("Nanny failed to
+    # start").  The CLI has the guard, so this cell works the same in Jupyter and as a script.
+    args = ["sweep", "--preset", SMALL_SPEC if SMALL else "demo", "--store", store_path]
+    args += ["--workers", str(WORKERS), "--no-progress"]
+    print("$ ripple", shlex.join(args))
     t0 = time.perf_counter()
-    summary = run_sweep(
-        SMALL_SPEC if SMALL else "demo", store_path, workers=WORKERS, progress=False
+    proc = subprocess.run(
+        [sys.executable, "-m", "study.cli", *args], capture_output=True, text=True
     )
-    print(f"swept {store_path} in {time.perf_counter() - t0:.1f} s:", summary)
+    print(proc.stdout + proc.stderr, end="")
+    if proc.returncode not in (0, 1):  # 1: some points failed, stored as failed
+        raise RuntimeError(f"ripple sweep exited with status {proc.returncode}")
+    print(f"swept {store_path} in {time.perf_counter() - t0:.1f} s")
 
 # %%
 ds = open_store(store_path)

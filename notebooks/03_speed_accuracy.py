@@ -37,6 +37,9 @@ from solver.threads import pin_environment
 pin_environment()
 
 import os
+import shlex
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -56,7 +59,6 @@ from study import failure_maps as fm
 from study import plots
 from study.store import open_store
 from study.surrogate import fit_store, load
-from study.sweep import run_sweep
 
 SMALL = os.environ.get("RIPPLE_SMALL", "") not in ("", "0")
 OUT = Path(os.environ.get("RIPPLE_OUT", "out/notebooks"))
@@ -79,7 +81,18 @@ if model_path:
 else:
     if not store_path:
         store_path = str(Path(tempfile.mkdtemp(prefix="ripple-nb03-")) / "train.zarr")
-        run_sweep(SPEC, store_path, workers=WORKERS, progress=False)
+        # In a process of its own, as from a shell: Dask's local worker processes re-run the main
+        # script when they start, and this file as a script has no main guard (notebook 02).
+        args = ["sweep", "--preset", SPEC, "--store", store_path, "--workers", str(WORKERS)]
+        print("$ ripple", shlex.join(args))
+        proc = subprocess.run(
+            [sys.executable, "-m", "study.cli", *args, "--no-progress"],
+            capture_output=True,
+            text=True,
+        )
+        print(proc.stdout + proc.stderr, end="")
+        if proc.returncode not in (0, 1):  # 1: some points failed, stored as failed
+            raise RuntimeError(f"ripple sweep exited with status {proc.returncode}")
     model = fit_store(store_path, n_restarts=3, cv_folds=0)
 # The surrogate learns the BEM at its store's settings: held-out runs use the same ones.
 if store_path and Path(store_path).exists():

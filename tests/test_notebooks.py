@@ -1,19 +1,21 @@
-"""The notebooks run top to bottom (jupytext py:percent -> ipynb, executed with nbclient).
+"""The notebooks run top to bottom both ways: in a Jupyter kernel (jupytext py:percent -> ipynb,
+executed with nbclient) and as plain scripts (``python notebooks/NN_*.py``).
 
 Each runs on small settings (``RIPPLE_SMALL=1``) with ``MPLBACKEND=Agg``; figures go to a
-temporary ``RIPPLE_OUT``.  Measured on 2 shared cores: 01 ~10 s, 02 ~30-40 s (an 80-point Dask
-sweep), 03 ~115 s; those above ~60 s are marked ``slow`` (CI runs the slow marker too).
+temporary ``RIPPLE_OUT``.  Measured on 2 shared cores, in a kernel: 01 ~10 s, 02 ~30-40 s (an
+80-point Dask sweep), 03 ~115 s; as scripts: 01 ~5 s, 02 ~18 s, 03 ~115 s.  Those above ~60 s are
+marked ``slow`` (CI runs the slow marker too).  The kernel tests need the ``notebooks`` extra
+(skipped without jupytext/nbclient); the script tests need only IPython.
 """
 
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
-
-jupytext = pytest.importorskip("jupytext")
-nbclient = pytest.importorskip("nbclient")
 
 ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOKS = ROOT / "notebooks"
@@ -24,8 +26,10 @@ CELL_TIMEOUT_S = 600
 
 def run_notebook(name: str, out: Path) -> dict:
     """Convert ``notebooks/<name>`` and execute it in a fresh python3 kernel; return the notebook."""
+    jupytext = pytest.importorskip("jupytext")
+    nbclient = pytest.importorskip("nbclient")
     nb = jupytext.read(NOTEBOOKS / name)
-    env = {"RIPPLE_SMALL": "1", "MPLBACKEND": "Agg", "RIPPLE_OUT": str(out)}
+    env = _small_env(out)
     old = {k: os.environ.get(k) for k in env}
     os.environ.update(env)  # the kernel inherits this process's environment
     try:
@@ -43,6 +47,59 @@ def run_notebook(name: str, out: Path) -> dict:
             else:
                 os.environ[k] = v
     return nb
+
+
+def _small_env(out: Path) -> dict[str, str]:
+    return {"RIPPLE_SMALL": "1", "MPLBACKEND": "Agg", "RIPPLE_OUT": str(out)}
+
+
+def run_script(name: str, out: Path) -> subprocess.CompletedProcess:
+    """Run ``python notebooks/<name>`` from the repository root, as the README says; fail on rc."""
+    pytest.importorskip("IPython")
+    proc = subprocess.run(
+        [sys.executable, str(NOTEBOOKS / name)],
+        cwd=ROOT,
+        env={**os.environ, **_small_env(out)},
+        capture_output=True,
+        text=True,
+        timeout=CELL_TIMEOUT_S,
+    )
+    assert proc.returncode == 0, (
+        f"{name} as a script: exit {proc.returncode}\n{proc.stderr[-3000:]}"
+    )
+    return proc
+
+
+#: notebook -> the figures (and files) it must write, in either mode
+EXPECTED = {
+    "01_seed_cases.py": {"seed_a.png", "seed_b.png", "seed_c.png"},
+    "02_phase_diagram.py": {"phase.png", "uncertainty.png", "surrogate.json"},
+    "03_speed_accuracy.py": {
+        "work_precision.png",
+        "failure_analytic.png",
+        "failure_refinement.png",
+        "work_precision.csv",
+    },
+}
+
+
+def _written(out: Path) -> set[str]:
+    """The figures of a real size and the non-figure files under ``out``."""
+    return {p.name for p in _pngs(out)} | {p.name for p in out.iterdir() if p.suffix != ".png"}
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        "01_seed_cases.py",
+        # 02 sweeps on a local Dask cluster: as a script this used to fail ("Nanny failed to start")
+        "02_phase_diagram.py",
+        pytest.param("03_speed_accuracy.py", marks=pytest.mark.slow),
+    ],
+)
+def test_runs_as_a_script(name, tmp_path):
+    run_script(name, tmp_path)
+    assert EXPECTED[name] <= _written(tmp_path)
 
 
 def _pngs(out: Path) -> list[Path]:
