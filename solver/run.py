@@ -24,6 +24,7 @@ from collections.abc import Callable
 import numpy as np
 
 from solver.adaptive_mesh import MeshPlan
+from solver.continuation import equilibrium_curve
 from solver.loading import StageFollower
 from solver.params import Scene
 from solver.path import PathFollower, schedule
@@ -114,8 +115,11 @@ def run_point(
         settings = Settings.from_dict(settings)
     model, reason = choose_model(scene2d, settings)
     if model == MODEL_2D:
-        if not math.isinf(settings.stiffness):
-            raise ValueError("stiffness: a stage spring is implemented on the radial mesh only")
+        if not math.isinf(settings.stiffness) or settings.branches != "stable":
+            raise ValueError(
+                "stiffness, branches: a stage spring and the whole equilibrium curve are "
+                "implemented on the radial mesh only"
+            )
         return _run_2d(scene2d, settings, reason, t0, progress)
     return run_axisym(scene, settings, reason, t0, progress)
 
@@ -178,14 +182,21 @@ def run_axisym(
             )  # fmt: skip
             out = follower.run()
             sched = follower.schedule
+        curve, curve_flags = None, []
+        if settings.branches == "all":
+            curve, curve_flags = equilibrium_curve(scene, res, settings)
     if remesher is not None:
         resolution |= {
             "n_remesh": remesher.n_remesh,
             "n_nodes_max": max(n, remesher.max_nodes),
         }
-    return assemble(
+    result = assemble(
         scene, MODEL_AXISYM, reason, out, sched, warnings, resolution, t0, settings.stiffness
     )
+    if settings.branches == "all":
+        result.equilibrium = curve
+        result.warnings.extend(curve_flags)
+    return result
 
 
 def run_baseline(params: Scene | dict, settings: Settings | dict | None = None) -> Result:

@@ -1,0 +1,381 @@
+"""The whole equilibrium curve: pseudo-arc-length continuation in (u, D) through its folds.
+
+Units contract: gap-equation units (``u``, ``D``, ``H`` in eps, energies in (8 w / 3) R eps),
+forces ``F`` in 3 pi R w; :func:`trace` returns them in these units and
+:func:`to_curve` converts to the result's (Delta in c_r^2 / R, C in c_r).
+
+The displacement-controlled path only visits states where the Hessian ``S + diag(A P')`` is
+positive definite; its Cholesky-based machinery does not apply on the unstable branches in
+between.  Here the equilibrium ``R(u, D) = S u - A P(g0 - D - u) = 0`` is followed as a curve in
+``(u, D)`` with the arc length in the inner product ``<x, y> = u.v / n + D_x D_y`` (each annulus
+weighs ``1/n``: a step moves the contact's displacement and D alike).  Each step predicts along
+the tangent and corrects by chord-Newton on ``R = 0`` plus the arc-length constraint; the
+bordered ``(n + 1)`` system is solved by block elimination with the symmetric-indefinite factor
+(LDL^T, lapack ``dsytrf``) of the Hessian, which also gives the Hessian's inertia at every state:
+``n_negative`` is the number of its negative eigenvalues (0: stable under displacement control).
+Near a fold the Hessian is nearly singular, but its factor solves ``Hess y = dR/dD`` with ``y``
+dominated by the null vector, which is the fold's tangent: the bordered system itself stays
+regular and the chord iteration converges through it.
+
+The curve runs from the separated start (the path's ``d_start``) along the branch of growing
+contact until D first reaches ``d_max``: every state of the displacement-controlled cycle lies on
+that part (the approach sits at the first up-crossing of each D, the retraction goes back along
+smaller contacts).  It runs on one fixed mesh: on the JKR side (mu >= 3) the path's moving mesh
+is replaced by the uniform one of the same fine spacing (flagged in the result).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg as sl
+
+from solver.params import Scene
+from solver.path import JUMP_ABS, MOVE_PER_D
+from solver.result import Curve
+from solver.settings import Resolution, Settings
+from solver.status import CURVE_FAILED, FIXED_MESH, Flag, NotConverged
+from solver.substrate.axisym import radial_mesh
+from solver.system.axisym import AxisymSystem
+from solver.units import ENERGY_PER_FD, FORCE_PER_P, d_to_delta
+
+__all__ = ["CurveTrace", "energy_balance", "equilibrium_curve", "inertia", "to_curve", "trace"]
+
+_sytrf = sl.lapack.dsytrf
+_sytrs = sl.lapack.dsytrs
+
+#: Chord-Newton iterations per step before the step is halved; the corrector converges when the
+#: largest update of u and D is below the path's Newton tolerance.
+MAX_CHORD = 12
+#: Step control: a step may move D by at most the schedule step and any u by at most what the
+#: path allows a schedule step (solver.path.MOVE_PER_D max(1, mu) dD + JUMP_ABS: near the edge a
+#: node's gap closes by ~2 eps over one cohesive zone); steps grow by GROW after an easy corrector
+#: (at most EASY iterations) and halve on failure, down to MIN_STEP of the first.
+GROW = 1.5
+EASY = 6
+MIN_STEP = 1e-4
+#: A step whose inertia changes by more than one is halved (two folds in one step would hide an
+#: unstable stretch), down to the smallest step.
+MAX_STEPS = 20000
+#: Largest mesh the dense curve tracing takes (one symmetric-indefinite factorization per step:
+#: ~n^3/3 flops, 0.45 Gflop at 1500 annuli).
+MAX_CURVE_NODES = 1500
+
+
+def inertia(ldu: np.ndarray, ipiv: np.ndarray) -> int:
+    """Negative eigenvalues of a symmetric matrix from its ``dsytrf`` factor (``lower=1``): by
+    Sylvester's law of inertia those of the block-diagonal ``D`` (1x1 and 2x2 pivots; a 2x2
+    block is marked by two equal negative pivots)."""
+    diag = np.diag(ldu)
+    one = ipiv > 0
+    neg = int(np.count_nonzero(diag[one] < 0.0))
+    k_two = np.flatnonzero(~one)
+    for k in k_two[::2]:  # the first row of each 2x2 block
+        a, b, c = ldu[k, k], ldu[k + 1, k], ldu[k + 1, k + 1]
+        det = a * c - b * b
+        neg += 1 if det < 0.0 else (2 if a + c < 0.0 else 0)
+    return neg
+
+
+@dataclass
+class CurveTrace:
+    """The traced states in arc-length order (gap-equation units)."""
+
+    d: list = field(default_factory=list)
+    force: list = field(default_factory=list)
+    energy: list = field(default_factory=list)
+    contact_radius: list = field(default_factory=list)
+    n_negative: list = field(default_factory=list)
+    #: dD/ds at each state (the tangent's D component, unit arc length): folds where it changes sign
+    d_rate: list = field(default_factory=list)
+    #: dF/ds at each state (from the tangent: dH/ds = -tD - tu)
+    f_rate: list = field(default_factory=list)
+    #: the displacement of each state, where asked for (``trace(..., keep=True)``)
+    u: list = field(default_factory=list)
+    keep: bool = False
+    n_factor: int = 0
+    n_iterations: int = 0
+    wall_time_s: float = math.nan
+    message: str = ""
+    complete: bool = False
+
+    #: ``(D, F, change of n_negative)`` at each fold, located where dD/ds = 0 (Illinois in arc
+    #: length between the two states whose inertia differs)
+    folds: list = field(default_factory=list)
+
+
+class _Eq:
+    """Residual, Hessian and the bordered solves of the radial system at one point (u, D)."""
+
+    def __init__(self, system, u: np.ndarray, d: float):
+        self.sys = system
+        self.u, self.d = u, d
+        h = system.gap(u, d)
+        if h.min() <= 0.0:
+            raise NotConverged("gap_closed", "gap closed on the equilibrium curve")
+        self.h = h
+        self.p, self.dp, self.psi = system.law(h)
+        self.r = system.stiff @ u - system.area * self.p
+        self.b = system.area * self.dp  # dR/dD
+
+    def factor(self):
+        hess = self.sys.hessian(self.dp)
+        n = hess.shape[0]
+        ldu, ipiv, info = _sytrf(hess, lower=1, lwork=max(1, 64 * n), overwrite_a=1)
+        if info < 0:
+            raise NotConverged("stalled", "symmetric-indefinite factorization failed")
+        self.fac = (ldu, ipiv)
+        self.y = self.solve(self.b)
+        return inertia(ldu, ipiv)
+
+    def solve(self, rhs: np.ndarray) -> np.ndarray:
+        ldu, ipiv = self.fac
+        x, info = _sytrs(ldu, ipiv, rhs[:, None], lower=1)
+        if info != 0:
+            raise NotConverged("stalled", "symmetric-indefinite solve failed")
+        return x[:, 0]
+
+    def energy(self) -> float:
+        return 0.5 * float(self.u @ (self.sys.stiff @ self.u)) + float(self.sys.area @ self.psi)
+
+    def force(self) -> float:
+        return self.sys.force(self.p)
+
+
+def _tangent(eq: _Eq, n: int, prev: tuple[np.ndarray, float] | None):
+    """Unit tangent (tu, tD) at ``eq`` (its factor made), oriented along ``prev``: R_u tu + R_D tD
+    = 0, so tu = -tD y with Hess y = R_D."""
+    tu, td = -eq.y, 1.0
+    norm = math.sqrt(float(tu @ tu) / n + td * td)
+    tu, td = tu / norm, td / norm
+    if prev is not None and float(tu @ prev[0]) / n + td * prev[1] < 0.0:
+        tu, td = -tu, -td
+    return tu, td
+
+
+def trace(system, d_start: float, d_max: float, d_step: float, tol: float, mu: float = 1.0,
+          u0: np.ndarray | None = None, max_iter: int = 500, keep: bool = False) -> CurveTrace:  # fmt: skip
+    """Trace the equilibrium curve of ``system`` (:class:`solver.system.axisym.AxisymSystem`) from
+    the separated state at ``d_start`` until D first reaches ``d_max``.
+
+    ``d_step`` bounds the D change per step (the path's schedule step), ``tol`` the corrector's
+    largest update (eps).  Raises nothing: a curve that cannot go on ends there with its
+    ``message`` (``complete`` False).  ``keep``: the states' displacements too (for checks)."""
+    t0 = time.perf_counter()
+    out = CurveTrace()
+    out.keep = keep
+    n = system.n
+    try:
+        st = system.minimize(np.zeros(n) if u0 is None else u0, d_start, tol, max_iter)
+    except NotConverged as exc:
+        out.message = f"no separated start: {exc}"
+        return out
+    eq = _Eq(system, st.u.copy(), st.d)
+    neg = eq.factor()
+    out.n_factor += 1
+    tu, td = _tangent(eq, n, (np.zeros(n), 1.0))  # towards growing D
+    _record(out, eq, neg, tu, td)
+    ds = d_step
+    ds_min = MIN_STEP * d_step
+    curv = None
+    move_u = MOVE_PER_D * max(1.0, mu) * d_step + JUMP_ABS
+    for _ in range(MAX_STEPS):
+        if eq.d >= d_max:
+            out.complete = True
+            break
+        new = None
+        while new is None:
+            new, its = _corrector(eq, tu, td, ds, n, tol, curv)
+            if new is not None:
+                du = float(np.max(np.abs(new.u - eq.u)))
+                too_far = abs(new.d - eq.d) > 1.000001 * d_step or du > move_u
+                neg_new = new.factor()
+                out.n_factor += 1
+                if (too_far or abs(neg_new - neg) > 1) and ds > ds_min:
+                    new = None
+            if new is None:
+                ds *= 0.5
+                if ds < ds_min:
+                    out.message = f"step too small near D = {eq.d:.4g}"
+                    out.wall_time_s = time.perf_counter() - t0
+                    return out
+        out.n_iterations += its
+        if neg_new != neg:
+            # the fold itself joins the curve (its zero eigenvalue counted with the stable side)
+            fold = _locate_fold(eq, tu, td, ds, n, tol, new, out)
+            out.folds.append((float(fold.d), float(fold.force()), int(neg_new - neg)))
+            if fold is not new:
+                _record(out, fold, min(neg, neg_new), *_tangent(fold, n, (tu, td)))
+        if new.d > d_max:
+            # the first crossing of d_max: pinned there by Newton at fixed D (chord, this factor)
+            new = _at_d(new, d_max, tol) or new
+            neg_new = new.factor()
+            out.n_factor += 1
+        tu1, td1 = _tangent(new, n, (tu, td))
+        # the curvature for the next predictor: the tangent's change over the arc just walked
+        s_len = float(tu @ (new.u - eq.u)) / n + td * (new.d - eq.d)
+        curv = ((tu1 - tu) / s_len, (td1 - td) / s_len) if s_len > 0.0 else None
+        tu, td = tu1, td1
+        eq, neg = new, neg_new
+        _record(out, eq, neg, tu, td)
+        if its <= EASY:
+            ds = min(GROW * ds, 8.0 * d_step)
+    else:
+        out.message = f"more than {MAX_STEPS} steps"
+    out.wall_time_s = time.perf_counter() - t0
+    return out
+
+
+def _locate_fold(eq: _Eq, tu, td, ds, n, tol, new: _Eq, out: CurveTrace) -> _Eq:
+    """The fold between ``eq`` and ``new`` (a step ``ds`` apart): the root of the tangent's D
+    rate in arc length (Illinois), each trial a corrector from ``eq``; the bracket's best state
+    where the rate does not resolve further."""
+    lo, hi = 0.0, ds
+    f_lo = td
+    f_hi = _tangent(new, n, (tu, td))[1]
+    best = (abs(f_hi), new)
+    g_lo, g_hi = f_lo, f_hi
+    for _ in range(40):
+        if hi - lo < 1e-7 * ds:
+            break
+        s = (lo * g_hi - hi * g_lo) / (g_hi - g_lo) if g_hi != g_lo else 0.5 * (lo + hi)
+        if not lo < s < hi:
+            s = 0.5 * (lo + hi)
+        st, _its = _corrector(eq, tu, td, s, n, tol)
+        if st is None:
+            break
+        st.factor()
+        out.n_factor += 1
+        f_s = _tangent(st, n, (tu, td))[1]
+        if abs(f_s) < best[0]:
+            best = (abs(f_s), st)
+        if abs(f_s) < 1e-10:
+            break
+        if math.copysign(1.0, f_s) == math.copysign(1.0, f_lo):
+            lo, f_lo, g_lo = s, f_s, f_s
+            g_hi *= 0.5
+        else:
+            hi, f_hi, g_hi = s, f_s, f_s
+            g_lo *= 0.5
+    return best[1]
+
+
+def _record(out: CurveTrace, eq: _Eq, neg: int, tu: np.ndarray, td: float) -> None:
+    rc, _ = eq.sys.contact_measures(eq.h)
+    out.d.append(float(eq.d))
+    out.force.append(float(eq.force()))
+    out.energy.append(eq.energy())
+    out.contact_radius.append(rc)
+    out.n_negative.append(neg)
+    out.d_rate.append(float(td))
+    out.f_rate.append(float(FORCE_PER_P * np.sum(eq.sys.area * eq.dp * (-td - tu))))
+    if out.keep:
+        out.u.append(eq.u.copy())
+
+
+def _corrector(eq: _Eq, tu, td, ds, n, tol, curv=None):
+    """Predict ``ds`` along the tangent (with the curvature ``curv`` of the last step, if given:
+    second order) and correct by chord-Newton with ``eq``'s factor on ``R = 0`` and
+    ``<t, x - x_eq> = ds``.  ``(state, iterations)`` or ``(None, iterations)``."""
+    u = eq.u + ds * tu
+    d = eq.d + ds * td
+    if curv is not None:
+        u = u + 0.5 * ds**2 * curv[0]
+        d = d + 0.5 * ds**2 * curv[1]
+    y = eq.y
+    denom = td - float(tu @ y) / n
+    for it in range(1, MAX_CHORD + 1):
+        try:
+            cur = _Eq(eq.sys, u, d)
+        except NotConverged:
+            return None, it
+        nres = float(tu @ (u - eq.u)) / n + td * (d - eq.d) - ds
+        a1 = eq.solve(-cur.r)
+        # bordered solve by block elimination: Hess du + R_D dD = -R, <t, (du, dD)> = -N
+        dd = (-nres - float(tu @ a1) / n) / denom
+        du = a1 - dd * y
+        u = u + du
+        d = d + dd
+        step = max(float(np.max(np.abs(du))), abs(dd))
+        if not math.isfinite(step) or step > 10.0:
+            return None, it
+        if step < tol:
+            try:
+                return _Eq(eq.sys, u, d), it
+            except NotConverged:
+                return None, it
+    return None, MAX_CHORD
+
+
+def _at_d(eq: _Eq, d: float, tol: float) -> _Eq | None:
+    """The state at fixed ``d`` near ``eq`` (chord-Newton with ``eq``'s factor), or None."""
+    u = eq.u.copy()
+    for _ in range(3 * MAX_CHORD):
+        try:
+            cur = _Eq(eq.sys, u, d)
+        except NotConverged:
+            return None
+        du = eq.solve(-cur.r)
+        u = u + du
+        if float(np.max(np.abs(du))) < tol:
+            return _Eq(eq.sys, u, d)
+    return None
+
+
+def to_curve(tr: CurveTrace, mu: float, c_r: float, info: dict | None = None) -> Curve:
+    """The trace as the result's :class:`~solver.result.Curve` (``c_r`` in sqrt(R eps))."""
+    d = np.asarray(tr.d)
+    folds = [
+        {"delta": float(d_to_delta(fd, mu)), "force": ff, "d": fd, "n_negative_change": dn}
+        for fd, ff, dn in tr.folds
+    ]
+    return Curve(
+        d=d,
+        delta=d_to_delta(d, mu),
+        force=np.asarray(tr.force),
+        contact_radius=np.asarray(tr.contact_radius) / c_r,
+        energy=np.asarray(tr.energy),
+        n_negative=np.asarray(tr.n_negative, dtype=int),
+        info={"complete": tr.complete, "message": tr.message, "n_states": len(tr.d),
+              "n_factorizations": tr.n_factor, "n_iterations": tr.n_iterations,
+              "wall_time_s": tr.wall_time_s, "folds": folds} | (info or {}),
+    )  # fmt: skip
+
+
+def equilibrium_curve(
+    scene: Scene, res: Resolution, settings: Settings
+) -> tuple[Curve | None, list]:
+    """The whole equilibrium curve of ``scene`` at the path's resolution ``res``, and its flags.
+
+    On the uniform mesh the path's own mesh; where the path moves an adaptive mesh with the edge
+    (mu >= 3), the uniform mesh of the same fine spacing out to ``rho_fine`` (flagged: the curve's
+    discretization is not the path's, and its cost grows like mu^2 annuli)."""
+    growth = 1.0 + (settings.tail_growth - 1.0) / settings.refine
+    edges = radial_mesh(res.d_rho, res.rho_fine, res.rho_max, growth)
+    n = edges.size - 1
+    flags = []
+    if res.mesh != "uniform":
+        flags.append(Flag(FIXED_MESH, f"the whole equilibrium curve ran on a fixed uniform mesh of "
+                                      f"{n} annuli (d_rho = {res.d_rho:.3g}), not on the path's "
+                                      "moving one"))  # fmt: skip
+    if n > min(settings.max_nodes, MAX_CURVE_NODES):
+        flags.append(Flag(CURVE_FAILED, f"whole equilibrium curve not traced: its fixed mesh of {n} "
+                                        f"annuli exceeds {min(settings.max_nodes, MAX_CURVE_NODES)} "
+                                        "(dense factorizations)"))  # fmt: skip
+        return None, flags
+    system = AxisymSystem.build(scene, edges)
+    tr = trace(system, res.d_start, res.d_max, res.d_d, settings.tol, scene.mu,
+               max_iter=settings.max_descent_iter)  # fmt: skip
+    if not tr.complete:
+        flags.append(Flag(CURVE_FAILED, f"whole equilibrium curve incomplete: {tr.message}"))
+    return to_curve(tr, scene.mu, scene.c_r, {"n_nodes": n, "mesh": "uniform"}), flags
+
+
+def energy_balance(tr: CurveTrace) -> np.ndarray:
+    """Per step, the energy change less the trapezoid of ``ENERGY_PER_FD F dD`` (zero up to the
+    rule's O(step^3)): dPi/dD = ENERGY_PER_FD F holds at every equilibrium, stable or not."""
+    d, f, e = (np.asarray(x) for x in (tr.d, tr.force, tr.energy))
+    return np.diff(e) - ENERGY_PER_FD * 0.5 * (f[1:] + f[:-1]) * np.diff(d)

@@ -1,0 +1,134 @@
+"""The whole equilibrium curve (solver.continuation): through the folds, unstable branches
+included, against the displacement-controlled path, the energy balance and Guduru's curve."""
+
+import math
+
+import numpy as np
+import pytest
+
+from solver.continuation import inertia, trace
+from solver.params import Scene, seed_case
+from solver.reference.guduru import guduru_delta, guduru_force
+from solver.run import run_point
+from solver.settings import Settings
+from solver.substrate.axisym import radial_mesh
+from solver.system.axisym import AxisymSystem
+from solver.units import ENERGY_PER_FD
+
+_cache: dict = {}
+
+
+def curve_and_path(scene, **kw):
+    """The path (run_point) and the curve traced on the path's own mesh, states kept."""
+    key = (repr(scene), tuple(sorted(kw.items())))
+    if key not in _cache:
+        s = Settings(**kw)
+        res = s.resolve(scene)
+        path = run_point(scene, s)
+        system = AxisymSystem.build(scene, radial_mesh(res.d_rho, res.rho_fine, res.rho_max, 1.05))
+        tr = trace(system, res.d_start, res.d_max, res.d_d, s.tol, scene.mu, keep=True)
+        _cache[key] = (path, system, tr, s)
+    return _cache[key]
+
+
+def test_inertia_from_the_symmetric_indefinite_factor():
+    # Sylvester: the factor's block diagonal has the matrix's inertia, 2x2 pivots included
+    import scipy.linalg as sl
+
+    rng = np.random.default_rng(3)
+    for n, k in ((6, 0), (30, 1), (30, 7), (80, 40)):
+        q, _ = np.linalg.qr(rng.normal(size=(n, n)))
+        lam = np.concatenate([-rng.uniform(0.1, 2.0, k), rng.uniform(1e-3, 2.0, n - k)])
+        a = (q * lam) @ q.T
+        ldu, ipiv, info = sl.lapack.dsytrf(a, lower=1)
+        assert info == 0 and inertia(ldu, ipiv) == k
+
+
+@pytest.mark.parametrize("case", ["A2", "A3", "A4", "smooth"])
+def test_curve_holds_every_state_of_the_path_and_folds_where_it_jumps(case):
+    scene = Scene(0.0, 0.0, 1.0) if case == "smooth" else seed_case(case)
+    path, system, tr, s = curve_and_path(scene)
+    assert path.converged and tr.complete
+    d, neg = np.asarray(tr.d), np.asarray(tr.n_negative)
+    # Every recorded state lies on a stable stretch of the curve: Newton at its D from the
+    # nearest curve state of a stable segment around that D lands on it to the solver's
+    # tolerance (u to 1e-7 eps: F to ~1e-8; 1e-6 leaves room for the two corrector tolerances).
+    for br in (path.approach, path.retraction):
+        for di, fi in zip(br.d, br.force, strict=True):
+            seg = np.flatnonzero(
+                (np.minimum(d[:-1], d[1:]) <= di) & (di <= np.maximum(d[:-1], d[1:]))
+                & (neg[:-1] == 0) & (neg[1:] == 0)
+            )  # fmt: skip
+            assert seg.size, f"no stable segment of the curve at D = {di}"
+            w = (di - d[seg]) / np.where(d[seg + 1] != d[seg], d[seg + 1] - d[seg], 1.0)
+            f_lin = (1 - w) * np.asarray(tr.force)[seg] + w * np.asarray(tr.force)[seg + 1]
+            i = int(np.argmin(np.abs(f_lin - fi)))
+            k = seg[i]
+            u0 = (1 - w[i]) * tr.u[k] + w[i] * tr.u[k + 1]  # the segment's chord at D
+            st = system.newton(u0, di, s.tol, s.max_iter)
+            assert st.force == pytest.approx(fi, abs=1e-6)
+    # Unstable stretches begin and end at folds (where dD/ds = 0), and each jump of the path
+    # lies at one: the fold is bracketed by the jump's [d_before, d] (to the fold's location,
+    # 1e-7 of a step, and the bracket's own width d_d / 64).
+    folds = np.array([f[0] for f in tr.folds])
+    assert len(folds) == np.count_nonzero(np.diff(neg))
+    assert set(neg) <= {0, 1}
+    for j in path.jumps:
+        lo, hi = min(j.d, j.d_before), max(j.d, j.d_before)
+        assert np.any((folds >= lo - 1e-6) & (folds <= hi + 1e-6)), (j.direction, lo, hi, folds)
+
+
+def test_energy_balance_along_the_whole_curve_unstable_branches_included():
+    # dPi/dD = (9 pi / 8) F at every equilibrium, stable or not: per step the energy change is the
+    # trapezoid of F dD up to the rule's O(h^3) error (h the step; largest beside the folds).
+    # Halving the schedule step must shrink the largest error on the unstable steps by >= 3x
+    # (8x for a smooth integrand; the steps beside a fold are limited by the curve's turning,
+    # not by d_d alone: measured 4.9x) and the whole curve's balance by >= 4x (measured 12x).
+    scene = seed_case("A2")
+    base = Settings().resolve(scene).d_d
+    out = []
+    for f in (1.0, 0.5):
+        c = run_point(scene, Settings(branches="all", d_d=f * base)).equilibrium
+        assert c.info["complete"] and np.any(c.n_negative > 0)
+        res = np.diff(c.energy) - ENERGY_PER_FD * 0.5 * (c.force[1:] + c.force[:-1]) * np.diff(c.d)
+        unstable = (c.n_negative[1:] > 0) | (c.n_negative[:-1] > 0)
+        assert np.max(np.abs(res)) < 1e-3 * np.sum(np.abs(np.diff(c.energy)))
+        out.append((np.max(np.abs(res[unstable])), abs(res.sum())))
+    assert out[1][0] < out[0][0] / 3.0
+    assert out[1][1] < out[0][1] / 4.0
+
+
+def test_branches_all_through_run_point_and_json():
+    r = run_point(seed_case("A2"), Settings(branches="all"))
+    c = r.equilibrium
+    assert c is not None and c.info["complete"] and not r.warning_codes
+    j = r.to_dict()["equilibrium"]
+    assert {"delta", "force", "contact_radius", "stable"} <= set(j)
+    assert len(j["stable"]) == len(c) and not all(j["stable"]) and any(j["stable"])
+    assert "equilibrium" not in run_point(seed_case("A2")).to_dict()
+    # the curve's ends: the path's separated start and the first crossing of delta_max
+    assert c.d[0] == pytest.approx(r.approach.d[0], abs=1e-12)
+    assert c.delta[-1] == pytest.approx(r.approach.delta[-1], abs=1e-9)
+    assert c.force[-1] == pytest.approx(r.approach.force[-1], abs=1e-6)
+
+
+@pytest.mark.slow
+def test_curve_lies_on_gudurus_folded_curve_at_the_largest_mu():
+    # Zero range is the limit mu -> inf; the dense curve tracing reaches mu = 5 on a fixed mesh
+    # (~550 annuli).  The BEM's curve in (Delta, F), where the contact is formed (C > 0.3), lies
+    # within DIST of Guduru's (A1, A2) at every state, stable or not; DIST is the finite range's
+    # offset at mu = 5, measured by the path's own pull-off against Guduru's (0.6678 vs 0.6618
+    # for the load-controlled minimum, 0.9%), times 3 for the Delta direction.
+    a2 = seed_case("A2")
+    scene = Scene(a2.xi1, a2.xi2, 5.0)
+    r = run_point(scene, Settings(branches="all"))
+    c = r.equilibrium
+    assert c.info["complete"] and "fixed_mesh" in r.warning_codes
+    cc = np.linspace(0.05, 1.8, 40000)
+    gd, gf = guduru_delta(cc, scene.xi1, scene.xi2), guduru_force(cc, scene.xi1, scene.xi2)
+    m = c.contact_radius > 0.3
+    dist = np.array(
+        [np.min(np.hypot(gd - x, gf - y)) for x, y in zip(c.delta[m], c.force[m], strict=True)]
+    )
+    assert np.all(np.isfinite(dist)) and math.isfinite(float(np.max(dist)))
+    assert np.max(dist) < 0.03
