@@ -45,10 +45,11 @@ import matplotlib.pyplot as plt
 import numpy as np
 from IPython.display import Image, display
 
-from solver.analytic import analytic_cycle, guduru_validity
 from solver.params import SEED_CASES, seed_case
-from solver.run import initial_gap, ripple_surface, run_point
+from solver.reference import analytic_cycle, guduru_validity
+from solver.run import run_point
 from solver.settings import Settings
+from solver.surface import initial_gap, ripple_surface
 from study.plots import plot_force_curve, plot_pressures
 
 SMALL = os.environ.get("RIPPLE_SMALL", "") not in ("", "0")

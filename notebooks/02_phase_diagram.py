@@ -19,7 +19,7 @@
 #    ``RIPPLE_SMALL=1``, the ``demo`` preset otherwise).
 # 2. Fit the GP surrogate to it (``study.surrogate.fit_store``), or load ``RIPPLE_MODEL``.
 # 3. Draw the strengthening/weakening maps (``study.plots.plot_phase_diagram``), the surrogate's
-#    uncertainty, and where ``refine`` (``study.active``) would sample next.
+#    uncertainty, and where ``refine`` (``study.surrogate.active``) would sample next.
 #
 # Units: ``xi1``, ``xi2``, ``mu`` dimensionless; ``F_c`` in ``3 pi R w``; the regime variable
 # ``s = ln(F_c / F_c,smooth(mu))`` (``s > 0``: the ripples strengthen the contact).
@@ -41,11 +41,11 @@ import matplotlib.ticker
 import numpy as np
 from IPython.display import Image, display
 
-from study.active import select_batch
 from study.phase import jump_curve, monotonicity_curve
 from study.plots import plot_phase_diagram
 from study.store import open_store
 from study.surrogate import fit_store, format_report, load
+from study.surrogate.active import select_batch
 
 SMALL = os.environ.get("RIPPLE_SMALL", "") not in ("", "0")
 OUT = Path(os.environ.get("RIPPLE_OUT", "out/notebooks"))
@@ -127,7 +127,7 @@ display(Image(filename=str(path)))
 # %% [markdown]
 # ## Uncertainty, and where ``refine`` would sample next
 # Left: the regime GP's standard deviation ``sigma_s``; right: ``P(strengthening)``.  Crosses: the
-# next batch ``study.active.select_batch`` picks (straddle ``1.96 sigma - |mean|`` with a quarter
+# next batch ``study.surrogate.active.select_batch`` picks (straddle ``1.96 sigma - |mean|`` with a quarter
 # of max-variance picks), i.e. what ``ripple refine`` would run next, at any mu.
 
 # %%
