@@ -267,7 +267,7 @@ class Resolution:
         wl = scene.wavelength if not scene.is_smooth else math.inf
         reasons = {}
         # Spacing: 5 elements per cohesive zone keep the edge from advancing element by element
-        # (lattice trapping, physics.md §5.4); 12 per ripple wavelength resolve the troughs.  The
+        # (lattice trapping, docs/physics.md §5.4); 12 per ripple wavelength resolve the troughs.  The
         # convergence study (benchmarks/convergence.py) shows F_c within 0.2% and W_d within 1%
         # of a run refined 2x at these numbers.
         cand = {"cohesive_zone/n": d_coh / elements_per_zone(mu), "cap": 0.12}
@@ -311,7 +311,7 @@ class Resolution:
         reasons["rho_fine"] = (
             "override" if s.rho_fine is not None else "JKR contact at delta_max + 2 cohesive zones"
         )
-        # Tail: the neglected load beyond rho_max is ~ (16/9) 2 / rho_max^4 (physics.md §5.3).
+        # Tail: the neglected load beyond rho_max is ~ (16/9) 2 / rho_max^4 (docs/physics.md §5.3).
         rho_max = (
             s.rho_max if s.rho_max is not None else max(rho_fine + 12.0, 20.0) * math.sqrt(ref)
         )
@@ -333,7 +333,7 @@ class Resolution:
         d_d = s.d_d if s.d_d is not None else base / ref
         reasons["d_d"] = "override" if s.d_d is not None else f"{key}, refine {ref:g}"
 
-        # Start outside the jump-in distance (physics.md §5.4: a rigid gap of 3 + 3.7 mu); the
+        # Start outside the jump-in distance (docs/physics.md §5.4: a rigid gap of 3 + 3.7 mu); the
         # trough of a central-trough ripple lowers the gap by up to 2|A_hat|.
         # (D = 0 puts the rigid gap on the axis at H = 1; see solver.run.GAP_OFFSET.)
         g0_min = 1.0 + (2.0 * scene.a_hat if scene.a_hat < 0 else 0.0)
@@ -406,7 +406,7 @@ def resolution_flags(res: Resolution, auto: Resolution) -> list[Flag]:
     return out
 
 
-#: The 2D domain side is at least this many maximum contact diameters ...  physics.md §5.3 asks
+#: The 2D domain side is at least this many maximum contact diameters ...  docs/physics.md §5.3 asks
 #: for ~2.5 without a far-field model; with the rigid far field added analytically
 #: (solver.system.system2d.FarField) the smooth sphere at mu = 1 (h = 0.3) moves F_c and W_d by
 #: 0.06% between 2.8 and 1.6 contact diameters, so 2 keeps a margin at 64% of the cost of 2.5.

@@ -39,8 +39,7 @@ from solver.params import PhysicalScene, Scene, check_value
 #: axis are one equilibrium spacing apart (H = 1 at rho = 0 when D = 0), i.e. H = 1 - D + g0 - u.
 #: Two facts of the seed fix this offset: for A2 the approach and retraction states differ at
 #: D = -2 (Delta = -0.54) while they coincide there without it, and the A2 curve then lies on
-#: Guduru's, whose Delta = 0 is the touching configuration.  (physics.md writes H = -D + ...: its
-#: D is ours minus 1.)
+#: Guduru's, whose Delta = 0 is the touching configuration (docs/physics.md §1.2).
 GAP_OFFSET = 1.0
 
 #: Surface kinds of :class:`Scene2D`.

@@ -2,7 +2,7 @@
 trips, physical units and input validation.
 
 Expected numbers come from closed forms written out here (the seed's definitions of xi1, xi2, c_r
-and physics.md §2.3) or from physics.md's printed tables, never from the code under test.
+and docs/physics.md §2.3) or from docs/physics.md's printed tables, never from the code under test.
 """
 
 import math
@@ -28,7 +28,7 @@ MU_MAX = RANGES["mu"][1]
 
 TWO_PI_23 = (2.0 * math.pi) ** (2.0 / 3.0)
 
-#: physics.md §2.4: case -> (xi1, xi2, K, A_hat, lambda/sqrt(R eps), A R / c_r^2, eps / R)
+#: docs/physics.md §2.4: case -> (xi1, xi2, K, A_hat, lambda/sqrt(R eps), A R / c_r^2, eps / R)
 TABLE_2_4 = {
     "A2": ("3.26739", "-0.21783", "1.70251", "-0.34050", "3.6905", "-0.09245", "2.94e-3"),
     "A3": ("27.55822", "0.02450", "9.68120", "0.08424", "0.6490", "0.01040", "9.50e-4"),
@@ -37,7 +37,7 @@ TABLE_2_4 = {
 
 
 def _eps_over_r(a2, a3, mu):
-    # physics.md §2.3: eps / R = (a2 a3 / (2 pi))^(2/3) / mu.
+    # docs/physics.md §2.3: eps / R = (a2 a3 / (2 pi))^(2/3) / mu.
     return (a2 * a3 / (2.0 * math.pi)) ** (2.0 / 3.0) / mu
 
 
@@ -77,7 +77,7 @@ def test_seed_case_a4_violates_both():
 def test_condition_values_match_closed_forms(name):
     a1, a2, a3, _ = SEED_CASES[name]["a"]
     s = seed_case(name)
-    # physics.md §3: beta = 4 pi^2 a1 / a2 and alpha_J^2 = a3 / (pi^3 a1^2), written in the a's;
+    # docs/physics.md §3.1-3.2: beta = 4 pi^2 a1 / a2 and alpha_J^2 = a3 / (pi^3 a1^2), written in the a's;
     # the code uses xi's, so agreement is algebra up to rounding (1e-12 relative).
     assert monotonicity(s.xi1, s.xi2).value == pytest.approx(4 * math.pi**2 * a1 / a2, rel=1e-12)
     alpha = math.sqrt(a3 / (math.pi**3 * a1**2))
@@ -131,7 +131,7 @@ def test_table_2_4_to_printed_digits(name):
 def test_both_routes_to_gap_units_agree(name):
     a1, a2, a3, mu = SEED_CASES[name]["a"]
     s = seed_case(name)
-    # physics.md §2.3, route via the a's (independent formulas); the code goes a -> xi -> K, A_hat.
+    # docs/physics.md §2.3, route via the a's (independent formulas); the code goes a -> xi -> K, A_hat.
     k_a = TWO_PI_23 * a3 ** (1 / 3) * a2 ** (-2 / 3) * mu**-0.5
     a_hat_a = TWO_PI_23 * a1 * a2 ** (1 / 3) * a3 ** (-2 / 3) * mu
     # Same algebra through different powers: rounding only, 1e-12 relative.
@@ -157,14 +157,14 @@ def test_a_xi_gap_round_trips(name):
 
 
 def test_gap_inverse_formulas():
-    # physics.md §2.3: xi1 = 1.919158 mu^(1/2) K, xi2 = A_hat / (1.563185 mu) (printed 7 digits).
+    # docs/physics.md §2.3: xi1 = 1.919158 mu^(1/2) K, xi2 = A_hat / (1.563185 mu) (printed 7 digits).
     s = Scene.from_gap(0.5, 3.0, 2.0)
     assert s.xi1 == pytest.approx(1.919158 * math.sqrt(2.0) * 3.0, rel=1e-6)
     assert s.xi2 == pytest.approx(0.5 / (1.563185 * 2.0), rel=1e-6)
 
 
 def test_delta_d_conversion():
-    # Delta = (4 / (9 pi))^(2/3) D / mu = 0.271505 D / mu (physics.md §1.2, 6 printed digits).
+    # Delta = (4 / (9 pi))^(2/3) D / mu = 0.271505 D / mu (docs/physics.md §1.2, 6 printed digits).
     assert DELTA_PER_D == pytest.approx(0.271505, abs=5e-7)
     mu = 1.7
     d = np.linspace(-5.0, 5.0, 11)
@@ -215,7 +215,7 @@ def test_physical_round_trip_in_range():
     assert s.k == pytest.approx(2 * math.pi / wl * math.sqrt(r * eps), rel=1e-12)
     assert s.a_hat == pytest.approx(amp / eps, rel=1e-12)
     assert s.c_r == pytest.approx(c_r / math.sqrt(r * eps), rel=1e-12)
-    # Delta per D is eps R / c_r^2 (physics.md §1.2) computed from the physical lengths.
+    # Delta per D is eps R / c_r^2 (docs/physics.md §1.2) computed from the physical lengths.
     assert s.describe()["delta_per_d"] == pytest.approx(eps * r / c_r**2, rel=1e-12)
     # Back to the seed's groups a1 = A/lambda, a2 = lambda/R, a3 = 2 pi w / (E* lambda).
     a = s.to_a(eps / r)

@@ -52,7 +52,7 @@ def test_jkr_preset_parses_and_spans_the_jkr_side():
 def test_guduru_pull_off_of_seed_case_a2_is_strengthening():
     a2 = seed_case("A2")
     fc = guduru_pull_off(a2.xi1, a2.xi2, points_per_period=64)
-    # physics.md 4.4: 0.6618 for A2 (displacement and load control agree there)
+    # docs/physics.md §4.4: 0.6618 for A2 (displacement and load control agree there)
     assert fc == pytest.approx(0.6618, abs=1e-4)
     assert fc > JKR_PULL_OFF
 

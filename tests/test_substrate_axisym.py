@@ -19,7 +19,7 @@ def test_hertz_pressure_gives_parabolic_displacement():
     u = op.displacement(p) / coef
     inside = op.rho < 0.95 * a
     exact = math.pi**2 / (4 * a) * (2 * a**2 - op.rho[inside] ** 2)
-    # Piecewise-constant pressure at h = 0.01: physics.md reports 1.1e-4; the square-root edge of
+    # Piecewise-constant pressure at h = 0.01: docs/physics.md §1.4 reports 1.1e-4; the square-root edge of
     # the Hertz pressure is the leading error, so allow 1e-3.
     assert np.max(np.abs(u[inside] / exact - 1.0)) < 1e-3
 

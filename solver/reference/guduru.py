@@ -235,6 +235,6 @@ def load_control_pull_off(
 
 
 def guduru_pull_off_load_control(xi1: float, xi2: float, c_max: float = 5.0) -> float:
-    """``F_c = -min_{C <= c_max} F(C)`` of (A2), reported positive (physics.md §4.4: 0.6618 for the
+    """``F_c = -min_{C <= c_max} F(C)`` of (A2), reported positive (docs/physics.md §4.4: 0.6618 for the
     seed case A2, 0.5706 for A3, 0.5 for JKR). See :func:`load_control_pull_off`."""
     return load_control_pull_off(xi1, xi2, c_max).force

@@ -3,7 +3,7 @@
 Units contract: Maugis units, as in his paper: ``A = a (K / (pi w R^2))^(1/3)``,
 ``P_bar = P / (pi w R)``, ``lambda = 2 sigma0 (R / (pi w K^2))^(1/3)`` with ``K = 4 E* / 3``.
 Divide ``P_bar`` by 3 for the seed's ``F = f / (3 pi R w)``.  At equal peak stress with the LJ 9-3
-law (``sigma0 = 16 w / (9 sqrt(3) eps)``), ``lambda = 1.15701 mu`` (physics.md §1.1).
+law (``sigma0 = 16 w / (9 sqrt(3) eps)``), ``lambda = 1.15701 mu`` (docs/physics.md §1.1).
 
 Equations (with ``m = c / a`` the ratio of the cohesive-zone edge to the contact radius):
 

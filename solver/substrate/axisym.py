@@ -6,7 +6,7 @@ pressure ``P = p / (8 w / 3 eps)``.  Then ``u = C P`` with
     C_ij = (8 mu^(3/2) / (3 pi)) [Gdisc(rho_i, b_(j+1)) - Gdisc(rho_i, b_j)]
 
 where ``Gdisc(r, a)`` is the exact integral of ``1/|x - x'|`` over a disc of radius ``a`` seen from
-radius ``r`` (physics.md §1.4), piecewise-constant pressure on annuli ``[b_j, b_(j+1)]`` and
+radius ``r`` (docs/physics.md §1.4), piecewise-constant pressure on annuli ``[b_j, b_(j+1)]`` and
 collocation at the annulus midpoints.
 
 Why a dense matrix and not a fast transform: a concentric scene needs at most a few hundred to a

@@ -4,7 +4,7 @@ Units contract
 --------------
 Lateral coordinates ``X = x / sqrt(R eps)``, cell side ``h`` in the same unit; displacement ``u`` in
 ``eps`` (toward the sphere); pressure ``P = p / (8 w / 3 eps)`` (attraction positive); nodal force
-``q = h^2 P`` (pressure times cell area, X units).  Then (physics.md §1.2-1.3)
+``q = h^2 P`` (pressure times cell area, X units).  Then (docs/physics.md §1.2-1.3)
 
     u_i = (8 mu^(3/2) / (3 pi)) sum_j I(x_i - x_j) P_j,
     I(x, y) = Phi(x+a, y+a) - Phi(x+a, y-a) - Phi(x-a, y+a) + Phi(x-a, y-a),   a = h / 2,
@@ -18,7 +18,7 @@ solved with ``C_f`` alone.
 
 Why zero padding to ``m x m``, ``m >= 2n - 1`` (the next FFT-friendly length, about ``2n``): the
 discrete free-space convolution over an ``n``-point axis involves offsets ``-(n-1) .. n-1``; a
-circular convolution of length ``m`` holds them all without wrap-around, so the sphere never meets its periodic images ("DC-FFT", physics.md §1.3).  The
+circular convolution of length ``m`` holds them all without wrap-around, so the sphere never meets its periodic images ("DC-FFT", docs/physics.md §1.3).  The
 kernel's transform is computed once; one application costs one ``rfft2`` and one ``irfft2`` of the
 padded grid (done as separable transforms that skip the zero rows), ``O(n^2 log n)``.
 """

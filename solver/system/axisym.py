@@ -7,7 +7,7 @@ total energy (in units of (8w/3) R eps) is
 
     Pi(u) = u^T S u / 2 + sum_i A_i Psi(H_i),    grad = S u - A P(H),    Hess = S + diag(A P'(H))
 
-(physics.md §1.5).  A state is a stable equilibrium under displacement control iff ``grad = 0`` and
+(docs/physics.md §1.5).  A state is a stable equilibrium under displacement control iff ``grad = 0`` and
 ``Hess`` is positive definite; the factorization that Newton needs anyway certifies the latter, so
 stability is checked at every accepted state, never assumed.  Newton runs in the coordinates
 ``z = L^-1 u`` of the compliance's Cholesky factor, where only the contact and cohesive zone's block

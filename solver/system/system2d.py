@@ -2,13 +2,13 @@
 
 Units contract
 --------------
-Gap-equation units (physics.md §1.2): lateral ``X, Y`` in sqrt(R eps), ``H``, ``D`` and ``u`` in eps,
+Gap-equation units (docs/physics.md §1.2): lateral ``X, Y`` in sqrt(R eps), ``H``, ``D`` and ``u`` in eps,
 ``P`` in 8w/(3 eps); nodal force ``q = h^2 P``-like (cell area in X units); energy in
 (8w/3) R eps; ``F`` in 3 pi R w (compressive positive).
 
 Formulation
 -----------
-The energy of physics.md §1.5 on the grid, with stiffness ``S = C_f^-1`` that is never formed:
+The energy of docs/physics.md §1.5 on the grid, with stiffness ``S = C_f^-1`` that is never formed:
 
     Pi(u) = u^T S u / 2 + A sum_i Psi(H_i) + Pi_far(D),   H = g0 - D - u,
     grad  = S u - A P(H),        Hess = S + W,   W = diag(A P'(H)).
