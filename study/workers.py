@@ -29,7 +29,7 @@ import traceback
 from contextlib import contextmanager
 from pathlib import Path
 
-# THREAD_ENV stays importable from here (study.sweep and benchmarks/bench_sweep.py use it)
+from solver.status import Flag
 from solver.threads import THREAD_ENV, pin_pools
 
 #: Lines of traceback kept with a failed record.
@@ -127,7 +127,8 @@ def _record_from_result(res, record: dict) -> dict:
         n_jumps=int(res.n_jumps),
         max_residual=float(res.max_residual),
         model=str(res.model),
-        warnings=list(res.warnings),
+        # code and message of each (solver.status), so a store's readers can match codes
+        warnings=[Flag.from_any(w).to_dict() for w in res.warnings],
         resolution=res.summary()["resolution"],
         solver_time_s=float(res.wall_time_s),
     )

@@ -18,6 +18,7 @@ import xarray as xr
 import zarr
 from store_helpers import plain_open
 
+from solver import status
 from solver.params import Scene
 from solver.run import run_point
 from study.spec import SweepSpec, load_preset
@@ -54,6 +55,15 @@ def test_task_wrapper_returns_failed_records():
     ok = solve_point(2, 4.0, 0.05, 1.0, 1.0, {"refine": 0.5}, "r")
     assert ok["status"] == "done" and ok["converged"] and ok["pull_off_force"] > 0
     assert len(ok["curves"]["approach"]["force"]) == ok["curves"]["approach"]["d"].size
+
+
+def test_records_carry_the_warnings_codes():
+    # A coarse mesh at mu = 3 (d_rho = 0.3 > a third of the cohesive zone 0.14): the record keeps
+    # the solver's flag with its code, so a store's readers match codes, not text.
+    rec = solve_point(3, 0.0, 0.0, 3.0, 1.0, {"d_rho": 0.3}, "r")
+    codes = [w["code"] for w in rec["warnings"]]
+    assert status.UNDER_RESOLVED_ZONE in codes, rec["warnings"]
+    assert all(w["message"] for w in rec["warnings"])
 
 
 def test_packed_record_round_trips_exactly():

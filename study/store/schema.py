@@ -89,7 +89,7 @@ DESCRIPTIONS = {
     "run_id": "the sweep run that wrote the point",
     "message": "solver message, or the error of a failed point",
     "traceback": "last lines of the traceback of a point that raised",
-    "warnings": "JSON list of solver warnings",
+    "warnings": "JSON list of solver warnings, {code, message} each (solver.status)",
     "resolution": "JSON of the resolution the solver chose",
 }
 
