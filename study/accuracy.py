@@ -271,7 +271,7 @@ def _bem_row(model, rung, value, name, sc, settings, ref) -> Row:
         wall, cpu = min(wall, r.wall_time_s), min(cpu, time.process_time() - c0)
         if r.wall_time_s >= BEM_REPEAT_BELOW_S:
             break
-    warn = [w.split(":")[0] for w in r.warnings]
+    warn = r.warning_codes  # (solver.status codes)
     return _row(
         model,
         rung,
