@@ -149,3 +149,33 @@ def test_every_state_is_stable_with_the_spring(monkeypatch):
     seen.clear()
     r = run_point(Scene(0.0, 0.0, 1.0), Settings(stiffness=0.0))
     assert r.converged and seen[0] < 0.0 and min(seen[1:]) > 0.0
+
+
+def test_cli_stiffness_curves_and_branches(capsys, tmp_path):
+    # `ripple case A2 --stiffness K --branches all --curves --json` prints what the API computes,
+    # the stage arrays and the equilibrium object; --plot draws it; a negative K is one line.
+    import json
+
+    from study.cli import main
+
+    png = tmp_path / "a2.png"
+    rc = main(["case", "A2", "--stiffness", "1", "--branches", "all", "--curves", "--json",
+               "--plot", str(png)])  # fmt: skip
+    out = json.loads(capsys.readouterr().out)
+    r = run_point(seed_case("A2"), Settings(stiffness=1.0, branches="all",
+                                            pressure_at=(-2.0, -1.0, 1.0, 2.0)))  # fmt: skip
+    assert rc == 0 and out["stiffness"] == 1.0
+    assert out["pull_off_force"] == pytest.approx(r.pull_off_force, rel=1e-12)
+    assert out["dissipated_energy"] == pytest.approx(r.dissipated_energy, rel=1e-12)
+    for key in ("approach", "retraction"):
+        assert {"delta", "force", "contact_radius", "stage"} <= set(out[key])
+    eq = out["equilibrium"]
+    assert {"delta", "force", "contact_radius", "stable"} <= set(eq)
+    assert len(eq["delta"]) == len(r.equilibrium) and png.stat().st_size > 10_000
+    rc = main(["case", "A2", "--stiffness", "inf", "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert rc == 0 and "stiffness" not in out and "approach" not in out
+    with pytest.raises(SystemExit):
+        main(["case", "A2", "--stiffness", "-1"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "stiffness" in err[0]

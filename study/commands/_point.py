@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import argparse
 import json
+import math
 import sys
 
 from solver.settings import Settings
@@ -17,9 +19,26 @@ def add_solver_arguments(p) -> None:
                    help="solver: auto (the scene decides), axisym (radial mesh), 2d (FFT grid)")  # fmt: skip
     p.add_argument("--grid-n", type=int, default=None, help="2D grid: cells per side override")
     p.add_argument("--grid-h", type=float, default=None, help="2D grid: cell side override")
+    p.add_argument("--stiffness", type=stiffness, default=math.inf, metavar="K",
+                   help="stage spring K in 3 pi R w / (c_r^2/R): a number, inf (displacement "
+                        "control, default) or 0 (load control); radial mesh only")  # fmt: skip
+    p.add_argument("--branches", choices=("stable", "all"), default="stable",
+                   help="all: also trace the whole equilibrium curve, unstable branches "
+                        "included (JSON 'equilibrium' with --curves, drawn on --plot)")  # fmt: skip
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.add_argument("--curves", action="store_true", help="include the curves in the JSON")
     p.add_argument("--plot", metavar="PATH", default=None, help="write the F-Delta figure (PNG)")
+
+
+def stiffness(text: str) -> float:
+    """``--stiffness``: a non-negative number, ``inf`` or ``0``."""
+    try:
+        k = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r} (a number, inf or 0)") from None
+    if math.isnan(k) or k < 0.0:
+        raise argparse.ArgumentTypeError(f"{text!r} is outside [0, inf]")
+    return k
 
 
 def add_surface_arguments(p) -> None:
@@ -91,6 +110,8 @@ def settings_from_args(args, pressure_at=()) -> Settings:
         model=getattr(args, "model", "auto"),
         grid_n=getattr(args, "grid_n", None),
         grid_h=getattr(args, "grid_h", None),
+        stiffness=getattr(args, "stiffness", math.inf),
+        branches=getattr(args, "branches", "stable"),
     )
 
 
@@ -130,6 +151,13 @@ def emit(result, args, extra: dict | None = None) -> int:
         print(f"pull-off F_c     {result.pull_off_force:.5f}   [3 pi R w]")
         print(f"dissipated W_d   {result.dissipated_energy:.5f}   [3 pi w c_r^2]")
         print(f"jumps            {result.n_jumps}")
+        if math.isfinite(result.stiffness):
+            kind = "load control" if result.stiffness == 0.0 else "stage spring"
+            print(f"stiffness K      {result.stiffness:g}   [3 pi R w / (c_r^2/R)] ({kind})")
+        if result.equilibrium is not None:
+            c = result.equilibrium
+            print(f"equilibrium      {len(c)} states, {int((~c.stable).sum())} unstable, "
+                  f"{len(c.info.get('folds', []))} folds, {c.info.get('wall_time_s', 0):.2f} s")  # fmt: skip
         r = result.resolution
         if result.model == "2d":
             print(f"resolution       {r.get('grid_n')} x {r.get('grid_n')} cells, h = "

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from solver.analytic import guduru_pull_off_load_control
 from solver.params import SEED_CASES, seed_case
+from solver.reference import guduru_pull_off_load_control
 from solver.run import run_point
 from study.commands._point import (
     add_solver_arguments,

@@ -34,11 +34,24 @@ def plot_force_curve(ax, result: Result, analytic: bool = True) -> None:
             ax.plot([], [], color="tab:green", lw=0.8, ls="--", label="Kesari envelope (A5, A6)")
         cyc = analytic_cycle(xi1, xi2, delta_max=result.delta_max)
         ax.axhline(-cyc.pull_off_force, color="0.55", lw=0.5, ls=":")
-    ax.plot(
-        result.approach.delta, result.approach.force, color="tab:blue", lw=1.2, label="BEM approach"
-    )
+    curve = result.equilibrium
+    if curve is not None and len(curve):
+        # the whole equilibrium curve: stable stretches solid, unstable ones dashed
+        stable = curve.stable
+        for flag, style, lab in ((True, "-", "equilibrium, stable"),
+                                 (False, "--", "equilibrium, unstable")):  # fmt: skip
+            # (a stretch's ends are the folds: draw each stretch up to its neighbours)
+            keep = (stable == flag) | np.roll(stable == flag, 1) | np.roll(stable == flag, -1)
+            y = np.where(keep, curve.force, np.nan)
+            ax.plot(curve.delta, y, color="tab:purple", lw=0.9, ls=style, label=lab, zorder=1)
+    spring = math.isfinite(result.stiffness)
+    tag = ""
+    if spring:
+        tag = " (load control)" if result.stiffness == 0.0 else f" (K = {result.stiffness:g})"
+    ax.plot(result.approach.delta, result.approach.force, color="tab:blue", lw=1.2,
+            label="BEM approach" + tag)  # fmt: skip
     ax.plot(result.retraction.delta, result.retraction.force, color="tab:red", lw=1.2,
-            label="BEM retraction")  # fmt: skip
+            label="BEM retraction" + tag)  # fmt: skip
     for _key, snap in result.pressures.items():
         d = snap["d"]
         br = result.approach if snap["direction"] == "approach" else result.retraction
@@ -57,7 +70,8 @@ def plot_force_curve(ax, result: Result, analytic: bool = True) -> None:
     ax.legend(fontsize=7, loc="upper left")
     ax.set_title(
         f"xi1={xi1:.3g}, xi2={xi2:.3g}, mu={result.mu:.3g}: "
-        f"F_c = {result.pull_off_force:.3f}, W_d = {result.dissipated_energy:.3f}",
+        f"F_c = {result.pull_off_force:.3f}, W_d = {result.dissipated_energy:.3f}"
+        + (f", K = {result.stiffness:g}" if math.isfinite(result.stiffness) else ""),
         fontsize=9,
     )
 
