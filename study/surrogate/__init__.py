@@ -26,8 +26,7 @@ imports neither scikit-learn nor scipy: ``from study.surrogate import load`` imp
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from study._lazy import lazy_exports
 
 #: public name -> submodule that defines it
 _EXPORTS = {
@@ -65,16 +64,4 @@ _EXPORTS = {
 
 __all__ = sorted(_EXPORTS)
 
-
-def __getattr__(name: str) -> Any:
-    try:
-        module = _EXPORTS[name]
-    except KeyError:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}") from None
-    value = getattr(importlib.import_module(f"{__name__}.{module}"), name)
-    globals()[name] = value  # the next lookup does not come here
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *_EXPORTS})
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, globals())
