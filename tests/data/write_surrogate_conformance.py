@@ -1,0 +1,96 @@
+"""Write ``tests/data/surrogate-conformance.json``: inputs and the reference evaluator's outputs,
+for implementations of ``docs/surrogate-format.md`` in other languages.
+
+    python tests/data/write_surrogate_conformance.py
+
+The file embeds two small model files written by the package (``surrogate_v2.json``: format 2
+with the regime GP's smooth-sphere limit, ``surrogate_v1.json``: format 1) and, per model, queries
+inside the training box, on and just beyond its faces (the box test's tolerance), far outside in
+each input, on the smooth-sphere plane xi2 = 0, at training points, and refused inputs (a
+log-mapped xi1 <= 0) with the start of the error.  Outputs are every key ``ripple query`` prints
+(``study.surrogate.eval.OUTPUT_KEYS``), computed by :func:`study.surrogate.eval.predict`.
+Units: as in the format page (inputs dimensionless, F_c in 3 pi R w, W_d in 3 pi w c_r^2).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from study.surrogate import eval as ev
+
+HERE = Path(__file__).resolve().parent
+OUT = HERE / "surrogate-conformance.json"
+#: Agreement asked of an implementation, per number: |got - expected| <= ATOL + RTOL |expected|.
+RTOL = ATOL = 1e-9
+
+
+def _queries(model: dict) -> tuple[list[list[float]], list[dict]]:
+    """(answered points, refused points) for ``model``."""
+    b = ev.bounds(model)
+    (x1lo, x1hi), (x2lo, x2hi), (mlo, mhi) = b["xi1"], b["xi2"], b["mu"]
+    mid = [np.sqrt(x1lo * x1hi), 0.5 * (x2lo + x2hi), 0.5 * (mlo + mhi)]
+    rng = np.random.default_rng(2026)
+    pts = []
+    for _ in range(6):  # inside the box
+        u = rng.uniform(0.05, 0.95, 3)
+        pts.append(
+            [x1lo * (x1hi / x1lo) ** u[0], x2lo + u[1] * (x2hi - x2lo), mlo + u[2] * (mhi - mlo)]
+        )
+    pts += [
+        [mid[0], mid[1], mlo],  # on the faces: inside
+        [mid[0], mid[1], mhi],
+        [x1lo, x2lo, mlo],
+        [x1hi, x2hi, mhi],
+        [mid[0], mid[1], mhi * (1 + 1e-12)],  # beyond a face by less than the tolerance: inside
+        [mid[0], mid[1], mhi + 1e-6 * (mhi - mlo)],  # beyond it by more: outside (mu)
+        [x1hi * 1.5, mid[1], mid[2]],  # far outside, one input at a time
+        [mid[0], x2hi + 0.5, mid[2]],
+        [mid[0], x2lo - 0.5, mid[2]],
+        [mid[0], mid[1], mhi * 3.0],
+        [mid[0], mid[1], mlo / 2.0],
+        [x1lo / 10, x2hi + 1.0, mhi * 2.0],  # outside in all three
+        [mid[0], 0.0, mid[2]],  # the smooth-sphere plane
+        [x1hi, 0.0, mlo],
+        *(list(map(float, x)) for x in np.asarray(model["X_train_raw"])[:3]),  # training points
+    ]
+    refused = []
+    if model["inputs"][0]["transform"] == "log10":
+        refused = [
+            {"input": [0.0, 0.0, mid[2]], "error": "xi1 must be > 0"},
+            {"input": [-1.0, mid[1], mid[2]], "error": "xi1 must be > 0"},
+        ]
+    return [[float(v) for v in p] for p in pts], refused
+
+
+def build() -> dict:
+    models = []
+    for name in ("surrogate_v2.json", "surrogate_v1.json"):
+        model = json.loads((HERE / name).read_text())
+        pts, refused = _queries(model)
+        cases = ev.records(
+            ev.predict(ev.check(json.loads((HERE / name).read_text())), *np.array(pts).T)
+        )
+        models.append({"name": name, "model": model, "cases": cases, "refused": refused})
+    return {
+        "about": (
+            "Conformance cases for docs/surrogate-format.md: for each embedded model file, every "
+            "case is one query (xi1, xi2, mu) with the outputs ripple query prints, written by "
+            "study/surrogate/eval.py (tests/data/write_surrogate_conformance.py). An "
+            "implementation agrees when every number is within atol + rtol |expected|, the "
+            "booleans and the 'outside' lists are equal, and each 'refused' input is refused."
+        ),
+        "rtol": RTOL,
+        "atol": ATOL,
+        "z95": ev.Z95,
+        "box_tolerance": ev.BOX_TOL,
+        "output_keys": list(ev.OUTPUT_KEYS),
+        "models": models,
+    }
+
+
+if __name__ == "__main__":
+    OUT.write_text(json.dumps(build(), indent=1, allow_nan=False) + "\n", encoding="utf-8")
+    print(f"wrote {OUT}")

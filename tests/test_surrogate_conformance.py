@@ -1,0 +1,66 @@
+"""The conformance file for other implementations of ``docs/surrogate-format.md``
+(``tests/data/surrogate-conformance.json``): the numpy evaluator and the package's own
+``Surrogate.predict`` both reproduce it, refused inputs are refused, and the page names every
+constant and output key the file uses."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from study.surrogate import eval as ev
+from study.surrogate import from_json
+
+DATA = Path(__file__).parent / "data"
+DOC = Path(__file__).resolve().parents[1] / "docs" / "surrogate-format.md"
+CONF = json.loads((DATA / "surrogate-conformance.json").read_text())
+
+
+def _agree(got: dict, exp: dict, where: str) -> None:
+    assert list(got) == list(exp), where
+    for k, e in exp.items():
+        g = got[k]
+        if isinstance(e, bool) or isinstance(e, list):
+            assert g == e, (where, k, g, e)
+        else:
+            assert math.isclose(g, e, rel_tol=CONF["rtol"], abs_tol=CONF["atol"]), (where, k, g, e)
+
+
+@pytest.mark.parametrize("entry", CONF["models"], ids=lambda m: m["name"])
+def test_numpy_evaluator_reproduces_the_conformance_file(entry):
+    model = ev.check(json.loads(json.dumps(entry["model"])))
+    pts = np.array([[c["xi1"], c["xi2"], c["mu"]] for c in entry["cases"]])
+    for i, (got, exp) in enumerate(zip(ev.records(ev.predict(model, *pts.T)), entry["cases"],
+                                       strict=True)):  # fmt: skip
+        _agree(got, exp, f"{entry['name']} case {i}")
+    for r in entry["refused"]:
+        with pytest.raises(ValueError, match=r["error"]):
+            ev.predict(model, *r["input"])
+
+
+@pytest.mark.parametrize("entry", CONF["models"], ids=lambda m: m["name"])
+def test_package_prediction_reproduces_the_conformance_file(entry):
+    """scikit-learn's GP (the package's Surrogate) gives the same numbers to the file's
+    tolerance: the file pins the package, not only the evaluator."""
+    model = from_json(entry["model"])
+    pts = np.array([[c["xi1"], c["xi2"], c["mu"]] for c in entry["cases"]])
+    for i, (got, exp) in enumerate(zip(model.predict(*pts.T).records(), entry["cases"],
+                                       strict=True)):  # fmt: skip
+        _agree({k: got[k] for k in exp}, exp, f"{entry['name']} case {i}")
+    for r in entry["refused"]:
+        with pytest.raises(ValueError, match=r["error"]):
+            model.predict(*r["input"])
+
+
+def test_the_page_states_what_the_file_uses():
+    text = DOC.read_text()
+    assert repr(CONF["z95"]) in text and CONF["z95"] == ev.Z95
+    assert "1e-9" in text and CONF["box_tolerance"] == ev.BOX_TOL == 1e-9
+    assert CONF["output_keys"] == list(ev.OUTPUT_KEYS)
+    for key in CONF["output_keys"]:
+        assert f"`{key}`" in text, key
+    assert "surrogate-conformance.json" in text
