@@ -44,7 +44,9 @@ def test_inertia_from_the_symmetric_indefinite_factor():
         assert info == 0 and inertia(ldu, ipiv) == k
 
 
-@pytest.mark.parametrize("case", ["A2", "A3", "A4", "smooth"])
+@pytest.mark.parametrize(
+    "case", ["A2", *(pytest.param(c, marks=pytest.mark.slow) for c in ("A3", "A4", "smooth"))]
+)
 def test_curve_holds_every_state_of_the_path_and_folds_where_it_jumps(case):
     scene = Scene(0.0, 0.0, 1.0) if case == "smooth" else seed_case(case)
     path, system, tr, s = curve_and_path(scene)

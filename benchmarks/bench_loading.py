@@ -1,0 +1,123 @@
+"""Cost of the instrument's loading: the whole equilibrium curve against the displacement-
+controlled run of the same scene, and the stage stiffness at K = inf against the solver before it.
+
+Run: ``python benchmarks/bench_loading.py [--repeat 3] [--base REV] [--jkr]``.
+
+Both comparisons run in one process, interleaved (A, B, A, B, ...), best of ``--repeat``:
+
+* tracing: ``Settings(branches="all")``'s curve (its own wall time, ``Result.equilibrium.info``)
+  over the displacement-controlled ``run_point`` of the same scene (goal: at most 3x);
+* K = inf: ``run_point`` now against ``run_point`` of the solver package at git revision ``REV``
+  (default: the commit before the stage spring), exported beside it as ``solver_base``; the
+  records must be identical (F_c, W_d, every recorded force), and the ratio shows the cost;
+* ``--jkr``: also A2's ripple at mu = 5, where the curve runs on a fixed uniform mesh.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from _common import machine
+
+from solver.params import Scene, seed_case
+from solver.run import run_point
+from solver.settings import Settings
+
+#: The commit before the stage spring (solver/loading.py) landed.
+BASE_REV = "c311973"
+
+SCENES = {
+    "smooth mu=1": Scene(0.0, 0.0, 1.0, label="smooth"),
+    "A2": seed_case("A2"),
+    "A3": seed_case("A3"),
+    "A4": seed_case("A4"),
+}
+
+
+def base_solver(rev: str):
+    """The ``solver`` package at ``rev``, importable as ``solver_base`` (its own imports
+    rewritten), for running the old path in this process."""
+    root = Path(__file__).resolve().parents[1]
+    tmp = Path(tempfile.mkdtemp(prefix="solver_base_"))
+    tar = subprocess.run(["git", "-C", str(root), "archive", rev, "solver"], check=True,
+                         capture_output=True).stdout  # fmt: skip
+    subprocess.run(["tar", "-x", "-C", str(tmp)], input=tar, check=True)
+    (tmp / "solver").rename(tmp / "solver_base")
+    for f in (tmp / "solver_base").rglob("*.py"):
+        text = f.read_text()
+        text = text.replace("from solver.", "from solver_base.").replace(
+            "import solver.", "import solver_base."
+        )
+        text = text.replace("from solver import", "from solver_base import")
+        f.write_text(text)
+    sys.path.insert(0, str(tmp))
+    return importlib.import_module("solver_base.run"), importlib.import_module("solver_base.params")
+
+
+def timed(fn):
+    t0 = time.perf_counter()
+    r = fn()
+    return time.perf_counter() - t0, r
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--base", default=BASE_REV, help="git revision of the K = inf baseline")
+    ap.add_argument("--jkr", action="store_true", help="also A2's ripple at mu = 5 (~1 min)")
+    args = ap.parse_args(argv)
+    print(f"machine: {machine()}; BLAS/numba threads pinned to 1")
+    base_run, base_params = base_solver(args.base)
+    run_point(Scene(0.0, 0.0, 1.0))  # warm-up: numba cache, imports
+    base_run.run_point(base_params.Scene(0.0, 0.0, 1.0))
+
+    print(f"\nK = inf against {args.base} (best of {args.repeat}, interleaved)")
+    print(f"{'scene':<12} {'now s':>8} {'base s':>8} {'ratio':>6}  identical")
+    for name, scene in SCENES.items():
+        old_scene = base_params.Scene(scene.xi1, scene.xi2, scene.mu, scene.delta_max)
+        now, base = [], []
+        for _ in range(args.repeat):
+            now.append(timed(lambda sc=scene: run_point(sc)))
+            base.append(timed(lambda sc=old_scene: base_run.run_point(sc)))
+        tn, rn = min(now, key=lambda x: x[0])
+        tb, rb = min(base, key=lambda x: x[0])
+        same = (
+            rn.pull_off_force == rb.pull_off_force
+            and rn.dissipated_energy == rb.dissipated_energy
+            and list(rn.retraction.force) == list(rb.retraction.force)
+            and list(rn.approach.force) == list(rb.approach.force)
+        )
+        print(f"{name:<12} {tn:>8.3f} {tb:>8.3f} {tn / tb:>6.2f}  {same}")
+
+    scenes = dict(SCENES)
+    if args.jkr:
+        a2 = seed_case("A2")
+        scenes["A2 ripple mu=5"] = Scene(a2.xi1, a2.xi2, 5.0)
+    print(f"\nwhole curve against the displacement-controlled run (best of {args.repeat})")
+    # (N path: the largest mesh the path used; on the JKR side it moves with the edge)
+    print(f"{'scene':<16} {'N path':>6} {'N curve':>7} {'states':>6} {'folds':>5} "
+          f"{'path s':>8} {'curve s':>8} {'ratio':>6}")  # fmt: skip
+    for name, scene in scenes.items():
+        rep = 1 if scene.mu >= 3 else args.repeat
+        path, curve = [], []
+        for _ in range(rep):
+            path.append(timed(lambda sc=scene: run_point(sc)))
+            r = run_point(scene, Settings(branches="all"))
+            curve.append((r.equilibrium.info["wall_time_s"], r))
+        tp, rp = min(path, key=lambda x: x[0])
+        tc, rc = min(curve, key=lambda x: x[0])
+        info = rc.equilibrium.info
+        n_path = rp.resolution.get("n_nodes_max", rp.resolution["n_nodes"])
+        print(f"{name:<16} {n_path:>6} {info['n_nodes']:>7} "
+              f"{info['n_states']:>6} {len(info['folds']):>5} {tp:>8.3f} {tc:>8.3f} "
+              f"{tc / tp:>6.2f}")  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
