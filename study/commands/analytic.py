@@ -11,7 +11,6 @@ import argparse
 import json
 import sys
 
-from solver.reference import analytic_cycle, load_control_pull_off
 from study.commands.params import add_scene_arguments, clean, scene_from_args
 
 HELP = "Guduru's analytic pull-off, dissipated energy and jumps for a ripple (JKR limit)"
@@ -29,6 +28,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def compute(args) -> dict:
     """Everything ``ripple analytic`` reports, JSON-ready."""
+    # Imported here: the reference solutions pull in scipy (0.7 s), which `--help` does not need.
+    from solver.reference import analytic_cycle, load_control_pull_off
+
     scene, a, _ = scene_from_args(args, need_mu=False)
     xi1, xi2 = (scene.xi1, scene.xi2) if scene is not None else (a["xi1"], a["xi2"])
     lc = load_control_pull_off(xi1, xi2, c_max=args.c_max)
