@@ -1,12 +1,15 @@
 """The conformance file for other implementations of ``docs/surrogate-format.md``
-(``tests/data/surrogate-conformance.json``): the numpy evaluator and the package's own
-``Surrogate.predict`` both reproduce it, refused inputs are refused, and the page names every
-constant and output key the file uses."""
+(``tests/data/surrogate-conformance.json``): the numpy evaluator, the package's own
+``Surrogate.predict`` and a JavaScript evaluator written from the page alone
+(``examples/surrogate_eval.js``, where node is installed) reproduce it, refused inputs are
+refused, and the page names every constant and output key the file uses."""
 
 from __future__ import annotations
 
 import json
 import math
+import shutil
+import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -16,7 +19,8 @@ from study.surrogate import eval as ev
 from study.surrogate import from_json
 
 DATA = Path(__file__).parent / "data"
-DOC = Path(__file__).resolve().parents[1] / "docs" / "surrogate-format.md"
+REPO = Path(__file__).resolve().parents[1]
+DOC = REPO / "docs" / "surrogate-format.md"
 CONF = json.loads((DATA / "surrogate-conformance.json").read_text())
 
 
@@ -64,3 +68,27 @@ def test_the_page_states_what_the_file_uses():
     for key in CONF["output_keys"]:
         assert f"`{key}`" in text, key
     assert "surrogate-conformance.json" in text
+
+
+@pytest.mark.skipif(shutil.which("node") is None, reason="node (JavaScript) is not on this machine")
+def test_javascript_evaluator_written_from_the_page():
+    """``examples/surrogate_eval.js``, written from docs/surrogate-format.md, passes the file."""
+    driver = (
+        "const {predict} = require(process.argv[1]);"
+        "const c = JSON.parse(require('fs').readFileSync(process.argv[2], 'utf8'));"
+        "console.log(JSON.stringify(c.models.map((m) => ({"
+        "  cases: m.cases.map((q) => predict(m.model, q.xi1, q.xi2, q.mu)),"
+        "  refused: m.refused.map((r) => { try { predict(m.model, ...r.input); return null; }"
+        "                                 catch (e) { return e.message; } })}))));"
+    )
+    out = subprocess.run(
+        ["node", "-e", driver, str(REPO / "examples" / "surrogate_eval.js"),
+         str(DATA / "surrogate-conformance.json")],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    for entry, got in zip(CONF["models"], json.loads(out.stdout), strict=True):
+        for i, (g, e) in enumerate(zip(got["cases"], entry["cases"], strict=True)):
+            _agree(g, e, f"javascript {entry['name']} case {i}")
+        for msg, r in zip(got["refused"], entry["refused"], strict=True):
+            assert msg is not None and r["error"] in msg

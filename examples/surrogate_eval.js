@@ -1,0 +1,93 @@
+// The surrogate's every output from docs/surrogate-format.md alone, in plain JavaScript (no libraries).
+// node examples/surrogate_eval.js MODEL.json xi1 xi2 mu   -> one JSON line, the keys of `ripple query --json`
+const fs = require("fs");
+const Z = 1.959963984540054, TOL = 1e-9;
+
+function k(n, a, b) {  // kernel tree between two unit-cube points; same: a and b are one point (white noise counts)
+  switch (n.class) {
+    case "Sum": return k(n.k1, a, b) + k(n.k2, a, b);
+    case "Product": return k(n.k1, a, b) * k(n.k2, a, b);
+    case "ConstantKernel": return n.constant_value;
+    case "WhiteKernel": return a === b ? n.noise_level : 0;
+    case "LinearFactor": return (a[n.dim] - n.zero) * (b[n.dim] - n.zero);
+    case "RBF": case "Matern": {
+      const ls = Array.isArray(n.length_scale) ? n.length_scale : [0, 1, 2].map(() => n.length_scale);
+      const d = Math.sqrt(a.reduce((s, x, j) => s + ((x - b[j]) / ls[j]) ** 2, 0));
+      const nu = n.class === "RBF" || n.nu === "inf" ? Infinity : n.nu;
+      if (nu === Infinity) return Math.exp(-0.5 * d * d);
+      if (nu === 0.5) return Math.exp(-d);
+      if (nu === 1.5) return (1 + Math.sqrt(3) * d) * Math.exp(-Math.sqrt(3) * d);
+      if (nu === 2.5) return (1 + Math.sqrt(5) * d + 5 * d * d / 3) * Math.exp(-Math.sqrt(5) * d);
+    }
+  }
+  throw new Error(`kernel ${n.class} not supported`);
+}
+
+function cholesky(A) {  // lower L with L L^T = A
+  const n = A.length, L = A.map(() => new Array(n).fill(0));
+  for (let i = 0; i < n; i++)
+    for (let j = 0; j <= i; j++) {
+      let s = A[i][j];
+      for (let p = 0; p < j; p++) s -= L[i][p] * L[j][p];
+      L[i][j] = i === j ? Math.sqrt(s) : s / L[j][j];
+    }
+  return L;
+}
+
+const inv = (t, y) => t.kind === "log" ? Math.exp(y) : t.kind === "asinh" ? t.scale * Math.sinh(y) : y;
+const dinv = (t, y) => t.kind === "log" ? Math.exp(y) : t.kind === "asinh" ? t.scale * Math.cosh(y) : 1;
+function erfc(x) {  // the Taylor series of erf below |x| = 2, Laplace's continued fraction above
+  const z = Math.abs(x);
+  let r;
+  if (z < 2) {
+    let s = 0, term = z;
+    for (let n = 0; Math.abs(term) > 1e-17; n++) { s += term / (2 * n + 1); term *= -z * z / (n + 1); }
+    r = 1 - (2 / Math.sqrt(Math.PI)) * s;
+  } else {
+    let f = 0;
+    for (let n = 80; n >= 1; n--) f = n / 2 / (z + f);
+    r = Math.exp(-z * z) / Math.sqrt(Math.PI) / (z + f);
+  }
+  return x >= 0 ? r : 2 - r;
+}
+function smooth(tab, mu) {  // linear in (ln mu, ln F), the node's value at a node, clamped at the ends
+  const m = tab.mu, f = tab.pull_off_force, n = m.length;
+  for (let i = 0; i < n; i++) if (Math.abs(mu - m[i]) <= 1e-12 * m[i]) return f[i];
+  if (mu <= m[0]) return f[0];
+  if (mu >= m[n - 1]) return f[n - 1];
+  let i = 0; while (m[i + 1] < mu) i++;
+  const t = (Math.log(mu) - Math.log(m[i])) / (Math.log(m[i + 1]) - Math.log(m[i]));
+  return Math.exp((1 - t) * Math.log(f[i]) + t * Math.log(f[i + 1]));
+}
+
+function predict(model, xi1, xi2, mu) {
+  const x = [xi1, xi2, mu], u = [], outside = [];
+  model.inputs.forEach((s, j) => {
+    if (s.transform === "log10" && !(x[j] > 0)) throw new Error(`${s.name} must be > 0`);
+    u.push(((s.transform === "log10" ? Math.log10(x[j]) : x[j]) - s.lo) / s.scale);
+    if (u[j] < -TOL || u[j] > (s.hi - s.lo) / s.scale + TOL) outside.push(s.name);
+  });
+  const U = model.X_train, out = { xi1, xi2, mu };
+  for (const g of Object.values(model.targets)) {
+    const ks = U.map((b) => k(g.kernel, u, b));
+    const m = g.y_std * ks.reduce((s, v, i) => s + v * g.alpha_[i], 0) + g.y_mean;
+    const L = cholesky(U.map((a, i) => U.map((b, j) => k(g.kernel, a, i === j ? a : b) + (i === j ? g.nugget : 0))));
+    const v = [];
+    for (let i = 0; i < U.length; i++) { let s = ks[i]; for (let p = 0; p < i; p++) s -= L[i][p] * v[p]; v.push(s / L[i][i]); }
+    const sd = g.y_std * Math.sqrt(Math.max(0, k(g.kernel, u, u) - v.reduce((s, w) => s + w * w, 0)));
+    const key = g.output, clip = key === "dissipated_energy" ? (w) => Math.max(0, w) : (w) => w;
+    if (key === "s") { out.s = m; out.s_std = sd; continue; }
+    Object.assign(out, { [key]: clip(inv(g.transform, m)), [key + "_std"]: Math.abs(dinv(g.transform, m)) * sd,
+      [key + "_lo95"]: clip(inv(g.transform, m - Z * sd)), [key + "_hi95"]: clip(inv(g.transform, m + Z * sd)) });
+  }
+  out.p_strengthening = 0.5 * erfc(-(out.s / Math.max(out.s_std, 1e-300)) / Math.SQRT2);
+  out.pull_off_smooth = smooth(model.smooth_table, mu);
+  out.strengthening_ratio = Math.exp(out.s);
+  return Object.assign(out, { extrapolated: outside.length > 0, outside });
+}
+
+module.exports = { predict };
+if (require.main === module) {
+  const [file, ...q] = process.argv.slice(2);
+  console.log(JSON.stringify(predict(JSON.parse(fs.readFileSync(file, "utf8")), ...q.map(Number))));
+}
