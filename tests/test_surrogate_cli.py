@@ -76,6 +76,11 @@ def test_query_cli_stdin(toy_model_file, toy_model, capsys, monkeypatch, fmt):
     assert recs[2]["outside"] == ["mu"]
 
 
+#: The SI options but the radius, for the error test below.
+_SI_REST = ["--modulus", "3e9", "--work-of-adhesion", "0.05", "--eps", "4e-10", "--amplitude", "0",
+            "--wavelength", "inf"]  # fmt: skip
+
+
 @pytest.mark.parametrize(
     ("argv_extra", "stdin", "what"),
     [
@@ -86,6 +91,7 @@ def test_query_cli_stdin(toy_model_file, toy_model, capsys, monkeypatch, fmt):
         (["--xi1", "-1", "--xi2", "0.1", "--mu", "1"], None, "> 0"),
         (["--radius", "1e-6", "--xi1", "1", "--xi2", "0.1", "--mu", "1"], None, "needs --si"),
         (["--si", "--radius", "1e-6"], None, "--modulus"),
+        (["--si", "--radius", "-1", *_SI_REST], None, "radius = -1"),
     ],
 )
 def test_query_cli_bad_input_exits_2(toy_model_file, capsys, monkeypatch, argv_extra, stdin, what):

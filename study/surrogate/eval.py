@@ -241,11 +241,13 @@ def _cholesky(model: dict, target: str) -> np.ndarray:
         ) from None
 
 
-def _factor(model: dict, target: str) -> np.ndarray:
-    """The Cholesky factor of one target, computed once per model dict (cached under ``_L``)."""
+def _factor(model: dict, target: str) -> tuple[np.ndarray, np.ndarray]:
+    """The Cholesky factor ``L`` of one target and its inverse, computed once per model dict
+    (cached under ``_L``): ``v = L^-1 k`` is then a product, not an O(n^3) solve per query."""
     cache = model.setdefault("_L", {})
     if target not in cache:
-        cache[target] = _cholesky(model, target)
+        L = _cholesky(model, target)
+        cache[target] = (L, np.linalg.solve(L, np.eye(len(L))))
     return cache[target]
 
 
@@ -255,7 +257,7 @@ def latent(model: dict, target: str, u: np.ndarray) -> tuple[np.ndarray, np.ndar
     U = np.asarray(model["X_train"], dtype=float)
     k = kernel_cross(gp["kernel"], u, U)
     m = gp["y_std"] * (k @ np.asarray(gp["alpha_"], dtype=float)) + gp["y_mean"]
-    v = np.linalg.solve(_factor(model, target), k.T)  # L v = k(U, u), L lower triangular
+    v = _factor(model, target)[1] @ k.T  # L v = k(U, u), L lower triangular
     var = kernel_diag(gp["kernel"], u) - np.einsum("ij,ij->j", v, v)
     # Round-off can leave a tiny negative variance at a training point: it is 0.
     return m, gp["y_std"] * np.sqrt(np.maximum(var, 0.0))
@@ -431,8 +433,8 @@ def check(model: dict) -> dict:
             ref_mean, ref_std = 0.0, float(np.sqrt(np.mean(y**2)))
         ref_std = ref_std if ref_std > eps10 else 1.0
         y_mean, y_std = float(gp["y_mean"]), float(gp["y_std"])
-        L = _factor(model, tname)
-        refit = np.linalg.solve(L.T, np.linalg.solve(L, (y - ref_mean) / ref_std))
+        L_inv = _factor(model, tname)[1]
+        refit = L_inv.T @ (L_inv @ ((y - ref_mean) / ref_std))
         K = kernel_auto(gp["kernel"], U)
         m_stored, m_refit = K @ a, K @ refit
         _where(

@@ -110,7 +110,13 @@ def si_record(model: dict, values: dict) -> dict:
     missing = [k for k in SI_KEYS if values.get(k) is None]
     if missing:
         raise ValueError(f"--si needs {', '.join('--' + k.replace('_', '-') for k in missing)}")
-    phys = PhysicalScene(**{SI_KEYS[k]: float(values[k]) for k in SI_KEYS})
+    try:
+        phys = PhysicalScene(**{SI_KEYS[k]: float(values[k]) for k in SI_KEYS})
+    except ValueError as exc:  # name the input as the caller gave it (radius, not radius_m)
+        msg = str(exc)
+        for key, name in SI_KEYS.items():
+            msg = msg.replace(name, key)
+        raise ValueError(msg) from None
     dm = values.get("delta_max_m")
     delta_max = 1.0 if dm is None else float(dm) / phys.delta_unit_m
     scene, mu = _scene(phys, delta_max)
