@@ -378,7 +378,7 @@ def surrogate_rows(
 def load_surrogate(model_path: str | Path | None = None, store_path: str | Path | None = None):
     """The surrogate from a JSON file, or fitted to a store; ``(model, None)`` or ``(None, why)``."""
     if model_path is None and store_path is None:
-        return None, "no surrogate given (pass --model MODEL.json or --store STORE)"
+        return None, "no surrogate given (pass --surrogate MODEL.json or --store STORE)"
     try:
         from study import surrogate as sg
     except ModuleNotFoundError as exc:
