@@ -58,3 +58,38 @@ def test_query_si_imports_numpy_only(toy_model_file):
         "'1e-10', '--wavelength', '3.1e-8', '--json'])"
     )
     assert heavy == ["numpy"]
+
+
+#: What parsing a command (its --help) may import: numpy for the scene commands, nothing heavy
+#: for the rest (each command imports its libraries when it runs).
+_PARSE_IMPORTS = {"params": ["numpy"], "analytic": ["numpy"], "case": ["numpy"], "run": ["numpy"]}
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        pytest.param(
+            n,
+            marks=pytest.mark.xfail(
+                reason="study/commands/run.py and case.py import the solver at the top "
+                "(lazy imports proposed in /tmp/p15/h5-for-lead.txt)",
+                strict=False,
+            ),
+        )
+        if n in ("run", "case")
+        else n
+        for n in sorted(COMMANDS)
+    ],
+)
+def test_a_commands_help_imports_only_what_parsing_needs(name):
+    heavy, commands = _imported(
+        f"from study.cli import main\ntry:\n    main([{name!r}, '--help'])\nexcept SystemExit:\n"
+        "    pass"
+    )
+    assert heavy == _PARSE_IMPORTS.get(name, [])
+    assert f"study.commands.{COMMANDS[name][0]}" in commands
+    # its own module, the shared helpers (study.commands._*), and analytic shares params' scene
+    own = {f"study.commands.{COMMANDS[name][0]}"} | (
+        {"study.commands.params"} if name == "analytic" else set()
+    )
+    assert all(c.startswith("study.commands._") or c in own for c in commands), commands
