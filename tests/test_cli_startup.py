@@ -72,7 +72,7 @@ _PARSE_IMPORTS = {"params": ["numpy"], "analytic": ["numpy"], "case": ["numpy"],
             n,
             marks=pytest.mark.xfail(
                 reason="study/commands/run.py and case.py import the solver at the top "
-                "(lazy imports proposed in /tmp/p15/h5-for-lead.txt)",
+                "(issue 13: their solver imports belong in run())",
                 strict=False,
             ),
         )
