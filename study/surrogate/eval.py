@@ -44,6 +44,7 @@ import numpy as np
 
 from study import smooth_reference
 from study.surrogate import transforms
+from study.surrogate.inputs import BOX_TOL, finite_inputs
 
 __all__ = [
     "BOX_TOL",
@@ -63,6 +64,7 @@ __all__ = [
     "mean",
     "outside_box",
     "predict",
+    "read_model_file",
     "records",
     "smooth_pull_off",
     "to_unit_cube",
@@ -70,9 +72,8 @@ __all__ = [
 
 #: Two-sided 95% normal quantile (Phi^-1(0.975)); the intervals are m -/+ Z95 sigma.
 Z95 = 1.959963984540054
-#: Box test tolerance in unit-cube coordinates: a training point on a face stays inside after
-#: log10 and back.
-BOX_TOL = 1e-9
+#: The model file's schema name and the format versions this reader (and study.surrogate.io)
+#: reads; the writer's version is study.surrogate.io.SCHEMA_VERSION.
 SCHEMA_NAME = "ripple-adhesion-surrogate"
 READABLE_VERSIONS = (1, 2)
 #: The keys of one prediction (one answer line of ``ripple query``), in their order; ``outside``
@@ -278,25 +279,11 @@ def _phi(x: np.ndarray) -> np.ndarray:
 
 
 def _inputs(model: dict, xi1, xi2, mu) -> list[np.ndarray]:
-    cols = []
-    for spec, v in zip(model["inputs"], (xi1, xi2, mu), strict=True):
-        name = spec["name"]
-        try:
-            a = np.asarray(v, dtype=float)
-        except (TypeError, ValueError):
-            raise ValueError(f"{name} must be numeric, got {v!r}") from None
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"{name} must be finite, got {v!r}")
+    cols = finite_inputs(xi1, xi2, mu)
+    for spec, a in zip(model["inputs"], cols, strict=True):
         if spec["transform"] == "log10" and np.any(a <= 0):
-            raise ValueError(f"{name} must be > 0 (the model uses log10 {name})")
-        cols.append(a)
-    try:
-        return [c.ravel() for c in np.broadcast_arrays(*cols)]
-    except ValueError:
-        shapes = ", ".join(
-            f"{s['name']}{c.shape}" for s, c in zip(model["inputs"], cols, strict=True)
-        )
-        raise ValueError(f"inputs do not broadcast: {shapes}") from None
+            raise ValueError(f"{spec['name']} must be > 0 (the model uses log10 {spec['name']})")
+    return [c.ravel() for c in cols]
 
 
 def predict(model: dict, xi1, xi2, mu) -> dict[str, np.ndarray]:
@@ -452,15 +439,15 @@ def check(model: dict) -> dict:
     return model
 
 
-def load(path: str | Path) -> dict:
-    """Read, :func:`check` and factor a model file; errors name the file (one line).
+def read_model_file(path: str | Path) -> dict:
+    """The JSON object of a model file, unchecked; errors name the file (one line).
 
     Raises
     ------
     FileNotFoundError
         If the file does not exist.
     ValueError
-        If it is not JSON or :func:`check` refuses it.
+        If it is not JSON or its top level is not an object.
     """
     path = Path(path)
     if not path.exists():
@@ -469,6 +456,22 @@ def load(path: str | Path) -> dict:
         obj = json.loads(path.read_text(encoding="utf-8"))
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise ValueError(f"{path}: not a valid JSON model file ({exc})") from None
+    if not isinstance(obj, dict):
+        raise ValueError(f"{path}: not a surrogate model (top level is not an object)")
+    return obj
+
+
+def load(path: str | Path) -> dict:
+    """Read, :func:`check` and factor a model file; errors name the file (one line).
+
+    Raises
+    ------
+    FileNotFoundError
+        If the file does not exist.
+    ValueError
+        If it is not a JSON object or :func:`check` refuses it.
+    """
+    obj = read_model_file(path)
     try:
         return check(obj)
     except (ValueError, TypeError, KeyError, AttributeError, IndexError) as exc:

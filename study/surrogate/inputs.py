@@ -16,9 +16,38 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["INPUTS", "InputSpec", "choose_input_specs"]
+__all__ = ["BOX_TOL", "INPUTS", "InputSpec", "choose_input_specs", "finite_inputs"]
 
 INPUTS = ("xi1", "xi2", "mu")
+#: The box test's tolerance in unit-cube coordinates: an input is outside the training box where
+#: ``u < -BOX_TOL`` or ``u > u_max + BOX_TOL``, so that training points on the faces stay inside
+#: after log10 and back (docs/surrogate-format.md, "The box test").
+BOX_TOL = 1e-9
+
+
+def finite_inputs(xi1, xi2, mu) -> list[np.ndarray]:
+    """The three inputs as float arrays broadcast to one shape.
+
+    Raises
+    ------
+    ValueError
+        If an input is not numeric or not finite, or the three do not broadcast (the message names
+        the input).
+    """
+    arrs = []
+    for name, v in zip(INPUTS, (xi1, xi2, mu), strict=True):
+        try:
+            a = np.asarray(v, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"{name} must be numeric, got {v!r}") from None
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"{name} must be finite, got {v!r}")
+        arrs.append(a)
+    try:
+        return list(np.broadcast_arrays(*arrs))
+    except ValueError:
+        shapes = ", ".join(f"{n}{a.shape}" for n, a in zip(INPUTS, arrs, strict=True))
+        raise ValueError(f"inputs do not broadcast: {shapes}") from None
 
 
 @dataclass(frozen=True)

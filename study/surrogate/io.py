@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from study.surrogate.eval import READABLE_VERSIONS, SCHEMA_NAME, read_model_file
 from study.surrogate.gpr import ScaleOnlyGPR, gp_normalisation, make_gpr
 from study.surrogate.inputs import INPUTS, InputSpec
 from study.surrogate.kernels import kernel_from_spec, kernel_to_spec
@@ -37,11 +38,9 @@ __all__ = [
     "to_json",
 ]
 
-SCHEMA_NAME = "ripple-adhesion-surrogate"
 #: Version 2 added the ``LinearFactor`` kernel class and ``normalize_y = "scale"`` (the regime GP's
 #: smooth-sphere limit); version 1 files are a subset of version 2 and are still read.
 SCHEMA_VERSION = 2
-READABLE_VERSIONS = (1, 2)
 
 
 def to_json(model: Surrogate) -> dict:
@@ -205,15 +204,7 @@ def load(path: str | Path) -> Surrogate:
         If the file is not valid JSON, has another schema name or version, or is inconsistent;
         the message names the file and what is wrong.
     """
-    path = Path(path)
-    if not path.exists():
-        raise FileNotFoundError(f"model file {path} does not exist")
-    try:
-        obj = json.loads(path.read_text(encoding="utf-8"))
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise ValueError(f"{path}: not a valid JSON model file ({exc})") from None
-    if not isinstance(obj, Mapping):
-        raise ValueError(f"{path}: not a surrogate model (top level is not an object)")
+    obj = read_model_file(path)
     try:
         return from_json(obj)
     except (ValueError, TypeError, KeyError, AttributeError, IndexError) as exc:

@@ -26,14 +26,12 @@ from sklearn.gaussian_process import GaussianProcessRegressor
 
 from study import smooth_reference
 from study.surrogate import transforms as tt
+from study.surrogate.eval import Z95
 from study.surrogate.gpr import blas_threads
-from study.surrogate.inputs import INPUTS, InputSpec
+from study.surrogate.inputs import BOX_TOL, InputSpec, finite_inputs
 from study.surrogate.transforms import TARGETS
 
 __all__ = ["Z95", "Prediction", "SmoothTable", "Surrogate"]
-
-#: Two-sided 95% normal quantile.
-Z95 = 1.959963984540054
 
 
 @dataclass(frozen=True)
@@ -202,27 +200,12 @@ class Surrogate:
         ValueError
             If an input is not finite or is <= 0 for a log-transformed input.
         """
-        arrs = []
-        for name, v in zip(INPUTS, (xi1, xi2, mu), strict=True):
-            try:
-                a = np.asarray(v, dtype=float)
-            except (TypeError, ValueError):
-                raise ValueError(f"{name} must be numeric, got {v!r}") from None
-            if not np.all(np.isfinite(a)):
-                raise ValueError(f"{name} must be finite, got {v!r}")
-            arrs.append(a)
-        try:
-            b = np.broadcast_arrays(*arrs)
-        except ValueError:
-            shapes = ", ".join(f"{n}{a.shape}" for n, a in zip(INPUTS, arrs, strict=True))
-            raise ValueError(f"inputs do not broadcast: {shapes}") from None
+        b = finite_inputs(xi1, xi2, mu)
         shape = b[0].shape
         X = np.column_stack([a.ravel() for a in b])
         U = self.to_unit(X)
-        # Tolerance so that training points on the box faces are not flagged after log/exp.
-        tol = 1e-9
         outside = {
-            s.name: ((U[:, j] < -tol) | (U[:, j] > s.u_max + tol)).reshape(shape)
+            s.name: ((U[:, j] < -BOX_TOL) | (U[:, j] > s.u_max + BOX_TOL)).reshape(shape)
             for j, s in enumerate(self.inputs)
         }
         extrap = np.zeros(shape, dtype=bool)
