@@ -50,15 +50,16 @@ _HUMAN = (
     ("pull_off_smooth", "F_c,smooth"),
 )
 _XI = ("xi1", "xi2", "mu")
-#: SI option -> help; the stdin keys are the option names with '_' (see study.surrogate.physical).
+#: SI option -> (unit, help); the stdin keys are the option names with '_'
+#: (see study.surrogate.physical).
 _SI_OPTIONS = {
-    "radius": "sphere radius R (m)",
-    "modulus": "combined modulus E* (Pa)",
-    "work-of-adhesion": "work of adhesion w (J/m^2)",
-    "eps": "Lennard-Jones equilibrium spacing eps (m)",
-    "amplitude": "ripple amplitude A (m, signed: < 0 is a central trough; 0 smooth)",
-    "wavelength": "ripple wavelength lambda (m; inf for a smooth sphere)",
-    "delta-max-m": "deepest approach delta_max (m; default: Delta_max = 1, i.e. c_r^2/R)",
+    "radius": ("M", "sphere radius R (m)"),
+    "modulus": ("PA", "combined modulus E* (Pa)"),
+    "work-of-adhesion": ("J/M^2", "work of adhesion w (J/m^2)"),
+    "eps": ("M", "Lennard-Jones equilibrium spacing eps (m)"),
+    "amplitude": ("M", "ripple amplitude A (m, signed: < 0 is a central trough; 0 smooth)"),
+    "wavelength": ("M", "ripple wavelength lambda (m; inf for a smooth sphere)"),
+    "delta-max-m": ("M", "deepest approach delta_max (m; default: Delta_max = 1, i.e. c_r^2/R)"),
 }
 
 
@@ -78,8 +79,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "physical scene (--si: SI units in; newtons, joules and the dimensionless scene out)"
     )
     g.add_argument("--si", action="store_true", help="the scene in SI units (the options below)")
-    for name, text in _SI_OPTIONS.items():
-        g.add_argument(f"--{name}", type=float, default=None, help=text)
+    for name, (unit, text) in _SI_OPTIONS.items():
+        g.add_argument(f"--{name}", type=float, default=None, metavar=unit, help=text)
 
 
 # --- parsing one input line -------------------------------------------------------------------
