@@ -50,6 +50,8 @@ _sytrs = sl.lapack.dsytrs
 #: Chord-Newton iterations per step before the step is halved; the corrector converges when the
 #: largest update of u and D is below the path's Newton tolerance.
 MAX_CHORD = 12
+#: A chord iteration contracting the update by less than this factor refreshes the factor once.
+SLOW_CHORD = 0.2
 #: Step control: a step may move D by at most the schedule step and any u by at most what the
 #: path allows a schedule step (solver.path.MOVE_PER_D max(1, mu) dD + JUMP_ABS: near the edge a
 #: node's gap closes by ~2 eps over one cohesive zone); steps grow by GROW after an easy corrector
@@ -188,14 +190,18 @@ def trace(system, d_start: float, d_max: float, d_step: float, tol: float, mu: f
             break
         new = None
         while new is None:
-            new, its = _corrector(eq, tu, td, ds, n, tol, curv)
+            new, its, nf = _corrector(eq, tu, td, ds, n, tol, curv)
+            out.n_factor += nf
             if new is not None:
                 du = float(np.max(np.abs(new.u - eq.u)))
                 too_far = abs(new.d - eq.d) > 1.000001 * d_step or du > move_u
-                neg_new = new.factor()
-                out.n_factor += 1
-                if (too_far or abs(neg_new - neg) > 1) and ds > ds_min:
+                if too_far and ds > ds_min:
                     new = None
+                else:
+                    neg_new = new.factor()
+                    out.n_factor += 1
+                    if abs(neg_new - neg) > 1 and ds > ds_min:
+                        new = None
             if new is None:
                 ds *= 0.5
                 if ds < ds_min:
@@ -222,7 +228,10 @@ def trace(system, d_start: float, d_max: float, d_step: float, tol: float, mu: f
         eq, neg = new, neg_new
         _record(out, eq, neg, tu, td)
         if its <= EASY:
-            ds = min(GROW * ds, 8.0 * d_step)
+            ds = GROW * ds
+        # the next prediction within the step's bounds on D and u (a refused step costs a solve)
+        ds = min(ds, 8.0 * d_step, 0.9 * d_step / max(abs(td), 1e-12),
+                 0.9 * move_u / max(float(np.max(np.abs(tu))), 1e-12))  # fmt: skip
     else:
         out.message = f"more than {MAX_STEPS} steps"
     out.wall_time_s = time.perf_counter() - t0
@@ -244,7 +253,8 @@ def _locate_fold(eq: _Eq, tu, td, ds, n, tol, new: _Eq, out: CurveTrace) -> _Eq:
         s = (lo * g_hi - hi * g_lo) / (g_hi - g_lo) if g_hi != g_lo else 0.5 * (lo + hi)
         if not lo < s < hi:
             s = 0.5 * (lo + hi)
-        st, _its = _corrector(eq, tu, td, s, n, tol)
+        st, _its, nf = _corrector(eq, tu, td, s, n, tol)
+        out.n_factor += nf
         if st is None:
             break
         st.factor()
@@ -278,36 +288,42 @@ def _record(out: CurveTrace, eq: _Eq, neg: int, tu: np.ndarray, td: float) -> No
 
 def _corrector(eq: _Eq, tu, td, ds, n, tol, curv=None):
     """Predict ``ds`` along the tangent (with the curvature ``curv`` of the last step, if given:
-    second order) and correct by chord-Newton with ``eq``'s factor on ``R = 0`` and
-    ``<t, x - x_eq> = ds``.  ``(state, iterations)`` or ``(None, iterations)``."""
+    second order) and correct by chord-Newton on ``R = 0`` and ``<t, x - x_eq> = ds`` with
+    ``eq``'s factor, refreshed once at the iterate where the chord contracts slowly (the Hessian
+    changes fast along a neck's unstable branch).  ``(state or None, iterations, factors)``."""
     u = eq.u + ds * tu
     d = eq.d + ds * td
     if curv is not None:
         u = u + 0.5 * ds**2 * curv[0]
         d = d + 0.5 * ds**2 * curv[1]
-    y = eq.y
-    denom = td - float(tu @ y) / n
+    fac, refreshed, prev, prev_ratio = eq, False, math.inf, 0.0
+    denom = td - float(tu @ fac.y) / n
     for it in range(1, MAX_CHORD + 1):
         try:
             cur = _Eq(eq.sys, u, d)
         except NotConverged:
-            return None, it
+            return None, it, int(refreshed)
+        if it > 2 and not refreshed and prev_ratio > SLOW_CHORD:
+            cur.factor()
+            fac, refreshed = cur, True
+            denom = td - float(tu @ fac.y) / n
         nres = float(tu @ (u - eq.u)) / n + td * (d - eq.d) - ds
-        a1 = eq.solve(-cur.r)
+        a1 = fac.solve(-cur.r)
         # bordered solve by block elimination: Hess du + R_D dD = -R, <t, (du, dD)> = -N
         dd = (-nres - float(tu @ a1) / n) / denom
-        du = a1 - dd * y
+        du = a1 - dd * fac.y
         u = u + du
         d = d + dd
         step = max(float(np.max(np.abs(du))), abs(dd))
         if not math.isfinite(step) or step > 10.0:
-            return None, it
+            return None, it, int(refreshed)
         if step < tol:
             try:
-                return _Eq(eq.sys, u, d), it
+                return _Eq(eq.sys, u, d), it, int(refreshed)
             except NotConverged:
-                return None, it
-    return None, MAX_CHORD
+                return None, it, int(refreshed)
+        prev_ratio, prev = step / prev, step
+    return None, MAX_CHORD, int(refreshed)
 
 
 def _at_d(eq: _Eq, d: float, tol: float) -> _Eq | None:

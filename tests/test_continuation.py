@@ -1,16 +1,15 @@
 """The whole equilibrium curve (solver.continuation): through the folds, unstable branches
 included, against the displacement-controlled path, the energy balance and Guduru's curve."""
 
-import math
-
 import numpy as np
 import pytest
 
 from solver.continuation import inertia, trace
 from solver.params import Scene, seed_case
-from solver.reference.guduru import guduru_delta, guduru_force
+from solver.reference.guduru import guduru_delta, guduru_force, guduru_pull_off_load_control
 from solver.run import run_point
 from solver.settings import Settings
+from solver.status import NotConverged
 from solver.substrate.axisym import radial_mesh
 from solver.system.axisym import AxisymSystem
 from solver.units import ENERGY_PER_FD
@@ -66,8 +65,17 @@ def test_curve_holds_every_state_of_the_path_and_folds_where_it_jumps(case):
             f_lin = (1 - w) * np.asarray(tr.force)[seg] + w * np.asarray(tr.force)[seg + 1]
             i = int(np.argmin(np.abs(f_lin - fi)))
             k = seg[i]
-            u0 = (1 - w[i]) * tr.u[k] + w[i] * tr.u[k + 1]  # the segment's chord at D
-            st = system.newton(u0, di, s.tol, s.max_iter)
+            # Newton from the segment's chord at D, else from its nearer end (a long chord
+            # across a curved stretch can start it where the Hessian is indefinite)
+            starts = [(1 - w[i]) * tr.u[k] + w[i] * tr.u[k + 1], tr.u[k + round(w[i])]]
+            st = None
+            for u0 in starts:
+                try:
+                    st = system.newton(u0, di, s.tol, s.max_iter)
+                    break
+                except NotConverged:
+                    continue
+            assert st is not None, f"no stable state from the curve at D = {di}"
             assert st.force == pytest.approx(fi, abs=1e-6)
     # Unstable stretches begin and end at folds (where dD/ds = 0), and each jump of the path
     # lies at one: the fold is bracketed by the jump's [d_before, d] (to the fold's location,
@@ -82,10 +90,10 @@ def test_curve_holds_every_state_of_the_path_and_folds_where_it_jumps(case):
 
 def test_energy_balance_along_the_whole_curve_unstable_branches_included():
     # dPi/dD = (9 pi / 8) F at every equilibrium, stable or not: per step the energy change is the
-    # trapezoid of F dD up to the rule's O(h^3) error (h the step; largest beside the folds).
-    # Halving the schedule step must shrink the largest error on the unstable steps by >= 3x
-    # (8x for a smooth integrand; the steps beside a fold are limited by the curve's turning,
-    # not by d_d alone: measured 4.9x) and the whole curve's balance by >= 4x (measured 12x).
+    # trapezoid of F dD up to the rule's O(h^3) error (h the step; largest beside the folds), so
+    # the summed error is O(h^2).  Halving the schedule step (and so the arc-length steps it
+    # bounds) must shrink the largest error on the unstable steps by >= 3x (8x for a smooth
+    # integrand) and the summed absolute error by >= 2.5x (4x); measured 6.3x and 3.4x.
     scene = seed_case("A2")
     base = Settings().resolve(scene).d_d
     out = []
@@ -95,9 +103,9 @@ def test_energy_balance_along_the_whole_curve_unstable_branches_included():
         res = np.diff(c.energy) - ENERGY_PER_FD * 0.5 * (c.force[1:] + c.force[:-1]) * np.diff(c.d)
         unstable = (c.n_negative[1:] > 0) | (c.n_negative[:-1] > 0)
         assert np.max(np.abs(res)) < 1e-3 * np.sum(np.abs(np.diff(c.energy)))
-        out.append((np.max(np.abs(res[unstable])), abs(res.sum())))
+        out.append((np.max(np.abs(res[unstable])), np.sum(np.abs(res))))
     assert out[1][0] < out[0][0] / 3.0
-    assert out[1][1] < out[0][1] / 4.0
+    assert out[1][1] < out[0][1] / 2.5
 
 
 def test_branches_all_through_run_point_and_json():
@@ -117,20 +125,27 @@ def test_branches_all_through_run_point_and_json():
 @pytest.mark.slow
 def test_curve_lies_on_gudurus_folded_curve_at_the_largest_mu():
     # Zero range is the limit mu -> inf; the dense curve tracing reaches mu = 5 on a fixed mesh
-    # (~550 annuli).  The BEM's curve in (Delta, F), where the contact is formed (C > 0.3), lies
-    # within DIST of Guduru's (A1, A2) at every state, stable or not; DIST is the finite range's
-    # offset at mu = 5, measured by the path's own pull-off against Guduru's (0.6678 vs 0.6618
-    # for the load-controlled minimum, 0.9%), times 3 for the Delta direction.
+    # (666 annuli, ~25 s).  The finite range's offset at mu = 5 is measured by the path's own
+    # pull-off against Guduru's (0.6678 against 0.6618: 0.006).  Where the contact is formed
+    # (C > 0.3) and on the unstable branch below F = -0.2 (above it the neck forms, where the
+    # finite range's jump-in distance, 0.28 in Delta at mu = 5, sets the BEM's branch apart:
+    # up to 0.065), every state of the BEM's curve lies within 3 such offsets of Guduru's
+    # folded curve (A1, A2) in the (Delta, F) plane, and half of them within one (measured:
+    # largest 0.0041 on the formed contact, 0.0045 on the unstable branch; medians 0.0027,
+    # 0.0023).
     a2 = seed_case("A2")
     scene = Scene(a2.xi1, a2.xi2, 5.0)
     r = run_point(scene, Settings(branches="all"))
     c = r.equilibrium
     assert c.info["complete"] and "fixed_mesh" in r.warning_codes
+    offset = abs(r.pull_off_force - guduru_pull_off_load_control(scene.xi1, scene.xi2))
     cc = np.linspace(0.05, 1.8, 40000)
     gd, gf = guduru_delta(cc, scene.xi1, scene.xi2), guduru_force(cc, scene.xi1, scene.xi2)
-    m = c.contact_radius > 0.3
+    unstable = ~c.stable & (c.force < -0.2)
+    m = (c.contact_radius > 0.3) | unstable
+    assert np.count_nonzero(unstable) > 20
     dist = np.array(
         [np.min(np.hypot(gd - x, gf - y)) for x, y in zip(c.delta[m], c.force[m], strict=True)]
     )
-    assert np.all(np.isfinite(dist)) and math.isfinite(float(np.max(dist)))
-    assert np.max(dist) < 0.03
+    assert np.max(dist) < 3.0 * offset
+    assert np.median(dist) < offset

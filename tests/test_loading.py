@@ -179,3 +179,18 @@ def test_cli_stiffness_curves_and_branches(capsys, tmp_path):
         main(["case", "A2", "--stiffness", "-1"])
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "stiffness" in err[0]
+
+
+@pytest.mark.slow
+def test_stage_spring_on_the_moving_mesh():
+    # mu = 5 (the JKR side's moving mesh): the walk and the jumps' descents rebuild the mesh as
+    # the path does; load control holds the smooth sphere's force minimum (F_c as displacement
+    # control's within its sampling) and with a spring the jumps release the loop area (0.5%, as
+    # above; measured 0.09%).
+    sc = Scene(0.0, 0.0, 5.0)
+    dc, lc, k1 = run(sc, math.inf), run(sc, 0.0), run(sc, 1.0)
+    assert dc.converged and lc.converged and k1.converged and k1.resolution["n_remesh"] > 0
+    assert dc.pull_off_force - 1e-7 <= lc.pull_off_force <= dc.pull_off_force + sampling_bound(dc)
+    released = sum(j.dissipated_energy for j in k1.jumps)
+    assert released == pytest.approx(k1.dissipated_energy, rel=5e-3)
+    assert k1.dissipated_energy > dc.dissipated_energy
