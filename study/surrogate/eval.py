@@ -242,23 +242,28 @@ def _cholesky(model: dict, target: str) -> np.ndarray:
         ) from None
 
 
-def _factor(model: dict, target: str) -> tuple[np.ndarray, np.ndarray]:
-    """The Cholesky factor ``L`` of one target and its inverse, computed once per model dict
-    (cached under ``_L``): ``v = L^-1 k`` is then a product, not an O(n^3) solve per query."""
+def _factor(model: dict, target: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``(U, alpha, L, L^-1)`` of one target as arrays, made once per model dict (cached under
+    ``_L``): a query then costs products only, no O(n^3) solve and no list conversion."""
     cache = model.setdefault("_L", {})
     if target not in cache:
         L = _cholesky(model, target)
-        cache[target] = (L, np.linalg.solve(L, np.eye(len(L))))
+        cache[target] = (
+            np.asarray(model["X_train"], dtype=float),
+            np.asarray(model["targets"][target]["alpha_"], dtype=float),
+            L,
+            np.linalg.solve(L, np.eye(len(L))),
+        )
     return cache[target]
 
 
 def latent(model: dict, target: str, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Posterior mean and standard deviation of one target's GP in its transformed space."""
     gp = model["targets"][target]
-    U = np.asarray(model["X_train"], dtype=float)
+    U, alpha, _, L_inv = _factor(model, target)
     k = kernel_cross(gp["kernel"], u, U)
-    m = gp["y_std"] * (k @ np.asarray(gp["alpha_"], dtype=float)) + gp["y_mean"]
-    v = _factor(model, target)[1] @ k.T  # L v = k(U, u), L lower triangular
+    m = gp["y_std"] * (k @ alpha) + gp["y_mean"]
+    v = L_inv @ k.T  # L v = k(U, u), L lower triangular
     var = kernel_diag(gp["kernel"], u) - np.einsum("ij,ij->j", v, v)
     # Round-off can leave a tiny negative variance at a training point: it is 0.
     return m, gp["y_std"] * np.sqrt(np.maximum(var, 0.0))
@@ -420,7 +425,7 @@ def check(model: dict) -> dict:
             ref_mean, ref_std = 0.0, float(np.sqrt(np.mean(y**2)))
         ref_std = ref_std if ref_std > eps10 else 1.0
         y_mean, y_std = float(gp["y_mean"]), float(gp["y_std"])
-        L_inv = _factor(model, tname)[1]
+        L_inv = _factor(model, tname)[3]
         refit = L_inv.T @ (L_inv @ ((y - ref_mean) / ref_std))
         K = kernel_auto(gp["kernel"], U)
         m_stored, m_refit = K @ a, K @ refit
