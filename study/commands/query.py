@@ -168,12 +168,13 @@ def _stream(model: dict, fmt: str, si: bool) -> int:
         n += 1
         try:
             values = _parse_json(line, i, si) if fmt == "jsonl" else _parse_csv(line, i, fields, si)
-            rec = _answer(model, values, si)
+            text = json.dumps(_answer(model, values, si), allow_nan=False)  # NaN, inf: refused
         except ValueError as exc:
             msg = str(exc)
             bad += 1
-            rec = {"line": i, "error": msg if msg.startswith(f"line {i}") else f"line {i}: {msg}"}
-        out.write(json.dumps(rec, allow_nan=False) + "\n")
+            err = msg if msg.startswith(f"line {i}") else f"line {i}: {msg}"
+            text = json.dumps({"line": i, "error": err})
+        out.write(text + "\n")
         out.flush()
     if n == 0:
         raise ValueError("no points on stdin")
