@@ -31,7 +31,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from scipy.interpolate import RegularGridInterpolator
 
 from solver.params import PhysicalScene, Scene, check_value
 
@@ -203,6 +202,10 @@ class Scene2D:
             hm, sp = self._map_normalized()
             ax = (np.arange(hm.shape[0]) - 0.5 * (hm.shape[0] - 1)) * sp
             ay = (np.arange(hm.shape[1]) - 0.5 * (hm.shape[1] - 1)) * sp
+            # Height maps only: scipy.interpolate (and scipy.optimize with it) costs a plain run
+            # ~0.3 s of start-up.
+            from scipy.interpolate import RegularGridInterpolator
+
             f = RegularGridInterpolator((ax, ay), hm, bounds_error=False, fill_value=0.0)
             pts = np.stack([np.ravel(sx), np.ravel(sy)], axis=-1)
             return f(pts).reshape(np.shape(sx))
