@@ -53,6 +53,9 @@ MAX_ROOT_STEPS = 80
 #: 1e-7 eps on u leaves the force ~1e-9) or the bracket in D is shorter than ROOT_D (eps).
 ROOT_G = 1e-9
 ROOT_D = 1e-10
+#: A jump's landing may lie above its start's combined energy by no more than this (relative to
+#: max(1, |E|)): Newton's tolerance leaves the energies ~1e-12, the root's |g| ~1e-9 * dD.
+ENERGY_TOL = 1e-8
 #: A soft spring holds a separated sphere only where K' > -k_D ~ ENERGY_PER_FD (16/9) / H^3 (the
 #: rigid far field): the start moves out by this factor per try until it is stable, up to FAR_MAX.
 FAR_GROWTH = 1.5
@@ -163,6 +166,7 @@ class StageFollower(PathFollower):
         ``cur`` is an equilibrium at ``c``); record the jump; None: detached under load control
         (no state holds the load: the descent left the surface with g > 0 beyond the start)."""
         n0 = len(self.jumps)
+        n_remesh0 = self.remesher.n_remesh if self.remesher is not None else 0
         e0 = self.combined(cur, c)
         a, ga = cur, self.control(cur) - c
         move = s if abs(ga) <= ROOT_G * max(1.0, abs(c)) else -math.copysign(1.0, ga)
@@ -209,6 +213,12 @@ class StageFollower(PathFollower):
                                          f"{land.d:.4g})")  # fmt: skip
         rc1, _ = self.sys.contact_measures(land.h)
         e1 = self.combined(land, c)
+        remeshed = self.remesher is not None and self.remesher.n_remesh != n_remesh0
+        if e1 > e0 + ENERGY_TOL * max(1.0, abs(e0)) and not remeshed:
+            # a descent only goes downhill: a landing above the start is no jump of this system
+            # (on a rebuilt mesh the two energies differ by the meshes' discretizations)
+            raise NotConverged(NOT_CONVERGED, f"jump at D = {cur.d:.4g} raised the combined "
+                                              f"energy by {e1 - e0:.3g}")  # fmt: skip
         self.stage_jumps.append(
             JumpRecord(direction=direction, d=land.d, d_before=cur.d, force_before=cur.force,
                        force_after=land.force, contact_radius_before=rc0,
