@@ -49,15 +49,17 @@ _sytrs = sl.lapack.dsytrs
 
 #: Chord-Newton iterations per step before the step is halved; the corrector converges when the
 #: largest update of u and D is below the path's Newton tolerance.
-MAX_CHORD = 12
-#: A chord iteration contracting the update by less than this factor refreshes the factor once.
-SLOW_CHORD = 0.2
+MAX_CHORD = 30
+#: A chord iteration contracting the update by less than this factor refreshes the factor at the
+#: iterate, at most MAX_REFRESH times a step (then a failing step is halved).
+SLOW_CHORD = 0.5
+MAX_REFRESH = 1
 #: Step control: a step may move D by at most the schedule step and any u by at most what the
 #: path allows a schedule step (solver.path.MOVE_PER_D max(1, mu) dD + JUMP_ABS: near the edge a
 #: node's gap closes by ~2 eps over one cohesive zone); steps grow by GROW after an easy corrector
 #: (at most EASY iterations) and halve on failure, down to MIN_STEP of the first.
 GROW = 1.5
-EASY = 6
+EASY = 10
 MIN_STEP = 1e-4
 #: A step whose inertia changes by more than one is halved (two folds in one step would hide an
 #: unstable stretch), down to the smallest step.
@@ -289,23 +291,23 @@ def _record(out: CurveTrace, eq: _Eq, neg: int, tu: np.ndarray, td: float) -> No
 def _corrector(eq: _Eq, tu, td, ds, n, tol, curv=None):
     """Predict ``ds`` along the tangent (with the curvature ``curv`` of the last step, if given:
     second order) and correct by chord-Newton on ``R = 0`` and ``<t, x - x_eq> = ds`` with
-    ``eq``'s factor, refreshed once at the iterate where the chord contracts slowly (the Hessian
+    ``eq``'s factor, refreshed at the iterate where the chord contracts slowly (the Hessian
     changes fast along a neck's unstable branch).  ``(state or None, iterations, factors)``."""
     u = eq.u + ds * tu
     d = eq.d + ds * td
     if curv is not None:
         u = u + 0.5 * ds**2 * curv[0]
         d = d + 0.5 * ds**2 * curv[1]
-    fac, refreshed, prev, prev_ratio = eq, False, math.inf, 0.0
+    fac, refreshed, prev, prev_ratio = eq, 0, math.inf, 0.0
     denom = td - float(tu @ fac.y) / n
     for it in range(1, MAX_CHORD + 1):
         try:
             cur = _Eq(eq.sys, u, d)
         except NotConverged:
-            return None, it, int(refreshed)
-        if it > 2 and not refreshed and prev_ratio > SLOW_CHORD:
+            return None, it, refreshed
+        if it > 2 and refreshed < MAX_REFRESH and prev_ratio > SLOW_CHORD:
             cur.factor()
-            fac, refreshed = cur, True
+            fac, refreshed = cur, refreshed + 1
             denom = td - float(tu @ fac.y) / n
         nres = float(tu @ (u - eq.u)) / n + td * (d - eq.d) - ds
         a1 = fac.solve(-cur.r)
@@ -316,14 +318,14 @@ def _corrector(eq: _Eq, tu, td, ds, n, tol, curv=None):
         d = d + dd
         step = max(float(np.max(np.abs(du))), abs(dd))
         if not math.isfinite(step) or step > 10.0:
-            return None, it, int(refreshed)
+            return None, it, refreshed
         if step < tol:
             try:
-                return _Eq(eq.sys, u, d), it, int(refreshed)
+                return _Eq(eq.sys, u, d), it, refreshed
             except NotConverged:
-                return None, it, int(refreshed)
+                return None, it, refreshed
         prev_ratio, prev = step / prev, step
-    return None, MAX_CHORD, int(refreshed)
+    return None, MAX_CHORD, refreshed
 
 
 def _at_d(eq: _Eq, d: float, tol: float) -> _Eq | None:
