@@ -2,7 +2,9 @@
 
 Units contract: the axes are the solver's dimensionless scene parameters (see :mod:`solver.params`):
 ``xi1 = k c_r`` (ripple wavenumber), ``xi2 = 3 pi A R / (4 c_r^2)`` (ripple amplitude), ``mu`` the
-Tabor parameter; ``[run] delta_max`` is the deepest approach in Guduru units ``c_r^2 / R``.
+Tabor parameter; ``[run] delta_max`` is the deepest approach in Guduru units ``c_r^2 / R``,
+``[run] stiffness`` the stage spring K in ``3 pi R w / (c_r^2 / R)`` (``inf``, the default:
+displacement control; ``0``: load control; :mod:`solver.loading`).
 
 A spec is a TOML file (read with :mod:`tomllib`) or the same content as a :class:`SweepSpec`::
 
@@ -42,7 +44,7 @@ AXES: tuple[str, ...] = ("xi1", "xi2", "mu")
 SCALES: tuple[str, ...] = ("linear", "log")
 SAMPLE_METHODS: tuple[str, ...] = ("sobol", "lhs")
 TOP_KEYS: tuple[str, ...] = ("description", "axes", "sample", "run", "solver")
-RUN_KEYS: tuple[str, ...] = ("delta_max",)
+RUN_KEYS: tuple[str, ...] = ("delta_max", "stiffness")
 SAMPLE_KEYS: tuple[str, ...] = ("method", "n", "seed")
 RANGE_KEYS: tuple[str, ...] = ("min", "max", "num", "scale")
 #: Largest number of points one spec may expand to (a typo guard, not a hard limit of the store).
@@ -201,7 +203,8 @@ class Sample:
 
 @dataclass(frozen=True)
 class SweepSpec:
-    """A parameter study: axes (or a sample), the run's ``delta_max`` and solver overrides.
+    """A parameter study: axes (or a sample), the run's ``delta_max`` and stage ``stiffness``,
+    and solver overrides.
 
     Build it with :meth:`from_dict`, :meth:`from_toml` or :func:`load_preset`; constructing it
     directly validates the same way (``axes`` may hold raw TOML-like values or :class:`Axis`).
@@ -217,6 +220,7 @@ class SweepSpec:
     delta_max: float = 1.0
     solver: dict = field(default_factory=dict)
     description: str = ""
+    stiffness: float = math.inf
 
     def __post_init__(self):
         if not isinstance(self.axes, dict):
@@ -252,6 +256,17 @@ class SweepSpec:
         if not isinstance(self.solver, dict):
             raise ValueError(f"solver = {self.solver!r} must be a table of solver settings")
         object.__setattr__(self, "solver", dict(self.solver))
+        try:
+            k = float(self.stiffness)
+        except (TypeError, ValueError):
+            raise ValueError(f"run.stiffness = {self.stiffness!r} is not a number") from None
+        if math.isnan(k) or k < 0.0:
+            raise ValueError(
+                f"run.stiffness = {self.stiffness!r} is outside [0, inf] (0: load control)"
+            )
+        object.__setattr__(self, "stiffness", k)
+        if math.isfinite(k) and "stiffness" in self.solver:
+            raise ValueError("run.stiffness and solver.stiffness: give the stage stiffness once")
         self.settings()  # validates the overrides with the solver's own messages
         if not isinstance(self.description, str):
             raise ValueError(f"description = {self.description!r} must be a string")
@@ -284,6 +299,7 @@ class SweepSpec:
             delta_max=run.get("delta_max", 1.0),
             solver=d.get("solver", {}),
             description=d.get("description", ""),
+            stiffness=run.get("stiffness", math.inf),
         )
 
     @classmethod
@@ -309,6 +325,9 @@ class SweepSpec:
         if self.sample is not None:
             out["sample"] = self.sample.to_dict()
         out["run"] = {"delta_max": float(self.delta_max)}
+        if math.isfinite(self.stiffness):
+            # (displacement control stays out: the canonical form of every earlier study holds)
+            out["run"]["stiffness"] = float(self.stiffness)
         out["solver"] = dict(sorted(self.solver.items()))
         if self.description:
             out["description"] = self.description
@@ -372,8 +391,11 @@ class SweepSpec:
         """The :class:`solver.settings.Settings` of this sweep (``[solver]`` overrides applied)."""
         from solver.settings import Settings
 
+        over = dict(self.solver)
+        if math.isfinite(self.stiffness):
+            over["stiffness"] = self.stiffness
         try:
-            return Settings.from_dict(self.solver)
+            return Settings.from_dict(over)
         except (TypeError, ValueError) as exc:
             raise ValueError(f"solver: {exc}") from None
 

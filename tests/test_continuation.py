@@ -93,7 +93,7 @@ def test_energy_balance_along_the_whole_curve_unstable_branches_included():
     # trapezoid of F dD up to the rule's O(h^3) error (h the step; largest beside the folds), so
     # the summed error is O(h^2).  Halving the schedule step (and so the arc-length steps it
     # bounds) must shrink the largest error on the unstable steps by >= 3x (8x for a smooth
-    # integrand) and the summed absolute error by >= 2.5x (4x); measured 6.3x and 3.4x.
+    # integrand) and the summed absolute error by >= 2.5x (4x); measured 6.7x and 3.1x.
     scene = seed_case("A2")
     base = Settings().resolve(scene).d_d
     out = []

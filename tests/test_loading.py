@@ -194,3 +194,21 @@ def test_stage_spring_on_the_moving_mesh():
     released = sum(j.dissipated_energy for j in k1.jumps)
     assert released == pytest.approx(k1.dissipated_energy, rel=5e-3)
     assert k1.dissipated_energy > dc.dissipated_energy
+
+
+def test_sweep_spec_run_stiffness():
+    # [run] stiffness reaches every point's Settings (and so the store's settings record);
+    # displacement control leaves the canonical form of earlier studies as it was.
+    from study.spec import SweepSpec
+
+    axes = {"xi1": [3.0], "xi2": [0.0, 0.05], "mu": [1.0]}
+    spec = SweepSpec.from_dict({"axes": axes, "run": {"delta_max": 1.0, "stiffness": 0.5}})
+    assert spec.settings().stiffness == 0.5 and spec.settings().to_dict()["stiffness"] == 0.5
+    assert spec.to_dict()["run"] == {"delta_max": 1.0, "stiffness": 0.5}
+    assert SweepSpec.from_json(spec.canonical_json()).stiffness == 0.5
+    plain = SweepSpec.from_dict({"axes": axes})
+    assert "stiffness" not in plain.canonical_json() and math.isinf(plain.settings().stiffness)
+    with pytest.raises(ValueError, match=r"run\.stiffness"):
+        SweepSpec.from_dict({"axes": axes, "run": {"stiffness": -1.0}})
+    with pytest.raises(ValueError, match="once"):
+        SweepSpec.from_dict({"axes": axes, "run": {"stiffness": 1.0}, "solver": {"stiffness": 2.0}})
