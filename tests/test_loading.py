@@ -212,3 +212,24 @@ def test_sweep_spec_run_stiffness():
         SweepSpec.from_dict({"axes": axes, "run": {"stiffness": -1.0}})
     with pytest.raises(ValueError, match="once"):
         SweepSpec.from_dict({"axes": axes, "run": {"stiffness": 1.0}, "solver": {"stiffness": 2.0}})
+
+
+def test_spring_instability_threshold_where_displacement_control_is_reversible():
+    # mu = 0.5: no fold under displacement control (no jumps, no loop), but a spring softer than
+    # the steepest tensile stiffness of the force curve, K' < max(-k_D) with k_D = (9 pi/8) dF/dD,
+    # is unstable there (the AFM snap-in): the stability criterion K' + k_D > 0 decides.
+    # The criterion from the path's own F(D) by central differences (error O(d_d^2) F''', 1% of
+    # the threshold here): 0.8x of it must jump in and out, 1.25x must not.
+    from solver.units import ENERGY_PER_FD
+
+    sc = Scene(0.0, 0.0, 0.5)
+    dc = run(sc, math.inf)
+    assert dc.converged and dc.n_jumps == 0
+    br = dc.retraction
+    k_d = ENERGY_PER_FD * np.gradient(br.force, br.d)
+    k_crit = float(np.max(-k_d))  # BEM units; K in Guduru units by the inverse conversion
+    k_guduru = k_crit / stiffness_to_bem(1.0, sc.mu)
+    soft, stiff = run(sc, 0.8 * k_guduru), run(sc, 1.25 * k_guduru)
+    assert soft.converged and stiff.converged
+    assert soft.n_jumps == 2 and soft.dissipated_energy > 1e-4
+    assert stiff.n_jumps == 0 and abs(stiff.dissipated_energy) < 1e-4
