@@ -218,8 +218,9 @@ def test_spring_instability_threshold_where_displacement_control_is_reversible()
     # mu = 0.5: no fold under displacement control (no jumps, no loop), but a spring softer than
     # the steepest tensile stiffness of the force curve, K' < max(-k_D) with k_D = (9 pi/8) dF/dD,
     # is unstable there (the AFM snap-in): the stability criterion K' + k_D > 0 decides.
-    # The criterion from the path's own F(D) by central differences (error O(d_d^2) F''', 1% of
-    # the threshold here): 0.8x of it must jump in and out, 1.25x must not.
+    # The criterion from the path's own F(D) by differences on the schedule, which sample the
+    # peak of -k_D and can only miss it low (measured: jumps still at 1.03x the estimate, none
+    # at 1.1x): 0.8x of it must jump in and out, 1.25x must not.
     from solver.units import ENERGY_PER_FD
 
     sc = Scene(0.0, 0.0, 0.5)
