@@ -16,6 +16,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--folds", type=int, default=5, help="k of the k-fold validation; 0 skips")
     parser.add_argument("--restarts", type=int, default=5, help="optimizer restarts per GP")
     parser.add_argument("--seed", type=int, default=0, help="random state of restarts and folds")
+    parser.add_argument(
+        "--prior",
+        choices=("none", "guduru"),
+        default="none",
+        help="guduru: the physics-informed surrogate (Guduru's cycle at the store's delta_max as "
+        "the prior of ln F_c and s, ~70 s of analytic cycles; the report shows it beside the "
+        "plain GP); none: the plain GP",
+    )
     # Every command overwrites its output files (the store alone is resumed, never overwritten):
     # --force is still accepted, with a note.
     parser.add_argument("--force", action="store_true", help=argparse.SUPPRESS)
@@ -35,7 +43,11 @@ def run(args: argparse.Namespace) -> int:
     if args.restarts < 0:
         raise ValueError(f"--restarts = {args.restarts} must be >= 0")
     model = fit_store(
-        args.store, n_restarts=args.restarts, random_state=args.seed, cv_folds=args.folds
+        args.store,
+        n_restarts=args.restarts,
+        random_state=args.seed,
+        cv_folds=args.folds,
+        prior=None if args.prior == "none" else args.prior,
     )
     model.save(out)
     if args.json:

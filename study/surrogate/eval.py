@@ -43,7 +43,7 @@ from pathlib import Path
 import numpy as np
 
 from study import smooth_reference
-from study.surrogate import transforms
+from study.surrogate import prior, transforms
 from study.surrogate.inputs import BOX_TOL, finite_inputs
 
 __all__ = [
@@ -75,7 +75,8 @@ Z95 = 1.959963984540054
 #: The model file's schema name and the format versions this reader (and study.surrogate.io)
 #: reads; the writer's version is study.surrogate.io.SCHEMA_VERSION.
 SCHEMA_NAME = "ripple-adhesion-surrogate"
-READABLE_VERSIONS = (1, 2)
+#: Version 3 adds the physics prior: ``latent mean = GP mean + prior.prior_mean`` (docs, "Prior").
+READABLE_VERSIONS = (1, 2, 3)
 #: The keys of one prediction (one answer line of ``ripple query``), in their order; ``outside``
 #: (the names of the inputs outside the training box) comes last.
 OUTPUT_KEYS = (
@@ -167,7 +168,8 @@ def latent_mean(model: dict, target: str, u: np.ndarray) -> np.ndarray:
     gp = model["targets"][target]
     U = np.asarray(model["X_train"], dtype=float)
     k = kernel_cross(gp["kernel"], u, U)
-    return gp["y_std"] * (k @ np.asarray(gp["alpha_"], dtype=float)) + gp["y_mean"]
+    m = gp["y_std"] * (k @ np.asarray(gp["alpha_"], dtype=float)) + gp["y_mean"]
+    return m + prior.prior_mean(model, target, u)  # 0 without a prior (versions 1, 2)
 
 
 def smooth_pull_off(model: dict, mu) -> np.ndarray:
@@ -262,7 +264,7 @@ def latent(model: dict, target: str, u: np.ndarray) -> tuple[np.ndarray, np.ndar
     gp = model["targets"][target]
     U, alpha, _, L_inv = _factor(model, target)
     k = kernel_cross(gp["kernel"], u, U)
-    m = gp["y_std"] * (k @ alpha) + gp["y_mean"]
+    m = gp["y_std"] * (k @ alpha) + gp["y_mean"] + prior.prior_mean(model, target, u)
     v = L_inv @ k.T  # L v = k(U, u), L lower triangular
     var = kernel_diag(gp["kernel"], u) - np.einsum("ij,ij->j", v, v)
     # Round-off can leave a tiny negative variance at a training point: it is 0.
@@ -436,6 +438,7 @@ def check(model: dict) -> dict:
             f"targets.{tname}: stored alpha_/y normalisation are inconsistent with X_train, "
             "y_train and the kernel (file edited or corrupted)",
         )
+    prior.check(model)  # version 3: the prior's tables and coefficients
     st = model["smooth_table"]
     _where(
         isinstance(st, dict) and "mu" in st and "pull_off_force" in st,

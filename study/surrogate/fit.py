@@ -98,6 +98,10 @@ def fit_arrays(
     log_inputs: Mapping[str, bool] | None = None,
     wd_scale: float | None = None,
     smooth_limit: bool = True,
+    prior: str | None = None,
+    delta_max: float = 1.0,
+    prior_nodes: tuple[int, int] | None = None,
+    compare_plain: bool = True,
     training: dict | None = None,
     store_path: str | None = None,
 ) -> Surrogate:
@@ -126,6 +130,19 @@ def fit_arrays(
         Build ``s(xi1, 0, mu) = 0`` (zero amplitude is the smooth sphere) into the regime GP with a
         :class:`LinearFactor` in xi2 (which then stays linear).  True for solver data; switch it off
         only for data that do not have this limit (e.g. an analytic toy).
+    prior : {None, "guduru"}
+        ``"guduru"``: the physics-informed surrogate (format version 3).  Each GP models the
+        residual of a prior built from Guduru's zero-range cycle at ``delta_max``, tabulated on
+        ``prior_nodes`` (xi1, xi2) nodes of the box (:mod:`study.surrogate.prior`): ``ln F_c``
+        about ``ln F_c,smooth(mu) + (c0 + c1 u_mu) s_G``, ``s`` about ``(c0 + c1 u_mu) s_G``
+        with ``s_G = ln(F_c,G / F_c,G(smooth))``, the coefficients by generalised least squares;
+        the W_d GP stays plain (Guduru's zero-range W_d made it worse: benchmarks/bench_prior.py).
+        None: the plain GPs.
+    delta_max : float
+        The study's deepest approach (Guduru units), at which the prior's cycle is taken.
+    compare_plain : bool
+        With a prior, also cross-validate the plain GPs on the same folds
+        (``validation["plain"]``, shown beside the prior's by :func:`format_report`).
 
     Returns
     -------
@@ -170,25 +187,50 @@ def fit_arrays(
         "asinh_dissipated_energy": (None, True),
         "s": (regime_kernel(zero_u, X.shape[1]), "scale" if smooth_limit else True),
     }
+    prior_block, target_priors, bases = None, {}, None
+    if prior is not None:
+        if prior != "guduru":
+            raise ValueError(f"prior = {prior!r} unknown; use 'guduru' or None")
+        from study.surrogate.prior import basis
+        from study.surrogate.prior_fit import DEFAULT_NODES, build_prior, target_prior_specs
+
+        prior_block = build_prior(specs, delta_max, prior_nodes or DEFAULT_NODES)
+        target_priors = target_prior_specs()
+        view = {
+            "inputs": [s.to_json() for s in specs],
+            "smooth_table": smooth.to_json(),
+            "prior": prior_block,
+            "targets": {
+                n: {"transform": transforms[n], "prior": target_priors.get(n)} for n in TARGETS
+            },
+        }
+        bases = {n: basis(view, n, U) for n in target_priors}
+    Y_full = dict(Y)  # the targets themselves; Y becomes what each GP fits
     gps, at_bound = {}, {}
     for name in TARGETS:
         kernel, norm = gp_setup[name]
-        gps[name], at_bound[name] = fit_gpr(
-            U, Y[name], n_restarts=n_restarts, seed=random_state, kernel=kernel, normalize=norm
-        )
+        if bases is None or name not in bases:
+            gps[name], at_bound[name] = fit_gpr(
+                U, Y[name], n_restarts=n_restarts, seed=random_state, kernel=kernel, normalize=norm
+            )
+            continue
+        from study.surrogate.prior_fit import fit_residual_gp
+
+        o, H = bases[name]
+        gps[name], at_bound[name], coef = fit_residual_gp(
+            U, Y[name], o, H, n_restarts=n_restarts, seed=random_state, kernel=kernel,
+            normalize=norm,
+        )  # fmt: skip
+        target_priors[name] = {**target_priors[name], "coefficients": coef.tolist()}
+        Y[name] = Y[name] - o - H @ coef  # the GP's own targets: the residual of the prior
     validation: dict[str, Any] = {}
     if cv_folds and cv_folds > 1:
-        validation = cross_validate(
-            U,
-            Y,
-            fc,
-            np.log(fs),
-            X[:, 1] == 0.0,
-            folds=cv_folds,
-            n_restarts=n_restarts,
-            seed=random_state,
-            gp_setup=gp_setup,
-        )
+        cv_args = (U, Y_full, fc, np.log(fs), X[:, 1] == 0.0)
+        cv_kw = {"folds": cv_folds, "n_restarts": n_restarts, "seed": random_state}
+        validation = cross_validate(*cv_args, gp_setup=gp_setup, priors=bases, **cv_kw)
+        if bases is not None and compare_plain:
+            plain = cross_validate(*cv_args, gp_setup=gp_setup, **cv_kw)
+            validation["plain"] = plain
     validation["hyperparameters"] = {
         name: {
             "kernel": str(gps[name].kernel_),
@@ -207,6 +249,8 @@ def fit_arrays(
         "log_inputs": {s.name: s.transform == "log10" for s in specs},
         "wd_scale": transforms["asinh_dissipated_energy"]["scale"],
         "smooth_limit": smooth_limit,
+        "prior": prior,
+        "delta_max": float(delta_max),
     }
     return Surrogate(
         specs,
@@ -219,6 +263,8 @@ def fit_arrays(
         training=training,
         provenance=_provenance(store_path),
         fit_options=fit_options,
+        prior=prior_block,
+        target_priors=target_priors,
     )
 
 
@@ -308,6 +354,9 @@ def fit_dataset(ds, *, store_path: str | None = None, **kwargs) -> Surrogate:
     """Fit a surrogate to a store-like Dataset (see :func:`training_arrays`); kwargs as
     :func:`fit_arrays`."""
     arr = training_arrays(ds)
+    if kwargs.get("prior") is not None and "delta_max" not in kwargs:
+        # the prior's cycle at the study's deepest approach (the store's attribute)
+        kwargs["delta_max"] = float(ds.attrs.get("delta_max", 1.0))
     if arr["training"]["n_points"] < 4:
         c = arr["training"]
         raise ValueError(

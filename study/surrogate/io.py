@@ -6,7 +6,9 @@ in 3 pi w c_r^2, ``s`` dimensionless); the file states them under ``"units"``.  
 
 Format versions: version 2 added the ``LinearFactor`` kernel class and ``normalize_y = "scale"``
 (the regime GP's smooth-sphere limit); version 1 files are a subset of version 2 and are still
-read (``tests/data/surrogate_v1.json`` was written by the version-1 code).  Loading rebuilds each
+read (``tests/data/surrogate_v1.json`` was written by the version-1 code).  Version 3 added the
+physics prior (:mod:`study.surrogate.prior`: Guduru's cycle tabulated, the prior's coefficients);
+this code writes version 3 and reads 1, 2 and 3.  Loading rebuilds each
 GP at its stored hyperparameters (``optimizer=None``) from the stored training data and checks
 that the stored weights reproduce the refit's mean.
 """
@@ -39,8 +41,10 @@ __all__ = [
 ]
 
 #: Version 2 added the ``LinearFactor`` kernel class and ``normalize_y = "scale"`` (the regime GP's
-#: smooth-sphere limit); version 1 files are a subset of version 2 and are still read.
-SCHEMA_VERSION = 2
+#: smooth-sphere limit); version 1 files are a subset of version 2 and are still read.  Version 3
+#: added the physics prior (``prior`` and ``targets.<name>.prior``, :mod:`study.surrogate.prior`);
+#: a version-3 file without them means what a version-2 file meant.
+SCHEMA_VERSION = 3
 
 
 def to_json(model: Surrogate) -> dict:
@@ -62,7 +66,9 @@ def to_json(model: Surrogate) -> dict:
             "alpha_": np.asarray(gp.alpha_, dtype=float).ravel().tolist(),
             "log_marginal_likelihood": float(gp.log_marginal_likelihood_value_),
         }
-    return {
+        if model.target_priors.get(name):
+            targets[name]["prior"] = model.target_priors[name]
+    out = {
         "schema": {"name": SCHEMA_NAME, "version": SCHEMA_VERSION},
         "units": {
             "inputs": "xi1, xi2, mu dimensionless (Guduru/JKR units)",
@@ -80,6 +86,9 @@ def to_json(model: Surrogate) -> dict:
         "fit_options": model.fit_options,
         "provenance": model.provenance,
     }
+    if model.prior is not None:
+        out["prior"] = model.prior
+    return out
 
 
 def save(model: Surrogate, path: str | Path) -> Path:
@@ -136,7 +145,7 @@ def from_json(obj: Mapping) -> Surrogate:
     if U.shape[1] != 3:
         raise ValueError(f"X_train has {U.shape[1]} columns, expected 3")
     tg = _req(obj, "targets", "the top level")
-    gps, Y, transforms = {}, {}, {}
+    gps, Y, transforms, target_priors = {}, {}, {}, {}
     for name in TARGETS:
         t = _req(tg, name, "targets")
         y = _finite_array(_req(t, "y_train", f"targets.{name}"), f"targets.{name}.y_train", 1)
@@ -172,6 +181,8 @@ def from_json(obj: Mapping) -> Surrogate:
                 "X_train, y_train and the kernel (file edited or corrupted)"
             )
         gps[name], Y[name], transforms[name] = gp, y, tr
+        if t.get("prior"):
+            target_priors[name] = dict(t["prior"])
     st = _req(obj, "smooth_table", "the top level")
     smooth = SmoothTable.from_any(
         {"mu": _req(st, "mu", "smooth_table"), "pull_off_force": st["pull_off_force"]}
@@ -187,7 +198,17 @@ def from_json(obj: Mapping) -> Surrogate:
         training=obj.get("training", {}),
         provenance=obj.get("provenance", {}),
         fit_options=obj.get("fit_options", {}),
+        prior=_checked_prior(obj) if target_priors else None,
+        target_priors=target_priors,
     )
+
+
+def _checked_prior(obj: Mapping) -> dict:
+    """The top-level ``prior`` after :func:`study.surrogate.prior.check` (version 3)."""
+    from study.surrogate.prior import check
+
+    check(obj)
+    return dict(obj["prior"])
 
 
 def load(path: str | Path) -> Surrogate:

@@ -152,6 +152,8 @@ class Surrogate:
         training: dict | None = None,
         provenance: dict | None = None,
         fit_options: dict | None = None,
+        prior: dict | None = None,
+        target_priors: dict[str, dict] | None = None,
     ):
         self.inputs = inputs
         self.transforms = transforms
@@ -163,6 +165,10 @@ class Surrogate:
         self.training = training or {}
         self.provenance = provenance or {}
         self.fit_options = fit_options or {}
+        #: the file's ``prior`` block (Guduru's cycle tabulated, :mod:`study.surrogate.prior`),
+        #: None for a plain GP; ``target_priors[name]``: that GP's offset, feature, coefficients
+        self.prior = prior
+        self.target_priors = dict(target_priors or {})
 
     # --- transforms ---------------------------------------------------------------------------
     @property
@@ -188,9 +194,32 @@ class Surrogate:
         return np.column_stack([s.from_unit(U[:, j]) for j, s in enumerate(self.inputs)])
 
     # --- prediction ---------------------------------------------------------------------------
+    def _prior_view(self) -> dict:
+        """The parts of the model file :func:`study.surrogate.prior.prior_mean` reads."""
+        return {
+            "inputs": [s.to_json() for s in self.inputs],
+            "smooth_table": self.smooth.to_json(),
+            "prior": self.prior,
+            "targets": {
+                name: {"transform": self.transforms[name], "prior": self.target_priors.get(name)}
+                for name in TARGETS
+            },
+        }
+
+    def prior_mean(self, U: np.ndarray, target: str) -> np.ndarray:
+        """The physics prior's mean of one GP at unit-cube inputs ``U`` (0 without a prior)."""
+        U = np.asarray(U, dtype=float).reshape(-1, 3)
+        if not self.target_priors.get(target):
+            return np.zeros(len(U))
+        from study.surrogate.prior import prior_mean
+
+        return prior_mean(self._prior_view(), target, U)
+
     def predict_latent(self, U: np.ndarray, target: str) -> tuple[np.ndarray, np.ndarray]:
-        """Mean and std of one GP in its transformed space at unit-cube inputs ``U`` (n, 3)."""
-        return self.gps[target].predict(U, return_std=True)
+        """Mean and std of one target in its transformed space at unit-cube inputs ``U`` (n, 3):
+        the GP's (on the residual of the prior, when the model has one) plus the prior mean."""
+        m, sd = self.gps[target].predict(U, return_std=True)
+        return m + self.prior_mean(U, target), sd
 
     def predict(self, xi1, xi2, mu) -> Prediction:
         """Predict at broadcastable arrays of inputs.

@@ -12,6 +12,44 @@ from study.surrogate.model import Surrogate
 __all__ = ["format_report"]
 
 
+def _side_by_side(v: dict, plain: dict, model: Surrogate) -> list[str]:
+    """The physics-informed model's k-fold report beside the plain GPs' on the same folds."""
+    pr = model.prior or {}
+    lines = [
+        f"{v['folds']}-fold cross-validation (seed {v['seed']}), the same folds for both: "
+        f"physics-informed (Guduru's cycle at delta_max = {pr.get('delta_max', float('nan')):g} "
+        "as the prior of ln F_c and s) | plain GP",
+        f"  {'target':<26}{'RMSE':>10}{'cover95':>9}{'max|z|':>8}  |{'RMSE':>10}{'cover95':>9}"
+        f"{'max|z|':>8}",
+    ]
+    for name, r in v["targets"].items():
+        q = plain["targets"].get(name, {})
+        row = f"  {name:<26}"
+        for d in (r, q):
+            row += (
+                f"{d.get('rmse', float('nan')):>10.4g}{d.get('coverage95', float('nan')):>9.3f}"
+                f"{d.get('max_abs_z', float('nan')):>8.2f}"
+            )
+            row += "  |" if d is r else ""
+        lines.append(row)
+    lines.append(
+        f"  pull-off force: median relative error {v['pull_off_force_median_rel_error']:.3%} | "
+        f"{plain['pull_off_force_median_rel_error']:.3%}"
+    )
+    if v.get("regime_accuracy") is not None:
+        lines.append(
+            f"  regime: {v['regime_accuracy']:.3f} | {plain['regime_accuracy']:.3f} of "
+            f"{v['n_regime_scored']} held-out points classified right ({v['n_regime_ties']} "
+            "smooth-sphere points not scored)"
+        )
+    for name, tp in model.target_priors.items():
+        c = tp.get("coefficients", [])
+        lines.append(
+            f"  prior of {name}: {tp['offset']} + ({c[0]:.4g} + {c[1]:.4g} u_mu) {tp['feature']}"
+        )
+    return lines
+
+
 def format_report(model: Surrogate) -> str:
     """Human-readable validation report (what ``ripple fit`` prints)."""
     v, t = model.validation, model.training
@@ -30,7 +68,9 @@ def format_report(model: Surrogate) -> str:
             for s, (lo, hi) in zip(model.inputs, model.bounds.values(), strict=True)
         ),
     ]
-    if "targets" in v:
+    if "targets" in v and "plain" in v:
+        lines += _side_by_side(v, v["plain"], model)
+    elif "targets" in v:
         lines.append(f"{v['folds']}-fold cross-validation (seed {v['seed']}):")
         lines.append(f"  {'target':<26}{'RMSE':>10}{'RMSE/std':>10}{'cover95':>9}")
         for name, r in v["targets"].items():

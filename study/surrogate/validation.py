@@ -35,9 +35,18 @@ def cross_validate(
     n_restarts: int,
     seed: int,
     gp_setup: Mapping[str, tuple[Kernel | None, bool | str]] | None = None,
+    priors: Mapping[str, tuple[np.ndarray, np.ndarray]] | None = None,
 ) -> dict:
-    """k-fold CV of each GP: RMSE in transformed space, 95% coverage, F_c and regime errors."""
+    """k-fold CV of each GP: RMSE in transformed space, 95% coverage, F_c and regime errors.
+
+    ``priors[name] = (o, H)``: that target's prior offset and basis at the training points
+    (:mod:`study.surrogate.prior`); each fold then fits the residual GP and the prior's
+    coefficients to its own training part (:func:`~study.surrogate.prior_fit.fit_residual_gp`).
+    Also reported: the worst |z| (held-out error over predictive std) per target.
+    """
     from sklearn.model_selection import KFold
+
+    from study.surrogate.prior_fit import fit_residual_gp
 
     n = len(U)
     folds = min(folds, n)
@@ -47,6 +56,15 @@ def cross_validate(
     for train, test in kf.split(U):
         for name in TARGETS:
             kernel, norm = (gp_setup or {}).get(name, (None, True))
+            if priors and name in priors:
+                o, H = priors[name]
+                gp, _, c = fit_residual_gp(
+                    U[train], Y[name][train], o[train], H[train],
+                    n_restarts=n_restarts, seed=seed, kernel=kernel, normalize=norm,
+                )  # fmt: skip
+                m, sd = gp.predict(U[test], return_std=True)
+                pred[name][test], psd[name][test] = m + o[test] + H[test] @ c, sd
+                continue
             gp, _ = fit_gpr(
                 U[train],
                 Y[name][train],
@@ -66,6 +84,7 @@ def cross_validate(
             # constant, so it compares across targets with different units.
             "rmse_over_std": float(np.sqrt(np.mean(r**2)) / max(np.std(Y[name]), 1e-300)),
             "coverage95": float(np.mean(np.abs(r) <= Z95 * psd[name])),
+            "max_abs_z": float(np.max(np.abs(r) / np.maximum(psd[name], 1e-300))),
         }
     out["targets"] = tgt
     fc_pred = np.exp(pred["log_pull_off_force"])

@@ -1,0 +1,177 @@
+"""The physics prior of a model file (format version 3): Guduru's cycle tabulated, numpy only.
+
+Units contract
+--------------
+Unit-cube inputs ``u`` (dimensionless, the model's input map); the tables hold Guduru's zero-range
+(JKR) displacement-controlled cycle at the model's ``delta_max``: ``s_guduru = ln(F_c,G(xi1, xi2)
+/ F_c,G(smooth))`` (dimensionless; Guduru's regime variable), times the node's validity weight (1
+where Guduru's full-contact solution is valid, 0 where it is not).  A target's prior mean is in
+that GP's transformed space (``ln F_c`` and ``s`` have one; the W_d GP has none).
+
+The rule (``docs/surrogate-format.md``, "Prior", is the normative text)
+-----------------------------------------------------------------------
+1. ``v = table(u1, u2)``: bilinear interpolation on the nodes ``prior.u1`` x ``prior.u2``
+   (unit-cube coordinates of xi1 and xi2, increasing), clamped to the end nodes outside them:
+   the interval ``i`` with ``u1[i] <= u1 < u1[i+1]`` (the last interval at the upper end), ``t =
+   (u1 - u1[i]) / (u1[i+1] - u1[i])`` clipped to [0, 1], the same in u2, and ``v = (1-t)(1-r)
+   T[i][j] + t(1-r) T[i+1][j] + (1-t) r T[i][j+1] + t r T[i+1][j+1]``; an axis with one node is
+   constant.
+2. The feature ``f``: ``s_guduru`` is ``v`` of the table ``tables.s_guduru``.
+3. The offset ``o``: ``log_pull_off_smooth`` is ``ln F_c,smooth(mu)`` from the smooth table (mu
+   from ``u3`` by the inverse input map), ``none`` is 0.
+4. The prior mean ``p(u) = o + (c0 + c1 u3) f``, ``c`` the target's ``prior.coefficients``; the
+   model's latent mean is the GP's mean plus ``p(u)``.
+
+Why this form: the zero-range solution gets the lobes of F_c over (xi1, xi2) and the regime right
+at no solver cost, but the finite interaction range smooths the ripple's effect by a factor that
+depends on mu (about 0.6-0.8 of Guduru's s over mu in [0.8, 2]); the coefficients (fitted by
+generalised least squares) carry that factor, linear in the unit-cube mu, and the GP the rest.
+Where Guduru's solution is invalid (partial contact) the weight 0 at the nodes makes the prior
+fade to nothing over one table cell, so the GP alone models those scenes rather than trusting a
+wrong prior.  The xi2 nodes include xi2 = 0 where it lies in the box, so ``s_guduru`` (0 for a
+smooth sphere) is exactly 0 on that plane and the regime GP keeps its smooth-sphere limit.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from study import smooth_reference
+
+__all__ = [
+    "FEATURES",
+    "OFFSETS",
+    "PRIOR_KIND",
+    "basis",
+    "bilinear",
+    "check",
+    "feature",
+    "offset",
+    "prior_mean",
+    "unit_to_raw",
+]
+
+#: ``prior.kind`` of a model file: Guduru's displacement-controlled cycle (JKR limit).
+PRIOR_KIND = "guduru-cycle"
+#: feature name -> table it interpolates
+FEATURES = {"s_guduru": "s_guduru"}
+OFFSETS = ("none", "log_pull_off_smooth")
+
+
+def _locate(nodes: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Interval index ``i`` and clipped fraction ``t`` of ``x`` on increasing ``nodes``."""
+    if nodes.size == 1:
+        return np.zeros(x.shape, dtype=int), np.zeros(x.shape)
+    i = np.clip(np.searchsorted(nodes, x, side="right") - 1, 0, nodes.size - 2)
+    t = np.clip((x - nodes[i]) / (nodes[i + 1] - nodes[i]), 0.0, 1.0)
+    return i, t
+
+
+def bilinear(u1_nodes, u2_nodes, table, u1, u2) -> np.ndarray:
+    """Bilinear interpolation of ``table[i][j]`` (at ``u1_nodes[i], u2_nodes[j]``), clamped."""
+    n1 = np.asarray(u1_nodes, dtype=float)
+    n2 = np.asarray(u2_nodes, dtype=float)
+    T = np.asarray(table, dtype=float).reshape(n1.size, n2.size)
+    u1, u2 = np.asarray(u1, dtype=float), np.asarray(u2, dtype=float)
+    i, t = _locate(n1, u1)
+    j, r = _locate(n2, u2)
+    i1 = np.minimum(i + 1, n1.size - 1)
+    j1 = np.minimum(j + 1, n2.size - 1)
+    return (
+        (1 - t) * (1 - r) * T[i, j]
+        + t * (1 - r) * T[i1, j]
+        + (1 - t) * r * T[i, j1]
+        + t * r * T[i1, j1]
+    )
+
+
+def unit_to_raw(inputs: Sequence[Mapping], u: np.ndarray, j: int) -> np.ndarray:
+    """Input ``j`` in original units from unit-cube ``u`` (the inverse of the input map)."""
+    spec = inputs[j]
+    t = float(spec["lo"]) + u[:, j] * float(spec["scale"])
+    return 10.0**t if spec["transform"] == "log10" else t
+
+
+def feature(prior: Mapping, name: str, u: np.ndarray) -> np.ndarray:
+    """The feature ``name`` of :data:`FEATURES` at unit-cube inputs ``u`` (n, 3)."""
+    if name not in FEATURES:
+        raise ValueError(f"prior feature {name!r} unknown (known: {', '.join(FEATURES)})")
+    return bilinear(prior["u1"], prior["u2"], prior["tables"][FEATURES[name]], u[:, 0], u[:, 1])
+
+
+def offset(model: Mapping, name: str, u: np.ndarray) -> np.ndarray:
+    """The offset ``name`` of :data:`OFFSETS` at unit-cube inputs ``u``."""
+    if name == "none":
+        return np.zeros(len(u))
+    if name == "log_pull_off_smooth":
+        mu = unit_to_raw(model["inputs"], u, 2)
+        tab = model["smooth_table"]
+        return np.log(
+            smooth_reference.pull_off_force(tab["mu"], tab["pull_off_force"], mu, outside="clamp")
+        )
+    raise ValueError(f"prior offset {name!r} unknown (known: {', '.join(OFFSETS)})")
+
+
+def basis(model: Mapping, target: str, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(o, H)`` of one target at ``u``: its offset and the columns ``[f, u3 f]``."""
+    spec = model["targets"][target]["prior"]
+    f = feature(model["prior"], spec["feature"], u)
+    return offset(model, spec["offset"], u), np.column_stack([f, u[:, 2] * f])
+
+
+def prior_mean(model: Mapping, target: str, u: np.ndarray) -> np.ndarray:
+    """The prior mean ``p(u)`` of one target (0 for a target without ``prior``: versions 1, 2)."""
+    spec = model["targets"][target].get("prior")
+    if not spec:
+        return np.zeros(len(u))
+    o, H = basis(model, target, u)
+    return o + H @ np.asarray(spec["coefficients"], dtype=float)
+
+
+def _finite(v, what: str, ndim: int) -> np.ndarray:
+    try:
+        a = np.asarray(v, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{what} is not a numeric array") from None
+    if a.ndim != ndim or not np.all(np.isfinite(a)):
+        raise ValueError(f"{what} must be a finite {ndim}-d array")
+    return a
+
+
+def check(model: Mapping) -> None:
+    """Refuse a model whose prior a reader must not evaluate (one-line ValueError).
+
+    A target's ``prior`` needs schema version 3 and the top-level ``prior``: known offset and
+    feature, two finite coefficients; the top level: its kind, increasing nodes, finite tables of
+    their shape.  A model without any target prior passes (versions 1, 2, or 3 without a prior).
+    """
+    specs = {n: t["prior"] for n, t in model["targets"].items() if t.get("prior")}
+    if not specs:
+        return
+    if model.get("schema", {}).get("version") != 3:
+        raise ValueError("targets.<name>.prior needs schema version 3")
+    p = model.get("prior")
+    if not isinstance(p, Mapping):
+        raise ValueError("a target has a prior but the top-level 'prior' is missing")
+    if p.get("kind") != PRIOR_KIND:
+        raise ValueError(f"prior.kind = {p.get('kind')!r}, expected {PRIOR_KIND!r}")
+    u1 = _finite(p.get("u1"), "prior.u1", 1)
+    u2 = _finite(p.get("u2"), "prior.u2", 1)
+    for nm, u in (("u1", u1), ("u2", u2)):
+        if u.size < 1 or np.any(np.diff(u) <= 0):
+            raise ValueError(f"prior.{nm} must be a non-empty increasing list of nodes")
+    for name, spec in specs.items():
+        where = f"targets.{name}.prior"
+        if spec.get("offset") not in OFFSETS or spec.get("feature") not in FEATURES:
+            raise ValueError(f"{where}: offset {spec.get('offset')!r} / feature "
+                             f"{spec.get('feature')!r} unknown")  # fmt: skip
+        c = _finite(spec.get("coefficients"), f"{where}.coefficients", 1)
+        if c.size != 2:
+            raise ValueError(f"{where}.coefficients has {c.size} entries, expected 2")
+        tab = FEATURES[spec["feature"]]
+        T = _finite(p.get("tables", {}).get(tab), f"prior.tables.{tab}", 2)
+        if T.shape != (u1.size, u2.size):
+            raise ValueError(f"prior.tables.{tab} has shape {T.shape}, expected "
+                             f"{(u1.size, u2.size)}")  # fmt: skip

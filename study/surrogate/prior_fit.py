@@ -1,0 +1,165 @@
+"""Build the physics prior's tables from Guduru's cycle and fit a GP on the residual of a prior.
+
+Units contract: unit-cube inputs (dimensionless); ``delta_max`` in Guduru units; the tables as
+:mod:`study.surrogate.prior` states them (``s_guduru`` dimensionless, ``wd_guduru`` in
+3 pi w c_r^2); targets and residuals in each GP's transformed space.
+
+:func:`build_prior` evaluates :func:`solver.reference.analytic_cycle` (scipy; about 35 ms a node)
+at the nodes of the model's (xi1, xi2) box; :func:`fit_residual_gp` fits one GP to
+``y - o - H c`` with the coefficients ``c`` by generalised least squares under the fitted GP's
+covariance (ordinary least squares for the first fit, then GLS and a refit at the same
+hyperparameters).  With ``H = 0`` (no prior) it is :func:`~study.surrogate.gpr.fit_gpr` itself.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from sklearn.gaussian_process import GaussianProcessRegressor
+from sklearn.gaussian_process.kernels import Kernel
+
+from study.surrogate.gpr import fit_gpr, refit_fixed
+from study.surrogate.inputs import InputSpec
+from study.surrogate.prior import PRIOR_KIND
+
+__all__ = ["DEFAULT_NODES", "build_prior", "fit_residual_gp", "target_prior_specs"]
+
+#: Table nodes in (xi1, xi2).  Guduru's s has kinks where the pull-off moves to another lobe;
+#: on the 5 x 5 x 3 benchmark grid (xi1 in [2, 12]) 33 x 17 nodes left the interpolated s up to
+#: 0.06 off the direct one (rms 0.009) and the fitted F_c median error at 2.5%, 65 x 33 at 0.3%.
+#: About 2100 analytic cycles, ~70 s at ~30 ms each on the 2-core machine (the Struve functions).
+DEFAULT_NODES = (65, 33)
+#: A column of H counts as absent (coefficient 0) below this RMS.
+_H_TINY = 1e-12
+
+
+def _nodes(spec: InputSpec, n: int, zero: float | None) -> np.ndarray:
+    """``n`` nodes over ``[0, u_max]``, with ``zero`` (a unit-cube coordinate) a node if inside."""
+    u_max = float(spec.u_max)
+    if u_max <= 0 or n < 2:
+        return np.zeros(1)
+    if zero is None or not (0.0 < zero < u_max):
+        return np.linspace(0.0, u_max, n)
+    # split the intervals between the two sides in proportion to their lengths
+    k = min(max(1, round((n - 1) * zero / u_max)), n - 2)
+    return np.concatenate([np.linspace(0.0, zero, k + 1), np.linspace(zero, u_max, n - k)[1:]])
+
+
+def build_prior(
+    specs: list[InputSpec], delta_max: float, nodes: tuple[int, int] = DEFAULT_NODES
+) -> dict:
+    """The ``prior`` block of a model file: Guduru's cycle at the table's nodes.
+
+    Parameters
+    ----------
+    specs : list of InputSpec
+        The model's input maps (xi1, xi2, mu).
+    delta_max : float
+        Deepest approach of the cycle (Guduru units), the study's.
+    nodes : (int, int)
+        Nodes in xi1 and xi2.
+
+    Returns
+    -------
+    dict
+        ``kind, delta_max, u1, u2, tables {s_guduru}, valid, interpolation``.
+    """
+    from solver.reference import analytic_cycle, guduru_validity
+
+    s1, s2 = specs[0], specs[1]
+    zero2 = float(s2.to_unit(np.array(0.0))) if s2.transform == "linear" else None
+    u1 = _nodes(s1, int(nodes[0]), None)
+    u2 = _nodes(s2, int(nodes[1]), zero2)
+    xi1 = s1.from_unit(u1)
+    xi2 = s2.from_unit(u2)
+    ref = analytic_cycle(1.0, 0.0, delta_max)  # the smooth sphere (JKR): F = 1/2
+    s_tab = np.zeros((u1.size, u2.size))
+    valid = np.zeros((u1.size, u2.size), dtype=bool)
+    for i, a in enumerate(xi1):
+        for j, b in enumerate(xi2):
+            if zero2 is not None and u2[j] == zero2:
+                valid[i, j] = True  # the smooth sphere: exactly no ripple effect
+                continue
+            try:
+                ok = a > 0 and guduru_validity(float(a), float(b)).valid
+                if ok:
+                    c = analytic_cycle(float(a), float(b), delta_max)
+                    fs = c.pull_off_force
+                    ok = fs > 0 and math.isfinite(fs)
+            except (ValueError, ArithmeticError):
+                ok = False
+            if ok:
+                valid[i, j] = True
+                s_tab[i, j] = math.log(fs / ref.pull_off_force)
+    return {
+        "kind": PRIOR_KIND,
+        "delta_max": float(delta_max),
+        "u1": u1.tolist(),
+        "u2": u2.tolist(),
+        "tables": {"s_guduru": s_tab.tolist()},
+        "valid": valid.tolist(),
+        "interpolation": "bilinear in (u1, u2), clamped to the end nodes; 0 at invalid nodes",
+    }
+
+
+def target_prior_specs() -> dict[str, dict]:
+    """Per target with a prior: its offset and feature (the fit adds the coefficients).  The W_d
+    GP has none: Guduru's zero-range loop area (0.20 for the smooth sphere, where the BEM gives
+    0.001-0.04 over mu in [0.8, 2]) tracked the BEM's W_d too loosely, and the W_d errors grew
+    (benchmarks/bench_prior.py, 5 x 5 x 3 grid: median 9% plain, 15-18% with it)."""
+    return {
+        "log_pull_off_force": {"offset": "log_pull_off_smooth", "feature": "s_guduru"},
+        "s": {"offset": "none", "feature": "s_guduru"},
+    }
+
+
+def _lstsq_cols(A: np.ndarray, r: np.ndarray, W: np.ndarray | None) -> np.ndarray:
+    """Least squares ``A c ~ r`` (weighted by the inverse covariance ``W`` when given)."""
+    if W is None:
+        return np.linalg.lstsq(A, r, rcond=None)[0]
+    AtW = A.T @ W
+    return np.linalg.lstsq(AtW @ A, AtW @ r, rcond=None)[0]
+
+
+def fit_residual_gp(
+    U: np.ndarray,
+    y: np.ndarray,
+    o: np.ndarray,
+    H: np.ndarray,
+    *,
+    n_restarts: int,
+    seed: int,
+    kernel: Kernel | None,
+    normalize: bool | str,
+) -> tuple[GaussianProcessRegressor, list[str], np.ndarray]:
+    """One GP on ``y - o - H c``; returns the GP, its warning signs and ``c`` (``H.shape[1]``).
+
+    The coefficients are an ordinary least-squares fit first (with an intercept when the GP
+    centres its targets, ``normalize=True``, since the centring then takes the constant), then
+    generalised least squares under the fitted GP's covariance ``K + nugget I`` and a refit at
+    the same hyperparameters.  Columns of ``H`` that vanish get coefficient 0.
+    """
+    r = np.asarray(y, dtype=float) - np.asarray(o, dtype=float)
+    H = np.asarray(H, dtype=float).reshape(len(r), -1)
+    c = np.zeros(H.shape[1])
+    act = np.sqrt(np.mean(H**2, axis=0)) > _H_TINY
+    if not act.any():
+        gp, signs = fit_gpr(
+            U, r, n_restarts=n_restarts, seed=seed, kernel=kernel, normalize=normalize
+        )
+        return gp, signs, c
+    A = H[:, act]
+    if normalize is True:
+        A = np.column_stack([np.ones(len(r)), A])
+    c_act = _lstsq_cols(A, r, None)
+    c[act] = c_act[-act.sum() :]
+    gp, signs = fit_gpr(
+        U, r - H @ c, n_restarts=n_restarts, seed=seed, kernel=kernel, normalize=normalize
+    )
+    K = gp.kernel_(U) + gp.alpha * np.eye(len(U))
+    W = np.linalg.inv(K)
+    c_act = _lstsq_cols(A, r, W)
+    c[:] = 0.0
+    c[act] = c_act[-act.sum() :]
+    return refit_fixed(gp, U, r - H @ c), signs, c

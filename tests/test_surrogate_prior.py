@@ -1,0 +1,216 @@
+"""The physics-informed surrogate (format version 3): Guduru's cycle as the prior of ln F_c and s.
+
+Small tables (a few dozen analytic cycles at ~30 ms each) keep these tests to seconds; the
+accuracy of the default 65 x 33 table on the real solver is benchmarks/bench_prior.py's job.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import TOY_BOUNDS, query_points, toy, toy_points, toy_smooth
+
+from study.surrogate import eval as ev
+from study.surrogate import fit_arrays, format_report, load
+from study.surrogate.inputs import InputSpec
+from study.surrogate.prior import bilinear, prior_mean
+from study.surrogate.prior_fit import build_prior, fit_residual_gp
+
+DATA = Path(__file__).parent / "data"
+NODES = (7, 5)
+
+
+def _specs(box=(2.0, 12.0, -0.3, 0.3)):
+    a, b, c, d = box
+    return [
+        InputSpec("xi1", "linear", a, b),
+        InputSpec("xi2", "linear", c, d),
+        InputSpec("mu", "linear", 0.8, 2.0),
+    ]
+
+
+@pytest.fixture(scope="module")
+def prior_block():
+    return build_prior(_specs(), 1.0, NODES)
+
+
+@pytest.fixture(scope="module")
+def prior_model():
+    """The toy surrogate with the prior (its box holds scenes where Guduru is invalid)."""
+    X = toy_points(48)
+    fc, wd = toy(*X.T)
+    smooth = {
+        "mu": np.geomspace(0.3, 10.0, 12),
+        "pull_off_force": toy_smooth(np.geomspace(0.3, 10.0, 12)),
+    }
+    return fit_arrays(
+        X, fc, wd, smooth, prior="guduru", prior_nodes=(9, 7), n_restarts=1, cv_folds=3
+    )
+
+
+def test_table_reproduces_guduru_at_its_nodes(prior_block):
+    """At a node the bilinear rule returns the node's value (weights exactly 0 and 1), and the
+    node holds ln(F_G / F_G,smooth) of analytic_cycle itself: equal to rounding (1e-12; the only
+    difference is from_unit's round trip of the node's coordinates)."""
+    from solver.reference import analytic_cycle
+
+    s1, s2 = _specs()[:2]
+    u1, u2 = np.array(prior_block["u1"]), np.array(prior_block["u2"])
+    T = np.array(prior_block["tables"]["s_guduru"])
+    ref = analytic_cycle(1.0, 0.0, 1.0).pull_off_force
+    for i in (0, 3, len(u1) - 1):
+        for j in range(len(u2)):
+            got = bilinear(u1, u2, T, np.array([u1[i]]), np.array([u2[j]]))[0]
+            assert got == T[i, j]
+            xi1, xi2 = float(s1.from_unit(u1[i])), float(s2.from_unit(u2[j]))
+            want = math.log(analytic_cycle(xi1, xi2, 1.0).pull_off_force / ref)
+            assert got == pytest.approx(want, abs=1e-12)
+
+
+def test_table_has_the_smooth_sphere_plane_as_nodes(prior_block):
+    """xi2 = 0 is a node row (the rule's exact zero there keeps s(xi1, 0, mu) = 0)."""
+    u2 = np.array(prior_block["u2"])
+    u0 = float(_specs()[1].to_unit(np.array(0.0)))
+    assert u0 in u2.tolist()
+    row = np.array(prior_block["tables"]["s_guduru"])[:, u2.tolist().index(u0)]
+    assert np.all(row == 0.0)
+
+
+def test_bilinear_is_exact_for_bilinear_functions_and_clamps():
+    """The rule reproduces a + b u1 + c u2 + d u1 u2 on any (non-uniform) nodes to rounding, and
+    outside the nodes takes the end values (clamped, not extrapolated)."""
+    n1, n2 = np.array([0.0, 0.2, 0.7, 1.0]), np.array([0.0, 0.45, 1.0])
+    f = lambda a, b: 0.3 + 1.5 * a - 0.7 * b + 2.0 * a * b  # noqa: E731
+    T = f(n1[:, None], n2[None, :])
+    rng = np.random.default_rng(0)
+    a, b = rng.uniform(0, 1, 100), rng.uniform(0, 1, 100)
+    np.testing.assert_allclose(bilinear(n1, n2, T, a, b), f(a, b), rtol=0, atol=1e-13)
+    out = bilinear(n1, n2, T, np.array([-0.5, 1.5]), np.array([0.3, 2.0]))
+    np.testing.assert_allclose(out, [f(0.0, 0.3), f(1.0, 1.0)], atol=1e-13)
+
+
+def test_invalid_scenes_get_no_prior():
+    """Where neither (12) nor (13) holds (partial contact) the node's weight is 0: the prior
+    vanishes there and the GP alone models those scenes."""
+    from solver.reference import guduru_validity
+
+    p = build_prior(_specs((2.0, 20.0, -1.0, 1.0)), 1.0, (5, 5))
+    s1, s2 = _specs((2.0, 20.0, -1.0, 1.0))[:2]
+    valid = np.array(p["valid"])
+    T = np.array(p["tables"]["s_guduru"])
+    assert not valid.all() and valid.any()
+    for i, a in enumerate(s1.from_unit(np.array(p["u1"]))):
+        for j, b in enumerate(s2.from_unit(np.array(p["u2"]))):
+            assert valid[i, j] == (b == 0.0 or guduru_validity(float(a), float(b)).valid)
+            if not valid[i, j]:
+                assert T[i, j] == 0.0
+
+
+def test_residual_gp_is_the_plain_gp_when_the_prior_is_zero():
+    """H = 0 (and o = 0): no coefficient to fit, the same GP fit from the same seed, so the
+    predictions are identical (bit for bit) to fit_gpr's."""
+    from study.surrogate.gpr import fit_gpr
+
+    rng = np.random.default_rng(1)
+    U = rng.uniform(size=(20, 3))
+    y = np.sin(3 * U[:, 0]) + U[:, 1] ** 2
+    gp0, _ = fit_gpr(U, y, n_restarts=1, seed=0)
+    gp1, _, c = fit_residual_gp(
+        U, y, np.zeros(20), np.zeros((20, 2)), n_restarts=1, seed=0, kernel=None, normalize=True
+    )
+    assert np.all(c == 0.0)
+    Q = rng.uniform(size=(50, 3))
+    np.testing.assert_array_equal(gp0.predict(Q), gp1.predict(Q))
+
+
+def test_coefficients_are_recovered_when_the_data_lie_in_the_prior():
+    """y = o + (c0 + c1 u3) f exactly: least squares returns c to rounding (1e-8: the normal
+    equations of a well-conditioned 3-column fit) and the GP has nothing left to model."""
+    rng = np.random.default_rng(2)
+    U = rng.uniform(size=(30, 3))
+    f = np.sin(4 * U[:, 0]) * (U[:, 1] - 0.5)
+    o = 0.2 * U[:, 2]
+    H = np.column_stack([f, U[:, 2] * f])
+    y = o + H @ np.array([0.7, -0.3])
+    _, _, c = fit_residual_gp(U, y, o, H, n_restarts=0, seed=0, kernel=None, normalize=True)
+    np.testing.assert_allclose(c, [0.7, -0.3], atol=1e-8)
+
+
+def test_model_file_is_version_3_and_round_trips(prior_model, tmp_path):
+    """Written as version 3 with the prior; read back, predictions are the fitted model's (the
+    refit at stored hyperparameters is deterministic: 1e-10)."""
+    path = prior_model.save(tmp_path / "m.json")
+    obj = json.loads(path.read_text())
+    assert obj["schema"]["version"] == 3
+    assert set(obj["prior"]["tables"]) == {"s_guduru"}
+    assert (
+        "prior" in obj["targets"]["s"] and "prior" not in obj["targets"]["asinh_dissipated_energy"]
+    )
+    back = load(path)
+    q = query_points(100, pad=0.2)
+    a, b = prior_model.predict(*q), back.predict(*q)
+    for k in ("pull_off_force", "pull_off_force_std", "s", "s_std", "dissipated_energy"):
+        np.testing.assert_allclose(a[k], b[k], rtol=1e-10, atol=1e-12)
+
+
+def test_evaluator_agrees_with_the_python_model(prior_model, tmp_path):
+    """The numpy evaluator (no scikit-learn) against Surrogate.predict, inside and outside the
+    box: 1e-10 relative + 1e-10 absolute (standard deviations are differences of order-1 numbers
+    cancelling to the noise floor at training points, hence the absolute part)."""
+    path = prior_model.save(tmp_path / "m.json")
+    model = ev.load(path)
+    q = query_points(300, pad=0.3)
+    got, want = ev.predict(model, *q), prior_model.predict(*q)
+    for k in ev.OUTPUT_KEYS[3:-2]:
+        np.testing.assert_allclose(got[k], np.ravel(want[k]), rtol=1e-10, atol=1e-10, err_msg=k)
+    # the mean alone, too
+    m = ev.mean(ev.load_json(path), *q)
+    np.testing.assert_allclose(m["s"], np.ravel(want["s"]), rtol=1e-10, atol=1e-12)
+
+
+def test_prior_model_keeps_the_smooth_sphere_limit(prior_model):
+    """s_guduru is 0 on the xi2 = 0 node row and the regime GP's factor vanishes there: the mean of
+    s is exactly 0 and P(strengthening) = 1/2 on the plane."""
+    xi1 = np.geomspace(0.6, 25.0, 7)
+    p = prior_model.predict(xi1, 0.0, 2.0)
+    assert np.all(p.s == 0.0)
+    assert np.all(p.p_strengthening == 0.5)
+
+
+def test_prior_mean_is_zero_without_a_prior():
+    """Version 1 and 2 files have no prior: the evaluator adds exactly 0 and still reads them."""
+    for name in ("surrogate_v1.json", "surrogate_v2.json"):
+        m = ev.load(DATA / name)
+        u = ev.to_unit_cube(m, 3.0, 0.1, 1.5)
+        for t in m["targets"]:
+            assert np.all(prior_mean(m, t, u) == 0.0)
+        load(DATA / name)  # and the scikit-learn loader
+
+
+def test_loaders_refuse_a_broken_prior(prior_model, tmp_path):
+    """A table of the wrong shape, and a prior in a version-2 file: refused with one line."""
+    obj = prior_model.to_json()
+    bad = json.loads(json.dumps(obj))
+    bad["prior"]["tables"]["s_guduru"] = bad["prior"]["tables"]["s_guduru"][:-1]
+    old = json.loads(json.dumps(obj))
+    old["schema"]["version"] = 2
+    for i, o in enumerate((bad, old)):
+        p = tmp_path / f"bad{i}.json"
+        p.write_text(json.dumps(o))
+        with pytest.raises(ValueError, match="prior"):
+            load(p)
+        with pytest.raises(ValueError, match="prior"):
+            ev.load(p)
+
+
+def test_report_shows_both_surrogates(prior_model):
+    """The k-fold report puts the physics-informed model beside the plain GPs (same folds)."""
+    assert "plain" in prior_model.validation
+    text = format_report(prior_model)
+    assert "physics-informed" in text and "plain GP" in text
+    assert "prior of s:" in text
+    assert TOY_BOUNDS  # the toy box spans invalid Guduru scenes (test_invalid_scenes_get_no_prior)
