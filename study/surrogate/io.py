@@ -28,6 +28,7 @@ from study.surrogate.gpr import ScaleOnlyGPR, gp_normalisation, make_gpr
 from study.surrogate.inputs import INPUTS, InputSpec
 from study.surrogate.kernels import kernel_from_spec, kernel_to_spec
 from study.surrogate.model import SmoothTable, Surrogate
+from study.surrogate.prior import finite_array as _finite_array
 from study.surrogate.transforms import KINDS, TARGETS
 
 __all__ = [
@@ -105,16 +106,6 @@ def _req(d: Mapping, key: str, where: str):
     if not isinstance(d, Mapping) or key not in d:
         raise ValueError(f"missing '{key}' in {where}")
     return d[key]
-
-
-def _finite_array(v, what: str, ndim: int) -> np.ndarray:
-    try:
-        a = np.asarray(v, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{what} is not a numeric array") from None
-    if a.ndim != ndim or not np.all(np.isfinite(a)):
-        raise ValueError(f"{what} must be a finite {ndim}-d array")
-    return a
 
 
 def from_json(obj: Mapping) -> Surrogate:

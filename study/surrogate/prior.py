@@ -48,6 +48,7 @@ __all__ = [
     "bilinear",
     "check",
     "feature",
+    "finite_array",
     "offset",
     "prior_mean",
     "unit_to_raw",
@@ -130,7 +131,8 @@ def prior_mean(model: Mapping, target: str, u: np.ndarray) -> np.ndarray:
     return o + H @ np.asarray(spec["coefficients"], dtype=float)
 
 
-def _finite(v, what: str, ndim: int) -> np.ndarray:
+def finite_array(v, what: str, ndim: int) -> np.ndarray:
+    """``v`` as a finite ``ndim``-d float array, or a one-line ValueError naming ``what``."""
     try:
         a = np.asarray(v, dtype=float)
     except (TypeError, ValueError):
@@ -157,8 +159,8 @@ def check(model: Mapping) -> None:
         raise ValueError("a target has a prior but the top-level 'prior' is missing")
     if p.get("kind") != PRIOR_KIND:
         raise ValueError(f"prior.kind = {p.get('kind')!r}, expected {PRIOR_KIND!r}")
-    u1 = _finite(p.get("u1"), "prior.u1", 1)
-    u2 = _finite(p.get("u2"), "prior.u2", 1)
+    u1 = finite_array(p.get("u1"), "prior.u1", 1)
+    u2 = finite_array(p.get("u2"), "prior.u2", 1)
     for nm, u in (("u1", u1), ("u2", u2)):
         if u.size < 1 or np.any(np.diff(u) <= 0):
             raise ValueError(f"prior.{nm} must be a non-empty increasing list of nodes")
@@ -167,11 +169,11 @@ def check(model: Mapping) -> None:
         if spec.get("offset") not in OFFSETS or spec.get("feature") not in FEATURES:
             raise ValueError(f"{where}: offset {spec.get('offset')!r} / feature "
                              f"{spec.get('feature')!r} unknown")  # fmt: skip
-        c = _finite(spec.get("coefficients"), f"{where}.coefficients", 1)
+        c = finite_array(spec.get("coefficients"), f"{where}.coefficients", 1)
         if c.size != 2:
             raise ValueError(f"{where}.coefficients has {c.size} entries, expected 2")
         tab = FEATURES[spec["feature"]]
-        T = _finite(p.get("tables", {}).get(tab), f"prior.tables.{tab}", 2)
+        T = finite_array(p.get("tables", {}).get(tab), f"prior.tables.{tab}", 2)
         if T.shape != (u1.size, u2.size):
             raise ValueError(f"prior.tables.{tab} has shape {T.shape}, expected "
                              f"{(u1.size, u2.size)}")  # fmt: skip
