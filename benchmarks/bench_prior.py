@@ -1,0 +1,325 @@
+"""Benchmark of the physics-informed surrogate (issue 17) against today's plain GP, on the real solver.
+
+Units contract: inputs xi1, xi2, mu dimensionless (Guduru units); F_c in 3 pi R w; W_d in
+3 pi w c_r^2; s = ln(F_c / F_c,smooth(mu)) dimensionless; errors are fractions.
+
+Designs (what a new user writes; delta_max = 1, default solver settings):
+
+* ``grid``: 5 x 5 x 3, xi1 in [2, 12] log, xi2 in [-0.3, 0.3], mu in [0.8, 2] (75 runs, the
+  smooth-sphere table at the grid's 3 mu values);
+* ``sobol``: 75 scrambled Sobol points (seed 7) over the same box (xi1 log), the smooth table at
+  10 log-spaced mu values as ``ripple sweep`` builds it.
+
+Held out: ``--n-test`` scenes (default 48) drawn uniformly (seed 2026; xi1 log-uniform) over the
+same box, solved independently with the smooth sphere at each scene's own mu (the solver's
+smooth reference for the regime).  None lies on the grid.
+
+Both surrogates are fitted by ``study.surrogate.fit_arrays`` with the same data and options; the
+physics-informed one with ``prior="guduru"`` (``docs/surrogate-format.md``, "Prior").  Scored:
+F_c relative error (median, worst), the regime (sign of s against the solver's smooth reference),
+W_d error relative to max(W_d, 0.005) (median) and the worst absolute W_d error, and for ln F_c,
+asinh W_d and s the 95% coverage and the worst |z| (error over predictive std, in the GP's
+transformed space).  The solver runs are cached in ``--cache`` (an .npz), so a re-run only refits.
+
+Run::
+
+    python benchmarks/bench_prior.py [--n-test 48] [--cache /tmp/bench_prior.npz] [--json]
+
+Measured (``--n-test 64``; Intel Xeon, 2 cores shared with other jobs; prior table 65 x 33)::
+
+    grid (75 runs)          plain   prior   goal      sobol (75 runs)   plain   prior
+    F_c median error        1.89%   0.30%   0.70%                       0.57%   0.38%
+    F_c worst error        29.16%   6.75%   5.00%                      13.08%  12.17%
+    regime right            0.891   0.969   0.980                       0.984   0.969
+    W_d median error         9.0%    9.0%    5.0%                        5.9%    5.9%
+    W_d worst abs error    0.0558  0.0558  0.0100                      0.0405  0.0405
+    worst |z|                5.86    5.91    4.00                        5.70    7.35
+    cover95 ln F_c / asinh W_d / s:  grid 0.984 0.922 0.906 -> 0.984 0.922 0.922,
+                                     sobol 0.922 0.906 0.922 -> 0.938 0.906 0.938
+    10^4 queries (Surrogate.predict, 3 GPs, mean + std): 90-146 ms plain, 114-143 ms prior
+    fit without CV: plain 1.7 s, prior 78-81 s (the table's ~2100 analytic cycles)
+
+The prior meets the F_c median goal on both designs; the worst F_c error sits at large xi1 and
+small mu (xi1 = 10.9, xi2 = 0.06, mu = 1.74 on the grid; xi1 = 11.3, xi2 = 0.23, mu = 1.21 for
+Sobol), where the finite interaction range halves Guduru's ripple effect (the BEM's s over
+Guduru's falls from ~0.9 at xi1 l(mu) ~ 1 to ~0.2-0.5 at xi1 l(mu) > 4, l = 0.7455 mu^-3/2).
+The W_d GP is the plain one in both (a W_d prior from Guduru's loop area made it worse).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from _common import machine  # sets OMP/OpenBLAS/MKL/numba threads to 1 unless set
+
+BOX = {"xi1": (2.0, 12.0), "xi2": (-0.3, 0.3), "mu": (0.8, 2.0)}
+DELTA_MAX = 1.0
+WD_FLOOR = 0.005
+GOALS = {
+    "fc_median": 0.007,
+    "fc_worst": 0.05,
+    "regime": 0.98,
+    "wd_median": 0.05,
+    "wd_worst_abs": 0.01,
+    "z_worst": 4.0,
+}
+
+
+def grid_spec() -> dict:
+    return {
+        "axes": {
+            "xi1": {"min": BOX["xi1"][0], "max": BOX["xi1"][1], "num": 5, "scale": "log"},
+            "xi2": {"min": BOX["xi2"][0], "max": BOX["xi2"][1], "num": 5},
+            "mu": {"min": BOX["mu"][0], "max": BOX["mu"][1], "num": 3},
+        },
+        "run": {"delta_max": DELTA_MAX},
+    }
+
+
+def sobol_spec(n: int = 75, seed: int = 7) -> dict:
+    return {
+        "axes": {
+            "xi1": {"min": BOX["xi1"][0], "max": BOX["xi1"][1], "scale": "log"},
+            "xi2": {"min": BOX["xi2"][0], "max": BOX["xi2"][1]},
+            "mu": {"min": BOX["mu"][0], "max": BOX["mu"][1]},
+        },
+        "sample": {"method": "sobol", "n": n, "seed": seed},
+        "run": {"delta_max": DELTA_MAX},
+    }
+
+
+def test_points(n: int, seed: int = 2026) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    lo, hi = np.log(BOX["xi1"])
+    return np.column_stack(
+        [
+            np.exp(rng.uniform(lo, hi, n)),
+            rng.uniform(*BOX["xi2"], n),
+            rng.uniform(*BOX["mu"], n),
+        ]
+    )
+
+
+def solve(points: np.ndarray, smooth_mu: np.ndarray) -> dict:
+    """Solver runs (one process, default settings): F_c, W_d and status per point, and the
+    smooth sphere's F_c at each ``smooth_mu``."""
+    from solver.settings import Settings
+    from study.workers import solve_point
+
+    st = Settings().to_dict()
+    fc, wd, ok = [], [], []
+    for i, (a, b, m) in enumerate(points):
+        r = solve_point(i, float(a), float(b), float(m), DELTA_MAX, st, "bench_prior")
+        good = r["status"] == "done" and bool(r.get("converged"))
+        ok.append(good)
+        fc.append(r["pull_off_force"] if good else np.nan)
+        wd.append(r["dissipated_energy"] if good else np.nan)
+    fs = []
+    for i, m in enumerate(smooth_mu):
+        r = solve_point(i, 0.0, 0.0, float(m), DELTA_MAX, st, "bench_prior", kind="smooth")
+        fs.append(r["pull_off_force"] if r["status"] == "done" else np.nan)
+    return {
+        "X": np.asarray(points, dtype=float),
+        "fc": np.asarray(fc, dtype=float),
+        "wd": np.asarray(wd, dtype=float),
+        "ok": np.asarray(ok, dtype=bool),
+        "smooth_mu": np.asarray(smooth_mu, dtype=float),
+        "smooth_fc": np.asarray(fs, dtype=float),
+    }
+
+
+def data(cache: Path, n_test: int) -> dict[str, dict]:
+    """The three solver data sets (grid, sobol, test), from ``cache`` when it has them."""
+    from study.spec import SweepSpec
+    from study.sweep import smooth_table_for
+
+    if cache.exists():
+        z = np.load(cache)
+        out = {
+            k: {f: z[f"{k}__{f}"] for f in ("X", "fc", "wd", "ok", "smooth_mu", "smooth_fc")}
+            for k in ("grid", "sobol", "test")
+        }
+        if len(out["test"]["X"]) == n_test:
+            return out
+    out = {}
+    for name, spec in (("grid", grid_spec()), ("sobol", sobol_spec())):
+        sp = SweepSpec.from_dict(spec)
+        t0 = time.perf_counter()
+        out[name] = solve(sp.points(), smooth_table_for(sp)[0])
+        print(f"{name}: {time.perf_counter() - t0:.0f} s", file=sys.stderr)
+    Xt = test_points(n_test)
+    out["test"] = solve(Xt, Xt[:, 2])
+    np.savez(cache, **{f"{k}__{f}": v for k, d in out.items() for f, v in d.items()})
+    return out
+
+
+def score(model, test: dict) -> dict:
+    """The held-out scores of one fitted surrogate (see the module docstring)."""
+    X, fc, wd = test["X"], test["fc"], test["wd"]
+    s_true = np.log(fc / test["smooth_fc"])  # against the solver's smooth run at the same mu
+    p = model.predict(X[:, 0], X[:, 1], X[:, 2])
+    fe = np.abs(p.pull_off_force - fc) / fc
+    wde = np.abs(p.dissipated_energy - wd)
+    wdr = wde / np.maximum(wd, WD_FLOOR)
+    U = model.to_unit(X)
+    c = model.transforms["asinh_dissipated_energy"]["scale"]
+    cal = {}
+    for name, y in (
+        ("log_pull_off_force", np.log(fc)),
+        ("asinh_dissipated_energy", np.arcsinh(wd / c)),
+        ("s", s_true),
+    ):
+        m, sd = model.predict_latent(U, name)
+        z = (m - y) / sd
+        cal[name] = {"coverage95": float(np.mean(np.abs(z) <= 1.959963984540054)),
+                     "max_abs_z": float(np.max(np.abs(z)))}  # fmt: skip
+    rippled = X[:, 1] != 0.0
+    i = int(np.argmax(fe))
+    return {
+        "n_test": len(X),
+        "fc_median": float(np.median(fe)),
+        "fc_worst": float(fe[i]),
+        "fc_worst_at": [round(float(v), 4) for v in X[i]],
+        "regime": float(np.mean((p.s > 0)[rippled] == (s_true > 0)[rippled])),
+        "wd_median": float(np.median(wdr)),
+        "wd_worst_abs": float(np.max(wde)),
+        "calibration": cal,
+        "z_worst": float(max(v["max_abs_z"] for v in cal.values())),
+    }
+
+
+def bench_queries(model, n: int = 10_000, repeat: int = 5) -> dict:
+    """10^4 points through ``Surrogate.predict`` (all three GPs, mean and std), best of 5."""
+    rng = np.random.default_rng(0)
+    lo, hi = np.log(BOX["xi1"])
+    X = np.column_stack([np.exp(rng.uniform(lo, hi, n)), rng.uniform(*BOX["xi2"], n),
+                         rng.uniform(*BOX["mu"], n)])  # fmt: skip
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        model.predict(X[:, 0], X[:, 1], X[:, 2])
+        times.append(time.perf_counter() - t0)
+    return {"n_queries": n, "best_s": min(times), "median_s": float(np.median(times))}
+
+
+def table_error(model, test: dict) -> dict:
+    """The tabulated s_G (bilinear) against Guduru's cycle computed at the held-out scenes."""
+    from solver.reference import analytic_cycle
+    from study.surrogate.prior import feature
+
+    X = test["X"]
+    U = model.to_unit(X)
+    tab = feature(model.prior, "s_guduru", U)
+    ref = analytic_cycle(1.0, 0.0, DELTA_MAX).pull_off_force
+    direct = np.array(
+        [np.log(analytic_cycle(a, b, DELTA_MAX).pull_off_force / ref) for a, b, _ in X]
+    )
+    e = np.abs(tab - direct)
+    return {"max_abs": float(e.max()), "rms": float(np.sqrt(np.mean(e**2)))}
+
+
+def compare(d: dict[str, dict], folds: int, nodes) -> dict:
+    from study.surrogate import fit_arrays
+
+    out = {}
+    for design in ("grid", "sobol"):
+        g = d[design]
+        ok = g["ok"]
+        smooth = {"mu": g["smooth_mu"], "pull_off_force": g["smooth_fc"]}
+        row = {"n_runs": int(ok.sum())}
+        for label, prior in (("plain", None), ("prior", "guduru")):
+            t0 = time.perf_counter()
+            model = fit_arrays(g["X"][ok], g["fc"][ok], g["wd"][ok], smooth, cv_folds=folds,
+                               prior=prior, delta_max=DELTA_MAX, prior_nodes=nodes,
+                               compare_plain=False)  # fmt: skip
+            fit_s = time.perf_counter() - t0
+            row[label] = {**score(model, d["test"]), "fit_s": fit_s}
+            if prior:
+                row[label]["coefficients"] = {
+                    k: v["coefficients"] for k, v in model.target_priors.items()
+                }
+                row[label]["table_vs_direct"] = table_error(model, d["test"])
+                row["queries_prior"] = bench_queries(model)
+            else:
+                row["queries_plain"] = bench_queries(model)
+            if folds > 1:
+                row[label]["cv"] = {
+                    k: model.validation[k]
+                    for k in ("targets", "pull_off_force_median_rel_error", "regime_accuracy")
+                }
+            print(f"{design} {label}: {row[label]}", file=sys.stderr)
+        out[design] = row
+    return out
+
+
+def _goal(key: str, v: float) -> str:
+    g = GOALS[key]
+    ok = v >= g if key == "regime" else v <= g
+    return "yes" if ok else "no"
+
+
+def format_tables(res: dict) -> str:
+    lines = []
+    for design, row in res["designs"].items():
+        lines.append(f"{design} ({row['n_runs']} runs), {row['plain']['n_test']} held-out scenes:")
+        lines.append(f"  {'':<22}{'plain':>10}{'prior':>10}{'goal':>8}{'met':>5}")
+        for key, label, fmt in (
+            ("fc_median", "F_c median error", "{:.2%}"),
+            ("fc_worst", "F_c worst error", "{:.2%}"),
+            ("regime", "regime right", "{:.3f}"),
+            ("wd_median", "W_d median error", "{:.1%}"),
+            ("wd_worst_abs", "W_d worst abs error", "{:.4f}"),
+            ("z_worst", "worst |z|", "{:.2f}"),
+        ):
+            a, b = row["plain"][key], row["prior"][key]
+            lines.append(f"  {label:<22}{fmt.format(a):>10}{fmt.format(b):>10}"
+                         f"{fmt.format(GOALS[key]):>8}{_goal(key, b):>5}")  # fmt: skip
+        for name in ("log_pull_off_force", "asinh_dissipated_energy", "s"):
+            a = row["plain"]["calibration"][name]
+            b = row["prior"]["calibration"][name]
+            lines.append(
+                f"  {'cover95 ' + name[:14]:<22}{a['coverage95']:>10.3f}{b['coverage95']:>10.3f}"
+                f"   (max|z| {a['max_abs_z']:.2f} | {b['max_abs_z']:.2f})"
+            )
+        lines.append(f"  worst F_c scene (prior): {row['prior']['fc_worst_at']}")
+        te = row["prior"]["table_vs_direct"]
+        lines.append(f"  prior table vs direct Guduru s at the scenes: max {te['max_abs']:.4f}, "
+                     f"rms {te['rms']:.4f}")  # fmt: skip
+        lines.append(f"  fit: plain {row['plain']['fit_s']:.1f} s, prior {row['prior']['fit_s']:.1f}"
+                     f" s; 10^4 queries (predict, 3 GPs, mean + std): plain "
+                     f"{row['queries_plain']['best_s'] * 1e3:.0f} ms, prior "
+                     f"{row['queries_prior']['best_s'] * 1e3:.0f} ms (best of 5)")  # fmt: skip
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--n-test", type=int, default=48)
+    ap.add_argument("--cache", type=Path, default=Path("/tmp/bench_prior.npz"))
+    ap.add_argument("--folds", type=int, default=0, help="also k-fold CV each fit (0: skip)")
+    ap.add_argument("--nodes", type=int, nargs=2, default=None, help="prior table nodes")
+    ap.add_argument("--data-only", action="store_true")
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args(argv)
+    d = data(args.cache, args.n_test)
+    if args.data_only:
+        for k, v in d.items():
+            print(k, len(v["X"]), int(v["ok"].sum()), "ok", file=sys.stderr)
+        return 0
+    res = {"designs": compare(d, args.folds, tuple(args.nodes) if args.nodes else None),
+           "goals": GOALS, "machine": machine()}  # fmt: skip
+    if args.json:
+        print(json.dumps(res, indent=1))
+    else:
+        print(format_tables(res))
+        print(f"machine: {res['machine']}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
