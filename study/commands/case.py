@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 from solver.params import SEED_CASES, seed_case
-from solver.reference import guduru_pull_off_load_control
-from solver.run import run_point
 from study.commands._point import (
     add_solver_arguments,
     add_surface_arguments,
@@ -24,6 +22,10 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
+    # (the solver's libraries load when it runs, not to parse)
+    from solver.reference import guduru_pull_off_load_control
+    from solver.run import run_point
+
     scene = seed_case(args.case, delta_max=args.delta_max)
     meta = SEED_CASES[args.case]
     update, close = progress_bar()

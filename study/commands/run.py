@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from solver.params import Scene
-from solver.run import run_point
 from study.commands._point import (
     add_solver_arguments,
     add_surface_arguments,
@@ -45,6 +44,8 @@ def scene_from_args(args) -> Scene:
 
 
 def run(args) -> int:
+    from solver.run import run_point  # (the solver's libraries load when it runs, not to parse)
+
     scene = surface_scene(scene_from_args(args), args)
     update, close = progress_bar()
     try:
