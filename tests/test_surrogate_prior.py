@@ -214,3 +214,24 @@ def test_report_shows_both_surrogates(prior_model):
     assert "physics-informed" in text and "plain GP" in text
     assert "prior of s:" in text
     assert TOY_BOUNDS  # the toy box spans invalid Guduru scenes (test_invalid_scenes_get_no_prior)
+
+
+def test_ripple_fit_passes_the_prior_on(monkeypatch, tmp_path):
+    """``ripple fit --prior guduru`` asks fit_store for the prior (none: the plain GP)."""
+    import study.surrogate
+    from study.cli import main
+
+    seen = []
+
+    class Stop(Exception):
+        pass
+
+    def fake_fit_store(store, **kw):
+        seen.append(kw.get("prior"))
+        raise Stop
+
+    monkeypatch.setattr(study.surrogate, "fit_store", fake_fit_store)
+    for flag in (["--prior", "guduru"], []):
+        with pytest.raises(Stop):
+            main(["fit", "--store", str(tmp_path), "--out", str(tmp_path / "m.json"), *flag])
+    assert seen == ["guduru", None]
