@@ -235,3 +235,33 @@ def test_ripple_fit_passes_the_prior_on(monkeypatch, tmp_path):
         with pytest.raises(Stop):
             main(["fit", "--store", str(tmp_path), "--out", str(tmp_path / "m.json"), *flag])
     assert seen == ["guduru", None]
+
+
+def test_refinement_straddles_the_whole_mean_of_a_prior_model(prior_model, monkeypatch):
+    """With a prior the s GP models the residual: the batch selector must straddle the zero of
+    the whole mean (residual + prior), the quantity whose sign is the regime.  Checked by
+    recording what the straddle sees against the model's own latent mean at the candidates
+    (equal to rounding: both add the same prior to the same GP mean)."""
+    from study.surrogate import active
+
+    seen = []
+    real = active.straddle
+
+    def spy(mean, std, *a, **k):
+        seen.append(np.array(mean))
+        return real(mean, std, *a, **k)
+
+    monkeypatch.setattr(active, "straddle", spy)
+    cands = []
+    real_cands = active.sobol_candidates
+    monkeypatch.setattr(
+        active, "sobol_candidates", lambda *a, **k: cands.append(real_cands(*a, **k)) or cands[-1]
+    )
+    active.select_batch(prior_model, 1, variance_fraction=0.0, n_candidates=256, seed=3)
+    lo, hi = active.candidate_box(prior_model, None)
+    C = lo + cands[0] * (hi - lo)
+    d_min = np.min(np.linalg.norm(C[:, None, :] - prior_model.X_train[None, :, :], axis=-1), axis=1)
+    C = C[d_min > 1e-6]
+    whole, _sd = prior_model.predict_latent(C, "s")
+    assert np.any(prior_model.prior_mean(C, "s") != 0.0)  # the prior matters here
+    np.testing.assert_allclose(seen[0], whole, rtol=1e-12, atol=1e-12)

@@ -16,7 +16,10 @@ One job a module:
 * :mod:`~study.surrogate.validation`: k-fold cross-validation;
 * :mod:`~study.surrogate.io`: the versioned JSON model file;
 * :mod:`~study.surrogate.report`: the validation report;
-* :mod:`~study.surrogate.eval`: the pure-numpy evaluator of a model file's mean;
+* :mod:`~study.surrogate.prior`: the physics prior, Guduru's cycle tabulated (numpy only), and
+  :mod:`~study.surrogate.prior_fit`: the residual GPs' fit with the prior's coefficients;
+* :mod:`~study.surrogate.physical`: SI scenes in, newtons and joules out;
+* :mod:`~study.surrogate.eval`: the pure-numpy evaluator of a model file;
 * :mod:`~study.surrogate.active`: adaptive sampling of the regime boundary.
 
 The public names below are exported lazily (PEP 562), so that ``import study.surrogate.eval``

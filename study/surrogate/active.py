@@ -153,17 +153,21 @@ def select_batch(
     X_aug = model.X_train.copy()
     y_aug = model.y_train["s"].copy()
     gp = gp0
+    # With a physics prior (format 3) the GP models the residual of the prior: the straddle is on
+    # the whole mean, the believer's pretend observation on the residual (0 without a prior).
+    prior_s = model.prior_mean(C, "s")
     chosen = []
     with blas_threads(len(X_aug) + q):
         for i in range(q):
             m, sd = gp.predict(C, return_std=True)
             var_pick = is_variance_pick(start_index + i, variance_fraction)
-            j = int(np.argmax(sd if var_pick else straddle(m, sd)))
+            j = int(np.argmax(sd if var_pick else straddle(m + prior_s, sd)))
             chosen.append(C[j])
             # Kriging believer: pretend we observed the mean there, with hyperparameters fixed.
             X_aug = np.vstack([X_aug, C[j]])
             y_aug = np.append(y_aug, m[j])
             C = np.delete(C, j, axis=0)
+            prior_s = np.delete(prior_s, j)
             if i + 1 < q:
                 # same GP class, kernel tree (the smooth-sphere factor included) and nugget
                 gp = refit_fixed(gp0, X_aug, y_aug)

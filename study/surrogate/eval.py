@@ -15,8 +15,9 @@ from the Cholesky factor ``L`` of the training covariance (the WhiteKernel's noi
 diagonal, and in ``k(u, u)``), recomputed here from the stored kernel and training inputs.
 :func:`predict` returns every quantity ``ripple query`` prints, with the key names it prints.
 It is short on purpose so that it can be rewritten in another language line by line.
-It reads format versions 1 and 2 (version 2 adds the ``LinearFactor`` kernel class and stores
-``y_mean = 0`` for the regime GP, which the formulas above need no change for).  The inverse
+It reads format versions 1, 2 and 3 (version 2 adds the ``LinearFactor`` kernel class and stores
+``y_mean = 0`` for the regime GP, which the formulas above need no change for; version 3 adds the
+physics prior's mean, :mod:`study.surrogate.prior`).  The inverse
 target transforms are the table of :mod:`study.surrogate.transforms` and the smooth-sphere
 reference the rule of :mod:`study.smooth_reference`, both numpy only, the same ones the fit uses;
 importing this module imports neither scikit-learn nor scipy.
@@ -356,7 +357,7 @@ def _where(cond: bool, msg: str) -> None:
 
 
 def check(model: dict) -> dict:
-    """Refuse a model dict a reader of versions 1 and 2 must not evaluate; return it factored.
+    """Refuse a model dict a reader of versions 1 to 3 must not evaluate; return it factored.
 
     Checks the schema name and version, the three inputs, the shapes, the transform kinds, the
     kernel classes, and (as :func:`study.surrogate.load` does) that the stored ``alpha_``,
