@@ -10,7 +10,8 @@ Both comparisons run in one process, interleaved (A, B, A, B, ...), best of ``--
 * K = inf: ``run_point`` now against ``run_point`` of the solver package at git revision ``REV``
   (default: the commit before the stage spring), exported beside it as ``solver_base``; the
   records must be identical (F_c, W_d, every recorded force), and the ratio shows the cost;
-* ``--jkr``: also A2's ripple at mu = 5, where the curve runs on a fixed uniform mesh.
+* ``--jkr``: also A2's ripple at mu = 5 and 10, where path and curve move their meshes with the
+  contact edge.
 """
 
 from __future__ import annotations
@@ -70,7 +71,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--base", default=BASE_REV, help="git revision of the K = inf baseline")
-    ap.add_argument("--jkr", action="store_true", help="also A2's ripple at mu = 5 (~1 min)")
+    ap.add_argument("--jkr", action="store_true", help="also A2's ripple at mu = 5, 10 (~1 min)")
     args = ap.parse_args(argv)
     print(f"machine: {machine()}; BLAS/numba threads pinned to 1")
     base_run, base_params = base_solver(args.base)
@@ -98,9 +99,10 @@ def main(argv=None):
     scenes = dict(SCENES)
     if args.jkr:
         a2 = seed_case("A2")
-        scenes["A2 ripple mu=5"] = Scene(a2.xi1, a2.xi2, 5.0)
+        for mu in (5.0, 10.0):
+            scenes[f"A2 ripple mu={mu:g}"] = Scene(a2.xi1, a2.xi2, mu)
     print(f"\nwhole curve against the displacement-controlled run (best of {args.repeat})")
-    # (N path: the largest mesh the path used; on the JKR side it moves with the edge)
+    # (N: the largest mesh each used; on the JKR side both move it with the edge)
     print(f"{'scene':<16} {'N path':>6} {'N curve':>7} {'states':>6} {'folds':>5} "
           f"{'path s':>8} {'curve s':>8} {'ratio':>6}")  # fmt: skip
     for name, scene in scenes.items():
@@ -114,7 +116,8 @@ def main(argv=None):
         tc, rc = min(curve, key=lambda x: x[0])
         info = rc.equilibrium.info
         n_path = rp.resolution.get("n_nodes_max", rp.resolution["n_nodes"])
-        print(f"{name:<16} {n_path:>6} {info['n_nodes']:>7} "
+        n_curve = info.get("n_nodes_max", info["n_nodes"])
+        print(f"{name:<16} {n_path:>6} {n_curve:>7} "
               f"{info['n_states']:>6} {len(info['folds']):>5} {tp:>8.3f} {tc:>8.3f} "
               f"{tc / tp:>6.2f}")  # fmt: skip
 

@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg as sl
 
+from solver.adaptive_mesh import FITS, OUTSIDE, MeshPlan, refinement_set
 from solver.params import Scene
 from solver.path import JUMP_ABS, MOVE_PER_D
 from solver.result import Curve
@@ -67,6 +68,8 @@ MAX_STEPS = 20000
 #: Largest mesh the dense curve tracing takes (one symmetric-indefinite factorization per step:
 #: ~n^3/3 flops, 0.45 Gflop at 1500 annuli).
 MAX_CURVE_NODES = 1500
+#: The moving mesh also refines where the gap is within this (eps) beyond the path's band.
+NECK_SHIFT = 2.0
 
 
 def inertia(ldu: np.ndarray, ipiv: np.ndarray) -> int:
@@ -100,6 +103,11 @@ class CurveTrace:
     #: the displacement of each state, where asked for (``trace(..., keep=True)``)
     u: list = field(default_factory=list)
     keep: bool = False
+    #: the moving mesh: E_old - E_new summed over the rebuilds (keeps the energy continuous),
+    #: how many rebuilds and the largest mesh
+    energy_offset: float = 0.0
+    n_remesh: int = 0
+    n_nodes_max: int = 0
     n_factor: int = 0
     n_iterations: int = 0
     wall_time_s: float = math.nan
@@ -160,14 +168,63 @@ def _tangent(eq: _Eq, n: int, prev: tuple[np.ndarray, float] | None):
     return tu, td
 
 
+class MovingMesh:
+    """The path's moving fine zone (:mod:`solver.adaptive_mesh`) for the curve: a mesh fine only
+    around the contact edges, rebuilt around the state when the edge nears its boundary."""
+
+    def __init__(self, plan, zone, make_system):
+        self.plan, self.zone, self.make_system = plan, zone, make_system
+
+    @staticmethod
+    def refine(rho: np.ndarray, h: np.ndarray) -> list[tuple[float, float]]:
+        """Where the mesh must be fine: the path's refinement set (1.05 < H < 3) and the same
+        band NECK_SHIFT farther out in the gap, where the curve's unstable branch forms the neck
+        before any gap is within the path's band (the path jumps over it)."""
+        return refinement_set(rho, h) + refinement_set(rho, h - NECK_SHIFT)
+
+    def fit(self, eq: _Eq) -> int:
+        return self.plan.fit(self.zone, self.refine(eq.sys.op.rho, eq.h))
+
+    def rebuild(self, eq: _Eq, tu: np.ndarray, td: float, tol: float):
+        """The state of ``eq`` on a new mesh around it: the gap carried over, then corrected on
+        the new mesh across the curve (the bordered system with the carried tangent: regular at
+        folds too); with the energy offset old - new of the carried state (as solver.remesh
+        does).  ``(state, tangent (tu, td), offset)``."""
+        rho = eq.sys.op.rho
+        edges, zone = self.plan.edges(self.refine(rho, eq.h))
+        system = self.make_system(edges)
+        rho2 = system.op.rho
+        base = _Eq(system, system.g0 - eq.d - np.interp(rho2, rho, eq.h), eq.d)
+        offset = eq.energy() - base.energy()
+        base.factor()
+        # the tangent carried as the gap's rate dH/ds = -tD - tu, unit length on the new mesh
+        n2 = system.n
+        tu2 = -td + np.interp(rho2, rho, td + tu)
+        norm = math.sqrt(float(tu2 @ tu2) / n2 + td * td)
+        tu2, td2 = tu2 / norm, td / norm
+        new, _its, _nf = _corrector(base, tu2, td2, 0.0, n2, tol)
+        if new is None:
+            # the carried state far from the new mesh's (an edge that the old mesh held on
+            # coarse elements): Newton, a fresh factor at every iterate
+            base.factor()
+            new, _its, _nf = _corrector(base, tu2, td2, 0.0, n2, tol, max_refresh=MAX_CHORD)
+        if new is None:
+            raise NotConverged("max_iterations", "no state on the new mesh")
+        self.zone = zone
+        return new, (tu2, td2), offset
+
+
 def trace(system, d_start: float, d_max: float, d_step: float, tol: float, mu: float = 1.0,
-          u0: np.ndarray | None = None, max_iter: int = 500, keep: bool = False) -> CurveTrace:  # fmt: skip
+          u0: np.ndarray | None = None, max_iter: int = 500, keep: bool = False,
+          mesh: MovingMesh | None = None) -> CurveTrace:  # fmt: skip
     """Trace the equilibrium curve of ``system`` (:class:`solver.system.axisym.AxisymSystem`) from
     the separated state at ``d_start`` until D first reaches ``d_max``.
 
     ``d_step`` bounds the D change per step (the path's schedule step), ``tol`` the corrector's
     largest update (eps).  Raises nothing: a curve that cannot go on ends there with its
-    ``message`` (``complete`` False).  ``keep``: the states' displacements too (for checks)."""
+    ``message`` (``complete`` False).  ``keep``: the states' displacements too (for checks).
+    ``mesh``: the fine zone moves with the contact edge (:class:`MovingMesh`; ``system`` is its
+    first mesh), else the curve stays on ``system``'s mesh."""
     t0 = time.perf_counter()
     out = CurveTrace()
     out.keep = keep
@@ -197,6 +254,11 @@ def trace(system, d_start: float, d_max: float, d_step: float, tol: float, mu: f
             if new is not None:
                 du = float(np.max(np.abs(new.u - eq.u)))
                 too_far = abs(new.d - eq.d) > 1.000001 * d_step or du > move_u
+                # (a state whose edge left the fine zone is not resolved: a shorter step, but
+                # the smallest is taken and the mesh rebuilt around it)
+                too_far = too_far or (
+                    mesh is not None and ds > 4.0 * ds_min and mesh.fit(new) == OUTSIDE
+                )
                 if too_far and ds > ds_min:
                     new = None
                 else:
@@ -228,6 +290,23 @@ def trace(system, d_start: float, d_max: float, d_step: float, tol: float, mu: f
         curv = ((tu1 - tu) / s_len, (td1 - td) / s_len) if s_len > 0.0 else None
         tu, td = tu1, td1
         eq, neg = new, neg_new
+        if mesh is not None and mesh.fit(eq) != FITS:
+            # the edge nears the fine zone's boundary: a new mesh around the state, the state
+            # solved again there across the curve
+            try:
+                eq, (tu_c, td_c), offset = mesh.rebuild(eq, tu, td, tol)
+            except NotConverged as exc:
+                out.message = f"remesh failed near D = {eq.d:.4g}: {exc}"
+                out.wall_time_s = time.perf_counter() - t0
+                return out
+            out.energy_offset += offset
+            out.n_remesh += 1
+            out.n_nodes_max = max(out.n_nodes_max, eq.sys.n)
+            n = eq.sys.n
+            neg = eq.factor()
+            out.n_factor += 1
+            tu, td = _tangent(eq, n, (tu_c, td_c))
+            curv = None
         _record(out, eq, neg, tu, td)
         if its <= EASY:
             ds = GROW * ds
@@ -279,7 +358,7 @@ def _record(out: CurveTrace, eq: _Eq, neg: int, tu: np.ndarray, td: float) -> No
     rc, _ = eq.sys.contact_measures(eq.h)
     out.d.append(float(eq.d))
     out.force.append(float(eq.force()))
-    out.energy.append(eq.energy())
+    out.energy.append(eq.energy() + out.energy_offset)
     out.contact_radius.append(rc)
     out.n_negative.append(neg)
     out.d_rate.append(float(td))
@@ -288,7 +367,7 @@ def _record(out: CurveTrace, eq: _Eq, neg: int, tu: np.ndarray, td: float) -> No
         out.u.append(eq.u.copy())
 
 
-def _corrector(eq: _Eq, tu, td, ds, n, tol, curv=None):
+def _corrector(eq: _Eq, tu, td, ds, n, tol, curv=None, max_refresh: int = MAX_REFRESH):
     """Predict ``ds`` along the tangent (with the curvature ``curv`` of the last step, if given:
     second order) and correct by chord-Newton on ``R = 0`` and ``<t, x - x_eq> = ds`` with
     ``eq``'s factor, refreshed at the iterate where the chord contracts slowly (the Hessian
@@ -305,7 +384,7 @@ def _corrector(eq: _Eq, tu, td, ds, n, tol, curv=None):
             cur = _Eq(eq.sys, u, d)
         except NotConverged:
             return None, it, refreshed
-        if it > 2 and refreshed < MAX_REFRESH and prev_ratio > SLOW_CHORD:
+        if it > 2 and refreshed < max_refresh and prev_ratio > SLOW_CHORD:
             cur.factor()
             fac, refreshed = cur, refreshed + 1
             denom = td - float(tu @ fac.y) / n
@@ -364,21 +443,32 @@ def to_curve(tr: CurveTrace, mu: float, c_r: float, info: dict | None = None) ->
 
 
 def equilibrium_curve(
-    scene: Scene, res: Resolution, settings: Settings
+    scene: Scene, res: Resolution, settings: Settings, plan: MeshPlan | None = None
 ) -> tuple[Curve | None, list]:
     """The whole equilibrium curve of ``scene`` at the path's resolution ``res``, and its flags.
 
-    On the uniform mesh the path's own mesh; where the path moves an adaptive mesh with the edge
-    (mu >= 3), the uniform mesh of the same fine spacing out to ``rho_fine`` (flagged: the curve's
-    discretization is not the path's, and its cost grows like mu^2 annuli)."""
+    With the path's moving-mesh ``plan`` (mu >= 3) the fine zone moves with the contact edge as
+    on the path; where that fails (a rebuild near a fold that Newton cannot solve) the curve runs
+    on the uniform mesh of the same fine spacing out to ``rho_fine`` (flagged: its cost grows
+    like mu^2 annuli).  Without a plan, on the path's own uniform mesh."""
+    flags = []
+    if plan is not None:
+        edges, zone = plan.edges([])
+        system = AxisymSystem.build(scene, edges)
+        mesh = MovingMesh(plan, zone, lambda e: AxisymSystem.build(scene, e))
+        tr = trace(system, res.d_start, res.d_max, res.d_d, settings.tol, scene.mu,
+                   max_iter=settings.max_descent_iter, mesh=mesh)  # fmt: skip
+        if tr.complete:
+            info = {"n_nodes": system.n, "n_nodes_max": max(system.n, tr.n_nodes_max),
+                    "n_remesh": tr.n_remesh, "mesh": "adaptive"}  # fmt: skip
+            return to_curve(tr, scene.mu, scene.c_r, info), flags
+        why = f"the moving mesh failed ({tr.message})"
     growth = 1.0 + (settings.tail_growth - 1.0) / settings.refine
     edges = radial_mesh(res.d_rho, res.rho_fine, res.rho_max, growth)
     n = edges.size - 1
-    flags = []
-    if res.mesh != "uniform":
+    if plan is not None:
         flags.append(Flag(FIXED_MESH, f"the whole equilibrium curve ran on a fixed uniform mesh of "
-                                      f"{n} annuli (d_rho = {res.d_rho:.3g}), not on the path's "
-                                      "moving one"))  # fmt: skip
+                                      f"{n} annuli (d_rho = {res.d_rho:.3g}): {why}"))  # fmt: skip
     if n > min(settings.max_nodes, MAX_CURVE_NODES):
         flags.append(Flag(CURVE_FAILED, f"whole equilibrium curve not traced: its fixed mesh of {n} "
                                         f"annuli exceeds {min(settings.max_nodes, MAX_CURVE_NODES)} "

@@ -184,7 +184,7 @@ def run_axisym(
             sched = follower.schedule
         curve, curve_flags = None, []
         if settings.branches == "all":
-            curve, curve_flags = equilibrium_curve(scene, res, settings)
+            curve, curve_flags = equilibrium_curve(scene, res, settings, plan)
     if remesher is not None:
         resolution |= {
             "n_remesh": remesher.n_remesh,

@@ -123,29 +123,30 @@ def test_branches_all_through_run_point_and_json():
 
 
 @pytest.mark.slow
-def test_curve_lies_on_gudurus_folded_curve_at_the_largest_mu():
-    # Zero range is the limit mu -> inf; the dense curve tracing reaches mu = 5 on a fixed mesh
-    # (666 annuli, ~25 s).  The finite range's offset at mu = 5 is measured by the path's own
-    # pull-off against Guduru's (0.6678 against 0.6618: 0.006).  Where the contact is formed
-    # (C > 0.3) and on the unstable branch below F = -0.2 (above it the neck forms, where the
-    # finite range's jump-in distance, 0.28 in Delta at mu = 5, sets the BEM's branch apart:
-    # up to 0.065), every state of the BEM's curve lies within 3 such offsets of Guduru's
-    # folded curve (A1, A2) in the (Delta, F) plane, and half of them within one (measured:
-    # largest 0.0041 on the formed contact, 0.0045 on the unstable branch; medians 0.0027,
-    # 0.0023).
+@pytest.mark.parametrize("mu", [10.0, 20.0])
+def test_curve_lies_on_gudurus_folded_curve_at_the_largest_mu(mu):
+    # Zero range is the limit mu -> inf; the solver reaches mu = 20 (the curve on the moving mesh
+    # as the path: ~15 s at mu = 10, ~2 min at mu = 20).  The finite range's offset is measured
+    # by the path's own pull-off against Guduru's (mu = 10: 0.6641 against 0.6618, 0.0023;
+    # mu = 20: 0.6626, 0.0008).  Where the contact is formed (C > 0.3) and on the unstable branch
+    # below F = -0.2 (above it the neck forms, where the finite range's jump-in distance sets the
+    # BEM's branch apart), every state of the BEM's curve lies within 3 such offsets of Guduru's
+    # folded curve (A1, A2) in the (Delta, F) plane and half of them within one (measured, formed
+    # contact / unstable branch, largest: 0.0015 / 0.0020 at mu = 10, 0.00048 / 0.00073 at 20).
     a2 = seed_case("A2")
-    scene = Scene(a2.xi1, a2.xi2, 5.0)
+    scene = Scene(a2.xi1, a2.xi2, mu)
     r = run_point(scene, Settings(branches="all"))
     c = r.equilibrium
-    assert c.info["complete"] and "fixed_mesh" in r.warning_codes
+    assert c.info["complete"] and c.info["mesh"] == "adaptive" and c.info["n_remesh"] > 0
+    assert not r.warning_codes
     offset = abs(r.pull_off_force - guduru_pull_off_load_control(scene.xi1, scene.xi2))
-    cc = np.linspace(0.05, 1.8, 40000)
+    cc = np.linspace(0.001, 1.8, 60000)
     gd, gf = guduru_delta(cc, scene.xi1, scene.xi2), guduru_force(cc, scene.xi1, scene.xi2)
     unstable = ~c.stable & (c.force < -0.2)
-    m = (c.contact_radius > 0.3) | unstable
     assert np.count_nonzero(unstable) > 20
-    dist = np.array(
-        [np.min(np.hypot(gd - x, gf - y)) for x, y in zip(c.delta[m], c.force[m], strict=True)]
-    )
-    assert np.max(dist) < 3.0 * offset
-    assert np.median(dist) < offset
+    for m in (c.contact_radius > 0.3, unstable):
+        dist = np.array(
+            [np.min(np.hypot(gd - x, gf - y)) for x, y in zip(c.delta[m], c.force[m], strict=True)]
+        )
+        assert np.max(dist) < 3.0 * offset
+        assert np.median(dist) < offset
