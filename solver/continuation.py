@@ -40,7 +40,8 @@ from solver.result import Curve
 from solver.settings import Resolution, Settings
 from solver.status import CURVE_FAILED, FIXED_MESH, Flag, NotConverged
 from solver.substrate.axisym import radial_mesh
-from solver.system.axisym import AxisymSystem
+from solver.system.axisym import H_START_MIN, AxisymSystem
+from solver.system.descent import step_limit
 from solver.units import ENERGY_PER_FD, FORCE_PER_P, d_to_delta
 
 __all__ = ["CurveTrace", "energy_balance", "equilibrium_curve", "inertia", "to_curve", "trace"]
@@ -377,6 +378,13 @@ def _corrector(eq: _Eq, tu, td, ds, n, tol, curv=None, max_refresh: int = MAX_RE
     if curv is not None:
         u = u + 0.5 * ds**2 * curv[0]
         d = d + 0.5 * ds**2 * curv[1]
+    # A prediction may close gaps ahead of a fast edge (the gap is not linear in s there): those
+    # nodes start at the wall's reach instead, as the path's Newton does.
+    h = eq.sys.g0 - d - u
+    low = h < H_START_MIN
+    if np.any(low):
+        u = u.copy()
+        u[low] -= H_START_MIN - h[low]
     fac, refreshed, prev, prev_ratio = eq, 0, math.inf, 0.0
     denom = td - float(tu @ fac.y) / n
     for it in range(1, MAX_CHORD + 1):
@@ -393,8 +401,10 @@ def _corrector(eq: _Eq, tu, td, ds, n, tol, curv=None, max_refresh: int = MAX_RE
         # bordered solve by block elimination: Hess du + R_D dD = -R, <t, (du, dD)> = -N
         dd = (-nres - float(tu @ a1) / n) / denom
         du = a1 - dd * fac.y
-        u = u + du
-        d = d + dd
+        # (no update closes a gap by more than half: the H^-9 wall is stiff)
+        alpha = step_limit(cur.h, du + dd)
+        u = u + alpha * du
+        d = d + alpha * dd
         step = max(float(np.max(np.abs(du))), abs(dd))
         if not math.isfinite(step) or step > 10.0:
             return None, it, refreshed
