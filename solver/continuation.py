@@ -20,8 +20,9 @@ regular and the chord iteration converges through it.
 The curve runs from the separated start (the path's ``d_start``) along the branch of growing
 contact until D first reaches ``d_max``: every state of the displacement-controlled cycle lies on
 that part (the approach sits at the first up-crossing of each D, the retraction goes back along
-smaller contacts).  It runs on one fixed mesh: on the JKR side (mu >= 3) the path's moving mesh
-is replaced by the uniform one of the same fine spacing (flagged in the result).
+smaller contacts).  Below mu = 3 it runs on the path's uniform mesh; on the JKR side its mesh
+moves with the contact edge as the path's does (:class:`MovingMesh`), and only where that fails
+on the uniform mesh of the same fine spacing (flagged in the result).
 """
 
 from __future__ import annotations
