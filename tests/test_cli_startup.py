@@ -65,22 +65,7 @@ def test_query_si_imports_numpy_only(toy_model_file):
 _PARSE_IMPORTS = {"params": ["numpy"], "analytic": ["numpy"], "case": ["numpy"], "run": ["numpy"]}
 
 
-@pytest.mark.parametrize(
-    "name",
-    [
-        pytest.param(
-            n,
-            marks=pytest.mark.xfail(
-                reason="study/commands/run.py and case.py import the solver at the top "
-                "(issue 13: their solver imports belong in run())",
-                strict=False,
-            ),
-        )
-        if n in ("run", "case")
-        else n
-        for n in sorted(COMMANDS)
-    ],
-)
+@pytest.mark.parametrize("name", sorted(COMMANDS))
 def test_a_commands_help_imports_only_what_parsing_needs(name):
     heavy, commands = _imported(
         f"from study.cli import main\ntry:\n    main([{name!r}, '--help'])\nexcept SystemExit:\n"
