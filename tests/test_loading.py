@@ -74,6 +74,9 @@ def test_smooth_sphere_load_control_same_pull_off_detaches_earlier():
     # No loop under load control: W_d null with its reason
     assert math.isnan(lc.dissipated_energy) and NO_LOOP in lc.warning_codes
     assert lc.summary()["dissipated_energy"] is None and lc.summary()["stiffness"] == 0.0
+    # The detachment is recorded at the load it happened under: the last held state's, plus at
+    # most half a smallest step's rise of F by the quadratic model at the fold of F, where
+    # dF/dD = 0 (a rise ~F'' dD_min^2 ~1e-7 here); 1e-6 covers it.
     assert lc.jumps[-1].force_after == pytest.approx(-lc.pull_off_force, abs=1e-6)
 
 
@@ -103,7 +106,10 @@ def test_stiffness_ladder_between_load_and_displacement_control():
     assert all(a > b for a, b in itertools.pairwise(wd))
     for r, k in zip(rs[1:-1], ks[1:-1], strict=True):
         # the stage positions: S = Delta + F / K, and the cycle closes on its start
+        # (S is computed from Delta and F: agreement to round-off, allclose's default 1e-7 rel)
         np.testing.assert_allclose(r.approach.stage, r.approach.delta + r.approach.force / k)
+        # the retraction ends at the start's control, found by a root in D to ROOT_G = 1e-9 of
+        # the control (relative): the stage agrees to ~1e-9; 1e-8 leaves a factor 10
         assert r.retraction.stage[-1] == pytest.approx(r.approach.stage[0], abs=1e-8)
         assert "stage" in r.to_dict()["approach"] and "stage" in r.to_dict()["jumps"][0]
     assert "stage" not in rs[-1].to_dict()["approach"]
