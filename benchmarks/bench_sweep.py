@@ -278,7 +278,7 @@ def interleaved_overhead(spec, *, pin: bool, block: int, repeat: int) -> dict:
                 )
                 for b, k in enumerate(range(0, len(tasks), block)):
                     chunk = tasks[k : k + block]
-                    scenes = [(x1, x2, m, spec.delta_max) for _kind, _i, x1, x2, m in chunk]
+                    scenes = [(x1, x2, m, dm) for _kind, _i, x1, x2, m, dm, _k in chunk]
                     times = {}
                     for arm in ("bare", "sweep") if (rep + b) % 2 == 0 else ("sweep", "bare"):
                         if arm == "bare":

@@ -4,7 +4,10 @@ Units contract: the axes are the solver's dimensionless scene parameters (see :m
 ``xi1 = k c_r`` (ripple wavenumber), ``xi2 = 3 pi A R / (4 c_r^2)`` (ripple amplitude), ``mu`` the
 Tabor parameter; ``[run] delta_max`` is the deepest approach in Guduru units ``c_r^2 / R``,
 ``[run] stiffness`` the stage spring K in ``3 pi R w / (c_r^2 / R)`` (``inf``, the default:
-displacement control; ``0``: load control; :mod:`solver.loading`).
+displacement control; ``0``: load control; :mod:`solver.loading`).  Either of the two may instead
+be an axis of the study (``[axes] delta_max = [0.5, 1, 2]``, a range or sampled bounds, as the
+scene's axes; given once, under ``[axes]`` or under ``[run]``): the points then carry it as a
+fourth (fifth) column, :data:`EXTRA_AXES` order after ``xi1, xi2, mu`` (:attr:`SweepSpec.point_axes`).
 
 A spec is a TOML file (read with :mod:`tomllib`) or the same content as a :class:`SweepSpec`::
 
@@ -41,6 +44,8 @@ import numpy as np
 from solver.params import RANGES, Scene, check_value
 
 AXES: tuple[str, ...] = ("xi1", "xi2", "mu")
+#: Run parameters that may also be axes of a study (in this order after AXES in a point's columns).
+EXTRA_AXES: tuple[str, ...] = ("delta_max", "stiffness")
 SCALES: tuple[str, ...] = ("linear", "log")
 SAMPLE_METHODS: tuple[str, ...] = ("sobol", "lhs")
 TOP_KEYS: tuple[str, ...] = ("description", "axes", "sample", "run", "solver")
@@ -58,10 +63,26 @@ def _refuse_unknown(where: str, given, known) -> None:
 
 
 def _check_axis_value(field_name: str, axis: str, value) -> float:
-    lo, hi, lo_in, hi_in = RANGES[axis]
     if isinstance(value, bool):  # bool is an int in Python; a typo here should not become 0/1
         raise ValueError(f"{field_name} must be a number, got {value!r}")
+    if axis == "stiffness":
+        return check_stiffness(field_name, value)
+    lo, hi, lo_in, hi_in = RANGES[axis]
     return check_value(field_name, value, lo, hi, lo_in, hi_in)
+
+
+def check_stiffness(field_name: str, value) -> float:
+    """The stage stiffness K as a float in ``[0, inf]`` (``inf``: displacement control, ``0``: load
+    control), or a ValueError naming ``field_name`` and that range."""
+    if isinstance(value, bool):
+        raise ValueError(f"{field_name} must be a number, got {value!r}")
+    try:
+        k = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{field_name} = {value!r} is not a number") from None
+    if math.isnan(k) or k < 0.0:
+        raise ValueError(f"{field_name} = {value!r} is outside [0, inf] (0: load control)")
+    return k
 
 
 @dataclass(frozen=True)
@@ -108,6 +129,8 @@ class Axis:
                 raise ValueError(f"{where}.{key} is missing; a range needs min and max")
         lo = _check_axis_value(f"{where}.min", name, raw["min"])
         hi = _check_axis_value(f"{where}.max", name, raw["max"])
+        if not (math.isfinite(lo) and math.isfinite(hi)):
+            raise ValueError(f"{where}: a range needs finite min and max (list inf as a value)")
         if hi < lo:
             raise ValueError(f"{where}.max = {hi:g} is below {where}.min = {lo:g}; need min <= max")
         scale = raw.get("scale", "linear")
@@ -155,6 +178,8 @@ class Axis:
 
 
 def _fmt(name: str) -> str:
+    if name == "stiffness":
+        return "[0, inf]"
     lo, hi, lo_in, hi_in = RANGES[name]
     return f"{'[' if lo_in else '('}{lo:g}, {hi:g}{']' if hi_in else ')'}"
 
@@ -208,6 +233,8 @@ class SweepSpec:
 
     Build it with :meth:`from_dict`, :meth:`from_toml` or :func:`load_preset`; constructing it
     directly validates the same way (``axes`` may hold raw TOML-like values or :class:`Axis`).
+    ``delta_max`` / ``stiffness``: None when not given (1 and inf), and None when that parameter
+    is an axis (``axes["delta_max"]``, ``axes["stiffness"]``), where giving it too is refused.
 
     Raises
     ------
@@ -217,28 +244,32 @@ class SweepSpec:
 
     axes: dict[str, Any]
     sample: Any = None
-    delta_max: float = 1.0
+    delta_max: float | None = None
     solver: dict = field(default_factory=dict)
     description: str = ""
-    stiffness: float = math.inf
+    stiffness: float | None = None
 
     def __post_init__(self):
         if not isinstance(self.axes, dict):
             raise ValueError(f"axes = {self.axes!r} must be a table naming {list(AXES)}")
-        _refuse_unknown("axes", self.axes, AXES)
+        _refuse_unknown("axes", self.axes, AXES + EXTRA_AXES)
         missing = [a for a in AXES if a not in self.axes]
         if missing:
             raise ValueError(f"axes: missing {missing}; every sweep names {list(AXES)}")
+        for a in EXTRA_AXES:
+            if a in self.axes and getattr(self, a) is not None:
+                raise ValueError(f"axes.{a} and run.{a}: give {a} once, as an axis or under [run]")
+        names = AXES + tuple(a for a in EXTRA_AXES if a in self.axes)
         axes = {
             a: (self.axes[a] if isinstance(self.axes[a], Axis) else Axis.parse(a, self.axes[a]))
-            for a in AXES
+            for a in names
         }
         object.__setattr__(self, "axes", axes)
         sample = self.sample
         if sample is not None and not isinstance(sample, Sample):
             sample = Sample.parse(sample)
         object.__setattr__(self, "sample", sample)
-        sampled = [a for a in AXES if axes[a].is_sampled]
+        sampled = [a for a in names if axes[a].is_sampled]
         if sample is None and sampled:
             raise ValueError(
                 f"axes.{sampled[0]} = {axes[sampled[0]].to_dict()} has no num: give num for a "
@@ -249,23 +280,19 @@ class SweepSpec:
                 "sample: no axis to sample; give at least one axis as bounds {min, max, scale} "
                 "without num"
             )
-        lo, hi, lo_in, hi_in = RANGES["delta_max"]
-        object.__setattr__(
-            self, "delta_max", check_value("run.delta_max", self.delta_max, lo, hi, lo_in, hi_in)
-        )
+        if "delta_max" not in axes:
+            lo, hi, lo_in, hi_in = RANGES["delta_max"]
+            dm = 1.0 if self.delta_max is None else self.delta_max
+            object.__setattr__(
+                self, "delta_max", check_value("run.delta_max", dm, lo, hi, lo_in, hi_in)
+            )
         if not isinstance(self.solver, dict):
             raise ValueError(f"solver = {self.solver!r} must be a table of solver settings")
         object.__setattr__(self, "solver", dict(self.solver))
-        try:
-            k = float(self.stiffness)
-        except (TypeError, ValueError):
-            raise ValueError(f"run.stiffness = {self.stiffness!r} is not a number") from None
-        if math.isnan(k) or k < 0.0:
-            raise ValueError(
-                f"run.stiffness = {self.stiffness!r} is outside [0, inf] (0: load control)"
-            )
-        object.__setattr__(self, "stiffness", k)
-        if math.isfinite(k) and "stiffness" in self.solver:
+        if "stiffness" not in axes:
+            k = math.inf if self.stiffness is None else self.stiffness
+            object.__setattr__(self, "stiffness", check_stiffness("run.stiffness", k))
+        if "stiffness" in self.solver and ("stiffness" in axes or math.isfinite(self.stiffness)):
             raise ValueError("run.stiffness and solver.stiffness: give the stage stiffness once")
         self.settings()  # validates the overrides with the solver's own messages
         if not isinstance(self.description, str):
@@ -274,11 +301,25 @@ class SweepSpec:
         if n > MAX_POINTS:
             raise ValueError(f"the spec expands to {n} points; at most {MAX_POINTS} per spec")
         pts = self.points()
-        for i, (x1, x2, m) in enumerate(pts):
+        dm_col = self.point_axes.index("delta_max") if "delta_max" in axes else None
+        for i, row in enumerate(pts):
+            x1, x2, m = row[:3]
+            dm = self.delta_max if dm_col is None else row[dm_col]
             try:
-                Scene(x1, x2, m, self.delta_max)
+                Scene(x1, x2, m, dm)
             except ValueError as exc:
-                raise ValueError(f"point {i} (xi1={x1:g}, xi2={x2:g}, mu={m:g}): {exc}") from None
+                where = ", ".join(f"{a}={v:g}" for a, v in zip(self.point_axes, row, strict=True))
+                raise ValueError(f"point {i} ({where}): {exc}") from None
+
+    @property
+    def point_axes(self) -> tuple[str, ...]:
+        """The columns of :meth:`points`: ``xi1, xi2, mu`` and the run parameters that are axes."""
+        return tuple(self.axes)
+
+    @property
+    def extra_axes(self) -> tuple[str, ...]:
+        """The run parameters (of :data:`EXTRA_AXES`) that are axes of this study."""
+        return tuple(a for a in EXTRA_AXES if a in self.axes)
 
     # --- constructors ---------------------------------------------------------------------------
     @classmethod
@@ -296,10 +337,10 @@ class SweepSpec:
         return cls(
             axes=dict(d["axes"]) if isinstance(d["axes"], dict) else d["axes"],
             sample=d.get("sample"),
-            delta_max=run.get("delta_max", 1.0),
+            delta_max=run.get("delta_max"),
             solver=d.get("solver", {}),
             description=d.get("description", ""),
-            stiffness=run.get("stiffness", math.inf),
+            stiffness=run.get("stiffness"),
         )
 
     @classmethod
@@ -321,11 +362,13 @@ class SweepSpec:
     # --- canonical form -------------------------------------------------------------------------
     def to_dict(self) -> dict:
         """Canonical TOML-shaped dict: defaults filled in, numbers as floats, fixed key order."""
-        out: dict[str, Any] = {"axes": {a: self.axes[a].to_dict() for a in AXES}}
+        out: dict[str, Any] = {"axes": {a: self.axes[a].to_dict() for a in self.point_axes}}
         if self.sample is not None:
             out["sample"] = self.sample.to_dict()
-        out["run"] = {"delta_max": float(self.delta_max)}
-        if math.isfinite(self.stiffness):
+        out["run"] = {}
+        if "delta_max" not in self.axes:
+            out["run"]["delta_max"] = float(self.delta_max)
+        if "stiffness" not in self.axes and math.isfinite(self.stiffness):
             # (displacement control stays out: the canonical form of every earlier study holds)
             out["run"]["stiffness"] = float(self.stiffness)
         out["solver"] = dict(sorted(self.solver.items()))
@@ -346,7 +389,7 @@ class SweepSpec:
     @property
     def n_points(self) -> int:
         n = 1 if self.sample is None else self.sample.n
-        for a in AXES:
+        for a in self.point_axes:
             if not self.axes[a].is_sampled:
                 n *= len(self.axes[a].grid_values())
         return n
@@ -355,27 +398,30 @@ class SweepSpec:
         """The values of each grid axis (only for grid specs)."""
         if not self.is_grid:
             raise ValueError("a sampled spec has no grid axes")
-        return {a: self.axes[a].grid_values() for a in AXES}
+        return {a: self.axes[a].grid_values() for a in self.point_axes}
 
     def grid_index(self) -> np.ndarray:
-        """``(n_points, 3)`` integer index of each point on the grid axes (grid specs only)."""
+        """``(n_points, len(point_axes))`` integer index of each point on the grid axes (grid specs only)."""
         shape = [len(v) for v in self.grid_axes().values()]
         return np.array(list(itertools.product(*[range(s) for s in shape])), dtype=np.int32)
 
     def points(self) -> np.ndarray:
-        """``(n_points, 3)`` array of (xi1, xi2, mu), in the store's point order."""
+        """``(n_points, len(point_axes))`` array of (xi1, xi2, mu[, delta_max][, stiffness]), in
+        the store's point order."""
+        names = self.point_axes
         if self.is_grid:
             vals = self.grid_axes()
-            return np.array(list(itertools.product(*vals.values())), dtype=float).reshape(-1, 3)
-        sampled = [a for a in AXES if self.axes[a].is_sampled]
-        fixed = [a for a in AXES if not self.axes[a].is_sampled]
+            pts = np.array(list(itertools.product(*vals.values())), dtype=float)
+            return pts.reshape(-1, len(names))
+        sampled = [a for a in names if self.axes[a].is_sampled]
+        fixed = [a for a in names if not self.axes[a].is_sampled]
         u = self.sample.unit(len(sampled))
         cols = {a: self.axes[a].from_unit(u[:, k]) for k, a in enumerate(sampled)}
         rows = []
         combos = list(itertools.product(*[self.axes[a].grid_values() for a in fixed]))
         for combo in combos:  # each fixed combination crossed with the whole sample
-            block = np.empty((self.sample.n, 3))
-            for k, a in enumerate(AXES):
+            block = np.empty((self.sample.n, len(names)))
+            for k, a in enumerate(names):
                 block[:, k] = cols[a] if a in cols else combo[fixed.index(a)]
             rows.append(block)
         return np.concatenate(rows, axis=0)
@@ -392,7 +438,8 @@ class SweepSpec:
         from solver.settings import Settings
 
         over = dict(self.solver)
-        if math.isfinite(self.stiffness):
+        # (a stiffness axis: each point's K is passed with the point, the base stays inf)
+        if "stiffness" not in self.axes and math.isfinite(self.stiffness):
             over["stiffness"] = self.stiffness
         try:
             return Settings.from_dict(over)

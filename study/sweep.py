@@ -1,6 +1,7 @@
 """Run a parameter study on Dask: one task per point, the client the only writer of the store.
 
-Units contract: points are (xi1, xi2, mu) as in :mod:`solver.params`; the stored results keep the
+Units contract: points are (xi1, xi2, mu) as in :mod:`solver.params`, with ``delta_max`` (c_r^2 / R)
+and the stage ``stiffness`` (3 pi R w / (c_r^2 / R)) where the study has them as axes; the stored results keep the
 solver's units (forces in 3 pi R w, approach in c_r^2 / R, energies in 3 pi w c_r^2; see
 :mod:`study.store`).
 
@@ -48,7 +49,15 @@ from solver.threads import THREAD_ENV
 from study.spec import SweepSpec, as_spec
 from study.store import lease as _lease
 from study.store.provenance import now_iso
-from study.store.schema import DONE, FAILED, PENDING, STATUS_NAMES, open_group
+from study.store.schema import (
+    DONE,
+    FAILED,
+    PENDING,
+    STATUS_NAMES,
+    open_group,
+    point_axes,
+    reference_delta_max,
+)
 from study.store.writer import StoreWriter, consolidated_on_exit, create_store
 from study.workers import solve_point_packed, unpack_record
 
@@ -230,12 +239,13 @@ def _execute(
     window: int | None,
     flush_s: float = FLUSH_S,
 ) -> dict:
-    """Submit ``tasks`` ``(kind, index, xi1, xi2, mu)`` with a sliding window and write results."""
+    """Submit ``tasks`` ``(kind, index, xi1, xi2, mu, delta_max, stiffness)`` (stiffness None:
+    the store's settings) with a sliding window and write results."""
     from distributed import as_completed
     from tqdm.auto import tqdm
 
     attrs = writer.root.attrs
-    settings, delta_max = dict(attrs["settings"]), float(attrs["delta_max"])
+    settings = dict(attrs["settings"])
     nthreads = sum(client.nthreads().values()) or 1
     window = window or max(2, WINDOW_PER_THREAD * nthreads)
     todo = iter(tasks)
@@ -251,7 +261,7 @@ def _execute(
         if task is None:
             exhausted[0] = True
             return False
-        kind, index, x1, x2, mu = task
+        kind, index, x1, x2, mu, delta_max, k = task
         key = f"{'bem' if kind == 'point' else 'smooth'}-{index}-{run_id}"
         fut = client.submit(
             solve_point_packed,
@@ -260,7 +270,7 @@ def _execute(
             x2,
             mu,
             delta_max,
-            settings,
+            settings if k is None else {**settings, "stiffness": k},
             run_id,
             kind,
             key=key,
@@ -373,12 +383,28 @@ def _summary(path, run: dict, counts: dict) -> dict:
 
 
 def task_list(writer: StoreWriter, select_points, select_smooth) -> list[tuple]:
-    """The tasks ``(kind, index, xi1, xi2, mu)`` of the selected rows of a store, smooth references
-    first (cheap, and every point's ratio needs one)."""
+    """The tasks ``(kind, index, xi1, xi2, mu, delta_max, stiffness)`` of the selected rows of a
+    store, smooth references first (cheap, and every point's ratio needs one).
+
+    ``delta_max`` is the point's where it is an axis, else the store's; ``stiffness`` the point's
+    where it is an axis, else None (the store's settings).  The smooth references run at
+    :func:`study.store.schema.reference_delta_max` and the store's settings (with a stiffness
+    axis: displacement control; a smooth sphere's F_c does not depend on either: measured at
+    mu = 1, delta_max 0.5 and 2 agree to 8e-6, K = inf and 0 to 2e-4 relative).
+    """
     pts = writer.points()
+    axes = writer.axes
+    ref_dm = reference_delta_max(writer.root)
     smu = writer.smooth_table()["mu"]
-    tasks = [("smooth", int(j), 0.0, 0.0, float(smu[j])) for j in select_smooth]
-    return tasks + [("point", int(i), *map(float, pts[i])) for i in select_points]
+    tasks = [("smooth", int(j), 0.0, 0.0, float(smu[j]), ref_dm, None) for j in select_smooth]
+    jd = axes.index("delta_max") if "delta_max" in axes else None
+    jk = axes.index("stiffness") if "stiffness" in axes else None
+    for i in select_points:
+        row = pts[i]
+        dm = ref_dm if jd is None else float(row[jd])
+        k = None if jk is None else float(row[jk])
+        tasks.append(("point", int(i), *map(float, row[:3]), dm, k))
+    return tasks
 
 
 def _run_tasks(
@@ -456,7 +482,17 @@ def create_store_for(spec: SweepSpec, path: str | Path):
         grid_axes=spec.grid_axes() if spec.is_grid else None,
         grid_index=spec.grid_index() if spec.is_grid else None,
         delta_max=spec.delta_max,
+        axes=spec.point_axes,
+        smooth_delta_max=_reference_delta_max(spec),
     )
+
+
+def _reference_delta_max(spec: SweepSpec) -> float:
+    """The smooth references' deepest approach: the study's, or its axis' smallest value."""
+    if "delta_max" not in spec.axes:
+        return float(spec.delta_max)
+    ax = spec.axes["delta_max"]
+    return float(ax.min if ax.is_sampled else np.min(ax.grid_values()))
 
 
 def run_sweep(
@@ -601,9 +637,11 @@ def extend_sweep(
     ----------
     store_path : str or Path
         An existing study store.
-    points : ndarray, shape (n, 3)
-        xi1, xi2, mu of the new points (validated like a :class:`solver.params.Scene`).  Points
-        already in the store are not appended again.
+    points : ndarray, shape (n, len(point_axes))
+        The new points' coordinates, the store's ``point_axes`` (xi1, xi2, mu, then delta_max
+        and/or stiffness where the study has them as axes), validated like a
+        :class:`solver.params.Scene` (and a stiffness in [0, inf]).  Points already in the store
+        are not appended again.
     workers, scheduler, client, progress, callback, pin_cpus, wait, log
         As for :func:`run_sweep` (the points are appended under the store's writer lease).
 
@@ -621,18 +659,26 @@ def extend_sweep(
         Another live process writes the store.
     """
     from solver.params import Scene
+    from study.spec import check_stiffness
 
-    pts = np.asarray(points, dtype=float)
-    if pts.ndim != 2 or pts.shape[1] != 3:
-        raise ValueError(f"points has shape {pts.shape}; expected (n, 3) columns xi1, xi2, mu")
     path = Path(store_path)
     root = open_group(path, mode="r")
-    delta_max = float(root.attrs["delta_max"])
-    for i, (x1, x2, m) in enumerate(pts):
+    axes = point_axes(root)
+    pts = np.asarray(points, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != len(axes):
+        raise ValueError(
+            f"points has shape {pts.shape}; expected (n, {len(axes)}) columns {', '.join(axes)}"
+        )
+    jd = axes.index("delta_max") if "delta_max" in axes else None
+    jk = axes.index("stiffness") if "stiffness" in axes else None
+    for i, row in enumerate(pts):
+        where = ", ".join(f"{a}={v:g}" for a, v in zip(axes, row, strict=True))
         try:
-            Scene(x1, x2, m, delta_max)
+            Scene(*row[:3], reference_delta_max(root) if jd is None else row[jd])
+            if jk is not None:
+                check_stiffness("stiffness", row[jk])
         except ValueError as exc:
-            raise ValueError(f"points[{i}] (xi1={x1:g}, xi2={x2:g}, mu={m:g}): {exc}") from None
+            raise ValueError(f"points[{i}] ({where}): {exc}") from None
     run_id = new_run_id()
     with (
         _lease.held(path, run_id=run_id, command="extend", wait=wait, log=log or _stderr) as lease,
@@ -662,7 +708,7 @@ def extend_sweep(
                 writer.smooth_table()["mu"],
                 root.attrs.get("smooth_kind", "exact"),
                 np.array(new_rows)[:, 2],
-            )
+            )  # (per mu only: see task_list)
             if smu.size:
                 writer.append_smooth(smu)
         root = open_group(path, mode="r")

@@ -145,7 +145,7 @@ def test_model_file_is_version_3_and_round_trips(prior_model, tmp_path):
     refit at stored hyperparameters is deterministic: 1e-10)."""
     path = prior_model.save(tmp_path / "m.json")
     obj = json.loads(path.read_text())
-    assert obj["schema"]["version"] == 3
+    assert obj["schema"]["version"] == 4  # (version 4: the optional delta_max input)
     assert set(obj["prior"]["tables"]) == {"s_guduru"}
     assert (
         "prior" in obj["targets"]["s"] and "prior" not in obj["targets"]["asinh_dissipated_energy"]

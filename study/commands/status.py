@@ -32,10 +32,8 @@ def format_status(s: dict) -> str:
         f"{sm['counts']['failed']} failed, {sm['counts']['pending']} pending",
     ]
     for f in s["failed"]:
-        lines.append(
-            f"  failed point {f['index']} (xi1={f['xi1']:g}, xi2={f['xi2']:g}, mu={f['mu']:g}): "
-            f"{f['message']}"
-        )
+        where = ", ".join(f"{k}={v:g}" for k, v in f.items() if k not in ("index", "message"))
+        lines.append(f"  failed point {f['index']} ({where}): {f['message']}")
     for f in s["smooth_failed"]:
         lines.append(f"  failed smooth reference {f['index']} (mu={f['mu']:g}): {f['message']}")
     lines.append("spec: " + json.dumps(s["spec"], sort_keys=True))

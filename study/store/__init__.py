@@ -27,6 +27,7 @@ _EXPORTS = {
     **dict.fromkeys(
         (
             "BRANCHES",
+            "CORE_AXES",
             "CURVE_CHUNK",
             "CURVE_FIELDS",
             "DERIVED",
@@ -49,6 +50,8 @@ _EXPORTS = {
             "UNITS",
             "VALID_ONLY",
             "open_group",
+            "point_axes",
+            "reference_delta_max",
         ),
         "schema",
     ),

@@ -26,6 +26,7 @@ from study.store.schema import (
     STATUS_NAMES,
     VALID_ONLY,
     open_group,
+    point_axes,
 )
 from study.store.smooth import derived_columns
 
@@ -53,9 +54,11 @@ def open_store(path: str | Path, grid: bool | None = None) -> xr.Dataset:
     path : str or Path
         The Zarr store.
     grid : bool, optional
-        ``False``: dimension ``point`` with coordinates xi1, xi2, mu.  ``True``: the point variables
-        unstacked onto dimensions (xi1, xi2, mu) (only for a pure grid store).  Default: True for a
-        pure grid store (grid spec, nothing appended), else False.
+        ``False``: dimension ``point`` with coordinates xi1, xi2, mu (and ``delta_max``,
+        ``stiffness`` where the study has them as axes: :func:`study.store.schema.point_axes`).
+        ``True``: the point variables unstacked onto dimensions (xi1, xi2, mu[, delta_max][,
+        stiffness]) (only for a pure grid store).  Default: True for a pure grid store (grid
+        spec, nothing appended), else False.
 
     Returns
     -------
@@ -83,7 +86,8 @@ def open_store(path: str | Path, grid: bool | None = None) -> xr.Dataset:
     codes = root["status"][:]
     scodes = root["smooth_status"][:]
     ds = _snapshot_dataset(root, {"point": codes.size, "smooth": scodes.size})
-    ds = ds.set_coords(["xi1", "xi2", "mu", "smooth_mu"])
+    axes = point_axes(root)
+    ds = ds.set_coords([*axes, "smooth_mu"])
     # scalars are small: load them; curves stay lazy (dask) until asked for
     ds = ds[sorted(ds.data_vars)]
     for v in [*ds.data_vars, *ds.coords]:
@@ -107,7 +111,8 @@ def open_store(path: str | Path, grid: bool | None = None) -> xr.Dataset:
     ds.attrs = dict(root.attrs)
     if not grid:
         return ds
-    axes = {k: np.asarray(v) for k, v in root.attrs["grid"]["axes"].items()}
+    grid_axes = root.attrs["grid"]["axes"]
+    axes = {k: np.asarray(grid_axes[k]) for k in axes}  # in the points' column order
     shape = tuple(len(v) for v in axes.values())
     gi = ds["grid_index"].values
     if not np.array_equal(np.ravel_multi_index(gi.T, shape), np.arange(len(gi))):
@@ -117,7 +122,7 @@ def open_store(path: str | Path, grid: bool | None = None) -> xr.Dataset:
     for v in point_vars:
         da = ds[v]
         data = da.data.reshape(shape + da.shape[1:])  # lazy for dask-backed curves
-        out[v] = (("xi1", "xi2", "mu", *da.dims[1:]), data, da.attrs)
+        out[v] = ((*axes, *da.dims[1:]), data, da.attrs)
     for v in ds.data_vars:
         if ds[v].dims[:1] == ("smooth",):
             out[v] = ds[v]
@@ -202,14 +207,13 @@ def store_summary(path: str | Path) -> dict:
     fi = np.flatnonzero(status == FAILED)
     if fi.size:
         msgs = root["message"].vindex[fi]
-        xs = [root[k].vindex[fi] for k in ("xi1", "xi2", "mu")]
+        names = point_axes(root)
+        xs = [root[k].vindex[fi] for k in names]
         for k, i in enumerate(fi):
             failed.append(
                 {
                     "index": int(i),
-                    "xi1": float(xs[0][k]),
-                    "xi2": float(xs[1][k]),
-                    "mu": float(xs[2][k]),
+                    **{a: float(x[k]) for a, x in zip(names, xs, strict=True)},
                     "message": str(msgs[k]),
                 }
             )

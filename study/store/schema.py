@@ -6,7 +6,8 @@ c_r^2 / R, ``d`` in eps, contact radius in c_r, dissipated energy in 3 pi w c_r^
 xi1, xi2, mu dimensionless.
 
 Layout (schema version :data:`SCHEMA_VERSION` = 2; see ``docs/store.md``): a flat ``point``
-dimension with coordinate arrays ``xi1``, ``xi2``, ``mu``; per-point scalars; the curves of a
+dimension with coordinate arrays ``xi1``, ``xi2``, ``mu`` (and ``delta_max``, ``stiffness`` where
+the study has them as axes: attribute ``point_axes``); per-point scalars; the curves of a
 branch in one array ``approach`` / ``retraction`` on ``(point, field, step)`` with lengths
 ``approach_n`` / ``retraction_n``; the smooth-sphere reference table on ``smooth``; group
 attributes for the spec, the solver settings, units and provenance.
@@ -42,6 +43,7 @@ UNITS = {
     "xi2": "3 pi A R / (4 c_r^2) (dimensionless ripple amplitude)",
     "mu": "Tabor parameter (R w^2 / (E*^2 eps^3))^(1/3)",
     "delta_max": "c_r^2 / R",
+    "stiffness": "3 pi R w / (c_r^2 / R) (stage spring K; inf: displacement control)",
     "force": "3 pi R w, compressive positive",
     "pull_off_force": "3 pi R w (magnitude of the most tensile load on retraction)",
     "dissipated_energy": "3 pi w c_r^2 (loop integral of F dDelta)",
@@ -76,9 +78,11 @@ DESCRIPTIONS = {
     "xi1": "ripple wavenumber xi1 = k c_r",
     "xi2": "ripple amplitude xi2 = 3 pi A R / (4 c_r^2)",
     "mu": "Tabor parameter",
+    "delta_max": "deepest approach Delta_max of the point (an axis of the study)",
+    "stiffness": "stage stiffness K of the point (an axis of the study; 0: load control)",
     "status": "0 pending, 1 done, 2 failed (written last)",
     "source": "0 from the spec, 1 appended by extend_sweep",
-    "grid_index": "index of the point on the grid axes (xi1, xi2, mu); -1 off the grid",
+    "grid_index": "index of the point on the grid axes (point_axes); -1 off the grid",
     "pull_off_force": "pull-off force F_c (NaN unless status is done)",
     "dissipated_energy": "dissipated energy of the cycle (NaN unless done)",
     "pull_off_smooth": "smooth-sphere pull-off F_c,smooth at the same mu (from the smooth table)",
@@ -92,6 +96,23 @@ DESCRIPTIONS = {
     "warnings": "JSON list of solver warnings, {code, message} each (solver.status)",
     "resolution": "JSON of the resolution the solver chose",
 }
+
+
+#: The point coordinates of a store written before a run parameter could be an axis.
+CORE_AXES = ("xi1", "xi2", "mu")
+
+
+def point_axes(root) -> tuple[str, ...]:
+    """A store's point coordinates: ``xi1, xi2, mu`` and the run parameters that are axes of its
+    study (``delta_max``, ``stiffness``; attribute ``point_axes``, absent in earlier stores)."""
+    return tuple(root.attrs.get("point_axes", CORE_AXES))
+
+
+def reference_delta_max(root) -> float:
+    """The deepest approach the smooth-sphere references run at: the study's ``delta_max``, or,
+    where it is an axis, the attribute ``smooth_delta_max`` (the axis' smallest value)."""
+    v = root.attrs.get("smooth_delta_max")
+    return float(root.attrs["delta_max"] if v is None else v)
 
 
 def point_unit(name: str) -> str | None:

@@ -49,6 +49,7 @@ from study.store.schema import (
     UNITS,
     VALID_ONLY,
     open_group,
+    point_axes,
     point_unit,
 )
 from study.store.signals import defer_sigint
@@ -80,7 +81,9 @@ def create_store(
     smooth_kind: str,
     grid_axes: dict[str, np.ndarray] | None = None,
     grid_index: np.ndarray | None = None,
-    delta_max: float = 1.0,
+    delta_max: float | None = 1.0,
+    axes: Sequence[str] = ("xi1", "xi2", "mu"),
+    smooth_delta_max: float | None = None,
 ) -> Any:
     """Create a new store with every point pending; refuse if ``path`` exists.
 
@@ -92,8 +95,8 @@ def create_store(
         Canonical JSON of the :class:`study.spec.SweepSpec`.
     settings : dict
         ``Settings.to_dict()`` of the runs.
-    points : ndarray, shape (n, 3)
-        xi1, xi2, mu of each point.
+    points : ndarray, shape (n, len(axes))
+        The coordinates of each point: xi1, xi2, mu and the run parameters that are axes.
     smooth_mu : ndarray
         mu of the smooth-sphere reference runs.
     smooth_kind : {"exact", "table"}
@@ -101,8 +104,14 @@ def create_store(
         interpolated (:mod:`study.smooth_reference`).
     grid_axes, grid_index : optional
         The grid's axes and each point's index on them (grid specs).
-    delta_max : float
-        The runs' deepest approach (Guduru units).
+    delta_max : float or None
+        The runs' deepest approach (Guduru units); None where it is an axis (a column).
+    axes : sequence of str
+        The columns of ``points`` (``xi1, xi2, mu`` then ``delta_max`` and/or ``stiffness``),
+        stored as the attribute ``point_axes``.
+    smooth_delta_max : float, optional
+        The deepest approach of the smooth-sphere references (default ``delta_max``; needed
+        where ``delta_max`` is an axis).
 
     Returns
     -------
@@ -113,19 +122,24 @@ def create_store(
     path = Path(path)
     if path.exists():
         raise FileExistsError(f"{path} exists; resume it with the same spec or choose a new path")
-    n = len(points)
+    axes = list(axes)
+    points = np.asarray(points, dtype=float).reshape(-1, len(axes))
+    if delta_max is None and smooth_delta_max is None:
+        raise ValueError("smooth_delta_max is needed where delta_max is an axis")
+    n, k_ax = len(points), len(axes)
     root = zarr.open_group(str(path), mode="w-", zarr_format=3)
     pc = (POINT_CHUNK,)
-    for k, name in enumerate(("xi1", "xi2", "mu")):
+    for k, name in enumerate(axes):
         a = _arr(root, name, (n,), pc, "f8", np.nan, ["point"], {"units": UNITS[name]})
         a[:] = points[:, k]
     _arr(root, "status", (n,), pc, "i1", PENDING, ["point"], {"codes": STATUS_NAMES})
     _arr(root, "source", (n,), pc, "i1", 0, ["point"], {"codes": SOURCE_NAMES})
-    gi = _arr(root, "grid_index", (n, 3), (POINT_CHUNK, 3), "i4", -1, ["point", "grid_axis"])
-    gi.attrs["grid_axis"] = ["xi1", "xi2", "mu"]
+    gi = _arr(root, "grid_index", (n, k_ax), (POINT_CHUNK, k_ax), "i4", -1, ["point", "grid_axis"])
+    gi.attrs["grid_axis"] = axes
     if grid_index is not None:
         gi[:] = grid_index
-    coords = {"coordinates": "xi1 xi2 mu"}  # lets plain xarray.open_zarr attach the coordinates
+    # lets plain xarray.open_zarr attach the coordinates
+    coords = {"coordinates": " ".join(axes)}
     for name in POINT_FLOATS:
         unit = point_unit(name)
         _arr(
@@ -189,7 +203,9 @@ def create_store(
             "status_codes": {str(k): v for k, v in STATUS_NAMES.items()},
             "spec": spec_json,
             "settings": settings,
-            "delta_max": float(delta_max),
+            "delta_max": None if delta_max is None else float(delta_max),
+            "point_axes": axes,
+            "smooth_delta_max": float(delta_max if smooth_delta_max is None else smooth_delta_max),
             "grid": None
             if grid_axes is None
             else {"axes": {k: [float(x) for x in v] for k, v in grid_axes.items()}},
@@ -270,8 +286,14 @@ class StoreWriter:
             "dissipated_energy": self._a["smooth_dissipated_energy"][:],
         }
 
+    @property
+    def axes(self) -> tuple[str, ...]:
+        """The point coordinates (:func:`study.store.schema.point_axes`)."""
+        return point_axes(self.root)
+
     def points(self) -> np.ndarray:
-        return np.stack([self._a[k][:] for k in ("xi1", "xi2", "mu")], axis=1)
+        """``(n, len(axes))``: each point's coordinates."""
+        return np.stack([self._a[k][:] for k in self.axes], axis=1)
 
     # --- growth ---------------------------------------------------------------------------------
     def _grow(self, names: Iterable[str], n_new: int, dim0: int):
@@ -287,7 +309,7 @@ class StoreWriter:
         with defer_sigint():
             # coordinates before the resize of status: a reader never sees a point without them
             self._grow([n for n in names if n != "status"], k, n0)
-            for j, name in enumerate(("xi1", "xi2", "mu")):
+            for j, name in enumerate(self.axes):
                 self._a[name][n0:] = points[:, j]
             self._a["source"][n0:] = 1
             self._grow(["status"], k, n0)

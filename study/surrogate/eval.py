@@ -15,14 +15,16 @@ from the Cholesky factor ``L`` of the training covariance (the WhiteKernel's noi
 diagonal, and in ``k(u, u)``), recomputed here from the stored kernel and training inputs.
 :func:`predict` returns every quantity ``ripple query`` prints, with the key names it prints.
 It is short on purpose so that it can be rewritten in another language line by line.
-It reads format versions 1, 2 and 3 (version 2 adds the ``LinearFactor`` kernel class and stores
+It reads format versions 1 to 4 (version 2 adds the ``LinearFactor`` kernel class and stores
 ``y_mean = 0`` for the regime GP, which the formulas above need no change for; version 3 adds the
-physics prior's mean, :mod:`study.surrogate.prior`).  The inverse
+physics prior's mean, :mod:`study.surrogate.prior`; version 4 a fourth input, ``delta_max``, where
+the study's preload varies: one more column of ``u`` and of ``X_train``, nothing else changes).  The inverse
 target transforms are the table of :mod:`study.surrogate.transforms` and the smooth-sphere
 reference the rule of :mod:`study.smooth_reference`, both numpy only, the same ones the fit uses;
 importing this module imports neither scikit-learn nor scipy.
 
-Units contract: inputs ``xi1``, ``xi2``, ``mu`` are dimensionless (Guduru units); the pull-off
+Units contract: inputs ``xi1``, ``xi2``, ``mu`` are dimensionless (Guduru units), ``delta_max``
+(the optional fourth) in c_r^2 / R; the pull-off
 force is returned in units of 3 pi R w, the dissipated energy in units of 3 pi w c_r^2, and ``s`` is
 the dimensionless ``ln(F_c / F_c,smooth(mu))``.
 
@@ -45,7 +47,7 @@ import numpy as np
 
 from study import smooth_reference
 from study.surrogate import prior, transforms
-from study.surrogate.inputs import BOX_TOL, finite_inputs
+from study.surrogate.inputs import BOX_TOL, input_names, query_inputs
 
 __all__ = [
     "BOX_TOL",
@@ -68,6 +70,7 @@ __all__ = [
     "read_model_file",
     "records",
     "smooth_pull_off",
+    "study_delta_max",
     "to_unit_cube",
 ]
 
@@ -77,7 +80,8 @@ Z95 = 1.959963984540054
 #: reads; the writer's version is study.surrogate.io.SCHEMA_VERSION.
 SCHEMA_NAME = "ripple-adhesion-surrogate"
 #: Version 3 adds the physics prior: ``latent mean = GP mean + prior.prior_mean`` (docs, "Prior").
-READABLE_VERSIONS = (1, 2, 3)
+#: Version 4 allows a fourth input, ``delta_max`` (docs, "Inputs").
+READABLE_VERSIONS = (1, 2, 3, 4)
 #: The keys of one prediction (one answer line of ``ripple query``), in their order; ``outside``
 #: (the names of the inputs outside the training box) comes last.
 OUTPUT_KEYS = (
@@ -108,9 +112,14 @@ def load_json(path: str | Path) -> dict:
         return json.load(fh)
 
 
-def to_unit_cube(model: dict, xi1, xi2, mu) -> np.ndarray:
-    """Map raw inputs to the unit cube of the training box; returns an ``(n, 3)`` array."""
-    cols = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (xi1, xi2, mu)))
+def to_unit_cube(model: dict, xi1, xi2, mu, *more) -> np.ndarray:
+    """Map raw inputs (``xi1, xi2, mu`` and, for a model with a fourth input, ``delta_max``) to
+    the unit cube of the training box; returns an ``(n, n_inputs)`` array."""
+    vals = (xi1, xi2, mu, *more)
+    if len(vals) != len(model["inputs"]):
+        names = ", ".join(s["name"] for s in model["inputs"])
+        raise ValueError(f"this model has {len(model['inputs'])} inputs ({names}), got {len(vals)}")
+    cols = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in vals))
     u = []
     for spec, col in zip(model["inputs"], cols, strict=True):
         t = np.log10(col.ravel()) if spec["transform"] == "log10" else col.ravel()
@@ -180,13 +189,14 @@ def smooth_pull_off(model: dict, mu) -> np.ndarray:
     return smooth_reference.pull_off_force(tab["mu"], tab["pull_off_force"], mu, outside="clamp")
 
 
-def mean(model: dict, xi1, xi2, mu) -> dict[str, np.ndarray]:
-    """Mean predictions in original units, flattened over the broadcast inputs.
+def mean(model: dict, xi1, xi2, mu, *more) -> dict[str, np.ndarray]:
+    """Mean predictions in original units, flattened over the broadcast inputs (``more``: the
+    fourth input, ``delta_max``, of a version-4 model that has it).
 
     ``pull_off_force`` and ``dissipated_energy`` are the back-transformed latent means (the
     medians of the predictive distributions, since both transforms are monotonic).
     """
-    u = to_unit_cube(model, xi1, xi2, mu)
+    u = to_unit_cube(model, xi1, xi2, mu, *more)
     out = {}
     for name, gp in model["targets"].items():
         out[gp["output"]] = transforms.inverse(gp["transform"], latent_mean(model, name, u))
@@ -286,16 +296,34 @@ def _phi(x: np.ndarray) -> np.ndarray:
     return np.array([0.5 * math.erfc(-float(t) / math.sqrt(2.0)) for t in np.ravel(x)])
 
 
-def _inputs(model: dict, xi1, xi2, mu) -> list[np.ndarray]:
-    cols = finite_inputs(xi1, xi2, mu)
+def study_delta_max(model: dict) -> float | None:
+    """The single ``delta_max`` a model without that input was fitted at (``fit_options``, or the
+    prior's), None where it is an input or the file does not record it."""
+    if any(s["name"] == "delta_max" for s in model["inputs"]):
+        return None
+    v = (model.get("fit_options") or {}).get("delta_max")
+    if v is None:
+        v = (model.get("prior") or {}).get("delta_max")
+    return None if v is None else float(v)
+
+
+def _inputs(model: dict, xi1, xi2, mu, delta_max=None):
+    names = tuple(s["name"] for s in model["inputs"])
+    cols, dm = query_inputs(names, study_delta_max(model), xi1, xi2, mu, delta_max)
     for spec, a in zip(model["inputs"], cols, strict=True):
         if spec["transform"] == "log10" and np.any(a <= 0):
             raise ValueError(f"{spec['name']} must be > 0 (the model uses log10 {spec['name']})")
-    return [c.ravel() for c in cols]
+    flat = [c.ravel() for c in cols]
+    return flat, (None if dm is None else np.broadcast_to(dm, cols[0].shape).ravel())
 
 
-def predict(model: dict, xi1, xi2, mu) -> dict[str, np.ndarray]:
+def predict(model: dict, xi1, xi2, mu, delta_max=None) -> dict[str, np.ndarray]:
     """Everything ``ripple query`` prints, flattened over the broadcast inputs.
+
+    ``delta_max`` (c_r^2 / R): the fourth input of a version-4 model that has it (required
+    there); a model without it answers at its study's single delta_max, which ``delta_max`` may
+    repeat (anything else is refused).  Where given, ``delta_max`` is a key of the answer, after
+    ``mu``.
 
     Keys: :data:`OUTPUT_KEYS` (``outside`` as ``outside_<input>`` boolean arrays).  For each GP
     the median ``v = inverse(m)``, ``v_lo95, v_hi95 = inverse(m -/+ Z95 sigma)``,
@@ -309,9 +337,12 @@ def predict(model: dict, xi1, xi2, mu) -> dict[str, np.ndarray]:
     ValueError
         If an input is not finite, or <= 0 where the model maps it by log10.
     """
-    x1, x2, m3 = _inputs(model, xi1, xi2, mu)
-    u = to_unit_cube(model, x1, x2, m3)
+    cols, dm = _inputs(model, xi1, xi2, mu, delta_max)
+    x1, x2, m3 = cols[:3]
+    u = to_unit_cube(model, *cols)
     out: dict[str, np.ndarray] = {"xi1": x1.copy(), "xi2": x2.copy(), "mu": m3.copy()}
+    if dm is not None:
+        out["delta_max"] = dm.copy()
     lat = {}
     for name, gp in model["targets"].items():
         m, sd = latent(model, name, u)
@@ -339,9 +370,12 @@ def predict(model: dict, xi1, xi2, mu) -> dict[str, np.ndarray]:
 def records(pred: dict[str, np.ndarray]) -> list[dict]:
     """One JSON-ready dict per point of :func:`predict`, keys in :data:`OUTPUT_KEYS` order."""
     names = [k[len("outside_") :] for k in pred if k.startswith("outside_")]
+    keys = list(OUTPUT_KEYS[:-2])
+    if "delta_max" in pred:
+        keys.insert(3, "delta_max")
     recs = []
     for i in range(len(pred["xi1"])):
-        r = {k: float(pred[k][i]) for k in OUTPUT_KEYS[:-2]}
+        r = {k: float(pred[k][i]) for k in keys}
         r["extrapolated"] = bool(pred["extrapolated"][i])
         r["outside"] = [n for n in names if pred[f"outside_{n}"][i]]
         recs.append(r)
@@ -357,9 +391,9 @@ def _where(cond: bool, msg: str) -> None:
 
 
 def check(model: dict) -> dict:
-    """Refuse a model dict a reader of versions 1 to 3 must not evaluate; return it factored.
+    """Refuse a model dict a reader of versions 1 to 4 must not evaluate; return it factored.
 
-    Checks the schema name and version, the three inputs, the shapes, the transform kinds, the
+    Checks the schema name and version, the three inputs (four from version 4), the shapes, the transform kinds, the
     kernel classes, and (as :func:`study.surrogate.load` does) that the stored ``alpha_``,
     ``y_mean`` and ``y_std`` are those the stored kernel and training data give.
 
@@ -382,8 +416,12 @@ def check(model: dict) -> dict:
     for key in ("inputs", "X_train", "targets", "smooth_table"):
         _where(key in model, f"missing '{key}' in the top level")
     inputs = model["inputs"]
-    _where(isinstance(inputs, list) and len(inputs) == 3, "expected 3 inputs")
-    for i, (spec, want) in enumerate(zip(inputs, ("xi1", "xi2", "mu"), strict=True)):
+    n_in = len(inputs) if isinstance(inputs, list) else 0
+    _where(
+        n_in == 3 or (n_in == 4 and version >= 4),
+        "expected 3 inputs (4, with delta_max, from version 4)",
+    )
+    for i, (spec, want) in enumerate(zip(inputs, input_names(n_in), strict=True)):
         _where(isinstance(spec, dict), f"inputs[{i}] is not an object")
         for key in ("name", "transform", "lo", "hi", "scale"):
             _where(key in spec, f"missing '{key}' in inputs[{i}]")
@@ -400,7 +438,10 @@ def check(model: dict) -> dict:
         U = np.asarray(model["X_train"], dtype=float)
     except (TypeError, ValueError):
         raise ValueError("X_train is not a numeric array") from None
-    _where(U.ndim == 2 and U.shape[1] == 3 and np.all(np.isfinite(U)), "X_train must be (n, 3)")
+    _where(
+        U.ndim == 2 and U.shape[1] == n_in and np.all(np.isfinite(U)),
+        f"X_train must be (n, {n_in})",
+    )
     for tname in ("log_pull_off_force", "asinh_dissipated_energy", "s"):
         _where(tname in model["targets"], f"missing '{tname}' in targets")
         gp = model["targets"][tname]

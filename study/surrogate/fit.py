@@ -2,7 +2,8 @@
 
 Units contract
 --------------
-Inputs ``xi1``, ``xi2``, ``mu`` are dimensionless; ``F_c`` in units of 3 pi R w (> 0), ``W_d`` in
+Inputs ``xi1``, ``xi2``, ``mu`` are dimensionless, and ``delta_max`` (c_r^2 / R) the fourth input
+where the study's preload varies; ``F_c`` in units of 3 pi R w (> 0), ``W_d`` in
 units of 3 pi w c_r^2 (>= 0), ``s = ln(F_c / F_c,smooth(mu))`` dimensionless.
 
 Model
@@ -109,8 +110,9 @@ def fit_arrays(
 
     Parameters
     ----------
-    X : array (n, 3)
-        Columns ``xi1, xi2, mu`` (dimensionless).
+    X : array (n, 3) or (n, 4)
+        Columns ``xi1, xi2, mu`` (dimensionless) and, for a study whose preload varies,
+        ``delta_max`` (c_r^2 / R, > 0; the model's fourth input, format version 4).
     y_fc, y_wd : array (n,)
         Pull-off force (> 0, units 3 pi R w) and dissipated energy (units 3 pi w c_r^2).
     smooth_table : SmoothTable, dict ``{"mu", "pull_off_force"}``, or (m, 2) array
@@ -139,7 +141,8 @@ def fit_arrays(
         the W_d GP stays plain (Guduru's zero-range W_d made it worse: benchmarks/bench_prior.py).
         None: the plain GPs.
     delta_max : float
-        The study's deepest approach (Guduru units), at which the prior's cycle is taken.
+        The study's deepest approach (Guduru units), at which the prior's cycle is taken; recorded
+        in ``fit_options`` (None there when ``delta_max`` is the fourth input).
     compare_plain : bool
         With a prior, also cross-validate the plain GPs on the same folds
         (``validation["plain"]``, shown beside the prior's by :func:`format_report`).
@@ -149,8 +152,20 @@ def fit_arrays(
     Surrogate
     """
     X = np.asarray(X, dtype=float)
-    if X.ndim != 2 or X.shape[1] != 3:
-        raise ValueError(f"X must have shape (n, 3) with columns xi1, xi2, mu; got {X.shape}")
+    if X.ndim != 2 or X.shape[1] not in (3, 4):
+        raise ValueError(
+            f"X must have shape (n, 3) with columns xi1, xi2, mu (or (n, 4) with delta_max); "
+            f"got {X.shape}"
+        )
+    has_dm = X.shape[1] == 4
+    if has_dm and np.any(~(X[:, 3] > 0)):
+        raise ValueError("delta_max (X[:, 3]) must be > 0 (c_r^2 / R)")
+    if has_dm and prior is not None:
+        raise ValueError(
+            f"prior = {prior!r} needs a single delta_max (the prior is Guduru's cycle at one "
+            f"preload); this study's delta_max varies over [{X[:, 3].min():g}, "
+            f"{X[:, 3].max():g}]: fit without the prior, or one delta_max at a time"
+        )
     fc = np.asarray(y_fc, dtype=float).ravel()
     wd = np.asarray(y_wd, dtype=float).ravel()
     if not (len(fc) == len(wd) == len(X)):
@@ -250,7 +265,7 @@ def fit_arrays(
         "wd_scale": transforms["asinh_dissipated_energy"]["scale"],
         "smooth_limit": smooth_limit,
         "prior": prior,
-        "delta_max": float(delta_max),
+        "delta_max": None if has_dm else float(delta_max),
     }
     return Surrogate(
         specs,
@@ -283,9 +298,20 @@ def training_arrays(ds) -> dict[str, Any]:
     the store keeps them among the points) feed the smooth table, not the GP: their ``xi1`` is
     meaningless and would forbid the log transform.
 
-    Returns a dict with ``X, y_fc, y_wd, y_smooth, smooth_table, training`` (the counts).
+    A store whose points carry ``delta_max`` (an axis of the study) gets it as a fourth column of
+    ``X`` where it varies among the used points; one value is the study's ``delta_max``.
+
+    Returns a dict with ``X, y_fc, y_wd, y_smooth, smooth_table, training`` (the counts) and
+    ``delta_max`` (the study's single value, or None where it is the fourth column).
+
+    Raises
+    ------
+    ValueError
+        The points' stage stiffness varies (fit one stiffness at a time: ``fit_store(where=)``),
+        or every point's W_d is null (load control, stiffness 0: the model needs W_d).
     """
-    X = np.column_stack([np.asarray(ds[n].values, dtype=float).ravel() for n in INPUTS])
+    cols = list(INPUTS) + (["delta_max"] if "delta_max" in ds.variables else [])
+    X = np.column_stack([np.asarray(ds[n].values, dtype=float).ravel() for n in cols])
     n = len(X)
     fc = np.asarray(ds["pull_off_force"].values, dtype=float).ravel()
     wd = np.asarray(ds["dissipated_energy"].values, dtype=float).ravel()
@@ -304,7 +330,24 @@ def training_arrays(ds) -> dict[str, Any]:
 
     done = status == "done"
     smooth_rows = done & (X[:, 0] == 0.0)
-    finite = np.isfinite(fc) & (fc > 0) & np.isfinite(wd) & np.all(np.isfinite(X), axis=1)
+    if "stiffness" in ds.variables:
+        k = np.asarray(ds["stiffness"].values, dtype=float).ravel()[done]
+        if np.unique(k).size > 1:
+            raise ValueError(
+                f"the store's stage stiffness varies (K in {sorted(set(k.tolist()))}): a model "
+                "describes one stiffness; fit one at a time (fit_store(path, where={'stiffness': "
+                "K}), ripple fit --stiffness K)"
+            )
+    finite_fc = np.isfinite(fc) & (fc > 0) & np.all(np.isfinite(X), axis=1)
+    if np.any(done & conv & finite_fc & ~smooth_rows) and not np.any(
+        done & conv & finite_fc & np.isfinite(wd) & ~smooth_rows
+    ):
+        raise ValueError(
+            "every usable point's dissipated energy W_d is null (load control, stiffness 0: "
+            "the cycle has no displacement-controlled loop); the surrogate models F_c, W_d and "
+            "s together, so fit a displacement-controlled (or finite-stiffness) study"
+        )
+    finite = finite_fc & np.isfinite(wd)
     use = done & conv & finite & ~smooth_rows
     counts = {
         "n_total": int(n),
@@ -340,7 +383,16 @@ def training_arrays(ds) -> dict[str, Any]:
     mu_t, fs_t = np.concatenate(mus), np.concatenate(fss)
     if not np.any(np.isfinite(fs_t) & (fs_t > 0)):
         raise ValueError("the store has no smooth-sphere pull-off force (smooth table is empty)")
+    delta_max = ds.attrs.get("delta_max")
+    if X.shape[1] == 4:
+        dms = np.unique(X[use, 3])
+        if dms.size <= 1:  # one preload among the used points: the study's, no input
+            delta_max = float(dms[0]) if dms.size else delta_max
+            X = X[:, :3]
+        else:
+            delta_max = None
     return {
+        "delta_max": None if X.shape[1] == 4 else float(1.0 if delta_max is None else delta_max),
         "X": X[use],
         "y_fc": fc[use],
         "y_wd": wd[use],
@@ -354,9 +406,9 @@ def fit_dataset(ds, *, store_path: str | None = None, **kwargs) -> Surrogate:
     """Fit a surrogate to a store-like Dataset (see :func:`training_arrays`); kwargs as
     :func:`fit_arrays`."""
     arr = training_arrays(ds)
-    if kwargs.get("prior") is not None and "delta_max" not in kwargs:
-        # the prior's cycle at the study's deepest approach (the store's attribute)
-        kwargs["delta_max"] = float(ds.attrs.get("delta_max", 1.0))
+    if "delta_max" not in kwargs and arr["delta_max"] is not None:
+        # the study's deepest approach (the prior's cycle is taken there; recorded in the file)
+        kwargs["delta_max"] = arr["delta_max"]
     if arr["training"]["n_points"] < 4:
         c = arr["training"]
         raise ValueError(
@@ -375,9 +427,13 @@ def fit_dataset(ds, *, store_path: str | None = None, **kwargs) -> Surrogate:
     )
 
 
-def fit_store(store_path: str | Path, **kwargs) -> Surrogate:
+def fit_store(
+    store_path: str | Path, *, where: Mapping[str, float] | None = None, **kwargs
+) -> Surrogate:
     """Open a sweep store with :func:`study.store.open_store` and fit the surrogate to it.
 
+    ``where``: only the points with these coordinate values, e.g. ``{"stiffness": 0.5}`` for
+    one stiffness of a study with a stiffness axis, ``{"delta_max": 1.0}`` for one preload.
     Keyword arguments are passed to :func:`fit_arrays` (``n_restarts``, ``random_state``,
     ``cv_folds``, ``log_inputs``, ``wd_scale``).
     """
@@ -387,4 +443,13 @@ def fit_store(store_path: str | Path, **kwargs) -> Surrogate:
     if not p.exists():
         raise FileNotFoundError(f"store {p} does not exist")
     ds = open_store(str(p), grid=False)
+    for name, value in (where or {}).items():
+        if name not in ds.coords or "point" not in ds[name].dims:
+            axes = [c for c in ds.coords if ds[c].dims == ("point",)]
+            raise ValueError(f"where: {name!r} is not a point coordinate of {p} ({axes})")
+        sel = np.asarray(ds[name].values == float(value))
+        if not sel.any():
+            have = sorted(set(np.asarray(ds[name].values).tolist()))
+            raise ValueError(f"where: no point of {p} has {name} = {value:g} (values: {have})")
+        ds = ds.isel(point=np.flatnonzero(sel))
     return fit_dataset(ds, store_path=str(p.resolve()), **kwargs)

@@ -1,8 +1,9 @@
 """The surrogate's inputs and their map to the unit cube of the training box (numpy only).
 
 Units contract: ``xi1`` (ripple wavenumber k c_r), ``xi2`` (ripple amplitude 3 pi A R / (4 c_r^2))
-and ``mu`` (Tabor parameter) are dimensionless; the unit-cube coordinate ``u`` is dimensionless
-too, 0 and 1 at the training box's faces.
+and ``mu`` (Tabor parameter) are dimensionless; ``delta_max`` (the fourth input of a model fitted
+to a study whose preload varies, format version 4) is the deepest approach in c_r^2 / R; the
+unit-cube coordinate ``u`` is dimensionless too, 0 and 1 at the training box's faces.
 
 Inputs that span more than a decade with a positive minimum (usually ``mu`` and ``xi1``) go
 through ``log10`` first; ``xi2`` can be zero or negative and stays linear.
@@ -16,26 +17,54 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["BOX_TOL", "INPUTS", "InputSpec", "choose_input_specs", "finite_inputs"]
+__all__ = [
+    "BOX_TOL",
+    "INPUTS",
+    "OPTIONAL_INPUTS",
+    "InputSpec",
+    "choose_input_specs",
+    "finite_inputs",
+    "input_names",
+    "query_inputs",
+]
 
 INPUTS = ("xi1", "xi2", "mu")
+#: Inputs a model has only where its study varies them, after INPUTS in this order (version 4).
+OPTIONAL_INPUTS = ("delta_max",)
+
+
+def input_names(n: int) -> tuple[str, ...]:
+    """The names of a model's ``n`` inputs: ``xi1, xi2, mu`` and then the optional ones.
+
+    Raises
+    ------
+    ValueError
+        ``n`` is not 3 or 4.
+    """
+    names = INPUTS + OPTIONAL_INPUTS
+    if not len(INPUTS) <= n <= len(names):
+        raise ValueError(f"a model has {len(INPUTS)} or {len(names)} inputs ({', '.join(names)}), "
+                         f"not {n}")  # fmt: skip
+    return names[:n]
+
+
 #: The box test's tolerance in unit-cube coordinates: an input is outside the training box where
 #: ``u < -BOX_TOL`` or ``u > u_max + BOX_TOL``, so that training points on the faces stay inside
 #: after log10 and back (docs/surrogate-format.md, "The box test").
 BOX_TOL = 1e-9
 
 
-def finite_inputs(xi1, xi2, mu) -> list[np.ndarray]:
-    """The three inputs as float arrays broadcast to one shape.
+def finite_inputs(*values, names: tuple[str, ...] = INPUTS) -> list[np.ndarray]:
+    """The inputs (``xi1, xi2, mu``, or those of ``names``) as float arrays broadcast to one shape.
 
     Raises
     ------
     ValueError
-        If an input is not numeric or not finite, or the three do not broadcast (the message names
+        If an input is not numeric or not finite, or they do not broadcast (the message names
         the input).
     """
     arrs = []
-    for name, v in zip(INPUTS, (xi1, xi2, mu), strict=True):
+    for name, v in zip(names, values, strict=True):
         try:
             a = np.asarray(v, dtype=float)
         except (TypeError, ValueError):
@@ -46,7 +75,7 @@ def finite_inputs(xi1, xi2, mu) -> list[np.ndarray]:
     try:
         return list(np.broadcast_arrays(*arrs))
     except ValueError:
-        shapes = ", ".join(f"{n}{a.shape}" for n, a in zip(INPUTS, arrs, strict=True))
+        shapes = ", ".join(f"{n}{a.shape}" for n, a in zip(names, arrs, strict=True))
         raise ValueError(f"inputs do not broadcast: {shapes}") from None
 
 
@@ -101,13 +130,14 @@ class InputSpec:
 
 
 def choose_input_specs(X: np.ndarray, log_inputs: Mapping[str, bool] | None) -> list[InputSpec]:
-    """One :class:`InputSpec` per column of ``X`` (``xi1, xi2, mu``), spanning its range.
+    """One :class:`InputSpec` per column of ``X`` (``xi1, xi2, mu[, delta_max]``), spanning its
+    range.
 
     ``log_inputs`` forces ``log10`` on or off per input; otherwise log where the range spans more
     than a decade with a positive minimum.
     """
     specs = []
-    for j, name in enumerate(INPUTS):
+    for j, name in enumerate(input_names(X.shape[1])):
         col = X[:, j]
         lo, hi = float(col.min()), float(col.max())
         if log_inputs is not None and name in log_inputs:
@@ -122,3 +152,53 @@ def choose_input_specs(X: np.ndarray, log_inputs: Mapping[str, bool] | None) -> 
         else:
             specs.append(InputSpec(name, "linear", lo, hi))
     return specs
+
+
+def query_inputs(
+    names: tuple[str, ...], study_delta_max: float | None, xi1, xi2, mu, delta_max=None
+) -> tuple[list[np.ndarray], np.ndarray | None]:
+    """A query's inputs for a model with inputs ``names``, broadcast: the model's columns and the
+    query's ``delta_max`` (None where it was not given).
+
+    A model with a ``delta_max`` input needs it (> 0, c_r^2 / R).  A model without one was fitted
+    at its study's single ``delta_max`` (``study_delta_max``, the file's
+    ``fit_options.delta_max``): a ``delta_max`` given there must be that value.
+
+    Raises
+    ------
+    ValueError
+        ``delta_max`` missing, not > 0, or unlike the study's; any input not finite (the message
+        names the parameter and what is allowed).
+    """
+    if "delta_max" in names:
+        if delta_max is None:
+            raise ValueError(
+                "delta_max is an input of this model (its study's preload varies): give "
+                "delta_max (c_r^2 / R)"
+            )
+        cols = finite_inputs(xi1, xi2, mu, delta_max, names=(*INPUTS, "delta_max"))
+        _positive_delta_max(cols[3])
+        return cols, cols[3]
+    if delta_max is None:
+        return finite_inputs(xi1, xi2, mu), None
+    cols = finite_inputs(xi1, xi2, mu, delta_max, names=(*INPUTS, "delta_max"))
+    dm = _positive_delta_max(cols[3])
+    if study_delta_max is None:
+        raise ValueError(
+            "delta_max: this model records no delta_max (written before format version 3) and "
+            "answers at its study's preload only; drop delta_max"
+        )
+    if not np.allclose(dm, study_delta_max, rtol=1e-12, atol=0.0):
+        bad = float(np.ravel(dm)[~np.isclose(np.ravel(dm), study_delta_max, rtol=1e-12, atol=0)][0])
+        raise ValueError(
+            f"delta_max = {bad:g}: this model was fitted at the single delta_max = "
+            f"{study_delta_max:g} (not an input); fit a study with a delta_max axis to vary it"
+        )
+    return cols[:3], dm
+
+
+def _positive_delta_max(dm: np.ndarray) -> np.ndarray:
+    if np.any(dm <= 0):
+        bad = float(np.ravel(dm)[np.ravel(dm) <= 0][0])
+        raise ValueError(f"delta_max = {bad:g} must be > 0 (c_r^2 / R)")
+    return dm

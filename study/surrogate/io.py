@@ -8,8 +8,8 @@ Format versions: version 2 added the ``LinearFactor`` kernel class and ``normali
 (the regime GP's smooth-sphere limit); version 1 files are a subset of version 2 and are still
 read (``tests/data/surrogate_v1.json`` was written by the version-1 code).  Version 3 added the
 physics prior (:mod:`study.surrogate.prior`: Guduru's cycle tabulated, the prior's coefficients);
-this code writes version 3 and reads 1, 2 and 3.  Loading rebuilds each
-GP at its stored hyperparameters (``optimizer=None``) from the stored training data and checks
+version 4 allowed a fourth input, ``delta_max``; this code writes version 4 and reads 1 to 4.
+Loading rebuilds each GP at its stored hyperparameters (``optimizer=None``) from the stored training data and checks
 that the stored weights reproduce the refit's mean.
 """
 
@@ -25,7 +25,7 @@ import numpy as np
 
 from study.surrogate.eval import READABLE_VERSIONS, SCHEMA_NAME, read_model_file
 from study.surrogate.gpr import ScaleOnlyGPR, gp_normalisation, make_gpr
-from study.surrogate.inputs import INPUTS, InputSpec
+from study.surrogate.inputs import InputSpec, input_names
 from study.surrogate.kernels import kernel_from_spec, kernel_to_spec
 from study.surrogate.model import SmoothTable, Surrogate
 from study.surrogate.prior import finite_array as _finite_array
@@ -44,8 +44,10 @@ __all__ = [
 #: Version 2 added the ``LinearFactor`` kernel class and ``normalize_y = "scale"`` (the regime GP's
 #: smooth-sphere limit); version 1 files are a subset of version 2 and are still read.  Version 3
 #: added the physics prior (``prior`` and ``targets.<name>.prior``, :mod:`study.surrogate.prior`);
-#: a version-3 file without them means what a version-2 file meant.
-SCHEMA_VERSION = 3
+#: a version-3 file without them means what a version-2 file meant.  Version 4 allows a fourth
+#: input, ``delta_max`` (a study whose preload varies); a version-4 file with three inputs means
+#: what a version-3 file meant.
+SCHEMA_VERSION = 4
 
 
 def to_json(model: Surrogate) -> dict:
@@ -72,7 +74,7 @@ def to_json(model: Surrogate) -> dict:
     out = {
         "schema": {"name": SCHEMA_NAME, "version": SCHEMA_VERSION},
         "units": {
-            "inputs": "xi1, xi2, mu dimensionless (Guduru/JKR units)",
+            "inputs": "xi1, xi2, mu dimensionless (Guduru/JKR units); delta_max c_r^2 / R",
             "pull_off_force": "3 pi R w",
             "dissipated_energy": "3 pi w c_r^2",
             "s": "ln(F_c / F_c,smooth(mu)), dimensionless",
@@ -121,20 +123,23 @@ def from_json(obj: Mapping) -> Surrogate:
             "ripple-adhesion"
         )
     specs = []
-    for i, s in enumerate(_req(obj, "inputs", "the top level")):
+    raw_inputs = _req(obj, "inputs", "the top level")
+    n_in = len(raw_inputs) if isinstance(raw_inputs, list) else 0
+    if not (n_in == 3 or (n_in == 4 and version >= 4)):
+        raise ValueError(f"expected 3 inputs (4, with delta_max, from version 4), found {n_in}")
+    names = input_names(n_in)
+    for i, s in enumerate(raw_inputs):
         nm = _req(s, "name", f"inputs[{i}]")
         tr = _req(s, "transform", f"inputs[{i}]")
-        if nm != INPUTS[i] or tr not in ("log10", "linear"):
-            raise ValueError(f"inputs[{i}] = {nm!r}/{tr!r}; expected {INPUTS[i]!r} log10|linear")
+        if nm != names[i] or tr not in ("log10", "linear"):
+            raise ValueError(f"inputs[{i}] = {nm!r}/{tr!r}; expected {names[i]!r} log10|linear")
         lo, hi = float(_req(s, "lo", nm)), float(_req(s, "hi", nm))
         if not (math.isfinite(lo) and math.isfinite(hi) and hi >= lo):
             raise ValueError(f"inputs[{i}] bounds lo={lo}, hi={hi} are not a finite interval")
         specs.append(InputSpec(nm, tr, lo, hi))
-    if len(specs) != 3:
-        raise ValueError(f"expected 3 inputs, found {len(specs)}")
     U = _finite_array(_req(obj, "X_train", "the top level"), "X_train", 2)
-    if U.shape[1] != 3:
-        raise ValueError(f"X_train has {U.shape[1]} columns, expected 3")
+    if U.shape[1] != n_in:
+        raise ValueError(f"X_train has {U.shape[1]} columns, expected {n_in}")
     tg = _req(obj, "targets", "the top level")
     gps, Y, transforms, target_priors = {}, {}, {}, {}
     for name in TARGETS:

@@ -3,7 +3,8 @@
 Units contract
 --------------
 Inputs ``xi1`` (ripple wavenumber k c_r), ``xi2`` (ripple amplitude 3 pi A R / (4 c_r^2)) and ``mu``
-(Tabor parameter) are dimensionless.  The pull-off force ``F_c`` is in units of 3 pi R w (positive,
+(Tabor parameter) are dimensionless; ``delta_max`` (deepest approach, c_r^2 / R) is the fourth
+input of a model whose study varied it.  The pull-off force ``F_c`` is in units of 3 pi R w (positive,
 the JKR smooth-sphere value is 1/2), the dissipated energy ``W_d`` in units of 3 pi w c_r^2, and the
 regime variable ``s = ln(F_c / F_c,smooth(mu))`` is dimensionless (``s > 0``: the ripple
 strengthens the contact).
@@ -28,7 +29,7 @@ from study import smooth_reference
 from study.surrogate import transforms as tt
 from study.surrogate.eval import Z95
 from study.surrogate.gpr import blas_threads
-from study.surrogate.inputs import BOX_TOL, InputSpec, finite_inputs
+from study.surrogate.inputs import BOX_TOL, InputSpec, query_inputs
 from study.surrogate.transforms import TARGETS
 
 __all__ = ["Z95", "Prediction", "SmoothTable", "Surrogate"]
@@ -104,12 +105,15 @@ class Prediction:
     strengthening_ratio: np.ndarray
     extrapolated: np.ndarray
     outside: dict[str, np.ndarray] = field(default_factory=dict)
+    #: the query's deepest approach (c_r^2 / R) where it was given (or is an input), else None
+    delta_max: np.ndarray | None = None
 
     def __getitem__(self, key: str):
         return getattr(self, key)
 
     def keys(self) -> list[str]:
-        return [k for k in self.__dataclass_fields__ if k != "outside"]
+        skip = {"outside"} | ({"delta_max"} if self.delta_max is None else set())
+        return [k for k in self.__dataclass_fields__ if k not in skip]
 
     def to_dict(self) -> dict[str, np.ndarray]:
         d = {k: getattr(self, k) for k in self.keys()}
@@ -129,6 +133,10 @@ class Prediction:
             }
             r["extrapolated"] = bool(flat["extrapolated"][i])
             r["outside"] = [k for k, v in out_flat.items() if v[i]]
+            if "delta_max" in r:  # after mu, as study.surrogate.eval.records puts it
+                dm = r.pop("delta_max")
+                items = list(r.items())
+                r = dict([*items[:3], ("delta_max", dm), *items[3:]])
             recs.append(r)
         return recs
 
@@ -181,8 +189,22 @@ class Surrogate:
         return {s.name: (float(s.inverse(s.lo)), float(s.inverse(s.hi))) for s in self.inputs}
 
     @property
+    def input_names(self) -> tuple[str, ...]:
+        """``xi1, xi2, mu`` and ``delta_max`` where it is an input (format version 4)."""
+        return tuple(s.name for s in self.inputs)
+
+    @property
+    def study_delta_max(self) -> float | None:
+        """The single ``delta_max`` the model was fitted at (None where it is an input, or for
+        a file written before it was recorded)."""
+        v = self.fit_options.get("delta_max")
+        if v is None and self.prior is not None:
+            v = self.prior.get("delta_max")
+        return None if v is None or "delta_max" in self.input_names else float(v)
+
+    @property
     def X_raw(self) -> np.ndarray:
-        """Training inputs in original units, ``(n, 3)``."""
+        """Training inputs in original units, ``(n, n_inputs)``."""
         return self.from_unit(self.X_train)
 
     def to_unit(self, X: np.ndarray) -> np.ndarray:
@@ -208,7 +230,7 @@ class Surrogate:
 
     def prior_mean(self, U: np.ndarray, target: str) -> np.ndarray:
         """The physics prior's mean of one GP at unit-cube inputs ``U`` (0 without a prior)."""
-        U = np.asarray(U, dtype=float).reshape(-1, 3)
+        U = np.asarray(U, dtype=float).reshape(-1, len(self.inputs))
         if not self.target_priors.get(target):
             return np.zeros(len(U))
         from study.surrogate.prior import prior_mean
@@ -221,15 +243,20 @@ class Surrogate:
         m, sd = self.gps[target].predict(U, return_std=True)
         return m + self.prior_mean(U, target), sd
 
-    def predict(self, xi1, xi2, mu) -> Prediction:
+    def predict(self, xi1, xi2, mu, delta_max=None) -> Prediction:
         """Predict at broadcastable arrays of inputs.
+
+        ``delta_max`` (c_r^2 / R): required by a model with a delta_max input; a model without one
+        answers at its study's single delta_max, which ``delta_max`` may repeat
+        (:func:`study.surrogate.inputs.query_inputs`).
 
         Raises
         ------
         ValueError
-            If an input is not finite or is <= 0 for a log-transformed input.
+            If an input is not finite or is <= 0 for a log-transformed input, or ``delta_max``
+            is missing, not > 0 or unlike the study's.
         """
-        b = finite_inputs(xi1, xi2, mu)
+        b, dm = query_inputs(self.input_names, self.study_delta_max, xi1, xi2, mu, delta_max)
         shape = b[0].shape
         X = np.column_stack([a.ravel() for a in b])
         U = self.to_unit(X)
@@ -273,6 +300,7 @@ class Surrogate:
             strengthening_ratio=np.exp(s_m),
             extrapolated=extrap,
             outside=outside,
+            delta_max=None if dm is None else np.broadcast_to(dm, shape).copy(),
         )
 
     # --- export -------------------------------------------------------------------------------
