@@ -208,17 +208,21 @@ def bench_queries(model, n: int = 10_000, repeat: int = 5) -> dict:
 
 
 def table_error(model, test: dict) -> dict:
-    """The tabulated s_G (bilinear) against Guduru's cycle computed at the held-out scenes."""
+    """The tabulated s_G (bilinear) against Guduru's cycle computed at the held-out scenes (at
+    the attenuated amplitude the model reads the table at)."""
     from solver.reference import analytic_cycle
-    from study.surrogate.prior import feature
+    from study.surrogate.prior import attenuation, feature
 
     X = test["X"]
     U = model.to_unit(X)
-    tab = feature(model.prior, "s_guduru", U)
+    inputs = [s.to_json() for s in model.inputs]
+    tab = feature(model.prior, "s_guduru", U, inputs)
+    g = attenuation(model.prior, inputs, U)  # the table is read at the amplitude g xi2
     ref = analytic_cycle(1.0, 0.0, DELTA_MAX).pull_off_force
     direct = np.array(
-        [np.log(analytic_cycle(a, b, DELTA_MAX).pull_off_force / ref) for a, b, _ in X]
-    )
+        [np.log(analytic_cycle(a, gi * b, DELTA_MAX).pull_off_force / ref)
+         for (a, b, _), gi in zip(X, g, strict=True)]
+    )  # fmt: skip
     e = np.abs(tab - direct)
     return {"max_abs": float(e.max()), "rms": float(np.sqrt(np.mean(e**2)))}
 
@@ -243,6 +247,7 @@ def compare(d: dict[str, dict], folds: int, nodes) -> dict:
                 row[label]["coefficients"] = {
                     k: v["coefficients"] for k, v in model.target_priors.items()
                 }
+                row[label]["attenuation"] = model.prior.get("attenuation")
                 row[label]["table_vs_direct"] = table_error(model, d["test"])
                 row["queries_prior"] = bench_queries(model)
             else:

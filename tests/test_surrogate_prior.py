@@ -1,4 +1,5 @@
-"""The physics-informed surrogate (format version 3): Guduru's cycle as the prior of ln F_c and s.
+"""The physics-informed surrogate (format versions 3, 4): Guduru's cycle as the prior of ln F_c
+and s, read at an attenuated amplitude (version 4).
 
 Small tables (a few dozen analytic cycles at ~30 ms each) keep these tests to seconds; the
 accuracy of the default 65 x 33 table on the real solver is benchmarks/bench_prior.py's job.
@@ -17,8 +18,8 @@ from conftest import TOY_BOUNDS, query_points, toy, toy_points, toy_smooth
 from study.surrogate import eval as ev
 from study.surrogate import fit_arrays, format_report, load
 from study.surrogate.inputs import InputSpec
-from study.surrogate.prior import bilinear, prior_mean
-from study.surrogate.prior_fit import build_prior, fit_residual_gp
+from study.surrogate.prior import ATTENUATION_KIND, attenuation, bilinear, feature, prior_mean
+from study.surrogate.prior_fit import build_prior, fit_attenuation, fit_residual_gp
 
 DATA = Path(__file__).parent / "data"
 NODES = (7, 5)
@@ -110,6 +111,54 @@ def test_invalid_scenes_get_no_prior():
                 assert T[i, j] == 0.0
 
 
+def _inputs_json():
+    return [sp.to_json() for sp in _specs()]
+
+
+def test_attenuation_reads_the_table_at_the_attenuated_amplitude(prior_block):
+    """With ``prior.attenuation`` the feature is the table at (u1, unit(g xi2)), ``g =
+    exp(-exp(a . [1, ln xi1, ln mu, ln xi1 ln mu]))`` written out here by hand; without it (or
+    with g = 1 to rounding) the plain table; 0 on the smooth-sphere plane either way."""
+    inputs = _inputs_json()
+    a = [-2.7, 1.1, -0.6, -0.5]
+    att = {**prior_block, "attenuation": {"kind": ATTENUATION_KIND, "coefficients": a}}
+    rng = np.random.default_rng(4)
+    u = rng.uniform(0, 1, (40, 3))
+    xi1, xi2, mu = 2.0 + 10.0 * u[:, 0], -0.3 + 0.6 * u[:, 1], 0.8 + 1.2 * u[:, 2]
+    g = np.exp(
+        -np.exp(a[0] + a[1] * np.log(xi1) + a[2] * np.log(mu) + a[3] * np.log(xi1) * np.log(mu))
+    )
+    np.testing.assert_allclose(attenuation(att, inputs, u), g, rtol=1e-13)
+    assert np.all((g > 0) & (g < 1))
+    u2 = (g * xi2 + 0.3) / 0.6
+    T = prior_block["tables"]["s_guduru"]
+    want = bilinear(prior_block["u1"], prior_block["u2"], T, u[:, 0], u2)
+    np.testing.assert_allclose(feature(att, "s_guduru", u, inputs), want, rtol=0, atol=1e-14)
+    plain = bilinear(prior_block["u1"], prior_block["u2"], T, u[:, 0], u[:, 1])
+    np.testing.assert_array_equal(feature(prior_block, "s_guduru", u), plain)
+    one = {**prior_block, "attenuation": {"kind": ATTENUATION_KIND, "coefficients": [-50, 0, 0, 0]}}
+    np.testing.assert_allclose(feature(one, "s_guduru", u, inputs), plain, atol=1e-14)
+    u[:, 1] = 0.5  # xi2 = 0
+    assert np.all(feature(att, "s_guduru", u, inputs) == 0.0)
+
+
+def test_attenuation_fit_recovers_an_attenuated_table(prior_block):
+    """Data made from the table at a known attenuation: least squares finds an attenuation that
+    reproduces them (the table is piecewise bilinear, so g is pinned where s_G varies in xi2:
+    residual below 1e-6, the factor within 1e-3 at the points)."""
+    inputs = _inputs_json()
+    a_true = [-2.2, 0.9, -1.0, -0.2]
+    att = {**prior_block, "attenuation": {"kind": ATTENUATION_KIND, "coefficients": a_true}}
+    rng = np.random.default_rng(5)
+    u = rng.uniform(0, 1, (60, 3))
+    s = feature(att, "s_guduru", u, inputs)
+    fit = fit_attenuation(prior_block, inputs, u, s)
+    assert fit["kind"] == ATTENUATION_KIND and len(fit["coefficients"]) == 4
+    got = {**prior_block, "attenuation": fit}
+    assert np.sqrt(np.mean((feature(got, "s_guduru", u, inputs) - s) ** 2)) < 1e-6
+    np.testing.assert_allclose(attenuation(got, inputs, u), attenuation(att, inputs, u), atol=1e-3)
+
+
 def test_residual_gp_is_the_plain_gp_when_the_prior_is_zero():
     """H = 0 (and o = 0): no coefficient to fit, the same GP fit from the same seed, so the
     predictions are identical (bit for bit) to fit_gpr's."""
@@ -140,13 +189,14 @@ def test_coefficients_are_recovered_when_the_data_lie_in_the_prior():
     np.testing.assert_allclose(c, [0.7, -0.3], atol=1e-8)
 
 
-def test_model_file_is_version_3_and_round_trips(prior_model, tmp_path):
-    """Written as version 3 with the prior; read back, predictions are the fitted model's (the
-    refit at stored hyperparameters is deterministic: 1e-10)."""
+def test_model_file_is_version_4_and_round_trips(prior_model, tmp_path):
+    """Written as version 4 with the prior and its attenuation; read back, predictions are the
+    fitted model's (the refit at stored hyperparameters is deterministic: 1e-10)."""
     path = prior_model.save(tmp_path / "m.json")
     obj = json.loads(path.read_text())
     assert obj["schema"]["version"] == 4  # (version 4: the optional delta_max input)
     assert set(obj["prior"]["tables"]) == {"s_guduru"}
+    assert obj["prior"]["attenuation"]["kind"] == ATTENUATION_KIND
     assert (
         "prior" in obj["targets"]["s"] and "prior" not in obj["targets"]["asinh_dissipated_energy"]
     )
@@ -192,13 +242,18 @@ def test_prior_mean_is_zero_without_a_prior():
 
 
 def test_loaders_refuse_a_broken_prior(prior_model, tmp_path):
-    """A table of the wrong shape, and a prior in a version-2 file: refused with one line."""
+    """A table of the wrong shape, a prior in a version-2 file, an attenuation in a version-3
+    file and one with three coefficients: refused with one line."""
     obj = prior_model.to_json()
     bad = json.loads(json.dumps(obj))
     bad["prior"]["tables"]["s_guduru"] = bad["prior"]["tables"]["s_guduru"][:-1]
     old = json.loads(json.dumps(obj))
     old["schema"]["version"] = 2
-    for i, o in enumerate((bad, old)):
+    v3 = json.loads(json.dumps(obj))
+    v3["schema"]["version"] = 3
+    short = json.loads(json.dumps(obj))
+    short["prior"]["attenuation"]["coefficients"] = [0.0, 1.0, 2.0]
+    for i, o in enumerate((bad, old, v3, short)):
         p = tmp_path / f"bad{i}.json"
         p.write_text(json.dumps(o))
         with pytest.raises(ValueError, match="prior"):

@@ -137,7 +137,9 @@ def fit_arrays(
         residual of a prior built from Guduru's zero-range cycle at ``delta_max``, tabulated on
         ``prior_nodes`` (xi1, xi2) nodes of the box (:mod:`study.surrogate.prior`): ``ln F_c``
         about ``ln F_c,smooth(mu) + (c0 + c1 u_mu) s_G``, ``s`` about ``(c0 + c1 u_mu) s_G``
-        with ``s_G = ln(F_c,G / F_c,G(smooth))``, the coefficients by generalised least squares;
+        with ``s_G = ln(F_c,G / F_c,G(smooth))`` read at the attenuated amplitude
+        ``g(xi1, mu) xi2`` (the finite range's smoothing, fitted to the data's ``s`` by least
+        squares; format version 4), the coefficients by generalised least squares;
         the W_d GP stays plain (Guduru's zero-range W_d made it worse: benchmarks/bench_prior.py).
         None: the plain GPs.
     delta_max : float
@@ -207,19 +209,32 @@ def fit_arrays(
         if prior != "guduru":
             raise ValueError(f"prior = {prior!r} unknown; use 'guduru' or None")
         from study.surrogate.prior import basis
-        from study.surrogate.prior_fit import DEFAULT_NODES, build_prior, target_prior_specs
+        from study.surrogate.prior_fit import (
+            DEFAULT_NODES,
+            build_prior,
+            fit_attenuation,
+            target_prior_specs,
+        )
 
-        prior_block = build_prior(specs, delta_max, prior_nodes or DEFAULT_NODES)
+        table = build_prior(specs, delta_max, prior_nodes or DEFAULT_NODES)
         target_priors = target_prior_specs()
-        view = {
-            "inputs": [s.to_json() for s in specs],
-            "smooth_table": smooth.to_json(),
-            "prior": prior_block,
-            "targets": {
-                n: {"transform": transforms[n], "prior": target_priors.get(n)} for n in TARGETS
-            },
-        }
-        bases = {n: basis(view, n, U) for n in target_priors}
+        inputs_json = [s.to_json() for s in specs]
+
+        def prior_bases(rows: np.ndarray) -> tuple[dict, dict]:
+            """The prior block with the attenuation fitted to ``rows``, and the bases at all U."""
+            block = {**table, "attenuation": fit_attenuation(table, inputs_json, U[rows],
+                                                             Y["s"][rows])}  # fmt: skip
+            view = {
+                "inputs": inputs_json,
+                "smooth_table": smooth.to_json(),
+                "prior": block,
+                "targets": {
+                    n: {"transform": transforms[n], "prior": target_priors.get(n)} for n in TARGETS
+                },
+            }
+            return block, {n: basis(view, n, U) for n in target_priors}
+
+        prior_block, bases = prior_bases(np.arange(len(U)))
     Y_full = dict(Y)  # the targets themselves; Y becomes what each GP fits
     gps, at_bound = {}, {}
     for name in TARGETS:
@@ -242,7 +257,9 @@ def fit_arrays(
     if cv_folds and cv_folds > 1:
         cv_args = (U, Y_full, fc, np.log(fs), X[:, 1] == 0.0)
         cv_kw = {"folds": cv_folds, "n_restarts": n_restarts, "seed": random_state}
-        validation = cross_validate(*cv_args, gp_setup=gp_setup, priors=bases, **cv_kw)
+        # with a prior, each fold fits the attenuation to its own training part
+        fold_priors = None if bases is None else (lambda rows: prior_bases(rows)[1])
+        validation = cross_validate(*cv_args, gp_setup=gp_setup, priors=fold_priors, **cv_kw)
         if bases is not None and compare_plain:
             plain = cross_validate(*cv_args, gp_setup=gp_setup, **cv_kw)
             validation["plain"] = plain

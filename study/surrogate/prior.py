@@ -41,9 +41,12 @@ import numpy as np
 from study import smooth_reference
 
 __all__ = [
+    "ATTENUATION_KIND",
     "FEATURES",
     "OFFSETS",
     "PRIOR_KIND",
+    "attenuation",
+    "attenuation_terms",
     "basis",
     "bilinear",
     "check",
@@ -59,6 +62,9 @@ PRIOR_KIND = "guduru-cycle"
 #: feature name -> table it interpolates
 FEATURES = {"s_guduru": "s_guduru"}
 OFFSETS = ("none", "log_pull_off_smooth")
+#: ``prior.attenuation.kind`` (version 4): Guduru's table read at the attenuated amplitude
+#: ``g xi2``, ``g = exp(-exp(a . [1, ln xi1, ln mu, ln xi1 ln mu]))`` in (0, 1).
+ATTENUATION_KIND = "amplitude-loglog"
 
 
 def _locate(nodes: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -95,11 +101,43 @@ def unit_to_raw(inputs: Sequence[Mapping], u: np.ndarray, j: int) -> np.ndarray:
     return 10.0**t if spec["transform"] == "log10" else t
 
 
-def feature(prior: Mapping, name: str, u: np.ndarray) -> np.ndarray:
-    """The feature ``name`` of :data:`FEATURES` at unit-cube inputs ``u`` (n, 3)."""
+def attenuation_terms(inputs: Sequence[Mapping], u: np.ndarray) -> np.ndarray:
+    """The columns ``[1, ln xi1, ln mu, ln xi1 ln mu]`` of the attenuation's exponent at ``u``."""
+    l1 = np.log(unit_to_raw(inputs, u, 0))
+    lm = np.log(unit_to_raw(inputs, u, 2))
+    return np.column_stack([np.ones(len(u)), l1, lm, l1 * lm])
+
+
+def attenuation(prior: Mapping, inputs: Sequence[Mapping], u: np.ndarray) -> np.ndarray:
+    """The amplitude factor ``g`` in (0, 1] at unit-cube inputs ``u`` (1 without
+    ``prior.attenuation``: version 3)."""
+    att = prior.get("attenuation")
+    if not att:
+        return np.ones(len(u))
+    a = np.asarray(att["coefficients"], dtype=float)
+    return np.exp(-np.exp(attenuation_terms(inputs, u) @ a))
+
+
+def feature(
+    prior: Mapping, name: str, u: np.ndarray, inputs: Sequence[Mapping] | None = None
+) -> np.ndarray:
+    """The feature ``name`` of :data:`FEATURES` at unit-cube inputs ``u`` (n, 3 or 4).
+
+    With ``prior.attenuation`` the table is read at the attenuated amplitude: ``u2`` is the unit
+    coordinate of ``g xi2`` (``inputs``, the model's input maps, are then needed).
+    """
     if name not in FEATURES:
         raise ValueError(f"prior feature {name!r} unknown (known: {', '.join(FEATURES)})")
-    return bilinear(prior["u1"], prior["u2"], prior["tables"][FEATURES[name]], u[:, 0], u[:, 1])
+    u2 = u[:, 1]
+    if prior.get("attenuation"):
+        if inputs is None:
+            raise ValueError("prior.attenuation needs the model's inputs")
+        s2 = inputs[1]
+        xi2 = unit_to_raw(inputs, u, 1) * attenuation(prior, inputs, u)
+        if s2["transform"] != "linear":
+            raise ValueError("prior.attenuation needs a linear xi2 input map")
+        u2 = (xi2 - float(s2["lo"])) / float(s2["scale"])
+    return bilinear(prior["u1"], prior["u2"], prior["tables"][FEATURES[name]], u[:, 0], u2)
 
 
 def offset(model: Mapping, name: str, u: np.ndarray) -> np.ndarray:
@@ -118,7 +156,7 @@ def offset(model: Mapping, name: str, u: np.ndarray) -> np.ndarray:
 def basis(model: Mapping, target: str, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``(o, H)`` of one target at ``u``: its offset and the columns ``[f, u3 f]``."""
     spec = model["targets"][target]["prior"]
-    f = feature(model["prior"], spec["feature"], u)
+    f = feature(model["prior"], spec["feature"], u, model["inputs"])
     return offset(model, spec["offset"], u), np.column_stack([f, u[:, 2] * f])
 
 
@@ -152,13 +190,26 @@ def check(model: Mapping) -> None:
     specs = {n: t["prior"] for n, t in model["targets"].items() if t.get("prior")}
     if not specs:
         return
-    if model.get("schema", {}).get("version") != 3:
-        raise ValueError("targets.<name>.prior needs schema version 3")
+    version = model.get("schema", {}).get("version")
+    if isinstance(version, bool) or not isinstance(version, int) or version < 3:
+        raise ValueError("targets.<name>.prior needs schema version 3 or later")
     p = model.get("prior")
     if not isinstance(p, Mapping):
         raise ValueError("a target has a prior but the top-level 'prior' is missing")
     if p.get("kind") != PRIOR_KIND:
         raise ValueError(f"prior.kind = {p.get('kind')!r}, expected {PRIOR_KIND!r}")
+    att = p.get("attenuation")
+    if att is not None:
+        if version < 4:
+            raise ValueError("prior.attenuation needs schema version 4 or later")
+        if not isinstance(att, Mapping) or att.get("kind") != ATTENUATION_KIND:
+            kind = att.get("kind") if isinstance(att, Mapping) else att
+            raise ValueError(f"prior.attenuation.kind = {kind!r}, expected {ATTENUATION_KIND!r}")
+        a = finite_array(att.get("coefficients"), "prior.attenuation.coefficients", 1)
+        if a.size != 4:
+            raise ValueError(f"prior.attenuation.coefficients has {a.size} entries, expected 4")
+        if model.get("inputs", [{}, {}])[1].get("transform") != "linear":
+            raise ValueError("prior.attenuation needs a linear xi2 input map")
     u1 = finite_array(p.get("u1"), "prior.u1", 1)
     u2 = finite_array(p.get("u2"), "prior.u2", 1)
     for nm, u in (("u1", u1), ("u2", u2)):

@@ -21,15 +21,26 @@ from sklearn.gaussian_process.kernels import Kernel
 
 from study.surrogate.gpr import fit_gpr, refit_fixed
 from study.surrogate.inputs import InputSpec
-from study.surrogate.prior import PRIOR_KIND
+from study.surrogate.prior import ATTENUATION_KIND, PRIOR_KIND, feature
 
-__all__ = ["DEFAULT_NODES", "build_prior", "fit_residual_gp", "target_prior_specs"]
+__all__ = [
+    "ATTENUATION_START",
+    "DEFAULT_NODES",
+    "build_prior",
+    "fit_attenuation",
+    "fit_residual_gp",
+    "target_prior_specs",
+]
 
 #: Table nodes in (xi1, xi2).  Guduru's s has kinks where the pull-off moves to another lobe;
 #: on the 5 x 5 x 3 benchmark grid (xi1 in [2, 12]) 33 x 17 nodes left the interpolated s up to
 #: 0.06 off the direct one (rms 0.009) and the fitted F_c median error at 2.5%, 65 x 33 at 0.3%.
 #: About 2100 analytic cycles, ~70 s at ~30 ms each on the 2-core machine (the Struve functions).
 DEFAULT_NODES = (65, 33)
+#: The attenuation's start: ``-ln g = 0.1 k l(mu)`` with ``k l = 0.7455 xi1 mu^-3/2`` (the ripple
+#: wavenumber times the interaction range, docs/physics.md), the size the BEM's s shows at
+#: k l ~ 0.5-12 (g ~ 0.93 at 0.5 down to ~0.2 at 12 on the benchmark's designs).
+ATTENUATION_START = (math.log(0.1 * 0.7455), 1.0, -1.5, 0.0)
 #: A column of H counts as absent (coefficient 0) below this RMS.
 _H_TINY = 1e-12
 
@@ -101,6 +112,43 @@ def build_prior(
         "valid": valid.tolist(),
         "interpolation": "bilinear in (u1, u2), clamped to the end nodes; 0 at invalid nodes",
     }
+
+
+def fit_attenuation(prior: dict, inputs: list[dict], U: np.ndarray, s: np.ndarray) -> dict:
+    """``prior.attenuation``: the amplitude factor ``g(xi1, mu)`` that best maps Guduru's table
+    onto the solver's ``s`` (least squares of ``s - s_G(xi1, g xi2)``).
+
+    The finite interaction range smooths the ripple: the BEM's ``s`` at ``(xi1, xi2, mu)`` is
+    close to Guduru's zero-range ``s`` at a smaller amplitude ``g xi2`` with ``g`` nearly
+    independent of ``xi2`` (on the benchmark's grid, within about 0.02-0.08 over xi2 in [-0.3,
+    0.3] at each (xi1, mu), including where Guduru's s is not monotonic in xi2) and falling with
+    ``xi1`` and ``1 / mu``.  ``g = exp(-exp(a . [1, ln xi1, ln mu, ln xi1 ln mu]))`` keeps it in
+    (0, 1).  Points with ``xi2 = 0`` carry no information and are skipped.
+
+    Parameters
+    ----------
+    prior : dict
+        The prior block of :func:`build_prior` (its table), without ``attenuation``.
+    inputs : list of dict
+        The model's input maps (``InputSpec.to_json``).
+    U, s : arrays
+        Training inputs in the unit cube and their ``s = ln(F_c / F_c,smooth)``.
+    """
+    from scipy.optimize import least_squares
+
+    U = np.asarray(U, dtype=float)
+    s = np.asarray(s, dtype=float)
+    use = np.abs(U[:, 1] - float(-inputs[1]["lo"]) / float(inputs[1]["scale"])) > 1e-12
+    Uu, su = U[use], s[use]
+    if len(su) < 4:
+        return {"kind": ATTENUATION_KIND, "coefficients": [-50.0, 0.0, 0.0, 0.0]}  # g = 1
+
+    def resid(a):
+        p = {**prior, "attenuation": {"kind": ATTENUATION_KIND, "coefficients": a}}
+        return feature(p, "s_guduru", Uu, inputs) - su
+
+    res = least_squares(resid, np.array(ATTENUATION_START), method="trf", diff_step=1e-4)
+    return {"kind": ATTENUATION_KIND, "coefficients": [float(v) for v in res.x]}
 
 
 def target_prior_specs() -> dict[str, dict]:

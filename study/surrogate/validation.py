@@ -8,7 +8,7 @@ dimensionless fractions.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
@@ -35,13 +35,17 @@ def cross_validate(
     n_restarts: int,
     seed: int,
     gp_setup: Mapping[str, tuple[Kernel | None, bool | str]] | None = None,
-    priors: Mapping[str, tuple[np.ndarray, np.ndarray]] | None = None,
+    priors: Mapping[str, tuple[np.ndarray, np.ndarray]]
+    | Callable[[np.ndarray], Mapping[str, tuple[np.ndarray, np.ndarray]]]
+    | None = None,
 ) -> dict:
     """k-fold CV of each GP: RMSE in transformed space, 95% coverage, F_c and regime errors.
 
     ``priors[name] = (o, H)``: that target's prior offset and basis at the training points
     (:mod:`study.surrogate.prior`); each fold then fits the residual GP and the prior's
     coefficients to its own training part (:func:`~study.surrogate.prior_fit.fit_residual_gp`).
+    ``priors`` may also be a callable ``train_rows -> {name: (o, H)}`` (the bases at all points
+    of a prior whose own parameters, the attenuation, are fitted to the fold's training rows).
     Also reported: the worst |z| (held-out error over predictive std) per target.
     """
     from sklearn.model_selection import KFold
@@ -54,10 +58,11 @@ def cross_validate(
     psd = {k: np.empty(n) for k in TARGETS}
     kf = KFold(n_splits=folds, shuffle=True, random_state=seed)
     for train, test in kf.split(U):
+        fold_priors = priors(train) if callable(priors) else priors
         for name in TARGETS:
             kernel, norm = (gp_setup or {}).get(name, (None, True))
-            if priors and name in priors:
-                o, H = priors[name]
+            if fold_priors and name in fold_priors:
+                o, H = fold_priors[name]
                 gp, _, c = fit_residual_gp(
                     U[train], Y[name][train], o[train], H[train],
                     n_restarts=n_restarts, seed=seed, kernel=kernel, normalize=norm,
