@@ -1,5 +1,6 @@
 // The surrogate's every output from docs/surrogate-format.md alone, in plain JavaScript (no libraries).
-// node examples/surrogate_eval.js MODEL.json xi1 xi2 mu   -> one JSON line, the keys of `ripple query --json`
+// node examples/surrogate_eval.js MODEL.json xi1 xi2 mu [delta_max]   -> one JSON line, the keys of `ripple query --json`
+// (delta_max: the fourth input of a format-4 model that has it, required there)
 const fs = require("fs");
 const Z = 1.959963984540054, TOL = 1e-9;
 
@@ -60,14 +61,16 @@ function smooth(tab, mu) {  // linear in (ln mu, ln F), the node's value at a no
   return Math.exp((1 - t) * Math.log(f[i]) + t * Math.log(f[i + 1]));
 }
 
-function predict(model, xi1, xi2, mu) {
-  const x = [xi1, xi2, mu], u = [], outside = [];
+function predict(model, xi1, xi2, mu, delta_max) {
+  const n = model.inputs.length, x = [xi1, xi2, mu, delta_max].slice(0, n), u = [], outside = [];
+  if (n === 4 && delta_max === undefined) throw new Error("delta_max is an input of this model");
+  if (delta_max !== undefined && !(delta_max > 0)) throw new Error(`delta_max = ${delta_max} must be > 0`);
   model.inputs.forEach((s, j) => {
     if (s.transform === "log10" && !(x[j] > 0)) throw new Error(`${s.name} must be > 0`);
     u.push(((s.transform === "log10" ? Math.log10(x[j]) : x[j]) - s.lo) / s.scale);
     if (u[j] < -TOL || u[j] > (s.hi - s.lo) / s.scale + TOL) outside.push(s.name);
   });
-  const U = model.X_train, out = { xi1, xi2, mu };
+  const U = model.X_train, out = n === 4 ? { xi1, xi2, mu, delta_max } : { xi1, xi2, mu };
   for (const g of Object.values(model.targets)) {
     const ks = U.map((b) => k(g.kernel, u, b));
     const m = g.y_std * ks.reduce((s, v, i) => s + v * g.alpha_[i], 0) + g.y_mean;

@@ -1,15 +1,19 @@
 """Phase diagrams of the surrogate, the numbers: strengthening vs weakening over (xi1, xi2) at
 fixed mu, and the condition curves drawn over them.
 
-Units contract: ``xi1``, ``xi2`` and ``mu`` are dimensionless (Guduru units); the strengthening
-ratio ``F_c / F_c,smooth(mu)`` is dimensionless (> 1: the ripple strengthens).
+Units contract: ``xi1``, ``xi2`` and ``mu`` are dimensionless (Guduru units), ``delta_max`` in
+c_r^2 / R; the strengthening ratio ``F_c / F_c,smooth(mu)`` is dimensionless (> 1: the ripple
+strengthens).
 
 What a panel at one ``mu`` holds (:func:`phase_panels`), drawn by
 :func:`study.plots.phase.phase_figure`:
 
 * the surrogate's ``F_c / F_c,smooth = exp(mean_s)`` on a grid uniform in the model's input
   transforms, and its ``P(strengthening)`` (boundary at 0.5, 95% band 0.025 / 0.975);
-* the training points whose ``mu`` lies near the panel's (within 10% of the transformed mu range).
+* the training points whose ``mu`` lies near the panel's (within 10% of the transformed mu range,
+  and of the delta_max range where ``delta_max`` is the model's fourth input);
+* for a model with a ``delta_max`` input, every panel at one ``delta_max``
+  (:func:`panel_delta_max`: the one asked for, inside the model's range, or its middle).
 
 The curves over every panel:
 
@@ -43,6 +47,7 @@ __all__ = [
     "guduru_field_for",
     "jump_curve",
     "monotonicity_curve",
+    "panel_delta_max",
     "phase_panels",
 ]
 
@@ -92,7 +97,7 @@ def guduru_field_for(model: Surrogate, n_xi1: int = 40, n_xi2: int = 30, delta_m
     for name, n in (("n_xi1", n_xi1), ("n_xi2", n_xi2)):
         if isinstance(n, bool) or not isinstance(n, int) or n < 4:
             raise ValueError(f"{name} = {n!r} must be an integer >= 4")
-    s1, s2, _ = model.inputs
+    s1, s2 = model.inputs[:2]
     x1 = s1.from_unit(np.linspace(0.0, 1.0, n_xi1))
     x2 = s2.from_unit(np.linspace(0.0, 1.0, n_xi2))
     return guduru_regime(x1, x2, delta_max)
@@ -117,6 +122,8 @@ class PhasePanel:
         The training points whose transformed ``mu`` lies within ``near`` of the panel's.
     log_xi1 : bool
         The model's xi1 input is log10-transformed (the map is drawn on a log axis).
+    delta_max : float or None
+        The panel's deepest approach (c_r^2 / R) for a model with a delta_max input, else None.
     """
 
     mu: float
@@ -128,6 +135,43 @@ class PhasePanel:
     train_xi1: np.ndarray
     train_xi2: np.ndarray
     log_xi1: bool
+    delta_max: float | None = None
+
+
+def panel_delta_max(model: Surrogate, delta_max: float | None = None) -> float | None:
+    """The ``delta_max`` of a model's panels: None for a model without that input (it answers at
+    its study's); else ``delta_max`` (inside the model's range) or the range's middle.
+
+    Raises
+    ------
+    ValueError
+        ``delta_max`` not finite and > 0, or outside the model's range (the message names it);
+        or, for a model without the input, unlike the single delta_max it was fitted at.
+    """
+    names = model.input_names
+    if delta_max is not None and not (math.isfinite(delta_max) and delta_max > 0):
+        raise ValueError(f"delta_max = {delta_max!r} must be finite and > 0 (c_r^2/R)")
+    if "delta_max" not in names:
+        fitted = model.study_delta_max
+        if (
+            delta_max is not None
+            and fitted is not None
+            and not math.isclose(delta_max, fitted, rel_tol=1e-12)
+        ):
+            raise ValueError(
+                f"delta_max = {delta_max:g}: this model was fitted at the single delta_max = "
+                f"{fitted:g} (not an input); fit a study with a delta_max axis to vary it"
+            )
+        return None
+    spec = model.inputs[names.index("delta_max")]
+    lo, hi = model.bounds["delta_max"]
+    if delta_max is None:
+        return float(spec.from_unit(np.array(0.5 * spec.u_max)))
+    if not lo * (1 - 1e-12) <= delta_max <= hi * (1 + 1e-12):
+        raise ValueError(
+            f"delta_max = {delta_max:g} is outside the model's range [{lo:g}, {hi:g}] (c_r^2/R)"
+        )
+    return float(delta_max)
 
 
 def phase_panels(
@@ -136,6 +180,7 @@ def phase_panels(
     *,
     n_grid: int = 160,
     near: float = 0.1,
+    delta_max: float | None = None,
 ) -> list[PhasePanel]:
     """The surrogate's phase map at each ``mu`` (see :class:`PhasePanel`).
 
@@ -147,7 +192,10 @@ def phase_panels(
     n_grid : int
         Grid points per axis of the xi1-xi2 map.
     near : float
-        Training points with ``|u_mu - u_mu(panel)| <= near`` (unit-cube mu) belong to a panel.
+        Training points with ``|u_mu - u_mu(panel)| <= near`` (unit-cube mu; and delta_max, for
+        a model with that input) belong to a panel.
+    delta_max : float, optional
+        The panels' deepest approach for a model with a delta_max input (:func:`panel_delta_max`).
 
     Returns
     -------
@@ -156,21 +204,26 @@ def phase_panels(
     Raises
     ------
     ValueError
-        A ``mu`` that is not finite and positive.
+        A ``mu`` that is not finite and positive; a bad ``delta_max`` (:func:`panel_delta_max`).
     """
+    dm = panel_delta_max(model, delta_max)
     mus = list(mu_values) if mu_values else default_mu_values(model)
     for m in mus:
         if not (math.isfinite(m) and m > 0):
             raise ValueError(f"mu = {m!r} must be finite and > 0")
-    s1, s2, s3 = model.inputs
+    s1, s2, s3 = model.inputs[:3]
     u = np.linspace(0.0, 1.0, n_grid)
     x1, x2 = s1.from_unit(u), s2.from_unit(u)
     G1, G2 = np.meshgrid(x1, x2)
     Xraw, U = model.X_raw, model.X_train
+    near_dm = np.ones(len(U), dtype=bool)
+    if dm is not None:
+        s4 = model.inputs[3]
+        near_dm = np.abs(U[:, 3] - s4.to_unit(np.array([dm]))[0]) <= near
     panels = []
     for m in mus:
-        p = model.predict(G1, G2, m)
-        sel = np.abs(U[:, 2] - s3.to_unit(np.array([m]))[0]) <= near
+        p = model.predict(G1, G2, m, delta_max=dm)
+        sel = near_dm & (np.abs(U[:, 2] - s3.to_unit(np.array([m]))[0]) <= near)
         panels.append(
             PhasePanel(
                 mu=float(m),
@@ -182,6 +235,7 @@ def phase_panels(
                 train_xi1=Xraw[sel, 0],
                 train_xi2=Xraw[sel, 1],
                 log_xi1=s1.transform == "log10",
+                delta_max=dm,
             )
         )
     return panels

@@ -24,6 +24,18 @@ DOC = REPO / "docs" / "surrogate-format.md"
 CONF = json.loads((DATA / "surrogate-conformance.json").read_text())
 
 
+def _query(entry: dict) -> tuple[np.ndarray, dict]:
+    """The cases' inputs (xi1, xi2, mu) and, for a model with a fourth input, its delta_max."""
+    pts = np.array([[c["xi1"], c["xi2"], c["mu"]] for c in entry["cases"]])
+    if "delta_max" in entry["cases"][0]:
+        return pts, {"delta_max": np.array([c["delta_max"] for c in entry["cases"]])}
+    return pts, {}
+
+
+def _refused(r: dict) -> tuple[list, dict]:
+    return r["input"][:3], ({"delta_max": r["input"][3]} if len(r["input"]) > 3 else {})
+
+
 def _agree(got: dict, exp: dict, where: str) -> None:
     assert list(got) == list(exp), where
     for k, e in exp.items():
@@ -37,13 +49,14 @@ def _agree(got: dict, exp: dict, where: str) -> None:
 @pytest.mark.parametrize("entry", CONF["models"], ids=lambda m: m["name"])
 def test_numpy_evaluator_reproduces_the_conformance_file(entry):
     model = ev.check(json.loads(json.dumps(entry["model"])))
-    pts = np.array([[c["xi1"], c["xi2"], c["mu"]] for c in entry["cases"]])
-    for i, (got, exp) in enumerate(zip(ev.records(ev.predict(model, *pts.T)), entry["cases"],
-                                       strict=True)):  # fmt: skip
+    pts, dm = _query(entry)
+    for i, (got, exp) in enumerate(zip(ev.records(ev.predict(model, *pts.T, **dm)),
+                                       entry["cases"], strict=True)):  # fmt: skip
         _agree(got, exp, f"{entry['name']} case {i}")
     for r in entry["refused"]:
+        args, kw = _refused(r)
         with pytest.raises(ValueError, match=r["error"]):
-            ev.predict(model, *r["input"])
+            ev.predict(model, *args, **kw)
 
 
 @pytest.mark.parametrize("entry", CONF["models"], ids=lambda m: m["name"])
@@ -51,13 +64,14 @@ def test_package_prediction_reproduces_the_conformance_file(entry):
     """scikit-learn's GP (the package's Surrogate) gives the same numbers to the file's
     tolerance: the file pins the package, not only the evaluator."""
     model = from_json(entry["model"])
-    pts = np.array([[c["xi1"], c["xi2"], c["mu"]] for c in entry["cases"]])
-    for i, (got, exp) in enumerate(zip(model.predict(*pts.T).records(), entry["cases"],
+    pts, dm = _query(entry)
+    for i, (got, exp) in enumerate(zip(model.predict(*pts.T, **dm).records(), entry["cases"],
                                        strict=True)):  # fmt: skip
         _agree({k: got[k] for k in exp}, exp, f"{entry['name']} case {i}")
     for r in entry["refused"]:
+        args, kw = _refused(r)
         with pytest.raises(ValueError, match=r["error"]):
-            model.predict(*r["input"])
+            model.predict(*args, **kw)
 
 
 def test_the_page_states_what_the_file_uses():
@@ -77,7 +91,7 @@ def test_javascript_evaluator_written_from_the_page():
         "const {predict} = require(process.argv[1]);"
         "const c = JSON.parse(require('fs').readFileSync(process.argv[2], 'utf8'));"
         "console.log(JSON.stringify(c.models.map((m) => ({"
-        "  cases: m.cases.map((q) => predict(m.model, q.xi1, q.xi2, q.mu)),"
+        "  cases: m.cases.map((q) => predict(m.model, q.xi1, q.xi2, q.mu, q.delta_max)),"
         "  refused: m.refused.map((r) => { try { predict(m.model, ...r.input); return null; }"
         "                                 catch (e) { return e.message; } })}))));"
     )

@@ -1,4 +1,8 @@
-"""``ripple phase-diagram``: strengthening/weakening map of a surrogate, one panel per mu (PNG)."""
+"""``ripple phase-diagram``: strengthening/weakening map of a surrogate, one panel per mu (PNG).
+
+A model with a ``delta_max`` input (its study varied the preload) is drawn at one delta_max
+(``--delta-max``, inside the model's range; default its middle).  No units beyond those of
+:mod:`study.phase`."""
 
 from __future__ import annotations
 
@@ -34,8 +38,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--delta-max",
         type=float,
         default=None,
-        help="deepest approach of Guduru's cycle, c_r^2/R (default 1, every preset's [run] "
-        "delta_max; the model file does not record it)",
+        help="deepest approach Delta_max, c_r^2/R: the panels' for a model whose study varied it "
+        "(default: the middle of its range), and that of Guduru's cycle (default: the panels', "
+        "else the model's recorded study delta_max, else 1)",
     )
 
 
@@ -55,17 +60,24 @@ def run(args: argparse.Namespace) -> int:
                 f"ripple phase-diagram: warning: mu = {m:g} is outside the training range "
                 f"[{lo:g}, {hi:g}]; that panel is extrapolated\n"
             )
+    from study.phase import panel_delta_max
+
+    dm = panel_delta_max(model, args.delta_max)  # None: the model has no delta_max input
+    fitted = model.study_delta_max
+    if dm is None and args.delta_max is not None and fitted is None and not args.guduru:
+        raise ValueError(
+            "--delta-max: this model records no delta_max (not an input) and answers at its "
+            "study's; it sets Guduru's overlay only: add --guduru"
+        )
     guduru = None
     if args.guduru:
         from study.phase import guduru_field_for
 
-        delta_max = args.delta_max if args.delta_max is not None else 1.0
+        at = [v for v in (dm, args.delta_max, fitted) if v is not None]
         n1, n2 = args.guduru_grid
-        guduru = guduru_field_for(model, n1, n2, delta_max=delta_max)
-    elif args.delta_max is not None:
-        raise ValueError("--delta-max applies to Guduru's overlay only; add --guduru")
+        guduru = guduru_field_for(model, n1, n2, delta_max=at[0] if at else 1.0)
     out = plot_phase_diagram(
-        model, args.out, args.mu, n_grid=args.grid, dpi=args.dpi, guduru=guduru
+        model, args.out, args.mu, n_grid=args.grid, dpi=args.dpi, guduru=guduru, delta_max=dm
     )
     print(f"phase diagram written to {out}")
     return 0

@@ -4,6 +4,11 @@ The query path is numpy only: :mod:`study.surrogate.eval` (the reference evaluat
 ``docs/surrogate-format.md``) answers, with the same numbers as :meth:`Surrogate.predict`, and
 neither scikit-learn nor scipy is imported.
 
+``--delta-max`` (c_r^2 / R; a ``delta_max`` column or key on stdin) is the fourth input of a model
+fitted to a study whose preload varies (required there, and refused outside the model's
+delta_max range: a GP's extrapolation in preload is not an answer); a model fitted at one
+delta_max accepts only that value.
+
 With ``--stdin csv`` (header ``xi1,xi2,mu``) or ``--stdin jsonl`` (objects with keys ``xi1``,
 ``xi2``, ``mu``) it reads points from standard input and writes one JSON object per input line on
 standard output as soon as that line is read (flushed), so that another program can keep the pipe
@@ -17,7 +22,7 @@ With ``--si`` the scene is physical (SI units: ``--radius --modulus --work-of-ad
 dimensionless scene, ``pull_off_force_newton``, ``dissipated_energy_joule`` and, where ``mu`` lies
 outside the model's box, the model that applies there (:mod:`study.surrogate.physical`).
 
-Units contract: ``xi1``, ``xi2``, ``mu`` dimensionless; ``F_c`` in 3 pi R w, ``W_d`` in
+Units contract: ``xi1``, ``xi2``, ``mu`` dimensionless, ``delta_max`` in c_r^2 / R; ``F_c`` in 3 pi R w, ``W_d`` in
 3 pi w c_r^2 (SI mode: also newtons and joules).
 """
 
@@ -69,6 +74,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--xi2", type=float, nargs="+", help="ripple amplitude(s) xi2")
     parser.add_argument("--mu", type=float, nargs="+", help="Tabor parameter(s) mu")
     parser.add_argument(
+        "--delta-max",
+        type=float,
+        nargs="+",
+        default=None,
+        help="deepest approach(es) Delta_max, c_r^2/R: required by a model whose study varied it "
+        "(its fourth input); a model fitted at one delta_max accepts only that value",
+    )
+    parser.add_argument(
         "--stdin",
         choices=("csv", "jsonl"),
         help="read points from stdin (CSV with a header, or JSON lines) and answer each line as "
@@ -103,7 +116,7 @@ def _keys(si: bool) -> tuple[tuple[str, ...], tuple[str, ...]]:
     if si:
         names = tuple(k.replace("-", "_") for k in _SI_OPTIONS)
         return names[:-1], names[-1:]
-    return _XI, ()
+    return _XI, ("delta_max",)
 
 
 def _parse_json(line: str, i: int, si: bool) -> dict:
@@ -148,7 +161,24 @@ def _answer(model: dict, values: dict, si: bool) -> dict:
         from study.surrogate.physical import si_record
 
         return si_record(model, values)
-    return ev.records(ev.predict(model, *(values[k] for k in _XI)))[0]
+    recs = ev.records(
+        ev.predict(model, *(values[k] for k in _XI), delta_max=values.get("delta_max"))
+    )
+    _refuse_outside_delta_max(model, recs)
+    return recs[0]
+
+
+def _refuse_outside_delta_max(model: dict, recs: list[dict]) -> None:
+    """A delta_max outside the model's range is an error here (not an extrapolation flag)."""
+    from study.surrogate import eval as ev
+
+    for r in recs:
+        if "delta_max" in r["outside"]:
+            lo, hi = ev.bounds(model)["delta_max"]
+            raise ValueError(
+                f"delta_max = {r['delta_max']:g} is outside the model's range [{lo:g}, {hi:g}] "
+                "(c_r^2/R; the preloads its study ran)"
+            )
 
 
 def _stream(model: dict, fmt: str, si: bool) -> int:
@@ -193,10 +223,13 @@ def run(args: argparse.Namespace) -> int:
     si_given = [k for k, v in _si_values(args).items() if v is not None]
     if si_given and not args.si:
         raise ValueError(f"--{si_given[0].replace('_', '-')} needs --si (a physical scene)")
-    if args.si and any(given):
-        raise ValueError("--si takes the scene in SI units; drop --xi1/--xi2/--mu")
+    if args.si and (any(given) or args.delta_max):
+        raise ValueError(
+            "--si takes the scene in SI units; drop --xi1/--xi2/--mu/--delta-max "
+            "(--delta-max-m gives the preload in metres)"
+        )
     if args.stdin:
-        if any(given) or si_given:
+        if any(given) or si_given or args.delta_max:
             raise ValueError("give points either as options or on --stdin, not both")
         model = ev.load(path)
         return _stream(model, args.stdin, args.si)
@@ -212,14 +245,19 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(
             "--xi1, --xi2 and --mu are all required (or use --si, or --stdin csv|jsonl)"
         )
-    lens = {len(args.xi1), len(args.xi2), len(args.mu)} - {1}
+    given_lists = [args.xi1, args.xi2, args.mu] + ([args.delta_max] if args.delta_max else [])
+    lens = {len(v) for v in given_lists} - {1}
     if len(lens) > 1:
+        counts = "/".join(str(len(v)) for v in given_lists)
         raise ValueError(
-            f"--xi1/--xi2/--mu have {len(args.xi1)}/{len(args.xi2)}/{len(args.mu)} values; give "
-            "equal counts or single values (which are repeated)"
+            f"--xi1/--xi2/--mu{'/--delta-max' if args.delta_max else ''} have {counts} values; "
+            "give equal counts or single values (which are repeated)"
         )
     model = ev.load(path)
-    recs = ev.records(ev.predict(model, args.xi1, args.xi2, args.mu))
+    n = max(len(v) for v in given_lists)
+    rep = [v if len(v) == n else v * n for v in given_lists]  # lists of 1 repeated
+    recs = ev.records(ev.predict(model, *rep[:3], delta_max=rep[3] if args.delta_max else None))
+    _refuse_outside_delta_max(model, recs)
     if args.json:
         for r in recs:
             sys.stdout.write(json.dumps(r, allow_nan=False) + "\n")
@@ -237,12 +275,15 @@ def run(args: argparse.Namespace) -> int:
             where = applicable_model(r["xi1"], r["xi2"], r["mu"], b["mu"])
             cmd = f": {where['command']}" if where["command"] else ""
             sys.stderr.write(f"ripple query: note: {where['note']}{cmd}\n")
-    head = f"{'xi1':>9} {'xi2':>9} {'mu':>8} " + " ".join(f"{h:>10}" for _, h in _HUMAN)
-    print(head + "  extrap")
+    dm = "delta_max" in recs[0]
+    head = f"{'xi1':>9} {'xi2':>9} {'mu':>8} " + (f"{'delta_max':>9} " if dm else "")
+    print(head + " ".join(f"{h:>10}" for _, h in _HUMAN) + "  extrap")
     for r in recs:
         vals = " ".join(f"{r[k]:>10.4g}" for k, _ in _HUMAN)
         flag = ",".join(r["outside"]) if r["extrapolated"] else "-"
-        print(f"{r['xi1']:>9.4g} {r['xi2']:>9.4g} {r['mu']:>8.4g} {vals}  {flag}")
+        scene = f"{r['xi1']:>9.4g} {r['xi2']:>9.4g} {r['mu']:>8.4g} "
+        scene += f"{r['delta_max']:>9.4g} " if dm else ""
+        print(f"{scene}{vals}  {flag}")
     return 0
 
 

@@ -99,6 +99,7 @@ def plot_phase_diagram(
     dpi: int = 120,
     near: float = 0.1,
     guduru=None,
+    delta_max: float | None = None,
 ) -> Path:
     """Draw one panel per ``mu`` and save a PNG (see :func:`phase_figure` for the arguments).
 
@@ -106,7 +107,9 @@ def plot_phase_diagram(
     -------
     Path
     """
-    fig = phase_figure(model, mu_values, n_grid=n_grid, near=near, guduru=guduru)
+    fig = phase_figure(
+        model, mu_values, n_grid=n_grid, near=near, guduru=guduru, delta_max=delta_max
+    )
     out = Path(out)
     fig.savefig(out, dpi=dpi)
     plt.close(fig)
@@ -120,6 +123,7 @@ def phase_figure(
     n_grid: int = 160,
     near: float = 0.1,
     guduru=None,
+    delta_max: float | None = None,
 ):
     """The phase-diagram figure, one panel per ``mu``.
 
@@ -136,13 +140,16 @@ def phase_figure(
         Guduru's regime field (e.g. from :func:`study.phase.guduru_field_for`): its
         ``F_c = 1/2`` boundary and invalid region are drawn over every panel (the field does not
         depend on mu).
+    delta_max : float, optional
+        For a model with a delta_max input: the panels' delta_max (default: the middle of its
+        range; :func:`study.phase.panel_delta_max`).
 
     Returns
     -------
     matplotlib.figure.Figure
         The caller saves and closes it.
     """
-    panels = phase_panels(model, mu_values, n_grid=n_grid, near=near)
+    panels = phase_panels(model, mu_values, n_grid=n_grid, near=near, delta_max=delta_max)
     ratios = [p.ratio for p in panels]
     # One colour scale for all panels, geometrically symmetric about 1.
     r = max(float(np.max(np.abs(np.log(q)))) for q in ratios)
@@ -201,7 +208,8 @@ def phase_figure(
             ax.set_xscale("log")
             # plain numbers at 1-2-5 steps: the default minor labels of a short decade overlap
             plain_log_ticks(ax, "x")
-        ax.set_title(f"μ = {p.mu:.3g}" + ("  (extrapolated μ)" if p.extrapolated else ""))
+        dm_text = "" if p.delta_max is None else f", Δ_max = {p.delta_max:.3g}"
+        ax.set_title(f"μ = {p.mu:.3g}{dm_text}" + ("  (extrapolated μ)" if p.extrapolated else ""))
         ax.set_xlabel("ξ1 (ripple wavenumber k c_r)")
     axes[0].set_ylabel("ξ2 (ripple amplitude 3πAR / 4c_r²)")
     # Legend entries for the contours, which have no artist labels of their own.

@@ -9,8 +9,8 @@ The acquisition works on the regime GP ``s = ln(F_c / F_c,smooth(mu))`` (dimensi
   regions where the straddle rule is confidently (but perhaps wrongly) certain.
 
 Both are evaluated on a dense scrambled Sobol candidate set inside the training box (the unit cube
-of the model's input transform): in 3-D that is cheaper and more robust than optimising the
-acquisition by gradients.  A batch for the cluster is built by a kriging believer loop (as emukit's
+of the model's input transform, over ``delta_max`` too where it is the model's fourth input): in
+3-D or 4-D that is cheaper and more robust than optimising the acquisition by gradients.  A batch for the cluster is built by a kriging believer loop (as emukit's
 ``GreedyBatchPointCalculator``): the chosen point is added with ``y = predicted mean``, the GP is
 refit with ``optimizer=None`` (hyperparameters fixed), which shrinks ``sigma`` around it, and the
 next point is chosen.  Hyperparameters are refit once per batch, after the real evaluations.
@@ -92,7 +92,8 @@ def candidate_box(
 
 
 def study_bounds(store_path: str | Path) -> dict[str, tuple[float, float]]:
-    """The domain a store's spec declares: ``{name: (min, max)}`` per axis (grids: their extent)."""
+    """The domain a store's spec declares: ``{name: (min, max)}`` per axis (grids: their extent;
+    ``delta_max`` and ``stiffness`` too where they are axes)."""
     from study.spec import SweepSpec
     from study.store import open_group
 
@@ -102,6 +103,21 @@ def study_bounds(store_path: str | Path) -> dict[str, tuple[float, float]]:
         vals = np.asarray(ax.grid_values() if not ax.is_sampled else (ax.min, ax.max), float)
         out[name] = (float(vals.min()), float(vals.max()))
     return out
+
+
+def _check_columns(store_path: str | Path, model: Surrogate) -> None:
+    """Refuse a model whose inputs are not the store's point columns (what extend_sweep takes)."""
+    from study.store import open_group, point_axes
+
+    if not (Path(store_path) / "zarr.json").exists():
+        return  # not a store (yet): the extend callable that writes it answers for its columns
+    axes = point_axes(open_group(Path(store_path), mode="r"))
+    if tuple(axes) != model.input_names:
+        raise ValueError(
+            f"{store_path}: its points are ({', '.join(axes)}) but the model's inputs are "
+            f"({', '.join(model.input_names)}); refine needs a model fitted to this store "
+            "(a stiffness axis: one model per stiffness, which refine cannot extend)"
+        )
 
 
 def select_batch(
@@ -115,7 +131,8 @@ def select_batch(
     exclude_tol: float = 1e-6,
     bounds: Mapping[str, tuple[float, float]] | None = None,
 ) -> np.ndarray:
-    """Choose ``q`` new points (original units, ``(q, 3)``) by straddle/max-variance + believer.
+    """Choose ``q`` new points (original units, ``(q, n_inputs)``: xi1, xi2, mu[, delta_max]) by
+    straddle/max-variance + believer.
 
     Parameters
     ----------
@@ -142,7 +159,8 @@ def select_batch(
         raise ValueError(f"batch size q = {q} must be >= 1")
     if not 0.0 <= variance_fraction <= 1.0:
         raise ValueError(f"variance_fraction = {variance_fraction} must be in [0, 1]")
-    C = sobol_candidates(max(n_candidates, 2 * q), seed=seed)
+    # one candidate dimension per input: delta_max too, where it is the model's fourth input
+    C = sobol_candidates(max(n_candidates, 2 * q), seed=seed, d=len(model.inputs))
     lo, hi = candidate_box(model, bounds)
     C = lo + C * (hi - lo)
     d_min = np.min(np.linalg.norm(C[:, None, :] - model.X_train[None, :, :], axis=-1), axis=1)
@@ -204,10 +222,14 @@ def refine(
     :func:`study.sweep.run_sweep`): no other sweep writes between a batch and the refit that
     chooses the next one, and each batch's ``extend`` runs under the same lease.
 
+    A store whose ``delta_max`` is an axis (the model's fourth input) is refined over it too: the
+    points are ``(xi1, xi2, mu, delta_max)``, the store's columns.  A store with a stiffness axis
+    is refused (a model describes one stiffness).
+
     Returns
     -------
     (Surrogate, ndarray)
-        The refit model and the ``(budget, 3)`` points that were added.
+        The refit model and the ``(budget, n_inputs)`` points that were added.
     """
     if budget < 1:
         raise ValueError(f"budget = {budget} must be >= 1")
@@ -218,6 +240,7 @@ def refine(
         from study.sweep import extend_sweep as extend
     if not isinstance(model, Surrogate):
         model = load(model)
+    _check_columns(store_path, model)
     opts = dict(model.fit_options)
     fit_kw = {
         "n_restarts": int(opts.get("n_restarts", 5)),

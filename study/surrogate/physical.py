@@ -118,6 +118,11 @@ def si_record(model: dict, values: dict) -> dict:
             msg = msg.replace(name, key)
         raise ValueError(msg) from None
     dm = values.get("delta_max_m")
+    has_dm = any(sp["name"] == "delta_max" for sp in model["inputs"])
+    if has_dm and dm is None:
+        lo, hi = ev.bounds(model)["delta_max"]
+        raise ValueError(f"--delta-max-m is needed: this model's delta_max is an input (trained "
+                         f"on [{lo:g}, {hi:g}] c_r^2/R)")  # fmt: skip
     delta_max = 1.0 if dm is None else float(dm) / phys.delta_unit_m
     scene, mu = _scene(phys, delta_max)
     xi1, notes = scene.xi1, []
@@ -127,14 +132,16 @@ def si_record(model: dict, values: dict) -> dict:
         # smooth-sphere limit is exactly 0.
         xi1 = ev.bounds(model)["xi1"][0]
         notes.append(f"smooth sphere: the model is asked at xi2 = 0, xi1 = {xi1:.4g}")
-    rec = ev.records(ev.predict(model, xi1, scene.xi2, mu))[0]
+    rec = ev.records(
+        ev.predict(model, xi1, scene.xi2, mu, delta_max=scene.delta_max if has_dm else None)
+    )[0]
     f, e = phys.force_unit_n, phys.energy_unit_j
     out = {
         "xi1": scene.xi1,
         "xi2": scene.xi2,
         "mu": mu,
         "delta_max": scene.delta_max,
-        **{k: v for k, v in rec.items() if k not in ("xi1", "xi2", "mu")},
+        **{k: v for k, v in rec.items() if k not in ("xi1", "xi2", "mu", "delta_max")},
         "pull_off_force_newton": rec["pull_off_force"] * f,
         "pull_off_force_newton_lo95": rec["pull_off_force_lo95"] * f,
         "pull_off_force_newton_hi95": rec["pull_off_force_hi95"] * f,
@@ -144,10 +151,16 @@ def si_record(model: dict, values: dict) -> dict:
         "force_unit_newton": f,
         "energy_unit_joule": e,
     }
-    if dm is not None and abs(delta_max - 1.0) > 1e-9:
+    fitted = ev.study_delta_max(model)
+    if not has_dm and dm is not None and abs(delta_max - (fitted or 1.0)) > 1e-9:
+        at = (
+            f"{fitted:g}"
+            if fitted is not None
+            else "1 in every preset; the file does not record it"
+        )
         notes.append(
             f"delta_max = {delta_max:.4g} c_r^2/R; the model was fitted to cycles to the store's "
-            "delta_max (1 in every preset; the file does not record it), so W_d is for that depth"
+            f"delta_max ({at}), so W_d is for that depth"
         )
     where = applicable_model(scene.xi1, scene.xi2, mu, ev.bounds(model)["mu"])
     if "mu" not in rec["outside"]:

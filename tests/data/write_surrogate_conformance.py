@@ -4,7 +4,9 @@ for implementations of ``docs/surrogate-format.md`` in other languages.
     python tests/data/write_surrogate_conformance.py
 
 The file embeds two small model files written by the package (``surrogate_v2.json``: format 2
-with the regime GP's smooth-sphere limit, ``surrogate_v1.json``: format 1) and, per model, queries
+with the regime GP's smooth-sphere limit, ``surrogate_v1.json``: format 1), a format-4 model with
+the fourth input ``delta_max`` (fitted here, deterministically, to 32 points of an analytic toy:
+:func:`delta_max_model`) and, per model, queries
 inside the training box, on and just beyond its faces (the box test's tolerance), far outside in
 each input, on the smooth-sphere plane xi2 = 0, at training points, and refused inputs (a
 log-mapped xi1 <= 0) with the start of the error.  Outputs are every key ``ripple query`` prints
@@ -27,8 +29,32 @@ OUT = HERE / "surrogate-conformance.json"
 RTOL = ATOL = 1e-9
 
 
+def delta_max_model() -> dict:
+    """A format-4 model with a ``delta_max`` input: the package's fit (2 restarts, seed 0) to 32
+    Sobol points of a smooth toy in (xi1, xi2, mu, delta_max) (its numbers mean nothing; the
+    file pins how such a model is evaluated)."""
+    from scipy.stats import qmc
+
+    from study.surrogate import fit_arrays
+
+    u = qmc.Sobol(d=4, scramble=True, seed=3).random_base2(5)
+    X = np.column_stack(
+        [2.0 * 6.0 ** u[:, 0], -0.3 + 0.6 * u[:, 1], 0.8 + 1.2 * u[:, 2], 0.5 + 1.5 * u[:, 3]]
+    )
+    s = X[:, 1] * np.sin(np.log(X[:, 0]) * 2.0) * (1.0 + 0.2 * X[:, 3]) / X[:, 2]
+    fs = 0.55 + 0.01 * np.log(np.array([0.8, 2.0]))
+    fc = np.exp(np.log(0.55 + 0.01 * np.log(X[:, 2])) + s)
+    wd = 0.01 + 0.02 * np.abs(X[:, 1]) * X[:, 3]
+    model = fit_arrays(X, fc, wd, {"mu": [0.8, 2.0], "pull_off_force": fs}, n_restarts=2,
+                       cv_folds=0)  # fmt: skip
+    return json.loads(json.dumps(model.to_json(), allow_nan=False))
+
+
 def _queries(model: dict) -> tuple[list[list[float]], list[dict]]:
-    """(answered points, refused points) for ``model``."""
+    """(answered points, refused points) for ``model``; a model with a fourth input (delta_max)
+    gets it at the box's middle, random inside it, on and beyond its faces."""
+    if len(model["inputs"]) == 4:
+        return _queries_delta_max(model)
     b = ev.bounds(model)
     (x1lo, x1hi), (x2lo, x2hi), (mlo, mhi) = b["xi1"], b["xi2"], b["mu"]
     mid = [np.sqrt(x1lo * x1hi), 0.5 * (x2lo + x2hi), 0.5 * (mlo + mhi)]
@@ -65,19 +91,50 @@ def _queries(model: dict) -> tuple[list[list[float]], list[dict]]:
     return [[float(v) for v in p] for p in pts], refused
 
 
+def _queries_delta_max(model: dict) -> tuple[list[list[float]], list[dict]]:
+    b = ev.bounds(model)
+    model3 = {**model, "inputs": model["inputs"][:3]}  # the first three inputs' cases, reused
+    pts3, _ = _queries({**model3, "X_train_raw": [r[:3] for r in model["X_train_raw"]]})
+    dlo, dhi = b["delta_max"]
+    dmid = 0.5 * (dlo + dhi)
+    rng = np.random.default_rng(7)
+    pts = [[*p, float(rng.uniform(dlo, dhi))] for p in pts3[:6]]  # inside
+    pts += [[*p, dmid] for p in pts3[6:-3]]
+    pts += [list(map(float, x)) for x in np.asarray(model["X_train_raw"])[:3]]  # training points
+    mid = [*pts3[6][:2], 0.5 * sum(b["mu"])]
+    pts += [
+        [*mid, dlo],  # on the delta_max faces: inside
+        [*mid, dhi],
+        [*mid, dhi * (1 + 1e-12)],  # beyond by less than the tolerance: inside
+        [*mid, dhi * 1.5],  # outside in delta_max only
+        [*mid, dlo / 2.0],
+    ]
+    refused = [
+        {"input": mid, "error": "delta_max is an input of this model"},
+        {"input": [*mid, 0.0], "error": "must be > 0"},
+        {"input": [*mid, -1.0], "error": "must be > 0"},
+    ]
+    return [[float(v) for v in p] for p in pts], refused
+
+
 def build() -> dict:
     models = []
-    for name in ("surrogate_v2.json", "surrogate_v1.json"):
-        model = json.loads((HERE / name).read_text())
+    for name in ("surrogate_v2.json", "surrogate_v1.json", "delta_max (format 4)"):
+        if name.endswith(".json"):
+            model = json.loads((HERE / name).read_text())
+        else:
+            model = delta_max_model()
         pts, refused = _queries(model)
-        cases = ev.records(
-            ev.predict(ev.check(json.loads((HERE / name).read_text())), *np.array(pts).T)
-        )
+        P = np.array(pts).T
+        checked = ev.check(json.loads(json.dumps(model)))
+        dm = P[3] if len(P) == 4 else None
+        cases = ev.records(ev.predict(checked, *P[:3], delta_max=dm))
         models.append({"name": name, "model": model, "cases": cases, "refused": refused})
     return {
         "about": (
             "Conformance cases for docs/surrogate-format.md: for each embedded model file, every "
-            "case is one query (xi1, xi2, mu) with the outputs ripple query prints, written by "
+            "case is one query (xi1, xi2, mu, and delta_max for a model with that fourth input) "
+            "with the outputs ripple query prints, written by "
             "study/surrogate/eval.py (tests/data/write_surrogate_conformance.py). An "
             "implementation agrees when every number is within atol + rtol |expected|, the "
             "booleans and the 'outside' lists are equal, and each 'refused' input is refused."

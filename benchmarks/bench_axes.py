@@ -1,0 +1,243 @@
+"""Adaptive sampling against uniform designs at equal runs, over a box that includes the preload.
+
+Issue 17: the comparison of ``ripple refine`` (straddle on the regime GP, a quarter of
+max-variance picks) with a uniform grid and a Sobol design at the same number of solver runs,
+redone with the surrogate that takes ``delta_max`` as its fourth input, on the real solver.
+
+Units contract: xi1, xi2, mu dimensionless (Guduru units); delta_max in c_r^2 / R; F_c in
+3 pi R w; W_d in 3 pi w c_r^2; s = ln(F_c / F_c,smooth(mu)) dimensionless; errors are fractions.
+
+Box: xi1 in [2, 12] (log), xi2 in [-0.3, 0.3], mu in [0.8, 2], delta_max in [0.5, 2]; default
+solver settings, displacement control.  Designs of ``N`` = 72 runs each (a study's store each,
+run by ``study.sweep.run_sweep`` on one local Dask worker):
+
+* ``grid``: 3 (xi1, log) x 4 (xi2: +-0.1, +-0.3, no smooth-sphere row: s = 0 there is built into
+  the regime GP) x 2 (mu) x 3 (delta_max) = 72;
+* ``sobol``: 72 scrambled Sobol points (seed 7) over the box;
+* ``refine``: a 24-point Sobol start (seed 11) and 48 runs of ``study.surrogate.active.refine``
+  in 4 batches of 12 over the same box (``bounds`` = the box).
+
+Held out: ``--n-test`` scenes (default 48) drawn uniformly (seed 2026; xi1 log-uniform) over the
+box, solved independently (``study.workers.solve_point``, one process), each with the smooth
+sphere at its own mu for the regime.  Every surrogate is ``study.surrogate.fit_store`` on the
+design's store (the plain GP: the physics prior is Guduru's cycle at one delta_max, refused for
+a varying one), 5 restarts.  Scored as ``benchmarks/bench_prior.py`` scores (F_c median and
+worst relative error, regime on rippled scenes, W_d error relative to max(W_d, 0.005), the worst
+absolute W_d error, 95% coverage and worst |z| per GP in its transformed space).
+
+Run (the stores and the held-out runs are kept in ``--work``; a re-run resumes and refits)::
+
+    python benchmarks/bench_axes.py [--work /tmp/bench_axes] [--n-test 48] [--json]
+
+Measured: see the closing table printed by the run, and CHANGELOG / README for the numbers quoted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from _common import machine  # sets OMP/OpenBLAS/MKL/numba threads to 1 unless set
+
+BOX = {"xi1": (2.0, 12.0), "xi2": (-0.3, 0.3), "mu": (0.8, 2.0), "delta_max": (0.5, 2.0)}
+N_RUNS = 72
+N_START = 24
+BATCH = 12
+#: W_d errors relative to max(W_d, WD_FLOOR): the issue's measure (near-zero loops).
+WD_FLOOR = 0.005
+Z95 = 1.959963984540054
+
+
+def _bounds(name: str) -> dict:
+    lo, hi = BOX[name]
+    return {"min": lo, "max": hi, **({"scale": "log"} if name == "xi1" else {})}
+
+
+def grid_spec() -> dict:
+    return {
+        "description": "bench_axes grid",
+        "axes": {
+            "xi1": {"min": 2.0, "max": 12.0, "num": 3, "scale": "log"},
+            "xi2": [-0.3, -0.1, 0.1, 0.3],
+            "mu": [0.8, 2.0],
+            "delta_max": [0.5, 1.0, 2.0],
+        },
+    }
+
+
+def sobol_spec(n: int, seed: int) -> dict:
+    return {
+        "description": f"bench_axes sobol {n}",
+        "axes": {k: _bounds(k) for k in BOX},
+        "sample": {"method": "sobol", "n": n, "seed": seed},
+    }
+
+
+def test_points(n: int, seed: int = 2026) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    lo, hi = np.log(BOX["xi1"])
+    return np.column_stack(
+        [np.exp(rng.uniform(lo, hi, n))] + [rng.uniform(*BOX[k], n) for k in list(BOX)[1:]]
+    )
+
+
+def held_out(path: Path, n: int) -> dict:
+    """The held-out scenes' solver runs (cached in ``path``)."""
+    if path.exists():
+        z = dict(np.load(path))
+        if len(z["X"]) == n:
+            return z
+    from solver.settings import Settings
+    from study.workers import solve_point
+
+    st = Settings().to_dict()
+    X = test_points(n)
+    fc, wd, fs = (np.full(n, np.nan) for _ in range(3))
+    for i, (a, b, m, dm) in enumerate(X):
+        r = solve_point(i, float(a), float(b), float(m), float(dm), st, "bench_axes")
+        if r["status"] == "done":
+            fc[i], wd[i] = r["pull_off_force"], r["dissipated_energy"]
+        r = solve_point(i, 0.0, 0.0, float(m), float(dm), st, "bench_axes", kind="smooth")
+        if r["status"] == "done":
+            fs[i] = r["pull_off_force"]
+    out = {"X": X, "fc": fc, "wd": wd, "fs": fs}
+    np.savez(path, **out)
+    return out
+
+
+def score(model, test: dict) -> dict:
+    ok = np.isfinite(test["fc"]) & np.isfinite(test["wd"]) & np.isfinite(test["fs"])
+    X, fc, wd, fs = test["X"][ok], test["fc"][ok], test["wd"][ok], test["fs"][ok]
+    s_true = np.log(fc / fs)
+    p = model.predict(*X.T)
+    fe = np.abs(p.pull_off_force - fc) / fc
+    wde = np.abs(p.dissipated_energy - wd)
+    U = model.to_unit(X)
+    c = model.transforms["asinh_dissipated_energy"]["scale"]
+    cal = {}
+    for name, y in (
+        ("log_pull_off_force", np.log(fc)),
+        ("asinh_dissipated_energy", np.arcsinh(wd / c)),
+        ("s", s_true),
+    ):
+        m, sd = model.predict_latent(U, name)
+        z = (m - y) / sd
+        cal[name] = {"coverage95": float(np.mean(np.abs(z) <= Z95)),
+                     "max_abs_z": float(np.max(np.abs(z)))}  # fmt: skip
+    rippled = X[:, 1] != 0.0
+    i = int(np.argmax(fe))
+    return {
+        "n_test": int(ok.sum()),
+        "fc_median": float(np.median(fe)),
+        "fc_worst": float(fe[i]),
+        "fc_worst_at": [round(float(v), 4) for v in X[i]],
+        "regime": float(np.mean((p.s > 0)[rippled] == (s_true > 0)[rippled])),
+        "wd_median": float(np.median(wde / np.maximum(wd, WD_FLOOR))),
+        "wd_worst_abs": float(np.max(wde)),
+        "calibration": cal,
+        "z_worst": float(max(v["max_abs_z"] for v in cal.values())),
+    }
+
+
+def run(work: Path, n_test: int, restarts: int) -> dict:
+    from study.spec import SweepSpec
+    from study.store import open_store
+    from study.surrogate import fit_store
+    from study.surrogate.active import refine
+    from study.sweep import close_client, run_sweep, start_client
+
+    work.mkdir(parents=True, exist_ok=True)
+    out: dict = {"machine": machine(), "box": BOX, "n_runs": N_RUNS, "designs": {}}
+    fit_kw = {"n_restarts": restarts, "cv_folds": 0}
+    client, cluster = start_client(1)
+    try:
+        t0 = time.perf_counter()
+        test = held_out(work / "test.npz", n_test)
+        out["test_s"] = time.perf_counter() - t0
+        for name, spec in (("grid", grid_spec()), ("sobol", sobol_spec(N_RUNS, 7))):
+            t0 = time.perf_counter()
+            sp = SweepSpec.from_dict(spec)
+            assert sp.n_points == N_RUNS, sp.n_points
+            run_sweep(sp, work / f"{name}.zarr", client=client, progress=False)
+            t1 = time.perf_counter()
+            model = fit_store(work / f"{name}.zarr", **fit_kw)
+            out["designs"][name] = {
+                **score(model, test),
+                "sweep_s": t1 - t0,
+                "fit_s": time.perf_counter() - t1,
+                "n_train": len(model.X_train),
+            }
+            print(f"{name}: {out['designs'][name]}", file=sys.stderr)
+        t0 = time.perf_counter()
+        ref = work / "refine.zarr"
+        start = SweepSpec.from_dict(sobol_spec(N_START, 11))
+        run_sweep(start, ref, client=client, progress=False)
+        n_have = len(open_store(ref, grid=False)["xi1"])
+        if n_have < N_RUNS:  # a re-run finds the refinement done and only refits
+            model = fit_store(ref, **fit_kw)
+            model, _ = refine(
+                ref,
+                model,
+                N_RUNS - n_have,
+                batch=BATCH,
+                bounds=BOX,
+                cv_folds=0,
+                sweep_kwargs={"client": client},
+            )
+        t1 = time.perf_counter()
+        model = fit_store(ref, **fit_kw)
+        out["designs"]["refine"] = {
+            **score(model, test),
+            "sweep_s": t1 - t0,
+            "fit_s": time.perf_counter() - t1,
+            "n_train": len(model.X_train),
+        }
+        print(f"refine: {out['designs']['refine']}", file=sys.stderr)
+    finally:
+        close_client(client, cluster)
+    return out
+
+
+def format_table(res: dict) -> str:
+    rows = [
+        ("F_c median error", "fc_median", "{:.2%}"),
+        ("F_c worst error", "fc_worst", "{:.2%}"),
+        ("regime right (rippled)", "regime", "{:.3f}"),
+        ("W_d median error", "wd_median", "{:.1%}"),
+        ("W_d worst abs error", "wd_worst_abs", "{:.4f}"),
+        ("worst |z|", "z_worst", "{:.2f}"),
+    ]
+    d = res["designs"]
+    names = [k for k in ("grid", "sobol", "refine") if k in d]
+    lines = [
+        f"{res['n_runs']} runs each, {d[names[0]]['n_test']} held-out scenes; {res['machine']}"
+    ]
+    lines.append(f"{'':26}" + "".join(f"{n:>10}" for n in names))
+    for label, key, fmt in rows:
+        lines.append(f"{label:26}" + "".join(f"{fmt.format(d[n][key]):>10}" for n in names))
+    for n in names:
+        cal = d[n]["calibration"]
+        cov = " ".join(f"{cal[k]['coverage95']:.3f}" for k in cal)
+        lines.append(f"  {n}: cover95 ln F_c / asinh W_d / s {cov}; worst F_c at "
+                     f"{d[n]['fc_worst_at']} (xi1, xi2, mu, delta_max)")  # fmt: skip
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--work", type=Path, default=Path("/tmp/bench_axes"))
+    ap.add_argument("--n-test", type=int, default=48)
+    ap.add_argument("--restarts", type=int, default=5)
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args(argv)
+    res = run(args.work, args.n_test, args.restarts)
+    print(json.dumps(res, indent=1) if args.json else format_table(res))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
