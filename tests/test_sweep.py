@@ -364,3 +364,35 @@ def test_external_scheduler_is_used_and_left_running(tmp_path, dask_client):
     assert runs[-1]["scheduler"] == addr
     # our Client(address) was closed, the cluster was not touched
     assert dask_client.status == "running" and len(dask_client.nthreads()) == 2
+
+
+@cluster
+@pytest.mark.timeout(120)
+def test_delta_max_axis_sweep(tmp_path, dask_client):
+    """A study with delta_max as an axis (issue 17): each point runs at its own preload, the
+    store's gridded view has the dimension, and a resume finds nothing to do (4 points at mu = 1
+    on the coarse mesh, ~0.1 s each)."""
+    from solver.settings import Settings
+
+    spec = SweepSpec.from_dict(
+        {
+            "axes": {"xi1": [4.0], "xi2": [0.0, 0.2], "mu": [1.0], "delta_max": [0.3, 2.0]},
+            "solver": {"refine": 0.5},
+        }
+    )
+    path = tmp_path / "dm.zarr"
+    s = run_sweep(spec, path, client=dask_client, progress=False)
+    assert s["counts"] == {"pending": 0, "done": 4, "failed": 0}
+    ds = open_store(path)
+    assert ds["pull_off_force"].dims == ("xi1", "xi2", "mu", "delta_max")
+    for dm in (0.3, 2.0):
+        ref = run_point(Scene(4.0, 0.2, 1.0, dm), Settings.from_dict({"refine": 0.5}))
+        got = ds["pull_off_force"].sel(xi1=4.0, xi2=0.2, mu=1.0, delta_max=dm).item()
+        # the same run_point in a worker (as test_store_equals_run_point): round-off at most
+        assert got == pytest.approx(ref.pull_off_force, rel=1e-12)
+        curve = ds["approach_delta"].sel(xi1=4.0, xi2=0.2, mu=1.0, delta_max=dm).values
+        # the approach ends at the point's own delta_max (to the path's last step)
+        assert np.nanmax(curve) == pytest.approx(dm, rel=1e-9)
+    assert run_sweep(spec, path, client=dask_client, progress=False)["run_points"] == 0
+    with pytest.raises(ValueError, match=r"expected \(n, 4\) columns xi1, xi2, mu, delta_max"):
+        extend_sweep(path, np.array([[4.0, 0.1, 1.0]]), client=dask_client)
