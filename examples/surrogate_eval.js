@@ -61,6 +61,28 @@ function smooth(tab, mu) {  // linear in (ln mu, ln F), the node's value at a no
   return Math.exp((1 - t) * Math.log(f[i]) + t * Math.log(f[i + 1]));
 }
 
+function priorMean(model, name, u) {  // the physics prior's p (the page's "Prior", steps 0-4); 0 without one
+  const sp = model.targets[name].prior, P = model.prior;
+  if (!sp) return 0;
+  const raw = (j) => { const s = model.inputs[j], t = s.lo + u[j] * s.scale; return s.transform === "log10" ? 10 ** t : t; };
+  let v2 = u[1];
+  if (P.attenuation) {
+    const a = P.attenuation.coefficients, L1 = Math.log(raw(0)), Lm = Math.log(raw(2)), s2 = model.inputs[1];
+    const g = Math.exp(-Math.exp(a[0] + a[1] * L1 + a[2] * Lm + a[3] * L1 * Lm));
+    v2 = (g * raw(1) - s2.lo) / s2.scale;
+  }
+  const loc = (n, x) => {
+    const K = n.length - 1;
+    if (K === 0) return [0, 0, 0];
+    const i = Math.max(0, Math.min(K - 1, n.filter((v) => v <= x).length - 1));
+    return [i, Math.min(1, Math.max(0, (x - n[i]) / (n[i + 1] - n[i]))), i + 1];
+  };
+  const [i, t, i1] = loc(P.u1, u[0]), [j, r, j1] = loc(P.u2, v2), T = P.tables[sp.feature];
+  const f = (1 - t) * (1 - r) * T[i][j] + t * (1 - r) * T[i1][j] + (1 - t) * r * T[i][j1] + t * r * T[i1][j1];
+  const o = sp.offset === "log_pull_off_smooth" ? Math.log(smooth(model.smooth_table, raw(2))) : 0;
+  return o + (sp.coefficients[0] + sp.coefficients[1] * u[2]) * f;
+}
+
 function predict(model, xi1, xi2, mu, delta_max) {
   const n = model.inputs.length, x = [xi1, xi2, mu, delta_max].slice(0, n), u = [], outside = [];
   if (n === 4 && delta_max === undefined) throw new Error("delta_max is an input of this model");
@@ -71,9 +93,9 @@ function predict(model, xi1, xi2, mu, delta_max) {
     if (u[j] < -TOL || u[j] > (s.hi - s.lo) / s.scale + TOL) outside.push(s.name);
   });
   const U = model.X_train, out = n === 4 ? { xi1, xi2, mu, delta_max } : { xi1, xi2, mu };
-  for (const g of Object.values(model.targets)) {
+  for (const [name, g] of Object.entries(model.targets)) {
     const ks = U.map((b) => k(g.kernel, u, b));
-    const m = g.y_std * ks.reduce((s, v, i) => s + v * g.alpha_[i], 0) + g.y_mean;
+    const m = g.y_std * ks.reduce((s, v, i) => s + v * g.alpha_[i], 0) + g.y_mean + priorMean(model, name, u);
     const L = cholesky(U.map((a, i) => U.map((b, j) => k(g.kernel, a, i === j ? a : b) + (i === j ? g.nugget : 0))));
     const v = [];
     for (let i = 0; i < U.length; i++) { let s = ks[i]; for (let p = 0; p < i; p++) s -= L[i][p] * v[p]; v.push(s / L[i][i]); }

@@ -6,7 +6,8 @@ for implementations of ``docs/surrogate-format.md`` in other languages.
 The file embeds two small model files written by the package (``surrogate_v2.json``: format 2
 with the regime GP's smooth-sphere limit, ``surrogate_v1.json``: format 1), a format-4 model with
 the fourth input ``delta_max`` (fitted here, deterministically, to 32 points of an analytic toy:
-:func:`delta_max_model`) and, per model, queries
+:func:`delta_max_model`), a format-4 model with the physics prior and its attenuation
+(:func:`prior_model`) and, per model, queries
 inside the training box, on and just beyond its faces (the box test's tolerance), far outside in
 each input, on the smooth-sphere plane xi2 = 0, at training points, and refused inputs (a
 log-mapped xi1 <= 0) with the start of the error.  Outputs are every key ``ripple query`` prints
@@ -47,6 +48,29 @@ def delta_max_model() -> dict:
     wd = 0.01 + 0.02 * np.abs(X[:, 1]) * X[:, 3]
     model = fit_arrays(X, fc, wd, {"mu": [0.8, 2.0], "pull_off_force": fs}, n_restarts=2,
                        cv_folds=0)  # fmt: skip
+    return json.loads(json.dumps(model.to_json(), allow_nan=False))
+
+
+def prior_model() -> dict:
+    """A format-4 model with the physics prior (Guduru's table on 9 x 7 nodes and its
+    attenuation): the package's fit (2 restarts, seed 0) to 24 Sobol points of a toy whose s is
+    the zero-range s at a smaller amplitude, the shape the prior is built for (the numbers mean
+    nothing; the file pins how the prior is evaluated, clamping outside the table included)."""
+    from scipy.stats import qmc
+
+    from solver.reference import analytic_cycle
+    from study.surrogate import fit_arrays
+
+    u = qmc.Sobol(d=3, scramble=True, seed=5).random_base2(5)[:24]
+    X = np.column_stack([2.0 * 6.0 ** u[:, 0], -0.3 + 0.6 * u[:, 1], 0.8 + 1.2 * u[:, 2]])
+    g = np.exp(-0.1 * X[:, 0] / X[:, 2] ** 1.5)
+    s = np.array([np.log(analytic_cycle(a, gi * b, 1.0).pull_off_force / 0.5)
+                  for (a, b, _), gi in zip(X, g, strict=True)])  # fmt: skip
+    fs = 0.55 + 0.01 * np.log(np.array([0.8, 2.0]))
+    fc = np.exp(np.log(0.55 + 0.01 * np.log(X[:, 2])) + s)
+    wd = 0.01 + 0.02 * np.abs(X[:, 1])
+    model = fit_arrays(X, fc, wd, {"mu": [0.8, 2.0], "pull_off_force": fs}, n_restarts=2,
+                       cv_folds=0, prior="guduru", prior_nodes=(9, 7))  # fmt: skip
     return json.loads(json.dumps(model.to_json(), allow_nan=False))
 
 
@@ -119,11 +143,14 @@ def _queries_delta_max(model: dict) -> tuple[list[list[float]], list[dict]]:
 
 def build() -> dict:
     models = []
-    for name in ("surrogate_v2.json", "surrogate_v1.json", "delta_max (format 4)"):
+    for name in ("surrogate_v2.json", "surrogate_v1.json", "delta_max (format 4)",
+                 "physics prior (format 4)"):  # fmt: skip
         if name.endswith(".json"):
             model = json.loads((HERE / name).read_text())
-        else:
+        elif name.startswith("delta_max"):
             model = delta_max_model()
+        else:
+            model = prior_model()
         pts, refused = _queries(model)
         P = np.array(pts).T
         checked = ev.check(json.loads(json.dumps(model)))
