@@ -41,6 +41,10 @@ import matplotlib.ticker
 import numpy as np
 from IPython.display import Image, display
 
+from solver.params import seed_case
+from solver.reference import analytic_cycle
+from solver.run import run_point
+from solver.settings import Settings
 from study.phase import jump_curve, monotonicity_curve
 from study.plots import plot_phase_diagram
 from study.store import open_store
@@ -194,3 +198,40 @@ ratio = ratio[np.isfinite(ratio)]
 print(f"measured ratio range: {ratio.min():.3f} .. {ratio.max():.3f}")
 assert ratio.min() < 1.0 < ratio.max(), "both strengthening and weakening points expected"
 assert batch.shape == (6, 3)
+
+# %% [markdown]
+# ## F_c against the preload Δ_max, for A2's and A3's ripples
+# A study can take ``delta_max`` as an axis (``[axes] delta_max = ...``; the surrogate then has it
+# as a fourth input, ``ripple query --delta-max``).  Here the seed's A2 and A3 scenes are run by
+# ``solver.run.run_point`` at preloads from 0.003 to 3 (c_r²/R), beside Guduru's zero-range cycle
+# (``solver.reference.analytic_cycle``) at the same Δ_max.
+
+# %%
+dms = np.geomspace(0.003, 3.0, 5 if SMALL else 9)
+settings = Settings.from_dict({"refine": 0.5} if SMALL else {})
+fc_dm = {}
+fig, ax = plt.subplots(figsize=(6.4, 4.0), layout="constrained")
+for name, color in (("A2", "tab:red"), ("A3", "tab:blue")):
+    sc = seed_case(name)
+    bem = [run_point(seed_case(name, delta_max=d), settings).pull_off_force for d in dms]
+    gud = [analytic_cycle(sc.xi1, sc.xi2, d).pull_off_force for d in dms]
+    fc_dm[name] = np.array(bem)
+    ax.plot(dms, bem, "o-", color=color, label=f"{name} BEM (μ = {sc.mu:g})")
+    ax.plot(dms, gud, "--", color=color, label=f"{name} Guduru (zero range)")
+    print(f"{name}: F_c over Δ_max = {dms[0]:g}..{dms[-1]:g}: BEM {min(bem):.4f}..{max(bem):.4f}, "
+          f"Guduru {min(gud):.4f}..{max(gud):.4f}")  # fmt: skip
+ax.set_xscale("log")
+ax.set_xlabel("Δ_max (deepest approach, c_r²/R)")
+ax.set_ylabel("F_c (3πRw)")
+ax.set_title("Pull-off against the preload, the seed's A2 and A3 ripples", fontsize=10)
+ax.legend(fontsize=8)
+fig.savefig(OUT / "pull_off_vs_delta_max.png", dpi=90)
+plt.close(fig)
+display(Image(filename=str(OUT / "pull_off_vs_delta_max.png")))
+
+# %%
+# Measured: neither ripple's pull-off depends on the preload over this range (relative spread
+# ~1e-4, the mesh's; Guduru's cycle: none): the contact that jumps in on approach already covers
+# the lobe that sets F_c.  2e-3 leaves room for the coarse mesh of RIPPLE_SMALL.
+for name, v in fc_dm.items():
+    assert np.ptp(v) / v.mean() < 2e-3, (name, v)

@@ -73,7 +73,12 @@ def run_script(name: str, out: Path) -> subprocess.CompletedProcess:
 #: notebook -> the figures (and files) it must write, in either mode
 EXPECTED = {
     "01_seed_cases.py": {"seed_a.png", "seed_b.png", "seed_c.png"},
-    "02_phase_diagram.py": {"phase.png", "uncertainty.png", "surrogate.json"},
+    "02_phase_diagram.py": {
+        "phase.png",
+        "uncertainty.png",
+        "surrogate.json",
+        "pull_off_vs_delta_max.png",
+    },
     "03_speed_accuracy.py": {
         "work_precision.png",
         "failure_analytic.png",
