@@ -1,7 +1,7 @@
 """The physics-informed surrogate (format versions 3, 4): Guduru's cycle as the prior of ln F_c
 and s, read at an attenuated amplitude (version 4).
 
-Small tables (a few dozen analytic cycles at ~30 ms each) keep these tests to seconds; the
+Small tables (a few dozen analytic cycles at ~6 ms each) keep these tests to seconds; the
 accuracy of the default 65 x 33 table on the real solver is benchmarks/bench_prior.py's job.
 """
 
@@ -55,8 +55,9 @@ def prior_model():
 
 def test_table_reproduces_guduru_at_its_nodes(prior_block):
     """At a node the bilinear rule returns the node's value (weights exactly 0 and 1), and the
-    node holds ln(F_G / F_G,smooth) of analytic_cycle itself: equal to rounding (1e-12; the only
-    difference is from_unit's round trip of the node's coordinates)."""
+    node holds ln(F_G / F_G,smooth) of analytic_cycle itself with the exact Struve functions:
+    1e-9, because the table is built with the tabulated ones (solver.reference.struve_table,
+    about 1e-11; tests/test_struve_table.py) and from_unit round-trips the node's coordinates."""
     from solver.reference import analytic_cycle
 
     s1, s2 = _specs()[:2]
@@ -69,7 +70,7 @@ def test_table_reproduces_guduru_at_its_nodes(prior_block):
             assert got == T[i, j]
             xi1, xi2 = float(s1.from_unit(u1[i])), float(s2.from_unit(u2[j]))
             want = math.log(analytic_cycle(xi1, xi2, 1.0).pull_off_force / ref)
-            assert got == pytest.approx(want, abs=1e-12)
+            assert got == pytest.approx(want, abs=1e-9)
 
 
 def test_table_has_the_smooth_sphere_plane_as_nodes(prior_block):

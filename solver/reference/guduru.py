@@ -35,8 +35,16 @@ __all__ = [
 ]
 
 
+#: ``(H_0(z), H_1(z))`` from a table instead of scipy while set
+#: (:func:`solver.reference.struve_table.tabulated_struve`); None: the exact functions.
+STRUVE01 = None
+
+
 def _struve01(C, xi1):
     z = xi1 * np.asarray(C, dtype=float)
+    if STRUVE01 is not None:
+        h0, h1 = STRUVE01(z)
+        return z, h0, h1
     return z, struve_safe(0, z), struve_safe(1, z)
 
 

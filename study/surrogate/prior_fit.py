@@ -4,7 +4,8 @@ Units contract: unit-cube inputs (dimensionless); ``delta_max`` in Guduru units;
 :mod:`study.surrogate.prior` states them (``s_guduru`` dimensionless, ``wd_guduru`` in
 3 pi w c_r^2); targets and residuals in each GP's transformed space.
 
-:func:`build_prior` evaluates :func:`solver.reference.analytic_cycle` (scipy; about 35 ms a node)
+:func:`build_prior` evaluates :func:`solver.reference.analytic_cycle` (about 6 ms a node with the
+Struve functions tabulated once, :mod:`solver.reference.struve_table`; 30-40 ms without)
 at the nodes of the model's (xi1, xi2) box; :func:`fit_residual_gp` fits one GP to
 ``y - o - H c`` with the coefficients ``c`` by generalised least squares under the fitted GP's
 covariance (ordinary least squares for the first fit, then GLS and a refit at the same
@@ -35,7 +36,8 @@ __all__ = [
 #: Table nodes in (xi1, xi2).  Guduru's s has kinks where the pull-off moves to another lobe;
 #: on the 5 x 5 x 3 benchmark grid (xi1 in [2, 12]) 33 x 17 nodes left the interpolated s up to
 #: 0.06 off the direct one (rms 0.009) and the fitted F_c median error at 2.5%, 65 x 33 at 0.3%.
-#: About 2100 analytic cycles, ~70 s at ~30 ms each on the 2-core machine (the Struve functions).
+#: About 2100 analytic cycles: 12.7 s on the shared 2-core machine with the tabulated Struve
+#: functions (the exact ones took 12.7x as long on 17 x 33 nodes in the same process).
 DEFAULT_NODES = (65, 33)
 #: The attenuation's start: ``-ln g = 0.1 k l(mu)`` with ``k l = 0.7455 xi1 mu^-3/2`` (the ripple
 #: wavenumber times the interaction range, docs/physics.md), the size the BEM's s shows at
@@ -57,6 +59,25 @@ def _nodes(spec: InputSpec, n: int, zero: float | None) -> np.ndarray:
     return np.concatenate([np.linspace(0.0, zero, k + 1), np.linspace(zero, u_max, n - k)[1:]])
 
 
+def _node(i, j, a, b, zero2, u2, valid, s_tab, delta_max, ref) -> None:
+    """One node of the table: Guduru's s where his solution is valid, else weight 0."""
+    from solver.reference import analytic_cycle, guduru_validity
+
+    if zero2 is not None and u2[j] == zero2:
+        valid[i, j] = True  # the smooth sphere: exactly no ripple effect
+        return
+    try:
+        ok = a > 0 and guduru_validity(a, b).valid
+        if ok:
+            fs = analytic_cycle(a, b, delta_max).pull_off_force
+            ok = fs > 0 and math.isfinite(fs)
+    except (ValueError, ArithmeticError):
+        ok = False
+    if ok:
+        valid[i, j] = True
+        s_tab[i, j] = math.log(fs / ref.pull_off_force)
+
+
 def build_prior(
     specs: list[InputSpec], delta_max: float, nodes: tuple[int, int] = DEFAULT_NODES
 ) -> dict:
@@ -76,7 +97,8 @@ def build_prior(
     dict
         ``kind, delta_max, u1, u2, tables {s_guduru}, valid, interpolation``.
     """
-    from solver.reference import analytic_cycle, guduru_validity
+    from solver.reference import analytic_cycle
+    from solver.reference.struve_table import tabulated_struve
 
     s1, s2 = specs[0], specs[1]
     zero2 = float(s2.to_unit(np.array(0.0))) if s2.transform == "linear" else None
@@ -87,22 +109,13 @@ def build_prior(
     ref = analytic_cycle(1.0, 0.0, delta_max)  # the smooth sphere (JKR): F = 1/2
     s_tab = np.zeros((u1.size, u2.size))
     valid = np.zeros((u1.size, u2.size), dtype=bool)
-    for i, a in enumerate(xi1):
-        for j, b in enumerate(xi2):
-            if zero2 is not None and u2[j] == zero2:
-                valid[i, j] = True  # the smooth sphere: exactly no ripple effect
-                continue
-            try:
-                ok = a > 0 and guduru_validity(float(a), float(b)).valid
-                if ok:
-                    c = analytic_cycle(float(a), float(b), delta_max)
-                    fs = c.pull_off_force
-                    ok = fs > 0 and math.isfinite(fs)
-            except (ValueError, ArithmeticError):
-                ok = False
-            if ok:
-                valid[i, j] = True
-                s_tab[i, j] = math.log(fs / ref.pull_off_force)
+    # the Struve functions from one table (~1e-11, a ninth of the cost): z = xi1 C up to
+    # xi1_max times a generous bound of the cycle's largest contact (c_max may grow 1.5x twice)
+    z_max = float(np.max(np.abs(xi1))) * 2.25 * (1.5 * math.sqrt(delta_max + 1.0) + 4.0)
+    with tabulated_struve(max(z_max, 1.0)):
+        for i, a in enumerate(xi1):
+            for j, b in enumerate(xi2):
+                _node(i, j, float(a), float(b), zero2, u2, valid, s_tab, delta_max, ref)
     return {
         "kind": PRIOR_KIND,
         "delta_max": float(delta_max),

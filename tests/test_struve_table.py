@@ -1,0 +1,62 @@
+"""The tabulated Struve functions (solver.reference.struve_table) that the physics prior's table
+of Guduru cycles uses: their error against scipy and what they change in a cycle."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from solver.reference import analytic_cycle, guduru
+from solver.reference.struve import struve_safe
+from solver.reference.struve_table import StruveTable, tabulated_struve
+
+
+def test_table_matches_the_exact_functions():
+    """Cubic Hermite with the exact derivatives on steps of 1/128: the error bound is
+    h^4/384 max|H^(4)| ~ 1e-11, asserted at 1e-10 (arrays and scalars, both signs of z, z = 0,
+    the table's end and a point where scipy's H_0 is NaN, z = 25.76537)."""
+    T = StruveTable(150.0)
+    z = np.concatenate([np.random.default_rng(0).uniform(-150, 150, 4000),
+                        [0.0, 1e-9, 25.76537, -25.76537, T.z_max]])  # fmt: skip
+    h0, h1 = T(z)
+    np.testing.assert_allclose(h0, struve_safe(0, z), rtol=0, atol=1e-10)
+    np.testing.assert_allclose(h1, struve_safe(1, z), rtol=0, atol=1e-10)
+    for x in z[:200]:
+        a, b = T(np.array([x]))
+        assert a[0] == pytest.approx(struve_safe(0, x), abs=1e-10)
+        assert b[0] == pytest.approx(struve_safe(1, x), abs=1e-10)
+
+
+def test_beyond_the_table_the_exact_functions_are_used():
+    """Arguments past z_max are evaluated by struve_safe itself (bit for bit)."""
+    T = StruveTable(10.0)
+    z = np.array([5.0, 10.5, -30.0, 200.0])
+    h0, h1 = T(z)
+    np.testing.assert_array_equal(h0[1:], struve_safe(0, z[1:]))
+    np.testing.assert_array_equal(h1[1:], struve_safe(1, z[1:]))
+
+
+def test_cycles_with_the_table_agree_with_the_exact_ones():
+    """Pull-off and loop area of Guduru's cycle inside ``tabulated_struve`` against the exact
+    Struve functions: 1e-9 (the table's 1e-11 moves roots and integrals by about as much; seen
+    1e-11), over ripples with one and several jumps; the switch is off after the block, also
+    when the block raises."""
+    ripples = [(2.0, 0.3), (4.9, -0.3), (7.7, 0.15), (12.0, -0.3), (12.0, 0.05)]
+    exact = [analytic_cycle(a, b, 1.0) for a, b in ripples]
+    with tabulated_struve(150.0):
+        assert guduru.STRUVE01 is not None
+        fast = [analytic_cycle(a, b, 1.0) for a, b in ripples]
+    assert guduru.STRUVE01 is None
+    for e, f in zip(exact, fast, strict=True):
+        assert f.pull_off_force == pytest.approx(e.pull_off_force, rel=0, abs=1e-9)
+        assert f.dissipated_energy == pytest.approx(e.dissipated_energy, rel=0, abs=1e-9)
+        assert f.n_jumps == e.n_jumps
+    with pytest.raises(RuntimeError), tabulated_struve(10.0):
+        raise RuntimeError
+    assert guduru.STRUVE01 is None
+
+
+def test_bad_table_arguments_are_refused():
+    for z_max, step in ((0.0, 0.01), (float("inf"), 0.01), (10.0, 0.0), (10.0, 1.0)):
+        with pytest.raises(ValueError, match=r"z_max|step"):
+            StruveTable(z_max, step)
