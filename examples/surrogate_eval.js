@@ -104,6 +104,8 @@ function predict(model, xi1, xi2, mu, delta_max) {
     if (key === "s") { out.s = m; out.s_std = sd; continue; }
     Object.assign(out, { [key]: clip(inv(g.transform, m)), [key + "_std"]: Math.abs(dinv(g.transform, m)) * sd,
       [key + "_lo95"]: clip(inv(g.transform, m - Z * sd)), [key + "_hi95"]: clip(inv(g.transform, m + Z * sd)) });
+    if (key === "pull_off_force" && !model.targets.asinh_dissipated_energy)  // no W_d GP (format 4,
+      for (const x of ["", "_std", "_lo95", "_hi95"]) out["dissipated_energy" + x] = null;  // load control)
   }
   out.p_strengthening = 0.5 * erfc(-(out.s / Math.max(out.s_std, 1e-300)) / Math.SQRT2);
   out.pull_off_smooth = smooth(model.smooth_table, mu);

@@ -232,3 +232,42 @@ def test_phase_diagram_delta_max(dm_model, tmp_path, capsys):
     assert main(["phase-diagram", "--surrogate", str(path), "--out", str(out), "--grid", "12",
                  "--delta-max", "9"]) == 2  # fmt: skip
     assert "delta_max = 9 is outside the model's range" in capsys.readouterr().err
+
+
+# --- load control: W_d is null, the model has no W_d GP ------------------------------------------
+
+
+def test_a_load_controlled_study_fits_without_a_wd_gp(tmp_path, capsys):
+    """Under load control (stiffness 0) the solver's W_d is null at every point: the fit keeps the
+    points for F_c and s and leaves the W_d GP out (format 4); W_d answers are NaN / null."""
+    from conftest import toy_dataset, toy_points
+
+    from study.cli import main
+    from study.surrogate import fit_dataset
+
+    X = toy_points(24)
+    ds = toy_dataset(X)
+    ds["dissipated_energy"] = ds["dissipated_energy"] * np.nan  # as a load-controlled store
+    ds = ds.assign_coords(stiffness=("point", np.zeros(len(X))))
+    m = fit_dataset(ds, n_restarts=0, cv_folds=3)
+    assert set(m.gps) == {"log_pull_off_force", "s"} and m.training["n_points"] == 24
+    assert "asinh_dissipated_energy" not in m.validation["targets"]
+    from study.surrogate import format_report
+
+    assert "W_d: no GP" in format_report(m)
+    p = m.predict(X[:3, 0], X[:3, 1], X[:3, 2])
+    assert np.all(np.isnan(p.dissipated_energy)) and np.all(np.isfinite(p.pull_off_force))
+    path = m.save(tmp_path / "lc.json")
+    obj = json.loads(path.read_text())
+    assert obj["schema"]["version"] == 4 and "asinh_dissipated_energy" not in obj["targets"]
+    q = ev.predict(ev.load(path), X[:3, 0], X[:3, 1], X[:3, 2])
+    # the same GPs in scikit-learn and numpy: round-off only
+    np.testing.assert_allclose(q["pull_off_force"], load(path).predict(*X[:3].T).pull_off_force,
+                               rtol=1e-10)  # fmt: skip
+    assert main(["query", "--surrogate", str(path), "--xi1", str(X[0, 0]), "--xi2",
+                 str(X[0, 1]), "--mu", str(X[0, 2]), "--json"]) == 0  # fmt: skip
+    rec = json.loads(capsys.readouterr().out)
+    assert rec["dissipated_energy"] is None and rec["pull_off_force"] > 0
+    mixed = ds.assign_coords(stiffness=("point", np.r_[np.zeros(12), np.ones(12)]))
+    with pytest.raises(ValueError, match="stage stiffness varies"):
+        fit_dataset(mixed, n_restarts=0, cv_folds=0)

@@ -40,7 +40,9 @@ def _agree(got: dict, exp: dict, where: str) -> None:
     assert list(got) == list(exp), where
     for k, e in exp.items():
         g = got[k]
-        if isinstance(e, bool) or isinstance(e, list):
+        if e is None:  # W_d of a model without a W_d GP: null (NaN in numpy)
+            assert g is None or math.isnan(g), (where, k, g)
+        elif isinstance(e, bool) or isinstance(e, list):
             assert g == e, (where, k, g, e)
         else:
             assert math.isclose(g, e, rel_tol=CONF["rtol"], abs_tol=CONF["atol"]), (where, k, g, e)

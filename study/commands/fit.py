@@ -27,6 +27,22 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     # Every command overwrites its output files (the store alone is resumed, never overwritten):
     # --force is still accepted, with a note.
     parser.add_argument("--force", action="store_true", help=argparse.SUPPRESS)
+    parser.add_argument(
+        "--stiffness",
+        type=float,
+        default=None,
+        metavar="K",
+        help="a study with a stiffness axis: fit the points at this stage stiffness (a model "
+        "describes one; inf: displacement control)",
+    )
+    parser.add_argument(
+        "--delta-max",
+        type=float,
+        default=None,
+        metavar="D",
+        help="a study with a delta_max axis: fit the points at this delta_max only (default: all, "
+        "delta_max the model's fourth input)",
+    )
     parser.add_argument("--json", action="store_true", help="print the report as JSON")
 
 
@@ -42,8 +58,14 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--folds = {args.folds} must be 0 (skip) or >= 2")
     if args.restarts < 0:
         raise ValueError(f"--restarts = {args.restarts} must be >= 0")
+    where = {
+        k: v
+        for k, v in (("stiffness", args.stiffness), ("delta_max", args.delta_max))
+        if v is not None
+    }
     model = fit_store(
         args.store,
+        where=where or None,
         n_restarts=args.restarts,
         random_state=args.seed,
         cv_folds=args.folds,

@@ -183,6 +183,8 @@ def _refuse_outside_delta_max(model: dict, recs: list[dict]) -> None:
 
 def _stream(model: dict, fmt: str, si: bool) -> int:
     """Answer stdin line by line: one output line per non-blank input line, flushed."""
+    from study.surrogate import eval as ev
+
     out, bad, fields, n = sys.stdout, 0, None, 0
     i = 0
     while True:
@@ -198,7 +200,8 @@ def _stream(model: dict, fmt: str, si: bool) -> int:
         n += 1
         try:
             values = _parse_json(line, i, si) if fmt == "jsonl" else _parse_csv(line, i, fields, si)
-            text = json.dumps(_answer(model, values, si), allow_nan=False)  # NaN, inf: refused
+            # W_d NaN (a model without a W_d GP) is null; any other NaN or inf is refused
+            text = json.dumps(ev.json_ready(_answer(model, values, si)), allow_nan=False)
         except ValueError as exc:
             msg = str(exc)
             bad += 1
@@ -237,7 +240,7 @@ def run(args: argparse.Namespace) -> int:
         model = ev.load(path)
         rec = _answer(model, _si_values(args), si=True)
         if args.json:
-            print(json.dumps(rec, allow_nan=False))
+            print(json.dumps(ev.json_ready(rec), allow_nan=False))
         else:
             _print_si(rec)
         return 0
@@ -260,7 +263,7 @@ def run(args: argparse.Namespace) -> int:
     _refuse_outside_delta_max(model, recs)
     if args.json:
         for r in recs:
-            sys.stdout.write(json.dumps(r, allow_nan=False) + "\n")
+            sys.stdout.write(json.dumps(ev.json_ready(r), allow_nan=False) + "\n")
         return 0
     b = ev.bounds(model)
     for r in recs:

@@ -57,6 +57,7 @@ __all__ = [
     "Z95",
     "bounds",
     "check",
+    "json_ready",
     "kernel_auto",
     "kernel_cross",
     "kernel_diag",
@@ -80,7 +81,8 @@ Z95 = 1.959963984540054
 #: reads; the writer's version is study.surrogate.io.SCHEMA_VERSION.
 SCHEMA_NAME = "ripple-adhesion-surrogate"
 #: Version 3 adds the physics prior: ``latent mean = GP mean + prior.prior_mean`` (docs, "Prior").
-#: Version 4 allows a fourth input, ``delta_max`` (docs, "Inputs").
+#: Version 4 allows a fourth input, ``delta_max`` (docs, "Inputs"), and a file without the W_d GP
+#: (a study under load control, W_d null).
 READABLE_VERSIONS = (1, 2, 3, 4)
 #: The keys of one prediction (one answer line of ``ripple query``), in their order; ``outside``
 #: (the names of the inputs outside the training box) comes last.
@@ -201,6 +203,7 @@ def mean(model: dict, xi1, xi2, mu, *more) -> dict[str, np.ndarray]:
     for name, gp in model["targets"].items():
         out[gp["output"]] = transforms.inverse(gp["transform"], latent_mean(model, name, u))
     mu_flat = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (xi1, xi2, mu)))[2].ravel()
+    out.setdefault("dissipated_energy", np.full(len(u), np.nan))  # no W_d GP (version 4)
     out["pull_off_smooth"] = smooth_pull_off(model, mu_flat)
     return out
 
@@ -352,6 +355,9 @@ def predict(model: dict, xi1, xi2, mu, delta_max=None) -> dict[str, np.ndarray]:
         out[key + "_std"] = np.abs(transforms.inverse_derivative(tr, m)) * sd
         out[key + "_lo95"] = transforms.inverse(tr, m - Z95 * sd)
         out[key + "_hi95"] = transforms.inverse(tr, m + Z95 * sd)
+    if "dissipated_energy" not in out:  # no W_d GP (version 4, load control): W_d is NaN
+        for k in ("", "_std", "_lo95", "_hi95"):
+            out["dissipated_energy" + k] = np.full(len(x1), np.nan)
     # W_d >= 0 physically; asinh admits negatives, so the median and the interval are clipped.
     for k in ("dissipated_energy", "dissipated_energy_lo95", "dissipated_energy_hi95"):
         out[k] = np.maximum(out[k], 0.0)
@@ -368,7 +374,8 @@ def predict(model: dict, xi1, xi2, mu, delta_max=None) -> dict[str, np.ndarray]:
 
 
 def records(pred: dict[str, np.ndarray]) -> list[dict]:
-    """One JSON-ready dict per point of :func:`predict`, keys in :data:`OUTPUT_KEYS` order."""
+    """One dict per point of :func:`predict`, keys in :data:`OUTPUT_KEYS` order (the W_d keys
+    NaN for a model without a W_d GP: :func:`json_ready` makes them null)."""
     names = [k[len("outside_") :] for k in pred if k.startswith("outside_")]
     keys = list(OUTPUT_KEYS[:-2])
     if "delta_max" in pred:
@@ -380,6 +387,17 @@ def records(pred: dict[str, np.ndarray]) -> list[dict]:
         r["outside"] = [n for n in names if pred[f"outside_{n}"][i]]
         recs.append(r)
     return recs
+
+
+def json_ready(rec: dict) -> dict:
+    """``rec`` with its W_d numbers (``dissipated_energy*``) None (JSON null) where NaN: a model
+    without a W_d GP answers W_d null.  Any other NaN stays (and a strict JSON writer refuses it)."""
+    return {
+        k: None
+        if k.startswith("dissipated_energy") and isinstance(v, float) and math.isnan(v)
+        else v
+        for k, v in rec.items()
+    }
 
 
 # --- a checked model: what a loader must refuse ---------------------------------------------------
@@ -443,6 +461,8 @@ def check(model: dict) -> dict:
         f"X_train must be (n, {n_in})",
     )
     for tname in ("log_pull_off_force", "asinh_dissipated_energy", "s"):
+        if tname == "asinh_dissipated_energy" and version >= 4 and tname not in model["targets"]:
+            continue  # version 4: a study without W_d (load control) has no W_d GP
         _where(tname in model["targets"], f"missing '{tname}' in targets")
         gp = model["targets"][tname]
         for key in ("output", "transform", "kernel", "y_mean", "y_std", "y_train", "alpha_"):

@@ -114,7 +114,9 @@ def fit_arrays(
         Columns ``xi1, xi2, mu`` (dimensionless) and, for a study whose preload varies,
         ``delta_max`` (c_r^2 / R, > 0; the model's fourth input, format version 4).
     y_fc, y_wd : array (n,)
-        Pull-off force (> 0, units 3 pi R w) and dissipated energy (units 3 pi w c_r^2).
+        Pull-off force (> 0, units 3 pi R w) and dissipated energy (units 3 pi w c_r^2); ``y_wd``
+        NaN at every point for a study without W_d (load control): the model then has no W_d
+        GP, and its W_d answers are NaN (null in JSON; format version 4).
     smooth_table : SmoothTable, dict ``{"mu", "pull_off_force"}``, or (m, 2) array
         The solver's smooth-sphere pull-off per ``mu``.
     y_smooth : array (n,), optional
@@ -174,8 +176,15 @@ def fit_arrays(
         raise ValueError(f"lengths differ: X {len(X)}, y_fc {len(fc)}, y_wd {len(wd)}")
     if len(X) < 4:
         raise ValueError(f"need at least 4 usable points to fit a surrogate, got {len(X)}")
-    if not (np.all(np.isfinite(X)) and np.all(np.isfinite(fc)) and np.all(np.isfinite(wd))):
-        raise ValueError("X, y_fc and y_wd must be finite (drop failed points first)")
+    # A study under load control (stiffness 0) has no W_d at all (null): no W_d GP then
+    has_wd = not np.all(np.isnan(wd))
+    if not (
+        np.all(np.isfinite(X)) and np.all(np.isfinite(fc)) and np.all(np.isfinite(wd) | ~has_wd)
+    ):
+        raise ValueError(
+            "X, y_fc and y_wd must be finite (drop failed points first; y_wd may be NaN at every "
+            "point, a study without W_d)"
+        )
     if np.any(fc <= 0):
         raise ValueError("pull-off forces must be > 0 (units 3 pi R w, tensile positive)")
     smooth = SmoothTable.from_any(smooth_table)
@@ -197,6 +206,9 @@ def fit_arrays(
         "asinh_dissipated_energy": tt.forward(transforms["asinh_dissipated_energy"], wd),
         "s": np.log(fc) - np.log(fs),
     }
+    if not has_wd:
+        del Y["asinh_dissipated_energy"], transforms["asinh_dissipated_energy"]
+    names = [n for n in TARGETS if n in Y]  # the GPs this model has
     # kernel and normalisation per GP (None: default_kernel, normalize_y)
     zero_u = float(specs[1].to_unit(np.array(0.0))) if smooth_limit else None
     gp_setup: dict[str, tuple[Kernel | None, bool | str]] = {
@@ -229,7 +241,7 @@ def fit_arrays(
                 "smooth_table": smooth.to_json(),
                 "prior": block,
                 "targets": {
-                    n: {"transform": transforms[n], "prior": target_priors.get(n)} for n in TARGETS
+                    n: {"transform": transforms[n], "prior": target_priors.get(n)} for n in names
                 },
             }
             return block, {n: basis(view, n, U) for n in target_priors}
@@ -237,7 +249,7 @@ def fit_arrays(
         prior_block, bases = prior_bases(np.arange(len(U)))
     Y_full = dict(Y)  # the targets themselves; Y becomes what each GP fits
     gps, at_bound = {}, {}
-    for name in TARGETS:
+    for name in names:
         kernel, norm = gp_setup[name]
         if bases is None or name not in bases:
             gps[name], at_bound[name] = fit_gpr(
@@ -269,7 +281,7 @@ def fit_arrays(
             "at_bound": at_bound[name],
             "log_marginal_likelihood": float(gps[name].log_marginal_likelihood_value_),
         }
-        for name in TARGETS
+        for name in names
     }
     training = dict(training or {})
     training.setdefault("n_points", len(X))
@@ -279,7 +291,7 @@ def fit_arrays(
         "random_state": random_state,
         "cv_folds": cv_folds,
         "log_inputs": {s.name: s.transform == "log10" for s in specs},
-        "wd_scale": transforms["asinh_dissipated_energy"]["scale"],
+        "wd_scale": transforms["asinh_dissipated_energy"]["scale"] if has_wd else None,
         "smooth_limit": smooth_limit,
         "prior": prior,
         "delta_max": None if has_dm else float(delta_max),
@@ -321,11 +333,13 @@ def training_arrays(ds) -> dict[str, Any]:
     Returns a dict with ``X, y_fc, y_wd, y_smooth, smooth_table, training`` (the counts) and
     ``delta_max`` (the study's single value, or None where it is the fourth column).
 
+    A load-controlled store (stiffness 0) has W_d null at every point: its points are used for
+    F_c and s, ``y_wd`` is NaN, and the model gets no W_d GP (:func:`fit_arrays`).
+
     Raises
     ------
     ValueError
-        The points' stage stiffness varies (fit one stiffness at a time: ``fit_store(where=)``),
-        or every point's W_d is null (load control, stiffness 0: the model needs W_d).
+        The points' stage stiffness varies (fit one stiffness at a time: ``fit_store(where=)``).
     """
     cols = list(INPUTS) + (["delta_max"] if "delta_max" in ds.variables else [])
     X = np.column_stack([np.asarray(ds[n].values, dtype=float).ravel() for n in cols])
@@ -356,15 +370,10 @@ def training_arrays(ds) -> dict[str, Any]:
                 "K}), ripple fit --stiffness K)"
             )
     finite_fc = np.isfinite(fc) & (fc > 0) & np.all(np.isfinite(X), axis=1)
-    if np.any(done & conv & finite_fc & ~smooth_rows) and not np.any(
-        done & conv & finite_fc & np.isfinite(wd) & ~smooth_rows
-    ):
-        raise ValueError(
-            "every usable point's dissipated energy W_d is null (load control, stiffness 0: "
-            "the cycle has no displacement-controlled loop); the surrogate models F_c, W_d and "
-            "s together, so fit a displacement-controlled (or finite-stiffness) study"
-        )
-    finite = finite_fc & np.isfinite(wd)
+    # Under load control (stiffness 0) W_d is null at every point: the points still fit F_c and
+    # s, and the model has no W_d GP (its W_d answers are null); else a point needs its W_d.
+    no_wd = not np.any(done & conv & finite_fc & np.isfinite(wd) & ~smooth_rows)
+    finite = finite_fc & (np.isfinite(wd) | no_wd)
     use = done & conv & finite & ~smooth_rows
     counts = {
         "n_total": int(n),
@@ -375,6 +384,7 @@ def training_arrays(ds) -> dict[str, Any]:
         "n_unconverged": int((done & ~conv).sum()),
         "n_nonfinite": int((done & conv & ~finite & ~smooth_rows).sum()),
         "n_smooth_rows": int(smooth_rows.sum()),
+        **({"dissipated_energy": "null at every point (load control): no W_d GP"} if no_wd else {}),
     }
 
     # Smooth-sphere table: the store's own table when present, else the per-point references.

@@ -46,14 +46,18 @@ __all__ = [
 #: added the physics prior (``prior`` and ``targets.<name>.prior``, :mod:`study.surrogate.prior`);
 #: a version-3 file without them means what a version-2 file meant.  Version 4 allows a fourth
 #: input, ``delta_max`` (a study whose preload varies); a version-4 file with three inputs means
-#: what a version-3 file meant.
+#: what a version-3 file meant; a version-4 file may also have no W_d GP (``OPTIONAL_TARGET``).
 SCHEMA_VERSION = 4
+#: The target a version-4 file may leave out: the W_d GP of a study without W_d (load control).
+OPTIONAL_TARGET = "asinh_dissipated_energy"
 
 
 def to_json(model: Surrogate) -> dict:
     """The model as a JSON-ready dict (the format of ``docs/surrogate-format.md``)."""
     targets = {}
     for name, out in TARGETS.items():
+        if name not in model.gps:  # no W_d GP: a study without W_d (version 4)
+            continue
         gp = model.gps[name]
         y = model.y_train[name]
         y_mean, y_std = gp_normalisation(gp, y)
@@ -143,6 +147,8 @@ def from_json(obj: Mapping) -> Surrogate:
     tg = _req(obj, "targets", "the top level")
     gps, Y, transforms, target_priors = {}, {}, {}, {}
     for name in TARGETS:
+        if name == OPTIONAL_TARGET and version >= 4 and isinstance(tg, Mapping) and name not in tg:
+            continue  # a study without W_d (load control): no W_d GP, W_d answers NaN
         t = _req(tg, name, "targets")
         y = _finite_array(_req(t, "y_train", f"targets.{name}"), f"targets.{name}.y_train", 1)
         a = _finite_array(_req(t, "alpha_", f"targets.{name}"), f"targets.{name}.alpha_", 1)

@@ -82,7 +82,8 @@ class Prediction:
     standard deviation in original units.  ``s``/``s_std`` are in the regime variable itself,
     ``p_strengthening = Phi(s / s_std)``.  ``outside[name]`` is True where that input lies outside
     the training bounds (transformed space), ``extrapolated`` is their union.  ``dissipated_energy``
-    and its interval are clipped at 0 (W_d >= 0).  Standard deviations
+    and its interval are clipped at 0 (W_d >= 0), and NaN for a model without a W_d GP (a study
+    under load control, where W_d is null).  Standard deviations
     include the fitted white-noise level (the spread of a new solver run, not only of the latent
     mean).
     """
@@ -225,6 +226,7 @@ class Surrogate:
             "targets": {
                 name: {"transform": self.transforms[name], "prior": self.target_priors.get(name)}
                 for name in TARGETS
+                if name in self.gps
             },
         }
 
@@ -269,6 +271,10 @@ class Surrogate:
             extrap |= v
         res = {}
         for name, out in TARGETS.items():
+            if name not in self.gps:  # no W_d GP (a study without W_d, load control): NaN
+                nan = np.full(shape, np.nan)
+                res.update({out + k: nan.copy() for k in ("", "_std", "_lo95", "_hi95")})
+                continue
             with blas_threads(len(self.X_train)):
                 m, sd = self.predict_latent(U, name)
             tr = self.transforms[name]
@@ -279,7 +285,7 @@ class Surrogate:
             res[out + "_latent"] = (m.reshape(shape), sd.reshape(shape))
         # W_d >= 0 physically; asinh admits negatives, so the tails are clipped at zero.
         for k in ("dissipated_energy", "dissipated_energy_lo95", "dissipated_energy_hi95"):
-            res[k] = np.maximum(res[k], 0.0)
+            res[k] = np.maximum(res[k], 0.0)  # (NaN stays NaN: no W_d GP)
         s_m, s_sd = res["s_latent"]
         return Prediction(
             xi1=b[0].copy(),

@@ -68,6 +68,10 @@ def format_report(model: Surrogate) -> str:
             for s, (lo, hi) in zip(model.inputs, model.bounds.values(), strict=True)
         ),
     ]
+    if "asinh_dissipated_energy" not in model.gps:
+        lines.append(
+            "W_d: no GP (null at every point: a study under load control); W_d answers null"
+        )
     if "targets" in v and "plain" in v:
         lines += _side_by_side(v, v["plain"], model)
     elif "targets" in v:

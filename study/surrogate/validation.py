@@ -54,12 +54,13 @@ def cross_validate(
 
     n = len(U)
     folds = min(folds, n)
-    pred = {k: np.empty(n) for k in TARGETS}
-    psd = {k: np.empty(n) for k in TARGETS}
+    names = [k for k in TARGETS if k in Y]  # (no W_d GP for a study without W_d)
+    pred = {k: np.empty(n) for k in names}
+    psd = {k: np.empty(n) for k in names}
     kf = KFold(n_splits=folds, shuffle=True, random_state=seed)
     for train, test in kf.split(U):
         fold_priors = priors(train) if callable(priors) else priors
-        for name in TARGETS:
+        for name in names:
             kernel, norm = (gp_setup or {}).get(name, (None, True))
             if fold_priors and name in fold_priors:
                 o, H = fold_priors[name]
@@ -81,7 +82,7 @@ def cross_validate(
             pred[name][test], psd[name][test] = gp.predict(U[test], return_std=True)
     out: dict[str, Any] = {"method": "k-fold", "folds": folds, "n_points": n, "seed": seed}
     tgt = {}
-    for name in TARGETS:
+    for name in names:
         r = pred[name] - Y[name]
         tgt[name] = {
             "rmse": float(np.sqrt(np.mean(r**2))),

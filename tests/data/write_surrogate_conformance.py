@@ -7,7 +7,8 @@ The file embeds two small model files written by the package (``surrogate_v2.jso
 with the regime GP's smooth-sphere limit, ``surrogate_v1.json``: format 1), a format-4 model with
 the fourth input ``delta_max`` (fitted here, deterministically, to 32 points of an analytic toy:
 :func:`delta_max_model`), a format-4 model with the physics prior and its attenuation
-(:func:`prior_model`) and, per model, queries
+(:func:`prior_model`) a format-4 model without the W_d GP (a study under load control: its W_d answers are null;
+:func:`load_control_model`) and, per model, queries
 inside the training box, on and just beyond its faces (the box test's tolerance), far outside in
 each input, on the smooth-sphere plane xi2 = 0, at training points, and refused inputs (a
 log-mapped xi1 <= 0) with the start of the error.  Outputs are every key ``ripple query`` prints
@@ -71,6 +72,20 @@ def prior_model() -> dict:
     wd = 0.01 + 0.02 * np.abs(X[:, 1])
     model = fit_arrays(X, fc, wd, {"mu": [0.8, 2.0], "pull_off_force": fs}, n_restarts=2,
                        cv_folds=0, prior="guduru", prior_nodes=(9, 7))  # fmt: skip
+    return json.loads(json.dumps(model.to_json(), allow_nan=False))
+
+
+def load_control_model() -> dict:
+    """A format-4 model without the W_d GP, as a study under load control (W_d null) gets: the
+    package's fit (2 restarts, seed 0) to the first three columns of the toy of
+    :func:`delta_max_model` with W_d NaN at every point."""
+    from study.surrogate import fit_arrays
+
+    full = delta_max_model()
+    X = np.asarray(full["X_train_raw"])[:, :3]
+    fc = np.exp(np.asarray(full["targets"]["log_pull_off_force"]["y_train"]))  # (ln F_c itself)
+    model = fit_arrays(X, fc, np.full(len(X), np.nan), full["smooth_table"], n_restarts=2,
+                       cv_folds=0, delta_max=1.0)  # fmt: skip
     return json.loads(json.dumps(model.to_json(), allow_nan=False))
 
 
@@ -144,18 +159,21 @@ def _queries_delta_max(model: dict) -> tuple[list[list[float]], list[dict]]:
 def build() -> dict:
     models = []
     for name in ("surrogate_v2.json", "surrogate_v1.json", "delta_max (format 4)",
-                 "physics prior (format 4)"):  # fmt: skip
+                 "physics prior (format 4)", "load control, no W_d GP (format 4)"):  # fmt: skip
         if name.endswith(".json"):
             model = json.loads((HERE / name).read_text())
         elif name.startswith("delta_max"):
             model = delta_max_model()
+        elif name.startswith("load control"):
+            model = load_control_model()
         else:
             model = prior_model()
         pts, refused = _queries(model)
         P = np.array(pts).T
         checked = ev.check(json.loads(json.dumps(model)))
         dm = P[3] if len(P) == 4 else None
-        cases = ev.records(ev.predict(checked, *P[:3], delta_max=dm))
+        # (W_d null where the model has no W_d GP)
+        cases = [ev.json_ready(r) for r in ev.records(ev.predict(checked, *P[:3], delta_max=dm))]
         models.append({"name": name, "model": model, "cases": cases, "refused": refused})
     return {
         "about": (
