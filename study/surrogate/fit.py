@@ -51,7 +51,7 @@ from sklearn.gaussian_process.kernels import Kernel
 from study.surrogate import transforms as tt
 from study.surrogate.gpr import fit_gpr
 from study.surrogate.inputs import INPUTS, choose_input_specs
-from study.surrogate.kernels import regime_kernel
+from study.surrogate.kernels import dissipation_kernel, regime_kernel
 from study.surrogate.model import SmoothTable, Surrogate
 from study.surrogate.transforms import TARGETS, target_transforms
 from study.surrogate.validation import cross_validate
@@ -142,7 +142,8 @@ def fit_arrays(
         with ``s_G = ln(F_c,G / F_c,G(smooth))`` read at the attenuated amplitude
         ``g(xi1, mu) xi2`` (the finite range's smoothing, fitted to the data's ``s`` by least
         squares; format version 4), the coefficients by generalised least squares;
-        the W_d GP stays plain (Guduru's zero-range W_d made it worse: benchmarks/bench_prior.py).
+        the W_d GP has no prior (Guduru's zero-range W_d made it worse: benchmarks/bench_prior.py)
+        but the rougher kernel of :func:`~study.surrogate.kernels.dissipation_kernel`.
         None: the plain GPs.
     delta_max : float
         The study's deepest approach (Guduru units), at which the prior's cycle is taken; recorded
@@ -213,7 +214,11 @@ def fit_arrays(
     zero_u = float(specs[1].to_unit(np.array(0.0))) if smooth_limit else None
     gp_setup: dict[str, tuple[Kernel | None, bool | str]] = {
         "log_pull_off_force": (None, True),
-        "asinh_dissipated_energy": (None, True),
+        # the physics-informed surrogate's W_d GP: no prior, a rougher kernel (kernels.py)
+        "asinh_dissipated_energy": (
+            None if prior is None else dissipation_kernel(X.shape[1]),
+            True,
+        ),
         "s": (regime_kernel(zero_u, X.shape[1]), "scale" if smooth_limit else True),
     }
     prior_block, target_priors, bases = None, {}, None

@@ -7,6 +7,8 @@ target (``normalize_y``, or the RMS for the regime GP).
 
 * :func:`default_kernel`: ``ConstantKernel * Matern(nu=2.5, ARD) + WhiteKernel`` for ``ln F_c``
   and ``asinh(W_d / scale)``.
+* :func:`dissipation_kernel`: the same with ``nu = 1.5``, for the physics-informed
+  surrogate's W_d GP.
 * :func:`regime_kernel`: the regime GP ``s``'s, with the smooth-sphere limit ``s(xi1, 0, mu) = 0``
   carried by the fixed factor :class:`LinearFactor` and length scales bounded below by
   :data:`S_LENGTH_SCALE_MIN`.
@@ -37,6 +39,7 @@ __all__ = [
     "S_LENGTH_SCALE_MIN",
     "LinearFactor",
     "default_kernel",
+    "dissipation_kernel",
     "kernel_from_spec",
     "kernel_to_spec",
     "regime_kernel",
@@ -65,6 +68,21 @@ def default_kernel(n_dim: int = 3) -> Kernel:
     """
     return ConstantKernel(1.0, (1e-3, 1e3)) * Matern(
         length_scale=np.ones(n_dim), length_scale_bounds=(1e-2, 1e2), nu=2.5
+    ) + WhiteKernel(1e-6, (1e-10, 1e-1))
+
+
+def dissipation_kernel(n_dim: int = 3) -> Kernel:
+    """:func:`default_kernel` with ``nu = 1.5``: the W_d GP of the physics-informed surrogate.
+
+    W_d changes fast (in a sweep, almost by jumps) where the number of instabilities on the
+    cycle changes, which a twice-differentiable Matern 5/2 smooths into overconfident
+    wiggles.  On the issue-17 training designs (75 runs, xi1 in [2, 12], xi2 in [-0.3, 0.3], mu
+    in [0.8, 2]), 5-fold CV of asinh(W_d / median W_d): median error relative to max(W_d,
+    0.005) 22.8% -> 22.2% (grid) and 13.7% -> 10.4% (Sobol), worst |z| 4.7 -> 2.8 and 9.0 ->
+    7.2 against nu = 2.5; nu = 0.5 was worse (24%, 18%).
+    """
+    return ConstantKernel(1.0, (1e-3, 1e3)) * Matern(
+        length_scale=np.ones(n_dim), length_scale_bounds=(1e-2, 1e2), nu=1.5
     ) + WhiteKernel(1e-6, (1e-10, 1e-1))
 
 
