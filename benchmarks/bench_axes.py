@@ -13,9 +13,11 @@ run by ``study.sweep.run_sweep`` on one local Dask worker):
 
 * ``grid``: 3 (xi1, log) x 4 (xi2: +-0.1, +-0.3, no smooth-sphere row: s = 0 there is built into
   the regime GP) x 2 (mu) x 3 (delta_max) = 72;
-* ``sobol``: 72 scrambled Sobol points (seed 7) over the box;
-* ``refine``: a 24-point Sobol start (seed 11) and 48 runs of ``study.surrogate.active.refine``
-  in 4 batches of 12 over the same box (``bounds`` = the box).
+* ``grid_b``: 3 (xi1) x 4 (xi2) x 3 (mu: 0.8, 1.3, 2) x 2 (delta_max: 0.5, 2) = 72;
+* ``sobol``: 72 scrambled Sobol points (seed 7, and 8, 9, .. with ``--seeds``) over the box;
+* ``refine``: a 24-point Sobol start (seed 11, 12, ..) and 48 runs of
+  ``study.surrogate.active.refine`` in 4 batches of 12 over the same box (``bounds`` = the box,
+  candidates seeded alike).
 
 Held out: ``--n-test`` scenes (default 48) drawn uniformly (seed 2026; xi1 log-uniform) over the
 box, solved independently (``study.workers.solve_point``, one process), each with the smooth
@@ -27,9 +29,26 @@ absolute W_d error, 95% coverage and worst |z| per GP in its transformed space).
 
 Run (the stores and the held-out runs are kept in ``--work``; a re-run resumes and refits)::
 
-    python benchmarks/bench_axes.py [--work /tmp/bench_axes] [--n-test 48] [--json]
+    python benchmarks/bench_axes.py [--work /tmp/bench_axes] [--n-test 48] [--seeds 1] [--json]
 
-Measured: see the closing table printed by the run, and CHANGELOG / README for the numbers quoted.
+Measured (``--seeds 4``; Intel Xeon, 2 cores shared with other jobs; one Dask worker; the whole
+run ~6 min, a design's 72 runs 17-43 s, a fit 1-8 s; seeded columns: median [min, max] of 4)::
+
+                              grid     grid_b        sobol (x4)            refine (x4)
+    F_c median error        13.00%     13.06%   0.68% [0.55, 1.04]    1.65% [0.97, 11.71]
+    F_c worst error         73.61%     73.70%  11.62% [9.18, 16.14]  12.14% [6.91, 74.98]
+    regime right (rippled)   0.854      0.854   0.958 [0.938, 1.000]  0.979 [0.979, 1.000]
+    W_d median error         89.1%      18.4%    8.7% [8.2, 9.6]      10.5% [9.6, 17.7]
+    W_d worst abs error     0.2862     0.1819  0.149 [0.054, 0.189]  0.048 [0.034, 0.232]
+    worst |z|                 3.88       3.22   6.89 [5.79, 7.27]     3.09 [2.42, 4.17]
+
+F_c and W_d do not depend on delta_max over this box (the grid's three delta_max columns agree
+to 3 decimals), so a grid's runs along it are repeats: both grids have 24 distinct (xi1, xi2)
+scenes (3 xi1 values cannot resolve the lobes: the worst error at xi1 = 3.0, xi2 = 0.27).  The
+regression GPs learn that (delta_max length scale at its upper bound 100).  Refine spends its runs
+on the regime boundary: the regime and the calibration (worst |z|) are better than Sobol's, the
+F_c error is not (it is not what the straddle aims at); in one of four refined designs (seed 11)
+the ln F_c GP's optimum put its white noise at the upper bound (0.1): F_c median 11.7%.
 """
 
 from __future__ import annotations
@@ -65,6 +84,19 @@ def grid_spec() -> dict:
             "xi2": [-0.3, -0.1, 0.1, 0.3],
             "mu": [0.8, 2.0],
             "delta_max": [0.5, 1.0, 2.0],
+        },
+    }
+
+
+def grid_b_spec() -> dict:
+    """The other grid of 72: 3 mu values, delta_max only at its two ends."""
+    return {
+        "description": "bench_axes grid_b",
+        "axes": {
+            "xi1": {"min": 2.0, "max": 12.0, "num": 3, "scale": "log"},
+            "xi2": [-0.3, -0.1, 0.1, 0.3],
+            "mu": [0.8, 1.3, 2.0],
+            "delta_max": [0.5, 2.0],
         },
     }
 
@@ -143,12 +175,45 @@ def score(model, test: dict) -> dict:
     }
 
 
-def run(work: Path, n_test: int, restarts: int) -> dict:
+def _design(path: Path, spec: dict, client, fit_kw: dict, test: dict) -> dict:
+    from study.spec import SweepSpec
+    from study.surrogate import fit_store
+    from study.sweep import run_sweep
+
+    t0 = time.perf_counter()
+    sp = SweepSpec.from_dict(spec)
+    assert sp.n_points == N_RUNS, sp.n_points
+    run_sweep(sp, path, client=client, progress=False)
+    t1 = time.perf_counter()
+    model = fit_store(path, **fit_kw)
+    return {**score(model, test), "sweep_s": t1 - t0, "fit_s": time.perf_counter() - t1,
+            "n_train": len(model.X_train)}  # fmt: skip
+
+
+def _refined(path: Path, seed: int, client, fit_kw: dict, test: dict) -> dict:
     from study.spec import SweepSpec
     from study.store import open_store
     from study.surrogate import fit_store
     from study.surrogate.active import refine
-    from study.sweep import close_client, run_sweep, start_client
+    from study.sweep import run_sweep
+
+    t0 = time.perf_counter()
+    run_sweep(SweepSpec.from_dict(sobol_spec(N_START, seed)), path, client=client, progress=False)
+    n_have = len(open_store(path, grid=False)["xi1"])
+    if n_have < N_RUNS:  # a re-run finds the refinement done and only refits
+        model = fit_store(path, **fit_kw)
+        refine(path, model, N_RUNS - n_have, batch=BATCH, bounds=BOX, cv_folds=0, seed=seed,
+               sweep_kwargs={"client": client})  # fmt: skip
+    t1 = time.perf_counter()
+    model = fit_store(path, **fit_kw)
+    return {**score(model, test), "sweep_s": t1 - t0, "fit_s": time.perf_counter() - t1,
+            "n_train": len(model.X_train)}  # fmt: skip
+
+
+def run(work: Path, n_test: int, restarts: int, seeds: int = 1) -> dict:
+    """Every design's scores; ``sobol`` and ``refine`` once per seed (Sobol seeds 7, 8, ..;
+    refine's start and candidates 11, 12, ..), the grids once (they have no seed)."""
+    from study.sweep import close_client, start_client
 
     work.mkdir(parents=True, exist_ok=True)
     out: dict = {"machine": machine(), "box": BOX, "n_runs": N_RUNS, "designs": {}}
@@ -158,72 +223,60 @@ def run(work: Path, n_test: int, restarts: int) -> dict:
         t0 = time.perf_counter()
         test = held_out(work / "test.npz", n_test)
         out["test_s"] = time.perf_counter() - t0
-        for name, spec in (("grid", grid_spec()), ("sobol", sobol_spec(N_RUNS, 7))):
-            t0 = time.perf_counter()
-            sp = SweepSpec.from_dict(spec)
-            assert sp.n_points == N_RUNS, sp.n_points
-            run_sweep(sp, work / f"{name}.zarr", client=client, progress=False)
-            t1 = time.perf_counter()
-            model = fit_store(work / f"{name}.zarr", **fit_kw)
-            out["designs"][name] = {
-                **score(model, test),
-                "sweep_s": t1 - t0,
-                "fit_s": time.perf_counter() - t1,
-                "n_train": len(model.X_train),
-            }
-            print(f"{name}: {out['designs'][name]}", file=sys.stderr)
-        t0 = time.perf_counter()
-        ref = work / "refine.zarr"
-        start = SweepSpec.from_dict(sobol_spec(N_START, 11))
-        run_sweep(start, ref, client=client, progress=False)
-        n_have = len(open_store(ref, grid=False)["xi1"])
-        if n_have < N_RUNS:  # a re-run finds the refinement done and only refits
-            model = fit_store(ref, **fit_kw)
-            model, _ = refine(
-                ref,
-                model,
-                N_RUNS - n_have,
-                batch=BATCH,
-                bounds=BOX,
-                cv_folds=0,
-                sweep_kwargs={"client": client},
-            )
-        t1 = time.perf_counter()
-        model = fit_store(ref, **fit_kw)
-        out["designs"]["refine"] = {
-            **score(model, test),
-            "sweep_s": t1 - t0,
-            "fit_s": time.perf_counter() - t1,
-            "n_train": len(model.X_train),
-        }
-        print(f"refine: {out['designs']['refine']}", file=sys.stderr)
+        d = out["designs"]
+        d["grid"] = _design(work / "grid.zarr", grid_spec(), client, fit_kw, test)
+        d["grid_b"] = _design(work / "grid_b.zarr", grid_b_spec(), client, fit_kw, test)
+        for k in range(seeds):
+            sob = "sobol.zarr" if k == 0 else f"sobol{k}.zarr"
+            d[f"sobol/{7 + k}"] = _design(work / sob, sobol_spec(N_RUNS, 7 + k), client, fit_kw,
+                                          test)  # fmt: skip
+            ref = "refine.zarr" if k == 0 else f"refine{k}.zarr"
+            d[f"refine/{11 + k}"] = _refined(work / ref, 11 + k, client, fit_kw, test)
+            print(f"seed {k}: {d[f'sobol/{7 + k}']['fc_median']:.4f} "
+                  f"{d[f'refine/{11 + k}']['fc_median']:.4f}", file=sys.stderr)  # fmt: skip
     finally:
         close_client(client, cluster)
     return out
 
 
+ROWS = (
+    ("F_c median error", "fc_median", "{:.2%}"),
+    ("F_c worst error", "fc_worst", "{:.2%}"),
+    ("regime right (rippled)", "regime", "{:.3f}"),
+    ("W_d median error", "wd_median", "{:.1%}"),
+    ("W_d worst abs error", "wd_worst_abs", "{:.4f}"),
+    ("worst |z|", "z_worst", "{:.2f}"),
+)
+
+
 def format_table(res: dict) -> str:
-    rows = [
-        ("F_c median error", "fc_median", "{:.2%}"),
-        ("F_c worst error", "fc_worst", "{:.2%}"),
-        ("regime right (rippled)", "regime", "{:.3f}"),
-        ("W_d median error", "wd_median", "{:.1%}"),
-        ("W_d worst abs error", "wd_worst_abs", "{:.4f}"),
-        ("worst |z|", "z_worst", "{:.2f}"),
-    ]
+    """One column per design; a seeded design's column is the median over its seeds, with the
+    range below it."""
     d = res["designs"]
-    names = [k for k in ("grid", "sobol", "refine") if k in d]
-    lines = [
-        f"{res['n_runs']} runs each, {d[names[0]]['n_test']} held-out scenes; {res['machine']}"
-    ]
-    lines.append(f"{'':26}" + "".join(f"{n:>10}" for n in names))
-    for label, key, fmt in rows:
-        lines.append(f"{label:26}" + "".join(f"{fmt.format(d[n][key]):>10}" for n in names))
-    for n in names:
-        cal = d[n]["calibration"]
+    groups: dict[str, list[dict]] = {}
+    for name, v in d.items():
+        groups.setdefault(name.split("/")[0], []).append(v)
+    names = list(groups)
+    n_test = next(iter(d.values()))["n_test"]
+    lines = [f"{res['n_runs']} runs each, {n_test} held-out scenes; {res['machine']}"]
+    lines.append(
+        f"{'':24}" + "".join(f"{n + (f' (x{len(groups[n])})' if len(groups[n]) > 1 else ''):>24}"
+                             for n in names)
+    )  # fmt: skip
+    for label, key, fmt in ROWS:
+        cells = []
+        for n in names:
+            v = [g[key] for g in groups[n]]
+            c = fmt.format(float(np.median(v)))
+            if len(v) > 1:
+                c += f" [{fmt.format(min(v))}, {fmt.format(max(v))}]"
+            cells.append(f"{c:>24}")
+        lines.append(f"{label:24}" + "".join(cells))
+    for name, v in d.items():
+        cal = v["calibration"]
         cov = " ".join(f"{cal[k]['coverage95']:.3f}" for k in cal)
-        lines.append(f"  {n}: cover95 ln F_c / asinh W_d / s {cov}; worst F_c at "
-                     f"{d[n]['fc_worst_at']} (xi1, xi2, mu, delta_max)")  # fmt: skip
+        lines.append(f"  {name}: cover95 ln F_c / asinh W_d / s {cov}; worst F_c at "
+                     f"{v['fc_worst_at']} (xi1, xi2, mu, delta_max)")  # fmt: skip
     return "\n".join(lines)
 
 
@@ -232,9 +285,10 @@ def main(argv=None) -> int:
     ap.add_argument("--work", type=Path, default=Path("/tmp/bench_axes"))
     ap.add_argument("--n-test", type=int, default=48)
     ap.add_argument("--restarts", type=int, default=5)
+    ap.add_argument("--seeds", type=int, default=1, help="Sobol and refine designs per seed")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
-    res = run(args.work, args.n_test, args.restarts)
+    res = run(args.work, args.n_test, args.restarts, args.seeds)
     print(json.dumps(res, indent=1) if args.json else format_table(res))
     return 0
 
