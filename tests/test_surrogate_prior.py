@@ -321,3 +321,30 @@ def test_refinement_straddles_the_whole_mean_of_a_prior_model(prior_model, monke
     whole, _sd = prior_model.predict_latent(C, "s")
     assert np.any(prior_model.prior_mean(C, "s") != 0.0)  # the prior matters here
     np.testing.assert_allclose(seen[0], whole, rtol=1e-12, atol=1e-12)
+
+
+def test_each_fold_fits_the_attenuation_to_the_data_s(monkeypatch):
+    """The k-fold CV refits the attenuation per fold on that fold's own s = ln(F_c / F_c,smooth)
+    (not on the GP's residual, which the fit's targets become): every call gets exactly the s
+    of its rows (bit for bit: the same arithmetic)."""
+    import study.surrogate.prior_fit as pf
+
+    X = toy_points(30)
+    fc, wd = toy(*X.T)
+    mus = np.geomspace(0.3, 10.0, 12)
+    smooth = {"mu": mus, "pull_off_force": toy_smooth(mus)}
+    seen = []
+    real = pf.fit_attenuation
+
+    def spy(prior, inputs, U, s):
+        seen.append((np.array(U), np.array(s)))
+        return real(prior, inputs, U, s)
+
+    monkeypatch.setattr(pf, "fit_attenuation", spy)
+    m = fit_arrays(X, fc, wd, smooth, prior="guduru", prior_nodes=(5, 5), n_restarts=0,
+                   cv_folds=3, compare_plain=False)  # fmt: skip
+    assert len(seen) == 1 + 3  # the model's own fit, then one per fold
+    s_all = np.log(fc) - np.log(m.smooth(X[:, 2]))
+    for U, s in seen:
+        rows = [int(np.argmin(np.abs(m.X_train - u).sum(axis=1))) for u in U]
+        np.testing.assert_array_equal(s, s_all[rows])

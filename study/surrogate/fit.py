@@ -236,11 +236,12 @@ def fit_arrays(
         table = build_prior(specs, delta_max, prior_nodes or DEFAULT_NODES)
         target_priors = target_prior_specs()
         inputs_json = [s.to_json() for s in specs]
+        s_data = Y["s"].copy()  # Y["s"] becomes the GP's residual below; the folds need s itself
 
         def prior_bases(rows: np.ndarray) -> tuple[dict, dict]:
             """The prior block with the attenuation fitted to ``rows``, and the bases at all U."""
             block = {**table, "attenuation": fit_attenuation(table, inputs_json, U[rows],
-                                                             Y["s"][rows])}  # fmt: skip
+                                                             s_data[rows])}  # fmt: skip
             view = {
                 "inputs": inputs_json,
                 "smooth_table": smooth.to_json(),
