@@ -240,7 +240,6 @@ def refine(
         from study.sweep import extend_sweep as extend
     if not isinstance(model, Surrogate):
         model = load(model)
-    _check_columns(store_path, model)
     opts = dict(model.fit_options)
     fit_kw = {
         "n_restarts": int(opts.get("n_restarts", 5)),
@@ -257,6 +256,7 @@ def refine(
 
     notices = log or (lambda m: None)
     with held(store_path, run_id=new_run_id(), command="refine", wait=wait, log=notices):
+        _check_columns(store_path, model)  # (under the lease: a second writer is refused first)
         added = []
         done = 0
         k = 0
