@@ -66,9 +66,6 @@ BOX = {"xi1": (2.0, 12.0), "xi2": (-0.3, 0.3), "mu": (0.8, 2.0), "delta_max": (0
 N_RUNS = 72
 N_START = 24
 BATCH = 12
-#: W_d errors relative to max(W_d, WD_FLOOR): the issue's measure (near-zero loops).
-WD_FLOOR = 0.005
-Z95 = 1.959963984540054
 
 
 def _bounds(name: str) -> dict:
@@ -142,37 +139,13 @@ def held_out(path: Path, n: int) -> dict:
 
 
 def score(model, test: dict) -> dict:
+    """``benchmarks/bench_prior.py``'s scores on the held-out scenes that ran."""
+    from bench_prior import score as prior_score
+
     ok = np.isfinite(test["fc"]) & np.isfinite(test["wd"]) & np.isfinite(test["fs"])
-    X, fc, wd, fs = test["X"][ok], test["fc"][ok], test["wd"][ok], test["fs"][ok]
-    s_true = np.log(fc / fs)
-    p = model.predict(*X.T)
-    fe = np.abs(p.pull_off_force - fc) / fc
-    wde = np.abs(p.dissipated_energy - wd)
-    U = model.to_unit(X)
-    c = model.transforms["asinh_dissipated_energy"]["scale"]
-    cal = {}
-    for name, y in (
-        ("log_pull_off_force", np.log(fc)),
-        ("asinh_dissipated_energy", np.arcsinh(wd / c)),
-        ("s", s_true),
-    ):
-        m, sd = model.predict_latent(U, name)
-        z = (m - y) / sd
-        cal[name] = {"coverage95": float(np.mean(np.abs(z) <= Z95)),
-                     "max_abs_z": float(np.max(np.abs(z)))}  # fmt: skip
-    rippled = X[:, 1] != 0.0
-    i = int(np.argmax(fe))
-    return {
-        "n_test": int(ok.sum()),
-        "fc_median": float(np.median(fe)),
-        "fc_worst": float(fe[i]),
-        "fc_worst_at": [round(float(v), 4) for v in X[i]],
-        "regime": float(np.mean((p.s > 0)[rippled] == (s_true > 0)[rippled])),
-        "wd_median": float(np.median(wde / np.maximum(wd, WD_FLOOR))),
-        "wd_worst_abs": float(np.max(wde)),
-        "calibration": cal,
-        "z_worst": float(max(v["max_abs_z"] for v in cal.values())),
-    }
+    rows = {"X": test["X"][ok], "fc": test["fc"][ok], "wd": test["wd"][ok],
+            "smooth_fc": test["fs"][ok]}  # fmt: skip
+    return prior_score(model, rows)
 
 
 def _design(path: Path, spec: dict, client, fit_kw: dict, test: dict) -> dict:

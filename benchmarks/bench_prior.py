@@ -162,7 +162,8 @@ def score(model, test: dict) -> dict:
     """The held-out scores of one fitted surrogate (see the module docstring)."""
     X, fc, wd = test["X"], test["fc"], test["wd"]
     s_true = np.log(fc / test["smooth_fc"])  # against the solver's smooth run at the same mu
-    p = model.predict(X[:, 0], X[:, 1], X[:, 2])
+    # (a fourth column is delta_max, for a model with that input: benchmarks/bench_axes.py)
+    p = model.predict(*X.T[:3], **({"delta_max": X[:, 3]} if X.shape[1] == 4 else {}))
     fe = np.abs(p.pull_off_force - fc) / fc
     wde = np.abs(p.dissipated_energy - wd)
     wdr = wde / np.maximum(wd, WD_FLOOR)
