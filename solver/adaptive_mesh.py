@@ -123,6 +123,10 @@ class MeshPlan:
         The coarse mesh's uniform part ends at ``rho_fine``; the graded tail reaches ``rho_max``.
     tail_growth : float
         Growth factor of consecutive tail elements beyond ``rho_fine``.
+    trailing : float or None
+        Margin behind an edge whose direction of travel is known (:meth:`edges`' ``lead``): the
+        edge moves away from that side, so it needs only enough to hold the refinement set more
+        than ``trigger`` inside.  None: ``margin`` on both sides.
     """
 
     h_fine: float
@@ -133,6 +137,7 @@ class MeshPlan:
     rho_fine: float
     rho_max: float
     tail_growth: float
+    trailing: float | None = None
 
     def spacing(self, rho, zone: list[Zone]):
         """The wanted element size at ``rho`` (a number or an array) for the fine zones ``zone``."""
@@ -153,18 +158,32 @@ class MeshPlan:
             return self.h_fine
         return self.h_fine * 2.0 ** math.floor(math.log2(min(want, self.h_cap) / self.h_fine))
 
-    def edges(self, refine_set: list[tuple[float, float]]) -> tuple[np.ndarray, list[Zone]]:
+    def edges(
+        self, refine_set: list[tuple[float, float]], lead: list[int] | None = None,
+        coarsen: float = 1.0,
+    ) -> tuple[np.ndarray, list[Zone]]:  # fmt: skip
         """Annulus edges for a refinement set, and the fine zones they hold.
 
         A zone's edges lie on the lattice ``k h`` of its spacing (``h_fine`` times a power of
         two), so two meshes of one run share every element where their zones overlap (a state
         carried from one to the other is exact there); between and beyond the zones the edges
         equidistribute ``1 / h(rho)``.
+
+        ``lead`` gives, per interval of ``refine_set``, the direction its edge travels (+1
+        outwards, -1 inwards, 0 unknown): the full ``margin`` goes ahead of it, ``trailing``
+        behind (where the edge has been, the band has already passed).  ``coarsen`` multiplies
+        the zones' spacing (a power of two, up to the coarse spacing): a mesh for a state still
+        on its way (a jump's descent), on which the edge crosses more ground per iteration.
         """
         zones = []
-        for lo, hi in refine_set:
-            h = self.zone_spacing(lo, hi)
-            lo_w, hi_w = max(0.0, lo - self.margin), hi + self.margin
+        for k, (lo, hi) in enumerate(refine_set):
+            h = min(self.zone_spacing(lo, hi) * coarsen, max(self.h_cap, self.h_fine))
+            side = lead[k] if lead is not None else 0
+            behind = self.margin if self.trailing is None or side == 0 else self.trailing
+            m_lo, m_hi = (behind, self.margin) if side > 0 else (self.margin, behind)
+            if side == 0:
+                m_lo = m_hi = self.margin
+            lo_w, hi_w = max(0.0, lo - m_lo), hi + m_hi
             zones.append((math.floor(lo_w / h) * h, math.ceil(hi_w / h) * h, h))
         zone = _merge(zones)
         pieces = []
@@ -181,7 +200,16 @@ class MeshPlan:
     def _graded(self, a: float, b: float, zone: list[Zone]) -> np.ndarray:
         """Edges from ``a`` to ``b`` whose sizes follow :meth:`spacing`: equidistribution of
         ``phi(rho) = int_a^rho d rho' / h(rho')`` over ``ceil(phi(b))`` elements."""
-        x = np.linspace(a, b, max(64, int(16 * (b - a) / self.h_fine) + 1))
+        # Samples for the quadrature of 1 / h: uniform at a sixteenth of the coarse spacing, and
+        # geometric (2% apart) towards the ends, where the zones' fine spacing grows linearly
+        # with the distance (the trapezoid's relative error there is ~3e-5 per interval).
+        span = b - a
+        x = [np.linspace(a, b, max(64, int(16 * span / self.h_cap) + 1))]
+        if span > self.h_fine / 16.0:
+            k = max(2, math.ceil(math.log(16.0 * span / self.h_fine) / math.log(1.02)))
+            dist = np.geomspace(self.h_fine / 16.0, span, k)
+            x += [a + dist, b - dist]
+        x = np.unique(np.clip(np.concatenate(x), a, b))
         inv = 1.0 / self.spacing(x, zone)
         phi = np.concatenate([[0.0], np.cumsum(0.5 * (inv[1:] + inv[:-1]) * np.diff(x))])
         n = max(1, math.ceil(phi[-1] - 1e-9))
@@ -206,6 +234,21 @@ class MeshPlan:
                     break
             worst = max(worst, best)
         return worst
+
+    def lead(self, zone: list[Zone], refine_set: list[tuple[float, float]]) -> list[int]:
+        """The direction each refinement interval travels, judged by the fine zones it sits in:
+        towards the boundary it has come closer to (+1 outwards, -1 inwards; the axis is no
+        boundary), 0 where no zone holds any of it."""
+        out = []
+        for lo, hi in refine_set:
+            side = 0
+            for zlo, zhi, _h in zone:
+                if hi >= zlo and lo <= zhi:
+                    slack_lo = math.inf if zlo <= 0.0 else lo - zlo
+                    side = 1 if zhi - hi <= slack_lo else -1
+                    break
+            out.append(side)
+        return out
 
 
 #: Outcomes of :meth:`MeshPlan.fit`, in increasing need of a new mesh.

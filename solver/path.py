@@ -51,7 +51,9 @@ JUMP_ABS = 0.02
 ENERGY_STEPS = 4
 #: After a jump, the mesh is rebuilt around the new state at most this many times in a row (each
 #: rebuild halves the spacing of an edge the jump left on coarse elements, down to the fine one).
-MAX_REMESH_CHAIN = 10
+MAX_REMESH_CHAIN = 16
+#: Spacing multiplier of the zones while a jump's descent goes on over several meshes.
+SETTLE_COARSEN = 4.0
 #: A continuation step may move u by at most MOVE_PER_D max(1, mu) |dD| + JUMP_ABS.  In contact a
 #: surface point moves with the sphere (|du/dD| ~ 1); where the edge sweeps over it the gap closes
 #: by ~2 eps while the edge crosses one cohesive zone, 0.7455 mu^-3/2, which takes dD ~ 2 / mu, so
@@ -196,10 +198,16 @@ class PathFollower:
             return st
         first, sys0, e0 = st, self.sys, st.energy + self.energy_offset
         moved = 0.0
+        # While the descent goes on from mesh to mesh (the edge pinned where the last mesh was
+        # coarse, freed on the next), it runs on zones SETTLE_COARSEN times coarser, where each
+        # iteration carries the edge further; the zones get the fine spacing once it stays.
+        coarsen = SETTLE_COARSEN if jump != "none" else 1.0
         for _ in range(MAX_REMESH_CHAIN):
             if self.remesher.fit(self.sys, st) == FITS:
                 break
-            out = self.remesher.rebuild(self.sys, st, after_jump=True)
+            out = self.remesher.rebuild(self.sys, st, after_jump=True, coarsen=coarsen)
+            if out.moved <= REMESH_CLOSE:
+                coarsen = 1.0
             moved = max(moved, out.moved)
             st = self._switch(out, same_state=False)
         if st is first:

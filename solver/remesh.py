@@ -91,13 +91,20 @@ class Remesher:
         (:meth:`solver.adaptive_mesh.MeshPlan.fit`: FITS, REMESH or OUTSIDE)."""
         return self.plan.fit(self.zone, refinement_set(system.op.rho, st.h))
 
-    def rebuild(self, system: AxisymSystem, st: State, after_jump: bool) -> RemeshOutcome:
+    def rebuild(
+        self, system: AxisymSystem, st: State, after_jump: bool, coarsen: float = 1.0
+    ) -> RemeshOutcome:
         """A new mesh around ``st`` and the state solved on it at the same D (module docstring):
         Newton from the carried-over gap on a branch, the energy descent after a jump or where
         Newton does not stay near it."""
         rho = system.op.rho
-        edges, zone = self.plan.edges(refinement_set(rho, st.h))
+        rs = refinement_set(rho, st.h)
+        # On a branch the edge keeps the direction that brought it near the zone's boundary;
+        # after a jump nothing is known of where it goes next.
+        lead = None if after_jump else self.plan.lead(self.zone, rs)
+        edges, zone = self.plan.edges(rs, lead, coarsen)
         new_sys = self.make_system(edges)
+        new_sys.prefix.tail_hint = dict(system.prefix.tail_hint)  # the same state's soft mode
         h0 = np.interp(new_sys.op.rho, rho, st.h)
         u0 = new_sys.g0 - st.d - h0
         new = None

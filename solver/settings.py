@@ -40,11 +40,17 @@ MESHES = ("auto", "uniform", "adaptive")
 MU_ADAPTIVE = 3.0
 #: Adaptive mesh (solver.adaptive_mesh): spacing growth per unit distance from the fine zone, the
 #: fine zone's margin around the refinement set and the remesh trigger, in cohesive zones.
-GRADING = 0.1
-FINE_MARGIN = 8.0
+GRADING = 0.25
+FINE_MARGIN = 6.0
 REMESH_TRIGGER = 2.0
+#: Behind an edge whose direction of travel is known the fine zone needs only to hold the band
+#: more than the trigger inside it (docs/jkr-side.md).
+TRAILING_MARGIN = 3.0
 #: Coarse spacing of the adaptive mesh: at least the JKR radius over this (0.24 at mu = 10).
 CONTACT_PER_CAP = 25.0
+
+#: Displacement step on the JKR side, in Guduru's Delta (c_r^2 / R).
+JKR_FOLD_STEP = 0.015
 
 #: Elements per cohesive zone at and below mu = 5.
 ELEMENTS_PER_ZONE = 5.0
@@ -259,6 +265,7 @@ class Resolution:
     grading: float | None = None
     fine_margin: float | None = None
     remesh_trigger: float | None = None
+    trailing_margin: float | None = None
 
     @classmethod
     def choose(cls, scene: Scene, s: Settings) -> Resolution:
@@ -295,6 +302,7 @@ class Resolution:
                 "grading": GRADING / ref,
                 "fine_margin": FINE_MARGIN * d_coh * ref**0.25,
                 "remesh_trigger": REMESH_TRIGGER * d_coh,
+                "trailing_margin": TRAILING_MARGIN * d_coh * ref**0.25,
             }
 
         # Fine mesh: the contact at delta_max (JKR estimate, widened by the ripple amplitude) plus
@@ -322,7 +330,10 @@ class Resolution:
         # Folds themselves are then located by bisection to d_d / 2**bisect_levels.
         # For small mu the load is rigid-like, F(D) ~ Bradley with F'' ~ 10 at its minimum, so the
         # step shrinks like sqrt(mu) to keep the sampled pull-off within ~0.1%.
-        cand = {"lj_range": 0.06 * min(1.0, math.sqrt(mu)), "jkr_fold": 0.015 * mu / DELTA_PER_D}
+        cand = {
+            "lj_range": 0.06 * min(1.0, math.sqrt(mu)),
+            "jkr_fold": JKR_FOLD_STEP * mu / DELTA_PER_D,
+        }
         if not scene.is_smooth:
             period_delta = 2.0 * 1.0 * 2.0 * math.pi / scene.xi1
             cand["ripple_period/12"] = period_delta * mu / DELTA_PER_D / 12.0

@@ -88,14 +88,19 @@ def test_hessian_product_and_preconditioner(rippled):
     # single-precision L: error ~ n eps32 (|L|^2 |w| |t|) elementwise sums
     bound = 4 * sys_.n * EPS32 * (np.abs(lo).T @ (np.abs(w) * (np.abs(lo) @ np.abs(t))))
     assert np.all(np.abs(pre.hess_z(w, t) - exact) <= bound + 1e-15)
-    fac = pre.factor(w, certify=False)
-    k = np.eye(fac.m) + lo[: fac.m, : fac.m].T @ (w[: fac.m, None] * lo[: fac.m, : fac.m])
-    out = np.empty(sys_.n)
-    kern.precondition(fac.chol, fac.m, t, out)
-    # two triangular solves: backward stable, error ~ cond(K) eps64
-    cond = np.linalg.cond(k)
-    assert np.allclose(out[: fac.m], np.linalg.solve(k, t[: fac.m]), rtol=50 * cond * 2.2e-16)
-    assert np.array_equal(out[fac.m :], t[fac.m :])
+    # The preconditioner's factor is single precision, the certificate's double: Cholesky and
+    # the two triangular solves are backward stable, so the solve's relative error is ~ cond(K)
+    # times the unit roundoff (2^-24 and 2^-53; 50 covers the dimension-dependent constant).
+    for certify, eps, dtype in ((False, EPS32, np.float32), (True, 2.2e-16, np.float64)):
+        fac = pre.factor(w, certify=certify)
+        assert fac.chol.dtype == dtype
+        k = np.eye(fac.m) + lo[: fac.m, : fac.m].T @ (w[: fac.m, None] * lo[: fac.m, : fac.m])
+        k -= fac.shift * np.eye(fac.m)
+        out = np.empty(sys_.n)
+        kern.precondition(fac.chol, fac.m, t, out)
+        cond = np.linalg.cond(k)
+        assert np.allclose(out[: fac.m], np.linalg.solve(k, t[: fac.m]), rtol=50 * cond * eps)
+        assert np.array_equal(out[fac.m :], t[fac.m :])
 
 
 def test_conjugate_gradients_solve_and_detect_indefiniteness(rippled):

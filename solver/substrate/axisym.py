@@ -20,7 +20,8 @@ not lower.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 import scipy.linalg as sl
@@ -67,15 +68,19 @@ class AxisymOperator:
     compliance : ndarray
         Symmetrized force compliance ``Cf`` with ``u = Cf (area * P)`` (reciprocity makes the exact
         operator symmetric; symmetrizing the collocation matrix keeps the energy exact).
+    chol_upper : ndarray
+        Its Cholesky factor ``U`` (``Cf = U^T U``): the solver's coordinates ``z = U^-T u``
+        (:mod:`solver.system.reduced_hessian`) come from it.
     stiffness : ndarray
-        ``S = Cf^-1``, the elastic energy being ``u^T S u / 2``.
+        ``S = Cf^-1``, the elastic energy being ``u^T S u / 2``; formed on first use (the moving
+        mesh's systems mostly never need it: the energy and its gradient come from ``U``).
     """
 
     edges: np.ndarray
     rho: np.ndarray
     area: np.ndarray
     compliance: np.ndarray
-    stiffness: np.ndarray
+    chol_upper: np.ndarray = field(repr=False)
     mu: float
 
     @classmethod
@@ -91,9 +96,12 @@ class AxisymOperator:
         chol, info = sl.lapack.dpotrf(cf, lower=0, clean=1, overwrite_a=0)
         if info != 0:
             raise RuntimeError(f"compliance matrix not positive definite (dpotrf info={info})")
-        inv, info = sl.lapack.dpotri(chol, lower=0)
-        stiff = np.triu(inv) + np.triu(inv, 1).T
-        return cls(edges=edges, rho=rho, area=area, compliance=cf, stiffness=stiff, mu=mu)
+        return cls(edges=edges, rho=rho, area=area, compliance=cf, chol_upper=chol, mu=mu)
+
+    @cached_property
+    def stiffness(self) -> np.ndarray:
+        inv, _info = sl.lapack.dpotri(self.chol_upper, lower=0)
+        return np.triu(inv) + np.triu(inv, 1).T
 
     @property
     def n(self) -> int:

@@ -129,14 +129,19 @@ class AxisymSystem:
         self.g0 = np.asarray(g0, float)
         self.n = op.n
         self.area = op.area
-        self.stiff = op.stiffness
         self.diag_idx = np.diag_indices(self.n)
-        self._p = np.empty(self.n)
-        self._dp = np.empty(self.n)
-        self._psi = np.empty(self.n)
         self.compliance = op.compliance
-        self.scale = float(np.mean(np.diag(self.stiff)))
-        self.prefix = CompliancePrefix(self.compliance)
+        self.prefix = CompliancePrefix(self.compliance, op.chol_upper.T)
+
+    @property
+    def stiff(self) -> np.ndarray:
+        """``S = Cf^-1`` (formed on first use: :attr:`AxisymOperator.stiffness`)."""
+        return self.op.stiffness
+
+    @property
+    def scale(self) -> float:
+        """The elastic stiffness' scale (mean of ``S``'s diagonal): the descent's shifts."""
+        return float(np.mean(np.diag(self.stiff)))
 
     # --- pieces -------------------------------------------------------------------------------
     def gap(self, u: np.ndarray, d: float) -> np.ndarray:
@@ -164,7 +169,8 @@ class AxisymSystem:
         if np.any(h <= 0.0):
             return math.inf
         _p, _dp, psi = self.law(h)
-        return 0.5 * float(u @ (self.stiff @ u)) + float(self.area @ psi)
+        z = self.prefix.to_z(u)
+        return 0.5 * float(z @ z) + float(self.area @ psi)  # u^T S u = z^T z
 
     def force(self, p: np.ndarray) -> float:
         return self.op.force(p)
@@ -319,19 +325,20 @@ class AxisymSystem:
         e = self.energy(u, d)
         if not math.isfinite(e):
             raise NotConverged(GAP_CLOSED, "start of energy descent has a closed gap")
-        tau = 1e-6 * self.scale
+        tau = None  # the shift, once one is needed (its scale forms S)
         pre = self.prefix
         fac = None  # the last active factor: preconditions the next convex steps while it can
         for it in range(1, max_iter + 1):
             h = self.gap(u, d)
             p, dp, _ = self.law(h)
-            grad = self.stiff @ u - self.area * p
+            grad = pre.lt_solve(pre.to_z(u)) - self.area * p  # S u - A P
             # Where the Hessian is positive definite, the Newton step in z = L^-1 u from the active
             # factor and conjugate gradients (cheap); where not, the shifted dense factorization.
             step, fac = self._convex_step(pre, dp, grad, fac)
             shifted = False
             if step is None:
                 hess = self.hessian(dp)
+                tau = 1e-6 * self.scale if tau is None else tau
                 chol, info = _potrf(hess, lower=0, clean=0, overwrite_a=0)
                 shifted = info != 0
                 while info != 0:

@@ -38,6 +38,8 @@ from solver.system import reduced_kernels as kern
 
 _potrf = sl.lapack.dpotrf
 _lauum = sl.lapack.dlauum
+_spotrf = sl.lapack.spotrf
+_slauum = sl.lapack.slauum
 _trmv = sl.blas.dtrmv
 _trsv = sl.blas.dtrsv
 
@@ -50,7 +52,7 @@ TAIL = 0.05
 @dataclass
 class ActiveFactor:
     """Cholesky factor (lower, row-major for the compiled solves) of ``K - shift I`` on the leading
-    ``m`` annuli."""
+    ``m`` annuli; in single precision where it only preconditions (no certificate)."""
 
     m: int
     chol: np.ndarray
@@ -60,11 +62,19 @@ class ActiveFactor:
 class CompliancePrefix:
     """``Cf = L L^T`` and the active-set factorizations of ``I + L^T W L`` built from it."""
 
-    def __init__(self, compliance: np.ndarray):
-        self.lower = np.asfortranarray(np.linalg.cholesky(compliance))
+    def __init__(self, compliance: np.ndarray, lower: np.ndarray | None = None):
+        """``lower``: ``L`` if already known (the operator's factor, transposed)."""
+        if lower is None:
+            lower = np.linalg.cholesky(compliance)
+        self.lower = np.asfortranarray(lower)
         self.lower32 = self.lower.astype(np.float32, order="F")  # inner solves only
         self.cf_diag = np.ascontiguousarray(np.diag(compliance))
         self.n = compliance.shape[0]
+        #: the tail bound the last factorization of each kind (certificate or not) succeeded with:
+        #: the next starts there.  On the JKR side the edge's soft mode (lambda_min(K) ~ 0.01)
+        #: lies below TAIL's shift, so every certificate first failed at TAIL and was repeated
+        #: with a tenth of it (measured at mu = 10: 343 failed of 680 attempts).
+        self.tail_hint = {True: TAIL, False: TAIL}
 
     # --- coordinates ----------------------------------------------------------------------------
     def to_u(self, z: np.ndarray) -> np.ndarray:
@@ -78,6 +88,10 @@ class CompliancePrefix:
     def lt(self, f: np.ndarray) -> np.ndarray:
         """``L^T f`` (a nodal force seen in ``z``)."""
         return _trmv(self.lower, f, lower=1, trans=1)
+
+    def lt_solve(self, z: np.ndarray) -> np.ndarray:
+        """``L^-T z``: with ``z = L^-1 u`` this is ``S u``, the elastic force (``S = Cf^-1``)."""
+        return _trsv(self.lower, z, lower=1, trans=1)
 
     def hess_z(self, w: np.ndarray, t: np.ndarray) -> np.ndarray:
         """``M t = t + L^T (w * L t)``."""
@@ -121,38 +135,48 @@ class CompliancePrefix:
         Newton step.  Either way, where the truncated block fails (the tail bound is too crude near
         a fold) the whole mesh is taken, where the factorization is exact.
         """
-        m = min(self.n, max(self.prefix(w), m_min))
-        tail = TAIL
+        tail = self.tail_hint[certify]
+        m = min(self.n, max(self.prefix(w, tail), m_min))
         while True:
             shift = float(np.sum(np.maximum(-w[m:], 0.0) * self.cf_diag[m:])) if certify else 0.0
-            fac = self._factor_block(w, m, shift) if shift < 1.0 else None
-            if fac is not None or m == self.n:
+            fac = self._factor_block(w, m, shift, single=not certify) if shift < 1.0 else None
+            if fac is None and not certify and m == self.n:
+                fac = self._factor_block(w, m, shift)  # (single precision's rounding, not K?)
+            if fac is not None:
+                self.tail_hint[certify] = max(tail, TAIL / 100.0)
                 return fac
+            if m == self.n:
+                return None
             # The bound failed (a state near a fold, lambda_min(M) ~ the tail): a block with a
             # tenth of the tail, then the whole mesh, where the factorization is exact.
             tail /= 10.0
             m_next = self.prefix(w, tail) if tail > TAIL / 50.0 else self.n
             m = max(m_next, min(self.n, m + 8))
 
-    def _factor_block(self, w: np.ndarray, m: int, shift: float) -> ActiveFactor | None:
+    def _factor_block(
+        self, w: np.ndarray, m: int, shift: float, single: bool = False
+    ) -> ActiveFactor | None:
+        """``single``: in single precision (half the cost; a preconditioner's error of ~1e-7
+        relative only slows the conjugate gradients by as little); never for a certificate."""
         if m == 0:
             return ActiveFactor(0, np.empty((0, 0)), shift)
-        block = self.lower[:m, :m]
-        wm = w[:m]
+        block = (self.lower32 if single else self.lower)[:m, :m]
+        lauum, potrf = (_slauum, _spotrf) if single else (_lauum, _potrf)
+        wm = w[:m].astype(block.dtype)
         # L_m^T W L_m from the two signed parts; each scaled factor stays lower triangular, so
         # dlauum forms its Gram matrix at a third of a general product's cost.  The repulsive
         # (positive) rows end at the contact edge, and row i touches columns <= i only, so their
         # part lives in the leading block up to the last of them.
         neg = np.sqrt(np.maximum(-wm, 0.0))
-        k = _lauum(neg[:, None] * block, lower=1)[0]
+        k = lauum(neg[:, None] * block, lower=1)[0]
         k *= -1.0
         pos = np.flatnonzero(wm > 0.0)
         if pos.size:
             p = int(pos[-1]) + 1
             sp = np.sqrt(np.maximum(wm[:p], 0.0))
-            k[:p, :p] += _lauum(sp[:, None] * block[:p, :p], lower=1)[0]
+            k[:p, :p] += lauum(sp[:, None] * block[:p, :p], lower=1)[0]
         k[np.diag_indices(m)] += 1.0 - shift
-        chol, info = _potrf(k, lower=1, clean=0, overwrite_a=1)
+        chol, info = potrf(k, lower=1, clean=0, overwrite_a=1)
         if info != 0:
             return None
         return ActiveFactor(m, np.ascontiguousarray(chol), shift)
