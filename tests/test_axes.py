@@ -271,3 +271,23 @@ def test_a_load_controlled_study_fits_without_a_wd_gp(tmp_path, capsys):
     mixed = ds.assign_coords(stiffness=("point", np.r_[np.zeros(12), np.ones(12)]))
     with pytest.raises(ValueError, match="stage stiffness varies"):
         fit_dataset(mixed, n_restarts=0, cv_folds=0)
+
+
+def test_refine_refits_with_the_models_prior(dm_model, monkeypatch, tmp_path):
+    """A physics-informed model stays physics-informed through refine's refits (it used to come
+    back as the plain GP: the refit's options had no prior)."""
+    import copy
+
+    from study.surrogate import active
+
+    model = copy.copy(dm_model)
+    model.fit_options = {**dm_model.fit_options, "prior": "guduru"}
+    seen = []
+
+    def fake_fit_store(path, **kw):
+        seen.append(kw)
+        return dm_model
+
+    monkeypatch.setattr(active, "fit_store", fake_fit_store)
+    active.refine(tmp_path, model, 2, batch=1, extend=lambda *a, **k: None, cv_folds=0)
+    assert [kw.get("prior") for kw in seen] == ["guduru", "guduru"]

@@ -214,7 +214,8 @@ def refine(
     :func:`study.sweep.extend_sweep`, which appends the points to the store and evaluates them on
     the Dask cluster), and the surrogate is refit to the whole store (hyperparameters included,
     cross-validation only after the last batch, since it is the expensive part).  Fit options
-    (restarts, seed, log transforms) are the model's own, so the refit stays comparable;
+    (restarts, seed, log transforms, the physics prior) are the model's own, so the refit stays
+    comparable;
     ``cv_folds=None`` also takes the model's.  ``bounds`` is passed to :func:`select_batch`
     (default: the training box; :func:`study_bounds` gives the store's declared domain).
 
@@ -250,6 +251,8 @@ def refine(
     # unless it mapped xi2 through log10 (the limit needs xi2 = 0 inside a linear map).
     old_log_xi2 = bool((fit_kw["log_inputs"] or {}).get("xi2", False))
     fit_kw["smooth_limit"] = bool(opts.get("smooth_limit", not old_log_xi2))
+    if opts.get("prior"):  # a physics-informed model is refit with its prior (at the store's
+        fit_kw["prior"] = opts["prior"]  # delta_max, which fit_store reads)
     folds = int(opts.get("cv_folds", 5)) if cv_folds is None else int(cv_folds)
     from study.store.lease import held
     from study.sweep import new_run_id
