@@ -20,6 +20,8 @@
 # 2. Fit the GP surrogate to it (``study.surrogate.fit_store``), or load ``RIPPLE_MODEL``.
 # 3. Draw the strengthening/weakening maps (``study.plots.plot_phase_diagram``), the surrogate's
 #    uncertainty, and where ``refine`` (``study.surrogate.active``) would sample next.
+# 4. F_c against the preload Δ_max for the seed's A2 and A3 ripples (``solver.run.run_point`` at
+#    each Δ_max, beside Guduru's cycle): what a study with a ``delta_max`` axis would sweep.
 #
 # Units: ``xi1``, ``xi2``, ``mu`` dimensionless; ``F_c`` in ``3 pi R w``; the regime variable
 # ``s = ln(F_c / F_c,smooth(mu))`` (``s > 0``: the ripples strengthen the contact).
