@@ -272,6 +272,23 @@ def test_report_shows_both_surrogates(prior_model):
     assert TOY_BOUNDS  # the toy box spans invalid Guduru scenes (test_invalid_scenes_get_no_prior)
 
 
+def test_report_plain_column_is_the_plain_surrogate(prior_model):
+    """The report's plain column is today's surrogate on the same folds: the k-fold scores of a
+    plain fit to the same data with the same options, equal bit for bit (the same GP fits from
+    the same seeds), W_d GP included (the prior's rougher W_d kernel stays out of it)."""
+    X = toy_points(48)
+    fc, wd = toy(*X.T)
+    smooth = {
+        "mu": np.geomspace(0.3, 10.0, 12),
+        "pull_off_force": toy_smooth(np.geomspace(0.3, 10.0, 12)),
+    }
+    plain = fit_arrays(X, fc, wd, smooth, n_restarts=1, cv_folds=3)
+    assert prior_model.validation["plain"]["targets"] == plain.validation["targets"]
+    assert (
+        "nu=1.5" in prior_model.validation["hyperparameters"]["asinh_dissipated_energy"]["kernel"]
+    )
+
+
 def test_ripple_fit_passes_the_prior_on(monkeypatch, tmp_path):
     """``ripple fit --prior guduru`` asks fit_store for the prior (none: the plain GP)."""
     import study.surrogate

@@ -279,7 +279,9 @@ def fit_arrays(
         fold_priors = None if bases is None else (lambda rows: prior_bases(rows)[1])
         validation = cross_validate(*cv_args, gp_setup=gp_setup, priors=fold_priors, **cv_kw)
         if bases is not None and compare_plain:
-            plain = cross_validate(*cv_args, gp_setup=gp_setup, **cv_kw)
+            # today's plain GPs: the W_d GP with the default kernel as well
+            plain_setup = {**gp_setup, "asinh_dissipated_energy": (None, True)}
+            plain = cross_validate(*cv_args, gp_setup=plain_setup, **cv_kw)
             validation["plain"] = plain
     validation["hyperparameters"] = {
         name: {
