@@ -225,7 +225,16 @@ class PathFollower:
         return st
 
     def _record_jump(self, direction, before, sys0, e_before, after, size) -> None:
-        """A jump at ``before.d`` found by solving the state again on a new mesh."""
+        """A jump at ``before.d`` found by solving the state again on a new mesh, if it released
+        energy.  One that did not (the new discretization's state lies up to a few 1e-4 above
+        the old one's: measured near the pull-off at mu = 20, where the vanishing contact's gap
+        changes by more than REMESH_CLOSE between meshes) is no jump but the change of mesh:
+        counted with the snaps as a mesh artefact, its energy difference taken into the offset
+        as for any state carried over (the loop area, from the forces, is the same either way)."""
+        if e_before - (after.energy + self.energy_offset) <= 0.0:
+            self.n_snaps += 1
+            self.energy_offset = e_before - after.energy
+            return
         rc0, _ = sys0.contact_measures(before.h)
         rc1, _ = self.sys.contact_measures(after.h)
         e_after = after.energy + self.energy_offset

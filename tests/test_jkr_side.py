@@ -10,6 +10,7 @@ profiles for the predictor and synthetic power laws for the extrapolation.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from itertools import pairwise
 
 import numpy as np
@@ -83,6 +84,38 @@ def test_two_meshes_of_overlapping_zones_share_their_fine_nodes():
     shared = np.intersect1d(np.round(a / PLAN.h_fine, 6), np.round(b / PLAN.h_fine, 6))
     # the overlap of the two zones, 5.01 .. 5.16 widened: ~30 fine elements in both meshes
     assert shared.size >= 25
+
+
+def test_the_margin_goes_ahead_of_an_edge_whose_direction_is_known():
+    # The edge travels away from its trailing side, so the zone there needs only the trailing
+    # margin; the full margin goes ahead.  Exact up to the lattice's rounding (one element).
+    plan = replace(PLAN, trailing=0.04)
+    band = (5.0, 5.06)
+    for lead, ahead_hi in ((1, True), (-1, False)):
+        _, ((zlo, zhi, zh),) = plan.edges([band], [lead])
+        lo_m, hi_m = band[0] - zlo, zhi - band[1]
+        ahead, behind = (hi_m, lo_m) if ahead_hi else (lo_m, hi_m)
+        assert ahead == pytest.approx(plan.margin, abs=zh) and behind == pytest.approx(0.04, abs=zh)
+        # the new mesh holds its band more than the trigger inside: no remesh right away
+        assert plan.fit([(zlo, zhi, zh)], [band]) == FITS
+    # the direction comes from the zone the band drifted in: towards the nearer boundary
+    _, zones = plan.edges([band])
+    assert plan.lead(zones, [(5.08, 5.14)]) == [1] and plan.lead(zones, [(4.92, 4.98)]) == [-1]
+    assert plan.lead(zones, [(7.0, 7.06)]) == [0]  # in no zone: symmetric
+    # unknown direction (after a jump): the full margin on both sides, as without a trailing one
+    (e0, z0), (e1, z1) = plan.edges([band], [0]), PLAN.edges([band])
+    assert np.array_equal(e0, e1) and z0 == z1
+
+
+def test_a_coarsened_zone_is_a_power_of_two_coarser_and_never_beyond_the_cap():
+    # (a jump's descent across several meshes runs on these: solver.path.SETTLE_COARSEN)
+    _, ((_, _, h4),) = PLAN.edges([(5.0, 5.06)], coarsen=4.0)
+    assert h4 == 4.0 * PLAN.h_fine
+    _, ((_, _, h_big),) = PLAN.edges([(5.0, 5.06)], coarsen=1e6)
+    assert h_big == PLAN.h_cap
+    # and the fit asks for the fine spacing again
+    _, zones = PLAN.edges([(5.0, 5.06)], coarsen=4.0)
+    assert PLAN.fit(zones, [(5.0, 5.06)]) == REMESH
 
 
 def test_fit_says_when_the_edge_nears_or_leaves_the_fine_zone():
@@ -179,7 +212,7 @@ def test_jumps_release_the_energy_the_loop_dissipates():
     # below its branch's continuation).  Two independent numbers: the trapezoid loop integral of
     # F dDelta and the energies of the states before and after each jump.  They differ by the
     # trapezoid rules' errors (the loop's and the continuation over the smallest step): 0.2%.
-    for r in (smooth(2.0), smooth(5.0), ripple(5.0)):
+    for r in (smooth(2.0), smooth(5.0), ripple(5.0), smooth(10.0)):
         released = sum(j.dissipated_energy for j in r.jumps)
         assert all(j.dissipated_energy > 0.0 for j in r.jumps)
         assert released == pytest.approx(r.dissipated_energy, rel=2e-3)
@@ -267,3 +300,9 @@ def test_jkr_side_within_the_issue_precision_of_refine_2(mu, scene):
     assert a.converged and b.converged
     assert a.pull_off_force == pytest.approx(b.pull_off_force, rel=3e-3)
     assert a.dissipated_energy == pytest.approx(b.dissipated_energy, rel=3e-2)
+    # Every recorded jump released energy (a change of mesh that released none is counted as a
+    # mesh artefact instead), and together they released the loop's area: within the two
+    # trapezoid rules' errors, 0.5% (measured 0.16% smooth, 0.10% A2 at mu = 20).
+    assert all(j.dissipated_energy > 0.0 for j in a.jumps)
+    released = sum(j.dissipated_energy for j in a.jumps)
+    assert released == pytest.approx(a.dissipated_energy, rel=5e-3)
