@@ -1,8 +1,10 @@
 """``ripple demo``: the main job end to end (sweep -> Zarr store -> surrogate -> phase diagram).
 
 A small built-in sweep over (xi1, xi2, mu) runs on a local Dask cluster (or ``--scheduler``), the
-GP surrogate is fitted to its store and the phase diagram of ripple strengthening / weakening is
-drawn.  Running it again resumes the store (finished points are not recomputed).
+physics-informed GP surrogate (Guduru's cycle as the prior, ``ripple fit --prior guduru``) is
+fitted to its store (its cross-validation report beside the plain GP's) and the phase diagram of
+ripple strengthening / weakening is drawn.  Running it again resumes the store (finished points
+are not recomputed).
 """
 
 from __future__ import annotations
@@ -40,7 +42,8 @@ def run(args: argparse.Namespace) -> int:
     )
     print(format_summary(summary))
     print(f"[2/3] GP surrogate <- {store}")
-    model = fit_store(store)
+    # the physics-informed surrogate; its report shows the plain GPs' k-fold scores beside it
+    model = fit_store(store, prior="guduru")
     model_path = model.save(out / "model.json")
     print(format_report(model))
     print(f"model written to {model_path}")

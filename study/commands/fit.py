@@ -21,7 +21,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         choices=("none", "guduru"),
         default="none",
         help="guduru: the physics-informed surrogate (Guduru's cycle at the store's delta_max as "
-        "the prior of ln F_c and s, ~70 s of analytic cycles; the report shows it beside the "
+        "the prior of ln F_c and s, ~15 s of analytic cycles; the report shows it beside the "
         "plain GP); none: the plain GP",
     )
     # Every command overwrites its output files (the store alone is resumed, never overwritten):
