@@ -200,13 +200,14 @@ class MeshPlan:
     def _graded(self, a: float, b: float, zone: list[Zone]) -> np.ndarray:
         """Edges from ``a`` to ``b`` whose sizes follow :meth:`spacing`: equidistribution of
         ``phi(rho) = int_a^rho d rho' / h(rho')`` over ``ceil(phi(b))`` elements."""
-        # Samples for the quadrature of 1 / h: uniform at a sixteenth of the coarse spacing, and
-        # geometric (2% apart) towards the ends, where the zones' fine spacing grows linearly
-        # with the distance (the trapezoid's relative error there is ~3e-5 per interval).
+        # Samples for the quadrature of 1 / h: uniform at a quarter of the coarse spacing, and
+        # geometric (5% apart) towards the ends, where the zones' fine spacing grows linearly
+        # with the distance (the trapezoid's relative error there is ~2e-4 per interval, so an
+        # edge moves by ~2e-4 of its element).
         span = b - a
-        x = [np.linspace(a, b, max(64, int(16 * span / self.h_cap) + 1))]
+        x = [np.linspace(a, b, max(64, int(4 * span / self.h_cap) + 1))]
         if span > self.h_fine / 16.0:
-            k = max(2, math.ceil(math.log(16.0 * span / self.h_fine) / math.log(1.02)))
+            k = max(2, math.ceil(math.log(16.0 * span / self.h_fine) / math.log(1.05)))
             dist = np.geomspace(self.h_fine / 16.0, span, k)
             x += [a + dist, b - dist]
         x = np.unique(np.clip(np.concatenate(x), a, b))

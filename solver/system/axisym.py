@@ -276,9 +276,14 @@ class AxisymSystem:
         whenever the attraction is weak against the elastic stiffness (out of contact); near a fold
         it fails and the active-set factorization decides.
         """
-        wn = np.sqrt(np.maximum(-self.area * dp, 0.0))
-        if not wn.any():
+        neg = np.maximum(-self.area * dp, 0.0)
+        if not neg.any():
             return True
+        # Cf's entries are positive, so a row sum is at least its diagonal term: where that alone
+        # reaches the bound (every state in contact on the JKR side), the mat-vec is not needed.
+        if float(np.max(neg * self.prefix.cf_diag)) >= 1.0 - margin:
+            return False
+        wn = np.sqrt(neg)
         return float(np.max(wn * (self.compliance @ wn))) < 1.0 - margin
 
     def predict(
