@@ -1,4 +1,4 @@
-"""The physics prior of a model file (format version 3): Guduru's cycle tabulated, numpy only.
+"""The physics prior of a model file (format versions 3, 4): Guduru's cycle tabulated, numpy only.
 
 Units contract
 --------------
@@ -10,6 +10,9 @@ that GP's transformed space (``ln F_c`` and ``s`` have one; the W_d GP has none)
 
 The rule (``docs/surrogate-format.md``, "Prior", is the normative text)
 -----------------------------------------------------------------------
+0. Version 4's ``prior.attenuation``: the table is read at the amplitude ``g xi2``, ``g =
+   exp(-exp(a0 + a1 ln xi1 + a2 ln mu + a3 ln xi1 ln mu))`` (xi1, mu, xi2 from ``u`` by the
+   inverse input maps), i.e. at ``u2 -> (g xi2 - lo) / scale``; without it at ``u2`` itself.
 1. ``v = table(u1, u2)``: bilinear interpolation on the nodes ``prior.u1`` x ``prior.u2``
    (unit-cube coordinates of xi1 and xi2, increasing), clamped to the end nodes outside them:
    the interval ``i`` with ``u1[i] <= u1 < u1[i+1]`` (the last interval at the upper end), ``t =
@@ -23,9 +26,11 @@ The rule (``docs/surrogate-format.md``, "Prior", is the normative text)
    model's latent mean is the GP's mean plus ``p(u)``.
 
 Why this form: the zero-range solution gets the lobes of F_c over (xi1, xi2) and the regime right
-at no solver cost, but the finite interaction range smooths the ripple's effect by a factor that
-depends on mu (about 0.6-0.8 of Guduru's s over mu in [0.8, 2]); the coefficients (fitted by
-generalised least squares) carry that factor, linear in the unit-cube mu, and the GP the rest.
+at no solver cost, but the finite interaction range smooths the ripple: the BEM's s is close to
+Guduru's at the smaller amplitude ``g xi2`` (g from 0.93 at xi1 = 2, mu = 2 to ~0.15 at xi1 = 12,
+mu = 0.8, nearly independent of xi2), which a factor on s could not express (the regime's sign
+changes with the amplitude); the coefficients (fitted by generalised least squares) carry what
+is left, linear in the unit-cube mu, and the GP the rest.
 Where Guduru's solution is invalid (partial contact) the weight 0 at the nodes makes the prior
 fade to nothing over one table cell, so the GP alone models those scenes rather than trusting a
 wrong prior.  The xi2 nodes include xi2 = 0 where it lies in the box, so ``s_guduru`` (0 for a
