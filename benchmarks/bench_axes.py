@@ -31,8 +31,9 @@ Run (the stores and the held-out runs are kept in ``--work``; a re-run resumes a
 
     python benchmarks/bench_axes.py [--work /tmp/bench_axes] [--n-test 48] [--seeds 1] [--json]
 
-Measured (``--seeds 4``; Intel Xeon, 2 cores shared with other jobs; one Dask worker; the whole
-run ~6 min, a design's 72 runs 17-43 s, a fit 1-8 s; seeded columns: median [min, max] of 4)::
+Measured, box ``tabor`` (``--seeds 4``; Intel Xeon, 2 cores shared with other jobs; one Dask
+worker; the whole run ~6 min, a design's 72 runs 17-43 s, a fit 1-8 s; seeded columns: median
+[min, max] of 4)::
 
                               grid     grid_b        sobol (x4)            refine (x4)
     F_c median error        13.00%     13.06%   0.68% [0.55, 1.04]    1.65% [0.97, 11.71]
@@ -49,6 +50,23 @@ regression GPs learn that (delta_max length scale at its upper bound 100).  Refi
 on the regime boundary: the regime and the calibration (worst |z|) are better than Sobol's, the
 F_c error is not (it is not what the straddle aims at); in one of four refined designs (seed 11)
 the ln F_c GP's optimum put its white noise at the upper bound (0.1): F_c median 11.7%.
+
+Box ``jkr`` (``--box jkr --seeds 3``, xi1 in [4, 12], mu in [4, 6], delta_max in [0.3, 2]; ~15
+min; a design's 72 runs 55-90 s)::
+
+                              grid     grid_b        sobol (x3)            refine (x3)
+    F_c median error         8.22%      9.88%   0.67% [0.56, 19.93]   1.67% [1.37, 2.81]
+    F_c worst error         40.35%     41.38%  12.15% [9.94, 75.29]   9.19% [8.02, 14.57]
+    regime right (rippled)   0.917      0.917   0.979 [0.979, 1.000]  1.000 [1.000, 1.000]
+    W_d median error         17.3%      13.6%    3.4% [2.0, 4.0]       4.9% [2.3, 5.3]
+    W_d worst abs error     0.3951     0.2023  0.172 [0.059, 0.386]  0.083 [0.072, 0.100]
+    worst |z|                 5.22       6.17  10.84 [4.25, 22.64]    3.90 [3.61, 3.98]
+
+There the preload matters where the ripple is strong (the grid's F_c changes by 17-18% between
+delta_max = 0.3 and 2 at xi1 = 12, xi2 = -0.3; nowhere else on the grid).  Refine gets the regime
+right everywhere and keeps |z| under 4 in every seed; Sobol has the smaller median F_c error but
+one of three fits (seed 9) fell into a degenerate ln F_c optimum (length scales 0.04 in xi1 and
+delta_max, 100 in xi2 and mu): F_c median 19.9%.
 """
 
 from __future__ import annotations
@@ -62,59 +80,70 @@ from pathlib import Path
 import numpy as np
 from _common import machine  # sets OMP/OpenBLAS/MKL/numba threads to 1 unless set
 
-BOX = {"xi1": (2.0, 12.0), "xi2": (-0.3, 0.3), "mu": (0.8, 2.0), "delta_max": (0.5, 2.0)}
+#: The boxes compared.  ``tabor``: the issue's box with the preload added (the BEM's F_c does not
+#: depend on delta_max there); ``jkr``: towards the JKR side at large xi1 and amplitude, where it
+#: does (xi1 = 9.5, xi2 = 0.3, mu = 5: F_c 0.767 at delta_max = 0.5, 1.057 at 2; Guduru's cycle
+#: 0.769 and 1.081; at mu = 1 and 2 the BEM's is the same at both).
+BOXES = {
+    "tabor": {"xi1": (2.0, 12.0), "xi2": (-0.3, 0.3), "mu": (0.8, 2.0), "delta_max": (0.5, 2.0)},
+    "jkr": {"xi1": (4.0, 12.0), "xi2": (-0.3, 0.3), "mu": (4.0, 6.0), "delta_max": (0.3, 2.0)},
+}
+BOX = BOXES["tabor"]
 N_RUNS = 72
 N_START = 24
 BATCH = 12
 
 
-def _bounds(name: str) -> dict:
-    lo, hi = BOX[name]
+def _bounds(box: dict, name: str) -> dict:
+    lo, hi = box[name]
     return {"min": lo, "max": hi, **({"scale": "log"} if name == "xi1" else {})}
 
 
-def grid_spec() -> dict:
+def _grid(box: dict, n_mu: int, n_dm: int, name: str) -> dict:
+    """3 (xi1, log) x 4 (xi2: the box's ends and thirds, no smooth-sphere row: s = 0 there is
+    built into the regime GP) x n_mu x n_dm (ends, and the geometric middle to 0.1)."""
+    (a1, b1), (a2, b2), (a3, b3), (a4, b4) = (box[k] for k in ("xi1", "xi2", "mu", "delta_max"))
+
+    def ends(lo, hi, n):
+        return [lo, hi] if n == 2 else [lo, round(float(np.sqrt(lo * hi)), 1), hi]
+
     return {
-        "description": "bench_axes grid",
+        "description": f"bench_axes {name}",
         "axes": {
-            "xi1": {"min": 2.0, "max": 12.0, "num": 3, "scale": "log"},
-            "xi2": [-0.3, -0.1, 0.1, 0.3],
-            "mu": [0.8, 2.0],
-            "delta_max": [0.5, 1.0, 2.0],
+            "xi1": {"min": a1, "max": b1, "num": 3, "scale": "log"},
+            "xi2": [float(v) for v in np.round(np.linspace(a2, b2, 4), 10)],
+            "mu": ends(a3, b3, n_mu),
+            "delta_max": ends(a4, b4, n_dm),
         },
     }
 
 
-def grid_b_spec() -> dict:
+def grid_spec(box: dict = BOX) -> dict:
+    return _grid(box, 2, 3, "grid")
+
+
+def grid_b_spec(box: dict = BOX) -> dict:
     """The other grid of 72: 3 mu values, delta_max only at its two ends."""
-    return {
-        "description": "bench_axes grid_b",
-        "axes": {
-            "xi1": {"min": 2.0, "max": 12.0, "num": 3, "scale": "log"},
-            "xi2": [-0.3, -0.1, 0.1, 0.3],
-            "mu": [0.8, 1.3, 2.0],
-            "delta_max": [0.5, 2.0],
-        },
-    }
+    return _grid(box, 3, 2, "grid_b")
 
 
-def sobol_spec(n: int, seed: int) -> dict:
+def sobol_spec(n: int, seed: int, box: dict = BOX) -> dict:
     return {
         "description": f"bench_axes sobol {n}",
-        "axes": {k: _bounds(k) for k in BOX},
+        "axes": {k: _bounds(box, k) for k in box},
         "sample": {"method": "sobol", "n": n, "seed": seed},
     }
 
 
-def test_points(n: int, seed: int = 2026) -> np.ndarray:
+def test_points(n: int, seed: int = 2026, box: dict = BOX) -> np.ndarray:
     rng = np.random.default_rng(seed)
-    lo, hi = np.log(BOX["xi1"])
+    lo, hi = np.log(box["xi1"])
     return np.column_stack(
-        [np.exp(rng.uniform(lo, hi, n))] + [rng.uniform(*BOX[k], n) for k in list(BOX)[1:]]
+        [np.exp(rng.uniform(lo, hi, n))] + [rng.uniform(*box[k], n) for k in list(box)[1:]]
     )
 
 
-def held_out(path: Path, n: int) -> dict:
+def held_out(path: Path, n: int, box: dict = BOX) -> dict:
     """The held-out scenes' solver runs (cached in ``path``)."""
     if path.exists():
         z = dict(np.load(path))
@@ -124,7 +153,7 @@ def held_out(path: Path, n: int) -> dict:
     from study.workers import solve_point
 
     st = Settings().to_dict()
-    X = test_points(n)
+    X = test_points(n, box=box)
     fc, wd, fs = (np.full(n, np.nan) for _ in range(3))
     for i, (a, b, m, dm) in enumerate(X):
         r = solve_point(i, float(a), float(b), float(m), float(dm), st, "bench_axes")
@@ -163,7 +192,7 @@ def _design(path: Path, spec: dict, client, fit_kw: dict, test: dict) -> dict:
             "n_train": len(model.X_train)}  # fmt: skip
 
 
-def _refined(path: Path, seed: int, client, fit_kw: dict, test: dict) -> dict:
+def _refined(path: Path, seed: int, client, fit_kw: dict, test: dict, box: dict) -> dict:
     from study.spec import SweepSpec
     from study.store import open_store
     from study.surrogate import fit_store
@@ -171,11 +200,12 @@ def _refined(path: Path, seed: int, client, fit_kw: dict, test: dict) -> dict:
     from study.sweep import run_sweep
 
     t0 = time.perf_counter()
-    run_sweep(SweepSpec.from_dict(sobol_spec(N_START, seed)), path, client=client, progress=False)
+    start = SweepSpec.from_dict(sobol_spec(N_START, seed, box))
+    run_sweep(start, path, client=client, progress=False)
     n_have = len(open_store(path, grid=False)["xi1"])
     if n_have < N_RUNS:  # a re-run finds the refinement done and only refits
         model = fit_store(path, **fit_kw)
-        refine(path, model, N_RUNS - n_have, batch=BATCH, bounds=BOX, cv_folds=0, seed=seed,
+        refine(path, model, N_RUNS - n_have, batch=BATCH, bounds=box, cv_folds=0, seed=seed,
                sweep_kwargs={"client": client})  # fmt: skip
     t1 = time.perf_counter()
     model = fit_store(path, **fit_kw)
@@ -183,28 +213,29 @@ def _refined(path: Path, seed: int, client, fit_kw: dict, test: dict) -> dict:
             "n_train": len(model.X_train)}  # fmt: skip
 
 
-def run(work: Path, n_test: int, restarts: int, seeds: int = 1) -> dict:
+def run(work: Path, n_test: int, restarts: int, seeds: int = 1, box_name: str = "tabor") -> dict:
     """Every design's scores; ``sobol`` and ``refine`` once per seed (Sobol seeds 7, 8, ..;
     refine's start and candidates 11, 12, ..), the grids once (they have no seed)."""
     from study.sweep import close_client, start_client
 
     work.mkdir(parents=True, exist_ok=True)
-    out: dict = {"machine": machine(), "box": BOX, "n_runs": N_RUNS, "designs": {}}
+    box = BOXES[box_name]
+    out: dict = {"machine": machine(), "box": box, "n_runs": N_RUNS, "designs": {}}
     fit_kw = {"n_restarts": restarts, "cv_folds": 0}
     client, cluster = start_client(1)
     try:
         t0 = time.perf_counter()
-        test = held_out(work / "test.npz", n_test)
+        test = held_out(work / "test.npz", n_test, box)
         out["test_s"] = time.perf_counter() - t0
         d = out["designs"]
-        d["grid"] = _design(work / "grid.zarr", grid_spec(), client, fit_kw, test)
-        d["grid_b"] = _design(work / "grid_b.zarr", grid_b_spec(), client, fit_kw, test)
+        d["grid"] = _design(work / "grid.zarr", grid_spec(box), client, fit_kw, test)
+        d["grid_b"] = _design(work / "grid_b.zarr", grid_b_spec(box), client, fit_kw, test)
         for k in range(seeds):
             sob = "sobol.zarr" if k == 0 else f"sobol{k}.zarr"
-            d[f"sobol/{7 + k}"] = _design(work / sob, sobol_spec(N_RUNS, 7 + k), client, fit_kw,
-                                          test)  # fmt: skip
+            d[f"sobol/{7 + k}"] = _design(work / sob, sobol_spec(N_RUNS, 7 + k, box), client,
+                                          fit_kw, test)  # fmt: skip
             ref = "refine.zarr" if k == 0 else f"refine{k}.zarr"
-            d[f"refine/{11 + k}"] = _refined(work / ref, 11 + k, client, fit_kw, test)
+            d[f"refine/{11 + k}"] = _refined(work / ref, 11 + k, client, fit_kw, test, box)
             print(f"seed {k}: {d[f'sobol/{7 + k}']['fc_median']:.4f} "
                   f"{d[f'refine/{11 + k}']['fc_median']:.4f}", file=sys.stderr)  # fmt: skip
     finally:
@@ -259,9 +290,10 @@ def main(argv=None) -> int:
     ap.add_argument("--n-test", type=int, default=48)
     ap.add_argument("--restarts", type=int, default=5)
     ap.add_argument("--seeds", type=int, default=1, help="Sobol and refine designs per seed")
+    ap.add_argument("--box", choices=sorted(BOXES), default="tabor", help="the box compared")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
-    res = run(args.work, args.n_test, args.restarts, args.seeds)
+    res = run(args.work, args.n_test, args.restarts, args.seeds, args.box)
     print(json.dumps(res, indent=1) if args.json else format_table(res))
     return 0
 
