@@ -8,7 +8,10 @@ Designs (what a new user writes; delta_max = 1, default solver settings):
 * ``grid``: 5 x 5 x 3, xi1 in [2, 12] log, xi2 in [-0.3, 0.3], mu in [0.8, 2] (75 runs, the
   smooth-sphere table at the grid's 3 mu values);
 * ``sobol``: 75 scrambled Sobol points (seed 7) over the same box (xi1 log), the smooth table at
-  10 log-spaced mu values as ``ripple sweep`` builds it.
+  10 log-spaced mu values as ``ripple sweep`` builds it;
+* ``refine`` (``--refine PATH``): ``ripple refine``'s design at equal runs, the grid's 3 x 3 x 3
+  subgrid (27 of its runs) and 6 batches of 8 points chosen on the physics-informed model by
+  :func:`study.surrogate.active.select_batch` (:func:`refine_data`; its runs cached in PATH).
 
 Held out: ``--n-test`` scenes (default 48) drawn uniformly (seed 2026; xi1 log-uniform) over the
 same box, solved independently with the smooth sphere at each scene's own mu (the solver's
@@ -23,27 +26,35 @@ transformed space).  The solver runs are cached in ``--cache`` (an .npz), so a r
 
 Run::
 
-    python benchmarks/bench_prior.py [--n-test 48] [--cache /tmp/bench_prior.npz] [--json]
+    python benchmarks/bench_prior.py [--n-test 48] [--cache /tmp/bench_prior.npz] [--refine PATH]
+                                     [--folds 5] [--json]
 
-Measured (``--n-test 64``; Intel Xeon, 2 cores shared with other jobs; prior table 65 x 33)::
+Measured (``--n-test 64 --folds 5 --refine /tmp/hprior_refine.npz``; Intel Xeon, 2 cores shared
+with other jobs; prior table 65 x 33; the prior's design, its attenuation, was chosen on 5-fold
+cross-validation of the grid and Sobol training runs and then scored on these held-out scenes)::
 
-    grid (75 runs)          plain   prior   goal      sobol (75 runs)   plain   prior
-    F_c median error        1.89%   0.30%   0.70%                       0.57%   0.38%
-    F_c worst error        29.16%   6.75%   5.00%                      13.08%  12.17%
-    regime right            0.891   0.969   0.980                       0.984   0.969
-    W_d median error         9.0%    9.0%    5.0%                        5.9%    5.9%
-    W_d worst abs error    0.0558  0.0558  0.0100                      0.0405  0.0405
-    worst |z|                5.86    5.91    4.00                        5.70    7.35
-    cover95 ln F_c / asinh W_d / s:  grid 0.984 0.922 0.906 -> 0.984 0.922 0.922,
-                                     sobol 0.922 0.906 0.922 -> 0.938 0.906 0.938
-    10^4 queries (Surrogate.predict, 3 GPs, mean + std): 90-146 ms plain, 114-143 ms prior
-    fit without CV: plain 1.7 s, prior 78-81 s (the table's ~2100 analytic cycles)
+                           grid (75 runs)   sobol (75 runs)   refine (75 runs)
+                           plain   prior    plain   prior     plain   prior    goal
+    F_c median error       1.89%   0.29%    0.57%   0.14%     1.52%   0.32%   0.70%
+    F_c worst error       29.16%   3.61%   13.08%   2.61%     8.60%   2.46%   5.00%
+    regime right           0.891   0.984    0.984   1.000     0.984   1.000   0.980
+    W_d median error        9.0%    9.6%     5.9%    6.1%     12.1%   11.0%    5.0%
+    W_d worst abs error   0.0558  0.0538   0.0405  0.0413    0.0390  0.0392  0.0100
+    worst |z|               5.86    4.19     5.70    8.57      6.42    6.74    4.00
+    cover95 ln F_c         0.984   0.984    0.922   0.938     0.953   0.969
+    cover95 asinh W_d      0.922   0.969    0.906   0.938     0.859   0.938
+    cover95 s              0.906   0.969    0.922   0.922     0.750   0.922
+    5-fold CV F_c median   1.16%   0.39%    1.78%   0.23%     1.86%   0.61%
+    10^4 queries (Surrogate.predict, 3 GPs, mean + std): plain 84-177 ms, prior 82-156 ms
+    fit without CV: prior ~15 s, of which the table's ~2100 analytic cycles ~13 s
 
-The prior meets the F_c median goal on both designs; the worst F_c error sits at large xi1 and
-small mu (xi1 = 10.9, xi2 = 0.06, mu = 1.74 on the grid; xi1 = 11.3, xi2 = 0.23, mu = 1.21 for
-Sobol), where the finite interaction range halves Guduru's ripple effect (the BEM's s over
-Guduru's falls from ~0.9 at xi1 l(mu) ~ 1 to ~0.2-0.5 at xi1 l(mu) > 4, l = 0.7455 mu^-3/2).
-The W_d GP is the plain one in both (a W_d prior from Guduru's loop area made it worse).
+The prior meets issue 17's F_c goals on all three designs; the worst F_c error sits at
+xi1 = 11.3, xi2 = 0.23, mu = 1.21 (grid, refine).  The worst |z| (s and ln F_c on the Sobol design,
+8.6 and 5.8) sits at small amplitudes at large xi1 (xi1 = 10.9, xi2 = 0.06, mu = 1.74; xi1 = 10.1,
+xi2 = 0.04, mu = 1.06), where the s GP's standard deviation, proportional to xi2, is smallest
+and the prior misses by 0.01-0.02.  W_d has no prior (a W_d prior from Guduru's loop area at the
+attenuated amplitude helped one design's cross-validation and hurt the other's); its Matern 3/2
+kernel brought the worst |z| of W_d to 4.2 / 3.7 / 3.8 but not its errors to the goals.
 """
 
 from __future__ import annotations
@@ -158,6 +169,44 @@ def data(cache: Path, n_test: int) -> dict[str, dict]:
     return out
 
 
+def refine_data(d: dict[str, dict], path: Path, n_runs: int = 75, batch: int = 8) -> dict:
+    """``ripple refine``'s design at equal runs: the grid's 3 x 3 x 3 corners and mid-planes
+    (27 runs, taken from the 5 x 5 x 3 grid's own runs), then batches of ``batch`` points chosen
+    by :func:`study.surrogate.active.select_batch` (straddle of s, a quarter by variance) on the
+    physics-informed model refitted after each batch, up to ``n_runs`` solver runs; each new
+    point's smooth sphere solved at its mu.  Cached in ``path``."""
+    from study.surrogate import fit_arrays
+    from study.surrogate.active import select_batch
+
+    keys = ("X", "fc", "wd", "ok", "smooth_mu", "smooth_fc")
+    if path.exists():
+        z = np.load(path)
+        return {k: z[k] for k in keys}
+    g = d["grid"]
+    pick = [np.unique(g["X"][:, j])[[0, 2, 4]] if j < 2 else np.unique(g["X"][:, j])
+            for j in range(3)]  # fmt: skip
+    rows = np.all([np.isin(g["X"][:, j], pick[j]) for j in range(3)], axis=0)
+    cur = {k: g[k][rows] for k in ("X", "fc", "wd", "ok")}
+    cur["smooth_mu"], cur["smooth_fc"] = g["smooth_mu"], g["smooth_fc"]
+    n0 = len(cur["X"])
+    while len(cur["X"]) < n_runs:
+        ok = cur["ok"]
+        smooth = {"mu": cur["smooth_mu"], "pull_off_force": cur["smooth_fc"]}
+        model = fit_arrays(cur["X"][ok], cur["fc"][ok], cur["wd"][ok], smooth, cv_folds=0,
+                           n_restarts=3, prior="guduru", delta_max=DELTA_MAX)  # fmt: skip
+        q = min(batch, n_runs - len(cur["X"]))
+        bounds = {k: BOX[k] for k in ("xi1", "xi2", "mu")}
+        new = select_batch(model, q, bounds=bounds, seed=0, start_index=len(cur["X"]) - n0)
+        r = solve(new, new[:, 2])
+        for k in ("X", "fc", "wd", "ok"):
+            cur[k] = np.concatenate([cur[k], r[k]])
+        cur["smooth_mu"] = np.concatenate([cur["smooth_mu"], r["smooth_mu"]])
+        cur["smooth_fc"] = np.concatenate([cur["smooth_fc"], r["smooth_fc"]])
+        print(f"refine: {len(cur['X'])} runs", file=sys.stderr)
+    np.savez(path, **cur)
+    return cur
+
+
 def score(model, test: dict) -> dict:
     """The held-out scores of one fitted surrogate (see the module docstring)."""
     X, fc, wd = test["X"], test["fc"], test["wd"]
@@ -232,7 +281,7 @@ def compare(d: dict[str, dict], folds: int, nodes) -> dict:
     from study.surrogate import fit_arrays
 
     out = {}
-    for design in ("grid", "sobol"):
+    for design in [k for k in ("grid", "sobol", "refine") if k in d]:
         g = d[design]
         ok = g["ok"]
         smooth = {"mu": g["smooth_mu"], "pull_off_force": g["smooth_fc"]}
@@ -309,10 +358,18 @@ def main(argv=None) -> int:
     ap.add_argument("--cache", type=Path, default=Path("/tmp/bench_prior.npz"))
     ap.add_argument("--folds", type=int, default=0, help="also k-fold CV each fit (0: skip)")
     ap.add_argument("--nodes", type=int, nargs=2, default=None, help="prior table nodes")
+    ap.add_argument(
+        "--refine",
+        type=Path,
+        default=None,
+        help="also ripple refine's design at equal runs (its solver runs cached here)",
+    )
     ap.add_argument("--data-only", action="store_true")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
     d = data(args.cache, args.n_test)
+    if args.refine is not None:
+        d["refine"] = refine_data(d, args.refine)
     if args.data_only:
         for k, v in d.items():
             print(k, len(v["X"]), int(v["ok"].sum()), "ok", file=sys.stderr)

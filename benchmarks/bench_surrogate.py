@@ -13,6 +13,10 @@ Units contract: inputs xi1, xi2, mu dimensionless; F_c in 3 pi R w; s = ln(F_c /
    2048 held-out solver runs (~2600 runs and ~200 refits in all: about 10 minutes on one worker
    of a 2-core VM).
 
+The physics-informed surrogate (``prior="guduru"``) against this plain one, on the real solver
+(issue 17's grid, Sobol and refine designs at 75 runs, 64 held-out scenes, its 10^4 queries
+too): ``benchmarks/bench_prior.py``.
+
 Run::
 
     python benchmarks/bench_surrogate.py                                  # 1 and 2
