@@ -365,3 +365,19 @@ def test_each_fold_fits_the_attenuation_to_the_data_s(monkeypatch):
     for U, s in seen:
         rows = [int(np.argmin(np.abs(m.X_train - u).sum(axis=1))) for u in U]
         np.testing.assert_array_equal(s, s_all[rows])
+
+
+def test_a_log_mapped_xi2_gets_the_prior_without_attenuation():
+    """The attenuation scales xi2 itself, so it needs xi2's linear map: with a log-mapped xi2
+    (only without the smooth-sphere limit, xi2 > 0 over more than a decade) the prior is the
+    version-3 one, unattenuated, and the fit still succeeds."""
+    rng = np.random.default_rng(6)
+    X = np.column_stack([rng.uniform(2, 12, 20), 10 ** rng.uniform(-2, -0.6, 20),
+                         rng.uniform(0.8, 2, 20)])  # fmt: skip
+    fc = 0.55 * np.exp(0.3 * X[:, 1] * np.sin(X[:, 0]))
+    wd = 0.01 + 0.02 * X[:, 1]
+    m = fit_arrays(X, fc, wd, {"mu": [0.8, 2.0], "pull_off_force": [0.55, 0.56]}, prior="guduru",
+                   prior_nodes=(5, 5), n_restarts=0, cv_folds=0, smooth_limit=False,
+                   log_inputs={"xi2": True})  # fmt: skip
+    assert m.inputs[1].transform == "log10"
+    assert "attenuation" not in m.prior and m.target_priors["s"]["coefficients"]

@@ -240,8 +240,9 @@ def fit_arrays(
 
         def prior_bases(rows: np.ndarray) -> tuple[dict, dict]:
             """The prior block with the attenuation fitted to ``rows``, and the bases at all U."""
-            block = {**table, "attenuation": fit_attenuation(table, inputs_json, U[rows],
-                                                             s_data[rows])}  # fmt: skip
+            block = dict(table)
+            if specs[1].transform == "linear":  # the attenuation scales xi2 itself
+                block["attenuation"] = fit_attenuation(table, inputs_json, U[rows], s_data[rows])
             view = {
                 "inputs": inputs_json,
                 "smooth_table": smooth.to_json(),
