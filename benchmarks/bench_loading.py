@@ -6,12 +6,15 @@ Run: ``python benchmarks/bench_loading.py [--repeat 3] [--base REV] [--jkr]``.
 Both comparisons run in one process, interleaved (A, B, A, B, ...), best of ``--repeat``:
 
 * tracing: ``Settings(branches="all")``'s curve (its own wall time, ``Result.equilibrium.info``)
-  over the displacement-controlled ``run_point`` of the same scene (goal: at most 3x);
+  over the displacement-controlled ``run_point`` of the same scene (goal: at most 3x), and the
+  whole ``run_point(branches="all")`` over it (``all/path``: the path, keeping its states, plus
+  the curve, which takes its stable stretches from those states and traces by continuation only
+  from each run's end across the folds and unstable stretches);
 * K = inf: ``run_point`` now against ``run_point`` of the solver package at git revision ``REV``
   (default: the commit before the stage spring), exported beside it as ``solver_base``; the
   records must be identical (F_c, W_d, every recorded force), and the ratio shows the cost;
-* ``--jkr``: also A2's ripple at mu = 5 and 10, where path and curve move their meshes with the
-  contact edge.
+* ``--jkr``: also A2's ripple at mu = 5, 10 and 20, where path and curve move their meshes with
+  the contact edge (~3 min; those best of ``min(--repeat, 2)``).
 """
 
 from __future__ import annotations
@@ -71,7 +74,9 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--base", default=BASE_REV, help="git revision of the K = inf baseline")
-    ap.add_argument("--jkr", action="store_true", help="also A2's ripple at mu = 5, 10 (~1 min)")
+    ap.add_argument(
+        "--jkr", action="store_true", help="also A2's ripple at mu = 5, 10, 20 (~3 min)"
+    )
     args = ap.parse_args(argv)
     print(f"machine: {machine()}; BLAS/numba threads pinned to 1")
     base_run, base_params = base_solver(args.base)
@@ -99,27 +104,31 @@ def main(argv=None):
     scenes = dict(SCENES)
     if args.jkr:
         a2 = seed_case("A2")
-        for mu in (5.0, 10.0):
+        for mu in (5.0, 10.0, 20.0):
             scenes[f"A2 ripple mu={mu:g}"] = Scene(a2.xi1, a2.xi2, mu)
     print(f"\nwhole curve against the displacement-controlled run (best of {args.repeat})")
     # (N: the largest mesh each used; on the JKR side both move it with the edge)
-    print(f"{'scene':<16} {'N path':>6} {'N curve':>7} {'states':>6} {'folds':>5} "
-          f"{'path s':>8} {'curve s':>8} {'ratio':>6}")  # fmt: skip
+    # (states: the curve's, of which "from path" are the path's own; the rest by continuation)
+    print(f"{'scene':<16} {'N path':>6} {'N curve':>7} {'states':>6} {'from path':>9} "
+          f"{'folds':>5} {'path s':>8} {'curve s':>8} {'ratio':>6} {'all s':>8} "
+          f"{'all/path':>8}")  # fmt: skip
     for name, scene in scenes.items():
-        rep = 1 if scene.mu >= 3 else args.repeat
-        path, curve = [], []
+        rep = min(args.repeat, 2) if scene.mu >= 3 else args.repeat
+        path, curve, whole = [], [], []
         for _ in range(rep):
             path.append(timed(lambda sc=scene: run_point(sc)))
-            r = run_point(scene, Settings(branches="all"))
+            t_all, r = timed(lambda sc=scene: run_point(sc, Settings(branches="all")))
             curve.append((r.equilibrium.info["wall_time_s"], r))
+            whole.append(t_all)
         tp, rp = min(path, key=lambda x: x[0])
         tc, rc = min(curve, key=lambda x: x[0])
+        ta = min(whole)
         info = rc.equilibrium.info
         n_path = rp.resolution.get("n_nodes_max", rp.resolution["n_nodes"])
         n_curve = info.get("n_nodes_max", info["n_nodes"])
-        print(f"{name:<16} {n_path:>6} {n_curve:>7} "
-              f"{info['n_states']:>6} {len(info['folds']):>5} {tp:>8.3f} {tc:>8.3f} "
-              f"{tc / tp:>6.2f}")  # fmt: skip
+        print(f"{name:<16} {n_path:>6} {n_curve:>7} {info['n_states']:>6} "
+              f"{info.get('n_path_states', 0):>9} {len(info['folds']):>5} {tp:>8.3f} "
+              f"{tc:>8.3f} {tc / tp:>6.2f} {ta:>8.3f} {ta / tp:>8.2f}")  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -23,6 +23,18 @@ that part (the approach sits at the first up-crossing of each D, the retraction 
 smaller contacts).  Below mu = 3 it runs on the path's uniform mesh; on the JKR side its mesh
 moves with the contact edge as the path's does (:class:`MovingMesh`), and only where that fails
 on the uniform mesh of the same fine spacing (flagged in the result).
+
+Stable stretches are the path's own (:func:`trace_from_path`, what ``run_point`` does): every
+state the path records is a certified stable equilibrium, so the curve takes the path's runs
+between jumps (:mod:`solver.path_states`) as they are, and continuation goes only from a run's
+end (the state before a jump, on its own mesh) through the fold and the unstable stretches until
+it meets, on a stable stretch, a state of a run not yet taken (Newton from the walk at that
+state's D lands on it, on the branch: the path's own branch and jump tests), whose run it takes
+from there.  On the JKR side the continuation's steps are short (the edge crosses about one
+element a step: the discrete curve turns with every node the edge passes, and no predictor
+tried, tangent, curvature, cubic or the path's transport of the edge, lets a corrector reach
+further), so the stretches the path walks in long steps are not walked again.
+:func:`trace` traces the whole curve by continuation, for checks and where no path is given.
 """
 
 from __future__ import annotations
@@ -36,16 +48,20 @@ import scipy.linalg as sl
 
 from solver.adaptive_mesh import FITS, OUTSIDE, MeshPlan, refinement_set
 from solver.params import Scene
-from solver.path import JUMP_ABS, MOVE_PER_D
+from solver.path import BRANCH_ABS, BRANCH_REL, JUMP_ABS, MOVE_PER_D
 from solver.result import Curve
 from solver.settings import Resolution, Settings
 from solver.status import CURVE_FAILED, FIXED_MESH, Flag, NotConverged
 from solver.substrate.axisym import radial_mesh
 from solver.system.axisym import H_START_MIN, AxisymSystem
 from solver.system.descent import step_limit
+from solver.transport import predict_gap
 from solver.units import ENERGY_PER_FD, FORCE_PER_P, d_to_delta
 
-__all__ = ["CurveTrace", "energy_balance", "equilibrium_curve", "inertia", "to_curve", "trace"]
+__all__ = [
+    "CurveTrace", "energy_balance", "equilibrium_curve", "inertia", "to_curve", "trace",
+    "trace_from_path",
+]  # fmt: skip
 
 _sytrf = sl.lapack.dsytrf
 _sytrs = sl.lapack.dsytrs
@@ -57,6 +73,11 @@ MAX_CHORD = 30
 #: iterate, at most MAX_REFRESH times a step (then a failing step is halved).
 SLOW_CHORD = 0.5
 MAX_REFRESH = 1
+#: From the path's states (trace_from_path) the corrector factors the Hessian at its prediction
+#: and then iterates the chord with it: a step moves the edge by several elements, where the last
+#: state's factor no longer contracts (A2's ripple at mu = 10: 15% fewer steps and factorizations
+#: than refreshing at the third iterate).
+FRESH_FACTOR = True
 #: Step control: a step may move D by at most the schedule step and any u by at most what the
 #: path allows a schedule step (solver.path.MOVE_PER_D max(1, mu) dD + JUMP_ABS: near the edge a
 #: node's gap closes by ~2 eps over one cohesive zone); steps grow by GROW after an easy corrector
@@ -72,6 +93,19 @@ MAX_STEPS = 20000
 MAX_CURVE_NODES = 1500
 #: The moving mesh also refines where the gap is within this (eps) beyond the path's band.
 NECK_SHIFT = 2.0
+#: Meeting the path (trace_from_path): from a stable state whose tangent's D rate is at least
+#: SPLICE_TD (at a fold the tangent predicts nothing at fixed D), a path state within a schedule
+#: step ahead whose force lies within SPLICE_PRE of the branch's linear extrapolation (branches
+#: at one D differ by O(0.1)) is tried, at most SPLICE_TRIES times; it is on the branch where
+#: Newton there lands on its force to SPLICE_F (the two meshes' discretizations differ by
+#: ~1e-5; one mesh: Newton's tolerance).
+SPLICE_TD = 0.05
+SPLICE_PRE = 0.05
+SPLICE_TRIES = 3
+SPLICE_F = 1e-3
+#: A path state is tried only within this many of the walk's next D advance (a Newton from
+#: farther out starts in the edge's soft mode; the walk gets there anyway).
+SPLICE_REACH = 1.5
 
 
 def inertia(ldu: np.ndarray, ipiv: np.ndarray) -> int:
@@ -112,6 +146,10 @@ class CurveTrace:
     n_nodes_max: int = 0
     n_factor: int = 0
     n_iterations: int = 0
+    #: states taken from the displacement-controlled path (trace_from_path)
+    n_path_states: int = 0
+    #: rebuilds of the moving mesh after which the state's inertia differs (no fold recorded)
+    remesh_inertia: int = 0
     wall_time_s: float = math.nan
     message: str = ""
     complete: bool = False
@@ -134,6 +172,7 @@ class _Eq:
         self.p, self.dp, self.psi = system.law(h)
         self.r = system.stiff @ u - system.area * self.p
         self.b = system.area * self.dp  # dR/dD
+        self.fit_cache = None  # (MovingMesh.fit of this state: its zone and the outcome)
 
     def factor(self):
         hess = self.sys.hessian(self.dp)
@@ -185,7 +224,13 @@ class MovingMesh:
         return refinement_set(rho, h) + refinement_set(rho, h - NECK_SHIFT)
 
     def fit(self, eq: _Eq) -> int:
-        return self.plan.fit(self.zone, self.refine(eq.sys.op.rho, eq.h))
+        # (asked twice of an accepted state: once as the step's test, once for the rebuild)
+        cached = getattr(eq, "fit_cache", None)
+        if cached is not None and cached[0] is self.zone:
+            return cached[1]
+        fit = self.plan.fit(self.zone, self.refine(eq.sys.op.rho, eq.h))
+        eq.fit_cache = (self.zone, fit)
+        return fit
 
     def rebuild(self, eq: _Eq, tu: np.ndarray, td: float, tol: float):
         """The state of ``eq`` on a new mesh around it: the gap carried over, then corrected on
@@ -216,46 +261,70 @@ class MovingMesh:
         return new, (tu2, td2), offset
 
 
-def trace(system, d_start: float, d_max: float, d_step: float, tol: float, mu: float = 1.0,
-          u0: np.ndarray | None = None, max_iter: int = 500, keep: bool = False,
-          mesh: MovingMesh | None = None) -> CurveTrace:  # fmt: skip
-    """Trace the equilibrium curve of ``system`` (:class:`solver.system.axisym.AxisymSystem`) from
-    the separated state at ``d_start`` until D first reaches ``d_max``.
+class _Tracer:
+    """One pseudo-arc-length walk along the curve: the state ``eq`` with its inertia ``neg``, unit
+    tangent ``(tu, td)``, next step ``ds`` and the curvature of the last step; :meth:`step` takes
+    one accepted step (folds located and recorded, the mesh moved) and records the new state."""
 
-    ``d_step`` bounds the D change per step (the path's schedule step), ``tol`` the corrector's
-    largest update (eps).  Raises nothing: a curve that cannot go on ends there with its
-    ``message`` (``complete`` False).  ``keep``: the states' displacements too (for checks).
-    ``mesh``: the fine zone moves with the contact edge (:class:`MovingMesh`; ``system`` is its
-    first mesh), else the curve stays on ``system``'s mesh."""
-    t0 = time.perf_counter()
-    out = CurveTrace()
-    out.keep = keep
-    n = system.n
-    try:
-        st = system.minimize(np.zeros(n) if u0 is None else u0, d_start, tol, max_iter)
-    except NotConverged as exc:
-        out.message = f"no separated start: {exc}"
-        return out
-    eq = _Eq(system, st.u.copy(), st.d)
-    neg = eq.factor()
-    out.n_factor += 1
-    tu, td = _tangent(eq, n, (np.zeros(n), 1.0))  # towards growing D
-    _record(out, eq, neg, tu, td)
-    ds = d_step
-    ds_min = MIN_STEP * d_step
-    curv = None
-    move_u = MOVE_PER_D * max(1.0, mu) * d_step + JUMP_ABS
-    for _ in range(MAX_STEPS):
-        if eq.d >= d_max:
-            out.complete = True
-            break
+    def __init__(self, out: CurveTrace, d_max: float, d_step: float, tol: float, mu: float,
+                 mesh: MovingMesh | None):  # fmt: skip
+        self.out, self.d_max, self.d_step, self.tol, self.mesh = out, d_max, d_step, tol, mesh
+        self.ds = d_step
+        self.ds_min = MIN_STEP * d_step
+        self.move_u = MOVE_PER_D * max(1.0, mu) * d_step + JUMP_ABS
+        #: the path's transport width (solver.transport), for the Newton that meets the path
+        self.transport: float | None = None
+        #: each corrector factors at its prediction (:func:`_corrector`'s ``fresh``)
+        self.fresh = False
+
+    def start(self, eq: _Eq) -> None:
+        """Start at ``eq`` towards growing D (its factor made here)."""
+        self.eq, self.n = eq, eq.sys.n
+        self.neg = eq.factor()
+        self.out.n_factor += 1
+        self.tu, self.td = _tangent(eq, self.n, (np.zeros(self.n), 1.0))
+        self.curv = None
+
+    def fail(self, message: str) -> bool:
+        self.out.message = message
+        return False
+
+    def remesh(self) -> bool:
+        """Where the edge nears the fine zone's boundary: a new mesh around the state, the state
+        solved again there across the curve (False: that failed, the message set)."""
+        if self.mesh is None or self.mesh.fit(self.eq) == FITS:
+            return True
+        out = self.out
+        try:
+            eq, (tu_c, td_c), offset = self.mesh.rebuild(self.eq, self.tu, self.td, self.tol)
+        except NotConverged as exc:
+            return self.fail(f"remesh failed near D = {self.eq.d:.4g}: {exc}")
+        out.energy_offset += offset
+        out.n_remesh += 1
+        out.n_nodes_max = max(out.n_nodes_max, eq.sys.n)
+        self.eq, self.n = eq, eq.sys.n
+        neg = eq.factor()
+        if neg != self.neg:
+            # the same state on the new mesh with another inertia (beside a fold, where an
+            # eigenvalue near zero changes sign with the discretization): counted, no fold
+            out.remesh_inertia += 1
+        self.neg = neg
+        out.n_factor += 1
+        self.tu, self.td = _tangent(eq, self.n, (tu_c, td_c))
+        self.curv = None
+        return True
+
+    def step(self) -> bool:
+        """One accepted step and its state recorded (False: the curve cannot go on here)."""
+        out, eq, n, tol, mesh = self.out, self.eq, self.n, self.tol, self.mesh
+        tu, td, neg, ds, ds_min = self.tu, self.td, self.neg, self.ds, self.ds_min
         new = None
         while new is None:
-            new, its, nf = _corrector(eq, tu, td, ds, n, tol, curv)
+            new, its, nf = _corrector(eq, tu, td, ds, n, tol, self.curv, fresh=self.fresh)
             out.n_factor += nf
             if new is not None:
                 du = float(np.max(np.abs(new.u - eq.u)))
-                too_far = abs(new.d - eq.d) > 1.000001 * d_step or du > move_u
+                too_far = abs(new.d - eq.d) > 1.000001 * self.d_step or du > self.move_u
                 # (a state whose edge left the fine zone is not resolved: a shorter step, but
                 # the smallest is taken and the mesh rebuilt around it)
                 too_far = too_far or (
@@ -271,9 +340,7 @@ def trace(system, d_start: float, d_max: float, d_step: float, tol: float, mu: f
             if new is None:
                 ds *= 0.5
                 if ds < ds_min:
-                    out.message = f"step too small near D = {eq.d:.4g}"
-                    out.wall_time_s = time.perf_counter() - t0
-                    return out
+                    return self.fail(f"step too small near D = {eq.d:.4g}")
         out.n_iterations += its
         if neg_new != neg:
             # the fold itself joins the curve (its zero eigenvalue counted with the stable side)
@@ -281,44 +348,195 @@ def trace(system, d_start: float, d_max: float, d_step: float, tol: float, mu: f
             out.folds.append((float(fold.d), float(fold.force()), int(neg_new - neg)))
             if fold is not new:
                 _record(out, fold, min(neg, neg_new), *_tangent(fold, n, (tu, td)))
-        if new.d > d_max:
+        if new.d > self.d_max:
             # the first crossing of d_max: pinned there by Newton at fixed D (chord, this factor)
-            new = _at_d(new, d_max, tol) or new
+            new = _at_d(new, self.d_max, tol) or new
             neg_new = new.factor()
             out.n_factor += 1
         tu1, td1 = _tangent(new, n, (tu, td))
         # the curvature for the next predictor: the tangent's change over the arc just walked
         s_len = float(tu @ (new.u - eq.u)) / n + td * (new.d - eq.d)
-        curv = ((tu1 - tu) / s_len, (td1 - td) / s_len) if s_len > 0.0 else None
-        tu, td = tu1, td1
-        eq, neg = new, neg_new
-        if mesh is not None and mesh.fit(eq) != FITS:
-            # the edge nears the fine zone's boundary: a new mesh around the state, the state
-            # solved again there across the curve
-            try:
-                eq, (tu_c, td_c), offset = mesh.rebuild(eq, tu, td, tol)
-            except NotConverged as exc:
-                out.message = f"remesh failed near D = {eq.d:.4g}: {exc}"
-                out.wall_time_s = time.perf_counter() - t0
-                return out
-            out.energy_offset += offset
-            out.n_remesh += 1
-            out.n_nodes_max = max(out.n_nodes_max, eq.sys.n)
-            n = eq.sys.n
-            neg = eq.factor()
-            out.n_factor += 1
-            tu, td = _tangent(eq, n, (tu_c, td_c))
-            curv = None
-        _record(out, eq, neg, tu, td)
+        self.curv = ((tu1 - tu) / s_len, (td1 - td) / s_len) if s_len > 0.0 else None
+        self.tu, self.td = tu1, td1
+        self.eq, self.neg = new, neg_new
+        if not self.remesh():
+            return False
+        _record(out, self.eq, self.neg, self.tu, self.td)
         if its <= EASY:
             ds = GROW * ds
         # the next prediction within the step's bounds on D and u (a refused step costs a solve)
-        ds = min(ds, 8.0 * d_step, 0.9 * d_step / max(abs(td), 1e-12),
-                 0.9 * move_u / max(float(np.max(np.abs(tu))), 1e-12))  # fmt: skip
+        self.ds = min(ds, 8.0 * self.d_step, 0.9 * self.d_step / max(abs(self.td), 1e-12),
+                      0.9 * self.move_u / max(float(np.max(np.abs(self.tu))), 1e-12))  # fmt: skip
+        return True
+
+
+def trace(system, d_start: float, d_max: float, d_step: float, tol: float, mu: float = 1.0,
+          u0: np.ndarray | None = None, max_iter: int = 500, keep: bool = False,
+          mesh: MovingMesh | None = None) -> CurveTrace:  # fmt: skip
+    """Trace the equilibrium curve of ``system`` (:class:`solver.system.axisym.AxisymSystem`) from
+    the separated state at ``d_start`` until D first reaches ``d_max``, by continuation all the way
+    (:func:`trace_from_path` takes the stable stretches from the path instead).
+
+    ``d_step`` bounds the D change per step (the path's schedule step), ``tol`` the corrector's
+    largest update (eps).  Raises nothing: a curve that cannot go on ends there with its
+    ``message`` (``complete`` False).  ``keep``: the states' displacements too (for checks).
+    ``mesh``: the fine zone moves with the contact edge (:class:`MovingMesh`; ``system`` is its
+    first mesh), else the curve stays on ``system``'s mesh."""
+    t0 = time.perf_counter()
+    out = CurveTrace()
+    out.keep = keep
+    n = system.n
+    try:
+        st = system.minimize(np.zeros(n) if u0 is None else u0, d_start, tol, max_iter)
+    except NotConverged as exc:
+        out.message = f"no separated start: {exc}"
+        return out
+    walk = _Tracer(out, d_max, d_step, tol, mu, mesh)
+    walk.start(_Eq(system, st.u.copy(), st.d))
+    _record(out, walk.eq, walk.neg, walk.tu, walk.td)
+    for _ in range(MAX_STEPS):
+        if walk.eq.d >= d_max:
+            out.complete = True
+            break
+        if not walk.step():
+            break
     else:
         out.message = f"more than {MAX_STEPS} steps"
     out.wall_time_s = time.perf_counter() - t0
     return out
+
+
+def trace_from_path(runs: list, d_max: float, d_step: float, tol: float, mu: float = 1.0,
+                    max_iter: int = 50, mesh: MovingMesh | None = None,
+                    transport: float | None = None, keep: bool = False) -> CurveTrace:  # fmt: skip
+    """The curve from the displacement-controlled path's states (:class:`solver.path_states.
+    PathRun`: the path's runs between jumps, each on one stable branch) and continuation across
+    the rest: the stable stretches are the path's own certified states, and only from a run's end
+    (the state before a jump, or a jump's landing) does the curve go on by pseudo-arc-length
+    continuation, on the run's own mesh (``mesh``: then moved with the edge), through the folds
+    and the unstable stretches, until it meets a state of a run not yet taken on its branch
+    (:func:`_meet`): the curve takes that run from there, and so on until D reaches ``d_max``.
+    Energies are the path's, shifted per run to join the continuation's continuously."""
+    t0 = time.perf_counter()
+    out = CurveTrace()
+    out.keep = keep
+    if not runs or runs[0].direction != "approach":
+        out.message = "no path to start from"
+        return out
+    walk = _Tracer(out, d_max, d_step, tol, mu, mesh)
+    walk.transport = transport
+    walk.fresh = FRESH_FACTOR
+    used, tries = {0}, {}
+    run, k, offset = runs[0], 0, 0.0
+    for _ in range(len(runs) + 1):
+        order = range(len(run.d)) if run.ascending() else range(len(run.d) - 1, -1, -1)
+        for i in list(order)[k:]:
+            _record_path(out, run, i, offset)
+            out.n_path_states += 1
+        end = run.last if run.ascending() else run.first
+        if end.d >= d_max:
+            out.complete = True
+            break
+        # Resume there: on the run's mesh, the energy continuous with the run's.
+        if mesh is not None:
+            mesh.zone = end.zone
+        eq = _Eq(end.system, end.u.copy(), end.d)
+        out.energy_offset = end.energy + offset - eq.energy()
+        walk.start(eq)
+        if walk.neg != 0:
+            out.message = f"the path's state at D = {end.d:.4g} is not stable on the curve"
+            break
+        if not walk.remesh():
+            break
+        # From the state before a jump the curve meets another branch only across an unstable
+        # stretch (a state of the path beyond the fold on another branch could otherwise be met
+        # by Newton across the fold); from a jump's landing it may meet a run of its own branch.
+        unstable_seen = not run.ascending()
+        met = None
+        for _ in range(MAX_STEPS):
+            if unstable_seen:
+                met = _meet(walk, runs, used, tries, max_iter)
+            if met is not None or walk.eq.d >= d_max:
+                break
+            if not walk.step():
+                break
+            unstable_seen = unstable_seen or walk.neg > 0
+        if met is None:
+            out.complete = walk.eq.d >= d_max and not out.message
+            break
+        j, k, offset = met
+        run = runs[j]
+        used.add(j)
+    out.wall_time_s = time.perf_counter() - t0
+    return out
+
+
+def _meet(walk: _Tracer, runs: list, used: set, tries: dict, max_iter: int):
+    """A run not yet taken that continues the walk's stable branch just ahead: for each run its
+    first state beyond the walk's D (within a schedule step, its force near the branch's linear
+    extrapolation), Newton from the walk's tangent prediction at that D on the walk's mesh must
+    land near the prediction (the path's branch test), keep the energy balance across the step (a
+    jump would lower the energy below the branch's continuation: the path's jump test) and match
+    the state's force (SPLICE_F).  ``(run, index in growing D, energy offset)`` or None."""
+    if walk.neg != 0 or walk.td < SPLICE_TD:
+        return None
+    eq, tu, td = walk.eq, walk.tu, walk.td
+    y, f_y = eq.d, eq.force()
+    slope = FORCE_PER_P * float(np.sum(eq.sys.area * eq.dp * (-td - tu))) / td  # dF/dD
+    cands = []
+    for j, r in enumerate(runs):
+        if j in used:
+            continue
+        d = np.asarray(r.d)
+        ahead = np.flatnonzero(d > y)
+        if ahead.size == 0:
+            continue
+        i = int(ahead[0] if r.ascending() else ahead[-1])  # the nearest ahead, in growing D
+        key = (j, i)
+        reach = min(walk.d_step, SPLICE_REACH * walk.ds * td)
+        if d[i] - y > reach or tries.get(key, 0) >= SPLICE_TRIES:
+            continue
+        if abs(r.force[i] - (f_y + slope * (d[i] - y))) > SPLICE_PRE * max(1.0, abs(f_y)):
+            continue
+        cands.append((d[i], j, i))
+    for d_p, j, i in sorted(cands):
+        r = runs[j]
+        tries[(j, i)] = tries.get((j, i), 0) + 1
+        if walk.transport is not None:
+            # the path's own predictor: the edge's profile carried along in D
+            h_pred = predict_gap(eq.sys.op.rho, eq.h, (-td - tu) / td, d_p - y, walk.transport)
+            u_pred = eq.sys.g0 - d_p - h_pred
+        else:
+            u_pred = eq.u + (d_p - y) * tu / td
+        try:
+            st = eq.sys.newton(u_pred, d_p, walk.tol, max_iter)
+        except NotConverged:
+            continue
+        move = float(np.max(np.abs(u_pred - eq.u)))
+        if float(np.max(np.abs(st.u - u_pred))) > BRANCH_REL * move + BRANCH_ABS:
+            continue
+        e_y = eq.energy()
+        excess = st.energy - e_y - ENERGY_PER_FD * 0.5 * (st.force + f_y) * (d_p - y)
+        tol_e = ENERGY_PER_FD * abs(st.force - f_y) * (d_p - y) + 1e-10 * max(1.0, abs(e_y))
+        if excess < -tol_e or abs(st.force - r.force[i]) > SPLICE_F * max(1.0, abs(r.force[i])):
+            continue
+        k = i if r.ascending() else len(r.d) - 1 - i
+        return j, k, st.energy + walk.out.energy_offset - r.energy[i]
+    return None
+
+
+def _record_path(out: CurveTrace, run, i: int, offset: float) -> None:
+    """A state of the path's ``run`` on the curve: stable (the path certified it); its tangent is
+    not known here (NaN rates)."""
+    out.d.append(run.d[i])
+    out.force.append(run.force[i])
+    out.energy.append(run.energy[i] + offset)
+    out.contact_radius.append(run.contact_radius[i])
+    out.n_negative.append(0)
+    out.d_rate.append(math.nan)
+    out.f_rate.append(math.nan)
+    if out.keep:
+        out.u.append(run.u[i])
 
 
 def _locate_fold(eq: _Eq, tu, td, ds, n, tol, new: _Eq, out: CurveTrace) -> _Eq:
@@ -369,11 +587,14 @@ def _record(out: CurveTrace, eq: _Eq, neg: int, tu: np.ndarray, td: float) -> No
         out.u.append(eq.u.copy())
 
 
-def _corrector(eq: _Eq, tu, td, ds, n, tol, curv=None, max_refresh: int = MAX_REFRESH):
+def _corrector(eq: _Eq, tu, td, ds, n, tol, curv=None, max_refresh: int = MAX_REFRESH,
+               fresh: bool = False):  # fmt: skip
     """Predict ``ds`` along the tangent (with the curvature ``curv`` of the last step, if given:
     second order) and correct by chord-Newton on ``R = 0`` and ``<t, x - x_eq> = ds`` with
     ``eq``'s factor, refreshed at the iterate where the chord contracts slowly (the Hessian
-    changes fast along a neck's unstable branch).  ``(state or None, iterations, factors)``."""
+    changes fast along a neck's unstable branch); ``fresh``: the factor is the prediction's
+    from the first iteration on (Newton's first step, then chord).  ``(state or None,
+    iterations, factors)``."""
     u = eq.u + ds * tu
     d = eq.d + ds * td
     if curv is not None:
@@ -393,7 +614,7 @@ def _corrector(eq: _Eq, tu, td, ds, n, tol, curv=None, max_refresh: int = MAX_RE
             cur = _Eq(eq.sys, u, d)
         except NotConverged:
             return None, it, refreshed
-        if it > 2 and refreshed < max_refresh and prev_ratio > SLOW_CHORD:
+        if refreshed < max_refresh and (it == 1 if fresh else it > 2 and prev_ratio > SLOW_CHORD):
             cur.factor()
             fac, refreshed = cur, refreshed + 1
             denom = td - float(tu @ fac.y) / n
@@ -454,15 +675,36 @@ def to_curve(tr: CurveTrace, mu: float, c_r: float, info: dict | None = None) ->
 
 
 def equilibrium_curve(
-    scene: Scene, res: Resolution, settings: Settings, plan: MeshPlan | None = None
-) -> tuple[Curve | None, list]:
+    scene: Scene, res: Resolution, settings: Settings, plan: MeshPlan | None = None,
+    runs: list | None = None, transport: float | None = None,
+) -> tuple[Curve | None, list]:  # fmt: skip
     """The whole equilibrium curve of ``scene`` at the path's resolution ``res``, and its flags.
 
-    With the path's moving-mesh ``plan`` (mu >= 3) the fine zone moves with the contact edge as
-    on the path; where that fails (a rebuild near a fold that Newton cannot solve) the curve runs
-    on the uniform mesh of the same fine spacing out to ``rho_fine`` (flagged: its cost grows
-    like mu^2 annuli).  Without a plan, on the path's own uniform mesh."""
+    With the displacement-controlled path's ``runs`` (:class:`solver.path_states.PathRun`, from
+    a converged path) the stable stretches are the path's states and continuation crosses the
+    rest (:func:`trace_from_path`; ``transport``: the path's predictor width, solver.transport,
+    for meeting its states on the moving mesh).  Otherwise, or where that does not reach ``d_max``, by
+    continuation all the way (:func:`trace`): with the path's moving-mesh ``plan`` (mu >= 3) the
+    fine zone moves with the contact edge as on the path; where that fails (a rebuild near a fold
+    that Newton cannot solve) the curve runs on the uniform mesh of the same fine spacing out to
+    ``rho_fine`` (flagged: its cost grows like mu^2 annuli).  Without a plan, on the path's own
+    uniform mesh."""
     flags = []
+    t0 = time.perf_counter()
+    if runs:
+        mesh = None
+        if plan is not None:
+            mesh = MovingMesh(plan, None, lambda e: AxisymSystem.build(scene, e))
+        tr = trace_from_path(runs, res.d_max, res.d_d, settings.tol, scene.mu,
+                             settings.max_iter, mesh, transport)  # fmt: skip
+        if tr.complete:
+            n0 = runs[0].first.system.n
+            info = {"n_nodes": n0, "n_nodes_max": max(n0, tr.n_nodes_max),
+                    "n_remesh": tr.n_remesh, "mesh": "uniform" if plan is None else "adaptive",
+                    "n_path_states": tr.n_path_states,
+                    "remesh_inertia_changes": tr.remesh_inertia}  # fmt: skip
+            return to_curve(tr, scene.mu, scene.c_r, info), flags
+        # (then by continuation all the way: its cost counted with this try's)
     if plan is not None:
         edges, zone = plan.edges([])
         system = AxisymSystem.build(scene, edges)
@@ -470,6 +712,7 @@ def equilibrium_curve(
         tr = trace(system, res.d_start, res.d_max, res.d_d, settings.tol, scene.mu,
                    max_iter=settings.max_descent_iter, mesh=mesh)  # fmt: skip
         if tr.complete:
+            tr.wall_time_s = time.perf_counter() - t0
             info = {"n_nodes": system.n, "n_nodes_max": max(system.n, tr.n_nodes_max),
                     "n_remesh": tr.n_remesh, "mesh": "adaptive"}  # fmt: skip
             return to_curve(tr, scene.mu, scene.c_r, info), flags
@@ -488,6 +731,7 @@ def equilibrium_curve(
     system = AxisymSystem.build(scene, edges)
     tr = trace(system, res.d_start, res.d_max, res.d_d, settings.tol, scene.mu,
                max_iter=settings.max_descent_iter)  # fmt: skip
+    tr.wall_time_s = time.perf_counter() - t0
     if not tr.complete:
         flags.append(Flag(CURVE_FAILED, f"whole equilibrium curve incomplete: {tr.message}"))
     return to_curve(tr, scene.mu, scene.c_r, {"n_nodes": n, "mesh": "uniform"}), flags

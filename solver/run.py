@@ -28,6 +28,7 @@ from solver.continuation import equilibrium_curve
 from solver.loading import StageFollower
 from solver.params import Scene
 from solver.path import PathFollower, schedule
+from solver.path_states import RecordingFollower
 from solver.record import assemble, refused
 from solver.remesh import Remesher
 from solver.result import Result
@@ -169,11 +170,16 @@ def run_axisym(
                 settings.max_descent_iter,
             )  # fmt: skip
         sched = schedule(res, settings.pressure_at)
+        runs = None
         if math.isinf(settings.stiffness):
-            out = PathFollower(
+            # (the whole curve takes its stable stretches from the path: the path keeps its states)
+            follower = (RecordingFollower if settings.branches == "all" else PathFollower)(
                 system, sched, settings, res.d_min_step, progress=progress, mu=scene.mu,
                 remesher=remesher,
-            ).run()  # fmt: skip
+            )  # fmt: skip
+            out = follower.run()
+            if settings.branches == "all" and out.converged:
+                runs = follower.runs
         else:
             follower = StageFollower(
                 system, sched, settings, res.d_min_step, stiffness_to_bem(settings.stiffness, scene.mu),
@@ -184,7 +190,7 @@ def run_axisym(
             sched = follower.schedule
         curve, curve_flags = None, []
         if settings.branches == "all":
-            curve, curve_flags = equilibrium_curve(scene, res, settings, plan)
+            curve, curve_flags = equilibrium_curve(scene, res, settings, plan, runs, transport)
     if remesher is not None:
         resolution |= {
             "n_remesh": remesher.n_remesh,

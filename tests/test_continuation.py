@@ -4,28 +4,47 @@ included, against the displacement-controlled path, the energy balance and Gudur
 import numpy as np
 import pytest
 
-from solver.continuation import inertia, trace
+from solver.continuation import inertia, trace, trace_from_path
 from solver.params import Scene, seed_case
+from solver.path import schedule
+from solver.path_states import RecordingFollower
 from solver.reference.guduru import guduru_delta, guduru_force, guduru_pull_off_load_control
 from solver.run import run_point
 from solver.settings import Settings
 from solver.status import NotConverged
 from solver.substrate.axisym import radial_mesh
 from solver.system.axisym import AxisymSystem
+from solver.threads import single_thread
 from solver.units import ENERGY_PER_FD
 
 _cache: dict = {}
 
 
-def curve_and_path(scene, **kw):
-    """The path (run_point) and the curve traced on the path's own mesh, states kept."""
-    key = (repr(scene), tuple(sorted(kw.items())))
+def curve_and_path(scene, how="trace", **kw):
+    """The path (run_point) and the curve on the path's own mesh, states kept: by continuation
+    all the way (``how="trace"``) or from the path's states (``"path"``: the path run again as
+    RecordingFollower on that mesh, as run_point does with branches="all")."""
+    key = (repr(scene), how, tuple(sorted(kw.items())))
     if key not in _cache:
         s = Settings(**kw)
         res = s.resolve(scene)
         path = run_point(scene, s)
         system = AxisymSystem.build(scene, radial_mesh(res.d_rho, res.rho_fine, res.rho_max, 1.05))
-        tr = trace(system, res.d_start, res.d_max, res.d_d, s.tol, scene.mu, keep=True)
+        if how == "trace":
+            tr = trace(system, res.d_start, res.d_max, res.d_d, s.tol, scene.mu, keep=True)
+        else:
+            follower = RecordingFollower(system, schedule(res), s, res.d_min_step, mu=scene.mu)
+            with single_thread():  # (as run_point: the same rounding)
+                out = follower.run()
+                tr = trace_from_path(follower.runs, res.d_max, res.d_d, s.tol, scene.mu,
+                                     s.max_iter, keep=True)  # fmt: skip
+            # the same path as run_point's (same mesh and steps; bit-identity is checked through
+            # run_point in test_branches_all_through_run_point_and_json, here the last bit of a
+            # force may differ), to Newton's tolerance
+            assert out.converged
+            assert out.approach.force == pytest.approx(list(path.approach.force), abs=1e-9)
+            assert out.retraction.force == pytest.approx(list(path.retraction.force), abs=1e-9)
+            assert tr.n_path_states > 0
         _cache[key] = (path, system, tr, s)
     return _cache[key]
 
@@ -43,12 +62,17 @@ def test_inertia_from_the_symmetric_indefinite_factor():
         assert info == 0 and inertia(ldu, ipiv) == k
 
 
+@pytest.mark.parametrize("how", ["trace", "path"])
 @pytest.mark.parametrize(
     "case", ["A2", *(pytest.param(c, marks=pytest.mark.slow) for c in ("A3", "A4", "smooth"))]
 )
-def test_curve_holds_every_state_of_the_path_and_folds_where_it_jumps(case):
+def test_curve_holds_every_state_of_the_path_and_folds_where_it_jumps(case, how):
+    # Both ways of tracing (continuation all the way; the path's stable states with continuation
+    # across the rest, what run_point does) must hold every state of the path and fold at its
+    # jumps: from the path, a run's states not taken (the other direction's on the same branch)
+    # are checked by Newton as the continuation's are.
     scene = Scene(0.0, 0.0, 1.0) if case == "smooth" else seed_case(case)
-    path, system, tr, s = curve_and_path(scene)
+    path, system, tr, s = curve_and_path(scene, how)
     assert path.converged and tr.complete
     d, neg = np.asarray(tr.d), np.asarray(tr.n_negative)
     # Every recorded state lies on a stable stretch of the curve: Newton at its D from the
@@ -115,7 +139,14 @@ def test_branches_all_through_run_point_and_json():
     j = r.to_dict()["equilibrium"]
     assert {"delta", "force", "contact_radius", "stable"} <= set(j)
     assert len(j["stable"]) == len(c) and not all(j["stable"]) and any(j["stable"])
-    assert "equilibrium" not in run_point(seed_case("A2")).to_dict()
+    plain = run_point(seed_case("A2"))
+    assert "equilibrium" not in plain.to_dict()
+    # the path that keeps its states for the curve is the path: identical records
+    assert r.pull_off_force == plain.pull_off_force
+    assert r.dissipated_energy == plain.dissipated_energy
+    assert list(r.approach.force) == list(plain.approach.force)
+    assert list(r.retraction.force) == list(plain.retraction.force)
+    assert c.info["n_path_states"] > 0
     # the curve's ends: the path's separated start and the first crossing of delta_max
     assert c.d[0] == pytest.approx(r.approach.d[0], abs=1e-12)
     assert c.delta[-1] == pytest.approx(r.approach.delta[-1], abs=1e-9)
@@ -132,13 +163,28 @@ def test_curve_lies_on_gudurus_folded_curve_at_the_largest_mu(mu):
     # below F = -0.2 (above it the neck forms, where the finite range's jump-in distance sets the
     # BEM's branch apart), every state of the BEM's curve lies within 3 such offsets of Guduru's
     # folded curve (A1, A2) in the (Delta, F) plane and half of them within one (measured, formed
-    # contact / unstable branch, largest: 0.0015 / 0.0020 at mu = 10, 0.00048 / 0.00073 at 20).
+    # contact / unstable branch, largest: 0.0015 / 0.0020 at mu = 10, 0.00048 / 0.00073 at 20;
+    # with the formed contact the path's states and issue 16's path: offsets 0.0021 and 0.00053,
+    # largest 0.0013 / 0.0019 and 0.00026 / 0.00063, medians at mu = 20 0.00010 / 0.00046).
     a2 = seed_case("A2")
     scene = Scene(a2.xi1, a2.xi2, mu)
     r = run_point(scene, Settings(branches="all"))
     c = r.equilibrium
     assert c.info["complete"] and c.info["mesh"] == "adaptive" and c.info["n_remesh"] > 0
+    assert c.info["n_path_states"] > 0
     assert not r.warning_codes
+    # From the path's states the curve folds at each of the path's jumps: within a tenth of the
+    # schedule step of the jump's bracket [d_before, d].  (The path's bracket is its smallest
+    # step on its own meshes, or a jump found where a rebuilt mesh no longer holds the branch;
+    # the curve's fold lies on the curve's mesh, refined also where the neck forms: two
+    # discretizations, whose pull-off folds differ by O(their difference); measured: inside the
+    # bracket at mu = 10; at mu = 20, where the path detaches in three jumps 0.035 apart, each
+    # found by a rebuild, 0.006 to 0.040 beside them, against the step's 1.1.)
+    folds = np.array([f["d"] for f in c.info["folds"]])
+    tol_d = 0.1 * Settings().resolve(scene).d_d
+    for j in r.jumps:
+        lo, hi = min(j.d, j.d_before), max(j.d, j.d_before)
+        assert np.any((folds >= lo - tol_d) & (folds <= hi + tol_d)), (j.direction, lo, hi, folds)
     offset = abs(r.pull_off_force - guduru_pull_off_load_control(scene.xi1, scene.xi2))
     cc = np.linspace(0.001, 1.8, 60000)
     gd, gf = guduru_delta(cc, scene.xi1, scene.xi2), guduru_force(cc, scene.xi1, scene.xi2)
