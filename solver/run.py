@@ -140,7 +140,7 @@ def run_axisym(
         plan = MeshPlan(
             h_fine=res.d_rho, h_cap=res.d_rho_cap, grading=res.grading, margin=res.fine_margin,
             trigger=res.remesh_trigger, rho_fine=res.rho_fine, rho_max=res.rho_max,
-            tail_growth=growth,
+            tail_growth=growth, trailing=res.trailing_margin,
         )  # fmt: skip
         # The start is outside the force range: no refinement set yet, the coarse mesh.
         edges, zone = plan.edges([])
