@@ -40,7 +40,14 @@ MESHES = ("auto", "uniform", "adaptive")
 MU_ADAPTIVE = 3.0
 #: Adaptive mesh (solver.adaptive_mesh): spacing growth per unit distance from the fine zone, the
 #: fine zone's margin around the refinement set and the remesh trigger, in cohesive zones.
-GRADING = 0.25
+GRADING = 0.1
+#: The smooth sphere's mesh grades faster: beyond its one edge nothing varies on a scale the
+#: 25% growth does not follow (at mu = 10: 196 annuli instead of 236, 0.70x the time, F_c 0.04%
+#: from refine 2, 3 element snaps instead of 12).  On a ripple the faster grading made the path
+#: record up to 11x the jumps at mu = 20 ((3, 0.4): 101 against 2; (16, 0.05): 25 against 11;
+#: F_c and W_d unchanged within 3e-4), descents over the coarser elements next to the fine zone
+#: where the next crest or trough comes into the force range: a ripple keeps 10%.
+GRADING_SMOOTH = 0.25
 FINE_MARGIN = 6.0
 REMESH_TRIGGER = 2.0
 #: Behind an edge whose direction of travel is known the fine zone needs only to hold the band
@@ -299,7 +306,7 @@ class Resolution:
             cap = min(cap_c.values()) / ref
             adaptive = {
                 "d_rho_cap": max(cap, d_rho),
-                "grading": GRADING / ref,
+                "grading": (GRADING_SMOOTH if scene.is_smooth else GRADING) / ref,
                 "fine_margin": FINE_MARGIN * d_coh * ref**0.25,
                 "remesh_trigger": REMESH_TRIGGER * d_coh,
                 "trailing_margin": TRAILING_MARGIN * d_coh * ref**0.25,

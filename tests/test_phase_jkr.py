@@ -34,15 +34,16 @@ def test_jkr_preset_parses_and_spans_the_jkr_side():
     demo = load_preset("demo").grid_axes()
     ax = spec.grid_axes()
     mu = ax["mu"]
-    # it starts where the demo stops (mu = 2) and reaches the mu of the phase diagram, 10, as a
-    # grid value, so the mu = 10 panel interpolates rather than extrapolates the surrogate; 20 is
-    # left out because a rippled cycle there costs ~2 min (README), not a few seconds
-    assert mu.min() == 2.0 and 10.0 in mu and mu.max() == 10.0
+    # it starts where the demo stops (mu = 2), holds the mu of the phase diagram, 10, as a grid
+    # value (the mu = 10 panel interpolates rather than extrapolates the surrogate) and reaches
+    # the solver's supported limit, 20
+    assert mu.min() == 2.0 and 10.0 in mu and mu.max() == 20.0
     # log-spaced in mu: consecutive ratios within a factor 1.2 of each other
     r = mu[1:] / mu[:-1]
     assert r.max() / r.min() < 1.2
-    # the demo's ripples: same xi1 and xi2 ranges (fewer points, for time)
-    assert (ax["xi1"].min(), ax["xi1"].max()) == (demo["xi1"].min(), demo["xi1"].max())
+    # the demo's ripples: the same xi2 range and xi1 from the demo's start to 28.5 (the preset's
+    # comment: (50, 0.4) alone would take 11 min at mu = 20, three times the rest)
+    assert ax["xi1"].min() == demo["xi1"].min() and 28.0 < ax["xi1"].max() < demo["xi1"].max()
     assert (ax["xi2"].min(), ax["xi2"].max()) == (demo["xi2"].min(), demo["xi2"].max())
     # xi2 = 0 included: the smooth sphere at each mu, the regime's zero
     assert 0.0 in ax["xi2"]

@@ -62,7 +62,10 @@ def run(args: argparse.Namespace) -> int:
             )
     from study.phase import panel_delta_max
 
-    dm = panel_delta_max(model, args.delta_max)  # None: the model has no delta_max input
+    try:
+        dm = panel_delta_max(model, args.delta_max)  # None: the model has no delta_max input
+    except ValueError as exc:
+        raise ValueError(f"--delta-max: {exc}") from None  # (the flag's name, for the CLI)
     fitted = model.study_delta_max
     if dm is None and args.delta_max is not None and fitted is None and not args.guduru:
         raise ValueError(
