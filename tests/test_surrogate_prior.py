@@ -381,3 +381,73 @@ def test_a_log_mapped_xi2_gets_the_prior_without_attenuation():
                    log_inputs={"xi2": True})  # fmt: skip
     assert m.inputs[1].transform == "log10"
     assert "attenuation" not in m.prior and m.target_priors["s"]["coefficients"]
+
+
+def test_scale_std_scales_the_spread_and_keeps_the_mean():
+    """gpr.scale_std multiplies the whole covariance (noise and nugget too) by f^2: the mean is
+    the same function (K^-1 y scales by f^-2; 1e-9 relative, the Cholesky's rounding) and every
+    predictive std is f times the original's (1e-9 absolute as well: a std is the root of a
+    difference of order-1 numbers that cancel near the training points)."""
+    from study.surrogate.gpr import fit_gpr, scale_std
+
+    rng = np.random.default_rng(3)
+    U = rng.uniform(0, 1, (25, 3))
+    y = np.sin(3 * U[:, 0]) + U[:, 1] * U[:, 2]
+    gp, _ = fit_gpr(U, y, n_restarts=0, seed=0)
+    g2 = scale_std(gp, U, y, 2.5)
+    Q = rng.uniform(-0.2, 1.2, (40, 3))
+    m1, s1 = gp.predict(Q, return_std=True)
+    m2, s2 = g2.predict(Q, return_std=True)
+    np.testing.assert_allclose(m2, m1, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(s2, 2.5 * s1, rtol=1e-9, atol=1e-9)
+
+
+def test_prior_model_spread_is_calibrated_on_its_k_fold_cv(prior_model):
+    """Each GP's std factor is max(1, q95 of its k-fold |z| / Z95), from the model's own CV
+    (the rule of validation.std_scales), the ln F_c and s kernels carry the xi1 amplitude
+    (LinearFactor on input 0) and the s kernel its noise floor: the file's kernel trees hold
+    them, no new class."""
+    from study.surrogate.kernels import S_PRIOR_NOISE_MIN, XI1_AMPLITUDE_OFFSET
+    from study.surrogate.model import Z95
+
+    v = prior_model.validation
+    assert v["std_scale"]["folds"] == v["folds"] == 3
+    for name, t in v["targets"].items():
+        assert v["std_scale"][name] == pytest.approx(max(1.0, t["q95_abs_z"] / Z95), rel=1e-12)
+        assert t["q95_abs_z"] <= t["max_abs_z"]
+    for name in ("log_pull_off_force", "s"):
+        k = v["hyperparameters"][name]["kernel"]
+        assert f"LinearFactor(dim=0, zero={-XI1_AMPLITUDE_OFFSET:.4g})" in k, k
+    # the s GP's noise floor (not proportional to xi2): its WhiteKernel at or above the bound
+    noise = [p.value for p in _params(prior_model.gps["s"].kernel_) if p.name == "noise_level"]
+    assert noise and min(noise) >= S_PRIOR_NOISE_MIN * (1 - 1e-12)
+
+
+def _params(kernel):
+    """The leaf kernels' hyperparameters with their values (name, value), depth first."""
+    from collections import namedtuple
+
+    P = namedtuple("P", "name value")
+    if hasattr(kernel, "k1"):
+        return _params(kernel.k1) + _params(kernel.k2)
+    return [P(h.name, getattr(kernel, h.name)) for h in kernel.hyperparameters]
+
+
+def test_a_prior_fit_without_the_report_still_calibrates():
+    """cv_folds = 0 (refine's intermediate refits) skips the report, not the calibration: the
+    spread is scaled by the factors of a DEFAULT_FOLDS-fold CV, the mean is what it would be."""
+    from study.surrogate.fit import DEFAULT_FOLDS
+
+    X = toy_points(30)
+    fc, wd = toy(*X.T)
+    mus = np.geomspace(0.3, 10.0, 12)
+    smooth = {"mu": mus, "pull_off_force": toy_smooth(mus)}
+    kw = {"prior": "guduru", "prior_nodes": (5, 5), "n_restarts": 0}
+    m0 = fit_arrays(X, fc, wd, smooth, cv_folds=0, **kw)
+    m5 = fit_arrays(X, fc, wd, smooth, cv_folds=DEFAULT_FOLDS, compare_plain=False, **kw)
+    assert "targets" not in m0.validation and m0.validation["std_scale"]["folds"] == DEFAULT_FOLDS
+    assert m0.validation["std_scale"] == m5.validation["std_scale"]
+    q = query_points(50)
+    a, b = m0.predict(*q), m5.predict(*q)
+    for k in ("pull_off_force", "pull_off_force_std", "s_std", "dissipated_energy_std"):
+        np.testing.assert_allclose(a[k], b[k], rtol=1e-12, atol=1e-15, err_msg=k)

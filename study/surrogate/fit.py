@@ -49,12 +49,12 @@ import numpy as np
 from sklearn.gaussian_process.kernels import Kernel
 
 from study.surrogate import transforms as tt
-from study.surrogate.gpr import fit_gpr
+from study.surrogate.gpr import fit_gpr, scale_std
 from study.surrogate.inputs import INPUTS, choose_input_specs
-from study.surrogate.kernels import dissipation_kernel, regime_kernel
+from study.surrogate.kernels import default_kernel, dissipation_kernel, regime_kernel
 from study.surrogate.model import SmoothTable, Surrogate
 from study.surrogate.transforms import TARGETS, target_transforms
-from study.surrogate.validation import cross_validate
+from study.surrogate.validation import CALIBRATION_QUANTILE, cross_validate, std_scales
 
 __all__ = [
     "DEFAULT_FOLDS",
@@ -125,7 +125,8 @@ def fit_arrays(
     n_restarts, random_state
         Optimizer restarts and their seed (fixed, for reproducible fits).
     cv_folds : int
-        Folds of the validation; 0 or 1 skips it (for intermediate refits).
+        Folds of the validation; 0 or 1 skips it (for intermediate refits).  A model with a
+        prior still runs a ``DEFAULT_FOLDS``-fold CV then: it calibrates the spread.
     log_inputs : dict, optional
         Force ``log10`` on/off per input; default: log where the range spans > 1 decade, min > 0.
     wd_scale : float, optional
@@ -143,7 +144,11 @@ def fit_arrays(
         ``g(xi1, mu) xi2`` (the finite range's smoothing, fitted to the data's ``s`` by least
         squares; format version 4), the coefficients by generalised least squares;
         the W_d GP has no prior (Guduru's zero-range W_d made it worse: benchmarks/bench_prior.py)
-        but the rougher kernel of :func:`~study.surrogate.kernels.dissipation_kernel`.
+        but the rougher kernel of :func:`~study.surrogate.kernels.dissipation_kernel`; the
+        ``ln F_c`` and ``s`` GPs' standard deviations grow with xi1 (``xi1_amplitude``,
+        :data:`~study.surrogate.kernels.XI1_AMPLITUDE_OFFSET`), the ``s`` GP has a noise floor,
+        and each GP's spread is scaled by the k-fold CV's factor
+        (:func:`~study.surrogate.validation.std_scales`; the mean unchanged).
         None: the plain GPs.
     delta_max : float
         The study's deepest approach (Guduru units), at which the prior's cycle is taken; recorded
@@ -212,14 +217,22 @@ def fit_arrays(
     names = [n for n in TARGETS if n in Y]  # the GPs this model has
     # kernel and normalisation per GP (None: default_kernel, normalize_y)
     zero_u = float(specs[1].to_unit(np.array(0.0))) if smooth_limit else None
+    # the physics-informed surrogate: the prior's residual rougher at large xi1 (ln F_c and s,
+    # kernels.XI1_AMPLITUDE_OFFSET); its W_d GP has no prior but a rougher kernel (kernels.py)
+    grow = prior is not None
     gp_setup: dict[str, tuple[Kernel | None, bool | str]] = {
-        "log_pull_off_force": (None, True),
-        # the physics-informed surrogate's W_d GP: no prior, a rougher kernel (kernels.py)
+        "log_pull_off_force": (
+            default_kernel(X.shape[1], xi1_amplitude=True) if grow else None,
+            True,
+        ),
         "asinh_dissipated_energy": (
             None if prior is None else dissipation_kernel(X.shape[1]),
             True,
         ),
-        "s": (regime_kernel(zero_u, X.shape[1]), "scale" if smooth_limit else True),
+        "s": (
+            regime_kernel(zero_u, X.shape[1], xi1_amplitude=grow),
+            "scale" if smooth_limit else True,
+        ),
     }
     prior_block, target_priors, bases = None, {}, None
     if prior is not None:
@@ -273,15 +286,34 @@ def fit_arrays(
         target_priors[name] = {**target_priors[name], "coefficients": coef.tolist()}
         Y[name] = Y[name] - o - H @ coef  # the GP's own targets: the residual of the prior
     validation: dict[str, Any] = {}
-    if cv_folds and cv_folds > 1:
-        cv_args = (U, Y_full, fc, np.log(fs), X[:, 1] == 0.0)
-        cv_kw = {"folds": cv_folds, "n_restarts": n_restarts, "seed": random_state}
+    cv_args = (U, Y_full, fc, np.log(fs), X[:, 1] == 0.0)
+    # the physics-informed surrogate's spread is calibrated on its k-fold CV (validation.py
+    # std_scales), which then runs also where the report is not asked for (cv_folds 0 or 1)
+    folds = cv_folds if cv_folds and cv_folds > 1 else (DEFAULT_FOLDS if bases is not None else 0)
+    if folds > 1:
+        cv_kw = {"folds": folds, "n_restarts": n_restarts, "seed": random_state}
         # with a prior, each fold fits the attenuation to its own training part
         fold_priors = None if bases is None else (lambda rows: prior_bases(rows)[1])
-        validation = cross_validate(*cv_args, gp_setup=gp_setup, priors=fold_priors, **cv_kw)
-        if bases is not None and compare_plain:
-            # today's plain GPs: the W_d GP with the default kernel as well
-            plain_setup = {**gp_setup, "asinh_dissipated_energy": (None, True)}
+        cv = cross_validate(*cv_args, gp_setup=gp_setup, priors=fold_priors, **cv_kw)
+        if cv_folds and cv_folds > 1:
+            validation = cv
+        if bases is not None:
+            scales = std_scales(cv)
+            for name in names:
+                gps[name] = scale_std(gps[name], U, Y[name], scales[name])
+            validation["std_scale"] = {
+                "rule": f"max(1, q{CALIBRATION_QUANTILE:g} of the {folds}-fold |z| / Z95)",
+                "folds": folds,
+                **scales,
+            }
+        if cv_folds and cv_folds > 1 and bases is not None and compare_plain:
+            # today's plain GPs: the default kernels, the s GP's without the xi1 amplitude
+            plain_setup = {
+                **gp_setup,
+                "log_pull_off_force": (None, True),
+                "asinh_dissipated_energy": (None, True),
+                "s": (regime_kernel(zero_u, X.shape[1]), gp_setup["s"][1]),
+            }
             plain = cross_validate(*cv_args, gp_setup=plain_setup, **cv_kw)
             validation["plain"] = plain
     validation["hyperparameters"] = {

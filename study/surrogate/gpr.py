@@ -35,6 +35,7 @@ __all__ = [
     "hyperparameters_at_bound",
     "make_gpr",
     "refit_fixed",
+    "scale_std",
 ]
 
 #: Below this many training points BLAS threads cost more than they give (measured: a 67-point
@@ -120,6 +121,27 @@ def refit_fixed(gp: GaussianProcessRegressor, X, y) -> GaussianProcessRegressor:
     from sklearn.base import clone
 
     return clone(gp).set_params(kernel=gp.kernel_, optimizer=None, n_restarts_optimizer=0).fit(X, y)
+
+
+def scale_std(gp: GaussianProcessRegressor, X, y, factor: float) -> GaussianProcessRegressor:
+    """A copy of the fitted ``gp`` whose predictive standard deviation is ``factor`` times its
+    own and whose mean is the same: the kernel ``ConstantKernel(factor**2, "fixed") * kernel_``
+    and the nugget times ``factor**2``, refit to ``(X, y)`` at those hyperparameters.
+
+    Scaling the whole covariance (noise and nugget included) leaves ``K^-1 y`` times
+    ``factor**-2`` and so the mean ``k K^-1 y`` unchanged, and multiplies every variance by
+    ``factor**2``: a calibration of the spread only (:mod:`study.surrogate.validation`).
+    """
+    from sklearn.base import clone
+    from sklearn.gaussian_process.kernels import ConstantKernel
+
+    f2 = float(factor) ** 2
+    kernel = ConstantKernel(f2, "fixed") * gp.kernel_
+    new = clone(gp).set_params(
+        kernel=kernel, alpha=gp.alpha * f2, optimizer=None, n_restarts_optimizer=0
+    )
+    with blas_threads(len(X)):
+        return new.fit(X, y)
 
 
 def blas_threads(n: int) -> AbstractContextManager:

@@ -12,6 +12,9 @@ target (``normalize_y``, or the RMS for the regime GP).
 * :func:`regime_kernel`: the regime GP ``s``'s, with the smooth-sphere limit ``s(xi1, 0, mu) = 0``
   carried by the fixed factor :class:`LinearFactor` and length scales bounded below by
   :data:`S_LENGTH_SCALE_MIN`.
+* ``xi1_amplitude=True`` (:func:`default_kernel`, :func:`regime_kernel`; the physics-informed
+  surrogate's ``ln F_c`` and ``s`` GPs): the Matern term times the fixed
+  ``LinearFactor(0, -XI1_AMPLITUDE_OFFSET)``, a standard deviation growing with xi1.
 * :func:`kernel_to_spec` / :func:`kernel_from_spec`: the JSON tree of a (fitted) kernel, the
   format of ``docs/surrogate-format.md``.
 """
@@ -37,6 +40,8 @@ from study.surrogate.inputs import INPUTS
 
 __all__ = [
     "S_LENGTH_SCALE_MIN",
+    "S_PRIOR_NOISE_MIN",
+    "XI1_AMPLITUDE_OFFSET",
     "LinearFactor",
     "default_kernel",
     "dissipation_kernel",
@@ -56,19 +61,56 @@ __all__ = [
 #: boundaries finer than ~0.1 of the box are smoothed; lower it for a store dense enough to
 #: resolve them.
 S_LENGTH_SCALE_MIN = 0.1
+#: The physics-informed surrogate's ``ln F_c`` and ``s`` GPs: their Matern term is multiplied by
+#: the fixed ``(u_xi1 + a)(u_xi1' + a)``, ``a`` this offset, so the prior's residual may be 5x
+#: rougher (in standard deviation) at the box's largest xi1 than at its smallest.  Why: the
+#: residual of Guduru's prior is not stationary; the pull-off changes lobe more often at large
+#: xi1 (Guduru's s has more kinks there), and a stationary GP's standard deviation, fitted to the
+#: whole box, was 5-10x too small there (5-fold CV of the issue-17 designs, grid / Sobol /
+#: refine: worst |z| of ln F_c 8.1 / 5.9 / 9.5, of s 5.6 / 4.4 / 8.9).  With ``a = 0.25`` (and
+#: the ln F_c length scales bounded below by S_LENGTH_SCALE_MIN): 5.2 / 6.9 / 5.6 and 3.4 / 5.3
+#: / 6.5, coverage 0.92 / 0.95 / 0.84 and 0.92 / 0.93 / 0.89 (from 0.92 / 0.89 / 0.81 and 0.95 /
+#: 0.92 / 0.91), F_c median error 0.41 / 0.23 / 0.48% (0.39 / 0.23 / 0.61%); ``a = 0.5`` and
+#: ``0.1`` did less well in sum.  The W_d GP keeps a stationary kernel (with the factor: CV
+#: worst W_d error 0.11 -> 0.22 on the grid).
+XI1_AMPLITUDE_OFFSET = 0.25
+#: Lower bound of the physics-informed ``s`` GP's noise level (units of its RMS-scaled targets,
+#: the prior's residual: a standard deviation of about 0.17 of that RMS, ~0.003 in s on the
+#: issue-17 designs, the size of the solver's own F_c accuracy, 0.3%).  Without it the s GP
+#: interpolates and its standard deviation, proportional to xi2, vanishes at small amplitudes
+#: where the prior still misses by 0.01-0.02.  5-fold CV of the designs (grid / Sobol / refine),
+#: with the xi1 amplitude: worst |z| 3.35 / 5.28 / 6.46 -> 3.63 / 3.75 / 5.10, RMSE 0.0169 /
+#: 0.0090 / 0.0165 -> 0.0160 / 0.0083 / 0.0160, regime unchanged (1.000 / 1.000 / 0.894 ->
+#: 0.909); 1e-2 did less, 0.1 lost a regime point on the grid.
+S_PRIOR_NOISE_MIN = 0.03
 
 
-def default_kernel(n_dim: int = 3) -> Kernel:
+def _core(n_dim: int, ls_min: float, nu: float, xi1_amplitude: bool) -> Kernel:
+    """``ConstantKernel * Matern`` (ARD), times ``LinearFactor(0, -XI1_AMPLITUDE_OFFSET)`` when
+    ``xi1_amplitude``."""
+    k = ConstantKernel(1.0, (1e-3, 1e3)) * Matern(
+        length_scale=np.ones(n_dim), length_scale_bounds=(ls_min, 1e2), nu=nu
+    )
+    return Product(LinearFactor(0, -XI1_AMPLITUDE_OFFSET), k) if xi1_amplitude else k
+
+
+def default_kernel(n_dim: int = 3, xi1_amplitude: bool = False) -> Kernel:
     """``ConstantKernel * Matern(nu=2.5, ARD) + WhiteKernel`` with finite bounds.
 
     Finite bounds are needed by the optimizer restarts (they draw log-uniformly inside them).  The
     length-scale bounds (1e-2, 1e2) mean the same thing in every dimension because inputs live in
     the unit cube; the noise bound is relative to the standardised target (``normalize_y``), and
     the BEM output is deterministic up to solver tolerance, so the noise floor may go down to 1e-10.
+    ``xi1_amplitude``: the Matern term's standard deviation grows with xi1
+    (:data:`XI1_AMPLITUDE_OFFSET`), and the length scales are bounded below by
+    :data:`S_LENGTH_SCALE_MIN`.
     """
-    return ConstantKernel(1.0, (1e-3, 1e3)) * Matern(
-        length_scale=np.ones(n_dim), length_scale_bounds=(1e-2, 1e2), nu=2.5
-    ) + WhiteKernel(1e-6, (1e-10, 1e-1))
+    # with the xi1 amplitude, the length scales are bounded below as the regime GP's: on the 5 x 5
+    # x 3 grid the factor's ln F_c fit otherwise took a higher-likelihood optimum with a length
+    # scale 0.012 in xi1 (below the grid's spacing, 0.25: each run on its own, the GP back to the
+    # prior between them), and the held-out F_c median error rose from 0.29% to 0.78%
+    ls_min = S_LENGTH_SCALE_MIN if xi1_amplitude else 1e-2
+    return _core(n_dim, ls_min, 2.5, xi1_amplitude) + WhiteKernel(1e-6, (1e-10, 1e-1))
 
 
 def dissipation_kernel(n_dim: int = 3) -> Kernel:
@@ -81,9 +123,7 @@ def dissipation_kernel(n_dim: int = 3) -> Kernel:
     0.005) 22.8% -> 22.2% (grid) and 13.7% -> 10.4% (Sobol), worst |z| 4.7 -> 2.8 and 9.0 ->
     7.2 against nu = 2.5; nu = 0.5 was worse (24%, 18%).
     """
-    return ConstantKernel(1.0, (1e-3, 1e3)) * Matern(
-        length_scale=np.ones(n_dim), length_scale_bounds=(1e-2, 1e2), nu=1.5
-    ) + WhiteKernel(1e-6, (1e-10, 1e-1))
+    return _core(n_dim, 1e-2, 1.5, False) + WhiteKernel(1e-6, (1e-10, 1e-1))
 
 
 class LinearFactor(Kernel):
@@ -123,18 +163,21 @@ class LinearFactor(Kernel):
         return f"LinearFactor(dim={self.dim}, zero={self.zero:.4g})"
 
 
-def regime_kernel(zero_u: float | None, n_dim: int = 3) -> Kernel:
+def regime_kernel(zero_u: float | None, n_dim: int = 3, xi1_amplitude: bool = False) -> Kernel:
     """Kernel of the regime GP ``s``.
 
     ``LinearFactor(1, zero_u) * ConstantKernel * Matern(nu=2.5, ARD) + WhiteKernel`` when
     ``zero_u`` (the unit-cube xi2 of the smooth sphere) is given, else the default kernel's form
     without the factor; length scales bounded below by :data:`S_LENGTH_SCALE_MIN`.
+    ``xi1_amplitude`` (the physics-informed surrogate): the Matern term also times
+    ``LinearFactor(0, -XI1_AMPLITUDE_OFFSET)``, and the noise level is bounded below by
+    :data:`S_PRIOR_NOISE_MIN`.
     """
-    k = ConstantKernel(1.0, (1e-3, 1e3)) * Matern(
-        length_scale=np.ones(n_dim), length_scale_bounds=(S_LENGTH_SCALE_MIN, 1e2), nu=2.5
-    )
+    k = _core(n_dim, S_LENGTH_SCALE_MIN, 2.5, xi1_amplitude)
     if zero_u is not None:
         k = Product(LinearFactor(1, float(zero_u)), k)
+    if xi1_amplitude:
+        return k + WhiteKernel(S_PRIOR_NOISE_MIN, (S_PRIOR_NOISE_MIN, 1e-1))
     return k + WhiteKernel(1e-6, (1e-10, 1e-1))
 
 

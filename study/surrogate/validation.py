@@ -18,10 +18,29 @@ from study.surrogate.gpr import fit_gpr
 from study.surrogate.model import Z95
 from study.surrogate.transforms import TARGETS
 
-__all__ = ["S_TIE", "cross_validate"]
+__all__ = ["CALIBRATION_QUANTILE", "S_TIE", "cross_validate", "std_scales"]
 
 #: |s| below this counts as "on the boundary" in the regime score (smooth-sphere points have s = 0).
 S_TIE = 1e-9
+#: The physics-informed surrogate's standard deviations are scaled so that this quantile of the
+#: k-fold |z| (held-out error over predictive std) is the normal's, Z95 (:func:`std_scales`).
+CALIBRATION_QUANTILE = 0.95
+
+
+def std_scales(cv: Mapping) -> dict[str, float]:
+    """Per target, ``max(1, q / Z95)`` with ``q`` the :data:`CALIBRATION_QUANTILE` of the
+    k-fold |z| of :func:`cross_validate` (``cv["targets"][name]["q95_abs_z"]``).
+
+    The GPs' own standard deviations, with hyperparameters from the likelihood of 75 runs of a
+    function with kinks, were too small where the residual is rough: on 5-fold CV of the
+    issue-17 designs, 95% coverage 0.81-0.95 and worst |z| 4.4-9.5 (ln F_c, s).  The factor
+    makes the k-fold 95% interval cover 95% of the training runs and never narrows a GP's
+    interval.  Checked nested (the factor from an inner 5-fold CV of each outer fold's training
+    part, scored on the outer fold; with the xi1 amplitude, before the s noise floor and the ln
+    F_c length-scale bound): coverage 0.93-0.97 and worst |z| 2.5-4.1 on ln F_c and s of the
+    grid, Sobol and refine designs, except 6.2 for s on refine (factors 1.05-4.6).
+    """
+    return {name: max(1.0, float(t["q95_abs_z"]) / Z95) for name, t in cv["targets"].items()}
 
 
 def cross_validate(
@@ -84,13 +103,15 @@ def cross_validate(
     tgt = {}
     for name in names:
         r = pred[name] - Y[name]
+        az = np.abs(r) / np.maximum(psd[name], 1e-300)
         tgt[name] = {
             "rmse": float(np.sqrt(np.mean(r**2))),
             # RMSE relative to the spread of the target: 0 is perfect, 1 is no better than a
             # constant, so it compares across targets with different units.
             "rmse_over_std": float(np.sqrt(np.mean(r**2)) / max(np.std(Y[name]), 1e-300)),
             "coverage95": float(np.mean(np.abs(r) <= Z95 * psd[name])),
-            "max_abs_z": float(np.max(np.abs(r) / np.maximum(psd[name], 1e-300))),
+            "max_abs_z": float(np.max(az)),
+            "q95_abs_z": float(np.quantile(az, CALIBRATION_QUANTILE)),
         }
     out["targets"] = tgt
     fc_pred = np.exp(pred["log_pull_off_force"])
