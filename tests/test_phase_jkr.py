@@ -111,3 +111,14 @@ def test_phase_diagram_command_guduru_flag(toy_model, tmp_path, capsys):
     # a field grid too small to contour is refused with the parameter's name
     assert main([*args, "--guduru", "--guduru-grid", "2", "4"]) == 2
     assert "n_xi1" in capsys.readouterr().err
+
+
+def test_a_log_spaced_axis_of_the_spec_is_a_log_input_of_the_fit():
+    # The jkr preset's xi1 spans 3 to 28.5, under the range rule's factor 10 that would keep it
+    # linear; its spec spaces it logarithmically, and so does the fit (on a linear input the ln F_c
+    # GP's xi1 length scale sat at its lower bound and the map showed stripes between columns).
+    from study.surrogate.fit import _spec_log_axes
+
+    spec = load_preset("jkr")
+    assert _spec_log_axes(spec.canonical_json()) == {"xi1": True}
+    assert _spec_log_axes(None) == {} and _spec_log_axes("not json") == {}

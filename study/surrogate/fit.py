@@ -41,6 +41,7 @@ evaluator use.
 
 from __future__ import annotations
 
+import json
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -503,7 +504,9 @@ def fit_store(
     ``where``: only the points with these coordinate values, e.g. ``{"stiffness": 0.5}`` for
     one stiffness of a study with a stiffness axis, ``{"delta_max": 1.0}`` for one preload.
     Keyword arguments are passed to :func:`fit_arrays` (``n_restarts``, ``random_state``,
-    ``cv_folds``, ``log_inputs``, ``wd_scale``).
+    ``cv_folds``, ``log_inputs``, ``wd_scale``).  Without ``log_inputs`` an axis the study's spec
+    spaces logarithmically (``scale = "log"``) is a log10 input whatever its range (the range
+    rule of :func:`study.surrogate.inputs.choose_input_specs` decides the others).
     """
     from study.store import open_store
 
@@ -520,4 +523,17 @@ def fit_store(
             have = sorted(set(np.asarray(ds[name].values).tolist()))
             raise ValueError(f"where: no point of {p} has {name} = {value:g} (values: {have})")
         ds = ds.isel(point=np.flatnonzero(sel))
+    if kwargs.get("log_inputs") is None:
+        kwargs["log_inputs"] = _spec_log_axes(ds.attrs.get("spec")) or None
     return fit_dataset(ds, store_path=str(p.resolve()), **kwargs)
+
+
+def _spec_log_axes(spec_json: str | None) -> dict[str, bool]:
+    """``{axis: True}`` for the spec's log-spaced bounded axes (a sample or a grid's range)."""
+    if not spec_json:
+        return {}
+    try:
+        axes = json.loads(spec_json).get("axes", {})
+    except (TypeError, ValueError):
+        return {}
+    return {k: True for k, v in axes.items() if isinstance(v, dict) and v.get("scale") == "log"}
