@@ -65,6 +65,8 @@ __all__ = [
 
 _sytrf = sl.lapack.dsytrf
 _sytrs = sl.lapack.dsytrs
+_ssytrf = sl.lapack.ssytrf
+_ssytrs = sl.lapack.ssytrs
 
 #: Chord-Newton iterations per step before the step is halved; the corrector converges when the
 #: largest update of u and D is below the path's Newton tolerance.
@@ -174,22 +176,33 @@ class _Eq:
         self.b = system.area * self.dp  # dR/dD
         self.fit_cache = None  # (MovingMesh.fit of this state: its zone and the outcome)
 
-    def factor(self):
+    def factor(self, single: bool = False):
+        """Factor the Hessian and return its number of negative eigenvalues; ``single``: in single
+        precision, for a corrector's chord only (its solves are then accurate to ~1e-7 relative,
+        which slows the chord's linear convergence by as little; the inertia that marks a
+        state's stability always comes from a double-precision factor, and None is returned)."""
         hess = self.sys.hessian(self.dp)
         n = hess.shape[0]
-        ldu, ipiv, info = _sytrf(hess, lower=1, lwork=max(1, 64 * n), overwrite_a=1)
+        if single:
+            ldu, ipiv, info = _ssytrf(hess.astype(np.float32), lower=1, lwork=max(1, 64 * n),
+                                      overwrite_a=1)  # fmt: skip
+        else:
+            ldu, ipiv, info = _sytrf(hess, lower=1, lwork=max(1, 64 * n), overwrite_a=1)
         if info < 0:
             raise NotConverged("stalled", "symmetric-indefinite factorization failed")
         self.fac = (ldu, ipiv)
         self.y = self.solve(self.b)
-        return inertia(ldu, ipiv)
+        return None if single else inertia(ldu, ipiv)
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
         ldu, ipiv = self.fac
-        x, info = _sytrs(ldu, ipiv, rhs[:, None], lower=1)
+        if ldu.dtype == np.float32:
+            x, info = _ssytrs(ldu, ipiv, rhs.astype(np.float32)[:, None], lower=1)
+        else:
+            x, info = _sytrs(ldu, ipiv, rhs[:, None], lower=1)
         if info != 0:
             raise NotConverged("stalled", "symmetric-indefinite solve failed")
-        return x[:, 0]
+        return x[:, 0].astype(float)
 
     def energy(self) -> float:
         return 0.5 * float(self.u @ (self.sys.stiff @ self.u)) + float(self.sys.area @ self.psi)
@@ -615,7 +628,7 @@ def _corrector(eq: _Eq, tu, td, ds, n, tol, curv=None, max_refresh: int = MAX_RE
         except NotConverged:
             return None, it, refreshed
         if refreshed < max_refresh and (it == 1 if fresh else it > 2 and prev_ratio > SLOW_CHORD):
-            cur.factor()
+            cur.factor(single=True)
             fac, refreshed = cur, refreshed + 1
             denom = td - float(tu @ fac.y) / n
         nres = float(tu @ (u - eq.u)) / n + td * (d - eq.d) - ds

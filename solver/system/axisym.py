@@ -132,6 +132,7 @@ class AxisymSystem:
         self.diag_idx = np.diag_indices(self.n)
         self.compliance = op.compliance
         self.prefix = CompliancePrefix(self.compliance, op.chol_upper.T)
+        self.prefix.remember = transport is not None  # the moving mesh (solver.remesh)
 
     @property
     def stiff(self) -> np.ndarray:

@@ -8,16 +8,18 @@ from __future__ import annotations
 import numpy as np
 
 from solver.status import STALLED, NotConverged
+from solver.system.reduced_kernels import _step_limit
 
 __all__ = ["backtrack", "step_limit"]
 
 
 def step_limit(h: np.ndarray, du: np.ndarray) -> float:
     """Largest fraction (<= 1) of the update ``du`` that closes no gap by more than half: the
-    H^-9 wall is stiff, and a full Newton step far from the solution can cross H = 0."""
-    dh = -du
-    neg = dh < 0.0
-    return min(1.0, float(np.min(-0.5 * h[neg] / dh[neg]))) if np.any(neg) else 1.0
+    H^-9 wall is stiff, and a full Newton step far from the solution can cross H = 0.  (The
+    compiled loop of the radial Newton: the continuation's correctors call this ~20,000 times a
+    curve, where numpy's half-dozen temporaries cost more than the arithmetic.)"""
+    return float(_step_limit(np.ascontiguousarray(h, dtype=float),
+                             np.ascontiguousarray(du, dtype=float)))  # fmt: skip
 
 
 def backtrack(

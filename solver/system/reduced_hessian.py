@@ -75,6 +75,9 @@ class CompliancePrefix:
         #: lies below TAIL's shift, so every certificate first failed at TAIL and was repeated
         #: with a tenth of it (measured at mu = 10: 343 failed of 680 attempts).
         self.tail_hint = {True: TAIL, False: TAIL}
+        #: whether the hint moves (the moving mesh, whose edge's soft mode is systematic); on a
+        #: uniform mesh a fold's small tail would stay for the rest of the run (A3: +12% time)
+        self.remember = False
 
     # --- coordinates ----------------------------------------------------------------------------
     def to_u(self, z: np.ndarray) -> np.ndarray:
@@ -143,7 +146,8 @@ class CompliancePrefix:
             if fac is None and not certify and m == self.n:
                 fac = self._factor_block(w, m, shift)  # (single precision's rounding, not K?)
             if fac is not None:
-                self.tail_hint[certify] = max(tail, TAIL / 100.0)
+                if self.remember:
+                    self.tail_hint[certify] = max(tail, TAIL / 100.0)
                 return fac
             if m == self.n:
                 return None
