@@ -83,9 +83,13 @@ FRESH_FACTOR = True
 #: Step control: a step may move D by at most the schedule step and any u by at most what the
 #: path allows a schedule step (solver.path.MOVE_PER_D max(1, mu) dD + JUMP_ABS: near the edge a
 #: node's gap closes by ~2 eps over one cohesive zone); steps grow by GROW after an easy corrector
-#: (at most EASY iterations) and halve on failure, down to MIN_STEP of the first.
+#: (at most EASY iterations) and halve on failure, down to MIN_STEP of the first.  (A step that
+#: needed 6-10 chord iterations is near the chord's reach; growing it made the next one fail and
+#: be halved: at EASY = 5, A2's ripple at mu = 10 takes 1330 steps, 2448 factorizations and 11409
+#: chord iterations against 1462, 3130 and 16605 at 10, with the same 4 folds; at 4 the curve at
+#: mu = 5 shows 8 folds instead of 4.)
 GROW = 1.5
-EASY = 10
+EASY = 5
 MIN_STEP = 1e-4
 #: A step whose inertia changes by more than one is halved (two folds in one step would hide an
 #: unstable stretch), down to the smallest step.
