@@ -144,7 +144,9 @@ class CompliancePrefix:
             shift = float(np.sum(np.maximum(-w[m:], 0.0) * self.cf_diag[m:])) if certify else 0.0
             fac = self._factor_block(w, m, shift, single=not certify) if shift < 1.0 else None
             if fac is None and not certify and m == self.n:
-                fac = self._factor_block(w, m, shift)  # (single precision's rounding, not K?)
+                # the whole mesh failed in single precision: that may be rounding, so double
+                # precision decides whether the Hessian is positive definite
+                fac = self._factor_block(w, m, shift)
             if fac is not None:
                 if self.remember:
                     self.tail_hint[certify] = max(tail, TAIL / 100.0)
