@@ -181,8 +181,6 @@ class MeshPlan:
             side = lead[k] if lead is not None else 0
             behind = self.margin if self.trailing is None or side == 0 else self.trailing
             m_lo, m_hi = (behind, self.margin) if side > 0 else (self.margin, behind)
-            if side == 0:
-                m_lo = m_hi = self.margin
             lo_w, hi_w = max(0.0, lo - m_lo), hi + m_hi
             zones.append((math.floor(lo_w / h) * h, math.ceil(hi_w / h) * h, h))
         zone = _merge(zones)

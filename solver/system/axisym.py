@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import scipy.linalg as sl
@@ -139,9 +140,10 @@ class AxisymSystem:
         """``S = Cf^-1`` (formed on first use: :attr:`AxisymOperator.stiffness`)."""
         return self.op.stiffness
 
-    @property
+    @cached_property
     def scale(self) -> float:
-        """The elastic stiffness' scale (mean of ``S``'s diagonal): the descent's shifts."""
+        """The elastic stiffness' scale (mean of ``S``'s diagonal): the descent's shifts (read
+        at every shifted descent iteration, so formed once)."""
         return float(np.mean(np.diag(self.stiff)))
 
     # --- pieces -------------------------------------------------------------------------------
