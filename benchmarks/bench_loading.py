@@ -11,8 +11,10 @@ Both comparisons run in one process, interleaved (A, B, A, B, ...), best of ``--
   the curve, which takes its stable stretches from those states and traces by continuation only
   from each run's end across the folds and unstable stretches);
 * K = inf: ``run_point`` now against ``run_point`` of the solver package at git revision ``REV``
-  (default: the commit before the stage spring), exported beside it as ``solver_base``; the
-  records must be identical (F_c, W_d, every recorded force), and the ratio shows the cost;
+  (default: the commit before the stage spring), exported beside it as ``solver_base``: the
+  ratio shows the cost, and the largest difference of F_c, W_d and every recorded force (the
+  records were identical when the spring landed; later solver changes move them within the
+  solver's tolerance);
 * ``--jkr``: also A2's ripple at mu = 5, 10 and 20, where path and curve move their meshes with
   the contact edge (~3 min; those best of ``min(--repeat, 2)``).
 """
@@ -64,6 +66,23 @@ def base_solver(rev: str):
     return importlib.import_module("solver_base.run"), importlib.import_module("solver_base.params")
 
 
+def record_difference(now, base) -> str:
+    """The largest difference between two runs' records: F_c, W_d and every recorded force (the
+    same schedule), or where the records differ in length.  The base is the solver before the
+    stage spring, and what landed after it (issue 16's path) changes records within the solver's
+    tolerance: "0" means identical."""
+    if len(now.approach.force) != len(base.approach.force) or len(now.retraction.force) != len(
+        base.retraction.force
+    ):
+        return "records of different length"
+    diffs = [abs(now.pull_off_force - base.pull_off_force),
+             abs(now.dissipated_energy - base.dissipated_energy)]  # fmt: skip
+    for a, b in ((now.approach.force, base.approach.force),
+                 (now.retraction.force, base.retraction.force)):  # fmt: skip
+        diffs.append(max((abs(x - y) for x, y in zip(a, b, strict=True)), default=0.0))
+    return f"{max(diffs):.1e}" if max(diffs) > 0.0 else "0"
+
+
 def timed(fn):
     t0 = time.perf_counter()
     r = fn()
@@ -84,7 +103,7 @@ def main(argv=None):
     base_run.run_point(base_params.Scene(0.0, 0.0, 1.0))
 
     print(f"\nK = inf against {args.base} (best of {args.repeat}, interleaved)")
-    print(f"{'scene':<12} {'now s':>8} {'base s':>8} {'ratio':>6}  identical")
+    print(f"{'scene':<12} {'now s':>8} {'base s':>8} {'ratio':>6}  largest difference")
     for name, scene in SCENES.items():
         old_scene = base_params.Scene(scene.xi1, scene.xi2, scene.mu, scene.delta_max)
         now, base = [], []
@@ -93,13 +112,7 @@ def main(argv=None):
             base.append(timed(lambda sc=old_scene: base_run.run_point(sc)))
         tn, rn = min(now, key=lambda x: x[0])
         tb, rb = min(base, key=lambda x: x[0])
-        same = (
-            rn.pull_off_force == rb.pull_off_force
-            and rn.dissipated_energy == rb.dissipated_energy
-            and list(rn.retraction.force) == list(rb.retraction.force)
-            and list(rn.approach.force) == list(rb.approach.force)
-        )
-        print(f"{name:<12} {tn:>8.3f} {tb:>8.3f} {tn / tb:>6.2f}  {same}")
+        print(f"{name:<12} {tn:>8.3f} {tb:>8.3f} {tn / tb:>6.2f}  {record_difference(rn, rb)}")
 
     scenes = dict(SCENES)
     if args.jkr:

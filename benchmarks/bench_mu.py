@@ -6,8 +6,9 @@ For the smooth sphere and for seed case A2's ripple (the same ``xi1``, ``xi2`` a
 the full displacement-controlled cycle at automatic settings and prints the mesh size (largest
 during the run, for the moving mesh), steps, refused steps (bisections), remeshes, jumps, seconds,
 ``F_c`` and ``W_d``, the time as a ratio to the ``mu = 1`` cycle of the same scene measured in the
-same process (best of ``--repeat``), and the exponent ``p`` of a least-squares fit
-``seconds ~ mu^p`` over ``mu >= 1``.  One thread per process.
+same process (best of ``--repeat``; the ``mu = 1`` baseline best of at least ``BASE_REPEAT``), and
+the exponent ``p`` of a least-squares fit ``seconds ~ mu^p`` over ``mu >= 1``.  One thread per
+process.
 """
 
 from __future__ import annotations
@@ -22,6 +23,8 @@ from solver.params import Scene, seed_case
 from solver.run import run_point
 
 MUS = (0.5, 1.0, 2.0, 3.0, 5.0, 7.0, 10.0, 20.0)
+#: Repeats of the mu = 1 baseline (at least).
+BASE_REPEAT = 9
 
 
 def scenes(names: list[str], mu: float) -> dict[str, Scene]:
@@ -56,7 +59,10 @@ def main(argv=None) -> int:
         for mu in mus:
             scene = scenes([name], mu)[name]
             best = None
-            for _ in range(max(1, args.repeat)):
+            # The baseline takes ~50 ms, where this shared machine's noise is largest (best of 3
+            # ranged over 0.043-0.057 s between runs): it is the best of at least BASE_REPEAT.
+            repeat = max(args.repeat, BASE_REPEAT) if mu == 1.0 else max(1, args.repeat)
+            for _ in range(repeat):
                 r = run_point(scene)
                 if best is None or r.wall_time_s < best.wall_time_s:
                     best = r

@@ -104,8 +104,11 @@ NECK_SHIFT = 2.0
 #: step ahead whose force lies within SPLICE_PRE of the branch's linear extrapolation (branches
 #: at one D differ by O(0.1)) is tried, at most SPLICE_TRIES times; it is on the branch where
 #: Newton there lands on its force to SPLICE_F (the two meshes' discretizations differ by
-#: ~1e-5; one mesh: Newton's tolerance).
-SPLICE_TD = 0.05
+#: ~1e-5; one mesh: Newton's tolerance).  The reach (SPLICE_REACH) scales with the D rate, so
+#: a prediction never moves u by more than 1.5 of the walk's own steps: the rate need only stay
+#: off the fold itself.  (At 0.05 the walk traced the steep stable branch past A2's pull-off fold
+#: at mu = 20 for ~390 more states, rates 0.01-0.05, before it met the path; the same folds.)
+SPLICE_TD = 0.01
 SPLICE_PRE = 0.05
 SPLICE_TRIES = 3
 SPLICE_F = 1e-3
@@ -519,15 +522,14 @@ def _meet(walk: _Tracer, runs: list, used: set, tries: dict, max_iter: int):
     for d_p, j, i in sorted(cands):
         r = runs[j]
         tries[(j, i)] = tries.get((j, i), 0) + 1
-        if walk.transport is not None:
-            # the path's own predictor: the edge's profile carried along in D
-            h_pred = predict_gap(eq.sys.op.rho, eq.h, (-td - tu) / td, d_p - y, walk.transport)
-            u_pred = eq.sys.g0 - d_p - h_pred
-        else:
-            u_pred = eq.u + (d_p - y) * tu / td
-        try:
-            st = eq.sys.newton(u_pred, d_p, walk.tol, max_iter)
-        except NotConverged:
+        st = None
+        for u_pred in _splice_predictions(walk, d_p):
+            try:
+                st = eq.sys.newton(u_pred, d_p, walk.tol, max_iter)
+                break
+            except NotConverged:
+                pass
+        if st is None:
             continue
         move = float(np.max(np.abs(u_pred - eq.u)))
         if float(np.max(np.abs(st.u - u_pred))) > BRANCH_REL * move + BRANCH_ABS:
@@ -540,6 +542,21 @@ def _meet(walk: _Tracer, runs: list, used: set, tries: dict, max_iter: int):
         k = i if r.ascending() else len(r.d) - 1 - i
         return j, k, st.energy + walk.out.energy_offset - r.energy[i]
     return None
+
+
+def _splice_predictions(walk: _Tracer, d_p: float):
+    """Starts for Newton at ``d_p`` on the walk's branch: the path's own predictor (the edge's
+    profile carried along in D), where the walk has one, then the tangent's.  Past a fold, where
+    the tangent's D rate is still small, the carried profile can overshoot into a start whose
+    Hessian is indefinite, which Newton refuses (A2's ripple at mu = 20: each of 63 tries after
+    the pull-off fold, so the walk traced ~1300 more states of the stable branch the path had
+    already certified); the tangent's prediction lands on the branch there."""
+    eq, tu, td = walk.eq, walk.tu, walk.td
+    y = eq.d
+    if walk.transport is not None:
+        h_pred = predict_gap(eq.sys.op.rho, eq.h, (-td - tu) / td, d_p - y, walk.transport)
+        yield eq.sys.g0 - d_p - h_pred
+    yield eq.u + (d_p - y) * tu / td
 
 
 def _record_path(out: CurveTrace, run, i: int, offset: float) -> None:

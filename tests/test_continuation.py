@@ -157,7 +157,7 @@ def test_branches_all_through_run_point_and_json():
 @pytest.mark.parametrize("mu", [10.0, 20.0])
 def test_curve_lies_on_gudurus_folded_curve_at_the_largest_mu(mu):
     # Zero range is the limit mu -> inf; the solver reaches mu = 20 (the curve on the moving mesh
-    # as the path: ~15 s at mu = 10, ~2 min at mu = 20).  The finite range's offset is measured
+    # as the path: ~3 s at mu = 10, ~20 s at mu = 20).  The finite range's offset is measured
     # by the path's own pull-off against Guduru's (mu = 10: 0.6641 against 0.6618, 0.0023;
     # mu = 20: 0.6626, 0.0008).  Where the contact is formed (C > 0.3) and on the unstable branch
     # below F = -0.2 (above it the neck forms, where the finite range's jump-in distance sets the
@@ -173,6 +173,12 @@ def test_curve_lies_on_gudurus_folded_curve_at_the_largest_mu(mu):
     assert c.info["complete"] and c.info["mesh"] == "adaptive" and c.info["n_remesh"] > 0
     assert c.info["n_path_states"] > 0
     assert not r.warning_codes
+    # The stable stretches are the path's own states: continuation bridges only from a fold
+    # until the tangent's D rate lets it meet the path (the steep stable branch next to the
+    # pull-off fold).  Measured: 18 of 218 stable states by continuation at mu = 10, 155 of 554 at
+    # mu = 20; before the tangent's prediction was tried at the splice, 1873 of 2214 at mu = 20.
+    n_stable = int(np.count_nonzero(c.stable))
+    assert n_stable - c.info["n_path_states"] < 0.5 * c.info["n_path_states"]
     # From the path's states the curve folds at each of the path's jumps: within a tenth of the
     # schedule step of the jump's bracket [d_before, d].  (The path's bracket is its smallest
     # step on its own meshes, or a jump found where a rebuilt mesh no longer holds the branch;
