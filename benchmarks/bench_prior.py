@@ -78,7 +78,14 @@ worst, at the box's xi2 = +-0.3 faces, 0.11 / 0.28 / 0.11 -> 0.25 / 0.28 / 0.22)
 coverage is lower on grid and refine (its CV said 0.97 / 0.87 / 0.96 before the std scale); on
 256 further solver runs over the box (seed 2027, not these scenes) median 8.5 / 4.4 / 14.3% ->
 6.6 / 4.2 / 11.6%, runs off by > 0.01 28 / 27 / 58 -> 31 / 34 / 52, cover95 0.99 / 0.98 / 0.96
--> 0.94 / 0.98 / 0.86.  Tried and left out (5-fold CV unless said): asinh scales 0.01, 0.005,
+-> 0.94 / 0.98 / 0.86.  The new misses lie near the plane: on refine 15 of its 36 beyond 1.96
+std on those 256 runs have |xi2| < 0.1 (before: 0 of 11), on the grid 7 of 15 (0 of 2).  W_d has
+a kink across xi2 = 0 at large xi1 (mu = 1.47, xi1 = 12: 0.020 / 0.025 / 0.037 at xi2 = -0.05 /
+0 / 0.05), which the ripple part (its std proportional to xi2) takes for a smooth slope; and
+with runs at only 3 mu the designs' CV cannot see the smooth part's error between them.  Tried
+on those 256 runs: the smooth part as a Matern 3/2 (cover95 0.965 / 0.969 / 0.883, median 6.9 /
+4.5 / 11.5%) or 1/2 (0.988 / 0.965 / 0.883, median 9.1 / 6.8 / 11.3%), a stationary Matern 3/2
+ripple term beside the factor's (its amplitude fitted to ~0: no change).  Tried and left out (5-fold CV unless said): asinh scales 0.01, 0.005,
 0.0025 and 0.06-1 instead of the median W_d (0.026-0.04), Matern 5/2, Guduru's s as a W_d prior
 feature, the xi1 amplitude, a noise floor (1e-3 to 3e-2), the residual over the solver's own
 smooth W_d(mu); Guduru's loop area as a W_d prior, ``asinh(W_G / c) - asinh(W_G,smooth / c)``
