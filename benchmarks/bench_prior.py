@@ -39,15 +39,15 @@ training runs and then scored on these held-out scenes)::
     F_c median error       1.89%   0.15%    0.57%   0.13%     1.52%   0.28%   0.70%
     F_c worst error       29.16%   3.31%   13.08%   2.57%     8.60%   2.18%   5.00%
     regime right           0.891   0.984    0.984   1.000     0.984   1.000   0.980
-    W_d median error        9.0%    9.1%     5.9%    4.7%     12.1%    9.5%    5.0%
-    W_d worst abs error   0.0558  0.0542   0.0405  0.0263    0.0390  0.0393  0.0100
-    worst |z|               5.86    3.78     5.70    5.87      6.42    3.65    4.00
+    W_d median error        9.0%    9.6%     5.9%    6.1%     12.1%   11.0%    5.0%
+    W_d worst abs error   0.0558  0.0538   0.0405  0.0413    0.0390  0.0392  0.0100
+    worst |z|               5.86    3.78     5.70    5.87      6.42    3.34    4.00
     cover95 ln F_c         0.984   0.984    0.922   0.953     0.953   1.000
-    cover95 asinh W_d      0.922   0.922    0.906   1.000     0.859   0.828
+    cover95 asinh W_d      0.922   0.984    0.906   0.984     0.859   0.953
     cover95 s              0.906   0.984    0.922   0.938     0.750   0.984
     5-fold CV F_c median   1.16%   0.41%    1.78%   0.23%     1.86%   0.48%
-    10^4 queries (Surrogate.predict, 3 GPs, mean + std): plain 80-81 ms, prior 107-119 ms
-    fit without the report: prior ~11-14 s (the table's ~2100 analytic cycles and the 5-fold CV
+    10^4 queries (Surrogate.predict, 3 GPs, mean + std): plain 79-82 ms, prior 94 ms
+    fit without the report: prior ~10 s (the table's ~2100 analytic cycles and the 5-fold CV
     that calibrates the spread)
 
 The prior meets issue 17's F_c goals on all three designs; the worst F_c error sits at
@@ -56,60 +56,53 @@ spread"): the ln F_c and s GPs' standard deviation grows with xi1, the s GP has 
 (0.03 of its scaled variance), and every GP's std is scaled by max(1, q95 of its k-fold |z| /
 1.96).  Before them (H-PRIOR's table, same caches) the worst |z| was 4.19 / 8.57 / 6.74 and
 the F_c median 0.29 / 0.14 / 0.32%.  The worst |z| left, 5.9 on the Sobol design, is the s GP
-at xi1 = 10.9, xi2 = 0.06, mu = 1.74 (and ln F_c's 4.75 there): along xi2 at that (xi1, mu)
-the solver's s has a narrow dip where the pull-off changes lobe, -0.045 / -0.062 / -0.026 /
-+0.039 at xi2 = 0.02 / 0.04 / 0.06 / 0.08, which the attenuated Guduru prior makes shallower
-(-0.049 / -0.046 / -0.007 / +0.055): 0.015-0.02 off over a band 0.04 wide, where the s GP's
-std (proportional to xi2 but for its noise floor) is 0.003-0.004 on the Sobol fit (0.007-0.009
-on the grid's: |z| 2.1, 1.8).  The Sobol design's own 5-fold CV has no such miss (s: coverage
-0.96, worst |z| 3.75), so no CV-chosen change widens it; left as it is.  Held-out scoring:
-three designs were scored here (the xi1 amplitude with the calibration; then the ln F_c length
-scales bounded below by 0.1, after the grid's ln F_c fit had taken an optimum with a length
-scale 0.012 < the grid spacing and the F_c median rose to 0.78%; then the s noise floor, chosen
-on CV).
+at xi1 = 10.9, xi2 = 0.06, mu = 1.74 (and ln F_c's 4.75 there): a small amplitude at large xi1
+where the prior misses.  Held-out scoring: three designs were scored here (the xi1 amplitude
+with the calibration; then the ln F_c length scales bounded below by 0.1, after the grid's
+ln F_c fit had taken an optimum with a length scale 0.012 < the grid spacing and the F_c median
+rose to 0.78%; then the s noise floor, chosen on CV).
+W_d has no prior and its goals are missed: its mean is unchanged by the above.  On 5-fold CV
+of the three designs none of these lowered the W_d errors on all three (median relative error
+22 / 10 / 16% with the Matern 3/2): asinh scales 0.01, 0.005, 0.0025 instead of the median W_d
+(0.026-0.04), Matern 5/2, Guduru's s as a W_d prior feature (median 17% on Sobol against 10%),
+the xi1 amplitude (worst 0.22 against 0.11 on the grid).  W_d changes almost by jumps where the
+number of the cycle's instabilities changes, which 75 runs of a smooth GP do not resolve.
 
-W_d (issue 17's W_d goals: median 5% met on the Sobol design only, worst 0.01 on none).  The W_d
-GP has no prior; its kernel (kernels.dissipation_kernel) has, since H-WD, a part of mu alone (the
-smooth sphere's W_d: the ripple's W_d on xi2 = 0 is the smooth sphere's at every xi1) plus the
-Matern 3/2 ripple part times the s GP's factor (0 on that plane).  Before it (same caches): W_d
-median 9.6 / 6.1 / 11.0%, worst 0.054 / 0.041 / 0.039, cover95 0.984 / 0.984 / 0.953, worst
-|z| 3.34 on refine.  Chosen on 5-fold CV (median 22.2 / 10.4 / 15.6% -> 13.9 / 6.6 / 6.1%; the
-worst, at the box's xi2 = +-0.3 faces, 0.11 / 0.28 / 0.11 -> 0.25 / 0.28 / 0.22).  Its W_d
-coverage is lower on grid and refine (its CV said 0.97 / 0.87 / 0.96 before the std scale); on
-256 further solver runs over the box (seed 2027, not these scenes) median 8.5 / 4.4 / 14.3% ->
-6.6 / 4.2 / 11.6%, runs off by > 0.01 28 / 27 / 58 -> 31 / 34 / 52, cover95 0.99 / 0.98 / 0.96
--> 0.94 / 0.98 / 0.86.  The new misses lie near the plane: on refine 15 of its 36 beyond 1.96
-std on those 256 runs have |xi2| < 0.1 (before: 0 of 11), on the grid 7 of 15 (0 of 2).  W_d has
-a kink across xi2 = 0 at large xi1 (mu = 1.47, xi1 = 12: 0.020 / 0.025 / 0.037 at xi2 = -0.05 /
-0 / 0.05), which the ripple part (its std proportional to xi2) takes for a smooth slope; and
-with runs at only 3 mu the designs' CV cannot see the smooth part's error between them.  Tried
-on those 256 runs: the smooth part as a Matern 3/2 (cover95 0.965 / 0.969 / 0.883, median 6.9 /
-4.5 / 11.5%) or 1/2 (0.988 / 0.965 / 0.883, median 9.1 / 6.8 / 11.3%), a stationary Matern 3/2
-ripple term beside the factor's (its amplitude fitted to ~0: no change).  Tried and left out (5-fold CV unless said): asinh scales 0.01, 0.005,
-0.0025 and 0.06-1 instead of the median W_d (0.026-0.04), Matern 5/2, Guduru's s as a W_d prior
-feature, the xi1 amplitude, a noise floor (1e-3 to 3e-2), the residual over the solver's own
-smooth W_d(mu); Guduru's loop area as a W_d prior, ``asinh(W_G / c) - asinh(W_G,smooth / c)``
-at the attenuated amplitude (a format-5 feature), whose CV gain (13.9 / 6.6 / 6.1% -> 12.5 / 5.5
-/ 6.1%) did not hold: scored once on these scenes (W_d median 14.4 / 5.5 / 8.9%, worst |z| 4.36
-on refine) and on the 256 further runs (10.4 / 4.6 / 12.5%, worst 0.73 on Sobol).
+Tried and not kept (H-WD, 2026-12-16): a W_d kernel with the smooth-sphere limit, a part of mu
+alone (xi1, xi2 length scales >= 1e4: the ripple's W_d on xi2 = 0 is the smooth sphere's at
+every xi1) plus the Matern 3/2 ripple part times the s GP's factor (0 on that plane).  Chosen on
+5-fold CV (median 22.2 / 10.4 / 15.6% -> 13.9 / 6.6 / 6.1%), held out here: W_d median 9.1 /
+4.7 / 9.5%, worst 0.054 / 0.026 / 0.039, but W_d cover95 0.922 / 1.000 / 0.828; on 256 further
+solver runs over the box (seed 2027, not these scenes, the spread calibrated by 5-fold CV):
+median 8.5 / 4.4 / 14.3% -> 6.6 / 4.2 / 11.6%, worst 0.118 / 0.181 / 0.068 -> 0.135 / 0.292 /
+0.064, cover95 0.99 / 0.98 / 0.96 -> 0.94 / 0.98 / 0.86.  The misses lie near the plane: W_d
+has a kink across xi2 = 0 at large xi1 (mu = 1.47, xi1 = 12: 0.020 / 0.025 / 0.037 at xi2 =
+-0.05 / 0 / 0.05), which a ripple part whose std is proportional to xi2 takes for a smooth
+slope, and with runs at only 3 mu the designs' CV does not see it.  Calibrated intervals (a
+goal the kept model meets) outweigh a median that still misses 5% on two designs.  Guduru's
+loop area as a W_d prior on top of it (a format-5 feature) lowered the CV median (12.5 / 5.5 /
+6.1%) but not on the 256 runs (10.4 / 4.6 / 12.5%, worst 0.73 on Sobol).
 
-Why the worst-error goal is out of reach with 75 runs (solver runs, default settings, delta_max
-= 1): W_d is the sum of the cycle's jump energies, and at mu = 1.47 on a 26 x 25 map of (xi1,
-xi2) it runs from 0.002 to 0.30 with (a) ramps that start at a kink, e.g. at xi2 = 0.294 from
-0.010 at xi1 = 4.9 to 0.160 at 7.25 as the pull-off jump (contact radius ~0.3 -> 0) grows, the
-onset moving from xi1 ~ 4.7 at xi2 = 0.3 to ~ 7 at 0.1, and (b) steps where a ring jump pair
-appears: +0.068 between xi1 = 7.27 and 7.81 at xi2 = 0.3 (3 -> 5 jumps), +0.114 between 9.01
-and 9.68 at xi2 = -0.3 (4 -> 6).  Given the exact W_d on a 5 x 5 (xi1 log, xi2) grid at that
-very mu, a 2-D Matern 3/2 GP misses that map by more than 0.01 on 12% of it (worst 0.080,
-median 4.1%), with 9 x 9 runs on 3.5% (worst 0.079), 17 x 17 on 1.2% (worst 0.040); bilinear
-interpolation on 26%, 7.4%, 1.2%.  Along mu, exact W_d at the grid's mu = 0.8, 1.4, 2 and a
-parabola through them miss by up to 0.031 at (9.5, -0.3) (4 -> 6 jumps at mu ~ 0.83) and 0.019
-at (11.3, 0.23).  With 12% of a slice beyond 0.01 for exact data at the slice's own mu, 64
-random scenes all within 0.01 has odds ~0.88^64 ~ 3e-4.  The worst held-out scene (6.29, 0.294,
-1.47; W_d 0.117, 3 jumps) lies on ramp (a) between the grid's 0.010 (xi1 4.9) and 0.213 (7.67,
-5 jumps), where the asinh GP interpolates about geometrically (0.063).  Around the 64 scenes W_d
-changes by up to 0.0215 within a tenth of a grid cell (xi1 x 1.04, xi2 +- 0.015, mu +- 0.06; 5
-scenes by more than 0.01, 5 change their number of jumps there).
+Why the W_d worst-error goal (0.01) is out of reach with 75 runs (solver runs, default settings,
+delta_max = 1): W_d is the sum of the cycle's jump energies, and at mu = 1.47 on a 26 x 25 map
+of (xi1, xi2) it runs from 0.002 to 0.30 with (a) ramps that start at a kink, e.g. at xi2 =
+0.294 from 0.010 at xi1 = 4.9 to 0.160 at 7.25 as the pull-off jump grows, the onset moving
+from xi1 ~ 4.7 at xi2 = 0.3 to ~ 7 at 0.1, and (b) steps where a ring jump pair appears: +0.068
+between xi1 = 7.27 and 7.81 at xi2 = 0.3 (3 -> 5 jumps), +0.114 between 9.01 and 9.68 at xi2 =
+-0.3 (4 -> 6).  Given the exact W_d on a 5 x 5 (xi1 log, xi2) grid at that very mu, a 2-D
+Matern 3/2 GP misses that map by more than 0.01 on 12% of it (worst 0.080), with 9 x 9 runs on
+3.5% (worst 0.079), 17 x 17 on 1.2% (worst 0.040); along mu, exact W_d at the grid's mu = 0.8,
+1.4, 2 and a parabola through them miss by up to 0.031 at (9.5, -0.3) (4 -> 6 jumps at mu ~
+0.83).  With 12% of a slice beyond 0.01 for exact data at the slice's own mu, 64 random scenes
+all within 0.01 has odds ~0.88^64 ~ 3e-4.  The worst held-out scene (6.29, 0.294, 1.47; W_d
+0.117, 3 jumps) lies on ramp (a) between the grid's 0.010 (xi1 4.9) and 0.213 (7.67, 5 jumps).
+
+The Sobol design's worst |z| (5.9, the s GP at xi1 = 10.9, xi2 = 0.06, mu = 1.74): along xi2 at
+that (xi1, mu) the solver's s has a narrow dip where the pull-off changes lobe, -0.045 / -0.062
+/ -0.026 / +0.039 at xi2 = 0.02 / 0.04 / 0.06 / 0.08, which the attenuated Guduru prior makes
+shallower (-0.049 / -0.046 / -0.007 / +0.055): 0.015-0.02 off over a band 0.04 wide, where the
+s GP's std is 0.003-0.004.  The Sobol design's own 5-fold CV has no such miss (s: coverage
+0.96, worst |z| 3.75), so no CV-chosen change widens it; left as it is.
 """
 
 from __future__ import annotations

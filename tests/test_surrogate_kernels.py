@@ -17,7 +17,6 @@ from study.surrogate import (
     kernel_to_spec,
     regime_kernel,
 )
-from study.surrogate.kernels import SMOOTH_PART_LENGTH_SCALE, dissipation_kernel
 
 
 def test_linear_factor_spec_round_trip():
@@ -58,8 +57,6 @@ KERNELS = {
     "regime": regime_kernel(ZERO_U),
     "regime_without_factor": regime_kernel(None),
     "default": default_kernel(),
-    "dissipation_without_factor": dissipation_kernel(),
-    "dissipation_smooth_limit": dissipation_kernel(3, ZERO_U),
     "regime_fitted_like": regime_kernel(ZERO_U).set_params(
         k1__k2__k1__constant_value=2.2**2,
         k1__k2__k2__length_scale=np.array([0.1, 0.509, 2.21]),
@@ -76,8 +73,6 @@ WITH_WHITE = {
     "regime",
     "regime_without_factor",
     "default",
-    "dissipation_without_factor",
-    "dissipation_smooth_limit",
     "regime_fitted_like",
     "default_fitted_like",
 }
@@ -175,24 +170,3 @@ def test_linear_factor_has_no_hyperparameters():
     assert repr(k) == "LinearFactor(dim=1, zero=0.37)"
     with pytest.raises(ValueError, match="Gradient"):
         k(np.ones((2, 3)), np.ones((2, 3)), eval_gradient=True)
-
-
-def test_dissipation_kernel_on_the_smooth_sphere_plane_is_a_function_of_mu():
-    """With the smooth-sphere plane, the W_d kernel between two points of the plane xi2 = zero is
-    the smooth part alone, a Matern 5/2 whose xi1 and xi2 length scales are at least
-    SMOOTH_PART_LENGTH_SCALE (1e4): across the unit box in xi1 it changes by at most
-    5 d^2 / 6 <= 1e-8 of its variance (d <= 1e-4), so points that differ in xi1 only are
-    correlated to 1e-8; off the plane the ripple part adds (its factor is 0 on the plane)."""
-    k = dissipation_kernel(3, ZERO_U)
-    lo = k.bounds[np.array([h.name for h in k.hyperparameters for _ in range(h.n_elements)])
-                  == "k1__k1__k2__length_scale"]  # fmt: skip
-    np.testing.assert_allclose(np.exp(lo[:2, 0]), SMOOTH_PART_LENGTH_SCALE)
-    X = np.array([[0.0, ZERO_U, 0.4], [1.0, ZERO_U, 0.4], [0.5, ZERO_U, 0.9], [0.5, 0.9, 0.4]])
-    K = k(X)
-    white = k.k2.noise_level
-    assert abs(K[0, 1] / (K[0, 0] - white) - 1.0) < 1e-8
-    # the ripple part is exactly 0 on the plane
-    ripple = k.k1.k2(X)
-    assert np.all(ripple[:3, :3] == 0.0) and ripple[3, 3] > 0.0
-    # mu is free: a point at another mu is less correlated (length scale 1 there)
-    assert K[0, 2] < 0.9 * (K[0, 0] - white)

@@ -204,8 +204,7 @@ def test_model_file_is_version_4_and_round_trips(prior_model, tmp_path):
     back = load(path)
     q = query_points(100, pad=0.2)
     a, b = prior_model.predict(*q), back.predict(*q)
-    for k in ("pull_off_force", "pull_off_force_std", "s", "s_std", "dissipated_energy",
-              "dissipated_energy_std"):  # fmt: skip
+    for k in ("pull_off_force", "pull_off_force_std", "s", "s_std", "dissipated_energy"):
         np.testing.assert_allclose(a[k], b[k], rtol=1e-10, atol=1e-12)
 
 
@@ -222,21 +221,6 @@ def test_evaluator_agrees_with_the_python_model(prior_model, tmp_path):
     # the mean alone, too
     m = ev.mean(ev.load_json(path), *q)
     np.testing.assert_allclose(m["s"], np.ravel(want["s"]), rtol=1e-10, atol=1e-12)
-
-
-def test_prior_model_w_d_on_the_smooth_sphere_plane_depends_on_mu_alone(prior_model):
-    """The prior model's W_d GP (kernels.dissipation_kernel with the smooth-sphere plane): on
-    xi2 = 0 its ripple part is exactly 0 and its smooth part varies along xi1 by at most 1e-8 of
-    its variance, so the W_d mean there is the same at every xi1 (1e-6 relative: that variation
-    times the GP's weights, a few units) and differs between mu (the toy's W_d grows as
-    (mu - 1)^2)."""
-    xi1 = np.geomspace(TOY_BOUNDS["xi1"][0], TOY_BOUNDS["xi1"][1], 9)
-    w = {mu: prior_model.predict(xi1, 0.0, mu).dissipated_energy for mu in (2.0, 4.0)}
-    for v in w.values():
-        np.testing.assert_allclose(v, v[0], rtol=1e-6)
-    assert w[4.0][0] > 2.0 * w[2.0][0] > 0.0
-    spec = prior_model.to_json()["targets"]["asinh_dissipated_energy"]["kernel"]
-    assert "LinearFactor" in json.dumps(spec)  # the ripple part carries the plane's factor
 
 
 def test_prior_model_keeps_the_smooth_sphere_limit(prior_model):

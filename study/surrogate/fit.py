@@ -145,8 +145,7 @@ def fit_arrays(
         ``g(xi1, mu) xi2`` (the finite range's smoothing, fitted to the data's ``s`` by least
         squares; format version 4), the coefficients by generalised least squares;
         the W_d GP has no prior (Guduru's zero-range W_d made it worse: benchmarks/bench_prior.py)
-        but the rougher kernel of :func:`~study.surrogate.kernels.dissipation_kernel`, with
-        ``smooth_limit`` its smooth-sphere part (W_d at xi2 = 0 a function of mu alone); the
+        but the rougher kernel of :func:`~study.surrogate.kernels.dissipation_kernel`; the
         ``ln F_c`` and ``s`` GPs' standard deviations grow with xi1 (``xi1_amplitude``,
         :data:`~study.surrogate.kernels.XI1_AMPLITUDE_OFFSET`), the ``s`` GP has a noise floor,
         and each GP's spread is scaled by the k-fold CV's factor
@@ -228,7 +227,7 @@ def fit_arrays(
             True,
         ),
         "asinh_dissipated_energy": (
-            None if prior is None else dissipation_kernel(X.shape[1], zero_u),
+            None if prior is None else dissipation_kernel(X.shape[1]),
             True,
         ),
         "s": (

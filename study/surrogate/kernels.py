@@ -8,8 +8,7 @@ target (``normalize_y``, or the RMS for the regime GP).
 * :func:`default_kernel`: ``ConstantKernel * Matern(nu=2.5, ARD) + WhiteKernel`` for ``ln F_c``
   and ``asinh(W_d / scale)``.
 * :func:`dissipation_kernel`: the same with ``nu = 1.5``, for the physics-informed
-  surrogate's W_d GP, plus (with the smooth-sphere plane) a part of mu alone, the smooth
-  sphere's W_d, and the factor :class:`LinearFactor` on the rest.
+  surrogate's W_d GP.
 * :func:`regime_kernel`: the regime GP ``s``'s, with the smooth-sphere limit ``s(xi1, 0, mu) = 0``
   carried by the fixed factor :class:`LinearFactor` and length scales bounded below by
   :data:`S_LENGTH_SCALE_MIN`.
@@ -40,7 +39,6 @@ from sklearn.gaussian_process.kernels import (
 from study.surrogate.inputs import INPUTS
 
 __all__ = [
-    "SMOOTH_PART_LENGTH_SCALE",
     "S_LENGTH_SCALE_MIN",
     "S_PRIOR_NOISE_MIN",
     "XI1_AMPLITUDE_OFFSET",
@@ -85,10 +83,6 @@ XI1_AMPLITUDE_OFFSET = 0.25
 #: 0.0090 / 0.0165 -> 0.0160 / 0.0083 / 0.0160, regime unchanged (1.000 / 1.000 / 0.894 ->
 #: 0.909); 1e-2 did less, 0.1 lost a regime point on the grid.
 S_PRIOR_NOISE_MIN = 0.03
-#: Lower bound of the xi1 and xi2 length scales of the physics-informed W_d GP's smooth-sphere
-#: part (:func:`dissipation_kernel`): over the unit box its Matern 5/2 (1 - 5 d^2 / 6 at small
-#: d) then changes by less than 1e-8 along xi1 and xi2, a function of mu (and delta_max) alone.
-SMOOTH_PART_LENGTH_SCALE = 1e4
 
 
 def _core(n_dim: int, ls_min: float, nu: float, xi1_amplitude: bool) -> Kernel:
@@ -119,9 +113,8 @@ def default_kernel(n_dim: int = 3, xi1_amplitude: bool = False) -> Kernel:
     return _core(n_dim, ls_min, 2.5, xi1_amplitude) + WhiteKernel(1e-6, (1e-10, 1e-1))
 
 
-def dissipation_kernel(n_dim: int = 3, zero_u: float | None = None) -> Kernel:
-    """The W_d GP of the physics-informed surrogate: :func:`default_kernel` with ``nu = 1.5``,
-    and with ``zero_u`` (the unit-cube xi2 of the smooth sphere) the smooth-sphere limit.
+def dissipation_kernel(n_dim: int = 3) -> Kernel:
+    """:func:`default_kernel` with ``nu = 1.5``: the W_d GP of the physics-informed surrogate.
 
     W_d changes fast (in a sweep, almost by jumps) where the number of instabilities on the
     cycle changes, which a twice-differentiable Matern 5/2 smooths into overconfident
@@ -129,36 +122,8 @@ def dissipation_kernel(n_dim: int = 3, zero_u: float | None = None) -> Kernel:
     in [0.8, 2]), 5-fold CV of asinh(W_d / median W_d): median error relative to max(W_d,
     0.005) 22.8% -> 22.2% (grid) and 13.7% -> 10.4% (Sobol), worst |z| 4.7 -> 2.8 and 9.0 ->
     7.2 against nu = 2.5; nu = 0.5 was worse (24%, 18%).
-
-    The smooth-sphere limit (``zero_u`` given): a ripple of zero amplitude is the smooth sphere,
-    whose W_d depends on mu alone, so the GP is ``W(mu) + (xi2 - 0) h(xi1, xi2, mu)``:
-    ``C * Matern(nu=2.5)`` whose xi1 and xi2 length scales are held at or above
-    :data:`SMOOTH_PART_LENGTH_SCALE` (constant over the box to 1e-8) plus ``LinearFactor(1,
-    zero_u) * C * Matern(nu=1.5)`` (the ripple's part, 0 on the plane) plus the noise.  W_d at
-    xi2 = 0 is then one function of mu, learnt from every run (a design without runs on the
-    plane, Sobol's, included), and the ripple's effect grows from 0 there as the s GP's does.
-    5-fold CV of the three designs (grid / Sobol / refine), median error 22.2 / 10.4 / 15.6% ->
-    13.9 / 6.6 / 6.1%, runs off by more than 0.01: 26 / 15 / 18 -> 24 / 12 / 16; the worst
-    error, at the box's edges xi2 = +-0.3 where the factor extrapolates, 0.11 / 0.28 / 0.11 ->
-    0.25 / 0.28 / 0.22.  On 256 further solver runs (uniform over the box, seed 2027; not the
-    benchmark's held-out scenes): median 8.5 / 4.4 / 14.3% -> 6.6 / 4.2 / 11.6%, runs off by
-    more than 0.01 28 / 27 / 58 -> 31 / 34 / 52, 95% coverage 0.99 / 0.98 / 0.96 -> 0.94 / 0.98
-    / 0.86: a better median, no better tails.  Tried beside it (the same CV): the residual over
-    the solver's own smooth W_d(mu) with the factor (the same numbers on the grid, 8.0% on
-    refine), the ripple part with the xi1 amplitude (refine 7.7%, worst 0.32), asinh scales 0.01
-    and 0.1 (mixed), a noise floor 1e-3 to 3e-2 (medians 14.5-17.7 / 6.7-9.5 / 8.0-14.3%), and
-    Guduru's W_d as a prior (:func:`study.surrogate.prior_fit.target_prior_specs`).
     """
-    core = _core(n_dim, 1e-2, 1.5, False)
-    white = WhiteKernel(1e-6, (1e-10, 1e-1))
-    if zero_u is None:
-        return core + white
-    big = SMOOTH_PART_LENGTH_SCALE
-    ls = np.ones(n_dim)
-    ls[:2] = 10.0 * big
-    bounds = np.array([[big, 100.0 * big]] * 2 + [[1e-2, 1e2]] * (n_dim - 2))
-    smooth = ConstantKernel(1.0, (1e-3, 1e3)) * Matern(ls, bounds, nu=2.5)
-    return smooth + Product(LinearFactor(1, float(zero_u)), core) + white
+    return _core(n_dim, 1e-2, 1.5, False) + WhiteKernel(1e-6, (1e-10, 1e-1))
 
 
 class LinearFactor(Kernel):

@@ -168,13 +168,7 @@ def target_prior_specs() -> dict[str, dict]:
     """Per target with a prior: its offset and feature (the fit adds the coefficients).  The W_d
     GP has none: Guduru's zero-range loop area (0.20 for the smooth sphere, where the BEM gives
     0.001-0.04 over mu in [0.8, 2]) tracked the BEM's W_d too loosely, and the W_d errors grew
-    (benchmarks/bench_prior.py, 5 x 5 x 3 grid: median 9% plain, 15-18% with it).  Retried
-    with the W_d GP's smooth-sphere part (kernels.dissipation_kernel), as ``(c0 + c1 u_mu)
-    (asinh(W_d,G / c) - asinh(W_d,G(smooth) / c))`` at the attenuated amplitude (a table in the
-    W_d GP's space; it would have needed format version 5): 5-fold CV of the grid / Sobol /
-    refine designs 13.9 / 6.6 / 6.1% -> 12.5 / 5.5 / 6.1% (worst 0.25 / 0.28 / 0.22 -> 0.31 /
-    0.10 / 0.12), but on 256 further solver runs over the box (seed 2027) 6.6 / 4.2 / 11.6% ->
-    10.4 / 4.6 / 12.5% and the Sobol fit's worst error 0.29 -> 0.73: left out again."""
+    (benchmarks/bench_prior.py, 5 x 5 x 3 grid: median 9% plain, 15-18% with it)."""
     return {
         "log_pull_off_force": {"offset": "log_pull_off_smooth", "feature": "s_guduru"},
         "s": {"offset": "none", "feature": "s_guduru"},
