@@ -52,8 +52,13 @@ ENERGY_STEPS = 4
 #: After a jump, the mesh is rebuilt around the new state at most this many times in a row (each
 #: rebuild halves the spacing of an edge the jump left on coarse elements, down to the fine one).
 MAX_REMESH_CHAIN = 16
-#: Spacing multiplier of the zones while a jump's descent goes on over several meshes.
-SETTLE_COARSEN = 4.0
+#: Spacing multiplier of the zones while a jump's descent goes on over several meshes.  At 4
+#: (1.7 elements per cohesive zone at mu = 10) the edge was pinned on the coarse mesh after a
+#: few iterations, and the descent went on over the fine meshes instead, crawling; at 2 it
+#: carries the edge further per mesh (measured: the smooth sphere's pull-off at mu = 10 over
+#: seven meshes of ~137 annuli instead of six of ~193; the cycle 0.94x, A2's ripple 0.86x at
+#: mu = 10 and 0.87x at mu = 20; F_c, W_d within 1.5e-4 relative of the coarser setting's).
+SETTLE_COARSEN = 2.0
 #: A continuation step may move u by at most MOVE_PER_D max(1, mu) |dD| + JUMP_ABS.  In contact a
 #: surface point moves with the sphere (|du/dD| ~ 1); where the edge sweeps over it the gap closes
 #: by ~2 eps while the edge crosses one cohesive zone, 0.7455 mu^-3/2, which takes dD ~ 2 / mu, so
@@ -184,7 +189,12 @@ class PathFollower:
         self.sys = out.system
         if same_state:
             self.energy_offset += out.energy_offset
-        self._prev, self._history = None, []  # the branch history lives on the old mesh
+        # The tangent lives on the old mesh; the branch's earlier states stay where the state is
+        # the same (their edges' positions, the transport predictor's history, are physical;
+        # each state knows its own mesh), not across a jump.
+        self._prev = None
+        if not same_state:
+            self._history = []
         return out.state
 
     def _settle(self, st: SystemState, direction: str, jump: str) -> SystemState:

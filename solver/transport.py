@@ -14,14 +14,19 @@ that is not translation:
 
 with ``v`` measured where the gap crosses :data:`H_MID` (the middle of the cohesive zone) and
 ``s(rho)`` the edge's shift tapered linearly to zero over a width of many cohesive zones (at most
-half the edge's radius, or half the way to the next edge).  It agrees with the tangent predictor
-to first order everywhere; on a translating profile its error is that of the taper (the shift
-varies across the profile) and of the slopes at the crossing, a few hundredths of the tangent
-predictor's (tests/test_jkr_side.py); Newton corrects either.  (A shift held whole across the
-profile, with the velocity from the profile's whole rise and the non-translating rate taken at
-the shifted point, predicted a synthetic profile several times better but left Newton's start in
-the edge's nonconvex soft mode more often: at mu = 10 it doubled the cycle's time.)  The method:
-docs/jkr-side.md.
+half the edge's radius, or half the way to the next edge).  With two earlier edge positions of
+the branch the shift is the parabola through the three (the edge accelerates towards a fold:
+near the smooth sphere's pull-off at mu = 10 its velocity grows by 10% per step); the rate that
+is not translation stays the tangent's, so the first-order agreement with the tangent predictor
+holds either way.  Where the edge recedes (moves towards smaller gaps, into the contact) the
+taper is centred on the edge's new place, so the edge's own profile moves whole; where it
+advances it is centred on the old place, and the profile's front lags by the taper's slope.
+Measured at mu = 10 on the smooth sphere: the centred taper on the receding edge cut Newton's
+iterations from 10 to 7 per step; on an advancing edge it put nodes ahead of the edge into the
+law's softening range without the elastic support they have at equilibrium, and 1081 of 1855
+Newton starts were indefinite (a lagging front is not).  On a translating profile the error is
+that of the taper and of the slopes at the crossing, a few hundredths of the tangent
+predictor's (tests/test_jkr_side.py); Newton corrects either.  The method: docs/jkr-side.md.
 """
 
 from __future__ import annotations
@@ -74,18 +79,19 @@ def predict_gap(
     width : float
         The largest distance from an edge over which its shift tapers to zero.
     history : list of (float, ndarray)
-        ``(D_k - D, H_k)`` of up to two earlier states on the branch, on this mesh.  The edge's
-        instantaneous velocity is modulated by where the edge sits between nodes (a few per cent
-        on the fine mesh, enough to misplace the steep profile by a tenth of eps); its positions
-        are smooth.  With two earlier positions the shift is the parabola through the three.
+        ``(D_k - D, edge positions of state k)`` (:func:`edge_positions` on that state's own
+        mesh) for up to two earlier states on the branch.  The edge's instantaneous velocity is
+        modulated by where the edge sits between nodes (a few per cent on the fine mesh, enough
+        to misplace the steep profile by a tenth of eps); its positions are smooth.
     """
     edges = edge_velocities(rho, h, hdot)
     if not edges:
         return h + step * hdot
-    past = [(db, edge_positions(rho, hb)) for db, hb in history]
-    past = [(db, e) for db, e in past if e.size == len(edges) and db != 0.0]
+    past = [(db, e) for db, e in history if e.size == len(edges) and db != 0.0]
     shift = np.zeros_like(rho)
+    vshift = np.zeros_like(rho)  # the tangent's edge velocity, tapered as the shift
     pos = [e for e, _ in edges]
+    dh_drho = np.gradient(h, rho)
     for k, (rho_e, v) in enumerate(edges):
         # Within a distance small against the contact the field translates with the edge (its
         # shape there, the opening ~ distance^3/2, has no other length); on the contact's own
@@ -98,16 +104,29 @@ def predict_gap(
             w = min(w, 0.5 * (pos[k + 1] - rho_e))
         if w <= 0.0:
             continue
-        if len(past) == 2:
+        if len(past) == 2 and past[0][0] != past[1][0]:
             (d1, e1), (d2, e2) = past
-            x = np.array([0.0, d1, d2])
-            y = np.array([rho_e, e1[k], e2[k]])
-            s = float(np.polyval(np.polyfit(x, y, 2), step)) - rho_e
+            s = _parabola(d1, e1[k] - rho_e, d2, e2[k] - rho_e, step)
         else:
             s = v * step
         s = float(np.clip(s, -0.25 * w, 0.25 * w))
-        shift += s * np.clip(1.0 - np.abs(rho - rho_e) / w, 0.0, 1.0)
-    dh_drho = np.gradient(h, rho)
-    moving = hdot + (shift / step) * dh_drho  # the rate that is not translation
+        receding = s * float(np.interp(rho_e, rho, dh_drho)) < 0.0
+        centre, v_rate = rho_e, v
+        if receding:
+            # The edge's own profile moves whole: the taper centred on its new place, and the
+            # rate that is not translation, dH/dD + v dH/drho, made to vanish on that profile by
+            # measuring its v with the same slope (the secant v above, the discrete crossing's
+            # velocity, differs by a few per cent on the fine mesh, which the steep profile turns
+            # into a tenth of eps).
+            centre = rho_e + s
+            v_rate = -float(np.interp(rho_e, rho, hdot)) / float(np.interp(rho_e, rho, dh_drho))
+        shift += s * np.clip(1.0 - np.abs(rho - centre) / w, 0.0, 1.0)
+        vshift += v_rate * np.clip(1.0 - np.abs(rho - rho_e) / w, 0.0, 1.0)
+    moving = hdot + vshift * dh_drho  # the rate that is not the tangent's translation
     x = np.clip(rho - shift, rho[0], rho[-1])
     return np.interp(x, rho, h) + step * np.interp(x, rho, moving)
+
+
+def _parabola(x1: float, y1: float, x2: float, y2: float, x: float) -> float:
+    """The parabola through ``(0, 0)``, ``(x1, y1)`` and ``(x2, y2)`` at ``x`` (Lagrange form)."""
+    return y1 * x * (x - x2) / (x1 * (x1 - x2)) + y2 * x * (x - x1) / (x2 * (x2 - x1))

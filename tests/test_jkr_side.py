@@ -156,10 +156,34 @@ def test_transport_predictor_carries_a_translating_edge_along():
     assert linear > 4.0
     assert carried < 0.05 * linear
     # with two earlier positions the shift is the parabola through them (the edge's path)
-    hist = [(-0.4, gap(-0.4)), (-0.8, gap(-0.8))]
-    assert np.allclose(edge_positions(rho, hist[0][1]), edge_positions(rho, gap(d0)) - 0.04)
+    hist = [(-0.4, edge_positions(rho, gap(-0.4))), (-0.8, edge_positions(rho, gap(-0.8)))]
+    assert np.allclose(hist[0][1], edge_positions(rho, gap(d0)) - 0.04)
     carried2 = np.max(np.abs(predict_gap(rho, gap(d0), hdot, step, 2.0, hist) - exact))
     assert carried2 < 0.05 * linear
+
+
+@pytest.mark.parametrize("sense", [1.0, -1.0], ids=["advancing", "receding"])
+def test_transport_predictor_follows_an_accelerating_edge_with_its_history(sense):
+    # rho_e = 3 +- (0.1 D + 0.1 D^2): the edge's velocity grows by 80% over the step, as near a
+    # fold.  From the tangent alone the shift is v dD, short by the acceleration's 0.016 (1.6
+    # profile widths); the parabola through the two earlier positions is exact for this path.
+    # Receding (towards smaller gaps) the taper is centred on the edge's new place and the edge
+    # moves whole: its position is then off by the interpolation of the profile between nodes
+    # only (~1e-5 here).  Advancing, the taper is centred on the old place and the front lags by
+    # the taper's slope, s^2 / w ~ 1.5e-3; both far below the tangent's miss.
+    rho = np.linspace(0.0, 6.0, 3001)
+
+    def gap(d):
+        return 1.0 + 2.0 * (1.0 + np.tanh((rho - 3.0 - sense * (0.1 * d + 0.1 * d * d)) / 0.01))
+
+    d0, step = 0.0, 0.4
+    hdot = (gap(d0 + 1e-6) - gap(d0 - 1e-6)) / 2e-6
+    exact = edge_positions(rho, gap(d0 + step))[0]
+    hist = [(-0.4, edge_positions(rho, gap(-0.4))), (-0.8, edge_positions(rho, gap(-0.8)))]
+    tangent_only = edge_positions(rho, predict_gap(rho, gap(d0), hdot, step, 2.0))[0]
+    carried = edge_positions(rho, predict_gap(rho, gap(d0), hdot, step, 2.0, hist))[0]
+    assert abs(tangent_only - exact) > 0.012
+    assert abs(carried - exact) < (1e-4 if sense < 0 else 3e-3)
 
 
 # --- the extrapolation ---------------------------------------------------------------------------

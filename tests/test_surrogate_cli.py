@@ -71,7 +71,11 @@ def test_query_cli_stdin(toy_model_file, toy_model, capsys, monkeypatch, fmt):
     assert rc == 0 and err == ""  # machine mode: the flag is in the record, stderr stays quiet
     recs = [json.loads(line) for line in out.splitlines()]
     ref = toy_model.predict(*np.array(pts).T)
-    np.testing.assert_allclose([r["s"] for r in recs], ref.s, rtol=1e-12, atol=1e-14)
+    # The file's evaluator (study/surrogate/eval.py) sums k . alpha itself, the in-memory model
+    # through scikit-learn: the same sum in another order, whose terms are up to ~2e3 times the
+    # result (max |alpha| 2e3 for s), so they agree to round-off times that (2.8e-12 relative
+    # seen on an AMD EPYC).
+    np.testing.assert_allclose([r["s"] for r in recs], ref.s, rtol=1e-10, atol=1e-14)
     assert [r["extrapolated"] for r in recs] == [False, False, True]
     assert recs[2]["outside"] == ["mu"]
 

@@ -43,7 +43,7 @@ from solver.surface import initial_gap
 from solver.system import reduced_kernels as kern
 from solver.system.descent import backtrack, step_limit
 from solver.system.reduced_hessian import ActiveFactor, CompliancePrefix
-from solver.transport import predict_gap
+from solver.transport import edge_positions, predict_gap
 
 _potrf = sl.lapack.dpotrf
 _potrs = sl.lapack.dpotrs
@@ -83,6 +83,9 @@ class State:
     dp: np.ndarray
     iterations: int = 0
     residual: float = 0.0
+    #: the mesh's collocation radii (a reference, not a copy): where the state's edges lie, for
+    #: the predictor of a later state on another mesh (solver.transport)
+    rho: np.ndarray | None = None
 
     @property
     def x(self) -> np.ndarray:
@@ -267,7 +270,7 @@ class AxisymSystem:
                 raise NotConverged(UNSTABLE, "converged to an unstable state")
         # (stable by the bound: the last factor is kept to precondition the next steps)
         e = 0.5 * float(z @ z) + float(self.area @ psi)  # u^T S u = z^T z
-        return State(d, u, h, p, self.force(p), e, fac, dp, iterations, residual)
+        return State(d, u, h, p, self.force(p), e, fac, dp, iterations, residual, self.op.rho)
 
     def stable_by_bound(self, dp: np.ndarray, margin: float = 0.05) -> bool:
         """A sufficient condition for a positive definite Hessian, at the cost of one mat-vec.
@@ -294,10 +297,10 @@ class AxisymSystem:
     ) -> np.ndarray | None:
         """The unknown predicted ``step`` in D ahead by carrying the edges along
         (:func:`solver.transport.predict_gap`; ``history``, earlier states of the branch on this
-        mesh, gives the edge's path), or None where the tangent predicts."""
+        mesh or an earlier one, gives the edge's path), or None where the tangent predicts."""
         if self.transport is None:
             return None
-        past = [(b.d - s.d, b.h) for b in history[-2:]]
+        past = [(b.d - s.d, edge_positions(b.rho, b.h)) for b in history[-2:]]
         h = predict_gap(self.op.rho, s.h, -1.0 - t, step, self.transport, past)
         return self.g0 - (s.d + step) - h
 
