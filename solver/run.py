@@ -38,13 +38,8 @@ from solver.substrate.axisym import radial_mesh
 from solver.surface import Scene2D
 from solver.system.axisym import AxisymSystem
 from solver.threads import single_thread
+from solver.transport import TRANSPORT_ZONES
 from solver.units import stiffness_to_bem
-
-#: The predictor carries an edge's profile along over this many cohesive zones (solver.transport):
-#: the translating region is many zones wide; at mu = 10, 8 zones left the taper's slope in the
-#: cohesive zone (the profile predicted a tenth of eps off) and the contact's radius over 2
-#: (about 110 zones) took 20% more time than 20 zones.
-TRANSPORT_ZONES = 20.0
 
 MODEL_AXISYM = "axisym"
 MODEL_2D = "2d"

@@ -36,6 +36,12 @@ import numpy as np
 #: The edge is located where the gap crosses this (eps): inside the cohesive zone, H = 1 to ~3.
 H_MID = 2.0
 
+#: The predictor carries an edge's profile along over this many cohesive zones (the taper's
+#: ``width`` below; solver.run sets it): the translating region is many zones wide; at mu = 10,
+#: 8 zones left the taper's slope in the cohesive zone (the profile predicted a tenth of eps
+#: off) and the contact's radius over 2 (about 110 zones) took 20% more time than 20 zones.
+TRANSPORT_ZONES = 20.0
+
 
 def edge_velocities(rho: np.ndarray, h: np.ndarray, hdot: np.ndarray) -> list[tuple[float, float]]:
     """``(rho_e, v)`` for every crossing of :data:`H_MID` between neighbouring nodes, with the edge

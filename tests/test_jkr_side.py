@@ -22,7 +22,9 @@ from solver.params import Scene, seed_case
 from solver.reference import analytic_cycle, guduru_pull_off_load_control
 from solver.run import run_point
 from solver.settings import Settings, elements_per_zone
-from solver.transport import edge_positions, predict_gap
+from solver.substrate.axisym import radial_mesh
+from solver.system.axisym import AxisymSystem
+from solver.transport import TRANSPORT_ZONES, edge_positions, predict_gap
 from solver.units import cohesive_zone
 from study.jkr_limit import extrapolate_mu
 
@@ -184,6 +186,28 @@ def test_transport_predictor_follows_an_accelerating_edge_with_its_history(sense
     carried = edge_positions(rho, predict_gap(rho, gap(d0), hdot, step, 2.0, hist))[0]
     assert abs(tangent_only - exact) > 0.012
     assert abs(carried - exact) < (1e-4 if sense < 0 else 3e-3)
+
+
+# --- the descent's edge moves -------------------------------------------------------------------
+def test_the_descents_edge_moves_end_on_the_same_minimum():
+    # The smooth sphere at mu = 5 and D = -4, past the jump into contact: the descent from the
+    # separated state carries the growing edge along by whole cohesive zones where that lowers
+    # the energy (solver.system.axisym.AxisymSystem._translate).  Only energy-lowering moves are
+    # kept and the end is Newton's converged, certified minimum, so it is the same minimum the
+    # plain descent finds (on this uniform fine mesh the contact state at this D is unique):
+    # displacements equal to Newton's round-off, not just its tolerance.  The moves are taken:
+    # the descent needs fewer iterations with them (118 without, 40 with, when written).
+    mu, d = 5.0, -4.0
+    cz = cohesive_zone(mu)
+    edges = radial_mesh(cz / 5.0, 4.0, 20.0)
+    with_moves = AxisymSystem.build(Scene(0.0, 0.0, mu), edges, TRANSPORT_ZONES * cz)
+    plain = AxisymSystem.build(Scene(0.0, 0.0, mu), edges)  # no transport width: no moves
+    a = with_moves.minimize(np.zeros(with_moves.n), d, 1e-9, 2000)
+    b = plain.minimize(np.zeros(plain.n), d, 1e-9, 2000)
+    assert b.force < -0.3  # in contact: the separated state has jumped
+    assert np.max(np.abs(a.u - b.u)) < 1e-8
+    assert a.energy == pytest.approx(b.energy, rel=1e-12)
+    assert a.iterations < b.iterations
 
 
 # --- the extrapolation ---------------------------------------------------------------------------

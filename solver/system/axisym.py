@@ -43,7 +43,7 @@ from solver.surface import initial_gap
 from solver.system import reduced_kernels as kern
 from solver.system.descent import backtrack, step_limit
 from solver.system.reduced_hessian import ActiveFactor, CompliancePrefix
-from solver.transport import edge_positions, predict_gap
+from solver.transport import TRANSPORT_ZONES, edge_positions, edge_velocities, predict_gap
 
 _potrf = sl.lapack.dpotrf
 _potrs = sl.lapack.dpotrs
@@ -60,6 +60,12 @@ TANGENT_RTOL = 1e-4
 #: Newton's start never has gaps below this (eps): at H = 0.5 the wall's repulsion is 1300 times
 #: the peak attraction, far beyond any contact pressure of a scene (~ 2 / mu times the peak).
 H_START_MIN = 0.5
+#: The descent's edge moves on the moving mesh (:meth:`AxisymSystem._translate`): the shifts
+#: tried, in cohesive zones (at most the remesh trigger's distance from the fine zone's boundary,
+#: so no move carries an edge past a ripple's trough at once), and how many iterations a failed
+#: move waits before the next try.
+TRANSLATE_ZONES = (1.0, 2.0, 4.0)
+TRANSLATE_RETRY = 4
 
 #: The messages of Newton's failures, by their code.
 _NEWTON_FAILURES = {
@@ -339,6 +345,7 @@ class AxisymSystem:
         tau = None  # the shift, once one is needed (its scale forms S)
         pre = self.prefix
         fac = None  # the last active factor: preconditions the next convex steps while it can
+        next_try = 1
         for it in range(1, max_iter + 1):
             h = self.gap(u, d)
             p, dp, _ = self.law(h)
@@ -367,6 +374,17 @@ class AxisymSystem:
             u = u + alpha * step
             e = e_new
             res = float(np.max(np.abs(alpha * step)))
+            if self.transport is not None and not local and it >= next_try:
+                # A jump's edge crawls under Newton's steps (a fraction of a cohesive zone each:
+                # a step is linear in u, the edge's profile moves nonlinearly); a move that
+                # carries it along as a whole, taken where it lowers the energy, saves most of
+                # them (measured at mu = 10: the smooth sphere's jump-in 70 + 35 + 48 + 46 + 40
+                # iterations over five meshes -> 52 + 18 + 11 + 23 + 19).
+                u_t, e_t = self._translate(u, d, e, step)
+                if u_t is None:
+                    next_try = it + TRANSLATE_RETRY
+                else:
+                    u, e, res = u_t, e_t, math.inf
             if not shifted and alpha == 1.0 and res < tol:
                 return self.state(u, d, it, res)
             if shifted:
@@ -375,6 +393,37 @@ class AxisymSystem:
                 # more; a full step, less.
                 tau = tau * 4.0 if alpha < 0.25 else max(tau / 2.0, 1e-6 * self.scale)
         raise NotConverged(MAX_ITER, f"energy descent did not converge in {max_iter} iterations")
+
+    def _translate(
+        self, u: np.ndarray, d: float, e: float, step: np.ndarray
+    ) -> tuple[np.ndarray | None, float]:
+        """Carry each edge (where the gap crosses :data:`solver.transport.H_MID`) the way the
+        descent's last step moves it, by :data:`TRANSLATE_ZONES` cohesive zones in turn while
+        the energy falls: the profile within the transport width shifted whole, the shift
+        tapered off beyond (as the predictor's for a receding edge, :mod:`solver.transport`).
+
+        Returns ``(u, e)`` of the lowest energy found, or ``(None, e)`` where no move lowers it.
+        Only a move that lowers the energy is kept, so the descent stays a descent and ends at a
+        certified minimum as before.
+        """
+        rho = self.op.rho
+        h = self.gap(u, d)
+        zone = self.transport / TRANSPORT_ZONES
+        best_u, best_e = None, e
+        for rho_e, v in edge_velocities(rho, h, -step):
+            if v == 0.0:
+                continue
+            w = min(self.transport, 0.5 * rho_e)
+            base = h if best_u is None else self.gap(best_u, d)
+            for k in TRANSLATE_ZONES:
+                s = math.copysign(k * zone, v)
+                taper = np.clip(1.0 - np.abs(rho - rho_e - s) / w, 0.0, 1.0)
+                u_t = self.g0 - d - np.interp(np.clip(rho - s * taper, rho[0], rho[-1]), rho, base)
+                e_t = self.energy(u_t, d)
+                if not e_t < best_e:
+                    break
+                best_u, best_e = u_t, e_t
+        return best_u, best_e
 
     def _convex_step(
         self, pre: CompliancePrefix, dp: np.ndarray, grad: np.ndarray, fac: ActiveFactor | None
