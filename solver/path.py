@@ -285,6 +285,16 @@ class PathFollower:
             return False, None
         return True, out
 
+    def _beyond_mesh(self, cur: SystemState, u_pred: np.ndarray, d: float) -> bool:
+        """Whether the step's predicted state already leaves the fine zone: a step longer than
+        the smallest that :meth:`_check_mesh` would refuse after Newton's solve.  The predictor
+        lags an advancing edge, so it seldom says so wrongly (measured on the smooth sphere: of
+        the steps it refused, 26 of 26 at mu = 10 and 299 of 300 at mu = 20 were refused after
+        the solve too); what it saves is the solve (the cycle at mu = 20 0.85x)."""
+        if self.remesher is None or abs(d - cur.d) <= 1.000001 * self.d_min:
+            return False
+        return self.remesher.fit_gap(self.sys, self.sys.gap(u_pred, d)) == OUTSIDE
+
     def _remeshed(self, st: SystemState, out: RemeshOutcome | None, direction: str) -> SystemState:
         """Go on with the remeshed state; where it moved off ``st`` (the new mesh holds no stable
         state near it: its branch ended before the old mesh's, at the smallest step) the descent
@@ -324,6 +334,8 @@ class PathFollower:
             du = self.sys.displacement(dx)
             u_pred = cur.u + du
             move = float(np.max(np.abs(du)))
+            if self._beyond_mesh(cur, u_pred, d):
+                return None
         try:
             # (the radial system reuses the last Hessian factor; the 2D one has none)
             new = self.sys.newton(x_pred, d, self.s.tol, self.s.max_iter, chol=cur.chol)

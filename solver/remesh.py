@@ -91,6 +91,10 @@ class Remesher:
         (:meth:`solver.adaptive_mesh.MeshPlan.fit`: FITS, REMESH or OUTSIDE)."""
         return self.plan.fit(self.zone, refinement_set(system.op.rho, st.h))
 
+    def fit_gap(self, system: AxisymSystem, h: np.ndarray) -> int:
+        """As :meth:`fit`, for a gap on the system's mesh (a predicted state's)."""
+        return self.plan.fit(self.zone, refinement_set(system.op.rho, h))
+
     def rebuild(
         self, system: AxisymSystem, st: State, after_jump: bool, coarsen: float = 1.0
     ) -> RemeshOutcome:
