@@ -1,12 +1,13 @@
 """Cost and accuracy of the radial BEM from the DMT to the JKR side: mu = 0.5 ... 20.
 
-Run: ``python benchmarks/bench_mu.py [--mu 0.5 1 2 ...] [--scene smooth A2] [--repeat 1]``.
+Run: ``python benchmarks/bench_mu.py [--mu 0.5 1 2 ...] [--scene smooth A2] [--repeat 3]``.
 
 For the smooth sphere and for seed case A2's ripple (the same ``xi1``, ``xi2`` at every mu) it runs
 the full displacement-controlled cycle at automatic settings and prints the mesh size (largest
 during the run, for the moving mesh), steps, refused steps (bisections), remeshes, jumps, seconds,
 ``F_c`` and ``W_d``, the time as a ratio to the ``mu = 1`` cycle of the same scene measured in the
-same process (best of ``--repeat``; the ``mu = 1`` baseline best of at least ``BASE_REPEAT``), and
+same process (best of ``--repeat`` interleaved rounds, default 3; the ``mu = 1`` baseline best of
+at least ``BASE_REPEAT``), and
 the exponent ``p`` of a least-squares fit ``seconds ~ mu^p`` over ``mu >= 1``.  One thread per
 process.
 """
@@ -46,27 +47,32 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--mu", nargs="*", type=float, default=list(MUS))
     ap.add_argument("--scene", nargs="*", default=["smooth", "A2"], choices=["smooth", "A2"])
-    ap.add_argument("--repeat", type=int, default=1, help="best of this many runs per point")
+    ap.add_argument(
+        "--repeat", type=int, default=3, help="best of this many runs per point (interleaved)"
+    )
     args = ap.parse_args(argv)
     print(f"machine: {machine()}")
     mus = sorted(set(args.mu) | {1.0})
     run_point(Scene(0.0, 0.0, 1.0))  # compile the kernels outside the timings
+    # Rounds: each runs every (scene, mu) once, so a slow spell of this shared machine falls on
+    # all of them alike; each point keeps its best.  The mu = 1 baseline takes ~50-80 ms, where
+    # the noise is largest (best of 3 ranged over 0.043-0.057 s between runs): it runs
+    # ceil(BASE_REPEAT / repeat) times a round, at least BASE_REPEAT in all.
+    repeat = max(1, args.repeat)
+    base_per_round = math.ceil(max(repeat, BASE_REPEAT) / repeat)
+    best: dict = {}
+    for _ in range(repeat):
+        for name in args.scene:
+            for mu in mus:
+                for _ in range(base_per_round if mu == 1.0 else 1):
+                    r = run_point(scenes([name], mu)[name])
+                    if (name, mu) not in best or r.wall_time_s < best[name, mu].wall_time_s:
+                        best[name, mu] = r
     for name in args.scene:
         print(f"\n{name}")
         print(f"{'mu':>5} {'mesh':>6} {'steps':>6} {'refused':>8} {'remesh':>7} {'jumps':>6} "
               f"{'seconds':>8} {'x mu=1':>7} {'F_c':>9} {'W_d':>9}  status")  # fmt: skip
-        rows = []
-        for mu in mus:
-            scene = scenes([name], mu)[name]
-            best = None
-            # The baseline takes ~50 ms, where this shared machine's noise is largest (best of 3
-            # ranged over 0.043-0.057 s between runs): it is the best of at least BASE_REPEAT.
-            repeat = max(args.repeat, BASE_REPEAT) if mu == 1.0 else max(1, args.repeat)
-            for _ in range(repeat):
-                r = run_point(scene)
-                if best is None or r.wall_time_s < best.wall_time_s:
-                    best = r
-            rows.append((mu, best))
+        rows = [(mu, best[name, mu]) for mu in mus]
         t1 = next(r.wall_time_s for mu, r in rows if mu == 1.0)
         for mu, r in rows:
             res = r.resolution

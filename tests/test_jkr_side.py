@@ -342,7 +342,7 @@ def test_a2_ripple_approaches_guduru_as_mu_grows(ripple_runs):
 @pytest.mark.parametrize("scene", ["smooth", "A2 ripple"])
 def test_jkr_side_within_the_issue_precision_of_refine_2(mu, scene):
     # F_c within 0.3% and W_d within 3% of a run refined 2x (half the spacing and the step, a
-    # larger domain), the issue's criteria; measured 0.03% and 0.1% (benchmarks/convergence.py).
+    # larger domain), the issue's criteria; measured up to 0.06% and 0.12% (convergence.py).
     run = smooth if scene == "smooth" else ripple
     a, b = run(mu), run(mu, refine=2.0)
     assert a.converged and b.converged
