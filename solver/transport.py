@@ -21,10 +21,11 @@ is not translation stays the tangent's, so the first-order agreement with the ta
 holds either way.  Where the edge recedes (moves towards smaller gaps, into the contact) the
 taper is centred on the edge's new place, so the edge's own profile moves whole; where it
 advances it is centred on the old place, and the profile's front lags by the taper's slope.
-Measured at mu = 10 on the smooth sphere: the centred taper on the receding edge cut Newton's
-iterations from 10 to 7 per step; on an advancing edge it put nodes ahead of the edge into the
-law's softening range without the elastic support they have at equilibrium, and 1081 of 1855
-Newton starts were indefinite (a lagging front is not).  On a translating profile the error is
+Measured at mu = 10 on the smooth sphere: with the history kept across remeshes and the taper
+centred on the receding edge, Newton's iterations per step fell from 10 to 7; centred on an
+advancing edge too, it put nodes ahead of the edge into the law's softening range without the
+elastic support they have at equilibrium, and 1081 of 1855 Newton starts were indefinite (a
+lagging front is not).  On a translating profile the error is
 that of the taper and of the slopes at the crossing, a few hundredths of the tangent
 predictor's (tests/test_jkr_side.py); Newton corrects either.  The method: docs/jkr-side.md.
 """

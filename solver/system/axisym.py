@@ -61,9 +61,10 @@ TANGENT_RTOL = 1e-4
 #: the peak attraction, far beyond any contact pressure of a scene (~ 2 / mu times the peak).
 H_START_MIN = 0.5
 #: The descent's edge moves on the moving mesh (:meth:`AxisymSystem._translate`): the shifts
-#: tried, in cohesive zones (at most the remesh trigger's distance from the fine zone's boundary,
-#: so no move carries an edge past a ripple's trough at once), and how many iterations a failed
-#: move waits before the next try.
+#: tried, in cohesive zones (at most the fine zone's margin ahead of an edge less the remesh
+#: trigger, 6 - 2, so a move keeps the edge on fine elements; a ripple's trough on the JKR side
+#: is tens of cohesive zones wide), and how many iterations a failed move waits before the next
+#: try.
 TRANSLATE_ZONES = (1.0, 2.0, 4.0)
 TRANSLATE_RETRY = 4
 
