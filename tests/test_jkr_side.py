@@ -195,7 +195,8 @@ def test_the_descents_edge_moves_end_on_the_same_minimum():
     # the energy (solver.system.axisym.AxisymSystem._translate).  Only energy-lowering moves are
     # kept and the end is Newton's converged, certified minimum, so it is the same minimum the
     # plain descent finds (on this uniform fine mesh the contact state at this D is unique):
-    # displacements equal to Newton's round-off, not just its tolerance.  The moves are taken:
+    # displacements within ten times the descents' tolerance 1e-9 (both end in Newton's quadratic
+    # convergence to the same point: 4e-14 apart when written).  The moves are taken:
     # the descent needs fewer iterations with them (118 without, 40 with, when written).
     mu, d = 5.0, -4.0
     cz = cohesive_zone(mu)

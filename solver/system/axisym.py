@@ -99,6 +99,12 @@ class State:
         """The unknown the path follower combines: here the displacement itself."""
         return self.u
 
+    @cached_property
+    def edges(self) -> np.ndarray:
+        """Where the gap crosses :data:`solver.transport.H_MID` on the state's own mesh (the
+        predictor's history; formed once, a state serves several predictions)."""
+        return edge_positions(self.rho, self.h)
+
 
 def contact_measures(rho: np.ndarray, area: np.ndarray, h: np.ndarray) -> tuple[float, float]:
     """Contact radius: the outermost radius where the surfaces are within the repulsive range
@@ -307,7 +313,7 @@ class AxisymSystem:
         mesh or an earlier one, gives the edge's path), or None where the tangent predicts."""
         if self.transport is None:
             return None
-        past = [(b.d - s.d, edge_positions(b.rho, b.h)) for b in history[-2:]]
+        past = [(b.d - s.d, b.edges) for b in history[-2:]]
         h = predict_gap(self.op.rho, s.h, -1.0 - t, step, self.transport, past)
         return self.g0 - (s.d + step) - h
 
