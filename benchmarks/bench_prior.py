@@ -116,138 +116,187 @@ from pathlib import Path
 import numpy as np
 from _common import machine  # sets OMP/OpenBLAS/MKL/numba threads to 1 unless set
 
-BOX = {"xi1": (2.0, 12.0), "xi2": (-0.3, 0.3), "mu": (0.8, 2.0)}
+#: The boxes a benchmark can be run on (``--box``): the seed's corner (issue 17) and the JKR side
+#: (issue 25, the ``jkr`` preset's box).  Each: its bounds, which inputs are log-spaced (designs
+#: and held-out scenes alike), the grid (the preset's for ``jkr``), the Sobol size (equal runs),
+#: and the refine design's starting subgrid (indices into the grid's axes).
+BOXES = {
+    "seed": {
+        "bounds": {"xi1": (2.0, 12.0), "xi2": (-0.3, 0.3), "mu": (0.8, 2.0)},
+        "log": ("xi1",),
+        "grid": {"xi1": 5, "xi2": 5, "mu": 3},
+        "n_runs": 75,
+        "subgrid": {"xi1": [0, 2, 4], "xi2": [0, 2, 4], "mu": [0, 1, 2]},
+    },
+    "jkr": {
+        "bounds": {"xi1": (3.0, 28.5), "xi2": (0.0, 0.4), "mu": (2.0, 20.0)},
+        "log": ("xi1", "mu"),
+        # the jkr preset's grid (study/presets/jkr.toml): xi1 log 5, xi2 and mu as listed
+        "grid": {"xi1": 5, "xi2": [0.0, 0.05, 0.1, 0.2, 0.4], "mu": [2.0, 4.5, 10.0, 20.0]},
+        "n_runs": 100,
+        "subgrid": {"xi1": [0, 2, 4], "xi2": [0, 2, 4], "mu": [0, 1, 2, 3]},
+    },
+}
+BOX = BOXES["seed"]["bounds"]
 DELTA_MAX = 1.0
 WD_FLOOR = 0.005
+#: issue 17's goals (seed corner) and issue 25's (both boxes, the default fit); coverage is a band
 GOALS = {
-    "fc_median": 0.007,
-    "fc_worst": 0.05,
+    "fc_median": 0.005,
+    "fc_worst": 0.03,
     "regime": 0.98,
-    "wd_median": 0.05,
-    "wd_worst_abs": 0.01,
+    "wd_median": 0.08,
     "z_worst": 4.0,
+    "cover_lo": 0.90,
+    "cover_hi": 0.98,
 }
 
 
-def grid_spec() -> dict:
+def _axis(box: dict, name: str, grid: bool) -> dict | list:
+    lo, hi = box["bounds"][name]
+    g = box["grid"][name]
+    if grid and isinstance(g, list):
+        return g
+    ax: dict = {"min": lo, "max": hi}
+    if grid:
+        ax["num"] = g
+    if name in box["log"]:
+        ax["scale"] = "log"
+    return ax
+
+
+def grid_spec(box: str = "seed") -> dict:
+    b = BOXES[box]
     return {
-        "axes": {
-            "xi1": {"min": BOX["xi1"][0], "max": BOX["xi1"][1], "num": 5, "scale": "log"},
-            "xi2": {"min": BOX["xi2"][0], "max": BOX["xi2"][1], "num": 5},
-            "mu": {"min": BOX["mu"][0], "max": BOX["mu"][1], "num": 3},
-        },
+        "axes": {n: _axis(b, n, True) for n in ("xi1", "xi2", "mu")},
         "run": {"delta_max": DELTA_MAX},
     }
 
 
-def sobol_spec(n: int = 75, seed: int = 7) -> dict:
+def sobol_spec(box: str = "seed", seed: int = 7) -> dict:
+    b = BOXES[box]
     return {
-        "axes": {
-            "xi1": {"min": BOX["xi1"][0], "max": BOX["xi1"][1], "scale": "log"},
-            "xi2": {"min": BOX["xi2"][0], "max": BOX["xi2"][1]},
-            "mu": {"min": BOX["mu"][0], "max": BOX["mu"][1]},
-        },
-        "sample": {"method": "sobol", "n": n, "seed": seed},
+        "axes": {n: _axis(b, n, False) for n in ("xi1", "xi2", "mu")},
+        "sample": {"method": "sobol", "n": b["n_runs"], "seed": seed},
         "run": {"delta_max": DELTA_MAX},
     }
 
 
-def test_points(n: int, seed: int = 2026) -> np.ndarray:
+def test_points(n: int, seed: int = 2026, box: str = "seed") -> np.ndarray:
+    """``n`` held-out scenes, uniform over the box (log-uniform in its log-spaced inputs)."""
+    b = BOXES[box]
     rng = np.random.default_rng(seed)
-    lo, hi = np.log(BOX["xi1"])
-    return np.column_stack(
-        [
-            np.exp(rng.uniform(lo, hi, n)),
-            rng.uniform(*BOX["xi2"], n),
-            rng.uniform(*BOX["mu"], n),
-        ]
-    )
+    cols = []
+    for name in ("xi1", "xi2", "mu"):
+        lo, hi = b["bounds"][name]
+        if name in b["log"]:
+            cols.append(np.exp(rng.uniform(np.log(lo), np.log(hi), n)))
+        else:
+            cols.append(rng.uniform(lo, hi, n))
+    return np.column_stack(cols)
 
 
-def solve(points: np.ndarray, smooth_mu: np.ndarray) -> dict:
-    """Solver runs (one process, default settings): F_c, W_d and status per point, and the
-    smooth sphere's F_c at each ``smooth_mu``."""
+def _solve_one(args: tuple) -> dict:
     from solver.settings import Settings
     from study.workers import solve_point
 
-    st = Settings().to_dict()
-    fc, wd, ok = [], [], []
-    for i, (a, b, m) in enumerate(points):
-        r = solve_point(i, float(a), float(b), float(m), DELTA_MAX, st, "bench_prior")
-        good = r["status"] == "done" and bool(r.get("converged"))
-        ok.append(good)
-        fc.append(r["pull_off_force"] if good else np.nan)
-        wd.append(r["dissipated_energy"] if good else np.nan)
-    fs = []
-    for i, m in enumerate(smooth_mu):
-        r = solve_point(i, 0.0, 0.0, float(m), DELTA_MAX, st, "bench_prior", kind="smooth")
-        fs.append(r["pull_off_force"] if r["status"] == "done" else np.nan)
+    i, a, b, m, kind = args
+    return solve_point(i, a, b, m, DELTA_MAX, Settings().to_dict(), "bench_prior", kind=kind)
+
+
+def solve(points: np.ndarray, smooth_mu: np.ndarray, workers: int = 1) -> dict:
+    """Solver runs (default settings; ``workers`` processes, one thread each): F_c, W_d and status
+    per point, and the smooth sphere's F_c at each ``smooth_mu``."""
+    tasks = [(i, float(a), float(b), float(m), "point") for i, (a, b, m) in enumerate(points)]
+    tasks += [(i, 0.0, 0.0, float(m), "smooth") for i, m in enumerate(smooth_mu)]
+    if workers > 1:
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(workers) as ex:  # children inherit the pinned environment
+            recs = list(ex.map(_solve_one, tasks, chunksize=1))
+    else:
+        recs = [_solve_one(t) for t in tasks]
+    pts, sm = recs[: len(points)], recs[len(points) :]
+    ok = [r["status"] == "done" and bool(r.get("converged")) for r in pts]
     return {
         "X": np.asarray(points, dtype=float),
-        "fc": np.asarray(fc, dtype=float),
-        "wd": np.asarray(wd, dtype=float),
+        "fc": np.array(
+            [r["pull_off_force"] if g else np.nan for r, g in zip(pts, ok, strict=True)]
+        ),
+        "wd": np.array(
+            [r["dissipated_energy"] if g else np.nan for r, g in zip(pts, ok, strict=True)]
+        ),
         "ok": np.asarray(ok, dtype=bool),
         "smooth_mu": np.asarray(smooth_mu, dtype=float),
-        "smooth_fc": np.asarray(fs, dtype=float),
+        "smooth_fc": np.array(
+            [r["pull_off_force"] if r["status"] == "done" else np.nan for r in sm]
+        ),
+        "time_s": np.array([float(r.get("wall_time_s", np.nan)) for r in pts]),
     }
 
 
-def data(cache: Path, n_test: int) -> dict[str, dict]:
+_KEYS = ("X", "fc", "wd", "ok", "smooth_mu", "smooth_fc", "time_s")
+
+
+def data(cache: Path, n_test: int, box: str = "seed", workers: int = 1) -> dict[str, dict]:
     """The three solver data sets (grid, sobol, test), from ``cache`` when it has them."""
     from study.spec import SweepSpec
     from study.sweep import smooth_table_for
 
     if cache.exists():
         z = np.load(cache)
-        out = {
-            k: {f: z[f"{k}__{f}"] for f in ("X", "fc", "wd", "ok", "smooth_mu", "smooth_fc")}
-            for k in ("grid", "sobol", "test")
-        }
+        out = {k: {f: z[f"{k}__{f}"] for f in _KEYS if f"{k}__{f}" in z}
+               for k in ("grid", "sobol", "test")}  # fmt: skip
         if len(out["test"]["X"]) == n_test:
             return out
     out = {}
-    for name, spec in (("grid", grid_spec()), ("sobol", sobol_spec())):
+    for name, spec in (("grid", grid_spec(box)), ("sobol", sobol_spec(box))):
         sp = SweepSpec.from_dict(spec)
         t0 = time.perf_counter()
-        out[name] = solve(sp.points(), smooth_table_for(sp)[0])
+        out[name] = solve(sp.points(), smooth_table_for(sp)[0], workers)
         print(f"{name}: {time.perf_counter() - t0:.0f} s", file=sys.stderr)
-    Xt = test_points(n_test)
-    out["test"] = solve(Xt, Xt[:, 2])
+    Xt = test_points(n_test, box=box)
+    t0 = time.perf_counter()
+    out["test"] = solve(Xt, Xt[:, 2], workers)
+    print(f"test: {time.perf_counter() - t0:.0f} s", file=sys.stderr)
     np.savez(cache, **{f"{k}__{f}": v for k, d in out.items() for f, v in d.items()})
     return out
 
 
-def refine_data(d: dict[str, dict], path: Path, n_runs: int = 75, batch: int = 8) -> dict:
-    """``ripple refine``'s design at equal runs: the grid's 3 x 3 x 3 corners and mid-planes
-    (27 runs, taken from the 5 x 5 x 3 grid's own runs), then batches of ``batch`` points chosen
-    by :func:`study.surrogate.active.select_batch` (straddle of s, a quarter by variance) on the
-    physics-informed model refitted after each batch, up to ``n_runs`` solver runs; each new
-    point's smooth sphere solved at its mu.  Cached in ``path``."""
+def refine_data(
+    d: dict[str, dict], path: Path, box: str = "seed", batch: int = 8, workers: int = 1
+) -> dict:
+    """``ripple refine``'s design at equal runs: the grid's subgrid (the box's ``subgrid``
+    indices, taken from the grid's own runs), then batches of ``batch`` points chosen by
+    :func:`study.surrogate.active.select_batch` (straddle of s, a quarter by variance) on the
+    default (physics-informed) model refitted after each batch, up to the box's ``n_runs``;
+    each new point's smooth sphere solved at its mu.  Cached in ``path``."""
     from study.surrogate import fit_arrays
     from study.surrogate.active import select_batch
 
-    keys = ("X", "fc", "wd", "ok", "smooth_mu", "smooth_fc")
+    b = BOXES[box]
+    n_runs = b["n_runs"]
     if path.exists():
         z = np.load(path)
-        return {k: z[k] for k in keys}
+        return {k: z[k] for k in _KEYS if k in z}
     g = d["grid"]
-    pick = [np.unique(g["X"][:, j])[[0, 2, 4]] if j < 2 else np.unique(g["X"][:, j])
-            for j in range(3)]  # fmt: skip
+    pick = [np.unique(g["X"][:, j])[b["subgrid"][n]] for j, n in enumerate(("xi1", "xi2", "mu"))]
     rows = np.all([np.isin(g["X"][:, j], pick[j]) for j in range(3)], axis=0)
-    cur = {k: g[k][rows] for k in ("X", "fc", "wd", "ok")}
+    cur = {k: g[k][rows] for k in ("X", "fc", "wd", "ok", "time_s") if k in g}
     cur["smooth_mu"], cur["smooth_fc"] = g["smooth_mu"], g["smooth_fc"]
     n0 = len(cur["X"])
     while len(cur["X"]) < n_runs:
         ok = cur["ok"]
         smooth = {"mu": cur["smooth_mu"], "pull_off_force": cur["smooth_fc"]}
         model = fit_arrays(cur["X"][ok], cur["fc"][ok], cur["wd"][ok], smooth, cv_folds=0,
-                           n_restarts=3, prior="guduru", delta_max=DELTA_MAX)  # fmt: skip
+                           n_restarts=3, delta_max=DELTA_MAX, prior="guduru",
+                           log_inputs={k: True for k in b["log"]})  # fmt: skip
         q = min(batch, n_runs - len(cur["X"]))
-        bounds = {k: BOX[k] for k in ("xi1", "xi2", "mu")}
-        new = select_batch(model, q, bounds=bounds, seed=0, start_index=len(cur["X"]) - n0)
-        r = solve(new, new[:, 2])
-        for k in ("X", "fc", "wd", "ok"):
-            cur[k] = np.concatenate([cur[k], r[k]])
+        new = select_batch(model, q, bounds=b["bounds"], seed=0, start_index=len(cur["X"]) - n0)
+        r = solve(new, new[:, 2], workers)
+        for k in ("X", "fc", "wd", "ok", "time_s"):
+            if k in cur:
+                cur[k] = np.concatenate([cur[k], r[k]])
         cur["smooth_mu"] = np.concatenate([cur["smooth_mu"], r["smooth_mu"]])
         cur["smooth_fc"] = np.concatenate([cur["smooth_fc"], r["smooth_fc"]])
         print(f"refine: {len(cur['X'])} runs", file=sys.stderr)
@@ -291,12 +340,9 @@ def score(model, test: dict) -> dict:
     }
 
 
-def bench_queries(model, n: int = 10_000, repeat: int = 5) -> dict:
+def bench_queries(model, n: int = 10_000, repeat: int = 5, box: str = "seed") -> dict:
     """10^4 points through ``Surrogate.predict`` (all three GPs, mean and std), best of 5."""
-    rng = np.random.default_rng(0)
-    lo, hi = np.log(BOX["xi1"])
-    X = np.column_stack([np.exp(rng.uniform(lo, hi, n)), rng.uniform(*BOX["xi2"], n),
-                         rng.uniform(*BOX["mu"], n)])  # fmt: skip
+    X = test_points(n, seed=0, box=box)
     times = []
     for _ in range(repeat):
         t0 = time.perf_counter()
@@ -350,6 +396,7 @@ def compare(d: dict[str, dict], folds: int, nodes) -> dict:
                 row["queries_prior"] = bench_queries(model)
             else:
                 row["queries_plain"] = bench_queries(model)
+            row[label]["quality"] = model.quality
             if folds > 1:
                 row[label]["cv"] = {
                     k: model.validation[k]
@@ -361,9 +408,15 @@ def compare(d: dict[str, dict], folds: int, nodes) -> dict:
 
 
 def _goal(key: str, v: float) -> str:
+    if key not in GOALS:
+        return ""
     g = GOALS[key]
     ok = v >= g if key == "regime" else v <= g
     return "yes" if ok else "no"
+
+
+def _cover_ok(c: float) -> str:
+    return "yes" if GOALS["cover_lo"] <= c <= GOALS["cover_hi"] else "no"
 
 
 def format_tables(res: dict) -> str:
@@ -380,15 +433,23 @@ def format_tables(res: dict) -> str:
             ("z_worst", "worst |z|", "{:.2f}"),
         ):
             a, b = row["plain"][key], row["prior"][key]
+            goal = fmt.format(GOALS[key]) if key in GOALS else "-"
             lines.append(f"  {label:<22}{fmt.format(a):>10}{fmt.format(b):>10}"
-                         f"{fmt.format(GOALS[key]):>8}{_goal(key, b):>5}")  # fmt: skip
+                         f"{goal:>8}{_goal(key, b):>5}")  # fmt: skip
+        band = f"{GOALS['cover_lo']:.2f}-{GOALS['cover_hi']:.2f}"
         for name in ("log_pull_off_force", "asinh_dissipated_energy", "s"):
             a = row["plain"]["calibration"][name]
             b = row["prior"]["calibration"][name]
             lines.append(
                 f"  {'cover95 ' + name[:14]:<22}{a['coverage95']:>10.3f}{b['coverage95']:>10.3f}"
-                f"   (max|z| {a['max_abs_z']:.2f} | {b['max_abs_z']:.2f})"
+                f"{band:>11}{_cover_ok(b['coverage95']):>4}   (max|z| {a['max_abs_z']:.2f} | "
+                f"{b['max_abs_z']:.2f})"
             )
+        for label in ("plain", "prior"):
+            q = row[label].get("quality")
+            if q:
+                lines.append(f"  verdict ({label}): {q['verdict']}"
+                             + (f": {q['problems'][0]}" if q["problems"] else ""))  # fmt: skip
         lines.append(f"  worst F_c scene (prior): {row['prior']['fc_worst_at']}")
         te = row["prior"]["table_vs_direct"]
         lines.append(f"  prior table vs direct Guduru s at the scenes: max {te['max_abs']:.4f}, "
@@ -412,12 +473,19 @@ def main(argv=None) -> int:
         default=None,
         help="also ripple refine's design at equal runs (its solver runs cached here)",
     )
+    ap.add_argument(
+        "--box",
+        choices=sorted(BOXES),
+        default="seed",
+        help="seed: issue 17's corner; jkr: the jkr preset's box (issue 25)",
+    )
+    ap.add_argument("--workers", type=int, default=1, help="solver processes for new runs")
     ap.add_argument("--data-only", action="store_true")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
-    d = data(args.cache, args.n_test)
+    d = data(args.cache, args.n_test, args.box, args.workers)
     if args.refine is not None:
-        d["refine"] = refine_data(d, args.refine)
+        d["refine"] = refine_data(d, args.refine, args.box, workers=args.workers)
     if args.data_only:
         for k, v in d.items():
             print(k, len(v["X"]), int(v["ok"].sum()), "ok", file=sys.stderr)

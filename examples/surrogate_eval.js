@@ -86,6 +86,9 @@ function priorMean(model, name, u) {  // the physics prior's p (the page's "Prio
 function predict(model, xi1, xi2, mu, delta_max) {
   const n = model.inputs.length, x = [xi1, xi2, mu, delta_max].slice(0, n), u = [], outside = [];
   if (n === 4 && delta_max === undefined) throw new Error("delta_max is an input of this model");
+  // the physical range of any query (docs, "Refused queries"): xi1 >= 0, mu > 0
+  if (!(xi1 >= 0)) throw new Error(`xi1 = ${xi1} must be >= 0 (ripple wavenumber k c_r; 0 is the smooth sphere)`);
+  if (!(mu > 0)) throw new Error(`mu = ${mu} must be > 0 (the Tabor parameter)`);
   if (delta_max !== undefined && !(delta_max > 0)) throw new Error(`delta_max = ${delta_max} must be > 0`);
   model.inputs.forEach((s, j) => {
     if (s.transform === "log10" && !(x[j] > 0)) throw new Error(`${s.name} must be > 0`);

@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import gc
 import importlib
+import re
 import sys
 
 from study.store.lease import LeaseError  # stdlib only: costs the CLI's start nothing
@@ -52,7 +53,19 @@ COMMANDS = {
 _QUICK_EXIT = frozenset({"params", "analytic", "case", "run", "query", "status"})
 
 
+#: What argparse takes for a negative number (a value, not an option): its own pattern knows
+#: ``-1`` and ``-.5`` but not ``-4e-10`` or ``-1.`` (so ``--amplitude -4e-10`` read as a missing
+#: value).  Any float literal with a leading minus, as Python's float() reads it, no inf/nan.
+_NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
+
+
 class _Parser(argparse.ArgumentParser):
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        # argparse reads this attribute (its own pattern) to tell a negative number from an
+        # option; the parser has no option that looks like a number, so every such word is a value
+        self._negative_number_matcher = _NEGATIVE_NUMBER
+
     def error(self, message):  # one clear line, exit 2
         sys.stderr.write(f"{self.prog}: error: {message}\n")
         raise SystemExit(2)

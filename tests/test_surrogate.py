@@ -115,8 +115,12 @@ def test_predict_broadcasts_and_flags_extrapolation(toy_model):
 def test_predict_rejects_bad_inputs(toy_model):
     with pytest.raises(ValueError, match="finite"):
         toy_model.predict(np.nan, 0.1, 1.0)
+    with pytest.raises(ValueError, match=r"xi1 = -1 must be >= 0"):
+        toy_model.predict(-1.0, 0.1, 1.0)  # no wavenumber is negative, whatever the model
+    with pytest.raises(ValueError, match=r"mu = -1 must be > 0 \(the Tabor parameter\)"):
+        toy_model.predict(2.0, 0.1, -1.0)
     with pytest.raises(ValueError, match="> 0"):
-        toy_model.predict(-1.0, 0.1, 1.0)  # xi1 is log-transformed
+        toy_model.predict(0.0, 0.1, 1.0)  # xi1 is log-transformed
     with pytest.raises(ValueError, match="broadcast"):
         toy_model.predict([1.0, 2.0], [0.1, 0.2, 0.3], 1.0)
 

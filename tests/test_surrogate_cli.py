@@ -13,6 +13,7 @@ from conftest import toy_dataset, toy_points
 
 from study.cli import main
 from study.surrogate import load
+from study.surrogate.quality import summary_line
 
 
 def _run_cli(argv, capsys, stdin: str | None = None, monkeypatch=None):
@@ -92,7 +93,13 @@ _SI_REST = ["--modulus", "3e9", "--work-of-adhesion", "0.05", "--eps", "4e-10", 
         (["--stdin", "jsonl"], "\n\n", "no points"),
         (["--xi1", "1", "--xi2", "0.1"], None, "required"),
         (["--xi1", "1", "2", "--xi2", "0.1", "0.2", "0.3", "--mu", "1"], None, "equal counts"),
-        (["--xi1", "-1", "--xi2", "0.1", "--mu", "1"], None, "> 0"),
+        (["--xi1", "-1", "--xi2", "0.1", "--mu", "1"], None, "xi1 = -1 must be >= 0"),
+        (["--xi1", "0", "--xi2", "0.1", "--mu", "1"], None, "xi1 must be > 0"),  # log10 xi1
+        # issue 25: a negative mu was answered with NaN, exit 0
+        (["--xi1", "4", "--xi2", "0.1", "--mu", "-1"], None, "mu = -1 must be > 0"),
+        # a negative number in exponent form is a value, not an option (was argparse's
+        # "expected one argument"); a negative radius then gets the range error
+        (["--si", "--radius", "-1e-6", *_SI_REST], None, "radius = -1e-06"),
         (["--radius", "1e-6", "--xi1", "1", "--xi2", "0.1", "--mu", "1"], None, "needs --si"),
         (["--si", "--radius", "1e-6"], None, "--modulus"),
         (["--si", "--radius", "-1", *_SI_REST], None, "radius = -1"),
@@ -111,7 +118,8 @@ def test_query_cli_bad_input_exits_2(toy_model_file, capsys, monkeypatch, argv_e
     [
         ("jsonl", '{"xi1": 1, "xi2": 0.1}\n', "line 2: missing mu"),
         ("jsonl", "not json\n", "line 2: not JSON"),
-        ("jsonl", '{"xi1": -1, "xi2": 0.1, "mu": 1}\n', "line 2: xi1 must be > 0"),
+        ("jsonl", '{"xi1": -1, "xi2": 0.1, "mu": 1}\n', "line 2: xi1 = -1 must be >= 0"),
+        ("jsonl", '{"xi1": 4, "xi2": 0.1, "mu": -1}\n', "line 2: mu = -1 must be > 0"),
         ("csv", "1,x,2\n", "line 3 xi2"),
     ],
 )
@@ -167,7 +175,8 @@ def test_fit_cli_on_a_store_like_dataset(tmp_path, capsys, monkeypatch):
     store = tmp_path / "toy.zarr"
     store.mkdir()
     out = tmp_path / "m.json"
-    argv = ["fit", "--store", str(store), "--out", str(out), "--folds", "2", "--restarts", "1"]
+    argv = ["fit", "--store", str(store), "--out", str(out), "--folds", "2", "--restarts", "1",
+            "--prior", "none"]  # fmt: skip
     rc, text, err = _run_cli(argv, capsys)
     assert rc == 0, err
     assert "2-fold cross-validation" in text and "2 excluded" in text and out.exists()
@@ -176,7 +185,10 @@ def test_fit_cli_on_a_store_like_dataset(tmp_path, capsys, monkeypatch):
     # still accepted, with a note that it is no longer needed.
     out.write_text("{}")
     rc, _, err = _run_cli(argv, capsys)
-    assert rc == 0 and err == "" and load(out).X_train.shape[0] > 0
+    # stderr holds the fit's verdict alone, where it is not good (study.surrogate.quality)
+    line = summary_line(load(out).quality)
+    assert rc == 0 and err == ("" if line is None else f"ripple fit: {line}\n")
+    assert load(out).X_train.shape[0] > 0
     rc, _, err = _run_cli([*argv, "--force"], capsys)
     assert rc == 0 and "no longer needed" in err
 
@@ -276,7 +288,9 @@ def test_query_si_beyond_the_solver_range(toy_model_file, capsys):
     assert rc == 0 and r["applicable_model"] == "none" and "extrapolate" in r["notes"][-1], r
 
 
-def test_query_si_human_table(toy_model_file, capsys):
+def test_query_si_human_table(toy_model_file, toy_model, capsys):
     rc, out, err = _run_cli(_si_argv(toy_model_file), capsys)
-    assert rc == 0 and err == ""
+    # in human mode the model's verdict, where it is not good, is the one line on stderr
+    line = summary_line(toy_model.quality)
+    assert rc == 0 and err == ("" if line is None else f"ripple query: {line}\n")
     assert " N (95%" in out and " J (95%" in out and "applicable model  surrogate" in out

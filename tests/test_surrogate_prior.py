@@ -304,10 +304,11 @@ def test_ripple_fit_passes_the_prior_on(monkeypatch, tmp_path):
         raise Stop
 
     monkeypatch.setattr(study.surrogate, "fit_store", fake_fit_store)
-    for flag in (["--prior", "guduru"], []):
+    for flag in (["--prior", "guduru"], ["--prior", "none"], []):
         with pytest.raises(Stop):
             main(["fit", "--store", str(tmp_path), "--out", str(tmp_path / "m.json"), *flag])
-    assert seen == ["guduru", None]
+    # the default is "auto": the physics-informed fit wherever Guduru's cycle applies
+    assert seen == ["guduru", None, "auto"]
 
 
 def test_refinement_straddles_the_whole_mean_of_a_prior_model(prior_model, monkeypatch):

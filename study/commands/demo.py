@@ -42,8 +42,9 @@ def run(args: argparse.Namespace) -> int:
     )
     print(format_summary(summary))
     print(f"[2/3] GP surrogate <- {store}")
-    # the physics-informed surrogate; its report shows the plain GPs' k-fold scores beside it
-    model = fit_store(store, prior="guduru")
+    # the default fit: the physics-informed surrogate wherever it applies (the demo's study is
+    # one); its report shows the plain GPs' k-fold scores beside it
+    model = fit_store(store)
     model_path = model.save(out / "model.json")
     print(format_report(model))
     print(f"model written to {model_path}")

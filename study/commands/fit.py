@@ -18,11 +18,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="random state of restarts and folds")
     parser.add_argument(
         "--prior",
-        choices=("none", "guduru"),
-        default="none",
-        help="guduru: the physics-informed surrogate (Guduru's cycle at the store's delta_max as "
-        "the prior of ln F_c and s, ~15 s of analytic cycles; the report shows it beside the "
-        "plain GP); none: the plain GP",
+        choices=("auto", "none", "guduru"),
+        default="auto",
+        help="auto (default): the physics-informed surrogate wherever Guduru's cycle applies (one "
+        "delta_max, displacement control), else the plain GP; guduru: the physics-informed "
+        "surrogate (Guduru's cycle at the store's delta_max as the prior of ln F_c and s, ~15 s "
+        "of analytic cycles; the report shows it beside the plain GP); none: the plain GP",
     )
     # Every command overwrites its output files (the store alone is resumed, never overwritten):
     # --force is still accepted, with a note.
@@ -48,6 +49,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from study.surrogate import fit_store, format_report
+    from study.surrogate.quality import summary_line
 
     out = Path(args.out)
     if args.force:
@@ -72,9 +74,14 @@ def run(args: argparse.Namespace) -> int:
         prior=None if args.prior == "none" else args.prior,
     )
     model.save(out)
+    line = summary_line(model.quality)
     if args.json:
-        print(json.dumps({"model": str(out), **model.to_json()["validation"]}))
+        print(json.dumps({"model": str(out), "quality": model.quality,
+                          "prior_choice": model.fit_options.get("prior_choice"),
+                          **model.to_json()["validation"]}))  # fmt: skip
     else:
         print(format_report(model))
         print(f"model written to {out}")
+    if line:
+        sys.stderr.write(f"ripple fit: {line}\n")
     return 0

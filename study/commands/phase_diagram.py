@@ -53,6 +53,11 @@ def run(args: argparse.Namespace) -> int:
     if not str(args.out).lower().endswith(".png"):
         raise ValueError(f"--out {args.out} must be a .png file")
     model = load(surrogate_path(args, "phase-diagram"))
+    from study.surrogate.quality import summary_line
+
+    line = summary_line(model.quality)
+    if line:  # every panel is an answer of the model: say it once, before drawing
+        sys.stderr.write(f"ripple phase-diagram: {line}\n")
     lo, hi = model.bounds["mu"]
     for m in args.mu or []:
         if not lo <= m <= hi:

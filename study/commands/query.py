@@ -154,7 +154,21 @@ def _parse_csv(line: str, i: int, fields: list[str], si: bool) -> dict:
 # --- answering --------------------------------------------------------------------------------
 
 
+def _quality_keys(model: dict) -> dict:
+    """The model's verdict on its own fit (:mod:`study.surrogate.quality`), as every JSON answer
+    carries it: ``model_quality`` (good | misses goals | poor; null for a file written before
+    the verdict existed) and ``model_warning`` (the one line, null for a good model)."""
+    from study.surrogate.quality import summary_line
+
+    q = model.get("quality")
+    return {"model_quality": q.get("verdict") if q else None, "model_warning": summary_line(q)}
+
+
 def _answer(model: dict, values: dict, si: bool) -> dict:
+    return {**_answer_scene(model, values, si), **_quality_keys(model)}
+
+
+def _answer_scene(model: dict, values: dict, si: bool) -> dict:
     from study.surrogate import eval as ev
 
     if si:
@@ -165,7 +179,22 @@ def _answer(model: dict, values: dict, si: bool) -> dict:
         ev.predict(model, *(values[k] for k in _XI), delta_max=values.get("delta_max"))
     )
     _refuse_outside_delta_max(model, recs)
+    _refuse_not_finite(recs)
     return recs[0]
+
+
+def _refuse_not_finite(recs: list[dict]) -> None:
+    """An answer with a NaN or infinite number (other than the W_d of a model without a W_d GP,
+    which is null) is refused with its key, never printed as a number."""
+    for r in recs:
+        for k, v in r.items():
+            if isinstance(v, float) and not math.isfinite(v):
+                if k.startswith("dissipated_energy") and math.isnan(v):
+                    continue
+                raise ValueError(
+                    f"the model has no finite {k} at xi1 = {r['xi1']:g}, xi2 = {r['xi2']:g}, "
+                    f"mu = {r['mu']:g}"
+                )
 
 
 def _refuse_outside_delta_max(model: dict, recs: list[dict]) -> None:
@@ -181,33 +210,117 @@ def _refuse_outside_delta_max(model: dict, recs: list[dict]) -> None:
             )
 
 
-def _stream(model: dict, fmt: str, si: bool) -> int:
-    """Answer stdin line by line: one output line per non-blank input line, flushed."""
+#: Bytes read from stdin at a time: every line already waiting is answered as one batch.
+_CHUNK = 1 << 16
+
+
+def _available_lines(stream):
+    """Yield lists of the complete lines waiting on ``stream`` (blocking only for the first of
+    each list), the last unterminated line at the end.
+
+    A client that writes one line and waits gets its answer at once (a list of one); a piped
+    stream of 10^4 lines is read in chunks, and the evaluator answers each chunk's lines as one
+    vectorised batch (about 1-2 ms a call, whatever the batch: per line it was the cost of the
+    stream).  A stream without a file descriptor (a test's StringIO) is read a line at a time.
+    """
+    import os
+
+    try:
+        fd = stream.fileno()
+    except (AttributeError, OSError, ValueError):
+        fd = None
+    if fd is None:
+        for line in iter(stream.readline, ""):
+            yield [line]
+        return
+    pending = b""
+    while True:
+        chunk = os.read(fd, _CHUNK)  # blocks until some bytes come, returns what is there
+        if not chunk:
+            if pending:
+                yield [pending.decode("utf-8", "replace")]
+            return
+        pending += chunk
+        *lines, pending = pending.split(b"\n")
+        if lines:
+            yield [ln.decode("utf-8", "replace") + "\n" for ln in lines]
+
+
+def _batch_answers(model: dict, rows: list[tuple[int, dict]], si: bool) -> dict[int, str]:
+    """JSON text per line number for parsed rows: one vectorised evaluation for the rows of one
+    kind (with or without delta_max); a row the batch cannot take (a refusal) is answered on its
+    own, so its error names its line and the others still get their numbers."""
     from study.surrogate import eval as ev
 
-    out, bad, fields, n = sys.stdout, 0, None, 0
-    i = 0
-    while True:
-        line = sys.stdin.readline()
-        if not line:
-            break
-        i += 1
-        if not line.strip():
-            continue  # a blank line asks nothing
-        if fmt == "csv" and fields is None:
-            fields = _csv_header(line, si)  # a bad header: nothing can be read, exit 2
+    out: dict[int, str] = {}
+    qk = _quality_keys(model)
+    groups: dict[bool, list[tuple[int, dict]]] = {}
+    for i, v in rows:
+        groups.setdefault("delta_max" in v, []).append((i, v))
+    for has_dm, grp in groups.items():
+        if si or len(grp) == 1:
+            single = grp
+        else:
+            try:
+                cols = [[v[k] for _, v in grp] for k in _XI]
+                dm = [v["delta_max"] for _, v in grp] if has_dm else None
+                recs = ev.records(ev.predict(model, *cols, delta_max=dm))
+                _refuse_outside_delta_max(model, recs)
+                _refuse_not_finite(recs)
+            except ValueError:
+                single = grp  # some row is refused: answer each on its own
+            else:
+                for (i, _), r in zip(grp, recs, strict=True):
+                    out[i] = json.dumps(ev.json_ready({**r, **qk}), allow_nan=False)
+                continue
+        for i, v in single:
+            try:
+                out[i] = json.dumps(ev.json_ready(_answer(model, v, si)), allow_nan=False)
+            except ValueError as exc:
+                out[i] = _error_line(i, exc)
+    return out
+
+
+def _error_line(i: int, exc: Exception) -> str:
+    msg = str(exc)
+    return json.dumps(
+        {"line": i, "error": msg if msg.startswith(f"line {i}") else f"line {i}: {msg}"}
+    )
+
+
+def _stream(model: dict, fmt: str, si: bool) -> int:
+    """Answer stdin: one output line per non-blank input line, in order, flushed after each
+    batch of the lines that were waiting (:func:`_available_lines`)."""
+    out, bad, fields, n, i = sys.stdout, 0, None, 0, 0
+    for lines in _available_lines(sys.stdin):
+        rows: list[tuple[int, dict]] = []
+        order: list[int] = []
+        errors: dict[int, str] = {}
+        for line in lines:
+            i += 1
+            if not line.strip():
+                continue  # a blank line asks nothing
+            if fmt == "csv" and fields is None:
+                fields = _csv_header(line, si)  # a bad header: nothing can be read, exit 2
+                continue
+            n += 1
+            order.append(i)
+            try:
+                rows.append(
+                    (
+                        i,
+                        _parse_json(line, i, si)
+                        if fmt == "jsonl"
+                        else _parse_csv(line, i, fields, si),
+                    )
+                )
+            except ValueError as exc:
+                errors[i] = _error_line(i, exc)
+        answers = {**_batch_answers(model, rows, si), **errors}
+        if not order:
             continue
-        n += 1
-        try:
-            values = _parse_json(line, i, si) if fmt == "jsonl" else _parse_csv(line, i, fields, si)
-            # W_d NaN (a model without a W_d GP) is null; any other NaN or inf is refused
-            text = json.dumps(ev.json_ready(_answer(model, values, si)), allow_nan=False)
-        except ValueError as exc:
-            msg = str(exc)
-            bad += 1
-            err = msg if msg.startswith(f"line {i}") else f"line {i}: {msg}"
-            text = json.dumps({"line": i, "error": err})
-        out.write(text + "\n")
+        bad += sum(1 for j in order if answers[j].startswith('{"line"'))
+        out.write("".join(answers[j] + "\n" for j in order))
         out.flush()
     if n == 0:
         raise ValueError("no points on stdin")
@@ -235,10 +348,12 @@ def run(args: argparse.Namespace) -> int:
         if any(given) or si_given or args.delta_max:
             raise ValueError("give points either as options or on --stdin, not both")
         model = ev.load(path)
+        _warn_quality(model, machine=True)
         return _stream(model, args.stdin, args.si)
     if args.si:
         model = ev.load(path)
         rec = _answer(model, _si_values(args), si=True)
+        _warn_quality(model, machine=args.json)
         if args.json:
             print(json.dumps(ev.json_ready(rec), allow_nan=False))
         else:
@@ -261,9 +376,12 @@ def run(args: argparse.Namespace) -> int:
     rep = [v if len(v) == n else v * n for v in given_lists]  # lists of 1 repeated
     recs = ev.records(ev.predict(model, *rep[:3], delta_max=rep[3] if args.delta_max else None))
     _refuse_outside_delta_max(model, recs)
+    _refuse_not_finite(recs)
+    _warn_quality(model, machine=args.json)
     if args.json:
+        qk = _quality_keys(model)
         for r in recs:
-            sys.stdout.write(json.dumps(ev.json_ready(r), allow_nan=False) + "\n")
+            sys.stdout.write(json.dumps(ev.json_ready({**r, **qk}), allow_nan=False) + "\n")
         return 0
     b = ev.bounds(model)
     for r in recs:
@@ -288,6 +406,15 @@ def run(args: argparse.Namespace) -> int:
         scene += f"{r['delta_max']:>9.4g} " if dm else ""
         print(f"{scene}{vals}  {flag}")
     return 0
+
+
+def _warn_quality(model: dict, machine: bool = False) -> None:
+    """The model's verdict on stderr, one line, where it is not good; for a machine reader
+    (``--json``, ``--stdin``: every answer carries ``model_quality`` and ``model_warning``) only
+    a poor fit's warning."""
+    keys = _quality_keys(model)
+    if keys["model_warning"] and (not machine or keys["model_quality"] == "poor"):
+        sys.stderr.write(f"ripple query: {keys['model_warning']}\n")
 
 
 def _print_si(r: dict) -> None:

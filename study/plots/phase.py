@@ -163,7 +163,9 @@ def phase_figure(
     # the Guduru entries are long: two columns keep a one-panel legend inside the figure
     ncol = 6 if n > 1 else (2 if guduru is not None else 3)
     bottom_in = 0.8 + 0.22 * math.ceil(n_labels / ncol)
-    top_in = 0.7 + (0.25 if guduru is not None else 0.0)  # a second title line
+    poor = (model.quality or {}).get("verdict") == "poor"
+    # a second title line for Guduru's overlay, another for a poor fit's warning
+    top_in = 0.7 + (0.25 if guduru is not None else 0.0) + (0.25 if poor else 0.0)
     height = 3.4 + bottom_in + top_in
     fig, axes = plt.subplots(1, n, figsize=(width, height), squeeze=False, sharey=True)
     axes = axes[0]
@@ -242,7 +244,10 @@ def phase_figure(
     title = "Rippled sphere: strengthening (red) vs weakening (blue), GP surrogate"
     if guduru is not None:
         title += f"\nover Guduru's zero-range boundary (Δ_max = {guduru.delta_max:g})"
-    fig.suptitle(title)
+    poor = (model.quality or {}).get("verdict") == "poor"
+    if poor:  # a poor fit says so on the figure too, not only on the command line
+        title += "\nWARNING: the surrogate's fit is poor (its own cross-validation): do not trust this map"
+    fig.suptitle(title, color="firebrick" if poor else "black")
     right = 1.0 - 1.1 / width
     bottom, top = bottom_in / height, 1.0 - top_in / height
     fig.subplots_adjust(bottom=bottom, top=top, left=0.9 / width, right=right, wspace=0.08)

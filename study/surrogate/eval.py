@@ -54,6 +54,7 @@ __all__ = [
     "OUTPUT_KEYS",
     "READABLE_VERSIONS",
     "SCHEMA_NAME",
+    "SCHEMA_VERSION",
     "Z95",
     "bounds",
     "check",
@@ -84,6 +85,13 @@ SCHEMA_NAME = "ripple-adhesion-surrogate"
 #: Version 4 allows a fourth input, ``delta_max`` (docs, "Inputs"), and a file without the W_d GP
 #: (a study under load control, W_d null).
 READABLE_VERSIONS = (1, 2, 3, 4)
+#: Version 2 added the ``LinearFactor`` kernel class and ``normalize_y = "scale"`` (the regime GP's
+#: smooth-sphere limit); version 1 files are a subset of version 2 and are still read.  Version 3
+#: added the physics prior (``prior`` and ``targets.<name>.prior``, :mod:`study.surrogate.prior`);
+#: a version-3 file without them means what a version-2 file meant.  Version 4 allows a fourth
+#: input, ``delta_max`` (a study whose preload varies); a version-4 file with three inputs means
+#: what a version-3 file meant; a version-4 file may also have no W_d GP (``OPTIONAL_TARGET``).
+SCHEMA_VERSION = 4
 #: The keys of one prediction (one answer line of ``ripple query``), in their order; ``outside``
 #: (the names of the inputs outside the training box) comes last.
 OUTPUT_KEYS = (
@@ -481,13 +489,15 @@ def check(model: dict) -> dict:
             f"targets.{tname}.normalize_y = {norm!r} must be true or 'scale'",
         )
         # The normalisation and the weights the data give (scikit-learn's normalize_y: the mean
-        # and the population std, a std below 10 eps taken as 1; "scale": no mean, the RMS).
+        # and the population std, a std of exactly 0 taken as 1, as scikit-learn does for one
+        # target; "scale": no mean, the RMS, one below 10 eps taken as 1).
         eps10 = 10.0 * np.finfo(float).eps
         if norm is True:
             ref_mean, ref_std = float(np.mean(y)), float(np.std(y))
+            ref_std = ref_std if ref_std > 0.0 else 1.0
         else:
             ref_mean, ref_std = 0.0, float(np.sqrt(np.mean(y**2)))
-        ref_std = ref_std if ref_std > eps10 else 1.0
+            ref_std = ref_std if ref_std > eps10 else 1.0
         y_mean, y_std = float(gp["y_mean"]), float(gp["y_std"])
         L_inv = _factor(model, tname)[3]
         refit = L_inv.T @ (L_inv @ ((y - ref_mean) / ref_std))

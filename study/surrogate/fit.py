@@ -53,14 +53,23 @@ from study.surrogate import transforms as tt
 from study.surrogate.gpr import fit_gpr, scale_std
 from study.surrogate.inputs import INPUTS, choose_input_specs
 from study.surrogate.kernels import default_kernel, dissipation_kernel, regime_kernel
-from study.surrogate.model import SmoothTable, Surrogate
+from study.surrogate.model import Z95, SmoothTable, Surrogate
+from study.surrogate.quality import assess
 from study.surrogate.transforms import TARGETS, target_transforms
-from study.surrogate.validation import CALIBRATION_QUANTILE, cross_validate, std_scales
+from study.surrogate.validation import (
+    CALIBRATION_QUANTILE,
+    STD_SCALE_MAX,
+    cross_validate,
+    leave_one_out,
+    std_scales,
+)
 
 __all__ = [
     "DEFAULT_FOLDS",
+    "DEFAULT_PRIOR",
     "DEFAULT_RESTARTS",
     "DEFAULT_SEED",
+    "choose_prior",
     "fit_arrays",
     "fit_dataset",
     "fit_store",
@@ -129,7 +138,8 @@ def fit_arrays(
         Folds of the validation; 0 or 1 skips it (for intermediate refits).  A model with a
         prior still runs a ``DEFAULT_FOLDS``-fold CV then: it calibrates the spread.
     log_inputs : dict, optional
-        Force ``log10`` on/off per input; default: log where the range spans > 1 decade, min > 0.
+        Force ``log10`` on/off per input; default: log for xi1, mu, delta_max where their minimum
+        is positive (:data:`~study.surrogate.inputs.SCALE_INPUTS`), xi2 linear.
     wd_scale : float, optional
         Scale of the ``asinh`` transform of ``W_d``; default the median positive ``W_d``.
     smooth_limit : bool
@@ -292,7 +302,12 @@ def fit_arrays(
     # std_scales), which then runs also where the report is not asked for (cv_folds 0 or 1)
     folds = cv_folds if cv_folds and cv_folds > 1 else (DEFAULT_FOLDS if bases is not None else 0)
     if folds > 1:
-        cv_kw = {"folds": folds, "n_restarts": n_restarts, "seed": random_state}
+        cv_kw = {
+            "folds": folds,
+            "n_restarts": n_restarts,
+            "seed": random_state,
+            "wd_transform": transforms.get("asinh_dissipated_energy"),
+        }
         # with a prior, each fold fits the attenuation to its own training part
         fold_priors = None if bases is None else (lambda rows: prior_bases(rows)[1])
         cv = cross_validate(*cv_args, gp_setup=gp_setup, priors=fold_priors, **cv_kw)
@@ -303,9 +318,11 @@ def fit_arrays(
             for name in names:
                 gps[name] = scale_std(gps[name], U, Y[name], scales[name])
             validation["std_scale"] = {
-                "rule": f"max(1, q{CALIBRATION_QUANTILE:g} of the {folds}-fold |z| / Z95)",
+                "rule": f"min({STD_SCALE_MAX:g}, max(1, q{CALIBRATION_QUANTILE:g} of the "
+                f"{folds}-fold |z| / Z95))",
                 "folds": folds,
                 **scales,
+                "uncapped": {k: float(t["q95_abs_z"]) / Z95 for k, t in cv["targets"].items()},
             }
         if cv_folds and cv_folds > 1 and bases is not None and compare_plain:
             # today's plain GPs: the default kernels, the s GP's without the xi1 amplitude
@@ -322,6 +339,9 @@ def fit_arrays(
             "kernel": str(gps[name].kernel_),
             "at_bound": at_bound[name],
             "log_marginal_likelihood": float(gps[name].log_marginal_likelihood_value_),
+            # the kept model's own leave-one-out (validation.leave_one_out): a collapse that
+            # the folds' refits do not show
+            "leave_one_out": leave_one_out(gps[name], Y_full[name]),
         }
         for name in names
     }
@@ -346,6 +366,7 @@ def fit_arrays(
         Y,
         smooth,
         validation=validation,
+        quality=assess(validation, training) if cv_folds and cv_folds > 1 else None,
         training=training,
         provenance=_provenance(store_path),
         fit_options=fit_options,
@@ -471,9 +492,41 @@ def training_arrays(ds) -> dict[str, Any]:
     }
 
 
-def fit_dataset(ds, *, store_path: str | None = None, **kwargs) -> Surrogate:
+#: ``prior`` of :func:`fit_dataset` / :func:`fit_store` (and ``ripple fit``) by default: the
+#: physics-informed surrogate wherever Guduru's cycle applies (:func:`choose_prior`).
+DEFAULT_PRIOR = "auto"
+
+
+def choose_prior(ds, arr: dict) -> tuple[str | None, str]:
+    """The prior ``"auto"`` stands for, and why: Guduru's displacement-controlled cycle at one
+    preload (``"guduru"``) wherever the study is one, else the plain GP (None).
+
+    It does not apply where the preload varies (the prior is the cycle at one delta_max; the
+    model then has delta_max as a fourth input) or where the stage is compliant or the load
+    controlled (stiffness < inf: another instrument than Guduru's cycle).
+    """
+    if arr["delta_max"] is None:
+        return None, "plain GP: delta_max varies (Guduru's cycle is the prior at one preload)"
+    if "stiffness" in ds.variables:
+        k = np.asarray(ds["stiffness"].values, dtype=float).ravel()
+        k = k[np.isfinite(k) | np.isinf(k)]
+        if k.size and not np.all(np.isinf(k)):
+            return None, (
+                f"plain GP: stage stiffness K = {float(k[0]):g} (Guduru's cycle is under "
+                "displacement control, K = inf)"
+            )
+    return "guduru", (
+        f"physics-informed: Guduru's cycle at delta_max = {arr['delta_max']:g} as the prior of "
+        "ln F_c and s (--prior none: the plain GP)"
+    )
+
+
+def fit_dataset(
+    ds, *, store_path: str | None = None, prior: str | None = None, **kwargs
+) -> Surrogate:
     """Fit a surrogate to a store-like Dataset (see :func:`training_arrays`); kwargs as
-    :func:`fit_arrays`."""
+    :func:`fit_arrays`.  ``prior="auto"`` (:func:`fit_store`'s default): :func:`choose_prior`
+    decides; the model's ``fit_options["prior_choice"]`` says what was chosen and why."""
     arr = training_arrays(ds)
     if "delta_max" not in kwargs and arr["delta_max"] is not None:
         # the study's deepest approach (the prior's cycle is taken there; recorded in the file)
@@ -484,7 +537,12 @@ def fit_dataset(ds, *, store_path: str | None = None, **kwargs) -> Surrogate:
             f"{store_path or 'dataset'}: only {c['n_points']} usable points "
             f"({c['n_excluded']} excluded, {c['n_pending']} pending); need at least 4"
         )
-    return fit_arrays(
+    if prior == "auto":
+        prior, why = choose_prior(ds, arr)
+        choice = f"auto: {why}"
+    else:
+        choice = "physics-informed (--prior guduru)" if prior else "plain GP (--prior none)"
+    model = fit_arrays(
         arr["X"],
         arr["y_fc"],
         arr["y_wd"],
@@ -492,14 +550,25 @@ def fit_dataset(ds, *, store_path: str | None = None, **kwargs) -> Surrogate:
         y_smooth=arr["y_smooth"],
         training=arr["training"],
         store_path=store_path,
+        prior=prior,
         **kwargs,
     )
+    model.fit_options["prior_choice"] = choice
+    return model
 
 
 def fit_store(
-    store_path: str | Path, *, where: Mapping[str, float] | None = None, **kwargs
+    store_path: str | Path,
+    *,
+    where: Mapping[str, float] | None = None,
+    prior: str | None = DEFAULT_PRIOR,
+    **kwargs,
 ) -> Surrogate:
     """Open a sweep store with :func:`study.store.open_store` and fit the surrogate to it.
+
+    ``prior="auto"`` (the default, as ``ripple fit``'s): the physics-informed surrogate wherever
+    Guduru's cycle applies (:func:`choose_prior`), else the plain GP; ``"guduru"`` or None force
+    one.
 
     ``where``: only the points with these coordinate values, e.g. ``{"stiffness": 0.5}`` for
     one stiffness of a study with a stiffness axis, ``{"delta_max": 1.0}`` for one preload.
@@ -525,7 +594,7 @@ def fit_store(
         ds = ds.isel(point=np.flatnonzero(sel))
     if kwargs.get("log_inputs") is None:
         kwargs["log_inputs"] = _spec_log_axes(ds.attrs.get("spec")) or None
-    return fit_dataset(ds, store_path=str(p.resolve()), **kwargs)
+    return fit_dataset(ds, store_path=str(p.resolve()), prior=prior, **kwargs)
 
 
 def _spec_log_axes(spec_json: str | None) -> dict[str, bool]:

@@ -202,9 +202,11 @@ def fit_gpr(
 
 
 def _y_norm(y: np.ndarray) -> tuple[float, float]:
-    """The (mean, std) normalize_y uses; a zero std is replaced by 1 as scikit-learn does."""
+    """The (mean, std) normalize_y uses: for one target scikit-learn replaces only a std of
+    exactly 0 by 1 (``_handle_zeros_in_scale`` of a scalar), so a target constant to round-off
+    (std 4e-17: a prior that fits 4 runs exactly) keeps its tiny std here too."""
     m, s = float(np.mean(y)), float(np.std(y))
-    return m, (s if s > 10.0 * np.finfo(float).eps else 1.0)
+    return m, (s if s > 0.0 else 1.0)
 
 
 def gp_normalisation(gp: GaussianProcessRegressor, y: np.ndarray) -> tuple[float, float]:

@@ -5,8 +5,9 @@ and ``mu`` (Tabor parameter) are dimensionless; ``delta_max`` (the fourth input 
 to a study whose preload varies, format version 4) is the deepest approach in c_r^2 / R; the
 unit-cube coordinate ``u`` is dimensionless too, 0 and 1 at the training box's faces.
 
-Inputs that span more than a decade with a positive minimum (usually ``mu`` and ``xi1``) go
-through ``log10`` first; ``xi2`` can be zero or negative and stays linear.
+The scale parameters ``xi1``, ``mu`` and ``delta_max`` go through ``log10`` first wherever their
+training minimum is positive (:data:`SCALE_INPUTS`); ``xi2`` can be zero or negative and stays
+linear.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ __all__ = [
     "BOX_TOL",
     "INPUTS",
     "OPTIONAL_INPUTS",
+    "SCALE_INPUTS",
     "InputSpec",
     "choose_input_specs",
     "finite_inputs",
@@ -129,12 +131,21 @@ class InputSpec:
         }
 
 
+#: The inputs mapped by ``log10`` by default (where their minimum is positive): a wavenumber, the
+#: Tabor parameter and a preload are scale parameters, whose effects go by ratios.  Until issue 25
+#: the rule was "log where the range spans more than a decade", which left the ``jkr`` preset's mu
+#: (2 to 20, a decade exactly) and xi1 of a Sobol design over [3, 28.5] linear: on 128 held-out
+#: scenes of that box the physics-informed fit's F_c median error was 0.67% (Sobol) with mu
+#: linear against 0.38% with both logarithmic (benchmarks/bench_prior.py --box jkr).
+SCALE_INPUTS = ("xi1", "mu", "delta_max")
+
+
 def choose_input_specs(X: np.ndarray, log_inputs: Mapping[str, bool] | None) -> list[InputSpec]:
     """One :class:`InputSpec` per column of ``X`` (``xi1, xi2, mu[, delta_max]``), spanning its
     range.
 
-    ``log_inputs`` forces ``log10`` on or off per input; otherwise log where the range spans more
-    than a decade with a positive minimum.
+    ``log_inputs`` forces ``log10`` on or off per input; otherwise log for the inputs of
+    :data:`SCALE_INPUTS` whose minimum is positive and whose range is not a single value.
     """
     specs = []
     for j, name in enumerate(input_names(X.shape[1])):
@@ -145,8 +156,7 @@ def choose_input_specs(X: np.ndarray, log_inputs: Mapping[str, bool] | None) -> 
             if use_log and lo <= 0:
                 raise ValueError(f"log transform of {name} requested but its minimum is {lo:g}")
         else:
-            # Log only when the range spans more than a decade and is strictly positive.
-            use_log = lo > 0 and hi / lo > 10.0
+            use_log = name in SCALE_INPUTS and lo > 0 and hi > lo
         if use_log:
             specs.append(InputSpec(name, "log10", math.log10(lo), math.log10(hi)))
         else:
@@ -170,6 +180,7 @@ def query_inputs(
         ``delta_max`` missing, not > 0, or unlike the study's; any input not finite (the message
         names the parameter and what is allowed).
     """
+    _physical(xi1, xi2, mu)
     if "delta_max" in names:
         if delta_max is None:
             raise ValueError(
@@ -195,6 +206,26 @@ def query_inputs(
             f"{study_delta_max:g} (not an input); fit a study with a delta_max axis to vary it"
         )
     return cols[:3], dm
+
+
+#: The physical range of each input a query may ask (any model): a wavenumber is >= 0 (0 is the
+#: smooth sphere, no ripple) and the Tabor parameter > 0; the amplitude xi2 has either sign
+#: (< 0: a central trough).  Outside it no model answers: the query is refused, not flagged.
+PHYSICAL = {"xi1": (">= 0", lambda a: a >= 0), "mu": ("> 0", lambda a: a > 0)}
+
+
+def _physical(xi1, xi2, mu) -> None:
+    """Refuse a query outside :data:`PHYSICAL` (one line naming the input and its range)."""
+    cols = finite_inputs(xi1, xi2, mu)
+    for name, col in zip(INPUTS, cols, strict=True):
+        if name in PHYSICAL:
+            rule, ok = PHYSICAL[name]
+            good = ok(col)
+            if not np.all(good):
+                bad = float(np.ravel(col)[~np.ravel(good)][0])
+                what = {"xi1": "ripple wavenumber k c_r; 0 is the smooth sphere",
+                        "mu": "the Tabor parameter"}[name]  # fmt: skip
+                raise ValueError(f"{name} = {bad:g} must be {rule} ({what})")
 
 
 def _positive_delta_max(dm: np.ndarray) -> np.ndarray:

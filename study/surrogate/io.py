@@ -15,19 +15,20 @@ that the stored weights reproduce the refit's mean.
 
 from __future__ import annotations
 
-import json
 import math
-import os
 from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
 
-from study.surrogate.eval import READABLE_VERSIONS, SCHEMA_NAME, read_model_file
-from study.surrogate.gpr import ScaleOnlyGPR, gp_normalisation, make_gpr
+from study.surrogate.eval import READABLE_VERSIONS, SCHEMA_NAME, SCHEMA_VERSION, read_model_file
+from study.surrogate.gpr import gp_normalisation, make_gpr
 from study.surrogate.inputs import InputSpec, input_names
-from study.surrogate.kernels import kernel_from_spec, kernel_to_spec
-from study.surrogate.model import SmoothTable, Surrogate
+from study.surrogate.kernels import kernel_from_spec
+
+# the writer lives with the model (Surrogate.to_json, save): this module, the reader, imports
+# the model, and the model never imports it back
+from study.surrogate.model import SmoothTable, Surrogate, save, to_json
 from study.surrogate.prior import finite_array as _finite_array
 from study.surrogate.transforms import KINDS, TARGETS
 
@@ -41,71 +42,8 @@ __all__ = [
     "to_json",
 ]
 
-#: Version 2 added the ``LinearFactor`` kernel class and ``normalize_y = "scale"`` (the regime GP's
-#: smooth-sphere limit); version 1 files are a subset of version 2 and are still read.  Version 3
-#: added the physics prior (``prior`` and ``targets.<name>.prior``, :mod:`study.surrogate.prior`);
-#: a version-3 file without them means what a version-2 file meant.  Version 4 allows a fourth
-#: input, ``delta_max`` (a study whose preload varies); a version-4 file with three inputs means
-#: what a version-3 file meant; a version-4 file may also have no W_d GP (``OPTIONAL_TARGET``).
-SCHEMA_VERSION = 4
 #: The target a version-4 file may leave out: the W_d GP of a study without W_d (load control).
 OPTIONAL_TARGET = "asinh_dissipated_energy"
-
-
-def to_json(model: Surrogate) -> dict:
-    """The model as a JSON-ready dict (the format of ``docs/surrogate-format.md``)."""
-    targets = {}
-    for name, out in TARGETS.items():
-        if name not in model.gps:  # no W_d GP: a study without W_d (version 4)
-            continue
-        gp = model.gps[name]
-        y = model.y_train[name]
-        y_mean, y_std = gp_normalisation(gp, y)
-        targets[name] = {
-            "output": out,
-            "transform": model.transforms[name],
-            "kernel": kernel_to_spec(gp.kernel_),
-            "nugget": float(gp.alpha),
-            "normalize_y": "scale" if isinstance(gp, ScaleOnlyGPR) else True,
-            "y_mean": y_mean,
-            "y_std": y_std,
-            "y_train": y.tolist(),
-            "alpha_": np.asarray(gp.alpha_, dtype=float).ravel().tolist(),
-            "log_marginal_likelihood": float(gp.log_marginal_likelihood_value_),
-        }
-        if model.target_priors.get(name):
-            targets[name]["prior"] = model.target_priors[name]
-    out = {
-        "schema": {"name": SCHEMA_NAME, "version": SCHEMA_VERSION},
-        "units": {
-            "inputs": "xi1, xi2, mu dimensionless (Guduru/JKR units); delta_max c_r^2 / R",
-            "pull_off_force": "3 pi R w",
-            "dissipated_energy": "3 pi w c_r^2",
-            "s": "ln(F_c / F_c,smooth(mu)), dimensionless",
-        },
-        "inputs": [s.to_json() for s in model.inputs],
-        "X_train": model.X_train.tolist(),
-        "X_train_raw": model.X_raw.tolist(),
-        "targets": targets,
-        "smooth_table": model.smooth.to_json(),
-        "validation": model.validation,
-        "training": model.training,
-        "fit_options": model.fit_options,
-        "provenance": model.provenance,
-    }
-    if model.prior is not None:
-        out["prior"] = model.prior
-    return out
-
-
-def save(model: Surrogate, path: str | Path) -> Path:
-    """Write ``model`` as JSON (atomically: a temporary file renamed into place)."""
-    path = Path(path)
-    text = json.dumps(to_json(model), indent=1, allow_nan=False)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text + "\n", encoding="utf-8")
-    os.replace(tmp, path)
-    return path
 
 
 def _req(d: Mapping, key: str, where: str):
@@ -197,6 +135,7 @@ def from_json(obj: Mapping) -> Surrogate:
         Y,
         smooth,
         validation=obj.get("validation", {}),
+        quality=obj.get("quality"),
         training=obj.get("training", {}),
         provenance=obj.get("provenance", {}),
         fit_options=obj.get("fit_options", {}),

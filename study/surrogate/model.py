@@ -17,6 +17,8 @@ strengthens the contact).
 
 from __future__ import annotations
 
+import json
+import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -27,12 +29,13 @@ from sklearn.gaussian_process import GaussianProcessRegressor
 
 from study import smooth_reference
 from study.surrogate import transforms as tt
-from study.surrogate.eval import Z95
-from study.surrogate.gpr import blas_threads
+from study.surrogate.eval import SCHEMA_NAME, SCHEMA_VERSION, Z95
+from study.surrogate.gpr import ScaleOnlyGPR, blas_threads, gp_normalisation
 from study.surrogate.inputs import BOX_TOL, InputSpec, query_inputs
+from study.surrogate.kernels import kernel_to_spec
 from study.surrogate.transforms import TARGETS
 
-__all__ = ["Z95", "Prediction", "SmoothTable", "Surrogate"]
+__all__ = ["Z95", "Prediction", "SmoothTable", "Surrogate", "save", "to_json"]
 
 
 @dataclass(frozen=True)
@@ -158,6 +161,7 @@ class Surrogate:
         smooth: SmoothTable,
         *,
         validation: dict | None = None,
+        quality: dict | None = None,
         training: dict | None = None,
         provenance: dict | None = None,
         fit_options: dict | None = None,
@@ -171,6 +175,9 @@ class Surrogate:
         self.y_train = y_train
         self.smooth = smooth
         self.validation = validation or {}
+        #: the fit's verdict from its own cross-validation (:mod:`study.surrogate.quality`);
+        #: None for a fit without one (an intermediate refit, a file written before it existed)
+        self.quality = quality
         self.training = training or {}
         self.provenance = provenance or {}
         self.fit_options = fit_options or {}
@@ -312,16 +319,69 @@ class Surrogate:
     # --- export -------------------------------------------------------------------------------
     def to_json(self) -> dict:
         """The model as a JSON-ready dict (the format of ``docs/surrogate-format.md``)."""
-        from study.surrogate.io import to_json
-
         return to_json(self)
 
     def save(self, path: str | Path) -> Path:
         """Write the model as JSON (atomically: a temporary file renamed into place)."""
-        from study.surrogate.io import save
-
         return save(self, path)
 
     def __repr__(self) -> str:
         b = ", ".join(f"{k}=[{lo:g}, {hi:g}]" for k, (lo, hi) in self.bounds.items())
         return f"Surrogate(n={len(self.X_train)}, {b})"
+
+
+def to_json(model: Surrogate) -> dict:
+    """The model as a JSON-ready dict (the format of ``docs/surrogate-format.md``)."""
+    targets = {}
+    for name, out in TARGETS.items():
+        if name not in model.gps:  # no W_d GP: a study without W_d (version 4)
+            continue
+        gp = model.gps[name]
+        y = model.y_train[name]
+        y_mean, y_std = gp_normalisation(gp, y)
+        targets[name] = {
+            "output": out,
+            "transform": model.transforms[name],
+            "kernel": kernel_to_spec(gp.kernel_),
+            "nugget": float(gp.alpha),
+            "normalize_y": "scale" if isinstance(gp, ScaleOnlyGPR) else True,
+            "y_mean": y_mean,
+            "y_std": y_std,
+            "y_train": y.tolist(),
+            "alpha_": np.asarray(gp.alpha_, dtype=float).ravel().tolist(),
+            "log_marginal_likelihood": float(gp.log_marginal_likelihood_value_),
+        }
+        if model.target_priors.get(name):
+            targets[name]["prior"] = model.target_priors[name]
+    out = {
+        "schema": {"name": SCHEMA_NAME, "version": SCHEMA_VERSION},
+        "units": {
+            "inputs": "xi1, xi2, mu dimensionless (Guduru/JKR units); delta_max c_r^2 / R",
+            "pull_off_force": "3 pi R w",
+            "dissipated_energy": "3 pi w c_r^2",
+            "s": "ln(F_c / F_c,smooth(mu)), dimensionless",
+        },
+        "inputs": [s.to_json() for s in model.inputs],
+        "X_train": model.X_train.tolist(),
+        "X_train_raw": model.X_raw.tolist(),
+        "targets": targets,
+        "smooth_table": model.smooth.to_json(),
+        "validation": model.validation,
+        "quality": model.quality,
+        "training": model.training,
+        "fit_options": model.fit_options,
+        "provenance": model.provenance,
+    }
+    if model.prior is not None:
+        out["prior"] = model.prior
+    return out
+
+
+def save(model: Surrogate, path: str | Path) -> Path:
+    """Write ``model`` as JSON (atomically: a temporary file renamed into place)."""
+    path = Path(path)
+    text = json.dumps(to_json(model), indent=1, allow_nan=False)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text + "\n", encoding="utf-8")
+    os.replace(tmp, path)
+    return path

@@ -53,7 +53,20 @@ def _side_by_side(v: dict, plain: dict, model: Surrogate) -> list[str]:
 def format_report(model: Surrogate) -> str:
     """Human-readable validation report (what ``ripple fit`` prints)."""
     v, t = model.validation, model.training
+    choice = model.fit_options.get("prior_choice")
+    q = model.quality
     lines = [
+        *([f"model: {choice}"] if choice else []),
+        *(
+            [
+                f"quality: {q['verdict']} ({q.get('method', 'cross-validation')}; goals of "
+                "study.surrogate.quality)"
+            ]
+            + [f"  poor: {p}" for p in q.get("problems", [])]
+            + [f"  misses: {m}" for m in q.get("misses", [])]
+            if q
+            else []
+        ),
         f"surrogate: {t.get('n_points', len(model.X_train))} training points, "
         f"{t.get('n_excluded', 0)} excluded"
         + (

@@ -18,13 +18,29 @@ from study.surrogate.gpr import fit_gpr
 from study.surrogate.model import Z95
 from study.surrogate.transforms import TARGETS
 
-__all__ = ["CALIBRATION_QUANTILE", "S_TIE", "cross_validate", "std_scales"]
+__all__ = [
+    "CALIBRATION_QUANTILE",
+    "STD_SCALE_MAX",
+    "S_TIE",
+    "WD_FLOOR",
+    "cross_validate",
+    "leave_one_out",
+    "std_scales",
+]
 
 #: |s| below this counts as "on the boundary" in the regime score (smooth-sphere points have s = 0).
 S_TIE = 1e-9
 #: The physics-informed surrogate's standard deviations are scaled so that this quantile of the
 #: k-fold |z| (held-out error over predictive std) is the normal's, Z95 (:func:`std_scales`).
 CALIBRATION_QUANTILE = 0.95
+#: The calibration factor is capped here: a spread that would have to grow more than this to
+#: cover the held-out runs says the GP's own spread means nothing (4 runs of the ``tiny`` preset
+#: asked 3.3e17, and the file's covariance then lost every digit); :mod:`study.surrogate.quality`
+#: calls such a fit poor.
+STD_SCALE_MAX = 10.0
+#: W_d's relative errors are taken against ``max(W_d, WD_FLOOR)`` (3 pi w c_r^2): a cycle with
+#: almost no hysteresis (W_d ~ 1e-4 on the DMT side) would otherwise weigh a 1e-4 miss as 100%.
+WD_FLOOR = 0.005
 
 
 def std_scales(cv: Mapping) -> dict[str, float]:
@@ -40,7 +56,41 @@ def std_scales(cv: Mapping) -> dict[str, float]:
     F_c length-scale bound): coverage 0.93-0.97 and worst |z| 2.5-4.1 on ln F_c and s of the
     grid, Sobol and refine designs, except 6.2 for s on refine (factors 1.05-4.6).
     """
-    return {name: max(1.0, float(t["q95_abs_z"]) / Z95) for name, t in cv["targets"].items()}
+    return {
+        name: min(STD_SCALE_MAX, max(1.0, float(t["q95_abs_z"]) / Z95))
+        for name, t in cv["targets"].items()
+    }
+
+
+def leave_one_out(gp, y_full: np.ndarray) -> dict:
+    """Leave-one-out of a fitted GP at its own hyperparameters (closed form, no refit).
+
+    With ``K`` the GP's training covariance (noise and nugget on the diagonal) and ``alpha =
+    K^-1 y`` (normalised targets), the held-out residual of run ``i`` is ``alpha_i /
+    [K^-1]_ii`` and its variance ``1 / [K^-1]_ii`` (Rasmussen & Williams, eq. 5.12), scaled back
+    by the GP's ``y_std``.  It scores the model that was kept, not refits of its folds: a fit whose
+    optimum put a length scale below the design's spacing (each run on its own, the GP back to
+    its mean between them) has a good k-fold CV, whose folds each find their own optimum, but a
+    leave-one-out no better than a constant.  ``y_full`` is the target itself (the residual's
+    error is the target's: the prior is the same with or without the run), for
+    ``rmse_over_std``.
+    """
+    from scipy.linalg import cho_solve
+
+    from study.surrogate.gpr import ScaleOnlyGPR
+
+    L = gp.L_
+    Kinv = cho_solve((L, True), np.eye(len(L)))
+    d = np.diag(Kinv)
+    scale = float(gp.y_scale_) if isinstance(gp, ScaleOnlyGPR) else float(gp._y_train_std)
+    r = (np.ravel(gp.alpha_) / d) * scale
+    sd = np.sqrt(1.0 / d) * scale
+    std = max(float(np.std(y_full)), 1e-300)
+    return {
+        "rmse": float(np.sqrt(np.mean(r**2))),
+        "rmse_over_std": float(np.sqrt(np.mean(r**2)) / std),
+        "coverage95": float(np.mean(np.abs(r) <= Z95 * sd)),
+    }
 
 
 def cross_validate(
@@ -57,6 +107,7 @@ def cross_validate(
     priors: Mapping[str, tuple[np.ndarray, np.ndarray]]
     | Callable[[np.ndarray], Mapping[str, tuple[np.ndarray, np.ndarray]]]
     | None = None,
+    wd_transform: Mapping | None = None,
 ) -> dict:
     """k-fold CV of each GP: RMSE in transformed space, 95% coverage, F_c and regime errors.
 
@@ -65,7 +116,10 @@ def cross_validate(
     coefficients to its own training part (:func:`~study.surrogate.prior_fit.fit_residual_gp`).
     ``priors`` may also be a callable ``train_rows -> {name: (o, H)}`` (the bases at all points
     of a prior whose own parameters, the attenuation, are fitted to the fold's training rows).
-    Also reported: the worst |z| (held-out error over predictive std) per target.
+    Also reported: the worst |z| (held-out error over predictive std) per target, with a prior
+    the RMSE of the prior alone on the same folds (its coefficients fitted to each fold's training
+    part: ``rmse_prior_alone``), the worst F_c error, and with ``wd_transform`` (the W_d GP's
+    transform) W_d's median error relative to ``max(W_d, WD_FLOOR)``.
     """
     from sklearn.model_selection import KFold
 
@@ -76,6 +130,7 @@ def cross_validate(
     names = [k for k in TARGETS if k in Y]  # (no W_d GP for a study without W_d)
     pred = {k: np.empty(n) for k in names}
     psd = {k: np.empty(n) for k in names}
+    pprior = {}  # the prior alone, per target with one
     kf = KFold(n_splits=folds, shuffle=True, random_state=seed)
     for train, test in kf.split(U):
         fold_priors = priors(train) if callable(priors) else priors
@@ -89,6 +144,7 @@ def cross_validate(
                 )  # fmt: skip
                 m, sd = gp.predict(U[test], return_std=True)
                 pred[name][test], psd[name][test] = m + o[test] + H[test] @ c, sd
+                pprior.setdefault(name, np.empty(n))[test] = o[test] + H[test] @ c
                 continue
             gp, _ = fit_gpr(
                 U[train],
@@ -113,9 +169,24 @@ def cross_validate(
             "max_abs_z": float(np.max(az)),
             "q95_abs_z": float(np.quantile(az, CALIBRATION_QUANTILE)),
         }
+        tgt[name]["median_abs_error"] = float(np.median(np.abs(r)))
+        if name in pprior:
+            e0 = pprior[name] - Y[name]
+            tgt[name]["rmse_prior_alone"] = float(np.sqrt(np.mean(e0**2)))
+            tgt[name]["median_abs_error_prior_alone"] = float(np.median(np.abs(e0)))
     out["targets"] = tgt
     fc_pred = np.exp(pred["log_pull_off_force"])
-    out["pull_off_force_median_rel_error"] = float(np.median(np.abs(fc_pred - fc) / fc))
+    fc_err = np.abs(fc_pred - fc) / fc
+    out["pull_off_force_median_rel_error"] = float(np.median(fc_err))
+    out["pull_off_force_max_rel_error"] = float(np.max(fc_err))
+    if wd_transform is not None and "asinh_dissipated_energy" in pred:
+        from study.surrogate import transforms as tt
+
+        wd_true = tt.inverse(wd_transform, Y["asinh_dissipated_energy"])
+        wd_pred = np.maximum(tt.inverse(wd_transform, pred["asinh_dissipated_energy"]), 0.0)
+        out["dissipated_energy_median_rel_error"] = float(
+            np.median(np.abs(wd_pred - wd_true) / np.maximum(wd_true, WD_FLOOR))
+        )
     s_true = Y["s"]
     # xi2 = 0 is the smooth sphere itself (s = 0 up to solver noise): no regime to classify.
     scored = (np.abs(s_true) > S_TIE) & ~smooth_input
