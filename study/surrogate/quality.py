@@ -33,7 +33,7 @@ Example
 >>> q = assess(cv)
 >>> q["verdict"]
 'poor'
->>> print(q["problems"][0])
+>>> print(q["problems"][-1])
 ln F_c: k-fold RMSE 0.98 of the target's spread (no better than a constant; limit 0.5)
 """
 
