@@ -251,8 +251,9 @@ def refine(
     # unless it mapped xi2 through log10 (the limit needs xi2 = 0 inside a linear map).
     old_log_xi2 = bool((fit_kw["log_inputs"] or {}).get("xi2", False))
     fit_kw["smooth_limit"] = bool(opts.get("smooth_limit", not old_log_xi2))
-    if opts.get("prior"):  # a physics-informed model is refit with its prior (at the store's
-        fit_kw["prior"] = opts["prior"]  # delta_max, which fit_store reads)
+    # the model's own choice: a physics-informed model is refit with its prior (at the store's
+    # delta_max, which fit_store reads), a plain one stays plain (fit_store's default is "auto")
+    fit_kw["prior"] = opts.get("prior") or None
     folds = int(opts.get("cv_folds", 5)) if cv_folds is None else int(cv_folds)
     from study.store.lease import held
     from study.sweep import new_run_id
