@@ -52,7 +52,12 @@ from sklearn.gaussian_process.kernels import Kernel
 from study.surrogate import transforms as tt
 from study.surrogate.gpr import fit_gpr, scale_std
 from study.surrogate.inputs import INPUTS, choose_input_specs
-from study.surrogate.kernels import default_kernel, dissipation_kernel, regime_kernel
+from study.surrogate.kernels import (
+    default_kernel,
+    dissipation_kernel,
+    matern_length_scales,
+    regime_kernel,
+)
 from study.surrogate.model import Z95, SmoothTable, Surrogate
 from study.surrogate.quality import assess
 from study.surrogate.transforms import TARGETS, target_transforms
@@ -60,6 +65,7 @@ from study.surrogate.validation import (
     CALIBRATION_QUANTILE,
     STD_SCALE_MAX,
     cross_validate,
+    design_spacing,
     leave_one_out,
     std_scales,
 )
@@ -342,9 +348,11 @@ def fit_arrays(
             # the kept model's own leave-one-out (validation.leave_one_out): a collapse that
             # the folds' refits do not show
             "leave_one_out": leave_one_out(gps[name], Y_full[name]),
+            "length_scales": matern_length_scales(gps[name].kernel_, U.shape[1]),
         }
         for name in names
     }
+    validation["design_spacing"] = design_spacing(U, [s.name for s in specs])
     training = dict(training or {})
     training.setdefault("n_points", len(X))
     training.setdefault("n_excluded", 0)

@@ -47,6 +47,7 @@ __all__ = [
     "dissipation_kernel",
     "kernel_from_spec",
     "kernel_to_spec",
+    "matern_length_scales",
     "regime_kernel",
 ]
 
@@ -179,6 +180,17 @@ def regime_kernel(zero_u: float | None, n_dim: int = 3, xi1_amplitude: bool = Fa
     if xi1_amplitude:
         return k + WhiteKernel(S_PRIOR_NOISE_MIN, (S_PRIOR_NOISE_MIN, 1e-1))
     return k + WhiteKernel(1e-6, (1e-10, 1e-1))
+
+
+def matern_length_scales(k: Kernel, n_dim: int) -> list[float] | None:
+    """The ARD length scales of the (first) Matern or RBF term of a kernel tree, one per input
+    (unit-cube units), or None where the tree has none."""
+    t = type(k)
+    if t is Sum or t is Product:
+        return matern_length_scales(k.k1, n_dim) or matern_length_scales(k.k2, n_dim)
+    if t is Matern or t is RBF:
+        return np.broadcast_to(np.asarray(k.length_scale, dtype=float), (n_dim,)).tolist()
+    return None
 
 
 def _bounds_to_json(b) -> Any:

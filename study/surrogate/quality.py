@@ -58,7 +58,16 @@ _INPUT_NAMES = ("xi1", "xi2", "mu", "delta_max")
 #: ``std_scale``: the calibration factor of the spread above this (the spread would have to grow
 #: by more than 10x to cover the held-out runs: the GP's own spread means nothing, e.g. 4 runs);
 #: ``min_points``: fewer runs than this cannot be cross-validated in a meaningful way.
-FAILED = {"rmse_over_std": 0.5, "coverage": (0.80, 1.0), "std_scale": 10.0, "min_points": 10}
+#: ``below_spacing``: a length scale under this fraction of the design's spacing in that input
+#: (:func:`~study.surrogate.validation.design_spacing`): between the training values the GP falls
+#: back to its mean (the collapsed ``jkr`` fit: 0.012 against 0.25, i.e. 0.05).
+FAILED = {
+    "rmse_over_std": 0.5,
+    "coverage": (0.80, 1.0),
+    "std_scale": 10.0,
+    "min_points": 10,
+    "below_spacing": 0.2,
+}
 
 #: The goals a model's own k-fold cross-validation is held to (issue 25's, for scenes the fit
 #: never saw): F_c median and worst relative error, the regime's share right, the 95% coverage
@@ -121,6 +130,15 @@ def assess(validation: Mapping[str, Any], training: Mapping[str, Any] | None = N
                 f"{loo['rmse_over_std']:.2f} of the target's spread (no better than a constant "
                 f"between its runs; limit {FAILED['rmse_over_std']:g})"
             )
+        spacing = validation.get("design_spacing") or {}
+        for nm, ls in zip(spacing, h.get("length_scales") or [], strict=False):
+            gap = spacing[nm]
+            if gap > 0 and ls < FAILED["below_spacing"] * gap:
+                problems.append(
+                    f"{LABELS.get(name, name)}: length scale of {nm} {ls:.3g} is below "
+                    f"{FAILED['below_spacing']:g}x the spacing of its training values ({gap:.3g}): "
+                    "between them the GP falls back to its mean"
+                )
         low = _lower_bound_length_scales(list(h.get("at_bound", [])))
         if low:
             problems.append(

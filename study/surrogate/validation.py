@@ -24,6 +24,7 @@ __all__ = [
     "S_TIE",
     "WD_FLOOR",
     "cross_validate",
+    "design_spacing",
     "leave_one_out",
     "std_scales",
 ]
@@ -60,6 +61,19 @@ def std_scales(cv: Mapping) -> dict[str, float]:
         name: min(STD_SCALE_MAX, max(1.0, float(t["q95_abs_z"]) / Z95))
         for name, t in cv["targets"].items()
     }
+
+
+def design_spacing(U: np.ndarray, names: list[str]) -> dict[str, float]:
+    """Per input, the median gap between the distinct training values (unit cube): 0.25 for a
+    5-level grid axis, about 1/n for a Sobol design's.  A GP whose length scale in that input is
+    far below it knows nothing between the values it was trained at (the ``jkr`` preset's plain
+    fit: 0.012 in xi1 against 0.25, F_c median error 24% on scenes between the grid's columns,
+    while its k-fold CV, whose folds keep the columns, read 2.6%)."""
+    out = {}
+    for j, name in enumerate(names):
+        v = np.unique(np.round(U[:, j], 12))
+        out[name] = float(np.median(np.diff(v))) if v.size > 1 else 0.0
+    return out
 
 
 def leave_one_out(gp, y_full: np.ndarray) -> dict:
