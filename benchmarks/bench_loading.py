@@ -35,7 +35,7 @@ from solver.params import Scene, seed_case
 from solver.run import run_point
 from solver.settings import Settings
 
-#: The commit before the stage spring (solver/loading.py) landed.
+#: The commit before the stage spring (solver/path/loading.py) landed.
 BASE_REV = "c311973"
 
 SCENES = {

@@ -15,9 +15,10 @@ import argparse
 import time
 
 from _common import machine
+from baseline import run_baseline
 
 from solver.params import Scene, seed_case
-from solver.run import run_baseline, run_point
+from solver.run import run_point
 
 SCENES = {
     "smooth mu=1": Scene(0.0, 0.0, 1.0, label="smooth"),

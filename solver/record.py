@@ -1,6 +1,6 @@
 """The result record of a run, assembled from what the path follower walked.
 
-Units contract: in, the path follower's gap-equation units (:class:`solver.path.PathOutcome`:
+Units contract: in, the path follower's gap-equation units (:class:`solver.path.follower.PathOutcome`:
 ``D`` in eps, contact radii in sqrt(R eps), energies in (8 w / 3) R eps); out, those of
 :mod:`solver.result` (F in 3 pi R w, Delta in c_r^2 / R, C in c_r, W_d in 3 pi w c_r^2).
 """
@@ -13,7 +13,7 @@ import time
 import numpy as np
 
 from solver.params import Scene
-from solver.path import PathOutcome, Track
+from solver.path.follower import PathOutcome, Track
 from solver.result import Branch, Jump, Result
 from solver.status import MESH_ARTEFACTS, NO_LOOP, TOO_LARGE, Flag
 from solver.units import d_to_delta

@@ -75,7 +75,7 @@ class Jump:
 
     @classmethod
     def from_record(cls, rec, mu: float, rho_per_c: float) -> Jump:
-        """The jump of a :class:`solver.path.JumpRecord` (gap-equation units) in this record's
+        """The jump of a :class:`solver.path.follower.JumpRecord` (gap-equation units) in this record's
         units; ``rho_per_c`` is c_r in sqrt(R eps)."""
         return cls(
             direction=rec.direction,
@@ -95,7 +95,7 @@ class Jump:
 
 @dataclass
 class Curve:
-    """The whole equilibrium curve in arc-length order (:mod:`solver.continuation`), stable and
+    """The whole equilibrium curve in arc-length order (:mod:`solver.path.continuation`), stable and
     unstable branches alike; units as :class:`Branch`.  ``n_negative`` counts the Hessian's
     negative eigenvalues under displacement control (``stable``: none)."""
 

@@ -5,7 +5,7 @@ Units contract: inputs as in :class:`solver.params.Scene` (Guduru units); output
 
 The CLI, the Dask sweep and the notebooks all call this function.  It only conducts: the scene
 picks the model, the settings the resolution, the system (:mod:`solver.system`) the physics, the
-path follower (:mod:`solver.path`) the cycle, and :mod:`solver.record` assembles the record.
+path follower (:mod:`solver.path.follower`) the cycle, and :mod:`solver.record` assembles the record.
 
 The scene decides the model: a :class:`~solver.params.Scene` (concentric ripples about the sphere
 axis) runs on the axisymmetric radial mesh unless ``Settings(model="2d")``; a
@@ -19,26 +19,24 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Callable
 
 import numpy as np
 
-from solver.adaptive_mesh import MeshPlan
-from solver.continuation import equilibrium_curve
-from solver.loading import StageFollower
 from solver.params import Scene
-from solver.path import PathFollower, schedule
-from solver.path_states import RecordingFollower
+from solver.path.curve import equilibrium_curve
+from solver.path.follower import PathFollower
+from solver.path.loading import StageFollower
+from solver.path.remesh import Remesher
+from solver.path.states import RecordingFollower
+from solver.path.track import schedule
+from solver.path.transport import TRANSPORT_ZONES
 from solver.record import assemble, refused
-from solver.remesh import Remesher
 from solver.result import Result
-from solver.settings import Grid2D, Settings, coarse_step_flags, resolution_flags
+from solver.settings import Grid2D, Resolution, Settings, coarse_step_flags, resolution_flags
 from solver.status import MAP_SMALL, Flag
-from solver.substrate.axisym import radial_mesh
 from solver.surface import Scene2D
 from solver.system.axisym import AxisymSystem
 from solver.threads import single_thread
-from solver.transport import TRANSPORT_ZONES
 from solver.units import stiffness_to_bem
 
 MODEL_AXISYM = "axisym"
@@ -68,7 +66,15 @@ def choose_model(scene2d: Scene2D, settings: Settings) -> tuple[str, str]:
     return MODEL_2D, f"{geom}: not axisymmetric, 2D FFT grid"
 
 
-def _as_scene(params) -> tuple[Scene, Scene2D]:
+def as_scene(params) -> tuple[Scene, Scene2D]:
+    """``(scene, scene2d)`` of what :func:`run_point` accepts (a Scene, a Scene2D or a dict).
+
+    Examples
+    --------
+    >>> scene, scene2d = as_scene({"xi1": 10.0, "xi2": 0.05, "mu": 1.0})
+    >>> scene2d.is_axisymmetric
+    True
+    """
     if isinstance(params, Scene2D):
         return params.scene, params
     if isinstance(params, Scene):
@@ -106,7 +112,7 @@ def run_point(
         ``status == "failed"`` (``code`` says why) and pull-off and dissipation are NaN.
     """
     t0 = time.perf_counter()
-    scene, scene2d = _as_scene(params)
+    scene, scene2d = as_scene(params)
     if not isinstance(settings, Settings):
         settings = Settings.from_dict(settings)
     model, reason = choose_model(scene2d, settings)
@@ -120,40 +126,60 @@ def run_point(
     return run_axisym(scene, settings, reason, t0, progress)
 
 
-def run_axisym(
-    scene: Scene, settings: Settings, reason: str, t0: float, progress=None,
-    wrap: Callable[[AxisymSystem], object] | None = None,
-) -> Result:  # fmt: skip
-    """The cycle on the radial mesh.  ``wrap`` replaces each system's corrector (the benchmark's
-    dense-LU baseline, :mod:`solver.system.dense_lu`); None: the production one."""
+def radial_set_up(scene: Scene, settings: Settings):
+    """What a cycle on the radial mesh starts from: ``(res, warnings, edges, zone, resolution)``,
+    the scene's :class:`~solver.settings.Resolution`, its flags against the automatic one, the
+    start mesh's edges and fine zone (:meth:`~solver.settings.Resolution.start_edges`) and the
+    record's resolution.
+
+    Examples
+    --------
+    >>> from solver.params import seed_case
+    >>> res, warnings, edges, zone, resolution = radial_set_up(seed_case("A2"), Settings())
+    >>> resolution["n_nodes"], warnings
+    (82, [])
+    """
     res = settings.resolve(scene)
     auto = Settings(refine=settings.refine).resolve(scene)
-    warnings = resolution_flags(res, auto)
-    growth = 1.0 + (settings.tail_growth - 1.0) / settings.refine
-    plan = None
-    if res.mesh == "adaptive":
-        plan = MeshPlan(
-            h_fine=res.d_rho, h_cap=res.d_rho_cap, grading=res.grading, margin=res.fine_margin,
-            trigger=res.remesh_trigger, rho_fine=res.rho_fine, rho_max=res.rho_max,
-            tail_growth=growth, trailing=res.trailing_margin,
-        )  # fmt: skip
-        # The start is outside the force range: no refinement set yet, the coarse mesh.
-        edges, zone = plan.edges([])
-    else:
-        edges = radial_mesh(res.d_rho, res.rho_fine, res.rho_max, growth)
-    n = edges.size - 1
-    resolution = res.to_dict() | {"n_nodes": n}
-    if n > settings.max_nodes:
-        return refused(
-            scene, MODEL_AXISYM, reason, f"mesh of {n} annuli exceeds max_nodes = "
-            f"{settings.max_nodes}; raise max_nodes or coarsen d_rho", warnings, resolution, t0,
-        )  # fmt: skip
+    edges, zone = res.start_edges()
+    return (
+        res,
+        resolution_flags(res, auto),
+        edges,
+        zone,
+        res.to_dict() | {"n_nodes": edges.size - 1},
+    )
+
+
+def too_large(scene: Scene, settings: Settings, reason, warnings, resolution, t0) -> Result | None:
+    """The refused record of a mesh over ``settings.max_nodes`` annuli, else None."""
+    n = resolution["n_nodes"]
+    if n <= settings.max_nodes:
+        return None
+    return refused(
+        scene, MODEL_AXISYM, reason, f"mesh of {n} annuli exceeds max_nodes = "
+        f"{settings.max_nodes}; raise max_nodes or coarsen d_rho", warnings, resolution, t0,
+    )  # fmt: skip
+
+
+def run_axisym(scene: Scene, settings: Settings, reason: str, t0: float, progress=None) -> Result:
+    """The cycle on the radial mesh (the systems built here, the curve's included)."""
+    res, warnings, edges, zone, resolution = radial_set_up(scene, settings)
+    n = resolution["n_nodes"]
+    refusal = too_large(scene, settings, reason, warnings, resolution, t0)
+    if refusal is not None:
+        return refusal
+    plan = res.mesh_plan()
     # Where the edge moves fast enough to need a moving mesh, the predictor carries it along.
     transport = TRANSPORT_ZONES * res.cohesive_zone if plan is not None else None
 
-    def make_system(e: np.ndarray):
-        system = AxisymSystem.build(scene, e, transport)
-        return system if wrap is None else wrap(system)
+    def make_system(e: np.ndarray) -> AxisymSystem:
+        return AxisymSystem.build(scene, e, transport)
+
+    def make_curve_system(e: np.ndarray) -> AxisymSystem:
+        # The curve's own meshes carry no predictor (the transport's edge translation in a
+        # descent and the remembered tails serve the path's steps).
+        return AxisymSystem.build(scene, e)
 
     # One thread per process: small dense LAPACK calls lose badly to thread start-up.
     with single_thread():
@@ -185,7 +211,9 @@ def run_axisym(
             sched = follower.schedule
         curve, curve_flags = None, []
         if settings.branches == "all":
-            curve, curve_flags = equilibrium_curve(scene, res, settings, plan, runs, transport)
+            curve, curve_flags = equilibrium_curve(
+                scene, res, settings, make_curve_system, runs, transport
+            )
     if remesher is not None:
         resolution |= {
             "n_remesh": remesher.n_remesh,
@@ -198,21 +226,6 @@ def run_axisym(
         result.equilibrium = curve
         result.warnings.extend(curve_flags)
     return result
-
-
-def run_baseline(params: Scene | dict, settings: Settings | dict | None = None) -> Result:
-    """The benchmark's baseline: :func:`run_point` on the radial mesh with the plain dense-Newton
-    corrector (numpy LU every iteration, no predictor).  Same physics, slower."""
-    from solver.system.dense_lu import DenseLUSystem
-
-    t0 = time.perf_counter()
-    scene, scene2d = _as_scene(params)
-    if not isinstance(settings, Settings):
-        settings = Settings.from_dict(settings)
-    model, reason = choose_model(scene2d, settings)
-    if model != MODEL_AXISYM:
-        raise ValueError("baseline: the dense-LU baseline exists for model = 'axisym' only")
-    return run_axisym(scene, settings, reason, t0, wrap=DenseLUSystem)
 
 
 def _run_2d(scene2d: Scene2D, settings: Settings, reason: str, t0: float, progress) -> Result:
@@ -256,7 +269,8 @@ def _run_2d(scene2d: Scene2D, settings: Settings, reason: str, t0: float, progre
         system = System2D.build(scene2d, grid, settings.fft_workers)
         # Start outside the jump-in distance (as Resolution.choose), from the grid's lowest gap.
         if settings.d_start is None:
-            res = dataclasses.replace(res, d_start=float(system.g0.min()) - (3.0 + 3.7 * scene.mu))
+            d_start = Resolution.start_below(float(system.g0.min()), scene.mu)
+            res = dataclasses.replace(res, d_start=d_start)
         resolution["d_start"] = res.d_start
         sched = schedule(res, settings.pressure_at)
         out = PathFollower(system, sched, settings, res.d_min_step, progress=progress).run()

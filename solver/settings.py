@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, field, fields
 
+from solver.interaction import COHESIVE_ZONE, LJ
 from solver.params import Scene, check_value
 from solver.status import (
     COARSE_STEP,
@@ -24,12 +25,12 @@ from solver.status import (
     UNDER_RESOLVED_ZONE,
     Flag,
 )
-from solver.units import COHESIVE_ZONE, CR_FACTOR, DELTA_PER_D, cohesive_zone
+from solver.units import CR_FACTOR, DELTA_PER_D
 
 #: Allowed values of ``Settings.model``.
 MODELS = ("auto", "axisym", "2d")
 #: Allowed values of ``Settings.branches``: the stable path the instrument walks, or the whole
-#: equilibrium curve as well (solver.continuation).
+#: equilibrium curve as well (solver.path.continuation).
 BRANCHES = ("stable", "all")
 #: Allowed values of ``Settings.mesh``.
 MESHES = ("auto", "uniform", "adaptive")
@@ -38,7 +39,7 @@ MESHES = ("auto", "uniform", "adaptive")
 #: sweeps (at mu = 2: 5.0 against 4.0 in sqrt(R eps)), so a uniform mesh costs no more and keeps
 #: the validated numbers of the seed's cases (mu = 1 to 2.2) as they were.
 MU_ADAPTIVE = 3.0
-#: Adaptive mesh (solver.adaptive_mesh): spacing growth per unit distance from the fine zone, the
+#: Adaptive mesh (solver.path.adaptive_mesh): spacing growth per unit distance from the fine zone, the
 #: fine zone's margin around the refinement set and the remesh trigger, in cohesive zones.
 GRADING = 0.1
 #: The smooth sphere's mesh grades faster: beyond its one edge nothing varies on a scale the
@@ -139,15 +140,15 @@ class Settings:
         Threads of ``scipy.fft`` in the 2D operator.
     mesh : str
         Radial mesh: ``"uniform"`` (spacing ``d_rho`` up to ``rho_fine``), ``"adaptive"`` (spacing
-        ``d_rho`` only around the contact edges, moving with them: :mod:`solver.adaptive_mesh`) or
+        ``d_rho`` only around the contact edges, moving with them: :mod:`solver.path.adaptive_mesh`) or
         ``"auto"`` (adaptive from ``mu >= MU_ADAPTIVE`` on).
     stiffness : float
         Stiffness K of the spring between the stage and the sphere, in units of the force unit
-        over the approach unit, ``3 pi R w / (c_r^2 / R)`` (:mod:`solver.loading`): ``inf``
+        over the approach unit, ``3 pi R w / (c_r^2 / R)`` (:mod:`solver.path.loading`): ``inf``
         (default) is displacement control, ``0`` load control; radial mesh only.
     branches : str
         ``"stable"`` (default): the states the instrument visits; ``"all"``: the whole equilibrium
-        curve as well, unstable branches included (:mod:`solver.continuation`).
+        curve as well, unstable branches included (:mod:`solver.path.continuation`).
     """
 
     d_rho: float | None = None
@@ -273,11 +274,14 @@ class Resolution:
     fine_margin: float | None = None
     remesh_trigger: float | None = None
     trailing_margin: float | None = None
+    #: the graded tail's spacing growth per element (LJ.tail_growth of the settings'); a mesh
+    #: rule, not recorded (the record's settings hold ``tail_growth``)
+    tail_growth: float = 1.05
 
     @classmethod
     def choose(cls, scene: Scene, s: Settings) -> Resolution:
         mu, ref = scene.mu, s.refine
-        d_coh = cohesive_zone(mu)
+        d_coh = LJ.cohesive_zone(mu)
         wl = scene.wavelength if not scene.is_smooth else math.inf
         reasons = {}
         # Spacing: 5 elements per cohesive zone keep the edge from advancing element by element
@@ -351,11 +355,10 @@ class Resolution:
         d_d = s.d_d if s.d_d is not None else base / ref
         reasons["d_d"] = "override" if s.d_d is not None else f"{key}, refine {ref:g}"
 
-        # Start outside the jump-in distance (docs/physics.md §5.4: a rigid gap of 3 + 3.7 mu); the
-        # trough of a central-trough ripple lowers the gap by up to 2|A_hat|.
-        # (D = 0 puts the rigid gap on the axis at H = 1; see solver.run.GAP_OFFSET.)
+        # Start outside the jump-in distance; the trough of a central-trough ripple lowers the gap
+        # by up to 2|A_hat|.  (D = 0 puts the rigid gap on the axis at H = 1.)
         g0_min = 1.0 + (2.0 * scene.a_hat if scene.a_hat < 0 else 0.0)
-        d_start = s.d_start if s.d_start is not None else g0_min - (3.0 + 3.7 * mu)
+        d_start = s.d_start if s.d_start is not None else cls.start_below(g0_min, mu)
         return cls(
             d_rho=float(d_rho),
             rho_fine=float(rho_fine),
@@ -368,11 +371,63 @@ class Resolution:
             ripple_wavelength=float(wl),
             reasons=reasons,
             mesh=mesh,
+            tail_growth=LJ.tail_growth(s.tail_growth, ref),
             **adaptive,
         )
 
+    @staticmethod
+    def start_below(g0_min: float, mu: float) -> float:
+        """The start rule: the approach D at which the lowest undeformed gap ``g0_min`` (eps) lies
+        at the law's jump-in gap (:meth:`solver.interaction.LennardJones.jump_in_gap`), so the
+        cycle starts on the separated branch.
+
+        Examples
+        --------
+        >>> Resolution.start_below(1.0, 1.0)
+        -5.7
+        """
+        return g0_min - LJ.jump_in_gap(mu)
+
+    def mesh_plan(self):
+        """The moving mesh's plan (:class:`solver.path.adaptive_mesh.MeshPlan`) on an adaptive
+        mesh, else None."""
+        if self.mesh != "adaptive":
+            return None
+        from solver.path.adaptive_mesh import MeshPlan
+
+        return MeshPlan(
+            h_fine=self.d_rho, h_cap=self.d_rho_cap, grading=self.grading,
+            margin=self.fine_margin, trigger=self.remesh_trigger, rho_fine=self.rho_fine,
+            rho_max=self.rho_max, tail_growth=self.tail_growth, trailing=self.trailing_margin,
+        )  # fmt: skip
+
+    def uniform_edges(self):
+        """Annulus edges of the uniform mesh: spacing ``d_rho`` to ``rho_fine``, then the graded
+        tail to ``rho_max`` (:func:`solver.substrate.axisym.radial_mesh`)."""
+        from solver.substrate.axisym import radial_mesh
+
+        return radial_mesh(self.d_rho, self.rho_fine, self.rho_max, self.tail_growth)
+
+    def start_edges(self):
+        """``(edges, zone)``: the mesh a run starts on.  Adaptive: the plan's coarse mesh (the
+        start is outside the force range, no refinement set yet) and its fine zone; uniform: the
+        uniform mesh and None.
+
+        Examples
+        --------
+        >>> from solver.params import seed_case
+        >>> edges, zone = Settings().resolve(seed_case("A2")).start_edges()
+        >>> edges.size - 1, zone
+        (82, None)
+        """
+        plan = self.mesh_plan()
+        if plan is None:
+            return self.uniform_edges(), None
+        return plan.edges([])
+
     def to_dict(self) -> dict:
         d = asdict(self)
+        del d["tail_growth"]
         if not math.isfinite(d["ripple_wavelength"]):
             d["ripple_wavelength"] = None
         return d
@@ -479,7 +534,7 @@ class Grid2D:
             Surface amplitude (units eps) that widens the contact; default ``|A_hat|``.
         """
         ref = s.refine
-        d_coh = cohesive_zone(scene.mu)
+        d_coh = LJ.cohesive_zone(scene.mu)
         wl = scene.wavelength if wavelength is None else wavelength
         amp = abs(scene.a_hat) if amplitude is None else abs(amplitude)
         # Spacing: the same candidates as the radial mesh (Resolution.choose) and for the same

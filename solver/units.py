@@ -35,9 +35,6 @@ AHAT_PER_XI2 = 4.0 / (3.0 * math.pi) * CR_FACTOR**2
 FORCE_PER_P = -8.0 / (9.0 * math.pi)
 #: 9 pi / 8 = -1 / FORCE_PER_P: the energy balance dPi/dD = ENERGY_PER_FD * F in the BEM's units.
 ENERGY_PER_FD = -1.0 / FORCE_PER_P
-#: Irwin/Dugdale cohesive-zone length at a JKR-like edge: d / sqrt(R eps) = COHESIVE_ZONE * mu^(-3/2)
-#: (docs/physics.md, the cohesive zone).
-COHESIVE_ZONE = 0.7455
 
 
 def d_to_delta(d, mu):
@@ -75,8 +72,3 @@ def stiffness_to_bem(k, mu):
     ``K' = ENERGY_PER_FD * DELTA_PER_D * K / mu`` (from F = K (S_Delta - Delta) and
     ENERGY_PER_FD F = K' (S - D)); ``inf`` stays ``inf``."""
     return ENERGY_PER_FD * DELTA_PER_D * k / mu
-
-
-def cohesive_zone(mu: float) -> float:
-    """Cohesive-zone length in sqrt(R eps): COHESIVE_ZONE * mu^(-3/2)."""
-    return COHESIVE_ZONE * mu**-1.5

@@ -36,14 +36,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from solver.params import Scene
-from solver.path import schedule
+from solver.path.track import schedule
 from solver.reference import analytic_cycle, guduru_validity
 from solver.result import Result
 from solver.run import run_point
 from solver.settings import Settings
 from solver.status import UNDER_RESOLVED_RIPPLE, UNDER_RESOLVED_ZONE
-from solver.substrate.axisym import radial_mesh
 from solver.threads import single_thread
+from study.surrogate.eval import Z95
 
 __all__ = [
     "FULL_CONTACT",
@@ -269,9 +269,7 @@ def predicted_size(scene: Scene, settings: Settings | None = None) -> tuple[int,
     """Annuli and displacement steps a run would use, without running it."""
     settings = settings or Settings()
     res = settings.resolve(scene)
-    # The tail growth shrinks with refine exactly as in solver.run.run_point.
-    growth = 1.0 + (settings.tail_growth - 1.0) / settings.refine
-    n = radial_mesh(res.d_rho, res.rho_fine, res.rho_max, growth).size - 1
+    n = res.uniform_edges().size - 1
     return int(n), int(schedule(res, settings.pressure_at).size)
 
 
@@ -487,7 +485,7 @@ class Holdout:
     def rel_error(self) -> np.ndarray:
         return np.abs(self.fc_mean - self.fc_bem) / self.fc_bem
 
-    def coverage(self, k: float = 1.959963984540054) -> float:
+    def coverage(self, k: float = Z95) -> float:
         """Share of held-out points inside the training box with ``|z| <= k`` (0.95 expected for
         k = 1.96 if calibrated; extrapolated points are left out, the GP promises nothing there)."""
         z = self.z[np.isfinite(self.z) & ~self.extrapolated]

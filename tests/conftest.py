@@ -41,7 +41,7 @@ def recorded_min_eigenvalues(monkeypatch):
     solver's stability certificates that shares nothing with them."""
     import numpy as np
 
-    import solver.path as path
+    import solver.path.follower as path
 
     seen: list[float] = []
     orig = path.PathFollower._record

@@ -187,7 +187,7 @@ def test_every_recorded_2d_state_is_a_stable_minimum(monkeypatch):
     # S + diag(A P') of every recorded state on a small grid is positive definite.  The coarse
     # grid (h = 0.5, two thirds of a cohesive zone) makes the edge snap cell by cell: many small
     # folds, each a chance to accept a saddle.
-    import solver.path as path
+    import solver.path.follower as path
 
     seen = []
     orig = path.PathFollower._record

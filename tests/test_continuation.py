@@ -1,13 +1,13 @@
-"""The whole equilibrium curve (solver.continuation): through the folds, unstable branches
+"""The whole equilibrium curve (solver.path.continuation): through the folds, unstable branches
 included, against the displacement-controlled path, the energy balance and Guduru's curve."""
 
 import numpy as np
 import pytest
+from solver.path.continuation import inertia, trace, trace_from_path
 
-from solver.continuation import inertia, trace, trace_from_path
 from solver.params import Scene, seed_case
-from solver.path import schedule
-from solver.path_states import RecordingFollower
+from solver.path.follower import schedule
+from solver.path.states import RecordingFollower
 from solver.reference.guduru import guduru_delta, guduru_force, guduru_pull_off_load_control
 from solver.run import run_point
 from solver.settings import Settings

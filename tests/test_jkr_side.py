@@ -17,14 +17,14 @@ import numpy as np
 import pytest
 
 from solver import status
-from solver.adaptive_mesh import FITS, H_HI, H_LO, OUTSIDE, REMESH, MeshPlan, refinement_set
 from solver.params import Scene, seed_case
+from solver.path.adaptive_mesh import FITS, H_HI, H_LO, OUTSIDE, REMESH, MeshPlan, refinement_set
+from solver.path.transport import TRANSPORT_ZONES, edge_positions, predict_gap
 from solver.reference import analytic_cycle, guduru_pull_off_load_control
 from solver.run import run_point
 from solver.settings import Settings, elements_per_zone
 from solver.substrate.axisym import radial_mesh
 from solver.system.axisym import AxisymSystem
-from solver.transport import TRANSPORT_ZONES, edge_positions, predict_gap
 from solver.units import cohesive_zone
 from study.jkr_limit import extrapolate_mu
 
@@ -110,7 +110,7 @@ def test_the_margin_goes_ahead_of_an_edge_whose_direction_is_known():
 
 
 def test_a_coarsened_zone_is_a_power_of_two_coarser_and_never_beyond_the_cap():
-    # (a jump's descent across several meshes runs on these: solver.path.SETTLE_COARSEN)
+    # (a jump's descent across several meshes runs on these: solver.path.follower.SETTLE_COARSEN)
     _, ((_, _, h4),) = PLAN.edges([(5.0, 5.06)], coarsen=4.0)
     assert h4 == 4.0 * PLAN.h_fine
     _, ((_, _, h_big),) = PLAN.edges([(5.0, 5.06)], coarsen=1e6)

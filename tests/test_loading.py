@@ -1,4 +1,4 @@
-"""A stage spring between the stage and the sphere (solver.loading): load control, finite
+"""A stage spring between the stage and the sphere (solver.path.loading): load control, finite
 stiffness, the stability of every state with the spring, and the energy of its jumps."""
 
 import itertools
@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from solver.loading import Scratch, StageFollower
 from solver.params import Scene, seed_case
+from solver.path.loading import Scratch, StageFollower
 from solver.run import run_point
 from solver.settings import Settings
 from solver.status import NO_LOOP

@@ -1,24 +1,27 @@
 """The System protocol: both systems and the benchmark's baseline implement what the path follower
 calls, and the baseline solves the same physics as the production corrector."""
 
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from solver.params import Scene, seed_case
-from solver.run import run_baseline, run_point
+from solver.run import run_point
 from solver.settings import Grid2D, Settings
 from solver.surface import Scene2D
 from solver.system import System, SystemState
 from solver.system.axisym import AxisymSystem
-from solver.system.dense_lu import DenseLUSystem
 from solver.system.system2d import System2D
+
+# the baseline lives with the benchmark that measures against it
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+from baseline import DenseLUSystem, run_baseline
 
 
 def _axisym(scene: Scene) -> AxisymSystem:
-    res = Settings().resolve(scene)
-    from solver.substrate.axisym import radial_mesh
-
-    return AxisymSystem.build(scene, radial_mesh(res.d_rho, res.rho_fine, res.rho_max, 1.05))
+    return AxisymSystem.build(scene, Settings().resolve(scene).uniform_edges())
 
 
 def test_every_system_declares_the_protocol():
@@ -27,7 +30,6 @@ def test_every_system_declares_the_protocol():
     grid = Grid2D.choose(scene, Settings(grid_n=32, grid_h=0.4))
     for system in (ax, DenseLUSystem(ax), System2D.build(Scene2D(scene), grid)):
         assert isinstance(system, System), type(system).__name__
-        assert isinstance(system.predicts, bool)
 
 
 def test_states_of_both_systems_declare_the_protocol():

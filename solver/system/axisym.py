@@ -23,8 +23,9 @@ from functools import cached_property
 import numpy as np
 import scipy.linalg as sl
 
-from solver.interaction import lj_all
+from solver.interaction.kernel import lj_all
 from solver.params import Scene
+from solver.path.transport import TRANSPORT_ZONES, edge_positions, edge_velocities, predict_gap
 from solver.status import (
     FROM_KERNEL,
     GAP_CLOSED,
@@ -43,7 +44,6 @@ from solver.surface import initial_gap
 from solver.system import reduced_kernels as kern
 from solver.system.descent import backtrack, step_limit
 from solver.system.reduced_hessian import ActiveFactor, CompliancePrefix
-from solver.transport import TRANSPORT_ZONES, edge_positions, edge_velocities, predict_gap
 
 _potrf = sl.lapack.dpotrf
 _potrs = sl.lapack.dpotrs
@@ -91,7 +91,7 @@ class State:
     iterations: int = 0
     residual: float = 0.0
     #: the mesh's collocation radii (a reference, not a copy): where the state's edges lie, for
-    #: the predictor of a later state on another mesh (solver.transport)
+    #: the predictor of a later state on another mesh (solver.path.transport)
     rho: np.ndarray | None = None
 
     @property
@@ -101,7 +101,7 @@ class State:
 
     @cached_property
     def edges(self) -> np.ndarray:
-        """Where the gap crosses :data:`solver.transport.H_MID` on the state's own mesh (the
+        """Where the gap crosses :data:`solver.path.transport.H_MID` on the state's own mesh (the
         predictor's history; formed once, a state serves several predictions)."""
         return edge_positions(self.rho, self.h)
 
@@ -129,9 +129,6 @@ class AxisymSystem:
 
     Implements :class:`solver.system.protocol.System` on the radial mesh."""
 
-    #: Newton starts from a prediction (tangent or transport) and the branch test compares with it.
-    predicts = True
-
     @classmethod
     def build(cls, scene: Scene, edges: np.ndarray, transport: float | None = None) -> AxisymSystem:
         """The system of ``scene`` on the annuli with radii ``edges`` (sqrt(R eps))."""
@@ -141,7 +138,7 @@ class AxisymSystem:
     def __init__(self, op: AxisymOperator, g0: np.ndarray, transport: float | None = None):
         self.op = op
         #: the largest distance over which the predictor carries an edge's profile along
-        #: (solver.transport); None: the tangent predicts
+        #: (solver.path.transport); None: the tangent predicts
         self.transport = transport
         self.g0 = np.asarray(g0, float)
         self.n = op.n
@@ -149,7 +146,7 @@ class AxisymSystem:
         self.diag_idx = np.diag_indices(self.n)
         self.compliance = op.compliance
         self.prefix = CompliancePrefix(self.compliance, op.chol_upper.T)
-        self.prefix.remember = transport is not None  # the moving mesh (solver.remesh)
+        self.prefix.remember = transport is not None  # the moving mesh (solver.path.remesh)
 
     @property
     def stiff(self) -> np.ndarray:
@@ -309,7 +306,7 @@ class AxisymSystem:
         self, s: State, t: np.ndarray, step: float, history: list[State]
     ) -> np.ndarray | None:
         """The unknown predicted ``step`` in D ahead by carrying the edges along
-        (:func:`solver.transport.predict_gap`; ``history``, earlier states of the branch on this
+        (:func:`solver.path.transport.predict_gap`; ``history``, earlier states of the branch on this
         mesh or an earlier one, gives the edge's path), or None where the tangent predicts."""
         if self.transport is None:
             return None
@@ -404,10 +401,10 @@ class AxisymSystem:
     def _translate(
         self, u: np.ndarray, d: float, e: float, step: np.ndarray
     ) -> tuple[np.ndarray | None, float]:
-        """Carry each edge (where the gap crosses :data:`solver.transport.H_MID`) the way the
+        """Carry each edge (where the gap crosses :data:`solver.path.transport.H_MID`) the way the
         descent's last step moves it, by :data:`TRANSLATE_ZONES` cohesive zones in turn while
         the energy falls: the profile within the transport width shifted whole, the shift
-        tapered off beyond (as the predictor's for a receding edge, :mod:`solver.transport`).
+        tapered off beyond (as the predictor's for a receding edge, :mod:`solver.path.transport`).
 
         Returns ``(u, e)`` of the lowest energy found, or ``(None, e)`` where no move lowers it.
         Only a move that lowers the energy is kept, so the descent stays a descent and ends at a

@@ -34,13 +34,10 @@ class SystemState(Protocol):
 @runtime_checkable
 class System(Protocol):
     """Substrate + interaction + undeformed gap at fixed approach ``D``: the energy, its
-    stationary points and their stability (:class:`solver.path.PathFollower` drives it)."""
+    stationary points and their stability (:class:`solver.path.follower.PathFollower` drives it)."""
 
     #: number of unknowns
     n: int
-    #: True: Newton starts from a prediction (tangent or transport) and the branch test compares
-    #: the converged state with it; False (the dense-LU baseline): plain Newton from the last state
-    predicts: bool
 
     def newton(
         self, x0: np.ndarray, d: float, tol: float, max_iter: int, chol: Any = None

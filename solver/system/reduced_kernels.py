@@ -16,7 +16,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from solver.interaction import lj_all
+from solver.interaction.kernel import lj_all
 
 # Status codes of :func:`newton_core` and :func:`pcg` (solver.status: FROM_KERNEL names them).
 from solver.status import K_GAP_CLOSED as GAP_CLOSED

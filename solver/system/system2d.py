@@ -58,7 +58,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import eigh_tridiagonal
 
-from solver.interaction import lj_all
+from solver.interaction.kernel import lj_all
 from solver.settings import Grid2D
 from solver.status import GAP_CLOSED, INDEFINITE, MAX_ITER, UNSTABLE, NotConverged
 from solver.substrate.fft2d import FreeFFTOperator
@@ -164,9 +164,6 @@ class System2D:
     lanczos_steps : int
         Lanczos steps of the stability check at each accepted state.
     """
-
-    #: Newton starts from the tangent's prediction and the branch test compares with it.
-    predicts = True
 
     @classmethod
     def build(cls, scene2d: Scene2D, grid: Grid2D, workers: int = 1) -> System2D:

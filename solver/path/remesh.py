@@ -4,7 +4,7 @@ Units contract: gap-equation units (``D``, ``H``, ``u`` in eps; ``rho`` in sqrt(
 (8 w / 3) R eps.  The method is described in docs/jkr-side.md.
 
 After each accepted state the path follower asks :meth:`Remesher.fit` whether the state's
-refinement set (:func:`solver.adaptive_mesh.refinement_set`) still lies well inside the mesh's fine
+refinement set (:func:`solver.path.adaptive_mesh.refinement_set`) still lies well inside the mesh's fine
 zones.  If not, :meth:`Remesher.rebuild` lays out a new mesh around the state, carries the gap over
 by linear interpolation (the gap, not the displacement: interpolating positive gaps keeps them
 positive; where the zones of the two meshes overlap their nodes coincide and the carried gap is
@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from solver.adaptive_mesh import MeshPlan, Zone, refinement_set
+from solver.path.adaptive_mesh import MeshPlan, Zone, refinement_set
 from solver.status import NotConverged
 from solver.system.axisym import AxisymSystem, State
 
@@ -88,7 +88,7 @@ class Remesher:
 
     def fit(self, system: AxisymSystem, st: State) -> int:
         """How the mesh's fine zone holds the state's refinement set
-        (:meth:`solver.adaptive_mesh.MeshPlan.fit`: FITS, REMESH or OUTSIDE)."""
+        (:meth:`solver.path.adaptive_mesh.MeshPlan.fit`: FITS, REMESH or OUTSIDE)."""
         return self.plan.fit(self.zone, refinement_set(system.op.rho, st.h))
 
     def fit_gap(self, system: AxisymSystem, h: np.ndarray) -> int:

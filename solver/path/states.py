@@ -1,14 +1,14 @@
 """The displacement-controlled path's states, kept for the whole equilibrium curve.
 
 Units contract: gap-equation units (``D``, ``u`` in eps, energies in (8 w / 3) R eps, contact radii
-in sqrt(R eps)); forces ``F`` in 3 pi R w: those of :class:`solver.path.Track`.
+in sqrt(R eps)); forces ``F`` in 3 pi R w: those of :class:`solver.path.follower.Track`.
 
 Every state the path records is a certified stable equilibrium, and so a state of the whole
 equilibrium curve; between two jumps (or a jump and an end of the cycle) a direction's states form
-a *run* on one stable branch.  :class:`RecordingFollower` is :class:`~solver.path.PathFollower`
+a *run* on one stable branch.  :class:`RecordingFollower` is :class:`~solver.path.follower.PathFollower`
 unchanged (the same steps, the same records) that also keeps, per run, its states' ``D``, force,
 energy and contact radius, every state's displacement, and at the runs' ends the mesh (system) and
-the fine zone the state lives on, from which :mod:`solver.continuation` resumes the curve across
+the fine zone the state lives on, from which :mod:`solver.path.continuation` resumes the curve across
 the unstable stretches.  Interior states keep no system (on the moving mesh a system per rebuild
 would hold its dense matrices): only ends can be resumed from.
 """
@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from solver.path import PathFollower, Track
+from solver.path.follower import PathFollower, Track
 
 __all__ = ["PathRun", "RecordingFollower", "RunEnd"]
 
@@ -57,7 +57,7 @@ class PathRun:
 
 
 class RecordingFollower(PathFollower):
-    """:class:`~solver.path.PathFollower` that keeps its states by run (:attr:`runs`)."""
+    """:class:`~solver.path.follower.PathFollower` that keeps its states by run (:attr:`runs`)."""
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)

@@ -20,7 +20,7 @@ position, or in the load) the state jumps at fixed control: the combined energy 
 moving D downhill (``-sign g``) along displacement-controlled branches (their own jumps included)
 until ``g`` changes sign on one branch, where the landing state is the root (Illinois' regula
 falsi); the jump is recorded with the combined energy it released.  ``K = inf`` is not run here:
-it is :class:`solver.path.PathFollower` as it was.
+it is :class:`solver.path.follower.PathFollower` as it was.
 
 Load control (``K = 0``): from the separated start the load is never held (every separated state
 has ``dF/dD < 0``), so the sphere jumps in at the start's load; the load then rises until D reaches
@@ -34,7 +34,7 @@ import math
 
 import numpy as np
 
-from solver.path import JumpRecord, PathFollower, PathOutcome, Track
+from solver.path.follower import JumpRecord, PathFollower, PathOutcome, Track
 from solver.status import NOT_CONVERGED, UNSTABLE, NotConverged
 from solver.system.protocol import System, SystemState
 from solver.units import ENERGY_PER_FD, FORCE_PER_P
@@ -92,7 +92,7 @@ class StageFollower(PathFollower):
     and the sphere: approach until D reaches the schedule's end, retraction until the sphere is
     off the surface with the stage back at its start (``k > 0``) or detached (``k = 0``).
 
-    The walk in D reuses :class:`~solver.path.PathFollower`'s steps (predictor, corrector, branch
+    The walk in D reuses :class:`~solver.path.follower.PathFollower`'s steps (predictor, corrector, branch
     test, moving mesh); its displacement-controlled jumps serve only the descents of the stage's
     own jumps, which are what this follower records."""
 

@@ -22,7 +22,7 @@ so a mesh holds a few hundred annuli at any mu.
 
 As the edge moves, the refinement set drifts towards the boundary of the fine zone; once it comes
 within ``trigger`` of it (:meth:`MeshPlan.needs_remesh`), the path follower builds a new mesh
-around the current state (:mod:`solver.remesh`).
+around the current state (:mod:`solver.path.remesh`).
 """
 
 from __future__ import annotations

@@ -12,7 +12,7 @@ onto another branch).  A failing step is halved down to ``d_d / 2**bisect_levels
 fold; there the system jumps: the energy is descended at fixed D from the last stable state to the
 next stable state, and the jump is recorded.
 
-On the JKR side a :class:`~solver.remesh.Remesher` moves the radial mesh's fine zone with the
+On the JKR side a :class:`~solver.path.remesh.Remesher` moves the radial mesh's fine zone with the
 contact edge (docs/jkr-side.md): a step whose state the mesh no longer resolves is shortened, a
 state near the zone's boundary is solved again on a new mesh, and where the new mesh holds no
 state near it (the finer discretization's branch ended first) the descent there is the jump.  A
@@ -23,13 +23,12 @@ but an element-scale snap of the edge (lattice trapping): counted as a mesh arte
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 
 import numpy as np
 
-from solver.adaptive_mesh import FITS, OUTSIDE
-from solver.remesh import REMESH_CLOSE, Remesher, RemeshOutcome
-from solver.settings import Resolution
+from solver.path.adaptive_mesh import FITS, OUTSIDE
+from solver.path.remesh import REMESH_CLOSE, Remesher, RemeshOutcome
+from solver.path.track import JumpRecord, PathOutcome, Track, schedule
 from solver.status import NOT_CONVERGED, NOT_DETACHED, Flag, NotConverged
 from solver.system.protocol import System, SystemState
 from solver.units import ENERGY_PER_FD
@@ -67,71 +66,9 @@ SETTLE_COARSEN = 2.0
 MOVE_PER_D = 3.0
 
 
-def schedule(res: Resolution, pressure_at=()) -> np.ndarray:
-    """D values from an integer counter: D_k = d_start + k d_d up to d_max, plus requested D."""
-    n = math.ceil((res.d_max - res.d_start) / res.d_d - 1e-9)
-    d = res.d_start + res.d_d * np.arange(n + 1)
-    d[-1] = min(d[-1], res.d_max) if n > 0 else d[-1]
-    d = np.concatenate([d[:-1], [res.d_max]])
-    extra = [x for x in pressure_at if res.d_start < x < res.d_max]
-    return np.unique(np.concatenate([d, extra]))
-
-
-@dataclass
-class JumpRecord:
-    """A jump as the path follower finds it, in gap-equation units (``D`` in eps, contact radii
-    in sqrt(R eps), energies in (8 w / 3) R eps); :meth:`solver.result.Jump.from_record` converts."""
-
-    direction: str  # "approach" or "retraction"
-    d: float  # where the state jumped
-    d_before: float  # the last state on the old branch (the fold lies in [d_before, d])
-    force_before: float
-    force_after: float
-    contact_radius_before: float
-    contact_radius_after: float
-    energy_before: float
-    energy_after: float
-    #: energy released below the old branch's continuation
-    dissipation: float
-    #: largest change of the surface displacement (eps)
-    size: float
-    #: with a stage spring (solver.loading): the stage position at the jump (eps); NaN under
-    #: displacement control (the jump is at fixed D) and under load control (at fixed load)
-    stage: float = math.nan
-
-
-@dataclass
-class Track:
-    """Recorded states of one direction."""
-
-    d: list = field(default_factory=list)
-    force: list = field(default_factory=list)
-    energy: list = field(default_factory=list)
-    contact_radius: list = field(default_factory=list)
-    contact_fraction: list = field(default_factory=list)
-
-
-@dataclass
-class PathOutcome:
-    approach: Track
-    retraction: Track
-    jumps: list
-    pressures: dict
-    n_iterations: int
-    max_residual: float
-    n_bisections: int
-    converged: bool
-    message: str
-    warnings: list
-    #: element-scale snaps of the edge (descents at the smallest step that were no jump)
-    n_snaps: int = 0
-    #: the failure's code (solver.status) when ``converged`` is False, else ""
-    code: str = ""
-
-
 class PathFollower:
     """Walks the schedule on a :class:`~solver.system.protocol.System` (the radial mesh's, the 2D
-    grid's or the benchmark's dense-LU baseline).  Branch and jump tests compare displacements,
+    grid's).  Branch and jump tests compare displacements,
     in eps, whatever the system's unknown is."""
 
     def __init__(
@@ -310,48 +247,53 @@ class PathFollower:
         return new
 
     # --- one continuation step ----------------------------------------------------------------
-    def _try_step(self, cur: SystemState, d: float) -> SystemState | None:
-        predicts = self.sys.predicts
-        if not predicts:
-            x_pred = cur.x  # plain Newton from the previous state (the dense-LU baseline)
-            move = 0.0
+    def _predict(self, cur: SystemState, d: float):
+        """The step's start for Newton ``(x_pred, u_pred, move, t)``: the system's own predictor
+        (the edge carried along where it moves fast, with the previous state's edge for a
+        second-order shift) or the tangent's, second order from the previous state's tangent;
+        ``u_pred`` the predicted displacement, ``move`` its largest change (eps), ``t`` the
+        tangent.  None: the prediction already leaves the fine zone."""
+        t = self.sys.tangent(cur)
+        step = d - cur.d
+        x_pred = self.sys.predict(cur, t, step, self._history)
+        if x_pred is not None:
+            dx = x_pred - cur.x
         else:
-            t = self.sys.tangent(cur)
-            step = d - cur.d
-            # the edge carried along where it moves fast (with the previous state's edge for a
-            # second-order shift)
-            x_pred = self.sys.predict(cur, t, step, self._history)
-            if x_pred is not None:
-                dx = x_pred - cur.x
-            else:
-                dx = t * step
-                if self._prev is not None and self._prev[0] != cur.d:
-                    # Second-order predictor from the tangent of the previous state on the branch.
-                    d_prev, t_prev = self._prev
-                    dx += 0.5 * step**2 * (t - t_prev) / (cur.d - d_prev)
-                x_pred = cur.x + dx
-            # Branch tests compare displacements (eps) whatever the system's unknown is.
-            du = self.sys.displacement(dx)
-            u_pred = cur.u + du
-            move = float(np.max(np.abs(du)))
-            if self._beyond_mesh(cur, u_pred, d):
-                return None
+            dx = t * step
+            if self._prev is not None and self._prev[0] != cur.d:
+                # Second-order predictor from the tangent of the previous state on the branch.
+                d_prev, t_prev = self._prev
+                dx += 0.5 * step**2 * (t - t_prev) / (cur.d - d_prev)
+            x_pred = cur.x + dx
+        # Branch tests compare displacements (eps) whatever the system's unknown is.
+        du = self.sys.displacement(dx)
+        u_pred = cur.u + du
+        if self._beyond_mesh(cur, u_pred, d):
+            return None
+        return x_pred, u_pred, float(np.max(np.abs(du))), t
+
+    def _off_branch(self, cur: SystemState, new: SystemState, u_pred, move: float) -> bool:
+        """Whether Newton's ``new`` lies too far from the prediction to be on ``cur``'s branch."""
+        dev = float(np.max(np.abs(new.u - u_pred)))
+        return dev > BRANCH_REL * move + BRANCH_ABS
+
+    def _try_step(self, cur: SystemState, d: float) -> SystemState | None:
+        pred = self._predict(cur, d)
+        if pred is None:
+            return None
+        x_pred, u_pred, move, t = pred
         try:
             # (the radial system reuses the last Hessian factor; the 2D one has none)
             new = self.sys.newton(x_pred, d, self.s.tol, self.s.max_iter, chol=cur.chol)
         except NotConverged:
             return None
-        if not predicts:
-            move = float(np.max(np.abs(new.u - cur.u)))
-            dev = 0.0 if move < 0.1 else math.inf
-        else:
-            dev = float(np.max(np.abs(new.u - u_pred)))
-        if dev > BRANCH_REL * move + BRANCH_ABS:
+        if self._off_branch(cur, new, u_pred, move):
             # Converged, but far from the prediction: another branch, unless the move is within
             # the prediction's own size and the energy balance holds across the step.  Where the
             # edge crosses a fine mesh the discrete edge's speed is modulated by its place between
             # nodes, and the tangent, exact at the state, overshoots the step's mean move by up to
             # 2.5x (measured at mu = 14); a branch switch would lower the energy.
+            dev = float(np.max(np.abs(new.u - u_pred)))
             if self.remesher is None or dev > BRANCH_REL_ENERGY * move + BRANCH_ABS:
                 return None
             if self._energy_drop(cur, new):
@@ -366,9 +308,8 @@ class PathFollower:
         ok, remesh = self._check_mesh(cur, new, d)
         if not ok:
             return None  # the step was too long for the mesh: a shorter one
-        if predicts:
-            self._prev = (cur.d, t)
-            self._history = [*self._history[-1:], cur]
+        self._prev = (cur.d, t)
+        self._history = [*self._history[-1:], cur]
         self._remesh = remesh
         return new
 

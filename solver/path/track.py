@@ -1,0 +1,78 @@
+"""What a walk along the schedule records: the schedule itself, each direction's states, the jumps.
+
+Units contract: gap-equation units (``D`` in eps, contact radii in sqrt(R eps), energies in
+(8 w / 3) R eps); forces ``F`` in 3 pi R w.  :mod:`solver.record` converts to the result's.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from solver.settings import Resolution
+
+__all__ = ["JumpRecord", "PathOutcome", "Track", "schedule"]
+
+
+def schedule(res: Resolution, pressure_at=()) -> np.ndarray:
+    """D values from an integer counter: D_k = d_start + k d_d up to d_max, plus requested D."""
+    n = math.ceil((res.d_max - res.d_start) / res.d_d - 1e-9)
+    d = res.d_start + res.d_d * np.arange(n + 1)
+    d[-1] = min(d[-1], res.d_max) if n > 0 else d[-1]
+    d = np.concatenate([d[:-1], [res.d_max]])
+    extra = [x for x in pressure_at if res.d_start < x < res.d_max]
+    return np.unique(np.concatenate([d, extra]))
+
+
+@dataclass
+class JumpRecord:
+    """A jump as the path follower finds it, in gap-equation units (``D`` in eps, contact radii
+    in sqrt(R eps), energies in (8 w / 3) R eps); :meth:`solver.result.Jump.from_record` converts."""
+
+    direction: str  # "approach" or "retraction"
+    d: float  # where the state jumped
+    d_before: float  # the last state on the old branch (the fold lies in [d_before, d])
+    force_before: float
+    force_after: float
+    contact_radius_before: float
+    contact_radius_after: float
+    energy_before: float
+    energy_after: float
+    #: energy released below the old branch's continuation
+    dissipation: float
+    #: largest change of the surface displacement (eps)
+    size: float
+    #: with a stage spring (solver.path.loading): the stage position at the jump (eps); NaN under
+    #: displacement control (the jump is at fixed D) and under load control (at fixed load)
+    stage: float = math.nan
+
+
+@dataclass
+class Track:
+    """Recorded states of one direction."""
+
+    d: list = field(default_factory=list)
+    force: list = field(default_factory=list)
+    energy: list = field(default_factory=list)
+    contact_radius: list = field(default_factory=list)
+    contact_fraction: list = field(default_factory=list)
+
+
+@dataclass
+class PathOutcome:
+    approach: Track
+    retraction: Track
+    jumps: list
+    pressures: dict
+    n_iterations: int
+    max_residual: float
+    n_bisections: int
+    converged: bool
+    message: str
+    warnings: list
+    #: element-scale snaps of the edge (descents at the smallest step that were no jump)
+    n_snaps: int = 0
+    #: the failure's code (solver.status) when ``converged`` is False, else ""
+    code: str = ""
