@@ -1,0 +1,185 @@
+"""Each stability guard the README calls proved refuses a state known to be unstable.
+
+A guard that always said "stable" would pass the path tests: on the path Newton's conjugate
+gradients meet the negative curvature of an unstable iterate first (``INDEFINITE``), so the
+certificate at the converged state is rarely the one that refuses.  Here each guard is handed an
+unstable state directly; "known to be unstable" is decided independently of the solver, by a dense
+eigen-decomposition of the Hessian ``S + diag(A P')``.  Each test fails with its guard switched
+off (checked by hand: ``AxisymSystem._certified`` not raising, ``stable_by_bound`` returning True,
+the active block's tail shift set to 0, ``System2D._accept`` accepting, the spring's
+``StageFollower.slope`` returning a positive number, ``PathFollower._off_branch`` returning False).
+"""
+
+import numpy as np
+import pytest
+
+from solver.params import Scene, seed_case
+from solver.path.follower import PathFollower
+from solver.path.loading import StageFollower
+from solver.path.tracer import trace
+from solver.path.track import schedule
+from solver.settings import Grid2D, Settings
+from solver.status import UNSTABLE, NotConverged
+from solver.surface import Scene2D
+from solver.system.axisym import AxisymSystem
+from solver.system.reduced_hessian import TAIL
+from solver.system.system2d import System2D
+from solver.units import stiffness_to_bem
+
+_cache: dict = {}
+
+
+def a2_saddle():
+    """A2's radial system on the path's uniform mesh and a state of its curve's unstable stretch
+    between the two folds near D = -2 (the middle one of the stretch), with its own index."""
+    if "a2" not in _cache:
+        scene, s = seed_case("A2"), Settings()
+        res = s.resolve(scene)
+        system = AxisymSystem.build(scene, res.uniform_edges())
+        tr = trace(system, res.d_start, res.d_max, res.d_d, s.tol, scene.mu, keep=True)
+        assert tr.complete, tr.message
+        unstable = np.flatnonzero(np.asarray(tr.n_negative) > 0)
+        i = int(unstable[unstable.size // 2])
+        _cache["a2"] = (system, tr, i, int(unstable[0]))
+    return _cache["a2"]
+
+
+def dense_lowest(system: AxisymSystem, dp: np.ndarray) -> float:
+    return float(np.linalg.eigvalsh(system.hessian(dp))[0])
+
+
+def test_the_saddle_is_an_unstable_equilibrium():
+    system, tr, i, _ = a2_saddle()
+    u, d = tr.u[i], tr.d[i]
+    p, dp, _psi = system.law(system.gap(u, d))
+    # an equilibrium: the corrector's tolerance is 1e-7 on u (the stiffness is O(1-10) per
+    # annulus), measured residual 9e-10
+    assert np.max(np.abs(system.stiff @ u - system.area * p)) < 1e-6
+    # unstable, independently of the solver: measured lowest eigenvalue -0.049 (the next +0.071)
+    assert dense_lowest(system, dp) < -0.01
+
+
+def test_radial_certificate_refuses_the_saddle():
+    system, tr, i, _ = a2_saddle()
+    with pytest.raises(NotConverged) as exc:
+        system.state(tr.u[i], tr.d[i])
+    assert exc.value.code == UNSTABLE
+
+
+def test_perron_frobenius_bound_does_not_vouch_for_the_saddle():
+    # a sufficient condition of stability: it may fail on stable states, never hold on an unstable
+    system, tr, i, _ = a2_saddle()
+    _p, dp, _psi = system.law(system.gap(tr.u[i], tr.d[i]))
+    assert not system.stable_by_bound(dp)
+    # and it holds where it should: the separated start, far outside the force range
+    _p, dp0, _psi = system.law(system.gap(tr.u[0], tr.d[0]))
+    assert system.stable_by_bound(dp0) and dense_lowest(system, dp0) > 0.0
+
+
+def test_newton_accepts_no_state_at_the_saddle():
+    # Newton started on the saddle with a stable neighbour's factor (the path's situation)
+    system, tr, i, first_unstable = a2_saddle()
+    k = first_unstable - 4  # four states before the fold: stable, certified
+    neighbour = system.state(tr.u[k], tr.d[k])
+    with pytest.raises(NotConverged):
+        system.newton(tr.u[i], tr.d[i], 1e-7, 30, chol=neighbour.chol)
+
+
+def test_active_block_certificate_counts_the_tail_it_leaves_out():
+    """A Hessian whose leading block alone is positive definite but whose whole is not: the
+    negative weight beyond the block (within the tail bound TAIL, so the block is what the
+    certificate factors) makes it indefinite, and only the shift ``eps_F`` sees it."""
+    system, tr, i, _ = a2_saddle()
+    pre = system.prefix
+    _p, dp, _psi = system.law(system.gap(tr.u[i], tr.d[i]))
+    w = system.area * dp
+    # the saddle's weights rescaled so that the leading block K is barely positive definite,
+    # then the five annuli just beyond it given a negative weight whose trace bound is 0.9 TAIL
+    m = pre.prefix(w) + 1
+    lower = pre.lower
+    k_of = lambda ww: np.eye(m) + lower[:m, :m].T @ (ww[:m, None] * lower[:m, :m])  # noqa: E731
+    lo, hi = 0.0, 1.0  # scale of w[:m]: K(0) = I is definite, K(1) is not (the saddle)
+    assert np.linalg.eigvalsh(k_of(w))[0] < 0.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lam = np.linalg.eigvalsh(k_of(mid * w))[0]
+        lo, hi = (mid, hi) if lam > 2e-3 else (lo, mid)
+    w2 = np.zeros_like(w)
+    w2[:m] = lo * w[:m]
+    tail = np.arange(m, m + 5)
+    w2[tail] = -0.9 * TAIL / (tail.size * pre.cf_diag[tail])
+    assert pre.prefix(w2) <= m  # the certificate's first block leaves those annuli out
+    lam_block = np.linalg.eigvalsh(k_of(w2))[0]
+    lam_whole = float(np.linalg.eigvalsh(np.eye(pre.n) + lower.T @ (w2[:, None] * lower))[0])
+    assert 0.0 < lam_block < 0.01  # measured 2e-3: the block alone is positive definite ...
+    assert lam_whole < -1e-3  # ... the whole is not (dense, measured -4.3e-3)
+    assert pre.factor(w2, certify=True) is None
+
+
+def test_2d_certificate_refuses_an_indefinite_hessian():
+    """The 2D grid's certificate (Perron-Frobenius bound, else Lanczos) on the undeformed surface
+    at a rigid gap of 1.3 at its lowest, where the LJ law's negative stiffness (P' < 0 beyond
+    H = 3^(1/6)) over the central cells outweighs the elastic stiffness: not an equilibrium, but
+    a Hessian known to be indefinite, which a state's certificate must refuse."""
+    scene = Scene(0.0, 0.0, 1.0)
+    system = System2D.build(Scene2D(scene), Grid2D.choose(scene, Settings(grid_n=15, grid_h=0.3)))
+    d = float(system.g0.min()) - 1.3
+    x = np.zeros(system.n)
+    u = system.displacement(x)
+    _p, dp, _psi = system.law(system.gap(u, d))
+    cf = system.op.dense()
+    stiff = np.linalg.inv(0.5 * (cf + cf.T))
+    hess = stiff + np.diag(system.area * dp)
+    # measured -0.015; dense on 225 cells, independent of the FFT operator's Lanczos
+    assert np.linalg.eigvalsh(0.5 * (hess + hess.T))[0] < -0.005
+    assert not system.stable_by_bound(dp)
+    assert system.lowest_eigenvalue(dp)[0] < 0.0
+    with pytest.raises(NotConverged) as exc:
+        system._accept(x, u, d, 1, 0.0)
+    assert exc.value.code == UNSTABLE
+
+
+def test_stage_spring_certificate_refuses_a_state_unstable_with_the_spring():
+    """With a soft spring a state stable under displacement control is unstable once the sphere
+    may move: on A2's curve the separated state four before the approach's jump-in fold (stable,
+    certified; its attraction grows with D) under K = 0.05.  Independently: the dense Hessian of
+    the combined energy in (u, D), ``[[S + W, W 1], [1^T W, K' + 1^T W 1]]`` (``W = diag(A P')``,
+    from ``H = g0 - D - u``), has a negative eigenvalue."""
+    system, tr, _i, first_unstable = a2_saddle()
+    k = first_unstable - 4
+    st = system.state(tr.u[k], tr.d[k])
+    scene, s = seed_case("A2"), Settings()
+    res = s.resolve(scene)
+    k_bem = stiffness_to_bem(0.05, scene.mu)
+    follower = StageFollower(system, schedule(res), s, res.d_min_step, k_bem, res.d_d,
+                             float(np.min(system.g0)), mu=scene.mu)  # fmt: skip
+    w = system.area * st.dp
+    n = system.n
+    big = np.zeros((n + 1, n + 1))
+    big[:n, :n] = system.hessian(st.dp)
+    big[:n, n] = big[n, :n] = w
+    big[n, n] = k_bem + w.sum()
+    assert np.linalg.eigvalsh(big)[0] < 0.0
+    assert follower.slope(st) <= 0.0
+
+
+def test_branch_test_refuses_a_state_of_another_branch():
+    """The path's branch test (a converged state must lie near the prediction): between A2's two
+    folds near D = -2 two stable states coexist, separated and in contact.  From a separated
+    state, the contact state at the next D is refused (it lies on the other branch), the
+    separated branch's own next state is not."""
+    system, tr, _i, first_unstable = a2_saddle()
+    scene, s = seed_case("A2"), Settings()
+    res = s.resolve(scene)
+    follower = PathFollower(system, schedule(res), s, res.d_min_step, mu=scene.mu)
+    neg = np.asarray(tr.n_negative)
+    k = first_unstable - 4
+    cur, same = (system.state(tr.u[j], tr.d[j]) for j in (k, k + 1))
+    # the contact branch: the stable states past the unstable stretch, the one nearest in D
+    after = np.flatnonzero((np.arange(neg.size) > first_unstable) & (neg == 0))
+    j = int(after[np.argmin(np.abs(np.asarray(tr.d)[after] - same.d))])
+    other = system.state(tr.u[j], tr.d[j])
+    assert abs(other.d - same.d) < res.d_d  # the two branches at (nearly) one D
+    for new, refused in ((same, False), (other, True)):
+        _x, u_pred, move, _t = follower._predict(cur, new.d)
+        assert follower._off_branch(cur, new, u_pred, move) is refused
