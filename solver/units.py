@@ -21,6 +21,15 @@ import math
 
 import numpy as np
 
+# The cohesive zone is the force law's (solver.interaction), importable here as before.
+from solver.interaction import COHESIVE_ZONE, cohesive_zone
+
+__all__ = [
+    "AHAT_PER_XI2", "COHESIVE_ZONE", "CR_FACTOR", "DELTA_PER_D", "ENERGY_PER_FD", "FORCE_PER_P",
+    "WD_PER_ENERGY", "c_to_rho", "cohesive_zone", "d_to_delta", "delta_to_d", "energy_to_wd",
+    "rho_to_c", "stiffness_to_bem",
+]  # fmt: skip
+
 #: (9 pi / 4)^(1/3): c_r in units of sqrt(R eps) per sqrt(mu).
 CR_FACTOR = (9.0 * math.pi / 4.0) ** (1.0 / 3.0)
 #: (4 / 9 pi)^(2/3): Delta = DELTA_PER_D * D / mu.

@@ -1,9 +1,10 @@
-"""The whole equilibrium curve (solver.path.continuation): through the folds, unstable branches
+"""The whole equilibrium curve (solver.path.curve): through the folds, unstable branches
 included, against the displacement-controlled path, the energy balance and Guduru's curve."""
 
 import numpy as np
 import pytest
-from solver.path.continuation import inertia, trace, trace_from_path
+from solver.path.splice import trace_from_path
+from solver.path.tracer import inertia, trace
 
 from solver.params import Scene, seed_case
 from solver.path.follower import schedule

@@ -18,30 +18,11 @@ One job a module:
 * :mod:`~solver.path.splice`: the whole curve from the path's states and walks between them;
 * :mod:`~solver.path.curve`: the whole curve of a run (:func:`equilibrium_curve`).
 
-The names below load on first use (``from solver.path import schedule``, as before the package),
-so that a module of the package can be imported without the others.
+The schedule and the records (:mod:`~solver.path.track`) are re-exported here (``from solver.path
+import schedule``, as before the package); the followers are imported from their modules (the
+systems import :mod:`~solver.path.transport`, so this package imports nothing that imports them).
 """
 
-__all__ = [
-    "JumpRecord", "PathFollower", "PathOutcome", "RecordingFollower", "StageFollower", "Track",
-    "equilibrium_curve", "schedule",
-]  # fmt: skip
+from solver.path.track import JumpRecord, PathOutcome, Track, schedule
 
-_FROM = {
-    "JumpRecord": "solver.path.track",
-    "PathOutcome": "solver.path.track",
-    "Track": "solver.path.track",
-    "schedule": "solver.path.track",
-    "PathFollower": "solver.path.follower",
-    "RecordingFollower": "solver.path.states",
-    "StageFollower": "solver.path.loading",
-    "equilibrium_curve": "solver.path.curve",
-}
-
-
-def __getattr__(name):
-    if name in _FROM:
-        import importlib
-
-        return getattr(importlib.import_module(_FROM[name]), name)
-    raise AttributeError(f"module 'solver.path' has no attribute {name!r}")
+__all__ = ["JumpRecord", "PathOutcome", "Track", "schedule"]

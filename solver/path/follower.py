@@ -329,16 +329,24 @@ class PathFollower:
         excess, tol_e = self._energy_excess(cur, new)
         return excess < -tol_e
 
-    def advance(
-        self, cur: SystemState, d_target: float, track: Track, direction: str
-    ) -> SystemState:
-        """Move from ``cur`` to ``d_target`` on the current branch, bisecting towards folds and
-        jumping where the branch ends."""
-        targets = [d_target]
+    def bisect(self, cur: SystemState, targets: list, track: Track, direction: str, step,
+               arrive=None) -> tuple[SystemState, float | None, bool]:  # fmt: skip
+        """Walk from ``cur`` through the stack of D ``targets`` (the last first) with ``step``
+        (``step(cur, d)``: the accepted state or None), a refused step halved down to the
+        smallest, which locates a fold; each accepted state recorded on ``track``.
+
+        Returns ``(cur, None, False)`` once the stack is empty, ``(cur, d, False)`` where even
+        the smallest step towards ``d = targets[-1]`` was refused (the branch ends between
+        ``cur.d`` and ``d``: the caller jumps, then pops ``d``), or ``(end, None, True)`` where
+        ``arrive(cur, new)`` ended the walk at an accepted ``new`` with the state it returned."""
         while targets:
             d = targets[-1]
-            new = self._try_step(cur, d)
+            new = step(cur, d)
             if new is not None:
+                if arrive is not None:
+                    end = arrive(cur, new)
+                    if end is not None:
+                        return end, None, True
                 cur = self._remeshed(new, self._remesh, direction)
                 targets.pop()
                 self._record(track, cur, direction)
@@ -347,6 +355,19 @@ class PathFollower:
                 self.n_bisect += 1
                 targets.append(0.5 * (cur.d + d))
                 continue
+            return cur, d, False
+        return cur, None, False
+
+    def advance(
+        self, cur: SystemState, d_target: float, track: Track, direction: str
+    ) -> SystemState:
+        """Move from ``cur`` to ``d_target`` on the current branch, bisecting towards folds and
+        jumping where the branch ends."""
+        targets = [d_target]
+        while True:
+            cur, d, _ended = self.bisect(cur, targets, track, direction, self._try_step)
+            if d is None:
+                return cur
             # The branch ends between cur.d and d: the state jumps at fixed d.
             new = self.sys.minimize(cur.x, d, self.s.tol, self.s.max_descent_iter)
             change = float(np.max(np.abs(new.u - cur.u)))
@@ -382,7 +403,6 @@ class PathFollower:
                 cur = self._settle(new, direction, "record")
             targets.pop()
             self._record(track, cur, direction)
-        return cur
 
     # --- the whole cycle ----------------------------------------------------------------------
     def run(self) -> PathOutcome:

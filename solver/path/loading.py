@@ -258,41 +258,38 @@ class StageFollower(PathFollower):
         control's folds: up to the schedule's end (``s > 0``), or down until the sphere is off
         the surface with the control at or below ``c_end`` (pinned there) or detached."""
         d_end = float(self.schedule[-1])
+
+        def arrive(cur: SystemState, new: SystemState) -> SystemState | None:
+            if c_end is None or new.d > self.d0:
+                return None
+            # back on the start's (separated) stretch, where c grows with D: the stage's start
+            # is the state at c_end
+            if self.control(new) < c_end < self.control(cur):
+                new = self._root(cur, self.control(cur) - c_end, new, self.control(new) - c_end,
+                                 c_end, direction)  # fmt: skip
+            self._record(track, new, direction)
+            return new
+
         while True:
             if s > 0 and cur.d >= d_end - 1e-12:
                 return cur
-            targets = [self._next_target(cur, s)]
-            while targets:
-                d = targets[-1]
-                new = self._step(cur, d)
-                if new is not None:
-                    if c_end is not None and new.d <= self.d0:
-                        # back on the start's (separated) stretch, where c grows with D: the
-                        # stage's start is the state at c_end
-                        if self.control(new) < c_end < self.control(cur):
-                            new = self._root(cur, self.control(cur) - c_end, new,
-                                             self.control(new) - c_end, c_end, direction)  # fmt: skip
-                        self._record(track, new, direction)
-                        return new
-                    cur = self._remeshed(new, self._remesh, direction)
-                    targets.pop()
-                    self._record(track, cur, direction)
-                    continue
-                if abs(d - cur.d) > 1.000001 * self.d_min:
-                    self.n_bisect += 1
-                    targets.append(0.5 * (cur.d + d))
-                    continue
-                # The control turns within the smallest step: jump at the fold's control, bounded
-                # from the last stable state by the quadratic model c(D) ~ c_f - a (D - D_f)^2.
-                c_jump = self.control(cur) + s * 0.5 * self.slope(cur) * abs(d - cur.d)
-                land = self._jump(cur, c_jump, s, direction)
-                if land is None:
-                    return cur  # detached under load control
-                cur = land
-                self._record(track, cur, direction)
-                if c_end is not None and cur.d <= self.d0:
-                    return self._return(cur, track, direction)  # landed beyond the start
-                targets = []
+            cur, d, ended = self.bisect(
+                cur, [self._next_target(cur, s)], track, direction, self._step, arrive
+            )
+            if ended:
+                return cur
+            if d is None:
+                continue
+            # The control turns within the smallest step: jump at the fold's control, bounded
+            # from the last stable state by the quadratic model c(D) ~ c_f - a (D - D_f)^2.
+            c_jump = self.control(cur) + s * 0.5 * self.slope(cur) * abs(d - cur.d)
+            land = self._jump(cur, c_jump, s, direction)
+            if land is None:
+                return cur  # detached under load control
+            cur = land
+            self._record(track, cur, direction)
+            if c_end is not None and cur.d <= self.d0:
+                return self._return(cur, track, direction)  # landed beyond the start
 
     # --- the whole cycle -----------------------------------------------------------------------
     def run(self) -> PathOutcome:
