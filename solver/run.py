@@ -128,8 +128,8 @@ def run_point(
 
 def radial_set_up(scene: Scene, settings: Settings):
     """What a cycle on the radial mesh starts from: ``(res, warnings, edges, zone, resolution)``,
-    the scene's :class:`~solver.settings.Resolution`, its flags against the automatic one, the
-    start mesh's edges and fine zone (:meth:`~solver.settings.Resolution.start_edges`) and the
+    the scene's :class:`~solver.resolution.Resolution`, its flags against the automatic one, the
+    start mesh's edges and fine zone (:meth:`~solver.resolution.Resolution.start_edges`) and the
     record's resolution.
 
     Examples

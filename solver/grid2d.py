@@ -1,0 +1,173 @@
+"""The 2D FFT grid a scene gets: cell side and count from the scene, overridable, with its flags.
+
+Units contract: lengths in ``sqrt(R eps)`` (cell side, domain side), as in the gap equation (see
+:mod:`solver.params`).  The spacing follows the radial mesh's reasons
+(:mod:`solver.resolution`); the domain holds the contact at ``delta_max`` and its force range.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING
+
+from solver.interaction import LJ
+from solver.params import Scene
+from solver.resolution import jkr_contact_radius
+from solver.status import (
+    GRID_CAPPED,
+    SMALL_DOMAIN,
+    UNDER_RESOLVED_RIPPLE,
+    UNDER_RESOLVED_ZONE,
+    Flag,
+)
+
+if TYPE_CHECKING:
+    from solver.settings import Settings
+
+__all__ = ["DOMAIN_PER_CONTACT_DIAMETER", "FORCE_RANGE_ZONES", "Grid2D"]
+
+#: The 2D domain side is at least this many maximum contact diameters ...  docs/physics.md §5.3 asks
+#: for ~2.5 without a far-field model; with the rigid far field added analytically
+#: (solver.system.far_field.FarField) the smooth sphere at mu = 1 (h = 0.3) moves F_c and W_d by
+#: 0.06% between 2.8 and 1.6 contact diameters, so 2 keeps a margin at 64% of the cost of 2.5.
+DOMAIN_PER_CONTACT_DIAMETER = 2.0
+#: ... and the contact diameter plus this many cohesive zones and ripple amplitudes on each side
+#: (the attractive force range around the edge, as for the axisymmetric fine mesh).
+FORCE_RANGE_ZONES = 2.0
+
+
+def _odd(cells: float) -> int:
+    """The odd cell count >= ``cells`` (at least 5).  An odd grid has a cell centred on the sphere
+    axis; at coarse spacing the pull-off depends on it (smooth sphere, mu = 1, h = 0.3: 0.8%
+    between odd and even grids, the small contact at pull-off being a few cells across)."""
+    n = max(5, math.ceil(cells - 1e-9))
+    return n if n % 2 else n + 1
+
+
+@dataclass(frozen=True)
+class Grid2D:
+    """The 2D grid a scene gets: ``n x n`` square cells of side ``h`` centred on the sphere axis
+    (automatic grids have odd ``n``: a cell centred on the axis).
+
+    ``warnings`` lists what the grid cannot resolve (they go into the result); ``reasons`` says
+    where each number came from.
+    """
+
+    n: int
+    h: float
+    side: float
+    h_wanted: float
+    side_wanted: float
+    reasons: dict
+    warnings: tuple[Flag, ...]
+
+    @classmethod
+    def choose(
+        cls,
+        scene: Scene,
+        s: Settings,
+        wavelength: float | None = None,
+        amplitude: float | None = None,
+    ) -> Grid2D:
+        """Automatic grid (overridable by ``s.grid_n`` / ``s.grid_h``).
+
+        Parameters
+        ----------
+        scene : Scene
+            mu and delta_max set the cohesive zone and the contact size.
+        wavelength : float, optional
+            Shortest surface wavelength to resolve (units sqrt(R eps)); default the scene's ripple.
+        amplitude : float, optional
+            Surface amplitude (units eps) that widens the contact; default ``|A_hat|``.
+        """
+        ref = s.refine
+        d_coh = LJ.cohesive_zone(scene.mu)
+        wl = scene.wavelength if wavelength is None else wavelength
+        amp = abs(scene.a_hat) if amplitude is None else abs(amplitude)
+        # Spacing: the same candidates as the radial mesh (Resolution.choose) and for the same
+        # reasons (lattice trapping at the edge, resolved troughs).
+        cand = {"cohesive_zone/5": d_coh / 5.0, "cap": 0.12}
+        if math.isfinite(wl):
+            cand["wavelength/12"] = wl / 12.0
+        key = min(cand, key=cand.get)
+        h_auto = cand[key] / ref
+        # Domain: 2.5 maximum contact diameters (JKR estimate at delta_max, widened by the
+        # amplitude) or the diameter plus the force range, whichever is larger; the rigid far
+        # field beyond it is added analytically (solver.system.far_field.FarField).
+        c_max = scene.c_r * jkr_contact_radius(scene.delta_max) + 2.0 * amp / scene.c_r
+        side_auto = (
+            max(
+                DOMAIN_PER_CONTACT_DIAMETER * 2.0 * c_max,
+                2.0 * (c_max + FORCE_RANGE_ZONES * min(d_coh, 0.5 * scene.c_r) + 1.0),
+            )
+            * ref**0.25
+        )
+        reasons = {}
+        warnings = []
+        if s.grid_n is not None and s.grid_h is not None:
+            n, h = s.grid_n, s.grid_h
+            reasons["grid"] = "override (grid_n, grid_h)"
+        elif s.grid_h is not None:
+            h = s.grid_h
+            n = _odd(side_auto / h)
+            reasons["grid"] = "override grid_h; n from the automatic domain side"
+        elif s.grid_n is not None:
+            n = s.grid_n
+            h = side_auto / n
+            reasons["grid"] = "override grid_n; h from the automatic domain side"
+        else:
+            n = _odd(side_auto / h_auto)
+            h = h_auto
+            reasons["grid"] = (
+                f"h: {key}, refine {ref:g}; side: max(2.5 contact diameters, force range)"
+            )
+            if n > s.max_grid_n:
+                n = s.max_grid_n - (1 - s.max_grid_n % 2)
+                h = side_auto / n
+                warnings.append(
+                    Flag(
+                        GRID_CAPPED,
+                        f"grid capped at max_grid_n = {s.max_grid_n}: h = {h:.3g} instead of "
+                        f"{h_auto:.3g} ({key})",
+                    )
+                )
+        if h > d_coh / 3.0:
+            warnings.append(
+                Flag(
+                    UNDER_RESOLVED_ZONE,
+                    f"under-resolved: grid_h = {h:.3g} exceeds a third of the cohesive zone "
+                    f"{d_coh:.3g}; the contact edge advances cell by cell (lattice trapping): "
+                    "pull-off and dissipation are grid-dependent",
+                )
+            )
+        if math.isfinite(wl) and h > wl / 8.0:
+            warnings.append(
+                Flag(
+                    UNDER_RESOLVED_RIPPLE,
+                    f"under-resolved: grid_h = {h:.3g} gives fewer than 8 cells per surface "
+                    f"wavelength {wl:.3g}",
+                )
+            )
+        if n * h < 0.8 * side_auto:
+            warnings.append(
+                Flag(
+                    SMALL_DOMAIN,
+                    f"small domain: side = {n * h:.3g} < automatic {side_auto:.3g}; the "
+                    "interaction zone at delta_max may be cut off",
+                )
+            )
+        return cls(
+            n=int(n),
+            h=float(h),
+            side=float(n * h),
+            h_wanted=float(h_auto),
+            side_wanted=float(side_auto),
+            reasons=reasons,
+            warnings=tuple(warnings),
+        )
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["warnings"] = [w.to_dict() for w in self.warnings]
+        return d
