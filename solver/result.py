@@ -175,27 +175,13 @@ class Result:
 
     def summary(self) -> dict:
         """The scalar part of the record, JSON-ready."""
-        return {
-            "xi1": self.xi1,
-            "xi2": self.xi2,
-            "mu": self.mu,
-            "delta_max": self.delta_max,
-            "model": self.model,
-            "model_reason": self.model_reason,
-            "pull_off_force": _num(self.pull_off_force),
-            "dissipated_energy": _num(self.dissipated_energy),
-            "converged": bool(self.converged),
-            "status": self.status,
-            "code": self.code,
-            "message": self.message,
-            "warnings": [Flag.from_any(w).to_dict() for w in self.warnings],
-            "n_jumps": self.n_jumps,
-            "n_steps": int(self.n_steps),
-            "n_iterations": int(self.n_iterations),
-            "max_residual": _num(self.max_residual),
-            "wall_time_s": _num(self.wall_time_s),
-            "resolution": {k: _jsonable(v) for k, v in self.resolution.items()},
-        } | ({"stiffness": self.stiffness} if math.isfinite(self.stiffness) else {})
+        return (
+            scalars(self, _SUMMARY_SCENE)
+            | {"warnings": [Flag.from_any(w).to_dict() for w in self.warnings]}
+            | scalars(self, _SUMMARY_WORK)
+            | {"resolution": {k: _jsonable(v) for k, v in self.resolution.items()}}
+            | ({"stiffness": self.stiffness} if math.isfinite(self.stiffness) else {})
+        )
 
     def to_dict(self, curves: bool = True) -> dict:
         out = self.summary()
@@ -214,12 +200,35 @@ class Result:
         return json.dumps(self.to_dict(curves=curves), **kw)
 
 
+#: The record's scalars in the order a summary lists them: the scene and outcome, then the work.
+_SUMMARY_SCENE = (
+    "xi1", "xi2", "mu", "delta_max", "model", "model_reason", "pull_off_force",
+    "dissipated_energy", "converged", "status", "code", "message",
+)  # fmt: skip
+_SUMMARY_WORK = ("n_jumps", "n_steps", "n_iterations", "max_residual", "wall_time_s")
+
+
+def scalars(obj, names) -> dict:
+    """``{name: obj.name}`` for ``names``, JSON-ready (floats that are not finite as None, numpy
+    scalars as Python's): the scalar part of a record.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> scalars(SimpleNamespace(f=float("nan"), n=np.int64(3), ok=np.bool_(True)), ("f", "n", "ok"))
+    {'f': None, 'n': 3, 'ok': True}
+    """
+    return {k: _jsonable(getattr(obj, k)) for k in names}
+
+
 def _num(x):
     x = float(x)
     return x if math.isfinite(x) else None
 
 
 def _jsonable(v):
+    if isinstance(v, (bool, np.bool_)):
+        return bool(v)
     if isinstance(v, np.ndarray):
         return [_num(x) for x in v.tolist()] if v.dtype.kind == "f" else v.tolist()
     if isinstance(v, (np.floating, float)):

@@ -26,6 +26,7 @@ from solver.reference.guduru import (
     sample_grid,
     scalar_fn,
 )
+from solver.result import scalars
 
 __all__ = ["AnalyticCycle", "AnalyticJump", "CyclePath", "analytic_cycle"]
 
@@ -56,6 +57,13 @@ class AnalyticJump:
     c_after: float
 
 
+#: The cycle's scalars in the order its summary lists them.
+_SUMMARY = (
+    "xi1", "xi2", "delta_max", "c_max", "pull_off_force", "pull_off_c", "dissipated_energy",
+    "detach_delta", "n_jumps",
+)  # fmt: skip
+
+
 @dataclass
 class AnalyticCycle:
     """The displacement-controlled approach-retraction cycle on Guduru's curve (JKR limit).
@@ -84,18 +92,7 @@ class AnalyticCycle:
 
     def summary(self) -> dict:
         """Scalars, JSON-ready."""
-        return {
-            "xi1": self.xi1,
-            "xi2": self.xi2,
-            "delta_max": self.delta_max,
-            "c_max": self.c_max,
-            "pull_off_force": self.pull_off_force,
-            "pull_off_c": self.pull_off_c,
-            "dissipated_energy": self.dissipated_energy,
-            "detach_delta": self.detach_delta,
-            "n_jumps": self.n_jumps,
-            "valid": self.validity.valid,
-        }
+        return scalars(self, _SUMMARY) | {"valid": self.validity.valid}
 
     def to_dict(self, curves: bool = True) -> dict:
         out = self.summary()
