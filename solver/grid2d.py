@@ -52,6 +52,14 @@ class Grid2D:
 
     ``warnings`` lists what the grid cannot resolve (they go into the result); ``reasons`` says
     where each number came from.
+
+    Examples
+    --------
+    >>> from solver.params import Scene
+    >>> from solver.settings import Settings
+    >>> g = Grid2D.choose(Scene(0.0, 0.0, 1.0), Settings(grid_h=0.3))
+    >>> g.n % 2, g.h, [w.code for w in g.warnings]
+    (1, 0.3, ['under_resolved_zone'])
     """
 
     n: int

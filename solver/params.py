@@ -47,7 +47,17 @@ RANGES: dict[str, tuple[float, float, bool, bool]] = {
 def check_value(
     name: str, value: float, lo: float, hi: float, lo_in: bool = True, hi_in: bool = True
 ):
-    """Raise ``ValueError`` naming ``name``, its value and the allowed range unless it lies inside."""
+    """Raise ``ValueError`` naming ``name``, its value and the allowed range unless it lies inside.
+
+    Examples
+    --------
+    >>> check_value("mu", 2.0, 0.0, 20.0, lo_in=False)
+    2.0
+    >>> check_value("mu", 30.0, 0.0, 20.0, lo_in=False)
+    Traceback (most recent call last):
+        ...
+    ValueError: mu = 30 is outside the allowed range (0, 20]
+    """
     try:
         v = float(value)
     except (TypeError, ValueError):
@@ -63,7 +73,13 @@ def check_value(
 
 
 def check_positive(name: str, value: float) -> float:
-    """Raise ``ValueError`` unless ``value`` is finite and > 0."""
+    """Raise ``ValueError`` unless ``value`` is finite and > 0.
+
+    Examples
+    --------
+    >>> check_positive("eps", 4e-10)
+    4e-10
+    """
     return check_value(name, value, 0.0, math.inf, lo_in=False, hi_in=False)
 
 
@@ -89,6 +105,16 @@ class Scene:
     ------
     ValueError
         When a value is not finite or lies outside :data:`RANGES` (the message names the parameter).
+
+    Examples
+    --------
+    >>> s = Scene(xi1=10.0, xi2=0.02, mu=2.0)
+    >>> s.is_smooth, round(s.c_r, 4), round(s.wavelength, 4)
+    (False, 2.7141, 1.7053)
+    >>> Scene(xi1=10.0, xi2=0.02, mu=30.0)
+    Traceback (most recent call last):
+        ...
+    ValueError: mu = 30 is outside the allowed range (0, 20]
     """
 
     xi1: float
@@ -238,7 +264,14 @@ def monotonicity(xi1: float, xi2: float) -> Condition:
     """Condition (12): the undeformed gap r/R + A k sin(kr) >= 0 is monotonic in r.
 
     With beta = A k^2 R = 4 xi1^2 xi2 / (3 pi) it holds iff -1 <= beta <= beta* = 4.60334
-    (x + beta sin x >= 0 for all x > 0)."""
+    (x + beta sin x >= 0 for all x > 0).
+
+    Examples
+    --------
+    >>> c = monotonicity(10.0, 0.02)
+    >>> c.holds, round(c.value, 4)
+    (True, 0.8488)
+    """
     beta = 4.0 * xi1**2 * xi2 / (3.0 * math.pi)
     return Condition(
         name="monotonicity",
@@ -251,7 +284,14 @@ def monotonicity(xi1: float, xi2: float) -> Condition:
 def jump_to_contact(xi1: float, xi2: float) -> Condition:
     """Condition (13): Johnson's criterion that the ripple troughs jump into contact.
 
-    alpha_J = 1 / sqrt(xi1 xi2^2) > 3^(3/4)/4 = 0.56988 (no partial contact at zero load)."""
+    alpha_J = 1 / sqrt(xi1 xi2^2) > 3^(3/4)/4 = 0.56988 (no partial contact at zero load).
+
+    Examples
+    --------
+    >>> c = jump_to_contact(10.0, 0.02)
+    >>> c.holds, round(c.value, 3)
+    (True, 15.811)
+    """
     g = xi1 * xi2**2
     alpha = math.inf if g == 0.0 else 1.0 / math.sqrt(g)
     return Condition(
@@ -267,7 +307,14 @@ def jump_to_contact(xi1: float, xi2: float) -> Condition:
 
 @dataclass(frozen=True)
 class PhysicalScene:
-    """Physical inputs (SI) and the conversions of results back to newtons and metres."""
+    """Physical inputs (SI) and the conversions of results back to newtons and metres.
+
+    Examples
+    --------
+    >>> p = PhysicalScene(radius_m=1e-3, modulus_pa=1e6, work_of_adhesion_j_m2=0.05, spacing_m=4e-10)
+    >>> round(p.mu, 1), round(p.force_unit_n * 1e3, 4)  # mu and 3 pi R w in mN
+    (3393.0, 0.4712)
+    """
 
     radius_m: float
     modulus_pa: float
@@ -373,7 +420,14 @@ SEED_CASES: dict[str, dict] = {
 
 
 def seed_case(name: str, delta_max: float = 1.0) -> Scene:
-    """The seed's case ``A2``, ``A3`` or ``A4`` as a :class:`Scene`."""
+    """The seed's case ``A2``, ``A3`` or ``A4`` as a :class:`Scene`.
+
+    Examples
+    --------
+    >>> s = seed_case("A2")
+    >>> round(s.xi1, 3), round(s.xi2, 4), s.mu
+    (3.267, -0.2178, 1.0)
+    """
     key = name.upper()
     if key not in SEED_CASES:
         raise ValueError(f"case = {name!r} is not a seed case; allowed: {', '.join(SEED_CASES)}")

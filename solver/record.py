@@ -30,7 +30,15 @@ SNAP_SHARE = 0.1
 
 def branch(track: Track, mu: float, c_r: float, stiffness: float = math.inf) -> Branch:
     """A direction's recorded states in the result's units (``c_r`` in sqrt(R eps)); with a stage
-    spring (``0 < stiffness < inf``) the stage positions ``Delta + F / K`` too."""
+    spring (``0 < stiffness < inf``) the stage positions ``Delta + F / K`` too.
+
+    Examples
+    --------
+    >>> from solver.path.track import Track
+    >>> b = branch(Track(d=[0.0], force=[0.5], energy=[0.0], contact_radius=[2.0], contact_fraction=[1.0]), mu=1.0, c_r=2.0)
+    >>> b.contact_radius.tolist(), b.force.tolist()
+    ([1.0], [0.5])
+    """
     d = np.asarray(track.d)
     delta = d_to_delta(d, mu)
     force = np.asarray(track.force)
@@ -46,14 +54,32 @@ def branch(track: Track, mu: float, c_r: float, stiffness: float = math.inf) -> 
 
 
 def loop_area(approach: Branch, retraction: Branch) -> float:
-    """W_d = loop integral of F dDelta over approach then retraction, closed at the start."""
+    """W_d = loop integral of F dDelta over approach then retraction, closed at the start.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from types import SimpleNamespace as B
+    >>> app = B(delta=np.array([0.0, 1.0]), force=np.array([0.0, 0.0]))
+    >>> ret = B(delta=np.array([1.0, 0.0]), force=np.array([0.0, -1.0]))
+    >>> round(loop_area(app, ret), 6)  # a triangle of tension under the retraction
+    0.5
+    """
     delta = np.concatenate([approach.delta, retraction.delta, approach.delta[:1]])
     force = np.concatenate([approach.force, retraction.force, approach.force[:1]])
     return float(np.sum(0.5 * (force[1:] + force[:-1]) * np.diff(delta)))
 
 
 def refused(scene: Scene, model, reason, message, warnings, resolution, t0) -> Result:
-    """The record of a run refused before it started (its mesh or grid exceeds the cap)."""
+    """The record of a run refused before it started (its mesh or grid exceeds the cap).
+
+    Examples
+    --------
+    >>> from solver.params import seed_case
+    >>> r = refused(seed_case("A2"), "axisym", "why", "too big", [], {}, 0.0)
+    >>> r.status, r.code
+    ('failed', 'too_large')
+    """
     empty = Branch.empty()
     return Result(
         **scene.to_dict(), model=model, approach=empty, retraction=empty,
@@ -68,7 +94,23 @@ def assemble(
     warnings: list[Flag], resolution: dict, t0: float, stiffness: float = math.inf,
 ) -> Result:  # fmt: skip
     """The :class:`Result` of a walked cycle: pull-off and loop area only where it converged
-    (and the loop only where it closes: not under load control, ``stiffness == 0``)."""
+    (and the loop only where it closes: not under load control, ``stiffness == 0``).
+
+    Examples
+    --------
+    >>> from solver.params import seed_case
+    >>> from solver.path.follower import PathFollower
+    >>> from solver.path.track import schedule
+    >>> from solver.settings import Settings
+    >>> from solver.system.axisym import AxisymSystem
+    >>> scene, s = seed_case("A2"), Settings()
+    >>> res = s.resolve(scene)
+    >>> sched = schedule(res)
+    >>> out = PathFollower(AxisymSystem.build(scene, res.uniform_edges()), sched, s, res.d_min_step).run()
+    >>> r = assemble(scene, "axisym", "concentric", out, sched, [], {}, 0.0)
+    >>> r.status, round(r.pull_off_force, 4)
+    ('ok', 0.6849)
+    """
     c_r = scene.c_r
     approach = branch(out.approach, scene.mu, c_r, stiffness)
     retraction = branch(out.retraction, scene.mu, c_r, stiffness)

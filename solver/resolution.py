@@ -77,6 +77,11 @@ def elements_per_zone(mu: float) -> float:
     at a fifth of the cohesive zone the edge snapped (a descent at the smallest step that is no
     jump) 0 times per cycle at mu <= 5, 23 times at mu = 10 and 183 times at mu = 20; at this
     rule's 6.7 and 8.3 elements, 3 and 4 times.
+
+    Examples
+    --------
+    >>> elements_per_zone(1.0), round(elements_per_zone(10.0), 2)
+    (5.0, 6.66)
     """
     ratio = CR_FACTOR / COHESIVE_ZONE * mu**2
     ratio_5 = CR_FACTOR / COHESIVE_ZONE * 25.0
@@ -84,7 +89,13 @@ def elements_per_zone(mu: float) -> float:
 
 
 def jkr_contact_radius(delta: float) -> float:
-    """JKR contact radius C (units c_r) on the stable branch at approach Delta (Guduru units)."""
+    """JKR contact radius C (units c_r) on the stable branch at approach Delta (Guduru units).
+
+    Examples
+    --------
+    >>> round(jkr_contact_radius(1.0 - 2.0 * math.sqrt(2.0) / 3.0), 9)  # C = 1 on JKR's curve
+    1.0
+    """
     # Delta(C) = C^2 - (2/3) sqrt(2C) increases for C > 18^(-1/3); bisect there.
     lo, hi = 18.0 ** (-1.0 / 3.0), 10.0
     if delta <= lo**2 - (2.0 / 3.0) * math.sqrt(2.0 * lo):
@@ -100,7 +111,16 @@ def jkr_contact_radius(delta: float) -> float:
 
 @dataclass(frozen=True)
 class Resolution:
-    """The numbers a run actually uses, and why (recorded in the result)."""
+    """The numbers a run actually uses, and why (recorded in the result).
+
+    Examples
+    --------
+    >>> from solver.params import Scene
+    >>> from solver.settings import Settings
+    >>> res = Settings().resolve(Scene(0.0, 0.0, 10.0))
+    >>> res.mesh, res.reasons["mesh"], res.mesh_plan() is not None
+    ('adaptive', 'mu >= 3', True)
+    """
 
     d_rho: float
     rho_fine: float
@@ -280,7 +300,17 @@ class Resolution:
 
 
 def coarse_step_flags(res: Resolution, auto: Resolution) -> list[Flag]:
-    """A flag where the smallest displacement step is much coarser than the automatic one."""
+    """A flag where the smallest displacement step is much coarser than the automatic one.
+
+    Examples
+    --------
+    >>> from solver.params import seed_case
+    >>> from solver.settings import Settings
+    >>> scene = seed_case("A2")
+    >>> auto = Settings().resolve(scene)
+    >>> [f.code for f in coarse_step_flags(Settings(d_d=1.0).resolve(scene), auto)]
+    ['coarse_step']
+    """
     if res.d_min_step > 4.0 * auto.d_min_step:
         return [
             Flag(
@@ -294,7 +324,17 @@ def coarse_step_flags(res: Resolution, auto: Resolution) -> list[Flag]:
 
 
 def resolution_flags(res: Resolution, auto: Resolution) -> list[Flag]:
-    """Flags for radial-mesh settings that cannot resolve the scene (never a silent number)."""
+    """Flags for radial-mesh settings that cannot resolve the scene (never a silent number).
+
+    Examples
+    --------
+    >>> from solver.params import seed_case
+    >>> from solver.settings import Settings
+    >>> scene = seed_case("A2")
+    >>> auto = Settings().resolve(scene)
+    >>> [f.code for f in resolution_flags(Settings(d_rho=0.5).resolve(scene), auto)]
+    ['under_resolved_zone', 'under_resolved_ripple']
+    """
     out = []
     if res.d_rho > res.cohesive_zone / 3.0:
         out.append(

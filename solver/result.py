@@ -130,7 +130,15 @@ class Curve:
 
 @dataclass
 class Result:
-    """What :func:`solver.run_point` returns; see the module docstring for units."""
+    """What :func:`solver.run_point` returns; see the module docstring for units.
+
+    Examples
+    --------
+    >>> from solver.run import run_point
+    >>> r = run_point({"xi1": 0.0, "xi2": 0.0, "mu": 1.0})
+    >>> r.status, r.code, sorted(r.summary())[:3]
+    ('ok', '', ['code', 'converged', 'delta_max'])
+    """
 
     xi1: float
     xi2: float

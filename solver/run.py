@@ -50,6 +50,12 @@ def choose_model(scene2d: Scene2D, settings: Settings) -> tuple[str, str]:
     ------
     ValueError
         ``Settings(model="axisym")`` for a scene that is not axisymmetric.
+
+    Examples
+    --------
+    >>> from solver.params import seed_case
+    >>> choose_model(Scene2D(seed_case("A2")), Settings())[0], choose_model(Scene2D.waviness(seed_case("A2")), Settings())[0]
+    ('axisym', '2d')
     """
     geom = scene2d.why
     if settings.model == "2d":
@@ -110,6 +116,12 @@ def run_point(
     Result
         ``converged`` is True only if every step converged to a stable state; otherwise
         ``status == "failed"`` (``code`` says why) and pull-off and dissipation are NaN.
+
+    Examples
+    --------
+    >>> r = run_point({"xi1": 0.0, "xi2": 0.0, "mu": 1.0})  # the smooth sphere
+    >>> r.converged, round(r.pull_off_force, 4)
+    (True, 0.5566)
     """
     t0 = time.perf_counter()
     scene, scene2d = as_scene(params)
@@ -152,7 +164,15 @@ def radial_set_up(scene: Scene, settings: Settings):
 
 
 def too_large(scene: Scene, settings: Settings, reason, warnings, resolution, t0) -> Result | None:
-    """The refused record of a mesh over ``settings.max_nodes`` annuli, else None."""
+    """The refused record of a mesh over ``settings.max_nodes`` annuli, else None.
+
+    Examples
+    --------
+    >>> from solver.params import seed_case
+    >>> r = too_large(seed_case("A2"), Settings(max_nodes=10), "", [], {"n_nodes": 82}, 0.0)
+    >>> r.code
+    'too_large'
+    """
     n = resolution["n_nodes"]
     if n <= settings.max_nodes:
         return None
@@ -163,7 +183,16 @@ def too_large(scene: Scene, settings: Settings, reason, warnings, resolution, t0
 
 
 def run_axisym(scene: Scene, settings: Settings, reason: str, t0: float, progress=None) -> Result:
-    """The cycle on the radial mesh (the systems built here, the curve's included)."""
+    """The cycle on the radial mesh (the systems built here, the curve's included).
+
+    Examples
+    --------
+    >>> import time
+    >>> from solver.params import seed_case
+    >>> r = run_axisym(seed_case("A2"), Settings(), "concentric", time.perf_counter())
+    >>> r.model, r.n_jumps
+    ('axisym', 2)
+    """
     res, warnings, edges, zone, resolution = radial_set_up(scene, settings)
     n = resolution["n_nodes"]
     refusal = too_large(scene, settings, reason, warnings, resolution, t0)

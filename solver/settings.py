@@ -91,6 +91,16 @@ class Settings:
     branches : str
         ``"stable"`` (default): the states the instrument visits; ``"all"``: the whole equilibrium
         curve as well, unstable branches included (:mod:`solver.path.continuation`).
+
+    Examples
+    --------
+    >>> s = Settings(refine=2)
+    >>> s.refined(0.5) == Settings()
+    True
+    >>> Settings(mesh="fine")
+    Traceback (most recent call last):
+        ...
+    ValueError: mesh = 'fine' is not one of auto, uniform, adaptive
     """
 
     d_rho: float | None = None

@@ -77,6 +77,12 @@ class Flag(str):
     """A message (the string itself) with its :attr:`code`.
 
     Equal to its message as a string, so ``print`` and text matching keep working; match codes.
+
+    Examples
+    --------
+    >>> f = Flag(COARSE_STEP, "coarse displacement control")
+    >>> f == "coarse displacement control", f.code, f.to_dict()["code"]
+    (True, 'coarse_step', 'coarse_step')
     """
 
     code: str
@@ -111,12 +117,25 @@ class Flag(str):
 
 
 def codes(flags) -> list[str]:
-    """The codes of a list of flags (plain strings count as code ``""``)."""
+    """The codes of a list of flags (plain strings count as code ``""``).
+
+    Examples
+    --------
+    >>> codes([Flag(COARSE_STEP, "coarse"), "an old plain message"])
+    ['coarse_step', '']
+    """
     return [getattr(f, "code", "") for f in flags]
 
 
 class NotConverged(Exception):
-    """No stable equilibrium was reached; ``code`` says why (one of this module's codes)."""
+    """No stable equilibrium was reached; ``code`` says why (one of this module's codes).
+
+    Examples
+    --------
+    >>> e = NotConverged(MAX_ITER, "no convergence in 30 iterations")
+    >>> e.code, e.flag.code
+    ('max_iterations', 'max_iterations')
+    """
 
     def __init__(self, code: str, message: str):
         super().__init__(message)

@@ -74,6 +74,12 @@ class Scene2D:
     ------
     ValueError
         Naming the offending parameter and its allowed values.
+
+    Examples
+    --------
+    >>> from solver.params import seed_case
+    >>> Scene2D(seed_case("A2")).is_axisymmetric, Scene2D.waviness(seed_case("A2")).is_axisymmetric
+    (True, False)
     """
 
     scene: Scene
@@ -241,7 +247,14 @@ class Scene2D:
 
 def initial_gap(scene: Scene, rho: np.ndarray) -> np.ndarray:
     """Undeformed gap at D = 0 on the radial mesh: 1 + rho^2/2 + A_hat (1 - cos K rho)
-    (A_hat < 0: central trough)."""
+    (A_hat < 0: central trough).
+
+    Examples
+    --------
+    >>> from solver.params import Scene
+    >>> initial_gap(Scene(0.0, 0.0, 1.0), np.array([0.0, 2.0])).tolist()
+    [1.0, 3.0]
+    """
     g0 = GAP_OFFSET + 0.5 * rho**2
     if not scene.is_smooth:
         g0 = g0 + scene.a_hat * (1.0 - np.cos(scene.k * rho))
@@ -249,10 +262,25 @@ def initial_gap(scene: Scene, rho: np.ndarray) -> np.ndarray:
 
 
 def ripple_surface(scene: Scene, rho: np.ndarray) -> np.ndarray:
-    """The rippled surface U_w = -A_hat (1 - cos K rho) (seed A7), in eps."""
+    """The rippled surface U_w = -A_hat (1 - cos K rho) (seed A7), in eps.
+
+    Examples
+    --------
+    >>> from solver.params import Scene
+    >>> float(ripple_surface(Scene(0.0, 0.0, 1.0), np.array([1.0]))[0])
+    0.0
+    """
     return -scene.a_hat * (1.0 - np.cos(scene.k * rho)) if not scene.is_smooth else 0.0 * rho
 
 
 def grid_gap(scene2d: Scene2D, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """Undeformed gap at D = 0 on the 2D grid: GAP_OFFSET + rho^2/2 - U(x, y)."""
+    """Undeformed gap at D = 0 on the 2D grid: GAP_OFFSET + rho^2/2 - U(x, y).
+
+    Examples
+    --------
+    >>> from solver.params import Scene
+    >>> g = grid_gap(Scene2D(Scene(0.0, 0.0, 1.0)), np.array([0.0]), np.array([2.0]))
+    >>> float(g[0]) == GAP_OFFSET + 2.0
+    True
+    """
     return GAP_OFFSET + 0.5 * (x**2 + y**2) - scene2d.surface_height(x, y)

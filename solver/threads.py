@@ -27,6 +27,13 @@ def pin_environment(overwrite: bool = False) -> None:
     """Set :data:`THREAD_ENV` in ``os.environ`` (without overwriting a user's choice by default).
 
     Effective for libraries loaded afterwards and for child processes (Dask's worker processes).
+
+    Examples
+    --------
+    >>> import os
+    >>> pin_environment()
+    >>> os.environ["OMP_NUM_THREADS"] != ""
+    True
     """
     for var, value in THREAD_ENV.items():
         if overwrite:
@@ -36,7 +43,16 @@ def pin_environment(overwrite: bool = False) -> None:
 
 
 def single_thread():
-    """A context manager limiting every loaded BLAS/OpenMP pool to one thread while it is open."""
+    """A context manager limiting every loaded BLAS/OpenMP pool to one thread while it is open.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> with single_thread():
+    ...     x = np.ones((4, 4)) @ np.ones(4)
+    >>> x.tolist()
+    [4.0, 4.0, 4.0, 4.0]
+    """
     from threadpoolctl import threadpool_limits
 
     return threadpool_limits(limits=1)
@@ -47,6 +63,10 @@ def pin_pools() -> None:
 
     The limit persists for the process; doing it per call costs ~3.5 ms (threadpoolctl walks the
     loaded libraries), a few per cent of a short solve.
+
+    Examples
+    --------
+    >>> pin_pools()
     """
     if _PINNED:
         return

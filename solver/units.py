@@ -47,12 +47,24 @@ ENERGY_PER_FD = -1.0 / FORCE_PER_P
 
 
 def d_to_delta(d, mu):
-    """Delta = (4 / 9 pi)^(2/3) D / mu (the seed's mapping)."""
+    """Delta = (4 / 9 pi)^(2/3) D / mu (the seed's mapping).
+
+    Examples
+    --------
+    >>> round(d_to_delta(1.0, 1.0), 6) == round(DELTA_PER_D, 6)
+    True
+    """
     return DELTA_PER_D * np.asarray(d, dtype=float) / mu if np.ndim(d) else DELTA_PER_D * d / mu
 
 
 def delta_to_d(delta, mu):
-    """D = mu Delta / (4 / 9 pi)^(2/3)."""
+    """D = mu Delta / (4 / 9 pi)^(2/3).
+
+    Examples
+    --------
+    >>> round(delta_to_d(d_to_delta(2.5, 3.0), 3.0), 12)
+    2.5
+    """
     return (
         np.asarray(delta, dtype=float) * mu / DELTA_PER_D
         if np.ndim(delta)
@@ -61,17 +73,35 @@ def delta_to_d(delta, mu):
 
 
 def rho_to_c(rho, mu):
-    """Contact radius C = c / c_r from rho = r / sqrt(R eps)."""
+    """Contact radius C = c / c_r from rho = r / sqrt(R eps).
+
+    Examples
+    --------
+    >>> round(float(rho_to_c(CR_FACTOR, 1.0)), 12)  # rho = c_r at mu = 1: C = 1
+    1.0
+    """
     return np.asarray(rho) / (CR_FACTOR * math.sqrt(mu))
 
 
 def c_to_rho(c, mu):
-    """rho = C c_r / sqrt(R eps) from the contact radius C = c / c_r."""
+    """rho = C c_r / sqrt(R eps) from the contact radius C = c / c_r.
+
+    Examples
+    --------
+    >>> round(float(c_to_rho(1.0, 4.0)), 6) == round(2.0 * CR_FACTOR, 6)
+    True
+    """
     return np.asarray(c) * (CR_FACTOR * math.sqrt(mu))
 
 
 def energy_to_wd(energy, mu):
-    """An energy in (8 w / 3) R eps (the BEM's) in the loop area's unit 3 pi w c_r^2."""
+    """An energy in (8 w / 3) R eps (the BEM's) in the loop area's unit 3 pi w c_r^2.
+
+    Examples
+    --------
+    >>> round(energy_to_wd(1.0, 1.0), 6) == round(WD_PER_ENERGY, 6)
+    True
+    """
     return WD_PER_ENERGY * energy / mu
 
 
@@ -79,5 +109,11 @@ def stiffness_to_bem(k, mu):
     """A stage spring's stiffness K (force unit over the Delta unit, 3 pi R w / (c_r^2 / R)) in the
     BEM's units, energy per D^2 ((8 w / 3) R eps / eps^2): the spring energy (1/2) K' (S - D)^2 with
     ``K' = ENERGY_PER_FD * DELTA_PER_D * K / mu`` (from F = K (S_Delta - Delta) and
-    ENERGY_PER_FD F = K' (S - D)); ``inf`` stays ``inf``."""
+    ENERGY_PER_FD F = K' (S - D)); ``inf`` stays ``inf``.
+
+    Examples
+    --------
+    >>> stiffness_to_bem(math.inf, 1.0), stiffness_to_bem(0.0, 1.0)
+    (inf, 0.0)
+    """
     return ENERGY_PER_FD * DELTA_PER_D * k / mu

@@ -61,7 +61,7 @@ class LennardJones:
     0.7455
     >>> LJ.jump_in_gap(2.0)
     10.4
-    >>> round(float(LJ.traction(LJ.h_peak)), 6) == round(PEAK_TRACTION, 6)
+    >>> bool(abs(LJ.traction(LJ.h_peak) - PEAK_TRACTION) < 1e-15)
     True
     """
 

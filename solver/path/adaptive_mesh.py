@@ -58,6 +58,12 @@ def refinement_set(rho: np.ndarray, h: np.ndarray) -> list[tuple[float, float]]:
         Disjoint, increasing intervals covering every node with ``H_LO < H < H_HI`` and every pair
         of neighbours whose gaps straddle that band (an edge narrower than one coarse element),
         each extended to the neighbouring nodes.
+
+    Examples
+    --------
+    >>> rho = np.linspace(0.0, 2.0, 5)
+    >>> refinement_set(rho, np.array([1.0, 1.0, 2.0, 5.0, 9.0]))
+    [(0.5, 1.5)]
     """
     n = rho.size
     mark = (h > H_LO) & (h < H_HI)
@@ -127,6 +133,15 @@ class MeshPlan:
         Margin behind an edge whose direction of travel is known (:meth:`edges`' ``lead``): the
         edge moves away from that side, so it needs only enough to hold the refinement set more
         than ``trigger`` inside.  None: ``margin`` on both sides.
+
+    Examples
+    --------
+    >>> from solver.params import Scene
+    >>> from solver.settings import Settings
+    >>> plan = Settings().resolve(Scene(0.0, 0.0, 10.0)).mesh_plan()
+    >>> edges, zone = plan.edges([(2.0, 2.1)])  # fine around an edge at rho = 2
+    >>> bool(np.diff(edges).min() <= plan.h_fine * 1.000001), edges.size < 400
+    (True, True)
     """
 
     h_fine: float

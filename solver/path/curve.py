@@ -61,7 +61,16 @@ MAX_CURVE_NODES = 1500
 
 
 def to_curve(tr: CurveTrace, mu: float, c_r: float, info: dict | None = None) -> Curve:
-    """The trace as the result's :class:`~solver.result.Curve` (``c_r`` in sqrt(R eps))."""
+    """The trace as the result's :class:`~solver.result.Curve` (``c_r`` in sqrt(R eps)).
+
+    Examples
+    --------
+    >>> from solver.path.tracer import CurveTrace
+    >>> tr = CurveTrace(d=[0.0, 1.0], force=[0.1, -0.2], energy=[0.0, 0.0], contact_radius=[0.0, 1.0], n_negative=[0, 1])
+    >>> c = to_curve(tr, mu=1.0, c_r=2.0)
+    >>> c.contact_radius.tolist(), c.n_negative.tolist()
+    ([0.0, 0.5], [0, 1])
+    """
     d = np.asarray(tr.d)
     folds = [
         {"delta": float(d_to_delta(fd, mu)), "force": ff, "d": fd, "n_negative_change": dn}
@@ -97,7 +106,19 @@ def equilibrium_curve(
     (mu >= 3) the fine zone moves with the contact edge as on the path; where that fails (a
     rebuild near a fold that Newton cannot solve) the curve runs on the uniform mesh of the same
     fine spacing out to ``rho_fine`` (flagged: its cost grows like mu^2 annuli).  Without a
-    moving mesh, on the path's own uniform mesh."""
+    moving mesh, on the path's own uniform mesh.
+
+    Examples
+    --------
+    >>> from solver.params import seed_case
+    >>> from solver.settings import Settings
+    >>> from solver.system.axisym import AxisymSystem
+    >>> scene, s = seed_case("A2"), Settings()
+    >>> res = s.resolve(scene)
+    >>> curve, flags = equilibrium_curve(scene, res, s, lambda e: AxisymSystem.build(scene, e))
+    >>> [f["n_negative_change"] for f in curve.info["folds"]], flags
+    ([1, -1], [])
+    """
     flags = []
     t0 = time.perf_counter()
     plan = res.mesh_plan()
@@ -148,6 +169,14 @@ def equilibrium_curve(
 
 def energy_balance(tr: CurveTrace) -> np.ndarray:
     """Per step, the energy change less the trapezoid of ``ENERGY_PER_FD F dD`` (zero up to the
-    rule's O(step^3)): dPi/dD = ENERGY_PER_FD F holds at every equilibrium, stable or not."""
+    rule's O(step^3)): dPi/dD = ENERGY_PER_FD F holds at every equilibrium, stable or not.
+
+    Examples
+    --------
+    >>> from solver.path.tracer import CurveTrace
+    >>> tr = CurveTrace(d=[0.0, 1.0], force=[1.0, 1.0], energy=[0.0, ENERGY_PER_FD])
+    >>> energy_balance(tr).tolist()
+    [0.0]
+    """
     d, f, e = (np.asarray(x) for x in (tr.d, tr.force, tr.energy))
     return np.diff(e) - ENERGY_PER_FD * 0.5 * (f[1:] + f[:-1]) * np.diff(d)

@@ -69,7 +69,19 @@ MOVE_PER_D = 3.0
 class PathFollower:
     """Walks the schedule on a :class:`~solver.system.protocol.System` (the radial mesh's, the 2D
     grid's).  Branch and jump tests compare displacements,
-    in eps, whatever the system's unknown is."""
+    in eps, whatever the system's unknown is.
+
+    Examples
+    --------
+    >>> from solver.params import seed_case
+    >>> from solver.settings import Settings
+    >>> from solver.system.axisym import AxisymSystem
+    >>> scene, s = seed_case("A2"), Settings()
+    >>> res = s.resolve(scene)
+    >>> out = PathFollower(AxisymSystem.build(scene, res.uniform_edges()), schedule(res), s, res.d_min_step).run()
+    >>> out.converged, len(out.jumps)
+    (True, 2)
+    """
 
     def __init__(
         self, system: System, schedule, settings, d_min_step: float, progress=None,

@@ -71,7 +71,19 @@ class Scratch(Track):
 def force_slope(system: System, st: SystemState) -> float:
     """``k_D = ENERGY_PER_FD dF/dD`` along the displacement-controlled branch through ``st``, from
     its exact tangent: ``dH/dD = -1 - du/dD`` and ``F = FORCE_PER_P sum(area P)``.  The radial
-    system only (its unknown is the displacement)."""
+    system only (its unknown is the displacement).
+
+    Examples
+    --------
+    >>> from solver.params import Scene
+    >>> from solver.settings import Settings
+    >>> from solver.system.axisym import AxisymSystem
+    >>> scene = Scene(0.0, 0.0, 1.0)
+    >>> system = AxisymSystem.build(scene, Settings().resolve(scene).uniform_edges())
+    >>> st = system.minimize(np.zeros(system.n), -3.0, 1e-10, 200)
+    >>> force_slope(system, st) < 0.0  # the separated sphere: attraction grows as it nears
+    True
+    """
     area = getattr(system, "area", None)
     if area is None:
         raise ValueError("a stage spring is implemented on the radial mesh only")
@@ -81,7 +93,14 @@ def force_slope(system: System, st: SystemState) -> float:
 
 def start_distances(g0_min: float, d_start: float) -> np.ndarray:
     """Approaches from far out to ``d_start`` for a soft spring's start, geometric in the gap to
-    the lowest undeformed point ``g0_min`` (the separated branch is smooth on that scale)."""
+    the lowest undeformed point ``g0_min`` (the separated branch is smooth on that scale).
+
+    Examples
+    --------
+    >>> d = start_distances(1.0, -5.0)
+    >>> bool(np.all(np.diff(d) > 0)), bool(d[-1] < -5.0), bool(d[0] < -1e3)
+    (True, True, True)
+    """
     gap = g0_min - d_start
     n = math.ceil(math.log(FAR_MAX / gap) / math.log(1.0 + FAR_STEP))
     return g0_min - gap * (1.0 + FAR_STEP) ** np.arange(n, 0, -1)
@@ -94,7 +113,23 @@ class StageFollower(PathFollower):
 
     The walk in D reuses :class:`~solver.path.follower.PathFollower`'s steps (predictor, corrector, branch
     test, moving mesh); its displacement-controlled jumps serve only the descents of the stage's
-    own jumps, which are what this follower records."""
+    own jumps, which are what this follower records.
+
+    Examples
+    --------
+    >>> from solver.params import seed_case
+    >>> from solver.path.track import schedule
+    >>> from solver.settings import Settings
+    >>> from solver.system.axisym import AxisymSystem
+    >>> from solver.units import stiffness_to_bem
+    >>> scene, s = seed_case("A2"), Settings()
+    >>> res = s.resolve(scene)
+    >>> system = AxisymSystem.build(scene, res.uniform_edges())
+    >>> f = StageFollower(system, schedule(res), s, res.d_min_step, stiffness_to_bem(2.0, 1.0), res.d_d, float(system.g0.min()))
+    >>> out = f.run()
+    >>> out.converged, len(out.jumps) >= 2
+    (True, True)
+    """
 
     def __init__(self, system, schedule, settings, d_min_step, k: float, d_d: float,
                  g0_min: float, progress=None, mu: float = 1.0, remesher=None):  # fmt: skip

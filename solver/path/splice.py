@@ -54,7 +54,24 @@ def trace_from_path(runs: list, d_max: float, d_step: float, tol: float, mu: flo
     continuation, on the run's own mesh (``mesh``: then moved with the edge), through the folds
     and the unstable stretches, until it meets a state of a run not yet taken on its branch
     (:func:`_meet`): the curve takes that run from there, and so on until D reaches ``d_max``.
-    Energies are the path's, shifted per run to join the continuation's continuously."""
+    Energies are the path's, shifted per run to join the continuation's continuously.
+
+    Examples
+    --------
+    >>> from solver.params import seed_case
+    >>> from solver.path.states import RecordingFollower
+    >>> from solver.path.track import schedule
+    >>> from solver.settings import Settings
+    >>> from solver.system.axisym import AxisymSystem
+    >>> scene, s = seed_case("A2"), Settings()
+    >>> res = s.resolve(scene)
+    >>> f = RecordingFollower(AxisymSystem.build(scene, res.uniform_edges()), schedule(res), s, res.d_min_step)
+    >>> f.run().converged
+    True
+    >>> tr = trace_from_path(f.runs, res.d_max, res.d_d, s.tol)
+    >>> tr.complete, len(tr.folds)
+    (True, 2)
+    """
     t0 = time.perf_counter()
     out = CurveTrace()
     out.keep = keep

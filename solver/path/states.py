@@ -57,7 +57,20 @@ class PathRun:
 
 
 class RecordingFollower(PathFollower):
-    """:class:`~solver.path.follower.PathFollower` that keeps its states by run (:attr:`runs`)."""
+    """:class:`~solver.path.follower.PathFollower` that keeps its states by run (:attr:`runs`).
+
+    Examples
+    --------
+    >>> from solver.params import seed_case
+    >>> from solver.path.track import schedule
+    >>> from solver.settings import Settings
+    >>> from solver.system.axisym import AxisymSystem
+    >>> scene, s = seed_case("A2"), Settings()
+    >>> res = s.resolve(scene)
+    >>> f = RecordingFollower(AxisymSystem.build(scene, res.uniform_edges()), schedule(res), s, res.d_min_step)
+    >>> f.run().converged, [r.direction for r in f.runs][:2]
+    (True, ['approach', 'approach'])
+    """
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)

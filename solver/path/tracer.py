@@ -68,7 +68,15 @@ MAX_STEPS = 20000
 def inertia(ldu: np.ndarray, ipiv: np.ndarray) -> int:
     """Negative eigenvalues of a symmetric matrix from its ``dsytrf`` factor (``lower=1``): by
     Sylvester's law of inertia those of the block-diagonal ``D`` (1x1 and 2x2 pivots; a 2x2
-    block is marked by two equal negative pivots)."""
+    block is marked by two equal negative pivots).
+
+    Examples
+    --------
+    >>> import scipy.linalg as sl
+    >>> ldu, ipiv, info = sl.lapack.dsytrf(np.diag([2.0, -1.0, 3.0]), lower=1)
+    >>> inertia(ldu, ipiv)
+    1
+    """
     diag = np.diag(ldu)
     one = ipiv > 0
     neg = int(np.count_nonzero(diag[one] < 0.0))
@@ -414,7 +422,19 @@ def trace(system, d_start: float, d_max: float, d_step: float, tol: float, mu: f
     largest update (eps).  Raises nothing: a curve that cannot go on ends there with its
     ``message`` (``complete`` False).  ``keep``: the states' displacements too (for checks).
     ``mesh``: the fine zone moves with the contact edge (:class:`MovingMesh`; ``system`` is its
-    first mesh), else the curve stays on ``system``'s mesh."""
+    first mesh), else the curve stays on ``system``'s mesh.
+
+    Examples
+    --------
+    >>> from solver.params import seed_case
+    >>> from solver.settings import Settings
+    >>> from solver.system.axisym import AxisymSystem
+    >>> scene, s = seed_case("A2"), Settings()
+    >>> res = s.resolve(scene)
+    >>> tr = trace(AxisymSystem.build(scene, res.uniform_edges()), res.d_start, res.d_max, res.d_d, s.tol)
+    >>> tr.complete, max(tr.n_negative)
+    (True, 1)
+    """
     t0 = time.perf_counter()
     out = CurveTrace()
     out.keep = keep

@@ -17,7 +17,17 @@ __all__ = ["JumpRecord", "PathOutcome", "Track", "schedule"]
 
 
 def schedule(res: Resolution, pressure_at=()) -> np.ndarray:
-    """D values from an integer counter: D_k = d_start + k d_d up to d_max, plus requested D."""
+    """D values from an integer counter: D_k = d_start + k d_d up to d_max, plus requested D.
+
+    Examples
+    --------
+    >>> from solver.params import seed_case
+    >>> from solver.settings import Settings
+    >>> res = Settings().resolve(seed_case("A2"))
+    >>> d = schedule(res, pressure_at=(-1.0,))
+    >>> float(d[0]) == res.d_start, float(d[-1]) == res.d_max, -1.0 in d
+    (True, True, True)
+    """
     n = math.ceil((res.d_max - res.d_start) / res.d_d - 1e-9)
     d = res.d_start + res.d_d * np.arange(n + 1)
     d[-1] = min(d[-1], res.d_max) if n > 0 else d[-1]

@@ -46,7 +46,14 @@ TRANSPORT_ZONES = 20.0
 
 def edge_velocities(rho: np.ndarray, h: np.ndarray, hdot: np.ndarray) -> list[tuple[float, float]]:
     """``(rho_e, v)`` for every crossing of :data:`H_MID` between neighbouring nodes, with the edge
-    velocity ``v = -(dH/dD) / (dH/drho)`` there (linear interpolation between the two nodes)."""
+    velocity ``v = -(dH/dD) / (dH/drho)`` there (linear interpolation between the two nodes).
+
+    Examples
+    --------
+    >>> rho = np.array([0.0, 1.0])
+    >>> edge_velocities(rho, np.array([1.0, 3.0]), np.array([-1.0, -1.0]))
+    [(0.5, 0.5)]
+    """
     s = np.sign(h - H_MID)
     out = []
     for i in np.flatnonzero(s[:-1] * s[1:] < 0):
@@ -59,7 +66,13 @@ def edge_velocities(rho: np.ndarray, h: np.ndarray, hdot: np.ndarray) -> list[tu
 
 
 def edge_positions(rho: np.ndarray, h: np.ndarray) -> np.ndarray:
-    """Radii where the gap crosses :data:`H_MID` (linear interpolation)."""
+    """Radii where the gap crosses :data:`H_MID` (linear interpolation).
+
+    Examples
+    --------
+    >>> edge_positions(np.array([0.0, 1.0, 2.0]), np.array([1.0, 3.0, 5.0]))
+    array([0.5])
+    """
     s = np.sign(h - H_MID)
     i = np.flatnonzero(s[:-1] * s[1:] < 0)
     return rho[i] + (H_MID - h[i]) / (h[i + 1] - h[i]) * (rho[i + 1] - rho[i])
@@ -90,6 +103,14 @@ def predict_gap(
         mesh) for up to two earlier states on the branch.  The edge's instantaneous velocity is
         modulated by where the edge sits between nodes (a few per cent on the fine mesh, enough
         to misplace the steep profile by a tenth of eps); its positions are smooth.
+
+    Examples
+    --------
+    >>> rho = np.linspace(0.0, 4.0, 9)
+    >>> h = 3.0 + rho**2 / 2  # out of contact: no edge to carry
+    >>> hdot = -np.ones_like(h)  # a rigid approach: the gap closes with D
+    >>> np.allclose(predict_gap(rho, h, hdot, 0.1, 1.0), h - 0.1)
+    True
     """
     edges = edge_velocities(rho, h, hdot)
     if not edges:

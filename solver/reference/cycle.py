@@ -308,6 +308,12 @@ def analytic_cycle(
         ``pull_off_force = -min F`` on the retraction path (positive; 0.5 for JKR, reached at
         ``C = 2^(-1/3)`` before the detachment at ``F = -5/18``), ``dissipated_energy`` = loop
         integral of ``F dDelta`` (approach then retraction; jumps at fixed Delta add nothing).
+
+    Examples
+    --------
+    >>> c = analytic_cycle(0.0, 0.0)  # the smooth sphere: JKR
+    >>> round(c.pull_off_force, 4)
+    0.5
     """
     xi1, xi2 = check_ripple(xi1, xi2)
     delta_max = check_value("delta_max", delta_max, *RANGES["delta_max"])

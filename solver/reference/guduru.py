@@ -50,7 +50,13 @@ def _struve01(C, xi1):
 
 def guduru_delta(C, xi1: float, xi2: float):
     """Approach on the equilibrium curve, seed (A1):
-    ``Delta = C^2 - (2/3) sqrt(2 C) + (2/3) xi1 xi2 C H0(xi1 C)``."""
+    ``Delta = C^2 - (2/3) sqrt(2 C) + (2/3) xi1 xi2 C H0(xi1 C)``.
+
+    Examples
+    --------
+    >>> round(float(guduru_delta(np.array([1.0]), 0.0, 0.0)[0]), 6)  # JKR: 1 - (2/3) sqrt 2
+    0.057191
+    """
     C = np.asarray(C, dtype=float)
     if xi2 == 0.0:
         return jkr_delta(C)
@@ -65,6 +71,11 @@ def guduru_hertz_force(C, xi1: float, xi2: float):
     This is the seed's ``C^3 + (2/(3 pi)) xi1^2 xi2 C^3 + xi2 C H1 - xi1 xi2 C^2 H2`` rewritten
     with the recurrence ``H0 + H2 = (2/z) H1 + 2 z / (3 pi)``: one Struve order fewer, and no
     cancellation between the two ``C^3`` ripple terms.
+
+    Examples
+    --------
+    >>> float(guduru_hertz_force(np.array([1.0]), 0.0, 0.0)[0])  # Hertz: C^3
+    1.0
     """
     C = np.asarray(C, dtype=float)
     if xi2 == 0.0:
@@ -74,7 +85,13 @@ def guduru_hertz_force(C, xi1: float, xi2: float):
 
 
 def guduru_force(C, xi1: float, xi2: float):
-    """Load on the equilibrium curve, seed (A2): ``F = F_H(C) - sqrt(2 C^3)``."""
+    """Load on the equilibrium curve, seed (A2): ``F = F_H(C) - sqrt(2 C^3)``.
+
+    Examples
+    --------
+    >>> round(float(guduru_force(np.array([1.0]), 0.0, 0.0)[0]), 6)  # 1 - sqrt 2
+    -0.414214
+    """
     C = np.asarray(C, dtype=float)
     return guduru_hertz_force(C, xi1, xi2) - np.sqrt(2.0 * C**3)
 
@@ -84,6 +101,12 @@ def guduru_ddelta_dc(C, xi1: float, xi2: float):
     ``2 C - sqrt(2 / C) / 3 + (2/3) xi1 xi2 [H0 + z (2/pi - H1)]``, ``z = xi1 C``.
 
     A state on the curve is stable under displacement control iff this is positive.
+
+    Examples
+    --------
+    >>> c = np.array([1.0])
+    >>> round(float(guduru_ddelta_dc(c, 5.0, 0.02)[0]), 6) == round(float((guduru_delta(c + 1e-6, 5.0, 0.02) - guduru_delta(c - 1e-6, 5.0, 0.02))[0] / 2e-6), 6)
+    True
     """
     C = np.asarray(C, dtype=float)
     base = 2.0 * C - np.sqrt(2.0 / C) / 3.0
@@ -97,6 +120,12 @@ def guduru_dforce_dc(C, xi1: float, xi2: float):
     """``dF/dC`` along (A2): ``3 C^2 - 3 sqrt(C / 2) + xi1 xi2 C [H0 + z (2/pi - H1)]``.
 
     A state on the curve is stable under load control iff this is positive.
+
+    Examples
+    --------
+    >>> c = np.array([1.0])
+    >>> round(float(guduru_dforce_dc(c, 5.0, 0.02)[0]), 5) == round(float((guduru_force(c + 1e-6, 5.0, 0.02) - guduru_force(c - 1e-6, 5.0, 0.02))[0] / 2e-6), 5)
+    True
     """
     C = np.asarray(C, dtype=float)
     base = 3.0 * C**2 - 3.0 * np.sqrt(0.5 * C)
@@ -127,6 +156,12 @@ def energy_release_rate(C, F, xi1: float, xi2: float):
     Returns
     -------
     float or numpy.ndarray
+
+    Examples
+    --------
+    >>> c = np.array([1.0])
+    >>> round(float(energy_release_rate(c, guduru_force(c, 5.0, 0.02), 5.0, 0.02)[0]), 12)  # on the curve: G = w
+    1.0
     """
     C = np.asarray(C, dtype=float)
     return (guduru_hertz_force(C, xi1, xi2) - np.asarray(F, dtype=float)) ** 2 / (2.0 * C**3)
@@ -152,7 +187,14 @@ class Validity:
 
 
 def guduru_validity(xi1: float, xi2: float) -> Validity:
-    """Verdict on Guduru's solution for the ripple ``(xi1, xi2)``; see :class:`Validity`."""
+    """Verdict on Guduru's solution for the ripple ``(xi1, xi2)``; see :class:`Validity`.
+
+    Examples
+    --------
+    >>> v = guduru_validity(10.0, 0.02)
+    >>> v.valid
+    True
+    """
     m = monotonicity(xi1, xi2)
     j = jump_to_contact(xi1, xi2)
     if m.holds:
@@ -180,6 +222,14 @@ def sample_grid(
 ) -> np.ndarray:
     # Geometric near C = 0 (where sqrt(C) terms vary fastest), uniform beyond; the uniform step
     # resolves the ripple period 2 pi / xi1 with `points_per_period` points.
+    """Contact radii at which Guduru's curve is sampled: geometric near C = 0, then ``points_per_period`` per ripple period up to ``c_max``.
+
+    Examples
+    --------
+    >>> c = sample_grid(10.0, 2.0, 64)
+    >>> float(c[0]), float(c[-1]), bool(np.all(np.diff(c) > 0))
+    (0.0001, 2.0, True)
+    """
     h = 0.01 if xi1 == 0.0 else min(0.01, 2.0 * math.pi / xi1 / points_per_period)
     c_knee = min(0.05, c_max)
     head = np.geomspace(c_min, c_knee, 60)
@@ -189,17 +239,43 @@ def sample_grid(
 
 
 def roots_of(fun, c: np.ndarray, vals: np.ndarray) -> list[float]:
-    """Sign changes of ``vals`` sampled at ``c``, refined with brentq on the scalar ``fun``."""
+    """Sign changes of ``vals`` sampled at ``c``, refined with brentq on the scalar ``fun``.
+
+    Examples
+    --------
+    >>> c = np.linspace(0.0, 3.0, 30)
+    >>> [round(r, 12) for r in roots_of(lambda x: x - 1.0, c, c - 1.0)]
+    [1.0]
+    """
     s = np.sign(vals)
     idx = np.nonzero(s[:-1] * s[1:] < 0)[0]
     return [optimize.brentq(fun, c[i], c[i + 1], xtol=1e-14, rtol=1e-14) for i in idx]
 
 
 def scalar_fn(f, xi1, xi2):
+    """``f(C, xi1, xi2)`` (vectorized in ``C``) as a function of a scalar ``C`` (for brentq).
+
+    Examples
+    --------
+    >>> f = scalar_fn(guduru_hertz_force, 0.0, 0.0)
+    >>> f(2.0)
+    8.0
+    """
     return lambda c: float(f(np.array([c]), xi1, xi2)[0])
 
 
 def check_ripple(xi1: float, xi2: float) -> tuple[float, float]:
+    """``(xi1, xi2)`` as floats within :data:`solver.params.RANGES`, else ``ValueError`` naming the parameter.
+
+    Examples
+    --------
+    >>> check_ripple(10, 0.02)
+    (10.0, 0.02)
+    >>> check_ripple(0.0, 0.1)
+    Traceback (most recent call last):
+        ...
+    ValueError: xi1 = 0 (infinite ripple wavelength) with xi2 = 0.1: a ripple needs xi1 in (0, 200]; use xi2 = 0 for the smooth sphere
+    """
     xi1 = check_value("xi1", xi1, *RANGES["xi1"])
     xi2 = check_value("xi2", xi2, *RANGES["xi2"])
     if xi1 == 0.0 and xi2 != 0.0:
@@ -223,6 +299,12 @@ def load_control_pull_off(
     -------
     PullOff
         ``force = -min F`` (positive; 0.5 for JKR, at ``C = 2^(-1/3)``).
+
+    Examples
+    --------
+    >>> p = load_control_pull_off(0.0, 0.0)  # JKR: -min F = 1/2 at C = 1/2
+    >>> round(p.force, 6), round(p.c, 4)
+    (0.5, 0.7937)
     """
     xi1, xi2 = check_ripple(xi1, xi2)
     c_max = check_value("c_max", c_max, 0.0, 1e3, lo_in=False)
@@ -244,5 +326,11 @@ def load_control_pull_off(
 
 def guduru_pull_off_load_control(xi1: float, xi2: float, c_max: float = 5.0) -> float:
     """``F_c = -min_{C <= c_max} F(C)`` of (A2), reported positive (docs/physics.md §4.4: 0.6618 for the
-    seed case A2, 0.5706 for A3, 0.5 for JKR). See :func:`load_control_pull_off`."""
+    seed case A2, 0.5706 for A3, 0.5 for JKR). See :func:`load_control_pull_off`.
+
+    Examples
+    --------
+    >>> round(guduru_pull_off_load_control(0.0, 0.0), 6)
+    0.5
+    """
     return load_control_pull_off(xi1, xi2, c_max).force

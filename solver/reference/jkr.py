@@ -11,12 +11,24 @@ __all__ = ["jkr_delta", "jkr_force"]
 
 
 def jkr_force(C):
-    """JKR load ``F = C^3 - sqrt(2 C^3)`` (seed A4), compressive positive."""
+    """JKR load ``F = C^3 - sqrt(2 C^3)`` (seed A4), compressive positive.
+
+    Examples
+    --------
+    >>> round(float(jkr_force(0.5 ** (1 / 3))), 12)  # the load-controlled pull-off
+    -0.5
+    """
     C = np.asarray(C, dtype=float)
     return C**3 - np.sqrt(2.0 * C**3)
 
 
 def jkr_delta(C):
-    """JKR approach ``Delta = C^2 - (2/3) sqrt(2 C)`` (seed A4)."""
+    """JKR approach ``Delta = C^2 - (2/3) sqrt(2 C)`` (seed A4).
+
+    Examples
+    --------
+    >>> float(jkr_delta(2.0))  # 4 - 4/3
+    2.666666666666667
+    """
     C = np.asarray(C, dtype=float)
     return C**2 - (2.0 / 3.0) * np.sqrt(2.0 * C)

@@ -49,6 +49,12 @@ def kesari_envelope(C, xi1: float, xi2: float, datum: str = "mean") -> Envelope:
     Returns
     -------
     Envelope
+
+    Examples
+    --------
+    >>> e = kesari_envelope(np.array([1.0]), 20.0, 0.02)
+    >>> bool(e.force_upper[0] >= e.force_lower[0])
+    True
     """
     if datum not in ("mean", "centre"):
         raise ValueError(f"datum = {datum!r}: allowed values are 'mean' and 'centre'")

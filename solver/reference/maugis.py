@@ -40,7 +40,13 @@ def _m_of(a: float, lam: float) -> float:
 
 
 def md_load(a: float, lam: float) -> float:
-    """Load P_bar at contact radius A (Maugis units)."""
+    """Load P_bar at contact radius A (Maugis units).
+
+    Examples
+    --------
+    >>> round(float(md_load(1.0, 1e3)), 3)  # the JKR limit: A^3 - sqrt(6 A^3) at large lambda
+    -1.449
+    """
     m = _m_of(a, lam)
     s = math.sqrt(m * m - 1.0)
     return a**3 - lam * a * a * (s + m * m * math.atan(s))
@@ -48,7 +54,13 @@ def md_load(a: float, lam: float) -> float:
 
 def md_pull_off(lam: float) -> float:
     """Load-controlled pull-off -min P_bar over A (units pi R w): 2 for lambda -> 0, 1.5 for
-    lambda -> infinity."""
+    lambda -> infinity.
+
+    Examples
+    --------
+    >>> round(md_pull_off(1e-3), 3), round(md_pull_off(1e3), 3)  # DMT 2, JKR 1.5
+    (2.0, 1.5)
+    """
     if not lam > 0.0:
         raise ValueError(f"lambda = {lam!r} must be > 0")
     grid = np.geomspace(1e-3, 5.0, 400)

@@ -48,6 +48,11 @@ def struve_safe(n: int, z):
     -------
     float or numpy.ndarray
         ``H_n(z)`` with the shape of ``z``.
+
+    Examples
+    --------
+    >>> round(float(struve_safe(0, np.array([0.0]))[0]), 12), round(float(struve_safe(1, np.array([1e4]))[0]), 4)
+    (0.0, 0.6437)
     """
     if n not in (0, 1, 2):
         raise ValueError(f"n = {n!r}: struve_safe supports orders n in {{0, 1, 2}}")

@@ -106,7 +106,16 @@ class StruveTable:
 def tabulated_struve(z_max: float, step: float = DEFAULT_STEP) -> Iterator[StruveTable]:
     """Inside the block, Guduru's functions (and so :func:`~solver.reference.analytic_cycle`)
     take H_0 and H_1 from a :class:`StruveTable` up to ``z_max``.  Not thread-safe: the switch
-    is module state of :mod:`solver.reference.guduru`, restored on exit."""
+    is module state of :mod:`solver.reference.guduru`, restored on exit.
+
+    Examples
+    --------
+    >>> from solver.reference.guduru import guduru_force
+    >>> with tabulated_struve(10.0):
+    ...     f = guduru_force(np.array([1.0]), 5.0, 0.02)
+    >>> bool(np.isfinite(f[0]))
+    True
+    """
     from solver.reference import guduru
 
     table = StruveTable(z_max, step)

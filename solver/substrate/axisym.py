@@ -31,7 +31,13 @@ from solver.units import FORCE_PER_P
 
 
 def disc_integral(r: np.ndarray, a: np.ndarray) -> np.ndarray:
-    """Integral of dA'/|x - x'| over a uniform disc of radius ``a`` at radius ``r`` (broadcasts)."""
+    """Integral of dA'/|x - x'| over a uniform disc of radius ``a`` at radius ``r`` (broadcasts).
+
+    Examples
+    --------
+    >>> round(float(disc_integral(np.array([0.0]), 1.0)[0]), 12) == round(2 * math.pi, 12)  # at the centre: 2 pi a
+    True
+    """
     r, a = np.broadcast_arrays(np.asarray(r, float), np.asarray(a, float))
     out = np.zeros(r.shape)
     inside = r < a
@@ -47,7 +53,14 @@ def disc_integral(r: np.ndarray, a: np.ndarray) -> np.ndarray:
 
 
 def radial_mesh(d_rho: float, rho_fine: float, rho_max: float, growth: float = 1.08) -> np.ndarray:
-    """Annulus edges: uniform spacing ``d_rho`` to ``rho_fine``, then a geometric tail to ``rho_max``."""
+    """Annulus edges: uniform spacing ``d_rho`` to ``rho_fine``, then a geometric tail to ``rho_max``.
+
+    Examples
+    --------
+    >>> e = radial_mesh(0.1, 1.0, 2.0, 1.05)
+    >>> float(e[0]), round(float(e[10]), 12), round(float(e[-1]), 4)  # the tail reaches rho_max
+    (0.0, 1.0, 2.0027)
+    """
     n_fine = max(1, math.ceil(rho_fine / d_rho))
     edges = list(np.arange(n_fine + 1) * d_rho)
     step = d_rho

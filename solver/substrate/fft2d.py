@@ -43,14 +43,26 @@ def _phi(x: np.ndarray, y: np.ndarray) -> np.ndarray:
 
 
 def love_square(x: np.ndarray, y: np.ndarray, a: float) -> np.ndarray:
-    """Integral of ``1 / |(x, y) - x'|`` over the square ``[-a, a]^2`` (Love's formula, exact)."""
+    """Integral of ``1 / |(x, y) - x'|`` over the square ``[-a, a]^2`` (Love's formula, exact).
+
+    Examples
+    --------
+    >>> round(float(love_square(np.array([100.0]), np.array([0.0]), 0.5)[0]) * 100.0, 4)  # far away: area / distance
+    1.0
+    """
     x = np.asarray(x, float)
     y = np.asarray(y, float)
     return _phi(x + a, y + a) - _phi(x + a, y - a) - _phi(x - a, y + a) + _phi(x - a, y - a)
 
 
 def elastic_coefficient(mu: float) -> float:
-    """8 mu^(3/2) / (3 pi): the normalized elastic coefficient of the gap equation (N1)."""
+    """8 mu^(3/2) / (3 pi): the normalized elastic coefficient of the gap equation (N1).
+
+    Examples
+    --------
+    >>> round(elastic_coefficient(1.0), 6) == round(8.0 / (3.0 * math.pi), 6)
+    True
+    """
     return 8.0 * mu**1.5 / (3.0 * math.pi)
 
 

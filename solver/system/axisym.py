@@ -109,7 +109,15 @@ class State:
 def contact_measures(rho: np.ndarray, area: np.ndarray, h: np.ndarray) -> tuple[float, float]:
     """Contact radius: the outermost radius where the surfaces are within the repulsive range
     (H <= 1), interpolated linearly between collocation points; contact fraction: the share of the
-    disc inside that radius where H <= 1 (partial contact in the ripple troughs lowers it)."""
+    disc inside that radius where H <= 1 (partial contact in the ripple troughs lowers it).
+
+    Examples
+    --------
+    >>> rho = np.array([0.5, 1.5, 2.5])
+    >>> rc, frac = contact_measures(rho, np.ones(3), np.array([0.9, 1.0, 2.0]))
+    >>> rc, round(float(frac), 4)
+    (1.5, 0.2829)
+    """
     inside = np.flatnonzero(h <= 1.0)
     if inside.size == 0:
         return 0.0, 0.0
@@ -127,7 +135,18 @@ def contact_measures(rho: np.ndarray, area: np.ndarray, h: np.ndarray) -> tuple[
 class AxisymSystem:
     """Substrate + interaction + undeformed gap: the energy and its derivatives at fixed D.
 
-    Implements :class:`solver.system.protocol.System` on the radial mesh."""
+    Implements :class:`solver.system.protocol.System` on the radial mesh.
+
+    Examples
+    --------
+    >>> from solver.params import seed_case
+    >>> from solver.settings import Settings
+    >>> scene = seed_case("A2")
+    >>> system = AxisymSystem.build(scene, Settings().resolve(scene).uniform_edges())
+    >>> st = system.minimize(np.zeros(system.n), -3.0, 1e-10, 200)  # separated: a unique stable state
+    >>> system.n, round(st.force, 4)
+    (82, -0.0754)
+    """
 
     @classmethod
     def build(cls, scene: Scene, edges: np.ndarray, transport: float | None = None) -> AxisymSystem:

@@ -28,13 +28,27 @@ from solver.status import K_REFACTOR as REFACTOR
 
 @numba.njit(cache=True, nogil=True)
 def lower_mv(lo, x, out):
-    """``out = L x`` (BLAS gemv over the whole square: at this size it beats a triangular loop)."""
+    """``out = L x`` (BLAS gemv over the whole square: at this size it beats a triangular loop).
+
+    Examples
+    --------
+    >>> out = np.empty(2)
+    >>> lower_mv(np.array([[1.0, 0.0], [2.0, 3.0]]), np.array([1.0, 1.0]), out); out.tolist()
+    [1.0, 5.0]
+    """
     out[:] = np.dot(lo, x)
 
 
 @numba.njit(cache=True, nogil=True)
 def lower_tmv(lo, x, out):
-    """``out = L^T x``."""
+    """``out = L^T x``.
+
+    Examples
+    --------
+    >>> out = np.empty(2)
+    >>> lower_tmv(np.array([[1.0, 0.0], [2.0, 3.0]]), np.array([1.0, 1.0]), out); out.tolist()
+    [3.0, 3.0]
+    """
     out[:] = np.dot(lo.T, x)
 
 
@@ -46,7 +60,14 @@ _FM = {"reassoc", "contract", "nsz", "arcp"}
 @numba.njit(cache=True, nogil=True, fastmath=_FM)
 def precondition(c, m, r, out):
     """``out = diag(C C^T, I)^-1 r`` for the active block's lower Cholesky factor ``C`` (row-major:
-    both triangular solves then run along contiguous rows)."""
+    both triangular solves then run along contiguous rows).
+
+    Examples
+    --------
+    >>> out = np.empty(3)
+    >>> precondition(np.array([[2.0, 0.0], [0.0, 1.0]]), 2, np.array([4.0, 1.0, 5.0]), out); out.tolist()
+    [1.0, 1.0, 5.0]
+    """
     out[:] = r
     for j in range(m):  # C y = r
         row = c[j]
@@ -69,6 +90,13 @@ def hess_mv(lo32, w, t, tmp, out):
     Only the conjugate-gradient solves use it: half the memory traffic of the dominant
     matrix-vector products, and its relative error (~1e-7) is far below the inner tolerance; the
     gradient, the displacement and the stability certificate stay in double precision.
+
+    Examples
+    --------
+    >>> lo = np.eye(2, dtype=np.float32)
+    >>> out, tmp = np.empty(2), np.empty(2)
+    >>> hess_mv(lo, np.array([1.0, -0.5]), np.array([1.0, 2.0]), tmp, out); out.tolist()
+    [2.0, 1.0]
     """
     v = np.dot(lo32, t.astype(np.float32))
     for i in range(t.shape[0]):
@@ -85,6 +113,16 @@ def pcg(lo32, c, m, w, b, rtol, max_iter, x):
     Returns ``(status, iterations)``: :data:`OK`; :data:`REFACTOR` when ``max_iter`` iterations
     do not reach the relative residual ``rtol``; :data:`INDEFINITE` on a direction of non-positive
     curvature (proof that ``M`` is not positive definite).
+
+    Examples
+    --------
+    >>> lo = np.eye(2, dtype=np.float32)
+    >>> x = np.empty(2)
+    >>> status, its = pcg(lo, np.empty((0, 0)), 0, np.array([1.0, 3.0]), np.array([2.0, 4.0]), 1e-12, 10, x)
+    >>> status == OK, np.allclose(x, [1.0, 1.0])
+    (True, True)
+    >>> pcg(lo, np.empty((0, 0)), 0, np.array([-2.0, 0.0]), np.array([1.0, 0.0]), 1e-12, 10, x)[0] == INDEFINITE
+    True
     """
     n = b.shape[0]
     r = b.copy()

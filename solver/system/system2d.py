@@ -111,6 +111,16 @@ class System2D:
         CG iterations per solve.
     lanczos_steps : int
         Lanczos steps of the stability check at each accepted state.
+
+    Examples
+    --------
+    >>> from solver.params import Scene
+    >>> from solver.settings import Grid2D, Settings
+    >>> scene = Scene(0.0, 0.0, 1.0)
+    >>> system = System2D.build(Scene2D(scene), Grid2D.choose(scene, Settings(grid_n=15, grid_h=0.3)))
+    >>> st = system.minimize(np.zeros(system.n), -3.0, 1e-9, 200)
+    >>> system.n, st.force < 0.0  # separated: attracted (tension)
+    (225, True)
     """
 
     @classmethod
