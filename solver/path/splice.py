@@ -196,7 +196,18 @@ def _splice_predictions(walk: Tracer, d_p: float):
 
 def record_path(out: CurveTrace, run, i: int, offset: float) -> None:
     """A state of the path's ``run`` on the curve: stable (the path certified it); its tangent is
-    not known here (NaN rates)."""
+    not known here (NaN rates).
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> from solver.path.tracer import CurveTrace
+    >>> run = SimpleNamespace(d=[1.0], force=[0.2], energy=[-0.5], contact_radius=[1.5], u=[None])
+    >>> out = CurveTrace()
+    >>> record_path(out, run, 0, offset=0.5)
+    >>> out.energy, out.n_negative, out.d_rate
+    ([0.0], [0], [nan])
+    """
     out.d.append(run.d[i])
     out.force.append(run.force[i])
     out.energy.append(run.energy[i] + offset)

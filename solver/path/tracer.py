@@ -176,7 +176,23 @@ class CurveState:
 
 def tangent(eq: CurveState, n: int, prev: tuple[np.ndarray, float] | None):
     """Unit tangent (tu, tD) at ``eq`` (its factor made), oriented along ``prev``: R_u tu + R_D tD
-    = 0, so tu = -tD y with Hess y = R_D."""
+    = 0, so tu = -tD y with Hess y = R_D.
+
+    Examples
+    --------
+    >>> from solver.params import seed_case
+    >>> from solver.settings import Settings
+    >>> from solver.system.axisym import AxisymSystem
+    >>> scene = seed_case("A2")
+    >>> system = AxisymSystem.build(scene, Settings().resolve(scene).uniform_edges())
+    >>> st = system.minimize(np.zeros(system.n), -3.0, 1e-10, 200)
+    >>> eq = CurveState(system, st.u, st.d)
+    >>> eq.factor()  # no negative eigenvalue: stable
+    0
+    >>> tu, td = tangent(eq, system.n, None)
+    >>> round(float(tu @ tu) / system.n + td * td, 12), td > 0.99  # unit length; far out u barely moves
+    (1.0, True)
+    """
     tu, td = -eq.y, 1.0
     norm = math.sqrt(float(tu @ tu) / n + td * td)
     tu, td = tu / norm, td / norm
@@ -332,6 +348,23 @@ def _locate_fold(
 
 
 def record_state(out: CurveTrace, eq: CurveState, neg: int, tu: np.ndarray, td: float) -> None:
+    """The state ``eq`` (inertia ``neg``, unit tangent ``(tu, td)``) appended to the trace ``out``.
+
+    Examples
+    --------
+    >>> from solver.params import seed_case
+    >>> from solver.settings import Settings
+    >>> from solver.system.axisym import AxisymSystem
+    >>> scene = seed_case("A2")
+    >>> system = AxisymSystem.build(scene, Settings().resolve(scene).uniform_edges())
+    >>> st = system.minimize(np.zeros(system.n), -3.0, 1e-10, 200)
+    >>> eq = CurveState(system, st.u, st.d)
+    >>> out = CurveTrace()
+    >>> neg = eq.factor()
+    >>> record_state(out, eq, neg, *tangent(eq, system.n, None))
+    >>> out.d == [-3.0], out.n_negative
+    (True, [0])
+    """
     rc, _ = eq.sys.contact_measures(eq.h)
     out.d.append(float(eq.d))
     out.force.append(float(eq.force()))
@@ -351,7 +384,24 @@ def corrector(eq: CurveState, tu, td, ds, n, tol, curv=None, max_refresh: int = 
     ``eq``'s factor, refreshed at the iterate where the chord contracts slowly (the Hessian
     changes fast along a neck's unstable branch); ``fresh``: the factor is the prediction's
     from the first iteration on (Newton's first step, then chord).  ``(state or None,
-    iterations, factors)``."""
+    iterations, factors)``.
+
+    Examples
+    --------
+    >>> from solver.params import seed_case
+    >>> from solver.settings import Settings
+    >>> from solver.system.axisym import AxisymSystem
+    >>> scene = seed_case("A2")
+    >>> system = AxisymSystem.build(scene, Settings().resolve(scene).uniform_edges())
+    >>> st = system.minimize(np.zeros(system.n), -3.0, 1e-10, 200)
+    >>> eq = CurveState(system, st.u, st.d)
+    >>> eq.factor()
+    0
+    >>> tu, td = tangent(eq, system.n, None)
+    >>> new, its, n_factors = corrector(eq, tu, td, 0.05, system.n, 1e-9)
+    >>> round(new.d - eq.d, 3), its < MAX_CHORD
+    (0.05, True)
+    """
     u = eq.u + ds * tu
     d = eq.d + ds * td
     if curv is not None:

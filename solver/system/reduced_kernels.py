@@ -181,6 +181,20 @@ def newton_core(
     :data:`OK` when a full step (no step limitation) updated ``u`` by less than ``tol``;
     :data:`REFACTOR` when the inner solve needs more than ``inner_max`` iterations with this
     factor; :data:`INDEFINITE`, :data:`GAP_CLOSED` or :data:`MAX_ITER` otherwise.
+
+    Examples
+    --------
+    >>> from solver.params import seed_case
+    >>> from solver.settings import Settings
+    >>> from solver.system.axisym import AxisymSystem
+    >>> scene = seed_case("A2")
+    >>> sys = AxisymSystem.build(scene, Settings().resolve(scene).uniform_edges())
+    >>> pre, d = sys.prefix, -3.0
+    >>> u = np.zeros(sys.n); z = pre.to_z(u); res = np.zeros(1)
+    >>> fac = pre.factor(sys.area * sys.law(sys.gap(u, d))[1], certify=False)
+    >>> status, its = newton_core(pre.lower, pre.lower32, fac.chol, fac.m, sys.g0, d, sys.area, z, u, 1e-10, 30, 1e-6, 1e-2, 200, res)
+    >>> status == OK, float(res[0]) < 1e-10
+    (True, True)
     """
     n = z.shape[0]
     h = np.empty(n)
