@@ -95,7 +95,7 @@ class Jump:
 
 @dataclass
 class Curve:
-    """The whole equilibrium curve in arc-length order (:mod:`solver.path.continuation`), stable and
+    """The whole equilibrium curve in arc-length order (:mod:`solver.path.curve`), stable and
     unstable branches alike; units as :class:`Branch`.  ``n_negative`` counts the Hessian's
     negative eigenvalues under displacement control (``stable``: none)."""
 

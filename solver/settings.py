@@ -90,7 +90,7 @@ class Settings:
         (default) is displacement control, ``0`` load control; radial mesh only.
     branches : str
         ``"stable"`` (default): the states the instrument visits; ``"all"``: the whole equilibrium
-        curve as well, unstable branches included (:mod:`solver.path.continuation`).
+        curve as well, unstable branches included (:mod:`solver.path.curve`).
 
     Examples
     --------

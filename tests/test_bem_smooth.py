@@ -62,7 +62,7 @@ def test_above_maugis_dugdale_at_matched_peak_stress(mu):
 
     excess = smooth(mu).pull_off_force / _md(mu) - 1.0
     excess_ref = REFERENCE[f"smooth mu={mu:g}"].fc / _md(mu) - 1.0
-    assert excess_ref > 0.03  # "a few per cent above Maugis-Dugdale" (README)
+    assert excess_ref > 0.03  # "a few per cent above Maugis-Dugdale" (docs/solver.md)
     assert excess == pytest.approx(excess_ref, abs=1.2e-3)
 
 

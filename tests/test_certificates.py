@@ -1,4 +1,4 @@
-"""Each stability guard the README calls proved refuses a state known to be unstable.
+"""Each stability guard docs/solver.md (and the README) call proved refuses a state known to be unstable.
 
 A guard that always said "stable" would pass the path tests: on the path Newton's conjugate
 gradients meet the negative curvature of an unstable iterate first (``INDEFINITE``), so the

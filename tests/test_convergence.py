@@ -1,4 +1,4 @@
-"""The README's headline numbers ("Validation and convergence") pinned at the precision it claims.
+"""The headline numbers of docs/solver.md ("Validation and convergence") pinned at the precision it claims.
 
 The claim: at the automatic settings F_c is within 0.1% of a run refined 2x in every setting
 (``Settings(refine=2)``: half the mesh spacing, half the D step, a larger domain and a finer tail),
@@ -25,7 +25,7 @@ import pytest
 from solver.params import Scene, seed_case
 from solver.reference import guduru_pull_off_load_control
 
-#: The convergence study's criteria (README, benchmarks/convergence.py states the same numbers).
+#: The convergence study's criteria (docs/solver.md, benchmarks/convergence.py states the same numbers).
 FC_REL = 1e-3  # "F_c within 0.1%"
 WD_REL = 0.03  # "W_d within 3%"
 WD_ABS = 1e-3  # "... or within 0.001 where W_d is ~0.001" (0.5% of the JKR loop 0.2043)
@@ -44,7 +44,7 @@ class Ref:
 # Computed on commit 14f6bad (2 cores, one thread) with ``run_point(scene, Settings(refine=2))``;
 # "refine 3" is ``Settings(refine=3)`` (a third of the spacing and step), the 2D figures are the
 # free-space FFT solver on square cells (an independent discretization: other elements, other
-# operator, other unknowns) from tests/test_bem_2d.py and the README's 2D section, relative to the
+# operator, other unknowns) from tests/test_bem_2d.py and docs/2d.md, relative to the
 # same refine-2 number.  The slow test below recomputes refine 2 and 3 and checks every entry.
 REFERENCE: dict[str, Ref] = {
     "smooth mu=0.5": Ref(
@@ -99,7 +99,7 @@ def assert_within_claim(r, fc_ref, wd_ref):
 
 @pytest.mark.parametrize("name", list(REFERENCE))
 def test_automatic_settings_reproduce_the_reference_table(name, bem_run):
-    # The README's convergence claim, against the stored refine-2 value (its source above).  The
+    # docs/solver.md's convergence claim, against the stored refine-2 value (its source above).  The
     # automatic runs of these scenes take 0.02-0.4 s; measured differences 0.1e-4 to 8.3e-4 in F_c
     # (A4 the largest: its ring contact advances element by element), 0 to 3.6% in W_d (A4's
     # 3.6% is 4e-5 absolute, under the absolute criterion).
@@ -110,14 +110,14 @@ def test_automatic_settings_reproduce_the_reference_table(name, bem_run):
 
 
 def test_seed_values_quoted_in_the_readme(bem_run):
-    # README: "A2 F_c = 0.685 against Guduru's 0.662, A3 0.554 against the seed's 0.55, A4 0.316
+    # docs/solver.md: "A2 F_c = 0.685 against Guduru's 0.662, A3 0.554 against the seed's 0.55, A4 0.316
     # against 0.31".  Three printed digits: half a unit of the last one, 5e-4.
     fc = {name: bem_run(seed_case(name)).pull_off_force for name in ("A2", "A3", "A4")}
     for name, quoted in (("A2", 0.685), ("A3", 0.554), ("A4", 0.316)):
         assert fc[name] == pytest.approx(quoted, abs=5e-4), name
     # Guduru's zero-range (JKR-limit) solution for A2, a closed form evaluated to 1e-12: 0.6618.
     # The LJ law at mu = 1 has a finite range, which raises F_c above the zero-range limit (the
-    # smooth sphere: 0.557 against JKR's 0.5); for A2 the excess is 3.4%, within the 5% the README
+    # smooth sphere: 0.557 against JKR's 0.5); for A2 the excess is 3.4%, within the 5% docs/solver.md
     # states for a full-contact case.
     a2 = seed_case("A2")
     g = guduru_pull_off_load_control(a2.xi1, a2.xi2)
@@ -125,7 +125,7 @@ def test_seed_values_quoted_in_the_readme(bem_run):
     assert 1.0 < fc["A2"] / g < 1.05
     # The seed's own values, printed to two digits by another code (its resolution unstated):
     # A3 0.55 agrees to those two digits (half a unit, 0.005); A4 0.31 (partial contact, weakening)
-    # within 2.5%, the README's statement of the agreement (measured +2.1%).
+    # within 2.5%, docs/solver.md's statement of the agreement (measured +2.1%).
     assert fc["A3"] == pytest.approx(0.55, abs=5e-3)
     assert fc["A4"] == pytest.approx(0.31, rel=0.025)
 

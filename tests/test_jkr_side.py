@@ -236,7 +236,7 @@ def test_elements_per_cohesive_zone_grow_only_beyond_mu_5():
 def test_auto_mesh_moves_from_mu_3_and_agrees_with_the_uniform_mesh():
     # Two discretizations of mu = 3: the uniform mesh (fine everywhere the edge goes) and the
     # moving one.  Their F_c agree to the convergence table's 0.1%, W_d to 0.3% (both are within
-    # 0.03% and 0.1% of refine = 2 at mu = 4 and 5: README).
+    # 0.03% and 0.1% of refine = 2 at mu = 4 and 5: docs/solver.md).
     adaptive, uniform = smooth(3.0), smooth(3.0, mesh="uniform")
     assert adaptive.resolution["mesh"] == "adaptive" and uniform.resolution["mesh"] == "uniform"
     assert adaptive.resolution["n_remesh"] > 0

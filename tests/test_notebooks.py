@@ -54,7 +54,7 @@ def _small_env(out: Path) -> dict[str, str]:
 
 
 def run_script(name: str, out: Path) -> subprocess.CompletedProcess:
-    """Run ``python notebooks/<name>`` from the repository root, as the README says; fail on rc."""
+    """Run ``python notebooks/<name>`` from the repository root, as docs/studies.md says; fail on rc."""
     pytest.importorskip("IPython")
     proc = subprocess.run(
         [sys.executable, str(NOTEBOOKS / name)],

@@ -1,6 +1,6 @@
 """``ripple query --stdin jsonl`` as a service: a fresh process answers each line while its stdin
 stays open (one flushed line per input line), a bad line gets an error object and the stream goes
-on; the JavaScript client of ``examples/query_client.js`` (the README's) against it where node is
+on; the JavaScript client of ``examples/query_client.js`` (docs/surrogate.md's) against it where node is
 on the machine."""
 
 from __future__ import annotations

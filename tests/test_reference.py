@@ -241,7 +241,7 @@ def test_guduru_load_control_pull_off_seed_cases(case):
     assert min(f_quad(c) for c in np.linspace(0.01, 5.0, n)) >= -p.force - 1e-12
     assert guduru_pull_off_load_control(*_seed(case)) == p.force
     if case == "A2":
-        assert p.force == pytest.approx(0.662, abs=5e-4)  # the README's "Guduru's 0.662"
+        assert p.force == pytest.approx(0.662, abs=5e-4)  # docs/solver.md's "Guduru's 0.662"
 
 
 @pytest.mark.parametrize(("case", "f_c"), [("A2", 0.6618), ("A3", 0.5706)])

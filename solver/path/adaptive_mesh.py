@@ -3,7 +3,7 @@
 Units contract: gap-equation units (``rho`` in sqrt(R eps), ``H`` in eps); spacings in sqrt(R eps).
 
 On the JKR side (large Tabor parameter mu) the Lennard-Jones cohesive zone at the contact edge,
-``0.7455 mu^-3/2`` (:func:`solver.settings.cohesive_zone`), is a small fraction of the contact radius
+``0.7455 mu^-3/2`` (:meth:`solver.interaction.LennardJones.cohesive_zone`), is a small fraction of the contact radius
 ``~ 2.5 mu^1/2`` at ``delta_max = 1``.  It must be resolved by about five elements, or the edge
 advances element by element (lattice trapping): a uniform mesh then needs ``~ mu^2`` annuli and its
 dense factorizations cost ``~ mu^6``.  But only the cohesive zone (and the tensile rim just inside

@@ -8,7 +8,7 @@ equilibrium curve; between two jumps (or a jump and an end of the cycle) a direc
 a *run* on one stable branch.  :class:`RecordingFollower` is :class:`~solver.path.follower.PathFollower`
 unchanged (the same steps, the same records) that also keeps, per run, its states' ``D``, force,
 energy and contact radius, every state's displacement, and at the runs' ends the mesh (system) and
-the fine zone the state lives on, from which :mod:`solver.path.continuation` resumes the curve across
+the fine zone the state lives on, from which :mod:`solver.path.splice` resumes the curve across
 the unstable stretches.  Interior states keep no system (on the moving mesh a system per rebuild
 would hold its dense matrices): only ends can be resumed from.
 """
