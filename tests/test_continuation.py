@@ -3,12 +3,12 @@ included, against the displacement-controlled path, the energy balance and Gudur
 
 import numpy as np
 import pytest
-from solver.path.splice import trace_from_path
-from solver.path.tracer import inertia, trace
 
 from solver.params import Scene, seed_case
 from solver.path.follower import schedule
+from solver.path.splice import trace_from_path
 from solver.path.states import RecordingFollower
+from solver.path.tracer import inertia, trace
 from solver.reference.guduru import guduru_delta, guduru_force, guduru_pull_off_load_control
 from solver.run import run_point
 from solver.settings import Settings
