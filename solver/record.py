@@ -103,11 +103,9 @@ def assemble(
     >>> from solver.path.track import schedule
     >>> from solver.settings import Settings
     >>> from solver.system.axisym import AxisymSystem
-    >>> scene, s = seed_case("A2"), Settings()
-    >>> res = s.resolve(scene)
-    >>> sched = schedule(res)
-    >>> out = PathFollower(AxisymSystem.build(scene, res.uniform_edges()), sched, s, res.d_min_step).run()
-    >>> r = assemble(scene, "axisym", "concentric", out, sched, [], {}, 0.0)
+    >>> s = Settings(); res = s.resolve(seed_case("A2")); sched = schedule(res)
+    >>> out = PathFollower(AxisymSystem.of(seed_case("A2")), sched, s, res.d_min_step).run()
+    >>> r = assemble(seed_case("A2"), "axisym", "concentric", out, sched, [], {}, 0.0)
     >>> r.status, round(r.pull_off_force, 4)
     ('ok', 0.6849)
     """

@@ -330,9 +330,8 @@ def resolution_flags(res: Resolution, auto: Resolution) -> list[Flag]:
     --------
     >>> from solver.params import seed_case
     >>> from solver.settings import Settings
-    >>> scene = seed_case("A2")
-    >>> auto = Settings().resolve(scene)
-    >>> [f.code for f in resolution_flags(Settings(d_rho=0.5).resolve(scene), auto)]
+    >>> coarse, auto = (Settings(d_rho=d).resolve(seed_case("A2")) for d in (0.5, None))
+    >>> [f.code for f in resolution_flags(coarse, auto)]
     ['under_resolved_zone', 'under_resolved_ripple']
     """
     out = []

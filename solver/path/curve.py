@@ -110,11 +110,13 @@ def equilibrium_curve(
 
     Examples
     --------
+    A2's curve on its path's uniform mesh, without the path's states (by continuation all the
+    way): the two folds of the jump into contact, an unstable stretch between them:
+
     >>> from solver.params import seed_case
     >>> from solver.settings import Settings
     >>> from solver.system.axisym import AxisymSystem
-    >>> scene, s = seed_case("A2"), Settings()
-    >>> res = s.resolve(scene)
+    >>> scene, s = seed_case("A2"), Settings(); res = s.resolve(scene)
     >>> curve, flags = equilibrium_curve(scene, res, s, lambda e: AxisymSystem.build(scene, e))
     >>> [f["n_negative_change"] for f in curve.info["folds"]], flags
     ([1, -1], [])

@@ -76,9 +76,8 @@ class PathFollower:
     >>> from solver.params import seed_case
     >>> from solver.settings import Settings
     >>> from solver.system.axisym import AxisymSystem
-    >>> scene, s = seed_case("A2"), Settings()
-    >>> res = s.resolve(scene)
-    >>> out = PathFollower(AxisymSystem.build(scene, res.uniform_edges()), schedule(res), s, res.d_min_step).run()
+    >>> scene, s = seed_case("A2"), Settings(); res = s.resolve(scene)
+    >>> out = PathFollower(AxisymSystem.of(scene), schedule(res), s, res.d_min_step).run()
     >>> out.converged, len(out.jumps)
     (True, 2)
     """

@@ -76,10 +76,8 @@ def force_slope(system: System, st: SystemState) -> float:
     Examples
     --------
     >>> from solver.params import Scene
-    >>> from solver.settings import Settings
     >>> from solver.system.axisym import AxisymSystem
-    >>> scene = Scene(0.0, 0.0, 1.0)
-    >>> system = AxisymSystem.build(scene, Settings().resolve(scene).uniform_edges())
+    >>> system = AxisymSystem.of(Scene(0.0, 0.0, 1.0))
     >>> st = system.minimize(np.zeros(system.n), -3.0, 1e-10, 200)
     >>> force_slope(system, st) < 0.0  # the separated sphere: attraction grows as it nears
     True
@@ -117,14 +115,14 @@ class StageFollower(PathFollower):
 
     Examples
     --------
+    A2 with a spring of K = 2 (3 pi R w / (c_r^2 / R)) between the stage and the sphere:
+
     >>> from solver.params import seed_case
     >>> from solver.path.track import schedule
     >>> from solver.settings import Settings
     >>> from solver.system.axisym import AxisymSystem
     >>> from solver.units import stiffness_to_bem
-    >>> scene, s = seed_case("A2"), Settings()
-    >>> res = s.resolve(scene)
-    >>> system = AxisymSystem.build(scene, res.uniform_edges())
+    >>> s = Settings(); res = s.resolve(seed_case("A2")); system = AxisymSystem.of(seed_case("A2"))
     >>> f = StageFollower(system, schedule(res), s, res.d_min_step, stiffness_to_bem(2.0, 1.0), res.d_d, float(system.g0.min()))
     >>> out = f.run()
     >>> out.converged, len(out.jumps) >= 2

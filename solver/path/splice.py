@@ -58,17 +58,19 @@ def trace_from_path(runs: list, d_max: float, d_step: float, tol: float, mu: flo
 
     Examples
     --------
+    A2's path recorded by run, then the curve from its states:
+
     >>> from solver.params import seed_case
     >>> from solver.path.states import RecordingFollower
     >>> from solver.path.track import schedule
+    >>> from solver.run import radial_set_up
     >>> from solver.settings import Settings
     >>> from solver.system.axisym import AxisymSystem
-    >>> scene, s = seed_case("A2"), Settings()
-    >>> res = s.resolve(scene)
-    >>> f = RecordingFollower(AxisymSystem.build(scene, res.uniform_edges()), schedule(res), s, res.d_min_step)
+    >>> res, _w, edges, _z, _r = radial_set_up(seed_case("A2"), Settings())
+    >>> f = RecordingFollower(AxisymSystem.build(seed_case("A2"), edges), schedule(res), Settings(), res.d_min_step)
     >>> f.run().converged
     True
-    >>> tr = trace_from_path(f.runs, res.d_max, res.d_d, s.tol)
+    >>> tr = trace_from_path(f.runs, res.d_max, res.d_d, 1e-7)
     >>> tr.complete, len(tr.folds)
     (True, 2)
     """

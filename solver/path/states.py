@@ -65,9 +65,8 @@ class RecordingFollower(PathFollower):
     >>> from solver.path.track import schedule
     >>> from solver.settings import Settings
     >>> from solver.system.axisym import AxisymSystem
-    >>> scene, s = seed_case("A2"), Settings()
-    >>> res = s.resolve(scene)
-    >>> f = RecordingFollower(AxisymSystem.build(scene, res.uniform_edges()), schedule(res), s, res.d_min_step)
+    >>> res = Settings().resolve(seed_case("A2"))
+    >>> f = RecordingFollower(AxisymSystem.of(seed_case("A2")), schedule(res), Settings(), res.d_min_step)
     >>> f.run().converged, [r.direction for r in f.runs][:2]
     (True, ['approach', 'approach'])
     """

@@ -181,12 +181,9 @@ def tangent(eq: CurveState, n: int, prev: tuple[np.ndarray, float] | None):
     Examples
     --------
     >>> from solver.params import seed_case
-    >>> from solver.settings import Settings
     >>> from solver.system.axisym import AxisymSystem
-    >>> scene = seed_case("A2")
-    >>> system = AxisymSystem.build(scene, Settings().resolve(scene).uniform_edges())
-    >>> st = system.minimize(np.zeros(system.n), -3.0, 1e-10, 200)
-    >>> eq = CurveState(system, st.u, st.d)
+    >>> system = AxisymSystem.of(seed_case("A2"))
+    >>> eq = CurveState(system, system.minimize(np.zeros(system.n), -3.0, 1e-10, 200).u, -3.0)
     >>> eq.factor()  # no negative eigenvalue: stable
     0
     >>> tu, td = tangent(eq, system.n, None)
@@ -352,13 +349,12 @@ def record_state(out: CurveTrace, eq: CurveState, neg: int, tu: np.ndarray, td: 
 
     Examples
     --------
+    A2's separated state at D = -3 recorded with its inertia and tangent:
+
     >>> from solver.params import seed_case
-    >>> from solver.settings import Settings
     >>> from solver.system.axisym import AxisymSystem
-    >>> scene = seed_case("A2")
-    >>> system = AxisymSystem.build(scene, Settings().resolve(scene).uniform_edges())
-    >>> st = system.minimize(np.zeros(system.n), -3.0, 1e-10, 200)
-    >>> eq = CurveState(system, st.u, st.d)
+    >>> system = AxisymSystem.of(seed_case("A2"))
+    >>> eq = CurveState(system, system.minimize(np.zeros(system.n), -3.0, 1e-10, 200).u, -3.0)
     >>> out = CurveTrace()
     >>> neg = eq.factor()
     >>> record_state(out, eq, neg, *tangent(eq, system.n, None))
@@ -388,15 +384,14 @@ def corrector(eq: CurveState, tu, td, ds, n, tol, curv=None, max_refresh: int = 
 
     Examples
     --------
+    A step of 0.05 in arc length from A2's separated state at D = -3, far outside the force range,
+    where the curve runs along D:
+
     >>> from solver.params import seed_case
-    >>> from solver.settings import Settings
     >>> from solver.system.axisym import AxisymSystem
-    >>> scene = seed_case("A2")
-    >>> system = AxisymSystem.build(scene, Settings().resolve(scene).uniform_edges())
-    >>> st = system.minimize(np.zeros(system.n), -3.0, 1e-10, 200)
-    >>> eq = CurveState(system, st.u, st.d)
-    >>> eq.factor()
-    0
+    >>> system = AxisymSystem.of(seed_case("A2"))
+    >>> eq = CurveState(system, system.minimize(np.zeros(system.n), -3.0, 1e-10, 200).u, -3.0)
+    >>> neg = eq.factor()  # (0: stable)
     >>> tu, td = tangent(eq, system.n, None)
     >>> new, its, n_factors = corrector(eq, tu, td, 0.05, system.n, 1e-9)
     >>> round(new.d - eq.d, 3), its < MAX_CHORD
@@ -477,11 +472,9 @@ def trace(system, d_start: float, d_max: float, d_step: float, tol: float, mu: f
     Examples
     --------
     >>> from solver.params import seed_case
-    >>> from solver.settings import Settings
     >>> from solver.system.axisym import AxisymSystem
-    >>> scene, s = seed_case("A2"), Settings()
-    >>> res = s.resolve(scene)
-    >>> tr = trace(AxisymSystem.build(scene, res.uniform_edges()), res.d_start, res.d_max, res.d_d, s.tol)
+    >>> system = AxisymSystem.of(seed_case("A2"))
+    >>> tr = trace(system, -6.0, 8.0, 0.06, 1e-7)  # D from -6 to 8 eps in steps of up to 0.06
     >>> tr.complete, max(tr.n_negative)
     (True, 1)
     """

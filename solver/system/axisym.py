@@ -140,13 +140,26 @@ class AxisymSystem:
     Examples
     --------
     >>> from solver.params import seed_case
-    >>> from solver.settings import Settings
-    >>> scene = seed_case("A2")
-    >>> system = AxisymSystem.build(scene, Settings().resolve(scene).uniform_edges())
+    >>> system = AxisymSystem.of(seed_case("A2"))
     >>> st = system.minimize(np.zeros(system.n), -3.0, 1e-10, 200)  # separated: a unique stable state
     >>> system.n, round(st.force, 4)
     (82, -0.0754)
     """
+
+    @classmethod
+    def of(cls, scene: Scene, settings=None) -> AxisymSystem:
+        """The system a run of ``scene`` starts on: the mesh of the automatic (or ``settings``')
+        resolution (:meth:`solver.resolution.Resolution.start_edges`), no predictor.
+
+        Examples
+        --------
+        >>> from solver.params import seed_case
+        >>> AxisymSystem.of(seed_case("A2")).n
+        82
+        """
+        from solver.settings import Settings
+
+        return cls.build(scene, (settings or Settings()).resolve(scene).start_edges()[0])
 
     @classmethod
     def build(cls, scene: Scene, edges: np.ndarray, transport: float | None = None) -> AxisymSystem:

@@ -185,10 +185,8 @@ def newton_core(
     Examples
     --------
     >>> from solver.params import seed_case
-    >>> from solver.settings import Settings
     >>> from solver.system.axisym import AxisymSystem
-    >>> scene = seed_case("A2")
-    >>> sys = AxisymSystem.build(scene, Settings().resolve(scene).uniform_edges())
+    >>> sys = AxisymSystem.of(seed_case("A2"))
     >>> pre, d = sys.prefix, -3.0
     >>> u = np.zeros(sys.n); z = pre.to_z(u); res = np.zeros(1)
     >>> fac = pre.factor(sys.area * sys.law(sys.gap(u, d))[1], certify=False)
