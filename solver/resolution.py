@@ -141,7 +141,7 @@ class Resolution:
     trailing_margin: float | None = None
     #: the graded tail's spacing growth per element (LJ.tail_growth of the settings'); a mesh
     #: rule, not recorded (the record's settings hold ``tail_growth``)
-    tail_growth: float = 1.05
+    tail_growth: float = math.nan  # (choose sets it; the settings' default is Settings')
 
     @classmethod
     def choose(cls, scene: Scene, s: Settings) -> Resolution:

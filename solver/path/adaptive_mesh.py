@@ -32,14 +32,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: Gaps between these bounds vary on the cohesive-zone scale: H = 1.05 carries 57% of the peak
-#: traction (inside the contact, a few cohesive zones from the edge, where the regularized
-#: crack-tip field rises to the peak), H = 3 carries 10% of it and lies about one cohesive zone
-#: outside a JKR-like edge.  Beyond both the field varies on the scale of the distance to the edge,
-#: which the graded spacing follows (neighbours 10% apart); the band H in (1, 1.05) inside a
-#: JKR-like contact is wide and smooth, and refining it would double the fine zone.
-H_LO = 1.05
-H_HI = 3.0
+from solver.interaction import LJ
+
+#: The law's refinement band (:class:`solver.interaction.LennardJones`, where the reasons are):
+#: gaps between these bounds vary on the cohesive-zone scale.
+H_LO, H_HI = LJ.band_lo, LJ.band_hi
 
 
 def refinement_set(rho: np.ndarray, h: np.ndarray) -> list[tuple[float, float]]:

@@ -2,8 +2,8 @@
 
 :mod:`~solver.system.protocol` declares what a system offers (:class:`System`); the radial
 mesh's (:mod:`~solver.system.axisym`) and the 2D grid's (:mod:`~solver.system.system2d`)
-implement it, and :mod:`~solver.system.dense_lu` wraps the radial one as the benchmark's
-baseline.  Units: gap-equation units (:mod:`solver.units`).
+implement it (``benchmarks/baseline.py`` wraps the radial one as the benchmark's dense-LU
+baseline).  Units: gap-equation units (:mod:`solver.units`).
 """
 
 from solver.system.protocol import System, SystemState
