@@ -175,6 +175,36 @@ class Grid2D:
             warnings=tuple(warnings),
         )
 
+    def record(self, res, surface: str, offset, wavelength: float) -> dict:
+        """The record's resolution of a 2D run on this grid: the grid, the surface, and the
+        displacement steps of the scene's :class:`~solver.resolution.Resolution` ``res``.
+
+        Examples
+        --------
+        >>> from solver.params import Scene
+        >>> from solver.settings import Settings
+        >>> scene, s = Scene(0.0, 0.0, 1.0), Settings(grid_n=15, grid_h=0.3)
+        >>> rec = Grid2D.choose(scene, s).record(s.resolve(scene), "concentric", (0.0, 0.0), math.inf)
+        >>> rec["n_nodes"], rec["wavelength"], rec["reasons"]["grid"]
+        (225, None, 'override (grid_n, grid_h)')
+        """
+        return {
+            "grid_n": self.n,
+            "grid_h": self.h,
+            "grid_side": self.side,
+            "n_nodes": self.n * self.n,
+            "grid_h_wanted": self.h_wanted,
+            "grid_side_wanted": self.side_wanted,
+            "surface": surface,
+            "offset": list(offset),
+            "d_d": res.d_d,
+            "d_max": res.d_max,
+            "d_min_step": res.d_min_step,
+            "cohesive_zone": res.cohesive_zone,
+            "wavelength": wavelength if math.isfinite(wavelength) else None,
+            "reasons": dict(self.reasons) | {"d_d": res.reasons["d_d"]},
+        }
+
     def to_dict(self) -> dict:
         d = asdict(self)
         d["warnings"] = [w.to_dict() for w in self.warnings]

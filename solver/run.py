@@ -273,22 +273,7 @@ def _run_2d(scene2d: Scene2D, settings: Settings, reason: str, t0: float, progre
                 "height map smaller than the grid: the surface is taken flat (U = 0) outside it",
             )
         )
-    resolution = {
-        "grid_n": grid.n,
-        "grid_h": grid.h,
-        "grid_side": grid.side,
-        "n_nodes": grid.n * grid.n,
-        "grid_h_wanted": grid.h_wanted,
-        "grid_side_wanted": grid.side_wanted,
-        "surface": scene2d.surface,
-        "offset": list(scene2d.offset),
-        "d_d": res.d_d,
-        "d_max": res.d_max,
-        "d_min_step": res.d_min_step,
-        "cohesive_zone": res.cohesive_zone,
-        "wavelength": wl if np.isfinite(wl) else None,
-        "reasons": dict(grid.reasons) | {"d_d": res.reasons["d_d"]},
-    }
+    resolution = grid.record(res, scene2d.surface, scene2d.offset, wl)
     if grid.n > settings.max_grid_n:
         return refused(
             scene, MODEL_2D, reason, f"grid of {grid.n} x {grid.n} cells exceeds max_grid_n = "
