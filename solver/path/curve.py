@@ -47,7 +47,8 @@ import numpy as np
 from solver.params import Scene
 from solver.path.moving_mesh import MovingMesh
 from solver.path.splice import trace_from_path
-from solver.path.tracer import CurveTrace, trace
+from solver.path.tracer import trace
+from solver.path.track import CurveTrace
 from solver.result import Curve
 from solver.settings import Resolution, Settings
 from solver.status import CURVE_FAILED, FIXED_MESH, Flag

@@ -14,7 +14,8 @@ import numpy as np
 
 from solver.path.follower import BRANCH_ABS, BRANCH_REL
 from solver.path.moving_mesh import MovingMesh
-from solver.path.tracer import MAX_STEPS, CurveState, CurveTrace, Tracer
+from solver.path.tracer import MAX_STEPS, CurveState, Tracer
+from solver.path.track import CurveTrace
 from solver.path.transport import predict_gap
 from solver.status import NotConverged
 from solver.units import ENERGY_PER_FD, FORCE_PER_P

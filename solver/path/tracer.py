@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -27,6 +26,7 @@ import scipy.linalg as sl
 
 from solver.path.adaptive_mesh import FITS, OUTSIDE
 from solver.path.follower import JUMP_ABS, MOVE_PER_D
+from solver.path.track import CurveTrace
 from solver.status import GAP_CLOSED, STALLED, NotConverged
 from solver.system.axisym import H_START_MIN
 from solver.system.descent import step_limit
@@ -86,42 +86,6 @@ def inertia(ldu: np.ndarray, ipiv: np.ndarray) -> int:
         det = a * c - b * b
         neg += 1 if det < 0.0 else (2 if a + c < 0.0 else 0)
     return neg
-
-
-@dataclass
-class CurveTrace:
-    """The traced states in arc-length order (gap-equation units)."""
-
-    d: list = field(default_factory=list)
-    force: list = field(default_factory=list)
-    energy: list = field(default_factory=list)
-    contact_radius: list = field(default_factory=list)
-    n_negative: list = field(default_factory=list)
-    #: dD/ds at each state (the tangent's D component, unit arc length): folds where it changes sign
-    d_rate: list = field(default_factory=list)
-    #: dF/ds at each state (from the tangent: dH/ds = -tD - tu)
-    f_rate: list = field(default_factory=list)
-    #: the displacement of each state, where asked for (``trace(..., keep=True)``)
-    u: list = field(default_factory=list)
-    keep: bool = False
-    #: the moving mesh: E_old - E_new summed over the rebuilds (keeps the energy continuous),
-    #: how many rebuilds and the largest mesh
-    energy_offset: float = 0.0
-    n_remesh: int = 0
-    n_nodes_max: int = 0
-    n_factor: int = 0
-    n_iterations: int = 0
-    #: states taken from the displacement-controlled path (trace_from_path)
-    n_path_states: int = 0
-    #: rebuilds of the moving mesh after which the state's inertia differs (no fold recorded)
-    remesh_inertia: int = 0
-    wall_time_s: float = math.nan
-    message: str = ""
-    complete: bool = False
-
-    #: ``(D, F, change of n_negative)`` at each fold, located where dD/ds = 0 (Illinois in arc
-    #: length between the two states whose inertia differs)
-    folds: list = field(default_factory=list)
 
 
 class CurveState:

@@ -1,4 +1,4 @@
-"""What a walk along the schedule records: the schedule itself, each direction's states, the jumps.
+"""What a walk records: the schedule itself, each direction's states, the jumps; the curve's trace.
 
 Units contract: gap-equation units (``D`` in eps, contact radii in sqrt(R eps), energies in
 (8 w / 3) R eps); forces ``F`` in 3 pi R w.  :mod:`solver.record` converts to the result's.
@@ -13,7 +13,7 @@ import numpy as np
 
 from solver.settings import Resolution
 
-__all__ = ["JumpRecord", "PathOutcome", "Track", "schedule"]
+__all__ = ["CurveTrace", "JumpRecord", "PathOutcome", "Track", "schedule"]
 
 
 def schedule(res: Resolution, pressure_at=()) -> np.ndarray:
@@ -86,3 +86,39 @@ class PathOutcome:
     n_snaps: int = 0
     #: the failure's code (solver.status) when ``converged`` is False, else ""
     code: str = ""
+
+
+@dataclass
+class CurveTrace:
+    """The traced states in arc-length order (gap-equation units)."""
+
+    d: list = field(default_factory=list)
+    force: list = field(default_factory=list)
+    energy: list = field(default_factory=list)
+    contact_radius: list = field(default_factory=list)
+    n_negative: list = field(default_factory=list)
+    #: dD/ds at each state (the tangent's D component, unit arc length): folds where it changes sign
+    d_rate: list = field(default_factory=list)
+    #: dF/ds at each state (from the tangent: dH/ds = -tD - tu)
+    f_rate: list = field(default_factory=list)
+    #: the displacement of each state, where asked for (``trace(..., keep=True)``)
+    u: list = field(default_factory=list)
+    keep: bool = False
+    #: the moving mesh: E_old - E_new summed over the rebuilds (keeps the energy continuous),
+    #: how many rebuilds and the largest mesh
+    energy_offset: float = 0.0
+    n_remesh: int = 0
+    n_nodes_max: int = 0
+    n_factor: int = 0
+    n_iterations: int = 0
+    #: states taken from the displacement-controlled path (trace_from_path)
+    n_path_states: int = 0
+    #: rebuilds of the moving mesh after which the state's inertia differs (no fold recorded)
+    remesh_inertia: int = 0
+    wall_time_s: float = math.nan
+    message: str = ""
+    complete: bool = False
+
+    #: ``(D, F, change of n_negative)`` at each fold, located where dD/ds = 0 (Illinois in arc
+    #: length between the two states whose inertia differs)
+    folds: list = field(default_factory=list)
