@@ -16,7 +16,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from solver.interaction import lj_all
+from solver.interaction.kernel import lj_all
 
 # Status codes of :func:`newton_core` and :func:`pcg` (solver.status: FROM_KERNEL names them).
 from solver.status import K_GAP_CLOSED as GAP_CLOSED
@@ -28,13 +28,27 @@ from solver.status import K_REFACTOR as REFACTOR
 
 @numba.njit(cache=True, nogil=True)
 def lower_mv(lo, x, out):
-    """``out = L x`` (BLAS gemv over the whole square: at this size it beats a triangular loop)."""
+    """``out = L x`` (BLAS gemv over the whole square: at this size it beats a triangular loop).
+
+    Examples
+    --------
+    >>> out = np.empty(2)
+    >>> lower_mv(np.array([[1.0, 0.0], [2.0, 3.0]]), np.array([1.0, 1.0]), out); out.tolist()
+    [1.0, 5.0]
+    """
     out[:] = np.dot(lo, x)
 
 
 @numba.njit(cache=True, nogil=True)
 def lower_tmv(lo, x, out):
-    """``out = L^T x``."""
+    """``out = L^T x``.
+
+    Examples
+    --------
+    >>> out = np.empty(2)
+    >>> lower_tmv(np.array([[1.0, 0.0], [2.0, 3.0]]), np.array([1.0, 1.0]), out); out.tolist()
+    [3.0, 3.0]
+    """
     out[:] = np.dot(lo.T, x)
 
 
@@ -46,7 +60,14 @@ _FM = {"reassoc", "contract", "nsz", "arcp"}
 @numba.njit(cache=True, nogil=True, fastmath=_FM)
 def precondition(c, m, r, out):
     """``out = diag(C C^T, I)^-1 r`` for the active block's lower Cholesky factor ``C`` (row-major:
-    both triangular solves then run along contiguous rows)."""
+    both triangular solves then run along contiguous rows).
+
+    Examples
+    --------
+    >>> out = np.empty(3)
+    >>> precondition(np.array([[2.0, 0.0], [0.0, 1.0]]), 2, np.array([4.0, 1.0, 5.0]), out); out.tolist()
+    [1.0, 1.0, 5.0]
+    """
     out[:] = r
     for j in range(m):  # C y = r
         row = c[j]
@@ -69,6 +90,13 @@ def hess_mv(lo32, w, t, tmp, out):
     Only the conjugate-gradient solves use it: half the memory traffic of the dominant
     matrix-vector products, and its relative error (~1e-7) is far below the inner tolerance; the
     gradient, the displacement and the stability certificate stay in double precision.
+
+    Examples
+    --------
+    >>> lo = np.eye(2, dtype=np.float32)
+    >>> out, tmp = np.empty(2), np.empty(2)
+    >>> hess_mv(lo, np.array([1.0, -0.5]), np.array([1.0, 2.0]), tmp, out); out.tolist()
+    [2.0, 1.0]
     """
     v = np.dot(lo32, t.astype(np.float32))
     for i in range(t.shape[0]):
@@ -85,6 +113,16 @@ def pcg(lo32, c, m, w, b, rtol, max_iter, x):
     Returns ``(status, iterations)``: :data:`OK`; :data:`REFACTOR` when ``max_iter`` iterations
     do not reach the relative residual ``rtol``; :data:`INDEFINITE` on a direction of non-positive
     curvature (proof that ``M`` is not positive definite).
+
+    Examples
+    --------
+    >>> lo = np.eye(2, dtype=np.float32)
+    >>> x = np.empty(2)
+    >>> status, its = pcg(lo, np.empty((0, 0)), 0, np.array([1.0, 3.0]), np.array([2.0, 4.0]), 1e-12, 10, x)
+    >>> status == OK, np.allclose(x, [1.0, 1.0])
+    (True, True)
+    >>> pcg(lo, np.empty((0, 0)), 0, np.array([-2.0, 0.0]), np.array([1.0, 0.0]), 1e-12, 10, x)[0] == INDEFINITE
+    True
     """
     n = b.shape[0]
     r = b.copy()
@@ -143,6 +181,18 @@ def newton_core(
     :data:`OK` when a full step (no step limitation) updated ``u`` by less than ``tol``;
     :data:`REFACTOR` when the inner solve needs more than ``inner_max`` iterations with this
     factor; :data:`INDEFINITE`, :data:`GAP_CLOSED` or :data:`MAX_ITER` otherwise.
+
+    Examples
+    --------
+    >>> from solver.params import seed_case
+    >>> from solver.system.axisym import AxisymSystem
+    >>> sys = AxisymSystem.of(seed_case("A2"))
+    >>> pre, d = sys.prefix, -3.0
+    >>> u = np.zeros(sys.n); z = pre.to_z(u); res = np.zeros(1)
+    >>> fac = pre.factor(sys.area * sys.law(sys.gap(u, d))[1], certify=False)
+    >>> status, its = newton_core(pre.lower, pre.lower32, fac.chol, fac.m, sys.g0, d, sys.area, z, u, 1e-10, 30, 1e-6, 1e-2, 200, res)
+    >>> status == OK, float(res[0]) < 1e-10
+    (True, True)
     """
     n = z.shape[0]
     h = np.empty(n)

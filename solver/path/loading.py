@@ -20,7 +20,7 @@ position, or in the load) the state jumps at fixed control: the combined energy 
 moving D downhill (``-sign g``) along displacement-controlled branches (their own jumps included)
 until ``g`` changes sign on one branch, where the landing state is the root (Illinois' regula
 falsi); the jump is recorded with the combined energy it released.  ``K = inf`` is not run here:
-it is :class:`solver.path.PathFollower` as it was.
+it is :class:`solver.path.follower.PathFollower` as it was.
 
 Load control (``K = 0``): from the separated start the load is never held (every separated state
 has ``dF/dD < 0``), so the sphere jumps in at the start's load; the load then rises until D reaches
@@ -34,7 +34,7 @@ import math
 
 import numpy as np
 
-from solver.path import JumpRecord, PathFollower, PathOutcome, Track
+from solver.path.follower import JumpRecord, PathFollower, PathOutcome, Track
 from solver.status import NOT_CONVERGED, UNSTABLE, NotConverged
 from solver.system.protocol import System, SystemState
 from solver.units import ENERGY_PER_FD, FORCE_PER_P
@@ -71,7 +71,17 @@ class Scratch(Track):
 def force_slope(system: System, st: SystemState) -> float:
     """``k_D = ENERGY_PER_FD dF/dD`` along the displacement-controlled branch through ``st``, from
     its exact tangent: ``dH/dD = -1 - du/dD`` and ``F = FORCE_PER_P sum(area P)``.  The radial
-    system only (its unknown is the displacement)."""
+    system only (its unknown is the displacement).
+
+    Examples
+    --------
+    >>> from solver.params import Scene
+    >>> from solver.system.axisym import AxisymSystem
+    >>> system = AxisymSystem.of(Scene(0.0, 0.0, 1.0))
+    >>> st = system.minimize(np.zeros(system.n), -3.0, 1e-10, 200)
+    >>> force_slope(system, st) < 0.0  # the separated sphere: attraction grows as it nears
+    True
+    """
     area = getattr(system, "area", None)
     if area is None:
         raise ValueError("a stage spring is implemented on the radial mesh only")
@@ -81,7 +91,14 @@ def force_slope(system: System, st: SystemState) -> float:
 
 def start_distances(g0_min: float, d_start: float) -> np.ndarray:
     """Approaches from far out to ``d_start`` for a soft spring's start, geometric in the gap to
-    the lowest undeformed point ``g0_min`` (the separated branch is smooth on that scale)."""
+    the lowest undeformed point ``g0_min`` (the separated branch is smooth on that scale).
+
+    Examples
+    --------
+    >>> d = start_distances(1.0, -5.0)
+    >>> bool(np.all(np.diff(d) > 0)), bool(d[-1] < -5.0), bool(d[0] < -1e3)
+    (True, True, True)
+    """
     gap = g0_min - d_start
     n = math.ceil(math.log(FAR_MAX / gap) / math.log(1.0 + FAR_STEP))
     return g0_min - gap * (1.0 + FAR_STEP) ** np.arange(n, 0, -1)
@@ -92,9 +109,25 @@ class StageFollower(PathFollower):
     and the sphere: approach until D reaches the schedule's end, retraction until the sphere is
     off the surface with the stage back at its start (``k > 0``) or detached (``k = 0``).
 
-    The walk in D reuses :class:`~solver.path.PathFollower`'s steps (predictor, corrector, branch
+    The walk in D reuses :class:`~solver.path.follower.PathFollower`'s steps (predictor, corrector, branch
     test, moving mesh); its displacement-controlled jumps serve only the descents of the stage's
-    own jumps, which are what this follower records."""
+    own jumps, which are what this follower records.
+
+    Examples
+    --------
+    A2 with a spring of K = 2 (3 pi R w / (c_r^2 / R)) between the stage and the sphere:
+
+    >>> from solver.params import seed_case
+    >>> from solver.path.track import schedule
+    >>> from solver.settings import Settings
+    >>> from solver.system.axisym import AxisymSystem
+    >>> from solver.units import stiffness_to_bem
+    >>> s = Settings(); res = s.resolve(seed_case("A2")); system = AxisymSystem.of(seed_case("A2"))
+    >>> f = StageFollower(system, schedule(res), s, res.d_min_step, stiffness_to_bem(2.0, 1.0), res.d_d, float(system.g0.min()))
+    >>> out = f.run()
+    >>> out.converged, len(out.jumps) >= 2
+    (True, True)
+    """
 
     def __init__(self, system, schedule, settings, d_min_step, k: float, d_d: float,
                  g0_min: float, progress=None, mu: float = 1.0, remesher=None):  # fmt: skip
@@ -258,41 +291,38 @@ class StageFollower(PathFollower):
         control's folds: up to the schedule's end (``s > 0``), or down until the sphere is off
         the surface with the control at or below ``c_end`` (pinned there) or detached."""
         d_end = float(self.schedule[-1])
+
+        def arrive(cur: SystemState, new: SystemState) -> SystemState | None:
+            if c_end is None or new.d > self.d0:
+                return None
+            # back on the start's (separated) stretch, where c grows with D: the stage's start
+            # is the state at c_end
+            if self.control(new) < c_end < self.control(cur):
+                new = self._root(cur, self.control(cur) - c_end, new, self.control(new) - c_end,
+                                 c_end, direction)  # fmt: skip
+            self._record(track, new, direction)
+            return new
+
         while True:
             if s > 0 and cur.d >= d_end - 1e-12:
                 return cur
-            targets = [self._next_target(cur, s)]
-            while targets:
-                d = targets[-1]
-                new = self._step(cur, d)
-                if new is not None:
-                    if c_end is not None and new.d <= self.d0:
-                        # back on the start's (separated) stretch, where c grows with D: the
-                        # stage's start is the state at c_end
-                        if self.control(new) < c_end < self.control(cur):
-                            new = self._root(cur, self.control(cur) - c_end, new,
-                                             self.control(new) - c_end, c_end, direction)  # fmt: skip
-                        self._record(track, new, direction)
-                        return new
-                    cur = self._remeshed(new, self._remesh, direction)
-                    targets.pop()
-                    self._record(track, cur, direction)
-                    continue
-                if abs(d - cur.d) > 1.000001 * self.d_min:
-                    self.n_bisect += 1
-                    targets.append(0.5 * (cur.d + d))
-                    continue
-                # The control turns within the smallest step: jump at the fold's control, bounded
-                # from the last stable state by the quadratic model c(D) ~ c_f - a (D - D_f)^2.
-                c_jump = self.control(cur) + s * 0.5 * self.slope(cur) * abs(d - cur.d)
-                land = self._jump(cur, c_jump, s, direction)
-                if land is None:
-                    return cur  # detached under load control
-                cur = land
-                self._record(track, cur, direction)
-                if c_end is not None and cur.d <= self.d0:
-                    return self._return(cur, track, direction)  # landed beyond the start
-                targets = []
+            cur, d, ended = self.bisect(
+                cur, [self._next_target(cur, s)], track, direction, self._step, arrive
+            )
+            if ended:
+                return cur
+            if d is None:
+                continue
+            # The control turns within the smallest step: jump at the fold's control, bounded
+            # from the last stable state by the quadratic model c(D) ~ c_f - a (D - D_f)^2.
+            c_jump = self.control(cur) + s * 0.5 * self.slope(cur) * abs(d - cur.d)
+            land = self._jump(cur, c_jump, s, direction)
+            if land is None:
+                return cur  # detached under load control
+            cur = land
+            self._record(track, cur, direction)
+            if c_end is not None and cur.d <= self.d0:
+                return self._return(cur, track, direction)  # landed beyond the start
 
     # --- the whole cycle -----------------------------------------------------------------------
     def run(self) -> PathOutcome:

@@ -3,7 +3,7 @@
 Units contract: gap-equation units (``rho`` in sqrt(R eps), ``H`` in eps); spacings in sqrt(R eps).
 
 On the JKR side (large Tabor parameter mu) the Lennard-Jones cohesive zone at the contact edge,
-``0.7455 mu^-3/2`` (:func:`solver.settings.cohesive_zone`), is a small fraction of the contact radius
+``0.7455 mu^-3/2`` (:meth:`solver.interaction.LennardJones.cohesive_zone`), is a small fraction of the contact radius
 ``~ 2.5 mu^1/2`` at ``delta_max = 1``.  It must be resolved by about five elements, or the edge
 advances element by element (lattice trapping): a uniform mesh then needs ``~ mu^2`` annuli and its
 dense factorizations cost ``~ mu^6``.  But only the cohesive zone (and the tensile rim just inside
@@ -22,7 +22,7 @@ so a mesh holds a few hundred annuli at any mu.
 
 As the edge moves, the refinement set drifts towards the boundary of the fine zone; once it comes
 within ``trigger`` of it (:meth:`MeshPlan.needs_remesh`), the path follower builds a new mesh
-around the current state (:mod:`solver.remesh`).
+around the current state (:mod:`solver.path.remesh`).
 """
 
 from __future__ import annotations
@@ -32,14 +32,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: Gaps between these bounds vary on the cohesive-zone scale: H = 1.05 carries 57% of the peak
-#: traction (inside the contact, a few cohesive zones from the edge, where the regularized
-#: crack-tip field rises to the peak), H = 3 carries 10% of it and lies about one cohesive zone
-#: outside a JKR-like edge.  Beyond both the field varies on the scale of the distance to the edge,
-#: which the graded spacing follows (neighbours 10% apart); the band H in (1, 1.05) inside a
-#: JKR-like contact is wide and smooth, and refining it would double the fine zone.
-H_LO = 1.05
-H_HI = 3.0
+from solver.interaction import LJ
+
+#: The law's refinement band (:class:`solver.interaction.LennardJones`, where the reasons are):
+#: gaps between these bounds vary on the cohesive-zone scale.
+H_LO, H_HI = LJ.band_lo, LJ.band_hi
 
 
 def refinement_set(rho: np.ndarray, h: np.ndarray) -> list[tuple[float, float]]:
@@ -58,6 +55,12 @@ def refinement_set(rho: np.ndarray, h: np.ndarray) -> list[tuple[float, float]]:
         Disjoint, increasing intervals covering every node with ``H_LO < H < H_HI`` and every pair
         of neighbours whose gaps straddle that band (an edge narrower than one coarse element),
         each extended to the neighbouring nodes.
+
+    Examples
+    --------
+    >>> rho = np.linspace(0.0, 2.0, 5)
+    >>> refinement_set(rho, np.array([1.0, 1.0, 2.0, 5.0, 9.0]))
+    [(0.5, 1.5)]
     """
     n = rho.size
     mark = (h > H_LO) & (h < H_HI)
@@ -127,6 +130,15 @@ class MeshPlan:
         Margin behind an edge whose direction of travel is known (:meth:`edges`' ``lead``): the
         edge moves away from that side, so it needs only enough to hold the refinement set more
         than ``trigger`` inside.  None: ``margin`` on both sides.
+
+    Examples
+    --------
+    >>> from solver.params import Scene
+    >>> from solver.settings import Settings
+    >>> plan = Settings().resolve(Scene(0.0, 0.0, 10.0)).mesh_plan()
+    >>> edges, zone = plan.edges([(2.0, 2.1)])  # fine around an edge at rho = 2
+    >>> bool(np.diff(edges).min() <= plan.h_fine * 1.000001), edges.size < 400
+    (True, True)
     """
 
     h_fine: float
