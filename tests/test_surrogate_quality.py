@@ -251,3 +251,22 @@ def test_a_collapsed_length_scale_is_caught_by_leave_one_out():
     cv = {"folds": 5, "n_points": 40, "targets": {},
           "hyperparameters": {"log_pull_off_force": {"at_bound": [], "leave_one_out": loo}}}  # fmt: skip
     assert any("leave-one-out" in p for p in assess(cv)["problems"])
+
+
+def test_a_length_scale_below_the_grid_spacing_is_a_failed_fit():
+    """The jkr preset's plain fit (issue 25): xi1 length scale 0.012 on a 5-level axis (spacing
+    0.25 of the unit cube), so the GP knew nothing between the grid's columns, while the k-fold
+    CV, whose folds keep the columns, looked fine."""
+    from study.surrogate.validation import design_spacing
+
+    g = np.linspace(0, 1, 5)
+    U = np.array([[a, b, c] for a in g for b in g for c in np.linspace(0, 1, 4)])
+    sp = design_spacing(U, ["xi1", "xi2", "mu"])
+    assert sp == pytest.approx({"xi1": 0.25, "xi2": 0.25, "mu": 1 / 3}, rel=1e-12)
+    cv = {"folds": 5, "n_points": len(U), "targets": {}, "design_spacing": sp,
+          "hyperparameters": {"log_pull_off_force": {"at_bound": [],
+                                                     "length_scales": [0.012, 0.8, 0.6]}}}  # fmt: skip
+    problems = assess(cv)["problems"]
+    assert any("length scale of xi1 0.012 is below" in p for p in problems)
+    cv["hyperparameters"]["log_pull_off_force"]["length_scales"] = [0.1, 0.8, 0.6]
+    assert not any("length scale" in p for p in assess(cv)["problems"])
