@@ -26,13 +26,63 @@ transformed space).  The solver runs are cached in ``--cache`` (an .npz), so a r
 
 Run::
 
-    python benchmarks/bench_prior.py [--n-test 48] [--cache /tmp/bench_prior.npz] [--refine PATH]
-                                     [--folds 5] [--json]
+    python benchmarks/bench_prior.py [--box seed|jkr] [--n-test 128] [--cache PATH.npz]
+                                     [--refine PATH.npz] [--folds 5] [--workers 2] [--json]
 
-Measured (``--n-test 64 --folds 5 --refine /tmp/hprior_refine.npz``; Intel Xeon, 2 cores shared
-with other jobs; prior table 65 x 33; the prior's design, its attenuation, its kernels and the
-calibration of its spread, was chosen on 5-fold cross-validation of the grid, Sobol and refine
-training runs and then scored on these held-out scenes)::
+Measured on 2026-12-23 (issue 25; AMD EPYC, 2 cores shared with two other engineers' jobs),
+``--n-test 128 --folds 5 --refine PATH`` on each box; xi1, mu log10 inputs (the default since
+issue 25), prior table 65 x 33, the refine design chosen on the default (physics-informed) model.
+The seed's corner (``--box seed``, 75 runs)::
+
+                           grid (75 runs)  sobol (75 runs)  refine (75 runs)
+                           plain   prior    plain   prior     plain   prior    goal
+    F_c median error        2.77%   0.14%    0.82%   0.08%    3.26%   0.47%   0.50%
+    F_c worst error         33.9%    4.9%    20.6%    3.1%    26.7%    4.1%    3.0%
+    regime right            0.883   1.000    0.984   1.000    1.000   1.000   0.980
+    W_d median error         8.1%    7.6%     4.3%    4.2%     7.8%    7.4%    8.0%
+    worst |z|                9.29    3.98     5.80    5.17    15.33    6.63    4.00
+    cover95 ln F_c          0.930   0.984    0.914   0.914    0.938   0.984  0.90-0.98
+    cover95 asinh W_d       0.938   0.961    0.906   0.992    0.898   0.914  0.90-0.98
+    cover95 s               0.727   0.953    0.914   0.922    0.828   0.969  0.90-0.98
+
+The JKR side (``--box jkr``: xi1 in [3, 28.5], xi2 in [0, 0.4], mu in [2, 20], 100 runs; the
+grid is the ``jkr`` preset's)::
+
+                           grid (100 runs)  sobol (100 runs)  refine (100 runs)
+                           plain   prior    plain   prior     plain   prior    goal
+    F_c median error       23.83%   0.92%    1.84%   0.38%    7.35%   0.87%   0.50%
+    F_c worst error         75.0%   34.1%    18.8%   71.3%    32.3%   44.9%    3.0%
+    regime right            0.953   0.984    0.945   0.992    0.977   0.984   0.980
+    W_d median error        10.4%   10.3%     9.9%    9.3%    10.4%    8.8%    8.0%
+    worst |z|                7.53    2.51     5.46   23.05     8.13    6.42    4.00
+    cover95 ln F_c          0.992   0.992    0.938   0.930    0.938   0.984  0.90-0.98
+    cover95 asinh W_d       0.914   0.984    0.953   1.000    0.883   0.930  0.90-0.98
+    cover95 s               0.867   0.984    0.938   0.953    0.773   0.969  0.90-0.98
+
+In the seed's corner the default fit meets the F_c median, regime and W_d median goals on all
+three designs; the worst F_c error (3.1-4.9%) and the worst |z| on Sobol and refine do not.  On
+the JKR side only the regime does everywhere (and the F_c median on Sobol): the worst errors sit
+where the finite range changes the branch the contact takes, which Guduru's full-contact prior
+does not know: at (16.2, 0.4) the BEM's s is +0.06 at mu = 2 and +1.21 at mu = 4.5 against
+Guduru's +1.28 (the strongly rippled contact does not close at mu = 2 within delta_max = 1), at
+(28.5, 0.4) -0.36 / +0.08 / +1.28 / +0.97 at mu = 2 / 4.5 / 10 / 20 (partial contact, his
+solution invalid); the held-out scene (22.8, 0.386, 11.2) sits on that edge (BEM F_c 1.95, the
+Sobol fit 0.56).  The k-fold CV of those fits reads the same story, and each says so
+(``quality``: "misses goals"; the refine design's: "poor", ln F_c k-fold RMSE 0.54 of its
+spread; the plain grid fit, collapsed to a length scale of 0.012 in xi1: "poor", below 0.2x the
+grid's spacing of 0.25).  Measured and not kept (held out, same data): mu as mu^-1 or mu^-1.5 (the plain fit
+collapses no more, F_c median 5.7% instead of 24% on the grid; the prior's 1.05% / 0.29% against
+0.92% / 0.38% with log mu on grid / Sobol: no net gain for a format change), a 129 x 65 prior
+table (the same errors, twice the fit time), Matern 3/2 for the prior's ln F_c and s GPs (grid
+0.97%, Sobol 0.31%, refine 0.97%: mixed), F_c from the s GP and the smooth table (worse).
+Before issue 25 (mu mapped linearly over [2, 20], xi1 linear on Sobol and refine): the prior's
+F_c median 1.30 / 0.67 / 0.99% and W_d median 17 / 12 / 15% on the JKR side; in the seed's
+corner, issue 17's table below (64 held-out scenes).
+
+Issue 17's measurement (``--n-test 64 --folds 5 --refine /tmp/hprior_refine.npz``; Intel Xeon, 2
+cores shared with other jobs; prior table 65 x 33; the prior's design, its attenuation, its kernels
+and the calibration of its spread, was chosen on 5-fold cross-validation of the grid, Sobol and
+refine training runs and then scored on these held-out scenes)::
 
                            grid (75 runs)   sobol (75 runs)   refine (75 runs)
                            plain   prior    plain   prior     plain   prior    goal
