@@ -74,11 +74,14 @@ def main(argv=None) -> None:
         print("\n== a fit and a query (README: 'A fit and a query')")
         out, t = ripple("fit --store study.zarr --out model.json", tmp)
         median = grab(r"median relative error ([0-9.]+%)", out)
+        # the default fit's report puts the plain GP's figures beside its own ("a | b")
         right, scored = (
-            grab(r"regime: ([0-9.]+) of", out),
-            grab(r"regime: [0-9.]+ of ([0-9]+)", out),
+            grab(r"regime: ([0-9.]+)", out),
+            grab(r"regime: [0-9.| ]+ of ([0-9]+)", out),
         )
-        print(f"fit: {t:.1f} s; F_c median relative error (5-fold CV) {median}; regime right "
+        chosen, verdict = grab(r"(model: [^\n]*)", out), grab(r"(quality: [a-z ]+)", out)
+        print(f"fit: {t:.1f} s; {chosen}; {verdict}")
+        print(f"F_c median relative error (5-fold CV) {median}; regime right "
               f"{right} of {scored} held-out rippled points")  # fmt: skip
         out, _ = ripple(f"query --surrogate model.json {QUERY} --json", tmp)
         q = json.loads(out.strip().splitlines()[-1])
