@@ -242,7 +242,11 @@ def test_a_writer_that_lost_its_lease_stops_writing(tmp_path):
         # first, and a refresh that read it in between would see it removed, not replaced
         tmp = lease_path(path).with_suffix(".tmp-test")
         tmp.write_text(json.dumps(rec))
-        os.replace(tmp, lease_path(path))
+        # between two of our refreshes, not inside one: a refresh that had read our record just
+        # before the rename would write it back over theirs (the test ran 0.05 s refreshes, and on
+        # a loaded machine it did; a real takeover comes only after stale_s without one)
+        with lease._io:
+            os.replace(tmp, lease_path(path))
         deadline = time.monotonic() + 60
         while lease.lost is None and time.monotonic() < deadline:  # the next refresh sees it
             time.sleep(0.02)
