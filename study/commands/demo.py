@@ -33,8 +33,9 @@ def run(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     store = out / f"{args.preset}.zarr"
     print(f"[1/3] sweep '{args.preset}' -> {store}")
+    spec = load_preset(args.preset)
     summary = run_sweep(
-        load_preset(args.preset),
+        spec,
         store,
         workers=args.workers,
         scheduler=args.scheduler,
@@ -50,6 +51,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"model written to {model_path}")
     png = out / "phase-diagram.png"
     print(f"[3/3] phase diagram -> {png}")
-    plot_phase_diagram(model, png)
+    # the panels at the mu the sweep ran (a few), not at points between them
+    mus, finite = spec.mu_values()
+    plot_phase_diagram(model, png, [float(m) for m in mus] if finite and len(mus) <= 4 else None)
     print(f"done: {store}, {model_path}, {png}")
     return 0 if summary["counts"]["failed"] == 0 else 1
