@@ -243,7 +243,7 @@ def interleaved_overhead(spec, *, pin: bool, block: int, repeat: int) -> dict:
 
     A warm 1-worker cluster and a warm bare process wait side by side (idle, so they do not
     disturb each other); blocks of ``block`` tasks run alternately on each, the order reversed
-    every other block, through the sweep's own task loop (:func:`study.sweep._execute`: sliding
+    every other block, through the sweep's own task loop (:func:`study.sweep.loop.execute`: sliding
     window, ``as_completed``, records, batched writes).  Block pairs are seconds apart, so the VM's
     drift (tens of seconds to minutes) cancels in their ratio.  A block's sweep time runs from its
     first submission to its last result received; the write that follows it, which a long sweep
@@ -254,7 +254,7 @@ def interleaved_overhead(spec, *, pin: bool, block: int, repeat: int) -> dict:
 
     from study.affinity import available_cpus, plan
     from study.store.writer import StoreWriter
-    from study.sweep import _execute, close_client, create_store_for, start_client, task_list
+    from study.sweep import close_client, create_store_for, execute, start_client, task_list
 
     ctx = mp.get_context("spawn")
     cpu = plan(1, available_cpus())[0][0] if pin else None
@@ -285,7 +285,7 @@ def interleaved_overhead(spec, *, pin: bool, block: int, repeat: int) -> dict:
                             inbox.put(scenes)
                             times[arm] = outbox.get()
                         else:
-                            c = _execute(
+                            c = execute(
                                 writer, chunk, client, f"i{rep}", progress=False,
                                 callback=None, window=None,
                             )  # fmt: skip

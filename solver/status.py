@@ -125,3 +125,29 @@ class NotConverged(Exception):
     @property
     def flag(self) -> Flag:
         return Flag(self.code, str(self))
+
+
+# --- the study's codes (study.sweep, study.store): a point's failure outside the solver, and why a
+# sweep stopped.  A failed point's code is stored with it (the store's ``code`` array); the solver's
+# own failures keep the codes above.
+#: A point's record: the solve raised an exception (its message and traceback are kept).
+RAISED = "raised"
+#: A point ran past the sweep's ``point_timeout_s`` and was stopped (its process killed).
+TIMEOUT = "timeout"
+#: The worker process running a point was lost ``max_worker_losses`` times; the point is not rerun.
+WORKER_LOST = "worker_lost"
+#: The isolated process solving a point died (a signal: a crash in compiled code, the OOM killer).
+CRASHED = "crashed"
+#: Dask reported an error of the task itself (not of the solve), e.g. a result it could not move.
+TASK_ERROR = "task_error"
+#: A sweep stopped: the store's disk is full (ENOSPC); what was written before is kept.
+DISK_FULL = "disk_full"
+#: A sweep stopped: the client lost its connection to the Dask scheduler.
+SCHEDULER_LOST = "scheduler_lost"
+#: A sweep stopped: Ctrl-C (SIGINT) or SIGTERM.
+INTERRUPTED = "interrupted"
+#: The codes of a point that failed outside the solver (besides ``Result.code``'s, e.g.
+#: ``not_converged``, ``too_large``), as a store's ``code`` array holds them.
+STUDY_POINT_CODES = (RAISED, TIMEOUT, WORKER_LOST, CRASHED, TASK_ERROR)
+#: Why a sweep stopped before its last point (the run record's ``stopped``).
+SWEEP_STOP_CODES = (DISK_FULL, SCHEDULER_LOST, INTERRUPTED)

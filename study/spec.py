@@ -49,7 +49,14 @@ EXTRA_AXES: tuple[str, ...] = ("delta_max", "stiffness")
 SCALES: tuple[str, ...] = ("linear", "log")
 SAMPLE_METHODS: tuple[str, ...] = ("sobol", "lhs")
 TOP_KEYS: tuple[str, ...] = ("description", "axes", "sample", "run", "solver")
-RUN_KEYS: tuple[str, ...] = ("delta_max", "stiffness")
+RUN_KEYS: tuple[str, ...] = ("delta_max", "stiffness", "point_timeout_s", "max_worker_losses")
+#: ``[run]`` keys that say how the sweep runs, not what it computes: they stay out of the study's
+#: identity (:meth:`SweepSpec.canonical_json`), so a resume may change them (a larger time limit
+#: for ``--retry-failed``); each run's provenance record keeps the values it ran with.
+EXECUTION_KEYS: tuple[str, ...] = ("point_timeout_s", "max_worker_losses")
+#: Default ``[run] max_worker_losses``: a point whose worker process is lost this many times is
+#: stored as failed (code ``worker_lost``) instead of being rerun again.
+MAX_WORKER_LOSSES = 3
 SAMPLE_KEYS: tuple[str, ...] = ("method", "n", "seed")
 RANGE_KEYS: tuple[str, ...] = ("min", "max", "num", "scale")
 #: Largest number of points one spec may expand to (a typo guard, not a hard limit of the store).
@@ -83,6 +90,32 @@ def check_stiffness(field_name: str, value) -> float:
     if math.isnan(k) or k < 0.0:
         raise ValueError(f"{field_name} = {value!r} is outside [0, inf] (0: load control)")
     return k
+
+
+def check_point_timeout(field_name: str, value) -> float | None:
+    """A point's time limit in seconds: None (no limit) or a finite number > 0, else a ValueError
+    naming ``field_name`` and that range."""
+    if value is None:
+        return None
+    if isinstance(value, bool):
+        raise ValueError(f"{field_name} must be a number of seconds, got {value!r}")
+    try:
+        t = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{field_name} = {value!r} is not a number of seconds") from None
+    if not (math.isfinite(t) and t > 0.0):
+        raise ValueError(
+            f"{field_name} = {value!r} is outside (0, inf) seconds (leave it out: none)"
+        )
+    return t
+
+
+def check_worker_losses(field_name: str, value) -> int:
+    """How many lost workers mark a point failed: an integer >= 1, else a ValueError naming
+    ``field_name`` and that range."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise ValueError(f"{field_name} = {value!r} must be an integer >= 1")
+    return int(value)
 
 
 @dataclass(frozen=True)
@@ -248,6 +281,8 @@ class SweepSpec:
     solver: dict = field(default_factory=dict)
     description: str = ""
     stiffness: float | None = None
+    point_timeout_s: float | None = None
+    max_worker_losses: int = MAX_WORKER_LOSSES
 
     def __post_init__(self):
         if not isinstance(self.axes, dict):
@@ -294,6 +329,16 @@ class SweepSpec:
             object.__setattr__(self, "stiffness", check_stiffness("run.stiffness", k))
         if "stiffness" in self.solver and ("stiffness" in axes or math.isfinite(self.stiffness)):
             raise ValueError("run.stiffness and solver.stiffness: give the stage stiffness once")
+        object.__setattr__(
+            self,
+            "point_timeout_s",
+            check_point_timeout("run.point_timeout_s", self.point_timeout_s),
+        )
+        object.__setattr__(
+            self,
+            "max_worker_losses",
+            check_worker_losses("run.max_worker_losses", self.max_worker_losses),
+        )
         self.settings()  # validates the overrides with the solver's own messages
         if not isinstance(self.description, str):
             raise ValueError(f"description = {self.description!r} must be a string")
@@ -341,6 +386,8 @@ class SweepSpec:
             solver=d.get("solver", {}),
             description=d.get("description", ""),
             stiffness=run.get("stiffness"),
+            point_timeout_s=run.get("point_timeout_s"),
+            max_worker_losses=run.get("max_worker_losses", MAX_WORKER_LOSSES),
         )
 
     @classmethod
@@ -371,14 +418,24 @@ class SweepSpec:
         if "stiffness" not in self.axes and math.isfinite(self.stiffness):
             # (displacement control stays out: the canonical form of every earlier study holds)
             out["run"]["stiffness"] = float(self.stiffness)
+        if self.point_timeout_s is not None:
+            out["run"]["point_timeout_s"] = float(self.point_timeout_s)
+        if self.max_worker_losses != MAX_WORKER_LOSSES:
+            out["run"]["max_worker_losses"] = int(self.max_worker_losses)
         out["solver"] = dict(sorted(self.solver.items()))
         if self.description:
             out["description"] = self.description
         return out
 
     def canonical_json(self) -> str:
-        """The spec as canonical JSON: two specs are the same study iff these strings are equal."""
-        return json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"))
+        """The spec as canonical JSON: two specs are the same study iff these strings are equal.
+
+        The ``[run]`` keys of :data:`EXECUTION_KEYS` (how the sweep runs) are left out.
+        """
+        d = self.to_dict()
+        for key in EXECUTION_KEYS:
+            d["run"].pop(key, None)
+        return json.dumps(d, sort_keys=True, separators=(",", ":"))
 
     # --- the points -----------------------------------------------------------------------------
     @property

@@ -5,9 +5,14 @@ in 3 pi R w, approach ``delta`` in c_r^2 / R, ``d`` in eps, contact radius in c_
 in 3 pi w c_r^2.
 
 The task never raises for a solver problem: an exception or an unconverged solve comes back as a
-record with ``status = "failed"``, its message and diagnostics, so the client stores it as a result
-(Dask's ``retries``/``allowed-failures`` stay reserved for infrastructure failures such as a dying
-worker process).  This module lives in the package (not ``__main__``) so workers import it rather
+record with ``status = "failed"``, its ``code`` (:mod:`solver.status`), message and diagnostics, so
+the client stores it as a result (Dask's ``retries``/``allowed-failures`` stay reserved for
+infrastructure failures such as a dying worker process).
+
+With a time limit (the sweep's ``point_timeout_s``) the solve runs in a forked child of the worker
+(:func:`solve_point_isolated`, :mod:`study.isolation`): past the limit the child is killed and the
+record is failed with code ``timeout`` and the elapsed time; a child that dies (a crash in compiled
+code) gives code ``crashed``; the worker itself carries on.  This module lives in the package (not ``__main__``) so workers import it rather
 than unpickling a function, and numba's cache is shared.
 
 Compiled once per host: a fresh install has no numba cache, and every worker's first task used to
@@ -29,8 +34,9 @@ import traceback
 from contextlib import contextmanager
 from pathlib import Path
 
-from solver.status import Flag
+from solver.status import CRASHED, OK, RAISED, TIMEOUT, Flag
 from solver.threads import THREAD_ENV, pin_pools
+from study import faults
 
 #: Lines of traceback kept with a failed record.
 TRACEBACK_LINES = 12
@@ -118,6 +124,8 @@ def _record_from_result(res, record: dict) -> dict:
     ok = bool(res.converged) and res.status == "ok"
     record.update(
         status="done" if ok else "failed",
+        # the failure's code (solver.status); an unconverged "ok" is the solver's not_converged
+        code=OK if ok else str(getattr(res, "code", "") or "not_converged"),
         converged=bool(res.converged),
         message=str(res.message or ("" if ok else f"solver status {res.status!r}, not converged")),
         pull_off_force=float(res.pull_off_force),
@@ -171,16 +179,39 @@ def solve_point(
     Returns
     -------
     dict
-        ``index``, ``kind``, ``status`` ('done' or 'failed'), ``message``, ``traceback``, the scalars
+        ``index``, ``kind``, ``status`` ('done' or 'failed'), ``code`` (``ok``, or the failure's
+        code of :mod:`solver.status`: the solver's, or ``raised``), ``message``, ``traceback``, the scalars
         (``pull_off_force``, ``dissipated_energy``, ``n_iterations``, ...), ``curves`` for done runs,
         ``wall_time_s`` (the solver's, else the whole call's), ``task_time_s`` (warm-up included),
         ``warmup_s`` (compiling or loading the kernels, :func:`warm_up`: nonzero only in a worker
         process's first task), ``worker`` (host:pid) and ``finished_at``.
     """
-    from study.store import now_iso
-
     t0 = time.perf_counter()
-    record: dict = {
+    record = _new_record(index, kind, run_id)
+    try:
+        from solver.params import Scene
+        from solver.run import run_point
+        from solver.settings import Settings
+
+        pin_pools()
+        record["warmup_s"] = warm_up()  # the kernels, compiled once per host (module docstring)
+        faults.in_solve(kind, index)  # TEST-ONLY hook, inert unless RIPPLE_TEST_FAULTS is set
+        res = run_point(Scene(xi1, xi2, mu, delta_max), Settings.from_dict(settings))
+        _record_from_result(res, record)
+    except Exception as exc:  # a point that raises is a failed result, not a task error
+        tb = traceback.format_exc().strip().splitlines()
+        record.update(
+            status="failed",
+            code=RAISED,
+            message=f"{type(exc).__name__}: {exc}",
+            traceback="\n".join(tb[-TRACEBACK_LINES:]),
+        )
+    return _finish(record, t0)
+
+
+def _new_record(index: int, kind: str, run_id: str) -> dict:
+    """The fields every record has, before the solve."""
+    return {
         "index": int(index),
         "kind": kind,
         "run_id": run_id,
@@ -189,22 +220,12 @@ def solve_point(
         "converged": False,
         "warmup_s": 0.0,
     }
-    try:
-        from solver.params import Scene
-        from solver.run import run_point
-        from solver.settings import Settings
 
-        pin_pools()
-        record["warmup_s"] = warm_up()  # the kernels, compiled once per host (module docstring)
-        res = run_point(Scene(xi1, xi2, mu, delta_max), Settings.from_dict(settings))
-        _record_from_result(res, record)
-    except Exception as exc:  # a point that raises is a failed result, not a task error
-        tb = traceback.format_exc().strip().splitlines()
-        record.update(
-            status="failed",
-            message=f"{type(exc).__name__}: {exc}",
-            traceback="\n".join(tb[-TRACEBACK_LINES:]),
-        )
+
+def _finish(record: dict, t0: float) -> dict:
+    """Stamp the task's time, the wall time a cost model reads, and the finishing time."""
+    from study.store.provenance import now_iso
+
     record["task_time_s"] = time.perf_counter() - t0
     # the solver's own time where it has one (a cost model wants that), else the whole call's
     wt = record.get("solver_time_s")
@@ -213,15 +234,78 @@ def solve_point(
     return record
 
 
-def solve_point_packed(*args, **kwargs) -> bytes:
-    """:func:`solve_point`, its record pickled into one bytes object for the trip to the client.
+def solve_point_isolated(
+    index: int,
+    xi1: float,
+    xi2: float,
+    mu: float,
+    delta_max: float,
+    settings: dict,
+    run_id: str,
+    kind: str = "point",
+    *,
+    timeout_s: float | None,
+) -> dict:
+    """:func:`solve_point` in a forked child of this process, killed after ``timeout_s`` seconds.
+
+    The kernels are compiled (or loaded) here first, so every child starts warm.  Past the limit
+    the record is failed with code ``timeout`` (:data:`solver.status.TIMEOUT`) and ``wall_time_s``
+    the time it ran; a child that dies without a result is failed with code ``crashed``.  A done
+    record is the child's :func:`solve_point` record, unchanged.
+
+    Examples
+    --------
+    >>> from study.workers import solve_point_isolated
+    >>> rec = solve_point_isolated(0, 0.0, 0.0, 1.0, 1.0, {"refine": 0.5}, "doc", timeout_s=120)
+    >>> rec["status"], rec["code"]
+    ('done', 'ok')
+    """
+    from study.isolation import call_isolated
+
+    t0 = time.perf_counter()
+    pin_pools()
+    warm = warm_up()
+    import study.store.provenance  # noqa: F401  (imported once here, not in every child)
+
+    args = (index, xi1, xi2, mu, delta_max, settings, run_id, kind)
+    out = call_isolated(solve_point, args, timeout_s=timeout_s)
+    if out.kind == "ok":
+        # the worker process that ran it, and the whole task's time (the fork included)
+        out.value.update(
+            warmup_s=warm,
+            worker=_new_record(index, kind, run_id)["worker"],
+            task_time_s=time.perf_counter() - t0,
+        )
+        return out.value
+    record = _new_record(index, kind, run_id)
+    record["warmup_s"] = warm
+    if out.kind == "timeout":
+        record.update(
+            code=TIMEOUT,
+            message=f"stopped after {out.elapsed_s:.1f} s: the point ran past point_timeout_s = "
+            f"{timeout_s:g} s (its process was killed)",
+        )
+    else:  # "crashed" (or "error": an exception the child could not report as a record)
+        record.update(code=CRASHED, message=f"the process solving the point {out.value}")
+    record.update(status="failed", solver_time_s=out.elapsed_s)
+    return _finish(record, t0)
+
+
+def solve_point_packed(*args, timeout_s: float | None = None) -> bytes:
+    """:func:`solve_point` (with ``timeout_s``: :func:`solve_point_isolated`), its record pickled
+    into one bytes object for the trip to the client.
 
     Dask serializes a returned dict value by value (a record: 23-33 frames, ~0.6 ms to pack and
     ~0.8 ms to unpack), in the worker's event loop, which shares the solver's core and GIL; one
     bytes frame costs ~0.04 ms.  Only the sweep's own client unpickles it (:func:`unpack_record`),
     from its own workers, as Dask itself does with task results; nothing pickled is stored.
     """
-    return pickle.dumps(solve_point(*args, **kwargs), protocol=pickle.HIGHEST_PROTOCOL)
+    faults.before_solve(args[7] if len(args) > 7 else "point", args[0])  # TEST-ONLY, inert
+    if timeout_s is None:
+        rec = solve_point(*args)
+    else:
+        rec = solve_point_isolated(*args, timeout_s=timeout_s)
+    return pickle.dumps(rec, protocol=pickle.HIGHEST_PROTOCOL)
 
 
 def unpack_record(payload) -> dict:

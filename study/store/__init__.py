@@ -26,6 +26,7 @@ from study._lazy import lazy_exports
 _EXPORTS = {
     **dict.fromkeys(
         (
+            "ADDED_IN_3",
             "BRANCHES",
             "CORE_AXES",
             "CURVE_CHUNK",
@@ -39,6 +40,7 @@ _EXPORTS = {
             "POINT_FLOATS",
             "POINT_INTS",
             "POINT_STRINGS",
+            "READABLE_VERSIONS",
             "SCHEMA_VERSION",
             "SMOOTH_CHUNK",
             "SMOOTH_FLOATS",
@@ -64,6 +66,7 @@ _EXPORTS = {
             "consolidated_on_exit",
             "create_store",
             "drop_consolidated",
+            "upgrade",
         ),
         "writer",
     ),

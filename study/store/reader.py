@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from study.store.schema import (
+    ADDED_IN_3,
     BRANCHES,
     CURVE_FIELDS,
     DERIVED,
@@ -85,7 +86,12 @@ def open_store(path: str | Path, grid: bool | None = None) -> xr.Dataset:
     # what is not done here is shown as not done (its results masked), whatever arrives later.
     codes = root["status"][:]
     scodes = root["smooth_status"][:]
-    ds = _snapshot_dataset(root, {"point": codes.size, "smooth": scodes.size})
+    lengths = {"point": codes.size, "smooth": scodes.size}
+    ds = _snapshot_dataset(root, lengths)
+    for name in ADDED_IN_3:  # a schema-2 store: codes unknown (its messages say why)
+        if name not in ds:
+            dim = "smooth" if name.startswith("smooth_") else "point"
+            ds[name] = (dim, np.full(lengths[dim], "", dtype=object).astype(str))
     axes = point_axes(root)
     ds = ds.set_coords([*axes, "smooth_mu"])
     # scalars are small: load them; curves stay lazy (dask) until asked for
@@ -186,8 +192,8 @@ def _snapshot_results(ds: xr.Dataset, done: np.ndarray, scodes: np.ndarray) -> N
 
 
 def store_summary(path: str | Path) -> dict:
-    """Counts by status, the failed points with their messages, spec, provenance and the writer
-    lease if one is held (JSON-ready).
+    """Counts by status, the failed points with their codes and messages, spec, provenance and
+    the writer lease if one is held (JSON-ready).
 
     A reader: it never takes the lease.  Counts come from one read of ``status`` (the snapshot);
     ``lease`` is the lease record (:mod:`study.store.lease`) with ``stale``, why it is stale (or null
@@ -207,6 +213,7 @@ def store_summary(path: str | Path) -> dict:
     fi = np.flatnonzero(status == FAILED)
     if fi.size:
         msgs = root["message"].vindex[fi]
+        fcodes = root["code"].vindex[fi] if "code" in root else [""] * fi.size
         names = point_axes(root)
         xs = [root[k].vindex[fi] for k in names]
         for k, i in enumerate(fi):
@@ -214,16 +221,22 @@ def store_summary(path: str | Path) -> dict:
                 {
                     "index": int(i),
                     **{a: float(x[k]) for a, x in zip(names, xs, strict=True)},
+                    "code": str(fcodes[k]),
                     "message": str(msgs[k]),
                 }
             )
     sfailed = []
     sf = np.flatnonzero(sstatus == FAILED)
     if sf.size:
-        for i, m, msg in zip(
-            sf, root["smooth_mu"].vindex[sf], root["smooth_message"].vindex[sf], strict=True
+        scodes = root["smooth_code"].vindex[sf] if "smooth_code" in root else [""] * sf.size
+        for i, m, c, msg in zip(
+            sf,
+            root["smooth_mu"].vindex[sf],
+            scodes,
+            root["smooth_message"].vindex[sf],
+            strict=True,
         ):
-            sfailed.append({"index": int(i), "mu": float(m), "message": str(msg)})
+            sfailed.append({"index": int(i), "mu": float(m), "code": str(c), "message": str(msg)})
     attrs = dict(root.attrs)
     return {
         "path": str(path),

@@ -5,7 +5,7 @@ Units contract: the units each quantity is stored in (:data:`UNITS`), the solver
 c_r^2 / R, ``d`` in eps, contact radius in c_r, dissipated energy in 3 pi w c_r^2; the scene axes
 xi1, xi2, mu dimensionless.
 
-Layout (schema version :data:`SCHEMA_VERSION` = 2; see ``docs/store.md``): a flat ``point``
+Layout (schema version :data:`SCHEMA_VERSION` = 3; see ``docs/store.md``): a flat ``point``
 dimension with coordinate arrays ``xi1``, ``xi2``, ``mu`` (and ``delta_max``, ``stiffness`` where
 the study has them as axes: attribute ``point_axes``); per-point scalars; the curves of a
 branch in one array ``approach`` / ``retraction`` on ``(point, field, step)`` with lengths
@@ -21,9 +21,14 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-#: 2: the curves of a branch in one array ``(point, field, step)`` (one chunk per point and
-#: branch instead of one per field: a fifth of the chunk writes).  1: one array per field.
-SCHEMA_VERSION = 2
+#: 3: each point's and smooth reference's code (``code``, ``smooth_code``: ``ok`` or why it failed,
+#: the vocabulary of :mod:`solver.status`).  2: the curves of a branch in one array
+#: ``(point, field, step)`` (one chunk per point and branch instead of one per field: a fifth of
+#: the chunk writes).  1: one array per field.
+SCHEMA_VERSION = 3
+#: The versions this code opens: a version-2 store reads with empty codes, and its next writer
+#: adds the code arrays and stamps version 3 (:func:`study.store.writer.upgrade`).
+READABLE_VERSIONS = (2, 3)
 #: status code -> name; the store keeps the codes (int8), readers decode them.
 STATUS_NAMES: dict[int, str] = {0: "pending", 1: "done", 2: "failed"}
 STATUS_CODES: dict[str, int] = {v: k for k, v in STATUS_NAMES.items()}
@@ -68,12 +73,24 @@ POINT_FLOATS = (
 #: derived from the smooth table (never written from a record; see StoreWriter.update_derived).
 DERIVED = ("pull_off_smooth", "dissipated_energy_smooth", "strengthening_ratio")
 POINT_INTS = ("n_iterations", "n_steps", "n_jumps", "attempts")
-POINT_STRINGS = ("message", "traceback", "warnings", "model", "run_id", "worker", "finished_at")
+POINT_STRINGS = (
+    "code",
+    "message",
+    "traceback",
+    "warnings",
+    "model",
+    "run_id",
+    "worker",
+    "finished_at",
+)
+#: The string arrays schema 3 added (point and smooth): "" when a writer upgrades an older store,
+#: and read as "" from one not yet upgraded.
+ADDED_IN_3 = ("code", "smooth_code")
 #: what a failed point keeps: diagnostics, never the (unconverged) physics numbers.
 VALID_ONLY = ("pull_off_force", "dissipated_energy")
 SMOOTH_FLOATS = ("pull_off_force", "dissipated_energy", "wall_time_s", "max_residual")
 SMOOTH_INTS = ("n_iterations", "attempts")
-SMOOTH_STRINGS = ("message", "traceback", "run_id")
+SMOOTH_STRINGS = ("code", "message", "traceback", "run_id")
 DESCRIPTIONS = {
     "xi1": "ripple wavenumber xi1 = k c_r",
     "xi2": "ripple amplitude xi2 = 3 pi A R / (4 c_r^2)",
@@ -89,6 +106,8 @@ DESCRIPTIONS = {
     "dissipated_energy_smooth": "smooth-sphere dissipated energy at the same mu",
     "strengthening_ratio": "F_c / F_c,smooth (> 1: the ripples strengthen)",
     "converged": "the solver converged at every step",
+    "code": "ok, or why the point failed (solver.status: the solver's code, or timeout, "
+    "worker_lost, crashed, raised, task_error); empty while pending",
     "attempts": "how many times a result was written for this point",
     "run_id": "the sweep run that wrote the point",
     "message": "solver message, or the error of a failed point",
@@ -147,7 +166,7 @@ def open_group(path: str | Path, mode: str = "r") -> Any:
     FileNotFoundError
         No store at ``path``.
     ValueError
-        A store of another schema version (left as it is).
+        A store of a schema version other than :data:`READABLE_VERSIONS` (left as it is).
     """
     import zarr
 
@@ -156,7 +175,7 @@ def open_group(path: str | Path, mode: str = "r") -> Any:
         raise FileNotFoundError(f"no store at {path}")
     root = zarr.open_group(str(path), mode=mode, use_consolidated=False)
     ver = root.attrs.get("schema_version")
-    if ver != SCHEMA_VERSION:
+    if ver not in READABLE_VERSIONS:
         hint = (
             " (one array per curve field, written by version 0.1.0 before the curves of a branch "
             "were merged); it is left as it is: rerun the sweep into a new store"
@@ -164,7 +183,7 @@ def open_group(path: str | Path, mode: str = "r") -> Any:
             else ""
         )
         raise ValueError(
-            f"{path}: schema_version = {ver!r}; this code reads schema version "
-            f"{SCHEMA_VERSION}{hint}"
+            f"{path}: schema_version = {ver!r}; this code reads schema versions "
+            f"{', '.join(map(str, READABLE_VERSIONS))}{hint}"
         )
     return root

@@ -256,6 +256,9 @@ class StoreWriter:
         # from here on the metadata changes (resizes, attributes): a consolidated copy left by
         # the last run would show plain xarray the old shapes, so it goes until this run ends
         drop_consolidated(self.path)
+        if self.root.attrs.get("schema_version") != SCHEMA_VERSION:
+            upgrade(self.root)
+            self.root = open_group(path, mode="r+")
         self._a = {name: arr for name, arr in self.root.arrays()}
 
     def _guard(self) -> None:
@@ -340,73 +343,65 @@ class StoreWriter:
         """Write task records of sweep points: every data array first, ``status`` last.
 
         ``records`` are the dicts :func:`study.workers.solve_point` returns (``index`` is the
-        point's row).  Failed records get NaN in the valid-value arrays and keep diagnostics.
+        point's row).  Failed records get NaN in the valid-value arrays and keep diagnostics and
+        their ``code``.
         """
+        self._write(records, "", POINT_FLOATS, POINT_INTS, (*POINT_STRINGS, "resolution"))
+
+    def write_smooth(self, records: list[dict]):
+        """Write smooth-reference task records (``index`` is the row of the smooth table)."""
+        self._write(records, "smooth_", SMOOTH_FLOATS, SMOOTH_INTS, SMOOTH_STRINGS)
+
+    def _write(self, records, prefix: str, floats, ints, strings) -> None:
+        """One batch of records into the arrays named ``prefix + field``: data, then status."""
         if not records:
             return
         self._guard()
         records, idx, ok = _batch(records)
-        a = self._a
+        a = {name[len(prefix) :]: arr for name, arr in self._a.items() if name.startswith(prefix)}
         with defer_sigint():
             old_attempts = a["attempts"].vindex[idx]
-            for name in POINT_FLOATS:
+            for name in floats:
                 if name in DERIVED:
                     continue  # derived; see update_derived
                 vals = np.array([float(r.get(name, np.nan)) for r in records])
                 if name in VALID_ONLY:
                     vals = np.where(ok, vals, np.nan)
                 a[name].vindex[idx] = vals
-            for name in ("n_iterations", "n_steps", "n_jumps"):
-                a[name].vindex[idx] = np.array([int(r.get(name, -1)) for r in records])
+            for name in ints:
+                if name != "attempts":
+                    a[name].vindex[idx] = np.array([int(r.get(name, -1)) for r in records])
             a["attempts"].vindex[idx] = old_attempts + 1
-            a["converged"].vindex[idx] = np.array([bool(r.get("converged")) for r in records])
-            for name in (*POINT_STRINGS, "resolution"):
+            for name in strings:
                 vals = [r.get(name, "") for r in records]
                 vals = [v if isinstance(v, str) else json.dumps(v) for v in vals]
                 a[name].vindex[idx] = np.array(vals, dtype=object).astype(str)
-            lengths = {
-                br: [
-                    len(r["curves"][br]["force"]) if ok_ and r.get("curves") else 0
-                    for r, ok_ in zip(records, ok, strict=True)
-                ]
-                for br in BRANCHES
-            }
-            self._ensure_curve_length(max(max(v) for v in lengths.values()))
-            width = self.curve_length
-            for br in BRANCHES:
-                block = np.full((len(records), len(CURVE_FIELDS), width), np.nan)
-                for k, (r, ok_) in enumerate(zip(records, ok, strict=True)):
-                    if ok_ and r.get("curves"):
-                        for j, f in enumerate(CURVE_FIELDS):
-                            block[k, j] = _pad(np.asarray(r["curves"][br][f], float), width)
-                # whole rows: one chunk per point, so no write depends on a neighbour's
-                a[br].oindex[idx, :, :] = block
-                a[f"{br}_n"].vindex[idx] = np.array(lengths[br], dtype=np.int32)
-            # status last: a point reads as done only once everything above is on disk
+            if not prefix:  # the points: convergence and curves
+                a["converged"].vindex[idx] = np.array([bool(r.get("converged")) for r in records])
+                self._write_curves(records, idx, ok)
+            # status last: a row reads as done only once everything above is on disk
             a["status"].vindex[idx] = np.where(ok, DONE, FAILED).astype(np.int8)
 
-    def write_smooth(self, records: list[dict]):
-        """Write smooth-reference task records (``index`` is the row of the smooth table)."""
-        if not records:
-            return
-        self._guard()
-        records, idx, ok = _batch(records)
+    def _write_curves(self, records: list[dict], idx: np.ndarray, ok: np.ndarray) -> None:
         a = self._a
-        with defer_sigint():
-            old_attempts = a["smooth_attempts"].vindex[idx]
-            for name in SMOOTH_FLOATS:
-                vals = np.array([float(r.get(name, np.nan)) for r in records])
-                if name in VALID_ONLY:
-                    vals = np.where(ok, vals, np.nan)
-                a[f"smooth_{name}"].vindex[idx] = vals
-            a["smooth_n_iterations"].vindex[idx] = np.array(
-                [int(r.get("n_iterations", -1)) for r in records]
-            )
-            a["smooth_attempts"].vindex[idx] = old_attempts + 1
-            for name in SMOOTH_STRINGS:
-                vals = np.array([str(r.get(name, "")) for r in records], dtype=object).astype(str)
-                a[f"smooth_{name}"].vindex[idx] = vals
-            a["smooth_status"].vindex[idx] = np.where(ok, DONE, FAILED).astype(np.int8)
+        lengths = {
+            br: [
+                len(r["curves"][br]["force"]) if ok_ and r.get("curves") else 0
+                for r, ok_ in zip(records, ok, strict=True)
+            ]
+            for br in BRANCHES
+        }
+        self._ensure_curve_length(max(max(v) for v in lengths.values()))
+        width = self.curve_length
+        for br in BRANCHES:
+            block = np.full((len(records), len(CURVE_FIELDS), width), np.nan)
+            for k, (r, ok_) in enumerate(zip(records, ok, strict=True)):
+                if ok_ and r.get("curves"):
+                    for j, f in enumerate(CURVE_FIELDS):
+                        block[k, j] = _pad(np.asarray(r["curves"][br][f], float), width)
+            # whole rows: one chunk per point, so no write depends on a neighbour's
+            a[br].oindex[idx, :, :] = block
+            a[f"{br}_n"].vindex[idx] = np.array(lengths[br], dtype=np.int32)
 
     def update_derived(self):
         """Recompute ``pull_off_smooth``, ``dissipated_energy_smooth`` and ``strengthening_ratio``.
@@ -437,6 +432,22 @@ class StoreWriter:
         prov["updated"] = now_iso()
         with defer_sigint():
             self.root.attrs["provenance"] = prov
+
+
+def upgrade(root) -> None:
+    """Bring a schema-2 store to schema 3 in place: add the ``code`` and ``smooth_code`` arrays
+    (every row "": the code of a row written before is unknown; its ``message`` says why it
+    failed), then stamp ``schema_version``.  Run by a :class:`StoreWriter`, under the lease.
+    """
+    n = root["status"].shape[0]
+    m = root["smooth_status"].shape[0]
+    coords = {"coordinates": " ".join(point_axes(root))}
+    with defer_sigint():
+        if "code" not in root:
+            _arr(root, "code", (n,), (POINT_CHUNK,), str, "", ["point"], coords)
+        if "smooth_code" not in root:
+            _arr(root, "smooth_code", (m,), (SMOOTH_CHUNK,), str, "", ["smooth"])
+        root.attrs["schema_version"] = SCHEMA_VERSION  # last: the arrays are there
 
 
 # --- consolidated metadata ------------------------------------------------------------------------

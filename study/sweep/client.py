@@ -1,0 +1,226 @@
+"""The Dask client of a sweep: a local process cluster of its own, or a running scheduler (TLS too).
+
+Units contract: seconds (Dask's clocks); no physical units.
+
+A local cluster runs single-threaded worker processes with the solver's thread pins, without dask's
+``MALLOC_TRIM_THRESHOLD_``, with the profiler off and the housekeeping clocks slowed
+(:data:`QUIET_CLOCKS`); its scheduler counts every lost worker (:data:`LOCAL_SCHEDULER`), so the
+sweep's own count of a point's lost workers is exact.  An external scheduler (``tcp://`` or
+``tls://``) is used as it is; :func:`security` builds the TLS settings (CA, certificate, key) from
+arguments or from Dask's configuration (``distributed.comm.tls.*``).
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+from solver.threads import THREAD_ENV
+
+#: Dask's housekeeping clocks for a local cluster, slowed down.  Idle, at dask's defaults (event
+#: loop health tick every 20 ms, memory monitor every 100 ms, system monitor every 500 ms) a worker
+#: process used 2.4 % of a CPU and the client process (scheduler, nannies) 4.4 %; with these, 0.3 %
+#: and 0.6 % (measured, /proc CPU times over 10 s).  That CPU is taken from the solves: a worker's
+#: event loop shares the solver's core and GIL.  The cost: a blocked event loop is reported after
+#: seconds instead of 20 ms, memory limits are checked once a second (a solve's memory is small and
+#: steady), the dashboard's system plots update every 2 s.
+QUIET_CLOCKS = {
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.tick.limit": "5s",
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.admin.system-monitor.interval": "2s",
+}
+#: The local scheduler's failure accounting.  ``allowed-failures = 0``: a task whose worker dies
+#: errs at once (``KilledWorker``) and the sweep, which counts each point's losses itself against
+#: ``[run] max_worker_losses``, resubmits it; Dask's default (3) would hide the first three losses.
+#: ``worker-saturation = 1.0``: a one-thread worker holds one queued task, the one it runs, so a
+#: worker's death is counted against that task only (Dask counts every task assigned to the worker).
+LOCAL_SCHEDULER = {
+    "distributed.scheduler.allowed-failures": 0,
+    "distributed.scheduler.worker-saturation": 1.0,
+}
+
+
+def security(
+    ca_file: str | None = None, cert: str | None = None, key: str | None = None
+) -> Any | None:
+    """Dask TLS settings for a client: the CA that signed the cluster's certificates, this client's
+    certificate and its key (PEM files); None when none is given (Dask's configuration applies).
+
+    Parameters
+    ----------
+    ca_file, cert, key : str, optional
+        As ``dask scheduler --tls-ca-file --tls-cert --tls-key``.  Given one, give all three:
+        a cluster that requires client certificates (docs/cluster.md) refuses a client without.
+
+    Returns
+    -------
+    distributed.Security or None
+
+    Raises
+    ------
+    ValueError
+        Some but not all three given, or a file missing.
+
+    Examples
+    --------
+    >>> from study.sweep.client import security
+    >>> security() is None
+    True
+    """
+    given = {"--tls-ca-file": ca_file, "--tls-cert": cert, "--tls-key": key}
+    if not any(given.values()):
+        return None
+    missing = [k for k, v in given.items() if not v]
+    if missing:
+        raise ValueError(
+            f"TLS needs the CA file, a client certificate and its key: {', '.join(missing)} "
+            "missing (or leave all three out and set distributed.comm.tls.* in Dask's config)"
+        )
+    for flag, path in given.items():
+        if not os.path.isfile(path):
+            raise ValueError(f"{flag} {path}: no such file")
+    from distributed import Security
+
+    return Security(
+        tls_ca_file=ca_file, tls_client_cert=cert, tls_client_key=key, require_encryption=True
+    )
+
+
+def _check_tls(scheduler: str, sec: Any | None) -> None:
+    """A ``tls://`` address needs a CA and a client certificate, from arguments or Dask's config."""
+    if not scheduler.startswith("tls://") or sec is not None:
+        return
+    import dask
+
+    conf = {k: dask.config.get(f"distributed.comm.tls.{k}", None) for k in ("ca-file",)}
+    client = dask.config.get("distributed.comm.tls.client", {}) or {}
+    if not conf["ca-file"] or not client.get("cert"):
+        raise ValueError(
+            f"--scheduler {scheduler}: a tls:// scheduler needs --tls-ca-file, --tls-cert and "
+            "--tls-key (or distributed.comm.tls.ca-file and distributed.comm.tls.client.cert/key "
+            "in Dask's configuration)"
+        )
+
+
+def start_client(
+    workers: int | None = None,
+    scheduler: str | None = None,
+    *,
+    pin_cpus: bool = False,
+    security: Any | None = None,
+) -> tuple[Any, Any]:
+    """A Dask client: connect to ``scheduler`` or start a local process cluster.
+
+    Without ``scheduler``: ``LocalCluster(n_workers=workers or cores, threads_per_worker=1,
+    processes=True)`` with OMP/OpenBLAS/MKL/NUMBA threads pinned to 1 in each worker's environment
+    (``distributed.nanny.pre-spawn-environ``; dask sets the first three itself but not numba's),
+    dask's ``MALLOC_TRIM_THRESHOLD_`` left out, the workers' profiler off, dask's housekeeping
+    clocks slowed (:data:`QUIET_CLOCKS`; all three cost solver time, see the comments) and every
+    lost worker counted (:data:`LOCAL_SCHEDULER`).
+    With ``pin_cpus``: each local worker process is pinned to a CPU of its own and this process
+    (client, scheduler, nannies, writer) to the CPUs left over, until :func:`close_client`
+    (:mod:`study.affinity`: a solve then keeps its core and cache; Linux only).
+    With ``scheduler``: ``Client(scheduler, security=security)``, and nothing on that cluster is
+    changed; a ``tls://`` address takes its TLS settings from ``security`` (:func:`security`) or
+    Dask's configuration.
+
+    Returns
+    -------
+    (client, cluster)
+        ``cluster`` is None for an external scheduler; close both when done (:func:`close_client`).
+    """
+    import dask
+    from distributed import Client, LocalCluster
+
+    if scheduler:
+        if pin_cpus:
+            raise ValueError(
+                "pin_cpus applies to a local cluster only: an external cluster is left as it is "
+                "(pin its workers where they start, e.g. with the batch system's CPU binding)"
+            )
+        _check_tls(scheduler, security)
+        return Client(scheduler, security=security), None
+    if security is not None:
+        raise ValueError("TLS settings apply to an external scheduler (--scheduler tls://...)")
+    if workers is not None and (not isinstance(workers, int) or workers < 1):
+        raise ValueError(f"workers = {workers!r} must be an integer >= 1")
+    n = workers or len(os.sched_getaffinity(0))
+    pin_plan = None
+    if pin_cpus:  # planned (and refused where unsupported) before any process starts
+        from study.affinity import available_cpus, plan
+
+        pin_plan = plan(n, available_cpus())
+    env = dict(dask.config.get("distributed.nanny.pre-spawn-environ", default={}) or {})
+    env.update(THREAD_ENV)
+    # dask sets MALLOC_TRIM_THRESHOLD_=65536 to hand memory back to the OS; setting it switches
+    # off glibc's dynamic mmap threshold, so every solver array > 128 kB is mmap'ed and faulted in
+    # afresh: measured 2.6x slower per point (0.37 s -> 0.96 s, sys time 0 -> 0.33 s).  Our tasks
+    # return small records, so the memory it would trim is the solver's own reusable arena.
+    env.pop("MALLOC_TRIM_THRESHOLD_", None)
+    # the workers' statistical profiler (a stack sample every 10 ms) feeds only the dashboard;
+    # measured ~10-20 % extra worker CPU on this solver's many short numba/LAPACK calls
+    cfg = {
+        "distributed.nanny.pre-spawn-environ": env,
+        "distributed.worker.profile.enabled": False,
+        **QUIET_CLOCKS,
+        **LOCAL_SCHEDULER,
+    }
+    with dask.config.set(cfg):
+        cluster = LocalCluster(
+            n_workers=n,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=":0",  # a free port: other clusters may hold 8787
+        )
+    client = Client(cluster)
+    if pin_plan is not None:
+        try:
+            _pin_local(client, cluster, *pin_plan)
+        except BaseException:
+            close_client(client, cluster)
+            raise
+    return client, cluster
+
+
+def _pin_local(client, cluster, worker_cpus: list[int], client_cpus: list[int]) -> None:
+    from study import affinity
+
+    # the plugin pins every worker now and any worker a nanny restarts later
+    client.register_plugin(affinity.PinWorkerCPU(worker_cpus))
+    cluster._ripple_affinity = affinity.thread_affinities()  # restored by close_client
+    affinity.pin_process(None, set(client_cpus))
+
+
+def close_client(client, cluster) -> None:
+    """Close what :func:`start_client` opened (and give this process its CPUs back)."""
+    try:
+        client.close()
+    finally:
+        if cluster is not None:
+            try:
+                cluster.close()
+            finally:
+                saved = getattr(cluster, "_ripple_affinity", None)
+                if saved:
+                    from study.affinity import restore
+
+                    restore(saved)
+
+
+def losses_per_error(client, local: bool) -> int:
+    """How many lost workers one ``KilledWorker`` error stands for: the scheduler's
+    ``allowed-failures`` + 1 (1 on a local cluster: :data:`LOCAL_SCHEDULER`).
+
+    An external scheduler is asked (read only); if it cannot be, Dask's configured value here is
+    assumed.
+    """
+    import dask
+
+    if local:
+        return int(LOCAL_SCHEDULER["distributed.scheduler.allowed-failures"]) + 1
+    try:  # a lambda travels by value: the scheduler need not have this package installed
+        allowed = client.run_on_scheduler(lambda dask_scheduler: dask_scheduler.allowed_failures)
+    except Exception:
+        allowed = dask.config.get("distributed.scheduler.allowed-failures")
+    return int(allowed) + 1

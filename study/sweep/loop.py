@@ -1,0 +1,303 @@
+"""The sweep's task loop: a sliding window of Dask tasks, each record written as it arrives.
+
+Units contract: times in seconds; records carry the solver's units unchanged (see
+:mod:`study.store`).
+
+* About 3x the worker threads are in flight (``as_completed(...).add``); finished records are
+  written in batches (every :data:`FLUSH_S` seconds, :data:`FLUSH_N` records, when nothing is left
+  in flight, and once as the last wave starts), data first and status last
+  (:class:`study.store.writer.StoreWriter`); each future is released once received.
+* A point past ``point_timeout_s`` comes back as a failed record (code ``timeout``): the worker
+  killed the process solving it (:func:`study.workers.solve_point_isolated`).
+* A point whose worker process is lost (``KilledWorker``) is resubmitted under a new key until it
+  has lost ``max_worker_losses`` workers; then it is stored as failed with code ``worker_lost``.
+  The rest of the sweep goes on either way.
+* A full disk (ENOSPC) or a lost scheduler stops the loop with :class:`SweepStopped`: what was
+  written stays written (a batch cut short by ENOSPC never reached its ``status`` write, so its
+  points stay pending), nothing more is submitted, and the same command resumes.
+"""
+
+from __future__ import annotations
+
+import errno
+import time
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from solver.status import DISK_FULL, SCHEDULER_LOST, TASK_ERROR, WORKER_LOST
+from study.spec import MAX_WORKER_LOSSES
+from study.sweep.tasks import failed_record, task_key
+from study.workers import solve_point_packed, unpack_record
+
+#: Received records are written at least this often (seconds), or once FLUSH_N are buffered: a
+#: zarr write costs ~1-3 ms per array whatever its size, so batches keep the writer at a few ms per
+#: point.  Ctrl-C flushes the buffer; only a hard kill of the client loses (at most) these seconds.
+FLUSH_S = 5.0
+FLUSH_N = 64
+#: In-flight tasks per worker thread.
+WINDOW_PER_THREAD = 3
+#: errno values that mean the store's file system has no room left.
+_NO_SPACE = (errno.ENOSPC, errno.EDQUOT)
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    """How the tasks of one run are run (``[run]``'s execution keys, :data:`study.spec.EXECUTION_KEYS`).
+
+    ``point_timeout_s``: each task's time limit (None: none; then tasks run in the worker
+    process itself).  ``max_worker_losses``: lost workers after which a point is stored as failed.
+    """
+
+    point_timeout_s: float | None = None
+    max_worker_losses: int = MAX_WORKER_LOSSES
+
+
+#: A run with no time limit per point and Dask's default count of lost workers.
+DEFAULT_OPTIONS = RunOptions()
+
+
+class SweepStopped(Exception):
+    """The sweep stopped before its last task for a reason outside the points: ``code`` is
+    :data:`solver.status.DISK_FULL` or :data:`solver.status.SCHEDULER_LOST`, the message says
+    what happened; :func:`study.sweep.run.run_sweep` adds how many points are stored.
+    """
+
+    def __init__(self, code: str, message: str):
+        super().__init__(message)
+        self.code = code
+        self.summary: dict | None = None  # the store's counts after the stop (run_sweep)
+
+    def __str__(self) -> str:
+        base = self.args[0]
+        s = self.summary
+        if not s:
+            return base
+        c = s["counts"]
+        stored = c["done"] + c["failed"]
+        return (
+            f"{base}; {stored} of {s['n_points']} points safely stored ({c['done']} done, "
+            f"{c['failed']} failed), {c['pending']} pending: rerun the same command to resume"
+        )
+
+
+def disk_full(exc: BaseException) -> bool:
+    """Whether ``exc`` is the file system saying it has no room (ENOSPC, or a quota: EDQUOT)."""
+    return isinstance(exc, OSError) and exc.errno in _NO_SPACE
+
+
+def _scheduler_gone(client, exc: BaseException) -> bool:
+    return client.status != "running" or "scheduler-connection-lost" in str(exc)
+
+
+def zero_counts() -> dict:
+    """The counts of a run before its first record."""
+    return {
+        "done": 0,
+        "failed": 0,
+        "smooth_done": 0,
+        "smooth_failed": 0,
+        "resubmitted": 0,
+        "wall_time_s": 0.0,
+    }
+
+
+def execute(
+    writer,
+    tasks: list[tuple],
+    client,
+    run_id: str,
+    *,
+    progress: bool,
+    callback: Callable[[dict], None] | None,
+    window: int | None,
+    options: RunOptions = DEFAULT_OPTIONS,
+    losses_per_error: int = 1,
+    counts: dict | None = None,
+    flush_s: float = FLUSH_S,
+) -> dict:
+    """Submit ``tasks`` (:func:`study.sweep.tasks.task_list`) with a sliding window and write
+    their records.
+
+    Parameters
+    ----------
+    writer : study.store.writer.StoreWriter
+    tasks : list of tuple
+    client : distributed.Client
+    run_id : str
+    progress, callback, window
+        As for :func:`study.sweep.run.run_sweep`.
+    options : RunOptions
+    losses_per_error : int
+        Lost workers one ``KilledWorker`` stands for (:func:`study.sweep.client.losses_per_error`).
+    counts : dict, optional
+        Filled in as records arrive (so a caller sees them also when this raises).
+
+    Returns
+    -------
+    dict
+        ``counts``: done / failed per kind, ``resubmitted`` (tasks rerun after a lost worker),
+        ``wall_time_s``, ``last_result_s``, ``interrupted``, ``stopped`` (None or the code).
+
+    Raises
+    ------
+    SweepStopped
+        The disk is full or the scheduler is gone (after writing what could be written).
+    KeyboardInterrupt
+        After writing what was received.
+    """
+    from distributed import as_completed
+    from distributed.client import FutureCancelledError
+    from distributed.scheduler import KilledWorker
+    from tqdm.auto import tqdm
+
+    settings = dict(writer.root.attrs["settings"])
+    nthreads = sum(client.nthreads().values()) or 1
+    window = window or max(2, WINDOW_PER_THREAD * nthreads)
+    todo = iter(tasks)
+    again: deque[tuple[tuple, int]] = deque()  # (task, attempt) resubmitted after a lost worker
+    losses: dict[tuple[str, int], int] = {}
+    pending: dict[str, tuple[tuple, int, object]] = {}  # key -> (task, attempt, future) in flight
+    ac = as_completed()
+    counts = zero_counts() if counts is None else counts
+    counts.update(zero_counts(), stopped=None, interrupted=False)
+    extra = {} if options.point_timeout_s is None else {"timeout_s": options.point_timeout_s}
+    exhausted = [False]
+    wave_flushed = [False]
+
+    def submit_next() -> bool:
+        if again:
+            task, attempt = again.popleft()
+        else:
+            task, attempt = next(todo, None), 0
+            if task is None:
+                exhausted[0] = True
+                return False
+        kind, index, x1, x2, mu, delta_max, k = task
+        key = task_key(task, run_id, attempt)
+        fut = client.submit(
+            solve_point_packed,
+            index,
+            x1,
+            x2,
+            mu,
+            delta_max,
+            settings if k is None else {**settings, "stiffness": k},
+            run_id,
+            kind,
+            key=key,
+            pure=False,
+            retries=1,  # infrastructure hiccups only: solver failures come back as records
+            **extra,
+        )
+        pending[key] = (task, attempt, fut)
+        ac.add(fut)
+        return True
+
+    buf: dict[str, list] = {"point": [], "smooth": []}
+    last = time.monotonic()
+    no_room = [False]
+
+    def flush():
+        if no_room[0]:  # the disk was full: nothing more is written by this run
+            return
+        try:
+            writer.write_smooth(buf["smooth"])
+            writer.write_points(buf["point"])
+        except OSError as exc:
+            if not disk_full(exc):
+                raise
+            no_room[0] = True
+            counts["stopped"] = DISK_FULL
+            raise SweepStopped(
+                DISK_FULL, f"the disk is full: writing {writer.path} failed ({exc.strerror})"
+            ) from exc
+        finally:
+            buf["point"].clear()
+            buf["smooth"].clear()
+
+    bar = tqdm(total=len(tasks), unit="pt", desc="sweep", disable=None if progress else True)
+    t0 = t_last = time.perf_counter()
+    try:
+        for _ in range(window):
+            if not submit_next():
+                break
+        for fut in ac:
+            task, attempt, _ = pending.pop(fut.key)
+            try:
+                rec = unpack_record(fut.result())
+            except FutureCancelledError as exc:
+                if _scheduler_gone(client, exc):
+                    counts["stopped"] = SCHEDULER_LOST
+                    raise SweepStopped(
+                        SCHEDULER_LOST, f"lost the Dask scheduler ({client.scheduler.address})"
+                    ) from None
+                continue  # cancelled, not run: stays pending
+            except KilledWorker:
+                fut.release()
+                n = losses[task[:2]] = losses.get(task[:2], 0) + losses_per_error
+                if n < options.max_worker_losses:
+                    counts["resubmitted"] += 1
+                    again.append((task, attempt + 1))
+                    submit_next()
+                    continue
+                rec = failed_record(
+                    task,
+                    run_id,
+                    WORKER_LOST,
+                    f"its worker process was lost {n} times while it ran "
+                    f"(max_worker_losses = {options.max_worker_losses}); not rerun",
+                )
+            except Exception as exc:
+                if _scheduler_gone(client, exc):
+                    counts["stopped"] = SCHEDULER_LOST
+                    raise SweepStopped(
+                        SCHEDULER_LOST, f"lost the Dask scheduler ({type(exc).__name__}: {exc})"
+                    ) from exc
+                rec = failed_record(
+                    task, run_id, TASK_ERROR, f"task error: {type(exc).__name__}: {exc}"
+                )
+            t_last = time.perf_counter()
+            fut.release()
+            del fut  # drop the reference so the result leaves the worker's memory
+            kind = rec["kind"]
+            buf[kind].append(rec)
+            ok = rec["status"] == "done"
+            counts[("smooth_" if kind == "smooth" else "") + ("done" if ok else "failed")] += 1
+            submit_next()
+            now = time.monotonic()
+            # When the last wave starts (nothing left to submit, a task per worker thread or
+            # fewer in flight), write what is buffered: the write then overlaps the last tasks
+            # instead of following them; each batch has a fixed cost (~45 ms), so only once.
+            last_wave = exhausted[0] and len(pending) <= nthreads and not wave_flushed[0]
+            if now - last >= flush_s or len(buf[kind]) >= FLUSH_N or not pending or last_wave:
+                wave_flushed[0] = wave_flushed[0] or last_wave
+                flush()
+                last = now
+            bar.set_postfix(
+                done=counts["done"] + counts["smooth_done"],
+                failed=counts["failed"] + counts["smooth_failed"],
+                refresh=False,
+            )
+            bar.update(1)
+            if callback is not None:
+                callback(rec)
+    except KeyboardInterrupt:
+        counts["interrupted"] = True
+        raise
+    finally:
+        try:
+            flush()  # what was received is complete: keep it
+        finally:
+            bar.close()
+            # a lost scheduler cannot be asked to cancel (the call would wait for it)
+            if pending and counts["stopped"] != SCHEDULER_LOST:
+                try:
+                    client.cancel([f for _, _, f in pending.values()])
+                except Exception:  # the cluster may already be gone; the store is what matters
+                    pass
+            pending.clear()
+            counts["wall_time_s"] = time.perf_counter() - t0
+            # first submission to the last result received: the task loop without the final write
+            counts["last_result_s"] = t_last - t0
+    return counts

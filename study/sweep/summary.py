@@ -1,0 +1,82 @@
+"""What a sweep reports when it ends: the store's counts and this run's, as a dict and as lines.
+
+Units contract: times in seconds, rates in tasks per minute; counts of points.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from study.store.schema import STATUS_NAMES, open_group
+
+
+def store_counts(path) -> dict:
+    """The store's points and smooth references by status (one read of each ``status``)."""
+    root = open_group(path)
+    status = root["status"][:]
+    sstatus = root["smooth_status"][:]
+    return {
+        "n_points": int(status.size),
+        "counts": {name: int(np.sum(status == c)) for c, name in STATUS_NAMES.items()},
+        "smooth_counts": {name: int(np.sum(sstatus == c)) for c, name in STATUS_NAMES.items()},
+    }
+
+
+def summary(path, run: dict, counts: dict) -> dict:
+    """The summary of one run: the store's counts and what this run did.
+
+    Returns
+    -------
+    dict
+        ``store``, ``run_id``, ``n_points``, ``counts``, ``smooth_counts``, ``run_points``,
+        ``run_done``, ``run_failed``, ``run_smooth``, ``resubmitted``, ``wall_time_s``,
+        ``points_per_min``, ``workers``, ``interrupted``, ``stopped``.
+    """
+    n_run = counts["done"] + counts["failed"]
+    n_smooth = counts["smooth_done"] + counts["smooth_failed"]
+    wall = counts["wall_time_s"]
+    return {
+        "store": str(path),
+        "run_id": run["run_id"],
+        **store_counts(path),
+        "run_points": n_run,
+        "run_done": counts["done"],
+        "run_failed": counts["failed"],
+        "run_smooth": n_smooth,
+        "resubmitted": counts.get("resubmitted", 0),
+        "wall_time_s": wall,
+        "points_per_min": 60.0 * (n_run + n_smooth) / wall if wall > 0 else float("nan"),
+        "workers": run.get("workers"),
+        "interrupted": counts.get("interrupted", False),
+        "stopped": counts.get("stopped"),
+    }
+
+
+def format_summary(s: dict) -> str:
+    """Human-readable lines of a sweep summary (for the CLI).
+
+    Examples
+    --------
+    >>> from study.sweep.summary import format_summary
+    >>> s = {"store": "s.zarr", "run_id": "ab12cd34", "workers": 2, "run_done": 3, "run_failed": 1,
+    ...      "run_smooth": 2, "wall_time_s": 6.0, "points_per_min": 60.0, "n_points": 4,
+    ...      "counts": {"done": 3, "failed": 1, "pending": 0},
+    ...      "smooth_counts": {"done": 2, "failed": 0, "pending": 0}}
+    >>> print(format_summary(s).splitlines()[1])
+      this run: 3 done, 1 failed, 2 smooth references in 6.0 s (60.0 tasks/min)
+    """
+    c = s["counts"]
+    lines = [
+        f"store {s['store']} (run {s['run_id']}, {s['workers']} workers)",
+        f"  this run: {s['run_done']} done, {s['run_failed']} failed, {s['run_smooth']} smooth "
+        f"references in {s['wall_time_s']:.1f} s ({s['points_per_min']:.1f} tasks/min)",
+        f"  store: {s['n_points']} points: {c['done']} done, {c['failed']} failed, "
+        f"{c['pending']} pending; smooth references {s['smooth_counts']}",
+    ]
+    if s.get("resubmitted"):
+        lines.append(f"  {s['resubmitted']} tasks rerun after a lost worker")
+    if s.get("interrupted"):
+        lines.append("  interrupted: rerun the same command to resume")
+    if c["failed"]:
+        lines.append("  failed points: see `ripple status` (rerun with --retry-failed)")
+    return "\n".join(lines)

@@ -1,0 +1,68 @@
+"""What a sweep submits: one task per point (or smooth reference), its key, and the records the
+client makes itself for a task that came back without one.
+
+Units contract: a task is ``(kind, index, xi1, xi2, mu, delta_max, stiffness)`` with the scene in
+:mod:`solver.params`' units, ``delta_max`` in c_r^2 / R and ``stiffness`` in
+3 pi R w / (c_r^2 / R) (None: the store's settings); times in seconds.
+"""
+
+from __future__ import annotations
+
+import uuid
+
+import numpy as np
+
+from study.store.schema import reference_delta_max
+
+
+def new_run_id() -> str:
+    """Short random id of one sweep invocation (part of every task key)."""
+    return uuid.uuid4().hex[:8]
+
+
+def task_key(task: tuple, run_id: str, attempt: int = 0) -> str:
+    """``bem-<index>-<runid>`` (``smooth-...`` for a smooth reference), ``-<attempt>`` appended
+    when a point is resubmitted after a lost worker: a fresh key per submission, so Dask never
+    hands back a stale or erred result of an earlier one."""
+    key = f"{'bem' if task[0] == 'point' else 'smooth'}-{task[1]}-{run_id}"
+    return key if attempt == 0 else f"{key}-{attempt}"
+
+
+def failed_record(task: tuple, run_id: str, code: str, message: str) -> dict:
+    """A failed record the client writes for a task that brought back none (code of
+    :mod:`solver.status`: ``worker_lost``, ``task_error``)."""
+    return {
+        "index": task[1],
+        "kind": task[0],
+        "run_id": run_id,
+        "status": "failed",
+        "code": code,
+        "message": message,
+        "traceback": "",
+        "converged": False,
+    }
+
+
+def task_list(writer, select_points, select_smooth) -> list[tuple]:
+    """The tasks ``(kind, index, xi1, xi2, mu, delta_max, stiffness)`` of the selected rows of a
+    store, smooth references first (cheap, and every point's ratio needs one).
+
+    ``delta_max`` is the point's where it is an axis, else the store's; ``stiffness`` the point's
+    where it is an axis, else None (the store's settings).  The smooth references run at
+    :func:`study.store.schema.reference_delta_max` and the store's settings (with a stiffness
+    axis: displacement control; a smooth sphere's F_c does not depend on either: measured at
+    mu = 1, delta_max 0.5 and 2 agree to 8e-6, K = inf and 0 to 2e-4 relative).
+    """
+    pts = writer.points()
+    axes = writer.axes
+    ref_dm = reference_delta_max(writer.root)
+    smu = writer.smooth_table()["mu"]
+    tasks = [("smooth", int(j), 0.0, 0.0, float(smu[j]), ref_dm, None) for j in select_smooth]
+    jd = axes.index("delta_max") if "delta_max" in axes else None
+    jk = axes.index("stiffness") if "stiffness" in axes else None
+    for i in np.asarray(select_points, dtype=np.int64):
+        row = pts[i]
+        dm = ref_dm if jd is None else float(row[jd])
+        k = None if jk is None else float(row[jk])
+        tasks.append(("point", int(i), *map(float, row[:3]), dm, k))
+    return tasks
