@@ -32,10 +32,12 @@ def format_status(s: dict) -> str:
         f"{sm['counts']['failed']} failed, {sm['counts']['pending']} pending",
     ]
     for f in s["failed"]:
-        where = ", ".join(f"{k}={v:g}" for k, v in f.items() if k not in ("index", "message"))
-        lines.append(f"  failed point {f['index']} ({where}): {f['message']}")
+        where = ", ".join(
+            f"{k}={v:g}" for k, v in f.items() if k not in ("index", "code", "message")
+        )
+        lines.append(f"  failed point {f['index']} ({where}): {_coded(f)}")
     for f in s["smooth_failed"]:
-        lines.append(f"  failed smooth reference {f['index']} (mu={f['mu']:g}): {f['message']}")
+        lines.append(f"  failed smooth reference {f['index']} (mu={f['mu']:g}): {_coded(f)}")
     lines.append("spec: " + json.dumps(s["spec"], sort_keys=True))
     lines.append(
         f"created {prov.get('created')} on {prov.get('host')}, updated {prov.get('updated')}"
@@ -50,7 +52,9 @@ def format_status(s: dict) -> str:
             lines.append(
                 f"  run {r.get('run_id')} ({r.get('mode')}): {r.get('started')} -> "
                 f"{r.get('finished')}, {r.get('workers')} workers, {r.get('done')} done, "
-                f"{r.get('failed')} failed" + (", interrupted" if r.get("interrupted") else "")
+                f"{r.get('failed')} failed"
+                + (", interrupted" if r.get("interrupted") else "")
+                + (f", stopped: {r['stopped']}" if r.get("stopped") else "")
             )
         else:  # recorded at its start, never closed: running now, or its process was killed
             state = "running" if r.get("run_id") == writing else "did not finish (killed)"
@@ -59,6 +63,11 @@ def format_status(s: dict) -> str:
                 f"{r.get('workers')} workers, {r.get('n_tasks')} tasks"
             )
     return "\n".join(lines)
+
+
+def _coded(f: dict) -> str:
+    """``[code] message`` (a store written before schema 3 has no codes: the message alone)."""
+    return f"[{f['code']}] {f['message']}" if f.get("code") else f["message"]
 
 
 def _lease_line(lease: dict | None) -> str:

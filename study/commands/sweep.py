@@ -21,7 +21,34 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--workers", type=int, default=None, help="local worker processes (default: all cores)"
     )
     parser.add_argument(
-        "--scheduler", default=None, help="address of a running Dask scheduler (tcp://host:port)"
+        "--scheduler",
+        default=None,
+        help="address of a running Dask scheduler (tcp://host:port, or tls://host:port)",
+    )
+    parser.add_argument(
+        "--tls-ca-file", default=None, help="tls:// scheduler: the CA that signed its certificates"
+    )
+    parser.add_argument(
+        "--tls-cert", default=None, help="tls:// scheduler: this client's certificate"
+    )
+    parser.add_argument(
+        "--tls-key", default=None, help="tls:// scheduler: this client's private key"
+    )
+    parser.add_argument(
+        "--point-timeout",
+        type=float,
+        default=None,
+        metavar="S",
+        help="stop a point after S seconds and store it as failed (code timeout); "
+        "default: the spec's [run] point_timeout_s, else no limit",
+    )
+    parser.add_argument(
+        "--max-worker-losses",
+        type=int,
+        default=None,
+        metavar="K",
+        help="store a point as failed (code worker_lost) once K worker processes died running it "
+        "(default: the spec's [run] max_worker_losses, 3)",
     )
     parser.add_argument(
         "--retry-failed", action="store_true", help="also rerun points stored as failed"
@@ -39,9 +66,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
+#: Exit status of a sweep stopped by its surroundings (a full disk, a lost scheduler): the store
+#: is consistent and the same command resumes.
+EXIT_STOPPED = 3
+
+
 def run(args: argparse.Namespace) -> int:
+    import sys
+
     from study.spec import SweepSpec, load_preset
-    from study.sweep import format_summary, run_sweep
+    from study.sweep import SweepStopped, format_summary, run_sweep, security
+    from study.sweep.client import SchedulerUnreachable
 
     if (args.spec is None) == (args.preset is None):
         raise ValueError("give either a spec file or --preset NAME (exactly one)")
@@ -49,16 +84,29 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError("--pin-cpus applies to a local cluster only; drop it with --scheduler")
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers = {args.workers} must be >= 1")
+    tls = security(args.tls_ca_file, args.tls_cert, args.tls_key)
+    if tls is not None and not (args.scheduler or "").startswith("tls://"):
+        raise ValueError("--tls-ca-file/--tls-cert/--tls-key need --scheduler tls://HOST:PORT")
     spec = load_preset(args.preset) if args.preset else SweepSpec.from_toml(args.spec)
-    summary = run_sweep(
-        spec,
-        args.store,
-        workers=args.workers,
-        scheduler=args.scheduler,
-        retry_failed=args.retry_failed,
-        progress=not args.no_progress,
-        pin_cpus=args.pin_cpus,
-        wait=args.wait,
-    )
+    try:
+        summary = run_sweep(
+            spec,
+            args.store,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            retry_failed=args.retry_failed,
+            progress=not args.no_progress,
+            pin_cpus=args.pin_cpus,
+            wait=args.wait,
+            point_timeout_s=args.point_timeout,
+            max_worker_losses=args.max_worker_losses,
+            security=tls,
+        )
+    except SweepStopped as stop:  # one line: the cause and what is stored
+        sys.stderr.write(f"ripple sweep: stopped ({stop.code}): {stop}\n")
+        return EXIT_STOPPED
+    except SchedulerUnreachable as exc:
+        sys.stderr.write(f"ripple sweep: error: {exc}\n")
+        return 2
     print(format_summary(summary))
     return 0 if summary["counts"]["failed"] == 0 else 1

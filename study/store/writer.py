@@ -360,7 +360,7 @@ class StoreWriter:
         records, idx, ok = _batch(records)
         a = {name[len(prefix) :]: arr for name, arr in self._a.items() if name.startswith(prefix)}
         with defer_sigint():
-            old_attempts = a["attempts"].vindex[idx]
+            old_attempts = a["attempts"].vindex[idx]  # read first, written next to status
             for name in floats:
                 if name in DERIVED:
                     continue  # derived; see update_derived
@@ -371,7 +371,6 @@ class StoreWriter:
             for name in ints:
                 if name != "attempts":
                     a[name].vindex[idx] = np.array([int(r.get(name, -1)) for r in records])
-            a["attempts"].vindex[idx] = old_attempts + 1
             for name in strings:
                 vals = [r.get(name, "") for r in records]
                 vals = [v if isinstance(v, str) else json.dumps(v) for v in vals]
@@ -379,7 +378,9 @@ class StoreWriter:
             if not prefix:  # the points: convergence and curves
                 a["converged"].vindex[idx] = np.array([bool(r.get("converged")) for r in records])
                 self._write_curves(records, idx, ok)
-            # status last: a row reads as done only once everything above is on disk
+            # attempts just before status (a write cut short above, e.g. by a full disk, counts
+            # no attempt), status last: a row reads as done only once everything is on disk
+            a["attempts"].vindex[idx] = old_attempts + 1
             a["status"].vindex[idx] = np.where(ok, DONE, FAILED).astype(np.int8)
 
     def _write_curves(self, records: list[dict], idx: np.ndarray, ok: np.ndarray) -> None:

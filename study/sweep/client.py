@@ -41,6 +41,11 @@ LOCAL_SCHEDULER = {
 }
 
 
+class SchedulerUnreachable(ConnectionError):
+    """No connection to the scheduler at the address given (down, or it refused this client:
+    a ``tls://`` cluster refuses a client without a certificate signed by its CA)."""
+
+
 def security(
     ca_file: str | None = None, cert: str | None = None, key: str | None = None
 ) -> Any | None:
@@ -93,9 +98,9 @@ def _check_tls(scheduler: str, sec: Any | None) -> None:
         return
     import dask
 
-    conf = {k: dask.config.get(f"distributed.comm.tls.{k}", None) for k in ("ca-file",)}
-    client = dask.config.get("distributed.comm.tls.client", {}) or {}
-    if not conf["ca-file"] or not client.get("cert"):
+    ca = dask.config.get("distributed.comm.tls.ca-file", None)
+    cert = (dask.config.get("distributed.comm.tls.client", {}) or {}).get("cert")
+    if not ca or not cert:
         raise ValueError(
             f"--scheduler {scheduler}: a tls:// scheduler needs --tls-ca-file, --tls-cert and "
             "--tls-key (or distributed.comm.tls.ca-file and distributed.comm.tls.client.cert/key "
@@ -129,6 +134,15 @@ def start_client(
     -------
     (client, cluster)
         ``cluster`` is None for an external scheduler; close both when done (:func:`close_client`).
+
+    Raises
+    ------
+    SchedulerUnreachable
+        The scheduler cannot be reached or refused the connection (within Dask's
+        ``distributed.comm.timeouts.connect``, 30 s by default).
+    ValueError
+        Bad arguments (``workers``, ``pin_cpus`` or TLS settings with a scheduler they do not
+        apply to, a ``tls://`` address without a CA and certificate).
     """
     import dask
     from distributed import Client, LocalCluster
@@ -140,7 +154,13 @@ def start_client(
                 "(pin its workers where they start, e.g. with the batch system's CPU binding)"
             )
         _check_tls(scheduler, security)
-        return Client(scheduler, security=security), None
+        try:
+            return Client(scheduler, security=security), None
+        except (OSError, TimeoutError) as exc:
+            raise SchedulerUnreachable(
+                f"--scheduler {scheduler}: no connection ({type(exc).__name__}: {exc}); is the "
+                "scheduler running, and for tls:// are the CA, certificate and key the cluster's?"
+            ) from None
     if security is not None:
         raise ValueError("TLS settings apply to an external scheduler (--scheduler tls://...)")
     if workers is not None and (not isinstance(workers, int) or workers < 1):
