@@ -11,30 +11,21 @@ is missing.
 
 from __future__ import annotations
 
-import json
 import os
 import re
-import shutil
-import signal
 import subprocess
 import sys
-import time
-from pathlib import Path
 
 import numpy as np
 import pytest
+from cluster_helpers import DASK, ROOT, START_TIMEOUT_S, Processes
 
 from solver.threads import THREAD_ENV
 from study.spec import load_preset
 from study.store import open_store, store_summary
 from study.workers import worker_info
 
-ROOT = Path(__file__).resolve().parents[1]
 PAGE = (ROOT / "docs" / "cluster.md").read_text()
-DASK = shutil.which(
-    "dask", path=os.pathsep.join([str(Path(sys.executable).parent), os.environ.get("PATH", "")])
-)
-START_TIMEOUT_S = 90
 
 pytestmark = [
     pytest.mark.cluster,
@@ -51,34 +42,6 @@ def page_config() -> str:
     return m.group(1) + "\n"
 
 
-def _stop(proc: subprocess.Popen) -> None:
-    """SIGTERM to the process group this test started (the CLI and its nannies), then SIGKILL."""
-    if proc.poll() is not None:
-        return
-    pgid = os.getpgid(proc.pid)
-    os.killpg(pgid, signal.SIGTERM)
-    try:
-        proc.wait(timeout=30)
-    except subprocess.TimeoutExpired:
-        os.killpg(pgid, signal.SIGKILL)
-        proc.wait(timeout=10)
-
-
-def _wait_for(what: str, ready, procs: list[subprocess.Popen], logs: list[Path]):
-    t0 = time.monotonic()
-    while time.monotonic() - t0 < START_TIMEOUT_S:
-        for p, log in zip(procs, logs, strict=True):
-            if p.poll() is not None:
-                pytest.fail(
-                    f"{what}: a dask process exited ({p.returncode}):\n{log.read_text()[-3000:]}"
-                )
-        value = ready()
-        if value:
-            return value
-        time.sleep(0.2)
-    pytest.fail(f"{what}: not ready after {START_TIMEOUT_S} s")
-
-
 @pytest.fixture(scope="module")
 def external_cluster(tmp_path_factory):
     """(address, worker pids): a scheduler and a two-process worker, as the page starts them."""
@@ -89,43 +52,17 @@ def external_cluster(tmp_path_factory):
     (tmp / "dask-config" / "ripple.yaml").write_text(page_config())
     env = {**os.environ, "DASK_CONFIG": str(tmp / "dask-config"), **THREAD_ENV}
     env.pop("MALLOC_TRIM_THRESHOLD_", None)
-    sched_file = tmp / "scheduler.json"
-    procs, logs = [], []
-
-    def start(args, name):
-        log = tmp / f"{name}.log"
-        logs.append(log)
-        with log.open("w") as fh:  # the child keeps its own descriptor
-            procs.append(
-                subprocess.Popen(
-                    [DASK, *args],
-                    env=env,
-                    stdout=fh,
-                    stderr=subprocess.STDOUT,
-                    start_new_session=True,
-                )
-            )
-
+    procs = Processes(tmp, env)
     try:
-        cmd = "scheduler --host 127.0.0.1 --port 0 --no-dashboard --scheduler-file"
-        start([*cmd.split(), str(sched_file)], "scheduler")
-
-        def address():
-            try:
-                return json.loads(sched_file.read_text())["address"]
-            except (OSError, ValueError, KeyError):
-                return None
-
-        addr = _wait_for("scheduler", address, procs, logs)
+        addr = procs.scheduler(tmp / "scheduler.json", "--host", "127.0.0.1", "--port", "0")
         cmd = "--nworkers 2 --nthreads 1 --no-dashboard --host 127.0.0.1"
-        start(["worker", addr, *cmd.split()], "worker")
+        procs.start([DASK, "worker", addr, *cmd.split()], "worker")
         with Client(addr, timeout=START_TIMEOUT_S) as client:
-            _wait_for("workers", lambda: len(client.nthreads()) == 2, procs, logs)
+            procs.wait("workers", lambda: len(client.nthreads()) == 2)
             pids = client.run(os.getpid)
         yield addr, pids
     finally:
-        for p in reversed(procs):
-            _stop(p)
+        procs.stop_all()
 
 
 def test_sweep_on_an_external_cluster(external_cluster, tmp_path):

@@ -212,11 +212,28 @@ def _pin_local(client, cluster, worker_cpus: list[int], client_cpus: list[int]) 
     affinity.pin_process(None, set(client_cpus))
 
 
-def close_client(client, cluster) -> None:
-    """Close what :func:`start_client` opened (and give this process its CPUs back)."""
+#: Dask's loggers that report, with a traceback, the reconnection a closing client gives up on.
+_RECONNECT_LOGGERS = ("distributed.client", "distributed.utils")
+
+
+def close_client(client, cluster, *, scheduler_lost: bool = False) -> None:
+    """Close what :func:`start_client` opened (and give this process its CPUs back).
+
+    With ``scheduler_lost`` the client's attempts to reconnect are abandoned quietly: the sweep
+    has said in one line what happened, and Dask would add the traceback of the cancelled
+    reconnection.
+    """
+    import logging
+
+    quiet = [logging.getLogger(n) for n in _RECONNECT_LOGGERS] if scheduler_lost else []
+    was = [log.disabled for log in quiet]
+    for log in quiet:
+        log.disabled = True
     try:
         client.close()
     finally:
+        for log, w in zip(quiet, was, strict=True):
+            log.disabled = w
         if cluster is not None:
             try:
                 cluster.close()

@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from solver.status import DISK_FULL
+from solver.status import DISK_FULL, SCHEDULER_LOST
 from study.spec import SweepSpec, as_spec
 from study.store import lease as _lease
 from study.store.provenance import now_iso
@@ -139,7 +139,7 @@ def _run_tasks(
                 _close_run(writer, run, counts)
             finally:
                 if owned is not None:
-                    close_client(*owned)
+                    close_client(*owned, scheduler_lost=counts.get("stopped") == SCHEDULER_LOST)
     except SweepStopped as stop:
         stop.summary = summary(path, run, counts)  # the store as the stop left it
         raise
