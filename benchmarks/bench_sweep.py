@@ -7,6 +7,7 @@ Usage::
 
     python benchmarks/bench_sweep.py [--xi1-num 3] [--workers 1 2] [--repeat 5] [--pin both]
                                      [--block 11] [--block-repeat 3] [--malloc-compare]
+    python benchmarks/bench_sweep.py --isolation [--xi1-num 3] [--block 11] [--block-repeat 3]
 
 The spec is the ``demo`` preset at reduced size (``--xi1-num`` values of xi1 over the same range,
 the same xi2 and mu).  Every process is warmed up first (imports, numba compilation) so the table
@@ -33,6 +34,12 @@ compares steady-state costs:
   warm 1-worker cluster and a warm bare process take blocks of ``--block`` tasks in turn,
   seconds apart, ``--block-repeat`` passes; ratio of the summed times with a bootstrap interval.
   Whole runs scatter by more than the goal on a drifting VM; this is the number to quote.
+
+``--isolation`` measures only what a time limit per point costs (``point_timeout_s``: each point
+solved in a forked child of its worker, :mod:`study.isolation`): one warm 1-worker cluster takes
+blocks of ``--block`` tasks through the sweep's task loop alternately with and without a limit
+(the order reversed every other block, ``--block-repeat`` passes); ratio of the summed times to
+the last result, with a bootstrap interval, and the same in ms per task.
 
 Goals: efficiency >= 90 %, overhead < 5 %.  The machine (nproc, CPU model, load average) is printed:
 on a shared machine other jobs' load shows up as lost efficiency.
@@ -314,6 +321,54 @@ def interleaved_overhead(spec, *, pin: bool, block: int, repeat: int) -> dict:
     }
 
 
+def isolation_overhead(spec, *, block: int, repeat: int, limit_s: float = 3600.0) -> dict:
+    """What a time limit per point costs: blocks of tasks through the sweep's task loop on one
+    warm worker, alternately in the worker itself and in a forked child (``point_timeout_s``)."""
+    from study.store.writer import StoreWriter
+    from study.sweep import close_client, create_store_for, execute, start_client, task_list
+    from study.sweep.loop import RunOptions
+
+    client, cluster = start_client(1)
+    pairs = []
+    try:
+        _warm(client)
+        for rep in range(repeat):
+            with tempfile.TemporaryDirectory() as tmp:
+                path = Path(tmp) / "i.zarr"
+                create_store_for(spec, path)
+                writer = StoreWriter(path)
+                tasks = task_list(
+                    writer, np.arange(spec.n_points), np.arange(len(writer.smooth_table()["mu"]))
+                )
+                for b, k in enumerate(range(0, len(tasks), block)):
+                    chunk = tasks[k : k + block]
+                    times = {}
+                    arms = ("plain", "isolated") if (rep + b) % 2 == 0 else ("isolated", "plain")
+                    for arm in arms:
+                        opts = RunOptions(point_timeout_s=limit_s if arm == "isolated" else None)
+                        c = execute(
+                            writer, chunk, client, f"{arm}{rep}", progress=False, callback=None,
+                            window=None, options=opts,
+                        )  # fmt: skip
+                        times[arm] = c["last_result_s"]
+                    pairs.append((times["plain"], times["isolated"], len(chunk)))
+    finally:
+        close_client(client, cluster)
+    plain, iso, n = np.array(pairs).T
+    rng = np.random.default_rng(0)
+    idx = rng.integers(0, len(pairs), size=(4000, len(pairs)))
+    boot = iso[idx].sum(axis=1) / plain[idx].sum(axis=1) - 1
+    return {
+        "pairs": len(pairs),
+        "tasks": int(n.sum()),
+        "sum_ratio": iso.sum() / plain.sum() - 1,
+        "ci90": np.percentile(boot, [5, 95]),
+        "ms_per_task": 1e3 * (iso.sum() - plain.sum()) / n.sum(),
+        "plain_s": plain.sum(),
+        "isolated_s": iso.sum(),
+    }
+
+
 def _one_repetition(spec, workers, pin: bool) -> dict:
     """Every configuration once: key 0 the bare baseline, n > 0 a sweep with n workers, -n the
     plain processes; values (wall s, task-loop s, write s, solver s, CPU s)."""
@@ -398,11 +453,23 @@ def main(argv=None) -> int:
     ap.add_argument(
         "--block-repeat", type=int, default=3, help="passes over the tasks, interleaved overhead"
     )
+    ap.add_argument(
+        "--isolation", action="store_true", help="only the cost of a time limit per point"
+    )
     args = ap.parse_args(argv)
     spec = reduced_demo(args.xi1_num)
     n_tasks = len(_task_scenes(spec))
     print(f"machine: {machine()}")
     print(f"spec: {spec.description}; {spec.n_points} points + smooth = {n_tasks} tasks")
+    if args.isolation:
+        r = isolation_overhead(spec, block=args.block, repeat=args.block_repeat)
+        print(f"time limit per point (forked child per task), 1 worker, blocks of {args.block} "
+              f"tasks ({r['pairs']} block pairs, {r['tasks']} tasks, {r['plain_s']:.1f} s in "
+              f"the worker, {r['isolated_s']:.1f} s isolated): {100 * r['sum_ratio']:+.1f} % "
+              f"(bootstrap 90 % interval {100 * r['ci90'][0]:+.1f} .. "
+              f"{100 * r['ci90'][1]:+.1f}), {r['ms_per_task']:+.1f} ms per task")  # fmt: skip
+        print(f"load average now: {os.getloadavg()[0]:.2f}")
+        return 0
     modes = {"off": [False], "on": [True], "both": [False, True]}[args.pin]
     reps: dict = {m: [] for m in modes}
     # Interleaved repetitions, the order reversed every other one: on a shared VM a CPU's speed

@@ -17,8 +17,14 @@ A spec is a TOML file (read with :mod:`tomllib`) or the same content as a :class
     mu  = [1.0, 2.0]
     [run]
     delta_max = 1.0
+    point_timeout_s = 600     # optional: a point past it is stopped, stored as failed (timeout)
+    max_worker_losses = 3     # optional: a point that lost this many workers is stored as failed
     [solver]          # optional overrides, passed to solver.settings.Settings.from_dict
     refine = 0.5
+
+``point_timeout_s`` (seconds, > 0; default none) and ``max_worker_losses`` (an integer >= 1;
+default 3) say how the sweep runs, not what it computes (:data:`EXECUTION_KEYS`): they stay out
+of the study's canonical form, so a resume may change them.
 
 Without ``[sample]`` the points are the cartesian product of the axes (a grid, ``xi1`` slowest).
 With ``[sample] method = "sobol" | "lhs", n = .., seed = ..`` every axis given as bounds

@@ -292,3 +292,39 @@ def test_consolidated_metadata_when_the_writing_stops(tmp_path):
     with pytest.raises(ValueError, match="schema_version = 1"), consolidated_on_exit(old):
         StoreWriter(old)
     assert (old / "zarr.json").read_text() == before
+
+
+def test_codes_are_stored_and_a_schema_2_store_opens_and_is_upgraded(tmp_path):
+    from study.store import upgrade
+
+    path = tmp_path / "s.zarr"
+    _new(path)
+    w = StoreWriter(path)
+    w.write_points([{**_record(1), "code": "ok"}, {**_record(2, status="failed"), "code": "timeout"}])
+    root = zarr.open_group(str(path), mode="r")
+    assert root["code"][1] == "ok" and root["code"][2] == "timeout" and root["code"][0] == ""
+    s = store_summary(path)
+    assert [(f["index"], f["code"]) for f in s["failed"]] == [(2, "timeout")]
+    # a schema-2 store: the same without the code arrays
+    old = tmp_path / "old.zarr"
+    _new(old)
+    StoreWriter(old).write_points([_record(2, status="failed")])
+    g = zarr.open_group(str(old), mode="r+")
+    for name in ("code", "smooth_code"):
+        del g[name]
+    g.attrs["schema_version"] = 2
+    ds = open_store(old, grid=False)  # opens, its codes unknown
+    assert ds["code"].values.tolist() == [""] * SPEC.n_points
+    assert store_summary(old)["failed"][0] == {**store_summary(old)["failed"][0], "code": ""}
+    assert (
+        zarr.open_group(str(old), mode="r").attrs["schema_version"] == 2
+    )  # readers change nothing
+    # its next writer adds the arrays and stamps schema 3; earlier rows keep "" and their message
+    w = StoreWriter(old)
+    w.write_points([{**_record(3, status="failed"), "code": "worker_lost"}])
+    g = zarr.open_group(str(old), mode="r")
+    assert g.attrs["schema_version"] == SCHEMA_VERSION == 3
+    assert g["code"][2] == "" and g["code"][3] == "worker_lost"
+    assert g["message"][2] == "Newton did not converge" and g["smooth_code"].shape == (2,)
+    upgrade(zarr.open_group(str(old), mode="r+"))  # idempotent: arrays kept
+    assert zarr.open_group(str(old), mode="r")["code"][3] == "worker_lost"

@@ -15,6 +15,7 @@ again, since it goes stale with the first resize.
 from __future__ import annotations
 
 import contextlib
+import errno
 import json
 import math
 import os
@@ -512,9 +513,10 @@ def consolidated_on_exit(path: str | Path, lease: Any = None) -> Iterator[None]:
     """Consolidate the store's metadata when the block ends, however it ends.
 
     On a clean end a failure to consolidate raises.  While an exception (Ctrl-C, a failed run, a
-    lost lease) is on its way out it is not replaced: a lost lease writes nothing, a store that
-    is not one of ours (another schema version, refused) is left alone, and any other failure to
-    consolidate only warns.  A store that does not exist (yet) is skipped.
+    lost lease, a full disk) is on its way out it is not replaced: a lost lease writes nothing, a
+    store that is not one of ours (another schema version, refused) is left alone, a full disk
+    stays quiet (the sweep's stop says so) and any other failure to consolidate only warns.  A
+    store that does not exist (yet) is skipped.
     """
     try:
         yield
@@ -525,9 +527,11 @@ def consolidated_on_exit(path: str | Path, lease: Any = None) -> Iterator[None]:
             except ValueError:  # not a store of this schema: the refusal is the message
                 pass
             except Exception as exc:  # the original error is the one to see
-                warnings.warn(
-                    f"{path}: consolidated metadata not written ({exc})", RuntimeWarning, 2
-                )
+                full = isinstance(exc, OSError) and exc.errno in (errno.ENOSPC, errno.EDQUOT)
+                if not full:  # (a full disk: the sweep's stop already says so)
+                    warnings.warn(
+                        f"{path}: consolidated metadata not written ({exc})", RuntimeWarning, 2
+                    )
         raise
     else:
         if Path(path).exists():
