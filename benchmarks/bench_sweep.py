@@ -245,6 +245,17 @@ def _bare_server(settings, cpu, inbox, outbox):
         outbox.put(time.perf_counter() - t0)
 
 
+def _fresh_store(spec, path: Path) -> tuple:
+    """A new store for ``spec`` at ``path``: its writer and every task (smooth references first)."""
+    from study.store.writer import StoreWriter
+    from study.sweep import create_store_for, task_list
+
+    create_store_for(spec, path)
+    writer = StoreWriter(path)
+    smooth = np.arange(len(writer.smooth_table()["mu"]))
+    return writer, task_list(writer, np.arange(spec.n_points), smooth)
+
+
 def interleaved_overhead(spec, *, pin: bool, block: int, repeat: int) -> dict:
     """Per-point overhead with the bare runs and the sweep interleaved block by block.
 
@@ -260,8 +271,7 @@ def interleaved_overhead(spec, *, pin: bool, block: int, repeat: int) -> dict:
     import multiprocessing as mp
 
     from study.affinity import available_cpus, plan
-    from study.store.writer import StoreWriter
-    from study.sweep import close_client, create_store_for, execute, start_client, task_list
+    from study.sweep import close_client, execute, start_client
 
     ctx = mp.get_context("spawn")
     cpu = plan(1, available_cpus())[0][0] if pin else None
@@ -277,12 +287,7 @@ def interleaved_overhead(spec, *, pin: bool, block: int, repeat: int) -> dict:
         assert outbox.get(timeout=300) == "ready"
         for rep in range(repeat):
             with tempfile.TemporaryDirectory() as tmp:
-                path = Path(tmp) / "i.zarr"
-                create_store_for(spec, path)
-                writer = StoreWriter(path)
-                tasks = task_list(
-                    writer, np.arange(spec.n_points), np.arange(len(writer.smooth_table()["mu"]))
-                )
+                writer, tasks = _fresh_store(spec, Path(tmp) / "i.zarr")
                 for b, k in enumerate(range(0, len(tasks), block)):
                     chunk = tasks[k : k + block]
                     scenes = [(x1, x2, m, dm) for _kind, _i, x1, x2, m, dm, _k in chunk]
@@ -321,25 +326,50 @@ def interleaved_overhead(spec, *, pin: bool, block: int, repeat: int) -> dict:
     }
 
 
+def _fork_cost(n: int) -> dict:
+    """In a worker: median seconds of one cheap point in the process itself and in a forked child
+    (:func:`study.workers.solve_point_isolated`), ``n`` alternating pairs."""
+    from study.workers import solve_point, solve_point_isolated
+
+    args = (0, 4.0, 0.05, 1.0, 1.0, {"refine": 0.5}, "fork-cost", "point")
+    solve_point_isolated(*args, timeout_s=600)  # warm
+    plain, iso = [], []
+    for k in range(n):
+        for arm in ("plain", "iso") if k % 2 == 0 else ("iso", "plain"):
+            t0 = time.perf_counter()
+            if arm == "plain":
+                solve_point(*args)
+                plain.append(time.perf_counter() - t0)
+            else:
+                solve_point_isolated(*args, timeout_s=600)
+                iso.append(time.perf_counter() - t0)
+    rss = 0
+    with open("/proc/self/status") as fh:
+        for line in fh:
+            if line.startswith("VmRSS:"):
+                rss = int(line.split()[1]) // 1024
+    d = np.array(iso) - np.array(plain)
+    return {"plain_s": float(np.median(plain)), "iso_s": float(np.median(iso)),
+            "diff_ms": 1e3 * float(np.median(d)), "q": 1e3 * np.percentile(d, [25, 75]),
+            "rss_mb": rss}  # fmt: skip
+
+
 def isolation_overhead(spec, *, block: int, repeat: int, limit_s: float = 3600.0) -> dict:
     """What a time limit per point costs: blocks of tasks through the sweep's task loop on one
     warm worker, alternately in the worker itself and in a forked child (``point_timeout_s``)."""
-    from study.store.writer import StoreWriter
-    from study.sweep import close_client, create_store_for, execute, start_client, task_list
+    from study.sweep import close_client, execute, start_client
     from study.sweep.loop import RunOptions
 
     client, cluster = start_client(1)
     pairs = []
     try:
         _warm(client)
+        # the fork's own cost, inside a warm worker process (its size is what a fork copies):
+        # one cheap point (~0.05 s) solved alternately in the worker and in a forked child
+        micro = client.submit(_fork_cost, 40, pure=False).result()
         for rep in range(repeat):
             with tempfile.TemporaryDirectory() as tmp:
-                path = Path(tmp) / "i.zarr"
-                create_store_for(spec, path)
-                writer = StoreWriter(path)
-                tasks = task_list(
-                    writer, np.arange(spec.n_points), np.arange(len(writer.smooth_table()["mu"]))
-                )
+                writer, tasks = _fresh_store(spec, Path(tmp) / "i.zarr")
                 for b, k in enumerate(range(0, len(tasks), block)):
                     chunk = tasks[k : k + block]
                     times = {}
@@ -359,6 +389,7 @@ def isolation_overhead(spec, *, block: int, repeat: int, limit_s: float = 3600.0
     idx = rng.integers(0, len(pairs), size=(4000, len(pairs)))
     boot = iso[idx].sum(axis=1) / plain[idx].sum(axis=1) - 1
     return {
+        "micro": micro,
         "pairs": len(pairs),
         "tasks": int(n.sum()),
         "sum_ratio": iso.sum() / plain.sum() - 1,
@@ -463,11 +494,16 @@ def main(argv=None) -> int:
     print(f"spec: {spec.description}; {spec.n_points} points + smooth = {n_tasks} tasks")
     if args.isolation:
         r = isolation_overhead(spec, block=args.block, repeat=args.block_repeat)
-        print(f"time limit per point (forked child per task), 1 worker, blocks of {args.block} "
+        print(f"time limit per point (a forked child serving them), 1 worker, blocks of {args.block} "
               f"tasks ({r['pairs']} block pairs, {r['tasks']} tasks, {r['plain_s']:.1f} s in "
               f"the worker, {r['isolated_s']:.1f} s isolated): {100 * r['sum_ratio']:+.1f} % "
               f"(bootstrap 90 % interval {100 * r['ci90'][0]:+.1f} .. "
               f"{100 * r['ci90'][1]:+.1f}), {r['ms_per_task']:+.1f} ms per task")  # fmt: skip
+        m = r["micro"]
+        print(f"  the child alone, in the warm worker (RSS {m['rss_mb']} MB), one point of "
+              f"{1e3 * m['plain_s']:.0f} ms, median of 40 alternating pairs: "
+              f"{m['diff_ms']:+.1f} ms per point (quartiles {m['q'][0]:+.1f} .. "
+              f"{m['q'][1]:+.1f})")  # fmt: skip
         print(f"load average now: {os.getloadavg()[0]:.2f}")
         return 0
     modes = {"off": [False], "on": [True], "both": [False, True]}[args.pin]

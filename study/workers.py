@@ -10,9 +10,10 @@ the client stores it as a result (Dask's ``retries``/``allowed-failures`` stay r
 infrastructure failures such as a dying worker process).
 
 With a time limit (the sweep's ``point_timeout_s``) the solve runs in a forked child of the worker
-(:func:`solve_point_isolated`, :mod:`study.isolation`): past the limit the child is killed and the
-record is failed with code ``timeout`` and the elapsed time; a child that dies (a crash in compiled
-code) gives code ``crashed``; the worker itself carries on.  This module lives in the package (not ``__main__``) so workers import it rather
+(:func:`solve_point_isolated`, :mod:`study.isolation`; one child per worker thread, serving point
+after point): past the limit the child is killed (and a fresh one forked for the next point) and
+the record is failed with code ``timeout`` and the elapsed time; a child that dies (a crash in
+compiled code) gives code ``crashed``; the worker itself carries on.  This module lives in the package (not ``__main__``) so workers import it rather
 than unpickling a function, and numba's cache is shared.
 
 Compiled once per host: a fresh install has no numba cache, and every worker's first task used to
@@ -29,6 +30,7 @@ import os
 import pickle
 import socket
 import tempfile
+import threading
 import time
 import traceback
 from contextlib import contextmanager
@@ -234,19 +236,22 @@ def _finish(record: dict, t0: float) -> dict:
     return record
 
 
-def solve_point_isolated(
-    index: int,
-    xi1: float,
-    xi2: float,
-    mu: float,
-    delta_max: float,
-    settings: dict,
-    run_id: str,
-    kind: str = "point",
-    *,
-    timeout_s: float | None,
-) -> dict:
-    """:func:`solve_point` in a forked child of this process, killed after ``timeout_s`` seconds.
+_THREAD = threading.local()  # each worker thread's isolated child (study.isolation.Isolated)
+
+
+def _isolated():
+    """This thread's :class:`study.isolation.Isolated` of :func:`solve_point` (forked at its
+    first call, after the warm-up: every child starts with the kernels compiled)."""
+    if getattr(_THREAD, "isolated", None) is None:
+        from study.isolation import Isolated
+
+        _THREAD.isolated = Isolated(solve_point)
+    return _THREAD.isolated
+
+
+def solve_point_isolated(*args, timeout_s: float | None) -> dict:
+    """:func:`solve_point` (the same arguments) in a forked child of this process, killed after
+    ``timeout_s`` seconds.
 
     The kernels are compiled (or loaded) here first, so every child starts warm.  Past the limit
     the record is failed with code ``timeout`` (:data:`solver.status.TIMEOUT`) and ``wall_time_s``
@@ -260,15 +265,14 @@ def solve_point_isolated(
     >>> rec["status"], rec["code"]
     ('done', 'ok')
     """
-    from study.isolation import call_isolated
-
     t0 = time.perf_counter()
     pin_pools()
     warm = warm_up()
     import study.store.provenance  # noqa: F401  (imported once here, not in every child)
 
-    args = (index, xi1, xi2, mu, delta_max, settings, run_id, kind)
-    out = call_isolated(solve_point, args, timeout_s=timeout_s)
+    index, run_id = args[0], args[6]
+    kind = args[7] if len(args) > 7 else "point"
+    out = _isolated()(args, timeout_s=timeout_s)
     if out.kind == "ok":
         # the worker process that ran it, and the whole task's time (the fork included)
         out.value.update(
@@ -285,7 +289,9 @@ def solve_point_isolated(
             message=f"stopped after {out.elapsed_s:.1f} s: the point ran past point_timeout_s = "
             f"{timeout_s:g} s (its process was killed)",
         )
-    else:  # "crashed" (or "error": an exception the child could not report as a record)
+    elif out.kind == "error":  # an exception outside solve_point's own handling
+        record.update(code=RAISED, message=out.value)
+    else:
         record.update(code=CRASHED, message=f"the process solving the point {out.value}")
     record.update(status="failed", solver_time_s=out.elapsed_s)
     return _finish(record, t0)

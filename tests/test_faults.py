@@ -138,7 +138,9 @@ def test_a_point_that_kills_its_worker_is_stored_as_worker_lost(tmp_path, faulty
     opts = {"client": client, "progress": False, "point_timeout_s": LIMIT_S}
     s = run_sweep(SMALL, path, max_worker_losses=2, **opts)
     assert s["counts"] == {"pending": 0, "done": 4, "failed": 2}
-    assert s["resubmitted"] == 1  # lost once, rerun, lost again: failed
+    # lost once, rerun, lost again: failed (a point queued on the same worker may be charged
+    # a loss too, and rerun: Dask charges every task a dying worker holds)
+    assert s["resubmitted"] >= 1
     a = _arrays(path)
     assert a["code"][KILLER] == WORKER_LOST and a["status"][KILLER] == FAILED
     assert a["code"][HANG] == TIMEOUT
@@ -184,8 +186,13 @@ def test_a_full_disk_stops_the_sweep_in_one_line_and_the_same_command_resumes(
     done = a["status"] == DONE
     assert 0 < done.sum() < 6 and np.all(a["status"][~done] == PENDING)
     assert np.all(np.isfinite(a["pull_off_force"][done])) and np.all(a["approach_n"][done] > 0)
-    # the cut batch's first arrays reached the disk, its status never: readers mask that row
-    assert np.isfinite(a["pull_off_force"][~done]).sum() == 1
+    # the cut batch's (one record's) first arrays reached the disk, its status never: readers
+    # mask that row (a point's, or a smooth reference's, whichever record came fourth)
+    g = zarr.open_group(str(path), mode="r")
+    s_pending = g["smooth_status"][:] != DONE
+    half = np.isfinite(a["pull_off_force"][~done]).sum()
+    half += np.isfinite(g["smooth_pull_off_force"][:][s_pending]).sum()
+    assert half == 1
     assert np.all(np.isnan(open_store(path, grid=False)["pull_off_force"].values[~done]))
     stored = f"{done.sum()} of 6 points safely stored"
     assert stored in err[0]

@@ -300,7 +300,9 @@ def test_codes_are_stored_and_a_schema_2_store_opens_and_is_upgraded(tmp_path):
     path = tmp_path / "s.zarr"
     _new(path)
     w = StoreWriter(path)
-    w.write_points([{**_record(1), "code": "ok"}, {**_record(2, status="failed"), "code": "timeout"}])
+    w.write_points(
+        [{**_record(1), "code": "ok"}, {**_record(2, status="failed"), "code": "timeout"}]
+    )
     root = zarr.open_group(str(path), mode="r")
     assert root["code"][1] == "ok" and root["code"][2] == "timeout" and root["code"][0] == ""
     s = store_summary(path)

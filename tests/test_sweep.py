@@ -46,14 +46,17 @@ def _snapshot(path):
 def test_task_wrapper_returns_failed_records():
     bad = solve_point(0, 0.0, 0.1, 1.0, 1.0, {}, "r", kind="point")  # xi1 = 0 with a ripple
     assert bad["status"] == "failed" and bad["message"].startswith("ValueError: xi1 = 0")
+    assert bad["code"] == status.RAISED  # one vocabulary from the solver to the store
     assert "Traceback" in bad["traceback"] and "curves" not in bad
     # max_nodes below the mesh: the solver returns a failed, unconverged Result (max_iter = 1 does
     # not fail: the step bisection rescues it, see the report)
     unconv = solve_point(1, 4.0, 0.05, 1.0, 1.0, {"max_nodes": 10, "refine": 0.5}, "r")
     assert unconv["status"] == "failed" and not unconv["converged"]
     assert "max_nodes" in unconv["message"] and "curves" not in unconv
+    assert unconv["code"] == status.TOO_LARGE
     ok = solve_point(2, 4.0, 0.05, 1.0, 1.0, {"refine": 0.5}, "r")
     assert ok["status"] == "done" and ok["converged"] and ok["pull_off_force"] > 0
+    assert ok["code"] == status.OK
     assert len(ok["curves"]["approach"]["force"]) == ok["curves"]["approach"]["d"].size
 
 
@@ -278,6 +281,8 @@ def test_unconverged_points_stored_as_failed(tmp_path, dask_client):
     assert np.all(ds["n_iterations"].values >= 0) and all(ds["message"].values)
     summ = store_summary(path)
     assert len(summ["failed"]) == n and summ["failed"][0]["message"]
+    # the solver's code is a stored field, the store's readers match it
+    assert {f["code"] for f in summ["failed"]} == {status.TOO_LARGE}
     assert summ["smooth"]["counts"]["failed"] == 2
     # --retry-failed reruns them (they fail again: same settings)
     s2 = run_sweep(spec, path, client=dask_client, progress=False, retry_failed=True)

@@ -33,8 +33,10 @@ QUIET_CLOCKS = {
 #: The local scheduler's failure accounting.  ``allowed-failures = 0``: a task whose worker dies
 #: errs at once (``KilledWorker``) and the sweep, which counts each point's losses itself against
 #: ``[run] max_worker_losses``, resubmits it; Dask's default (3) would hide the first three losses.
-#: ``worker-saturation = 1.0``: a one-thread worker holds one queued task, the one it runs, so a
-#: worker's death is counted against that task only (Dask counts every task assigned to the worker).
+#: ``worker-saturation = 1.0``: while the scheduler queues the sweep's tasks (it does once a run has
+#: more than twice the worker threads of one kind in flight, as the window of 3x soon has), a
+#: one-thread worker holds one task, the one it runs, so a worker's death is charged to that task
+#: alone (Dask charges every task assigned to the dying worker).
 LOCAL_SCHEDULER = {
     "distributed.scheduler.allowed-failures": 0,
     "distributed.scheduler.worker-saturation": 1.0,
@@ -245,17 +247,14 @@ def close_client(client, cluster, *, scheduler_lost: bool = False) -> None:
                     restore(saved)
 
 
-def losses_per_error(client, local: bool) -> int:
+def losses_per_error(client) -> int:
     """How many lost workers one ``KilledWorker`` error stands for: the scheduler's
-    ``allowed-failures`` + 1 (1 on a local cluster: :data:`LOCAL_SCHEDULER`).
+    ``allowed-failures`` + 1 (1 on a local cluster of :func:`start_client`: :data:`LOCAL_SCHEDULER`).
 
-    An external scheduler is asked (read only); if it cannot be, Dask's configured value here is
-    assumed.
+    The scheduler is asked (read only); if it cannot be, Dask's configured value here is assumed.
     """
     import dask
 
-    if local:
-        return int(LOCAL_SCHEDULER["distributed.scheduler.allowed-failures"]) + 1
     try:  # a lambda travels by value: the scheduler need not have this package installed
         allowed = client.run_on_scheduler(lambda dask_scheduler: dask_scheduler.allowed_failures)
     except Exception:

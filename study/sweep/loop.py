@@ -90,6 +90,11 @@ def _scheduler_gone(client, exc: BaseException) -> bool:
     return client.status != "running" or "scheduler-connection-lost" in str(exc)
 
 
+def _lost(counts: dict, detail: str) -> SweepStopped:
+    counts["stopped"] = SCHEDULER_LOST
+    return SweepStopped(SCHEDULER_LOST, f"lost the Dask scheduler ({detail})")
+
+
 def zero_counts() -> dict:
     """The counts of a run before its first record."""
     return {
@@ -228,10 +233,7 @@ def execute(
                 rec = unpack_record(fut.result())
             except FutureCancelledError as exc:
                 if _scheduler_gone(client, exc):
-                    counts["stopped"] = SCHEDULER_LOST
-                    raise SweepStopped(
-                        SCHEDULER_LOST, f"lost the Dask scheduler ({client.scheduler.address})"
-                    ) from None
+                    raise _lost(counts, client.scheduler.address) from None
                 continue  # cancelled, not run: stays pending
             except KilledWorker:
                 fut.release()
@@ -250,10 +252,7 @@ def execute(
                 )
             except Exception as exc:
                 if _scheduler_gone(client, exc):
-                    counts["stopped"] = SCHEDULER_LOST
-                    raise SweepStopped(
-                        SCHEDULER_LOST, f"lost the Dask scheduler ({type(exc).__name__}: {exc})"
-                    ) from exc
+                    raise _lost(counts, f"{type(exc).__name__}: {exc}") from exc
                 rec = failed_record(
                     task, run_id, TASK_ERROR, f"task error: {type(exc).__name__}: {exc}"
                 )

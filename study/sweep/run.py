@@ -119,7 +119,7 @@ def _run_tasks(
     # the run is on record from its start: one that is killed (no finally runs) stays known by
     # its run id, with ``finished`` null, instead of leaving points whose run nobody knows
     writer.add_run({**run, "finished": None})
-    per_error = losses_per_error(client, local=owned is not None and owned[1] is not None)
+    per_error = losses_per_error(client)
     try:
         try:
             execute(
