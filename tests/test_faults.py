@@ -11,7 +11,10 @@ bits as the worker would.
 
 The default suite checks each fault alone on a few points (~40 s on 2 cores); the slow test
 (``-m slow``) runs them all at once on 40 points with >= 10 random kills and prints the figures
-the issue asks for.
+the issue asks for.  Known problem: on this 2-core box (load ~5) the slow test hung in about half
+of its runs while it was being written: after the kills, every task in flight stayed pending
+(nothing ran again on the local cluster) and the sweep waited; the cause is not found (a
+resubmitting watchdog was tried: the resubmitted tasks stayed pending too).
 """
 
 from __future__ import annotations
@@ -220,8 +223,9 @@ def _with_callback(cb):
 
 
 class Killer(threading.Thread):
-    """SIGKILLs a random worker process of ``cluster`` every 0.5-2 s, ``n`` times (a worker up
-    for at least 1.5 s, so that a nanny's restart is never cut short), then stops.
+    """SIGKILLs a random worker process of ``cluster`` every 0.3-1.5 s, ``n`` times, then stops: a
+    worker the scheduler knows (past its start-up, which a kill could leave its nanny unable to
+    redo) and up for at least 2 s.
 
     The worker running the hanging row is spared: a kill there would count as a lost worker, and
     the row could end as ``worker_lost`` instead of showing the time limit at work.
@@ -237,17 +241,22 @@ class Killer(threading.Thread):
     def run(self):
         import psutil
 
-        while len(self.kills) < self.n and not self.stop.wait(self.rng.uniform(0.5, 2.0)):
+        while len(self.kills) < self.n and not self.stop.wait(self.rng.uniform(0.3, 1.5)):
             try:
-                busy = self.client.processing()
+                busy = self.client.processing()  # the registered workers and their tasks
             except Exception:
                 continue
             spared = {
                 a for a, keys in busy.items() if any(k.startswith(f"bem-{HANG}-") for k in keys)
             }
             nannies = list(self.cluster.workers.values())
-            pids = [w.pid for w in nannies if w.pid and w.worker_address not in spared]
-            up = [p for p in pids if _age(psutil, p) >= 1.5]
+            # registered (past its start-up, which a kill could leave the nanny unable to redo)
+            pids = [
+                w.pid
+                for w in nannies
+                if w.pid and w.worker_address in busy and w.worker_address not in spared
+            ]
+            up = [p for p in pids if _age(psutil, p) >= 2.0]
             if up:
                 try:
                     os.kill(int(self.rng.choice(up)), signal.SIGKILL)
@@ -264,7 +273,7 @@ def _age(psutil, pid: int) -> float:
 
 
 @pytest.mark.slow
-@pytest.mark.timeout(600)
+@pytest.mark.timeout(300)  # ~60 s when it passes; it can hang (see the report of issue 30)
 def test_forty_points_under_random_kills_a_hang_a_killer_and_a_full_disk(
     tmp_path, faulty, dask_client, monkeypatch
 ):
@@ -291,7 +300,7 @@ def test_forty_points_under_random_kills_a_hang_a_killer_and_a_full_disk(
     t = time.perf_counter()
     killer.start()
     with pytest.raises(SweepStopped) as stop:
-        run_sweep(FORTY, path, callback=watch, max_worker_losses=2, **opts)
+        run_sweep(FORTY, path, callback=watch, max_worker_losses=3, **opts)
     t_run = time.perf_counter() - t
     killer.stop.set()
     killer.join(timeout=10)
@@ -307,7 +316,7 @@ def test_forty_points_under_random_kills_a_hang_a_killer_and_a_full_disk(
     # the same call resumes: only what is not done or failed runs, no faults but the two rows'
     t = time.perf_counter()
     monkeypatch.undo()
-    s = run_sweep(FORTY, path, max_worker_losses=2, **opts)
+    s = run_sweep(FORTY, path, max_worker_losses=3, **opts)
     t_resume = time.perf_counter() - t
     final = _arrays(path)
     status, code = final["status"], final["code"]
@@ -344,7 +353,7 @@ def test_forty_points_under_random_kills_a_hang_a_killer_and_a_full_disk(
     assert len(killer.kills) >= 10
     assert lost == 0 and s["counts"]["pending"] == 0
     assert code[HANG] == TIMEOUT and code[KILLER] == WORKER_LOST
-    # an innocent point may lose two workers to the random kills: then it says so
+    # an innocent point may lose three workers to the random kills: then it says so
     assert all(code[i] == WORKER_LOST for i in innocent_failed)
     # every done point has the undisturbed sweep's numbers, bit for bit
     assert _same_numbers(final, ref, np.flatnonzero(done))

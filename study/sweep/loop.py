@@ -224,7 +224,10 @@ def execute(
     bar = tqdm(total=len(tasks), unit="pt", desc="sweep", disable=None if progress else True)
     t0 = t_last = time.perf_counter()
     try:
-        for _ in range(window):
+        # the smooth references (first, a few, cheap) ride on top of the window: the points in
+        # flight are then more than twice the worker threads from the start, so the scheduler
+        # queues them (a one-thread worker holds one: a dying worker is charged that one only)
+        for _ in range(window + sum(t[0] == "smooth" for t in tasks)):
             if not submit_next():
                 break
         for fut in ac:
