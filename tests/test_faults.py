@@ -61,20 +61,28 @@ pytestmark = pytest.mark.cluster
 
 
 @pytest.fixture(scope="module")
-def faulty():
-    """(client, cluster): a 2-worker local cluster whose workers carry :data:`FAULTS` (a worker
-    the nanny restarts inherits them too: they are in this process's environment meanwhile)."""
-    old = os.environ.get(faults.ENV)
-    os.environ[faults.ENV] = json.dumps(FAULTS)
-    client, cluster = start_client(workers=2)
+def faulty(dask_client):
+    """(client, cluster): a 2-worker local cluster whose workers carry :data:`FAULTS`.
+
+    Given to this cluster's nannies (``distributed.nanny.pre-spawn-environ``, which a nanny keeps
+    for every restart).  Dask's nanny also leaves it in this process's environment, where any
+    cluster started later would inherit a hanging point: it is removed at once, and the session's
+    cluster (``dask_client``) is started before this one.
+    """
+    import dask
+
+    env = dict(dask.config.get("distributed.nanny.pre-spawn-environ", default={}) or {})
+    env[faults.ENV] = json.dumps(FAULTS)
+    try:
+        with dask.config.set({"distributed.nanny.pre-spawn-environ": env}):
+            client, cluster = start_client(workers=2)
+    finally:
+        os.environ.pop(faults.ENV, None)
     try:
         yield client, cluster
     finally:
         close_client(client, cluster)
-        if old is None:
-            os.environ.pop(faults.ENV, None)
-        else:
-            os.environ[faults.ENV] = old
+        os.environ.pop(faults.ENV, None)
 
 
 def _arrays(path, names=("status", "code", "attempts", "run_id", "wall_time_s", *NUMBERS)):
