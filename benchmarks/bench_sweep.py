@@ -7,6 +7,7 @@ Usage::
 
     python benchmarks/bench_sweep.py [--xi1-num 3] [--workers 1 2] [--repeat 5] [--pin both]
                                      [--block 11] [--block-repeat 3] [--malloc-compare]
+    python benchmarks/bench_sweep.py --isolation [--xi1-num 3] [--block 11] [--block-repeat 3]
 
 The spec is the ``demo`` preset at reduced size (``--xi1-num`` values of xi1 over the same range,
 the same xi2 and mu).  Every process is warmed up first (imports, numba compilation) so the table
@@ -33,6 +34,12 @@ compares steady-state costs:
   warm 1-worker cluster and a warm bare process take blocks of ``--block`` tasks in turn,
   seconds apart, ``--block-repeat`` passes; ratio of the summed times with a bootstrap interval.
   Whole runs scatter by more than the goal on a drifting VM; this is the number to quote.
+
+``--isolation`` measures only what a time limit per point costs (``point_timeout_s``: each point
+solved in a forked child of its worker, :mod:`study.isolation`): one warm 1-worker cluster takes
+blocks of ``--block`` tasks through the sweep's task loop alternately with and without a limit
+(the order reversed every other block, ``--block-repeat`` passes); ratio of the summed times to
+the last result, with a bootstrap interval, and the same in ms per task.
 
 Goals: efficiency >= 90 %, overhead < 5 %.  The machine (nproc, CPU model, load average) is printed:
 on a shared machine other jobs' load shows up as lost efficiency.
@@ -238,12 +245,23 @@ def _bare_server(settings, cpu, inbox, outbox):
         outbox.put(time.perf_counter() - t0)
 
 
+def _fresh_store(spec, path: Path) -> tuple:
+    """A new store for ``spec`` at ``path``: its writer and every task (smooth references first)."""
+    from study.store.writer import StoreWriter
+    from study.sweep import create_store_for, task_list
+
+    create_store_for(spec, path)
+    writer = StoreWriter(path)
+    smooth = np.arange(len(writer.smooth_table()["mu"]))
+    return writer, task_list(writer, np.arange(spec.n_points), smooth)
+
+
 def interleaved_overhead(spec, *, pin: bool, block: int, repeat: int) -> dict:
     """Per-point overhead with the bare runs and the sweep interleaved block by block.
 
     A warm 1-worker cluster and a warm bare process wait side by side (idle, so they do not
     disturb each other); blocks of ``block`` tasks run alternately on each, the order reversed
-    every other block, through the sweep's own task loop (:func:`study.sweep._execute`: sliding
+    every other block, through the sweep's own task loop (:func:`study.sweep.loop.execute`: sliding
     window, ``as_completed``, records, batched writes).  Block pairs are seconds apart, so the VM's
     drift (tens of seconds to minutes) cancels in their ratio.  A block's sweep time runs from its
     first submission to its last result received; the write that follows it, which a long sweep
@@ -253,8 +271,7 @@ def interleaved_overhead(spec, *, pin: bool, block: int, repeat: int) -> dict:
     import multiprocessing as mp
 
     from study.affinity import available_cpus, plan
-    from study.store.writer import StoreWriter
-    from study.sweep import _execute, close_client, create_store_for, start_client, task_list
+    from study.sweep import close_client, execute, start_client
 
     ctx = mp.get_context("spawn")
     cpu = plan(1, available_cpus())[0][0] if pin else None
@@ -270,12 +287,7 @@ def interleaved_overhead(spec, *, pin: bool, block: int, repeat: int) -> dict:
         assert outbox.get(timeout=300) == "ready"
         for rep in range(repeat):
             with tempfile.TemporaryDirectory() as tmp:
-                path = Path(tmp) / "i.zarr"
-                create_store_for(spec, path)
-                writer = StoreWriter(path)
-                tasks = task_list(
-                    writer, np.arange(spec.n_points), np.arange(len(writer.smooth_table()["mu"]))
-                )
+                writer, tasks = _fresh_store(spec, Path(tmp) / "i.zarr")
                 for b, k in enumerate(range(0, len(tasks), block)):
                     chunk = tasks[k : k + block]
                     scenes = [(x1, x2, m, dm) for _kind, _i, x1, x2, m, dm, _k in chunk]
@@ -285,7 +297,7 @@ def interleaved_overhead(spec, *, pin: bool, block: int, repeat: int) -> dict:
                             inbox.put(scenes)
                             times[arm] = outbox.get()
                         else:
-                            c = _execute(
+                            c = execute(
                                 writer, chunk, client, f"i{rep}", progress=False,
                                 callback=None, window=None,
                             )  # fmt: skip
@@ -311,6 +323,80 @@ def interleaved_overhead(spec, *, pin: bool, block: int, repeat: int) -> dict:
         "bare_s": bare.sum(),
         "sweep_s": sweep.sum(),
         "final_write_s": np.median(final),
+    }
+
+
+def _fork_cost(n: int) -> dict:
+    """In a worker: median seconds of one cheap point in the process itself and in a forked child
+    (:func:`study.workers.solve_point_isolated`), ``n`` alternating pairs."""
+    from study.workers import solve_point, solve_point_isolated
+
+    args = (0, 4.0, 0.05, 1.0, 1.0, {"refine": 0.5}, "fork-cost", "point")
+    solve_point_isolated(*args, timeout_s=600)  # warm
+    plain, iso = [], []
+    for k in range(n):
+        for arm in ("plain", "iso") if k % 2 == 0 else ("iso", "plain"):
+            t0 = time.perf_counter()
+            if arm == "plain":
+                solve_point(*args)
+                plain.append(time.perf_counter() - t0)
+            else:
+                solve_point_isolated(*args, timeout_s=600)
+                iso.append(time.perf_counter() - t0)
+    rss = 0
+    with open("/proc/self/status") as fh:
+        for line in fh:
+            if line.startswith("VmRSS:"):
+                rss = int(line.split()[1]) // 1024
+    d = np.array(iso) - np.array(plain)
+    return {"plain_s": float(np.median(plain)), "iso_s": float(np.median(iso)),
+            "diff_ms": 1e3 * float(np.median(d)), "q": 1e3 * np.percentile(d, [25, 75]),
+            "rss_mb": rss}  # fmt: skip
+
+
+def isolation_overhead(spec, *, block: int, repeat: int, limit_s: float = 3600.0) -> dict:
+    """What a time limit per point costs: blocks of tasks through the sweep's task loop on one
+    warm worker, alternately in the worker itself and in a forked child (``point_timeout_s``)."""
+    from study.sweep import close_client, execute, start_client
+    from study.sweep.loop import RunOptions
+
+    client, cluster = start_client(1)
+    pairs = []
+    try:
+        _warm(client)
+        # the fork's own cost, inside a warm worker process (its size is what a fork copies):
+        # one cheap point (~0.05 s) solved alternately in the worker and in a forked child
+        micro = client.submit(_fork_cost, 40, pure=False).result()
+        for rep in range(repeat):
+            with tempfile.TemporaryDirectory() as tmp:
+                writer, tasks = _fresh_store(spec, Path(tmp) / "i.zarr")
+                for b, k in enumerate(range(0, len(tasks), block)):
+                    chunk = tasks[k : k + block]
+                    times = {}
+                    arms = ("plain", "isolated") if (rep + b) % 2 == 0 else ("isolated", "plain")
+                    for arm in arms:
+                        opts = RunOptions(point_timeout_s=limit_s if arm == "isolated" else None)
+                        c = execute(
+                            writer, chunk, client, f"{arm}{rep}", progress=False, callback=None,
+                            window=None, options=opts,
+                        )  # fmt: skip
+                        times[arm] = c["last_result_s"]
+                    pairs.append((times["plain"], times["isolated"], len(chunk)))
+    finally:
+        close_client(client, cluster)
+    plain, iso, n = np.array(pairs).T
+    rng = np.random.default_rng(0)
+    idx = rng.integers(0, len(pairs), size=(4000, len(pairs)))
+    boot = iso[idx].sum(axis=1) / plain[idx].sum(axis=1) - 1
+    return {
+        "micro": micro,
+        "pairs": len(pairs),
+        "tasks": int(n.sum()),
+        "sum_ratio": iso.sum() / plain.sum() - 1,
+        "ci90": np.percentile(boot, [5, 95]),
+        "ms_per_task": 1e3 * (iso.sum() - plain.sum()) / n.sum(),
+        "plain_s": plain.sum(),
+        "isolated_s": iso.sum(),
     }
 
 
@@ -398,11 +484,28 @@ def main(argv=None) -> int:
     ap.add_argument(
         "--block-repeat", type=int, default=3, help="passes over the tasks, interleaved overhead"
     )
+    ap.add_argument(
+        "--isolation", action="store_true", help="only the cost of a time limit per point"
+    )
     args = ap.parse_args(argv)
     spec = reduced_demo(args.xi1_num)
     n_tasks = len(_task_scenes(spec))
     print(f"machine: {machine()}")
     print(f"spec: {spec.description}; {spec.n_points} points + smooth = {n_tasks} tasks")
+    if args.isolation:
+        r = isolation_overhead(spec, block=args.block, repeat=args.block_repeat)
+        print(f"time limit per point (a forked child serving them), 1 worker, blocks of {args.block} "
+              f"tasks ({r['pairs']} block pairs, {r['tasks']} tasks, {r['plain_s']:.1f} s in "
+              f"the worker, {r['isolated_s']:.1f} s isolated): {100 * r['sum_ratio']:+.1f} % "
+              f"(bootstrap 90 % interval {100 * r['ci90'][0]:+.1f} .. "
+              f"{100 * r['ci90'][1]:+.1f}), {r['ms_per_task']:+.1f} ms per task")  # fmt: skip
+        m = r["micro"]
+        print(f"  the child alone, in the warm worker (RSS {m['rss_mb']} MB), one point of "
+              f"{1e3 * m['plain_s']:.0f} ms, median of 40 alternating pairs: "
+              f"{m['diff_ms']:+.1f} ms per point (quartiles {m['q'][0]:+.1f} .. "
+              f"{m['q'][1]:+.1f})")  # fmt: skip
+        print(f"load average now: {os.getloadavg()[0]:.2f}")
+        return 0
     modes = {"off": [False], "on": [True], "both": [False, True]}[args.pin]
     reps: dict = {m: [] for m in modes}
     # Interleaved repetitions, the order reversed every other one: on a shared VM a CPU's speed
