@@ -219,9 +219,5 @@ def summary_line(quality: Mapping[str, Any] | None) -> str | None:
 
 def _first(items: list[str], n: int = 2) -> str:
     """The first ``n`` items, and how many more (``ripple fit`` prints them all)."""
-    more = (
-        f" (+{len(items) - n} more: ripple fit prints them all)"
-        if len(items) > n
-        else ""
-    )
+    more = f" (+{len(items) - n} more: ripple fit prints them all)" if len(items) > n else ""
     return "; ".join(items[:n]) + more
