@@ -1,8 +1,20 @@
-"""Shared fixtures."""
+"""Shared fixtures.
+
+Imported before any test module (and before the doctests of ``solver/``, collected after
+``tests/``): the thread variables are pinned here, before anything imports numpy or numba, so
+that numba reads one NUMBA_NUM_THREADS for the whole process.  Set later (by the first module that
+pins the environment), a doctest compiling a kernel afterwards saw 2 at numba's import and 1 at
+its threads' launch, and numba refused ("Cannot set NUMBA_NUM_THREADS to a different value once
+the threads have been launched").
+"""
 
 from __future__ import annotations
 
 import pytest
+
+from solver.threads import pin_environment
+
+pin_environment()
 
 
 @pytest.fixture(scope="session")

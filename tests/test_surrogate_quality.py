@@ -9,8 +9,8 @@ import sys
 
 import numpy as np
 import pytest
-
 from conftest import toy_dataset, toy_points
+
 from study.surrogate import fit_arrays, load
 from study.surrogate.quality import FAILED, assess, summary_line
 
