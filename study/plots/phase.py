@@ -246,7 +246,7 @@ def phase_figure(
         title += f"\nover Guduru's zero-range boundary (Δ_max = {guduru.delta_max:g})"
     poor = (model.quality or {}).get("verdict") == "poor"
     if poor:  # a poor fit says so on the figure too, not only on the command line
-        title += "\nWARNING: the surrogate's fit is poor (its own cross-validation): do not trust this map"
+        title += "\nWARNING: a poor fit (ripple fit's verdict): do not trust this map"
     fig.suptitle(title, color="firebrick" if poor else "black")
     right = 1.0 - 1.1 / width
     bottom, top = bottom_in / height, 1.0 - top_in / height
