@@ -166,6 +166,8 @@ from pathlib import Path
 import numpy as np
 from _common import machine  # sets OMP/OpenBLAS/MKL/numba threads to 1 unless set
 
+from study.surrogate.validation import WD_FLOOR  # W_d errors against max(W_d, WD_FLOOR)
+
 #: The boxes a benchmark can be run on (``--box``): the seed's corner (issue 17) and the JKR side
 #: (issue 25, the ``jkr`` preset's box).  Each: its bounds, which inputs are log-spaced (designs
 #: and held-out scenes alike), the grid (the preset's for ``jkr``), the Sobol size (equal runs),
@@ -187,9 +189,7 @@ BOXES = {
         "subgrid": {"xi1": [0, 2, 4], "xi2": [0, 2, 4], "mu": [0, 1, 2, 3]},
     },
 }
-BOX = BOXES["seed"]["bounds"]
 DELTA_MAX = 1.0
-WD_FLOOR = 0.005
 #: issue 17's goals (seed corner) and issue 25's (both boxes, the default fit); coverage is a band
 GOALS = {
     "fc_median": 0.005,

@@ -131,6 +131,8 @@ def test_four_runs_with_the_prior_write_a_file_that_loads(tmp_path):
     path = m.save(tmp_path / "tiny.json")
     back = load(path)  # the integrity check passes
     p, q = m.predict(4.0, 0.02, 1.2), back.predict(4.0, 0.02, 1.2)
+    # load refits each GP at its stored hyperparameters: the same numbers up to the factor's
+    # round-off (the format's stated 1e-10, docs/surrogate.md)
     np.testing.assert_allclose(q.pull_off_force, p.pull_off_force, rtol=1e-10)
     assert back.quality["verdict"] == "poor"
     assert max(v for k, v in m.validation["std_scale"].items() if k in m.gps) <= FAILED["std_scale"]

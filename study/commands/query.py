@@ -169,18 +169,22 @@ def _answer(model: dict, values: dict, si: bool) -> dict:
 
 
 def _answer_scene(model: dict, values: dict, si: bool) -> dict:
-    from study.surrogate import eval as ev
-
     if si:
         from study.surrogate.physical import si_record
 
         return si_record(model, values)
-    recs = ev.records(
-        ev.predict(model, *(values[k] for k in _XI), delta_max=values.get("delta_max"))
-    )
+    return _records(model, [values[k] for k in _XI], values.get("delta_max"))[0]
+
+
+def _records(model: dict, cols, delta_max) -> list[dict]:
+    """The evaluator's answers at the scenes ``cols`` (xi1, xi2, mu), with this command's
+    refusals: a delta_max outside the model's range, a number that is not finite."""
+    from study.surrogate import eval as ev
+
+    recs = ev.records(ev.predict(model, *cols, delta_max=delta_max))
     _refuse_outside_delta_max(model, recs)
     _refuse_not_finite(recs)
-    return recs[0]
+    return recs
 
 
 def _refuse_not_finite(recs: list[dict]) -> None:
@@ -264,9 +268,7 @@ def _batch_answers(model: dict, rows: list[tuple[int, dict]], si: bool) -> dict[
             try:
                 cols = [[v[k] for _, v in grp] for k in _XI]
                 dm = [v["delta_max"] for _, v in grp] if has_dm else None
-                recs = ev.records(ev.predict(model, *cols, delta_max=dm))
-                _refuse_outside_delta_max(model, recs)
-                _refuse_not_finite(recs)
+                recs = _records(model, cols, dm)
             except ValueError:
                 single = grp  # some row is refused: answer each on its own
             else:
@@ -374,9 +376,7 @@ def run(args: argparse.Namespace) -> int:
     model = ev.load(path)
     n = max(len(v) for v in given_lists)
     rep = [v if len(v) == n else v * n for v in given_lists]  # lists of 1 repeated
-    recs = ev.records(ev.predict(model, *rep[:3], delta_max=rep[3] if args.delta_max else None))
-    _refuse_outside_delta_max(model, recs)
-    _refuse_not_finite(recs)
+    recs = _records(model, rep[:3], rep[3] if args.delta_max else None)
     _warn_quality(model, machine=args.json)
     if args.json:
         qk = _quality_keys(model)

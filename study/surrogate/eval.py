@@ -79,7 +79,7 @@ __all__ = [
 #: Two-sided 95% normal quantile (Phi^-1(0.975)); the intervals are m -/+ Z95 sigma.
 Z95 = 1.959963984540054
 #: The model file's schema name and the format versions this reader (and study.surrogate.io)
-#: reads; the writer's version is study.surrogate.io.SCHEMA_VERSION.
+#: reads; the writer's version is SCHEMA_VERSION below (re-exported by study.surrogate.io).
 SCHEMA_NAME = "ripple-adhesion-surrogate"
 #: Version 3 adds the physics prior: ``latent mean = GP mean + prior.prior_mean`` (docs, "Prior").
 #: Version 4 allows a fourth input, ``delta_max`` (docs, "Inputs"), and a file without the W_d GP

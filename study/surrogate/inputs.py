@@ -180,7 +180,8 @@ def query_inputs(
         ``delta_max`` missing, not > 0, or unlike the study's; any input not finite (the message
         names the parameter and what is allowed).
     """
-    _physical(xi1, xi2, mu)
+    base = finite_inputs(xi1, xi2, mu)
+    _physical(base)
     if "delta_max" in names:
         if delta_max is None:
             raise ValueError(
@@ -191,7 +192,7 @@ def query_inputs(
         _positive_delta_max(cols[3])
         return cols, cols[3]
     if delta_max is None:
-        return finite_inputs(xi1, xi2, mu), None
+        return base, None
     cols = finite_inputs(xi1, xi2, mu, delta_max, names=(*INPUTS, "delta_max"))
     dm = _positive_delta_max(cols[3])
     if study_delta_max is None:
@@ -214,9 +215,9 @@ def query_inputs(
 PHYSICAL = {"xi1": (">= 0", lambda a: a >= 0), "mu": ("> 0", lambda a: a > 0)}
 
 
-def _physical(xi1, xi2, mu) -> None:
-    """Refuse a query outside :data:`PHYSICAL` (one line naming the input and its range)."""
-    cols = finite_inputs(xi1, xi2, mu)
+def _physical(cols: list[np.ndarray]) -> None:
+    """Refuse a query (the columns of :func:`finite_inputs`) outside :data:`PHYSICAL`, in one
+    line naming the input and its range."""
     for name, col in zip(INPUTS, cols, strict=True):
         if name in PHYSICAL:
             rule, ok = PHYSICAL[name]
