@@ -2,7 +2,12 @@
 axisymmetric solver on seed case A2 at equal pull-off error.
 
 Run: ``python benchmarks/bench_2d.py [--repeat 3] [--sizes 64 128 256] [--target 0.005]
-[--no-cycle]``.
+[--no-cycle] [--no-operator] [--straight-mu 1 2 3]``.
+
+Part 0 (issue 26): straight ripples (xi1 3.27, xi2 0.2) at each ``--straight-mu``: the 2D cycle
+on the automatic grid against the radial cycle of the same (xi1, xi2, mu), interleaved in this
+process; its grid, steps, FFT and CG counts, and F_c against the grid refined 2x and a domain
+1.5x larger.
 
 Part 1: for each grid ``n`` the time of ``FreeFFTOperator.apply`` (copy into the padded buffer,
 ``rfft2``, multiply by the kernel's transform, ``irfft2``, crop) against a bare
@@ -17,16 +22,18 @@ Threads (BLAS, numba, scipy.fft workers) pinned to 1.
 from __future__ import annotations
 
 import argparse
+import math
 import time
 
 import numpy as np
 import scipy.fft as sfft
 from _common import machine
 
-from solver.params import seed_case
+from solver.params import Scene, seed_case
 from solver.run import run_point
 from solver.settings import Settings
 from solver.substrate.fft2d import FreeFFTOperator
+from solver.surface import Scene2D
 
 
 def best(fn, repeat: int, inner: int) -> float:
@@ -99,15 +106,61 @@ def bench_cycle(target: float, repeat: int) -> None:
         print(f"a model does not reach F_c error {target:.2%} on these grids: {pick}")
 
 
+def _odd_at_least(x: float) -> int:
+    n = math.ceil(x)
+    return n if n % 2 else n + 1
+
+
+def bench_straight(mus, repeat: int) -> None:
+    """Straight ripples (xi1 3.27, xi2 0.2) on the automatic 2D grid against the radial cycle of
+    the same (xi1, xi2, mu) in this process, with F_c against the grid refined 2x and a 1.5x
+    larger domain (issue 26's goal: <= 15x at mu = 1, F_c within 0.5%)."""
+    print(
+        f"{'mu':>4} {'grid':>9} {'h':>6} {'steps':>5} {'FFTs':>6} {'CG':>6} {'radial s':>8} "
+        f"{'2d s':>7} {'ratio':>6} {'F_c':>8} {'err 2h':>8} {'err 1.5L':>8}"
+    )
+    for mu in mus:
+        scene = Scene(3.27, 0.2, mu)
+        s2 = Scene2D.waviness(scene)
+        run_point(scene, Settings())  # warm the radial path's numba kernels
+        t_rad, t_2d = np.inf, np.inf
+        for _ in range(repeat):  # interleaved: both see the same machine load
+            t_rad = min(t_rad, timed(scene, Settings(), 3)[0])
+            dt, r = timed(s2, Settings(), 1)
+            t_2d = min(t_2d, dt)
+        res = r.resolution
+        fine = run_point(s2, Settings(refine=2.0))
+        big = run_point(
+            s2, Settings(grid_h=res["grid_h"], grid_n=_odd_at_least(1.5 * res["grid_n"]))
+        )
+        err_h = r.pull_off_force / fine.pull_off_force - 1.0
+        err_l = r.pull_off_force / big.pull_off_force - 1.0
+        grid = f"{res['grid_n']}^2"
+        print(
+            f"{mu:>4g} {grid:>9} {res['grid_h']:>6.3f} {r.n_steps:>5} {res['n_fft']:>6} "
+            f"{res['n_cg']:>6} {t_rad:>8.3f} {t_2d:>7.2f} {t_2d / t_rad:>5.1f}x "
+            f"{r.pull_off_force:>8.5f} {err_h:>+8.2%} {err_l:>+8.2%}",
+            flush=True,
+        )
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--sizes", type=int, nargs="*", default=[64, 128, 256])
     ap.add_argument("--target", type=float, default=0.005, help="F_c error to compare at")
     ap.add_argument("--no-cycle", action="store_true")
+    ap.add_argument("--no-operator", action="store_true")
+    ap.add_argument(
+        "--straight-mu", type=float, nargs="*", default=[1.0],
+        help="mu of the straight-ripple rows (none: skip them)",
+    )  # fmt: skip
     args = ap.parse_args(argv)
     print(f"machine: {machine()}; BLAS/numba/FFT threads pinned to 1")
-    bench_operator(args.sizes, args.repeat)
+    if not args.no_operator:
+        bench_operator(args.sizes, args.repeat)
+    if args.straight_mu:
+        bench_straight(args.straight_mu, args.repeat)
     if not args.no_cycle:
         bench_cycle(args.target, args.repeat)
 

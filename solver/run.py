@@ -22,6 +22,7 @@ import time
 
 import numpy as np
 
+from solver.grid2d import path_steps
 from solver.params import Scene
 from solver.path.curve import equilibrium_curve
 from solver.path.follower import PathFollower
@@ -263,7 +264,7 @@ def _run_2d(scene2d: Scene2D, settings: Settings, reason: str, t0: float, progre
     scene = scene2d.scene
     wl, amp = scene2d.length_scales()
     grid = Grid2D.choose(scene, settings, wavelength=wl, amplitude=amp)
-    res = settings.resolve(scene)
+    res = path_steps(settings.resolve(scene), settings)
     auto = Settings(refine=settings.refine).resolve(scene)
     warnings = [*grid.warnings, *coarse_step_flags(res, auto)]
     if not scene2d.map_covers(0.5 * grid.side):
@@ -290,4 +291,5 @@ def _run_2d(scene2d: Scene2D, settings: Settings, reason: str, t0: float, progre
         out = PathFollower(system, sched, settings, res.d_min_step, progress=progress).run()
     resolution["n_fft"] = system.n_apply
     resolution["n_cg"] = system.n_cg
+    resolution["n_precond"] = getattr(system, "n_precond", 0)
     return assemble(scene, MODEL_2D, reason, out, sched, warnings, resolution, t0)

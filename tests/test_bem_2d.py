@@ -17,7 +17,8 @@ from solver.settings import Grid2D, Settings
 from solver.status import NotConverged
 from solver.substrate.fft2d import FreeFFTOperator, love_square
 from solver.surface import GAP_OFFSET, Scene2D
-from solver.system.system2d import System2D
+from solver.system import system2d
+from solver.system.system2d import LANCZOS_SETTLED, System2D
 from study.cli import main
 from study.failure_maps import contact_fraction_at_max
 
@@ -114,6 +115,32 @@ def test_preconditioned_cg_solves_the_hessian_system():
     assert np.max(np.abs(dq - stiff @ ref)) < 1e-7 * np.max(np.abs(stiff @ ref))
 
 
+def test_contact_preconditioner_solves_the_same_system_in_fewer_iterations(monkeypatch):
+    # A contact patch of stiff springs (w C_ii ~ 10 over a third of the cells, the rest weakly
+    # attractive) on a 16^2 grid: CG preconditioned with C_f plus the patch's springs (Woodbury)
+    # solves (S + W) du = b as the dense solve does, to the CG tolerance, in fewer iterations than
+    # C_f alone.  Measured: 9 against 38 iterations at rtol 1e-10 (60 stiff cells); the bound
+    # 0.5x leaves margin.
+    n = 16
+    s, stiff, w = _small_system(0.1, n=n, h=0.3)
+    xx, yy = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    patch = ((xx - 7.5) ** 2 + (yy - 7.5) ** 2 < 20.0).ravel()
+    w = np.where(patch, 10.0 / s._c_self, w)
+    b = np.random.default_rng(3).standard_normal(s.n)
+    ref = np.linalg.solve(stiff + np.diag(w), b)
+    counts = {}
+    for name, max_cells in (("contact", s.n), ("plain", 0)):
+        monkeypatch.setattr(system2d, "PRECOND_MAX_CELLS", max_cells)
+        fresh = System2D(s.op, s.g0)
+        du, dq, neg = fresh.solve(w, b, rtol=1e-10)
+        assert not neg
+        assert (fresh._pre is not None) == (name == "contact")
+        assert np.max(np.abs(du - ref)) < 1e-7 * np.max(np.abs(ref))
+        assert np.max(np.abs(dq - stiff @ du)) < 1e-7 * np.max(np.abs(stiff @ du))
+        counts[name] = fresh.n_cg
+    assert counts["contact"] < 0.5 * counts["plain"], counts
+
+
 def test_stability_checks_agree_with_dense_eigenvalues():
     # Lanczos on J = I + C_f W (S-inner product) gives the lowest eigenvalue of
     # (S + W) v = lambda S v; a negative one means an unstable state, and CG reports the
@@ -171,10 +198,12 @@ def test_newton_refuses_a_saddle_that_energy_descent_leaves():
             # NaN means the bound certified the state without Lanczos: then the bound must hold
             assert s.stable_by_bound(st.dp)
         else:
-            # Lanczos's value is the lowest eigenvalue of (S + W) v = lambda S v, i.e. of
-            # I + C_f W: equal to the dense one up to Lanczos's convergence (1e-6 relative)
+            # Lanczos's value is the lowest Ritz value of (S + W) v = lambda S v, i.e. of
+            # I + C_f W: an upper bound of the dense lowest eigenvalue (Rayleigh-Ritz), and the
+            # check stops once its residual bound is below LANCZOS_SETTLED of it, so it lies
+            # within a factor 1 / (1 - LANCZOS_SETTLED) of that eigenvalue.
             dense = np.linalg.eigvals(np.eye(s.n) + cf_dense @ np.diag(s.area * st.dp)).real.min()
-            assert st.min_eig == pytest.approx(dense, rel=1e-6)
+            assert dense * (1.0 - 1e-9) <= st.min_eig <= dense / (1.0 - LANCZOS_SETTLED)
     # Plain Newton from between the two branches meets the saddle's negative curvature and is
     # refused for that reason (CG's negative curvature, or Lanczos on the converged state), not
     # for running out of iterations or closing a gap.

@@ -22,6 +22,16 @@ application of ``C_f``.  The preconditioned operator ``C_f^(1/2) (S + W) C_f^(1/
 C_f^(1/2) W C_f^(1/2)`` is well conditioned (the cell-scale stiffness dominates ``W`` at short
 wavelengths, the contact's ``W`` at long ones), so CG takes tens of iterations, not ``O(n)``.
 
+In contact, the repulsive springs ``W_c`` of the contact cells are stiff against the half-space
+(``w C_ii`` up to ~10) and spread the spectrum: ~20 iterations per solve.  There the preconditioner
+is ``M = S + P^T W_c P`` (the stiffness plus the contact cells' springs), applied by Woodbury,
+``M^-1 = C_f - C_f P^T (W_c^-1 + C_cc)^-1 P C_f``, with a dense Cholesky factor on the contact
+cells (a few hundred) kept along the path while the contact set barely moves: 3x fewer
+iterations at two FFTs each.  The S-images stay exact (``S M^-1 r = r - P^T v``).  The Newton
+iteration stops on its update, or on the update's rate once within ``RATE_STOP_SPAN tol``
+(:func:`_remaining`), and the stability check's Lanczos starts from the last state's soft mode
+and stops once the lowest Ritz value's sign is settled.
+
 Stability
 ---------
 CG on ``S + W`` is valid exactly when ``S + W`` is positive definite, i.e. when the state is stable
@@ -56,6 +66,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.linalg import eigh_tridiagonal
+from scipy.linalg.lapack import dpotrf, dpotrs
 
 from solver.interaction.kernel import lj_all
 from solver.settings import Grid2D
@@ -65,6 +76,34 @@ from solver.surface import GAP_OFFSET, Scene2D, grid_gap
 from solver.system.descent import backtrack, step_limit
 from solver.system.far_field import FarField
 from solver.units import FORCE_PER_P
+
+#: The contact preconditioner (:meth:`System2D._contact_preconditioner`): cells whose spring
+#: ``w`` exceeds PRECOND_STIFF of their own stiffness ``1 / C_ii`` get it; at most
+#: PRECOND_MAX_CELLS of them (a dense factor of that size; beyond it C_f alone); rebuilt when the
+#: set has moved by more than PRECOND_REUSE of its cells.  Measured on straight ripples (3.27,
+#: 0.2, mu = 1, 47^2 cells): CG iterations per cycle 17384 -> 5618 at 0.1 (6631 at 1.0), each
+#: costing two FFTs instead of one; reuse at 0.05 halves the factorizations (130 -> 94).
+PRECOND_STIFF = 0.1
+PRECOND_MAX_CELLS = 1500
+PRECOND_REUSE = 0.05
+#: The acceptance check's Lanczos: at least LANCZOS_MIN_STEPS steps, then a convergence check
+#: every LANCZOS_CHECK_EVERY steps, stopping when the lowest Ritz pair's residual bound is below
+#: LANCZOS_SETTLED of its value.
+LANCZOS_MIN_STEPS = 8
+LANCZOS_CHECK_EVERY = 4
+LANCZOS_SETTLED = 0.1
+#: Newton may stop on the rate estimate (:func:`_remaining`) once its update is below this many tol.
+RATE_STOP_SPAN = 100.0
+
+
+def _remaining(res: float, prev: float) -> float:
+    """Error left after an update of size ``res`` that followed one of size ``prev``, when the
+    iteration converges linearly at the rate ``r = res / prev`` (inexact Newton: the CG's relative
+    tolerance sets ``r``): ``res r / (1 - r)``, the tail of the geometric series.  inf when the
+    updates do not shrink by at least 2x (no rate to trust yet)."""
+    if not res < 0.5 * prev:
+        return math.inf
+    return res * res / (prev - res)
 
 
 @dataclass
@@ -146,7 +185,7 @@ class System2D:
         op: FreeFFTOperator,
         g0: np.ndarray,
         far: FarField | None = None,
-        cg_rtol: float = 1e-4,
+        cg_rtol: float = 1e-3,
         cg_maxiter: int = 400,
         lanczos_steps: int = 24,
     ):
@@ -168,6 +207,10 @@ class System2D:
         self._noise = rng.standard_normal(self.n)
         self.n_apply = 0
         self.n_cg = 0
+        self.n_precond = 0
+        self._pre = None
+        self._soft_mode = None  # the last certified state's lowest mode (its S-image, unit norm)
+        self._c_self = float(op.kernel[0, 0])
 
     # --- pieces -------------------------------------------------------------------------------
     def displacement(self, x: np.ndarray) -> np.ndarray:
@@ -213,7 +256,8 @@ class System2D:
     def solve(
         self, w: np.ndarray, b: np.ndarray, shift: float = 0.0, rtol: float | None = None
     ) -> tuple[np.ndarray, np.ndarray, bool]:
-        """Solve ``((1 + shift) S + diag(w)) du = b`` by CG preconditioned with ``C_f``.
+        """Solve ``((1 + shift) S + diag(w)) du = b`` by CG preconditioned with ``C_f`` (plus the
+        contact cells' springs, :meth:`_contact_preconditioner`, where ``shift`` is 0).
 
         Returns
         -------
@@ -224,16 +268,17 @@ class System2D:
             definite); ``du`` is then the last iterate before it (a descent direction, Steihaug).
         """
         rtol = self.cg_rtol if rtol is None else rtol
+        pre = self._contact_preconditioner(w) if shift == 0.0 else None
         x = np.zeros(self.n)
         sx = np.zeros(self.n)
         r = b.copy()
-        z = self.displacement(r)
+        z, sz = self._precondition(r, pre)
         rz = float(r @ z)
         if rz <= 0.0:
             return x, sx, rz < 0.0
         stop = rtol**2 * rz
         p = z
-        sp = r.copy()
+        sp = sz
         c = 1.0 + shift
         for _ in range(self.cg_maxiter):
             self.n_cg += 1
@@ -245,22 +290,63 @@ class System2D:
             x += a * p
             sx += a * sp
             r -= a * ap
-            z = self.displacement(r)
+            z, sz = self._precondition(r, pre)
             rz_new = float(r @ z)
             if rz_new <= stop:
                 break
             beta = rz_new / rz
             rz = rz_new
             p = z + beta * p
-            sp = r + beta * sp
+            sp = sz + beta * sp
         return x, sx, False
+
+    def _precondition(self, r: np.ndarray, pre) -> tuple[np.ndarray, np.ndarray]:
+        """``z = M^-1 r`` and its S-image ``S z``.  Without ``pre``: ``M = S`` (``z = C_f r``,
+        ``S z = r``).  With ``pre = (cells, factor)``: ``M = S + P^T W_c P``, the stiffness plus
+        the contact cells' own springs, by Woodbury,
+        ``M^-1 = C_f - C_f P^T (W_c^-1 + C_cc)^-1 P C_f``, so ``S z = r - P^T v``."""
+        y = self.displacement(r)
+        if pre is None:
+            return y, r.copy()  # a copy: the caller updates r in place
+        cells, factor = pre
+        v = np.zeros(self.n)
+        v[cells] = dpotrs(factor, y[cells], lower=1)[0]
+        return y - self.displacement(v), r - v
+
+    def _contact_preconditioner(self, w: np.ndarray):
+        """The factor of ``W_c^-1 + C_cc`` on the cells whose spring ``w`` is stiff against the
+        cell's own compliance (``w C_ii > PRECOND_STIFF``), kept while that set is unchanged
+        (stale springs only slow CG a little; the preconditioner stays positive definite)."""
+        cells = np.flatnonzero(w * self._c_self > PRECOND_STIFF)
+        if cells.size == 0 or cells.size > PRECOND_MAX_CELLS:
+            return None
+        old = self._pre
+        if old is not None:
+            # Reuse while the stiff set moved by at most PRECOND_REUSE of its cells: cells that
+            # joined it are then preconditioned by C_f alone (a few CG iterations more), cells
+            # that left keep their old spring (M stays positive definite).
+            changed = np.setxor1d(old[0], cells, assume_unique=True).size
+            if changed <= PRECOND_REUSE * old[0].size:
+                return old
+        n, m = self.op.n, self.op.pad
+        ix, iy = np.divmod(cells, n)
+        dx = (ix[:, None] - ix[None, :]) % m
+        dy = (iy[:, None] - iy[None, :]) % m
+        ccc = self.op.kernel[dx, dy]
+        ccc[np.diag_indices_from(ccc)] += 1.0 / w[cells]
+        factor, info = dpotrf(ccc, lower=1, clean=0, overwrite_a=1)
+        if info != 0:  # W_c^-1 + C_cc is positive definite: only round-off can fail it
+            return None
+        self._pre = (cells, factor)
+        self.n_precond += 1
+        return self._pre
 
     def lowest_eigenvalue(self, dp: np.ndarray, steps: int | None = None) -> tuple[float, float]:
         """Smallest Ritz value of ``J = I + C_f W`` (and its residual bound) by Lanczos."""
         lam, resid, _v, _sv = self._lanczos(dp, steps)
         return lam, resid
 
-    def _lanczos(self, dp: np.ndarray, steps: int | None = None):
+    def _lanczos(self, dp: np.ndarray, steps: int | None = None, early: bool = False):
         """Lanczos on ``J``: lowest Ritz value, its residual bound, Ritz vector and its S-image.
 
         ``J`` is self-adjoint in the S-inner product ``<a, b> = a^T S b``; Lanczos vectors are
@@ -270,6 +356,10 @@ class System2D:
         k = min(self.lanczos_steps if steps is None else steps, self.n)
         w = self.area * dp
         r0 = w / max(float(np.linalg.norm(w)), 1e-300) + self._noise / math.sqrt(self.n)
+        if early and self._soft_mode is not None:
+            # The previous state's lowest mode: along a branch the soft mode changes slowly, so
+            # the Ritz value settles in a few steps.
+            r0 = r0 + self._soft_mode
         v = self.displacement(r0)
         sv = r0
         nrm = math.sqrt(float(v @ sv))
@@ -294,6 +384,12 @@ class System2D:
             beta_last = b
             if b <= 1e-12 * max(1.0, abs(a)):
                 break
+            if early and j + 1 >= LANCZOS_MIN_STEPS and (j + 1) % LANCZOS_CHECK_EVERY == 0:
+                # Its sign settled: the lowest Ritz pair's residual bound is below
+                # LANCZOS_SETTLED of the value (more steps only refine it).
+                th, yy = eigh_tridiagonal(np.array(alphas), np.array(betas[:j]))
+                if b * abs(yy[-1, 0]) < LANCZOS_SETTLED * abs(th[0]):
+                    break
             if j + 1 < k:
                 betas.append(b)
                 v, sv = wv / b, swv / b
@@ -323,7 +419,8 @@ class System2D:
         _p, dp, _ = self.law(h)
         if self.stable_by_bound(dp):
             return self.state(x, u, d, it, res, math.nan)
-        lam, _resid, v, sv = self._lanczos(dp)
+        lam, _resid, v, sv = self._lanczos(dp, early=True)
+        self._soft_mode = sv / max(float(np.linalg.norm(sv)), 1e-300)
         if not lam > 0.0:
             self._unstable_mode = (v, sv)
             raise NotConverged(
@@ -347,7 +444,7 @@ class System2D:
         """
         x = np.array(x0, float)
         u = self.displacement(x)
-        res = math.inf
+        res = prev = math.inf
         for it in range(1, max_iter + 1):
             h = self.gap(u, d)
             if h.min() <= 0.0:
@@ -361,8 +458,15 @@ class System2D:
             x = x + alpha * dq
             u = self.displacement(x)  # re-synchronize u = C_f q (no drift from the recurrences)
             res = float(np.max(np.abs(alpha * du)))
-            if alpha == 1.0 and res < tol:
+            # Converged: the update is below tol, or (within RATE_STOP_SPAN tol) the rate of the
+            # last two updates says that what is left is (one iteration fewer in most steps).
+            # Only that close: near a fold two updates can shrink by chance (measured: accepting
+            # from 1e-5 moved the force before a jump by 5e-4 and W_d by 1%).
+            if alpha == 1.0 and (
+                res < tol or (res < RATE_STOP_SPAN * tol and _remaining(res, prev) < tol)
+            ):
                 return self._accept(x, u, d, it, res)
+            prev = res if alpha == 1.0 else math.inf
         raise NotConverged(
             MAX_ITER, f"no convergence in {max_iter} Newton iterations (last update {res:.2e})"
         )
