@@ -92,6 +92,8 @@ PRECOND_REUSE = 0.05
 LANCZOS_MIN_STEPS = 8
 LANCZOS_CHECK_EVERY = 4
 LANCZOS_SETTLED = 0.1
+#: Relative CG tolerance of the path's tangent (the predictor).
+TANGENT_RTOL = 1e-3
 #: Newton may stop on the rate estimate (:func:`_remaining`) once its update is below this many tol.
 RATE_STOP_SPAN = 100.0
 
@@ -479,8 +481,10 @@ class System2D:
         """dq/dD along the branch through ``s``: (S + W) du/dD = -A P'(H), dq/dD = S du/dD."""
         if s._tangent is None:
             w = self.area * s.dp
-            # the predictor needs ~1e-6 relative; its error is corrected by Newton anyway
-            _du, dq, _neg = self.solve(w, -w, rtol=min(self.cg_rtol, 1e-6))
+            # The predictor's error is Newton's to correct: at TANGENT_RTOL 1e-3 instead of
+            # 1e-6 a straight-ripple cycle (3.27, 0.2, mu = 1) takes 8% fewer FFTs and its F_c
+            # moves by 1e-11.
+            _du, dq, _neg = self.solve(w, -w, rtol=TANGENT_RTOL)
             s._tangent = dq
         return s._tangent
 
