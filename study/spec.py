@@ -39,7 +39,6 @@ import itertools
 import json
 import math
 import tomllib
-import warnings
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -48,221 +47,48 @@ from typing import Any
 import numpy as np
 
 from solver.params import RANGES, Scene, check_value
+from study.spec_axis import Axis, Sample
+from study.spec_keys import (
+    AXES,
+    EXECUTION_KEYS,
+    EXTRA_AXES,
+    MAX_POINTS,
+    MAX_WORKER_LOSSES,
+    RANGE_KEYS,
+    RUN_KEYS,
+    SAMPLE_KEYS,
+    SAMPLE_METHODS,
+    SCALES,
+    TOP_KEYS,
+    check_point_timeout,
+    check_stiffness,
+    check_worker_losses,
+    refuse_unknown,
+)
 
-AXES: tuple[str, ...] = ("xi1", "xi2", "mu")
-#: Run parameters that may also be axes of a study (in this order after AXES in a point's columns).
-EXTRA_AXES: tuple[str, ...] = ("delta_max", "stiffness")
-SCALES: tuple[str, ...] = ("linear", "log")
-SAMPLE_METHODS: tuple[str, ...] = ("sobol", "lhs")
-TOP_KEYS: tuple[str, ...] = ("description", "axes", "sample", "run", "solver")
-RUN_KEYS: tuple[str, ...] = ("delta_max", "stiffness", "point_timeout_s", "max_worker_losses")
-#: ``[run]`` keys that say how the sweep runs, not what it computes: they stay out of the study's
-#: identity (:meth:`SweepSpec.canonical_json`), so a resume may change them (a larger time limit
-#: for ``--retry-failed``); each run's provenance record keeps the values it ran with.
-EXECUTION_KEYS: tuple[str, ...] = ("point_timeout_s", "max_worker_losses")
-#: Default ``[run] max_worker_losses``: a point whose worker process is lost this many times is
-#: stored as failed (code ``worker_lost``) instead of being rerun again.
-MAX_WORKER_LOSSES = 3
-SAMPLE_KEYS: tuple[str, ...] = ("method", "n", "seed")
-RANGE_KEYS: tuple[str, ...] = ("min", "max", "num", "scale")
-#: Largest number of points one spec may expand to (a typo guard, not a hard limit of the store).
-MAX_POINTS = 200_000
-
-
-def _refuse_unknown(where: str, given, known) -> None:
-    unknown = sorted(set(given) - set(known))
-    if unknown:
-        raise ValueError(f"{where}: unknown key(s) {unknown}; known keys: {list(known)}")
-
-
-def _check_axis_value(field_name: str, axis: str, value) -> float:
-    if isinstance(value, bool):  # bool is an int in Python; a typo here should not become 0/1
-        raise ValueError(f"{field_name} must be a number, got {value!r}")
-    if axis == "stiffness":
-        return check_stiffness(field_name, value)
-    lo, hi, lo_in, hi_in = RANGES[axis]
-    return check_value(field_name, value, lo, hi, lo_in, hi_in)
-
-
-def check_stiffness(field_name: str, value) -> float:
-    """The stage stiffness K as a float in ``[0, inf]`` (``inf``: displacement control, ``0``: load
-    control), or a ValueError naming ``field_name`` and that range."""
-    if isinstance(value, bool):
-        raise ValueError(f"{field_name} must be a number, got {value!r}")
-    try:
-        k = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{field_name} = {value!r} is not a number") from None
-    if math.isnan(k) or k < 0.0:
-        raise ValueError(f"{field_name} = {value!r} is outside [0, inf] (0: load control)")
-    return k
-
-
-def check_point_timeout(field_name: str, value) -> float | None:
-    """A point's time limit in seconds: None (no limit) or a finite number > 0, else a ValueError
-    naming ``field_name`` and that range."""
-    if value is None:
-        return None
-    if isinstance(value, bool):
-        raise ValueError(f"{field_name} must be a number of seconds, got {value!r}")
-    try:
-        t = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{field_name} = {value!r} is not a number of seconds") from None
-    if not (math.isfinite(t) and t > 0.0):
-        raise ValueError(
-            f"{field_name} = {value!r} is outside (0, inf) seconds (leave it out: none)"
-        )
-    return t
-
-
-def check_worker_losses(field_name: str, value) -> int:
-    """How many lost workers mark a point failed: an integer >= 1, else a ValueError naming
-    ``field_name`` and that range."""
-    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-        raise ValueError(f"{field_name} = {value!r} must be an integer >= 1")
-    return int(value)
-
-
-@dataclass(frozen=True)
-class Axis:
-    """One axis of a sweep.
-
-    Exactly one form: ``values`` (explicit list), ``min/max/num`` (a linear or log range), or
-    ``min/max`` without ``num`` (bounds for a quasi-random sample).
-    """
-
-    name: str
-    values: tuple[float, ...] | None = None
-    min: float | None = None
-    max: float | None = None
-    num: int | None = None
-    scale: str = "linear"
-
-    @property
-    def is_sampled(self) -> bool:
-        """True for bounds (sampled by ``[sample]``), False for a list or a range (grid axis)."""
-        return self.values is None and self.num is None
-
-    @classmethod
-    def parse(cls, name: str, raw: Any) -> Axis:
-        """Validate one ``[axes]`` entry: a number, a list, or a ``{min, max[, num][, scale]}`` table."""
-        where = f"axes.{name}"
-        if isinstance(raw, (int, float)) and not isinstance(raw, bool):
-            raw = [raw]
-        if isinstance(raw, (list, tuple)):
-            if not raw:
-                raise ValueError(f"{where} = [] is empty; give at least one value")
-            vals = tuple(_check_axis_value(f"{where}[{i}]", name, v) for i, v in enumerate(raw))
-            if len(set(vals)) != len(vals):
-                dup = sorted({v for v in vals if vals.count(v) > 1})
-                raise ValueError(f"{where} has duplicate values {dup}; each value once")
-            return cls(name=name, values=vals)
-        if not isinstance(raw, dict):
-            raise ValueError(
-                f"{where} = {raw!r} must be a list of values or a table {{min, max, num, scale}}"
-            )
-        _refuse_unknown(where, raw, RANGE_KEYS)
-        for key in ("min", "max"):
-            if key not in raw:
-                raise ValueError(f"{where}.{key} is missing; a range needs min and max")
-        lo = _check_axis_value(f"{where}.min", name, raw["min"])
-        hi = _check_axis_value(f"{where}.max", name, raw["max"])
-        if not (math.isfinite(lo) and math.isfinite(hi)):
-            raise ValueError(f"{where}: a range needs finite min and max (list inf as a value)")
-        if hi < lo:
-            raise ValueError(f"{where}.max = {hi:g} is below {where}.min = {lo:g}; need min <= max")
-        scale = raw.get("scale", "linear")
-        if scale not in SCALES:
-            raise ValueError(f"{where}.scale = {scale!r} is not allowed; allowed: {list(SCALES)}")
-        if scale == "log" and lo <= 0.0:
-            raise ValueError(
-                f"{where}.min = {lo:g} with scale = 'log': a log range needs min > 0 "
-                f"(allowed range of {name} is otherwise {_fmt(name)})"
-            )
-        num = raw.get("num")
-        if num is not None:
-            if isinstance(num, bool) or not isinstance(num, int) or not 1 <= num <= 10_000:
-                raise ValueError(f"{where}.num = {num!r} must be an integer in [1, 10000]")
-            if num == 1 and lo != hi:
-                raise ValueError(f"{where}.num = 1 needs min == max (got {lo:g} and {hi:g})")
-            if num > 1 and lo == hi:
-                raise ValueError(f"{where}: min == max = {lo:g} with num = {num}; use num = 1")
-        return cls(name=name, min=lo, max=hi, num=num, scale=scale)
-
-    def grid_values(self) -> np.ndarray:
-        """The values of a grid axis (a list or a range), in order."""
-        if self.values is not None:
-            return np.asarray(self.values, dtype=float)
-        if self.num is None:
-            raise ValueError(f"axes.{self.name} has bounds but no num: it needs a [sample] section")
-        if self.scale == "log":
-            return np.geomspace(self.min, self.max, self.num)
-        return np.linspace(self.min, self.max, self.num)
-
-    def from_unit(self, u: np.ndarray) -> np.ndarray:
-        """Map unit-cube coordinates to this axis' bounds (linear or log)."""
-        if self.scale == "log":
-            a, b = math.log(self.min), math.log(self.max)
-            return np.exp(a + u * (b - a))
-        return self.min + u * (self.max - self.min)
-
-    def to_dict(self):
-        if self.values is not None:
-            return [float(v) for v in self.values]
-        out = {"min": float(self.min), "max": float(self.max), "scale": self.scale}
-        if self.num is not None:
-            out["num"] = int(self.num)
-        return out
-
-
-def _fmt(name: str) -> str:
-    if name == "stiffness":
-        return "[0, inf]"
-    lo, hi, lo_in, hi_in = RANGES[name]
-    return f"{'[' if lo_in else '('}{lo:g}, {hi:g}{']' if hi_in else ')'}"
-
-
-@dataclass(frozen=True)
-class Sample:
-    """A quasi-random sample over the bounded axes: ``method`` in ``sobol``/``lhs``, ``n`` points."""
-
-    method: str
-    n: int
-    seed: int = 0
-
-    @classmethod
-    def parse(cls, raw: Any) -> Sample:
-        if not isinstance(raw, dict):
-            raise ValueError(f"sample = {raw!r} must be a table with keys {list(SAMPLE_KEYS)}")
-        _refuse_unknown("sample", raw, SAMPLE_KEYS)
-        method = raw.get("method", "sobol")
-        if method not in SAMPLE_METHODS:
-            raise ValueError(
-                f"sample.method = {method!r} is not allowed; allowed: {list(SAMPLE_METHODS)}"
-            )
-        n = raw.get("n")
-        if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_POINTS:
-            raise ValueError(f"sample.n = {n!r} must be an integer in [1, {MAX_POINTS}]")
-        seed = raw.get("seed", 0)
-        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-            raise ValueError(f"sample.seed = {seed!r} must be an integer >= 0")
-        return cls(method=method, n=n, seed=seed)
-
-    def unit(self, d: int) -> np.ndarray:
-        """``(n, d)`` points in the unit cube, deterministic given ``seed``."""
-        from scipy.stats import qmc
-
-        if self.method == "sobol":
-            engine = qmc.Sobol(d=d, scramble=True, seed=self.seed)
-            with warnings.catch_warnings():
-                # n need not be a power of 2 here; the balance warning is noise for a sweep.
-                warnings.filterwarnings("ignore", message=".*balance properties.*")
-                return engine.random(self.n)
-        return qmc.LatinHypercube(d=d, seed=self.seed).random(self.n)
-
-    def to_dict(self) -> dict:
-        return {"method": self.method, "n": int(self.n), "seed": int(self.seed)}
+# (the spec's vocabulary and its axes live beside it; imported from here as before)
+__all__ = [
+    "AXES",
+    "EXECUTION_KEYS",
+    "EXTRA_AXES",
+    "MAX_POINTS",
+    "MAX_WORKER_LOSSES",
+    "RANGE_KEYS",
+    "RUN_KEYS",
+    "SAMPLE_KEYS",
+    "SAMPLE_METHODS",
+    "SCALES",
+    "TOP_KEYS",
+    "Axis",
+    "Sample",
+    "SweepSpec",
+    "as_spec",
+    "check_point_timeout",
+    "check_stiffness",
+    "check_worker_losses",
+    "load_preset",
+    "preset_names",
+]
 
 
 @dataclass(frozen=True)
@@ -293,7 +119,7 @@ class SweepSpec:
     def __post_init__(self):
         if not isinstance(self.axes, dict):
             raise ValueError(f"axes = {self.axes!r} must be a table naming {list(AXES)}")
-        _refuse_unknown("axes", self.axes, AXES + EXTRA_AXES)
+        refuse_unknown("axes", self.axes, AXES + EXTRA_AXES)
         missing = [a for a in AXES if a not in self.axes]
         if missing:
             raise ValueError(f"axes: missing {missing}; every sweep names {list(AXES)}")
@@ -378,13 +204,13 @@ class SweepSpec:
         """From the TOML-shaped dict (``axes``, optional ``sample``, ``run``, ``solver``)."""
         if not isinstance(d, dict):
             raise ValueError(f"a sweep spec must be a table, got {type(d).__name__}")
-        _refuse_unknown("spec", d, TOP_KEYS)
+        refuse_unknown("spec", d, TOP_KEYS)
         if "axes" not in d:
             raise ValueError("spec: missing [axes]; every sweep names xi1, xi2 and mu")
         run = d.get("run", {})
         if not isinstance(run, dict):
             raise ValueError(f"run = {run!r} must be a table with keys {list(RUN_KEYS)}")
-        _refuse_unknown("run", run, RUN_KEYS)
+        refuse_unknown("run", run, RUN_KEYS)
         return cls(
             axes=dict(d["axes"]) if isinstance(d["axes"], dict) else d["axes"],
             sample=d.get("sample"),

@@ -1,0 +1,86 @@
+"""The keys of a sweep spec and the checks of its run values: one home for the spec's vocabulary.
+
+Units contract: as :mod:`study.spec` (axes dimensionless, ``point_timeout_s`` in seconds, the stage
+stiffness K in ``3 pi R w / (c_r^2 / R)``).  The checks raise a ValueError naming the field, its
+value and the allowed range.
+"""
+
+from __future__ import annotations
+
+import math
+
+from solver.params import RANGES, check_value
+
+AXES: tuple[str, ...] = ("xi1", "xi2", "mu")
+#: Run parameters that may also be axes of a study (in this order after AXES in a point's columns).
+EXTRA_AXES: tuple[str, ...] = ("delta_max", "stiffness")
+SCALES: tuple[str, ...] = ("linear", "log")
+SAMPLE_METHODS: tuple[str, ...] = ("sobol", "lhs")
+TOP_KEYS: tuple[str, ...] = ("description", "axes", "sample", "run", "solver")
+RUN_KEYS: tuple[str, ...] = ("delta_max", "stiffness", "point_timeout_s", "max_worker_losses")
+#: ``[run]`` keys that say how the sweep runs, not what it computes: they stay out of the study's
+#: identity (:meth:`SweepSpec.canonical_json`), so a resume may change them (a larger time limit
+#: for ``--retry-failed``); each run's provenance record keeps the values it ran with.
+EXECUTION_KEYS: tuple[str, ...] = ("point_timeout_s", "max_worker_losses")
+#: Default ``[run] max_worker_losses``: a point whose worker process is lost this many times is
+#: stored as failed (code ``worker_lost``) instead of being rerun again.
+MAX_WORKER_LOSSES = 3
+SAMPLE_KEYS: tuple[str, ...] = ("method", "n", "seed")
+RANGE_KEYS: tuple[str, ...] = ("min", "max", "num", "scale")
+#: Largest number of points one spec may expand to (a typo guard, not a hard limit of the store).
+MAX_POINTS = 200_000
+
+
+def refuse_unknown(where: str, given, known) -> None:
+    unknown = sorted(set(given) - set(known))
+    if unknown:
+        raise ValueError(f"{where}: unknown key(s) {unknown}; known keys: {list(known)}")
+
+
+def check_axis_value(field_name: str, axis: str, value) -> float:
+    if isinstance(value, bool):  # bool is an int in Python; a typo here should not become 0/1
+        raise ValueError(f"{field_name} must be a number, got {value!r}")
+    if axis == "stiffness":
+        return check_stiffness(field_name, value)
+    lo, hi, lo_in, hi_in = RANGES[axis]
+    return check_value(field_name, value, lo, hi, lo_in, hi_in)
+
+
+def check_stiffness(field_name: str, value) -> float:
+    """The stage stiffness K as a float in ``[0, inf]`` (``inf``: displacement control, ``0``: load
+    control), or a ValueError naming ``field_name`` and that range."""
+    if isinstance(value, bool):
+        raise ValueError(f"{field_name} must be a number, got {value!r}")
+    try:
+        k = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{field_name} = {value!r} is not a number") from None
+    if math.isnan(k) or k < 0.0:
+        raise ValueError(f"{field_name} = {value!r} is outside [0, inf] (0: load control)")
+    return k
+
+
+def check_point_timeout(field_name: str, value) -> float | None:
+    """A point's time limit in seconds: None (no limit) or a finite number > 0, else a ValueError
+    naming ``field_name`` and that range."""
+    if value is None:
+        return None
+    if isinstance(value, bool):
+        raise ValueError(f"{field_name} must be a number of seconds, got {value!r}")
+    try:
+        t = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{field_name} = {value!r} is not a number of seconds") from None
+    if not (math.isfinite(t) and t > 0.0):
+        raise ValueError(
+            f"{field_name} = {value!r} is outside (0, inf) seconds (leave it out: none)"
+        )
+    return t
+
+
+def check_worker_losses(field_name: str, value) -> int:
+    """How many lost workers mark a point failed: an integer >= 1, else a ValueError naming
+    ``field_name`` and that range."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise ValueError(f"{field_name} = {value!r} must be an integer >= 1")
+    return int(value)
