@@ -6,7 +6,9 @@
   for stores and model files alike.
 * :mod:`study.store.signals`: Ctrl-C held back during a write.
 * :mod:`study.store.writer`: :func:`create_store`, :class:`StoreWriter` (the one writer: data
-  first, status last), :func:`consolidate` (the consolidated metadata written when a sweep ends).
+  first, status last), :func:`upgrade` (a schema-2 store to schema 3).
+* :mod:`study.store.consolidated`: :func:`consolidate` (the consolidated metadata written when a
+  sweep ends), :func:`drop_consolidated`, :func:`consolidated_on_exit`.
 * :mod:`study.store.smooth`: the smooth-sphere columns at each point's mu and the ratio.
 * :mod:`study.store.reader`: :func:`open_store` (the xarray view of a status snapshot),
   :func:`store_summary`.
@@ -59,17 +61,8 @@ _EXPORTS = {
     ),
     **dict.fromkeys(("now_iso", "provenance", "versions"), "provenance"),
     "defer_sigint": "signals",
-    **dict.fromkeys(
-        (
-            "StoreWriter",
-            "consolidate",
-            "consolidated_on_exit",
-            "create_store",
-            "drop_consolidated",
-            "upgrade",
-        ),
-        "writer",
-    ),
+    **dict.fromkeys(("StoreWriter", "create_store", "upgrade"), "writer"),
+    **dict.fromkeys(("consolidate", "consolidated_on_exit", "drop_consolidated"), "consolidated"),
     **dict.fromkeys(("derived_columns", "smooth_interpolate"), "smooth"),
     **dict.fromkeys(("is_pure_grid", "open_store", "store_summary"), "reader"),
 }

@@ -1,4 +1,4 @@
-"""The one writer of a study store: creating it, writing records, growing it, consolidating it.
+"""The one writer of a study store: creating it, writing records, growing it, upgrading it.
 
 Units contract: records carry the solver's units (see :mod:`study.store.schema`: forces in
 3 pi R w, approach in c_r^2 / R, energies in 3 pi w c_r^2, scene axes dimensionless) and are stored
@@ -7,25 +7,22 @@ as they come.
 Only one process (the sweep's client, holding the store's writer lease, :mod:`study.store.lease`)
 writes, and it writes a point's data first and its ``status`` last, so a point marked done is
 always complete; Ctrl-C is held back during each write (:func:`study.store.signals.defer_sigint`).
-When a sweep finishes or stops, :func:`consolidate` writes the consolidated metadata plain
-``xarray.open_zarr`` reads; the first write of the next writer (:class:`StoreWriter`) removes it
-again, since it goes stale with the first resize.
+When a sweep finishes or stops, :func:`~study.store.consolidated.consolidate` writes the
+consolidated metadata plain ``xarray.open_zarr`` reads; the first write of the next writer
+(:class:`StoreWriter`) removes it again, since it goes stale with the first resize.
 """
 
 from __future__ import annotations
 
-import contextlib
-import errno
 import json
 import math
-import os
-import warnings
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from study.store.consolidated import consolidate, consolidated_on_exit, drop_consolidated
 from study.store.provenance import now_iso, provenance
 from study.store.schema import (
     BRANCHES,
@@ -55,6 +52,16 @@ from study.store.schema import (
 )
 from study.store.signals import defer_sigint
 from study.store.smooth import derived_columns
+
+# (the consolidated metadata has its own module; its functions are importable from here as before)
+__all__ = [
+    "StoreWriter",
+    "consolidate",
+    "consolidated_on_exit",
+    "create_store",
+    "drop_consolidated",
+    "upgrade",
+]
 
 
 def _arr(group, name, shape, chunks, dtype, fill, dims, attrs=None):
@@ -450,89 +457,3 @@ def upgrade(root) -> None:
         if "smooth_code" not in root:
             _arr(root, "smooth_code", (m,), (SMOOTH_CHUNK,), str, "", ["smooth"])
         root.attrs["schema_version"] = SCHEMA_VERSION  # last: the arrays are there
-
-
-# --- consolidated metadata ------------------------------------------------------------------------
-
-#: zarr warns on every consolidation that v3 consolidated metadata is not in the Zarr spec yet
-#: (zarr-python and xarray read it; other implementations may ignore it and read the arrays).
-_NOT_IN_SPEC = "Consolidated metadata is currently not part"
-
-
-def consolidate(path: str | Path, lease: Any = None) -> None:
-    """Write the store's consolidated metadata, so that plain ``xarray.open_zarr`` opens it as it
-    is now, without the warning about a store that has none.
-
-    Run when a sweep finishes or stops (:func:`consolidated_on_exit`).  The copy is valid until
-    the next writer opens the store (:class:`StoreWriter` removes it).
-
-    Parameters
-    ----------
-    path : str or Path
-        The store.
-    lease : study.store.lease.Lease, optional
-        The writer lease held by the caller; checked first (a lost lease writes nothing).
-
-    Raises
-    ------
-    study.store.lease.LeaseLost
-        The lease was taken over.
-    ValueError
-        Not a store of this schema version (left as it is).
-    """
-    import zarr
-
-    if lease is not None:
-        lease.check()
-    open_group(path)  # ours, of this schema: another store is left alone
-    with defer_sigint(), warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message=_NOT_IN_SPEC, category=UserWarning)
-        zarr.consolidate_metadata(str(path))
-
-
-def drop_consolidated(path: str | Path) -> None:
-    """Remove the consolidated metadata from the root's ``zarr.json`` (a no-op if there is none).
-
-    Edited directly, as the file it is (a temporary file renamed into place, so a reader sees the
-    old or the new document, never half of one): zarr-python has no call that removes it, and
-    rewriting the group's attributes drops it only as a side effect of how zarr 3.1 serialises.
-    """
-    meta = Path(path) / "zarr.json"
-    doc = json.loads(meta.read_text(encoding="utf-8"))
-    if doc.get("consolidated_metadata") is None:
-        return
-    doc.pop("consolidated_metadata")
-    tmp = meta.with_name(f".zarr.json.{os.getpid()}.tmp")
-    with defer_sigint():
-        tmp.write_text(json.dumps(doc, indent=2), encoding="utf-8")
-        os.replace(tmp, meta)
-
-
-@contextlib.contextmanager
-def consolidated_on_exit(path: str | Path, lease: Any = None) -> Iterator[None]:
-    """Consolidate the store's metadata when the block ends, however it ends.
-
-    On a clean end a failure to consolidate raises.  While an exception (Ctrl-C, a failed run, a
-    lost lease, a full disk) is on its way out it is not replaced: a lost lease writes nothing, a
-    store that is not one of ours (another schema version, refused) is left alone, a full disk
-    stays quiet (the sweep's stop says so) and any other failure to consolidate only warns.  A
-    store that does not exist (yet) is skipped.
-    """
-    try:
-        yield
-    except BaseException:
-        if Path(path).exists() and (lease is None or not lease.lost):
-            try:
-                consolidate(path, lease)
-            except ValueError:  # not a store of this schema: the refusal is the message
-                pass
-            except Exception as exc:  # the original error is the one to see
-                full = isinstance(exc, OSError) and exc.errno in (errno.ENOSPC, errno.EDQUOT)
-                if not full:  # (a full disk: the sweep's stop already says so)
-                    warnings.warn(
-                        f"{path}: consolidated metadata not written ({exc})", RuntimeWarning, 2
-                    )
-        raise
-    else:
-        if Path(path).exists():
-            consolidate(path, lease)
