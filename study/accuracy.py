@@ -45,11 +45,9 @@ from solver.threads import pin_environment, single_thread
 
 pin_environment()
 
-import csv  # noqa: E402
 import math  # noqa: E402
 import time  # noqa: E402
 from collections.abc import Callable, Sequence  # noqa: E402
-from dataclasses import asdict, dataclass, field, fields  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
@@ -59,25 +57,41 @@ from solver.reference import analytic_cycle  # noqa: E402
 from solver.result import Result  # noqa: E402
 from solver.run import run_point  # noqa: E402
 from solver.settings import Settings  # noqa: E402
+from study.accuracy_table import (  # noqa: E402
+    CSV_FIELDS,
+    MODEL_LABELS,
+    MODELS,
+    REFERENCE_REFINE,
+    BenchResult,
+    Row,
+    aggregate,
+    format_table,
+    read_csv,
+    resolution_order,
+    write_csv,
+)
 
+# (the bench's rows and their output live in study.accuracy_table; importable from here as before)
 __all__ = [
     "AXISYM_LADDER",
+    "CSV_FIELDS",
     "DSTEP_LADDER",
+    "ERROR_FLOOR",
     "FFT2D_LADDER",
+    "MODELS",
+    "MODEL_LABELS",
     "REFERENCE_REFINE",
     "BenchResult",
     "Row",
+    "aggregate",
     "bench_scenes",
     "format_table",
     "read_csv",
+    "resolution_order",
     "run_bench",
     "write_csv",
 ]
 
-#: The reference: the axisymmetric BEM refined 2x in every automatic choice.  The convergence
-#: study (benchmarks/convergence.py) puts refine 1 within 0.2% (F_c) / 1% (W_d) of it, so errors
-#: down to ~1e-3 are meaningful; below that the chart shows the reference's own noise.
-REFERENCE_REFINE = 2.0
 #: Rungs of the axisymmetric BEM (``Settings(refine=r)``).
 AXISYM_LADDER: tuple[float, ...] = (0.35, 0.5, 0.7, 1.0, 1.4)
 AXISYM_LADDER_SMALL: tuple[float, ...] = (0.35, 0.5, 0.7, 1.0)
@@ -97,15 +111,6 @@ FFT2D_SCENES_SMALL: tuple[str, ...] = ("smooth-mu1", "A2")
 ERROR_FLOOR = 1e-6
 #: Timings of sub-millisecond models are the best of this many calls.
 FAST_REPEATS = 5
-
-MODELS = ("guduru", "axisym", "axisym-dD", "fft2d", "surrogate")
-MODEL_LABELS = {
-    "guduru": "Guduru analytic (JKR limit, full contact)",
-    "axisym": "axisym BEM, refine ladder",
-    "axisym-dD": "axisym BEM, D-step ladder",
-    "fft2d": "2D FFT BEM, grid ladder",
-    "surrogate": "GP surrogate (held-out scenes)",
-}
 
 
 def bench_scenes(small: bool = False) -> dict[str, Scene]:
@@ -132,50 +137,6 @@ def bench_scenes(small: bool = False) -> dict[str, Scene]:
     if small:
         return {k: scenes[k] for k in ("smooth-mu1", "A2", "A4", "S")}
     return scenes
-
-
-@dataclass
-class Row:
-    """One (model, rung, scene) of the bench; see the module docstring for units."""
-
-    model: str
-    rung: str
-    rung_value: float
-    scene: str
-    xi1: float
-    xi2: float
-    mu: float
-    pull_off_force: float
-    dissipated_energy: float
-    ref_pull_off_force: float
-    ref_dissipated_energy: float
-    err_pull_off_force: float
-    err_dissipated_energy: float
-    wall_time_s: float
-    cpu_time_s: float = math.nan
-    status: str = "ok"
-    n_nodes: int = 0
-    valid: str = ""
-    note: str = ""
-
-    def to_dict(self) -> dict:
-        return asdict(self)
-
-
-@dataclass
-class BenchResult:
-    """Rows of the bench, the reference runs, and the models skipped (model -> reason)."""
-
-    rows: list[Row]
-    references: dict[str, Result]
-    skipped: dict[str, str] = field(default_factory=dict)
-    wall_time_s: float = math.nan
-    #: Scenes a model could not be asked about, and why (e.g. the smooth sphere, xi1 = 0, on a
-    #: surrogate with log10 xi1).
-    notes: list[str] = field(default_factory=list)
-
-    def models(self) -> list[str]:
-        return [m for m in MODELS if any(r.model == m for r in self.rows)]
 
 
 def _rel(value: float, ref: float) -> float:
@@ -475,77 +436,3 @@ def run_bench(
     for n in notes:
         say(n)
     return BenchResult(rows, refs, skipped, time.perf_counter() - t_all, notes)
-
-
-# --- output -------------------------------------------------------------------------------------
-
-CSV_FIELDS = [f.name for f in fields(Row)]
-
-
-def write_csv(rows: Sequence[Row], path: str | Path) -> Path:
-    """One line per (model, rung, scene); NaN written as empty."""
-    path = Path(path)
-    with path.open("w", newline="", encoding="utf-8") as fh:
-        w = csv.DictWriter(fh, fieldnames=CSV_FIELDS)
-        w.writeheader()
-        for r in rows:
-            d = r.to_dict()
-            for k, v in d.items():
-                if isinstance(v, float):
-                    d[k] = "" if not math.isfinite(v) else f"{v:.8g}"
-            w.writerow(d)
-    return path
-
-
-def read_csv(path: str | Path) -> list[dict]:
-    """Rows of :func:`write_csv` as dicts (numbers as floats, empty as NaN)."""
-    out = []
-    num = {f.name for f in fields(Row) if f.type in ("float", "int")}
-    with Path(path).open(newline="", encoding="utf-8") as fh:
-        for d in csv.DictReader(fh):
-            out.append({k: (float(v) if v else math.nan) if k in num else v for k, v in d.items()})
-    return out
-
-
-def resolution_order(model: str, rung_value: float) -> float:
-    """Sort key of a rung from coarse to fine (the D-step ladder's factor scales the step up)."""
-    return 1.0 / rung_value if model == "axisym-dD" else rung_value
-
-
-def aggregate(rows: Sequence[Row]) -> list[dict]:
-    """Per (model, rung): mean wall time per scene, and the median and worst relative errors."""
-    out = []
-    keys = list(dict.fromkeys((r.model, r.rung) for r in rows))
-    for model, rung in keys:
-        sel = [r for r in rows if r.model == model and r.rung == rung]
-        d = {"model": model, "rung": rung, "rung_value": sel[0].rung_value, "n": len(sel)}
-        d["wall_time_s"] = float(np.mean([r.wall_time_s for r in sel]))
-        for q in ("err_pull_off_force", "err_dissipated_energy"):
-            v = np.array([getattr(r, q) for r in sel], dtype=float)
-            v = v[np.isfinite(v)]
-            d[q + "_median"] = float(np.median(v)) if v.size else math.nan
-            d[q + "_max"] = float(np.max(v)) if v.size else math.nan
-        out.append(d)
-    return out
-
-
-def format_table(bench: BenchResult) -> str:
-    """The aggregated table (one line per model and rung) plus the skipped models."""
-    lines = [
-        f"{'model':<10} {'rung':<14} {'scenes':>6} {'s/scene':>9} {'F_c err med':>11} "
-        f"{'F_c err max':>11} {'W_d err med':>11} {'W_d err max':>11}"
-    ]
-    for d in aggregate(bench.rows):
-        lines.append(
-            f"{d['model']:<10} {d['rung']:<14} {d['n']:>6d} {d['wall_time_s']:>9.3g} "
-            f"{d['err_pull_off_force_median']:>11.3g} {d['err_pull_off_force_max']:>11.3g} "
-            f"{d['err_dissipated_energy_median']:>11.3g} {d['err_dissipated_energy_max']:>11.3g}"
-        )
-    for m, why in bench.skipped.items():
-        lines.append(f"{m}: skipped: {why}")
-    lines += bench.notes
-    lines.append(
-        f"(errors relative to the axisym BEM at refine {REFERENCE_REFINE:g}; F_c in 3 pi R w, "
-        "W_d in 3 pi w c_r^2; one thread)"
-    )
-    return "\n".join(lines)
