@@ -57,7 +57,10 @@ def test_file_is_plain_json_with_whitelisted_kernels(toy_model_file):
 
 
 def test_numpy_evaluator_equals_sklearn(toy_model, toy_model_file):
-    assert "sklearn" not in open(surrogate_eval.__file__).read().replace("scikit-learn", "")
+    from study.surrogate import eval_kernels
+
+    for module in (surrogate_eval, eval_kernels):  # the evaluator and its kernel tree
+        assert "sklearn" not in open(module.__file__).read().replace("scikit-learn", "")
     mdl = surrogate_eval.load_json(toy_model_file)
     pts = query_points(seed=11, pad=0.2)
     ref = toy_model.predict(*pts)

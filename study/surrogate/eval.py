@@ -21,7 +21,8 @@ physics prior's mean, :mod:`study.surrogate.prior`; version 4 a fourth input, ``
 the study's preload varies: one more column of ``u`` and of ``X_train``, nothing else changes).  The inverse
 target transforms are the table of :mod:`study.surrogate.transforms` and the smooth-sphere
 reference the rule of :mod:`study.smooth_reference`, both numpy only, the same ones the fit uses;
-importing this module imports neither scikit-learn nor scipy.
+importing this module imports neither scikit-learn nor scipy.  The kernel tree ``k`` is evaluated
+in :mod:`study.surrogate.eval_kernels` (its functions importable from here as well).
 
 Units contract: inputs ``xi1``, ``xi2``, ``mu`` are dimensionless (Guduru units), ``delta_max``
 (the optional fourth) in c_r^2 / R; the pull-off
@@ -47,6 +48,7 @@ import numpy as np
 
 from study import smooth_reference
 from study.surrogate import prior, transforms
+from study.surrogate.eval_kernels import kernel_auto, kernel_cross, kernel_diag
 from study.surrogate.inputs import BOX_TOL, input_names, query_inputs
 
 __all__ = [
@@ -137,52 +139,6 @@ def to_unit_cube(model: dict, xi1, xi2, mu, *more) -> np.ndarray:
     return np.stack(u, axis=1)
 
 
-def _matern_or_rbf(node: dict, u: np.ndarray, U: np.ndarray) -> np.ndarray:
-    ls = np.broadcast_to(np.asarray(node["length_scale"], dtype=float), (u.shape[1],))
-    # Scaled Euclidean distance, the same for every stationary kernel in the whitelist; summed one
-    # input at a time so that memory stays (queries x training points).
-    d2 = np.zeros((len(u), len(U)))
-    for j in range(u.shape[1]):
-        d2 += ((u[:, j, None] - U[None, :, j]) / ls[j]) ** 2
-    d = np.sqrt(d2)
-    if node["class"] == "RBF":
-        return np.exp(-0.5 * d**2)
-    nu = float(node["nu"])
-    if nu == 0.5:
-        return np.exp(-d)
-    if nu == 1.5:
-        a = math.sqrt(3.0) * d
-        return (1.0 + a) * np.exp(-a)
-    if nu == 2.5:
-        a = math.sqrt(5.0) * d
-        return (1.0 + a + a**2 / 3.0) * np.exp(-a)
-    if math.isinf(nu):
-        return np.exp(-0.5 * d**2)
-    raise ValueError(f"Matern nu = {nu} is not supported by the reference evaluator")
-
-
-def kernel_cross(node: dict, u: np.ndarray, U: np.ndarray) -> np.ndarray:
-    """Cross-covariance ``k(u, U)`` of the stored kernel tree, shape ``(len(u), len(U))``."""
-    cls = node["class"]
-    if cls == "Sum":
-        return kernel_cross(node["k1"], u, U) + kernel_cross(node["k2"], u, U)
-    if cls == "Product":
-        return kernel_cross(node["k1"], u, U) * kernel_cross(node["k2"], u, U)
-    if cls == "ConstantKernel":
-        return np.full((len(u), len(U)), float(node["constant_value"]))
-    if cls == "WhiteKernel":
-        # White noise is uncorrelated between a query and the training points: it adds nothing to
-        # the cross-covariance (scikit-learn's convention for k(X, Y) with Y given).
-        return np.zeros((len(u), len(U)))
-    if cls in ("Matern", "RBF"):
-        return _matern_or_rbf(node, u, U)
-    if cls == "LinearFactor":
-        # (u_d - zero)(U_d - zero): the regime GP's factor that vanishes at xi2 = 0 (version 2)
-        d, z = int(node["dim"]), float(node["zero"])
-        return np.outer(u[:, d] - z, U[:, d] - z)
-    raise ValueError(f"kernel class {cls!r} is not in the whitelist")
-
-
 def latent_mean(model: dict, target: str, u: np.ndarray) -> np.ndarray:
     """Posterior mean of one target's GP in its transformed space at unit-cube inputs ``u``."""
     gp = model["targets"][target]
@@ -217,40 +173,6 @@ def mean(model: dict, xi1, xi2, mu, *more) -> dict[str, np.ndarray]:
 
 
 # --- the full prediction: standard deviations, intervals, probabilities, the box ------------------
-
-
-def kernel_auto(node: dict, U: np.ndarray) -> np.ndarray:
-    """Training covariance ``K(U, U)`` of the stored kernel tree, white noise on its diagonal."""
-    cls = node["class"]
-    if cls == "Sum":
-        return kernel_auto(node["k1"], U) + kernel_auto(node["k2"], U)
-    if cls == "Product":
-        return kernel_auto(node["k1"], U) * kernel_auto(node["k2"], U)
-    if cls == "WhiteKernel":
-        # k(X) of a white-noise kernel is noise_level * I: it counts between a training point and
-        # itself (the training covariance, the prior variance), never across points.
-        return float(node["noise_level"]) * np.eye(len(U))
-    return kernel_cross(node, U, U)
-
-
-def kernel_diag(node: dict, u: np.ndarray) -> np.ndarray:
-    """Prior variances ``k(u_i, u_i)`` (white noise included), shape ``(len(u),)``."""
-    cls = node["class"]
-    if cls == "Sum":
-        return kernel_diag(node["k1"], u) + kernel_diag(node["k2"], u)
-    if cls == "Product":
-        return kernel_diag(node["k1"], u) * kernel_diag(node["k2"], u)
-    if cls == "ConstantKernel":
-        return np.full(len(u), float(node["constant_value"]))
-    if cls == "WhiteKernel":
-        return np.full(len(u), float(node["noise_level"]))
-    if cls in ("Matern", "RBF"):
-        _matern_or_rbf(node, u[:1], u[:1])  # rejects an unsupported nu like kernel_cross
-        return np.ones(len(u))
-    if cls == "LinearFactor":
-        d, z = int(node["dim"]), float(node["zero"])
-        return (u[:, d] - z) ** 2
-    raise ValueError(f"kernel class {cls!r} is not in the whitelist")
 
 
 def _cholesky(model: dict, target: str) -> np.ndarray:
