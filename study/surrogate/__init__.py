@@ -13,13 +13,16 @@ One job a module:
   (:class:`ScaleOnlyGPR`);
 * :mod:`~study.surrogate.model`: :class:`Surrogate`, :class:`Prediction`, :class:`SmoothTable`;
 * :mod:`~study.surrogate.fit`: fitting to a store, a Dataset or arrays;
+* :mod:`~study.surrogate.training`: what a store gives the fit (usable points, smooth table,
+  the prior that applies);
 * :mod:`~study.surrogate.validation`: k-fold cross-validation;
 * :mod:`~study.surrogate.io`: the versioned JSON model file;
 * :mod:`~study.surrogate.report`: the validation report;
 * :mod:`~study.surrogate.prior`: the physics prior, Guduru's cycle tabulated (numpy only), and
   :mod:`~study.surrogate.prior_fit`: the residual GPs' fit with the prior's coefficients;
 * :mod:`~study.surrogate.physical`: SI scenes in, newtons and joules out;
-* :mod:`~study.surrogate.eval`: the pure-numpy evaluator of a model file;
+* :mod:`~study.surrogate.eval`: the pure-numpy evaluator of a model file, its kernel tree in
+  :mod:`~study.surrogate.eval_kernels`;
 * :mod:`~study.surrogate.active`: adaptive sampling of the regime boundary.
 
 The public names below are exported lazily (PEP 562), so that ``import study.surrogate.eval``
@@ -55,7 +58,8 @@ _EXPORTS = {
     "fit_arrays": "fit",
     "fit_dataset": "fit",
     "fit_store": "fit",
-    "training_arrays": "fit",
+    "training_arrays": "training",
+    "choose_prior": "training",
     "S_TIE": "validation",
     "READABLE_VERSIONS": "io",
     "SCHEMA_NAME": "io",
