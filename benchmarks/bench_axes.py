@@ -31,42 +31,8 @@ Run (the stores and the held-out runs are kept in ``--work``; a re-run resumes a
 
     python benchmarks/bench_axes.py [--work /tmp/bench_axes] [--n-test 48] [--seeds 1] [--json]
 
-Measured, box ``tabor`` (``--seeds 4``; Intel Xeon, 2 cores shared with other jobs; one Dask
-worker; the whole run ~6 min, a design's 72 runs 17-43 s, a fit 1-8 s; seeded columns: median
-[min, max] of 4)::
-
-                              grid     grid_b        sobol (x4)            refine (x4)
-    F_c median error        13.00%     13.06%   0.68% [0.55, 1.04]    1.65% [0.97, 11.71]
-    F_c worst error         73.61%     73.70%  11.62% [9.18, 16.14]  12.14% [6.91, 74.98]
-    regime right (rippled)   0.854      0.854   0.958 [0.938, 1.000]  0.979 [0.979, 1.000]
-    W_d median error         89.1%      18.4%    8.7% [8.2, 9.6]      10.5% [9.6, 17.7]
-    W_d worst abs error     0.2862     0.1819  0.149 [0.054, 0.189]  0.048 [0.034, 0.232]
-    worst |z|                 3.88       3.22   6.89 [5.79, 7.27]     3.09 [2.42, 4.17]
-
-F_c and W_d do not depend on delta_max over this box (the grid's three delta_max columns agree
-to 3 decimals), so a grid's runs along it are repeats: both grids have 24 distinct (xi1, xi2)
-scenes (3 xi1 values cannot resolve the lobes: the worst error at xi1 = 3.0, xi2 = 0.27).  The
-regression GPs learn that (delta_max length scale at its upper bound 100).  Refine spends its runs
-on the regime boundary: the regime and the calibration (worst |z|) are better than Sobol's, the
-F_c error is not (it is not what the straddle aims at); in one of four refined designs (seed 11)
-the ln F_c GP's optimum put its white noise at the upper bound (0.1): F_c median 11.7%.
-
-Box ``jkr`` (``--box jkr --seeds 3``, xi1 in [4, 12], mu in [4, 6], delta_max in [0.3, 2]; ~15
-min; a design's 72 runs 55-90 s)::
-
-                              grid     grid_b        sobol (x3)            refine (x3)
-    F_c median error         8.22%      9.88%   0.67% [0.56, 19.93]   1.67% [1.37, 2.81]
-    F_c worst error         40.35%     41.38%  12.15% [9.94, 75.29]   9.19% [8.02, 14.57]
-    regime right (rippled)   0.917      0.917   0.979 [0.979, 1.000]  1.000 [1.000, 1.000]
-    W_d median error         17.3%      13.6%    3.4% [2.0, 4.0]       4.9% [2.3, 5.3]
-    W_d worst abs error     0.3951     0.2023  0.172 [0.059, 0.386]  0.083 [0.072, 0.100]
-    worst |z|                 5.22       6.17  10.84 [4.25, 22.64]    3.90 [3.61, 3.98]
-
-There the preload matters where the ripple is strong (the grid's F_c changes by 17-18% between
-delta_max = 0.3 and 2 at xi1 = 12, xi2 = -0.3; nowhere else on the grid).  Refine gets the regime
-right everywhere and keeps |z| under 4 in every seed; Sobol has the smaller median F_c error but
-one of three fits (seed 9) fell into a degenerate ln F_c optimum (length scales 0.04 in xi1 and
-delta_max, 100 in xi2 and mu): F_c median 19.9%.
+Measured figures (with their commands and machines): docs/benchmarks.md,
+"The preload as an axis of the study".
 """
 
 from __future__ import annotations
@@ -243,14 +209,14 @@ def run(work: Path, n_test: int, restarts: int, seeds: int = 1, box_name: str = 
     return out
 
 
-ROWS = (
-    ("F_c median error", "fc_median", "{:.2%}"),
-    ("F_c worst error", "fc_worst", "{:.2%}"),
-    ("regime right (rippled)", "regime", "{:.3f}"),
-    ("W_d median error", "wd_median", "{:.1%}"),
-    ("W_d worst abs error", "wd_worst_abs", "{:.4f}"),
-    ("worst |z|", "z_worst", "{:.2f}"),
-)
+def _rows() -> tuple[tuple[str, str, str], ...]:
+    """(label, key, format) of each score: bench_prior's, the regime scored on rippled scenes."""
+    from bench_prior import SCORE_ROWS
+
+    return tuple(
+        (label + (" (rippled)" if key == "regime" else ""), key, fmt)
+        for key, (label, fmt) in SCORE_ROWS.items()
+    )
 
 
 def format_table(res: dict) -> str:
@@ -267,7 +233,7 @@ def format_table(res: dict) -> str:
         f"{'':24}" + "".join(f"{n + (f' (x{len(groups[n])})' if len(groups[n]) > 1 else ''):>24}"
                              for n in names)
     )  # fmt: skip
-    for label, key, fmt in ROWS:
+    for label, key, fmt in _rows():
         cells = []
         for n in names:
             v = [g[key] for g in groups[n]]

@@ -29,130 +29,8 @@ Run::
     python benchmarks/bench_prior.py [--box seed|jkr] [--n-test 128] [--cache PATH.npz]
                                      [--refine PATH.npz] [--folds 5] [--workers 2] [--json]
 
-Measured on 2026-12-23 (issue 25; AMD EPYC, 2 cores shared with two other engineers' jobs),
-``--n-test 128 --folds 5 --refine PATH`` on each box; xi1, mu log10 inputs (the default since
-issue 25), prior table 65 x 33, the refine design chosen on the default (physics-informed) model.
-The seed's corner (``--box seed``, 75 runs)::
-
-                           grid (75 runs)  sobol (75 runs)  refine (75 runs)
-                           plain   prior    plain   prior     plain   prior    goal
-    F_c median error        2.77%   0.14%    0.82%   0.08%    3.26%   0.47%   0.50%
-    F_c worst error         33.9%    4.9%    20.6%    3.1%    26.7%    4.1%    3.0%
-    regime right            0.883   1.000    0.984   1.000    1.000   1.000   0.980
-    W_d median error         8.1%    7.6%     4.3%    4.2%     7.8%    7.4%    8.0%
-    worst |z|                9.29    3.98     5.80    5.17    15.33    6.63    4.00
-    cover95 ln F_c          0.930   0.984    0.914   0.914    0.938   0.984  0.90-0.98
-    cover95 asinh W_d       0.938   0.961    0.906   0.992    0.898   0.914  0.90-0.98
-    cover95 s               0.727   0.953    0.914   0.922    0.828   0.969  0.90-0.98
-
-The JKR side (``--box jkr``: xi1 in [3, 28.5], xi2 in [0, 0.4], mu in [2, 20], 100 runs; the
-grid is the ``jkr`` preset's)::
-
-                           grid (100 runs)  sobol (100 runs)  refine (100 runs)
-                           plain   prior    plain   prior     plain   prior    goal
-    F_c median error       23.83%   0.92%    1.84%   0.38%    7.35%   0.87%   0.50%
-    F_c worst error         75.0%   34.1%    18.8%   71.3%    32.3%   44.9%    3.0%
-    regime right            0.953   0.984    0.945   0.992    0.977   0.984   0.980
-    W_d median error        10.4%   10.3%     9.9%    9.3%    10.4%    8.8%    8.0%
-    worst |z|                7.53    2.51     5.46   23.05     8.13    6.42    4.00
-    cover95 ln F_c          0.992   0.992    0.938   0.930    0.938   0.984  0.90-0.98
-    cover95 asinh W_d       0.914   0.984    0.953   1.000    0.883   0.930  0.90-0.98
-    cover95 s               0.867   0.984    0.938   0.953    0.773   0.969  0.90-0.98
-
-In the seed's corner the default fit meets the F_c median, regime and W_d median goals on all
-three designs; the worst F_c error (3.1-4.9%) and the worst |z| on Sobol and refine do not.  On
-the JKR side only the regime does everywhere (and the F_c median on Sobol): the worst errors sit
-where the finite range changes the branch the contact takes, which Guduru's full-contact prior
-does not know: at (16.2, 0.4) the BEM's s is +0.06 at mu = 2 and +1.21 at mu = 4.5 against
-Guduru's +1.28 (the strongly rippled contact does not close at mu = 2 within delta_max = 1), at
-(28.5, 0.4) -0.36 / +0.08 / +1.28 / +0.97 at mu = 2 / 4.5 / 10 / 20 (partial contact, his
-solution invalid); the held-out scene (22.8, 0.386, 11.2) sits on that edge (BEM F_c 1.95, the
-Sobol fit 0.56).  The k-fold CV of those fits reads the same story, and each says so
-(``quality``: "misses goals"; the refine design's: "poor", ln F_c k-fold RMSE 0.54 of its
-spread; the plain grid fit, collapsed to a length scale of 0.012 in xi1: "poor", below 0.2x the
-grid's spacing of 0.25).  Measured and not kept (held out, same data): mu as mu^-1 or mu^-1.5 (the plain fit
-collapses no more, F_c median 5.7% instead of 24% on the grid; the prior's 1.05% / 0.29% against
-0.92% / 0.38% with log mu on grid / Sobol: no net gain for a format change), a 129 x 65 prior
-table (the same errors, twice the fit time), Matern 3/2 for the prior's ln F_c and s GPs (grid
-0.97%, Sobol 0.31%, refine 0.97%: mixed), F_c from the s GP and the smooth table (worse).
-Before issue 25 (mu mapped linearly over [2, 20], xi1 linear on Sobol and refine): the prior's
-F_c median 1.30 / 0.67 / 0.99% and W_d median 17 / 12 / 15% on the JKR side; in the seed's
-corner, issue 17's table below (64 held-out scenes).
-
-Issue 17's measurement (``--n-test 64 --folds 5 --refine /tmp/hprior_refine.npz``; Intel Xeon, 2
-cores shared with other jobs; prior table 65 x 33; the prior's design, its attenuation, its kernels
-and the calibration of its spread, was chosen on 5-fold cross-validation of the grid, Sobol and
-refine training runs and then scored on these held-out scenes)::
-
-                           grid (75 runs)   sobol (75 runs)   refine (75 runs)
-                           plain   prior    plain   prior     plain   prior    goal
-    F_c median error       1.89%   0.15%    0.57%   0.13%     1.52%   0.28%   0.70%
-    F_c worst error       29.16%   3.31%   13.08%   2.57%     8.60%   2.18%   5.00%
-    regime right           0.891   0.984    0.984   1.000     0.984   1.000   0.980
-    W_d median error        9.0%    9.6%     5.9%    6.1%     12.1%   11.0%    5.0%
-    W_d worst abs error   0.0558  0.0538   0.0405  0.0413    0.0390  0.0392  0.0100
-    worst |z|               5.86    3.78     5.70    5.87      6.42    3.34    4.00
-    cover95 ln F_c         0.984   0.984    0.922   0.953     0.953   1.000
-    cover95 asinh W_d      0.922   0.984    0.906   0.984     0.859   0.953
-    cover95 s              0.906   0.984    0.922   0.938     0.750   0.984
-    5-fold CV F_c median   1.16%   0.41%    1.78%   0.23%     1.86%   0.48%
-    10^4 queries (Surrogate.predict, 3 GPs, mean + std): plain 79-82 ms, prior 94 ms
-    fit without the report: prior ~10 s (the table's ~2100 analytic cycles and the 5-fold CV
-    that calibrates the spread)
-
-The prior meets issue 17's F_c goals on all three designs; the worst F_c error sits at
-xi1 = 11.3, xi2 = 0.23, mu = 1.21 (grid, refine).  The spread (docs/surrogate-format.md, "The
-spread"): the ln F_c and s GPs' standard deviation grows with xi1, the s GP has a noise floor
-(0.03 of its scaled variance), and every GP's std is scaled by max(1, q95 of its k-fold |z| /
-1.96).  Before them (H-PRIOR's table, same caches) the worst |z| was 4.19 / 8.57 / 6.74 and
-the F_c median 0.29 / 0.14 / 0.32%.  The worst |z| left, 5.9 on the Sobol design, is the s GP
-at xi1 = 10.9, xi2 = 0.06, mu = 1.74 (and ln F_c's 4.75 there): a small amplitude at large xi1
-where the prior misses.  Held-out scoring: three designs were scored here (the xi1 amplitude
-with the calibration; then the ln F_c length scales bounded below by 0.1, after the grid's
-ln F_c fit had taken an optimum with a length scale 0.012 < the grid spacing and the F_c median
-rose to 0.78%; then the s noise floor, chosen on CV).
-W_d has no prior and its goals are missed: its mean is unchanged by the above.  On 5-fold CV
-of the three designs none of these lowered the W_d errors on all three (median relative error
-22 / 10 / 16% with the Matern 3/2): asinh scales 0.01, 0.005, 0.0025 instead of the median W_d
-(0.026-0.04), Matern 5/2, Guduru's s as a W_d prior feature (median 17% on Sobol against 10%),
-the xi1 amplitude (worst 0.22 against 0.11 on the grid).  W_d changes almost by jumps where the
-number of the cycle's instabilities changes, which 75 runs of a smooth GP do not resolve.
-
-Tried and not kept (H-WD, 2026-12-16): a W_d kernel with the smooth-sphere limit, a part of mu
-alone (xi1, xi2 length scales >= 1e4: the ripple's W_d on xi2 = 0 is the smooth sphere's at
-every xi1) plus the Matern 3/2 ripple part times the s GP's factor (0 on that plane).  Chosen on
-5-fold CV (median 22.2 / 10.4 / 15.6% -> 13.9 / 6.6 / 6.1%), held out here: W_d median 9.1 /
-4.7 / 9.5%, worst 0.054 / 0.026 / 0.039, but W_d cover95 0.922 / 1.000 / 0.828; on 256 further
-solver runs over the box (seed 2027, not these scenes, the spread calibrated by 5-fold CV):
-median 8.5 / 4.4 / 14.3% -> 6.6 / 4.2 / 11.6%, worst 0.118 / 0.181 / 0.068 -> 0.135 / 0.292 /
-0.064, cover95 0.99 / 0.98 / 0.96 -> 0.94 / 0.98 / 0.86.  The misses lie near the plane: W_d
-has a kink across xi2 = 0 at large xi1 (mu = 1.47, xi1 = 12: 0.020 / 0.025 / 0.037 at xi2 =
--0.05 / 0 / 0.05), which a ripple part whose std is proportional to xi2 takes for a smooth
-slope, and with runs at only 3 mu the designs' CV does not see it.  Calibrated intervals (a
-goal the kept model meets) outweigh a median that still misses 5% on two designs.  Guduru's
-loop area as a W_d prior on top of it (a format-5 feature) lowered the CV median (12.5 / 5.5 /
-6.1%) but not on the 256 runs (10.4 / 4.6 / 12.5%, worst 0.73 on Sobol).
-
-Why the W_d worst-error goal (0.01) is out of reach with 75 runs (solver runs, default settings,
-delta_max = 1): W_d is the sum of the cycle's jump energies, and at mu = 1.47 on a 26 x 25 map
-of (xi1, xi2) it runs from 0.002 to 0.30 with (a) ramps that start at a kink, e.g. at xi2 =
-0.294 from 0.010 at xi1 = 4.9 to 0.160 at 7.25 as the pull-off jump grows, the onset moving
-from xi1 ~ 4.7 at xi2 = 0.3 to ~ 7 at 0.1, and (b) steps where a ring jump pair appears: +0.068
-between xi1 = 7.27 and 7.81 at xi2 = 0.3 (3 -> 5 jumps), +0.114 between 9.01 and 9.68 at xi2 =
--0.3 (4 -> 6).  Given the exact W_d on a 5 x 5 (xi1 log, xi2) grid at that very mu, a 2-D
-Matern 3/2 GP misses that map by more than 0.01 on 12% of it (worst 0.080), with 9 x 9 runs on
-3.5% (worst 0.079), 17 x 17 on 1.2% (worst 0.040); along mu, exact W_d at the grid's mu = 0.8,
-1.4, 2 and a parabola through them miss by up to 0.031 at (9.5, -0.3) (4 -> 6 jumps at mu ~
-0.83).  With 12% of a slice beyond 0.01 for exact data at the slice's own mu, 64 random scenes
-all within 0.01 has odds ~0.88^64 ~ 3e-4.  The worst held-out scene (6.29, 0.294, 1.47; W_d
-0.117, 3 jumps) lies on ramp (a) between the grid's 0.010 (xi1 4.9) and 0.213 (7.67, 5 jumps).
-
-The Sobol design's worst |z| (5.9, the s GP at xi1 = 10.9, xi2 = 0.06, mu = 1.74): along xi2 at
-that (xi1, mu) the solver's s has a narrow dip where the pull-off changes lobe, -0.045 / -0.062
-/ -0.026 / +0.039 at xi2 = 0.02 / 0.04 / 0.06 / 0.08, which the attenuated Guduru prior makes
-shallower (-0.049 / -0.046 / -0.007 / +0.055): 0.015-0.02 off over a band 0.04 wide, where the
-s GP's std is 0.003-0.004.  The Sobol design's own 5-fold CV has no such miss (s: coverage
-0.96, worst |z| 3.75), so no CV-chosen change widens it; left as it is.
+Measured figures (with their commands and machines): docs/benchmarks.md,
+"The physics-informed surrogate".
 """
 
 from __future__ import annotations
@@ -469,19 +347,23 @@ def _cover_ok(c: float) -> str:
     return "yes" if GOALS["cover_lo"] <= c <= GOALS["cover_hi"] else "no"
 
 
+#: The scores a table prints, in order: key -> (label, format); also benchmarks/bench_axes.py's.
+SCORE_ROWS = {
+    "fc_median": ("F_c median error", "{:.2%}"),
+    "fc_worst": ("F_c worst error", "{:.2%}"),
+    "regime": ("regime right", "{:.3f}"),
+    "wd_median": ("W_d median error", "{:.1%}"),
+    "wd_worst_abs": ("W_d worst abs error", "{:.4f}"),
+    "z_worst": ("worst |z|", "{:.2f}"),
+}
+
+
 def format_tables(res: dict) -> str:
     lines = []
     for design, row in res["designs"].items():
         lines.append(f"{design} ({row['n_runs']} runs), {row['plain']['n_test']} held-out scenes:")
         lines.append(f"  {'':<22}{'plain':>10}{'prior':>10}{'goal':>8}{'met':>5}")
-        for key, label, fmt in (
-            ("fc_median", "F_c median error", "{:.2%}"),
-            ("fc_worst", "F_c worst error", "{:.2%}"),
-            ("regime", "regime right", "{:.3f}"),
-            ("wd_median", "W_d median error", "{:.1%}"),
-            ("wd_worst_abs", "W_d worst abs error", "{:.4f}"),
-            ("z_worst", "worst |z|", "{:.2f}"),
-        ):
+        for key, (label, fmt) in SCORE_ROWS.items():
             a, b = row["plain"][key], row["prior"][key]
             goal = fmt.format(GOALS[key]) if key in GOALS else "-"
             lines.append(f"  {label:<22}{fmt.format(a):>10}{fmt.format(b):>10}"

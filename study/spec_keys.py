@@ -32,12 +32,23 @@ MAX_POINTS = 200_000
 
 
 def refuse_unknown(where: str, given, known) -> None:
+    """A ValueError naming ``where``, the keys of ``given`` not in ``known``, and ``known``.
+
+    >>> refuse_unknown("run", {"delta_max": 1, "dmax": 2}, ("delta_max", "stiffness"))
+    Traceback (most recent call last):
+    ValueError: run: unknown key(s) ['dmax']; known keys: ['delta_max', 'stiffness']
+    """
     unknown = sorted(set(given) - set(known))
     if unknown:
         raise ValueError(f"{where}: unknown key(s) {unknown}; known keys: {list(known)}")
 
 
 def check_axis_value(field_name: str, axis: str, value) -> float:
+    """One value of the axis ``axis`` as a float in that parameter's range (:data:`RANGES`).
+
+    >>> check_axis_value("axes.mu[0]", "mu", 2)
+    2.0
+    """
     if isinstance(value, bool):  # bool is an int in Python; a typo here should not become 0/1
         raise ValueError(f"{field_name} must be a number, got {value!r}")
     if axis == "stiffness":
@@ -46,15 +57,27 @@ def check_axis_value(field_name: str, axis: str, value) -> float:
     return check_value(field_name, value, lo, hi, lo_in, hi_in)
 
 
+def _as_float(field_name: str, value, what: str = "a number") -> float:
+    """``value`` as a float, or a ValueError naming ``field_name`` and ``what`` it must be."""
+    if isinstance(value, bool):  # bool is an int in Python; a typo here should not become 0/1
+        raise ValueError(f"{field_name} must be {what}, got {value!r}")
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{field_name} = {value!r} is not {what}") from None
+
+
 def check_stiffness(field_name: str, value) -> float:
     """The stage stiffness K as a float in ``[0, inf]`` (``inf``: displacement control, ``0``: load
-    control), or a ValueError naming ``field_name`` and that range."""
-    if isinstance(value, bool):
-        raise ValueError(f"{field_name} must be a number, got {value!r}")
-    try:
-        k = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{field_name} = {value!r} is not a number") from None
+    control), or a ValueError naming ``field_name`` and that range.
+
+    >>> check_stiffness("run.stiffness", "inf"), check_stiffness("run.stiffness", 0)
+    (inf, 0.0)
+    >>> check_stiffness("run.stiffness", -1)
+    Traceback (most recent call last):
+    ValueError: run.stiffness = -1 is outside [0, inf] (0: load control)
+    """
+    k = _as_float(field_name, value)
     if math.isnan(k) or k < 0.0:
         raise ValueError(f"{field_name} = {value!r} is outside [0, inf] (0: load control)")
     return k
@@ -62,15 +85,14 @@ def check_stiffness(field_name: str, value) -> float:
 
 def check_point_timeout(field_name: str, value) -> float | None:
     """A point's time limit in seconds: None (no limit) or a finite number > 0, else a ValueError
-    naming ``field_name`` and that range."""
+    naming ``field_name`` and that range.
+
+    >>> check_point_timeout("run.point_timeout_s", 600), check_point_timeout("t", None)
+    (600.0, None)
+    """
     if value is None:
         return None
-    if isinstance(value, bool):
-        raise ValueError(f"{field_name} must be a number of seconds, got {value!r}")
-    try:
-        t = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{field_name} = {value!r} is not a number of seconds") from None
+    t = _as_float(field_name, value, "a number of seconds")
     if not (math.isfinite(t) and t > 0.0):
         raise ValueError(
             f"{field_name} = {value!r} is outside (0, inf) seconds (leave it out: none)"
@@ -80,7 +102,12 @@ def check_point_timeout(field_name: str, value) -> float | None:
 
 def check_worker_losses(field_name: str, value) -> int:
     """How many lost workers mark a point failed: an integer >= 1, else a ValueError naming
-    ``field_name`` and that range."""
+    ``field_name`` and that range.
+
+    >>> check_worker_losses("run.max_worker_losses", 0)
+    Traceback (most recent call last):
+    ValueError: run.max_worker_losses = 0 must be an integer >= 1
+    """
     if isinstance(value, bool) or not isinstance(value, int) or value < 1:
         raise ValueError(f"{field_name} = {value!r} must be an integer >= 1")
     return int(value)

@@ -86,19 +86,11 @@ def test_packed_record_round_trips_exactly():
 
 
 def test_mismatched_spec_is_refused(tmp_path):
-    from study.store import create_store
+    from study.sweep.run import create_store_for
 
     spec = load_preset("tiny")
     path = tmp_path / "s.zarr"
-    mu, kind = smooth_table_for(spec)
-    create_store(
-        path,
-        spec_json=spec.canonical_json(),
-        settings=spec.settings().to_dict(),
-        points=spec.points(),
-        smooth_mu=mu,
-        smooth_kind=kind,
-    )
+    create_store_for(spec, path)
     other = SweepSpec.from_dict({**spec.to_dict(), "run": {"delta_max": 1.5}})
     with pytest.raises(ValueError, match=r"holds a different sweep \(sections differ: \['run'\]\)"):
         run_sweep(other, path, progress=False)

@@ -13,7 +13,7 @@ import numpy as np
 
 from solver.settings import Resolution
 
-__all__ = ["CurveTrace", "JumpRecord", "PathOutcome", "Track", "schedule"]
+__all__ = ["CurveTrace", "JumpRecord", "PathOutcome", "StateColumns", "Track", "schedule"]
 
 
 def schedule(res: Resolution, pressure_at=()) -> np.ndarray:
@@ -60,13 +60,20 @@ class JumpRecord:
 
 
 @dataclass
-class Track:
-    """Recorded states of one direction."""
+class StateColumns:
+    """The columns every walk records, one entry a state: approach D, force, energy, contact
+    radius (gap-equation units); :class:`Track` and :class:`CurveTrace` add their own."""
 
     d: list = field(default_factory=list)
     force: list = field(default_factory=list)
     energy: list = field(default_factory=list)
     contact_radius: list = field(default_factory=list)
+
+
+@dataclass
+class Track(StateColumns):
+    """Recorded states of one direction."""
+
     contact_fraction: list = field(default_factory=list)
 
 
@@ -89,13 +96,9 @@ class PathOutcome:
 
 
 @dataclass
-class CurveTrace:
+class CurveTrace(StateColumns):
     """The traced states in arc-length order (gap-equation units)."""
 
-    d: list = field(default_factory=list)
-    force: list = field(default_factory=list)
-    energy: list = field(default_factory=list)
-    contact_radius: list = field(default_factory=list)
     n_negative: list = field(default_factory=list)
     #: dD/ds at each state (the tangent's D component, unit arc length): folds where it changes sign
     d_rate: list = field(default_factory=list)

@@ -12,20 +12,9 @@ The Tabor parameter does not enter: these are zero-range (JKR-limit) references.
 Maugis's own units in :mod:`solver.reference.maugis`.
 """
 
+from solver.reference import guduru
 from solver.reference.cycle import AnalyticCycle, AnalyticJump, CyclePath, analytic_cycle
-from solver.reference.guduru import (
-    PullOff,
-    Validity,
-    energy_release_rate,
-    guduru_ddelta_dc,
-    guduru_delta,
-    guduru_dforce_dc,
-    guduru_force,
-    guduru_hertz_force,
-    guduru_pull_off_load_control,
-    guduru_validity,
-    load_control_pull_off,
-)
+from solver.reference.guduru import *  # noqa: F403 (its __all__, listed once there)
 from solver.reference.jkr import jkr_delta, jkr_force
 from solver.reference.kesari import Envelope, kesari_envelope
 from solver.reference.struve import struve_safe
@@ -35,20 +24,10 @@ __all__ = [
     "AnalyticJump",
     "CyclePath",
     "Envelope",
-    "PullOff",
-    "Validity",
     "analytic_cycle",
-    "energy_release_rate",
-    "guduru_ddelta_dc",
-    "guduru_delta",
-    "guduru_dforce_dc",
-    "guduru_force",
-    "guduru_hertz_force",
-    "guduru_pull_off_load_control",
-    "guduru_validity",
     "jkr_delta",
     "jkr_force",
     "kesari_envelope",
-    "load_control_pull_off",
     "struve_safe",
+    *guduru.__all__,
 ]

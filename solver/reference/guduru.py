@@ -123,8 +123,11 @@ def guduru_dforce_dc(C, xi1: float, xi2: float):
 
     Examples
     --------
-    >>> c = np.array([1.0])
-    >>> round(float(guduru_dforce_dc(c, 5.0, 0.02)[0]), 5) == round(float((guduru_force(c + 1e-6, 5.0, 0.02) - guduru_force(c - 1e-6, 5.0, 0.02))[0] / 2e-6), 5)
+    The slope of :func:`guduru_force` (a central difference, good to ~h^2 |F'''| + eps/h ~ 1e-10):
+
+    >>> h = 1e-6
+    >>> slope = (guduru_force(1.0 + h, 5.0, 0.02) - guduru_force(1.0 - h, 5.0, 0.02)) / (2 * h)
+    >>> bool(abs(guduru_dforce_dc(1.0, 5.0, 0.02) - slope) < 1e-6)
     True
     """
     C = np.asarray(C, dtype=float)

@@ -32,23 +32,18 @@ def lower_mv(lo, x, out):
 
     Examples
     --------
-    >>> out = np.empty(2)
-    >>> lower_mv(np.array([[1.0, 0.0], [2.0, 3.0]]), np.array([1.0, 1.0]), out); out.tolist()
-    [1.0, 5.0]
+    With :func:`lower_tmv`, ``L^T x``:
+
+    >>> lo, x, out, out_t = np.array([[1.0, 0.0], [2.0, 3.0]]), np.ones(2), np.empty(2), np.empty(2)
+    >>> lower_mv(lo, x, out); lower_tmv(lo, x, out_t); out.tolist(), out_t.tolist()
+    ([1.0, 5.0], [3.0, 3.0])
     """
     out[:] = np.dot(lo, x)
 
 
 @numba.njit(cache=True, nogil=True)
 def lower_tmv(lo, x, out):
-    """``out = L^T x``.
-
-    Examples
-    --------
-    >>> out = np.empty(2)
-    >>> lower_tmv(np.array([[1.0, 0.0], [2.0, 3.0]]), np.array([1.0, 1.0]), out); out.tolist()
-    [3.0, 3.0]
-    """
+    """``out = L^T x`` (its example: :func:`lower_mv`'s)."""
     out[:] = np.dot(lo.T, x)
 
 

@@ -131,6 +131,20 @@ def progress_bar():
     return update, bar.close
 
 
+def solve_and_emit(scene, args, pressure_at=(), extra: dict | None = None) -> int:
+    """Run ``scene`` (its surface from the arguments) through :func:`solver.run.run_point` with a
+    progress bar, and print the result (:func:`emit`); the exit status."""
+    from solver.run import run_point  # (the solver's libraries load when it runs, not to parse)
+
+    scene = surface_scene(scene, args)
+    update, close = progress_bar()
+    try:
+        result = run_point(scene, settings_from_args(args, pressure_at), progress=update)
+    finally:
+        close()
+    return emit(result, args, extra)
+
+
 def emit(result, args, extra: dict | None = None) -> int:
     out = result.to_dict(curves=args.curves)  # jumps are in it with or without curves
     if extra:

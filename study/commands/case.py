@@ -3,14 +3,7 @@
 from __future__ import annotations
 
 from solver.params import SEED_CASES, seed_case
-from study.commands._point import (
-    add_solver_arguments,
-    add_surface_arguments,
-    emit,
-    progress_bar,
-    settings_from_args,
-    surface_scene,
-)
+from study.commands._point import add_solver_arguments, add_surface_arguments, solve_and_emit
 
 HELP = "run one of the seed's cases (A2, A3, A4) and compare with the published pull-off"
 
@@ -24,21 +17,12 @@ def add_arguments(p) -> None:
 def run(args) -> int:
     # (the solver's libraries load when it runs, not to parse)
     from solver.reference import guduru_pull_off_load_control
-    from solver.run import run_point
 
     scene = seed_case(args.case, delta_max=args.delta_max)
     meta = SEED_CASES[args.case]
-    update, close = progress_bar()
-    try:
-        result = run_point(
-            surface_scene(scene, args), settings_from_args(args, meta["pressure_d"]),
-            progress=update,
-        )  # fmt: skip
-    finally:
-        close()
     extra = {
         "case": args.case,
         "pull_off_seed": meta["pull_off_seed"],
         "pull_off_guduru": guduru_pull_off_load_control(scene.xi1, scene.xi2),
     }
-    return emit(result, args, extra)
+    return solve_and_emit(scene, args, meta["pressure_d"], extra)

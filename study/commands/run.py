@@ -3,14 +3,7 @@
 from __future__ import annotations
 
 from solver.params import Scene
-from study.commands._point import (
-    add_solver_arguments,
-    add_surface_arguments,
-    emit,
-    progress_bar,
-    settings_from_args,
-    surface_scene,
-)
+from study.commands._point import add_solver_arguments, add_surface_arguments, solve_and_emit
 
 HELP = "run the BEM approach-retraction cycle for one scene"
 
@@ -44,14 +37,4 @@ def scene_from_args(args) -> Scene:
 
 
 def run(args) -> int:
-    from solver.run import run_point  # (the solver's libraries load when it runs, not to parse)
-
-    scene = surface_scene(scene_from_args(args), args)
-    update, close = progress_bar()
-    try:
-        result = run_point(
-            scene, settings_from_args(args, tuple(args.pressure_at)), progress=update
-        )
-    finally:
-        close()
-    return emit(result, args)
+    return solve_and_emit(scene_from_args(args), args, tuple(args.pressure_at))

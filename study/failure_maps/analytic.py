@@ -91,18 +91,13 @@ def analytic_verdict(
     cyc = analytic_cycle(scene.xi1, scene.xi2, scene.delta_max)
     partial = bool(frac < FULL_CONTACT)
     fc = r.pull_off_force
+    err = abs(cyc.pull_off_force - fc) / fc if fc and math.isfinite(fc) else math.nan
+    # (positional, in the fields' order: the scene, Guduru's flag, the BEM's contact, the forces)
     return Verdict(
-        xi1=scene.xi1,
-        xi2=scene.xi2,
-        mu=scene.mu,
-        valid=v.valid,
-        reason=v.reason,
-        contact_fraction=frac,
-        partial=partial,
-        consistent=bool(v.valid != partial),
-        fc_bem=fc,
-        fc_guduru=cyc.pull_off_force,
-        rel_error=abs(cyc.pull_off_force - fc) / fc if fc and math.isfinite(fc) else math.nan,
+        *(scene.xi1, scene.xi2, scene.mu),
+        *(v.valid, v.reason),
+        *(frac, partial, bool(v.valid != partial)),
+        *(fc, cyc.pull_off_force, err),
     )
 
 
@@ -168,38 +163,29 @@ def analytic_error_map(
     x1 = np.asarray(xi1, dtype=float)
     x2 = np.asarray(xi2, dtype=float)
     shape = (x2.size, x1.size)
-    out = {k: np.full(shape, np.nan) for k in ("fcb", "fcg", "wdb", "wdg", "frac", "t")}
-    flags = {k: np.zeros(shape, dtype=bool) for k in ("valid", "mono", "jump")}
+    # (named as AnalyticMap's fields: the map is built from them as they are)
+    out = {
+        k: np.full(shape, np.nan)
+        for k in ("fc_bem", "fc_guduru", "wd_bem", "wd_guduru", "contact_fraction", "wall_time_s")
+    }
+    flags = {k: np.zeros(shape, dtype=bool) for k in ("valid", "monotonic", "jump")}
     for i, b in enumerate(x2):
         for j, a in enumerate(x1):
             sc = Scene(a, b, mu, delta_max)
             r = run(sc, settings)
             cyc = analytic_cycle(a, b, delta_max)
             v = cyc.validity
-            out["fcb"][i, j], out["wdb"][i, j] = r.pull_off_force, r.dissipated_energy
-            out["fcg"][i, j], out["wdg"][i, j] = cyc.pull_off_force, cyc.dissipated_energy
-            out["frac"][i, j] = contact_fraction_at_max(r)
-            out["t"][i, j] = r.wall_time_s
+            out["fc_bem"][i, j], out["wd_bem"][i, j] = r.pull_off_force, r.dissipated_energy
+            out["fc_guduru"][i, j] = cyc.pull_off_force
+            out["wd_guduru"][i, j] = cyc.dissipated_energy
+            out["contact_fraction"][i, j] = contact_fraction_at_max(r)
+            out["wall_time_s"][i, j] = r.wall_time_s
             flags["valid"][i, j] = v.valid
-            flags["mono"][i, j] = v.monotonicity.holds
+            flags["monotonic"][i, j] = v.monotonicity.holds
             flags["jump"][i, j] = v.jump_to_contact.holds
             say(
                 f"xi1 {a:.3g} xi2 {b:.3g}: F_c BEM {r.pull_off_force:.4f}, Guduru "
-                f"{cyc.pull_off_force:.4f}, contact {out['frac'][i, j]:.2f}, "
+                f"{cyc.pull_off_force:.4f}, contact {out['contact_fraction'][i, j]:.2f}, "
                 f"{'valid' if v.valid else 'NOT valid'} ({r.wall_time_s:.2f} s)"
             )
-    return AnalyticMap(
-        mu=float(mu),
-        xi1=x1,
-        xi2=x2,
-        fc_bem=out["fcb"],
-        fc_guduru=out["fcg"],
-        wd_bem=out["wdb"],
-        wd_guduru=out["wdg"],
-        contact_fraction=out["frac"],
-        valid=flags["valid"],
-        monotonic=flags["mono"],
-        jump=flags["jump"],
-        wall_time_s=out["t"],
-        settings=settings.to_dict(),
-    )
+    return AnalyticMap(mu=float(mu), xi1=x1, xi2=x2, **out, **flags, settings=settings.to_dict())

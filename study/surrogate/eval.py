@@ -464,15 +464,8 @@ def read_model_file(path: str | Path) -> dict:
 
 
 def load(path: str | Path) -> dict:
-    """Read, :func:`check` and factor a model file; errors name the file (one line).
-
-    Raises
-    ------
-    FileNotFoundError
-        If the file does not exist.
-    ValueError
-        If it is not a JSON object or :func:`check` refuses it.
-    """
+    """Read (:func:`read_model_file`, whose errors it raises), :func:`check` and factor a model
+    file; a refusal of :func:`check` is a ValueError naming the file (one line)."""
     obj = read_model_file(path)
     try:
         return check(obj)

@@ -42,13 +42,27 @@ def _matern_or_rbf(node: dict, u: np.ndarray, U: np.ndarray) -> np.ndarray:
     raise ValueError(f"Matern nu = {nu} is not supported by the reference evaluator")
 
 
+def _operator(node: dict, fn, *args) -> np.ndarray | None:
+    """``fn`` of a ``Sum`` or ``Product`` node: its two children's, added or multiplied (the
+    same rule for every evaluation of the tree); None for any other node."""
+    if node["class"] == "Sum":
+        return fn(node["k1"], *args) + fn(node["k2"], *args)
+    if node["class"] == "Product":
+        return fn(node["k1"], *args) * fn(node["k2"], *args)
+    return None
+
+
 def kernel_cross(node: dict, u: np.ndarray, U: np.ndarray) -> np.ndarray:
-    """Cross-covariance ``k(u, U)`` of the stored kernel tree, shape ``(len(u), len(U))``."""
+    """Cross-covariance ``k(u, U)`` of the stored kernel tree, shape ``(len(u), len(U))``.
+
+    >>> node = {"class": "Product", "k1": {"class": "ConstantKernel", "constant_value": 2.0},
+    ...         "k2": {"class": "RBF", "length_scale": 1.0}}
+    >>> kernel_cross(node, np.zeros((1, 1)), np.array([[0.0], [1.0]])).round(4).tolist()
+    [[2.0, 1.2131]]
+    """
+    if (both := _operator(node, kernel_cross, u, U)) is not None:
+        return both
     cls = node["class"]
-    if cls == "Sum":
-        return kernel_cross(node["k1"], u, U) + kernel_cross(node["k2"], u, U)
-    if cls == "Product":
-        return kernel_cross(node["k1"], u, U) * kernel_cross(node["k2"], u, U)
     if cls == "ConstantKernel":
         return np.full((len(u), len(U)), float(node["constant_value"]))
     if cls == "WhiteKernel":
@@ -65,13 +79,16 @@ def kernel_cross(node: dict, u: np.ndarray, U: np.ndarray) -> np.ndarray:
 
 
 def kernel_auto(node: dict, U: np.ndarray) -> np.ndarray:
-    """Training covariance ``K(U, U)`` of the stored kernel tree, white noise on its diagonal."""
-    cls = node["class"]
-    if cls == "Sum":
-        return kernel_auto(node["k1"], U) + kernel_auto(node["k2"], U)
-    if cls == "Product":
-        return kernel_auto(node["k1"], U) * kernel_auto(node["k2"], U)
-    if cls == "WhiteKernel":
+    """Training covariance ``K(U, U)`` of the stored kernel tree, white noise on its diagonal.
+
+    >>> node = {"class": "Sum", "k1": {"class": "RBF", "length_scale": 1.0},
+    ...         "k2": {"class": "WhiteKernel", "noise_level": 0.5}}
+    >>> kernel_auto(node, np.array([[0.0], [1.0]])).round(4).tolist()
+    [[1.5, 0.6065], [0.6065, 1.5]]
+    """
+    if (both := _operator(node, kernel_auto, U)) is not None:
+        return both
+    if node["class"] == "WhiteKernel":
         # k(X) of a white-noise kernel is noise_level * I: it counts between a training point and
         # itself (the training covariance, the prior variance), never across points.
         return float(node["noise_level"]) * np.eye(len(U))
@@ -79,12 +96,15 @@ def kernel_auto(node: dict, U: np.ndarray) -> np.ndarray:
 
 
 def kernel_diag(node: dict, u: np.ndarray) -> np.ndarray:
-    """Prior variances ``k(u_i, u_i)`` (white noise included), shape ``(len(u),)``."""
+    """Prior variances ``k(u_i, u_i)`` (white noise included), shape ``(len(u),)``.
+
+    >>> node = {"class": "LinearFactor", "dim": 0, "zero": 0.5}
+    >>> kernel_diag(node, np.array([[0.0], [1.5]])).tolist()
+    [0.25, 1.0]
+    """
+    if (both := _operator(node, kernel_diag, u)) is not None:
+        return both
     cls = node["class"]
-    if cls == "Sum":
-        return kernel_diag(node["k1"], u) + kernel_diag(node["k2"], u)
-    if cls == "Product":
-        return kernel_diag(node["k1"], u) * kernel_diag(node["k2"], u)
     if cls == "ConstantKernel":
         return np.full(len(u), float(node["constant_value"]))
     if cls == "WhiteKernel":

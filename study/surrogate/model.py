@@ -298,14 +298,11 @@ class Surrogate:
             xi1=b[0].copy(),
             xi2=b[1].copy(),
             mu=b[2].copy(),
-            pull_off_force=res["pull_off_force"],
-            pull_off_force_std=res["pull_off_force_std"],
-            pull_off_force_lo95=res["pull_off_force_lo95"],
-            pull_off_force_hi95=res["pull_off_force_hi95"],
-            dissipated_energy=res["dissipated_energy"],
-            dissipated_energy_std=res["dissipated_energy_std"],
-            dissipated_energy_lo95=res["dissipated_energy_lo95"],
-            dissipated_energy_hi95=res["dissipated_energy_hi95"],
+            **{
+                out + k: res[out + k]
+                for out in ("pull_off_force", "dissipated_energy")
+                for k in ("", "_std", "_lo95", "_hi95")
+            },
             s=s_m,
             s_std=s_sd,
             p_strengthening=ndtr(s_m / np.maximum(s_sd, 1e-300)),
