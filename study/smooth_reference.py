@@ -91,6 +91,13 @@ def clean_table(mu, values, *, log: bool) -> tuple[np.ndarray, np.ndarray]:
     Returns
     -------
     (mu, values) : tuple of 1-d float arrays, ``mu`` strictly increasing.
+
+    Examples
+    --------
+    A repeated mu is averaged in ln F (the geometric mean), a NaN entry dropped:
+
+    >>> clean_table([2.0, 1.0, 2.0, 3.0], [0.4, 0.5, 0.9, np.nan], log=True)
+    (array([1., 2.]), array([0.5, 0.6]))
     """
     mu = np.asarray(mu, dtype=float).ravel()
     v = np.asarray(values, dtype=float).ravel()
@@ -132,6 +139,15 @@ def interpolate(table_mu, values, mu, *, log: bool, outside: Outside = "clamp") 
     Returns
     -------
     ndarray of float with the shape of ``mu``.
+
+    Examples
+    --------
+    Halfway in ln mu between two nodes, linear in ln F gives their geometric mean, sqrt(0.5 0.8):
+
+    >>> round(float(interpolate([1.0, 4.0], [0.5, 0.8], 2.0, log=True)), 6)
+    0.632456
+    >>> interpolate([1.0, 4.0], [0.5, 0.8], [0.5, 8.0], log=True, outside="nan")
+    array([nan, nan])
     """
     if outside not in ("clamp", "nan"):
         raise ValueError(f"outside = {outside!r}; allowed: 'clamp', 'nan'")
@@ -159,10 +175,24 @@ def interpolate(table_mu, values, mu, *, log: bool, outside: Outside = "clamp") 
 
 
 def pull_off_force(table_mu, table_force, mu, *, outside: Outside = "clamp") -> np.ndarray:
-    """``F_c,smooth(mu)`` in 3 pi R w: linear in ``(ln mu, ln F)`` (see the module docstring)."""
+    """``F_c,smooth(mu)`` in 3 pi R w: linear in ``(ln mu, ln F)`` (see the module docstring).
+
+    Examples
+    --------
+    >>> pull_off_force([1.0, 4.0], [0.5, 0.8], [1.0, 9.0])  # a node, and clamped past the end
+    array([0.5, 0.8])
+    """
     return interpolate(table_mu, table_force, mu, log=True, outside=outside)
 
 
 def dissipated_energy(table_mu, table_wd, mu, *, outside: Outside = "clamp") -> np.ndarray:
-    """``W_d,smooth(mu)`` in 3 pi w c_r^2: linear in ``(ln mu, W_d)`` (see the module docstring)."""
+    """``W_d,smooth(mu)`` in 3 pi w c_r^2: linear in ``(ln mu, W_d)`` (see the module docstring).
+
+    Examples
+    --------
+    Linear in W_d: halfway in ln mu is the mean of the two nodes.
+
+    >>> round(float(dissipated_energy([1.0, 4.0], [0.02, 0.04], 2.0)), 12)
+    0.03
+    """
     return interpolate(table_mu, table_wd, mu, log=False, outside=outside)

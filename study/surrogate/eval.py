@@ -119,14 +119,28 @@ OUTPUT_KEYS = (
 
 
 def load_json(path: str | Path) -> dict:
-    """Read a model file as a plain dict (no validation beyond JSON syntax)."""
+    """Read a model file as a plain dict (no validation beyond JSON syntax).
+
+    Examples
+    --------
+    >>> load_json("no-such-model.json")
+    Traceback (most recent call last):
+    FileNotFoundError: [Errno 2] No such file or directory: 'no-such-model.json'
+    """
     with open(path, encoding="utf-8") as fh:
         return json.load(fh)
 
 
 def to_unit_cube(model: dict, xi1, xi2, mu, *more) -> np.ndarray:
     """Map raw inputs (``xi1, xi2, mu`` and, for a model with a fourth input, ``delta_max``) to
-    the unit cube of the training box; returns an ``(n, n_inputs)`` array."""
+    the unit cube of the training box; returns an ``(n, n_inputs)`` array.
+
+    Examples
+    --------
+    >>> box = [{"name": n, "transform": "linear", "lo": 0.0, "hi": 2.0, "scale": 2.0} for n in ("xi1", "xi2", "mu")]
+    >>> to_unit_cube({"inputs": box}, 1.0, [0.0, 2.0], 2.0).tolist()
+    [[0.5, 0.0, 1.0], [0.5, 1.0, 1.0]]
+    """
     vals = (xi1, xi2, mu, *more)
     if len(vals) != len(model["inputs"]):
         names = ", ".join(s["name"] for s in model["inputs"])
@@ -140,7 +154,17 @@ def to_unit_cube(model: dict, xi1, xi2, mu, *more) -> np.ndarray:
 
 
 def latent_mean(model: dict, target: str, u: np.ndarray) -> np.ndarray:
-    """Posterior mean of one target's GP in its transformed space at unit-cube inputs ``u``."""
+    """Posterior mean of one target's GP in its transformed space at unit-cube inputs ``u``.
+
+    Examples
+    --------
+    One RBF GP on two training points: at the first, ``k(u, U) = (1, e^-1.5)``, so the mean
+    is ``y_std * alpha_0 + y_mean`` for ``alpha = (1, 0)``:
+
+    >>> gp = {"kernel": {"class": "RBF", "length_scale": 1.0}, "alpha_": [1.0, 0.0], "y_mean": 0.5, "y_std": 2.0}
+    >>> latent_mean({"X_train": [[0, 0, 0], [1, 1, 1]], "targets": {"s": gp}}, "s", np.zeros((1, 3)))
+    array([2.5])
+    """
     gp = model["targets"][target]
     U = np.asarray(model["X_train"], dtype=float)
     k = kernel_cross(gp["kernel"], u, U)
@@ -150,7 +174,13 @@ def latent_mean(model: dict, target: str, u: np.ndarray) -> np.ndarray:
 
 def smooth_pull_off(model: dict, mu) -> np.ndarray:
     """Smooth-sphere pull-off force from ``smooth_table``: linear in (ln mu, ln F), the node's value
-    at a node, clamped at the ends (the one rule of :mod:`study.smooth_reference`, numpy only)."""
+    at a node, clamped at the ends (the one rule of :mod:`study.smooth_reference`, numpy only).
+
+    Examples
+    --------
+    >>> smooth_pull_off({"smooth_table": {"mu": [1.0, 4.0], "pull_off_force": [0.5, 0.8]}}, 4.0)
+    array(0.8)
+    """
     tab = model["smooth_table"]
     return smooth_reference.pull_off_force(tab["mu"], tab["pull_off_force"], mu, outside="clamp")
 
@@ -161,6 +191,17 @@ def mean(model: dict, xi1, xi2, mu, *more) -> dict[str, np.ndarray]:
 
     ``pull_off_force`` and ``dissipated_energy`` are the back-transformed latent means (the
     medians of the predictive distributions, since both transforms are monotonic).
+
+    Examples
+    --------
+    A model fitted on 8 points (see :func:`study.surrogate.fit_arrays`) reproduces its
+    training force to the GP's noise (the fit's white-noise floor):
+
+    >>> from study.surrogate import fit_arrays
+    >>> X = np.array([[x1, x2, 1.5] for x1 in (2.0, 8.0) for x2 in (-0.2, -0.1, 0.1, 0.2)])
+    >>> fit = fit_arrays(X, 0.6 + X[:, 1], 0.01 + X[:, 1] ** 2, {"mu": [1.0, 2.0], "pull_off_force": [0.55, 0.62]}, n_restarts=0, cv_folds=0)
+    >>> bool(abs(mean(fit.to_json(), 2.0, 0.1, 1.5)["pull_off_force"][0] - 0.7) < 0.01)
+    True
     """
     u = to_unit_cube(model, xi1, xi2, mu, *more)
     out = {}
@@ -204,7 +245,17 @@ def _factor(model: dict, target: str) -> tuple[np.ndarray, np.ndarray, np.ndarra
 
 
 def latent(model: dict, target: str, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Posterior mean and standard deviation of one target's GP in its transformed space."""
+    """Posterior mean and standard deviation of one target's GP in its transformed space.
+
+    Examples
+    --------
+    At a training point of a noise-free GP the posterior std is zero (round-off aside):
+
+    >>> gp = {"kernel": {"class": "RBF", "length_scale": 1.0}, "alpha_": [1.0, 0.0], "y_mean": 0.0, "y_std": 1.0}
+    >>> m, sd = latent({"X_train": [[0, 0, 0], [1, 1, 1]], "targets": {"s": gp}}, "s", np.zeros((1, 3)))
+    >>> float(m[0]), bool(sd[0] < 1e-4)
+    (1.0, True)
+    """
     gp = model["targets"][target]
     U, alpha, _, L_inv = _factor(model, target)
     k = kernel_cross(gp["kernel"], u, U)
@@ -216,7 +267,14 @@ def latent(model: dict, target: str, u: np.ndarray) -> tuple[np.ndarray, np.ndar
 
 
 def outside_box(model: dict, u: np.ndarray) -> dict[str, np.ndarray]:
-    """Per input, True where ``u < -BOX_TOL`` or ``u > (hi - lo) / scale + BOX_TOL``."""
+    """Per input, True where ``u < -BOX_TOL`` or ``u > (hi - lo) / scale + BOX_TOL``.
+
+    Examples
+    --------
+    >>> box = [{"name": n, "transform": "linear", "lo": 0.0, "hi": 2.0, "scale": 2.0} for n in ("xi1", "xi2", "mu")]
+    >>> outside_box({"inputs": box}, np.array([[0.5, 1.2, 0.0]]))["xi2"].tolist()
+    [True]
+    """
     out = {}
     for j, spec in enumerate(model["inputs"]):
         u_max = (float(spec["hi"]) - float(spec["lo"])) / float(spec["scale"])
@@ -231,7 +289,14 @@ def _phi(x: np.ndarray) -> np.ndarray:
 
 def study_delta_max(model: dict) -> float | None:
     """The single ``delta_max`` a model without that input was fitted at (``fit_options``, or the
-    prior's), None where it is an input or the file does not record it."""
+    prior's), None where it is an input or the file does not record it.
+
+    Examples
+    --------
+    >>> model = {"inputs": [{"name": "xi1"}], "fit_options": {"delta_max": 1.5}}
+    >>> study_delta_max(model)
+    1.5
+    """
     if any(s["name"] == "delta_max" for s in model["inputs"]):
         return None
     v = (model.get("fit_options") or {}).get("delta_max")
@@ -269,6 +334,19 @@ def predict(model: dict, xi1, xi2, mu, delta_max=None) -> dict[str, np.ndarray]:
     ------
     ValueError
         If an input is not finite, or <= 0 where the model maps it by log10.
+
+    Examples
+    --------
+    The whole answer of one query (keys :data:`OUTPUT_KEYS`), here from a model fitted on 8 points:
+
+    >>> from study.surrogate import fit_arrays
+    >>> X = np.array([[x1, x2, 1.5] for x1 in (2.0, 8.0) for x2 in (-0.2, -0.1, 0.1, 0.2)])
+    >>> model = check(fit_arrays(X, 0.6 + X[:, 1], 0.01 + X[:, 1] ** 2, {"mu": [1.0, 2.0], "pull_off_force": [0.55, 0.62]}, n_restarts=0, cv_folds=0).to_json())
+    >>> out = predict(model, 5.0, 0.15, 1.5)
+    >>> bool(out["pull_off_force_lo95"][0] < out["pull_off_force"][0] < out["pull_off_force_hi95"][0])
+    True
+    >>> out["extrapolated"].tolist(), predict(model, 50.0, 0.15, 1.5)["outside_xi1"].tolist()
+    ([False], [True])
     """
     cols, dm = _inputs(model, xi1, xi2, mu, delta_max)
     x1, x2, m3 = cols[:3]
@@ -305,7 +383,15 @@ def predict(model: dict, xi1, xi2, mu, delta_max=None) -> dict[str, np.ndarray]:
 
 def records(pred: dict[str, np.ndarray]) -> list[dict]:
     """One dict per point of :func:`predict`, keys in :data:`OUTPUT_KEYS` order (the W_d keys
-    NaN for a model without a W_d GP: :func:`json_ready` makes them null)."""
+    NaN for a model without a W_d GP: :func:`json_ready` makes them null).
+
+    Examples
+    --------
+    >>> pred = {k: np.array([0.0]) for k in OUTPUT_KEYS[:-2]}
+    >>> pred |= {"extrapolated": np.array([True]), "outside_xi1": np.array([True])}
+    >>> records(pred)[0]["outside"]
+    ['xi1']
+    """
     names = [k[len("outside_") :] for k in pred if k.startswith("outside_")]
     keys = list(OUTPUT_KEYS[:-2])
     if "delta_max" in pred:
@@ -321,7 +407,13 @@ def records(pred: dict[str, np.ndarray]) -> list[dict]:
 
 def json_ready(rec: dict) -> dict:
     """``rec`` with its W_d numbers (``dissipated_energy*``) None (JSON null) where NaN: a model
-    without a W_d GP answers W_d null.  Any other NaN stays (and a strict JSON writer refuses it)."""
+    without a W_d GP answers W_d null.  Any other NaN stays (and a strict JSON writer refuses it).
+
+    Examples
+    --------
+    >>> json_ready({"dissipated_energy": float("nan"), "s": 0.1})
+    {'dissipated_energy': None, 's': 0.1}
+    """
     return {
         k: None
         if k.startswith("dissipated_energy") and isinstance(v, float) and math.isnan(v)
@@ -349,6 +441,12 @@ def check(model: dict) -> dict:
     ------
     ValueError
         One line naming what is wrong.
+
+    Examples
+    --------
+    >>> check({"schema": {"name": "ripple-adhesion-surrogate", "version": 9}})
+    Traceback (most recent call last):
+    ValueError: schema version 9 is not supported (this code reads versions 1, 2, 3, 4); refit the model or use a matching ripple-adhesion
     """
     _where(isinstance(model, dict), "not a surrogate model (top level is not an object)")
     schema = model.get("schema")
@@ -450,6 +548,12 @@ def read_model_file(path: str | Path) -> dict:
         If the file does not exist.
     ValueError
         If it is not JSON or its top level is not an object.
+
+    Examples
+    --------
+    >>> read_model_file("no-such-model.json")
+    Traceback (most recent call last):
+    FileNotFoundError: model file no-such-model.json does not exist
     """
     path = Path(path)
     if not path.exists():
@@ -465,7 +569,14 @@ def read_model_file(path: str | Path) -> dict:
 
 def load(path: str | Path) -> dict:
     """Read (:func:`read_model_file`, whose errors it raises), :func:`check` and factor a model
-    file; a refusal of :func:`check` is a ValueError naming the file (one line)."""
+    file; a refusal of :func:`check` is a ValueError naming the file (one line).
+
+    Examples
+    --------
+    >>> load("no-such-model.json")
+    Traceback (most recent call last):
+    FileNotFoundError: model file no-such-model.json does not exist
+    """
     obj = read_model_file(path)
     try:
         return check(obj)
@@ -474,7 +585,13 @@ def load(path: str | Path) -> dict:
 
 
 def bounds(model: dict) -> dict[str, tuple[float, float]]:
-    """The training box in original units, ``{name: (lo, hi)}``."""
+    """The training box in original units, ``{name: (lo, hi)}``.
+
+    Examples
+    --------
+    >>> bounds({"inputs": [{"name": "xi1", "transform": "log10", "lo": 0.0, "hi": 1.0}]})
+    {'xi1': (1.0, 10.0)}
+    """
     out = {}
     for spec in model["inputs"]:
         lo, hi = float(spec["lo"]), float(spec["hi"])

@@ -42,6 +42,11 @@ def input_names(n: int) -> tuple[str, ...]:
     ------
     ValueError
         ``n`` is not 3 or 4.
+
+    Examples
+    --------
+    >>> input_names(4)
+    ('xi1', 'xi2', 'mu', 'delta_max')
     """
     names = INPUTS + OPTIONAL_INPUTS
     if not len(INPUTS) <= n <= len(names):
@@ -64,6 +69,14 @@ def finite_inputs(*values, names: tuple[str, ...] = INPUTS) -> list[np.ndarray]:
     ValueError
         If an input is not numeric or not finite, or they do not broadcast (the message names
         the input).
+
+    Examples
+    --------
+    >>> [a.shape for a in finite_inputs(1.0, [0.1, 0.2], 2.0)]
+    [(2,), (2,), (2,)]
+    >>> finite_inputs(1.0, np.nan, 2.0)
+    Traceback (most recent call last):
+    ValueError: xi2 must be finite, got nan
     """
     arrs = []
     for name, v in zip(names, values, strict=True):
@@ -87,6 +100,12 @@ class InputSpec:
 
     ``lo``/``hi`` are the training bounds in the transformed space; ``[lo, hi]`` is the box outside
     of which a prediction is flagged as extrapolated.
+
+    Examples
+    --------
+    >>> spec = InputSpec("xi1", "log10", 0.0, 2.0)  # xi1 from 1 to 100
+    >>> float(spec.to_unit(10.0)), float(spec.from_unit(1.0))
+    (0.5, 100.0)
     """
 
     name: str
@@ -146,6 +165,14 @@ def choose_input_specs(X: np.ndarray, log_inputs: Mapping[str, bool] | None) -> 
 
     ``log_inputs`` forces ``log10`` on or off per input; otherwise log for the inputs of
     :data:`SCALE_INPUTS` whose minimum is positive and whose range is not a single value.
+
+    Examples
+    --------
+    xi1 (a scale parameter with a positive minimum) by log10, xi2 linear:
+
+    >>> X = np.array([[1.0, -0.1, 2.0], [100.0, 0.1, 2.0]])
+    >>> [(s.name, s.transform) for s in choose_input_specs(X, None)]
+    [('xi1', 'log10'), ('xi2', 'linear'), ('mu', 'linear')]
     """
     specs = []
     for j, name in enumerate(input_names(X.shape[1])):
@@ -179,6 +206,15 @@ def query_inputs(
     ValueError
         ``delta_max`` missing, not > 0, or unlike the study's; any input not finite (the message
         names the parameter and what is allowed).
+
+    Examples
+    --------
+    >>> cols, dm = query_inputs(("xi1", "xi2", "mu"), 1.0, 4.0, 0.1, 2.0, delta_max=1.0)
+    >>> [float(c) for c in cols], float(dm)
+    ([4.0, 0.1, 2.0], 1.0)
+    >>> query_inputs(("xi1", "xi2", "mu"), 1.0, -1.0, 0.1, 2.0)
+    Traceback (most recent call last):
+    ValueError: xi1 = -1 must be >= 0 (ripple wavenumber k c_r; 0 is the smooth sphere)
     """
     base = finite_inputs(xi1, xi2, mu)
     _physical(base)

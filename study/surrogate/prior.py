@@ -82,7 +82,15 @@ def _locate(nodes: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def bilinear(u1_nodes, u2_nodes, table, u1, u2) -> np.ndarray:
-    """Bilinear interpolation of ``table[i][j]`` (at ``u1_nodes[i], u2_nodes[j]``), clamped."""
+    """Bilinear interpolation of ``table[i][j]`` (at ``u1_nodes[i], u2_nodes[j]``), clamped.
+
+    Examples
+    --------
+    At the middle of the unit square: the mean of its four corners.
+
+    >>> float(bilinear([0, 1], [0, 1], [[0.0, 1.0], [2.0, 3.0]], 0.5, 0.5))
+    1.5
+    """
     n1 = np.asarray(u1_nodes, dtype=float)
     n2 = np.asarray(u2_nodes, dtype=float)
     T = np.asarray(table, dtype=float).reshape(n1.size, n2.size)
@@ -100,14 +108,29 @@ def bilinear(u1_nodes, u2_nodes, table, u1, u2) -> np.ndarray:
 
 
 def unit_to_raw(inputs: Sequence[Mapping], u: np.ndarray, j: int) -> np.ndarray:
-    """Input ``j`` in original units from unit-cube ``u`` (the inverse of the input map)."""
+    """Input ``j`` in original units from unit-cube ``u`` (the inverse of the input map).
+
+    Examples
+    --------
+    >>> unit_to_raw([{"lo": 0.0, "scale": 2.0, "transform": "log10"}], np.array([[0.5]]), 0)
+    array([10.])
+    """
     spec = inputs[j]
     t = float(spec["lo"]) + u[:, j] * float(spec["scale"])
     return 10.0**t if spec["transform"] == "log10" else t
 
 
 def attenuation_terms(inputs: Sequence[Mapping], u: np.ndarray) -> np.ndarray:
-    """The columns ``[1, ln xi1, ln mu, ln xi1 ln mu]`` of the attenuation's exponent at ``u``."""
+    """The columns ``[1, ln xi1, ln mu, ln xi1 ln mu]`` of the attenuation's exponent at ``u``.
+
+    Examples
+    --------
+    At xi1 = mu = 1 every log is 0:
+
+    >>> spec = {"lo": 0.0, "scale": 1.0, "transform": "log10"}
+    >>> attenuation_terms([spec, spec, spec], np.zeros((1, 3))).tolist()
+    [[1.0, 0.0, 0.0, 0.0]]
+    """
     l1 = np.log(unit_to_raw(inputs, u, 0))
     lm = np.log(unit_to_raw(inputs, u, 2))
     return np.column_stack([np.ones(len(u)), l1, lm, l1 * lm])
@@ -115,7 +138,13 @@ def attenuation_terms(inputs: Sequence[Mapping], u: np.ndarray) -> np.ndarray:
 
 def attenuation(prior: Mapping, inputs: Sequence[Mapping], u: np.ndarray) -> np.ndarray:
     """The amplitude factor ``g`` in (0, 1] at unit-cube inputs ``u`` (1 without
-    ``prior.attenuation``: version 3)."""
+    ``prior.attenuation``: version 3).
+
+    Examples
+    --------
+    >>> attenuation({}, [], np.zeros((2, 3))).tolist()  # no attenuation (version 3): 1
+    [1.0, 1.0]
+    """
     att = prior.get("attenuation")
     if not att:
         return np.ones(len(u))
@@ -130,6 +159,12 @@ def feature(
 
     With ``prior.attenuation`` the table is read at the attenuated amplitude: ``u2`` is the unit
     coordinate of ``g xi2`` (``inputs``, the model's input maps, are then needed).
+
+    Examples
+    --------
+    >>> prior = {"u1": [0, 1], "u2": [0, 1], "tables": {"s_guduru": [[0.0, 1.0], [2.0, 3.0]]}}
+    >>> feature(prior, "s_guduru", np.array([[1.0, 0.0, 0.0]])).tolist()
+    [2.0]
     """
     if name not in FEATURES:
         raise ValueError(f"prior feature {name!r} unknown (known: {', '.join(FEATURES)})")
@@ -146,7 +181,13 @@ def feature(
 
 
 def offset(model: Mapping, name: str, u: np.ndarray) -> np.ndarray:
-    """The offset ``name`` of :data:`OFFSETS` at unit-cube inputs ``u``."""
+    """The offset ``name`` of :data:`OFFSETS` at unit-cube inputs ``u``.
+
+    Examples
+    --------
+    >>> offset({}, "none", np.zeros((2, 3))).tolist()
+    [0.0, 0.0]
+    """
     if name == "none":
         return np.zeros(len(u))
     if name == "log_pull_off_smooth":
@@ -159,14 +200,31 @@ def offset(model: Mapping, name: str, u: np.ndarray) -> np.ndarray:
 
 
 def basis(model: Mapping, target: str, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``(o, H)`` of one target at ``u``: its offset and the columns ``[f, u3 f]``."""
+    """``(o, H)`` of one target at ``u``: its offset and the columns ``[f, u3 f]``.
+
+    Examples
+    --------
+    ``H = [f, u3 f]``: the feature and the feature times the third unit input.
+
+    >>> model = {"inputs": [], "targets": {"s": {"prior": {"feature": "s_guduru", "offset": "none"}}},
+    ...          "prior": {"u1": [0, 1], "u2": [0, 1], "tables": {"s_guduru": [[1.0, 1.0], [1.0, 1.0]]}}}
+    >>> o, H = basis(model, "s", np.array([[0.5, 0.5, 0.25]]))
+    >>> o.tolist(), H.tolist()
+    ([0.0], [[1.0, 0.25]])
+    """
     spec = model["targets"][target]["prior"]
     f = feature(model["prior"], spec["feature"], u, model["inputs"])
     return offset(model, spec["offset"], u), np.column_stack([f, u[:, 2] * f])
 
 
 def prior_mean(model: Mapping, target: str, u: np.ndarray) -> np.ndarray:
-    """The prior mean ``p(u)`` of one target (0 for a target without ``prior``: versions 1, 2)."""
+    """The prior mean ``p(u)`` of one target (0 for a target without ``prior``: versions 1, 2).
+
+    Examples
+    --------
+    >>> prior_mean({"targets": {"s": {}}}, "s", np.zeros((3, 3))).tolist()  # no prior: 0
+    [0.0, 0.0, 0.0]
+    """
     spec = model["targets"][target].get("prior")
     if not spec:
         return np.zeros(len(u))
@@ -175,7 +233,14 @@ def prior_mean(model: Mapping, target: str, u: np.ndarray) -> np.ndarray:
 
 
 def finite_array(v, what: str, ndim: int) -> np.ndarray:
-    """``v`` as a finite ``ndim``-d float array, or a one-line ValueError naming ``what``."""
+    """``v`` as a finite ``ndim``-d float array, or a one-line ValueError naming ``what``.
+
+    Examples
+    --------
+    >>> finite_array([1.0, float("inf")], "prior.u1", 1)
+    Traceback (most recent call last):
+    ValueError: prior.u1 must be a finite 1-d array
+    """
     try:
         a = np.asarray(v, dtype=float)
     except (TypeError, ValueError):
@@ -191,6 +256,10 @@ def check(model: Mapping) -> None:
     A target's ``prior`` needs schema version 3 and the top-level ``prior``: known offset and
     feature, two finite coefficients; the top level: its kind, increasing nodes, finite tables of
     their shape.  A model without any target prior passes (versions 1, 2, or 3 without a prior).
+
+    Examples
+    --------
+    >>> check({"targets": {"s": {}}})  # no target prior: nothing to refuse
     """
     specs = {n: t["prior"] for n, t in model["targets"].items() if t.get("prior")}
     if not specs:

@@ -45,7 +45,13 @@ Fn = Callable[[np.ndarray, float], np.ndarray]
 
 @dataclass(frozen=True)
 class TargetTransform:
-    """``y = forward(v, scale)``, ``v = inverse(y, scale)`` and ``dv/dy = derivative(y, scale)``."""
+    """``y = forward(v, scale)``, ``v = inverse(y, scale)`` and ``dv/dy = derivative(y, scale)``.
+
+    Examples
+    --------
+    >>> float(TRANSFORMS["log"].inverse(TRANSFORMS["log"].forward(2.0, 1.0), 1.0))
+    2.0
+    """
 
     forward: Fn
     inverse: Fn
@@ -80,25 +86,54 @@ def _row(spec: Mapping) -> tuple[TargetTransform, float]:
 
 
 def forward(spec: Mapping, v) -> np.ndarray:
-    """Original units -> the GP's space, for the transform ``spec`` (``{"kind", ["scale"]}``)."""
+    """Original units -> the GP's space, for the transform ``spec`` (``{"kind", ["scale"]}``).
+
+    Examples
+    --------
+    >>> float(forward({"kind": "asinh", "scale": 2.0}, 0.0)), float(forward({"kind": "log"}, np.e))
+    (0.0, 1.0)
+    """
     t, c = _row(spec)
     return t.forward(v, c)
 
 
 def inverse(spec: Mapping, y) -> np.ndarray:
-    """The GP's space -> original units."""
+    """The GP's space -> original units.
+
+    Examples
+    --------
+    >>> asinh = {"kind": "asinh", "scale": 2.0}
+    >>> round(float(inverse(asinh, forward(asinh, 3.0))), 12)
+    3.0
+    """
     t, c = _row(spec)
     return t.inverse(y, c)
 
 
 def inverse_derivative(spec: Mapping, y) -> np.ndarray:
-    """d(original)/d(transformed) at ``y``, for the delta-method std in original units."""
+    """d(original)/d(transformed) at ``y``, for the delta-method std in original units.
+
+    Examples
+    --------
+    The log's inverse is exp, its own derivative:
+
+    >>> float(inverse_derivative({"kind": "log"}, 0.0)), float(inverse_derivative({"kind": "identity"}, 5.0))
+    (1.0, 1.0)
+    """
     t, c = _row(spec)
     return t.derivative(y, c)
 
 
 def target_transforms(wd: np.ndarray, wd_scale: float | None) -> dict[str, dict]:
-    """The transform spec of each GP; ``wd_scale`` defaults to the median positive ``W_d``."""
+    """The transform spec of each GP; ``wd_scale`` defaults to the median positive ``W_d``.
+
+    Examples
+    --------
+    The W_d scale is the median of the positive W_d (0.02 of 0, 0.01, 0.02, 0.04):
+
+    >>> target_transforms(np.array([0.0, 0.01, 0.02, 0.04]), None)["asinh_dissipated_energy"]
+    {'kind': 'asinh', 'scale': 0.02}
+    """
     if wd_scale is None:
         pos = wd[wd > 0]
         wd_scale = float(np.median(pos)) if pos.size else 1.0
