@@ -49,12 +49,26 @@ __all__ = [
 
 
 def straddle(mean: np.ndarray, std: np.ndarray, threshold: float = 0.0, kappa: float = Z95):
-    """Straddle acquisition ``kappa sigma - |mean - threshold|`` (Bryan et al. 2005)."""
+    """Straddle acquisition ``kappa sigma - |mean - threshold|`` (Bryan et al. 2005).
+
+    Examples
+    --------
+    Largest where the mean is near the threshold and the std large:
+
+    >>> straddle(np.array([0.0, 1.0]), np.array([1.0, 1.0]), kappa=2.0).tolist()
+    [2.0, 1.0]
+    """
     return kappa * np.asarray(std) - np.abs(np.asarray(mean) - threshold)
 
 
 def sobol_candidates(n: int, seed: int = 0, d: int = 3) -> np.ndarray:
-    """``n`` scrambled Sobol points in the unit cube (rounded up to a power of two for balance)."""
+    """``n`` scrambled Sobol points in the unit cube (rounded up to a power of two for balance).
+
+    Examples
+    --------
+    >>> sobol_candidates(5, d=2).shape  # 5 rounded up to 8
+    (8, 2)
+    """
     m = max(1, int(np.ceil(np.log2(max(n, 2)))))
     return qmc.Sobol(d=d, scramble=True, seed=seed).random_base2(m)
 
@@ -63,6 +77,13 @@ def is_variance_pick(i: int, fraction: float) -> bool:
     """Whether the ``i``-th pick (0-based, counted over the whole refinement) is a max-variance one.
 
     Spreads the variance picks evenly: pick ``i`` is one when ``floor((i + 1) f) > floor(i f)``.
+
+    Examples
+    --------
+    With a fraction of 1/4 every fourth pick is a max-variance one:
+
+    >>> [i for i in range(8) if is_variance_pick(i, 0.25)]
+    [3, 7]
     """
     if fraction <= 0:
         return False
@@ -78,6 +99,15 @@ def candidate_box(
     study at one mu).  ``bounds`` replaces it per input (original units), e.g. by the study's own
     domain when the data do not reach its edges yet; outside the training box the GP extrapolates,
     and its variance says so.
+
+    Examples
+    --------
+    >>> from study.surrogate import fit_arrays
+    >>> X = np.array([[x1, x2, 1.5] for x1 in (2.0, 8.0) for x2 in (-0.2, -0.1, 0.1, 0.2)])
+    >>> model = fit_arrays(X, 0.6 + X[:, 1], 0.01 + X[:, 1] ** 2, {"mu": [1.0, 2.0], "pull_off_force": [0.55, 0.62]}, n_restarts=0, cv_folds=0)
+    >>> lo, hi = candidate_box(model)
+    >>> lo.tolist(), hi.tolist()  # mu is constant: its box is the single value 0
+    ([0.0, 0.0, 0.0], [1.0, 1.0, 0.0])
     """
     lo = np.zeros(len(model.inputs))
     hi = np.array([s.u_max for s in model.inputs])
@@ -93,7 +123,14 @@ def candidate_box(
 
 def study_bounds(store_path: str | Path) -> dict[str, tuple[float, float]]:
     """The domain a store's spec declares: ``{name: (min, max)}`` per axis (grids: their extent;
-    ``delta_max`` and ``stiffness`` too where they are axes)."""
+    ``delta_max`` and ``stiffness`` too where they are axes).
+
+    Examples
+    --------
+    >>> study_bounds("no-such-store.zarr")
+    Traceback (most recent call last):
+    FileNotFoundError: no store at no-such-store.zarr
+    """
     from study.spec import SweepSpec
     from study.store import open_group
 
@@ -154,6 +191,14 @@ def select_batch(
     bounds : dict, optional
         ``{name: (lo, hi)}`` in original units: the box the candidates fill (e.g. the study's
         domain, :func:`study_bounds`); inputs not named, and all by default, use the training box.
+
+    Examples
+    --------
+    >>> from study.surrogate import fit_arrays
+    >>> X = np.array([[x1, x2, 1.5] for x1 in (2.0, 8.0) for x2 in (-0.2, -0.1, 0.1, 0.2)])
+    >>> model = fit_arrays(X, 0.6 + X[:, 1], 0.01 + X[:, 1] ** 2, {"mu": [1.0, 2.0], "pull_off_force": [0.55, 0.62]}, n_restarts=0, cv_folds=0)
+    >>> select_batch(model, 3, n_candidates=64).shape
+    (3, 3)
     """
     if q < 1:
         raise ValueError(f"batch size q = {q} must be >= 1")

@@ -52,6 +52,14 @@ class ScaleOnlyGPR(GaussianProcessRegressor):
     kernel whose sample paths vanish on a plane (:class:`~study.surrogate.kernels.LinearFactor`):
     the GP's prior mean must stay 0 there.  Predictions are scaled back by ``y_scale_`` (set by
     :meth:`fit`).
+
+    Examples
+    --------
+    The targets are divided by their RMS (here 2), not centred:
+
+    >>> gp = ScaleOnlyGPR(optimizer=None).fit(np.array([[0.0], [1.0]]), np.array([2.0, -2.0]))
+    >>> gp.y_scale_
+    2.0
     """
 
     def fit(self, X, y):
@@ -75,6 +83,14 @@ class LBFGS:
 
     scikit-learn only says a run failed through the text of a ``ConvergenceWarning``; the status
     is the fact itself.
+
+    Examples
+    --------
+    >>> opt, x = LBFGS(), np.linspace(0.0, 1.0, 5)
+    >>> gp = make_gpr(default_kernel(1), optimize=True, n_restarts=0, seed=0, nugget=1e-10)
+    >>> _ = gp.set_params(optimizer=opt).fit(x[:, None], np.sin(3 * x))
+    >>> opt.status  # one run, and L-BFGS-B's status 0: converged
+    [0]
     """
 
     def __init__(self):
@@ -101,7 +117,13 @@ def make_gpr(
     normalize: bool | str = True,
 ) -> GaussianProcessRegressor:
     """A GPR; ``normalize=True``: scikit-learn's ``normalize_y``; ``"scale"``:
-    :class:`ScaleOnlyGPR`."""
+    :class:`ScaleOnlyGPR`.
+
+    Examples
+    --------
+    >>> type(make_gpr(default_kernel(3), optimize=False, n_restarts=0, seed=0, nugget=1e-10, normalize="scale")).__name__
+    'ScaleOnlyGPR'
+    """
     if normalize not in (True, "scale"):
         raise ValueError(f"normalize_y = {normalize!r} must be true or 'scale'")
     cls = ScaleOnlyGPR if normalize == "scale" else GaussianProcessRegressor
@@ -117,7 +139,17 @@ def make_gpr(
 
 def refit_fixed(gp: GaussianProcessRegressor, X, y) -> GaussianProcessRegressor:
     """A copy of ``gp`` (same class, nugget, normalisation) refit to ``(X, y)`` at its fitted
-    hyperparameters (``optimizer=None``), e.g. for a kriging-believer update."""
+    hyperparameters (``optimizer=None``), e.g. for a kriging-believer update.
+
+    Examples
+    --------
+    At the same hyperparameters on the same data: the same weights.
+
+    >>> X, y = np.array([[0.0], [0.5], [1.0]]), np.array([0.0, 1.0, 0.0])
+    >>> gp, _ = fit_gpr(X, y, n_restarts=0, seed=0)
+    >>> bool(np.allclose(refit_fixed(gp, X, y).alpha_, gp.alpha_))
+    True
+    """
     from sklearn.base import clone
 
     return clone(gp).set_params(kernel=gp.kernel_, optimizer=None, n_restarts_optimizer=0).fit(X, y)
@@ -131,6 +163,17 @@ def scale_std(gp: GaussianProcessRegressor, X, y, factor: float) -> GaussianProc
     Scaling the whole covariance (noise and nugget included) leaves ``K^-1 y`` times
     ``factor**-2`` and so the mean ``k K^-1 y`` unchanged, and multiplies every variance by
     ``factor**2``: a calibration of the spread only (:mod:`study.surrogate.validation`).
+
+    Examples
+    --------
+    The mean stays, the std doubles (rounding aside):
+
+    >>> X, y = np.array([[0.0], [0.5], [1.0]]), np.array([0.0, 1.0, 0.0])
+    >>> gp, _ = fit_gpr(X, y, n_restarts=0, seed=0)
+    >>> m, sd = gp.predict(np.array([[0.25]]), return_std=True)
+    >>> m2, sd2 = scale_std(gp, X, y, 2.0).predict(np.array([[0.25]]), return_std=True)
+    >>> bool(np.isclose(m2, m)[0]), bool(np.isclose(sd2, 2 * sd)[0])
+    (True, True)
     """
     from sklearn.base import clone
     from sklearn.gaussian_process.kernels import ConstantKernel
@@ -145,7 +188,13 @@ def scale_std(gp: GaussianProcessRegressor, X, y, factor: float) -> GaussianProc
 
 
 def blas_threads(n: int) -> AbstractContextManager:
-    """One BLAS thread for small problems (their matrices are too small to split), else no limit."""
+    """One BLAS thread for small problems (their matrices are too small to split), else no limit.
+
+    Examples
+    --------
+    >>> with blas_threads(10):  # a small problem: one BLAS thread inside
+    ...     pass
+    """
     if n >= SMALL_N:
         return nullcontext()
     from threadpoolctl import threadpool_limits
@@ -159,6 +208,12 @@ def hyperparameters_at_bound(kernel: Kernel) -> list[str]:
 
     The test is scikit-learn's own (``np.isclose`` of ``theta`` and the bounds, both in log
     space), applied to the kernel rather than read back from its warning's text.
+
+    Examples
+    --------
+    >>> from sklearn.gaussian_process.kernels import RBF
+    >>> hyperparameters_at_bound(RBF(length_scale=1e-5, length_scale_bounds=(1e-5, 1.0)))
+    ['length_scale[0] (lower)']
     """
     close = np.isclose(kernel.bounds, np.atleast_2d(kernel.theta).T)
     out, i = [], 0
@@ -181,6 +236,12 @@ def fit_gpr(
 
     Returns the GP and its warning signs, sorted: :func:`hyperparameters_at_bound` of the fitted
     kernel, and :data:`NOT_CONVERGED` when an optimizer run stopped short.
+
+    Examples
+    --------
+    >>> gp, signs = fit_gpr(np.array([[0.0], [0.5], [1.0]]), np.array([0.0, 1.0, 0.0]), n_restarts=0, seed=0)
+    >>> bool(np.allclose(gp.predict(np.array([[0.5]])), 1.0, atol=1e-3))  # it interpolates
+    True
     """
     gp = make_gpr(
         kernel if kernel is not None else default_kernel(X.shape[1]),
@@ -210,7 +271,15 @@ def _y_norm(y: np.ndarray) -> tuple[float, float]:
 
 
 def gp_normalisation(gp: GaussianProcessRegressor, y: np.ndarray) -> tuple[float, float]:
-    """``(y_mean, y_std)`` of a fitted GP: prediction ``= y_std * k alpha + y_mean``."""
+    """``(y_mean, y_std)`` of a fitted GP: prediction ``= y_std * k alpha + y_mean``.
+
+    Examples
+    --------
+    >>> gp = make_gpr(default_kernel(1), optimize=False, n_restarts=0, seed=0, nugget=1e-10)
+    >>> y = np.array([1.0, 3.0])
+    >>> gp_normalisation(gp.fit(np.array([[0.0], [1.0]]), y), y)  # scikit-learn's: mean, std
+    (2.0, 1.0)
+    """
     if isinstance(gp, ScaleOnlyGPR):
         return 0.0, float(gp.y_scale_)
     return _y_norm(y)

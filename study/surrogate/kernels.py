@@ -105,6 +105,11 @@ def default_kernel(n_dim: int = 3, xi1_amplitude: bool = False) -> Kernel:
     ``xi1_amplitude``: the Matern term's standard deviation grows with xi1
     (:data:`XI1_AMPLITUDE_OFFSET`), and the length scales are bounded below by
     :data:`S_LENGTH_SCALE_MIN`.
+
+    Examples
+    --------
+    >>> default_kernel(2)
+    1**2 * Matern(length_scale=[1, 1], nu=2.5) + WhiteKernel(noise_level=1e-06)
     """
     # with the xi1 amplitude, the length scales are bounded below as the regime GP's: on the 5 x 5
     # x 3 grid the factor's ln F_c fit otherwise took a higher-likelihood optimum with a length
@@ -123,6 +128,11 @@ def dissipation_kernel(n_dim: int = 3) -> Kernel:
     in [0.8, 2]), 5-fold CV of asinh(W_d / median W_d): median error relative to max(W_d,
     0.005) 22.8% -> 22.2% (grid) and 13.7% -> 10.4% (Sobol), worst |z| 4.7 -> 2.8 and 9.0 ->
     7.2 against nu = 2.5; nu = 0.5 was worse (24%, 18%).
+
+    Examples
+    --------
+    >>> dissipation_kernel().k1.k2.nu
+    1.5
     """
     return _core(n_dim, 1e-2, 1.5, False) + WhiteKernel(1e-6, (1e-10, 1e-1))
 
@@ -136,6 +146,13 @@ class LinearFactor(Kernel):
     ``s(xi1, 0, mu) = 0`` exactly (the solver returns the smooth run's F_c bit for bit there).  The
     GP is then ``s = xi2 h(x)`` with ``h`` a stationary GP: the sign change of ``s`` across
     ``xi2 = 0`` costs no runs, and the sign elsewhere is the sign of ``xi2 h``.
+
+    Examples
+    --------
+    Zero on the plane ``u_1 = zero``, so every sample path of a GP times it vanishes there:
+
+    >>> LinearFactor(dim=1, zero=0.5)(np.array([[0.0, 1.5], [0.0, 0.5]])).tolist()
+    [[1.0, 0.0], [0.0, 0.0]]
     """
 
     def __init__(self, dim: int = 1, zero: float = 0.0):
@@ -173,6 +190,11 @@ def regime_kernel(zero_u: float | None, n_dim: int = 3, xi1_amplitude: bool = Fa
     ``xi1_amplitude`` (the physics-informed surrogate): the Matern term also times
     ``LinearFactor(0, -XI1_AMPLITUDE_OFFSET)``, and the noise level is bounded below by
     :data:`S_PRIOR_NOISE_MIN`.
+
+    Examples
+    --------
+    >>> regime_kernel(0.5, n_dim=2).k1.k1
+    LinearFactor(dim=1, zero=0.5)
     """
     k = _core(n_dim, S_LENGTH_SCALE_MIN, 2.5, xi1_amplitude)
     if zero_u is not None:
@@ -184,7 +206,13 @@ def regime_kernel(zero_u: float | None, n_dim: int = 3, xi1_amplitude: bool = Fa
 
 def matern_length_scales(k: Kernel, n_dim: int) -> list[float] | None:
     """The ARD length scales of the (first) Matern or RBF term of a kernel tree, one per input
-    (unit-cube units), or None where the tree has none."""
+    (unit-cube units), or None where the tree has none.
+
+    Examples
+    --------
+    >>> matern_length_scales(default_kernel(3), 3)
+    [1.0, 1.0, 1.0]
+    """
     t = type(k)
     if t is Sum or t is Product:
         return matern_length_scales(k.k1, n_dim) or matern_length_scales(k.k2, n_dim)
@@ -211,6 +239,12 @@ def kernel_to_spec(k: Kernel) -> dict:
 
     Raises ``ValueError`` for any class outside Sum, Product, ConstantKernel, Matern, WhiteKernel,
     RBF, LinearFactor.  ``type(...) is`` rather than ``isinstance`` because Matern subclasses RBF.
+
+    Examples
+    --------
+    >>> spec = kernel_to_spec(default_kernel(3))
+    >>> spec["class"], spec["k2"]["class"]
+    ('Sum', 'WhiteKernel')
     """
     t = type(k)
     if t is Sum or t is Product:
@@ -264,7 +298,13 @@ def _bounds_from_json(v):
 
 
 def kernel_from_spec(node: Any) -> Kernel:
-    """Rebuild a kernel from :func:`kernel_to_spec`'s tree; only whitelisted classes are built."""
+    """Rebuild a kernel from :func:`kernel_to_spec`'s tree; only whitelisted classes are built.
+
+    Examples
+    --------
+    >>> kernel_from_spec(kernel_to_spec(default_kernel(3))) == default_kernel(3)
+    True
+    """
     if not isinstance(node, Mapping) or "class" not in node:
         raise ValueError(f"kernel node must be an object with a 'class', got {type(node).__name__}")
     cls = node["class"]

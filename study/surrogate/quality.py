@@ -205,7 +205,15 @@ def assess(validation: Mapping[str, Any], training: Mapping[str, Any] | None = N
 
 def summary_line(quality: Mapping[str, Any] | None) -> str | None:
     """One line for a model's verdict, or None for a good model (or a file without ``quality``,
-    written before it existed: nothing to say)."""
+    written before it existed: nothing to say).
+
+    Examples
+    --------
+    >>> summary_line({"verdict": "good"}) is None
+    True
+    >>> print(summary_line({"verdict": "poor", "problems": ["ln F_c k-fold RMSE 0.54 of its spread"]}))
+    warning: this model's fit is poor, do not trust its answers: ln F_c k-fold RMSE 0.54 of its spread
+    """
     if not quality or quality.get("verdict") == "good":
         return None
     if quality.get("verdict") == "poor":

@@ -56,6 +56,13 @@ def std_scales(cv: Mapping) -> dict[str, float]:
     part, scored on the outer fold; with the xi1 amplitude, before the s noise floor and the ln
     F_c length-scale bound): coverage 0.93-0.97 and worst |z| 2.5-4.1 on ln F_c and s of the
     grid, Sobol and refine designs, except 6.2 for s on refine (factors 1.05-4.6).
+
+    Examples
+    --------
+    A k-fold |z| quantile of 3.92 is twice 1.96: the std is doubled; below 1.96 it is kept.
+
+    >>> std_scales({"targets": {"s": {"q95_abs_z": 2 * Z95}, "log_pull_off_force": {"q95_abs_z": 1.0}}})
+    {'s': 2.0, 'log_pull_off_force': 1.0}
     """
     return {
         name: min(STD_SCALE_MAX, max(1.0, float(t["q95_abs_z"]) / Z95))
@@ -68,7 +75,13 @@ def design_spacing(U: np.ndarray, names: list[str]) -> dict[str, float]:
     5-level grid axis, about 1/n for a Sobol design's.  A GP whose length scale in that input is
     far below it knows nothing between the values it was trained at (the ``jkr`` preset's plain
     fit: 0.012 in xi1 against 0.25, F_c median error 24% on scenes between the grid's columns,
-    while its k-fold CV, whose folds keep the columns, read 2.6%)."""
+    while its k-fold CV, whose folds keep the columns, read 2.6%).
+
+    Examples
+    --------
+    >>> design_spacing(np.array([[0.0, 0.0], [0.25, 0.0], [0.5, 0.0]]), ["xi1", "mu"])
+    {'xi1': 0.25, 'mu': 0.0}
+    """
     out = {}
     for j, name in enumerate(names):
         v = np.unique(np.round(U[:, j], 12))
@@ -88,6 +101,13 @@ def leave_one_out(gp, y_full: np.ndarray) -> dict:
     leave-one-out no better than a constant.  ``y_full`` is the target itself (the residual's
     error is the target's: the prior is the same with or without the run), for
     ``rmse_over_std``.
+
+    Examples
+    --------
+    >>> X, y = np.array([[0.0], [0.5], [1.0], [1.5]]), np.array([0.0, 1.0, 0.0, -1.0])
+    >>> gp, _ = fit_gpr(X, y, n_restarts=0, seed=0)
+    >>> sorted(leave_one_out(gp, y))
+    ['coverage95', 'rmse', 'rmse_over_std']
     """
     from scipy.linalg import cho_solve
 
