@@ -177,6 +177,17 @@ def fit_arrays(
     Returns
     -------
     Surrogate
+
+    Examples
+    --------
+    Eight runs of a toy law (F_c = 0.6 + xi2, W_d = 0.01 + xi2^2) at one mu, no restarts and
+    no cross-validation (both cost time, not correctness, here):
+
+    >>> X = np.array([[x1, x2, 1.5] for x1 in (2.0, 8.0) for x2 in (-0.2, -0.1, 0.1, 0.2)])
+    >>> table = {"mu": [1.0, 2.0], "pull_off_force": [0.55, 0.62]}
+    >>> model = fit_arrays(X, 0.6 + X[:, 1], 0.01 + X[:, 1] ** 2, table, n_restarts=0, cv_folds=0)
+    >>> sorted(model.gps), model.training["n_points"]
+    (['asinh_dissipated_energy', 'log_pull_off_force', 's'], 8)
     """
     X = np.asarray(X, dtype=float)
     if X.ndim != 2 or X.shape[1] not in (3, 4):
@@ -393,7 +404,18 @@ def fit_dataset(
 ) -> Surrogate:
     """Fit a surrogate to a store-like Dataset (see :func:`training_arrays`); kwargs as
     :func:`fit_arrays`.  ``prior="auto"`` (:func:`fit_store`'s default): :func:`choose_prior`
-    decides; the model's ``fit_options["prior_choice"]`` says what was chosen and why."""
+    decides; the model's ``fit_options["prior_choice"]`` says what was chosen and why.
+
+    Examples
+    --------
+    Too few usable points are refused before any fit:
+
+    >>> import xarray as xr
+    >>> ds = xr.Dataset({k: ("point", [1.0, 2.0]) for k in ("xi1", "xi2", "mu", "pull_off_force", "dissipated_energy", "pull_off_smooth")})
+    >>> fit_dataset(ds)
+    Traceback (most recent call last):
+    ValueError: dataset: only 2 usable points (0 excluded, 0 pending); need at least 4
+    """
     arr = training_arrays(ds)
     if "delta_max" not in kwargs and arr["delta_max"] is not None:
         # the study's deepest approach (the prior's cycle is taken there; recorded in the file)
@@ -443,6 +465,12 @@ def fit_store(
     ``cv_folds``, ``log_inputs``, ``wd_scale``).  Without ``log_inputs`` an axis the study's spec
     spaces logarithmically (``scale = "log"``) is a log10 input whatever its range (the range
     rule of :func:`study.surrogate.inputs.choose_input_specs` decides the others).
+
+    Examples
+    --------
+    >>> fit_store("no-such-store.zarr")
+    Traceback (most recent call last):
+    FileNotFoundError: store no-such-store.zarr does not exist
     """
     from study.store import open_store
 

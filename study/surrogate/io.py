@@ -53,7 +53,14 @@ def _req(d: Mapping, key: str, where: str):
 
 
 def from_json(obj: Mapping) -> Surrogate:
-    """Rebuild a :class:`Surrogate` from the JSON object (see :func:`load`)."""
+    """Rebuild a :class:`Surrogate` from the JSON object (see :func:`load`).
+
+    Examples
+    --------
+    >>> from_json({"schema": {"name": "another-format", "version": 1}})
+    Traceback (most recent call last):
+    ValueError: schema name is 'another-format', expected 'ripple-adhesion-surrogate'
+    """
     schema = _req(obj, "schema", "the top level")
     name, version = schema.get("name"), schema.get("version")
     if name != SCHEMA_NAME:
@@ -165,6 +172,12 @@ def load(path: str | Path) -> Surrogate:
     ValueError
         If the file is not valid JSON, has another schema name or version, or is inconsistent;
         the message names the file and what is wrong.
+
+    Examples
+    --------
+    >>> load("no-such-model.json")
+    Traceback (most recent call last):
+    FileNotFoundError: model file no-such-model.json does not exist
     """
     obj = read_model_file(path)
     try:

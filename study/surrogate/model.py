@@ -43,7 +43,14 @@ class SmoothTable:
     """The solver's smooth-sphere pull-off ``F_c,smooth(mu)`` by the one rule of
     :mod:`study.smooth_reference`: linear in ``(ln mu, ln F)``, exact at the nodes, clamped at the
     table's ends (F_c,smooth tends to constants in the DMT and JKR limits, so clamping is the safe
-    extrapolation)."""
+    extrapolation).
+
+    Examples
+    --------
+    >>> table = SmoothTable.from_any({"mu": [4.0, 1.0], "pull_off_force": [0.8, 0.5]})
+    >>> table.mu.tolist(), float(table(16.0))  # sorted by mu; clamped past the last node
+    ([1.0, 4.0], 0.8)
+    """
 
     mu: np.ndarray
     pull_off_force: np.ndarray
@@ -89,6 +96,17 @@ class Prediction:
     under load control, where W_d is null).  Standard deviations
     include the fitted white-noise level (the spread of a new solver run, not only of the latent
     mean).
+
+    Examples
+    --------
+    :meth:`Surrogate.predict` returns one; ``records()`` gives a dict per point, as
+    ``ripple query`` prints them:
+
+    >>> from study.surrogate import fit_arrays
+    >>> X = np.array([[x1, x2, 1.5] for x1 in (3.0, 9.0) for x2 in (-0.2, -0.1, 0.1, 0.2)])
+    >>> pred = fit_arrays(X, 0.6 + X[:, 1], 0.01 + X[:, 1] ** 2, {"mu": [1.0, 2.0], "pull_off_force": [0.55, 0.62]}, n_restarts=0, cv_folds=0).predict([4.0, 5.0], 0.1, 1.5)
+    >>> len(pred.records()), pred.records()[0]["outside"]
+    (2, [])
     """
 
     xi1: np.ndarray
@@ -149,6 +167,17 @@ class Surrogate:
     """Three fitted GPs plus the transforms, smooth-sphere table, validation and provenance.
 
     Build it with :func:`fit_store`, :func:`fit_dataset`, :func:`fit_arrays` or :func:`load`.
+
+    Examples
+    --------
+    Fitted by :func:`study.surrogate.fit_arrays` (here on 8 points, F_c = 0.6 + xi2), it
+    answers near its training data to the GP's noise:
+
+    >>> from study.surrogate import fit_arrays
+    >>> X = np.array([[x1, x2, 1.5] for x1 in (2.0, 8.0) for x2 in (-0.2, -0.1, 0.1, 0.2)])
+    >>> sg = fit_arrays(X, 0.6 + X[:, 1], 0.01 + X[:, 1] ** 2, {"mu": [1.0, 2.0], "pull_off_force": [0.55, 0.62]}, n_restarts=0, cv_folds=0)
+    >>> bool(abs(sg.predict(8.0, 0.2, 1.5).pull_off_force - 0.8) < 0.01), sg.input_names
+    (True, ('xi1', 'xi2', 'mu'))
     """
 
     def __init__(
@@ -328,7 +357,16 @@ class Surrogate:
 
 
 def to_json(model: Surrogate) -> dict:
-    """The model as a JSON-ready dict (the format of ``docs/surrogate-format.md``)."""
+    """The model as a JSON-ready dict (the format of ``docs/surrogate-format.md``).
+
+    Examples
+    --------
+    >>> from study.surrogate import fit_arrays
+    >>> X = np.array([[x1, x2, 1.2] for x1 in (2.0, 8.0) for x2 in (-0.2, -0.1, 0.1, 0.2)])
+    >>> doc = to_json(fit_arrays(X, 0.6 + X[:, 1], 0.01 + X[:, 1] ** 2, {"mu": [1.0, 2.0], "pull_off_force": [0.55, 0.62]}, n_restarts=0, cv_folds=0))
+    >>> doc["schema"] == {"name": SCHEMA_NAME, "version": SCHEMA_VERSION}, len(doc["X_train"])
+    (True, 8)
+    """
     targets = {}
     for name, out in TARGETS.items():
         if name not in model.gps:  # no W_d GP: a study without W_d (version 4)
@@ -375,7 +413,19 @@ def to_json(model: Surrogate) -> dict:
 
 
 def save(model: Surrogate, path: str | Path) -> Path:
-    """Write ``model`` as JSON (atomically: a temporary file renamed into place)."""
+    """Write ``model`` as JSON (atomically: a temporary file renamed into place).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from study.surrogate import fit_arrays, load
+    >>> X = np.array([[x1, x2, 1.7] for x1 in (2.0, 8.0) for x2 in (-0.2, -0.1, 0.1, 0.2)])
+    >>> sg = fit_arrays(X, 0.6 + X[:, 1], 0.01 + X[:, 1] ** 2, {"mu": [1.0, 2.0], "pull_off_force": [0.55, 0.62]}, n_restarts=0, cv_folds=0)
+    >>> with tempfile.TemporaryDirectory() as tmp:  # rebuilt from the file: the same answers
+    ...     back = load(save(sg, Path(tmp) / "model.json"))
+    >>> bool(np.allclose(back.predict(5.0, 0.0, 1.7).s, sg.predict(5.0, 0.0, 1.7).s, atol=1e-10))
+    True
+    """
     path = Path(path)
     text = json.dumps(to_json(model), indent=1, allow_nan=False)
     tmp = path.with_name(path.name + ".tmp")

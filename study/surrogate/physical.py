@@ -49,6 +49,13 @@ def applicable_model(xi1: float, xi2: float, mu: float, mu_box: tuple[float, flo
     (12) or (13) of :mod:`solver.params`; :func:`study.failure_maps.analytic_verdict` adds the
     BEM's contact check), ``bem`` (``ripple run``) inside the solver's range otherwise, ``none``
     beyond it where Guduru's solution is not valid either.
+
+    Examples
+    --------
+    Inside the model's mu box the surrogate answers:
+
+    >>> applicable_model(5.0, 0.1, 1.5, (1.0, 2.0))["model"]
+    'surrogate'
     """
     lo, hi = mu_box
     if lo <= mu <= hi:
@@ -106,6 +113,12 @@ def si_record(model: dict, values: dict) -> dict:
     ValueError
         A missing or non-physical input (the message names it), or a scene outside the solver's
         ranges of xi1, xi2, delta_max.
+
+    Examples
+    --------
+    >>> si_record({"inputs": []}, {"radius": 1e-6})
+    Traceback (most recent call last):
+    ValueError: --si needs --modulus, --work-of-adhesion, --eps, --amplitude, --wavelength
     """
     missing = [k for k in SI_KEYS if values.get(k) is None]
     if missing:

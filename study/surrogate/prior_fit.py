@@ -168,7 +168,13 @@ def target_prior_specs() -> dict[str, dict]:
     """Per target with a prior: its offset and feature (the fit adds the coefficients).  The W_d
     GP has none: Guduru's zero-range loop area (0.20 for the smooth sphere, where the BEM gives
     0.001-0.04 over mu in [0.8, 2]) tracked the BEM's W_d too loosely, and the W_d errors grew
-    (benchmarks/bench_prior.py, 5 x 5 x 3 grid: median 9% plain, 15-18% with it)."""
+    (benchmarks/bench_prior.py, 5 x 5 x 3 grid: median 9% plain, 15-18% with it).
+
+    Examples
+    --------
+    >>> sorted(target_prior_specs())  # W_d has no prior
+    ['log_pull_off_force', 's']
+    """
     return {
         "log_pull_off_force": {"offset": "log_pull_off_smooth", "feature": "s_guduru"},
         "s": {"offset": "none", "feature": "s_guduru"},
@@ -200,6 +206,15 @@ def fit_residual_gp(
     centres its targets, ``normalize=True``, since the centring then takes the constant), then
     generalised least squares under the fitted GP's covariance ``K + nugget I`` and a refit at
     the same hyperparameters.  Columns of ``H`` that vanish get coefficient 0.
+
+    Examples
+    --------
+    Data that are exactly ``2 H``: the coefficient is 2 and the residual GP has nothing left:
+
+    >>> U = np.linspace(0.0, 1.0, 6)[:, None]
+    >>> gp, signs, c = fit_residual_gp(U, 2 * U[:, 0], np.zeros(6), U, n_restarts=0, seed=0, kernel=None, normalize="scale")
+    >>> np.round(c, 6).tolist()
+    [2.0]
     """
     r = np.asarray(y, dtype=float) - np.asarray(o, dtype=float)
     H = np.asarray(H, dtype=float).reshape(len(r), -1)

@@ -51,7 +51,17 @@ def _side_by_side(v: dict, plain: dict, model: Surrogate) -> list[str]:
 
 
 def format_report(model: Surrogate) -> str:
-    """Human-readable validation report (what ``ripple fit`` prints)."""
+    """Human-readable validation report (what ``ripple fit`` prints).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from study.surrogate import fit_arrays
+    >>> X = np.array([[x1, x2, 1.3] for x1 in (2.0, 8.0) for x2 in (-0.2, -0.1, 0.1, 0.2)])
+    >>> sg = fit_arrays(X, 0.6 + X[:, 1], 0.01 + X[:, 1] ** 2, {"mu": [1.0, 2.0], "pull_off_force": [0.55, 0.62]}, n_restarts=0, cv_folds=0)
+    >>> format_report(sg).splitlines()[0]
+    'surrogate: 8 training points, 0 excluded'
+    """
     v, t = model.validation, model.training
     choice = model.fit_options.get("prior_choice")
     q = model.quality

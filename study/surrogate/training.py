@@ -47,6 +47,17 @@ def training_arrays(ds) -> dict[str, Any]:
     ------
     ValueError
         The points' stage stiffness varies (fit one stiffness at a time: ``fit_store(where=)``).
+
+    Examples
+    --------
+    A failed point is excluded; its force would not be a fact:
+
+    >>> import xarray as xr
+    >>> cols = {k: ("point", [1.0, 2.0, 3.0]) for k in ("xi1", "xi2", "mu", "pull_off_force", "dissipated_energy", "pull_off_smooth")}
+    >>> ds = xr.Dataset({**cols, "status": ("point", ["done", "failed", "done"])})
+    >>> arr = training_arrays(ds)
+    >>> arr["X"].shape, arr["training"]["n_failed"]
+    ((2, 3), 1)
     """
     cols = list(INPUTS) + (["delta_max"] if "delta_max" in ds.variables else [])
     X = np.column_stack([np.asarray(ds[n].values, dtype=float).ravel() for n in cols])
@@ -143,6 +154,11 @@ def choose_prior(ds, arr: dict) -> tuple[str | None, str]:
     It does not apply where the preload varies (the prior is the cycle at one delta_max; the
     model then has delta_max as a fourth input) or where the stage is compliant or the load
     controlled (stiffness < inf: another instrument than Guduru's cycle).
+
+    Examples
+    --------
+    >>> choose_prior(None, {"delta_max": None})[0] is None  # delta_max varies: the plain GP
+    True
     """
     if arr["delta_max"] is None:
         return None, "plain GP: delta_max varies (Guduru's cycle is the prior at one preload)"
