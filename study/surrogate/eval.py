@@ -71,6 +71,7 @@ __all__ = [
     "mean",
     "outside_box",
     "predict",
+    "read_checked",
     "read_model_file",
     "records",
     "smooth_pull_off",
@@ -573,13 +574,30 @@ def load(path: str | Path) -> dict:
 
     Examples
     --------
-    >>> load("no-such-model.json")
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     _ = (Path(tmp) / "m.json").write_text('{"schema": {"name": "x"}}')
+    ...     load(Path(tmp) / "m.json")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ValueError: .../m.json: schema name is 'x', expected 'ripple-adhesion-surrogate'
+    """
+    return read_checked(path, check)
+
+
+def read_checked(path: str | Path, build):
+    """``build`` of the JSON object in the model file ``path`` (:func:`read_model_file`), its
+    refusal (ValueError, or a TypeError, KeyError, ... of a malformed object) a ValueError that
+    names the file: the one rule of both loaders, this one's and :func:`study.surrogate.load`.
+
+    Examples
+    --------
+    >>> read_checked("no-such-model.json", dict)
     Traceback (most recent call last):
     FileNotFoundError: model file no-such-model.json does not exist
     """
     obj = read_model_file(path)
     try:
-        return check(obj)
+        return build(obj)
     except (ValueError, TypeError, KeyError, AttributeError, IndexError) as exc:
         raise ValueError(f"{path}: {exc}") from None
 

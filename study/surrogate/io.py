@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from study.surrogate.eval import READABLE_VERSIONS, SCHEMA_NAME, SCHEMA_VERSION, read_model_file
+from study.surrogate.eval import READABLE_VERSIONS, SCHEMA_NAME, SCHEMA_VERSION, read_checked
 from study.surrogate.gpr import gp_normalisation, make_gpr
 from study.surrogate.inputs import InputSpec, input_names
 from study.surrogate.kernels import kernel_from_spec
@@ -175,12 +175,13 @@ def load(path: str | Path) -> Surrogate:
 
     Examples
     --------
-    >>> load("no-such-model.json")
+    A round trip is :func:`study.surrogate.save`'s example; a file that is not an object:
+
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     _ = (Path(tmp) / "list.json").write_text("[]")
+    ...     load(Path(tmp) / "list.json")  # doctest: +ELLIPSIS
     Traceback (most recent call last):
-    FileNotFoundError: model file no-such-model.json does not exist
+    ValueError: .../list.json: not a surrogate model (top level is not an object)
     """
-    obj = read_model_file(path)
-    try:
-        return from_json(obj)
-    except (ValueError, TypeError, KeyError, AttributeError, IndexError) as exc:
-        raise ValueError(f"{path}: {exc}") from None
+    return read_checked(path, from_json)
