@@ -105,6 +105,23 @@ class SweepSpec:
     ------
     ValueError
         One clear message per bad field, naming the field, its value and the allowed range.
+
+    Examples
+    --------
+    A 2 x 2 x 1 grid; ``xi1`` is the slowest axis:
+
+    >>> import tomllib
+    >>> spec = SweepSpec.from_dict(tomllib.loads('''
+    ... [axes]
+    ... xi1 = [2.0, 4.0]
+    ... xi2 = { min = 0.0, max = 0.1, num = 2 }
+    ... mu = [1.0]
+    ... '''))
+    >>> spec.n_points, spec.points()[1].tolist(), spec.delta_max
+    (4, [2.0, 0.1, 1.0], 1.0)
+    >>> SweepSpec.from_dict({"axes": {"xi1": [2.0], "xi2": [0.0], "mu": [-1.0]}})
+    Traceback (most recent call last):
+    ValueError: axes.mu[0] = -1 is outside the allowed range (0, 20]
     """
 
     axes: dict[str, Any]
@@ -337,13 +354,25 @@ class SweepSpec:
 
 
 def preset_names() -> list[str]:
-    """Names of the built-in presets (``study/presets/*.toml``)."""
+    """Names of the built-in presets (``study/presets/*.toml``).
+
+    Examples
+    --------
+    >>> {"demo", "tiny"} <= set(preset_names())
+    True
+    """
     base = resources.files("study") / "presets"
     return sorted(p.name[:-5] for p in base.iterdir() if p.name.endswith(".toml"))
 
 
 def load_preset(name: str) -> SweepSpec:
-    """A built-in preset by name (``demo``, ``tiny``); ``ValueError`` listing them if unknown."""
+    """A built-in preset by name (``demo``, ``tiny``); ``ValueError`` listing them if unknown.
+
+    Examples
+    --------
+    >>> load_preset("tiny").point_axes
+    ('xi1', 'xi2', 'mu')
+    """
     names = preset_names()
     if name not in names:
         raise ValueError(f"preset = {name!r} is not a built-in preset; known: {names}")
@@ -352,7 +381,15 @@ def load_preset(name: str) -> SweepSpec:
 
 
 def as_spec(spec: SweepSpec | dict | str | Path) -> SweepSpec:
-    """Accept a :class:`SweepSpec`, a TOML-shaped dict, a path to a TOML file or a preset name."""
+    """Accept a :class:`SweepSpec`, a TOML-shaped dict, a path to a TOML file or a preset name.
+
+    Examples
+    --------
+    A name that is no file is a preset's:
+
+    >>> as_spec("tiny") == load_preset("tiny")
+    True
+    """
     if isinstance(spec, SweepSpec):
         return spec
     if isinstance(spec, dict):

@@ -33,6 +33,13 @@ class Axis:
 
     Exactly one form: ``values`` (explicit list), ``min/max/num`` (a linear or log range), or
     ``min/max`` without ``num`` (bounds for a quasi-random sample).
+
+    Examples
+    --------
+    >>> Axis.parse("xi1", {"min": 1.0, "max": 100.0, "num": 3, "scale": "log"}).grid_values().tolist()
+    [1.0, 10.0, 100.0]
+    >>> Axis.parse("mu", {"min": 1.0, "max": 4.0}).is_sampled  # bounds: sampled by [sample]
+    True
     """
 
     name: str
@@ -128,7 +135,13 @@ def _fmt(name: str) -> str:
 
 @dataclass(frozen=True)
 class Sample:
-    """A quasi-random sample over the bounded axes: ``method`` in ``sobol``/``lhs``, ``n`` points."""
+    """A quasi-random sample over the bounded axes: ``method`` in ``sobol``/``lhs``, ``n`` points.
+
+    Examples
+    --------
+    >>> Sample.parse({"method": "lhs", "n": 4, "seed": 1}).unit(2).shape
+    (4, 2)
+    """
 
     method: str
     n: int

@@ -46,6 +46,12 @@ def consolidate(path: str | Path, lease: Any = None) -> None:
         The lease was taken over.
     ValueError
         Not a store of this schema version (left as it is).
+
+    Examples
+    --------
+    >>> consolidate("no-such-store.zarr")
+    Traceback (most recent call last):
+    FileNotFoundError: no store at no-such-store.zarr
     """
     import zarr
 
@@ -63,6 +69,19 @@ def drop_consolidated(path: str | Path) -> None:
     Edited directly, as the file it is (a temporary file renamed into place, so a reader sees the
     old or the new document, never half of one): zarr-python has no call that removes it, and
     rewriting the group's attributes drops it only as a side effect of how zarr 3.1 serialises.
+
+    Examples
+    --------
+    A store at rest carries its consolidated metadata; a writer's first act drops it:
+
+    >>> import tempfile
+    >>> import zarr
+    >>> tmp = tempfile.TemporaryDirectory()  # removed when the example ends
+    >>> path = Path(tmp.name) / "g.zarr"
+    >>> _ = zarr.open_group(str(path), mode="w", zarr_format=3)
+    >>> _ = zarr.consolidate_metadata(str(path))
+    >>> drop_consolidated(path); "consolidated_metadata" in json.loads((path / "zarr.json").read_text())
+    False
     """
     meta = Path(path) / "zarr.json"
     doc = json.loads(meta.read_text(encoding="utf-8"))
@@ -84,6 +103,13 @@ def consolidated_on_exit(path: str | Path, lease: Any = None) -> Iterator[None]:
     store that is not one of ours (another schema version, refused) is left alone, a full disk
     stays quiet (the sweep's stop says so) and any other failure to consolidate only warns.  A
     store that does not exist (yet) is skipped.
+
+    Examples
+    --------
+    A path with no store yet is skipped:
+
+    >>> with consolidated_on_exit("no-such-store.zarr"):
+    ...     pass
     """
     try:
         yield

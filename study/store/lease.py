@@ -99,6 +99,11 @@ def lease_path(store: str | Path) -> Path:
     """Where the lease of ``store`` lives: ``<store>.lease`` beside the store directory.
 
     The store path is resolved first (symlinks included), so two names of one store share a lease.
+
+    Examples
+    --------
+    >>> lease_path("/data/s.zarr").name
+    's.zarr.lease'
     """
     p = Path(store).expanduser().resolve()
     return p.with_name(p.name + ".lease")
@@ -137,6 +142,11 @@ def read_lease(store: str | Path) -> dict | None:
     """The lease record of ``store``, or None when nobody holds it (or it cannot be read).
 
     For readers (``ripple status``): never takes, changes or waits for anything.
+
+    Examples
+    --------
+    >>> read_lease("/no/such/store.zarr") is None  # nobody writes it
+    True
     """
     try:
         text = lease_path(store).read_text()
@@ -154,6 +164,13 @@ def is_stale(rec: dict, now: float | None = None) -> str | None:
 
     Same host: stale when its process is gone.  Another host: stale when not refreshed for
     ``stale_after_s`` (default :data:`STALE_S`) seconds by this host's clock.
+
+    Examples
+    --------
+    A lease of another host not refreshed for longer than its limit:
+
+    >>> is_stale({"host": "elsewhere", "refreshed_unix": 0.0, "stale_after_s": 60}, now=600.0)
+    'not refreshed for 600 s (stale after 60 s)'
     """
     now = time.time() if now is None else now
     host, pid = rec.get("host"), rec.get("pid")
@@ -169,7 +186,13 @@ def is_stale(rec: dict, now: float | None = None) -> str | None:
 
 
 def describe(rec: dict, now: float | None = None) -> str:
-    """One phrase naming a lease's holder: run, command, host, process, start and refresh times."""
+    """One phrase naming a lease's holder: run, command, host, process, start and refresh times.
+
+    Examples
+    --------
+    >>> describe({"run_id": "r1", "command": "sweep", "user": "ann", "host": "h", "pid": 7, "started": "t0", "refreshed_unix": 90.0}, now=100.0)
+    'run r1 (sweep) by user ann on host h, pid 7, started t0, refreshed 10 s ago'
+    """
     now = time.time() if now is None else now
     age = now - float(rec.get("refreshed_unix") or now)
     return (
@@ -260,6 +283,15 @@ class Lease:
     """A held writer lease: refreshed by a thread until :meth:`release`.
 
     Use :func:`acquire` to get one; ``with acquire(...) as lease:`` releases it at the end.
+
+    Examples
+    --------
+    Taken by :func:`acquire` (or :func:`held`); refreshed and checked while the writer works:
+
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as tmp, held(Path(tmp) / "s.zarr", run_id="r1", command="sweep") as lease:
+    ...     lease.check(); lease.run_id
+    'r1'
     """
 
     def __init__(self, path: Path, record: dict, refresh_s: float):
@@ -418,6 +450,15 @@ def acquire(
     ValueError
         ``wait`` negative, ``refresh_s`` or ``stale_s`` not positive, or ``stale_s`` not above
         ``refresh_s``.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> store = Path(tmp.name) / "s.zarr"
+    >>> lease = acquire(store, run_id="r1", command="sweep")
+    >>> read_lease(store)["run_id"], lease.release(), read_lease(store)
+    ('r1', None, None)
     """
     if isinstance(wait, bool):
         timeout = float("inf") if wait else 0.0
@@ -490,7 +531,15 @@ def acquire(
 
 @contextlib.contextmanager
 def held(store: str | Path, *, run_id: str, command: str, **kwargs: Any) -> Iterator[Lease]:
-    """``with held(store, run_id=..., command=...) as lease:``: :func:`acquire`, then release."""
+    """``with held(store, run_id=..., command=...) as lease:``: :func:`acquire`, then release.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as tmp, held(Path(tmp) / "s.zarr", run_id="r2", command="extend") as lease:
+    ...     lease.lost is None  # (a lost lease says why here)
+    True
+    """
     lease = acquire(store, run_id=run_id, command=command, **kwargs)
     try:
         yield lease

@@ -34,7 +34,13 @@ _DISTRIBUTIONS = {
 
 
 def now_iso(t: float | None = None) -> str:
-    """UTC time stamp, seconds resolution, of ``t`` (seconds since the epoch; default now)."""
+    """UTC time stamp, seconds resolution, of ``t`` (seconds since the epoch; default now).
+
+    Examples
+    --------
+    >>> now_iso(0.0)
+    '1970-01-01T00:00:00+00:00'
+    """
     t = time.time() if t is None else t
     return _dt.datetime.fromtimestamp(t, _dt.UTC).isoformat(timespec="seconds")
 
@@ -51,6 +57,11 @@ def versions() -> dict[str, str]:
     dict
         ``python``, ``platform`` and one entry per key of the distributions above (``solver`` is
         this package).
+
+    Examples
+    --------
+    >>> {"python", "numpy", "zarr"} <= set(versions())
+    True
     """
     return dict(_versions())
 
@@ -69,7 +80,13 @@ def _versions() -> dict[str, str]:
 
 
 def package_version() -> str:
-    """This package's version: the installed distribution's, else the source tree's."""
+    """This package's version: the installed distribution's, else the source tree's.
+
+    Examples
+    --------
+    >>> package_version() == versions()["solver"] or package_version() != "n/a"
+    True
+    """
     v = versions()["solver"]
     if v != "n/a":
         return v
@@ -92,6 +109,12 @@ def provenance(**fields) -> dict:
     dict
         JSON-ready: ``package``, ``package_version``, ``created`` (UTC), ``host``, ``versions``
         (:func:`versions`) and ``fields``.
+
+    Examples
+    --------
+    >>> rec = provenance(store="s.zarr")
+    >>> rec["store"], rec["package"]
+    ('s.zarr', 'ripple-adhesion')
     """
     return {
         "package": PACKAGE,

@@ -123,19 +123,37 @@ CORE_AXES = ("xi1", "xi2", "mu")
 
 def point_axes(root) -> tuple[str, ...]:
     """A store's point coordinates: ``xi1, xi2, mu`` and the run parameters that are axes of its
-    study (``delta_max``, ``stiffness``; attribute ``point_axes``, absent in earlier stores)."""
+    study (``delta_max``, ``stiffness``; attribute ``point_axes``, absent in earlier stores).
+
+    Examples
+    --------
+    >>> point_axes(type("Root", (), {"attrs": {}})())  # a store written before extra axes
+    ('xi1', 'xi2', 'mu')
+    """
     return tuple(root.attrs.get("point_axes", CORE_AXES))
 
 
 def reference_delta_max(root) -> float:
     """The deepest approach the smooth-sphere references run at: the study's ``delta_max``, or,
-    where it is an axis, the attribute ``smooth_delta_max`` (the axis' smallest value)."""
+    where it is an axis, the attribute ``smooth_delta_max`` (the axis' smallest value).
+
+    Examples
+    --------
+    >>> reference_delta_max(type("Root", (), {"attrs": {"delta_max": None, "smooth_delta_max": 0.5}})())
+    0.5
+    """
     v = root.attrs.get("smooth_delta_max")
     return float(root.attrs["delta_max"] if v is None else v)
 
 
 def point_unit(name: str) -> str | None:
-    """The unit of the per-point array ``name`` (its smooth and derived columns included)."""
+    """The unit of the per-point array ``name`` (its smooth and derived columns included).
+
+    Examples
+    --------
+    >>> point_unit("pull_off_smooth") == UNITS["pull_off_force"]
+    True
+    """
     for key in ("pull_off", "dissipated_energy", "wall_time_s"):
         if name.startswith(key):
             return UNITS["pull_off_force" if key == "pull_off" else key]
@@ -167,6 +185,12 @@ def open_group(path: str | Path, mode: str = "r") -> Any:
         No store at ``path``.
     ValueError
         A store of a schema version other than :data:`READABLE_VERSIONS` (left as it is).
+
+    Examples
+    --------
+    >>> open_group("no-such-store.zarr")
+    Traceback (most recent call last):
+    FileNotFoundError: no store at no-such-store.zarr
     """
     import zarr
 

@@ -18,6 +18,11 @@ def defer_sigint() -> Iterator[None]:
     A write of several arrays (a batch of points: data first, status last) is never cut in the
     middle; the interrupt arrives right after it.  In another thread signals cannot be handled,
     and the block runs as it is.
+
+    Examples
+    --------
+    >>> with defer_sigint():  # a Ctrl-C in here waits for the block's end
+    ...     pass
     """
     if threading.current_thread() is not threading.main_thread():
         yield

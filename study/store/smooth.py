@@ -51,6 +51,14 @@ def smooth_interpolate(
     Returns
     -------
     ndarray of float, the shape of ``mu``.
+
+    Examples
+    --------
+    A node that did not finish (status not done) is no reference; outside the table: NaN.
+
+    >>> from study.store.schema import FAILED
+    >>> smooth_interpolate(np.array([1.0, 4.0]), np.array([0.5, 0.8]), np.array([DONE, FAILED]), [1.0, 4.0, 9.0]).tolist()
+    [0.5, nan, nan]
     """
     rule = _RULES.get(quantity)
     if rule is None:
@@ -80,6 +88,15 @@ def derived_columns(
     -------
     dict
         ``pull_off_smooth``, ``dissipated_energy_smooth`` and ``strengthening_ratio``.
+
+    Examples
+    --------
+    ``strengthening_ratio = F_c / F_c,smooth``; a point not done gets NaN:
+
+    >>> table = {"mu": np.array([1.0]), "status": np.array([DONE]), "pull_off_force": np.array([0.5]), "dissipated_energy": np.array([0.02])}
+    >>> cols = derived_columns(table, np.array([1.0, 1.0]), np.array([0.6, 0.7]), np.array([True, False]))
+    >>> cols["strengthening_ratio"].round(12).tolist()
+    [1.2, nan]
     """
     fs = smooth_interpolate(table["mu"], table["pull_off_force"], table["status"], mu)
     ws = smooth_interpolate(

@@ -124,6 +124,16 @@ def create_store(
     Returns
     -------
     zarr.Group
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from study.spec import load_preset
+    >>> spec, ctx = load_preset("tiny"), tempfile.TemporaryDirectory()  # removed at the end
+    >>> tmp = ctx.name
+    >>> root = create_store(Path(tmp) / "s.zarr", spec_json=spec.canonical_json(), settings={}, points=spec.points(), smooth_mu=np.array([1.0]), smooth_kind="exact")
+    >>> int(root["status"].shape[0]) == spec.n_points, set(root["status"][:].tolist()) == {PENDING}
+    (True, True)
     """
     import zarr
 
@@ -254,6 +264,18 @@ class StoreWriter:
 
     Opening a writer removes the store's consolidated metadata (:func:`drop_consolidated`);
     :func:`consolidate` writes it again when the writing is over.
+
+    Examples
+    --------
+    On a store of two points (:func:`create_store`), appending one grows every array:
+
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     _ = create_store(Path(tmp) / "w.zarr", spec_json="{}", settings={}, points=np.array([[2.0, 0.1, 1.0], [4.0, 0.1, 1.0]]), smooth_mu=np.array([1.0]), smooth_kind="exact")
+    ...     writer = StoreWriter(Path(tmp) / "w.zarr")
+    ...     rows = writer.append_points(np.array([[8.0, 0.1, 1.0]]))
+    ...     print(rows.tolist(), writer.n_points, writer.status().tolist())
+    [2] 3 [0, 0, 0]
     """
 
     def __init__(self, path: str | Path, lease: Any = None):
@@ -447,6 +469,18 @@ def upgrade(root) -> None:
     """Bring a schema-2 store to schema 3 in place: add the ``code`` and ``smooth_code`` arrays
     (every row "": the code of a row written before is unknown; its ``message`` says why it
     failed), then stamp ``schema_version``.  Run by a :class:`StoreWriter`, under the lease.
+
+    Examples
+    --------
+    A store of this version has its arrays already: the upgrade only stamps the version.
+
+    >>> import tempfile
+    >>> from study.spec import load_preset
+    >>> spec, ctx = load_preset("tiny"), tempfile.TemporaryDirectory()  # removed at the end
+    >>> tmp = ctx.name
+    >>> root = create_store(Path(tmp) / "u.zarr", spec_json=spec.canonical_json(), settings={}, points=spec.points(), smooth_mu=np.array([1.0]), smooth_kind="exact")
+    >>> upgrade(root); root.attrs["schema_version"] == SCHEMA_VERSION
+    True
     """
     n = root["status"].shape[0]
     m = root["smooth_status"].shape[0]
