@@ -32,6 +32,20 @@ def lazy_exports(
     -------
     (__getattr__, __dir__)
         Assign both at module level in the package's ``__init__``.
+
+    Examples
+    --------
+    The package ``json`` exporting ``JSONDecoder`` from its submodule ``decoder``, imported
+    on first use and then kept in the namespace:
+
+    >>> import json.decoder
+    >>> namespace = {}
+    >>> getattr_, dir_ = lazy_exports("json", {"JSONDecoder": "decoder"}, namespace)
+    >>> getattr_("JSONDecoder") is json.decoder.JSONDecoder, "JSONDecoder" in namespace
+    (True, True)
+    >>> getattr_("loads")
+    Traceback (most recent call last):
+    AttributeError: module 'json' has no attribute 'loads'
     """
 
     def __getattr__(name: str) -> object:

@@ -124,6 +124,11 @@ def bench_scenes(small: bool = False) -> dict[str, Scene]:
     smooth sphere's, against Guduru's 1.75: where the validity flag is too permissive).  ``small``
     keeps four of them (one per regime: smooth, full-contact ripple, partial contact, and ``S``)
     so that the bench runs in about a minute on two cores.
+
+    Examples
+    --------
+    >>> list(bench_scenes(small=True))
+    ['smooth-mu1', 'A2', 'A4', 'S']
     """
     scenes = {
         "smooth-mu1": Scene(0.0, 0.0, 1.0, label="smooth-mu1"),

@@ -3,10 +3,6 @@
 Units contract: as :mod:`study.accuracy` (``F_c`` in ``3 pi R w``, ``W_d`` in ``3 pi w c_r^2``,
 errors relative to the axisymmetric BEM at ``refine = REFERENCE_REFINE``, wall times in seconds on
 one thread).  Imports no solver module: reading a CSV or printing a table runs nothing.
-
->>> row = Row("guduru", "analytic", 0.0, "A2", 10.0, 0.1, 1.0, 0.52, 0.1, 0.5, 0.1, 0.04, 0.0, 1e-4)
->>> [(d["model"], round(d["err_pull_off_force_median"], 3)) for d in aggregate([row])]
-[('guduru', 0.04)]
 """
 
 from __future__ import annotations
@@ -40,7 +36,13 @@ MODEL_LABELS = {
 
 @dataclass
 class Row:
-    """One (model, rung, scene) of the bench; see the module docstring for units."""
+    """One (model, rung, scene) of the bench; see the module docstring for units.
+
+    Examples
+    --------
+    >>> Row("axisym", "refine 1", 1.0, "S", 10.0, 0.1, 1.5, 0.9, 0.2, 0.9, 0.2, 0.0, 0.0, 0.5).to_dict()["status"]
+    'ok'
+    """
 
     model: str
     rung: str
@@ -68,7 +70,13 @@ class Row:
 
 @dataclass
 class BenchResult:
-    """Rows of the bench, the reference runs, and the models skipped (model -> reason)."""
+    """Rows of the bench, the reference runs, and the models skipped (model -> reason).
+
+    Examples
+    --------
+    >>> BenchResult([Row("fft2d", "n=32", 32, "A2", 4.0, 0.2, 1.0, 0.6, 0.1, 0.6, 0.1, 0.0, 0.0, 8.0)], {}).models()
+    ['fft2d']
+    """
 
     rows: list[Row]
     references: dict[str, Result]
@@ -86,7 +94,19 @@ CSV_FIELDS = [f.name for f in fields(Row)]
 
 
 def write_csv(rows: Sequence[Row], path: str | Path) -> Path:
-    """One line per (model, rung, scene); NaN written as empty."""
+    """One line per (model, rung, scene); NaN written as empty.
+
+    Examples
+    --------
+    Written and read back (NaN as an empty cell):
+
+    >>> import tempfile
+    >>> rows = [Row("guduru", "analytic", 0.0, "A2", 10.0, 0.1, 1.0, 0.52, math.nan, 0.5, 0.1, 0.04, math.nan, 1e-4)]
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     back = read_csv(write_csv(rows, Path(tmp) / "bench.csv"))
+    >>> back[0]["pull_off_force"], math.isnan(back[0]["dissipated_energy"])
+    (0.52, True)
+    """
     path = Path(path)
     with path.open("w", newline="", encoding="utf-8") as fh:
         w = csv.DictWriter(fh, fieldnames=CSV_FIELDS)
@@ -101,7 +121,14 @@ def write_csv(rows: Sequence[Row], path: str | Path) -> Path:
 
 
 def read_csv(path: str | Path) -> list[dict]:
-    """Rows of :func:`write_csv` as dicts (numbers as floats, empty as NaN)."""
+    """Rows of :func:`write_csv` as dicts (numbers as floats, empty as NaN).
+
+    Examples
+    --------
+    >>> read_csv("no-such-bench.csv")
+    Traceback (most recent call last):
+    FileNotFoundError: [Errno 2] No such file or directory: 'no-such-bench.csv'
+    """
     out = []
     num = {f.name for f in fields(Row) if f.type in ("float", "int")}
     with Path(path).open(newline="", encoding="utf-8") as fh:
@@ -111,12 +138,27 @@ def read_csv(path: str | Path) -> list[dict]:
 
 
 def resolution_order(model: str, rung_value: float) -> float:
-    """Sort key of a rung from coarse to fine (the D-step ladder's factor scales the step up)."""
+    """Sort key of a rung from coarse to fine (the D-step ladder's factor scales the step up).
+
+    Examples
+    --------
+    The D-step ladder's factor scales the step up (coarser), the others refine:
+
+    >>> sorted([4.0, 0.5, 2.0], key=lambda v: resolution_order("axisym-dD", v))
+    [4.0, 2.0, 0.5]
+    """
     return 1.0 / rung_value if model == "axisym-dD" else rung_value
 
 
 def aggregate(rows: Sequence[Row]) -> list[dict]:
-    """Per (model, rung): mean wall time per scene, and the median and worst relative errors."""
+    """Per (model, rung): mean wall time per scene, and the median and worst relative errors.
+
+    Examples
+    --------
+    >>> row = Row("guduru", "analytic", 0.0, "A2", 10.0, 0.1, 1.0, 0.52, 0.1, 0.5, 0.1, 0.04, 0.0, 1e-4)
+    >>> [(d["model"], round(d["err_pull_off_force_median"], 3)) for d in aggregate([row])]
+    [('guduru', 0.04)]
+    """
     out = []
     keys = list(dict.fromkeys((r.model, r.rung) for r in rows))
     for model, rung in keys:
@@ -133,7 +175,14 @@ def aggregate(rows: Sequence[Row]) -> list[dict]:
 
 
 def format_table(bench: BenchResult) -> str:
-    """The aggregated table (one line per model and rung) plus the skipped models."""
+    """The aggregated table (one line per model and rung) plus the skipped models.
+
+    Examples
+    --------
+    >>> bench = BenchResult([Row("guduru", "analytic", 0.0, "A2", 10.0, 0.1, 1.0, 0.52, 0.1, 0.5, 0.1, 0.04, 0.0, 1e-4)], {}, {"fft2d": "not requested"})
+    >>> format_table(bench).splitlines()[-2]
+    'fft2d: skipped: not requested'
+    """
     lines = [
         f"{'model':<10} {'rung':<14} {'scenes':>6} {'s/scene':>9} {'F_c err med':>11} "
         f"{'F_c err max':>11} {'W_d err med':>11} {'W_d err max':>11}"

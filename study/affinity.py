@@ -22,7 +22,13 @@ from distributed.diagnostics.plugin import WorkerPlugin
 
 
 def available_cpus() -> list[int]:
-    """The CPUs this process may run on, sorted."""
+    """The CPUs this process may run on, sorted.
+
+    Examples
+    --------
+    >>> set(available_cpus()) == os.sched_getaffinity(0)
+    True
+    """
     if not (hasattr(os, "sched_getaffinity") and hasattr(os, "sched_setaffinity")):
         raise ValueError("pin_cpus needs Linux (os.sched_setaffinity); leave it off here")
     return sorted(os.sched_getaffinity(0))
@@ -33,6 +39,13 @@ def plan(n_workers: int, cpus: list[int]) -> tuple[list[int], list[int]]:
 
     The workers take the last ``n_workers`` CPUs (one each; with more workers than CPUs they wrap
     around and share); the client keeps the CPUs left over, or all of them when none are left.
+
+    Examples
+    --------
+    Two workers on four CPUs take the last two; the client keeps the first two:
+
+    >>> plan(2, [0, 1, 2, 3])
+    ([2, 3], [0, 1])
     """
     if n_workers < 1:
         raise ValueError(f"n_workers = {n_workers!r} must be >= 1")
@@ -45,7 +58,13 @@ def plan(n_workers: int, cpus: list[int]) -> tuple[list[int], list[int]]:
 
 
 def thread_affinities(pid: int | None = None) -> dict[int, set[int]]:
-    """The affinity of every thread of process ``pid`` (default: this process)."""
+    """The affinity of every thread of process ``pid`` (default: this process).
+
+    Examples
+    --------
+    >>> os.getpid() in thread_affinities()  # the main thread's id is the process id
+    True
+    """
     out = {}
     for task in Path(f"/proc/{pid or os.getpid()}/task").iterdir():
         try:
@@ -60,6 +79,15 @@ def pin_process(pid: int | None, cpus: set[int]) -> None:
 
     ``sched_setaffinity`` acts on one thread; threads started later inherit it from the thread
     that starts them, so pinning all present threads covers the process from now on.
+
+    Examples
+    --------
+    Pinned to the CPUs it has and given back: nothing changes.
+
+    >>> before = thread_affinities()
+    >>> pin_process(None, set(available_cpus())); restore(before)
+    >>> thread_affinities()[os.getpid()] == before[os.getpid()]
+    True
     """
     for tid in thread_affinities(pid):
         try:
@@ -69,7 +97,12 @@ def pin_process(pid: int | None, cpus: set[int]) -> None:
 
 
 def restore(affinities: dict[int, set[int]]) -> None:
-    """Give threads back the affinities recorded by :func:`thread_affinities`."""
+    """Give threads back the affinities recorded by :func:`thread_affinities`.
+
+    Examples
+    --------
+    >>> restore({})  # nothing recorded: nothing to give back
+    """
     for tid, cpus in affinities.items():
         try:
             os.sched_setaffinity(tid, cpus)
@@ -89,7 +122,13 @@ def restore(affinities: dict[int, set[int]]) -> None:
 class PinWorkerCPU(WorkerPlugin):
     """Pin each local worker process to one CPU, chosen by the worker's name (0, 1, ... in a
     ``LocalCluster``).  A plugin, not a one-off call, so a worker that the nanny restarts after a
-    crash is pinned again."""
+    crash is pinned again.
+
+    Examples
+    --------
+    >>> PinWorkerCPU([1, 0]).worker_cpus, PinWorkerCPU.name
+    ([1, 0], 'ripple-pin-cpu')
+    """
 
     name = "ripple-pin-cpu"
 
@@ -105,5 +144,11 @@ class PinWorkerCPU(WorkerPlugin):
 
 
 def worker_cpu_sets() -> dict:
-    """This worker's pid and each of its threads' CPUs (for tests: ``client.run``)."""
+    """This worker's pid and each of its threads' CPUs (for tests: ``client.run``).
+
+    Examples
+    --------
+    >>> worker_cpu_sets()["pid"] == os.getpid()
+    True
+    """
     return {"pid": os.getpid(), "threads": sorted(map(sorted, thread_affinities().values()))}

@@ -45,6 +45,13 @@ class GuduruRegime:
         Whether Guduru's full-contact solution applies there (conditions (12) or (13)).
     delta_max : float
         Deepest approach of the cycle.
+
+    Examples
+    --------
+    :func:`guduru_regime` fills it; ``strengthening`` is where ``s > 0``:
+
+    >>> guduru_regime([3.0, 6.0], [-0.1, 0.1]).strengthening.shape
+    (2, 2)
     """
 
     xi1: np.ndarray
@@ -80,6 +87,14 @@ def guduru_pull_off(xi1: float, xi2: float, delta_max: float = 1.0, points_per_p
     -------
     float
         ``F_c``, or NaN where the cycle cannot be traced (outside the analytic grid's reach).
+
+    Examples
+    --------
+    The smooth sphere is JKR's 1/2 exactly; a ripple's is the analytic cycle's:
+
+    >>> from solver.reference import analytic_cycle
+    >>> guduru_pull_off(5.0, 0.0), guduru_pull_off(5.0, 0.1) == analytic_cycle(5.0, 0.1, points_per_period=32).pull_off_force
+    (0.5, True)
     """
     if xi2 == 0.0:
         return JKR_PULL_OFF
@@ -131,6 +146,12 @@ def guduru_regime(xi1, xi2, delta_max: float = 1.0, *, points_per_period: int = 
     -----
     One analytic cycle per grid point, ~20-100 ms each: a 40 x 30 grid takes ~0.5-1.5 min on one
     core.  The field does not depend on mu, so one field serves every panel of a figure.
+
+    Examples
+    --------
+    >>> field = guduru_regime([3.0, 6.0], [0.0, 0.1])
+    >>> field.s[0].tolist()  # exactly 0 on the smooth sphere, xi2 = 0
+    [0.0, 0.0]
     """
     x1 = _axis("xi1", xi1)
     x2 = _axis("xi2", xi2)

@@ -25,7 +25,13 @@ from scipy.optimize import brentq
 
 @dataclass(frozen=True)
 class Extrapolation:
-    """``v_inf`` with its error bar, the exponent ``q`` and the ``mu`` used."""
+    """``v_inf`` with its error bar, the exponent ``q`` and the ``mu`` used.
+
+    Examples
+    --------
+    >>> Extrapolation(0.5, 0.01, 1.0, (2.0, 4.0, 8.0)).to_dict()["limit"]
+    0.5
+    """
 
     limit: float
     error: float
@@ -76,6 +82,15 @@ def extrapolate_mu(mus, values) -> Extrapolation:
     ValueError
         Fewer than three points, values that do not change monotonically over the last three,
         or no power law that fits them.
+
+    Examples
+    --------
+    Values of ``0.5 + 1 / mu`` extrapolate to 0.5 with exponent 1:
+
+    >>> mus = np.array([2.0, 4.0, 8.0, 16.0])
+    >>> ex = extrapolate_mu(mus, 0.5 + 1.0 / mus)
+    >>> round(ex.limit, 9), round(ex.exponent, 6), ex.error < 1e-9
+    (0.5, 1.0, True)
     """
     mu = np.asarray(mus, dtype=float)
     v = np.asarray(values, dtype=float)

@@ -56,17 +56,40 @@ JUMP_G = 1.0 / ALPHA_J_CRIT**2
 
 
 def monotonicity_curve(xi1: np.ndarray, beta: float) -> np.ndarray:
-    """``xi2`` on the line ``beta = 4 xi1^2 xi2 / (3 pi)`` (condition (12))."""
+    """``xi2`` on the line ``beta = 4 xi1^2 xi2 / (3 pi)`` (condition (12)).
+
+    Examples
+    --------
+    beta = 4 / (3 pi) is the line through xi1 = 1, xi2 = 1 (and xi2 ~ xi1^-2 along it):
+
+    >>> monotonicity_curve(np.array([1.0, 2.0]), 4 / (3 * math.pi)).round(12).tolist()
+    [1.0, 0.25]
+    """
     return 3.0 * math.pi * beta / (4.0 * np.asarray(xi1, dtype=float) ** 2)
 
 
 def jump_curve(xi1: np.ndarray) -> np.ndarray:
-    """``|xi2|`` on Johnson's jump-to-contact limit ``xi1 xi2^2 = 16 / 3^(3/2)`` (condition 13)."""
+    """``|xi2|`` on Johnson's jump-to-contact limit ``xi1 xi2^2 = 16 / 3^(3/2)`` (condition 13).
+
+    Examples
+    --------
+    >>> bool(np.isclose(4.0 * jump_curve(4.0) ** 2, JUMP_G))  # xi1 xi2^2 on the limit
+    True
+    """
     return np.sqrt(JUMP_G / np.asarray(xi1, dtype=float))
 
 
 def default_mu_values(model: Surrogate, n: int = 3) -> list[float]:
-    """``n`` values of mu spread over the training range (in the model's mu transform)."""
+    """``n`` values of mu spread over the training range (in the model's mu transform).
+
+    Examples
+    --------
+    >>> from study.surrogate import fit_arrays
+    >>> X = np.array([[x1, x2, mu] for x1 in (2.0, 8.0) for x2 in (-0.2, 0.2) for mu in (1.0, 2.0)])
+    >>> model = fit_arrays(X, 0.6 + X[:, 1], 0.01 + X[:, 1] ** 2, {"mu": [1.0, 2.0], "pull_off_force": [0.55, 0.62]}, n_restarts=0, cv_folds=0)
+    >>> [round(m, 6) for m in default_mu_values(model, 1)]  # the middle of log mu: sqrt(2)
+    [1.414214]
+    """
     spec = model.inputs[2]
     if spec.hi == spec.lo:
         return [float(spec.inverse(spec.lo))]
@@ -91,6 +114,15 @@ def guduru_field_for(model: Surrogate, n_xi1: int = 40, n_xi2: int = 30, delta_m
     Returns
     -------
     study.guduru_regime.GuduruRegime
+
+    Examples
+    --------
+    The field costs one analytic cycle a point (~0.1 s; :class:`study.guduru_regime.GuduruRegime`
+    shows one); a grid too coarse for a contour is refused first:
+
+    >>> guduru_field_for(None, n_xi1=3)
+    Traceback (most recent call last):
+    ValueError: n_xi1 = 3 must be an integer >= 4
     """
     from study.guduru_regime import guduru_regime
 
@@ -124,6 +156,17 @@ class PhasePanel:
         The model's xi1 input is log10-transformed (the map is drawn on a log axis).
     delta_max : float or None
         The panel's deepest approach (c_r^2 / R) for a model with a delta_max input, else None.
+
+    Examples
+    --------
+    :func:`phase_panels` makes them, one per mu:
+
+    >>> from study.surrogate import fit_arrays
+    >>> X = np.array([[x1, x2, mu] for x1 in (2.0, 8.0) for x2 in (-0.2, 0.2) for mu in (1.0, 2.0)])
+    >>> sg = fit_arrays(X, 0.6 + X[:, 1], 0.01 + X[:, 1] ** 2, {"mu": [1.0, 2.0], "pull_off_force": [0.55, 0.62]}, n_restarts=0, cv_folds=0)
+    >>> panel = phase_panels(sg, [1.5], n_grid=8)[0]
+    >>> panel.mu, panel.ratio.shape, bool(np.all((0 <= panel.p_strengthening) & (panel.p_strengthening <= 1)))
+    (1.5, (8, 8), True)
     """
 
     mu: float
@@ -147,6 +190,13 @@ def panel_delta_max(model: Surrogate, delta_max: float | None = None) -> float |
     ValueError
         ``delta_max`` not finite and > 0, or outside the model's range (the message names it);
         or, for a model without the input, unlike the single delta_max it was fitted at.
+
+    Examples
+    --------
+    A model without a delta_max input answers at its study's:
+
+    >>> panel_delta_max(type("Model", (), {"input_names": ("xi1", "xi2", "mu"), "study_delta_max": 1.0})()) is None
+    True
     """
     names = model.input_names
     if delta_max is not None and not (math.isfinite(delta_max) and delta_max > 0):
@@ -205,6 +255,14 @@ def phase_panels(
     ------
     ValueError
         A ``mu`` that is not finite and positive; a bad ``delta_max`` (:func:`panel_delta_max`).
+
+    Examples
+    --------
+    >>> from study.surrogate import fit_arrays
+    >>> X = np.array([[x1, x2, mu] for x1 in (2.0, 8.0) for x2 in (-0.2, 0.2) for mu in (1.0, 2.0)])
+    >>> model = fit_arrays(X, 0.6 + X[:, 1], 0.01 + X[:, 1] ** 2, {"mu": [1.0, 2.0], "pull_off_force": [0.55, 0.62]}, n_restarts=0, cv_folds=0)
+    >>> len(phase_panels(model, [1.0, 2.0], n_grid=6))
+    2
     """
     dm = panel_delta_max(model, delta_max)
     mus = list(mu_values) if mu_values else default_mu_values(model)

@@ -41,7 +41,19 @@ def _decode_status(codes) -> np.ndarray:
 
 
 def is_pure_grid(root) -> bool:
-    """True when the store is a grid spec with no appended points."""
+    """True when the store is a grid spec with no appended points.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from study.spec import load_preset
+    >>> from study.store import create_store
+    >>> spec = load_preset("tiny")
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     root = create_store(Path(tmp) / "g.zarr", spec_json="{}", settings={}, points=spec.points(), smooth_mu=np.array([1.0]), smooth_kind="exact", grid_axes=spec.grid_axes(), grid_index=spec.grid_index())
+    ...     print(is_pure_grid(root))
+    True
+    """
     if root.attrs.get("grid") is None:
         return False
     return not bool(np.any(root["source"][:] != 0))
@@ -69,6 +81,18 @@ def open_store(path: str | Path, grid: bool | None = None) -> xr.Dataset:
         ``status_code``), the smooth table on dimension ``smooth`` (coordinate ``smooth_mu``), and
         the store's attributes (``spec`` as canonical JSON).  Scalars are loaded; curves are lazy
         dask arrays.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from study.spec import load_preset
+    >>> from study.store import create_store
+    >>> spec, ctx = load_preset("tiny"), tempfile.TemporaryDirectory()
+    >>> path = Path(ctx.name) / "s.zarr"
+    >>> _ = create_store(path, spec_json=spec.canonical_json(), settings={}, points=spec.points(), smooth_mu=np.array([1.0]), smooth_kind="exact", grid_axes=spec.grid_axes(), grid_index=spec.grid_index())
+    >>> ds = open_store(path, grid=False)
+    >>> ds.sizes["point"] == spec.n_points, str(ds["status"].values[0])
+    (True, 'pending')
     """
     import xarray as xr
 
@@ -198,6 +222,18 @@ def store_summary(path: str | Path) -> dict:
     A reader: it never takes the lease.  Counts come from one read of ``status`` (the snapshot);
     ``lease`` is the lease record (:mod:`study.store.lease`) with ``stale``, why it is stale (or null
     while its writer lives), or None when no process writes the store.
+
+    Examples
+    --------
+    A new store of two points, nothing run yet and nobody writing:
+
+    >>> import tempfile
+    >>> from study.store import create_store
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     _ = create_store(Path(tmp) / "s.zarr", spec_json="{}", settings={}, points=np.array([[2.0, 0.1, 1.0], [4.0, 0.1, 1.0]]), smooth_mu=np.array([1.0]), smooth_kind="exact")
+    ...     summary = store_summary(Path(tmp) / "s.zarr")
+    >>> summary["counts"], summary["failed"], summary["lease"]
+    ({'pending': 2, 'done': 0, 'failed': 0}, [], None)
     """
     from study.store.lease import is_stale, read_lease
 
