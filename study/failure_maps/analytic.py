@@ -34,7 +34,17 @@ __all__ = [
 
 
 def contact_fraction_at_max(result: Result) -> float:
-    """The BEM's contact fraction at the deepest approach (last approach state; NaN if failed)."""
+    """The BEM's contact fraction at the deepest approach (last approach state; NaN if failed).
+
+    Examples
+    --------
+    The smooth sphere at the deepest approach is in full contact over its nominal radius:
+
+    >>> from solver.run import run_point
+    >>> r = run_point(Scene(0.0, 0.0, 1.0), Settings(refine=0.35))
+    >>> contact_fraction_at_max(r) > 0.9
+    True
+    """
     if not result.converged or len(result.approach) == 0:
         return math.nan
     return float(result.approach.contact_fraction[-1])
@@ -47,6 +57,15 @@ class Verdict:
     ``partial`` is the BEM's verdict (contact fraction at ``delta_max`` below
     :data:`FULL_CONTACT`); ``consistent`` is True when Guduru's flag agrees with it (not valid where
     partial, valid where full).
+
+    Examples
+    --------
+    :func:`analytic_verdict` makes one; ``guduru_applies`` needs the a-priori conditions and
+    the BEM's full contact:
+
+    >>> v = Verdict(4.0, 0.05, 1.0, True, "(12) holds", 1.0, False, True, 0.6, 0.6, 0.0)
+    >>> v.guduru_applies
+    True
     """
 
     xi1: float
@@ -84,7 +103,16 @@ class Verdict:
 def analytic_verdict(
     scene: Scene, settings: Settings | None = None, result: Result | None = None
 ) -> Verdict:
-    """Run (or take) the BEM for ``scene`` and compare Guduru's validity flag with its contact."""
+    """Run (or take) the BEM for ``scene`` and compare Guduru's validity flag with its contact.
+
+    Examples
+    --------
+    A gentle ripple (condition (12) holds) stays in full contact: Guduru's result applies.
+
+    >>> v = analytic_verdict(Scene(4.0, 0.05, 1.0), Settings(refine=0.35))
+    >>> v.valid, v.partial, v.consistent
+    (True, False, True)
+    """
     r = result if result is not None else run(scene, settings or Settings())
     frac = contact_fraction_at_max(r)
     v = guduru_validity(scene.xi1, scene.xi2)
@@ -103,7 +131,16 @@ def analytic_verdict(
 
 @dataclass
 class AnalyticMap:
-    """Guduru against the BEM on a ``(xi2, xi1)`` grid at one ``mu`` (arrays ``(n_xi2, n_xi1)``)."""
+    """Guduru against the BEM on a ``(xi2, xi1)`` grid at one ``mu`` (arrays ``(n_xi2, n_xi1)``).
+
+    Examples
+    --------
+    :func:`analytic_error_map` makes one; its arrays are ``(n_xi2, n_xi1)``:
+
+    >>> m = analytic_error_map(mu=1.0, xi1=(4.0,), xi2=(0.05,), settings=Settings(refine=0.35))
+    >>> m.fc_bem.shape, bool(m.rel_error[0, 0] < 0.2)
+    ((1, 1), True)
+    """
 
     mu: float
     xi1: np.ndarray
@@ -157,6 +194,12 @@ def analytic_error_map(
 
     The BEM runs at ``settings`` (default ``Settings(refine=0.5)``: coarse, ~1-3% in F_c, far below
     the analytic model's errors where it fails; 20 points take about a minute).
+
+    Examples
+    --------
+    >>> m = analytic_error_map(mu=1.0, xi1=(4.0,), xi2=(0.05,), settings=Settings(refine=0.35))
+    >>> bool(m.valid[0, 0]), m.partial.tolist()
+    (True, [[False]])
     """
     settings = settings or Settings(refine=0.5)
     say = logger(log)

@@ -29,7 +29,17 @@ __all__ = [
 
 
 def predicted_size(scene: Scene, settings: Settings | None = None) -> tuple[int, int]:
-    """Annuli and displacement steps a run would use, without running it."""
+    """Annuli and displacement steps a run would use, without running it.
+
+    Examples
+    --------
+    Finer settings, more annuli and steps:
+
+    >>> n1, m1 = predicted_size(Scene(5.0, 0.05, 1.0))
+    >>> n2, m2 = predicted_size(Scene(5.0, 0.05, 1.0), Settings(refine=2.0))
+    >>> n2 > n1 and m2 > m1
+    True
+    """
     settings = settings or Settings()
     res = settings.resolve(scene)
     n = res.uniform_edges().size - 1
@@ -40,7 +50,13 @@ def predicted_size(scene: Scene, settings: Settings | None = None) -> tuple[int,
 class CostModel:
     """``t = a n^p m mu^q`` seconds for ``n`` annuli, ``m`` displacement steps and Tabor ``mu``
     (least squares in log space).  Dense Newton steps cost O(n^2)-O(n^3), hence a free exponent
-    ``p``; Newton iterations per step grow with mu (a stiffer, more abrupt edge), hence ``q``."""
+    ``p``; Newton iterations per step grow with mu (a stiffer, more abrupt edge), hence ``q``.
+
+    Examples
+    --------
+    >>> float(CostModel(a=1e-6, p=2.0, q=1.0, n_fit=3, rms_log_error=0.0)(100, 10, 2.0))  # 1e-6 100^2 10 2
+    0.2
+    """
 
     a: float
     p: float
@@ -60,7 +76,17 @@ class CostModel:
 
 
 def fit_cost_model(n_nodes, n_steps, mu, seconds) -> CostModel:
-    """Fit :class:`CostModel` to measured runs (at least 3, with distinct ``n`` and ``mu``)."""
+    """Fit :class:`CostModel` to measured runs (at least 3, with distinct ``n`` and ``mu``).
+
+    Examples
+    --------
+    Times made by a known law are fitted back to it:
+
+    >>> n, mu = np.array([50.0, 100.0, 200.0]), np.array([1.0, 2.0, 1.0])
+    >>> fit = fit_cost_model(n, [10, 10, 10], mu, 1e-6 * n**2 * 10 * mu**1.5)
+    >>> round(fit.p, 6), round(fit.q, 6)
+    (2.0, 1.5)
+    """
     n, m, u, t = (np.asarray(v, float).ravel() for v in (n_nodes, n_steps, mu, seconds))
     ok = np.isfinite(t) & (t > 0) & (n > 0) & (m > 0)
     n, m, u, t = n[ok], m[ok], u[ok], t[ok]
@@ -79,7 +105,16 @@ def fit_cost_model(n_nodes, n_steps, mu, seconds) -> CostModel:
 
 
 def predicted_cost(scene: Scene, settings: Settings | None, model: CostModel) -> float:
-    """Predicted seconds of a run (``inf`` where the mesh exceeds ``max_nodes``: refused)."""
+    """Predicted seconds of a run (``inf`` where the mesh exceeds ``max_nodes``: refused).
+
+    Examples
+    --------
+    A mesh over ``max_nodes`` is refused by the solver: its cost is infinite.
+
+    >>> model = CostModel(a=1e-6, p=2.0, q=1.0, n_fit=3, rms_log_error=0.0)
+    >>> predicted_cost(Scene(5.0, 0.05, 1.0), Settings(max_nodes=10), model)
+    inf
+    """
     settings = settings or Settings()
     n, m = predicted_size(scene, settings)
     return math.inf if n > settings.max_nodes else float(model(n, m, scene.mu))
@@ -87,7 +122,17 @@ def predicted_cost(scene: Scene, settings: Settings | None, model: CostModel) ->
 
 @dataclass
 class RefinementMap:
-    """BEM results on a ``(mu, xi1)`` grid (arrays ``(n_mu, n_xi1)``) at several ``refine``."""
+    """BEM results on a ``(mu, xi1)`` grid (arrays ``(n_mu, n_xi1)``) at several ``refine``.
+
+    Examples
+    --------
+    :func:`refinement_map` makes one; ``change`` is against its finest ``refine``:
+
+    >>> fc = {0.5: np.array([[0.61]]), 1.0: np.array([[0.6]])}
+    >>> m = RefinementMap(np.array([1.0]), np.array([4.0]), 0.05, (0.5, 1.0), fc, fc, {}, {}, {}, {})
+    >>> m.reference, m.change(0.5).round(6).tolist(), m.needs_refinement(0.5, tol=0.01).tolist()
+    (1.0, [[0.016667]], [[True]])
+    """
 
     mu: np.ndarray
     xi1: np.ndarray
@@ -149,6 +194,14 @@ def refinement_map(
 
     Cost grows fast with mu (cohesive zone ~ mu^-1.5) and xi1 (ripple wavelength ~ 1/xi1):
     measured, refine 2 at mu = 2, xi1 = 20 takes ~3 s, at mu = 3, xi1 = 5 ~46 s; keep the grid tiny.
+
+    Examples
+    --------
+    Three runs (the fewest a cost model is fitted to), coarse enough for an example:
+
+    >>> m = refinement_map(mu=(1.0,), xi1=(4.0,), xi2=0.05, refines=(0.3, 0.35, 0.5))
+    >>> m.fc[0.3].shape, m.cost.n_fit
+    ((1, 1), 3)
     """
     say = logger(log)
     refines = tuple(sorted(float(r) for r in refines))
@@ -188,7 +241,15 @@ def refinement_map(
 @dataclass
 class CostMap:
     """Predicted seconds of the automatic settings over a ``(mu, xi1)`` grid at one ``xi2``, and
-    where ``refine = 2`` would be refused by ``max_nodes`` (arrays ``(n_mu, n_xi1)``)."""
+    where ``refine = 2`` would be refused by ``max_nodes`` (arrays ``(n_mu, n_xi1)``).
+
+    Examples
+    --------
+    :func:`cost_map` makes one from a refinement map's cost model:
+
+    >>> CostMap(np.array([1.0]), np.array([5.0]), 0.1, np.array([[2.0]]), np.array([[False]])).seconds.shape
+    (1, 1)
+    """
 
     mu: np.ndarray
     xi1: np.ndarray
@@ -212,6 +273,13 @@ def cost_map(
     Returns
     -------
     CostMap
+
+    Examples
+    --------
+    >>> m = RefinementMap(np.array([1.0]), np.array([5.0]), 0.1, (1.0,), {}, {}, {}, {}, {}, {})
+    >>> cost_map(m)
+    Traceback (most recent call last):
+    ValueError: the refinement map has no fitted cost model
     """
     if m.cost is None:
         raise ValueError("the refinement map has no fitted cost model")

@@ -22,7 +22,16 @@ __all__ = ["Holdout", "surrogate_holdout"]
 
 @dataclass
 class Holdout:
-    """The surrogate against fresh BEM runs at held-out scenes (arrays of length ``n``)."""
+    """The surrogate against fresh BEM runs at held-out scenes (arrays of length ``n``).
+
+    Examples
+    --------
+    :func:`surrogate_holdout` makes one; the coverage leaves out extrapolated points:
+
+    >>> h = Holdout(*(np.array([1.0, 1.0]),) * 3, np.array([0.5, 0.5]), np.array([0.55, 0.5]), np.array([0.1, 0.1]), np.array([0.5, 3.0]), np.array([False, True]))
+    >>> h.rel_error.round(6).tolist(), h.coverage()
+    ([0.1, 0.0], 1.0)
+    """
 
     xi1: np.ndarray
     xi2: np.ndarray
@@ -54,6 +63,15 @@ def surrogate_holdout(
     that resolution).  ``z = ln(F_BEM / median) / (std / median)``: the GP is fitted to ``ln F_c``,
     so the z-score is taken in that space, where the predictive distribution is Gaussian; the
     Prediction's median and delta-method std give it back exactly (``std = median * sd_ln``).
+
+    Examples
+    --------
+    >>> from study.surrogate import fit_arrays
+    >>> X = np.array([[x1, x2, 1.0] for x1 in (2.0, 8.0) for x2 in (-0.2, -0.1, 0.1, 0.2)])
+    >>> model = fit_arrays(X, 0.6 + X[:, 1], 0.01 + X[:, 1] ** 2, {"mu": [0.5, 2.0], "pull_off_force": [0.55, 0.62]}, n_restarts=0, cv_folds=0)
+    >>> h = surrogate_holdout(model, [Scene(4.0, 0.05, 1.0)], Settings(refine=0.35))
+    >>> h.fc_bem.shape, bool(np.isfinite(h.z[0]))
+    ((1,), True)
     """
     say = logger(log)
     settings = settings or Settings()
