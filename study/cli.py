@@ -94,7 +94,15 @@ def _chosen(argv: list[str] | None) -> str | None:
 
 def build_parser(argv: list[str] | None = None, *, every: bool = False) -> argparse.ArgumentParser:
     """The ``ripple`` parser.  Only the command ``argv`` names (or, with ``every``, each one) gets
-    its full options, so only its module is imported; the others are listed with their help."""
+    its full options, so only its module is imported; the others are listed with their help.
+
+    Examples
+    --------
+    Only the named command gets its options (and its module imported):
+
+    >>> build_parser(["params"]).parse_args(["params", "--xi1", "3", "--xi2", "0.1", "--mu", "1"]).xi1
+    3.0
+    """
     parser = _Parser(prog="ripple", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     chosen = _chosen(argv)
@@ -112,6 +120,18 @@ def build_parser(argv: list[str] | None = None, *, every: bool = False) -> argpa
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run ``ripple`` with the arguments ``argv`` (default: the command line); the exit status.
+
+    Examples
+    --------
+    The exit status: 0 done, 2 refused (the reason on stderr):
+
+    >>> main(["params", "--xi1", "3", "--xi2", "0.1", "--mu", "1", "--json"])  # doctest: +ELLIPSIS
+    {...}
+    0
+    >>> main(["params", "--xi1", "3", "--mu", "1"])
+    2
+    """
     args = build_parser(argv).parse_args(argv)
     quick = argv is None and args.command in _QUICK_EXIT
     if quick:

@@ -17,6 +17,16 @@ HELP = "Guduru's analytic pull-off, dissipated energy and jumps for a ripple (JK
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of ``ripple analytic``: the scene, ``--delta-max``, ``--curves``, ``--json``.
+
+    Examples
+    --------
+    >>> import argparse
+    >>> p = argparse.ArgumentParser()
+    >>> add_arguments(p)
+    >>> p.parse_args(["--case", "A2", "--curves"]).curves
+    True
+    """
     add_scene_arguments(p)
     p.add_argument("--delta-max", type=float, default=1.0, help="deepest approach (default 1)")
     p.add_argument(
@@ -27,7 +37,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def compute(args) -> dict:
-    """Everything ``ripple analytic`` reports, JSON-ready."""
+    """Everything ``ripple analytic`` reports, JSON-ready.
+
+    Examples
+    --------
+    >>> from study.cli import build_parser
+    >>> d = compute(build_parser(["analytic"]).parse_args(["analytic", "--xi1", "5", "--xi2", "0"]))
+    >>> round(d["pull_off_force"], 12)  # the smooth sphere: JKR's 1/2
+    0.5
+    """
     # Imported here: the reference solutions pull in scipy (0.7 s), which `--help` does not need.
     from solver.reference import analytic_cycle, load_control_pull_off
 
@@ -62,6 +80,15 @@ def compute(args) -> dict:
 
 
 def table(d: dict) -> str:
+    """The human-readable form of :func:`compute`.
+
+    Examples
+    --------
+    >>> from study.cli import build_parser
+    >>> args = build_parser(["analytic"]).parse_args(["analytic", "--xi1", "5", "--xi2", "0.02"])
+    >>> table(compute(args)).splitlines()[0].split()
+    ['xi1,', 'xi2', '5,', '0.02']
+    """
     m, j = d["monotonicity"], d["jump_to_contact"]
     rows = [
         ("xi1, xi2", f"{d['xi1']:.6g}, {d['xi2']:.6g}"),
@@ -91,6 +118,15 @@ def _g(v) -> str:
 
 
 def run(args) -> int:
+    """Print :func:`compute` (a table, or JSON with ``--json``); the exit status.
+
+    Examples
+    --------
+    >>> from study.cli import main
+    >>> main(["analytic", "--case", "A2", "--json"])  # doctest: +ELLIPSIS
+    {...}
+    0
+    """
     d = compute(args)
     sys.stdout.write((json.dumps(d, indent=2) if args.json else table(d)) + "\n")
     return 0

@@ -20,7 +20,15 @@ _XI_KEYS = ("xi1", "xi2")
 
 
 def add_scene_arguments(p: argparse.ArgumentParser, need_mu: bool = True) -> None:
-    """The three ways to name a scene; :func:`scene_from_args` checks that exactly one is used."""
+    """The three ways to name a scene; :func:`scene_from_args` checks that exactly one is used.
+
+    Examples
+    --------
+    >>> p = argparse.ArgumentParser()
+    >>> add_scene_arguments(p, need_mu=False)
+    >>> p.parse_args(["--case", "a2"]).case  # upper-cased
+    'A2'
+    """
     g = p.add_argument_group("scene (give exactly one of: --case, the a's, the xi's)")
     g.add_argument("--case", type=str.upper, choices=sorted(SEED_CASES), help="a seed case")
     for k, text in (
@@ -46,6 +54,13 @@ def scene_from_args(args, need_mu: bool = True) -> tuple[Scene | None, dict | No
     ------
     ValueError
         When no description, more than one, or an incomplete one is given.
+
+    Examples
+    --------
+    >>> ns = argparse.Namespace(case=None, a1=None, a2=None, a3=None, xi1=3.0, xi2=0.1, mu=1.5)
+    >>> scene, a, source = scene_from_args(ns)
+    >>> (scene.xi1, scene.mu), a, source
+    ((3.0, 1.5), None, 'xi')
     """
     given_a = [k for k in _A_KEYS if getattr(args, k) is not None]
     given_xi = [k for k in _XI_KEYS if getattr(args, k) is not None]
@@ -83,6 +98,15 @@ def scene_from_args(args, need_mu: bool = True) -> tuple[Scene | None, dict | No
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of ``ripple params``: the scene, ``--eps-over-r``, ``--delta-max``, ``--json``.
+
+    Examples
+    --------
+    >>> p = argparse.ArgumentParser()
+    >>> add_arguments(p)
+    >>> p.parse_args(["--xi1", "3", "--xi2", "0.1", "--mu", "1"]).delta_max
+    1.0
+    """
     add_scene_arguments(p)
     p.add_argument("--eps-over-r", type=float, help="eps / R, to report the a's of an xi scene")
     p.add_argument("--delta-max", type=float, default=1.0, help="deepest approach (default 1)")
@@ -90,7 +114,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def clean(obj):
-    """JSON-safe copy: non-finite floats become ``None``."""
+    """JSON-safe copy: non-finite floats become ``None``.
+
+    Examples
+    --------
+    >>> clean({"alpha_J": math.inf, "values": [1.0, math.nan]})
+    {'alpha_J': None, 'values': [1.0, None]}
+    """
     if isinstance(obj, dict):
         return {k: clean(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
@@ -101,7 +131,15 @@ def clean(obj):
 
 
 def describe(args) -> dict:
-    """Everything ``ripple params`` reports, JSON-ready."""
+    """Everything ``ripple params`` reports, JSON-ready.
+
+    Examples
+    --------
+    >>> ns = argparse.Namespace(case="A2", a1=None, a2=None, a3=None, xi1=None, xi2=None, mu=None, eps_over_r=None)
+    >>> d = describe(ns)
+    >>> d["source"], sorted(d["a"])
+    ('case A2', ['a1', 'a2', 'a3', 'eps_over_r'])
+    """
     from solver.reference import guduru_validity
 
     scene, a, source = scene_from_args(args)
@@ -128,7 +166,14 @@ def _fmt(v) -> str:
 
 
 def table(d: dict) -> str:
-    """Human-readable form of :func:`describe`."""
+    """Human-readable form of :func:`describe`.
+
+    Examples
+    --------
+    >>> ns = argparse.Namespace(case=None, a1=None, a2=None, a3=None, xi1=3.0, xi2=0.0, mu=1.0, eps_over_r=None)
+    >>> table(describe(ns)).splitlines()[0].split()
+    ['given', 'as', 'xi']
+    """
     rows = [
         ("given as", d["source"]),
         ("xi1 = k c_r", d["xi1"]),
@@ -159,6 +204,14 @@ def table(d: dict) -> str:
 
 
 def run(args) -> int:
+    """Print :func:`describe` (a table, or JSON with ``--json``); the exit status.
+
+    Examples
+    --------
+    >>> run(argparse.Namespace(case="A3", a1=None, a2=None, a3=None, xi1=None, xi2=None, mu=None, eps_over_r=None, json=True))  # doctest: +ELLIPSIS
+    {...}
+    0
+    """
     d = describe(args)
     sys.stdout.write((json.dumps(d, indent=2) if args.json else table(d)) + "\n")
     return 0
