@@ -11,6 +11,17 @@ from solver.settings import Settings
 
 
 def add_solver_arguments(p) -> None:
+    """The solver's options of ``ripple run`` and ``ripple case``: resolution, model, stiffness,
+    branches, output.
+
+    Examples
+    --------
+    >>> import argparse
+    >>> p = argparse.ArgumentParser()
+    >>> add_solver_arguments(p)
+    >>> p.parse_args(["--stiffness", "0"]).stiffness  # load control
+    0.0
+    """
     p.add_argument("--delta-max", type=float, default=1.0, help="deepest approach (Guduru units)")
     p.add_argument("--refine", type=float, default=1.0, help="scale every automatic resolution")
     p.add_argument("--d-rho", type=float, default=None, help="radial spacing override")
@@ -31,7 +42,13 @@ def add_solver_arguments(p) -> None:
 
 
 def stiffness(text: str) -> float:
-    """``--stiffness``: a non-negative number, ``inf`` or ``0``."""
+    """``--stiffness``: a non-negative number, ``inf`` or ``0``.
+
+    Examples
+    --------
+    >>> stiffness("inf"), stiffness("0.5")
+    (inf, 0.5)
+    """
     try:
         k = float(text)
     except ValueError:
@@ -42,7 +59,16 @@ def stiffness(text: str) -> float:
 
 
 def add_surface_arguments(p) -> None:
-    """Scene options that need the 2D solver: waviness, an off-centre sphere, a height map."""
+    """Scene options that need the 2D solver: waviness, an off-centre sphere, a height map.
+
+    Examples
+    --------
+    >>> import argparse
+    >>> p = argparse.ArgumentParser()
+    >>> add_surface_arguments(p)
+    >>> p.parse_args(["--surface", "waviness", "--offset", "1.5"]).offset
+    [1.5]
+    """
     g = p.add_argument_group("2D surface (waviness, an offset or a height map: the 2D grid)")
     g.add_argument("--surface", choices=("concentric", "waviness"), default=None,
                    help="concentric ripples (default) or one-directional waviness along X with "
@@ -61,6 +87,13 @@ def add_surface_arguments(p) -> None:
 
 
 def argparse_help(name: str) -> str:
+    """The help text of a physical height map's option ``name``.
+
+    Examples
+    --------
+    >>> argparse_help("work")
+    'work of adhesion w (J/m^2), physical height map only'
+    """
     return {
         "radius": "sphere radius R (m), physical height map only",
         "modulus": "combined modulus E* (Pa), physical height map only",
@@ -70,7 +103,18 @@ def argparse_help(name: str) -> str:
 
 
 def surface_scene(scene, args):
-    """Wrap ``scene`` in a :class:`solver.surface.Scene2D` when the surface options ask for it."""
+    """Wrap ``scene`` in a :class:`solver.surface.Scene2D` when the surface options ask for it.
+
+    Examples
+    --------
+    Without surface options the scene stays the radial one:
+
+    >>> import argparse
+    >>> from solver.params import Scene
+    >>> scene = Scene(4.0, 0.05, 1.0)
+    >>> surface_scene(scene, argparse.Namespace()) is scene
+    True
+    """
     from solver.params import PhysicalScene
     from solver.surface import Scene2D
 
@@ -102,6 +146,17 @@ def surface_scene(scene, args):
 
 
 def settings_from_args(args, pressure_at=()) -> Settings:
+    """The :class:`solver.settings.Settings` of the solver's options (``pressure_at``: where to
+    keep pressures).
+
+    Examples
+    --------
+    >>> import argparse
+    >>> p = argparse.ArgumentParser()
+    >>> add_solver_arguments(p)
+    >>> settings_from_args(p.parse_args(["--refine", "0.5"])).refine
+    0.5
+    """
     return Settings(
         refine=args.refine,
         d_rho=args.d_rho,
@@ -116,7 +171,16 @@ def settings_from_args(args, pressure_at=()) -> Settings:
 
 
 def progress_bar():
-    """A tqdm bar on a terminal, nothing otherwise (pipes and CI stay clean)."""
+    """A tqdm bar on a terminal, nothing otherwise (pipes and CI stay clean).
+
+    Examples
+    --------
+    Off a terminal (a pipe, CI) there is no bar: a no-op close.
+
+    >>> update, close = progress_bar()
+    >>> update is None or callable(update), close() is None
+    (True, True)
+    """
     if not sys.stderr.isatty():
         return None, lambda: None
     from tqdm import tqdm
@@ -133,7 +197,18 @@ def progress_bar():
 
 def solve_and_emit(scene, args, pressure_at=(), extra: dict | None = None) -> int:
     """Run ``scene`` (its surface from the arguments) through :func:`solver.run.run_point` with a
-    progress bar, and print the result (:func:`emit`); the exit status."""
+    progress bar, and print the result (:func:`emit`); the exit status.
+
+    Examples
+    --------
+    >>> import argparse
+    >>> from solver.params import Scene
+    >>> p = argparse.ArgumentParser()
+    >>> add_solver_arguments(p); add_surface_arguments(p)
+    >>> solve_and_emit(Scene(4.0, 0.05, 1.0, delta_max=0.3), p.parse_args(["--refine", "0.35", "--json"]))  # doctest: +ELLIPSIS
+    {"xi1": 4.0, ...}
+    0
+    """
     from solver.run import run_point  # (the solver's libraries load when it runs, not to parse)
 
     scene = surface_scene(scene, args)
@@ -146,6 +221,13 @@ def solve_and_emit(scene, args, pressure_at=(), extra: dict | None = None) -> in
 
 
 def emit(result, args, extra: dict | None = None) -> int:
+    """Print a run's result (a table, or JSON with ``--json``; a figure with ``--plot``); the exit
+    status.
+
+    Examples
+    --------
+    Its caller is :func:`solve_and_emit` (``ripple run``'s example).
+    """
     out = result.to_dict(curves=args.curves)  # jumps are in it with or without curves
     if extra:
         out.update(extra)

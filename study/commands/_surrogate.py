@@ -15,7 +15,15 @@ __all__ = ["add_surrogate_argument", "surrogate_path"]
 
 def add_surrogate_argument(parser: argparse.ArgumentParser, required: bool = True) -> None:
     """``--surrogate FILE``, with ``--model FILE`` still accepted (deprecated: see
-    :func:`surrogate_path`)."""
+    :func:`surrogate_path`).
+
+    Examples
+    --------
+    >>> p = argparse.ArgumentParser()
+    >>> add_surrogate_argument(p)
+    >>> p.parse_args(["--surrogate", "m.json"]).surrogate
+    'm.json'
+    """
     parser.add_argument(
         "--surrogate", metavar="FILE", default=None, help="surrogate model file from `ripple fit`"
     )
@@ -31,6 +39,14 @@ def surrogate_path(args: argparse.Namespace, command: str) -> str | None:
     ------
     ValueError
         Both given, or neither where the command needs one.
+
+    Examples
+    --------
+    >>> surrogate_path(argparse.Namespace(surrogate="m.json", model_file=None), "query")
+    'm.json'
+    >>> surrogate_path(argparse.Namespace(surrogate=None, model_file=None), "query")
+    Traceback (most recent call last):
+    ValueError: --surrogate FILE is required (a model file written by `ripple fit`)
     """
     new, old = args.surrogate, getattr(args, "model_file", None)
     if new is not None and old is not None:

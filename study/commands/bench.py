@@ -23,6 +23,15 @@ HELP = "benchmarks: 'accuracy' draws error against wall time for every model (wo
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of ``ripple bench``: the suite, ``--out``, ``--small``, the surrogate or store,
+    ``--quiet``.
+
+    Examples
+    --------
+    >>> from study.cli import build_parser
+    >>> build_parser(["bench"]).parse_args(["bench", "accuracy", "--small"]).small
+    True
+    """
     p.add_argument("suite", choices=("accuracy",), help="which benchmark ('accuracy')")
     p.add_argument(
         "--out", default="out/bench", help="output folder (default out/bench; files overwritten)"
@@ -40,6 +49,16 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args) -> int:
+    """Run the benchmark suite and write its table and figure under ``--out``; the exit status.
+
+    Examples
+    --------
+    A store that is not there is refused before anything runs (the reason on stderr):
+
+    >>> from study.cli import main
+    >>> main(["bench", "accuracy", "--store", "no-such-store.zarr"])
+    2
+    """
     from study.accuracy import format_table, run_bench, write_csv
     from study.plots.work_precision import plot_work_precision
 

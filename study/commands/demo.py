@@ -16,6 +16,14 @@ HELP = "run the demo study: sweep -> Zarr store -> GP surrogate -> phase-diagram
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``ripple demo``: ``--out``, ``--preset``, the cluster's.
+
+    Examples
+    --------
+    >>> from study.cli import build_parser
+    >>> build_parser(["demo"]).parse_args(["demo", "--preset", "tiny", "--workers", "1"]).workers
+    1
+    """
     parser.add_argument("--out", default="ripple-demo", help="output folder (default ripple-demo)")
     parser.add_argument("--preset", default="demo", help="built-in sweep (default demo)")
     parser.add_argument("--workers", type=int, default=None, help="local worker processes")
@@ -24,6 +32,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Sweep the preset, fit the surrogate and draw its phase diagram under ``--out``; the exit
+    status.
+
+    Examples
+    --------
+    An unknown preset is refused before the sweep starts (the reason on stderr):
+
+    >>> import tempfile
+    >>> from study.cli import main
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     main(["demo", "--out", tmp, "--preset", "no-such-preset"])  # doctest: +ELLIPSIS
+    [1/3] sweep 'no-such-preset' -> ...
+    2
+    """
     from study.plots.phase import plot_phase_diagram
     from study.spec import load_preset
     from study.surrogate import fit_store, format_report

@@ -11,6 +11,15 @@ HELP = "fit the GP surrogate (F_c, W_d, regime) to a sweep store and write one J
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``ripple fit``: the store, ``--out``, the folds, restarts and seed, the
+    prior, the stiffness.
+
+    Examples
+    --------
+    >>> from study.cli import build_parser
+    >>> build_parser(["fit"]).parse_args(["fit", "--store", "s.zarr", "--out", "m.json", "--folds", "0"]).folds
+    0
+    """
     parser.add_argument("--store", required=True, help="sweep store (Zarr) to fit")
     parser.add_argument("--out", required=True, help="model file to write (JSON; overwritten)")
     parser.add_argument("--folds", type=int, default=5, help="k of the k-fold validation; 0 skips")
@@ -48,6 +57,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Fit the surrogate to the store, write the model file and print its report; the exit status.
+
+    Examples
+    --------
+    >>> from study.cli import main
+    >>> main(["fit", "--store", "s.zarr", "--out", "m.json", "--folds", "1"])  # 1 fold cannot validate
+    2
+    """
     from study.surrogate import fit_store, format_report
     from study.surrogate.quality import summary_line
 

@@ -15,6 +15,15 @@ HELP = "plot the surrogate's strengthening/weakening map over (xi1, xi2), one pa
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``ripple phase-diagram``: the surrogate, ``--out``, the panels' mu, the grid,
+    the dpi.
+
+    Examples
+    --------
+    >>> from study.cli import build_parser
+    >>> build_parser(["phase-diagram"]).parse_args(["phase-diagram", "--surrogate", "m.json", "--out", "p.png", "--mu", "1", "2"]).mu
+    [1.0, 2.0]
+    """
     add_surrogate_argument(parser)
     parser.add_argument("--out", required=True, help="PNG file to write (overwritten)")
     parser.add_argument("--mu", type=float, nargs="+", default=None, help="panel mu values")
@@ -45,6 +54,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Draw the surrogate's phase diagram to ``--out`` (PNG); the exit status.
+
+    Examples
+    --------
+    >>> from study.cli import main
+    >>> main(["phase-diagram", "--surrogate", "m.json", "--out", "p.pdf"])  # a PNG only
+    2
+    """
     from study.plots.phase import plot_phase_diagram
     from study.surrogate import load
 

@@ -69,6 +69,15 @@ _SI_OPTIONS = {
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``ripple query``: the surrogate, one scene or stdin, ``--json``, ``--si``
+    with the SI scene.
+
+    Examples
+    --------
+    >>> from study.cli import build_parser
+    >>> build_parser(["query"]).parse_args(["query", "--surrogate", "m.json", "--xi1", "4", "--xi2", "0.1", "--mu", "1.5"]).xi2
+    [0.1]
+    """
     add_surrogate_argument(parser)
     parser.add_argument("--xi1", type=float, nargs="+", help="ripple wavenumber(s) xi1")
     parser.add_argument("--xi2", type=float, nargs="+", help="ripple amplitude(s) xi2")
@@ -334,6 +343,25 @@ def _si_values(args: argparse.Namespace) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Answer the scene (or each line of stdin) from the surrogate; the exit status.
+
+    Examples
+    --------
+    A model of 8 points written to a file and asked at one scene:
+
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> import numpy as np
+    >>> from study.cli import main
+    >>> from study.surrogate import fit_arrays
+    >>> X = np.array([[x1, x2, 1.5] for x1 in (2.0, 8.0) for x2 in (-0.2, -0.1, 0.1, 0.2)])
+    >>> model = fit_arrays(X, 0.6 + X[:, 1], 0.01 + X[:, 1] ** 2, {"mu": [1.0, 2.0], "pull_off_force": [0.55, 0.62]}, n_restarts=0, cv_folds=0)
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = model.save(Path(tmp) / "m.json")
+    ...     main(["query", "--surrogate", str(path), "--xi1", "4", "--xi2", "0.1", "--mu", "1.5", "--json"])  # doctest: +ELLIPSIS
+    {"xi1": 4.0, "xi2": 0.1, "mu": 1.5, "pull_off_force": ...}
+    0
+    """
     from study.surrogate import eval as ev
 
     path = surrogate_path(args, "query")

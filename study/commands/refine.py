@@ -12,6 +12,15 @@ HELP = "adaptive sampling: run N new points at the uncertain regime boundary, re
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``ripple refine``: the store, the surrogate, the budget and batch, the
+    candidates, the cluster's.
+
+    Examples
+    --------
+    >>> from study.cli import build_parser
+    >>> build_parser(["refine"]).parse_args(["refine", "--store", "s.zarr", "--surrogate", "m.json", "--budget", "16"]).budget
+    16
+    """
     parser.add_argument("--store", required=True, help="sweep store to extend")
     add_surrogate_argument(parser)
     parser.add_argument("--budget", type=int, required=True, help="number of new solver runs")
@@ -43,6 +52,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Spend the budget on the regime boundary (:func:`study.surrogate.active.refine`) and write
+    the refitted model; the exit status.
+
+    Examples
+    --------
+    >>> from study.cli import main
+    >>> main(["refine", "--store", "s.zarr", "--surrogate", "m.json", "--budget", "0"])
+    2
+    """
     from study.surrogate import format_report, load
     from study.surrogate.active import refine
 

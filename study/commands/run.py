@@ -9,6 +9,15 @@ HELP = "run the BEM approach-retraction cycle for one scene"
 
 
 def add_arguments(p) -> None:
+    """The options of ``ripple run``: the scene (xi's or a's), ``--pressure-at``, the solver's and
+    the surface's.
+
+    Examples
+    --------
+    >>> from study.cli import build_parser
+    >>> build_parser(["run"]).parse_args(["run", "--xi1", "4", "--xi2", "0.05", "--mu", "1", "--pressure-at", "2", "3"]).pressure_at
+    [2.0, 3.0]
+    """
     g = p.add_argument_group("scene (either xi1 and xi2, or a1, a2 and a3)")
     g.add_argument("--xi1", type=float)
     g.add_argument("--xi2", type=float)
@@ -23,6 +32,14 @@ def add_arguments(p) -> None:
 
 
 def scene_from_args(args) -> Scene:
+    """The scene of the arguments: ``--xi1 --xi2`` or ``--a1 --a2 --a3`` (not a mix), and ``--mu``.
+
+    Examples
+    --------
+    >>> from study.cli import build_parser
+    >>> scene_from_args(build_parser(["run"]).parse_args(["run", "--xi1", "4", "--xi2", "0.05", "--mu", "1"])).xi1
+    4.0
+    """
     if getattr(args, "height_map", None) is not None and all(
         v is None for v in (args.xi1, args.xi2, args.a1, args.a2, args.a3)
     ):
@@ -37,4 +54,13 @@ def scene_from_args(args) -> Scene:
 
 
 def run(args) -> int:
+    """Run the scene through the BEM and print the result; the exit status.
+
+    Examples
+    --------
+    >>> from study.cli import main
+    >>> main(["run", "--xi1", "4", "--xi2", "0.05", "--mu", "1", "--refine", "0.35", "--json"])  # doctest: +ELLIPSIS
+    {"xi1": 4.0, "xi2": 0.05, "mu": 1.0, ...}
+    0
+    """
     return solve_and_emit(scene_from_args(args), args, tuple(args.pressure_at))

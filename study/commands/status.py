@@ -13,6 +13,14 @@ HELP = "show a sweep store's counts by status, failed points, spec, provenance a
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``ripple status``: the store (``--store`` or the one argument), ``--json``.
+
+    Examples
+    --------
+    >>> from study.cli import build_parser
+    >>> build_parser(["status"]).parse_args(["status", "s.zarr", "--json"]).path
+    's.zarr'
+    """
     parser.add_argument("--store", default=None, help="Zarr store of a sweep")
     # The store as a positional argument, as before --store was the one spelling.
     parser.add_argument("path", nargs="?", default=None, help=argparse.SUPPRESS)
@@ -20,7 +28,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def format_status(s: dict) -> str:
-    """Human-readable form of :func:`study.store.store_summary`."""
+    """Human-readable form of :func:`study.store.store_summary`.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> import numpy as np
+    >>> from pathlib import Path
+    >>> from study.store import create_store, store_summary
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     _ = create_store(Path(tmp) / "s.zarr", spec_json="{}", settings={}, points=np.array([[2.0, 0.1, 1.0]]), smooth_mu=np.array([1.0]), smooth_kind="exact")
+    ...     text = format_status(store_summary(Path(tmp) / "s.zarr"))
+    >>> text.splitlines()[2]
+    'points: 1 (0 appended): 0 done, 0 failed, 1 pending'
+    """
     c, sm = s["counts"], s["smooth"]
     prov = s.get("provenance") or {}
     lines = [
@@ -83,6 +104,14 @@ def _lease_line(lease: dict | None) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Print the store's summary (:func:`format_status`, or JSON with ``--json``); the exit status.
+
+    Examples
+    --------
+    >>> from study.cli import main
+    >>> main(["status", "no-such-store.zarr"])  # the reason on stderr
+    2
+    """
     from study.store import store_summary
 
     if (args.store is None) == (args.path is None):

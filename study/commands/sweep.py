@@ -12,6 +12,15 @@ HELP = "run or resume a parameter sweep (TOML spec or preset) into a Zarr store 
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``ripple sweep``: the spec (a file or ``--preset``), the store, the
+    cluster's, resume and retry.
+
+    Examples
+    --------
+    >>> from study.cli import build_parser
+    >>> build_parser(["sweep"]).parse_args(["sweep", "--preset", "tiny", "--store", "s.zarr", "--retry-failed"]).retry_failed
+    True
+    """
     parser.add_argument("spec", nargs="?", help="sweep spec (TOML); or use --preset")
     parser.add_argument(
         "--preset", help="a built-in spec instead of a file (demo, small, tiny, jkr)"
@@ -72,6 +81,15 @@ EXIT_STOPPED = 3
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run the sweep (:func:`study.sweep.run_sweep`) into the store and print its summary; the exit
+    status.
+
+    Examples
+    --------
+    >>> from study.cli import main
+    >>> main(["sweep", "--store", "s.zarr"])  # neither a spec file nor --preset
+    2
+    """
     import sys
 
     from study.spec import SweepSpec, load_preset
