@@ -84,7 +84,13 @@ __all__ = [
 
 
 class LeaseError(RuntimeError):
-    """Base of the lease errors (the CLI ends with exit status 2 and one line)."""
+    """Base of the lease errors (the CLI ends with exit status 2 and one line).
+
+    Examples
+    --------
+    >>> issubclass(LeaseHeld, LeaseError), issubclass(LeaseLost, LeaseError)
+    (True, True)
+    """
 
 
 class LeaseHeld(LeaseError):

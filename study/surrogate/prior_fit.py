@@ -96,6 +96,16 @@ def build_prior(
     -------
     dict
         ``kind, delta_max, u1, u2, tables {s_guduru}, valid, interpolation``.
+
+    Examples
+    --------
+    Guduru's table on 3 x 3 nodes of a box (the smooth sphere's row is exactly 0):
+
+    >>> from study.surrogate.inputs import InputSpec
+    >>> specs = [InputSpec("xi1", "log10", math.log10(2), math.log10(8)), InputSpec("xi2", "linear", -0.2, 0.2), InputSpec("mu", "linear", 1.0, 2.0)]
+    >>> prior = build_prior(specs, 1.0, nodes=(3, 3))
+    >>> np.shape(prior["tables"]["s_guduru"]), [row[1] for row in prior["tables"]["s_guduru"]]
+    ((3, 3), [0.0, 0.0, 0.0])
     """
     from solver.reference import analytic_cycle
     from solver.reference.struve_table import tabulated_struve

@@ -111,6 +111,14 @@ def assess(validation: Mapping[str, Any], training: Mapping[str, Any] | None = N
         ``verdict`` (``"good"``, ``"misses goals"`` or ``"poor"``), ``problems`` (one line each,
         the failures first), ``misses`` (the goals missed, one line each), ``goals`` and
         ``failed_if`` (the thresholds used).
+
+    Examples
+    --------
+    Three runs and no cross-validation: a poor fit, and it says why.
+
+    >>> q = assess({}, {"n_points": 3})
+    >>> q["verdict"], q["problems"][0]
+    ('poor', 'only 3 training runs: too few to cross-validate (at least 10)')
     """
     problems: list[str] = []
     misses: list[str] = []

@@ -154,6 +154,16 @@ def cross_validate(
     the RMSE of the prior alone on the same folds (its coefficients fitted to each fold's training
     part: ``rmse_prior_alone``), the worst F_c error, and with ``wd_transform`` (the W_d GP's
     transform) W_d's median error relative to ``max(W_d, WD_FLOOR)``.
+
+    Examples
+    --------
+    Two folds of eight runs of a smooth law: every held-out regime is right.
+
+    >>> U = np.linspace(0.0, 1.0, 8)[:, None] * np.ones((1, 3))
+    >>> fc = 0.6 + 0.1 * np.sin(3 * U[:, 0])
+    >>> cv = cross_validate(U, {"log_pull_off_force": np.log(fc), "s": np.log(fc / 0.6)}, fc, np.full(8, np.log(0.6)), np.zeros(8, bool), folds=2, n_restarts=0, seed=0)
+    >>> cv["folds"], sorted(cv["targets"]), cv["regime_accuracy"]
+    (2, ['log_pull_off_force', 's'], 1.0)
     """
     from sklearn.model_selection import KFold
 
