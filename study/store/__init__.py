@@ -12,7 +12,8 @@
 * :mod:`study.store.smooth`: the smooth-sphere columns at each point's mu and the ratio.
 * :mod:`study.store.reader`: :func:`open_store` (the xarray view of a status snapshot),
   :func:`store_summary`.
-* :mod:`study.store.lease`: the writer lease (one writer per store).
+* :mod:`study.store.lease`: the writer lease (one writer per store); :mod:`study.store.lease_record`,
+  the lease as a reader sees it (its path, record, staleness).
 
 Units contract: the solver's units throughout (see :mod:`study.store.schema`).
 
