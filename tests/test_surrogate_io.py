@@ -57,9 +57,13 @@ def test_file_is_plain_json_with_whitelisted_kernels(toy_model_file):
 
 
 def test_numpy_evaluator_equals_sklearn(toy_model, toy_model_file):
-    from study.surrogate import eval_kernels
+    from study.surrogate import eval_check, eval_kernels
 
-    for module in (surrogate_eval, eval_kernels):  # the evaluator and its kernel tree
+    for module in (
+        surrogate_eval,
+        eval_check,
+        eval_kernels,
+    ):  # the evaluator, its check, its kernels
         assert "sklearn" not in open(module.__file__).read().replace("scikit-learn", "")
     mdl = surrogate_eval.load_json(toy_model_file)
     pts = query_points(seed=11, pad=0.2)

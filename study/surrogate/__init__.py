@@ -22,7 +22,7 @@ One job a module:
   :mod:`~study.surrogate.prior_fit`: the residual GPs' fit with the prior's coefficients;
 * :mod:`~study.surrogate.physical`: SI scenes in, newtons and joules out;
 * :mod:`~study.surrogate.eval`: the pure-numpy evaluator of a model file, its kernel tree in
-  :mod:`~study.surrogate.eval_kernels`;
+  :mod:`~study.surrogate.eval_kernels`, its checks of a file in :mod:`~study.surrogate.eval_check`;
 * :mod:`~study.surrogate.active`: adaptive sampling of the regime boundary.
 
 The public names below are exported lazily (PEP 562), so that ``import study.surrogate.eval``

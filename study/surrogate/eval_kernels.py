@@ -5,6 +5,9 @@ Part of the reference evaluator (:mod:`study.surrogate.eval`, the executable hal
 and its hyperparameters; classes ``Sum``, ``Product``, ``ConstantKernel``, ``WhiteKernel``,
 ``Matern`` (nu 0.5, 1.5, 2.5, inf), ``RBF``, ``LinearFactor``); anything else is refused.
 
+:func:`cholesky` and :func:`factor`: a GP's training covariance ``K(U, U) + nugget I`` and its
+Cholesky factor, made once per model dict.
+
 Units contract: inputs ``u`` and ``U`` are in the unit cube of the training box (rows are points,
 columns the model's inputs); covariances are in the GP's normalised target units.
 """
@@ -15,7 +18,7 @@ import math
 
 import numpy as np
 
-__all__ = ["kernel_auto", "kernel_cross", "kernel_diag"]
+__all__ = ["cholesky", "factor", "kernel_auto", "kernel_cross", "kernel_diag"]
 
 
 def _matern_or_rbf(node: dict, u: np.ndarray, U: np.ndarray) -> np.ndarray:
@@ -116,3 +119,54 @@ def kernel_diag(node: dict, u: np.ndarray) -> np.ndarray:
         d, z = int(node["dim"]), float(node["zero"])
         return (u[:, d] - z) ** 2
     raise ValueError(f"kernel class {cls!r} is not in the whitelist")
+
+
+# --- the training covariance of one GP, factored once per model ---------------------------------
+
+
+def cholesky(model: dict, target: str) -> np.ndarray:
+    """The lower Cholesky factor ``L`` of one target's ``K(U, U) + nugget I``; a ValueError naming
+    the target where that is not positive definite.
+
+    Examples
+    --------
+    White noise 3 and nugget 1: ``sqrt(4)`` on the diagonal.
+
+    >>> gp = {"kernel": {"class": "WhiteKernel", "noise_level": 3.0}, "nugget": 1.0}
+    >>> cholesky({"X_train": [[0.0], [1.0]], "targets": {"s": gp}}, "s").tolist()
+    [[2.0, 0.0], [0.0, 2.0]]
+    """
+    gp = model["targets"][target]
+    U = np.asarray(model["X_train"], dtype=float)
+    K = kernel_auto(gp["kernel"], U)
+    K[np.diag_indices_from(K)] += float(gp.get("nugget", 1e-10))
+    try:
+        return np.linalg.cholesky(K)
+    except np.linalg.LinAlgError:
+        raise ValueError(
+            f"targets.{target}: training covariance is not positive definite"
+        ) from None
+
+
+def factor(model: dict, target: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``(U, alpha, L, L^-1)`` of one target as arrays, made once per model dict (cached under
+    ``_L``): a query then costs products only, no O(n^3) solve and no list conversion.
+
+    Examples
+    --------
+    >>> gp = {"kernel": {"class": "WhiteKernel", "noise_level": 3.0}, "nugget": 1.0, "alpha_": [1.0, 2.0]}
+    >>> model = {"X_train": [[0.0], [1.0]], "targets": {"s": gp}}
+    >>> L_inv = factor(model, "s")[3]
+    >>> L_inv.tolist(), factor(model, "s")[3] is L_inv  # made once, then cached
+    ([[0.5, 0.0], [0.0, 0.5]], True)
+    """
+    cache = model.setdefault("_L", {})
+    if target not in cache:
+        L = cholesky(model, target)
+        cache[target] = (
+            np.asarray(model["X_train"], dtype=float),
+            np.asarray(model["targets"][target]["alpha_"], dtype=float),
+            L,
+            np.linalg.solve(L, np.eye(len(L))),
+        )
+    return cache[target]
