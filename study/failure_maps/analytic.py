@@ -34,7 +34,17 @@ __all__ = [
 
 
 def contact_fraction_at_max(result: Result) -> float:
-    """The BEM's contact fraction at the deepest approach (last approach state; NaN if failed)."""
+    """The BEM's contact fraction at the deepest approach (last approach state; NaN if failed).
+
+    Examples
+    --------
+    The smooth sphere at the deepest approach is in full contact over its nominal radius:
+
+    >>> from solver.run import run_point
+    >>> r = run_point(Scene(0.0, 0.0, 1.0), Settings(refine=0.35))
+    >>> contact_fraction_at_max(r) > 0.9
+    True
+    """
     if not result.converged or len(result.approach) == 0:
         return math.nan
     return float(result.approach.contact_fraction[-1])
@@ -47,6 +57,15 @@ class Verdict:
     ``partial`` is the BEM's verdict (contact fraction at ``delta_max`` below
     :data:`FULL_CONTACT`); ``consistent`` is True when Guduru's flag agrees with it (not valid where
     partial, valid where full).
+
+    Examples
+    --------
+    :func:`analytic_verdict` makes one; ``guduru_applies`` needs the a-priori conditions and
+    the BEM's full contact:
+
+    >>> v = Verdict(4.0, 0.05, 1.0, True, "(12) holds", 1.0, False, True, 0.6, 0.6, 0.0)
+    >>> v.guduru_applies
+    True
     """
 
     xi1: float
@@ -84,31 +103,44 @@ class Verdict:
 def analytic_verdict(
     scene: Scene, settings: Settings | None = None, result: Result | None = None
 ) -> Verdict:
-    """Run (or take) the BEM for ``scene`` and compare Guduru's validity flag with its contact."""
+    """Run (or take) the BEM for ``scene`` and compare Guduru's validity flag with its contact.
+
+    Examples
+    --------
+    A gentle ripple (condition (12) holds) stays in full contact: Guduru's result applies.
+
+    >>> v = analytic_verdict(Scene(4.0, 0.05, 1.0), Settings(refine=0.35))
+    >>> v.valid, v.partial, v.consistent
+    (True, False, True)
+    """
     r = result if result is not None else run(scene, settings or Settings())
     frac = contact_fraction_at_max(r)
     v = guduru_validity(scene.xi1, scene.xi2)
     cyc = analytic_cycle(scene.xi1, scene.xi2, scene.delta_max)
     partial = bool(frac < FULL_CONTACT)
     fc = r.pull_off_force
+    err = abs(cyc.pull_off_force - fc) / fc if fc and math.isfinite(fc) else math.nan
+    # (positional, in the fields' order: the scene, Guduru's flag, the BEM's contact, the forces)
     return Verdict(
-        xi1=scene.xi1,
-        xi2=scene.xi2,
-        mu=scene.mu,
-        valid=v.valid,
-        reason=v.reason,
-        contact_fraction=frac,
-        partial=partial,
-        consistent=bool(v.valid != partial),
-        fc_bem=fc,
-        fc_guduru=cyc.pull_off_force,
-        rel_error=abs(cyc.pull_off_force - fc) / fc if fc and math.isfinite(fc) else math.nan,
+        *(scene.xi1, scene.xi2, scene.mu),
+        *(v.valid, v.reason),
+        *(frac, partial, bool(v.valid != partial)),
+        *(fc, cyc.pull_off_force, err),
     )
 
 
 @dataclass
 class AnalyticMap:
-    """Guduru against the BEM on a ``(xi2, xi1)`` grid at one ``mu`` (arrays ``(n_xi2, n_xi1)``)."""
+    """Guduru against the BEM on a ``(xi2, xi1)`` grid at one ``mu`` (arrays ``(n_xi2, n_xi1)``).
+
+    Examples
+    --------
+    :func:`analytic_error_map` makes one; its arrays are ``(n_xi2, n_xi1)``:
+
+    >>> m = analytic_error_map(mu=1.0, xi1=(4.0,), xi2=(0.05,), settings=Settings(refine=0.35))
+    >>> m.fc_bem.shape, bool(m.rel_error[0, 0] < 0.2)
+    ((1, 1), True)
+    """
 
     mu: float
     xi1: np.ndarray
@@ -162,44 +194,41 @@ def analytic_error_map(
 
     The BEM runs at ``settings`` (default ``Settings(refine=0.5)``: coarse, ~1-3% in F_c, far below
     the analytic model's errors where it fails; 20 points take about a minute).
+
+    Examples
+    --------
+    >>> m = analytic_error_map(mu=1.0, xi1=(4.0,), xi2=(0.05,), settings=Settings(refine=0.35))
+    >>> bool(m.valid[0, 0]), m.partial.tolist()
+    (True, [[False]])
     """
     settings = settings or Settings(refine=0.5)
     say = logger(log)
     x1 = np.asarray(xi1, dtype=float)
     x2 = np.asarray(xi2, dtype=float)
     shape = (x2.size, x1.size)
-    out = {k: np.full(shape, np.nan) for k in ("fcb", "fcg", "wdb", "wdg", "frac", "t")}
-    flags = {k: np.zeros(shape, dtype=bool) for k in ("valid", "mono", "jump")}
+    # (named as AnalyticMap's fields: the map is built from them as they are)
+    out = {
+        k: np.full(shape, np.nan)
+        for k in ("fc_bem", "fc_guduru", "wd_bem", "wd_guduru", "contact_fraction", "wall_time_s")
+    }
+    flags = {k: np.zeros(shape, dtype=bool) for k in ("valid", "monotonic", "jump")}
     for i, b in enumerate(x2):
         for j, a in enumerate(x1):
             sc = Scene(a, b, mu, delta_max)
             r = run(sc, settings)
             cyc = analytic_cycle(a, b, delta_max)
             v = cyc.validity
-            out["fcb"][i, j], out["wdb"][i, j] = r.pull_off_force, r.dissipated_energy
-            out["fcg"][i, j], out["wdg"][i, j] = cyc.pull_off_force, cyc.dissipated_energy
-            out["frac"][i, j] = contact_fraction_at_max(r)
-            out["t"][i, j] = r.wall_time_s
+            out["fc_bem"][i, j], out["wd_bem"][i, j] = r.pull_off_force, r.dissipated_energy
+            out["fc_guduru"][i, j] = cyc.pull_off_force
+            out["wd_guduru"][i, j] = cyc.dissipated_energy
+            out["contact_fraction"][i, j] = contact_fraction_at_max(r)
+            out["wall_time_s"][i, j] = r.wall_time_s
             flags["valid"][i, j] = v.valid
-            flags["mono"][i, j] = v.monotonicity.holds
+            flags["monotonic"][i, j] = v.monotonicity.holds
             flags["jump"][i, j] = v.jump_to_contact.holds
             say(
                 f"xi1 {a:.3g} xi2 {b:.3g}: F_c BEM {r.pull_off_force:.4f}, Guduru "
-                f"{cyc.pull_off_force:.4f}, contact {out['frac'][i, j]:.2f}, "
+                f"{cyc.pull_off_force:.4f}, contact {out['contact_fraction'][i, j]:.2f}, "
                 f"{'valid' if v.valid else 'NOT valid'} ({r.wall_time_s:.2f} s)"
             )
-    return AnalyticMap(
-        mu=float(mu),
-        xi1=x1,
-        xi2=x2,
-        fc_bem=out["fcb"],
-        fc_guduru=out["fcg"],
-        wd_bem=out["wdb"],
-        wd_guduru=out["wdg"],
-        contact_fraction=out["frac"],
-        valid=flags["valid"],
-        monotonic=flags["mono"],
-        jump=flags["jump"],
-        wall_time_s=out["t"],
-        settings=settings.to_dict(),
-    )
+    return AnalyticMap(mu=float(mu), xi1=x1, xi2=x2, **out, **flags, settings=settings.to_dict())
