@@ -2,7 +2,7 @@
 axisymmetric solver on seed case A2 at equal pull-off error.
 
 Run: ``python benchmarks/bench_2d.py [--repeat 3] [--sizes 64 128 256] [--target 0.005]
-[--no-cycle] [--no-operator] [--straight-mu 1 2 3]``.
+[--no-cycle] [--no-operator] [--straight-mu 1 2 3] [--check-mu 1]``.
 
 Part 0 (issue 26): straight ripples (xi1 3.27, xi2 0.2) at each ``--straight-mu``: the 2D cycle
 on the automatic grid against the radial cycle of the same (xi1, xi2, mu), interleaved in this
@@ -111,7 +111,7 @@ def _odd_at_least(x: float) -> int:
     return n if n % 2 else n + 1
 
 
-def bench_straight(mus, repeat: int) -> None:
+def bench_straight(mus, repeat: int, check=(1.0,)) -> None:
     """Straight ripples (xi1 3.27, xi2 0.2) on the automatic 2D grid against the radial cycle of
     the same (xi1, xi2, mu) in this process, with F_c against the grid refined 2x and a 1.5x
     larger domain (issue 26's goal: <= 15x at mu = 1, F_c within 0.5%)."""
@@ -129,12 +129,14 @@ def bench_straight(mus, repeat: int) -> None:
             dt, r = timed(s2, Settings(), 1)
             t_2d = min(t_2d, dt)
         res = r.resolution
-        fine = run_point(s2, Settings(refine=2.0))
-        big = run_point(
-            s2, Settings(grid_h=res["grid_h"], grid_n=_odd_at_least(1.5 * res["grid_n"]))
-        )
-        err_h = r.pull_off_force / fine.pull_off_force - 1.0
-        err_l = r.pull_off_force / big.pull_off_force - 1.0
+        err_h = err_l = math.nan
+        if mu in check:  # the references cost 4-10x the run (refined 2x: 4x the cells)
+            fine = run_point(s2, Settings(refine=2.0))
+            big = run_point(
+                s2, Settings(grid_h=res["grid_h"], grid_n=_odd_at_least(1.5 * res["grid_n"]))
+            )
+            err_h = r.pull_off_force / fine.pull_off_force - 1.0
+            err_l = r.pull_off_force / big.pull_off_force - 1.0
         grid = f"{res['grid_n']}^2"
         print(
             f"{mu:>4g} {grid:>9} {res['grid_h']:>6.3f} {r.n_steps:>5} {res['n_fft']:>6} "
@@ -155,12 +157,16 @@ def main(argv=None):
         "--straight-mu", type=float, nargs="*", default=[1.0],
         help="mu of the straight-ripple rows (none: skip them)",
     )  # fmt: skip
+    ap.add_argument(
+        "--check-mu", type=float, nargs="*", default=[1.0],
+        help="rows whose F_c is checked against 2x finer and 1.5x larger grids",
+    )  # fmt: skip
     args = ap.parse_args(argv)
     print(f"machine: {machine()}; BLAS/numba/FFT threads pinned to 1")
     if not args.no_operator:
         bench_operator(args.sizes, args.repeat)
     if args.straight_mu:
-        bench_straight(args.straight_mu, args.repeat)
+        bench_straight(args.straight_mu, args.repeat, tuple(args.check_mu))
     if not args.no_cycle:
         bench_cycle(args.target, args.repeat)
 

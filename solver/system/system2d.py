@@ -82,7 +82,10 @@ from solver.units import FORCE_PER_P
 #: PRECOND_MAX_CELLS of them (a dense factor of that size; beyond it C_f alone); rebuilt when the
 #: set has moved by more than PRECOND_REUSE of its cells.  Measured on straight ripples (3.27,
 #: 0.2, mu = 1, 47^2 cells): CG iterations per cycle 17384 -> 5618 at 0.1 (6631 at 1.0), each
-#: costing two FFTs instead of one; reuse at 0.05 halves the factorizations (130 -> 94).
+#: costing two FFTs instead of one; reuse at 0.05 halves the factorizations (130 -> 94).  At
+#: mu = 2 (131^2 cells, delta_max 0.3) the contact holds more cells than that: the stiffest 1500
+#: alone halved CG (22606 -> 11151) but the FFTs stayed (27766 -> 27982) and the 120 factors cost
+#: more than they saved (272 -> 382 s, loaded): C_f alone there.
 PRECOND_STIFF = 0.1
 PRECOND_MAX_CELLS = 1500
 PRECOND_REUSE = 0.05
