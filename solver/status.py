@@ -165,8 +165,10 @@ DISK_FULL = "disk_full"
 SCHEDULER_LOST = "scheduler_lost"
 #: A sweep stopped: Ctrl-C (SIGINT) or SIGTERM.
 INTERRUPTED = "interrupted"
+#: A sweep stopped: tasks in flight, none of them on a worker, nothing received for too long.
+NO_PROGRESS = "no_progress"
 #: The codes of a point that failed outside the solver (besides ``Result.code``'s, e.g.
 #: ``not_converged``, ``too_large``), as a store's ``code`` array holds them.
 STUDY_POINT_CODES = (RAISED, TIMEOUT, WORKER_LOST, CRASHED, TASK_ERROR)
 #: Why a sweep stopped before its last point (the run record's ``stopped``).
-SWEEP_STOP_CODES = (DISK_FULL, SCHEDULER_LOST, INTERRUPTED)
+SWEEP_STOP_CODES = (DISK_FULL, SCHEDULER_LOST, INTERRUPTED, NO_PROGRESS)

@@ -1,5 +1,5 @@
-"""Sweeps that survive (issue 30): a point that hangs, a point that kills its worker, a full disk, and
-workers SIGKILLed at random moments.
+"""Sweeps that survive (issue 30): a point that hangs, a point that kills its worker, a full disk,
+workers SIGKILLed at random moments, and a cluster left without workers.
 
 The faults are injected with the TEST-ONLY hook :mod:`study.faults` (``RIPPLE_TEST_FAULTS`` in the
 workers' environment: point row :data:`HANG` spins in a compiled loop that ignores signals, row
@@ -9,12 +9,14 @@ The undisturbed reference runs on the session's cluster, in the worker processes
 time limit), so "identical" also says the isolated child of a time-limited point computes the same
 bits as the worker would.
 
-The default suite checks each fault alone on a few points (~40 s on 2 cores); the slow test
-(``-m slow``) runs them all at once on 40 points with >= 10 random kills and prints the figures
-the issue asks for.  Known problem: on this 2-core box (load ~5) the slow test hung in about half
-of its runs while it was being written: after the kills, every task in flight stayed pending
-(nothing ran again on the local cluster) and the sweep waited; the cause is not found (a
-resubmitting watchdog was tried: the resubmitted tasks stayed pending too).
+The default suite checks each fault alone on a few points; the slow test (``-m slow``) runs them
+all at once on 40 points with >= 10 random kills and prints the figures the issue asks for
+(``RIPPLE_FAULT_FIGURES=path`` also writes them as JSON, ``RIPPLE_FAULT_SEED`` picks the kills).
+That test used to hang in about 8 of 13 runs: Dask's cluster manager closed a nanny for good when
+its restarted worker was not back 15 s after the loss (``distributed.deploy.lost-worker-timeout``),
+and with both nannies gone every task stayed queued; the local cluster now keeps its nannies
+(:data:`study.sweep.client.KEEP_NANNIES`, tested below), and a sweep that makes no progress stops
+(code ``no_progress``, tested below) instead of waiting for ever.
 """
 
 from __future__ import annotations
@@ -31,10 +33,11 @@ import pytest
 import zarr
 from store_helpers import plain_open
 
-from solver.status import DISK_FULL, TIMEOUT, WORKER_LOST
+from solver.status import DISK_FULL, NO_PROGRESS, TIMEOUT, WORKER_LOST
 from study import faults
 from study.store import DONE, FAILED, PENDING, open_store, store_summary
 from study.sweep import SweepStopped, close_client, run_sweep, start_client
+from study.sweep.client import KEEP_NANNIES
 
 #: Point rows the hook disturbs: HANG never returns, KILLER kills its worker every time.
 HANG, KILLER = 3, 5
@@ -217,6 +220,73 @@ def test_a_full_disk_stops_the_sweep_in_one_line_and_the_same_command_resumes(
     np.testing.assert_array_equal(b["run_id"][done], a["run_id"][done])
 
 
+@pytest.mark.timeout(120)
+def test_a_local_cluster_keeps_its_nanny_while_a_lost_worker_restarts():
+    """The cause of the old soak hang, on its own: Dask's cluster manager closes a nanny for good
+    when no worker of its name is registered ``lost-worker-timeout`` after its worker was lost.
+    At 0.2 s no restart is back (a spawned Python and Dask's imports take > 1 s), so without
+    :data:`KEEP_NANNIES` the nanny is closed, the cluster has no worker and none comes back."""
+    import dask
+    import distributed  # noqa: F401  (its config defaults in place before one is changed)
+
+    ((key, kept),) = KEEP_NANNIES.items()
+    with dask.config.set({key: "0.2s"}):
+        client, cluster = start_client(workers=1)
+        try:
+            assert dask.config.get(key) == kept  # while the cluster is open
+            ((addr, pid),) = client.run(os.getpid).items()
+            os.kill(pid, signal.SIGKILL)
+            t0 = time.monotonic()
+            while time.monotonic() - t0 < 90:
+                back = client.nthreads()
+                if back and addr not in back:
+                    break
+                time.sleep(0.2)
+            # the nanny restarted its worker (a new address), and is still the cluster's
+            assert back and addr not in back, back
+            time.sleep(0.5)  # past the 0.2 s look
+            assert len(cluster.workers) == 1 and len(client.nthreads()) == 1
+        finally:
+            close_client(client, cluster)
+        assert dask.config.get(key) == "0.2s"  # given back as it was when the cluster closed
+
+
+@pytest.mark.timeout(120)
+def test_a_sweep_whose_cluster_has_no_worker_stops_as_no_progress_and_resumes(
+    tmp_path, dask_client, monkeypatch, capsys
+):
+    """The last line of defence: tasks in flight, none on a worker, nothing received for
+    ``STALL_S``: one line, exit status 3, the store consistent, and the same command resumes."""
+    from distributed import LocalCluster
+
+    from study.cli import main
+
+    monkeypatch.setattr("study.sweep.loop.STALL_S", 3.0)
+    monkeypatch.setattr("study.sweep.loop.STALL_POLL_S", 0.5)
+    spec = tmp_path / "small.toml"
+    spec.write_text("[axes]\nxi1 = [4.0]\nxi2 = [0.0, 0.02]\nmu = [1.0]\n[solver]\nrefine = 0.5\n")
+    path = tmp_path / "stalled.zarr"
+    cmd = ["sweep", str(spec), "--store", str(path), "--no-progress", "--scheduler"]
+    # a scheduler without workers (as a cluster whose workers all left, or its nannies closed)
+    with LocalCluster(n_workers=0, dashboard_address=":0") as empty:
+        t0 = time.monotonic()
+        rc = main([*cmd, empty.scheduler_address])
+        waited = time.monotonic() - t0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 3 and len(err) == 1, err
+    assert err[0].startswith(f"ripple sweep: stopped ({NO_PROGRESS}): no progress for ")
+    assert "none of them on a worker (0 workers connected)" in err[0], err[0]
+    assert "0 of 2 points safely stored" in err[0] and "rerun the same command" in err[0]
+    # it waited the limit, not for ever (and not much past it: a look every 0.5 s, plus closing)
+    assert 3.0 <= waited < 30.0, waited
+    assert np.all(_arrays(path)["status"] == PENDING)
+    assert store_summary(path)["provenance"]["runs"][-1]["stopped"] == NO_PROGRESS
+    # the same command, at a cluster with workers, runs them all
+    assert main([*cmd, dask_client.scheduler.address]) == 0
+    a = _arrays(path)
+    assert np.all(a["status"] == DONE) and a["attempts"].tolist() == [1, 1]
+
+
 def _with_callback(cb):
     """``study.sweep.loop.execute`` with ``cb`` called on every record (the CLI has no callback)."""
     from study.sweep.loop import execute
@@ -244,33 +314,49 @@ class Killer(threading.Thread):
         self.client, self.cluster, self.n = client, cluster, n
         self.rng = np.random.default_rng(seed)
         self.kills: list[float] = []
+        #: seconds from a kill until the scheduler had every nanny's worker again (the killed
+        #: address gone), seen at the next look (0.3-1.5 s later: that is the resolution)
+        self.recovered: list[float] = []
         self.stop = threading.Event()
 
     def run(self):
         import psutil
 
-        while len(self.kills) < self.n and not self.stop.wait(self.rng.uniform(0.3, 1.5)):
+        waiting: list[tuple[float, str]] = []  # (kill time, the killed worker's address)
+        while (len(self.kills) < self.n or waiting) and not self.stop.wait(
+            self.rng.uniform(0.3, 1.5)
+        ):
             try:
                 busy = self.client.processing()  # the registered workers and their tasks
             except Exception:
+                continue
+            now = time.monotonic()
+            if len(busy) == len(self.cluster.workers):
+                self.recovered += [now - t for t, a in waiting if a not in busy]
+                waiting = [(t, a) for t, a in waiting if a in busy]
+            if len(self.kills) >= self.n:
                 continue
             spared = {
                 a for a, keys in busy.items() if any(k.startswith(f"bem-{HANG}-") for k in keys)
             }
             nannies = list(self.cluster.workers.values())
             # registered (past its start-up, which a kill could leave the nanny unable to redo)
-            pids = [
-                w.pid
+            up = [
+                (w.pid, w.worker_address)
                 for w in nannies
-                if w.pid and w.worker_address in busy and w.worker_address not in spared
+                if w.pid
+                and w.worker_address in busy
+                and w.worker_address not in spared
+                and _age(psutil, w.pid) >= 2.0
             ]
-            up = [p for p in pids if _age(psutil, p) >= 2.0]
             if up:
+                pid, addr = up[int(self.rng.integers(len(up)))]
                 try:
-                    os.kill(int(self.rng.choice(up)), signal.SIGKILL)
-                    self.kills.append(time.monotonic())
+                    os.kill(pid, signal.SIGKILL)
                 except ProcessLookupError:
-                    pass
+                    continue
+                self.kills.append(time.monotonic())
+                waiting.append((self.kills[-1], addr))
 
 
 def _age(psutil, pid: int) -> float:
@@ -281,13 +367,7 @@ def _age(psutil, pid: int) -> float:
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(
-    os.environ.get("RIPPLE_FAULT_SOAK", "") in ("", "0"),
-    reason="opt-in (RIPPLE_FAULT_SOAK=1): hangs in about 8 of 13 runs after the random kills, every "
-    "task in flight pending for good, cause not found (issue 30's closing note); the single faults "
-    "are tested in the default suite",
-)
-@pytest.mark.timeout(300)  # ~60 s when it passes
+@pytest.mark.timeout(300)  # 125-160 s on 2 busy cores (load ~5-8)
 def test_forty_points_under_random_kills_a_hang_a_killer_and_a_full_disk(
     tmp_path, faulty, dask_client, monkeypatch
 ):
@@ -302,15 +382,19 @@ def test_forty_points_under_random_kills_a_hang_a_killer_and_a_full_disk(
     assert np.all(ref["status"] == DONE)
 
     disk = DiskFull(monkeypatch)
-    killer = Killer(client, cluster, n=12)
+    killer = Killer(client, cluster, n=12, seed=int(os.environ.get("RIPPLE_FAULT_SEED", "30")))
     got: list[tuple[str, int]] = []
 
     def watch(rec):
         got.append((rec["kind"], rec["index"]))
-        disk.armed = len(got) >= 28  # the disk fills late, after the kills have landed
+        # the disk fills late, once the kills have landed (or, at the latest, 4 tasks before the
+        # end, so that it always fills: then a shortfall of kills fails the test below, clearly)
+        disk.armed = len(got) >= 38 or (len(got) >= 28 and len(killer.kills) >= killer.n)
 
     path = tmp_path / "disturbed.zarr"
-    opts = {"client": client, "progress": False, "point_timeout_s": LIMIT_S}
+    # a stall (the old hang) stops the sweep in a minute, with its own code, instead of the test's
+    # timeout: nothing here runs longer than LIMIT_S on a live worker
+    opts = {"client": client, "progress": False, "point_timeout_s": LIMIT_S, "stall_s": 60.0}
     t = time.perf_counter()
     killer.start()
     with pytest.raises(SweepStopped) as stop:
@@ -318,7 +402,7 @@ def test_forty_points_under_random_kills_a_hang_a_killer_and_a_full_disk(
     t_run = time.perf_counter() - t
     killer.stop.set()
     killer.join(timeout=10)
-    assert stop.value.code == DISK_FULL and disk.fired
+    assert stop.value.code == DISK_FULL and disk.fired, str(stop.value)
     first = _arrays(path)
     # consistent after the stop: done rows complete, the others pending or failed with a code
     done1 = first["status"] == DONE
@@ -352,6 +436,12 @@ def test_forty_points_under_random_kills_a_hang_a_killer_and_a_full_disk(
         ),
         "codes": {str(i): str(code[i]) for i in np.flatnonzero(~done)},
         "resubmitted_first_run": stop.value.summary["resubmitted"],
+        # a killed worker back (its nanny's restart registered), seconds: median and worst
+        "worker_recovery_s": {
+            "n": len(killer.recovered),
+            "median": round(float(np.median(killer.recovered)), 1) if killer.recovered else None,
+            "max": round(max(killer.recovered), 1) if killer.recovered else None,
+        },
         "wall_s": {
             "undisturbed": round(t_ref, 1),
             "disturbed_run": round(t_run, 1),

@@ -401,3 +401,70 @@ def test_delta_max_axis_sweep(tmp_path, dask_client):
     assert run_sweep(spec, path, client=dask_client, progress=False)["run_points"] == 0
     with pytest.raises(ValueError, match=r"expected \(n, 4\) columns xi1, xi2, mu, delta_max"):
         extend_sweep(path, np.array([[4.0, 0.1, 1.0]]), client=dask_client)
+
+
+class _Terminal:
+    """A text stream that says it is a terminal, so tqdm draws the progress line into it."""
+
+    def __init__(self):
+        import io
+
+        self.buf = io.StringIO()
+
+    def write(self, s):
+        return self.buf.write(s)
+
+    def flush(self):
+        pass
+
+    def isatty(self):
+        return True
+
+    def lines(self) -> list[str]:
+        """What was drawn, one entry per redraw (tqdm rewrites its line after a carriage return)."""
+        import re
+
+        text = self.buf.getvalue()
+        return [s.strip() for s in re.split(r"[\r\n]", text) if s.strip()]
+
+
+@cluster
+@pytest.mark.timeout(180)
+def test_progress_line_shows_done_of_total_rate_and_time_left_also_on_a_resume(
+    tmp_path, dask_client, monkeypatch
+):
+    from study.sweep import format_summary
+
+    path = tmp_path / "bar.zarr"
+    n = SweepSpec.from_dict(FAULT_SPEC).n_points
+    total = n + 2  # the points and their two smooth references: the line counts every task
+    got = []
+
+    def stop_after_3(rec):
+        got.append(rec)
+        if len(got) == 3:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(FAULT_SPEC, path, client=dask_client, progress=False, callback=stop_after_3)
+    stored = int(np.sum(zarr.open_group(str(path))["status"][:] == DONE))
+    stored += int(np.sum(zarr.open_group(str(path))["smooth_status"][:] == DONE))
+    term = _Terminal()
+    monkeypatch.setattr(sys, "stderr", term)
+    s = run_sweep(FAULT_SPEC, path, client=dask_client, progress=True)
+    monkeypatch.undo()
+    lines = [ln for ln in term.lines() if ln.startswith("sweep:")]
+    assert lines, term.buf.getvalue()
+    # the resume starts at what the store already holds, not at 0 of what is left ...
+    assert f" {stored}/{total} " in lines[0], lines[0]
+    # ... and ends at all of them, with this run's rate and the time left (tqdm's "<00:00")
+    assert f" {total}/{total} " in lines[-1], lines[-1]
+    assert "task/s" in lines[-1] or "s/task" in lines[-1], lines[-1]
+    assert "<00:00" in lines[-1] and "nan" not in lines[-1] and "?" not in lines[-1], lines[-1]
+    assert s["counts"]["done"] == n
+    # a resume of the finished store: nothing to run, no cluster, and it says so (no "0 workers",
+    # no "nan tasks/min")
+    again = format_summary(run_sweep(FAULT_SPEC, path, client=dask_client, progress=True))
+    first = again.splitlines()[0]
+    assert first.endswith("nothing to run, no cluster started"), again
+    assert "nan" not in again and "0 workers" not in again, again

@@ -13,6 +13,7 @@ arguments or from Dask's configuration (``distributed.comm.tls.*``).
 from __future__ import annotations
 
 import os
+import threading
 from typing import Any
 
 from solver.threads import THREAD_ENV
@@ -41,6 +42,42 @@ LOCAL_SCHEDULER = {
     "distributed.scheduler.allowed-failures": 0,
     "distributed.scheduler.worker-saturation": 1.0,
 }
+
+
+#: Dask's cluster manager (``SpecCluster``) closes a nanny for good when, ``lost-worker-timeout``
+#: (15 s) after its worker process was lost, no worker of that name is registered: a one-off look
+#: that a nanny's own restart (~5-10 s on a loaded 2-core box) loses whenever the restarted worker
+#: is killed again or is still starting.  Under repeated worker deaths the local cluster so lost
+#: its nannies one by one, and with the last one every task in flight stayed queued for good
+#: (issue 30: the fault soak test hung in 8 of 13 runs).  A nanny restarts its worker itself, so
+#: while a local cluster of the sweep is open this look is put off for a year (the key is read
+#: when a worker is lost, in this process).
+KEEP_NANNIES = {"distributed.deploy.lost-worker-timeout": "365d"}
+_KEEP_LOCK = threading.Lock()
+_kept: dict = {"open": 0, "saved": None}  # local clusters open, the value they replaced
+
+
+def _keep_nannies() -> None:
+    """Set :data:`KEEP_NANNIES` in this process's Dask config (first local cluster opened)."""
+    import dask
+
+    ((key, value),) = KEEP_NANNIES.items()
+    with _KEEP_LOCK:
+        if _kept["open"] == 0:
+            _kept["saved"] = dask.config.get(key)
+            dask.config.set({key: value})
+        _kept["open"] += 1
+
+
+def _release_nannies() -> None:
+    """Undo :func:`_keep_nannies` when the last local cluster closes (unless changed since)."""
+    import dask
+
+    ((key, value),) = KEEP_NANNIES.items()
+    with _KEEP_LOCK:
+        _kept["open"] = max(0, _kept["open"] - 1)
+        if _kept["open"] == 0 and dask.config.get(key) == value:
+            dask.config.set({key: _kept["saved"]})
 
 
 class SchedulerUnreachable(ConnectionError):
@@ -188,13 +225,18 @@ def start_client(
         **QUIET_CLOCKS,
         **LOCAL_SCHEDULER,
     }
-    with dask.config.set(cfg):
-        cluster = LocalCluster(
-            n_workers=n,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=":0",  # a free port: other clusters may hold 8787
-        )
+    _keep_nannies()  # before the first worker can be lost; undone by close_client
+    try:
+        with dask.config.set(cfg):
+            cluster = LocalCluster(
+                n_workers=n,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=":0",  # a free port: other clusters may hold 8787
+            )
+    except BaseException:
+        _release_nannies()
+        raise
     client = Client(cluster)
     if pin_plan is not None:
         try:
@@ -240,6 +282,7 @@ def close_client(client, cluster, *, scheduler_lost: bool = False) -> None:
             try:
                 cluster.close()
             finally:
+                _release_nannies()
                 saved = getattr(cluster, "_ripple_affinity", None)
                 if saved:
                     from study.affinity import restore

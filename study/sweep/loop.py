@@ -15,6 +15,12 @@ Units contract: times in seconds; records carry the solver's units unchanged (se
 * A full disk (ENOSPC) or a lost scheduler stops the loop with :class:`SweepStopped`: what was
   written stays written (a batch cut short by ENOSPC never reached its ``status`` write, so its
   points stay pending), nothing more is submitted, and the same command resumes.
+* A sweep never waits forever: with tasks in flight, none of them on a worker and no record
+  received for ``stall_s`` seconds (:data:`STALL_S`; no worker left, or tasks the scheduler never
+  hands out), it stops the same way with code ``no_progress``.  A point that runs long on a live
+  worker is progress (``point_timeout_s`` is the limit for that).
+* The progress line shows done / total, the rate and the time left (tqdm), counted over this
+  run's tasks; a resume counts what is left, and one with nothing left starts no cluster.
 """
 
 from __future__ import annotations
@@ -25,7 +31,7 @@ from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from solver.status import DISK_FULL, SCHEDULER_LOST, TASK_ERROR, WORKER_LOST
+from solver.status import DISK_FULL, NO_PROGRESS, SCHEDULER_LOST, TASK_ERROR, WORKER_LOST
 from study.spec import MAX_WORKER_LOSSES
 from study.sweep.tasks import failed_record, task_key
 from study.workers import solve_point_packed, unpack_record
@@ -37,6 +43,13 @@ FLUSH_S = 5.0
 FLUSH_N = 64
 #: In-flight tasks per worker thread.
 WINDOW_PER_THREAD = 3
+#: Seconds with tasks in flight, none of them on a worker and no record received, after which the
+#: sweep stops as stalled (code ``no_progress``; the same command resumes).  A local worker the
+#: nanny restarts is back in ~2-20 s (a loaded 2-core box); an external cluster whose workers are
+#: all gone would otherwise be waited for without end.
+STALL_S = 600.0
+#: How often a waiting loop asks the scheduler where its tasks are (``Client.processing``).
+STALL_POLL_S = 5.0
 #: errno values that mean the store's file system has no room left.
 _NO_SPACE = (errno.ENOSPC, errno.EDQUOT)
 
@@ -47,10 +60,12 @@ class RunOptions:
 
     ``point_timeout_s``: each task's time limit (None: none; then tasks run in the worker
     process itself).  ``max_worker_losses``: lost workers after which a point is stored as failed.
+    ``stall_s``: seconds without progress after which the sweep stops (None: :data:`STALL_S`).
     """
 
     point_timeout_s: float | None = None
     max_worker_losses: int = MAX_WORKER_LOSSES
+    stall_s: float | None = None
 
 
 #: A run with no time limit per point and Dask's default count of lost workers.
@@ -59,7 +74,8 @@ DEFAULT_OPTIONS = RunOptions()
 
 class SweepStopped(Exception):
     """The sweep stopped before its last task for a reason outside the points: ``code`` is
-    :data:`solver.status.DISK_FULL` or :data:`solver.status.SCHEDULER_LOST`, the message says
+    :data:`solver.status.DISK_FULL`, :data:`solver.status.SCHEDULER_LOST` or
+    :data:`solver.status.NO_PROGRESS`, the message says
     what happened; :func:`study.sweep.run.run_sweep` adds how many points are stored.
     """
 
@@ -93,6 +109,78 @@ def _scheduler_gone(client, exc: BaseException) -> bool:
 def _lost(counts: dict, detail: str) -> SweepStopped:
     counts["stopped"] = SCHEDULER_LOST
     return SweepStopped(SCHEDULER_LOST, f"lost the Dask scheduler ({detail})")
+
+
+class Stall:
+    """The loop's watchdog: whether the tasks in flight have made progress within ``limit_s``.
+
+    Progress is a record received (:meth:`progress`) or, at a look every ``poll_s`` seconds, one
+    of the tasks in flight assigned to a worker (``Client.processing``: running, or about to).
+    """
+
+    def __init__(self, client, limit_s: float, poll_s: float | None = None):
+        self.client, self.limit_s = client, float(limit_s)
+        self.poll_s = float(STALL_POLL_S if poll_s is None else poll_s)
+        self.since = self.next_look = 0.0
+        self.progress()
+
+    def progress(self) -> None:
+        now = time.monotonic()
+        self.since, self.next_look = now, now + min(self.poll_s, self.limit_s)
+
+    def look(self, in_flight) -> SweepStopped | None:
+        """None, or the stop to raise: nothing in flight has run for ``limit_s`` seconds."""
+        now = time.monotonic()
+        if now < self.next_look:
+            return None
+        self.next_look = now + min(self.poll_s, self.limit_s)
+        try:
+            where = self.client.processing()  # {worker address: [keys]}
+        except Exception:  # the scheduler's own trouble is the loop's to report
+            return None
+        if any(k in in_flight for keys in where.values() for k in keys):
+            self.since = now
+            return None
+        if now - self.since < self.limit_s:
+            return None
+        return SweepStopped(
+            NO_PROGRESS,
+            f"no progress for {now - self.since:.0f} s: {len(in_flight)} tasks in flight, none "
+            f"of them on a worker ({len(where)} workers connected); is the cluster running?",
+        )
+
+
+def arrivals(ac, stall: Stall, in_flight):
+    """The futures of ``ac`` as they finish; raises the stall's :class:`SweepStopped` if none
+    finishes and nothing in flight runs for its limit."""
+    while not ac.is_empty():
+        if ac.has_ready():
+            stall.progress()
+            yield next(ac)
+            continue
+        with ac.thread_condition:  # what ``next(ac)`` waits on, 0.1 s at a time
+            ac.thread_condition.wait(timeout=0.1)
+        stop = stall.look(in_flight) if not ac.has_ready() else None
+        if stop is not None:
+            raise stop
+
+
+def progress_bar(writer, n_tasks: int, *, enabled: bool, file=None):
+    """The sweep's progress line (tqdm, on stderr, only on a terminal): the store's tasks (points
+    and smooth references) settled out of all, the rate and the time left, counted from what this
+    run has left (``n_tasks``), so a resume starts at what is already stored, and the rate and time
+    left are this run's."""
+    from tqdm.auto import tqdm
+
+    total = writer.root["status"].shape[0] + writer.root["smooth_status"].shape[0]
+    return tqdm(
+        total=total,
+        initial=total - n_tasks,
+        unit="task",
+        desc="sweep",
+        file=file,
+        disable=None if enabled else True,
+    )
 
 
 def zero_counts() -> dict:
@@ -154,7 +242,6 @@ def execute(
     from distributed import as_completed
     from distributed.client import FutureCancelledError
     from distributed.scheduler import KilledWorker
-    from tqdm.auto import tqdm
 
     settings = dict(writer.root.attrs["settings"])
     nthreads = sum(client.nthreads().values()) or 1
@@ -221,7 +308,7 @@ def execute(
             buf["point"].clear()
             buf["smooth"].clear()
 
-    bar = tqdm(total=len(tasks), unit="pt", desc="sweep", disable=None if progress else True)
+    bar = progress_bar(writer, len(tasks), enabled=progress)
     t0 = t_last = time.perf_counter()
     try:
         # the smooth references (first, a few, cheap) ride on top of the window: the points in
@@ -230,7 +317,8 @@ def execute(
         for _ in range(window + sum(t[0] == "smooth" for t in tasks)):
             if not submit_next():
                 break
-        for fut in ac:
+        stall = Stall(client, STALL_S if options.stall_s is None else options.stall_s)
+        for fut in arrivals(ac, stall, pending):
             task, attempt, _ = pending.pop(fut.key)
             try:
                 rec = unpack_record(fut.result())
@@ -286,6 +374,9 @@ def execute(
                 callback(rec)
     except KeyboardInterrupt:
         counts["interrupted"] = True
+        raise
+    except SweepStopped as stop:
+        counts["stopped"] = counts["stopped"] or stop.code
         raise
     finally:
         try:

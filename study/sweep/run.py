@@ -236,6 +236,7 @@ def run_sweep(
     point_timeout_s: float | None = None,
     max_worker_losses: int | None = None,
     security: Any | None = None,
+    stall_s: float | None = None,
 ) -> dict:
     """Run (or resume) a sweep into a Zarr store.
 
@@ -279,6 +280,9 @@ def run_sweep(
     security : distributed.Security, optional
         TLS settings for a ``tls://`` scheduler (:func:`study.sweep.client.security`); default:
         Dask's configuration.
+    stall_s : float, optional
+        Seconds with tasks in flight, none of them on a worker and no record received, after
+        which the sweep stops (code ``no_progress``; default :data:`study.sweep.loop.STALL_S`).
 
     Returns
     -------
@@ -293,8 +297,9 @@ def run_sweep(
     study.store.lease.LeaseHeld
         Another live process writes the store (at once, or after ``wait`` seconds).
     study.sweep.loop.SweepStopped
-        The disk filled up or the scheduler was lost: what was written is kept, the message says
-        how many points are stored, and the same call resumes.
+        The disk filled up, the scheduler was lost or the cluster made no progress for
+        ``stall_s``: what was written is kept, the message says how many points are stored, and
+        the same call resumes.
     KeyboardInterrupt
         After the store has been left consistent.
     """
@@ -312,6 +317,7 @@ def run_sweep(
             "max_worker_losses",
             spec.max_worker_losses if max_worker_losses is None else max_worker_losses,
         ),
+        stall_s=check_point_timeout("stall_s", stall_s),  # the same range: (0, inf) seconds
     )
     mode = "retry-failed" if retry_failed else "sweep"
     run_id = new_run_id()

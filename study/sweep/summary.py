@@ -30,7 +30,8 @@ def summary(path, run: dict, counts: dict) -> dict:
     dict
         ``store``, ``run_id``, ``n_points``, ``counts``, ``smooth_counts``, ``run_points``,
         ``run_done``, ``run_failed``, ``run_smooth``, ``resubmitted``, ``wall_time_s``,
-        ``points_per_min``, ``workers``, ``interrupted``, ``stopped``.
+        ``points_per_min``, ``workers``, ``n_tasks`` (this run's tasks: 0 when nothing was left
+        to run), ``interrupted``, ``stopped``.
     """
     n_run = counts["done"] + counts["failed"]
     n_smooth = counts["smooth_done"] + counts["smooth_failed"]
@@ -47,6 +48,7 @@ def summary(path, run: dict, counts: dict) -> dict:
         "wall_time_s": wall,
         "points_per_min": 60.0 * (n_run + n_smooth) / wall if wall > 0 else float("nan"),
         "workers": run.get("workers"),
+        "n_tasks": run.get("n_tasks", 0),
         "interrupted": counts.get("interrupted", False),
         "stopped": counts.get("stopped"),
     }
@@ -64,12 +66,22 @@ def format_summary(s: dict) -> str:
     ...      "smooth_counts": {"done": 2, "failed": 0, "pending": 0}}
     >>> print(format_summary(s).splitlines()[1])
       this run: 3 done, 1 failed, 2 smooth references in 6.0 s (60.0 tasks/min)
+    >>> s.update(n_tasks=0, run_done=0, run_failed=0, run_smooth=0, wall_time_s=0.0, workers=0)
+    >>> print(format_summary(s).splitlines()[0])
+    store s.zarr (run ab12cd34): nothing to run, no cluster started
     """
     c = s["counts"]
-    lines = [
-        f"store {s['store']} (run {s['run_id']}, {s['workers']} workers)",
-        f"  this run: {s['run_done']} done, {s['run_failed']} failed, {s['run_smooth']} smooth "
-        f"references in {s['wall_time_s']:.1f} s ({s['points_per_min']:.1f} tasks/min)",
+    if s.get("n_tasks") == 0:  # nothing was left to run: no cluster started, no rate
+        lines = [
+            f"store {s['store']} (run {s['run_id']}): nothing to run, no cluster started",
+        ]
+    else:
+        lines = [
+            f"store {s['store']} (run {s['run_id']}, {s['workers']} workers)",
+            f"  this run: {s['run_done']} done, {s['run_failed']} failed, {s['run_smooth']} "
+            f"smooth references in {s['wall_time_s']:.1f} s ({s['points_per_min']:.1f} tasks/min)",
+        ]
+    lines += [
         f"  store: {s['n_points']} points: {c['done']} done, {c['failed']} failed, "
         f"{c['pending']} pending; smooth references {s['smooth_counts']}",
     ]
