@@ -230,20 +230,27 @@ def test_worker_killed_mid_sweep(tmp_path, dask_client):
     dask_client.wait_for_workers(2, timeout=60)
 
 
+def _interrupted_after(k: int, path, client) -> list[dict]:
+    """Run FAULT_SPEC into ``path`` and Ctrl-C it (a KeyboardInterrupt from the callback) once
+    ``k`` records have arrived; the records received."""
+    got: list[dict] = []
+
+    def stop(rec):
+        got.append(rec)
+        if len(got) == k:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(FAULT_SPEC, path, client=client, progress=False, callback=stop)
+    return got
+
+
 @cluster
 @pytest.mark.timeout(180)
 def test_interrupt_then_resume(tmp_path, dask_client):
     path = tmp_path / "int.zarr"
     n = SweepSpec.from_dict(FAULT_SPEC).n_points
-    got = []
-
-    def stop_after_4(rec):
-        got.append(rec)
-        if len(got) == 4:
-            raise KeyboardInterrupt
-
-    with pytest.raises(KeyboardInterrupt):
-        run_sweep(FAULT_SPEC, path, client=dask_client, progress=False, callback=stop_after_4)
+    got = _interrupted_after(4, path, dask_client)
     before = _snapshot(path)
     done = before["status"] == DONE
     # everything received before the interrupt was written, nothing half-written is marked done
@@ -438,15 +445,7 @@ def test_progress_line_shows_done_of_total_rate_and_time_left_also_on_a_resume(
     path = tmp_path / "bar.zarr"
     n = SweepSpec.from_dict(FAULT_SPEC).n_points
     total = n + 2  # the points and their two smooth references: the line counts every task
-    got = []
-
-    def stop_after_3(rec):
-        got.append(rec)
-        if len(got) == 3:
-            raise KeyboardInterrupt
-
-    with pytest.raises(KeyboardInterrupt):
-        run_sweep(FAULT_SPEC, path, client=dask_client, progress=False, callback=stop_after_3)
+    _interrupted_after(3, path, dask_client)
     stored = int(np.sum(zarr.open_group(str(path))["status"][:] == DONE))
     stored += int(np.sum(zarr.open_group(str(path))["smooth_status"][:] == DONE))
     term = _Terminal()

@@ -34,9 +34,12 @@ How a sweep runs
   ``max_worker_losses`` workers; then the point is stored as failed with code ``worker_lost``.
   A solve that raises or does not converge comes back as a failed record and is stored as such,
   with its code (:mod:`solver.status`).
-* A full disk or a lost scheduler stops the sweep with one line
+* A full disk, a lost scheduler or a cluster that makes no progress (tasks in flight, none on a
+  worker, nothing received for :data:`study.sweep.loop.STALL_S`) stops the sweep with one line
   (:class:`study.sweep.loop.SweepStopped`: the cause and the points safely stored); the store is
   consistent (a point is done only once all its data is on disk) and the same command resumes.
+  A local cluster keeps its nannies however often their workers die
+  (:data:`study.sweep.client.KEEP_NANNIES`).
 * Ctrl-C: records already received are written, outstanding tasks cancelled, derived columns updated,
   and the store resumes with the same command (points not done are rerun; ``retry_failed`` also
   reruns failed ones).

@@ -5,7 +5,8 @@ Units contract: seconds (Dask's clocks); no physical units.
 A local cluster runs single-threaded worker processes with the solver's thread pins, without dask's
 ``MALLOC_TRIM_THRESHOLD_``, with the profiler off and the housekeeping clocks slowed
 (:data:`QUIET_CLOCKS`); its scheduler counts every lost worker (:data:`LOCAL_SCHEDULER`), so the
-sweep's own count of a point's lost workers is exact.  An external scheduler (``tcp://`` or
+sweep's own count of a point's lost workers is exact; its nannies restart their workers for as
+long as it is open, however often they die (:data:`KEEP_NANNIES`).  An external scheduler (``tcp://`` or
 ``tls://``) is used as it is; :func:`security` builds the TLS settings (CA, certificate, key) from
 arguments or from Dask's configuration (``distributed.comm.tls.*``).
 """
@@ -160,8 +161,10 @@ def start_client(
     processes=True)`` with OMP/OpenBLAS/MKL/NUMBA threads pinned to 1 in each worker's environment
     (``distributed.nanny.pre-spawn-environ``; dask sets the first three itself but not numba's),
     dask's ``MALLOC_TRIM_THRESHOLD_`` left out, the workers' profiler off, dask's housekeeping
-    clocks slowed (:data:`QUIET_CLOCKS`; all three cost solver time, see the comments) and every
-    lost worker counted (:data:`LOCAL_SCHEDULER`).
+    clocks slowed (:data:`QUIET_CLOCKS`; all three cost solver time, see the comments), every
+    lost worker counted (:data:`LOCAL_SCHEDULER`) and, until :func:`close_client`, Dask's hard
+    close of a nanny whose worker is slow to come back put off (:data:`KEEP_NANNIES`: this
+    process's Dask config, given back when the last such cluster closes).
     With ``pin_cpus``: each local worker process is pinned to a CPU of its own and this process
     (client, scheduler, nannies, writer) to the CPUs left over, until :func:`close_client`
     (:mod:`study.affinity`: a solve then keeps its core and cache; Linux only).

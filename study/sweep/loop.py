@@ -19,8 +19,9 @@ Units contract: times in seconds; records carry the solver's units unchanged (se
   received for ``stall_s`` seconds (:data:`STALL_S`; no worker left, or tasks the scheduler never
   hands out), it stops the same way with code ``no_progress``.  A point that runs long on a live
   worker is progress (``point_timeout_s`` is the limit for that).
-* The progress line shows done / total, the rate and the time left (tqdm), counted over this
-  run's tasks; a resume counts what is left, and one with nothing left starts no cluster.
+* The progress line (tqdm, on a terminal) shows the store's tasks settled out of all of them, the
+  rate and the time left: a resume starts at what is already stored, its rate and time left are
+  its own; a resume with nothing left starts no cluster.
 """
 
 from __future__ import annotations
@@ -44,7 +45,7 @@ FLUSH_N = 64
 #: In-flight tasks per worker thread.
 WINDOW_PER_THREAD = 3
 #: Seconds with tasks in flight, none of them on a worker and no record received, after which the
-#: sweep stops as stalled (code ``no_progress``; the same command resumes).  A local worker the
+#: sweep stops (code ``no_progress``; the same command resumes).  A local worker the
 #: nanny restarts is back in ~2-20 s (a loaded 2-core box); an external cluster whose workers are
 #: all gone would otherwise be waited for without end.
 STALL_S = 600.0
@@ -111,7 +112,7 @@ def _lost(counts: dict, detail: str) -> SweepStopped:
     return SweepStopped(SCHEDULER_LOST, f"lost the Dask scheduler ({detail})")
 
 
-class Stall:
+class _Stall:
     """The loop's watchdog: whether the tasks in flight have made progress within ``limit_s``.
 
     Progress is a record received (:meth:`progress`) or, at a look every ``poll_s`` seconds, one
@@ -150,7 +151,7 @@ class Stall:
         )
 
 
-def arrivals(ac, stall: Stall, in_flight):
+def _arrivals(ac, stall: _Stall, in_flight):
     """The futures of ``ac`` as they finish; raises the stall's :class:`SweepStopped` if none
     finishes and nothing in flight runs for its limit."""
     while not ac.is_empty():
@@ -165,7 +166,7 @@ def arrivals(ac, stall: Stall, in_flight):
             raise stop
 
 
-def progress_bar(writer, n_tasks: int, *, enabled: bool, file=None):
+def _progress_bar(writer, n_tasks: int, *, enabled: bool, file=None):
     """The sweep's progress line (tqdm, on stderr, only on a terminal): the store's tasks (points
     and smooth references) settled out of all, the rate and the time left, counted from what this
     run has left (``n_tasks``), so a resume starts at what is already stored, and the rate and time
@@ -308,7 +309,7 @@ def execute(
             buf["point"].clear()
             buf["smooth"].clear()
 
-    bar = progress_bar(writer, len(tasks), enabled=progress)
+    bar = _progress_bar(writer, len(tasks), enabled=progress)
     t0 = t_last = time.perf_counter()
     try:
         # the smooth references (first, a few, cheap) ride on top of the window: the points in
@@ -317,8 +318,8 @@ def execute(
         for _ in range(window + sum(t[0] == "smooth" for t in tasks)):
             if not submit_next():
                 break
-        stall = Stall(client, STALL_S if options.stall_s is None else options.stall_s)
-        for fut in arrivals(ac, stall, pending):
+        stall = _Stall(client, STALL_S if options.stall_s is None else options.stall_s)
+        for fut in _arrivals(ac, stall, pending):
             task, attempt, _ = pending.pop(fut.key)
             try:
                 rec = unpack_record(fut.result())
