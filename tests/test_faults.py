@@ -229,6 +229,8 @@ def test_a_local_cluster_keeps_its_nanny_while_a_lost_worker_restarts():
     import dask
     import distributed  # noqa: F401  (its config defaults in place before one is changed)
 
+    from study.sweep import client as client_module
+
     ((key, kept),) = KEEP_NANNIES.items()
     with dask.config.set({key: "0.2s"}):
         client, cluster = start_client(workers=1)
@@ -248,7 +250,10 @@ def test_a_local_cluster_keeps_its_nanny_while_a_lost_worker_restarts():
             assert len(cluster.workers) == 1 and len(client.nthreads()) == 1
         finally:
             close_client(client, cluster)
-        assert dask.config.get(key) == "0.2s"  # given back as it was when the cluster closed
+        # given back as it was once the last of the sweep's local clusters closes (this
+        # session's own cluster may still be open)
+        still_open = client_module._kept["open"] > 0
+        assert dask.config.get(key) == (kept if still_open else "0.2s")
 
 
 @pytest.mark.timeout(120)

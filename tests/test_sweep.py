@@ -465,5 +465,5 @@ def test_progress_line_shows_done_of_total_rate_and_time_left_also_on_a_resume(
     # no "nan tasks/min")
     again = format_summary(run_sweep(FAULT_SPEC, path, client=dask_client, progress=True))
     first = again.splitlines()[0]
-    assert first.endswith("nothing to run, no cluster started"), again
+    assert first.endswith(", no cluster started: nothing left to run)"), again
     assert "nan" not in again and "0 workers" not in again, again

@@ -59,13 +59,14 @@ _kept: dict = {"open": 0, "saved": None}  # local clusters open, the value they 
 
 
 def _keep_nannies() -> None:
-    """Set :data:`KEEP_NANNIES` in this process's Dask config (first local cluster opened)."""
+    """Set :data:`KEEP_NANNIES` in this process's Dask config (as each local cluster opens)."""
     import dask
 
     ((key, value),) = KEEP_NANNIES.items()
     with _KEEP_LOCK:
         if _kept["open"] == 0:
             _kept["saved"] = dask.config.get(key)
+        if dask.config.get(key) != value:  # also if changed since an earlier cluster opened
             dask.config.set({key: value})
         _kept["open"] += 1
 

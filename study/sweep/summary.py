@@ -68,12 +68,13 @@ def format_summary(s: dict) -> str:
       this run: 3 done, 1 failed, 2 smooth references in 6.0 s (60.0 tasks/min)
     >>> s.update(n_tasks=0, run_done=0, run_failed=0, run_smooth=0, wall_time_s=0.0, workers=0)
     >>> print(format_summary(s).splitlines()[0])
-    store s.zarr (run ab12cd34): nothing to run, no cluster started
+    store s.zarr (run ab12cd34, no cluster started: nothing left to run)
     """
     c = s["counts"]
     if s.get("n_tasks") == 0:  # nothing was left to run: no cluster started, no rate
         lines = [
-            f"store {s['store']} (run {s['run_id']}): nothing to run, no cluster started",
+            f"store {s['store']} (run {s['run_id']}, no cluster started: nothing left to run)",
+            "  this run: 0 done, 0 failed, 0 smooth references",
         ]
     else:
         lines = [
