@@ -372,7 +372,7 @@ def _age(psutil, pid: int) -> float:
 
 
 @pytest.mark.slow
-@pytest.mark.timeout(300)  # 125-160 s on 2 busy cores (load ~5-8)
+@pytest.mark.timeout(300)  # 80-155 s on 2 busy cores (load 5-8), 10 runs
 def test_forty_points_under_random_kills_a_hang_a_killer_and_a_full_disk(
     tmp_path, faulty, dask_client, monkeypatch
 ):
