@@ -5,7 +5,8 @@ Units contract: seconds (Dask's clocks); no physical units.
 A local cluster runs single-threaded worker processes with the solver's thread pins, without dask's
 ``MALLOC_TRIM_THRESHOLD_``, with the profiler off and the housekeeping clocks slowed
 (:data:`QUIET_CLOCKS`); its scheduler counts every lost worker (:data:`LOCAL_SCHEDULER`), so the
-sweep's own count of a point's lost workers is exact.  An external scheduler (``tcp://`` or
+sweep's own count of a point's lost workers is exact; its nannies restart their workers for as
+long as it is open, however often they die (:data:`KEEP_NANNIES`).  An external scheduler (``tcp://`` or
 ``tls://``) is used as it is; :func:`security` builds the TLS settings (CA, certificate, key) from
 arguments or from Dask's configuration (``distributed.comm.tls.*``).
 """
@@ -13,6 +14,7 @@ arguments or from Dask's configuration (``distributed.comm.tls.*``).
 from __future__ import annotations
 
 import os
+import threading
 from typing import Any
 
 from solver.threads import THREAD_ENV
@@ -41,6 +43,43 @@ LOCAL_SCHEDULER = {
     "distributed.scheduler.allowed-failures": 0,
     "distributed.scheduler.worker-saturation": 1.0,
 }
+
+
+#: Dask's cluster manager (``SpecCluster``) closes a nanny for good when, ``lost-worker-timeout``
+#: (15 s) after its worker process was lost, no worker of that name is registered: a one-off look
+#: that a nanny's own restart (~5-10 s on a loaded 2-core box) loses whenever the restarted worker
+#: is killed again or is still starting.  Under repeated worker deaths the local cluster so lost
+#: its nannies one by one, and with the last one every task in flight stayed queued for good
+#: (issue 30: the fault soak test hung in 8 of 13 runs).  A nanny restarts its worker itself, so
+#: while a local cluster of the sweep is open this look is put off for a year (the key is read
+#: when a worker is lost, in this process).
+KEEP_NANNIES = {"distributed.deploy.lost-worker-timeout": "365d"}
+_KEEP_LOCK = threading.Lock()
+_kept: dict = {"open": 0, "saved": None}  # local clusters open, the value they replaced
+
+
+def _keep_nannies() -> None:
+    """Set :data:`KEEP_NANNIES` in this process's Dask config (as each local cluster opens)."""
+    import dask
+
+    ((key, value),) = KEEP_NANNIES.items()
+    with _KEEP_LOCK:
+        if _kept["open"] == 0:
+            _kept["saved"] = dask.config.get(key)
+        if dask.config.get(key) != value:  # also if changed since an earlier cluster opened
+            dask.config.set({key: value})
+        _kept["open"] += 1
+
+
+def _release_nannies() -> None:
+    """Undo :func:`_keep_nannies` when the last local cluster closes (unless changed since)."""
+    import dask
+
+    ((key, value),) = KEEP_NANNIES.items()
+    with _KEEP_LOCK:
+        _kept["open"] = max(0, _kept["open"] - 1)
+        if _kept["open"] == 0 and dask.config.get(key) == value:
+            dask.config.set({key: _kept["saved"]})
 
 
 class SchedulerUnreachable(ConnectionError):
@@ -123,8 +162,10 @@ def start_client(
     processes=True)`` with OMP/OpenBLAS/MKL/NUMBA threads pinned to 1 in each worker's environment
     (``distributed.nanny.pre-spawn-environ``; dask sets the first three itself but not numba's),
     dask's ``MALLOC_TRIM_THRESHOLD_`` left out, the workers' profiler off, dask's housekeeping
-    clocks slowed (:data:`QUIET_CLOCKS`; all three cost solver time, see the comments) and every
-    lost worker counted (:data:`LOCAL_SCHEDULER`).
+    clocks slowed (:data:`QUIET_CLOCKS`; all three cost solver time, see the comments), every
+    lost worker counted (:data:`LOCAL_SCHEDULER`) and, until :func:`close_client`, Dask's hard
+    close of a nanny whose worker is slow to come back put off (:data:`KEEP_NANNIES`: this
+    process's Dask config, given back when the last such cluster closes).
     With ``pin_cpus``: each local worker process is pinned to a CPU of its own and this process
     (client, scheduler, nannies, writer) to the CPUs left over, until :func:`close_client`
     (:mod:`study.affinity`: a solve then keeps its core and cache; Linux only).
@@ -188,13 +229,18 @@ def start_client(
         **QUIET_CLOCKS,
         **LOCAL_SCHEDULER,
     }
-    with dask.config.set(cfg):
-        cluster = LocalCluster(
-            n_workers=n,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=":0",  # a free port: other clusters may hold 8787
-        )
+    _keep_nannies()  # before the first worker can be lost; undone by close_client
+    try:
+        with dask.config.set(cfg):
+            cluster = LocalCluster(
+                n_workers=n,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=":0",  # a free port: other clusters may hold 8787
+            )
+    except BaseException:
+        _release_nannies()
+        raise
     client = Client(cluster)
     if pin_plan is not None:
         try:
@@ -240,6 +286,7 @@ def close_client(client, cluster, *, scheduler_lost: bool = False) -> None:
             try:
                 cluster.close()
             finally:
+                _release_nannies()
                 saved = getattr(cluster, "_ripple_affinity", None)
                 if saved:
                     from study.affinity import restore
