@@ -20,6 +20,7 @@ from study import accuracy as acc
 from study import failure_maps as fm
 from study.guduru_regime import JKR_PULL_OFF, GuduruRegime
 from study.plots import (
+    GUDURU_COLOR,
     draw_guduru_boundary,
     phase_figure,
     plot_analytic_map,
@@ -32,6 +33,7 @@ from study.plots import (
     work_precision_figure,
 )
 from study.plots._axes import cell_edges, plain_log_ticks, plt
+from study.plots._style import LABEL_12_HIGH, LABEL_12_LOW
 
 
 def _image(path, fig_size_in, dpi):
@@ -91,7 +93,7 @@ def test_run_figure_draws_the_cycle_and_the_pressures(coarse_run, tmp_path):
         np.testing.assert_array_equal(ret.get_ydata(), r.retraction.force)
         assert "Delta" in ax_f.get_xlabel() and "3\\pi R w" in ax_f.get_ylabel()
         assert f"F_c = {r.pull_off_force:.3f}" in ax_f.get_title()
-        assert {"approach D = 0.5", "retraction D = 0.5"} <= set(_labels(ax_p))
+        assert {"approach at D = 0.5", "retraction at D = 0.5"} <= set(_labels(ax_p))
         assert "rho" in ax_p.get_xlabel()
     finally:
         plt.close(fig)
@@ -156,8 +158,8 @@ def test_phase_figure_with_guduru_overlay_has_labelled_lines(small_toy_model):
         assert ax.get_xlabel().startswith("ξ1") and ax.get_ylabel().startswith("ξ2")
         labels = [t.get_text() for t in fig.legends[0].get_texts()]
         # the reader can tell the BEM's boundary from Guduru's, and what the hatching means
-        assert "BEM (GP): P(strengthening) = 0.5" in labels
-        assert "Guduru (JKR limit): F_c = 1/2" in labels
+        assert "BEM (its GP): P(strengthening) = 0.5" in labels
+        assert "Guduru (zero range): F_c = 1/2, valid" in labels
         assert any("Guduru invalid" in t for t in labels)
         # gold contour lines are on the panel (Guduru's), besides the black BEM ones
         golds = [
@@ -165,7 +167,7 @@ def test_phase_figure_with_guduru_overlay_has_labelled_lines(small_toy_model):
             for c in ax.collections
             if hasattr(c, "get_edgecolor")
             and len(c.get_edgecolor())
-            and np.allclose(c.get_edgecolor()[0][:3], matplotlib.colors.to_rgb("gold"))
+            and np.allclose(c.get_edgecolor()[0][:3], matplotlib.colors.to_rgb(GUDURU_COLOR))
         ]
         assert golds
         assert "Guduru" in fig._suptitle.get_text()
@@ -187,7 +189,7 @@ def test_phase_figure_draws_the_surrogate_map(small_toy_model, tmp_path):
             # the colours are the surrogate's strengthening ratio on the panel's grid
             np.testing.assert_allclose(np.ravel(mesh.get_array()), p.ratio.ravel())
             assert ax.get_title().startswith(f"μ = {p.mu:.3g}")
-            assert any(lab.startswith("(12) β = −1") for lab in _labels(ax))
+            assert any(lab.startswith("(12) β = ") for lab in _labels(ax))
         # the colour scale is symmetric about 1 in log: halving and doubling get equal contrast
         norm = maps[0].collections[0].norm
         assert norm.vmin * norm.vmax == pytest.approx(1.0)
@@ -225,9 +227,9 @@ def test_analytic_map_colours_the_error_and_marks_the_contact(tmp_path):
     assert len(marks["BEM full contact"].get_offsets()) == 3
     texts = sorted(t.get_text() for t in ax.texts)
     assert texts == sorted(f"{e:.2g}" for e in m.rel_error.ravel())
-    assert {"(12) β = −1", "(12) β = β* = 4.603"} <= set(_labels(ax))
+    assert {LABEL_12_LOW, LABEL_12_HIGH} <= set(_labels(ax))
     assert ax.get_xscale() == "log" and ax.get_xlabel() == "ξ1 = k c_r"
-    assert ax.get_title().startswith("(a) Guduru's F_c error") and "μ = 1.6" in ax.get_title()
+    assert ax.get_title().startswith("Guduru's F_c error") and "μ = 1.6" in ax.get_title()
     _image(path, (6.4, 5.6), 50)
 
 
@@ -250,7 +252,7 @@ def test_refinement_map_shows_the_changes_and_the_cost(tmp_path):
         panels = [ax for ax in fig.axes if ax.get_title()]
         assert len(panels) == 3  # refine 0.5 and 1 against 2, then the cost
         for ax, r in zip(panels[:2], (0.5, 1.0), strict=True):
-            assert ax.get_title().startswith(f"(b) |ΔF_c| / F_c, refine {r:g} vs 2")
+            assert ax.get_title().startswith(f"|ΔF_c| / F_c, refine {r:g} against 2")
             (mesh,) = [c for c in ax.collections if isinstance(c, QuadMesh)]
             np.testing.assert_allclose(
                 np.ravel(mesh.get_array()), np.maximum(m.change(r), 1e-5).ravel()
@@ -316,14 +318,14 @@ def test_work_precision_chart_has_a_line_per_model_and_the_scenes(tmp_path):
         for ax in (ax_fc, ax_wd):
             labels = _labels(ax)
             for m in ("guduru", "axisym", "surrogate"):
-                assert f"{acc.MODEL_LABELS[m]} (2 scenes)" in labels
+                assert any(lab.startswith(f"{acc.MODEL_LABELS[m]} (2 scenes") for lab in labels)
             assert ax.get_xscale() == ax.get_yscale() == "log"
         # the worst case over the scenes of the refine ladder, coarse to fine
         (ladder,) = [ln for ln in ax_fc.get_lines() if ln.get_label().startswith("axisym BEM")]
         np.testing.assert_allclose(ladder.get_ydata(), [1e-2, 1e-3])
         np.testing.assert_allclose(ladder.get_xdata(), [0.2, 0.8])
         assert ax_fc.get_ylabel() == "relative error of F_c"
-        assert {"A2", "S"} <= set(_labels(ax_sc))
+        assert {"A2", "S"} <= {lab.split(":")[0] for lab in _labels(ax_sc)}
         assert "not requested" in " ".join(t.get_text() for t in fig.texts)
         size = fig.get_size_inches()
     finally:

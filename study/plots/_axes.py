@@ -15,7 +15,14 @@ import matplotlib.pyplot as plt
 import matplotlib.ticker as mticker
 import numpy as np
 
-__all__ = ["NICE_TICKS", "cell_edges", "plain_log_ticks", "plt"]
+__all__ = [
+    "NICE_TICKS",
+    "cell_edges",
+    "drawn",
+    "figure_legend_entries",
+    "plain_log_ticks",
+    "plt",
+]
 
 #: Tick values of a short log axis: 1-2-3-5 steps, labelled as plain numbers.
 NICE_TICKS = (0.5, 1, 2, 3, 5, 10, 20, 30, 50, 100, 200)
@@ -32,7 +39,10 @@ def plain_log_ticks(ax, which: str = "xy") -> None:
     for name in which:
         axis, (lo, hi) = axes[name]
         axis.set_minor_formatter(mticker.NullFormatter())
-        axis.set_ticks([t for t in NICE_TICKS if lo <= t <= hi])
+        # a limit that is a nice value up to rounding (50 as 49.999999 from a unit-cube grid)
+        # keeps its label
+        tol = 1e-6 * (hi - lo)
+        axis.set_ticks([t for t in NICE_TICKS if lo - tol <= t <= hi + tol])
         axis.set_major_formatter(mticker.FuncFormatter(lambda t, _pos: f"{t:g}"))
 
 
@@ -42,3 +52,44 @@ def cell_edges(v: np.ndarray, log: bool) -> np.ndarray:
     mid = 0.5 * (t[1:] + t[:-1])
     e = np.concatenate([[t[0] - (mid[0] - t[0])], mid, [t[-1] + (t[-1] - mid[-1])]])
     return np.exp(e) if log else e
+
+
+def drawn(artist) -> bool:
+    """Whether ``artist`` puts anything on its axes: a line with a finite point inside the view,
+    a collection with a point or a non-empty path (a contour level that was never reached has
+    none), a patch."""
+    from matplotlib.collections import Collection
+    from matplotlib.lines import Line2D
+
+    if isinstance(artist, Line2D):
+        x, y = (np.asarray(v, dtype=float) for v in artist.get_data())
+        ax = artist.axes
+        if x.size == 0 or ax is None:
+            return bool(x.size)
+        (x0, x1), (y0, y1) = sorted(ax.get_xlim()), sorted(ax.get_ylim())
+        return bool(np.any((x >= x0) & (x <= x1) & (y >= y0) & (y <= y1)))
+    if isinstance(artist, Collection):
+        if len(artist.get_offsets()) and not hasattr(artist, "levels"):
+            return True
+        return any(len(p.vertices) for p in artist.get_paths())
+    return True
+
+
+def figure_legend_entries(fig, proxies: dict | None = None) -> tuple[list, list[str]]:
+    """Handles and labels of every labelled artist that :func:`drawn` finds in ``fig``'s axes.
+
+    Each label once (the first artist carrying it), so one legend serves all panels; an artist
+    that drew nothing (a limit outside the view, a contour level never reached) is left out, so
+    the legend lists what is drawn and nothing else.  ``proxies`` maps a label to the handle to
+    show for it (contour sets have no legend handle of their own).
+    """
+    proxies = proxies or {}
+    handles, labels = [], []
+    for ax in fig.axes:
+        for artist in (*ax.lines, *ax.collections, *ax.patches):
+            lab = artist.get_label()
+            if not lab or lab.startswith("_") or lab in labels or not drawn(artist):
+                continue
+            handles.append(proxies.get(lab, artist))
+            labels.append(lab)
+    return handles, labels

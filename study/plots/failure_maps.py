@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib import colors
+from matplotlib.lines import Line2D
 
 from solver.params import BETA_STAR
 from study.failure_maps import (
@@ -29,7 +30,8 @@ from study.failure_maps import (
     cost_map,
 )
 from study.phase import jump_curve, monotonicity_curve
-from study.plots._axes import cell_edges, plain_log_ticks, plt
+from study.plots._axes import cell_edges, figure_legend_entries, plain_log_ticks, plt
+from study.plots._style import COND12, COND13, GUDURU_HOLDS, LABEL_12_HIGH, LABEL_12_LOW, LABEL_13
 
 __all__ = ["plot_analytic_map", "plot_refinement_map", "plot_surrogate_holdout"]
 
@@ -39,7 +41,14 @@ ANALYTIC_ERROR_FLOOR = 1e-2
 CHANGE_RANGE = (1e-5, 1e-1)
 
 
-def plot_analytic_map(m: AnalyticMap, ax=None, path: str | Path | None = None, *, dpi: int = 100):
+def plot_analytic_map(
+    m: AnalyticMap,
+    ax=None,
+    path: str | Path | None = None,
+    *,
+    dpi: int = 100,
+    tag: str = "",
+):
     """Draw map (a): Guduru's relative F_c error against the BEM, with conditions (12), (13).
 
     Cells are coloured by the error (log scale, floored at 1%) and labelled with it; ``x`` marks a
@@ -54,6 +63,8 @@ def plot_analytic_map(m: AnalyticMap, ax=None, path: str | Path | None = None, *
     path : str or Path, optional
         Also write the figure there (a figure made here is then closed).
     dpi : int
+    tag : str
+        A panel tag for the title (``"(a)"`` beside maps (b) and (c)); none alone.
 
     Returns
     -------
@@ -66,9 +77,9 @@ def plot_analytic_map(m: AnalyticMap, ax=None, path: str | Path | None = None, *
         fig = ax.figure
     err = np.maximum(m.rel_error, ANALYTIC_ERROR_FLOOR)
     e1, e2 = cell_edges(m.xi1, True), cell_edges(m.xi2, False)
-    mesh = ax.pcolormesh(
-        e1, e2, err, cmap="magma_r", norm=colors.LogNorm(ANALYTIC_ERROR_FLOOR, max(10.0, err.max()))
-    )
+    norm = colors.LogNorm(ANALYTIC_ERROR_FLOOR, max(10.0, err.max()))
+    cmap = plt.get_cmap("magma_r")
+    mesh = ax.pcolormesh(e1, e2, err, cmap=cmap, norm=norm)
     fig.colorbar(mesh, ax=ax, label="|F_c,Guduru − F_c,BEM| / F_c,BEM")
     G1, G2 = np.meshgrid(m.xi1, m.xi2)
     part = m.partial
@@ -93,6 +104,9 @@ def plot_analytic_map(m: AnalyticMap, ax=None, path: str | Path | None = None, *
     )
     for i in range(m.xi2.size):
         for j in range(m.xi1.size):
+            # white on the dark cells, black on the light ones (the colour's luminance)
+            r, g, b, _ = cmap(norm(err[i, j]))
+            dark = 0.299 * r + 0.587 * g + 0.114 * b < 0.5
             ax.annotate(
                 f"{m.rel_error[i, j]:.2g}",
                 (m.xi1[j], m.xi2[i]),
@@ -100,28 +114,29 @@ def plot_analytic_map(m: AnalyticMap, ax=None, path: str | Path | None = None, *
                 xytext=(0, 9),
                 ha="center",
                 fontsize=7,
-                color="k",
+                color="w" if dark else "k",
             )
     xs = np.geomspace(e1[0], e1[-1], 300)
-    for beta, ls, lab in ((-1.0, "-", "(12) β = −1"), (BETA_STAR, "--", "(12) β = β* = 4.603")):
-        ax.plot(xs, monotonicity_curve(xs, beta), color="tab:green", lw=1.6, ls=ls, label=lab)
+    for beta, ls, lab in ((-1.0, "-", LABEL_12_LOW), (BETA_STAR, "--", LABEL_12_HIGH)):
+        ax.plot(xs, monotonicity_curve(xs, beta), color=COND12, lw=1.6, ls=ls, label=lab)
     j = jump_curve(xs)
-    ax.plot(xs, j, color="tab:blue", lw=1.6, ls="-.", label="(13) |ξ2| = (3.0792/ξ1)^½")
-    ax.plot(xs, -j, color="tab:blue", lw=1.6, ls="-.")
+    ax.plot(xs, j, color=COND13, lw=1.6, ls="-.", label=LABEL_13)
+    ax.plot(xs, -j, color=COND13, lw=1.6, ls="-.")
     ax.set_xscale("log")
     ax.set_xlim(e1[0], e1[-1])
     ax.set_ylim(e2[0], e2[-1])
     ax.set_xlabel("ξ1 = k c_r")
     ax.set_ylabel("ξ2 = 3πAR / (4 c_r²)")
     ax.set_title(
-        f"(a) Guduru's F_c error against the BEM (μ = {m.mu:g}, refine "
-        f"{m.settings.get('refine', 1):g})",
+        (f"{tag} " if tag else "") + f"Guduru's F_c error against the BEM (μ = {m.mu:g}, refine "
+        f"{m.settings.get('refine', 1):g})\n{GUDURU_HOLDS}",
         fontsize=10,
     )
     plain_log_ticks(ax, "x")
-    ax.legend(fontsize=6.5, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2, frameon=False)
-    if path is not None:
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2, frameon=False)
+    if own:  # (the legend below the axes needs the room)
         fig.tight_layout()
+    if path is not None:
         fig.savefig(path, dpi=dpi)
         if own:
             plt.close(fig)
@@ -155,7 +170,7 @@ def plot_refinement_map(
         One panel per coarser level, then the cost panel; the caller closes it.
     """
     levels = m.refines[:-1]
-    fig, axes = plt.subplots(1, len(levels) + 1, figsize=(4.6 * (len(levels) + 1), 4.2))
+    fig, axes = plt.subplots(1, len(levels) + 1, figsize=(4.8 * (len(levels) + 1), 4.6))
     norm = colors.LogNorm(*CHANGE_RANGE)
     e1, em = cell_edges(m.xi1, True), cell_edges(m.mu, True)
     for ax, r in zip(axes, levels, strict=False):
@@ -180,7 +195,7 @@ def plot_refinement_map(
         ax.set_ylabel("μ")
         plain_log_ticks(ax)
         ax.set_title(
-            f"(b) |ΔF_c| / F_c, refine {r:g} vs {m.reference:g} (ξ2 = {m.xi2:g})", fontsize=9
+            f"|ΔF_c| / F_c, refine {r:g} against {m.reference:g} (ξ2 = {m.xi2:g})", fontsize=10
         )
         fig.colorbar(mesh, ax=ax, label="relative change of F_c")
     ax = axes[-1]
@@ -194,7 +209,7 @@ def plot_refinement_map(
         )
         ax.clabel(cs, fmt="%g s", fontsize=7)
         if c.refine2_refused.any():
-            ax.contour(
+            cs = ax.contour(
                 c.xi1,
                 c.mu,
                 c.refine2_refused.astype(float),
@@ -202,18 +217,28 @@ def plot_refinement_map(
                 colors="r",
                 linestyles="--",
             )
-            ax.plot([], [], "r--", label="refine 2 > max_nodes")
-            ax.legend(fontsize=7, loc="lower left")
+            cs.set_label("refine 2 > max_nodes")
         fig.colorbar(cm, ax=ax, label="predicted s (refine 1)")
         G1, G2 = np.meshgrid(m.xi1, m.mu)
-        ax.scatter(G1, G2, c="r", s=12, label="measured")
+        ax.scatter(G1, G2, c="r", s=12, label="measured runs (the model's fit)")
+        handles, labels = figure_legend_entries(
+            fig, {"refine 2 > max_nodes": Line2D([], [], color="r", ls="--")}
+        )
+        ax.legend(handles, labels, fontsize=7, loc="lower left")
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel("ξ1")
         ax.set_ylabel("μ")
         plain_log_ticks(ax)
-        ax.set_title(f"predicted cost of refine 1 (extrapolated)\n{m.cost}", fontsize=6.5)
-    fig.tight_layout()
+        ax.set_title(f"predicted cost of refine 1 (extrapolated)\n{m.cost}", fontsize=8, wrap=True)
+    # what the cells' text means, once for the figure
+    fig.text(
+        0.01, 0.01,
+        "In each cell: the relative change of F_c, the run's wall time; UR: the run warned that it "
+        f"is under-resolved; bold: a change above {REFINE_TOL:g}.",
+        fontsize=8, ha="left", va="bottom",
+    )  # fmt: skip
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
     if path is not None:
         fig.savefig(path, dpi=dpi)
     return fig

@@ -26,13 +26,25 @@ from typing import TYPE_CHECKING
 
 import matplotlib
 import numpy as np
-from matplotlib import colors, patheffects
+from matplotlib import colors
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
 from solver.params import BETA_STAR
 from study.phase import jump_curve, monotonicity_curve, phase_panels
-from study.plots._axes import plain_log_ticks, plt
+from study.plots._axes import figure_legend_entries, plain_log_ticks, plt
+from study.plots._style import (
+    BEM_BOUNDARY,
+    COND12,
+    COND13,
+    GUDURU,
+    GUDURU_HALO,
+    GUDURU_HOLDS,
+    LABEL_12_HIGH,
+    LABEL_12_LOW,
+    LABEL_13,
+    TRAINING,
+)
 
 if TYPE_CHECKING:
     from study.surrogate import Surrogate
@@ -45,8 +57,9 @@ __all__ = [
     "plot_phase_diagram",
 ]
 
-#: Guduru's boundary: a gold line with a black edge, visible on both ends of the diverging map.
-GUDURU_COLOR = "gold"
+#: Guduru's boundary: the palette's Guduru colour with a white halo, visible on both ends of the
+#: diverging map and not to be taken for the BEM's black line.
+GUDURU_COLOR = GUDURU
 #: Hatch of the region where Guduru's full-contact solution does not apply.
 GUDURU_INVALID_HATCH = "////"
 
@@ -66,20 +79,24 @@ def draw_guduru_boundary(ax, regime) -> dict:
         ``"invalid"``: the same level where it does not (dotted); ``"hatch"``: the filled contour
         set hatching the invalid region (None if the whole grid is valid).
     """
-    G1, G2 = np.meshgrid(regime.xi1, regime.xi2)
-    s = np.ma.masked_invalid(regime.s)
-    edge = [patheffects.withStroke(linewidth=3.2, foreground="k")]
+    # xi2 = 0 is the smooth sphere, where s = 0 by definition: a contour of s = 0 would run along
+    # the axis there and read as a boundary; the map's boundary starts at the first ripple
+    rows = np.asarray(regime.xi2) != 0.0
+    G1, G2 = np.meshgrid(regime.xi1, np.asarray(regime.xi2)[rows])
+    s = np.ma.masked_invalid(np.asarray(regime.s)[rows])
+    ok = np.asarray(regime.valid)[rows]
     # Solid where the theory holds, dotted where it is computed but does not describe the physics.
     valid = ax.contour(
-        G1, G2, np.ma.masked_where(~regime.valid, s), levels=[0.0], colors=GUDURU_COLOR,
+        G1, G2, np.ma.masked_where(~ok, s), levels=[0.0], colors=GUDURU_COLOR,
         linewidths=1.8, zorder=4,
     )  # fmt: skip
     invalid = ax.contour(
-        G1, G2, np.ma.masked_where(regime.valid, s), levels=[0.0], colors=GUDURU_COLOR,
+        G1, G2, np.ma.masked_where(ok, s), levels=[0.0], colors=GUDURU_COLOR,
         linewidths=1.4, linestyles=":", zorder=4,
     )  # fmt: skip
     for cs in (valid, invalid):
-        cs.set_path_effects(edge)
+        cs.set_path_effects(GUDURU_HALO)
+    G1, G2 = np.meshgrid(regime.xi1, regime.xi2)
     hatch = None
     if not regime.valid.all():
         with matplotlib.rc_context({"hatch.linewidth": 0.6, "hatch.color": "0.25"}):
@@ -88,6 +105,32 @@ def draw_guduru_boundary(ax, regime) -> dict:
                 hatches=[GUDURU_INVALID_HATCH], zorder=3,
             )  # fmt: skip
     return {"valid": valid, "invalid": invalid, "hatch": hatch}
+
+
+#: Legend proxies of the contour sets, which have no legend handle of their own.
+_PROXIES = {
+    "95% band: 0.025 < P(strengthening) < 0.975": Patch(
+        facecolor="none", edgecolor=BEM_BOUNDARY, hatch="....", ls="--"
+    ),
+    "BEM (its GP): P(strengthening) = 0.5": Line2D([], [], color=BEM_BOUNDARY, lw=1.6),
+    "Guduru (zero range): F_c = 1/2, valid": Line2D(
+        [], [], color=GUDURU, lw=1.8, path_effects=GUDURU_HALO
+    ),
+    "Guduru's F_c = 1/2 where invalid": Line2D(
+        [], [], color=GUDURU, lw=1.4, ls=":", path_effects=GUDURU_HALO
+    ),
+    "Guduru invalid: neither (12) nor (13)": Patch(
+        facecolor="none", edgecolor="0.25", hatch=GUDURU_INVALID_HATCH
+    ),
+}
+
+
+def _label_guduru(drawn: dict) -> None:
+    """Label the artists of :func:`draw_guduru_boundary` with their legend entries."""
+    names = list(_PROXIES)[2:]
+    for key, name in zip(("valid", "invalid", "hatch"), names, strict=True):
+        if drawn[key] is not None:
+            drawn[key].set_label(name)
 
 
 def plot_phase_diagram(
@@ -159,10 +202,11 @@ def phase_figure(
     n = len(panels)
     # Layout in inches: panels 4.6 wide, a legend below whose rows depend on the figure width.
     width = max(4.6 * n + 1.2, 7.0)
-    n_labels = 7 + (3 if guduru is not None else 0)
-    # the Guduru entries are long: two columns keep a one-panel legend inside the figure
-    ncol = 6 if n > 1 else (2 if guduru is not None else 3)
-    bottom_in = 0.8 + 0.22 * math.ceil(n_labels / ncol)
+    # the entries are up to ~3.1 inches long at 8 points: as many columns as the width holds, so
+    # that the legend stays inside the figure (tests/test_figures.py checks it)
+    ncol = max(1, int(width // 3.3))
+    n_labels = 7 + (3 if guduru is not None else 0) + ncol  # + a row for the legend's title
+    bottom_in = 0.8 + 0.2 * math.ceil(n_labels / ncol)
     poor = (model.quality or {}).get("verdict") == "poor"
     # a second title line for Guduru's overlay, another for a poor fit's warning
     top_in = 0.7 + (0.25 if guduru is not None else 0.0) + (0.25 if poor else 0.0)
@@ -170,38 +214,52 @@ def phase_figure(
     fig, axes = plt.subplots(1, n, figsize=(width, height), squeeze=False, sharey=True)
     axes = axes[0]
     mesh = None
+    band = "95% band: 0.025 < P(strengthening) < 0.975"
+    boundary = "BEM (its GP): P(strengthening) = 0.5"
     for ax, p in zip(axes, panels, strict=True):
         G1, G2 = np.meshgrid(p.xi1, p.xi2)
         x1, x2 = p.xi1, p.xi2
         mesh = ax.pcolormesh(G1, G2, p.ratio, cmap="RdBu_r", norm=norm, shading="auto")
         P = p.p_strengthening
         with matplotlib.rc_context({"hatch.linewidth": 0.5, "hatch.color": "0.35"}):
-            ax.contourf(G1, G2, P, levels=[0.025, 0.975], colors="none", hatches=["...."])
-        ax.contour(G1, G2, P, levels=[0.025, 0.975], colors="k", linewidths=0.7, linestyles="--")
-        ax.contour(G1, G2, P, levels=[0.5], colors="k", linewidths=1.6)
+            cs = ax.contourf(G1, G2, P, levels=[0.025, 0.975], colors="none", hatches=["...."])
+        cs.set_label(band)
+        ax.contour(
+            G1, G2, P, levels=[0.025, 0.975], colors=BEM_BOUNDARY, linewidths=0.7, linestyles="--"
+        )
+        # xi2 = 0 is the smooth sphere itself (P = 0.5 there by definition): the boundary starts at
+        # the first ripple, not along the axis
+        rip = p.xi2 != 0.0
+        cs = ax.contour(G1[rip], G2[rip], P[rip], levels=[0.5], colors=BEM_BOUNDARY, linewidths=1.6)
+        cs.set_label(boundary)
         if guduru is not None:
-            draw_guduru_boundary(ax, guduru)
+            _label_guduru(draw_guduru_boundary(ax, guduru))
         xs = np.geomspace(x1[0], x1[-1], 400) if p.log_xi1 else x1
         xs = xs[xs > 0]
         ylo, yhi = x2[0], x2[-1]
-        for beta, lab, ls in ((-1.0, "β = −1", "-"), (BETA_STAR, "β = β* = 4.603", "--")):
+        # a limit outside the view is neither drawn nor listed (its side is named in the others)
+        for beta, lab, ls in (
+            (-1.0, LABEL_12_LOW, "-"),
+            (BETA_STAR, LABEL_12_HIGH, "--"),
+        ):
             c = monotonicity_curve(xs, beta)
-            vis = "" if np.any((c >= ylo) & (c <= yhi)) else " (outside view)"
-            ax.plot(xs, c, color="tab:green", lw=1.3, ls=ls, label=f"(12) {lab}{vis}")
+            if np.any((c >= ylo) & (c <= yhi)):
+                ax.plot(xs, c, color=COND12, lw=1.3, ls=ls, label=lab)
         j = jump_curve(xs)
-        vis = "" if np.any(j <= max(abs(ylo), abs(yhi))) else " (outside view)"
-        ax.plot(xs, j, color="tab:purple", lw=1.3, ls="-.", label=f"(13) ξ1 ξ2² = 16/3^1.5{vis}")
-        ax.plot(xs, -j, color="tab:purple", lw=1.3, ls="-.")
+        lab = LABEL_13
+        for sign in (1.0, -1.0):
+            if np.any((sign * j >= ylo) & (sign * j <= yhi)):
+                ax.plot(xs, sign * j, color=COND13, lw=1.3, ls="-.", label=lab)
         if p.train_xi1.size:
             ax.scatter(
                 p.train_xi1,
                 p.train_xi2,
                 s=12,
-                c="k",
+                c=TRAINING,
                 marker="o",
                 edgecolors="w",
                 linewidths=0.5,
-                label="training (μ nearby)",
+                label=f"BEM runs fitted (μ within {near:.0%} of its range)",
                 zorder=5,
             )
         ax.set_xlim(x1[0], x1[-1])
@@ -211,36 +269,18 @@ def phase_figure(
             # plain numbers at 1-2-5 steps: the default minor labels of a short decade overlap
             plain_log_ticks(ax, "x")
         dm_text = "" if p.delta_max is None else f", Δ_max = {p.delta_max:.3g}"
-        ax.set_title(f"μ = {p.mu:.3g}{dm_text}" + ("  (extrapolated μ)" if p.extrapolated else ""))
+        # a panel at a mu no run had is the GP's interpolation, and says so
+        ran = bool(np.any(np.isclose(model.X_raw[:, 2], p.mu, rtol=1e-6)))
+        where = "  (extrapolated μ)" if p.extrapolated else ("" if ran else "  (interpolated μ)")
+        ax.set_title(f"μ = {p.mu:.3g}{dm_text}{where}")
         ax.set_xlabel("ξ1 (ripple wavenumber k c_r)")
     axes[0].set_ylabel("ξ2 (ripple amplitude 3πAR / 4c_r²)")
-    # Legend entries for the contours, which have no artist labels of their own.
-    handles, labels = axes[0].get_legend_handles_labels()
-    handles += [
-        Line2D([], [], color="k", lw=1.6),
-        Patch(facecolor="none", edgecolor="k", hatch="....", ls="--"),
-    ]
-    labels += ["BEM (GP): P(strengthening) = 0.5", "0.025 < P < 0.975"]
-    if guduru is not None:
-        edge = [patheffects.withStroke(linewidth=3.2, foreground="k")]
-        handles += [
-            Line2D([], [], color=GUDURU_COLOR, lw=1.8, path_effects=edge),
-            Line2D([], [], color=GUDURU_COLOR, lw=1.4, ls=":", path_effects=edge),
-            Patch(facecolor="none", edgecolor="0.25", hatch=GUDURU_INVALID_HATCH),
-        ]
-        labels += [
-            "Guduru (JKR limit): F_c = 1/2",
-            "Guduru's F_c = 1/2 where his solution is invalid",
-            "Guduru invalid: neither (12) nor (13)",
-        ]
+    handles, labels = figure_legend_entries(fig, _PROXIES)
     fig.legend(
-        handles,
-        labels,
-        loc="lower center",
-        ncol=ncol,
-        fontsize=8,
-        frameon=False,
-    )
+        handles, labels, loc="lower center", ncol=ncol, fontsize=8, frameon=False,
+        title=GUDURU_HOLDS,
+        title_fontsize=8,
+    )  # fmt: skip
     title = "Rippled sphere: strengthening (red) vs weakening (blue), GP surrogate"
     if guduru is not None:
         title += f"\nover Guduru's zero-range boundary (Δ_max = {guduru.delta_max:g})"

@@ -21,17 +21,25 @@ from study.accuracy import (
     resolution_order,
 )
 from study.plots._axes import plt
+from study.plots._style import AXISYM, FFT2D, GUDURU, SURROGATE
 
 __all__ = ["plot_work_precision", "work_precision_figure"]
 
 #: Colour, marker and size of each model.
 _STYLE = {
-    "guduru": dict(color="0.35", marker="*", ms=11),
-    "axisym": dict(color="tab:blue", marker="o", ms=6),
+    "guduru": dict(color=GUDURU, marker="*", ms=11),
+    "axisym": dict(color=AXISYM, marker="o", ms=6),
     "axisym-dD": dict(color="tab:cyan", marker="s", ms=5),
-    "fft2d": dict(color="tab:orange", marker="^", ms=6),
-    "surrogate": dict(color="tab:purple", marker="D", ms=6),
+    "fft2d": dict(color=FFT2D, marker="^", ms=6),
+    "surrogate": dict(color=SURROGATE, marker="D", ms=6),
 }
+#: What the numbers beside a ladder's points are.
+_RUNG_NUMBERS = {"axisym": "numbers: refine", "fft2d": "numbers: cells per side"}
+#: Errors above this are drawn at it: a relative error of 10 is already "wrong", and a W_d near
+#: zero (A4's 0.001) makes Guduru's relative W_d error 1e3, which would squash the rest.
+ERROR_CEIL = 10.0
+#: The guide line of 1% error.
+GOAL = 0.01
 
 
 def work_precision_figure(bench: BenchResult):
@@ -66,15 +74,16 @@ def work_precision_figure(bench: BenchResult):
             n_sc = len({r.scene for r in bench.rows if r.model == m})
             ax.plot(
                 t,
-                np.maximum([d[q + "_max"] for d in sel], ERROR_FLOOR),
+                np.clip([d[q + "_max"] for d in sel], ERROR_FLOOR, ERROR_CEIL),
                 ls="-",
                 lw=1.4,
-                label=f"{MODEL_LABELS[m]} ({n_sc} scenes)",
+                label=f"{MODEL_LABELS[m]} ({n_sc} scenes"
+                + (f"; {_RUNG_NUMBERS[m]})" if m in _RUNG_NUMBERS else ")"),
                 **st,
             )
             ax.plot(
                 t,
-                np.maximum([d[q + "_median"] for d in sel], ERROR_FLOOR),
+                np.clip([d[q + "_median"] for d in sel], ERROR_FLOOR, ERROR_CEIL),
                 ls="--",
                 lw=0.8,
                 alpha=0.45,
@@ -82,11 +91,11 @@ def work_precision_figure(bench: BenchResult):
                 marker=st["marker"],
                 ms=st["ms"] * 0.6,
             )
-            if m in ("axisym", "fft2d"):
+            if m in _RUNG_NUMBERS:
                 for d, tt in zip(sel, t, strict=True):
                     ax.annotate(
                         f"{d['rung_value']:g}",
-                        (tt, max(d[q + "_max"], ERROR_FLOOR)),
+                        (tt, min(max(d[q + "_max"], ERROR_FLOOR), ERROR_CEIL)),
                         textcoords="offset points",
                         xytext=(4, 4),
                         fontsize=7,
@@ -98,7 +107,10 @@ def work_precision_figure(bench: BenchResult):
         ax.set_ylabel(f"relative error of {title.split()[-1]}")
         ax.set_title(f"{title}: worst scene (solid), median (dashed)", fontsize=10)
         ax.grid(True, which="major", alpha=0.3)
-        ax.axhline(0.01, color="k", lw=0.5, ls=":")
+        # (one legend, the left panel's, explains the lines of both)
+        ax.axhline(
+            GOAL, color="k", lw=0.5, ls=":", label=f"{GOAL:.0%} error" if ax is axes[0] else None
+        )
     axes[0].legend(fontsize=7.5, loc="best")
     # Per-scene F_c errors of each model against the scene's cost at each rung.
     ax = axes[2]
@@ -113,19 +125,19 @@ def work_precision_figure(bench: BenchResult):
             if sel:
                 ax.plot(
                     [r.wall_time_s for r in sel],
-                    np.maximum([r.err_pull_off_force for r in sel], ERROR_FLOOR),
+                    np.clip([r.err_pull_off_force for r in sel], ERROR_FLOOR, ERROR_CEIL),
                     color=cmap(i),
                     marker=_STYLE[m]["marker"],
                     ms=4,
                     lw=1,
                     ls="-" if m == "axisym" else ":",
-                    label=sname if m == "axisym" else None,
+                    label=_scene_label(sel[0]) if m == "axisym" else None,
                 )
         for m in ("guduru", "surrogate"):
             for r in (r for r in bench.rows if r.model == m and r.scene == sname):
                 ax.plot(
                     r.wall_time_s,
-                    max(r.err_pull_off_force, ERROR_FLOOR),
+                    min(max(r.err_pull_off_force, ERROR_FLOOR), ERROR_CEIL),
                     marker=_STYLE[m]["marker"],
                     color=cmap(i),
                     ms=9 if m == "guduru" else 6,
@@ -137,9 +149,12 @@ def work_precision_figure(bench: BenchResult):
     ax.set_yscale("log")
     ax.set_xlabel("wall time [s] (one thread)")
     ax.set_ylabel("relative error of F_c")
-    ax.set_title("F_c per scene: BEM ladder (lines), Guduru (*), surrogate (◆)", fontsize=10)
+    ax.set_title(
+        "F_c per scene: axisym BEM (solid), 2D BEM (dotted),\nGuduru (★), surrogate (◆)",
+        fontsize=10,
+    )
     ax.grid(True, which="major", alpha=0.3)
-    ax.axhline(0.01, color="k", lw=0.5, ls=":")
+    ax.axhline(GOAL, color="k", lw=0.5, ls=":")
     ax.legend(fontsize=7.5, loc="best", title="scene", title_fontsize=7.5)
     for ax in axes:
         # Minor-tick labels of a short log axis overlap; decades are enough.
@@ -151,13 +166,21 @@ def work_precision_figure(bench: BenchResult):
     skipped = "; ".join(f"{m} skipped: {why}" for m, why in bench.skipped.items())
     fig.suptitle(
         f"Speed against accuracy (reference: axisym BEM at refine {REFERENCE_REFINE:g}; "
-        f"errors below {ERROR_FLOOR:g} drawn at {ERROR_FLOOR:g})",
+        f"errors below {ERROR_FLOOR:g} drawn at {ERROR_FLOOR:g}, above {ERROR_CEIL:g} at "
+        f"{ERROR_CEIL:g})",
         fontsize=11,
     )
     if skipped:
         fig.text(0.5, 0.005, skipped, ha="center", va="bottom", fontsize=7, color="0.3", wrap=True)
     fig.tight_layout(rect=(0, 0.05 if skipped else 0, 1, 0.95))
     return fig
+
+
+def _scene_label(row) -> str:
+    """A bench scene's legend entry: its name and where it is (A2-A4 are the seed's cases)."""
+    if row.xi2 == 0.0:
+        return f"{row.scene}: smooth sphere, μ = {row.mu:g}"
+    return f"{row.scene}: ξ1 = {row.xi1:.3g}, ξ2 = {row.xi2:.3g}, μ = {row.mu:.3g}"
 
 
 def plot_work_precision(bench: BenchResult, path: str | Path, *, dpi: int = 100) -> Path:
