@@ -16,6 +16,13 @@ import sys
 
 from study.store.lease import LeaseError  # stdlib only: costs the CLI's start nothing
 
+#: What ``ripple --help`` says first (the module's docstring is for the reader of the code: its
+#: ``:mod:`` markup is not for a terminal).
+DESCRIPTION = (
+    "Adhesive contact of a rigid sphere with a rippled elastic half-space: one run, sweeps, "
+    "the surrogate and its phase diagrams. 'ripple COMMAND --help' says more of each."
+)
+
 #: subcommand -> (module in study.commands, its one-line help: the module's ``HELP``, which
 #: tests/test_cli_startup.py checks).  The table lets ``ripple --help`` and the parse of one
 #: command import only that command's module (each imports only what it uses, at run time).
@@ -95,7 +102,7 @@ def _chosen(argv: list[str] | None) -> str | None:
 def build_parser(argv: list[str] | None = None, *, every: bool = False) -> argparse.ArgumentParser:
     """The ``ripple`` parser.  Only the command ``argv`` names (or, with ``every``, each one) gets
     its full options, so only its module is imported; the others are listed with their help."""
-    parser = _Parser(prog="ripple", description=__doc__.splitlines()[0])
+    parser = _Parser(prog="ripple", description=DESCRIPTION)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     chosen = _chosen(argv)
     for name, (_, text) in COMMANDS.items():

@@ -164,13 +164,25 @@ def emit(result, args, extra: dict | None = None) -> int:
                   f"{r.get('grid_h', 0):.4g}, side = {r.get('grid_side', 0):.4g}, "
                   f"dD = {r.get('d_d', 0):.4g}")  # fmt: skip
         else:
-            print(f"resolution       {r.get('n_nodes')} annuli, d_rho = {r.get('d_rho', 0):.4g}, "
+            print(f"resolution       {_annuli(r)}, d_rho = {r.get('d_rho', 0):.4g}, "
                   f"dD = {r.get('d_d', 0):.4g}")  # fmt: skip
         print(f"wall time        {result.wall_time_s:.2f} s")
         for k, v in (extra or {}).items():
-            print(f"{k:<16} {v}")
+            if v is not None:  # (a value the seed does not give is left out, not printed "None")
+                print(f"{k:<16} {v}")
         for w in result.warnings:
             print(f"warning: {w}", file=sys.stderr)
         if args.plot:
             print(f"plot             {args.plot}")
     return 0 if result.converged else 1
+
+
+def _annuli(resolution: dict) -> str:
+    """The radial mesh's size: a mesh that moved with the contact says the largest it reached
+    (its start, a few dozen annuli, says little of the run's cost)."""
+    n0, n_max = resolution.get("n_nodes"), resolution.get("n_nodes_max")
+    if n_max is None or n_max == n0:
+        return f"{n0} annuli"
+    remesh = resolution.get("n_remesh")
+    moves = f", {remesh} remeshes" if remesh else ""
+    return f"{n_max} annuli at most ({resolution.get('mesh', 'moving')} mesh from {n0}{moves})"

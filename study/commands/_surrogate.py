@@ -8,6 +8,7 @@ bench): ``--surrogate FILE``, with the old ``--model FILE`` still accepted for n
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 __all__ = ["add_surrogate_argument", "surrogate_path"]
@@ -30,7 +31,7 @@ def surrogate_path(args: argparse.Namespace, command: str) -> str | None:
     Raises
     ------
     ValueError
-        Both given, or neither where the command needs one.
+        Both given, neither where the command needs one, or a folder.
     """
     new, old = args.surrogate, getattr(args, "model_file", None)
     if new is not None and old is not None:
@@ -39,7 +40,13 @@ def surrogate_path(args: argparse.Namespace, command: str) -> str | None:
         sys.stderr.write(
             f"ripple {command}: note: --model FILE is deprecated here; use --surrogate FILE\n"
         )
-        return old
+        new = old
     if new is None and getattr(args, "_surrogate_required", True):
         raise ValueError("--surrogate FILE is required (a model file written by `ripple fit`)")
+    if new is not None and os.path.isdir(new):
+        # (a folder read as a file is Python's IsADirectoryError, a traceback)
+        raise ValueError(
+            f"--surrogate {new} is a folder, not a model file (the JSON file `ripple fit --out` "
+            "writes; a store is what `ripple fit --store` reads)"
+        )
     return new

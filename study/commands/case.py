@@ -23,7 +23,7 @@ def add_arguments(p) -> None:
 
 def run(args) -> int:
     # (the solver's libraries load when it runs, not to parse)
-    from solver.reference import guduru_pull_off_load_control
+    from solver.reference import guduru_pull_off_load_control, guduru_validity
     from solver.run import run_point
 
     scene = seed_case(args.case, delta_max=args.delta_max)
@@ -36,9 +36,15 @@ def run(args) -> int:
         )  # fmt: skip
     finally:
         close()
+    validity = guduru_validity(scene.xi1, scene.xi2)
     extra = {
         "case": args.case,
+        # (A2's seed gives no number, only "larger than its smooth counterpart")
         "pull_off_seed": meta["pull_off_seed"],
         "pull_off_guduru": guduru_pull_off_load_control(scene.xi1, scene.xi2),
+        "guduru_valid": validity.valid,
     }
+    if not validity.valid:
+        # his number is printed for comparison, never as an answer: say so beside it
+        extra["guduru_note"] = validity.reason
     return emit(result, args, extra)

@@ -48,6 +48,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from study.store.schema import open_group
+
+    # a path that is no study store fails here, in a second, not after the surrogate's libraries
+    # have loaded (scikit-learn: most of 10 s on a loaded machine)
+    open_group(args.store)
     from study.surrogate import fit_store, format_report
     from study.surrogate.quality import summary_line
 

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
-from solver.params import Scene
+import argparse
+import math
+
+from solver.params import RANGES, Scene
 from study.commands._point import (
     add_solver_arguments,
     add_surface_arguments,
@@ -29,7 +32,31 @@ def add_arguments(p) -> None:
     add_surface_arguments(p)
 
 
+def beyond_solver(xi1: float, xi2: float, mu: float) -> str:
+    """The error for a ``mu`` above the solver's range, with the model that applies there (as
+    ``ripple query`` names it for a mu beyond a surrogate's box)."""
+    from solver.reference import guduru_validity
+    from study.surrogate.physical import JKR_MU
+
+    hi = RANGES["mu"][1]
+    head = f"mu = {mu:g} is outside the solver's range (0, {hi:g}]"
+    v = guduru_validity(xi1, xi2)
+    if v.valid:
+        return (
+            f"{head}; at mu >= {JKR_MU:g} the analytic JKR limit applies where Guduru's solution "
+            f"is valid, as it is for this ripple ({v.reason}): ripple analytic --xi1 {xi1:.6g} "
+            f"--xi2 {xi2:.6g}"
+        )
+    return (
+        f"{head}, and Guduru's analytic JKR limit does not apply to this ripple either "
+        f"({v.reason}): extrapolate BEM runs in mu (study.jkr_limit.extrapolate_mu)"
+    )
+
+
 def scene_from_args(args) -> Scene:
+    if args.mu is not None and math.isfinite(args.mu) and args.mu > RANGES["mu"][1]:
+        ripple = scene_from_args(argparse.Namespace(**{**vars(args), "mu": 1.0}))
+        raise ValueError(beyond_solver(ripple.xi1, ripple.xi2, args.mu))
     if getattr(args, "height_map", None) is not None and all(
         v is None for v in (args.xi1, args.xi2, args.a1, args.a2, args.a3)
     ):

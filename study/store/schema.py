@@ -142,6 +142,38 @@ def point_unit(name: str) -> str | None:
     return UNITS.get(name)
 
 
+#: What a path that is no study store is not (the same words from every command).
+_NOT_A_STORE = "not a study store (the folder `ripple sweep --store PATH` writes)"
+
+
+def _kind(exc: Exception) -> str:
+    import zarr.errors
+
+    if isinstance(exc, zarr.errors.ContainsArrayError):
+        return "it holds one Zarr array, not the group of a store"
+    return "it holds no Zarr group"
+
+
+def not_ours(path: Path) -> None:
+    """Raise, in the project's words, where ``path`` cannot be a store: nothing there, a regular
+    file, an empty folder.  Costs a ``stat`` and a directory listing, no zarr import: commands
+    call it before loading their libraries, so that a wrong path fails at once.
+
+    Raises
+    ------
+    FileNotFoundError
+        Nothing at ``path``.
+    ValueError
+        A regular file, or an empty folder, at ``path``.
+    """
+    if not path.exists():
+        raise FileNotFoundError(f"no store at {path}")
+    if not path.is_dir():
+        raise ValueError(f"{path} is a file, {_NOT_A_STORE}")
+    if not any(path.iterdir()):
+        raise ValueError(f"{path} is an empty folder, {_NOT_A_STORE}")
+
+
 def open_group(path: str | Path, mode: str = "r") -> Any:
     """Open an existing store's root group, checking it is one of ours (this schema version).
 
@@ -166,15 +198,26 @@ def open_group(path: str | Path, mode: str = "r") -> Any:
     FileNotFoundError
         No store at ``path``.
     ValueError
-        A store of a schema version other than :data:`READABLE_VERSIONS` (left as it is).
+        A regular file, an empty folder, a Zarr array or a group that is no study store, or a
+        store of a schema version other than :data:`READABLE_VERSIONS` (each left as it is).
     """
     import zarr
 
     path = Path(path)
-    if not path.exists():
-        raise FileNotFoundError(f"no store at {path}")
-    root = zarr.open_group(str(path), mode=mode, use_consolidated=False)
+    not_ours(path)
+    import zarr.errors
+
+    try:
+        root = zarr.open_group(str(path), mode=mode, use_consolidated=False)
+    except (zarr.errors.GroupNotFoundError, zarr.errors.ContainsArrayError) as exc:
+        # (zarr's own words name its internals: "No group found in store ... at path ''")
+        raise ValueError(f"{path} is {_NOT_A_STORE}: {_kind(exc)}") from None
     ver = root.attrs.get("schema_version")
+    if ver is None:
+        raise ValueError(
+            f"{path} is a Zarr group but {_NOT_A_STORE}: it has no schema_version (written by "
+            "something other than ripple sweep); it is left as it is"
+        )
     if ver not in READABLE_VERSIONS:
         hint = (
             " (one array per curve field, written by version 0.1.0 before the curves of a branch "
