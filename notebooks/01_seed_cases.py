@@ -43,7 +43,6 @@ import matplotlib
 matplotlib.use(os.environ.get("MPLBACKEND", "Agg"))
 import matplotlib.pyplot as plt
 import numpy as np
-from IPython.display import Image, display
 
 from solver.params import SEED_CASES, seed_case
 from solver.reference import analytic_cycle, guduru_validity
@@ -51,6 +50,7 @@ from solver.run import run_point
 from solver.settings import Settings
 from solver.surface import initial_gap, ripple_surface
 from study.plots import plot_force_curve, plot_pressures
+from study.show import show_image
 
 SMALL = os.environ.get("RIPPLE_SMALL", "") not in ("", "0")
 REFINE = 0.7 if SMALL else 1.0
@@ -93,7 +93,7 @@ for ax, (c, sc) in zip(axes, scenes.items(), strict=True):
 fig.tight_layout()
 fig.savefig(OUT / "seed_a.png", dpi=90)
 plt.close(fig)
-display(Image(filename=str(OUT / "seed_a.png")))
+show_image(OUT / "seed_a.png")
 
 # %% [markdown]
 # ## The BEM runs
@@ -124,7 +124,7 @@ for ax, (c, r) in zip(axes, results.items(), strict=True):
 fig.tight_layout()
 fig.savefig(OUT / "seed_b.png", dpi=90)
 plt.close(fig)
-display(Image(filename=str(OUT / "seed_b.png")))
+show_image(OUT / "seed_b.png")
 
 # %% [markdown]
 # ## Fig. (c): pressure distributions at the seed's ``D``
@@ -141,7 +141,7 @@ for ax, c in zip(axes[0], with_p, strict=True):
 fig.tight_layout()
 fig.savefig(OUT / "seed_c.png", dpi=90)
 plt.close(fig)
-display(Image(filename=str(OUT / "seed_c.png")))
+show_image(OUT / "seed_c.png")
 
 # %% [markdown]
 # ## Pull-off forces against the seed

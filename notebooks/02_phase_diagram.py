@@ -14,9 +14,10 @@
 # %% [markdown]
 # # Strengthening or weakening: the phase diagram from a sweep and its surrogate
 #
-# 1. Open a sweep store with xarray: ``RIPPLE_STORE`` if set; otherwise build one with
-#    ``ripple sweep`` in a temporary folder (an 80-point grid at ``refine = 0.5`` under
-#    ``RIPPLE_SMALL=1``, the ``demo`` preset otherwise).
+# 1. Open a sweep store with xarray: ``STORE`` in the parameters cell below (``RIPPLE_STORE``
+#    if set), else the finished demo's ``ripple-demo/demo.zarr`` where ``ripple demo`` left one;
+#    otherwise build one with ``ripple sweep`` in a temporary folder (an 80-point grid at
+#    ``refine = 0.5`` under ``RIPPLE_SMALL=1``, the ``demo`` preset otherwise).
 # 2. Fit the GP surrogate to it (``study.surrogate.fit_store``), or load ``RIPPLE_MODEL``.
 # 3. Draw the strengthening/weakening maps (``study.plots.plot_phase_diagram``), the surrogate's
 #    uncertainty, and where ``refine`` (``study.surrogate.active``) would sample next.
@@ -39,16 +40,18 @@ import matplotlib
 
 matplotlib.use(os.environ.get("MPLBACKEND", "Agg"))
 import matplotlib.pyplot as plt
-import matplotlib.ticker
 import numpy as np
-from IPython.display import Image, display
+from IPython.display import display
 
-from solver.params import seed_case
+from solver.params import BETA_STAR, seed_case
 from solver.reference import analytic_cycle
 from solver.run import run_point
 from solver.settings import Settings
 from study.phase import jump_curve, monotonicity_curve
 from study.plots import plot_phase_diagram
+from study.plots._axes import figure_legend_entries, plain_log_ticks
+from study.plots._style import BEM_BOUNDARY, COND12, COND13, LABEL_12_HIGH, LABEL_13
+from study.show import in_kernel, show_image, show_table
 from study.store import open_store
 from study.surrogate import fit_store, format_report, load
 from study.surrogate.active import select_batch
@@ -62,13 +65,21 @@ print(f"small: {SMALL}, workers: {WORKERS}, figures in {OUT}")
 # %% [markdown]
 # ## The store
 
+# %% tags=["parameters"]
+# An existing store to read (None: RIPPLE_STORE, else the finished demo's, else a new sweep).
+STORE = os.environ.get("RIPPLE_STORE")
+#: The store `ripple demo` leaves (from the repository root): read, not swept again.
+DEMO_STORE = Path("ripple-demo") / "demo.zarr"
+
 # %%
 # A grid spanning both regimes (see study/presets/small.toml for why xi1 needs 8 values).
 SMALL_SPEC = "small"
 
-store_path = os.environ.get("RIPPLE_STORE")
+store_path = STORE
+if not store_path and not SMALL and (DEMO_STORE / "zarr.json").exists():
+    store_path = str(DEMO_STORE)  # (under RIPPLE_SMALL the test's own small sweep runs)
 if store_path:
-    print("using RIPPLE_STORE =", store_path)
+    print("using the store", store_path)
 else:
     tmp = tempfile.mkdtemp(prefix="ripple-nb02-")
     store_path = str(Path(tmp) / "study.zarr")
@@ -91,19 +102,27 @@ else:
 
 # %%
 ds = open_store(store_path)
-display(ds)
+if in_kernel():
+    display(ds)  # (xarray's own HTML view; a script prints its summary)
+else:
+    print(ds)
 
 # %%
 # Strengthening ratio F_c / F_c,smooth per point (the sweep's derived column).
 flat = open_store(store_path, grid=False)
 order = np.lexsort((flat["xi2"].values, flat["xi1"].values, flat["mu"].values))
-print(f"{'mu':>5} {'xi1':>7} {'xi2':>6} {'F_c':>7} {'ratio':>7} {'status':>7}")
-for i in order:
-    print(
-        f"{float(flat['mu'][i]):5.2g} {float(flat['xi1'][i]):7.3g} {float(flat['xi2'][i]):6.3g} "
-        f"{float(flat['pull_off_force'][i]):7.4f} {float(flat['strengthening_ratio'][i]):7.3f} "
-        f"{flat['status'].values[i]!s:>7}"
-    )
+rows = [
+    (f"{float(flat['mu'][i]):.2g}", f"{float(flat['xi1'][i]):.3g}", f"{float(flat['xi2'][i]):.3g}",
+     f"{float(flat['pull_off_force'][i]):.4f}", f"{float(flat['strengthening_ratio'][i]):.3f}",
+     str(flat["status"].values[i]))
+    for i in order
+]  # fmt: skip
+# the first rows; the whole table is `flat` (an xarray Dataset)
+show_table(["mu", "xi1", "xi2", "F_c", "F_c / F_c,smooth", "status"], rows, head=8)
+st = flat["status"].values
+print(
+    f"{(st == 'done').sum()} done, {(st == 'failed').sum()} failed, {(st == 'pending').sum()} pending"
+)
 
 # %% [markdown]
 # ## The surrogate
@@ -128,11 +147,12 @@ print(format_report(model))
 lo, hi = model.bounds["mu"]
 mus = [lo, hi] if hi > lo else [lo]
 path = plot_phase_diagram(model, OUT / "phase.png", mu_values=mus, n_grid=60 if SMALL else 160)
-display(Image(filename=str(path)))
+show_image(path)
 
 # %% [markdown]
 # ## Uncertainty, and where ``refine`` would sample next
-# Left: the regime GP's standard deviation ``sigma_s``; right: ``P(strengthening)``.  Crosses: the
+# Left: the regime GP's standard deviation ``sigma_s`` (lowest along the grid's ξ1 columns, where
+# the runs are: the vertical stripes are the design's, not the drawing's); right: ``P(strengthening)``.  Crosses: the
 # next batch ``study.surrogate.active.select_batch`` picks (straddle ``1.96 sigma - |mean|`` with a quarter
 # of max-variance picks), i.e. what ``ripple refine`` would run next, at any mu.
 
@@ -147,16 +167,19 @@ x1 = np.geomspace(*b1, 80) if model.log_inputs["xi1"] else np.linspace(*b1, 80)
 x2 = np.linspace(*b2, 80)
 G1, G2 = np.meshgrid(x1, x2)
 pred = model.predict(G1, G2, mu_mid)
-fig, axes = plt.subplots(1, 2, figsize=(12, 4.6), sharey=True, layout="constrained")
+fig, axes = plt.subplots(1, 2, figsize=(12, 5.6), sharey=True, layout="constrained")
 for ax, field, title, cmap in (
     (axes[0], pred.s_std, "std of s = ln(F_c / F_c,smooth)", "viridis"),
     (axes[1], pred.p_strengthening, "P(strengthening)", "RdBu_r"),
 ):
     m = ax.pcolormesh(G1, G2, field, cmap=cmap, shading="auto")
-    fig.colorbar(m, ax=ax, label=title)
-    ax.contour(G1, G2, pred.p_strengthening, levels=[0.5], colors="k", linewidths=1.2)
+    # under each panel, so that its label is not read as the next panel's y label
+    fig.colorbar(m, ax=ax, location="bottom", shrink=0.8, label=title)
+    ax.contour(G1, G2, pred.p_strengthening, levels=[0.5], colors=BEM_BOUNDARY, linewidths=1.2)
     X = model.X_raw
-    ax.scatter(X[:, 0], X[:, 1], s=10, c="w", edgecolors="k", lw=0.5, label="training (all mu)")
+    ax.scatter(
+        X[:, 0], X[:, 1], s=10, c="w", edgecolors="k", lw=0.5, label="BEM runs fitted (all μ)"
+    )
     ax.scatter(
         batch[:, 0],
         batch[:, 1],
@@ -164,34 +187,37 @@ for ax, field, title, cmap in (
         s=90,
         c="tab:orange",
         edgecolors="k",
-        label="next batch (label: its mu)",
+        label="next batch of ripple refine (label: its μ)",
     )
     for x, y, mu_b in batch:
         ax.annotate(
             f"μ={mu_b:.2f}",
             (x, y),
             textcoords="offset points",
-            xytext=(6, 4),
+            xytext=(6, -10),  # below right of the cross: inside the panel, clear of the title
             fontsize=7,
             color="w" if ax is axes[0] else "k",
+            annotation_clip=True,
+            clip_on=True,
         )
     xs = x1[x1 > 0]
-    ax.plot(xs, monotonicity_curve(xs, 4.60334), "g--", lw=1, label="(12) beta*")
-    ax.plot(xs, jump_curve(xs), color="tab:purple", ls="-.", lw=1, label="(13)")
+    ax.plot(xs, monotonicity_curve(xs, BETA_STAR), color=COND12, ls="--", lw=1, label=LABEL_12_HIGH)
+    ax.plot(xs, jump_curve(xs), color=COND13, ls="-.", lw=1, label=LABEL_13)
     if model.log_inputs["xi1"]:
         ax.set_xscale("log")
-        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
-        ax.set_xticks([t for t in (1, 2, 3, 5, 10, 20, 30, 50, 100) if x1[0] <= t <= x1[-1]])
-        ax.xaxis.set_major_formatter(matplotlib.ticker.ScalarFormatter())
     ax.set_xlim(x1[0], x1[-1])
     ax.set_ylim(x2[0], x2[-1])
-    ax.set_xlabel("xi1")
-    ax.set_title(f"{title} at mu = {mu_mid:.3g}", fontsize=10)
-axes[0].set_ylabel("xi2")
-axes[1].legend(fontsize=7, loc="upper right")
+    if model.log_inputs["xi1"]:
+        plain_log_ticks(ax, "x")
+    ax.set_xlabel("ξ1 (ripple wavenumber k c_r)")
+    ax.set_title(f"{title} at μ = {mu_mid:.3g}", fontsize=10)
+axes[0].set_ylabel("ξ2 (ripple amplitude 3πAR / 4c_r²)")
+# one legend for both panels, above them: none of it over the data
+handles, labels = figure_legend_entries(fig)
+fig.legend(handles, labels, loc="outside upper center", ncol=2, fontsize=8, frameon=False)
 fig.savefig(OUT / "uncertainty.png", dpi=90)
 plt.close(fig)
-display(Image(filename=str(OUT / "uncertainty.png")))
+show_image(OUT / "uncertainty.png")
 
 # %%
 # The map must show both regimes on this design (xi2 up to 0.4 at xi1 up to 40).
@@ -229,7 +255,7 @@ ax.set_title("Pull-off against the preload, the seed's A2 and A3 ripples", fonts
 ax.legend(fontsize=8)
 fig.savefig(OUT / "pull_off_vs_delta_max.png", dpi=90)
 plt.close(fig)
-display(Image(filename=str(OUT / "pull_off_vs_delta_max.png")))
+show_image(OUT / "pull_off_vs_delta_max.png")
 
 # %%
 # Measured: neither ripple's pull-off depends on the preload over this range (relative spread

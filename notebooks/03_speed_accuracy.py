@@ -49,7 +49,6 @@ import matplotlib
 matplotlib.use(os.environ.get("MPLBACKEND", "Agg"))
 import matplotlib.pyplot as plt
 import numpy as np
-from IPython.display import Image, display
 from scipy.stats import qmc
 
 from solver.params import Scene, seed_case
@@ -57,6 +56,7 @@ from solver.settings import Settings
 from study import accuracy as acc
 from study import failure_maps as fm
 from study import plots
+from study.show import show_image
 from study.store import open_store
 from study.surrogate import fit_store, load
 
@@ -112,7 +112,7 @@ acc.write_csv(bench.rows, OUT / "work_precision.csv")
 plots.plot_work_precision(bench, OUT / "work_precision.png")
 print(acc.format_table(bench))
 print(f"bench: {bench.wall_time_s:.1f} s")
-display(Image(filename=str(OUT / "work_precision.png")))
+show_image(OUT / "work_precision.png")
 
 # %%
 # Per scene: the cheapest rung of each model within 1% of the reference F_c ("model no more
@@ -141,7 +141,7 @@ amap = fm.analytic_error_map(mu=1.6, settings=Settings(refine=0.5))
 plots.plot_analytic_map(amap, path=OUT / "failure_analytic.png")
 print(amap.table())
 print(f"map (a): {time.perf_counter() - t0:.1f} s")
-display(Image(filename=str(OUT / "failure_analytic.png")))
+show_image(OUT / "failure_analytic.png")
 
 # %%
 for c in ("A2", "A3", "A4"):
@@ -176,7 +176,7 @@ print(
     f"; refine 0.5: {int(rmap.needs_refinement(0.5).sum())} of {rmap.fc[0.5].size} points",
 )
 print(f"map (b): {time.perf_counter() - t0:.1f} s")
-display(Image(filename=str(OUT / "failure_refinement.png")))
+show_image(OUT / "failure_refinement.png")
 
 # %% [markdown]
 # ## 2(c). The surrogate's held-out error against its uncertainty
@@ -204,7 +204,7 @@ plots.plot_surrogate_holdout(hold, ax)
 fig.tight_layout()
 fig.savefig(OUT / "failure_surrogate.png", dpi=90)
 plt.close(fig)
-display(Image(filename=str(OUT / "failure_surrogate.png")))
+show_image(OUT / "failure_surrogate.png")
 
 # %%
 # What the issue asks to hold, checked on this run.

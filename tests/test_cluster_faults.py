@@ -140,6 +140,8 @@ def test_tls_settings_from_dasks_configuration(tls_cluster, tmp_path):
     assert store_summary(store)["counts"]["pending"] == 0
 
 
+# slow (issue 31: the default suite's time): 45 s; the TLS cluster tests of this file and the full-disk stop of test_faults.py stay in the default suite
+@pytest.mark.slow
 @pytest.mark.timeout(420)
 def test_a_lost_scheduler_stops_the_sweep_in_one_line_and_the_same_command_resumes(tmp_path):
     port = free_port()

@@ -398,6 +398,8 @@ def _check_snapshot(path: Path) -> dict:
     return {"n": n, "done": int((ds["status"].values == "done").sum())}
 
 
+# slow (issue 31: the default suite's time): 47 s (42 snapshots of a paused writer); the store tests read done and pending points in the default suite
+@pytest.mark.slow
 @pytest.mark.timeout(300)
 def test_reader_sees_a_consistent_snapshot_at_every_step_of_a_write(tmp_path):
     path = tmp_path / "s.zarr"
@@ -438,7 +440,11 @@ def test_reader_sees_a_consistent_snapshot_at_every_step_of_a_write(tmp_path):
 
 @cluster
 @pytest.mark.timeout(300)
-@pytest.mark.parametrize("wait", [False, True], ids=["refuse", "wait"])
+# [wait] is slow (issue 31: 12 s): test_wait_takes_over_when_the_holder_releases keeps --wait in
+# the default suite
+@pytest.mark.parametrize(
+    "wait", [False, pytest.param(True, marks=pytest.mark.slow)], ids=["refuse", "wait"]
+)
 def test_two_sweeps_started_together(tmp_path, wait):
     path = tmp_path / "s.zarr"
     args = ["sweep", "--preset", "tiny", "--store", str(path), "--workers", "1", "--no-progress"]
@@ -508,6 +514,8 @@ def test_sweep_takes_over_the_lease_of_a_killed_client(tmp_path, dask_client):
 
 
 @cluster
+# slow (issue 31: the default suite's time): 27 s; test_sweep_takes_over_the_lease_of_a_killed_client stays in the default suite
+@pytest.mark.slow
 @pytest.mark.timeout(300)
 def test_a_killed_sweep_stays_on_record_and_its_lease_is_taken_over(tmp_path, dask_client):
     spec = tmp_path / "s.toml"  # 24 points: still running when the first batch is on disk

@@ -96,15 +96,23 @@ def _written(out: Path) -> set[str]:
 @pytest.mark.parametrize(
     "name",
     [
-        "01_seed_cases.py",
+        # (slow, issue 31: 13 s; test_01_seed_cases runs it in a kernel in the default suite)
+        pytest.param("01_seed_cases.py", marks=pytest.mark.slow),
         # 02 sweeps on a local Dask cluster: as a script this used to fail ("Nanny failed to start")
         "02_phase_diagram.py",
         pytest.param("03_speed_accuracy.py", marks=pytest.mark.slow),
     ],
 )
 def test_runs_as_a_script(name, tmp_path):
-    run_script(name, tmp_path)
+    proc = run_script(name, tmp_path)
     assert EXPECTED[name] <= _written(tmp_path)
+    # a script shows a figure as its path, not as IPython's repr of a display object
+    assert "<IPython.core.display" not in proc.stdout
+    if name == "02_phase_diagram.py":
+        # the store's table is its head and its length, not one printed line per point (252 for
+        # the demo's store)
+        assert "rows, the first 8 shown)" in proc.stdout
+        assert len(proc.stdout.splitlines()) < 150, len(proc.stdout.splitlines())
 
 
 def _pngs(out: Path) -> list[Path]:
@@ -116,6 +124,8 @@ def test_01_seed_cases(tmp_path):
     assert {p.name for p in _pngs(tmp_path)} == {"seed_a.png", "seed_b.png", "seed_c.png"}
 
 
+# slow (issue 31: 89 s on a loaded 2-core box); the default suite runs 02 as a script
+@pytest.mark.slow
 def test_02_phase_diagram(tmp_path):
     run_notebook("02_phase_diagram.py", tmp_path)
     names = {p.name for p in _pngs(tmp_path)}

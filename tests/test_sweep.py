@@ -313,6 +313,8 @@ def test_extend_sweep_appends_off_grid_points(tmp_path, dask_client):
 
 @cluster
 @pytest.mark.timeout(180)
+# slow (issue 31: the default suite's time): 76 s on a loaded 2-core box; test_interrupt_then_resume keeps an interrupted sweep and its resume in the default suite
+@pytest.mark.slow
 def test_cli_sigint_leaves_a_resumable_store(tmp_path, dask_client):
     # 48 points of ~0.2-1 s on one worker: still running when Ctrl-C arrives (sent as soon as the
     # first results are on disk)
