@@ -143,8 +143,10 @@ def plot_phase_diagram(
     near: float = 0.1,
     guduru=None,
     delta_max: float | None = None,
+    metadata: dict[str, str] | None = None,
 ) -> Path:
-    """Draw one panel per ``mu`` and save a PNG (see :func:`phase_figure` for the arguments).
+    """Draw one panel per ``mu`` and save a PNG (see :func:`phase_figure` for the arguments;
+    ``metadata``: text chunks written into the PNG, e.g. what it was drawn from).
 
     Returns
     -------
@@ -154,7 +156,7 @@ def plot_phase_diagram(
         model, mu_values, n_grid=n_grid, near=near, guduru=guduru, delta_max=delta_max
     )
     out = Path(out)
-    fig.savefig(out, dpi=dpi)
+    fig.savefig(out, dpi=dpi, metadata=metadata)
     plt.close(fig)
     return out
 
