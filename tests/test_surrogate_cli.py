@@ -169,9 +169,12 @@ def test_query_cli_corrupt_model_exits_2(tmp_path, capsys):
 def test_fit_cli_on_a_store_like_dataset(tmp_path, capsys, monkeypatch):
     """``ripple fit`` end to end, with ``open_store`` swapped for the toy Dataset."""
     import study.store
+    import study.store.schema
 
     ds = toy_dataset(toy_points(40), n_failed=2)
     monkeypatch.setattr(study.store, "open_store", lambda path, grid=None: ds)
+    # (and the fit's first look at the store, which refuses a path that is none)
+    monkeypatch.setattr(study.store.schema, "open_group", lambda path, mode="r": None)
     store = tmp_path / "toy.zarr"
     store.mkdir()
     out = tmp_path / "m.json"

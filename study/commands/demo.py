@@ -2,8 +2,8 @@
 
 A small built-in sweep over (xi1, xi2, mu) runs on a local Dask cluster (or ``--scheduler``), the
 physics-informed GP surrogate (Guduru's cycle as the prior, ``ripple fit --prior guduru``) is
-fitted to its store (its cross-validation report beside the plain GP's) and the phase diagram of
-ripple strengthening / weakening is drawn.
+fitted to its store (with its cross-validation report; ``ripple fit`` adds the plain GP's beside
+it) and the phase diagram of ripple strengthening / weakening is drawn.
 
 Running it again costs what changed: a store with no pending point starts no cluster, a model file
 whose digest (:mod:`study.surrogate.digest`: the store's points and the fit's settings) matches
@@ -19,6 +19,9 @@ import json
 from pathlib import Path
 
 HELP = "run the demo study: sweep -> Zarr store -> GP surrogate -> phase-diagram PNG"
+
+#: The demo's fit: ``ripple fit``'s defaults without the plain GPs' second cross-validation.
+DEMO_FIT = {"compare_plain": False}
 
 #: The PNG text key under which the phase diagram records what it was drawn from.
 FIGURE_KEY = "ripple-drawn-from"
@@ -103,9 +106,10 @@ def run(args: argparse.Namespace) -> int:
     from study.surrogate.digest import model_is_current
 
     model_path = out / "model.json"
-    # the default fit: the physics-informed surrogate wherever it applies (the demo's study is
-    # one); its report shows the plain GPs' k-fold scores beside it
-    if model_is_current(model_path, store):
+    # the default fit (the physics-informed surrogate wherever it applies; the demo's study is
+    # one) without the plain GPs' k-fold column beside its report: that second cross-validation
+    # was a third of the fit's time, and `ripple fit` still prints it
+    if model_is_current(model_path, store, **DEMO_FIT):
         from study.surrogate.quality import summary_line
 
         print(f"[2/3] GP surrogate: {model_path} is the fit of {store} as it is now (the same "
@@ -119,7 +123,7 @@ def run(args: argparse.Namespace) -> int:
         from study.surrogate import fit_store, format_report
 
         print(f"[2/3] GP surrogate <- {store}")
-        model = fit_store(store)
+        model = fit_store(store, **DEMO_FIT)
         model.save(model_path)
         print(format_report(model))
         print(f"model written to {model_path}")

@@ -20,6 +20,7 @@ __all__ = [
     "GUDURU",
     "GUDURU_HALO",
     "GUDURU_HOLDS",
+    "HALO",
     "KESARI",
     "LABEL_12_HIGH",
     "LABEL_12_LOW",
@@ -42,6 +43,8 @@ EQUILIBRIUM = "0.45"
 GUDURU = "goldenrod"
 #: Guduru's line over a coloured map: a white halo, so that it is not read as the BEM's black line.
 GUDURU_HALO = [patheffects.withStroke(linewidth=3.4, foreground="w")]
+#: A thin white halo for a line drawn over cells of its own hue (condition (13) over magma).
+HALO = [patheffects.withStroke(linewidth=2.8, foreground="w")]
 #: Kesari and Lew's envelope of Guduru's oscillating curve.
 KESARI = "tab:brown"
 #: Condition (12), the monotonicity limits of the gap (beta = -1 and beta = beta*).

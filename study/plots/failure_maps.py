@@ -31,7 +31,15 @@ from study.failure_maps import (
 )
 from study.phase import jump_curve, monotonicity_curve
 from study.plots._axes import cell_edges, figure_legend_entries, plain_log_ticks, plt
-from study.plots._style import COND12, COND13, GUDURU_HOLDS, LABEL_12_HIGH, LABEL_12_LOW, LABEL_13
+from study.plots._style import (
+    COND12,
+    COND13,
+    GUDURU_HOLDS,
+    HALO,
+    LABEL_12_HIGH,
+    LABEL_12_LOW,
+    LABEL_13,
+)
 
 __all__ = ["plot_analytic_map", "plot_refinement_map", "plot_surrogate_holdout"]
 
@@ -118,10 +126,11 @@ def plot_analytic_map(
             )
     xs = np.geomspace(e1[0], e1[-1], 300)
     for beta, ls, lab in ((-1.0, "-", LABEL_12_LOW), (BETA_STAR, "--", LABEL_12_HIGH)):
-        ax.plot(xs, monotonicity_curve(xs, beta), color=COND12, lw=1.6, ls=ls, label=lab)
+        ax.plot(xs, monotonicity_curve(xs, beta), color=COND12, lw=1.6, ls=ls, label=lab,
+                path_effects=HALO)  # fmt: skip
     j = jump_curve(xs)
-    ax.plot(xs, j, color=COND13, lw=1.6, ls="-.", label=LABEL_13)
-    ax.plot(xs, -j, color=COND13, lw=1.6, ls="-.")
+    ax.plot(xs, j, color=COND13, lw=1.6, ls="-.", label=LABEL_13, path_effects=HALO)
+    ax.plot(xs, -j, color=COND13, lw=1.6, ls="-.", path_effects=HALO)
     ax.set_xscale("log")
     ax.set_xlim(e1[0], e1[-1])
     ax.set_ylim(e2[0], e2[-1])
