@@ -28,6 +28,14 @@ FIGURE_KEY = "ripple-drawn-from"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``ripple demo``: ``--out``, ``--preset``, the cluster's.
+
+    Examples
+    --------
+    >>> from study.cli import build_parser
+    >>> build_parser(["demo"]).parse_args(["demo", "--preset", "tiny", "--workers", "1"]).workers
+    1
+    """
     parser.add_argument("--out", default="ripple-demo", help="output folder (default ripple-demo)")
     parser.add_argument("--preset", default="demo", help="built-in sweep (default demo)")
     parser.add_argument("--workers", type=int, default=None, help="local worker processes")
@@ -81,6 +89,19 @@ def figure_is_current(png: Path, tag: str) -> bool:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Sweep the preset, fit the surrogate and draw its phase diagram under ``--out``; the exit
+    status.
+
+    Examples
+    --------
+    An unknown preset is refused before the sweep starts (the reason on stderr):
+
+    >>> import tempfile
+    >>> from study.cli import main
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     main(["demo", "--out", tmp, "--preset", "no-such-preset"])
+    2
+    """
     from study.spec import load_preset
 
     out = Path(args.out)

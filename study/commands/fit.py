@@ -11,6 +11,15 @@ HELP = "fit the GP surrogate (F_c, W_d, regime) to a sweep store and write one J
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``ripple fit``: the store, ``--out``, the folds, restarts and seed, the
+    prior, the stiffness.
+
+    Examples
+    --------
+    >>> from study.cli import build_parser
+    >>> build_parser(["fit"]).parse_args(["fit", "--store", "s.zarr", "--out", "m.json", "--folds", "0"]).folds
+    0
+    """
     parser.add_argument("--store", required=True, help="sweep store (Zarr) to fit")
     parser.add_argument("--out", required=True, help="model file to write (JSON; overwritten)")
     parser.add_argument("--folds", type=int, default=5, help="k of the k-fold validation; 0 skips")
@@ -48,14 +57,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from study.store.schema import open_group
+    """Fit the surrogate to the store, write the model file and print its report; the exit status.
 
-    # a path that is no study store fails here, in a second, not after the surrogate's libraries
-    # have loaded (scikit-learn: most of 10 s on a loaded machine)
-    open_group(args.store)
-    from study.surrogate import fit_store, format_report
-    from study.surrogate.quality import summary_line
-
+    Examples
+    --------
+    >>> from study.cli import main
+    >>> main(["fit", "--store", "s.zarr", "--out", "m.json", "--folds", "1"])  # 1 fold cannot validate
+    2
+    """
     out = Path(args.out)
     if args.force:
         sys.stderr.write(
@@ -65,6 +74,14 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--folds = {args.folds} must be 0 (skip) or >= 2")
     if args.restarts < 0:
         raise ValueError(f"--restarts = {args.restarts} must be >= 0")
+    from study.store.schema import open_group
+
+    # a path that is no study store fails here, in a second, not after the surrogate's libraries
+    # have loaded (scikit-learn: most of 10 s on a loaded machine)
+    open_group(args.store)
+    from study.surrogate import fit_store, format_report
+    from study.surrogate.quality import summary_line
+
     where = {
         k: v
         for k, v in (("stiffness", args.stiffness), ("delta_max", args.delta_max))

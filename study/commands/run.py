@@ -6,19 +6,21 @@ import argparse
 import math
 
 from solver.params import RANGES, Scene
-from study.commands._point import (
-    add_solver_arguments,
-    add_surface_arguments,
-    emit,
-    progress_bar,
-    settings_from_args,
-    surface_scene,
-)
+from study.commands._point import add_solver_arguments, add_surface_arguments, solve_and_emit
 
 HELP = "run the BEM approach-retraction cycle for one scene"
 
 
 def add_arguments(p) -> None:
+    """The options of ``ripple run``: the scene (xi's or a's), ``--pressure-at``, the solver's and
+    the surface's.
+
+    Examples
+    --------
+    >>> from study.cli import build_parser
+    >>> build_parser(["run"]).parse_args(["run", "--xi1", "4", "--xi2", "0.05", "--mu", "1", "--pressure-at", "2", "3"]).pressure_at
+    [2.0, 3.0]
+    """
     g = p.add_argument_group("scene (either xi1 and xi2, or a1, a2 and a3)")
     g.add_argument("--xi1", type=float)
     g.add_argument("--xi2", type=float)
@@ -54,6 +56,14 @@ def beyond_solver(xi1: float, xi2: float, mu: float) -> str:
 
 
 def scene_from_args(args) -> Scene:
+    """The scene of the arguments: ``--xi1 --xi2`` or ``--a1 --a2 --a3`` (not a mix), and ``--mu``.
+
+    Examples
+    --------
+    >>> from study.cli import build_parser
+    >>> scene_from_args(build_parser(["run"]).parse_args(["run", "--xi1", "4", "--xi2", "0.05", "--mu", "1"])).xi1
+    4.0
+    """
     if args.mu is not None and math.isfinite(args.mu) and args.mu > RANGES["mu"][1]:
         ripple = scene_from_args(argparse.Namespace(**{**vars(args), "mu": 1.0}))
         raise ValueError(beyond_solver(ripple.xi1, ripple.xi2, args.mu))
@@ -71,14 +81,13 @@ def scene_from_args(args) -> Scene:
 
 
 def run(args) -> int:
-    from solver.run import run_point  # (the solver's libraries load when it runs, not to parse)
+    """Run the scene through the BEM and print the result; the exit status.
 
-    scene = surface_scene(scene_from_args(args), args)
-    update, close = progress_bar()
-    try:
-        result = run_point(
-            scene, settings_from_args(args, tuple(args.pressure_at)), progress=update
-        )
-    finally:
-        close()
-    return emit(result, args)
+    Examples
+    --------
+    >>> from study.cli import main
+    >>> main(["run", "--xi1", "4", "--xi2", "0.05", "--mu", "1", "--refine", "0.35", "--json"])  # doctest: +ELLIPSIS
+    {"xi1": 4.0, "xi2": 0.05, "mu": 1.0, ...}
+    0
+    """
+    return solve_and_emit(scene_from_args(args), args, tuple(args.pressure_at))

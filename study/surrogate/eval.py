@@ -21,7 +21,9 @@ physics prior's mean, :mod:`study.surrogate.prior`; version 4 a fourth input, ``
 the study's preload varies: one more column of ``u`` and of ``X_train``, nothing else changes).  The inverse
 target transforms are the table of :mod:`study.surrogate.transforms` and the smooth-sphere
 reference the rule of :mod:`study.smooth_reference`, both numpy only, the same ones the fit uses;
-importing this module imports neither scikit-learn nor scipy.
+importing this module imports neither scikit-learn nor scipy.  The kernel tree ``k`` is evaluated
+in :mod:`study.surrogate.eval_kernels`, a file read and checked in :mod:`study.surrogate.eval_check`
+(their functions importable from here as well).
 
 Units contract: inputs ``xi1``, ``xi2``, ``mu`` are dimensionless (Guduru units), ``delta_max``
 (the optional fourth) in c_r^2 / R; the pull-off
@@ -47,7 +49,17 @@ import numpy as np
 
 from study import smooth_reference
 from study.surrogate import prior, transforms
-from study.surrogate.inputs import BOX_TOL, input_names, query_inputs
+from study.surrogate.eval_check import (
+    READABLE_VERSIONS,
+    SCHEMA_NAME,
+    SCHEMA_VERSION,
+    check,
+    load,
+    read_checked,
+    read_model_file,
+)
+from study.surrogate.eval_kernels import factor, kernel_auto, kernel_cross, kernel_diag
+from study.surrogate.inputs import BOX_TOL, query_inputs
 
 __all__ = [
     "BOX_TOL",
@@ -69,6 +81,7 @@ __all__ = [
     "mean",
     "outside_box",
     "predict",
+    "read_checked",
     "read_model_file",
     "records",
     "smooth_pull_off",
@@ -78,20 +91,6 @@ __all__ = [
 
 #: Two-sided 95% normal quantile (Phi^-1(0.975)); the intervals are m -/+ Z95 sigma.
 Z95 = 1.959963984540054
-#: The model file's schema name and the format versions this reader (and study.surrogate.io)
-#: reads; the writer's version is SCHEMA_VERSION below (re-exported by study.surrogate.io).
-SCHEMA_NAME = "ripple-adhesion-surrogate"
-#: Version 3 adds the physics prior: ``latent mean = GP mean + prior.prior_mean`` (docs, "Prior").
-#: Version 4 allows a fourth input, ``delta_max`` (docs, "Inputs"), and a file without the W_d GP
-#: (a study under load control, W_d null).
-READABLE_VERSIONS = (1, 2, 3, 4)
-#: Version 2 added the ``LinearFactor`` kernel class and ``normalize_y = "scale"`` (the regime GP's
-#: smooth-sphere limit); version 1 files are a subset of version 2 and are still read.  Version 3
-#: added the physics prior (``prior`` and ``targets.<name>.prior``, :mod:`study.surrogate.prior`);
-#: a version-3 file without them means what a version-2 file meant.  Version 4 allows a fourth
-#: input, ``delta_max`` (a study whose preload varies); a version-4 file with three inputs means
-#: what a version-3 file meant; a version-4 file may also have no W_d GP (``OPTIONAL_TARGET``).
-SCHEMA_VERSION = 4
 #: The keys of one prediction (one answer line of ``ripple query``), in their order; ``outside``
 #: (the names of the inputs outside the training box) comes last.
 OUTPUT_KEYS = (
@@ -117,14 +116,28 @@ OUTPUT_KEYS = (
 
 
 def load_json(path: str | Path) -> dict:
-    """Read a model file as a plain dict (no validation beyond JSON syntax)."""
+    """Read a model file as a plain dict (no validation beyond JSON syntax).
+
+    Examples
+    --------
+    >>> load_json("no-such-model.json")
+    Traceback (most recent call last):
+    FileNotFoundError: [Errno 2] No such file or directory: 'no-such-model.json'
+    """
     with open(path, encoding="utf-8") as fh:
         return json.load(fh)
 
 
 def to_unit_cube(model: dict, xi1, xi2, mu, *more) -> np.ndarray:
     """Map raw inputs (``xi1, xi2, mu`` and, for a model with a fourth input, ``delta_max``) to
-    the unit cube of the training box; returns an ``(n, n_inputs)`` array."""
+    the unit cube of the training box; returns an ``(n, n_inputs)`` array.
+
+    Examples
+    --------
+    >>> box = [{"name": n, "transform": "linear", "lo": 0.0, "hi": 2.0, "scale": 2.0} for n in ("xi1", "xi2", "mu")]
+    >>> to_unit_cube({"inputs": box}, 1.0, [0.0, 2.0], 2.0).tolist()
+    [[0.5, 0.0, 1.0], [0.5, 1.0, 1.0]]
+    """
     vals = (xi1, xi2, mu, *more)
     if len(vals) != len(model["inputs"]):
         names = ", ".join(s["name"] for s in model["inputs"])
@@ -137,54 +150,18 @@ def to_unit_cube(model: dict, xi1, xi2, mu, *more) -> np.ndarray:
     return np.stack(u, axis=1)
 
 
-def _matern_or_rbf(node: dict, u: np.ndarray, U: np.ndarray) -> np.ndarray:
-    ls = np.broadcast_to(np.asarray(node["length_scale"], dtype=float), (u.shape[1],))
-    # Scaled Euclidean distance, the same for every stationary kernel in the whitelist; summed one
-    # input at a time so that memory stays (queries x training points).
-    d2 = np.zeros((len(u), len(U)))
-    for j in range(u.shape[1]):
-        d2 += ((u[:, j, None] - U[None, :, j]) / ls[j]) ** 2
-    d = np.sqrt(d2)
-    if node["class"] == "RBF":
-        return np.exp(-0.5 * d**2)
-    nu = float(node["nu"])
-    if nu == 0.5:
-        return np.exp(-d)
-    if nu == 1.5:
-        a = math.sqrt(3.0) * d
-        return (1.0 + a) * np.exp(-a)
-    if nu == 2.5:
-        a = math.sqrt(5.0) * d
-        return (1.0 + a + a**2 / 3.0) * np.exp(-a)
-    if math.isinf(nu):
-        return np.exp(-0.5 * d**2)
-    raise ValueError(f"Matern nu = {nu} is not supported by the reference evaluator")
-
-
-def kernel_cross(node: dict, u: np.ndarray, U: np.ndarray) -> np.ndarray:
-    """Cross-covariance ``k(u, U)`` of the stored kernel tree, shape ``(len(u), len(U))``."""
-    cls = node["class"]
-    if cls == "Sum":
-        return kernel_cross(node["k1"], u, U) + kernel_cross(node["k2"], u, U)
-    if cls == "Product":
-        return kernel_cross(node["k1"], u, U) * kernel_cross(node["k2"], u, U)
-    if cls == "ConstantKernel":
-        return np.full((len(u), len(U)), float(node["constant_value"]))
-    if cls == "WhiteKernel":
-        # White noise is uncorrelated between a query and the training points: it adds nothing to
-        # the cross-covariance (scikit-learn's convention for k(X, Y) with Y given).
-        return np.zeros((len(u), len(U)))
-    if cls in ("Matern", "RBF"):
-        return _matern_or_rbf(node, u, U)
-    if cls == "LinearFactor":
-        # (u_d - zero)(U_d - zero): the regime GP's factor that vanishes at xi2 = 0 (version 2)
-        d, z = int(node["dim"]), float(node["zero"])
-        return np.outer(u[:, d] - z, U[:, d] - z)
-    raise ValueError(f"kernel class {cls!r} is not in the whitelist")
-
-
 def latent_mean(model: dict, target: str, u: np.ndarray) -> np.ndarray:
-    """Posterior mean of one target's GP in its transformed space at unit-cube inputs ``u``."""
+    """Posterior mean of one target's GP in its transformed space at unit-cube inputs ``u``.
+
+    Examples
+    --------
+    One RBF GP on two training points: at the first, ``k(u, U) = (1, e^-1.5)``, so the mean
+    is ``y_std * alpha_0 + y_mean`` for ``alpha = (1, 0)``:
+
+    >>> gp = {"kernel": {"class": "RBF", "length_scale": 1.0}, "alpha_": [1.0, 0.0], "y_mean": 0.5, "y_std": 2.0}
+    >>> latent_mean({"X_train": [[0, 0, 0], [1, 1, 1]], "targets": {"s": gp}}, "s", np.zeros((1, 3)))
+    array([2.5])
+    """
     gp = model["targets"][target]
     U = np.asarray(model["X_train"], dtype=float)
     k = kernel_cross(gp["kernel"], u, U)
@@ -194,7 +171,13 @@ def latent_mean(model: dict, target: str, u: np.ndarray) -> np.ndarray:
 
 def smooth_pull_off(model: dict, mu) -> np.ndarray:
     """Smooth-sphere pull-off force from ``smooth_table``: linear in (ln mu, ln F), the node's value
-    at a node, clamped at the ends (the one rule of :mod:`study.smooth_reference`, numpy only)."""
+    at a node, clamped at the ends (the one rule of :mod:`study.smooth_reference`, numpy only).
+
+    Examples
+    --------
+    >>> smooth_pull_off({"smooth_table": {"mu": [1.0, 4.0], "pull_off_force": [0.5, 0.8]}}, 4.0)
+    array(0.8)
+    """
     tab = model["smooth_table"]
     return smooth_reference.pull_off_force(tab["mu"], tab["pull_off_force"], mu, outside="clamp")
 
@@ -205,6 +188,17 @@ def mean(model: dict, xi1, xi2, mu, *more) -> dict[str, np.ndarray]:
 
     ``pull_off_force`` and ``dissipated_energy`` are the back-transformed latent means (the
     medians of the predictive distributions, since both transforms are monotonic).
+
+    Examples
+    --------
+    A model fitted on 8 points (see :func:`study.surrogate.fit_arrays`) reproduces its
+    training force to the GP's noise (the fit's white-noise floor):
+
+    >>> from study.surrogate import fit_arrays
+    >>> X = np.array([[x1, x2, 1.5] for x1 in (2.0, 8.0) for x2 in (-0.2, -0.1, 0.1, 0.2)])
+    >>> fit = fit_arrays(X, 0.6 + X[:, 1], 0.01 + X[:, 1] ** 2, {"mu": [1.0, 2.0], "pull_off_force": [0.55, 0.62]}, n_restarts=0, cv_folds=0)
+    >>> bool(abs(mean(fit.to_json(), 2.0, 0.1, 1.5)["pull_off_force"][0] - 0.7) < 0.01)
+    True
     """
     u = to_unit_cube(model, xi1, xi2, mu, *more)
     out = {}
@@ -219,72 +213,20 @@ def mean(model: dict, xi1, xi2, mu, *more) -> dict[str, np.ndarray]:
 # --- the full prediction: standard deviations, intervals, probabilities, the box ------------------
 
 
-def kernel_auto(node: dict, U: np.ndarray) -> np.ndarray:
-    """Training covariance ``K(U, U)`` of the stored kernel tree, white noise on its diagonal."""
-    cls = node["class"]
-    if cls == "Sum":
-        return kernel_auto(node["k1"], U) + kernel_auto(node["k2"], U)
-    if cls == "Product":
-        return kernel_auto(node["k1"], U) * kernel_auto(node["k2"], U)
-    if cls == "WhiteKernel":
-        # k(X) of a white-noise kernel is noise_level * I: it counts between a training point and
-        # itself (the training covariance, the prior variance), never across points.
-        return float(node["noise_level"]) * np.eye(len(U))
-    return kernel_cross(node, U, U)
-
-
-def kernel_diag(node: dict, u: np.ndarray) -> np.ndarray:
-    """Prior variances ``k(u_i, u_i)`` (white noise included), shape ``(len(u),)``."""
-    cls = node["class"]
-    if cls == "Sum":
-        return kernel_diag(node["k1"], u) + kernel_diag(node["k2"], u)
-    if cls == "Product":
-        return kernel_diag(node["k1"], u) * kernel_diag(node["k2"], u)
-    if cls == "ConstantKernel":
-        return np.full(len(u), float(node["constant_value"]))
-    if cls == "WhiteKernel":
-        return np.full(len(u), float(node["noise_level"]))
-    if cls in ("Matern", "RBF"):
-        _matern_or_rbf(node, u[:1], u[:1])  # rejects an unsupported nu like kernel_cross
-        return np.ones(len(u))
-    if cls == "LinearFactor":
-        d, z = int(node["dim"]), float(node["zero"])
-        return (u[:, d] - z) ** 2
-    raise ValueError(f"kernel class {cls!r} is not in the whitelist")
-
-
-def _cholesky(model: dict, target: str) -> np.ndarray:
-    gp = model["targets"][target]
-    U = np.asarray(model["X_train"], dtype=float)
-    K = kernel_auto(gp["kernel"], U)
-    K[np.diag_indices_from(K)] += float(gp.get("nugget", 1e-10))
-    try:
-        return np.linalg.cholesky(K)
-    except np.linalg.LinAlgError:
-        raise ValueError(
-            f"targets.{target}: training covariance is not positive definite"
-        ) from None
-
-
-def _factor(model: dict, target: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """``(U, alpha, L, L^-1)`` of one target as arrays, made once per model dict (cached under
-    ``_L``): a query then costs products only, no O(n^3) solve and no list conversion."""
-    cache = model.setdefault("_L", {})
-    if target not in cache:
-        L = _cholesky(model, target)
-        cache[target] = (
-            np.asarray(model["X_train"], dtype=float),
-            np.asarray(model["targets"][target]["alpha_"], dtype=float),
-            L,
-            np.linalg.solve(L, np.eye(len(L))),
-        )
-    return cache[target]
-
-
 def latent(model: dict, target: str, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Posterior mean and standard deviation of one target's GP in its transformed space."""
+    """Posterior mean and standard deviation of one target's GP in its transformed space.
+
+    Examples
+    --------
+    At a training point of a noise-free GP the posterior std is zero (round-off aside):
+
+    >>> gp = {"kernel": {"class": "RBF", "length_scale": 1.0}, "alpha_": [1.0, 0.0], "y_mean": 0.0, "y_std": 1.0}
+    >>> m, sd = latent({"X_train": [[0, 0, 0], [1, 1, 1]], "targets": {"s": gp}}, "s", np.zeros((1, 3)))
+    >>> float(m[0]), bool(sd[0] < 1e-4)
+    (1.0, True)
+    """
     gp = model["targets"][target]
-    U, alpha, _, L_inv = _factor(model, target)
+    U, alpha, _, L_inv = factor(model, target)
     k = kernel_cross(gp["kernel"], u, U)
     m = gp["y_std"] * (k @ alpha) + gp["y_mean"] + prior.prior_mean(model, target, u)
     v = L_inv @ k.T  # L v = k(U, u), L lower triangular
@@ -294,7 +236,14 @@ def latent(model: dict, target: str, u: np.ndarray) -> tuple[np.ndarray, np.ndar
 
 
 def outside_box(model: dict, u: np.ndarray) -> dict[str, np.ndarray]:
-    """Per input, True where ``u < -BOX_TOL`` or ``u > (hi - lo) / scale + BOX_TOL``."""
+    """Per input, True where ``u < -BOX_TOL`` or ``u > (hi - lo) / scale + BOX_TOL``.
+
+    Examples
+    --------
+    >>> box = [{"name": n, "transform": "linear", "lo": 0.0, "hi": 2.0, "scale": 2.0} for n in ("xi1", "xi2", "mu")]
+    >>> outside_box({"inputs": box}, np.array([[0.5, 1.2, 0.0]]))["xi2"].tolist()
+    [True]
+    """
     out = {}
     for j, spec in enumerate(model["inputs"]):
         u_max = (float(spec["hi"]) - float(spec["lo"])) / float(spec["scale"])
@@ -309,7 +258,14 @@ def _phi(x: np.ndarray) -> np.ndarray:
 
 def study_delta_max(model: dict) -> float | None:
     """The single ``delta_max`` a model without that input was fitted at (``fit_options``, or the
-    prior's), None where it is an input or the file does not record it."""
+    prior's), None where it is an input or the file does not record it.
+
+    Examples
+    --------
+    >>> model = {"inputs": [{"name": "xi1"}], "fit_options": {"delta_max": 1.5}}
+    >>> study_delta_max(model)
+    1.5
+    """
     if any(s["name"] == "delta_max" for s in model["inputs"]):
         return None
     v = (model.get("fit_options") or {}).get("delta_max")
@@ -347,6 +303,19 @@ def predict(model: dict, xi1, xi2, mu, delta_max=None) -> dict[str, np.ndarray]:
     ------
     ValueError
         If an input is not finite, or <= 0 where the model maps it by log10.
+
+    Examples
+    --------
+    The whole answer of one query (keys :data:`OUTPUT_KEYS`), here from a model fitted on 8 points:
+
+    >>> from study.surrogate import fit_arrays
+    >>> X = np.array([[x1, x2, 1.5] for x1 in (2.0, 8.0) for x2 in (-0.2, -0.1, 0.1, 0.2)])
+    >>> model = check(fit_arrays(X, 0.6 + X[:, 1], 0.01 + X[:, 1] ** 2, {"mu": [1.0, 2.0], "pull_off_force": [0.55, 0.62]}, n_restarts=0, cv_folds=0).to_json())
+    >>> out = predict(model, 5.0, 0.15, 1.5)
+    >>> bool(out["pull_off_force_lo95"][0] < out["pull_off_force"][0] < out["pull_off_force_hi95"][0])
+    True
+    >>> out["extrapolated"].tolist(), predict(model, 50.0, 0.15, 1.5)["outside_xi1"].tolist()
+    ([False], [True])
     """
     cols, dm = _inputs(model, xi1, xi2, mu, delta_max)
     x1, x2, m3 = cols[:3]
@@ -383,7 +352,15 @@ def predict(model: dict, xi1, xi2, mu, delta_max=None) -> dict[str, np.ndarray]:
 
 def records(pred: dict[str, np.ndarray]) -> list[dict]:
     """One dict per point of :func:`predict`, keys in :data:`OUTPUT_KEYS` order (the W_d keys
-    NaN for a model without a W_d GP: :func:`json_ready` makes them null)."""
+    NaN for a model without a W_d GP: :func:`json_ready` makes them null).
+
+    Examples
+    --------
+    >>> pred = {k: np.array([0.0]) for k in OUTPUT_KEYS[:-2]}
+    >>> pred |= {"extrapolated": np.array([True]), "outside_xi1": np.array([True])}
+    >>> records(pred)[0]["outside"]
+    ['xi1']
+    """
     names = [k[len("outside_") :] for k in pred if k.startswith("outside_")]
     keys = list(OUTPUT_KEYS[:-2])
     if "delta_max" in pred:
@@ -399,7 +376,13 @@ def records(pred: dict[str, np.ndarray]) -> list[dict]:
 
 def json_ready(rec: dict) -> dict:
     """``rec`` with its W_d numbers (``dissipated_energy*``) None (JSON null) where NaN: a model
-    without a W_d GP answers W_d null.  Any other NaN stays (and a strict JSON writer refuses it)."""
+    without a W_d GP answers W_d null.  Any other NaN stays (and a strict JSON writer refuses it).
+
+    Examples
+    --------
+    >>> json_ready({"dissipated_energy": float("nan"), "s": 0.1})
+    {'dissipated_energy': None, 's': 0.1}
+    """
     return {
         k: None
         if k.startswith("dissipated_energy") and isinstance(v, float) and math.isnan(v)
@@ -408,158 +391,14 @@ def json_ready(rec: dict) -> dict:
     }
 
 
-# --- a checked model: what a loader must refuse ---------------------------------------------------
-
-
-def _where(cond: bool, msg: str) -> None:
-    if not cond:
-        raise ValueError(msg)
-
-
-def check(model: dict) -> dict:
-    """Refuse a model dict a reader of versions 1 to 4 must not evaluate; return it factored.
-
-    Checks the schema name and version, the three inputs (four from version 4), the shapes, the transform kinds, the
-    kernel classes, and (as :func:`study.surrogate.load` does) that the stored ``alpha_``,
-    ``y_mean`` and ``y_std`` are those the stored kernel and training data give.
-
-    Raises
-    ------
-    ValueError
-        One line naming what is wrong.
-    """
-    _where(isinstance(model, dict), "not a surrogate model (top level is not an object)")
-    schema = model.get("schema")
-    _where(isinstance(schema, dict), "missing 'schema' in the top level")
-    name, version = schema.get("name"), schema.get("version")
-    _where(name == SCHEMA_NAME, f"schema name is {name!r}, expected {SCHEMA_NAME!r}")
-    _where(
-        not isinstance(version, bool) and version in READABLE_VERSIONS,
-        f"schema version {version!r} is not supported (this code reads versions "
-        f"{', '.join(map(str, READABLE_VERSIONS))}); refit the model or use a matching "
-        "ripple-adhesion",
-    )
-    for key in ("inputs", "X_train", "targets", "smooth_table"):
-        _where(key in model, f"missing '{key}' in the top level")
-    inputs = model["inputs"]
-    n_in = len(inputs) if isinstance(inputs, list) else 0
-    _where(
-        n_in == 3 or (n_in == 4 and version >= 4),
-        "expected 3 inputs (4, with delta_max, from version 4)",
-    )
-    for i, (spec, want) in enumerate(zip(inputs, input_names(n_in), strict=True)):
-        _where(isinstance(spec, dict), f"inputs[{i}] is not an object")
-        for key in ("name", "transform", "lo", "hi", "scale"):
-            _where(key in spec, f"missing '{key}' in inputs[{i}]")
-        _where(
-            spec["name"] == want and spec["transform"] in ("log10", "linear"),
-            f"inputs[{i}] = {spec['name']!r}/{spec['transform']!r}; expected {want!r} log10|linear",
-        )
-        lo, hi, sc = (float(spec[k]) for k in ("lo", "hi", "scale"))
-        _where(
-            math.isfinite(lo) and math.isfinite(hi) and hi >= lo and sc > 0,
-            f"inputs[{i}] bounds lo={lo}, hi={hi}, scale={sc} are not a finite interval",
-        )
-    try:
-        U = np.asarray(model["X_train"], dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError("X_train is not a numeric array") from None
-    _where(
-        U.ndim == 2 and U.shape[1] == n_in and np.all(np.isfinite(U)),
-        f"X_train must be (n, {n_in})",
-    )
-    for tname in ("log_pull_off_force", "asinh_dissipated_energy", "s"):
-        if tname == "asinh_dissipated_energy" and version >= 4 and tname not in model["targets"]:
-            continue  # version 4: a study without W_d (load control) has no W_d GP
-        _where(tname in model["targets"], f"missing '{tname}' in targets")
-        gp = model["targets"][tname]
-        for key in ("output", "transform", "kernel", "y_mean", "y_std", "y_train", "alpha_"):
-            _where(key in gp, f"missing '{key}' in targets.{tname}")
-        y = np.asarray(gp["y_train"], dtype=float)
-        a = np.asarray(gp["alpha_"], dtype=float)
-        _where(
-            y.shape == a.shape == (len(U),) and np.all(np.isfinite(y)) and np.all(np.isfinite(a)),
-            f"targets.{tname}: y_train ({y.size}) / alpha_ ({a.size}) do not match "
-            f"X_train ({len(U)} rows)",
-        )
-        transforms.inverse(gp["transform"], np.zeros(1))  # unknown kind: ValueError
-        norm = gp.get("normalize_y", True)
-        _where(
-            norm is True or norm == "scale",
-            f"targets.{tname}.normalize_y = {norm!r} must be true or 'scale'",
-        )
-        # The normalisation and the weights the data give (scikit-learn's normalize_y: the mean
-        # and the population std, a std of exactly 0 taken as 1, as scikit-learn does for one
-        # target; "scale": no mean, the RMS, one below 10 eps taken as 1).
-        eps10 = 10.0 * np.finfo(float).eps
-        if norm is True:
-            ref_mean, ref_std = float(np.mean(y)), float(np.std(y))
-            ref_std = ref_std if ref_std > 0.0 else 1.0
-        else:
-            ref_mean, ref_std = 0.0, float(np.sqrt(np.mean(y**2)))
-            ref_std = ref_std if ref_std > eps10 else 1.0
-        y_mean, y_std = float(gp["y_mean"]), float(gp["y_std"])
-        L_inv = _factor(model, tname)[3]
-        refit = L_inv.T @ (L_inv @ ((y - ref_mean) / ref_std))
-        K = kernel_auto(gp["kernel"], U)
-        m_stored, m_refit = K @ a, K @ refit
-        _where(
-            np.max(np.abs(m_stored - m_refit)) <= 1e-6 * max(1.0, np.max(np.abs(m_refit)))
-            and abs(y_mean - ref_mean) <= 1e-9 * max(1.0, abs(y_mean))
-            and abs(y_std - ref_std) <= 1e-9 * max(1.0, y_std),
-            f"targets.{tname}: stored alpha_/y normalisation are inconsistent with X_train, "
-            "y_train and the kernel (file edited or corrupted)",
-        )
-    prior.check(model)  # version 3: the prior's tables and coefficients
-    st = model["smooth_table"]
-    _where(
-        isinstance(st, dict) and "mu" in st and "pull_off_force" in st,
-        "missing 'mu' or 'pull_off_force' in smooth_table",
-    )
-    return model
-
-
-def read_model_file(path: str | Path) -> dict:
-    """The JSON object of a model file, unchecked; errors name the file (one line).
-
-    Raises
-    ------
-    FileNotFoundError
-        If the file does not exist.
-    ValueError
-        If it is not JSON or its top level is not an object.
-    """
-    path = Path(path)
-    if not path.exists():
-        raise FileNotFoundError(f"model file {path} does not exist")
-    try:
-        obj = json.loads(path.read_text(encoding="utf-8"))
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise ValueError(f"{path}: not a valid JSON model file ({exc})") from None
-    if not isinstance(obj, dict):
-        raise ValueError(f"{path}: not a surrogate model (top level is not an object)")
-    return obj
-
-
-def load(path: str | Path) -> dict:
-    """Read, :func:`check` and factor a model file; errors name the file (one line).
-
-    Raises
-    ------
-    FileNotFoundError
-        If the file does not exist.
-    ValueError
-        If it is not a JSON object or :func:`check` refuses it.
-    """
-    obj = read_model_file(path)
-    try:
-        return check(obj)
-    except (ValueError, TypeError, KeyError, AttributeError, IndexError) as exc:
-        raise ValueError(f"{path}: {exc}") from None
-
-
 def bounds(model: dict) -> dict[str, tuple[float, float]]:
-    """The training box in original units, ``{name: (lo, hi)}``."""
+    """The training box in original units, ``{name: (lo, hi)}``.
+
+    Examples
+    --------
+    >>> bounds({"inputs": [{"name": "xi1", "transform": "log10", "lo": 0.0, "hi": 1.0}]})
+    {'xi1': (1.0, 10.0)}
+    """
     out = {}
     for spec in model["inputs"]:
         lo, hi = float(spec["lo"]), float(spec["hi"])

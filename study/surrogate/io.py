@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from study.surrogate.eval import READABLE_VERSIONS, SCHEMA_NAME, SCHEMA_VERSION, read_model_file
+from study.surrogate.eval import READABLE_VERSIONS, SCHEMA_NAME, SCHEMA_VERSION, read_checked
 from study.surrogate.gpr import gp_normalisation, make_gpr
 from study.surrogate.inputs import InputSpec, input_names
 from study.surrogate.kernels import kernel_from_spec
@@ -53,7 +53,14 @@ def _req(d: Mapping, key: str, where: str):
 
 
 def from_json(obj: Mapping) -> Surrogate:
-    """Rebuild a :class:`Surrogate` from the JSON object (see :func:`load`)."""
+    """Rebuild a :class:`Surrogate` from the JSON object (see :func:`load`).
+
+    Examples
+    --------
+    >>> from_json({"schema": {"name": "another-format", "version": 1}})
+    Traceback (most recent call last):
+    ValueError: schema name is 'another-format', expected 'ripple-adhesion-surrogate'
+    """
     schema = _req(obj, "schema", "the top level")
     name, version = schema.get("name"), schema.get("version")
     if name != SCHEMA_NAME:
@@ -165,9 +172,16 @@ def load(path: str | Path) -> Surrogate:
     ValueError
         If the file is not valid JSON, has another schema name or version, or is inconsistent;
         the message names the file and what is wrong.
+
+    Examples
+    --------
+    A round trip is :func:`study.surrogate.save`'s example; a file that is not an object:
+
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     _ = (Path(tmp) / "list.json").write_text("[]")
+    ...     load(Path(tmp) / "list.json")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ValueError: .../list.json: not a surrogate model (top level is not an object)
     """
-    obj = read_model_file(path)
-    try:
-        return from_json(obj)
-    except (ValueError, TypeError, KeyError, AttributeError, IndexError) as exc:
-        raise ValueError(f"{path}: {exc}") from None
+    return read_checked(path, from_json)
