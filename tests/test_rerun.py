@@ -68,7 +68,8 @@ def test_a_model_is_current_until_its_store_or_settings_change(toy_store, tmp_pa
     obj = json.loads(model_path.read_text())
     obj["fit_options"].pop("fit_digest")
     model_path.write_text(json.dumps(obj))
-    assert stored_digest(model_path) is None and not model_is_current(model_path, store)
+    assert stored_digest(model_path) is None
+    assert not model_is_current(model_path, store, **SETTINGS)
 
 
 def test_a_phase_diagram_records_what_it_was_drawn_from(toy_store, tmp_path):

@@ -20,8 +20,9 @@ from pathlib import Path
 
 HELP = "run the demo study: sweep -> Zarr store -> GP surrogate -> phase-diagram PNG"
 
-#: The demo's fit: ``ripple fit``'s defaults without the plain GPs' second cross-validation.
-DEMO_FIT = {"compare_plain": False}
+#: The demo's fit: ``ripple fit``'s (``--prior auto``) without the plain GPs' second
+#: cross-validation.
+DEMO_FIT = {"prior": "auto", "compare_plain": False}
 
 #: The PNG text key under which the phase diagram records what it was drawn from.
 FIGURE_KEY = "ripple-drawn-from"

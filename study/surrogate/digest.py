@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["fit_digest", "model_is_current", "stored_digest"]
+__all__ = ["fit_digest", "fit_settings", "model_is_current", "stored_digest"]
 
 
 def _column_bytes(values: np.ndarray) -> bytes:
@@ -81,6 +81,12 @@ def fit_digest(ds, settings: Mapping[str, Any]) -> str:
     return h.hexdigest()
 
 
+def fit_settings(where: Mapping[str, float] | None, prior, kwargs: Mapping[str, Any]) -> dict:
+    """The settings of one :func:`study.surrogate.fit_store` call as the digest takes them:
+    ``where`` and ``prior`` always (their defaults where not given), the other keywords as given."""
+    return {"where": dict(where or {}), "prior": prior, **kwargs}
+
+
 def stored_digest(model_path: str | Path) -> str | None:
     """The ``fit_digest`` a model file records (None: none, or no readable model file).
 
@@ -93,12 +99,17 @@ def stored_digest(model_path: str | Path) -> str | None:
     return (obj.get("fit_options") or {}).get("fit_digest") if isinstance(obj, dict) else None
 
 
-def model_is_current(model_path: str | Path, store_path: str | Path, **settings) -> bool:
+def model_is_current(
+    model_path: str | Path, store_path: str | Path, *, prior, where=None, **settings
+) -> bool:
     """Whether ``model_path`` is the fit of the store at ``store_path`` as it is now, by
-    :func:`study.surrogate.fit_store` with ``settings`` (its keyword arguments, as given)."""
+    :func:`study.surrogate.fit_store` with ``prior``, ``where`` and ``settings`` (its other
+    keyword arguments, as given).  ``prior`` is named, not defaulted: this module does not load
+    the fit's (scikit-learn) to learn its default, so a rerun decides in a second."""
     from study.store import open_store
 
     have = stored_digest(model_path)
     if have is None:
         return False
-    return have == fit_digest(open_store(str(store_path), grid=False), settings)
+    ds = open_store(str(store_path), grid=False)
+    return have == fit_digest(ds, fit_settings(where, prior, settings))

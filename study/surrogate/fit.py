@@ -478,6 +478,10 @@ def fit_store(
     if not p.exists():
         raise FileNotFoundError(f"store {p} does not exist")
     ds = open_store(str(p), grid=False)
+    from study.surrogate.digest import fit_digest, fit_settings
+
+    # the whole store and the call as given: what a rerun compares (study.surrogate.digest)
+    digest = fit_digest(ds, fit_settings(where, prior, kwargs))
     for name, value in (where or {}).items():
         if name not in ds.coords or "point" not in ds[name].dims:
             axes = [c for c in ds.coords if ds[c].dims == ("point",)]
@@ -489,4 +493,6 @@ def fit_store(
         ds = ds.isel(point=np.flatnonzero(sel))
     if kwargs.get("log_inputs") is None:
         kwargs["log_inputs"] = _spec_log_axes(ds.attrs.get("spec")) or None
-    return fit_dataset(ds, store_path=str(p.resolve()), prior=prior, **kwargs)
+    model = fit_dataset(ds, store_path=str(p.resolve()), prior=prior, **kwargs)
+    model.fit_options["fit_digest"] = digest
+    return model
