@@ -20,6 +20,7 @@ __all__ = [
     "GUDURU",
     "GUDURU_HALO",
     "GUDURU_HOLDS",
+    "GUDURU_LW",
     "HALO",
     "KESARI",
     "LABEL_12_HIGH",
@@ -41,8 +42,10 @@ SNAPSHOT = "k"
 EQUILIBRIUM = "0.45"
 #: Guduru's zero-range (JKR-limit) solution: his curve, his pull-off, his phase boundary, his star.
 GUDURU = "goldenrod"
-#: Guduru's line over a coloured map: a white halo, so that it is not read as the BEM's black line.
-GUDURU_HALO = [patheffects.withStroke(linewidth=3.4, foreground="w")]
+#: Guduru's line over a coloured map: wide, with a white halo, under the BEM's black line, so
+#: that where the two agree the black line runs inside the gold one and neither hides the other.
+GUDURU_LW = 3.0
+GUDURU_HALO = [patheffects.withStroke(linewidth=GUDURU_LW + 1.6, foreground="w")]
 #: A thin white halo for a line drawn over cells of its own hue (condition (13) over magma).
 HALO = [patheffects.withStroke(linewidth=2.8, foreground="w")]
 #: Kesari and Lew's envelope of Guduru's oscillating curve.

@@ -40,6 +40,7 @@ from study.plots._style import (
     GUDURU,
     GUDURU_HALO,
     GUDURU_HOLDS,
+    GUDURU_LW,
     LABEL_12_HIGH,
     LABEL_12_LOW,
     LABEL_13,
@@ -86,13 +87,14 @@ def draw_guduru_boundary(ax, regime) -> dict:
     s = np.ma.masked_invalid(np.asarray(regime.s)[rows])
     ok = np.asarray(regime.valid)[rows]
     # Solid where the theory holds, dotted where it is computed but does not describe the physics.
+    # (under the BEM's line, zorder 2: see the palette's GUDURU_HALO)
     valid = ax.contour(
         G1, G2, np.ma.masked_where(~ok, s), levels=[0.0], colors=GUDURU_COLOR,
-        linewidths=1.8, zorder=4,
+        linewidths=GUDURU_LW, zorder=1.8,
     )  # fmt: skip
     invalid = ax.contour(
         G1, G2, np.ma.masked_where(ok, s), levels=[0.0], colors=GUDURU_COLOR,
-        linewidths=1.4, linestyles=":", zorder=4,
+        linewidths=0.7 * GUDURU_LW, linestyles=":", zorder=1.8,
     )  # fmt: skip
     for cs in (valid, invalid):
         cs.set_path_effects(GUDURU_HALO)
@@ -114,10 +116,10 @@ _PROXIES = {
     ),
     "BEM (its GP): P(strengthening) = 0.5": Line2D([], [], color=BEM_BOUNDARY, lw=1.6),
     "Guduru (zero range): F_c = 1/2, valid": Line2D(
-        [], [], color=GUDURU, lw=1.8, path_effects=GUDURU_HALO
+        [], [], color=GUDURU, lw=GUDURU_LW, path_effects=GUDURU_HALO
     ),
     "Guduru's F_c = 1/2 where invalid": Line2D(
-        [], [], color=GUDURU, lw=1.4, ls=":", path_effects=GUDURU_HALO
+        [], [], color=GUDURU, lw=0.7 * GUDURU_LW, ls=":", path_effects=GUDURU_HALO
     ),
     "Guduru invalid: neither (12) nor (13)": Patch(
         facecolor="none", edgecolor="0.25", hatch=GUDURU_INVALID_HATCH
