@@ -132,7 +132,7 @@ for sc in dict.fromkeys(r.scene for r in bench.rows):
 # ## 2(a). Where the analytic model fails
 # ``|F_c,Guduru - F_c,BEM| / F_c,BEM`` at ``mu = 1.6`` on a 5 x 4 grid (BEM at ``refine = 0.5``,
 # whose own error, ~1%, is the floor of the colour scale).  Green: the monotonicity limits (12)
-# ``xi2 = 3 pi beta / (4 xi1^2)`` for ``beta = -1`` and ``4.60334``; blue: the jump-to-contact
+# ``xi2 = 3 pi beta / (4 xi1^2)`` for ``beta = -1`` and ``4.60334``; purple: the jump-to-contact
 # limit (13) ``|xi2| = sqrt(3.0792 / xi1)``.  Crosses: the BEM's contact is partial.
 
 # %%
