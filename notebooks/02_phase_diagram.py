@@ -42,6 +42,7 @@ matplotlib.use(os.environ.get("MPLBACKEND", "Agg"))
 import matplotlib.pyplot as plt
 import numpy as np
 from IPython.display import display
+from matplotlib.lines import Line2D
 
 from solver.params import BETA_STAR, seed_case
 from solver.reference import analytic_cycle
@@ -162,6 +163,7 @@ print("next batch (xi1, xi2, mu):")
 print(np.array2string(batch, precision=3))
 
 mu_mid = float(np.sqrt(lo * hi))
+BOUNDARY = "P(strengthening) = 0.5"
 b1, b2 = model.bounds["xi1"], model.bounds["xi2"]
 x1 = np.geomspace(*b1, 80) if model.log_inputs["xi1"] else np.linspace(*b1, 80)
 x2 = np.linspace(*b2, 80)
@@ -175,7 +177,8 @@ for ax, field, title, cmap in (
     m = ax.pcolormesh(G1, G2, field, cmap=cmap, shading="auto")
     # under each panel, so that its label is not read as the next panel's y label
     fig.colorbar(m, ax=ax, location="bottom", shrink=0.8, label=title)
-    ax.contour(G1, G2, pred.p_strengthening, levels=[0.5], colors=BEM_BOUNDARY, linewidths=1.2)
+    cs = ax.contour(G1, G2, pred.p_strengthening, levels=[0.5], colors=BEM_BOUNDARY, linewidths=1.2)
+    cs.set_label(BOUNDARY)
     X = model.X_raw
     ax.scatter(
         X[:, 0], X[:, 1], s=10, c="w", edgecolors="k", lw=0.5, label="BEM runs fitted (all μ)"
@@ -190,15 +193,16 @@ for ax, field, title, cmap in (
         label="next batch of ripple refine (label: its μ)",
     )
     for x, y, mu_b in batch:
+        # below the cross, on the side that keeps the label inside the panel
+        right = x > np.sqrt(x1[0] * x1[-1]) if model.log_inputs["xi1"] else x > x1.mean()
         ax.annotate(
             f"μ={mu_b:.2f}",
             (x, y),
             textcoords="offset points",
-            xytext=(6, -10),  # below right of the cross: inside the panel, clear of the title
+            xytext=(-7, -11) if right else (7, -11),
+            ha="right" if right else "left",
             fontsize=7,
             color="w" if ax is axes[0] else "k",
-            annotation_clip=True,
-            clip_on=True,
         )
     xs = x1[x1 > 0]
     ax.plot(xs, monotonicity_curve(xs, BETA_STAR), color=COND12, ls="--", lw=1, label=LABEL_12_HIGH)
@@ -213,7 +217,7 @@ for ax, field, title, cmap in (
     ax.set_title(f"{title} at μ = {mu_mid:.3g}", fontsize=10)
 axes[0].set_ylabel("ξ2 (ripple amplitude 3πAR / 4c_r²)")
 # one legend for both panels, above them: none of it over the data
-handles, labels = figure_legend_entries(fig)
+handles, labels = figure_legend_entries(fig, {BOUNDARY: Line2D([], [], color=BEM_BOUNDARY, lw=1.2)})
 fig.legend(handles, labels, loc="outside upper center", ncol=2, fontsize=8, frameon=False)
 fig.savefig(OUT / "uncertainty.png", dpi=90)
 plt.close(fig)
