@@ -96,10 +96,11 @@ def _written(out: Path) -> set[str]:
 @pytest.mark.parametrize(
     "name",
     [
-        # (slow, issue 31: 13 s; test_01_seed_cases runs it in a kernel in the default suite)
-        pytest.param("01_seed_cases.py", marks=pytest.mark.slow),
-        # 02 sweeps on a local Dask cluster: as a script this used to fail ("Nanny failed to start")
-        "02_phase_diagram.py",
+        "01_seed_cases.py",
+        # 02 sweeps on a local Dask cluster: as a script this used to fail ("Nanny failed to start");
+        # slow (issue 31: 105 s of the default suite's ~12 min on a loaded 2-core box): 01 keeps a
+        # notebook run as a script, and its figures shown as paths, in the default suite
+        pytest.param("02_phase_diagram.py", marks=pytest.mark.slow),
         pytest.param("03_speed_accuracy.py", marks=pytest.mark.slow),
     ],
 )
@@ -124,7 +125,8 @@ def test_01_seed_cases(tmp_path):
     assert {p.name for p in _pngs(tmp_path)} == {"seed_a.png", "seed_b.png", "seed_c.png"}
 
 
-# slow (issue 31: 89 s on a loaded 2-core box); the default suite runs 02 as a script
+# slow (issue 31: 89 s on a loaded 2-core box); test_01_seed_cases keeps a kernel run in the
+# default suite
 @pytest.mark.slow
 def test_02_phase_diagram(tmp_path):
     run_notebook("02_phase_diagram.py", tmp_path)

@@ -304,6 +304,10 @@ def test_ripple_fit_passes_the_prior_on(monkeypatch, tmp_path):
         raise Stop
 
     monkeypatch.setattr(study.surrogate, "fit_store", fake_fit_store)
+    import study.store.schema
+
+    # (the fit's first look at the store refuses a path that is none: tmp_path is an empty folder)
+    monkeypatch.setattr(study.store.schema, "open_group", lambda path, mode="r": None)
     for flag in (["--prior", "guduru"], ["--prior", "none"], []):
         with pytest.raises(Stop):
             main(["fit", "--store", str(tmp_path), "--out", str(tmp_path / "m.json"), *flag])
