@@ -65,9 +65,6 @@ def run(args: argparse.Namespace) -> int:
     >>> main(["fit", "--store", "s.zarr", "--out", "m.json", "--folds", "1"])  # 1 fold cannot validate
     2
     """
-    from study.surrogate import fit_store, format_report
-    from study.surrogate.quality import summary_line
-
     out = Path(args.out)
     if args.force:
         sys.stderr.write(
@@ -77,6 +74,14 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--folds = {args.folds} must be 0 (skip) or >= 2")
     if args.restarts < 0:
         raise ValueError(f"--restarts = {args.restarts} must be >= 0")
+    from study.store.schema import open_group
+
+    # a path that is no study store fails here, in a second, not after the surrogate's libraries
+    # have loaded (scikit-learn: most of 10 s on a loaded machine)
+    open_group(args.store)
+    from study.surrogate import fit_store, format_report
+    from study.surrogate.quality import summary_line
+
     where = {
         k: v
         for k, v in (("stiffness", args.stiffness), ("delta_max", args.delta_max))
