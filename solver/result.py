@@ -31,6 +31,12 @@ class Branch:
     energy: np.ndarray | None = None
     #: stage position of each state with a stage spring (0 < K < inf), units c_r^2 / R
     stage: np.ndarray | None = None
+    #: 2D grid only (:mod:`solver.contact2d`): contact area (cells with H <= 1) in c_r^2, its
+    #: extents along X (across waviness) and Y (along its crests) in c_r, separate patches
+    contact_area: np.ndarray | None = None
+    extent_x: np.ndarray | None = None
+    extent_y: np.ndarray | None = None
+    n_patches: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.d)
@@ -171,6 +177,10 @@ class Result:
     stiffness: float = math.inf
     #: ``Settings(branches="all")``: the whole equilibrium curve, unstable branches included
     equilibrium: Curve | None = None
+    #: 2D grid only: label -> {"direction", "d", "delta", "force", "x", "pressure", "gap"}, the
+    #: whole P and H fields (n x n, X along axis 0, on cell centres x) at the pressure_at states,
+    #: the deepest approach ("deepest") and pull-off ("pull-off"); left out of the JSON (size)
+    fields: dict = field(default_factory=dict)
 
     @property
     def warning_codes(self) -> list[str]:

@@ -25,6 +25,7 @@ import numpy as np
 from solver.params import Scene
 from solver.path.curve import equilibrium_curve
 from solver.path.follower import PathFollower
+from solver.path.grid_record import GridFollower, attach_contact
 from solver.path.loading import StageFollower
 from solver.path.remesh import Remesher
 from solver.path.states import RecordingFollower
@@ -287,7 +288,13 @@ def _run_2d(scene2d: Scene2D, settings: Settings, reason: str, t0: float, progre
             res = dataclasses.replace(res, d_start=d_start)
         resolution["d_start"] = res.d_start
         sched = schedule(res, settings.pressure_at)
-        out = PathFollower(system, sched, settings, res.d_min_step, progress=progress).run()
+        follower = GridFollower(
+            system, sched, settings, res.d_min_step, progress=progress, n=grid.n, cell=grid.h,
+            x=system.op.x, c_r=scene.c_r,
+        )  # fmt: skip
+        out = follower.run()
     resolution["n_fft"] = system.n_apply
     resolution["n_cg"] = system.n_cg
-    return assemble(scene, MODEL_2D, reason, out, sched, warnings, resolution, t0)
+    result = assemble(scene, MODEL_2D, reason, out, sched, warnings, resolution, t0)
+    attach_contact(result, follower)
+    return result

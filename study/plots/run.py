@@ -99,8 +99,13 @@ def run_figure(result: Result):
     Returns
     -------
     matplotlib.figure.Figure
-        6 x 4.5 inches per panel; the caller saves and closes it.
+        6 x 4.5 inches per panel; the caller saves and closes it.  A 2D run's figure is
+        :func:`study.plots.field2d.field_run_figure` (its pressure fields and contact).
     """
+    if result.fields:
+        from study.plots.field2d import field_run_figure
+
+        return field_run_figure(result)
     n = 2 if result.pressures else 1
     fig, axes = plt.subplots(1, n, figsize=(6.0 * n, 4.5), squeeze=False)
     plot_force_curve(axes[0, 0], result)
