@@ -163,6 +163,7 @@ def solve_point(
     settings: dict,
     run_id: str,
     kind: str = "point",
+    geometry: dict | None = None,
 ) -> dict:
     """Run one scene and return a JSON-friendly record (never raises for solver problems).
 
@@ -177,6 +178,9 @@ def solve_point(
     run_id : str
         The sweep run that submitted the task (kept with the record).
     kind : {"point", "smooth"}
+    geometry : dict, optional
+        ``{"surface", "offset"}`` of a study on straight ripples or with an off-centre sphere
+        (:class:`solver.surface.Scene2D`; offset in sqrt(R eps)); None: concentric, centred.
 
     Returns
     -------
@@ -198,7 +202,11 @@ def solve_point(
         pin_pools()
         record["warmup_s"] = warm_up()  # the kernels, compiled once per host (module docstring)
         faults.in_solve(kind, index)  # TEST-ONLY hook, inert unless RIPPLE_TEST_FAULTS is set
-        res = run_point(Scene(xi1, xi2, mu, delta_max), Settings.from_dict(settings))
+        scene = Scene(xi1, xi2, mu, delta_max)
+        if geometry is not None:
+            scene = scene.to_dict() | {"surface": geometry["surface"],
+                                       "offset": tuple(geometry["offset"])}  # fmt: skip
+        res = run_point(scene, Settings.from_dict(settings))
         _record_from_result(res, record)
     except Exception as exc:  # a point that raises is a failed result, not a task error
         tb = traceback.format_exc().strip().splitlines()

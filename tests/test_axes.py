@@ -115,7 +115,7 @@ def test_a_store_without_the_attribute_reads_as_before(tmp_path):
 
     assert open_store(tmp_path / "old.zarr")["pull_off_force"].dims == ("xi1", "xi2", "mu")
     tasks = task_list(StoreWriter(tmp_path / "old.zarr"), [0, 1], [0])
-    assert [t[5] for t in tasks] == [1.0, 1.0, 1.0] and all(t[6] is None for t in tasks)
+    assert [t[5] for t in tasks] == [1.0, 1.0, 1.0] and all(t[6] is None and t[7] is None for t in tasks)
 
 
 # --- the surrogate's fourth input -----------------------------------------------------------------

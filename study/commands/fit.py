@@ -44,6 +44,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="a study with a delta_max axis: fit the points at this delta_max only (default: all, "
         "delta_max the model's fourth input)",
     )
+    parser.add_argument(
+        "--offset-x",
+        type=float,
+        default=None,
+        metavar="X",
+        help="a study with an offset_x axis: fit the points where the sphere lands at this X "
+        "(sqrt(R eps); a model describes one surface and offset)",
+    )
     parser.add_argument("--json", action="store_true", help="print the report as JSON")
 
 
@@ -62,7 +70,11 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--restarts = {args.restarts} must be >= 0")
     where = {
         k: v
-        for k, v in (("stiffness", args.stiffness), ("delta_max", args.delta_max))
+        for k, v in (
+            ("stiffness", args.stiffness),
+            ("delta_max", args.delta_max),
+            ("offset_x", args.offset_x),
+        )
         if v is not None
     }
     model = fit_store(

@@ -78,6 +78,11 @@ def run(args: argparse.Namespace) -> int:
             "study's; it sets Guduru's overlay only: add --guduru"
         )
     guduru = None
+    if args.guduru and model.surface["kind"] != "concentric":
+        raise ValueError(
+            f"--guduru: Guduru's solution is that of concentric ripples; this model describes "
+            f"{model.surface['kind']} (drop --guduru)"
+        )
     if args.guduru:
         from study.phase import guduru_field_for
 

@@ -4,6 +4,10 @@ The query path is numpy only: :mod:`study.surrogate.eval` (the reference evaluat
 ``docs/surrogate-format.md``) answers, with the same numbers as :meth:`Surrogate.predict`, and
 neither scikit-learn nor scipy is imported.
 
+A model describes one surface (``concentric`` ripples or straight ``waviness``, and the sphere's
+offset from it, format 5): ``--surface`` and ``--offset`` name the query's (default concentric,
+centred), and a query about another surface than the model's is refused in one line (exit 2).
+
 ``--delta-max`` (c_r^2 / R; a ``delta_max`` column or key on stdin) is the fourth input of a model
 fitted to a study whose preload varies (required there, and refused outside the model's
 delta_max range: a GP's extrapolation in preload is not an answer); a model fitted at one
@@ -80,6 +84,22 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="deepest approach(es) Delta_max, c_r^2/R: required by a model whose study varied it "
         "(its fourth input); a model fitted at one delta_max accepts only that value",
+    )
+    parser.add_argument(
+        "--surface",
+        choices=("concentric", "waviness"),
+        default=None,
+        help="the surface the query is about (default concentric): a model describes one, and "
+        "a query about another is refused",
+    )
+    parser.add_argument(
+        "--offset",
+        type=float,
+        nargs="+",
+        default=None,
+        metavar="X",
+        help="the sphere's offset X [Y] (sqrt(R eps)) the query is about (default 0): the "
+        "model's, else refused",
     )
     parser.add_argument(
         "--stdin",
@@ -329,6 +349,17 @@ def _stream(model: dict, fmt: str, si: bool) -> int:
     return 1 if bad else 0
 
 
+def _load(path: str, args: argparse.Namespace) -> dict:
+    """The model file, refused in one line where it describes another surface than the query's
+    (:func:`study.surrogate.surface.check_query`)."""
+    from study.surrogate import eval as ev
+    from study.surrogate.surface import check_query
+
+    model = ev.load(path)
+    check_query(model, args.surface, args.offset)
+    return model
+
+
 def _si_values(args: argparse.Namespace) -> dict:
     return {k.replace("-", "_"): getattr(args, k.replace("-", "_")) for k in _SI_OPTIONS}
 
@@ -349,11 +380,11 @@ def run(args: argparse.Namespace) -> int:
     if args.stdin:
         if any(given) or si_given or args.delta_max:
             raise ValueError("give points either as options or on --stdin, not both")
-        model = ev.load(path)
+        model = _load(path, args)
         _warn_quality(model, machine=True)
         return _stream(model, args.stdin, args.si)
     if args.si:
-        model = ev.load(path)
+        model = _load(path, args)
         rec = _answer(model, _si_values(args), si=True)
         _warn_quality(model, machine=args.json)
         if args.json:
@@ -373,7 +404,7 @@ def run(args: argparse.Namespace) -> int:
             f"--xi1/--xi2/--mu{'/--delta-max' if args.delta_max else ''} have {counts} values; "
             "give equal counts or single values (which are repeated)"
         )
-    model = ev.load(path)
+    model = _load(path, args)
     n = max(len(v) for v in given_lists)
     rep = [v if len(v) == n else v * n for v in given_lists]  # lists of 1 repeated
     recs = _records(model, rep[:3], rep[3] if args.delta_max else None)

@@ -33,6 +33,7 @@ from matplotlib.patches import Patch
 from solver.params import BETA_STAR
 from study.phase import jump_curve, monotonicity_curve, phase_panels
 from study.plots._axes import plain_log_ticks, plt
+from study.surrogate.surface import figure_title
 
 if TYPE_CHECKING:
     from study.surrogate import Surrogate
@@ -241,7 +242,8 @@ def phase_figure(
         fontsize=8,
         frameon=False,
     )
-    title = "Rippled sphere: strengthening (red) vs weakening (blue), GP surrogate"
+    head = figure_title(getattr(model, "surface", None))  # (the model's surface, format 5)
+    title = f"{head}: strengthening (red) vs weakening (blue), GP surrogate"
     if guduru is not None:
         title += f"\nover Guduru's zero-range boundary (Δ_max = {guduru.delta_max:g})"
     poor = (model.quality or {}).get("verdict") == "poor"

@@ -49,6 +49,7 @@ UNITS = {
     "mu": "Tabor parameter (R w^2 / (E*^2 eps^3))^(1/3)",
     "delta_max": "c_r^2 / R",
     "stiffness": "3 pi R w / (c_r^2 / R) (stage spring K; inf: displacement control)",
+    "offset_x": "sqrt(R eps) (sphere axis minus the surface's origin, along X)",
     "force": "3 pi R w, compressive positive",
     "pull_off_force": "3 pi R w (magnitude of the most tensile load on retraction)",
     "dissipated_energy": "3 pi w c_r^2 (loop integral of F dDelta)",
@@ -97,6 +98,8 @@ DESCRIPTIONS = {
     "mu": "Tabor parameter",
     "delta_max": "deepest approach Delta_max of the point (an axis of the study)",
     "stiffness": "stage stiffness K of the point (an axis of the study; 0: load control)",
+    "offset_x": "where the sphere lands along X from the surface's origin (a crest line of "
+    "waviness, the ripples' centre; an axis of the study)",
     "status": "0 pending, 1 done, 2 failed (written last)",
     "source": "0 from the spec, 1 appended by extend_sweep",
     "grid_index": "index of the point on the grid axes (point_axes); -1 off the grid",
@@ -132,6 +135,24 @@ def reference_delta_max(root) -> float:
     where it is an axis, the attribute ``smooth_delta_max`` (the axis' smallest value)."""
     v = root.attrs.get("smooth_delta_max")
     return float(root.attrs["delta_max"] if v is None else v)
+
+
+#: The surface of a store written before studies could name one (attribute ``surface``).
+DEFAULT_SURFACE = "concentric"
+
+
+def study_surface(root) -> tuple[str, tuple[float, float]]:
+    """A store's surface (``concentric`` or ``waviness``, :mod:`solver.surface`) and the sphere's
+    offset ``(x, y)`` in sqrt(R eps) (attributes ``surface`` and ``offset``; a store written
+    before them is concentric and centred).  With an ``offset_x`` axis the points carry x.
+
+    Examples
+    --------
+    >>> study_surface(type("Root", (), {"attrs": {}})())
+    ('concentric', (0.0, 0.0))
+    """
+    off = root.attrs.get("offset") or (0.0, 0.0)
+    return str(root.attrs.get("surface") or DEFAULT_SURFACE), (float(off[0]), float(off[1]))
 
 
 def point_unit(name: str) -> str | None:

@@ -30,6 +30,7 @@ from study.surrogate.kernels import kernel_from_spec
 # the model, and the model never imports it back
 from study.surrogate.model import SmoothTable, Surrogate, save, to_json
 from study.surrogate.prior import finite_array as _finite_array
+from study.surrogate.surface import read_surface
 from study.surrogate.transforms import KINDS, TARGETS
 
 __all__ = [
@@ -141,6 +142,7 @@ def from_json(obj: Mapping) -> Surrogate:
         fit_options=obj.get("fit_options", {}),
         prior=_checked_prior(obj) if target_priors else None,
         target_priors=target_priors,
+        surface=read_surface(obj),
     )
 
 

@@ -33,6 +33,7 @@ from study.surrogate.eval import SCHEMA_NAME, SCHEMA_VERSION, Z95
 from study.surrogate.gpr import ScaleOnlyGPR, blas_threads, gp_normalisation
 from study.surrogate.inputs import BOX_TOL, InputSpec, query_inputs
 from study.surrogate.kernels import kernel_to_spec
+from study.surrogate.surface import read_surface
 from study.surrogate.transforms import TARGETS
 
 __all__ = ["Z95", "Prediction", "SmoothTable", "Surrogate", "save", "to_json"]
@@ -167,6 +168,7 @@ class Surrogate:
         fit_options: dict | None = None,
         prior: dict | None = None,
         target_priors: dict[str, dict] | None = None,
+        surface: dict | None = None,
     ):
         self.inputs = inputs
         self.transforms = transforms
@@ -185,6 +187,9 @@ class Surrogate:
         #: None for a plain GP; ``target_priors[name]``: that GP's offset, feature, coefficients
         self.prior = prior
         self.target_priors = dict(target_priors or {})
+        #: the surface the model describes, ``{"kind", "offset"}`` (:mod:`study.surrogate.surface`;
+        #: format 5): its study's, concentric and centred by default
+        self.surface = read_surface({"surface": surface})
 
     # --- transforms ---------------------------------------------------------------------------
     @property
@@ -371,6 +376,7 @@ def to_json(model: Surrogate) -> dict:
         "training": model.training,
         "fit_options": model.fit_options,
         "provenance": model.provenance,
+        "surface": model.surface,
     }
     if model.prior is not None:
         out["prior"] = model.prior

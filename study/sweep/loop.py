@@ -178,7 +178,7 @@ def execute(
             if task is None:
                 exhausted[0] = True
                 return False
-        kind, index, x1, x2, mu, delta_max, k = task
+        kind, index, x1, x2, mu, delta_max, k, geometry = task
         key = task_key(task, run_id, attempt)
         fut = client.submit(
             solve_point_packed,
@@ -190,6 +190,7 @@ def execute(
             settings if k is None else {**settings, "stiffness": k},
             run_id,
             kind,
+            geometry,
             key=key,
             pure=False,
             retries=1,  # infrastructure hiccups only: solver failures come back as records

@@ -1,9 +1,10 @@
 """What a sweep submits: one task per point (or smooth reference), its key, and the records the
 client makes itself for a task that came back without one.
 
-Units contract: a task is ``(kind, index, xi1, xi2, mu, delta_max, stiffness)`` with the scene in
-:mod:`solver.params`' units, ``delta_max`` in c_r^2 / R and ``stiffness`` in
-3 pi R w / (c_r^2 / R) (None: the store's settings); times in seconds.
+Units contract: a task is ``(kind, index, xi1, xi2, mu, delta_max, stiffness, geometry)`` with the
+scene in :mod:`solver.params`' units, ``delta_max`` in c_r^2 / R, ``stiffness`` in
+3 pi R w / (c_r^2 / R) (None: the store's settings) and ``geometry`` the surface and the sphere's
+offset in sqrt(R eps) (None: concentric, centred); times in seconds.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ import uuid
 
 import numpy as np
 
-from study.store.schema import reference_delta_max
+from study.store.schema import reference_delta_max, study_surface
 
 
 def new_run_id() -> str:
@@ -44,25 +45,34 @@ def failed_record(task: tuple, run_id: str, code: str, message: str) -> dict:
 
 
 def task_list(writer, select_points, select_smooth) -> list[tuple]:
-    """The tasks ``(kind, index, xi1, xi2, mu, delta_max, stiffness)`` of the selected rows of a
-    store, smooth references first (cheap, and every point's ratio needs one).
+    """The tasks ``(kind, index, xi1, xi2, mu, delta_max, stiffness, geometry)`` of the selected
+    rows of a store, smooth references first (cheap, and every point's ratio needs one).
 
     ``delta_max`` is the point's where it is an axis, else the store's; ``stiffness`` the point's
     where it is an axis, else None (the store's settings).  The smooth references run at
     :func:`study.store.schema.reference_delta_max` and the store's settings (with a stiffness
     axis: displacement control; a smooth sphere's F_c does not depend on either: measured at
-    mu = 1, delta_max 0.5 and 2 agree to 8e-6, K = inf and 0 to 2e-4 relative).
+    mu = 1, delta_max 0.5 and 2 agree to 8e-6, K = inf and 0 to 2e-4 relative).  ``geometry``
+    is the study's surface and offset (:func:`study.store.schema.study_surface`; the point's
+    ``offset_x`` where it is an axis), None for a concentric, centred study (and for the smooth
+    references: a smooth sphere has neither).
     """
     pts = writer.points()
     axes = writer.axes
     ref_dm = reference_delta_max(writer.root)
+    surface, offset = study_surface(writer.root)
     smu = writer.smooth_table()["mu"]
-    tasks = [("smooth", int(j), 0.0, 0.0, float(smu[j]), ref_dm, None) for j in select_smooth]
+    tasks = [("smooth", int(j), 0.0, 0.0, float(smu[j]), ref_dm, None, None) for j in select_smooth]
     jd = axes.index("delta_max") if "delta_max" in axes else None
     jk = axes.index("stiffness") if "stiffness" in axes else None
+    jo = axes.index("offset_x") if "offset_x" in axes else None
     for i in np.asarray(select_points, dtype=np.int64):
         row = pts[i]
         dm = ref_dm if jd is None else float(row[jd])
         k = None if jk is None else float(row[jk])
-        tasks.append(("point", int(i), *map(float, row[:3]), dm, k))
+        off = offset if jo is None else (float(row[jo]), offset[1])
+        geometry = None
+        if surface != "concentric" or off != (0.0, 0.0) or jo is not None:
+            geometry = {"surface": surface, "offset": list(off)}
+        tasks.append(("point", int(i), *map(float, row[:3]), dm, k, geometry))
     return tasks
