@@ -9,6 +9,14 @@ be an axis of the study (``[axes] delta_max = [0.5, 1, 2]``, a range or sampled 
 scene's axes; given once, under ``[axes]`` or under ``[run]``): the points then carry it as a
 fourth (fifth) column, :data:`EXTRA_AXES` order after ``xi1, xi2, mu`` (:attr:`SweepSpec.point_axes`).
 
+The surface (issue 26): ``[run] surface = "concentric"`` (the default, every earlier study's) or
+``"waviness"`` (straight ripples ``U = -A_hat (1 - cos K X)`` with the same ``xi1, xi2``, on the 2D
+grid; :mod:`solver.surface`), and where the sphere lands, ``[run] offset = [x, y]`` (sqrt(R eps),
+from a crest line or the ripples' centre) or an axis ``[axes] offset_x = [...]`` (``y = 0``; given
+once).  Concentric ripples run on the 2D grid with ``[solver] model = "2d"`` or an offset.  A 2D
+study refuses the radial-only settings (``model = "axisym"``, a stage ``stiffness``, ``branches =
+"all"``).
+
 A spec is a TOML file (read with :mod:`tomllib`) or the same content as a :class:`SweepSpec`::
 
     [axes]
@@ -56,12 +64,15 @@ from study.spec_keys import (
     MAX_WORKER_LOSSES,
     RANGE_KEYS,
     RUN_KEYS,
+    RUN_OF_AXIS,
     SAMPLE_KEYS,
     SAMPLE_METHODS,
     SCALES,
     TOP_KEYS,
+    check_offset,
     check_point_timeout,
     check_stiffness,
+    check_surface,
     check_worker_losses,
     refuse_unknown,
 )
@@ -115,6 +126,10 @@ class SweepSpec:
     stiffness: float | None = None
     point_timeout_s: float | None = None
     max_worker_losses: int = MAX_WORKER_LOSSES
+    #: the study's surface (:data:`study.spec_keys.SURFACES`; None: concentric) and the sphere's
+    #: offset (x, y) in sqrt(R eps) (None: centred, or x the ``offset_x`` axis)
+    surface: str | None = None
+    offset: Any = None
 
     def __post_init__(self):
         if not isinstance(self.axes, dict):
@@ -124,8 +139,9 @@ class SweepSpec:
         if missing:
             raise ValueError(f"axes: missing {missing}; every sweep names {list(AXES)}")
         for a in EXTRA_AXES:
-            if a in self.axes and getattr(self, a) is not None:
-                raise ValueError(f"axes.{a} and run.{a}: give {a} once, as an axis or under [run]")
+            r = RUN_OF_AXIS.get(a, a)
+            if a in self.axes and getattr(self, r) is not None:
+                raise ValueError(f"axes.{a} and run.{r}: give {r} once, as an axis or under [run]")
         names = AXES + tuple(a for a in EXTRA_AXES if a in self.axes)
         axes = {
             a: (self.axes[a] if isinstance(self.axes[a], Axis) else Axis.parse(a, self.axes[a]))
@@ -172,6 +188,12 @@ class SweepSpec:
             check_worker_losses("run.max_worker_losses", self.max_worker_losses),
         )
         self.settings()  # validates the overrides with the solver's own messages
+        object.__setattr__(
+            self, "surface", check_surface("run.surface", self.surface or "concentric")
+        )
+        off = None if self.offset is None else check_offset("run.offset", self.offset)
+        object.__setattr__(self, "offset", off)
+        self._refuse_radial_only()
         if not isinstance(self.description, str):
             raise ValueError(f"description = {self.description!r} must be a string")
         n = self.n_points
@@ -187,6 +209,51 @@ class SweepSpec:
             except ValueError as exc:
                 where = ", ".join(f"{a}={v:g}" for a, v in zip(self.point_axes, row, strict=True))
                 raise ValueError(f"point {i} ({where}): {exc}") from None
+
+    @property
+    def is_2d(self) -> bool:
+        """Whether the study's rippled points run on the 2D grid: straight ripples, an offset
+        sphere (or an ``offset_x`` axis), or ``[solver] model = "2d"``."""
+        off = self.offset is not None and self.offset != (0.0, 0.0)
+        return (
+            self.surface != "concentric"
+            or off
+            or "offset_x" in self.axes
+            or self.solver.get("model") == "2d"
+        )
+
+    def _refuse_radial_only(self) -> None:
+        """A study on the 2D grid with a setting only the radial mesh has: refused, named."""
+        if not self.is_2d:
+            return
+        what = (
+            f"run.surface = {self.surface!r}"
+            if self.surface != "concentric"
+            else ("axes.offset_x" if "offset_x" in self.axes else "run.offset")
+            if self.solver.get("model") != "2d"
+            else "solver.model = '2d'"
+        )
+        if self.solver.get("model") == "axisym":
+            raise ValueError(
+                f"solver.model = 'axisym' with {what}: these scenes are not axisymmetric and run "
+                "on the 2D grid; use model = 'auto' or '2d'"
+            )
+        if "stiffness" in self.axes or math.isfinite(self.stiffness):
+            raise ValueError(
+                f"run.stiffness with {what}: a stage spring is implemented on the radial mesh "
+                "only, and these scenes run on the 2D grid (leave stiffness out: inf)"
+            )
+        if self.solver.get("branches", "stable") != "stable":
+            raise ValueError(
+                f"solver.branches = {self.solver['branches']!r} with {what}: the whole "
+                "equilibrium curve is traced on the radial mesh only (branches = 'stable')"
+            )
+
+    @property
+    def geometry(self) -> tuple[str, tuple[float, float]]:
+        """``(surface, offset)`` the store records (offset ``(0, 0)`` where none is given; with
+        an ``offset_x`` axis the points carry x)."""
+        return self.surface, self.offset or (0.0, 0.0)
 
     @property
     def point_axes(self) -> tuple[str, ...]:
@@ -220,6 +287,8 @@ class SweepSpec:
             stiffness=run.get("stiffness"),
             point_timeout_s=run.get("point_timeout_s"),
             max_worker_losses=run.get("max_worker_losses", MAX_WORKER_LOSSES),
+            surface=run.get("surface"),
+            offset=run.get("offset"),
         )
 
     @classmethod
@@ -250,6 +319,12 @@ class SweepSpec:
         if "stiffness" not in self.axes and math.isfinite(self.stiffness):
             # (displacement control stays out: the canonical form of every earlier study holds)
             out["run"]["stiffness"] = float(self.stiffness)
+        # (the concentric, centred surface stays out: the canonical form of every earlier study
+        # holds)
+        if self.surface != "concentric":
+            out["run"]["surface"] = self.surface
+        if self.offset is not None and self.offset != (0.0, 0.0):
+            out["run"]["offset"] = [float(v) for v in self.offset]
         if self.point_timeout_s is not None:
             out["run"]["point_timeout_s"] = float(self.point_timeout_s)
         if self.max_worker_losses != MAX_WORKER_LOSSES:

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from solver.params import RANGES
+from solver.surface import MAX_OFFSET
 from study.spec_keys import (
     MAX_POINTS,
     RANGE_KEYS,
@@ -122,6 +123,8 @@ class Axis:
 def _fmt(name: str) -> str:
     if name == "stiffness":
         return "[0, inf]"
+    if name == "offset_x":
+        return f"[{-MAX_OFFSET:g}, {MAX_OFFSET:g}]"
     lo, hi, lo_in, hi_in = RANGES[name]
     return f"{'[' if lo_in else '('}{lo:g}, {hi:g}{']' if hi_in else ')'}"
 

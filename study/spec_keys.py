@@ -10,14 +10,22 @@ from __future__ import annotations
 import math
 
 from solver.params import RANGES, check_value
+from solver.surface import MAX_OFFSET
 
 AXES: tuple[str, ...] = ("xi1", "xi2", "mu")
 #: Run parameters that may also be axes of a study (in this order after AXES in a point's columns).
-EXTRA_AXES: tuple[str, ...] = ("delta_max", "stiffness")
+EXTRA_AXES: tuple[str, ...] = ("delta_max", "stiffness", "offset_x")
+#: The ``[run]`` key an extra axis stands for where it is given once under ``[run]``.
+RUN_OF_AXIS: dict[str, str] = {"offset_x": "offset"}
+#: ``[run] surface``: the surfaces a study may sweep (solver.surface.SURFACES less the height map,
+#: which has no (xi1, xi2) to sweep); concentric, the default, is every earlier study's.
+SURFACES: tuple[str, ...] = ("concentric", "waviness")
 SCALES: tuple[str, ...] = ("linear", "log")
 SAMPLE_METHODS: tuple[str, ...] = ("sobol", "lhs")
 TOP_KEYS: tuple[str, ...] = ("description", "axes", "sample", "run", "solver")
-RUN_KEYS: tuple[str, ...] = ("delta_max", "stiffness", "point_timeout_s", "max_worker_losses")
+RUN_KEYS: tuple[str, ...] = (
+    "delta_max", "stiffness", "surface", "offset", "point_timeout_s", "max_worker_losses",
+)  # fmt: skip
 #: ``[run]`` keys that say how the sweep runs, not what it computes: they stay out of the study's
 #: identity (:meth:`SweepSpec.canonical_json`), so a resume may change them (a larger time limit
 #: for ``--retry-failed``); each run's provenance record keeps the values it ran with.
@@ -42,6 +50,8 @@ def check_axis_value(field_name: str, axis: str, value) -> float:
         raise ValueError(f"{field_name} must be a number, got {value!r}")
     if axis == "stiffness":
         return check_stiffness(field_name, value)
+    if axis == "offset_x":
+        return check_value(field_name, value, -MAX_OFFSET, MAX_OFFSET)
     lo, hi, lo_in, hi_in = RANGES[axis]
     return check_value(field_name, value, lo, hi, lo_in, hi_in)
 
@@ -84,3 +94,20 @@ def check_worker_losses(field_name: str, value) -> int:
     if isinstance(value, bool) or not isinstance(value, int) or value < 1:
         raise ValueError(f"{field_name} = {value!r} must be an integer >= 1")
     return int(value)
+
+
+def check_surface(field_name: str, value) -> str:
+    """A study's surface, one of :data:`SURFACES`, else a ValueError naming ``field_name``."""
+    if value not in SURFACES:
+        raise ValueError(f"{field_name} = {value!r} is not one of {', '.join(SURFACES)}")
+    return str(value)
+
+
+def check_offset(field_name: str, value) -> tuple[float, float]:
+    """The sphere's offset ``[x, y]`` (or ``x``: ``y = 0``) in sqrt(R eps), each in
+    ``[-MAX_OFFSET, MAX_OFFSET]``, else a ValueError naming ``field_name``."""
+    vals = [value] if isinstance(value, (int, float)) and not isinstance(value, bool) else value
+    if not isinstance(vals, (list, tuple)) or not 1 <= len(vals) <= 2:
+        raise ValueError(f"{field_name} = {value!r} must be [x, y] (or x), units sqrt(R eps)")
+    off = [check_axis_value(f"{field_name}[{i}]", "offset_x", v) for i, v in enumerate(vals)]
+    return (off[0], off[1] if len(off) > 1 else 0.0)

@@ -115,7 +115,9 @@ def test_a_store_without_the_attribute_reads_as_before(tmp_path):
 
     assert open_store(tmp_path / "old.zarr")["pull_off_force"].dims == ("xi1", "xi2", "mu")
     tasks = task_list(StoreWriter(tmp_path / "old.zarr"), [0, 1], [0])
-    assert [t[5] for t in tasks] == [1.0, 1.0, 1.0] and all(t[6] is None and t[7] is None for t in tasks)
+    assert [t[5] for t in tasks] == [1.0, 1.0, 1.0] and all(
+        t[6] is None and t[7] is None for t in tasks
+    )
 
 
 # --- the surrogate's fourth input -----------------------------------------------------------------
@@ -158,7 +160,7 @@ def test_fit_with_a_delta_max_input(dm_model, tmp_path):
     out = dm_model.predict(3.0, 0.1, 1.0, delta_max=5.0)
     assert out.outside["delta_max"] and out.extrapolated  # the API flags, like any input
     path = dm_model.save(tmp_path / "m.json")
-    assert json.loads(path.read_text())["schema"]["version"] == 4
+    assert json.loads(path.read_text())["schema"]["version"] >= 4  # (4: the delta_max input)
     m2, num = load(path), ev.load(path)
     q = (np.array([2.5, 9.0]), np.array([0.2, -0.1]), np.array([1.0, 1.7]))
     dm = np.array([0.7, 1.8])
@@ -259,7 +261,7 @@ def test_a_load_controlled_study_fits_without_a_wd_gp(tmp_path, capsys):
     assert np.all(np.isnan(p.dissipated_energy)) and np.all(np.isfinite(p.pull_off_force))
     path = m.save(tmp_path / "lc.json")
     obj = json.loads(path.read_text())
-    assert obj["schema"]["version"] == 4 and "asinh_dissipated_energy" not in obj["targets"]
+    assert obj["schema"]["version"] >= 4 and "asinh_dissipated_energy" not in obj["targets"]
     q = ev.predict(ev.load(path), X[:3, 0], X[:3, 1], X[:3, 2])
     # the same GPs in scikit-learn and numpy: round-off only
     np.testing.assert_allclose(q["pull_off_force"], load(path).predict(*X[:3].T).pull_off_force,

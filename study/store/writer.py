@@ -28,6 +28,7 @@ from study.store.schema import (
     BRANCHES,
     CURVE_CHUNK,
     CURVE_FIELDS,
+    DEFAULT_SURFACE,
     DERIVED,
     DESCRIPTIONS,
     DONE,
@@ -92,6 +93,8 @@ def create_store(
     delta_max: float | None = 1.0,
     axes: Sequence[str] = ("xi1", "xi2", "mu"),
     smooth_delta_max: float | None = None,
+    surface: str = DEFAULT_SURFACE,
+    offset: Sequence[float] = (0.0, 0.0),
 ) -> Any:
     """Create a new store with every point pending; refuse if ``path`` exists.
 
@@ -120,6 +123,10 @@ def create_store(
     smooth_delta_max : float, optional
         The deepest approach of the smooth-sphere references (default ``delta_max``; needed
         where ``delta_max`` is an axis).
+    surface, offset : optional
+        The study's surface (``concentric`` or ``waviness``) and the sphere's offset ``(x, y)`` in
+        sqrt(R eps), stored as the attributes ``surface`` and ``offset``
+        (:func:`study.store.schema.study_surface`; x is a column where ``offset_x`` is an axis).
 
     Returns
     -------
@@ -214,6 +221,8 @@ def create_store(
             "delta_max": None if delta_max is None else float(delta_max),
             "point_axes": axes,
             "smooth_delta_max": float(delta_max if smooth_delta_max is None else smooth_delta_max),
+            "surface": str(surface),
+            "offset": [float(v) for v in offset],
             "grid": None
             if grid_axes is None
             else {"axes": {k: [float(x) for x in v] for k, v in grid_axes.items()}},

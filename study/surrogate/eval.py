@@ -15,10 +15,12 @@ from the Cholesky factor ``L`` of the training covariance (the WhiteKernel's noi
 diagonal, and in ``k(u, u)``), recomputed here from the stored kernel and training inputs.
 :func:`predict` returns every quantity ``ripple query`` prints, with the key names it prints.
 It is short on purpose so that it can be rewritten in another language line by line.
-It reads format versions 1 to 4 (version 2 adds the ``LinearFactor`` kernel class and stores
+It reads format versions 1 to 5 (version 2 adds the ``LinearFactor`` kernel class and stores
 ``y_mean = 0`` for the regime GP, which the formulas above need no change for; version 3 adds the
 physics prior's mean, :mod:`study.surrogate.prior`; version 4 a fourth input, ``delta_max``, where
-the study's preload varies: one more column of ``u`` and of ``X_train``, nothing else changes).  The inverse
+the study's preload varies: one more column of ``u`` and of ``X_train``, nothing else changes;
+version 5 names the surface the model describes, :mod:`study.surrogate.surface`, which changes
+no number but which queries it answers).  The inverse
 target transforms are the table of :mod:`study.surrogate.transforms` and the smooth-sphere
 reference the rule of :mod:`study.smooth_reference`, both numpy only, the same ones the fit uses;
 importing this module imports neither scikit-learn nor scipy.  The kernel tree ``k`` is evaluated
@@ -50,6 +52,7 @@ from study import smooth_reference
 from study.surrogate import prior, transforms
 from study.surrogate.eval_kernels import kernel_auto, kernel_cross, kernel_diag
 from study.surrogate.inputs import BOX_TOL, input_names, query_inputs
+from study.surrogate.surface import read_surface
 
 __all__ = [
     "BOX_TOL",
@@ -85,15 +88,18 @@ Z95 = 1.959963984540054
 SCHEMA_NAME = "ripple-adhesion-surrogate"
 #: Version 3 adds the physics prior: ``latent mean = GP mean + prior.prior_mean`` (docs, "Prior").
 #: Version 4 allows a fourth input, ``delta_max`` (docs, "Inputs"), and a file without the W_d GP
-#: (a study under load control, W_d null).
-READABLE_VERSIONS = (1, 2, 3, 4)
+#: (a study under load control, W_d null).  Version 5 names the surface (docs, "Surface").
+READABLE_VERSIONS = (1, 2, 3, 4, 5)
 #: Version 2 added the ``LinearFactor`` kernel class and ``normalize_y = "scale"`` (the regime GP's
 #: smooth-sphere limit); version 1 files are a subset of version 2 and are still read.  Version 3
 #: added the physics prior (``prior`` and ``targets.<name>.prior``, :mod:`study.surrogate.prior`);
 #: a version-3 file without them means what a version-2 file meant.  Version 4 allows a fourth
 #: input, ``delta_max`` (a study whose preload varies); a version-4 file with three inputs means
 #: what a version-3 file meant; a version-4 file may also have no W_d GP (``OPTIONAL_TARGET``).
-SCHEMA_VERSION = 4
+#: Version 5 adds ``surface`` (concentric or straight ripples and the sphere's offset): a
+#: version-4 reader would answer a query about concentric ripples with a model of straight ones;
+#: a file without it (versions 1 to 4) describes concentric ripples under a centred sphere.
+SCHEMA_VERSION = 5
 #: The keys of one prediction (one answer line of ``ripple query``), in their order; ``outside``
 #: (the names of the inputs outside the training box) comes last.
 OUTPUT_KEYS = (
@@ -339,7 +345,7 @@ def _where(cond: bool, msg: str) -> None:
 
 
 def check(model: dict) -> dict:
-    """Refuse a model dict a reader of versions 1 to 4 must not evaluate; return it factored.
+    """Refuse a model dict a reader of versions 1 to 5 must not evaluate; return it factored.
 
     Checks the schema name and version, the three inputs (four from version 4), the shapes, the transform kinds, the
     kernel classes, and (as :func:`study.surrogate.load` does) that the stored ``alpha_``,
@@ -433,6 +439,8 @@ def check(model: dict) -> dict:
             "y_train and the kernel (file edited or corrupted)",
         )
     prior.check(model)  # version 3: the prior's tables and coefficients
+    _where("surface" not in model or version >= 5, "a 'surface' block needs version 5 or later")
+    read_surface(model)  # version 5: a surface kind and an offset [x, y]
     st = model["smooth_table"]
     _where(
         isinstance(st, dict) and "mu" in st and "pull_off_force" in st,

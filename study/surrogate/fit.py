@@ -408,6 +408,13 @@ def fit_dataset(
         prior, why = choose_prior(ds, arr)
         choice = f"auto: {why}"
     else:
+        surf = arr["surface"]
+        if prior and (surf["kind"] != "concentric" or any(surf["offset"])):
+            raise ValueError(
+                f"prior = {prior!r}: Guduru's cycle is that of concentric ripples under a "
+                f"centred sphere, and this study is {surf['kind']} with offset "
+                f"{tuple(surf['offset'])}; use --prior auto or none"
+            )
         choice = "physics-informed (--prior guduru)" if prior else "plain GP (--prior none)"
     model = fit_arrays(
         arr["X"],
@@ -421,6 +428,7 @@ def fit_dataset(
         **kwargs,
     )
     model.fit_options["prior_choice"] = choice
+    model.surface = arr["surface"]
     return model
 
 

@@ -76,6 +76,7 @@ def training_arrays(ds) -> dict[str, Any]:
                 "describes one stiffness; fit one at a time (fit_store(path, where={'stiffness': "
                 "K}), ripple fit --stiffness K)"
             )
+    surface = _surface(ds, done)
     finite_fc = np.isfinite(fc) & (fc > 0) & np.all(np.isfinite(X), axis=1)
     # Under load control (stiffness 0) W_d is null at every point: the points still fit F_c and
     # s, and the model has no W_d GP (its W_d answers are null); else a point needs its W_d.
@@ -126,6 +127,7 @@ def training_arrays(ds) -> dict[str, Any]:
         else:
             delta_max = None
     return {
+        "surface": surface,
         "delta_max": None if X.shape[1] == 4 else float(1.0 if delta_max is None else delta_max),
         "X": X[use],
         "y_fc": fc[use],
@@ -136,6 +138,25 @@ def training_arrays(ds) -> dict[str, Any]:
     }
 
 
+def _surface(ds, done: np.ndarray) -> dict:
+    """The study's surface block (:mod:`study.surrogate.surface`): the store's ``surface`` and
+    ``offset`` attributes (none: concentric, centred), x the points' where ``offset_x`` is an
+    axis, which must then be one value among them (a model describes one offset)."""
+    from study.surrogate.surface import surface_block
+
+    off = list(ds.attrs.get("offset") or (0.0, 0.0))
+    if "offset_x" in ds.variables:
+        ox = np.unique(np.asarray(ds["offset_x"].values, dtype=float).ravel()[done])
+        if ox.size > 1:
+            raise ValueError(
+                f"the store's offset varies (offset_x in {sorted(ox.tolist())}): a model "
+                "describes one surface and offset; fit one at a time (fit_store(path, "
+                "where={'offset_x': X}), ripple fit --offset-x X)"
+            )
+        off[0] = float(ox[0]) if ox.size else off[0]
+    return surface_block(str(ds.attrs.get("surface") or "concentric"), off)
+
+
 def choose_prior(ds, arr: dict) -> tuple[str | None, str]:
     """The prior ``"auto"`` stands for, and why: Guduru's displacement-controlled cycle at one
     preload (``"guduru"``) wherever the study is one, else the plain GP (None).
@@ -144,6 +165,17 @@ def choose_prior(ds, arr: dict) -> tuple[str | None, str]:
     model then has delta_max as a fourth input) or where the stage is compliant or the load
     controlled (stiffness < inf: another instrument than Guduru's cycle).
     """
+    surf = arr.get("surface") or {"kind": "concentric", "offset": [0.0, 0.0]}
+    if surf["kind"] != "concentric":
+        return None, (
+            f"plain GP: the surface is {surf['kind']} (straight ripples); Guduru's cycle is that "
+            "of concentric ripples under a centred sphere"
+        )
+    if any(surf["offset"]):
+        return None, (
+            f"plain GP: the sphere is off the ripples' centre by {tuple(surf['offset'])} "
+            "(Guduru's cycle is that of a centred sphere)"
+        )
     if arr["delta_max"] is None:
         return None, "plain GP: delta_max varies (Guduru's cycle is the prior at one preload)"
     if "stiffness" in ds.variables:

@@ -208,6 +208,8 @@ def create_store_for(spec: SweepSpec, path: str | Path):
         delta_max=spec.delta_max,
         axes=spec.point_axes,
         smooth_delta_max=_reference_delta_max(spec),
+        surface=spec.geometry[0],
+        offset=spec.geometry[1],
     )
 
 
@@ -408,6 +410,7 @@ def extend_sweep(
     """
     from solver.params import Scene
     from study.spec import check_stiffness
+    from study.spec_keys import check_axis_value
 
     path = Path(store_path)
     root = open_group(path, mode="r")
@@ -425,6 +428,8 @@ def extend_sweep(
             Scene(*row[:3], reference_delta_max(root) if jd is None else row[jd])
             if jk is not None:
                 check_stiffness("stiffness", row[jk])
+            if "offset_x" in axes:
+                check_axis_value("offset_x", "offset_x", row[axes.index("offset_x")])
         except ValueError as exc:
             raise ValueError(f"points[{i}] ({where}): {exc}") from None
     run_id = new_run_id()
