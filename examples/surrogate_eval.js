@@ -1,6 +1,9 @@
 // The surrogate's every output from docs/surrogate-format.md alone, in plain JavaScript (no libraries).
-// node examples/surrogate_eval.js MODEL.json xi1 xi2 mu [delta_max]   -> one JSON line, the keys of `ripple query --json`
-// (delta_max: the fourth input of a format-4 model that has it, required there)
+// node examples/surrogate_eval.js MODEL.json xi1 xi2 mu [delta_max] [--surface S] [--offset X [Y]]
+//   -> one JSON line, the keys of `ripple query --json`
+// (delta_max: the fourth input of a format-4 model that has it, required there; --surface and
+// --offset: the surface the query is about, default concentric and centred, refused where the
+// model (format 5, "surface") describes another)
 const fs = require("fs");
 const Z = 1.959963984540054, TOL = 1e-9;
 
@@ -116,8 +119,28 @@ function predict(model, xi1, xi2, mu, delta_max) {
   return Object.assign(out, { extrapolated: outside.length > 0, outside });
 }
 
-module.exports = { predict };
+function surfaceOf(model) {  // the page's "Surface": a file without the block is concentric, centred
+  const s = model.surface || { kind: "concentric", offset: [0, 0] };
+  return { kind: s.kind, offset: (s.offset || [0, 0]).map(Number) };
+}
+function checkSurface(model, kind = "concentric", offset = [0, 0]) {  // refuse another surface
+  const have = surfaceOf(model), off = [Number(offset[0] || 0), Number(offset[1] || 0)];
+  const say = (k, o) => k + (o[0] === 0 && o[1] === 0 ? "" : ` with the sphere offset by (${o[0]}, ${o[1]})`);
+  if (have.kind === kind && have.offset.every((v, j) => Math.abs(v - off[j]) <= 1e-12)) return;
+  throw new Error(`surface: this model describes ${say(have.kind, have.offset)}, the query asks for ${say(kind, off)}`);
+}
+
+module.exports = { predict, checkSurface, surfaceOf };
 if (require.main === module) {
-  const [file, ...q] = process.argv.slice(2);
-  console.log(JSON.stringify(predict(JSON.parse(fs.readFileSync(file, "utf8")), ...q.map(Number))));
+  const args = process.argv.slice(2), file = args.shift(), q = [];
+  let kind = "concentric", offset = [0, 0];
+  while (args.length) {
+    const a = args.shift();
+    if (a === "--surface") kind = args.shift();
+    else if (a === "--offset") { offset = [Number(args.shift())]; if (args.length && !args[0].startsWith("--")) offset.push(Number(args.shift())); }
+    else q.push(Number(a));
+  }
+  const model = JSON.parse(fs.readFileSync(file, "utf8"));
+  checkSurface(model, kind, offset);
+  console.log(JSON.stringify(predict(model, ...q)));
 }

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import shutil
 import subprocess
 from pathlib import Path
@@ -17,6 +18,7 @@ import pytest
 
 from study.surrogate import eval as ev
 from study.surrogate import from_json
+from study.surrogate.surface import check_query, read_surface
 
 DATA = Path(__file__).parent / "data"
 REPO = Path(__file__).resolve().parents[1]
@@ -59,6 +61,12 @@ def test_numpy_evaluator_reproduces_the_conformance_file(entry):
         args, kw = _refused(r)
         with pytest.raises(ValueError, match=r["error"]):
             ev.predict(model, *args, **kw)
+    # format 5: the surface the model describes, and queries about another one refused
+    assert read_surface(model) == entry["surface"]
+    check_query(model, entry["surface"]["kind"], entry["surface"]["offset"])
+    for r in entry["surface_refused"]:
+        with pytest.raises(ValueError, match=re.escape(r["error"])):
+            check_query(model, r["surface"], r["offset"])
 
 
 @pytest.mark.parametrize("entry", CONF["models"], ids=lambda m: m["name"])
@@ -74,6 +82,7 @@ def test_package_prediction_reproduces_the_conformance_file(entry):
         args, kw = _refused(r)
         with pytest.raises(ValueError, match=r["error"]):
             model.predict(*args, **kw)
+    assert model.surface == entry["surface"]
 
 
 def test_the_page_states_what_the_file_uses():
@@ -90,12 +99,16 @@ def test_the_page_states_what_the_file_uses():
 def test_javascript_evaluator_written_from_the_page():
     """``examples/surrogate_eval.js``, written from docs/surrogate-format.md, passes the file."""
     driver = (
-        "const {predict} = require(process.argv[1]);"
+        "const {predict, checkSurface, surfaceOf} = require(process.argv[1]);"
         "const c = JSON.parse(require('fs').readFileSync(process.argv[2], 'utf8'));"
         "console.log(JSON.stringify(c.models.map((m) => ({"
         "  cases: m.cases.map((q) => predict(m.model, q.xi1, q.xi2, q.mu, q.delta_max)),"
         "  refused: m.refused.map((r) => { try { predict(m.model, ...r.input); return null; }"
-        "                                 catch (e) { return e.message; } })}))));"
+        "                                 catch (e) { return e.message; } }),"
+        "  surface: surfaceOf(m.model),"
+        "  surface_refused: m.surface_refused.map((r) => {"
+        "    try { checkSurface(m.model, r.surface, r.offset); return null; }"
+        "    catch (e) { return e.message; } })}))));"
     )
     out = subprocess.run(
         ["node", "-e", driver, str(REPO / "examples" / "surrogate_eval.js"),
@@ -108,3 +121,6 @@ def test_javascript_evaluator_written_from_the_page():
             _agree(g, e, f"javascript {entry['name']} case {i}")
         for msg, r in zip(got["refused"], entry["refused"], strict=True):
             assert msg is not None and r["error"] in msg
+        assert got["surface"] == entry["surface"], entry["name"]
+        for msg, r in zip(got["surface_refused"], entry["surface_refused"], strict=True):
+            assert msg is not None and msg.startswith(r["error"]), (msg, r)

@@ -224,3 +224,16 @@ def test_a_tiny_waviness_sweep_end_to_end(tmp_path, dask_client):
     assert np.all(np.isfinite(ds["pull_off_force"].values))
     res = [json.loads(r) for r in ds["resolution"].values[0, 1, 0, :]]
     assert [r["offset"] for r in res] == [[0.0, 0.0], [0.9, 0.0]]
+
+
+def test_refine_refuses_a_model_of_another_surface(tmp_path):
+    from study.surrogate import active, fit_dataset
+    from study.sweep import create_store_for
+
+    create_store_for(_spec({"surface": "waviness"}), tmp_path / "w.zarr")
+    ds = _waviness_ds(surface="concentric")
+    concentric = fit_dataset(ds, prior=None, n_restarts=0, cv_folds=0)
+    with pytest.raises(ValueError, match=r"its study is waviness .* the model describes concen"):
+        active._check_columns(tmp_path / "w.zarr", concentric)
+    active._check_columns(tmp_path / "w.zarr", fit_dataset(_waviness_ds(), prior="auto",
+                                                           n_restarts=0, cv_folds=0))  # fmt: skip

@@ -111,12 +111,23 @@ def _check_columns(store_path: str | Path, model: Surrogate) -> None:
 
     if not (Path(store_path) / "zarr.json").exists():
         return  # not a store (yet): the extend callable that writes it answers for its columns
-    axes = point_axes(open_group(Path(store_path), mode="r"))
+    from study.store import study_surface
+
+    root = open_group(Path(store_path), mode="r")
+    axes = point_axes(root)
     if tuple(axes) != model.input_names:
         raise ValueError(
             f"{store_path}: its points are ({', '.join(axes)}) but the model's inputs are "
             f"({', '.join(model.input_names)}); refine needs a model fitted to this store "
-            "(a stiffness axis: one model per stiffness, which refine cannot extend)"
+            "(a stiffness or offset_x axis: one model per value, which refine cannot extend)"
+        )
+    kind, offset = study_surface(root)
+    have = model.surface
+    if have["kind"] != kind or tuple(have["offset"]) != offset:
+        raise ValueError(
+            f"{store_path}: its study is {kind} with offset {offset} but the model describes "
+            f"{have['kind']} with offset {tuple(have['offset'])}; refine needs a model fitted "
+            "to this store"
         )
 
 

@@ -27,6 +27,18 @@ from study.surrogate import eval as ev
 
 HERE = Path(__file__).resolve().parent
 OUT = HERE / "surrogate-conformance.json"
+#: What the file is, in its own words (its first key).
+ABOUT = (
+    "Conformance cases for docs/surrogate-format.md: for each embedded model file, every "
+    "case is one query (xi1, xi2, mu, and delta_max for a model with that fourth input) "
+    "with the outputs ripple query prints, written by "
+    "study/surrogate/eval.py (tests/data/write_surrogate_conformance.py). An "
+    "implementation agrees when every number is within atol + rtol |expected|, the "
+    "booleans and the 'outside' lists are equal, and each 'refused' input is refused; "
+    "'surface' is the surface the model describes (format 5; concentric and centred "
+    "for a file without one) and each 'surface_refused' query (surface, offset) is "
+    "refused with a message that starts with its 'error'."
+)
 #: Agreement asked of an implementation, per number: |got - expected| <= ATOL + RTOL |expected|.
 RTOL = ATOL = 1e-9
 
@@ -156,12 +168,41 @@ def _queries_delta_max(model: dict) -> tuple[list[list[float]], list[dict]]:
     return [[float(v) for v in p] for p in pts], refused
 
 
+def waviness_model() -> dict:
+    """A format-5 model that names its surface: ``surrogate_v2.json``'s numbers as a model of
+    straight ripples with the sphere offset by (0.5, 0) (the surface block changes no number,
+    only which queries are answered)."""
+    model = json.loads((HERE / "surrogate_v2.json").read_text())
+    model["schema"]["version"] = 5
+    model["surface"] = {"kind": "waviness", "offset": [0.5, 0.0]}
+    return model
+
+
+def _surface_refused(model: dict) -> list[dict]:
+    """Queries about another surface than the model's, each with the start of its refusal."""
+    from study.surrogate.surface import check_query, read_surface
+
+    have = read_surface(model)
+    other = "concentric" if have["kind"] == "waviness" else "waviness"
+    asks = [(other, have["offset"]), (have["kind"], [have["offset"][0] + 1.0, 0.0])]
+    out = []
+    for kind, off in asks:
+        try:
+            check_query(model, kind, off)
+        except ValueError as exc:
+            out.append({"surface": kind, "offset": off, "error": str(exc).split(",")[0]})
+    return out
+
+
 def build() -> dict:
     models = []
     for name in ("surrogate_v2.json", "surrogate_v1.json", "delta_max (format 4)",
-                 "physics prior (format 4)", "load control, no W_d GP (format 4)"):  # fmt: skip
+                 "physics prior (format 4)", "load control, no W_d GP (format 4)",
+                 "straight ripples, offset sphere (format 5)"):  # fmt: skip
         if name.endswith(".json"):
             model = json.loads((HERE / name).read_text())
+        elif name.startswith("straight ripples"):
+            model = waviness_model()
         elif name.startswith("delta_max"):
             model = delta_max_model()
         elif name.startswith("load control"):
@@ -174,16 +215,13 @@ def build() -> dict:
         dm = P[3] if len(P) == 4 else None
         # (W_d null where the model has no W_d GP)
         cases = [ev.json_ready(r) for r in ev.records(ev.predict(checked, *P[:3], delta_max=dm))]
-        models.append({"name": name, "model": model, "cases": cases, "refused": refused})
+        from study.surrogate.surface import read_surface
+
+        models.append({"name": name, "model": model, "cases": cases, "refused": refused,
+                       "surface": read_surface(model),
+                       "surface_refused": _surface_refused(model)})  # fmt: skip
     return {
-        "about": (
-            "Conformance cases for docs/surrogate-format.md: for each embedded model file, every "
-            "case is one query (xi1, xi2, mu, and delta_max for a model with that fourth input) "
-            "with the outputs ripple query prints, written by "
-            "study/surrogate/eval.py (tests/data/write_surrogate_conformance.py). An "
-            "implementation agrees when every number is within atol + rtol |expected|, the "
-            "booleans and the 'outside' lists are equal, and each 'refused' input is refused."
-        ),
+        "about": ABOUT,
         "rtol": RTOL,
         "atol": ATOL,
         "z95": ev.Z95,
@@ -193,6 +231,31 @@ def build() -> dict:
     }
 
 
+def add_surfaces(conf: dict) -> dict:
+    """The format-5 additions to an existing file, its numbers kept: each entry's ``surface`` and
+    ``surface_refused``, and the straight-ripple model's entry (issue 26; ``--surfaces``): the
+    numbers of ``surrogate_v2.json``'s, whose model it is with a surface block, so the file
+    also pins that the block changes no number."""
+    from study.surrogate.surface import read_surface
+
+    models = [m for m in conf["models"] if not m["name"].startswith("straight ripples")]
+    # the same numbers as surrogate_v2.json's entry, cases and refusals (no number changes)
+    v2 = next(m for m in models if m["name"] == "surrogate_v2.json")
+    models.append({"name": "straight ripples, offset sphere (format 5)",
+                   "model": waviness_model(), "cases": v2["cases"],
+                   "refused": v2["refused"]})  # fmt: skip
+    for m in models:
+        m["surface"] = read_surface(m["model"])
+        m["surface_refused"] = _surface_refused(m["model"])
+    return {**conf, "about": ABOUT, "models": models}
+
+
 if __name__ == "__main__":
-    OUT.write_text(json.dumps(build(), indent=1, allow_nan=False) + "\n", encoding="utf-8")
+    import sys
+
+    if "--surfaces" in sys.argv:  # add the format-5 fields, keeping every number already there
+        conf = add_surfaces(json.loads(OUT.read_text()))
+    else:
+        conf = build()
+    OUT.write_text(json.dumps(conf, indent=1, allow_nan=False) + "\n", encoding="utf-8")
     print(f"wrote {OUT}")
