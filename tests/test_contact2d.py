@@ -124,3 +124,17 @@ def test_the_2d_run_keeps_fields_and_draws_them(trough_run, tmp_path):
     fig.savefig(tmp_path / "run2d.png", dpi=40)
     plt.close(fig)
     assert (tmp_path / "run2d.png").stat().st_size > 0
+
+
+def test_ripple_run_prints_the_contact_and_plots_the_fields(tmp_path, capsys):
+    from study.cli import main
+
+    png = tmp_path / "trough.png"
+    # (coarse and short: 15 x 15 cells of 0.5, steps of 0.5 eps; the printing is tested here)
+    argv = ["run", "--xi1", "3.27", "--xi2", "-0.8", "--mu", "1", "--surface", "waviness",
+            "--delta-max", "0.2", "--grid-n", "15", "--grid-h", "0.5", "--d-d", "0.5",
+            "--plot", str(png)]  # fmt: skip
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    line = next(ln for ln in out.splitlines() if ln.startswith("contact at D_max"))
+    assert "patch(es)" in line and png.stat().st_size > 0

@@ -163,6 +163,12 @@ def emit(result, args, extra: dict | None = None) -> int:
             print(f"resolution       {r.get('grid_n')} x {r.get('grid_n')} cells, h = "
                   f"{r.get('grid_h', 0):.4g}, side = {r.get('grid_side', 0):.4g}, "
                   f"dD = {r.get('d_d', 0):.4g}")  # fmt: skip
+            app = result.approach
+            if app.contact_area is not None and len(app):
+                # the deepest state (solver.contact2d: H <= 1), c_r units
+                print(f"contact at D_max area {app.contact_area[-1]:.4g} c_r^2, extents "
+                      f"{app.extent_x[-1]:.4g} x {app.extent_y[-1]:.4g} c_r (X x Y), "
+                      f"{int(app.n_patches[-1])} patch(es)")  # fmt: skip
         else:
             print(f"resolution       {r.get('n_nodes')} annuli, d_rho = {r.get('d_rho', 0):.4g}, "
                   f"dD = {r.get('d_d', 0):.4g}")  # fmt: skip

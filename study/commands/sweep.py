@@ -14,7 +14,7 @@ HELP = "run or resume a parameter sweep (TOML spec or preset) into a Zarr store 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("spec", nargs="?", help="sweep spec (TOML); or use --preset")
     parser.add_argument(
-        "--preset", help="a built-in spec instead of a file (demo, small, tiny, jkr)"
+        "--preset", help="a built-in spec instead of a file (demo, small, tiny, jkr, waviness)"
     )
     parser.add_argument("--store", required=True, help="Zarr store directory (created or resumed)")
     parser.add_argument(
