@@ -5,6 +5,9 @@ Part of the reference evaluator (:mod:`study.surrogate.eval`, the executable hal
 and its hyperparameters; classes ``Sum``, ``Product``, ``ConstantKernel``, ``WhiteKernel``,
 ``Matern`` (nu 0.5, 1.5, 2.5, inf), ``RBF``, ``LinearFactor``); anything else is refused.
 
+:func:`cholesky` and :func:`factor`: a GP's training covariance ``K(U, U) + nugget I`` and its
+Cholesky factor, made once per model dict.
+
 Units contract: inputs ``u`` and ``U`` are in the unit cube of the training box (rows are points,
 columns the model's inputs); covariances are in the GP's normalised target units.
 """
@@ -15,7 +18,7 @@ import math
 
 import numpy as np
 
-__all__ = ["kernel_auto", "kernel_cross", "kernel_diag"]
+__all__ = ["cholesky", "factor", "kernel_auto", "kernel_cross", "kernel_diag"]
 
 
 def _matern_or_rbf(node: dict, u: np.ndarray, U: np.ndarray) -> np.ndarray:
@@ -42,13 +45,27 @@ def _matern_or_rbf(node: dict, u: np.ndarray, U: np.ndarray) -> np.ndarray:
     raise ValueError(f"Matern nu = {nu} is not supported by the reference evaluator")
 
 
+def _operator(node: dict, fn, *args) -> np.ndarray | None:
+    """``fn`` of a ``Sum`` or ``Product`` node: its two children's, added or multiplied (the
+    same rule for every evaluation of the tree); None for any other node."""
+    if node["class"] == "Sum":
+        return fn(node["k1"], *args) + fn(node["k2"], *args)
+    if node["class"] == "Product":
+        return fn(node["k1"], *args) * fn(node["k2"], *args)
+    return None
+
+
 def kernel_cross(node: dict, u: np.ndarray, U: np.ndarray) -> np.ndarray:
-    """Cross-covariance ``k(u, U)`` of the stored kernel tree, shape ``(len(u), len(U))``."""
+    """Cross-covariance ``k(u, U)`` of the stored kernel tree, shape ``(len(u), len(U))``.
+
+    >>> node = {"class": "Product", "k1": {"class": "ConstantKernel", "constant_value": 2.0},
+    ...         "k2": {"class": "RBF", "length_scale": 1.0}}
+    >>> kernel_cross(node, np.zeros((1, 1)), np.array([[0.0], [1.0]])).round(4).tolist()
+    [[2.0, 1.2131]]
+    """
+    if (both := _operator(node, kernel_cross, u, U)) is not None:
+        return both
     cls = node["class"]
-    if cls == "Sum":
-        return kernel_cross(node["k1"], u, U) + kernel_cross(node["k2"], u, U)
-    if cls == "Product":
-        return kernel_cross(node["k1"], u, U) * kernel_cross(node["k2"], u, U)
     if cls == "ConstantKernel":
         return np.full((len(u), len(U)), float(node["constant_value"]))
     if cls == "WhiteKernel":
@@ -65,13 +82,16 @@ def kernel_cross(node: dict, u: np.ndarray, U: np.ndarray) -> np.ndarray:
 
 
 def kernel_auto(node: dict, U: np.ndarray) -> np.ndarray:
-    """Training covariance ``K(U, U)`` of the stored kernel tree, white noise on its diagonal."""
-    cls = node["class"]
-    if cls == "Sum":
-        return kernel_auto(node["k1"], U) + kernel_auto(node["k2"], U)
-    if cls == "Product":
-        return kernel_auto(node["k1"], U) * kernel_auto(node["k2"], U)
-    if cls == "WhiteKernel":
+    """Training covariance ``K(U, U)`` of the stored kernel tree, white noise on its diagonal.
+
+    >>> node = {"class": "Sum", "k1": {"class": "RBF", "length_scale": 1.0},
+    ...         "k2": {"class": "WhiteKernel", "noise_level": 0.5}}
+    >>> kernel_auto(node, np.array([[0.0], [1.0]])).round(4).tolist()
+    [[1.5, 0.6065], [0.6065, 1.5]]
+    """
+    if (both := _operator(node, kernel_auto, U)) is not None:
+        return both
+    if node["class"] == "WhiteKernel":
         # k(X) of a white-noise kernel is noise_level * I: it counts between a training point and
         # itself (the training covariance, the prior variance), never across points.
         return float(node["noise_level"]) * np.eye(len(U))
@@ -79,12 +99,15 @@ def kernel_auto(node: dict, U: np.ndarray) -> np.ndarray:
 
 
 def kernel_diag(node: dict, u: np.ndarray) -> np.ndarray:
-    """Prior variances ``k(u_i, u_i)`` (white noise included), shape ``(len(u),)``."""
+    """Prior variances ``k(u_i, u_i)`` (white noise included), shape ``(len(u),)``.
+
+    >>> node = {"class": "LinearFactor", "dim": 0, "zero": 0.5}
+    >>> kernel_diag(node, np.array([[0.0], [1.5]])).tolist()
+    [0.25, 1.0]
+    """
+    if (both := _operator(node, kernel_diag, u)) is not None:
+        return both
     cls = node["class"]
-    if cls == "Sum":
-        return kernel_diag(node["k1"], u) + kernel_diag(node["k2"], u)
-    if cls == "Product":
-        return kernel_diag(node["k1"], u) * kernel_diag(node["k2"], u)
     if cls == "ConstantKernel":
         return np.full(len(u), float(node["constant_value"]))
     if cls == "WhiteKernel":
@@ -96,3 +119,54 @@ def kernel_diag(node: dict, u: np.ndarray) -> np.ndarray:
         d, z = int(node["dim"]), float(node["zero"])
         return (u[:, d] - z) ** 2
     raise ValueError(f"kernel class {cls!r} is not in the whitelist")
+
+
+# --- the training covariance of one GP, factored once per model ---------------------------------
+
+
+def cholesky(model: dict, target: str) -> np.ndarray:
+    """The lower Cholesky factor ``L`` of one target's ``K(U, U) + nugget I``; a ValueError naming
+    the target where that is not positive definite.
+
+    Examples
+    --------
+    White noise 3 and nugget 1: ``sqrt(4)`` on the diagonal.
+
+    >>> gp = {"kernel": {"class": "WhiteKernel", "noise_level": 3.0}, "nugget": 1.0}
+    >>> cholesky({"X_train": [[0.0], [1.0]], "targets": {"s": gp}}, "s").tolist()
+    [[2.0, 0.0], [0.0, 2.0]]
+    """
+    gp = model["targets"][target]
+    U = np.asarray(model["X_train"], dtype=float)
+    K = kernel_auto(gp["kernel"], U)
+    K[np.diag_indices_from(K)] += float(gp.get("nugget", 1e-10))
+    try:
+        return np.linalg.cholesky(K)
+    except np.linalg.LinAlgError:
+        raise ValueError(
+            f"targets.{target}: training covariance is not positive definite"
+        ) from None
+
+
+def factor(model: dict, target: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``(U, alpha, L, L^-1)`` of one target as arrays, made once per model dict (cached under
+    ``_L``): a query then costs products only, no O(n^3) solve and no list conversion.
+
+    Examples
+    --------
+    >>> gp = {"kernel": {"class": "WhiteKernel", "noise_level": 3.0}, "nugget": 1.0, "alpha_": [1.0, 2.0]}
+    >>> model = {"X_train": [[0.0], [1.0]], "targets": {"s": gp}}
+    >>> L_inv = factor(model, "s")[3]
+    >>> L_inv.tolist(), factor(model, "s")[3] is L_inv  # made once, then cached
+    ([[0.5, 0.0], [0.0, 0.5]], True)
+    """
+    cache = model.setdefault("_L", {})
+    if target not in cache:
+        L = cholesky(model, target)
+        cache[target] = (
+            np.asarray(model["X_train"], dtype=float),
+            np.asarray(model["targets"][target]["alpha_"], dtype=float),
+            L,
+            np.linalg.solve(L, np.eye(len(L))),
+        )
+    return cache[target]
