@@ -100,7 +100,7 @@ def field_run_figure(result: Result):
     >>> from solver.run import run_point
     >>> from solver.settings import Settings
     >>> from solver.surface import Scene2D
-    >>> r = run_point(Scene2D.waviness(Scene(3.27, 0.1, 1.0, delta_max=0.2)), Settings(grid_n=15, grid_h=0.4, d_d=0.3))
+    >>> r = run_point(Scene2D.waviness(Scene(3.27, 0.1, 1.0, delta_max=0.1)), Settings(grid_n=11, grid_h=0.5, d_d=0.5))
     >>> fig = field_run_figure(r); len(fig.axes) >= 5
     True
     """
