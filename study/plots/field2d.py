@@ -33,7 +33,7 @@ def _ordered_fields(result: Result) -> list[tuple[str, dict]]:
     return (asked + auto)[:MAX_FIELDS]
 
 
-def plot_field(ax, label: str, snap: dict):
+def plot_field(ax, label: str, snap: dict, waviness: bool = True):
     """The pressure field of one state, its contact outline (H = 1) over it; returns the image."""
     from matplotlib.colors import TwoSlopeNorm
 
@@ -55,7 +55,7 @@ def plot_field(ax, label: str, snap: dict):
         ax.set_xlim(-r, r)
         ax.set_ylim(-r, r)
     ax.set_aspect("equal")
-    ax.set_xlabel(r"$X / \sqrt{R\epsilon}$ (across waviness)")
+    ax.set_xlabel(r"$X / \sqrt{R\epsilon}$" + (" (across waviness)" if waviness else ""))
     ax.set_ylabel(r"$Y / \sqrt{R\epsilon}$")
     ax.set_title(
         f"{label}: {snap['direction']} D = {snap['d']:.3g} (Delta = {snap['delta']:.3g}), "
@@ -118,7 +118,7 @@ def field_run_figure(result: Result):
         axes[0, 0].plot(snap["delta"], snap["force"], "s", color="k", ms=4, mfc="none")
     plot_contact_along(axes[0, 1], result)
     for k, (label, snap) in enumerate(fields):
-        im = plot_field(axes[1, k], label, snap)
+        im = plot_field(axes[1, k], label, snap, result.resolution.get("surface") == "waviness")
         fig.colorbar(im, ax=axes[1, k], shrink=0.8, label="P (tension > 0)")
     for ax in axes[1, len(fields) :] if fields else ():
         ax.set_axis_off()
