@@ -82,7 +82,10 @@ from solver.units import FORCE_PER_P
 #: PRECOND_MAX_CELLS of them (a dense factor of that size; beyond it C_f alone); rebuilt when the
 #: set has moved by more than PRECOND_REUSE of its cells.  Measured on straight ripples (3.27,
 #: 0.2, mu = 1, 47^2 cells): CG iterations per cycle 17384 -> 5618 at 0.1 (6631 at 1.0), each
-#: costing two FFTs instead of one; reuse at 0.05 halves the factorizations (130 -> 94).
+#: costing two FFTs instead of one; reuse at 0.05 halves the factorizations (130 -> 94).  At
+#: mu = 2 (131^2 cells, delta_max 0.3) the contact holds more cells than that: the stiffest 1500
+#: alone halved CG (22606 -> 11151) but the FFTs stayed (27766 -> 27982) and the 120 factors cost
+#: more than they saved (272 -> 382 s, loaded): C_f alone there.
 PRECOND_STIFF = 0.1
 PRECOND_MAX_CELLS = 1500
 PRECOND_REUSE = 0.05
@@ -92,6 +95,8 @@ PRECOND_REUSE = 0.05
 LANCZOS_MIN_STEPS = 8
 LANCZOS_CHECK_EVERY = 4
 LANCZOS_SETTLED = 0.1
+#: Relative CG tolerance of the path's tangent (the predictor).
+TANGENT_RTOL = 1e-3
 #: Newton may stop on the rate estimate (:func:`_remaining`) once its update is below this many tol.
 RATE_STOP_SPAN = 100.0
 
@@ -479,8 +484,10 @@ class System2D:
         """dq/dD along the branch through ``s``: (S + W) du/dD = -A P'(H), dq/dD = S du/dD."""
         if s._tangent is None:
             w = self.area * s.dp
-            # the predictor needs ~1e-6 relative; its error is corrected by Newton anyway
-            _du, dq, _neg = self.solve(w, -w, rtol=min(self.cg_rtol, 1e-6))
+            # The predictor's error is Newton's to correct: at TANGENT_RTOL 1e-3 instead of
+            # 1e-6 a straight-ripple cycle (3.27, 0.2, mu = 1) takes 8% fewer FFTs and its F_c
+            # moves by 1e-11.
+            _du, dq, _neg = self.solve(w, -w, rtol=TANGENT_RTOL)
             s._tangent = dq
         return s._tangent
 
