@@ -46,6 +46,7 @@ from study.plots._style import (
     LABEL_13,
     TRAINING,
 )
+from study.surrogate.surface import figure_title
 
 if TYPE_CHECKING:
     from study.surrogate import Surrogate
@@ -285,7 +286,8 @@ def phase_figure(
         title=GUDURU_HOLDS,
         title_fontsize=8,
     )  # fmt: skip
-    title = "Rippled sphere: strengthening (red) vs weakening (blue), GP surrogate"
+    head = figure_title(getattr(model, "surface", None))  # (the model's surface, format 5)
+    title = f"{head}: strengthening (red) vs weakening (blue), GP surrogate"
     if guduru is not None:
         title += f"\nover Guduru's zero-range boundary (Δ_max = {guduru.delta_max:g})"
     poor = (model.quality or {}).get("verdict") == "poor"

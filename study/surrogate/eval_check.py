@@ -1,4 +1,4 @@
-"""A surrogate model file, read and checked: what a reader of format versions 1 to 4 must refuse.
+"""A surrogate model file, read and checked: what a reader of format versions 1 to 5 must refuse.
 
 Part of the reference evaluator (:mod:`study.surrogate.eval`, which re-exports these names; the
 executable half of ``docs/surrogate-format.md``): the schema's name and versions, the one-line
@@ -19,6 +19,7 @@ import numpy as np
 from study.surrogate import prior, transforms
 from study.surrogate.eval_kernels import factor, kernel_auto
 from study.surrogate.inputs import input_names
+from study.surrogate.surface import read_surface
 
 __all__ = [
     "READABLE_VERSIONS",
@@ -35,15 +36,18 @@ __all__ = [
 SCHEMA_NAME = "ripple-adhesion-surrogate"
 #: Version 3 adds the physics prior: ``latent mean = GP mean + prior.prior_mean`` (docs, "Prior").
 #: Version 4 allows a fourth input, ``delta_max`` (docs, "Inputs"), and a file without the W_d GP
-#: (a study under load control, W_d null).
-READABLE_VERSIONS = (1, 2, 3, 4)
+#: (a study under load control, W_d null).  Version 5 names the surface (docs, "Surface").
+READABLE_VERSIONS = (1, 2, 3, 4, 5)
 #: Version 2 added the ``LinearFactor`` kernel class and ``normalize_y = "scale"`` (the regime GP's
 #: smooth-sphere limit); version 1 files are a subset of version 2 and are still read.  Version 3
 #: added the physics prior (``prior`` and ``targets.<name>.prior``, :mod:`study.surrogate.prior`);
 #: a version-3 file without them means what a version-2 file meant.  Version 4 allows a fourth
 #: input, ``delta_max`` (a study whose preload varies); a version-4 file with three inputs means
 #: what a version-3 file meant; a version-4 file may also have no W_d GP (``OPTIONAL_TARGET``).
-SCHEMA_VERSION = 4
+#: Version 5 adds ``surface`` (concentric or straight ripples and the sphere's offset): a
+#: version-4 reader would answer a query about concentric ripples with a model of straight ones;
+#: a file without it (versions 1 to 4) describes concentric ripples under a centred sphere.
+SCHEMA_VERSION = 5
 
 
 def _where(cond: bool, msg: str) -> None:
@@ -52,7 +56,7 @@ def _where(cond: bool, msg: str) -> None:
 
 
 def check(model: dict) -> dict:
-    """Refuse a model dict a reader of versions 1 to 4 must not evaluate; return it factored.
+    """Refuse a model dict a reader of versions 1 to 5 must not evaluate; return it factored.
 
     Checks the schema name and version, the three inputs (four from version 4), the shapes, the transform kinds, the
     kernel classes, and (as :func:`study.surrogate.load` does) that the stored ``alpha_``,
@@ -67,7 +71,7 @@ def check(model: dict) -> dict:
     --------
     >>> check({"schema": {"name": "ripple-adhesion-surrogate", "version": 9}})
     Traceback (most recent call last):
-    ValueError: schema version 9 is not supported (this code reads versions 1, 2, 3, 4); refit the model or use a matching ripple-adhesion
+    ValueError: schema version 9 is not supported (this code reads versions 1, 2, 3, 4, 5); refit the model or use a matching ripple-adhesion
     """
     _where(isinstance(model, dict), "not a surrogate model (top level is not an object)")
     schema = model.get("schema")
@@ -152,6 +156,8 @@ def check(model: dict) -> dict:
             "y_train and the kernel (file edited or corrupted)",
         )
     prior.check(model)  # version 3: the prior's tables and coefficients
+    _where("surface" not in model or version >= 5, "a 'surface' block needs version 5 or later")
+    read_surface(model)  # version 5: a surface kind and an offset [x, y]
     st = model["smooth_table"]
     _where(
         isinstance(st, dict) and "mu" in st and "pull_off_force" in st,

@@ -8,7 +8,8 @@ Format versions: version 2 added the ``LinearFactor`` kernel class and ``normali
 (the regime GP's smooth-sphere limit); version 1 files are a subset of version 2 and are still
 read (``tests/data/surrogate_v1.json`` was written by the version-1 code).  Version 3 added the
 physics prior (:mod:`study.surrogate.prior`: Guduru's cycle tabulated, the prior's coefficients);
-version 4 allowed a fourth input, ``delta_max``; this code writes version 4 and reads 1 to 4.
+version 4 allowed a fourth input, ``delta_max``; version 5 names the surface the model describes
+(:mod:`study.surrogate.surface`); this code writes version 5 and reads 1 to 5.
 Loading rebuilds each GP at its stored hyperparameters (``optimizer=None``) from the stored training data and checks
 that the stored weights reproduce the refit's mean.
 """
@@ -30,6 +31,7 @@ from study.surrogate.kernels import kernel_from_spec
 # the model, and the model never imports it back
 from study.surrogate.model import SmoothTable, Surrogate, save, to_json
 from study.surrogate.prior import finite_array as _finite_array
+from study.surrogate.surface import read_surface
 from study.surrogate.transforms import KINDS, TARGETS
 
 __all__ = [
@@ -148,6 +150,7 @@ def from_json(obj: Mapping) -> Surrogate:
         fit_options=obj.get("fit_options", {}),
         prior=_checked_prior(obj) if target_priors else None,
         target_priors=target_priors,
+        surface=read_surface(obj),
     )
 
 
