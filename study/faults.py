@@ -45,12 +45,37 @@ def _spin(x: float) -> float:
 
 
 def before_solve(kind: str, index: int) -> None:
-    """In the worker process, before the point's solve: ``kill_worker`` points SIGKILL it."""
+    """In the worker process, before the point's solve: ``kill_worker`` points SIGKILL it.
+
+    Examples
+    --------
+    Inert for a row not listed, and for smooth references (their indices are another table's):
+
+    >>> import os
+    >>> from unittest import mock
+    >>> from study.faults import ENV, before_solve
+    >>> with mock.patch.dict(os.environ, {ENV: '{"kill_worker": [17]}'}):
+    ...     before_solve("point", 3), before_solve("smooth", 17)
+    (None, None)
+    """
     if kind == "point" and int(index) in _plan().get("kill_worker", ()):
         os.kill(os.getpid(), signal.SIGKILL)
 
 
 def in_solve(kind: str, index: int) -> None:
-    """Where the solve runs (the isolated child, or the worker): ``hang`` points never return."""
+    """Where the solve runs (the isolated child, or the worker): ``hang`` points never return.
+
+    Examples
+    --------
+    A listed row spins until its process is killed (:mod:`study.isolation`); others return:
+
+    >>> import os
+    >>> from unittest import mock
+    >>> from study.faults import ENV, in_solve
+    >>> from study.isolation import call_isolated
+    >>> with mock.patch.dict(os.environ, {ENV: '{"hang": [5]}'}):
+    ...     in_solve("point", 4), call_isolated(in_solve, ("point", 5), timeout_s=0.5).kind
+    (None, 'timeout')
+    """
     if kind == "point" and int(index) in _plan().get("hang", ()):
         _spin(0.0)

@@ -51,6 +51,17 @@ class Outcome:
     ``value`` is ``"Type: message"``), ``"timeout"`` (killed at the deadline) or ``"crashed"``
     (the child died without a result: ``value`` says how, e.g. ``"killed by signal 9 (SIGKILL)"``).
     ``elapsed_s`` is the wall time of the call.
+
+    Examples
+    --------
+    >>> import os
+    >>> from study.isolation import call_isolated
+    >>> out = call_isolated(int, ("x",), timeout_s=30)
+    >>> out.kind, out.value
+    ('error', "ValueError: invalid literal for int() with base 10: 'x'")
+    >>> out = call_isolated(os._exit, (3,), timeout_s=30)
+    >>> out.kind, out.value
+    ('crashed', 'exited with status 3 without a result')
     """
 
     kind: str
@@ -59,7 +70,15 @@ class Outcome:
 
 
 def available() -> bool:
-    """Whether this platform can fork (POSIX); elsewhere a time limit cannot be enforced."""
+    """Whether this platform can fork (POSIX); elsewhere a time limit cannot be enforced.
+
+    Examples
+    --------
+    >>> import os
+    >>> from study.isolation import available
+    >>> available() == hasattr(os, "fork")  # Linux and macOS: True
+    True
+    """
     return hasattr(os, "fork") and sys.platform != "win32"
 
 

@@ -57,6 +57,14 @@ def compile_lock_path() -> Path:
     One per solver installation and numba cache directory (processes that share a cache share the
     lock); in the temporary directory, so it is per host (a file lock on a network file system may
     not work, and each host then compiles once for itself).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from study.workers import compile_lock_path
+    >>> p = compile_lock_path()
+    >>> p.parent == Path(tempfile.gettempdir()), p.name.startswith("ripple-numba-"), p == compile_lock_path()
+    (True, True, True)
     """
     import solver
 
@@ -109,6 +117,13 @@ def warm_up() -> float:
     -------
     float
         Seconds spent here by this call (0 once this process is warm).
+
+    Examples
+    --------
+    >>> from study.workers import warm_up
+    >>> first = warm_up()  # compiles, or loads the cache, unless this process is warm already
+    >>> first >= 0.0, warm_up()  # the second call finds the process warm
+    (True, 0.0)
     """
     if _WARM:
         return 0.0
@@ -191,6 +206,19 @@ def solve_point(
         ``wall_time_s`` (the solver's, else the whole call's), ``task_time_s`` (warm-up included),
         ``warmup_s`` (compiling or loading the kernels, :func:`warm_up`: nonzero only in a worker
         process's first task), ``worker`` (host:pid) and ``finished_at``.
+
+    Examples
+    --------
+    The smooth sphere at a coarse resolution (~0.1 s once the kernels are compiled), and a scene
+    the solver refuses, which comes back as a failed record instead of raising:
+
+    >>> from study.workers import solve_point
+    >>> rec = solve_point(0, 0.0, 0.0, 1.0, 1.0, {"refine": 0.5}, "doc")
+    >>> rec["status"], rec["code"], rec["converged"], sorted(rec["curves"])
+    ('done', 'ok', True, ['approach', 'retraction'])
+    >>> bad = solve_point(1, 0.0, 0.0, -1.0, 1.0, {"refine": 0.5}, "doc")
+    >>> bad["status"], bad["code"], "mu" in bad["message"]
+    ('failed', 'raised', True)
     """
     t0 = time.perf_counter()
     record = _new_record(index, kind, run_id)
@@ -313,6 +341,13 @@ def solve_point_packed(*args, timeout_s: float | None = None) -> bytes:
     ~0.8 ms to unpack), in the worker's event loop, which shares the solver's core and GIL; one
     bytes frame costs ~0.04 ms.  Only the sweep's own client unpickles it (:func:`unpack_record`),
     from its own workers, as Dask itself does with task results; nothing pickled is stored.
+
+    Examples
+    --------
+    >>> from study.workers import solve_point_packed, unpack_record
+    >>> payload = solve_point_packed(0, 0.0, 0.0, 1.0, 1.0, {"refine": 0.5}, "doc")
+    >>> type(payload).__name__, unpack_record(payload)["status"]
+    ('bytes', 'done')
     """
     faults.before_solve(args[7] if len(args) > 7 else "point", args[0])  # TEST-ONLY, inert
     if timeout_s is None:
@@ -323,12 +358,30 @@ def solve_point_packed(*args, timeout_s: float | None = None) -> bytes:
 
 
 def unpack_record(payload) -> dict:
-    """The record of :func:`solve_point_packed` (a dict passes through unchanged)."""
+    """The record of :func:`solve_point_packed` (a dict passes through unchanged).
+
+    Examples
+    --------
+    >>> import pickle
+    >>> from study.workers import unpack_record
+    >>> unpack_record(pickle.dumps({"index": 3})), unpack_record({"index": 3})
+    ({'index': 3}, {'index': 3})
+    """
     return pickle.loads(payload) if isinstance(payload, bytes | bytearray) else payload
 
 
 def worker_info() -> dict:
-    """pid and thread settings of this worker (for tests and benchmarks)."""
+    """pid and thread settings of this worker (for tests and benchmarks).
+
+    Examples
+    --------
+    >>> import os
+    >>> from solver.threads import THREAD_ENV
+    >>> from study.workers import worker_info
+    >>> info = worker_info()
+    >>> info["pid"] == os.getpid(), sorted(info["env"]) == sorted(THREAD_ENV)
+    (True, True)
+    """
     from threadpoolctl import threadpool_info
 
     return {
