@@ -84,7 +84,14 @@ def _release_nannies() -> None:
 
 class SchedulerUnreachable(ConnectionError):
     """No connection to the scheduler at the address given (down, or it refused this client:
-    a ``tls://`` cluster refuses a client without a certificate signed by its CA)."""
+    a ``tls://`` cluster refuses a client without a certificate signed by its CA).
+
+    Examples
+    --------
+    >>> from study.sweep.client import SchedulerUnreachable
+    >>> issubclass(SchedulerUnreachable, ConnectionError)  # caught like any refused connection
+    True
+    """
 
 
 def security(
@@ -186,6 +193,19 @@ def start_client(
     ValueError
         Bad arguments (``workers``, ``pin_cpus`` or TLS settings with a scheduler they do not
         apply to, a ``tls://`` address without a CA and certificate).
+
+    Examples
+    --------
+    A working call starts a Dask cluster or connects to one (see ``tests/test_sweep.py``); bad
+    arguments are refused before anything starts:
+
+    >>> from study.sweep.client import start_client
+    >>> start_client(workers=0)
+    Traceback (most recent call last):
+    ValueError: workers = 0 must be an integer >= 1
+    >>> start_client(scheduler="tcp://127.0.0.1:8786", pin_cpus=True)
+    Traceback (most recent call last):
+    ValueError: pin_cpus applies to a local cluster only: an external cluster is left as it is (pin its workers where they start, e.g. with the batch system's CPU binding)
     """
     import dask
     from distributed import Client, LocalCluster
@@ -270,6 +290,21 @@ def close_client(client, cluster, *, scheduler_lost: bool = False) -> None:
     With ``scheduler_lost`` the client's attempts to reconnect are abandoned quietly: the sweep
     has said in one line what happened, and Dask would add the traceback of the cancelled
     reconnection.
+
+    Examples
+    --------
+    No cluster here (:func:`start_client` starts one, see ``tests/test_sweep.py``): a stand-in
+    client shows what is closed, and that Dask's loggers are given back as they were:
+
+    >>> import logging
+    >>> from study.sweep.client import close_client
+    >>> class Client:
+    ...     def close(self):
+    ...         print("client closed")
+    >>> close_client(Client(), None, scheduler_lost=True)
+    client closed
+    >>> logging.getLogger("distributed.client").disabled
+    False
     """
     import logging
 
@@ -299,6 +334,19 @@ def losses_per_error(client) -> int:
     ``allowed-failures`` + 1 (1 on a local cluster of :func:`start_client`: :data:`LOCAL_SCHEDULER`).
 
     The scheduler is asked (read only); if it cannot be, Dask's configured value here is assumed.
+
+    Examples
+    --------
+    A scheduler that cannot be asked (a stand-in client here; a cluster: ``tests/test_sweep.py``):
+
+    >>> import dask
+    >>> import distributed  # noqa: F401  (its defaults join Dask's config when it is imported)
+    >>> from study.sweep.client import losses_per_error
+    >>> class Offline:
+    ...     def run_on_scheduler(self, fn):
+    ...         raise OSError("no scheduler")
+    >>> losses_per_error(Offline()) == dask.config.get("distributed.scheduler.allowed-failures") + 1
+    True
     """
     import dask
 

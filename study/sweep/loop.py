@@ -62,6 +62,15 @@ class RunOptions:
     ``point_timeout_s``: each task's time limit (None: none; then tasks run in the worker
     process itself).  ``max_worker_losses``: lost workers after which a point is stored as failed.
     ``stall_s``: seconds without progress after which the sweep stops (None: :data:`STALL_S`).
+
+    Examples
+    --------
+    >>> from study.spec import MAX_WORKER_LOSSES
+    >>> from study.sweep.loop import RunOptions
+    >>> print(RunOptions(point_timeout_s=60.0, max_worker_losses=2))
+    RunOptions(point_timeout_s=60.0, max_worker_losses=2, stall_s=None)
+    >>> RunOptions().max_worker_losses == MAX_WORKER_LOSSES, RunOptions().point_timeout_s
+    (True, None)
     """
 
     point_timeout_s: float | None = None
@@ -78,6 +87,15 @@ class SweepStopped(Exception):
     :data:`solver.status.DISK_FULL`, :data:`solver.status.SCHEDULER_LOST` or
     :data:`solver.status.NO_PROGRESS`, the message says
     what happened; :func:`study.sweep.run.run_sweep` adds how many points are stored.
+
+    Examples
+    --------
+    >>> from solver.status import DISK_FULL
+    >>> from study.sweep.loop import SweepStopped
+    >>> stop = SweepStopped(DISK_FULL, "no space left on the store's disk")
+    >>> stop.summary = {"n_points": 4, "counts": {"done": 2, "failed": 1, "pending": 1}}
+    >>> stop.code, str(stop)
+    ('disk_full', "no space left on the store's disk; 3 of 4 points safely stored (2 done, 1 failed), 1 pending: rerun the same command to resume")
     """
 
     def __init__(self, code: str, message: str):
@@ -99,7 +117,15 @@ class SweepStopped(Exception):
 
 
 def disk_full(exc: BaseException) -> bool:
-    """Whether ``exc`` is the file system saying it has no room (ENOSPC, or a quota: EDQUOT)."""
+    """Whether ``exc`` is the file system saying it has no room (ENOSPC, or a quota: EDQUOT).
+
+    Examples
+    --------
+    >>> import errno
+    >>> from study.sweep.loop import disk_full
+    >>> disk_full(OSError(errno.ENOSPC, "No space left on device")), disk_full(OSError(errno.EACCES, "denied"))
+    (True, False)
+    """
     return isinstance(exc, OSError) and exc.errno in _NO_SPACE
 
 
@@ -185,7 +211,14 @@ def _progress_bar(writer, n_tasks: int, *, enabled: bool, file=None):
 
 
 def zero_counts() -> dict:
-    """The counts of a run before its first record."""
+    """The counts of a run before its first record.
+
+    Examples
+    --------
+    >>> from study.sweep.loop import zero_counts
+    >>> zero_counts()["done"], zero_counts() is not zero_counts()  # a fresh dict each call
+    (0, True)
+    """
     return {
         "done": 0,
         "failed": 0,
@@ -238,6 +271,10 @@ def execute(
     SweepStopped
         The disk is full or the scheduler is gone (after writing what could be written).
     KeyboardInterrupt
+
+    Notes
+    -----
+    No example: it needs a Dask client and workers; see ``tests/test_sweep.py``.
         After writing what was received.
     """
     from distributed import as_completed

@@ -52,6 +52,18 @@ def smooth_table_for(spec: SweepSpec) -> tuple[np.ndarray, str]:
     ``table`` (``N_SMOOTH_TABLE`` log-spaced values over the bounds, interpolated by the rule of
     :mod:`study.smooth_reference`)
     when mu itself is sampled.
+
+    Examples
+    --------
+    >>> from study.spec import SweepSpec, load_preset
+    >>> from study.sweep.run import smooth_table_for
+    >>> mu, kind = smooth_table_for(load_preset("tiny"))  # mu = [1.0, 1.5]
+    >>> mu.tolist(), kind
+    ([1.0, 1.5], 'exact')
+    >>> spec = SweepSpec.from_dict({"axes": {"xi1": [4.0], "xi2": [0.05], "mu": {"min": 1.0, "max": 4.0}}, "sample": {"method": "sobol", "n": 4}})
+    >>> mu, kind = smooth_table_for(spec)
+    >>> kind, mu.size == N_SMOOTH_TABLE, mu[[0, -1]].tolist()
+    ('table', True, [1.0, 4.0])
     """
     mu, finite = spec.mu_values()
     if finite:
@@ -194,7 +206,20 @@ def _run_status(path, want: list[int], **run) -> dict:
 
 
 def create_store_for(spec: SweepSpec, path: str | Path):
-    """A new store for ``spec`` at ``path``, every point and smooth reference pending."""
+    """A new store for ``spec`` at ``path``, every point and smooth reference pending.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from study.spec import load_preset
+    >>> from study.store.schema import PENDING
+    >>> from study.sweep.run import create_store_for
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     root = create_store_for(load_preset("tiny"), Path(tmp) / "s.zarr")
+    ...     status, smooth = root["status"][:], root["smooth_status"][:]
+    >>> status.size, smooth.size, bool((status == PENDING).all() and (smooth == PENDING).all())
+    (4, 2, True)
+    """
     smu, kind = smooth_table_for(spec)
     return create_store(
         path,
@@ -304,6 +329,18 @@ def run_sweep(
         the same call resumes.
     KeyboardInterrupt
         After the store has been left consistent.
+
+    Examples
+    --------
+    A whole run starts a Dask cluster (see ``tests/test_sweep.py``); a bad option is refused
+    before the store is even created:
+
+    >>> import tempfile
+    >>> from study.sweep.run import run_sweep
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     run_sweep("tiny", Path(tmp) / "s.zarr", point_timeout_s=-1)
+    Traceback (most recent call last):
+    ValueError: point_timeout_s = -1 is outside (0, inf) seconds (leave it out: none)
     """
     from study.spec import check_point_timeout, check_worker_losses
 
@@ -413,6 +450,24 @@ def extend_sweep(
         ``points`` of the wrong shape or outside the scene's domain (nothing is written).
     study.store.lease.LeaseHeld
         Another live process writes the store.
+
+    Examples
+    --------
+    A whole run starts a Dask cluster (see ``tests/test_sweep.py``); a point outside the scene's
+    domain is refused and nothing is appended:
+
+    >>> import tempfile
+    >>> from study.spec import load_preset
+    >>> from study.sweep.run import create_store_for, extend_sweep
+    >>> from study.sweep.summary import store_counts
+    >>> tmp = tempfile.TemporaryDirectory()  # removed when the example ends
+    >>> _ = create_store_for(load_preset("tiny"), Path(tmp.name) / "s.zarr")
+    >>> extend_sweep(Path(tmp.name) / "s.zarr", np.array([[4.0, 0.05, -1.0]]))
+    Traceback (most recent call last):
+    ValueError: points[0] (xi1=4, xi2=0.05, mu=-1): mu = -1 is outside the allowed range (0, 20]
+    >>> store_counts(Path(tmp.name) / "s.zarr")["n_points"]  # the tiny preset's 4, unchanged
+    4
+    >>> tmp.cleanup()
     """
     from solver.params import Scene
     from study.spec import check_stiffness

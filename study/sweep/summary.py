@@ -11,7 +11,21 @@ from study.store.schema import STATUS_NAMES, open_group
 
 
 def store_counts(path) -> dict:
-    """The store's points and smooth references by status (one read of each ``status``)."""
+    """The store's points and smooth references by status (one read of each ``status``).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from study.spec import load_preset
+    >>> from study.sweep.run import create_store_for
+    >>> from study.sweep.summary import store_counts
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     _ = create_store_for(load_preset("tiny"), Path(tmp) / "s.zarr")
+    ...     c = store_counts(Path(tmp) / "s.zarr")
+    >>> c["n_points"], c["counts"]["pending"], c["smooth_counts"]["pending"], c["counts"]["done"]
+    (4, 4, 2, 0)
+    """
     root = open_group(path)
     status = root["status"][:]
     sstatus = root["smooth_status"][:]
@@ -32,6 +46,23 @@ def summary(path, run: dict, counts: dict) -> dict:
         ``run_done``, ``run_failed``, ``run_smooth``, ``resubmitted``, ``wall_time_s``,
         ``points_per_min``, ``workers``, ``n_tasks`` (this run's tasks: 0 when nothing was left
         to run), ``interrupted``, ``stopped``.
+
+    Examples
+    --------
+    A run that settled 3 points and 1 smooth reference in 30 s: 8 tasks per minute.
+
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from study.spec import load_preset
+    >>> from study.sweep.loop import zero_counts
+    >>> from study.sweep.run import create_store_for
+    >>> from study.sweep.summary import summary
+    >>> counts = zero_counts() | {"done": 2, "failed": 1, "smooth_done": 1, "wall_time_s": 30.0}
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     _ = create_store_for(load_preset("tiny"), Path(tmp) / "s.zarr")
+    ...     s = summary(Path(tmp) / "s.zarr", {"run_id": "ab12cd34", "workers": 2}, counts)
+    >>> s["run_points"], s["run_smooth"], s["points_per_min"], s["counts"]["pending"]
+    (3, 1, 8.0, 4)
     """
     n_run = counts["done"] + counts["failed"]
     n_smooth = counts["smooth_done"] + counts["smooth_failed"]

@@ -17,21 +17,47 @@ from study.store.schema import reference_delta_max, study_surface
 
 
 def new_run_id() -> str:
-    """Short random id of one sweep invocation (part of every task key)."""
+    """Short random id of one sweep invocation (part of every task key).
+
+    Examples
+    --------
+    >>> from study.sweep.tasks import new_run_id
+    >>> a, b = new_run_id(), new_run_id()
+    >>> len(a), int(a, 16) >= 0, a != b  # 8 hex digits, fresh each call
+    (8, True, True)
+    """
     return uuid.uuid4().hex[:8]
 
 
 def task_key(task: tuple, run_id: str, attempt: int = 0) -> str:
     """``bem-<index>-<runid>`` (``smooth-...`` for a smooth reference), ``-<attempt>`` appended
     when a point is resubmitted after a lost worker: a fresh key per submission, so Dask never
-    hands back a stale or erred result of an earlier one."""
+    hands back a stale or erred result of an earlier one.
+
+    Examples
+    --------
+    >>> from study.sweep.tasks import task_key
+    >>> task_key(("point", 7), "ab12cd34"), task_key(("point", 7), "ab12cd34", attempt=2)
+    ('bem-7-ab12cd34', 'bem-7-ab12cd34-2')
+    >>> task_key(("smooth", 0), "ab12cd34")
+    'smooth-0-ab12cd34'
+    """
     key = f"{'bem' if task[0] == 'point' else 'smooth'}-{task[1]}-{run_id}"
     return key if attempt == 0 else f"{key}-{attempt}"
 
 
 def failed_record(task: tuple, run_id: str, code: str, message: str) -> dict:
     """A failed record the client writes for a task that brought back none (code of
-    :mod:`solver.status`: ``worker_lost``, ``task_error``)."""
+    :mod:`solver.status`: ``worker_lost``, ``task_error``).
+
+    Examples
+    --------
+    >>> from solver.status import WORKER_LOST
+    >>> from study.sweep.tasks import failed_record
+    >>> rec = failed_record(("point", 7, 4.0, 0.05, 1.0), "ab12cd34", WORKER_LOST, "lost 3 workers")
+    >>> rec["index"], rec["kind"], rec["status"], rec["code"], rec["converged"]
+    (7, 'point', 'failed', 'worker_lost', False)
+    """
     return {
         "index": task[1],
         "kind": task[0],
@@ -56,6 +82,24 @@ def task_list(writer, select_points, select_smooth) -> list[tuple]:
     is the study's surface and offset (:func:`study.store.schema.study_surface`; the point's
     ``offset_x`` where it is an axis), None for a concentric, centred study (and for the smooth
     references: a smooth sphere has neither).
+
+    Examples
+    --------
+    The ``tiny`` preset's store: 2 smooth references (mu = 1, 1.5), then its 4 points:
+
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from study.spec import load_preset
+    >>> from study.store.writer import StoreWriter
+    >>> from study.sweep.run import create_store_for
+    >>> from study.sweep.tasks import task_list
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     _ = create_store_for(load_preset("tiny"), Path(tmp) / "s.zarr")
+    ...     tasks = task_list(StoreWriter(Path(tmp) / "s.zarr"), [0, 3], [0, 1])
+    >>> [t[:2] for t in tasks]
+    [('smooth', 0), ('smooth', 1), ('point', 0), ('point', 3)]
+    >>> tasks[3][2:5], tasks[3][6:]  # (xi1, xi2, mu); the store's stiffness, concentric
+    ((4.0, 0.05, 1.5), (None, None))
     """
     pts = writer.points()
     axes = writer.axes
