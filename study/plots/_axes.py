@@ -34,6 +34,16 @@ def plain_log_ticks(ax, which: str = "xy") -> None:
     The default minor labels of an axis spanning less than a decade or two overlap; the nice
     values inside the current limits, labelled ``f"{t:g}"``, do not.  Call after the limits are
     set.
+
+    Examples
+    --------
+    >>> from study.plots._axes import plain_log_ticks, plt
+    >>> fig, ax = plt.subplots()
+    >>> ax.set_xscale("log"); _ = ax.set_xlim(0.7, 40)
+    >>> plain_log_ticks(ax, "x")
+    >>> ax.get_xticks().tolist(), [t.get_text() for t in ax.get_xticklabels()][:3]
+    ([1, 2, 3, 5, 10, 20, 30], ['1', '2', '3'])
+    >>> plt.close(fig)
     """
     axes = {"x": (ax.xaxis, ax.get_xlim()), "y": (ax.yaxis, ax.get_ylim())}
     for name in which:
@@ -47,7 +57,16 @@ def plain_log_ticks(ax, which: str = "xy") -> None:
 
 
 def cell_edges(v: np.ndarray, log: bool) -> np.ndarray:
-    """Cell edges around grid values (geometric midpoints on a log axis), for ``pcolormesh``."""
+    """Cell edges around grid values (geometric midpoints on a log axis), for ``pcolormesh``.
+
+    Examples
+    --------
+    >>> from study.plots._axes import cell_edges
+    >>> cell_edges(np.array([1.0, 2.0, 3.0]), log=False).tolist()
+    [0.5, 1.5, 2.5, 3.5]
+    >>> cell_edges(np.array([1.0, 4.0]), log=True).round(12).tolist()  # around 1 and 4: x 1/2, 2
+    [0.5, 2.0, 8.0]
+    """
     t = np.log(v) if log else np.asarray(v, dtype=float)
     mid = 0.5 * (t[1:] + t[:-1])
     e = np.concatenate([[t[0] - (mid[0] - t[0])], mid, [t[-1] + (t[-1] - mid[-1])]])
@@ -57,7 +76,18 @@ def cell_edges(v: np.ndarray, log: bool) -> np.ndarray:
 def drawn(artist) -> bool:
     """Whether ``artist`` puts anything on its axes: a line with a finite point inside the view,
     a collection with a point or a non-empty path (a contour level that was never reached has
-    none), a patch."""
+    none), a patch.
+
+    Examples
+    --------
+    >>> from study.plots._axes import drawn, plt
+    >>> fig, ax = plt.subplots()
+    >>> (inside,) = ax.plot([1, 2], [0, 1]); (outside,) = ax.plot([100, 200], [0, 1])
+    >>> _ = ax.set_xlim(0, 3), ax.set_ylim(0, 1)
+    >>> drawn(inside), drawn(outside)
+    (True, False)
+    >>> plt.close(fig)
+    """
     from matplotlib.collections import Collection
     from matplotlib.lines import Line2D
 
@@ -82,6 +112,19 @@ def figure_legend_entries(fig, proxies: dict | None = None) -> tuple[list, list[
     that drew nothing (a limit outside the view, a contour level never reached) is left out, so
     the legend lists what is drawn and nothing else.  ``proxies`` maps a label to the handle to
     show for it (contour sets have no legend handle of their own).
+
+    Examples
+    --------
+    A label on two panels is listed once; a line outside its view and an unlabelled one not at all:
+
+    >>> from study.plots._axes import figure_legend_entries, plt
+    >>> fig, (a, b) = plt.subplots(1, 2)
+    >>> _ = a.plot([1, 2], [0, 1], label="BEM"), b.plot([1, 2], [0, 1], label="BEM")
+    >>> _ = b.plot([100, 200], [0, 1], label="far away"), b.plot([1, 2], [1, 0])
+    >>> _ = b.set_xlim(0, 3)
+    >>> figure_legend_entries(fig)[1]
+    ['BEM']
+    >>> plt.close(fig)
     """
     proxies = proxies or {}
     handles, labels = [], []

@@ -57,6 +57,21 @@ def plot_force_curve(ax, result: Result, analytic: bool = True) -> None:
 
     Where Guduru's full-contact solution does not hold (neither condition (12) nor (13)), his
     curve is drawn faint and dotted, and its legend entry and the title say it is invalid.
+
+    Examples
+    --------
+    A coarse run (~0.1 s once the kernels are compiled):
+
+    >>> from solver.params import Scene
+    >>> from solver.run import run_point
+    >>> from solver.settings import Settings
+    >>> r = run_point(Scene(4.0, 0.05, 1.0, 1.0), Settings(refine=0.5, pressure_at=(0.5,)))
+    >>> from study.plots.run import plot_force_curve, plt
+    >>> fig, ax = plt.subplots()
+    >>> plot_force_curve(ax, r)
+    >>> [line.get_label() for line in ax.lines][3:5], ax.get_title().startswith("ξ1 = 4, ξ2 = 0.05")
+    (['BEM approach', 'BEM retraction'], True)
+    >>> plt.close(fig)
     """
     xi1, xi2 = result.xi1, result.xi2
     valid = guduru_validity(xi1, xi2).valid
@@ -132,6 +147,19 @@ def plot_pressures(ax, result: Result) -> None:
 
     The record's ``P`` is attraction positive (:mod:`solver.result`); it is drawn as ``-P`` so
     that it reads with the force beside it (compressive positive).
+
+    Examples
+    --------
+    >>> from solver.params import Scene
+    >>> from solver.run import run_point
+    >>> from solver.settings import Settings
+    >>> r = run_point(Scene(4.0, 0.05, 1.0, 1.0), Settings(refine=0.5, pressure_at=(0.5,)))
+    >>> from study.plots.run import plot_pressures, plt
+    >>> fig, ax = plt.subplots()
+    >>> plot_pressures(ax, r)  # one profile per recorded D and branch
+    >>> [line.get_label() for line in ax.lines][:2]
+    ['approach at D = 0.5', 'retraction at D = 0.5']
+    >>> plt.close(fig)
     """
     styles = {"approach": "-", "retraction": "--"}
     for lab, snap, color in _snapshots(result):
@@ -155,6 +183,18 @@ def run_figure(result: Result):
     matplotlib.figure.Figure
         6 x 4.5 inches per panel; the caller saves and closes it.  A 2D run's figure is
         :func:`study.plots.field2d.field_run_figure` (its pressure fields and contact).
+
+    Examples
+    --------
+    >>> from solver.params import Scene
+    >>> from solver.run import run_point
+    >>> from solver.settings import Settings
+    >>> r = run_point(Scene(4.0, 0.05, 1.0, 1.0), Settings(refine=0.5, pressure_at=(0.5,)))
+    >>> from study.plots.run import plt, run_figure
+    >>> fig = run_figure(r)  # pressures were recorded: two panels, 6 inches each
+    >>> len(fig.axes), fig.get_size_inches().tolist()
+    (2, [12.0, 4.5])
+    >>> plt.close(fig)
     """
     if result.fields:
         from study.plots.field2d import field_run_figure
@@ -170,7 +210,21 @@ def run_figure(result: Result):
 
 
 def save_run_figure(result: Result, path: str | Path, *, dpi: int = 110) -> str | Path:
-    """Write :func:`run_figure` to ``path`` (PNG at ``dpi``) and return ``path``."""
+    """Write :func:`run_figure` to ``path`` (PNG at ``dpi``) and return ``path``.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from solver.params import Scene
+    >>> from solver.run import run_point
+    >>> from solver.settings import Settings
+    >>> r = run_point(Scene(4.0, 0.05, 1.0, 1.0), Settings(refine=0.5, pressure_at=(0.5,)))
+    >>> from study.plots.run import save_run_figure
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = save_run_figure(r, Path(tmp) / "run.png", dpi=30)
+    ...     path.read_bytes()[:4]
+    b'\x89PNG'
+    """
     fig = run_figure(result)
     fig.savefig(path, dpi=dpi)
     plt.close(fig)
