@@ -80,6 +80,21 @@ def draw_guduru_boundary(ax, regime) -> dict:
         ``"valid"``: the contour set of the boundary where Guduru's solution applies (solid);
         ``"invalid"``: the same level where it does not (dotted); ``"hatch"``: the filled contour
         set hatching the invalid region (None if the whole grid is valid).
+
+    Examples
+    --------
+    On a 3 x 3 grid whose corner (xi1 = 40, xi2 = 0.3) is outside both (12) and (13):
+
+    >>> from study.guduru_regime import guduru_regime
+    >>> from study.plots.phase import draw_guduru_boundary, plt
+    >>> regime = guduru_regime([2.0, 10.0, 40.0], [0.0, 0.1, 0.3])
+    >>> bool(regime.valid.all())
+    False
+    >>> fig, ax = plt.subplots()
+    >>> drawn = draw_guduru_boundary(ax, regime)
+    >>> sorted(drawn), drawn["hatch"] is not None
+    (['hatch', 'invalid', 'valid'], True)
+    >>> plt.close(fig)
     """
     # xi2 = 0 is the smooth sphere, where s = 0 by definition: a contour of s = 0 would run along
     # the axis there and read as a boundary; the map's boundary starts at the first ripple
@@ -154,6 +169,20 @@ def plot_phase_diagram(
     Returns
     -------
     Path
+
+    Examples
+    --------
+    A surrogate fitted to 8 made-up points (as in :func:`study.phase.phase_panels`), one panel:
+
+    >>> import tempfile
+    >>> from study.surrogate import fit_arrays
+    >>> X = np.array([[x1, x2, mu] for x1 in (2.0, 8.0) for x2 in (-0.2, 0.2) for mu in (1.0, 2.0)])
+    >>> model = fit_arrays(X, 0.6 + X[:, 1], 0.01 + X[:, 1] ** 2, {"mu": [1.0, 2.0], "pull_off_force": [0.55, 0.62]}, n_restarts=0, cv_folds=0)
+    >>> from study.plots.phase import plot_phase_diagram
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     out = plot_phase_diagram(model, Path(tmp) / "phase.png", [1.0], n_grid=6, dpi=30)
+    ...     out.name, out.read_bytes()[:4]
+    ('phase.png', b'\x89PNG')
     """
     fig = phase_figure(
         model, mu_values, n_grid=n_grid, near=near, guduru=guduru, delta_max=delta_max
@@ -196,6 +225,19 @@ def phase_figure(
     -------
     matplotlib.figure.Figure
         The caller saves and closes it.
+
+    Examples
+    --------
+    A surrogate fitted to 8 made-up points (as in :func:`study.phase.phase_panels`):
+
+    >>> from study.surrogate import fit_arrays
+    >>> X = np.array([[x1, x2, mu] for x1 in (2.0, 8.0) for x2 in (-0.2, 0.2) for mu in (1.0, 2.0)])
+    >>> model = fit_arrays(X, 0.6 + X[:, 1], 0.01 + X[:, 1] ** 2, {"mu": [1.0, 2.0], "pull_off_force": [0.55, 0.62]}, n_restarts=0, cv_folds=0)
+    >>> from study.plots.phase import phase_figure, plt
+    >>> fig = phase_figure(model, [1.0, 2.0], n_grid=6)
+    >>> [ax.get_title() for ax in fig.axes]  # one panel per mu, then the colour bar
+    ['μ = 1', 'μ = 2', '']
+    >>> plt.close(fig)
     """
     panels = phase_panels(model, mu_values, n_grid=n_grid, near=near, delta_max=delta_max)
     ratios = [p.ratio for p in panels]
