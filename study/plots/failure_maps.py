@@ -77,6 +77,23 @@ def plot_analytic_map(
     Returns
     -------
     matplotlib.axes.Axes
+
+    Examples
+    --------
+    A made-up 2 x 2 map (:func:`study.failure_maps.analytic_error_map` computes real ones): Guduru
+    10% high everywhere, the BEM's contact full at xi1 = 4 and partial at xi1 = 8:
+
+    >>> import tempfile
+    >>> from study.failure_maps import AnalyticMap
+    >>> from study.plots.failure_maps import plot_analytic_map
+    >>> one = np.ones((2, 2))
+    >>> m = AnalyticMap(1.0, np.array([4.0, 8.0]), np.array([0.05, 0.1]), 0.6 * one, 0.66 * one, 0.1 * one, 0.1 * one, np.array([[1.0, 0.5], [1.0, 0.5]]), one > 0, one > 0, one > 0, 0.1 * one)
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     ax = plot_analytic_map(m, path=Path(tmp) / "a.png", dpi=30)
+    ...     (Path(tmp) / "a.png").exists()
+    True
+    >>> [c.get_label() for c in ax.collections[1:3]]  # after the colour mesh: partial, full cells
+    ['BEM contact fraction < 0.9 (partial)', 'BEM full contact']
     """
     own = ax is None
     if own:
@@ -177,6 +194,23 @@ def plot_refinement_map(
     -------
     matplotlib.figure.Figure
         One panel per coarser level, then the cost panel; the caller closes it.
+
+    Examples
+    --------
+    A made-up 2 x 2 map at refine 0.5 and 1 (:func:`study.failure_maps.refinement_map` runs real
+    ones) with a stated cost model, its cost panel on a 2 x 2 grid:
+
+    >>> from study.failure_maps import RefinementMap
+    >>> from study.failure_maps.resolution import CostModel
+    >>> from study.plots.failure_maps import plot_refinement_map, plt
+    >>> fc = {0.5: np.full((2, 2), 0.61), 1.0: np.full((2, 2), 0.6)}
+    >>> zero = {r: np.zeros((2, 2)) for r in fc}
+    >>> cost = CostModel(a=1e-6, p=2.0, q=1.0, n_fit=3, rms_log_error=0.0)
+    >>> m = RefinementMap(np.array([1.0, 2.0]), np.array([4.0, 8.0]), 0.05, (0.5, 1.0), fc, fc, zero, zero, zero, {r: z > 0 for r, z in zero.items()}, cost)
+    >>> fig = plot_refinement_map(m, cost_mu=[1.0, 2.0], cost_xi1=[4.0, 8.0])
+    >>> fig.axes[0].get_title()  # then the cost panel and the two colour bars
+    '|ΔF_c| / F_c, refine 0.5 against 1 (ξ2 = 0.05)'
+    >>> plt.close(fig)
     """
     levels = m.refines[:-1]
     fig, axes = plt.subplots(1, len(levels) + 1, figsize=(4.8 * (len(levels) + 1), 4.6))
@@ -265,6 +299,18 @@ def plot_surrogate_holdout(h: Holdout, ax=None):
     Returns
     -------
     matplotlib.axes.Axes
+
+    Examples
+    --------
+    Two held-out scenes (the second extrapolated, so left out of the coverage in the title):
+
+    >>> from study.failure_maps import Holdout
+    >>> from study.plots.failure_maps import plot_surrogate_holdout, plt
+    >>> h = Holdout(*(np.array([1.0, 1.0]),) * 3, np.array([0.5, 0.5]), np.array([0.55, 0.5]), np.array([0.1, 0.1]), np.array([0.5, 3.0]), np.array([False, True]))
+    >>> ax = plot_surrogate_holdout(h)
+    >>> ax.get_title(), [c.get_label() for c in ax.collections]
+    ('(c) surrogate held-out: 100% within |z| ≤ 1.96', ['inside training box', 'extrapolated'])
+    >>> plt.close(ax.figure)
     """
     if ax is None:
         _, ax = plt.subplots(figsize=(5.0, 4.2))

@@ -34,7 +34,21 @@ def _ordered_fields(result: Result) -> list[tuple[str, dict]]:
 
 
 def plot_field(ax, label: str, snap: dict, waviness: bool = True):
-    """The pressure field of one state, its contact outline (H = 1) over it; returns the image."""
+    """The pressure field of one state, its contact outline (H = 1) over it; returns the image.
+
+    Examples
+    --------
+    A made-up 3 x 3 state (a 2D run's ``Result.fields`` hold real ones), in contact at the centre:
+
+    >>> from study.plots._axes import plt
+    >>> from study.plots.field2d import plot_field
+    >>> snap = {"x": np.array([-1.0, 0.0, 1.0]), "pressure": np.array([[0.0, -0.1, 0.0], [-0.1, 0.5, -0.1], [0.0, -0.1, 0.0]]), "gap": np.array([[2.0, 1.5, 2.0], [1.5, 0.5, 1.5], [2.0, 1.5, 2.0]]), "direction": "approach", "d": 0.5, "delta": 0.4, "force": 0.2}
+    >>> fig, ax = plt.subplots()
+    >>> im = plot_field(ax, "deepest", snap)
+    >>> im.get_array().shape, ax.get_title(), len(ax.collections)  # the image, one outline
+    ((3, 3), 'deepest: approach D = 0.5 (Delta = 0.4), F = 0.200', 1)
+    >>> plt.close(fig)
+    """
     from matplotlib.colors import TwoSlopeNorm
 
     x, p, g = snap["x"], snap["pressure"], snap["gap"]
@@ -66,7 +80,25 @@ def plot_field(ax, label: str, snap: dict, waviness: bool = True):
 
 
 def plot_contact_along(ax, result: Result) -> None:
-    """Contact area and the number of separate patches over the cycle's Delta."""
+    """Contact area and the number of separate patches over the cycle's Delta.
+
+    Examples
+    --------
+    Three made-up states per branch (a 2D run's :class:`solver.result.Branch` holds real ones;
+    :func:`field_run_figure`'s example runs one):
+
+    >>> from types import SimpleNamespace
+    >>> from solver.result import Branch
+    >>> from study.plots._axes import plt
+    >>> from study.plots.field2d import plot_contact_along
+    >>> v = np.array([0.0, 0.5, 1.0])
+    >>> br = Branch(v, v, v, v, v, contact_area=np.array([0.0, 0.4, 1.2]), n_patches=np.array([0, 1, 2]))
+    >>> fig, ax = plt.subplots()
+    >>> plot_contact_along(ax, SimpleNamespace(approach=br, retraction=br))
+    >>> [line.get_label() for line in ax.lines], fig.axes[1].get_ylabel()  # patches: a twin axis
+    (['area, approach', 'area, retraction'], 'separate patches (dotted)')
+    >>> plt.close(fig)
+    """
     for name, color in (("approach", "tab:blue"), ("retraction", "tab:red")):
         br = getattr(result, name)
         if br.contact_area is None or not len(br):

@@ -57,6 +57,19 @@ def work_precision_figure(bench: BenchResult):
     -------
     matplotlib.figure.Figure
         15 x 4.6 inches; the caller saves and closes it.
+
+    Examples
+    --------
+    A made-up bench of one scene: two rungs of the axisymmetric ladder and Guduru's formula:
+
+    >>> from study.accuracy_table import BenchResult, Row
+    >>> rows = [Row("axisym", f"refine {v:g}", v, "A2", 4.0, 0.2, 1.0, 0.6, 0.1, 0.6, 0.1, e, e, s) for v, e, s in ((0.5, 0.03, 0.1), (1.0, 0.01, 0.3))]
+    >>> bench = BenchResult(rows + [Row("guduru", "analytic", 0.0, "A2", 4.0, 0.2, 1.0, 0.62, 0.1, 0.6, 0.1, 0.04, 0.2, 1e-4)], {})
+    >>> from study.plots.work_precision import plt, work_precision_figure
+    >>> fig = work_precision_figure(bench)
+    >>> len(fig.axes), {ax.get_xscale() for ax in fig.axes}, fig.get_size_inches().tolist()
+    (3, {'log'}, [15.0, 4.6])
+    >>> plt.close(fig)
     """
     agg = aggregate(bench.rows)
     fig, axes = plt.subplots(1, 3, figsize=(15.0, 4.6))
@@ -184,7 +197,20 @@ def _scene_label(row) -> str:
 
 
 def plot_work_precision(bench: BenchResult, path: str | Path, *, dpi: int = 100) -> Path:
-    """Write :func:`work_precision_figure` to ``path`` (PNG at ``dpi``) and return the path."""
+    """Write :func:`work_precision_figure` to ``path`` (PNG at ``dpi``) and return the path.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from study.accuracy_table import BenchResult, Row
+    >>> rows = [Row("axisym", f"refine {v:g}", v, "A2", 4.0, 0.2, 1.0, 0.6, 0.1, 0.6, 0.1, e, e, s) for v, e, s in ((0.5, 0.03, 0.1), (1.0, 0.01, 0.3))]
+    >>> bench = BenchResult(rows + [Row("guduru", "analytic", 0.0, "A2", 4.0, 0.2, 1.0, 0.62, 0.1, 0.6, 0.1, 0.04, 0.2, 1e-4)], {})
+    >>> from study.plots.work_precision import plot_work_precision
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = plot_work_precision(bench, Path(tmp) / "wp.png", dpi=30)
+    ...     path.name, path.read_bytes()[:4]
+    ('wp.png', b'\x89PNG')
+    """
     fig = work_precision_figure(bench)
     path = Path(path)
     fig.savefig(path, dpi=dpi)
