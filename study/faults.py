@@ -67,13 +67,17 @@ def in_solve(kind: str, index: int) -> None:
 
     Examples
     --------
-    A listed row spins until its process is killed (:mod:`study.isolation`); others return:
+    A listed row spins until its process is killed (:mod:`study.isolation`); others return.  The
+    spin compiles in the child, and numba refuses a compile whose ``NUMBA_NUM_THREADS`` differs
+    from the running pool's (a sweep's workers have both at 1): the example states the pool's.
 
     >>> import os
     >>> from unittest import mock
+    >>> import numba
     >>> from study.faults import ENV, in_solve
     >>> from study.isolation import call_isolated
-    >>> with mock.patch.dict(os.environ, {ENV: '{"hang": [5]}'}):
+    >>> env = {ENV: '{"hang": [5]}', "NUMBA_NUM_THREADS": str(numba.config.NUMBA_NUM_THREADS)}
+    >>> with mock.patch.dict(os.environ, env):
     ...     in_solve("point", 4), call_isolated(in_solve, ("point", 5), timeout_s=0.5).kind
     (None, 'timeout')
     """
