@@ -7,7 +7,6 @@ Units contract: lengths in ``sqrt(R eps)`` (cell side, domain side), as in the g
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import asdict, dataclass
 from typing import TYPE_CHECKING
@@ -24,40 +23,32 @@ from solver.status import (
 )
 
 if TYPE_CHECKING:
-    from solver.resolution import Resolution
     from solver.settings import Settings
 
 __all__ = [
     "CELLS_PER_WAVELENGTH",
     "CELLS_PER_ZONE",
     "DOMAIN_PER_CONTACT_DIAMETER",
-    "D_STEP_FACTOR",
     "FORCE_RANGE_ZONES",
     "H_CAP",
     "Grid2D",
-    "path_steps",
 ]
 
 #: The 2D domain side is at least this many maximum contact diameters ...  docs/physics.md §5.3 asks
 #: for ~2.5 without a far-field model; with the rigid far field added analytically
 #: (solver.system.far_field.FarField) the smooth sphere at mu = 1 (h = 0.3) moves F_c and W_d by
-#: 0.06% between 2.8 and 1.6 contact diameters, and straight ripples (3.27, 0.2, mu = 1, h = 0.24)
-#: move F_c by 0.01% between 43 and 79 cells a side (bench_2d.py): 1.6, where the force range
-#: below usually decides.
-DOMAIN_PER_CONTACT_DIAMETER = 1.6
+#: 0.06% between 2.8 and 1.6 contact diameters, so 2 keeps a margin at 64% of the cost of 2.5.
+#: (1.6 itself, tried in issue 26: the smooth sphere's W_d at h = 0.2 -1.18% against the radial
+#: solver instead of -0.47%; straight ripples' F_c moved 0.01%.)
+DOMAIN_PER_CONTACT_DIAMETER = 2.0
 #: Cells per cohesive zone, the cell cap and cells per ripple wavelength of the automatic grid.
 #: Measured F_c against the radial solver refined 2x at h = 0.24 (mu = 1: 3.1 cells per zone, 10
 #: per wavelength): A2 +0.024%, the partial-contact ripple (5, 0.6) -0.13%; the smooth sphere
-#: -0.04% at h = 0.2; straight ripples (3.27, 0.2, mu = 1) -0.21% against h = 0.12 (bench_2d.py).
-#: The radial mesh's 5 per zone and 0.12 cap cost 4x the cells for < 0.2% (docs/2d.md).
+#: -0.04% at h = 0.2; straight ripples (3.27, 0.2, mu = 1) -0.24% against the grid refined 2x
+#: (bench_2d.py).  The radial mesh's 5 per zone and 0.12 cap cost 4x the cells for < 0.3%.
 CELLS_PER_ZONE = 3.0
 H_CAP = 0.24
 CELLS_PER_WAVELENGTH = 10.0
-#: The 2D path's displacement step is this multiple of the radial one where the step resolves a
-#: smooth limit (``lj_range``, ``jkr_fold``; not the ripple period's folds), the smallest step
-#: (which locates folds) unchanged.  Measured on straight ripples (3.27, 0.2, mu = 1): F_c -0.04%,
-#: W_d -0.01% at 182 steps instead of 338 (each step on the grid costs tens of FFTs).
-D_STEP_FACTOR = 2.0
 #: ... and the contact diameter plus this many cohesive zones and ripple amplitudes on each side
 #: (the attractive force range around the edge, as for the axisymmetric fine mesh).
 FORCE_RANGE_ZONES = 2.0
@@ -237,23 +228,3 @@ class Grid2D:
         d = asdict(self)
         d["warnings"] = [w.to_dict() for w in self.warnings]
         return d
-
-
-def path_steps(res: Resolution, s: Settings) -> Resolution:
-    """The displacement steps of a 2D run: the scene's :class:`~solver.resolution.Resolution`
-    with its step ``D_STEP_FACTOR`` times longer where it resolves a smooth limit (not an
-    override, not the ripple period), the smallest step unchanged.
-
-    Examples
-    --------
-    >>> from solver.params import Scene
-    >>> from solver.settings import Settings
-    >>> res = Settings().resolve(Scene(0.0, 0.0, 1.0))
-    >>> path_steps(res, Settings()).d_d / res.d_d, path_steps(res, Settings()).d_min_step == res.d_min_step
-    (2.0, True)
-    """
-    why = res.reasons["d_d"]
-    if s.d_d is not None or not why.startswith(("lj_range", "jkr_fold")):
-        return res
-    reasons = dict(res.reasons) | {"d_d": f"{why}; x{D_STEP_FACTOR:g} on the 2D grid"}
-    return dataclasses.replace(res, d_d=D_STEP_FACTOR * res.d_d, reasons=reasons)

@@ -22,7 +22,6 @@ import time
 
 import numpy as np
 
-from solver.grid2d import path_steps
 from solver.params import Scene
 from solver.path.curve import equilibrium_curve
 from solver.path.follower import PathFollower
@@ -265,7 +264,7 @@ def _run_2d(scene2d: Scene2D, settings: Settings, reason: str, t0: float, progre
     scene = scene2d.scene
     wl, amp = scene2d.length_scales()
     grid = Grid2D.choose(scene, settings, wavelength=wl, amplitude=amp)
-    res = path_steps(settings.resolve(scene), settings)
+    res = settings.resolve(scene)
     auto = Settings(refine=settings.refine).resolve(scene)
     warnings = [*grid.warnings, *coarse_step_flags(res, auto)]
     if not scene2d.map_covers(0.5 * grid.side):

@@ -507,7 +507,7 @@ def _odd(x: float) -> int:
 
 def test_straight_ripples_converged_in_the_domain():
     # The automatic grid against one 1.5x larger at the same h: the domain holds the contact
-    # and its force range.  Measured F_c -0.02% (W_d -1.1%: the small loop, 0.0025, sums two
+    # and its force range.  Measured F_c -0.02% (W_d +1.1%: the small loop, 0.0025, sums two
     # nearly equal curves); 0.1% and 3% leave a margin.
     r = cached(STRAIGHT)
     big = cached(STRAIGHT, grid_h=r.resolution["grid_h"], grid_n=_odd(1.5 * r.resolution["grid_n"]))
@@ -519,8 +519,8 @@ def test_straight_ripples_converged_in_the_domain():
 @pytest.mark.slow
 def test_straight_ripples_converged_in_h():
     # The automatic grid (h = 0.24, 3 cells per cohesive zone) against the grid refined 2x
-    # (h = 0.12, 101^2 cells, and half the displacement step): issue 26's goal is F_c within
-    # 0.5%.  Measured -0.27% (delta_max 1: -0.27% too, bench_2d.py); W_d +0.6%: 2%.
+    # (h = 0.12, and half the displacement step): issue 26's goal is F_c within 0.5%.  Measured
+    # -0.27% (delta_max 1: -0.24%, bench_2d.py); W_d +0.6%: 2%.
     r = cached(STRAIGHT)
     fine = cached(STRAIGHT, refine=2.0)
     assert r.converged and fine.converged
@@ -529,11 +529,11 @@ def test_straight_ripples_converged_in_h():
 
 
 def test_partial_contact_ripple_agrees_with_the_radial_solver():
-    # The automatic 2D grid (51^2 at h = 0.24: 3 cells per cohesive zone, 10 per wavelength)
+    # The automatic 2D grid (59^2 at h = 0.24: 3 cells per cohesive zone, 10 per wavelength)
     # against the radial solver refined 2x; issue 26 asks for F_c within 0.3% on a concentric
-    # scene.  Measured F_c -0.14%, W_d -0.05% (on the older 59^2 domain and finer steps: F_c
-    # +0.32%, -0.13%, -0.05%, -0.06% at h = 0.3, 0.24, 0.16, 0.12): the error is the grid's
-    # cell-by-cell edge on the rings.  W_d: 0.5%, the h = 0.3 grid's measured error with a margin.
+    # scene.  Measured F_c -0.13%, W_d +0.15% (F_c +0.32%, -0.13%, -0.05%, -0.06% at h = 0.3,
+    # 0.24, 0.16, 0.12): the error is the grid's cell-by-cell edge on the rings.  W_d: 0.5%, the
+    # h = 0.3 grid's measured error (+0.33%) with a margin.
     _partial_contact_check(0.24, 3e-3, 5e-3)
 
 
