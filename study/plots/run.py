@@ -150,10 +150,9 @@ def plot_pressures(ax, result: Result) -> None:
 
     Examples
     --------
-    >>> from solver.params import Scene
-    >>> from solver.run import run_point
-    >>> from solver.settings import Settings
-    >>> r = run_point(Scene(4.0, 0.05, 1.0, 1.0), Settings(refine=0.5, pressure_at=(0.5,)))
+    >>> from solver import params, run, settings
+    >>> scene, at = params.Scene(4.0, 0.05, 1.0, 1.0), settings.Settings(refine=0.5, pressure_at=(0.5,))
+    >>> r = run.run_point(scene, at)
     >>> from study.plots.run import plot_pressures, plt
     >>> fig, ax = plt.subplots()
     >>> plot_pressures(ax, r)  # one profile per recorded D and branch
@@ -186,12 +185,10 @@ def run_figure(result: Result):
 
     Examples
     --------
-    >>> from solver.params import Scene
-    >>> from solver.run import run_point
-    >>> from solver.settings import Settings
-    >>> r = run_point(Scene(4.0, 0.05, 1.0, 1.0), Settings(refine=0.5, pressure_at=(0.5,)))
+    >>> from solver import params, run, settings
     >>> from study.plots.run import plt, run_figure
-    >>> fig = run_figure(r)  # pressures were recorded: two panels, 6 inches each
+    >>> scene, at = params.Scene(4.0, 0.05, 1.0, 1.0), settings.Settings(refine=0.5, pressure_at=(0.5,))
+    >>> fig = run_figure(run.run_point(scene, at))  # pressures recorded: two panels, 6 inches each
     >>> len(fig.axes), fig.get_size_inches().tolist()
     (2, [12.0, 4.5])
     >>> plt.close(fig)

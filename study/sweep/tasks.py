@@ -87,15 +87,14 @@ def task_list(writer, select_points, select_smooth) -> list[tuple]:
     --------
     The ``tiny`` preset's store: 2 smooth references (mu = 1, 1.5), then its 4 points:
 
-    >>> import tempfile
-    >>> from pathlib import Path
+    >>> import pathlib, tempfile
     >>> from study.spec import load_preset
     >>> from study.store.writer import StoreWriter
     >>> from study.sweep.run import create_store_for
     >>> from study.sweep.tasks import task_list
     >>> with tempfile.TemporaryDirectory() as tmp:
-    ...     _ = create_store_for(load_preset("tiny"), Path(tmp) / "s.zarr")
-    ...     tasks = task_list(StoreWriter(Path(tmp) / "s.zarr"), [0, 3], [0, 1])
+    ...     _ = create_store_for(load_preset("tiny"), pathlib.Path(tmp) / "s.zarr")
+    ...     tasks = task_list(StoreWriter(pathlib.Path(tmp) / "s.zarr"), [0, 3], [0, 1])
     >>> [t[:2] for t in tasks]
     [('smooth', 0), ('smooth', 1), ('point', 0), ('point', 3)]
     >>> tasks[3][2:5], tasks[3][6:]  # (xi1, xi2, mu); the store's stiffness, concentric
