@@ -34,13 +34,6 @@ __all__ = [
     "Grid2D",
 ]
 
-#: The 2D domain side is at least this many maximum contact diameters ...  docs/physics.md §5.3 asks
-#: for ~2.5 without a far-field model; with the rigid far field added analytically
-#: (solver.system.far_field.FarField) the smooth sphere at mu = 1 (h = 0.3) moves F_c and W_d by
-#: 0.06% between 2.8 and 1.6 contact diameters, so 2 keeps a margin at 64% of the cost of 2.5.
-#: (1.6 itself, tried in issue 26: the smooth sphere's W_d at h = 0.2 -1.18% against the radial
-#: solver instead of -0.47%; straight ripples' F_c moved 0.01%.)
-DOMAIN_PER_CONTACT_DIAMETER = 2.0
 #: Cells per cohesive zone, the cell cap and cells per ripple wavelength of the automatic grid.
 #: Measured F_c against the radial solver refined 2x at h = 0.24 (mu = 1: 3.1 cells per zone, 10
 #: per wavelength): A2 +0.024%, the partial-contact ripple (5, 0.6) -0.13%; the smooth sphere
@@ -49,6 +42,13 @@ DOMAIN_PER_CONTACT_DIAMETER = 2.0
 CELLS_PER_ZONE = 3.0
 H_CAP = 0.24
 CELLS_PER_WAVELENGTH = 10.0
+#: The 2D domain side is at least this many maximum contact diameters ...  docs/physics.md §5.3 asks
+#: for ~2.5 without a far-field model; with the rigid far field added analytically
+#: (solver.system.far_field.FarField) the smooth sphere at mu = 1 (h = 0.3) moves F_c and W_d by
+#: 0.06% between 2.8 and 1.6 contact diameters, so 2 keeps a margin at 64% of the cost of 2.5.
+#: (1.6 itself, tried in issue 26: the smooth sphere's W_d at h = 0.2 -1.18% against the radial
+#: solver instead of -0.47%; straight ripples' F_c moved 0.01%.)
+DOMAIN_PER_CONTACT_DIAMETER = 2.0
 #: ... and the contact diameter plus this many cohesive zones and ripple amplitudes on each side
 #: (the attractive force range around the edge, as for the axisymmetric fine mesh).
 FORCE_RANGE_ZONES = 2.0

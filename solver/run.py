@@ -295,7 +295,7 @@ def _run_2d(scene2d: Scene2D, settings: Settings, reason: str, t0: float, progre
         out = follower.run()
     resolution["n_fft"] = system.n_apply
     resolution["n_cg"] = system.n_cg
-    resolution["n_precond"] = getattr(system, "n_precond", 0)
+    resolution["n_precond"] = system.n_precond
     result = assemble(scene, MODEL_2D, reason, out, sched, warnings, resolution, t0)
     attach_contact(result, follower)
     return result

@@ -519,8 +519,8 @@ def test_straight_ripples_converged_in_the_domain():
 @pytest.mark.slow
 def test_straight_ripples_converged_in_h():
     # The automatic grid (h = 0.24, 3 cells per cohesive zone) against the grid refined 2x
-    # (h = 0.12, and half the displacement step): issue 26's goal is F_c within 0.5%.  Measured
-    # -0.27% (delta_max 1: -0.24%, bench_2d.py); W_d +0.6%: 2%.
+    # (h = 0.12, 101^2 cells, and half the displacement step): issue 26's goal is F_c within
+    # 0.5%.  Measured -0.24% (delta_max 1: -0.24% too, bench_2d.py); W_d -0.5%: 2%.
     r = cached(STRAIGHT)
     fine = cached(STRAIGHT, refine=2.0)
     assert r.converged and fine.converged

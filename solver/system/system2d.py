@@ -81,7 +81,7 @@ from solver.units import FORCE_PER_P
 #: ``w`` exceeds PRECOND_STIFF of their own stiffness ``1 / C_ii`` get it; at most
 #: PRECOND_MAX_CELLS of them (a dense factor of that size; beyond it C_f alone); rebuilt when the
 #: set has moved by more than PRECOND_REUSE of its cells.  Measured on straight ripples (3.27,
-#: 0.2, mu = 1, 47^2 cells): CG iterations per cycle 17384 -> 5618 at 0.1 (6631 at 1.0), each
+#: 0.2, mu = 1, a 47^2 grid of 1.6 contact diameters): CG iterations per cycle 17384 -> 5618 at 0.1 (6631 at 1.0), each
 #: costing two FFTs instead of one; reuse at 0.05 halves the factorizations (130 -> 94).  At
 #: mu = 2 (131^2 cells, delta_max 0.3) the contact holds more cells than that: the stiffest 1500
 #: alone halved CG (22606 -> 11151) but the FFTs stayed (27766 -> 27982) and the 120 factors cost
@@ -320,8 +320,9 @@ class System2D:
 
     def _contact_preconditioner(self, w: np.ndarray):
         """The factor of ``W_c^-1 + C_cc`` on the cells whose spring ``w`` is stiff against the
-        cell's own compliance (``w C_ii > PRECOND_STIFF``), kept while that set is unchanged
-        (stale springs only slow CG a little; the preconditioner stays positive definite)."""
+        cell's own compliance (``w C_ii > PRECOND_STIFF``), kept while that set moves by at most
+        PRECOND_REUSE of its cells (stale springs only slow CG a little; the preconditioner stays
+        positive definite); None where no cell is stiff or more than PRECOND_MAX_CELLS are."""
         cells = np.flatnonzero(w * self._c_self > PRECOND_STIFF)
         if cells.size == 0 or cells.size > PRECOND_MAX_CELLS:
             return None
