@@ -440,4 +440,4 @@ def run_bench(
         say(f"{m}: SKIPPED: {why}")
     for n in notes:
         say(n)
-    return BenchResult(rows, refs, skipped, time.perf_counter() - t_all, notes)
+    return BenchResult(rows, refs, skipped, time.perf_counter() - t_all, notes, reference_refine)

@@ -85,6 +85,8 @@ class BenchResult:
     #: Scenes a model could not be asked about, and why (e.g. the smooth sphere, xi1 = 0, on a
     #: surrogate with log10 xi1).
     notes: list[str] = field(default_factory=list)
+    #: The reference runs' refine (the footer of :func:`format_table` names it).
+    reference_refine: float = REFERENCE_REFINE
 
     def models(self) -> list[str]:
         return [m for m in MODELS if any(r.model == m for r in self.rows)]
@@ -197,7 +199,7 @@ def format_table(bench: BenchResult) -> str:
         lines.append(f"{m}: skipped: {why}")
     lines += bench.notes
     lines.append(
-        f"(errors relative to the axisym BEM at refine {REFERENCE_REFINE:g}; F_c in 3 pi R w, "
+        f"(errors relative to the axisym BEM at refine {bench.reference_refine:g}; F_c in 3 pi R w, "
         "W_d in 3 pi w c_r^2; one thread)"
     )
     return "\n".join(lines)

@@ -155,3 +155,13 @@ def test_small_bench_physics(small_bench):
     # its load, so no wall-clock bound is asserted here (benchmarks/ measures speed).
     for r in rows:
         assert math.isfinite(r["wall_time_s"]) and r["wall_time_s"] > 0.0, (r["model"], r["scene"])
+
+
+def test_the_table_footer_names_the_references_refine():
+    # the footer said refine 2 whatever the bench's references were run at
+    from study.accuracy_table import BenchResult, Row, format_table
+
+    row = Row("fft2d", "n=32", 32, "A2", 4.0, 0.2, 1.0, 0.6, 0.1, 0.6, 0.1, 0.0, 0.0, 8.0)
+    for refine in (2.0, 3.0):
+        footer = format_table(BenchResult([row], {}, reference_refine=refine)).splitlines()[-1]
+        assert f"axisym BEM at refine {refine:g};" in footer

@@ -327,11 +327,14 @@ def test_waviness_reduces_to_the_smooth_sphere():
 
 def test_offset_sphere_is_mirror_symmetric():
     # Concentric ripples with the sphere off-centre by +X or -X: mirror images, equal forces.
+    # The mirror symmetry is exact on any grid centred on the sphere, so a coarse one (21^2 at
+    # h = 0.5, 0.4 s) tests it as well as a fine one (35^2 at h = 0.3 took 10 s for the same
+    # check: issue 31's suite time); the solves stop at 1e-9, hence rel 1e-6.
     scene = seed_case("A2").with_(delta_max=0.3)
     f = []
     for ox in (0.8, -0.8):
         s2 = Scene2D(scene, "concentric", (ox, 0.0))
-        grid = Grid2D.choose(scene, Settings(grid_h=0.3))
+        grid = Grid2D.choose(scene, Settings(grid_h=0.5))
         s = System2D.build(s2, grid)
         f.append(s.minimize(np.zeros(s.n), 0.5, 1e-9, 500).force)
     assert f[0] == pytest.approx(f[1], rel=1e-6)
@@ -505,6 +508,8 @@ def _odd(x: float) -> int:
     return int(x) // 2 * 2 + 1
 
 
+# slow (issue 31, the default suite's time): a convergence check, two 2D cycles (9 s)
+@pytest.mark.slow
 def test_straight_ripples_converged_in_the_domain():
     # The automatic grid against one 1.5x larger at the same h: the domain holds the contact
     # and its force range.  Measured F_c -0.02% (W_d +1.1%: the small loop, 0.0025, sums two
@@ -528,6 +533,8 @@ def test_straight_ripples_converged_in_h():
     assert r.dissipated_energy == pytest.approx(fine.dissipated_energy, rel=2e-2)
 
 
+# slow (issue 31, the default suite's time): a cross-check of two solvers' cycles (6.5 s)
+@pytest.mark.slow
 def test_partial_contact_ripple_agrees_with_the_radial_solver():
     # The automatic 2D grid (59^2 at h = 0.24: 3 cells per cohesive zone, 10 per wavelength)
     # against the radial solver refined 2x; issue 26 asks for F_c within 0.3% on a concentric

@@ -78,6 +78,9 @@ def tls_cluster(tmp_path_factory):
         procs.stop_all()
 
 
+# slow (issue 31, the default suite's time): a TLS cluster started and swept, 22 s on 2 cores;
+# the default suite keeps test_tls_settings_from_dasks_configuration
+@pytest.mark.slow
 @pytest.mark.timeout(300)
 def test_tls_cluster_runs_a_sweep_for_its_client_and_refuses_others(tls_cluster, tmp_path):
     addr, c = tls_cluster

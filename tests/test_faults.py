@@ -9,9 +9,11 @@ The undisturbed reference runs on the session's cluster, in the worker processes
 time limit), so "identical" also says the isolated child of a time-limited point computes the same
 bits as the worker would.
 
-The default suite checks each fault alone on a few points; the slow test (``-m slow``) runs them
-all at once on 40 points with >= 10 random kills and prints the figures the issue asks for
-(``RIPPLE_FAULT_FIGURES=path`` also writes them as JSON, ``RIPPLE_FAULT_SEED`` picks the kills).
+The default suite checks the full disk and the cluster without workers alone on a few points, the
+slow marker (``-m slow``) the hung point and the worker killer alone (their waits on a faulty
+cluster were 35 s of the default suite) and all of them at once on 40 points with >= 10 random
+kills, printing the figures the issue asks for (``RIPPLE_FAULT_FIGURES=path`` also writes them
+as JSON, ``RIPPLE_FAULT_SEED`` picks the kills).
 That test used to hang in about 8 of 13 runs: Dask's cluster manager closed a nanny for good when
 its restarted worker was not back 15 s after the loss (``distributed.deploy.lost-worker-timeout``),
 and with both nannies gone every task stayed queued; the local cluster now keeps its nannies
@@ -117,9 +119,12 @@ class DiskFull:
         monkeypatch.setattr(local, "_put", put)
 
 
-# --- each fault alone (default suite) ------------------------------------------------------------
+# --- each fault alone (default suite; the two with waits slow) ---------------------------------
 
 
+# slow (issue 31, the default suite's time): two sweeps each waiting out a 2-3 s point limit on a
+# faulty cluster, 17 s on 2 cores
+@pytest.mark.slow
 @pytest.mark.timeout(120)
 def test_a_hung_point_is_stopped_and_the_sweep_goes_on(tmp_path, faulty):
     client, _ = faulty
@@ -144,6 +149,9 @@ def test_a_hung_point_is_stopped_and_the_sweep_goes_on(tmp_path, faulty):
     assert [r["point_timeout_s"] for r in runs] == [2.0, 3.0]
 
 
+# slow (issue 31, the default suite's time): two worker deaths and their nanny restarts, 18 s on
+# 2 cores; the default suite keeps a lost worker in test_sweep.py::test_worker_killed_mid_sweep
+@pytest.mark.slow
 @pytest.mark.timeout(180)
 def test_a_point_that_kills_its_worker_is_stored_as_worker_lost(tmp_path, faulty):
     client, _ = faulty

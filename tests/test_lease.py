@@ -472,6 +472,9 @@ def test_two_sweeps_started_together(tmp_path, wait):
     assert sum("this run: 0 done" in r[1] for r in ok) == len(ok) - 1
 
 
+# slow (issue 31, the default suite's time): a holder process and a waiting sweep's cluster, 8.5 s
+# on 2 cores; the default suite keeps the refusal (test_two_sweeps_started_together[refuse])
+@pytest.mark.slow
 @cluster
 @pytest.mark.timeout(300)
 def test_wait_takes_over_when_the_holder_releases(tmp_path):

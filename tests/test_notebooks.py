@@ -4,7 +4,8 @@ executed with nbclient) and as plain scripts (``python notebooks/NN_*.py``).
 Each runs on small settings (``RIPPLE_SMALL=1``) with ``MPLBACKEND=Agg``; figures go to a
 temporary ``RIPPLE_OUT``.  Measured on 2 shared cores, in a kernel: 01 ~10 s, 02 ~30-40 s (an
 80-point Dask sweep), 03 ~115 s; as scripts: 01 ~5 s, 02 ~18 s, 03 ~115 s.  Those above ~60 s are
-marked ``slow`` (CI runs the slow marker too).  The kernel tests need the ``notebooks`` extra
+marked ``slow`` (CI runs the slow marker too), and so is 01's script run: the default suite
+keeps one run of a notebook, 01 in a kernel.  The kernel tests need the ``notebooks`` extra
 (skipped without jupytext/nbclient); the script tests need only IPython.
 """
 
@@ -96,10 +97,11 @@ def _written(out: Path) -> set[str]:
 @pytest.mark.parametrize(
     "name",
     [
-        "01_seed_cases.py",
+        # slow (issue 31, the default suite's time: 7 s on 2 cores): the default suite runs 01 in a
+        # kernel (test_01_seed_cases), the slow marker as a script too
+        pytest.param("01_seed_cases.py", marks=pytest.mark.slow),
         # 02 sweeps on a local Dask cluster: as a script this used to fail ("Nanny failed to start");
-        # slow (issue 31: 105 s of the default suite's ~12 min on a loaded 2-core box): 01 keeps a
-        # notebook run as a script, and its figures shown as paths, in the default suite
+        # slow (issue 31: 105 s of the default suite's ~12 min on a loaded 2-core box)
         pytest.param("02_phase_diagram.py", marks=pytest.mark.slow),
         pytest.param("03_speed_accuracy.py", marks=pytest.mark.slow),
     ],

@@ -66,8 +66,15 @@ def cell_edges(v: np.ndarray, log: bool) -> np.ndarray:
     [0.5, 1.5, 2.5, 3.5]
     >>> cell_edges(np.array([1.0, 4.0]), log=True).round(12).tolist()  # around 1 and 4: x 1/2, 2
     [0.5, 2.0, 8.0]
+    >>> cell_edges(np.array([2.0]), log=False).tolist()  # one value: a cell of width 1 around it
+    [1.5, 2.5]
+    >>> cell_edges(np.array([2.0]), log=True).round(6).tolist()  # on a log axis x 1/sqrt(e), sqrt(e)
+    [1.213061, 3.297443]
     """
     t = np.log(v) if log else np.asarray(v, dtype=float)
+    if t.size == 1:  # no neighbour to halve the distance to: a unit cell (in t) around the value
+        e = np.array([t[0] - 0.5, t[0] + 0.5])
+        return np.exp(e) if log else e
     mid = 0.5 * (t[1:] + t[:-1])
     e = np.concatenate([[t[0] - (mid[0] - t[0])], mid, [t[-1] + (t[-1] - mid[-1])]])
     return np.exp(e) if log else e

@@ -22,6 +22,7 @@ from sklearn.gaussian_process.kernels import Kernel
 
 from study.surrogate.gpr import fit_gpr, refit_fixed
 from study.surrogate.inputs import InputSpec
+from study.surrogate.parallel import PARALLEL_MIN_NODES, fit_jobs, run_pieces
 from study.surrogate.prior import ATTENUATION_KIND, PRIOR_KIND, feature
 
 __all__ = [
@@ -59,7 +60,7 @@ def _nodes(spec: InputSpec, n: int, zero: float | None) -> np.ndarray:
     return np.concatenate([np.linspace(0.0, zero, k + 1), np.linspace(zero, u_max, n - k)[1:]])
 
 
-def _node(i, j, a, b, zero2, u2, valid, s_tab, delta_max, ref) -> None:
+def _node(i, j, a, b, zero2, u2, valid, s_tab, delta_max, fs_ref) -> None:
     """One node of the table: Guduru's s where his solution is valid, else weight 0."""
     from solver.reference import analytic_cycle, guduru_validity
 
@@ -75,7 +76,21 @@ def _node(i, j, a, b, zero2, u2, valid, s_tab, delta_max, ref) -> None:
         ok = False
     if ok:
         valid[i, j] = True
-        s_tab[i, j] = math.log(fs / ref.pull_off_force)
+        s_tab[i, j] = math.log(fs / fs_ref)
+
+
+def _rows(xi1, xi2, zero2, u2, delta_max, fs_ref, z_max) -> tuple[np.ndarray, np.ndarray]:
+    """The table's rows at ``xi1`` (a piece of :func:`build_prior`'s work): ``(s, valid)``."""
+    from solver.reference.struve_table import tabulated_struve
+
+    s_tab = np.zeros((len(xi1), len(xi2)))
+    valid = np.zeros((len(xi1), len(xi2)), dtype=bool)
+    # the Struve functions from one table (~1e-11, a ninth of the cost), one per process
+    with tabulated_struve(z_max):
+        for i, a in enumerate(xi1):
+            for j, b in enumerate(xi2):
+                _node(i, j, float(a), float(b), zero2, u2, valid, s_tab, delta_max, fs_ref)
+    return s_tab, valid
 
 
 def build_prior(
@@ -108,7 +123,6 @@ def build_prior(
     ((3, 3), [0.0, 0.0, 0.0])
     """
     from solver.reference import analytic_cycle
-    from solver.reference.struve_table import tabulated_struve
 
     s1, s2 = specs[0], specs[1]
     zero2 = float(s2.to_unit(np.array(0.0))) if s2.transform == "linear" else None
@@ -116,16 +130,16 @@ def build_prior(
     u2 = _nodes(s2, int(nodes[1]), zero2)
     xi1 = s1.from_unit(u1)
     xi2 = s2.from_unit(u2)
-    ref = analytic_cycle(1.0, 0.0, delta_max)  # the smooth sphere (JKR): F = 1/2
-    s_tab = np.zeros((u1.size, u2.size))
-    valid = np.zeros((u1.size, u2.size), dtype=bool)
-    # the Struve functions from one table (~1e-11, a ninth of the cost): z = xi1 C up to
-    # xi1_max times a generous bound of the cycle's largest contact (c_max may grow 1.5x twice)
-    z_max = float(np.max(np.abs(xi1))) * 2.25 * (1.5 * math.sqrt(delta_max + 1.0) + 4.0)
-    with tabulated_struve(max(z_max, 1.0)):
-        for i, a in enumerate(xi1):
-            for j, b in enumerate(xi2):
-                _node(i, j, float(a), float(b), zero2, u2, valid, s_tab, delta_max, ref)
+    fs_ref = analytic_cycle(1.0, 0.0, delta_max).pull_off_force  # smooth sphere (JKR): 1/2
+    # the Struve table's reach: z = xi1 C up to xi1_max times a generous bound of the cycle's
+    # largest contact (c_max may grow 1.5x twice)
+    z_max = max(float(np.max(np.abs(xi1))) * 2.25 * (1.5 * math.sqrt(delta_max + 1.0) + 4.0), 1.0)
+    # rows in pieces, on the machine's cores when the table is large (study.surrogate.parallel)
+    chunks = np.array_split(np.arange(u1.size), min(u1.size, 4 * max(1, fit_jobs())))
+    pieces = [(xi1[c], xi2, zero2, u2, delta_max, fs_ref, z_max) for c in chunks if c.size]
+    done = run_pieces(_rows, pieces, pooled=u1.size * u2.size >= PARALLEL_MIN_NODES)
+    s_tab = np.concatenate([d[0] for d in done], axis=0)
+    valid = np.concatenate([d[1] for d in done], axis=0)
     return {
         "kind": PRIOR_KIND,
         "delta_max": float(delta_max),

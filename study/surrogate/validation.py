@@ -16,6 +16,7 @@ from sklearn.gaussian_process.kernels import Kernel
 
 from study.surrogate.gpr import fit_gpr
 from study.surrogate.model import Z95
+from study.surrogate.parallel import PARALLEL_MIN_POINTS, run_pieces
 from study.surrogate.transforms import TARGETS
 
 __all__ = [
@@ -127,6 +128,31 @@ def leave_one_out(gp, y_full: np.ndarray) -> dict:
     }
 
 
+def _fold_piece(U_train, y_train, U_test, o_h, kernel, normalize, n_restarts, seed):
+    """One fold's GP for one target: its held-out mean, std and (with a prior) the prior alone.
+
+    ``o_h = (o_train, H_train, o_test, H_test)``: the prior's offset and basis (the residual GP
+    and the prior's coefficients are fitted to the training part), or None.
+    """
+    if o_h is None:
+        gp, _ = fit_gpr(
+            U_train, y_train, n_restarts=n_restarts, seed=seed, kernel=kernel,
+            normalize=normalize,
+        )  # fmt: skip
+        m, sd = gp.predict(U_test, return_std=True)
+        return m, sd, None
+    from study.surrogate.prior_fit import fit_residual_gp
+
+    o_tr, H_tr, o_te, H_te = o_h
+    gp, _, c = fit_residual_gp(
+        U_train, y_train, o_tr, H_tr, n_restarts=n_restarts, seed=seed, kernel=kernel,
+        normalize=normalize,
+    )  # fmt: skip
+    m, sd = gp.predict(U_test, return_std=True)
+    prior_alone = o_te + H_te @ c
+    return m + prior_alone, sd, prior_alone
+
+
 def cross_validate(
     U: np.ndarray,
     Y: dict[str, np.ndarray],
@@ -167,8 +193,6 @@ def cross_validate(
     """
     from sklearn.model_selection import KFold
 
-    from study.surrogate.prior_fit import fit_residual_gp
-
     n = len(U)
     folds = min(folds, n)
     names = [k for k in TARGETS if k in Y]  # (no W_d GP for a study without W_d)
@@ -176,29 +200,24 @@ def cross_validate(
     psd = {k: np.empty(n) for k in names}
     pprior = {}  # the prior alone, per target with one
     kf = KFold(n_splits=folds, shuffle=True, random_state=seed)
+    # one piece per (fold, target), each a GP fit of its own (the pool's unit of work,
+    # study.surrogate.parallel); the folds' priors are made here, where the callable lives
+    pieces, where = [], []
     for train, test in kf.split(U):
         fold_priors = priors(train) if callable(priors) else priors
         for name in names:
             kernel, norm = (gp_setup or {}).get(name, (None, True))
+            o_h = None
             if fold_priors and name in fold_priors:
                 o, H = fold_priors[name]
-                gp, _, c = fit_residual_gp(
-                    U[train], Y[name][train], o[train], H[train],
-                    n_restarts=n_restarts, seed=seed, kernel=kernel, normalize=norm,
-                )  # fmt: skip
-                m, sd = gp.predict(U[test], return_std=True)
-                pred[name][test], psd[name][test] = m + o[test] + H[test] @ c, sd
-                pprior.setdefault(name, np.empty(n))[test] = o[test] + H[test] @ c
-                continue
-            gp, _ = fit_gpr(
-                U[train],
-                Y[name][train],
-                n_restarts=n_restarts,
-                seed=seed,
-                kernel=kernel,
-                normalize=norm,
-            )
-            pred[name][test], psd[name][test] = gp.predict(U[test], return_std=True)
+                o_h = (o[train], H[train], o[test], H[test])
+            pieces.append((U[train], Y[name][train], U[test], o_h, kernel, norm, n_restarts, seed))
+            where.append((name, test))
+    done = run_pieces(_fold_piece, pieces, pooled=n >= PARALLEL_MIN_POINTS)
+    for (name, test), (m, sd, p0) in zip(where, done, strict=True):
+        pred[name][test], psd[name][test] = m, sd
+        if p0 is not None:
+            pprior.setdefault(name, np.empty(n))[test] = p0
     out: dict[str, Any] = {"method": "k-fold", "folds": folds, "n_points": n, "seed": seed}
     tgt = {}
     for name in names:
