@@ -84,3 +84,33 @@ def test_a_bad_job_count_is_refused_naming_the_variable(monkeypatch, raw):
 def test_the_job_count_defaults_to_this_process_cpus(monkeypatch):
     monkeypatch.delenv(JOBS_ENV, raising=False)
     assert parallel.fit_jobs() == len(os.sched_getaffinity(0))
+
+
+# slow: as above (the pool's start-up), and two prior fits
+@pytest.mark.slow
+def test_a_pooled_fit_writes_the_serial_model(monkeypatch, tmp_path):
+    # the whole fit_arrays path (the kept GPs in a thread beside the pooled folds, the prior's
+    # coefficients joined afterwards): the model files are equal but for their creation time
+    import json
+
+    from study.surrogate import fit as fit_mod
+    from study.surrogate import fit_arrays
+
+    rng = np.random.default_rng(5)
+    X = np.column_stack(
+        [10 ** rng.uniform(0.3, 0.9, 20), rng.uniform(-0.2, 0.2, 20), rng.uniform(1.0, 2.0, 20)]
+    )
+    fc = 0.55 * np.exp(0.5 * X[:, 1] * np.sin(X[:, 0]))
+    wd = 0.02 + X[:, 1] ** 2
+    table = {"mu": [1.0, 2.0], "pull_off_force": [0.55, 0.6]}
+    kw = {"n_restarts": 0, "cv_folds": 3, "prior": "guduru", "prior_nodes": (9, 5)}
+    texts = []
+    for jobs, floor in (("1", 10**9), ("2", 0)):
+        monkeypatch.setenv(JOBS_ENV, jobs)
+        monkeypatch.setattr(fit_mod, "PARALLEL_MIN_POINTS", floor)
+        monkeypatch.setattr(validation, "PARALLEL_MIN_POINTS", floor)
+        path = fit_arrays(X, fc, wd, table, **kw).save(tmp_path / f"m{jobs}.json")
+        text = json.loads(path.read_text())
+        text["provenance"].pop("created", None)
+        texts.append(text)
+    assert texts[0] == texts[1]

@@ -58,6 +58,7 @@ from study.surrogate.kernels import (
     regime_kernel,
 )
 from study.surrogate.model import Z95, SmoothTable, Surrogate
+from study.surrogate.parallel import PARALLEL_MIN_POINTS, beside
 from study.surrogate.quality import assess
 from study.surrogate.training import _spec_log_axes, choose_prior, training_arrays
 from study.surrogate.transforms import TARGETS, target_transforms
@@ -296,28 +297,36 @@ def fit_arrays(
 
         prior_block, bases = prior_bases(np.arange(len(U)))
     Y_full = dict(Y)  # the targets themselves; Y becomes what each GP fits
-    gps, at_bound = {}, {}
-    for name in names:
-        kernel, norm = gp_setup[name]
-        if bases is None or name not in bases:
-            gps[name], at_bound[name] = fit_gpr(
-                U, Y[name], n_restarts=n_restarts, seed=random_state, kernel=kernel, normalize=norm
-            )
-            continue
-        from study.surrogate.prior_fit import fit_residual_gp
+    gps, at_bound, coefs = {}, {}, {}
+    folds = cv_folds if cv_folds and cv_folds > 1 else (DEFAULT_FOLDS if bases is not None else 0)
 
-        o, H = bases[name]
-        gps[name], at_bound[name], coef = fit_residual_gp(
-            U, Y[name], o, H, n_restarts=n_restarts, seed=random_state, kernel=kernel,
-            normalize=norm,
-        )  # fmt: skip
-        target_priors[name] = {**target_priors[name], "coefficients": coef.tolist()}
-        Y[name] = Y[name] - o - H @ coef  # the GP's own targets: the residual of the prior
+    def full_fits() -> None:
+        """The kept GPs, on all runs (and the prior's coefficients)."""
+        for name in names:
+            kernel, norm = gp_setup[name]
+            if bases is None or name not in bases:
+                gps[name], at_bound[name] = fit_gpr(
+                    U, Y[name], n_restarts=n_restarts, seed=random_state, kernel=kernel,
+                    normalize=norm,
+                )  # fmt: skip
+                continue
+            from study.surrogate.prior_fit import fit_residual_gp
+
+            o, H = bases[name]
+            gps[name], at_bound[name], coef = fit_residual_gp(
+                U, Y[name], o, H, n_restarts=n_restarts, seed=random_state, kernel=kernel,
+                normalize=norm,
+            )  # fmt: skip
+            coefs[name] = coef.tolist()  # (into target_priors once the thread is joined)
+            Y[name] = Y[name] - o - H @ coef  # the GP's own targets: the residual of the prior
+
+    # the kept GPs need nothing from the CV: while a pooled CV keeps the pool's processes busy
+    # (study.surrogate.parallel), this process fits them in a thread instead of first
+    full = beside(full_fits, concurrent=folds > 1 and len(U) >= PARALLEL_MIN_POINTS)
     validation: dict[str, Any] = {}
     cv_args = (U, Y_full, fc, np.log(fs), X[:, 1] == 0.0)
     # the physics-informed surrogate's spread is calibrated on its k-fold CV (validation.py
     # std_scales), which then runs also where the report is not asked for (cv_folds 0 or 1)
-    folds = cv_folds if cv_folds and cv_folds > 1 else (DEFAULT_FOLDS if bases is not None else 0)
     if folds > 1:
         cv_kw = {
             "folds": folds,
@@ -328,6 +337,7 @@ def fit_arrays(
         # with a prior, each fold fits the attenuation to its own training part
         fold_priors = None if bases is None else (lambda rows: prior_bases(rows)[1])
         cv = cross_validate(*cv_args, gp_setup=gp_setup, priors=fold_priors, **cv_kw)
+        full.result()
         if cv_folds and cv_folds > 1:
             validation = cv
         if bases is not None:
@@ -351,6 +361,9 @@ def fit_arrays(
             }
             plain = cross_validate(*cv_args, gp_setup=plain_setup, **cv_kw)
             validation["plain"] = plain
+    full.result()  # (raises what the kept GPs' fit raised)
+    for name, c in coefs.items():
+        target_priors[name] = {**target_priors[name], "coefficients": c}
     validation["hyperparameters"] = {
         name: {
             "kernel": str(gps[name].kernel_),

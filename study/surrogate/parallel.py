@@ -20,9 +20,17 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable, Sequence
+from concurrent.futures import Future, ThreadPoolExecutor
 from typing import Any
 
-__all__ = ["JOBS_ENV", "PARALLEL_MIN_NODES", "PARALLEL_MIN_POINTS", "fit_jobs", "run_pieces"]
+__all__ = [
+    "JOBS_ENV",
+    "PARALLEL_MIN_NODES",
+    "PARALLEL_MIN_POINTS",
+    "beside",
+    "fit_jobs",
+    "run_pieces",
+]
 
 #: The environment variable that sets the number of fitting processes.
 JOBS_ENV = "RIPPLE_FIT_JOBS"
@@ -85,3 +93,30 @@ def run_pieces(
     from joblib import Parallel, delayed
 
     return Parallel(n_jobs=min(jobs, len(pieces)), backend="loky")(delayed(fn)(*p) for p in pieces)
+
+
+def beside(fn: Callable[[], Any], *, concurrent: bool) -> Future:
+    """``fn()`` in a thread of this process while the caller goes on, or now; its Future.
+
+    For work of this process that can overlap a pooled step: with ``concurrent`` and more than
+    one job the thread runs it (the caller waits on the pool meanwhile, so the two share the
+    cores), else it runs before this returns.  ``result()`` gives its value or raises its error.
+
+    Examples
+    --------
+    >>> beside(lambda: 6 * 7, concurrent=False).result()
+    42
+    >>> beside(lambda: 6 * 7, concurrent=True).result()
+    42
+    """
+    if concurrent and fit_jobs() > 1:
+        ex = ThreadPoolExecutor(1, thread_name_prefix="ripple-fit")
+        fut = ex.submit(fn)
+        ex.shutdown(wait=False)  # (the submitted call still runs; no idle thread is left behind)
+        return fut
+    fut = Future()
+    try:
+        fut.set_result(fn())
+    except BaseException as exc:  # the Future carries it, as the threaded path's does
+        fut.set_exception(exc)
+    return fut
