@@ -6,7 +6,7 @@ certificate at the converged state is rarely the one that refuses.  Here each gu
 unstable state directly; "known to be unstable" is decided independently of the solver, by a dense
 eigen-decomposition of the Hessian ``S + diag(A P')``.  Each test fails with its guard switched
 off (checked by hand: ``AxisymSystem._certified`` not raising, ``stable_by_bound`` returning True,
-the active block's tail shift set to 0, ``System2D._accept`` accepting, the spring's
+the active block's tail shift set to 0 (either kind of factor), ``System2D._accept`` accepting, the spring's
 ``StageFollower.slope`` returning a positive number, ``PathFollower._off_branch`` returning False).
 """
 
@@ -22,7 +22,7 @@ from solver.settings import Grid2D, Settings
 from solver.status import UNSTABLE, NotConverged
 from solver.surface import Scene2D
 from solver.system.axisym import AxisymSystem
-from solver.system.reduced_hessian import TAIL
+from solver.system.reduced_hessian import CERT_TAIL, TAIL
 from solver.system.system2d import System2D
 from solver.units import stiffness_to_bem
 
@@ -114,6 +114,37 @@ def test_active_block_certificate_counts_the_tail_it_leaves_out():
     assert 0.0 < lam_block < 0.01  # measured 2e-3: the block alone is positive definite ...
     assert lam_whole < -1e-3  # ... the whole is not (dense, measured -4.3e-3)
     assert pre.factor(w2, certify=True) is None
+
+
+def test_active_set_certificate_counts_the_tail_it_leaves_out():
+    """As the prefix factor's tail test, for the active set: the annuli of A2's saddle with a
+    weight (score ``|w| Cf_ii`` above 1e-3) scaled until ``M_A`` is barely positive definite
+    (lambda_min 1e-5), and five annuli beyond them given a negative weight whose trace bound is
+    0.9 CERT_TAIL (so the certificate's first try leaves them out): the whole is indefinite, and
+    only the shift ``eps_F`` sees it.  It fails with the shift set to 0 (checked by hand)."""
+    system, tr, i, _ = a2_saddle()
+    pre = system.prefix
+    _p, dp, _psi = system.law(system.gap(tr.u[i], tr.d[i]))
+    w = system.area * dp
+    active = np.abs(w) * pre.cf_diag > 1e-3
+    w_a = np.where(active, w, 0.0)
+    lower = pre.lower
+    lam_of = lambda ww: np.linalg.eigvalsh(np.eye(pre.n) + lower.T @ (ww[:, None] * lower))[0]  # noqa: E731
+    lo, hi = 0.0, 1.0  # scale: M_A(0) = I is definite, M_A(1) is the saddle's (not)
+    assert lam_of(w_a) < 0.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if lam_of(mid * w_a) > 1e-5 else (lo, mid)
+    w2 = lo * w_a
+    tail = np.flatnonzero(active)[-1] + 1 + np.arange(5)
+    w2[tail] = -0.9 * CERT_TAIL / (tail.size * pre.cf_diag[tail])
+    # the tail's scores are the smallest with a weight, so the first try leaves them out
+    assert (np.abs(w2) * pre.cf_diag)[tail].max() < (np.abs(w2) * pre.cf_diag)[active].min()
+    block_only = np.where(active, w2, 0.0)
+    assert 0.0 < lam_of(block_only) < 1e-4  # measured 1e-5: the active set alone is definite ...
+    assert lam_of(w2) < -1e-5  # ... the whole is not (dense, measured -3.0e-5)
+    assert pre.factor_active(block_only, certify=True) is not None
+    assert pre.factor_active(w2, certify=True) is None
 
 
 def test_2d_certificate_refuses_an_indefinite_hessian():

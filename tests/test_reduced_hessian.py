@@ -162,3 +162,74 @@ def test_newton_refuses_a_saddle(rippled):
         returned += 1
         assert _lam_min(sys_, sys_.area * st.dp) > 0.0
     assert returned > 0  # the check above was exercised, not only the refusals
+
+
+# --- the active-set factor (large meshes: reduced_hessian.N_ACTIVE) -----------------------------
+
+
+def test_active_set_certificate_is_sound_and_complete(rippled):
+    # As the prefix factor's test: a certificate only where S + W is positive definite, and one
+    # wherever it is by a margin above round-off (the exact test, no tail, decides there).
+    sys_, states = rippled
+    pre = sys_.prefix
+    n_pd = n_ind = 0
+    for w in _weights(sys_, states):
+        lam = _lam_min(sys_, w)
+        scale = np.abs(np.linalg.eigvalsh(sys_.hessian(w / sys_.area))).max()
+        fac = pre.factor_active(w, certify=True)
+        if lam > 1e-9 * scale:
+            n_pd += 1
+            assert fac is not None
+        elif lam < -1e-9 * scale:
+            n_ind += 1
+            assert fac is None
+    assert n_pd > 10 and n_ind > 5  # both kinds were exercised
+
+
+def test_active_set_preconditioner_inverts_its_hessian(rippled):
+    # The factor is Woodbury's inverse of M_A = I + L^T W_A L (W on the annuli it keeps, scaled
+    # by 1 / (1 - shift)); its products with L are in single precision, so the solve's relative
+    # error is ~ cond(M_A) n eps32 (measured 2e-6 at most here, cond(M_A) <= 4e2, n = 76).
+    sys_, states = rippled
+    pre = sys_.prefix
+    lo = pre.lower
+    rng = np.random.default_rng(2)
+    n_tested = 0
+    for w in _weights(sys_, states)[::2]:
+        for certify in (False, True):
+            fac = pre.factor_active(w, certify=certify)
+            if fac is None:
+                continue
+            keep = np.zeros(sys_.n, bool)
+            keep[fac.idx] = True
+            m_a = np.eye(sys_.n) + lo.T @ (np.where(keep, w / (1.0 - fac.shift), 0.0)[:, None] * lo)
+            t = rng.standard_normal(sys_.n)
+            out = np.empty(sys_.n)
+            kern.apply_precondition(pre.lower32, fac.kernel_args(), t, out)
+            exact = np.linalg.solve(m_a, t)
+            bound = np.linalg.cond(m_a) * sys_.n * EPS32
+            assert np.linalg.norm(out - exact) <= bound * np.linalg.norm(exact)
+            n_tested += 1
+    assert n_tested > 20
+
+
+def test_active_set_factor_runs_the_same_cycle():
+    """The dispatch: a cycle with every factor of the active set's kind (``N_ACTIVE = 0``) and
+    with the prefix kind's gives the same pull-off and loop (Newton's steps are exact up to the
+    inner tolerance whatever the preconditioner, and both certificates decide alike; measured:
+    equal to 1e-13)."""
+    from solver.params import Scene
+    from solver.run import run_point
+
+    scene = Scene(0.0, 0.0, 10.0)  # the moving mesh, ~190 annuli: the prefix kind by default
+    ref = run_point(scene)
+    saved = rh.N_ACTIVE
+    try:
+        rh.N_ACTIVE = 0
+        act = run_point(scene)
+    finally:
+        rh.N_ACTIVE = saved
+    assert ref.converged and act.converged
+    # Newton's tolerance is 1e-7 in u against u ~ 1-10: F_c and W_d agree far inside 1e-6
+    assert abs(act.pull_off_force - ref.pull_off_force) <= 1e-6 * abs(ref.pull_off_force)
+    assert abs(act.dissipated_energy - ref.dissipated_energy) <= 1e-6 * abs(ref.dissipated_energy)

@@ -283,7 +283,7 @@ class AxisymSystem:
                     raise NotConverged(INDEFINITE, "Hessian indefinite")
                 fresh = True
             status, it = kern.newton_core(
-                pre.lower, pre.lower32, fac.chol, fac.m, self.g0, d, self.area, z, u, tol, max_iter - done,
+                pre.lower, pre.lower32, fac.kernel_args(), self.g0, d, self.area, z, u, tol, max_iter - done,
                 INNER_RTOL, INNER_RTOL_MAX, 200 if fresh else INNER_MAX, res,
             )  # fmt: skip
             done += it
@@ -393,7 +393,12 @@ class AxisymSystem:
             if step is None:
                 hess = self.hessian(dp)
                 tau = 1e-6 * self.scale if tau is None else tau
-                chol, info = _potrf(hess, lower=0, clean=0, overwrite_a=0)
+                # Without a factor the active-set factorization proved the Hessian indefinite
+                # (:meth:`CompliancePrefix.factor` fails only where the exact test does): the
+                # unshifted dense factorization would fail too, so it is not tried.
+                chol, info = (
+                    (None, 1) if fac is None else _potrf(hess, lower=0, clean=0, overwrite_a=0)
+                )
                 shifted = info != 0
                 while info != 0:
                     # Not convex here: shift until positive definite (a trust-region-like step).

@@ -28,7 +28,7 @@ to the tail), ``m`` grows, up to the whole mesh (``E = 0``: exact).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg as sl
@@ -42,21 +42,56 @@ _spotrf = sl.lapack.spotrf
 _slauum = sl.lapack.slauum
 _trmv = sl.blas.dtrmv
 _trsv = sl.blas.dtrsv
+#: (potrf, trsm, syrk) by precision, for the active-set factor
+_ACTIVE_LAPACK = {
+    np.float64: (sl.lapack.dpotrf, sl.blas.dtrsm, sl.blas.dsyrk),
+    np.float32: (sl.lapack.spotrf, sl.blas.strsm, sl.blas.ssyrk),
+}
 
 #: The tail left out of the active block may perturb ``M`` by at most this much (its trace bound):
 #: the preconditioned Hessian is then within this of the identity (a fresh factor), and the
 #: certificate loses at most this much of the spectrum.
 TAIL = 0.05
+#: The active-set certificate's tail (its first try; the exact one, no tail, decides where it
+#: fails): small against the edge's soft mode (lambda_min ~ 0.01 on the JKR side), so that the
+#: first try seldom fails, and still dropping the open gaps' annuli, whose weights are ~1e-6.
+CERT_TAIL = TAIL / 100.0
+#: From this many annuli on, the factor is the active set's (:meth:`CompliancePrefix.factor_active`):
+#: its cost is ``k^3 / 3`` for ``k`` active annuli against the prefix block's ``m^3`` (two Gram
+#: products and a Cholesky factorization of the prefix ``m >= k``), at the price of two more
+#: matrix-vector products per preconditioned iteration, which small meshes feel more.
+N_ACTIVE = 600
 
 
 @dataclass
 class ActiveFactor:
-    """Cholesky factor (lower, row-major for the compiled solves) of ``K - shift I`` on the leading
-    ``m`` annuli; in single precision where it only preconditions (no certificate)."""
+    """A factor that preconditions ``M`` and, in double precision, certifies it; one of two kinds.
+
+    The prefix kind: Cholesky factor (lower, row-major for the compiled solves) of ``K - shift I``
+    on the leading ``m`` annuli.  The active-set kind (``idx`` not empty; ``m = 0``): the block
+    factors of ``Q = sgn(W) + a Cf_AA a`` on the active annuli ``idx`` (repulsive first,
+    ``a = sqrt(|w| / (1 - shift))``), :meth:`CompliancePrefix.factor_active`.  Either kind is in
+    single precision where it only preconditions (no certificate).
+    """
 
     m: int
     chol: np.ndarray
     shift: float
+    idx: np.ndarray = field(default_factory=lambda: np.empty(0, np.int64))
+    scale: np.ndarray = field(default_factory=lambda: np.empty(0))
+    n_pos: int = 0
+    #: the active set's factors: ``R = rc rc^T``, ``X^T`` and ``T = tc tc^T`` (row-major)
+    rc: np.ndarray | None = None
+    xt: np.ndarray | None = None
+    tc: np.ndarray | None = None
+
+    def kernel_args(self) -> tuple:
+        """The factor as the compiled solves take it (:func:`reduced_kernels.apply_precondition`)."""
+        if self.rc is None:
+            empty = np.empty((0, 0), self.chol.dtype)
+            return (self.chol, self.m, self.idx, self.scale, 0, empty, empty, empty)
+        empty = np.empty((0, 0), self.rc.dtype)
+        return (empty, 0, self.idx, self.scale, self.n_pos, self.rc, self.xt, self.tc)
 
 
 class CompliancePrefix:
@@ -68,6 +103,7 @@ class CompliancePrefix:
             lower = np.linalg.cholesky(compliance)
         self.lower = np.asfortranarray(lower)
         self.lower32 = self.lower.astype(np.float32, order="F")  # inner solves only
+        self.cf = compliance  # (a reference: the active-set factor gathers its blocks)
         self.cf_diag = np.ascontiguousarray(np.diag(compliance))
         self.n = compliance.shape[0]
         #: the tail bound the last factorization of each kind (certificate or not) succeeded with:
@@ -115,7 +151,7 @@ class CompliancePrefix:
         """
         b = np.ascontiguousarray(b, dtype=float)
         x = np.empty_like(b)
-        status, _k = kern.pcg(self.lower32, fac.chol, fac.m, w, b, rtol, max_iter, x)
+        status, _k = kern.pcg(self.lower32, fac.kernel_args(), w, b, rtol, max_iter, x)
         if status == kern.OK:
             return x, OK
         return None, INDEFINITE if status == kern.INDEFINITE else SLOW
@@ -138,6 +174,8 @@ class CompliancePrefix:
         Newton step.  Either way, where the truncated block fails (the tail bound is too crude near
         a fold) the whole mesh is taken, where the factorization is exact.
         """
+        if self.n >= N_ACTIVE:
+            return self.factor_active(w, certify)
         tail = self.tail_hint[certify]
         m = min(self.n, max(self.prefix(w, tail), m_min))
         while True:
@@ -186,3 +224,93 @@ class CompliancePrefix:
         if info != 0:
             return None
         return ActiveFactor(m, np.ascontiguousarray(chol), shift)
+
+    # --- the active set ---------------------------------------------------------------------
+    def factor_active(self, w: np.ndarray, certify: bool) -> ActiveFactor | None:
+        """The active-set factor for ``w``; ``None`` when the Hessian is not positive definite.
+
+        Woodbury's identity on the annuli ``A`` with a weight, ``M_A = I + L^T E^T W_A E L``:
+
+            M_A^-1 = I - L^T E^T a Q^-1 a E L,      Q = sgn(W_A) + a Cf_AA a,   a = |W_A|^(1/2),
+
+        and by Sylvester's law of inertia (Haynsworth's on ``[[S, E^T], [E, -W_A^-1]]``) ``S + W_A``
+        is positive definite iff ``Q`` has as many negative eigenvalues as ``W_A`` has negative
+        weights.  With the repulsive annuli ``P`` first and the attractive ``N`` after, ``Q``'s
+        leading block ``R = I + a_P Cf_PP a_P`` is positive definite, and with ``X = rc^-1 B``
+        (``R = rc rc^T``, ``B = a_P Cf_PN a_N``) the Schur complement is ``-T``,
+        ``T = I - a_N Cf_NN a_N + X^T X``: ``S + W_A`` is positive definite iff ``T`` is, so a
+        Cholesky factorization of ``T`` that succeeds proves it.  The cost is that of one
+        factorization of ``k = |A|`` unknowns, ``k^3 / 3``.
+
+        The tail (the annuli of smallest ``|w_i| Cf_ii``, summing to at most :data:`TAIL` for a
+        preconditioner, :data:`CERT_TAIL` for a certificate) is left out; a certificate counts it
+        as the prefix factor does, ``a`` scaled by ``(1 - eps_F)^(-1/2)``: a factor then proves
+        ``(1 - eps_F) I + L^T W_A L``, hence ``M``, positive definite.  Where that fails, the
+        exact test (every annulus with a weight) decides.
+
+        Examples
+        --------
+        >>> cf = np.array([[2.0, 1.0], [1.0, 2.0]]); pre = CompliancePrefix(cf)
+        >>> pre.factor_active(np.array([1.0, -0.1]), certify=True) is not None  # S + W definite
+        True
+        >>> pre.factor_active(np.array([1.0, -2.0]), certify=True) is None
+        True
+        """
+        score = np.abs(w) * self.cf_diag
+        dtype = np.float64 if certify else np.float32
+        for budget in (CERT_TAIL if certify else TAIL, 0.0):
+            if budget > 0.0:
+                order = np.argsort(score)
+                n_tail = int(np.searchsorted(np.cumsum(score[order]), budget, side="right"))
+                keep = np.ones(self.n, bool)
+                keep[order[:n_tail]] = False
+            else:
+                keep = w != 0.0
+            shift = (
+                float(np.sum(np.maximum(-w[~keep], 0.0) * self.cf_diag[~keep])) if certify else 0.0
+            )
+            fac = self._factor_active(w, keep, shift, dtype)
+            if fac is None and dtype is np.float32:
+                # single precision failed: that may be rounding, so double precision decides
+                dtype = np.float64
+                fac = self._factor_active(w, keep, shift, dtype)
+            if fac is not None or budget == 0.0:
+                return fac
+        return None
+
+    def _factor_active(
+        self, w: np.ndarray, keep: np.ndarray, shift: float, dtype
+    ) -> ActiveFactor | None:
+        """The block factors of :meth:`factor_active` on the annuli ``keep``, or None where ``T``
+        (or, by rounding only, ``R``) is not positive definite."""
+        potrf, trsm, syrk = _ACTIVE_LAPACK[dtype]
+        pos = np.flatnonzero(keep & (w > 0.0))
+        neg = np.flatnonzero(keep & (w < 0.0))
+        scale = np.sqrt(np.abs(w) / (1.0 - shift))
+        a_p, a_n = scale[pos], scale[neg]
+        cf = self.cf
+        # Symmetric blocks are built in C order and passed transposed (Fortran order, no copy):
+        # the upper factor U (Q_block = U^T U) read in C order is the row-major lower factor.
+        r = (a_p[:, None] * cf[np.ix_(pos, pos)] * a_p[None, :]).astype(dtype)
+        r[np.diag_indices_from(r)] += 1.0
+        u_r, info = potrf(r.T, lower=0, clean=0, overwrite_a=1)
+        if info != 0:
+            return None
+        # X^T = B^T U^-1 (a solve from the right), B^T = a_N Cf_NP a_P
+        bt = (a_n[:, None] * cf[np.ix_(neg, pos)] * a_p[None, :]).astype(dtype)
+        xt = (
+            trsm(1.0, u_r, np.asfortranarray(bt), side=1, lower=0, overwrite_b=1)
+            if pos.size
+            else bt
+        )
+        t = -(a_n[:, None] * cf[np.ix_(neg, neg)] * a_n[None, :]).astype(dtype)
+        t[np.diag_indices_from(t)] += 1.0
+        if pos.size and neg.size:
+            t = syrk(1.0, xt, beta=1.0, c=t.T, trans=0, lower=0, overwrite_c=1)
+        u_t, info = potrf(t.T if t.flags.c_contiguous else t, lower=0, clean=0, overwrite_a=1)
+        if info != 0:
+            return None
+        return ActiveFactor(
+            0, np.empty((0, 0), dtype), shift, np.concatenate([pos, neg]), np.concatenate([a_p, a_n]),
+            int(pos.size), u_r.T, np.asfortranarray(xt), u_t.T,
+        )  # fmt: skip

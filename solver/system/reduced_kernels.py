@@ -101,9 +101,90 @@ def hess_mv(lo32, w, t, tmp, out):
         out[i] = t[i] + v[i]
 
 
+@numba.njit(cache=True, nogil=True, fastmath=_FM)
+def _forward(c, v):
+    """``v = C^-1 v`` in place for a row-major lower triangular ``C``."""
+    for j in range(v.shape[0]):
+        row = c[j]
+        acc = 0.0
+        for k in range(j):
+            acc += row[k] * v[k]
+        v[j] = (v[j] - acc) / row[j]
+
+
+@numba.njit(cache=True, nogil=True, fastmath=_FM)
+def _backward(c, v):
+    """``v = C^-T v`` in place for a row-major lower triangular ``C``."""
+    for j in range(v.shape[0] - 1, -1, -1):
+        v[j] = v[j] / c[j, j]
+        vj = v[j]
+        row = c[j]
+        for k in range(j):
+            v[k] -= row[k] * vj
+
+
 @numba.njit(cache=True, nogil=True)
-def pcg(lo32, c, m, w, b, rtol, max_iter, x):
-    """Solve ``M x = b`` by preconditioned conjugate gradients from ``x = 0``.
+def precondition_active(lo32, idx, a, n_pos, rc, xt, tc, r, out):
+    """``out = M_A^-1 r`` for the active-set factor of :mod:`solver.system.reduced_hessian`:
+
+        M_A^-1 = I - L^T E^T a Q^-1 a E L,     Q = [[R, B], [B^T, -(I - C_N)]],
+
+    ``E`` picking the active annuli ``idx`` (the ``n_pos`` repulsive ones first), ``a`` their
+    ``sqrt(|w|)``, ``R = rc rc^T``, ``xt = (rc^-1 B)^T`` and ``T = I - C_N + X^T X = tc tc^T``
+    (block elimination of ``Q``: ``Q [x; y] = [f; g]`` gives ``T y = X^T rc^-1 f - g`` and
+    ``x = rc^-T (rc^-1 f - X y)``).
+
+    Examples
+    --------
+    One repulsive annulus (``w = 3``) on an identity compliance: ``M = 1 + 3`` there.
+
+    >>> lo = np.eye(2, dtype=np.float32); out = np.empty(2)
+    >>> rc, xt, tc = np.array([[2.0]]), np.empty((0, 1)), np.empty((0, 0))
+    >>> precondition_active(lo, np.array([1]), np.array([3.0 ** 0.5]), 1, rc, xt, tc, np.array([1.0, 8.0]), out)
+    >>> out.tolist()
+    [1.0, 2.0]
+    """
+    k = idx.shape[0]
+    v = np.dot(lo32, r.astype(np.float32))
+    f = np.empty(k, dtype=xt.dtype)  # the factor's precision (single where it only preconditions)
+    for i in range(k):
+        f[i] = a[i] * v[idx[i]]
+    fp = f[:n_pos]
+    _forward(rc, fp)
+    y = -f[n_pos:]
+    if n_pos > 0 and k > n_pos:  # (BLAS is not asked for empty products)
+        y += np.dot(xt, fp)
+    _forward(tc, y)
+    _backward(tc, y)
+    if n_pos > 0 and k > n_pos:
+        fp -= np.dot(xt.T, y)
+    _backward(rc, fp)
+    s = np.zeros(r.shape[0], dtype=np.float32)
+    for i in range(n_pos):
+        s[idx[i]] = a[i] * fp[i]
+    for i in range(k - n_pos):
+        s[idx[n_pos + i]] = a[n_pos + i] * y[i]
+    v = np.dot(lo32.T, s)
+    for i in range(r.shape[0]):
+        out[i] = r[i] - v[i]
+
+
+@numba.njit(cache=True, nogil=True)
+def apply_precondition(lo32, pc, r, out):
+    """``out = P^-1 r`` for either kind of factor ``pc`` (:meth:`ActiveFactor.kernel_args`):
+    the prefix block (``diag(K, I)^-1``, :func:`precondition`) or the active set
+    (:func:`precondition_active`)."""
+    c, m, idx, a, n_pos, rc, xt, tc = pc
+    if idx.shape[0] > 0:
+        precondition_active(lo32, idx, a, n_pos, rc, xt, tc, r, out)
+    else:
+        precondition(c, m, r, out)
+
+
+@numba.njit(cache=True, nogil=True)
+def pcg(lo32, pc, w, b, rtol, max_iter, x):
+    """Solve ``M x = b`` by preconditioned conjugate gradients from ``x = 0`` (``pc``: the
+    factor's :meth:`~solver.system.reduced_hessian.ActiveFactor.kernel_args`).
 
     Returns ``(status, iterations)``: :data:`OK`; :data:`REFACTOR` when ``max_iter`` iterations
     do not reach the relative residual ``rtol``; :data:`INDEFINITE` on a direction of non-positive
@@ -113,10 +194,11 @@ def pcg(lo32, c, m, w, b, rtol, max_iter, x):
     --------
     >>> lo = np.eye(2, dtype=np.float32)
     >>> x = np.empty(2)
-    >>> status, its = pcg(lo, np.empty((0, 0)), 0, np.array([1.0, 3.0]), np.array([2.0, 4.0]), 1e-12, 10, x)
+    >>> none = (np.empty((0, 0)), 0, np.empty(0, np.int64), np.empty(0), 0) + (np.empty((0, 0)),) * 3
+    >>> status, its = pcg(lo, none, np.array([1.0, 3.0]), np.array([2.0, 4.0]), 1e-12, 10, x)
     >>> status == OK, np.allclose(x, [1.0, 1.0])
     (True, True)
-    >>> pcg(lo, np.empty((0, 0)), 0, np.array([-2.0, 0.0]), np.array([1.0, 0.0]), 1e-12, 10, x)[0] == INDEFINITE
+    >>> pcg(lo, none, np.array([-2.0, 0.0]), np.array([1.0, 0.0]), 1e-12, 10, x)[0] == INDEFINITE
     True
     """
     n = b.shape[0]
@@ -126,7 +208,7 @@ def pcg(lo32, c, m, w, b, rtol, max_iter, x):
     mq = np.empty(n)
     tmp = np.empty(n)
     x[:] = 0.0
-    precondition(c, m, r, y)
+    apply_precondition(lo32, pc, r, y)
     q[:] = y
     ry = np.dot(r, y)
     stop = rtol * rtol * np.dot(b, b)
@@ -143,7 +225,7 @@ def pcg(lo32, c, m, w, b, rtol, max_iter, x):
         for i in range(n):
             x[i] += a * q[i]
             r[i] -= a * mq[i]
-        precondition(c, m, r, y)
+        apply_precondition(lo32, pc, r, y)
         ry_new = np.dot(r, y)
         beta = ry_new / ry
         for i in range(n):
@@ -167,7 +249,7 @@ def _step_limit(h, du):
 
 @numba.njit(cache=True, nogil=True)
 def newton_core(
-    lo, lo32, c, m, g0, d, area, z, u, tol, max_iter, rtol_min, rtol_max, inner_max, res
+    lo, lo32, pc, g0, d, area, z, u, tol, max_iter, rtol_min, rtol_max, inner_max, res
 ):  # fmt: skip
     """Newton iterations on ``z`` (and ``u = L z``) at approach ``d``, in place.
 
@@ -185,7 +267,7 @@ def newton_core(
     >>> pre, d = sys.prefix, -3.0
     >>> u = np.zeros(sys.n); z = pre.to_z(u); res = np.zeros(1)
     >>> fac = pre.factor(sys.area * sys.law(sys.gap(u, d))[1], certify=False)
-    >>> status, its = newton_core(pre.lower, pre.lower32, fac.chol, fac.m, sys.g0, d, sys.area, z, u, 1e-10, 30, 1e-6, 1e-2, 200, res)
+    >>> status, its = newton_core(pre.lower, pre.lower32, fac.kernel_args(), sys.g0, d, sys.area, z, u, 1e-10, 30, 1e-6, 1e-2, 200, res)
     >>> status == OK, float(res[0]) < 1e-10
     (True, True)
     """
@@ -215,7 +297,7 @@ def newton_core(
             r[i] -= z[i]  # -grad_z = L^T A P - z
         # Forcing term: loose far from the solution, tight near it (quadratic convergence).
         rtol = min(rtol_max, max(rtol_min, res[0]))
-        status, _k = pcg(lo32, c, m, w, r, rtol, inner_max, dz)
+        status, _k = pcg(lo32, pc, w, r, rtol, inner_max, dz)
         if status != OK:
             return status, it - 1
         lower_mv(lo, dz, du)
