@@ -42,7 +42,12 @@ from solver.status import (
 from solver.substrate.axisym import AxisymOperator
 from solver.surface import initial_gap
 from solver.system import reduced_kernels as kern
-from solver.system.descent import backtrack, step_limit
+from solver.system.descent import (
+    backtrack,
+    first_possible_shift,
+    provably_indefinite,
+    step_limit,
+)
 from solver.system.reduced_hessian import ActiveFactor, CompliancePrefix
 
 _potrf = sl.lapack.dpotrf
@@ -381,6 +386,7 @@ class AxisymSystem:
         tau = None  # the shift, once one is needed (its scale forms S)
         pre = self.prefix
         fac = None  # the last active factor: preconditions the next convex steps while it can
+        soft = None  # the last shifted step (first_possible_shift)
         next_try = 1
         for it in range(1, max_iter + 1):
             h = self.gap(u, d)
@@ -393,21 +399,26 @@ class AxisymSystem:
             if step is None:
                 hess = self.hessian(dp)
                 tau = 1e-6 * self.scale if tau is None else tau
-                # Without a factor the active-set factorization proved the Hessian indefinite
-                # (:meth:`CompliancePrefix.factor` fails only where the exact test does): the
-                # unshifted dense factorization would fail too, so it is not tried.
-                chol, info = (
-                    (None, 1) if fac is None else _potrf(hess, lower=0, clean=0, overwrite_a=0)
-                )
+                # Factorizations that provably fail are not tried: without a factor the active
+                # set's factorization proved the Hessian indefinite (it fails only where the
+                # exact test does), and a shift below first_possible_shift's leaves a negative
+                # eigenvalue (provably_indefinite; at (30, 0.4, mu = 10) 414 of the descents'
+                # 606 dense factorizations failed).  The shifts and steps stay as they were.
+                chol, info = (None, 1)
+                if fac is not None and not provably_indefinite(hess, soft):
+                    chol, info = _potrf(hess, lower=0, clean=0, overwrite_a=0)
                 shifted = info != 0
                 while info != 0:
                     # Not convex here: shift until positive definite (a trust-region-like step).
+                    tau = first_possible_shift(hess, soft, tau)
                     a = hess.copy()
                     a[self.diag_idx] += tau
                     chol, info = _potrf(a, lower=0, clean=0, overwrite_a=1)
                     if info != 0:
                         tau *= 4.0
                 step, _ = _potrs(chol, -grad, lower=0)
+                if shifted:
+                    soft = step  # (along the lowest mode, which the shifted step magnifies)
             alpha = step_limit(h, step)
             local = not shifted and alpha == 1.0 and float(np.max(np.abs(step))) < 1e-3
             slope = float(grad @ step)

@@ -1,0 +1,90 @@
+"""Cost of many ring contacts on the JKR side: seconds against xi1 at xi2 = 0.4, mu = 2, 10, 20.
+
+Run: ``python benchmarks/bench_rings.py [--xi1 10 20 30 50] [--mu 2 10 20] [--dense-max 30]``.
+
+A strong ripple (xi2 = 0.4) holds more ring contacts the larger xi1, each with a fine zone of its
+own at both edges, so the moving mesh's largest size (annuli) grows with xi1.  For each (xi1, mu)
+the bench runs the full cycle at automatic settings and prints the largest mesh, steps, seconds,
+F_c and W_d; then the fitted exponent ``p`` of ``seconds ~ annuli^p`` per mu (least squares over
+the points run).  Up to ``--dense-max`` in xi1 it also runs the same point with the prefix factor
+only (the dense path every mesh took before the active-set factor: ``N_ACTIVE`` set out of
+reach), in the same process and interleaved, and prints the time ratio and the relative
+differences of F_c and W_d.  One thread per process; the machine is printed first.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+from _common import machine
+
+from solver.params import Scene
+from solver.run import run_point
+from solver.system import reduced_hessian
+
+XI1 = (10.0, 20.0, 30.0, 50.0)
+MUS = (2.0, 10.0, 20.0)
+XI2 = 0.4
+
+
+def fit_exponent(x: list[float], y: list[float]) -> float:
+    """Least-squares slope of log(y) against log(x) (NaN for fewer than two distinct x)."""
+    lx = [math.log(v) for v in x]
+    ly = [math.log(v) for v in y]
+    xm, ym = sum(lx) / len(lx), sum(ly) / len(ly)
+    sxx = sum((a - xm) ** 2 for a in lx)
+    return sum((a - xm) * (b - ym) for a, b in zip(lx, ly, strict=True)) / sxx if sxx else math.nan
+
+
+def run(xi1: float, mu: float, dense: bool):
+    """One cycle; ``dense``: with the prefix factor on every mesh."""
+    saved = reduced_hessian.N_ACTIVE
+    try:
+        if dense:
+            reduced_hessian.N_ACTIVE = sys.maxsize
+        return run_point(Scene(xi1, XI2, mu))
+    finally:
+        reduced_hessian.N_ACTIVE = saved
+
+
+def rel(a: float, b: float) -> float:
+    return (a - b) / abs(b) if b else math.nan
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--xi1", nargs="*", type=float, default=list(XI1))
+    ap.add_argument("--mu", nargs="*", type=float, default=list(MUS))
+    ap.add_argument("--dense-max", type=float, default=30.0, help="dense reference up to this xi1")
+    args = ap.parse_args(argv)
+    print(f"machine: {machine()}; xi2 = {XI2}; N_ACTIVE = {reduced_hessian.N_ACTIVE}")
+    run_point(Scene(0.0, 0.0, 1.0))  # compile the kernels outside the timings
+    print(f"{'mu':>4} {'xi1':>5} {'annuli':>6} {'steps':>6} {'seconds':>8} {'F_c':>9} {'W_d':>9}"
+          f" | {'dense s':>8} {'ratio':>6} {'dF_c':>9} {'dW_d':>9}  status")  # fmt: skip
+    for mu in args.mu:
+        sizes, secs = [], []
+        for xi1 in args.xi1:
+            r = run(xi1, mu, dense=False)
+            n = r.resolution.get("n_nodes_max", r.resolution["n_nodes"])
+            line = (f"{mu:>4g} {xi1:>5g} {n:>6} {r.n_steps:>6} {r.wall_time_s:>8.2f} "
+                    f"{r.pull_off_force:>9.5f} {r.dissipated_energy:>9.5f}")  # fmt: skip
+            if xi1 <= args.dense_max:
+                b = run(xi1, mu, dense=True)
+                line += (f" | {b.wall_time_s:>8.2f} {b.wall_time_s / r.wall_time_s:>6.2f} "
+                         f"{rel(r.pull_off_force, b.pull_off_force):>9.1e} "
+                         f"{rel(r.dissipated_energy, b.dissipated_energy):>9.1e}")  # fmt: skip
+            else:
+                line += f" | {'-':>8} {'-':>6} {'-':>9} {'-':>9}"
+            print(f"{line}  {r.status}", flush=True)
+            if r.converged:
+                sizes.append(float(n))
+                secs.append(r.wall_time_s)
+        p = fit_exponent(sizes, secs) if len(sizes) > 1 else math.nan
+        print(f"mu = {mu:g}: seconds ~ annuli^p over xi1 = {args.xi1}: p = {p:.2f}", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
