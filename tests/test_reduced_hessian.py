@@ -205,7 +205,7 @@ def test_active_set_preconditioner_inverts_its_hessian(rippled):
             m_a = np.eye(sys_.n) + lo.T @ (np.where(keep, w / (1.0 - fac.shift), 0.0)[:, None] * lo)
             t = rng.standard_normal(sys_.n)
             out = np.empty(sys_.n)
-            kern.apply_precondition(pre.lower32, fac.kernel_args(), t, out)
+            kern.apply_precondition(fac.kernel_args(), t, out)
             exact = np.linalg.solve(m_a, t)
             bound = np.linalg.cond(m_a) * sys_.n * EPS32
             assert np.linalg.norm(out - exact) <= bound * np.linalg.norm(exact)

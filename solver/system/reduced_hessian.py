@@ -63,6 +63,10 @@ CERT_TAIL = TAIL / 100.0
 N_ACTIVE = 600
 
 
+#: The prefix kind's (empty) rows of ``G``, as the compiled solves take them.
+_NO_ROWS = np.empty((0, 0), np.float32)
+
+
 @dataclass
 class ActiveFactor:
     """A factor that preconditions ``M`` and, in double precision, certifies it; one of two kinds.
@@ -80,18 +84,20 @@ class ActiveFactor:
     idx: np.ndarray = field(default_factory=lambda: np.empty(0, np.int64))
     scale: np.ndarray = field(default_factory=lambda: np.empty(0))
     n_pos: int = 0
-    #: the active set's factors: ``R = rc rc^T``, ``X^T`` and ``T = tc tc^T`` (row-major)
+    #: the active set's factors: ``R = rc rc^T``, ``X^T`` and ``T = tc tc^T`` (row-major), and
+    #: ``G = a E L`` (single precision, up to the last active annulus' column)
     rc: np.ndarray | None = None
     xt: np.ndarray | None = None
     tc: np.ndarray | None = None
+    rows: np.ndarray | None = None
 
     def kernel_args(self) -> tuple:
         """The factor as the compiled solves take it (:func:`reduced_kernels.apply_precondition`)."""
         if self.rc is None:
             empty = np.empty((0, 0), self.chol.dtype)
-            return (self.chol, self.m, self.idx, self.scale, 0, empty, empty, empty)
+            return (self.chol, self.m, _NO_ROWS, 0, empty, empty, empty)
         empty = np.empty((0, 0), self.rc.dtype)
-        return (empty, 0, self.idx, self.scale, self.n_pos, self.rc, self.xt, self.tc)
+        return (empty, 0, self.rows, self.n_pos, self.rc, self.xt, self.tc)
 
 
 class CompliancePrefix:
@@ -310,7 +316,12 @@ class CompliancePrefix:
         u_t, info = potrf(t.T if t.flags.c_contiguous else t, lower=0, clean=0, overwrite_a=1)
         if info != 0:
             return None
+        idx = np.concatenate([pos, neg])
+        a = np.concatenate([a_p, a_n])
+        # G's rows end at the last active annulus' column: L is zero beyond the diagonal.
+        rows = self.lower32[idx, : int(idx.max()) + 1 if idx.size else 0]
+        rows *= a[:, None].astype(np.float32)
         return ActiveFactor(
-            0, np.empty((0, 0), dtype), shift, np.concatenate([pos, neg]), np.concatenate([a_p, a_n]),
-            int(pos.size), u_r.T, np.asfortranarray(xt), u_t.T,
+            0, np.empty((0, 0), dtype), shift, idx, a, int(pos.size), u_r.T, np.asfortranarray(xt),
+            u_t.T, np.ascontiguousarray(rows),
         )  # fmt: skip

@@ -124,31 +124,30 @@ def _backward(c, v):
 
 
 @numba.njit(cache=True, nogil=True)
-def precondition_active(lo32, idx, a, n_pos, rc, xt, tc, r, out):
+def precondition_active(g, n_pos, rc, xt, tc, r, out):
     """``out = M_A^-1 r`` for the active-set factor of :mod:`solver.system.reduced_hessian`:
 
-        M_A^-1 = I - L^T E^T a Q^-1 a E L,     Q = [[R, B], [B^T, -(I - C_N)]],
+        M_A^-1 = I - G^T Q^-1 G,     G = a E L,     Q = [[R, B], [B^T, -(I - C_N)]],
 
-    ``E`` picking the active annuli ``idx`` (the ``n_pos`` repulsive ones first), ``a`` their
-    ``sqrt(|w|)``, ``R = rc rc^T``, ``xt = (rc^-1 B)^T`` and ``T = I - C_N + X^T X = tc tc^T``
-    (block elimination of ``Q``: ``Q [x; y] = [f; g]`` gives ``T y = X^T rc^-1 f - g`` and
-    ``x = rc^-T (rc^-1 f - X y)``).
+    ``G`` (single precision) holding the active annuli's rows of ``L`` (the ``n_pos`` repulsive
+    ones first) scaled by ``a = sqrt(|w|)``, cut after the last active annulus' column (``L`` is
+    lower triangular: the columns beyond are zero), ``R = rc rc^T``, ``xt = (rc^-1 B)^T`` and
+    ``T = I - C_N + X^T X = tc tc^T`` (block elimination of ``Q``: ``Q [x; y] = [f; g]`` gives
+    ``T y = X^T rc^-1 f - g`` and ``x = rc^-T (rc^-1 f - X y)``).
 
     Examples
     --------
     One repulsive annulus (``w = 3``) on an identity compliance: ``M = 1 + 3`` there.
 
-    >>> lo = np.eye(2, dtype=np.float32); out = np.empty(2)
+    >>> g = np.array([[0.0, 3.0 ** 0.5]], dtype=np.float32); out = np.empty(2)
     >>> rc, xt, tc = np.array([[2.0]]), np.empty((0, 1)), np.empty((0, 0))
-    >>> precondition_active(lo, np.array([1]), np.array([3.0 ** 0.5]), 1, rc, xt, tc, np.array([1.0, 8.0]), out)
-    >>> out.tolist()
+    >>> precondition_active(g, 1, rc, xt, tc, np.array([1.0, 8.0]), out)
+    >>> np.round(out, 6).tolist()
     [1.0, 2.0]
     """
-    k = idx.shape[0]
-    v = np.dot(lo32, r.astype(np.float32))
+    k, m_a = g.shape
     f = np.empty(k, dtype=xt.dtype)  # the factor's precision (single where it only preconditions)
-    for i in range(k):
-        f[i] = a[i] * v[idx[i]]
+    f[:] = np.dot(g, r[:m_a].astype(np.float32))
     fp = f[:n_pos]
     _forward(rc, fp)
     y = -f[n_pos:]
@@ -159,24 +158,22 @@ def precondition_active(lo32, idx, a, n_pos, rc, xt, tc, r, out):
     if n_pos > 0 and k > n_pos:
         fp -= np.dot(xt.T, y)
     _backward(rc, fp)
-    s = np.zeros(r.shape[0], dtype=np.float32)
-    for i in range(n_pos):
-        s[idx[i]] = a[i] * fp[i]
-    for i in range(k - n_pos):
-        s[idx[n_pos + i]] = a[n_pos + i] * y[i]
-    v = np.dot(lo32.T, s)
-    for i in range(r.shape[0]):
+    f[n_pos:] = y
+    v = np.dot(g.T, f.astype(np.float32))
+    for i in range(m_a):
         out[i] = r[i] - v[i]
+    for i in range(m_a, r.shape[0]):
+        out[i] = r[i]
 
 
 @numba.njit(cache=True, nogil=True)
-def apply_precondition(lo32, pc, r, out):
+def apply_precondition(pc, r, out):
     """``out = P^-1 r`` for either kind of factor ``pc`` (:meth:`ActiveFactor.kernel_args`):
     the prefix block (``diag(K, I)^-1``, :func:`precondition`) or the active set
     (:func:`precondition_active`)."""
-    c, m, idx, a, n_pos, rc, xt, tc = pc
-    if idx.shape[0] > 0:
-        precondition_active(lo32, idx, a, n_pos, rc, xt, tc, r, out)
+    c, m, g, n_pos, rc, xt, tc = pc
+    if g.shape[0] > 0:
+        precondition_active(g, n_pos, rc, xt, tc, r, out)
     else:
         precondition(c, m, r, out)
 
@@ -194,7 +191,7 @@ def pcg(lo32, pc, w, b, rtol, max_iter, x):
     --------
     >>> lo = np.eye(2, dtype=np.float32)
     >>> x = np.empty(2)
-    >>> none = (np.empty((0, 0)), 0, np.empty(0, np.int64), np.empty(0), 0) + (np.empty((0, 0)),) * 3
+    >>> none = (np.empty((0, 0)), 0, np.empty((0, 0), np.float32), 0) + (np.empty((0, 0)),) * 3
     >>> status, its = pcg(lo, none, np.array([1.0, 3.0]), np.array([2.0, 4.0]), 1e-12, 10, x)
     >>> status == OK, np.allclose(x, [1.0, 1.0])
     (True, True)
@@ -208,7 +205,7 @@ def pcg(lo32, pc, w, b, rtol, max_iter, x):
     mq = np.empty(n)
     tmp = np.empty(n)
     x[:] = 0.0
-    apply_precondition(lo32, pc, r, y)
+    apply_precondition(pc, r, y)
     q[:] = y
     ry = np.dot(r, y)
     stop = rtol * rtol * np.dot(b, b)
@@ -225,7 +222,7 @@ def pcg(lo32, pc, w, b, rtol, max_iter, x):
         for i in range(n):
             x[i] += a * q[i]
             r[i] -= a * mq[i]
-        apply_precondition(lo32, pc, r, y)
+        apply_precondition(pc, r, y)
         ry_new = np.dot(r, y)
         beta = ry_new / ry
         for i in range(n):
