@@ -4,12 +4,14 @@ Run: ``python benchmarks/bench_rings.py [--xi1 10 20 30 50] [--mu 2 10 20] [--de
 
 A strong ripple (xi2 = 0.4) holds more ring contacts the larger xi1, each with a fine zone of its
 own at both edges, so the moving mesh's largest size (annuli) grows with xi1.  For each (xi1, mu)
-the bench runs the full cycle at automatic settings and prints the largest mesh, steps, seconds,
+the bench runs the full cycle at automatic settings and prints the largest mesh, steps, seconds
+(wall clock), cpu s (the process' CPU time, which a shared machine's other jobs disturb less),
 F_c and W_d; then the fitted exponent ``p`` of ``seconds ~ annuli^p`` per mu (least squares over
 the points run).  Up to ``--dense-max`` in xi1 it also runs the same point with the prefix factor
 only (the dense path every mesh took before the active-set factor: ``N_ACTIVE`` set out of
-reach), in the same process and interleaved, and prints the time ratio and the relative
-differences of F_c and W_d.  One thread per process; the machine is printed first.
+reach), in the same process and interleaved, and prints the time ratios (dense / active, wall
+and CPU) and the relative differences of F_c and W_d.  One thread per process; the machine is
+printed first.
 """
 
 from __future__ import annotations
@@ -17,8 +19,10 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+import time
 
 from _common import machine
+from bench_mu import fit_exponent
 
 from solver.params import Scene
 from solver.run import run_point
@@ -29,22 +33,15 @@ MUS = (2.0, 10.0, 20.0)
 XI2 = 0.4
 
 
-def fit_exponent(x: list[float], y: list[float]) -> float:
-    """Least-squares slope of log(y) against log(x) (NaN for fewer than two distinct x)."""
-    lx = [math.log(v) for v in x]
-    ly = [math.log(v) for v in y]
-    xm, ym = sum(lx) / len(lx), sum(ly) / len(ly)
-    sxx = sum((a - xm) ** 2 for a in lx)
-    return sum((a - xm) * (b - ym) for a, b in zip(lx, ly, strict=True)) / sxx if sxx else math.nan
-
-
 def run(xi1: float, mu: float, dense: bool):
-    """One cycle; ``dense``: with the prefix factor on every mesh."""
+    """One cycle and its CPU seconds; ``dense``: with the prefix factor on every mesh."""
     saved = reduced_hessian.N_ACTIVE
     try:
         if dense:
             reduced_hessian.N_ACTIVE = sys.maxsize
-        return run_point(Scene(xi1, XI2, mu))
+        t0 = time.process_time()
+        r = run_point(Scene(xi1, XI2, mu))
+        return r, time.process_time() - t0
     finally:
         reduced_hessian.N_ACTIVE = saved
 
@@ -61,22 +58,24 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     print(f"machine: {machine()}; xi2 = {XI2}; N_ACTIVE = {reduced_hessian.N_ACTIVE}")
     run_point(Scene(0.0, 0.0, 1.0))  # compile the kernels outside the timings
-    print(f"{'mu':>4} {'xi1':>5} {'annuli':>6} {'steps':>6} {'seconds':>8} {'F_c':>9} {'W_d':>9}"
-          f" | {'dense s':>8} {'ratio':>6} {'dF_c':>9} {'dW_d':>9}  status")  # fmt: skip
+    print(f"{'mu':>4} {'xi1':>5} {'annuli':>6} {'steps':>6} {'seconds':>8} {'cpu s':>8} {'F_c':>9} "
+          f"{'W_d':>9} | {'dense s':>8} {'cpu s':>8} {'ratio':>6} {'cpu':>6} {'dF_c':>9} "
+          f"{'dW_d':>9}  status")  # fmt: skip
     for mu in args.mu:
         sizes, secs = [], []
         for xi1 in args.xi1:
-            r = run(xi1, mu, dense=False)
+            r, cpu = run(xi1, mu, dense=False)
             n = r.resolution.get("n_nodes_max", r.resolution["n_nodes"])
-            line = (f"{mu:>4g} {xi1:>5g} {n:>6} {r.n_steps:>6} {r.wall_time_s:>8.2f} "
+            line = (f"{mu:>4g} {xi1:>5g} {n:>6} {r.n_steps:>6} {r.wall_time_s:>8.2f} {cpu:>8.2f} "
                     f"{r.pull_off_force:>9.5f} {r.dissipated_energy:>9.5f}")  # fmt: skip
             if xi1 <= args.dense_max:
-                b = run(xi1, mu, dense=True)
-                line += (f" | {b.wall_time_s:>8.2f} {b.wall_time_s / r.wall_time_s:>6.2f} "
+                b, b_cpu = run(xi1, mu, dense=True)
+                line += (f" | {b.wall_time_s:>8.2f} {b_cpu:>8.2f} "
+                         f"{b.wall_time_s / r.wall_time_s:>6.2f} {b_cpu / cpu:>6.2f} "
                          f"{rel(r.pull_off_force, b.pull_off_force):>9.1e} "
                          f"{rel(r.dissipated_energy, b.dissipated_energy):>9.1e}")  # fmt: skip
             else:
-                line += f" | {'-':>8} {'-':>6} {'-':>9} {'-':>9}"
+                line += f" | {'-':>8} {'-':>8} {'-':>6} {'-':>6} {'-':>9} {'-':>9}"
             print(f"{line}  {r.status}", flush=True)
             if r.converged:
                 sizes.append(float(n))

@@ -46,16 +46,20 @@ def _lam_min(sys_, w):
     return np.linalg.eigvalsh(sys_.hessian(w / sys_.area))[0]
 
 
-def test_certificate_is_sound_and_complete(rippled):
+@pytest.mark.parametrize("kind", ["prefix", "active"])
+def test_certificate_is_sound_and_complete(rippled, kind):
     # Sound: a certificate only where S + W is positive definite (the tail bound is rigorous).
     # Complete: wherever it is (by a margin above round-off), the fallback to the whole mesh
-    # finds the certificate.  The weights include indefinite cases, so both directions are tried.
+    # (the active set's: the exact test, no tail) finds the certificate.  The weights include
+    # indefinite cases, so both directions are tried.  Both kinds of factor (reduced_hessian
+    # .N_ACTIVE picks one by the mesh's size).
     sys_, states = rippled
     pre = sys_.prefix
+    factor = pre.factor if kind == "prefix" else pre.factor_active
     n_pd = n_ind = 0
     for w in _weights(sys_, states):
         lam = _lam_min(sys_, w)
-        fac = pre.factor(w, certify=True)
+        fac = factor(w, certify=True)
         scale = np.abs(np.linalg.eigvalsh(sys_.hessian(w / sys_.area))).max()
         if lam > 1e-9 * scale:
             n_pd += 1
@@ -165,25 +169,6 @@ def test_newton_refuses_a_saddle(rippled):
 
 
 # --- the active-set factor (large meshes: reduced_hessian.N_ACTIVE) -----------------------------
-
-
-def test_active_set_certificate_is_sound_and_complete(rippled):
-    # As the prefix factor's test: a certificate only where S + W is positive definite, and one
-    # wherever it is by a margin above round-off (the exact test, no tail, decides there).
-    sys_, states = rippled
-    pre = sys_.prefix
-    n_pd = n_ind = 0
-    for w in _weights(sys_, states):
-        lam = _lam_min(sys_, w)
-        scale = np.abs(np.linalg.eigvalsh(sys_.hessian(w / sys_.area))).max()
-        fac = pre.factor_active(w, certify=True)
-        if lam > 1e-9 * scale:
-            n_pd += 1
-            assert fac is not None
-        elif lam < -1e-9 * scale:
-            n_ind += 1
-            assert fac is None
-    assert n_pd > 10 and n_ind > 5  # both kinds were exercised
 
 
 def test_active_set_preconditioner_inverts_its_hessian(rippled):

@@ -53,6 +53,28 @@ _FM = {"reassoc", "contract", "nsz", "arcp"}
 
 
 @numba.njit(cache=True, nogil=True, fastmath=_FM)
+def _forward(c, v):
+    """``v = C^-1 v`` in place for a row-major lower triangular ``C``."""
+    for j in range(v.shape[0]):
+        row = c[j]
+        acc = 0.0
+        for k in range(j):
+            acc += row[k] * v[k]
+        v[j] = (v[j] - acc) / row[j]
+
+
+@numba.njit(cache=True, nogil=True, fastmath=_FM)
+def _backward(c, v):
+    """``v = C^-T v`` in place for a row-major lower triangular ``C``."""
+    for j in range(v.shape[0] - 1, -1, -1):
+        v[j] = v[j] / c[j, j]
+        vj = v[j]
+        row = c[j]
+        for k in range(j):
+            v[k] -= row[k] * vj
+
+
+@numba.njit(cache=True, nogil=True, fastmath=_FM)
 def precondition(c, m, r, out):
     """``out = diag(C C^T, I)^-1 r`` for the active block's lower Cholesky factor ``C`` (row-major:
     both triangular solves then run along contiguous rows).
@@ -64,18 +86,9 @@ def precondition(c, m, r, out):
     [1.0, 1.0, 5.0]
     """
     out[:] = r
-    for j in range(m):  # C y = r
-        row = c[j]
-        acc = 0.0
-        for k in range(j):
-            acc += row[k] * out[k]
-        out[j] = (out[j] - acc) / row[j]
-    for j in range(m - 1, -1, -1):  # C^T x = y
-        out[j] = out[j] / c[j, j]
-        xj = out[j]
-        row = c[j]
-        for k in range(j):
-            out[k] -= row[k] * xj
+    head = out[:m]
+    _forward(c, head)  # C y = r
+    _backward(c, head)  # C^T x = y
 
 
 @numba.njit(cache=True, nogil=True)
@@ -99,28 +112,6 @@ def hess_mv(lo32, w, t, tmp, out):
     v = np.dot(lo32.T, tmp.astype(np.float32))
     for i in range(t.shape[0]):
         out[i] = t[i] + v[i]
-
-
-@numba.njit(cache=True, nogil=True, fastmath=_FM)
-def _forward(c, v):
-    """``v = C^-1 v`` in place for a row-major lower triangular ``C``."""
-    for j in range(v.shape[0]):
-        row = c[j]
-        acc = 0.0
-        for k in range(j):
-            acc += row[k] * v[k]
-        v[j] = (v[j] - acc) / row[j]
-
-
-@numba.njit(cache=True, nogil=True, fastmath=_FM)
-def _backward(c, v):
-    """``v = C^-T v`` in place for a row-major lower triangular ``C``."""
-    for j in range(v.shape[0] - 1, -1, -1):
-        v[j] = v[j] / c[j, j]
-        vj = v[j]
-        row = c[j]
-        for k in range(j):
-            v[k] -= row[k] * vj
 
 
 @numba.njit(cache=True, nogil=True)
