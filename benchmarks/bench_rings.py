@@ -62,7 +62,7 @@ def main(argv=None) -> int:
           f"{'W_d':>9} | {'dense s':>8} {'cpu s':>8} {'ratio':>6} {'cpu':>6} {'dF_c':>9} "
           f"{'dW_d':>9}  status")  # fmt: skip
     for mu in args.mu:
-        sizes, secs = [], []
+        sizes, secs, cpus = [], [], []
         for xi1 in args.xi1:
             r, cpu = run(xi1, mu, dense=False)
             n = r.resolution.get("n_nodes_max", r.resolution["n_nodes"])
@@ -80,8 +80,11 @@ def main(argv=None) -> int:
             if r.converged:
                 sizes.append(float(n))
                 secs.append(r.wall_time_s)
+                cpus.append(cpu)
         p = fit_exponent(sizes, secs) if len(sizes) > 1 else math.nan
-        print(f"mu = {mu:g}: seconds ~ annuli^p over xi1 = {args.xi1}: p = {p:.2f}", flush=True)
+        p_cpu = fit_exponent(sizes, cpus) if len(sizes) > 1 else math.nan
+        print(f"mu = {mu:g}: seconds ~ annuli^p over xi1 = {args.xi1}: p = {p:.2f} "
+              f"(cpu s: p = {p_cpu:.2f})", flush=True)  # fmt: skip
     return 0
 
 
