@@ -1,6 +1,7 @@
 """Cost of many ring contacts on the JKR side: seconds against xi1 at xi2 = 0.4, mu = 2, 10, 20.
 
-Run: ``python benchmarks/bench_rings.py [--xi1 10 20 30 50] [--mu 2 10 20] [--dense-max 30]``.
+Run: ``python benchmarks/bench_rings.py [--xi1 10 20 30 50] [--mu 2 10 20] [--dense-max 30]
+[--n-active N]``.
 
 A strong ripple (xi2 = 0.4) holds more ring contacts the larger xi1, each with a fine zone of its
 own at both edges, so the moving mesh's largest size (annuli) grows with xi1.  For each (xi1, mu)
@@ -55,7 +56,13 @@ def main(argv=None) -> int:
     ap.add_argument("--xi1", nargs="*", type=float, default=list(XI1))
     ap.add_argument("--mu", nargs="*", type=float, default=list(MUS))
     ap.add_argument("--dense-max", type=float, default=30.0, help="dense reference up to this xi1")
+    ap.add_argument(
+        "--n-active", type=int, default=None,
+        help="the active set's factor from this many annuli on (default: reduced_hessian.N_ACTIVE)",
+    )  # fmt: skip
     args = ap.parse_args(argv)
+    if args.n_active is not None:
+        reduced_hessian.N_ACTIVE = args.n_active
     print(f"machine: {machine()}; xi2 = {XI2}; N_ACTIVE = {reduced_hessian.N_ACTIVE}")
     run_point(Scene(0.0, 0.0, 1.0))  # compile the kernels outside the timings
     print(f"{'mu':>4} {'xi1':>5} {'annuli':>6} {'steps':>6} {'seconds':>8} {'cpu s':>8} {'F_c':>9} "

@@ -24,6 +24,14 @@ the negative part of ``E``, which bounds its norm),
 so a Cholesky factorization of ``K - eps_F I`` that succeeds (with ``eps_F < 1``) proves ``S + W``
 positive definite.  Where the bound is too crude (a state near a fold, ``lambda_min(M)`` comparable
 to the tail), ``m`` grows, up to the whole mesh (``E = 0``: exact).
+
+With many ring contacts the outermost ring's zone makes the prefix the whole mesh, and the two Gram
+products and the Cholesky factorization of ``K`` cost ``~m^3``.  From :data:`N_ACTIVE` annuli on
+the factor is the active set's instead (:meth:`CompliancePrefix.factor_active`): Woodbury's
+identity on the annuli whose weight is not in the tail, one Cholesky factorization of their
+``k <= m`` unknowns split into the repulsive and the attractive ones (``k^3 / 3``), with the same
+certificate by Sylvester's law of inertia.  Its solves cost two more products with the active
+rows of ``L`` than the prefix block's, which is why small meshes keep the prefix.
 """
 
 from __future__ import annotations
