@@ -53,6 +53,28 @@ _FM = {"reassoc", "contract", "nsz", "arcp"}
 
 
 @numba.njit(cache=True, nogil=True, fastmath=_FM)
+def _forward(c, v):
+    """``v = C^-1 v`` in place for a row-major lower triangular ``C``."""
+    for j in range(v.shape[0]):
+        row = c[j]
+        acc = 0.0
+        for k in range(j):
+            acc += row[k] * v[k]
+        v[j] = (v[j] - acc) / row[j]
+
+
+@numba.njit(cache=True, nogil=True, fastmath=_FM)
+def _backward(c, v):
+    """``v = C^-T v`` in place for a row-major lower triangular ``C``."""
+    for j in range(v.shape[0] - 1, -1, -1):
+        v[j] = v[j] / c[j, j]
+        vj = v[j]
+        row = c[j]
+        for k in range(j):
+            v[k] -= row[k] * vj
+
+
+@numba.njit(cache=True, nogil=True, fastmath=_FM)
 def precondition(c, m, r, out):
     """``out = diag(C C^T, I)^-1 r`` for the active block's lower Cholesky factor ``C`` (row-major:
     both triangular solves then run along contiguous rows).
@@ -64,18 +86,9 @@ def precondition(c, m, r, out):
     [1.0, 1.0, 5.0]
     """
     out[:] = r
-    for j in range(m):  # C y = r
-        row = c[j]
-        acc = 0.0
-        for k in range(j):
-            acc += row[k] * out[k]
-        out[j] = (out[j] - acc) / row[j]
-    for j in range(m - 1, -1, -1):  # C^T x = y
-        out[j] = out[j] / c[j, j]
-        xj = out[j]
-        row = c[j]
-        for k in range(j):
-            out[k] -= row[k] * xj
+    head = out[:m]
+    _forward(c, head)  # C y = r
+    _backward(c, head)  # C^T x = y
 
 
 @numba.njit(cache=True, nogil=True)
@@ -102,8 +115,64 @@ def hess_mv(lo32, w, t, tmp, out):
 
 
 @numba.njit(cache=True, nogil=True)
-def pcg(lo32, c, m, w, b, rtol, max_iter, x):
-    """Solve ``M x = b`` by preconditioned conjugate gradients from ``x = 0``.
+def precondition_active(g, n_pos, rc, xt, tc, r, out):
+    """``out = M_A^-1 r`` for the active-set factor of :mod:`solver.system.reduced_hessian`:
+
+        M_A^-1 = I - G^T Q^-1 G,     G = a E L,     Q = [[R, B], [B^T, -(I - C_N)]],
+
+    ``G`` (single precision) holding the active annuli's rows of ``L`` (the ``n_pos`` repulsive
+    ones first) scaled by ``a = sqrt(|w|)``, cut after the last active annulus' column (``L`` is
+    lower triangular: the columns beyond are zero), ``R = rc rc^T``, ``xt = (rc^-1 B)^T`` and
+    ``T = I - C_N + X^T X = tc tc^T`` (block elimination of ``Q``: ``Q [x; y] = [f; g]`` gives
+    ``T y = X^T rc^-1 f - g`` and ``x = rc^-T (rc^-1 f - X y)``).
+
+    Examples
+    --------
+    One repulsive annulus (``w = 3``) on an identity compliance: ``M = 1 + 3`` there.
+
+    >>> g = np.array([[0.0, 3.0 ** 0.5]], dtype=np.float32); out = np.empty(2)
+    >>> rc, xt, tc = np.array([[2.0]]), np.empty((0, 1)), np.empty((0, 0))
+    >>> precondition_active(g, 1, rc, xt, tc, np.array([1.0, 8.0]), out)
+    >>> np.round(out, 6).tolist()
+    [1.0, 2.0]
+    """
+    k, m_a = g.shape
+    f = np.empty(k, dtype=xt.dtype)  # the factor's precision (single where it only preconditions)
+    f[:] = np.dot(g, r[:m_a].astype(np.float32))
+    fp = f[:n_pos]
+    _forward(rc, fp)
+    y = -f[n_pos:]
+    if n_pos > 0 and k > n_pos:  # (BLAS is not asked for empty products)
+        y += np.dot(xt, fp)
+    _forward(tc, y)
+    _backward(tc, y)
+    if n_pos > 0 and k > n_pos:
+        fp -= np.dot(xt.T, y)
+    _backward(rc, fp)
+    f[n_pos:] = y
+    v = np.dot(g.T, f.astype(np.float32))
+    for i in range(m_a):
+        out[i] = r[i] - v[i]
+    for i in range(m_a, r.shape[0]):
+        out[i] = r[i]
+
+
+@numba.njit(cache=True, nogil=True)
+def apply_precondition(pc, r, out):
+    """``out = P^-1 r`` for either kind of factor ``pc`` (:meth:`ActiveFactor.kernel_args`):
+    the prefix block (``diag(K, I)^-1``, :func:`precondition`) or the active set
+    (:func:`precondition_active`)."""
+    c, m, g, n_pos, rc, xt, tc = pc
+    if g.shape[0] > 0:
+        precondition_active(g, n_pos, rc, xt, tc, r, out)
+    else:
+        precondition(c, m, r, out)
+
+
+@numba.njit(cache=True, nogil=True)
+def pcg(lo32, pc, w, b, rtol, max_iter, x):
+    """Solve ``M x = b`` by preconditioned conjugate gradients from ``x = 0`` (``pc``: the
+    factor's :meth:`~solver.system.reduced_hessian.ActiveFactor.kernel_args`).
 
     Returns ``(status, iterations)``: :data:`OK`; :data:`REFACTOR` when ``max_iter`` iterations
     do not reach the relative residual ``rtol``; :data:`INDEFINITE` on a direction of non-positive
@@ -113,10 +182,11 @@ def pcg(lo32, c, m, w, b, rtol, max_iter, x):
     --------
     >>> lo = np.eye(2, dtype=np.float32)
     >>> x = np.empty(2)
-    >>> status, its = pcg(lo, np.empty((0, 0)), 0, np.array([1.0, 3.0]), np.array([2.0, 4.0]), 1e-12, 10, x)
+    >>> none = (np.empty((0, 0)), 0, np.empty((0, 0), np.float32), 0) + (np.empty((0, 0)),) * 3
+    >>> status, its = pcg(lo, none, np.array([1.0, 3.0]), np.array([2.0, 4.0]), 1e-12, 10, x)
     >>> status == OK, np.allclose(x, [1.0, 1.0])
     (True, True)
-    >>> pcg(lo, np.empty((0, 0)), 0, np.array([-2.0, 0.0]), np.array([1.0, 0.0]), 1e-12, 10, x)[0] == INDEFINITE
+    >>> pcg(lo, none, np.array([-2.0, 0.0]), np.array([1.0, 0.0]), 1e-12, 10, x)[0] == INDEFINITE
     True
     """
     n = b.shape[0]
@@ -126,7 +196,7 @@ def pcg(lo32, c, m, w, b, rtol, max_iter, x):
     mq = np.empty(n)
     tmp = np.empty(n)
     x[:] = 0.0
-    precondition(c, m, r, y)
+    apply_precondition(pc, r, y)
     q[:] = y
     ry = np.dot(r, y)
     stop = rtol * rtol * np.dot(b, b)
@@ -143,7 +213,7 @@ def pcg(lo32, c, m, w, b, rtol, max_iter, x):
         for i in range(n):
             x[i] += a * q[i]
             r[i] -= a * mq[i]
-        precondition(c, m, r, y)
+        apply_precondition(pc, r, y)
         ry_new = np.dot(r, y)
         beta = ry_new / ry
         for i in range(n):
@@ -167,7 +237,7 @@ def _step_limit(h, du):
 
 @numba.njit(cache=True, nogil=True)
 def newton_core(
-    lo, lo32, c, m, g0, d, area, z, u, tol, max_iter, rtol_min, rtol_max, inner_max, res
+    lo, lo32, pc, g0, d, area, z, u, tol, max_iter, rtol_min, rtol_max, inner_max, res
 ):  # fmt: skip
     """Newton iterations on ``z`` (and ``u = L z``) at approach ``d``, in place.
 
@@ -185,7 +255,7 @@ def newton_core(
     >>> pre, d = sys.prefix, -3.0
     >>> u = np.zeros(sys.n); z = pre.to_z(u); res = np.zeros(1)
     >>> fac = pre.factor(sys.area * sys.law(sys.gap(u, d))[1], certify=False)
-    >>> status, its = newton_core(pre.lower, pre.lower32, fac.chol, fac.m, sys.g0, d, sys.area, z, u, 1e-10, 30, 1e-6, 1e-2, 200, res)
+    >>> status, its = newton_core(pre.lower, pre.lower32, fac.kernel_args(), sys.g0, d, sys.area, z, u, 1e-10, 30, 1e-6, 1e-2, 200, res)
     >>> status == OK, float(res[0]) < 1e-10
     (True, True)
     """
@@ -215,7 +285,7 @@ def newton_core(
             r[i] -= z[i]  # -grad_z = L^T A P - z
         # Forcing term: loose far from the solution, tight near it (quadratic convergence).
         rtol = min(rtol_max, max(rtol_min, res[0]))
-        status, _k = pcg(lo32, c, m, w, r, rtol, inner_max, dz)
+        status, _k = pcg(lo32, pc, w, r, rtol, inner_max, dz)
         if status != OK:
             return status, it - 1
         lower_mv(lo, dz, du)
