@@ -363,14 +363,22 @@ class PhysicalScene:
         """3 pi w c_r^2: the unit of the dissipated energy W_d = loop integral of F dDelta, in joules."""
         return self.force_unit_n * self.delta_unit_m
 
+    @property
+    def xi1(self) -> float:
+        """Ripple wavenumber k c_r (0 for a smooth sphere), unchecked against :data:`RANGES`."""
+        if math.isinf(self.wavelength_m):
+            return 0.0
+        return 2.0 * math.pi * self.c_r_m / self.wavelength_m
+
+    @property
+    def xi2(self) -> float:
+        """Ripple amplitude 3 pi A R / (4 c_r^2) (0 for a smooth sphere), unchecked."""
+        if self.xi1 == 0.0:
+            return 0.0
+        return 3.0 * math.pi * self.amplitude_m * self.radius_m / (4.0 * self.c_r_m**2)
+
     def scene(self, delta_max: float = 1.0, label: str = "") -> Scene:
-        xi1 = (
-            0.0 if math.isinf(self.wavelength_m) else 2.0 * math.pi * self.c_r_m / self.wavelength_m
-        )
-        xi2 = 3.0 * math.pi * self.amplitude_m * self.radius_m / (4.0 * self.c_r_m**2)
-        if xi1 == 0.0:
-            xi2 = 0.0
-        return Scene(xi1=xi1, xi2=xi2, mu=self.mu, delta_max=delta_max, label=label)
+        return Scene(xi1=self.xi1, xi2=self.xi2, mu=self.mu, delta_max=delta_max, label=label)
 
     def force_n(self, f):
         """Normalized load F (units 3 pi R w) to newtons (compressive positive)."""

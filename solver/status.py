@@ -172,3 +172,26 @@ NO_PROGRESS = "no_progress"
 STUDY_POINT_CODES = (RAISED, TIMEOUT, WORKER_LOST, CRASHED, TASK_ERROR)
 #: Why a sweep stopped before its last point (the run record's ``stopped``).
 SWEEP_STOP_CODES = (DISK_FULL, SCHEDULER_LOST, INTERRUPTED, NO_PROGRESS)
+
+# --- the curve fit's codes (study.fit_curve): bad data refused, doubtful data warned, and why the
+# fit left the closed form for the BEM.
+#: A data row holds NaN or a cell that is no number.
+FIT_NAN = "nan_row"
+#: The stage moved back within one branch (approach or retraction).
+FIT_NON_MONOTONE = "non_monotone_stage"
+#: Too few points on a branch to fit.
+FIT_TOO_FEW = "too_few_points"
+#: The retraction ends still in contact: the record stops before the sphere came off.
+FIT_NO_DETACHMENT = "no_detachment"
+#: A column's unit is missing or unknown.
+FIT_UNIT = "unit"
+#: The loads imply a work of adhesion outside any surface energy for the stated sphere (a warning).
+FIT_LOAD_SCALE = "load_scale"
+#: Guduru's full-contact solution does not hold for the fitted ripple: conditions (12) and (13) fail.
+FIT_GUDURU_INVALID = "guduru_invalid"
+#: The closed form's misfit lies far above the data's noise.
+FIT_MISFIT = "misfit_above_noise"
+#: The least-squares fit did not converge (its numbers are not reported as valid).
+FIT_NOT_CONVERGED = "fit_not_converged"
+#: The BEM's answer still moves with mu at the cap (the JKR-limit extrapolation).
+FIT_MU_MOVING = "mu_still_moving"

@@ -28,7 +28,14 @@ from solver.reference.guduru import (
 )
 from solver.result import scalars
 
-__all__ = ["AnalyticCycle", "AnalyticJump", "CyclePath", "analytic_cycle"]
+__all__ = [
+    "AnalyticCycle",
+    "AnalyticJump",
+    "CyclePath",
+    "analytic_cycle",
+    "stage_position",
+    "stage_slope",
+]
 
 
 @dataclass
@@ -104,21 +111,58 @@ class AnalyticCycle:
         return out
 
 
+def stage_position(c, xi1: float, xi2: float, compliance: float = 0.0):
+    """The stage position of the states of radius ``c`` on Guduru's curve: ``Delta + compliance
+    F`` (the sphere's approach plus the spring's stretch; ``Delta`` itself on a rigid stage),
+    ``compliance`` in ``(c_r^2 / R) / (3 pi R w)``.
+
+    Examples
+    --------
+    >>> float(stage_position(1.0, 0.0, 0.0, 0.0)) == float(guduru_delta(np.array([1.0]), 0.0, 0.0)[0])
+    True
+    """
+    d = guduru_delta(c, xi1, xi2)
+    if compliance == 0.0:
+        return d
+    return d + compliance * guduru_force(c, xi1, xi2)
+
+
+def stage_slope(c, xi1: float, xi2: float, compliance: float = 0.0):
+    """``d stage / dC`` of :func:`stage_position`: a state is stable under the stage's control
+    iff it is positive.
+
+    Examples
+    --------
+    >>> abs(float(stage_slope(18 ** (-1 / 3), 0.0, 0.0))) < 1e-12  # JKR detachment, rigid stage
+    True
+    """
+    d = guduru_ddelta_dc(c, xi1, xi2)
+    if compliance == 0.0:
+        return d
+    return d + compliance * guduru_dforce_dc(c, xi1, xi2)
+
+
 class _Curve:
     """Guduru's curve sampled on a grid, with its folds (zeros of dDelta/dC) located exactly."""
 
-    def __init__(self, xi1: float, xi2: float, c_max: float, points_per_period: int):
-        self.xi1, self.xi2 = xi1, xi2
+    def __init__(
+        self, xi1: float, xi2: float, c_max: float, points_per_period: int, compliance: float = 0.0
+    ):
+        self.xi1, self.xi2, self.compliance = xi1, xi2, compliance
         self.c = sample_grid(xi1, c_max, points_per_period)
-        self.delta = guduru_delta(self.c, xi1, xi2)
+        self.delta = self.stage(self.c)
         self.force = guduru_force(self.c, xi1, xi2)
-        self.d_fun = scalar_fn(guduru_delta, xi1, xi2)
+        self.d_fun = scalar_fn(lambda c, a, b: self.stage(c), xi1, xi2)
         self.f_fun = scalar_fn(guduru_force, xi1, xi2)
-        self.dd_fun = scalar_fn(guduru_ddelta_dc, xi1, xi2)
+        self.dd_fun = scalar_fn(lambda c, a, b: self.dstage_dc(c), xi1, xi2)
         self.df_fun = scalar_fn(guduru_dforce_dc, xi1, xi2)
-        self.folds = np.array(
-            roots_of(self.dd_fun, self.c, guduru_ddelta_dc(self.c, xi1, xi2)), dtype=float
-        )
+        self.folds = np.array(roots_of(self.dd_fun, self.c, self.dstage_dc(self.c)), dtype=float)
+
+    def stage(self, c):
+        return stage_position(c, self.xi1, self.xi2, self.compliance)
+
+    def dstage_dc(self, c):
+        return stage_slope(c, self.xi1, self.xi2, self.compliance)
 
     @property
     def c_max(self) -> float:
@@ -171,7 +215,7 @@ class _Curve:
         mid = 0.5 * (edges[1:] + edges[:-1])[:, None]
         half = 0.5 * (edges[1:] - edges[:-1])[:, None]
         cc = (mid + half * x).ravel()
-        g = guduru_force(cc, self.xi1, self.xi2) * guduru_ddelta_dc(cc, self.xi1, self.xi2)
+        g = guduru_force(cc, self.xi1, self.xi2) * self.dstage_dc(cc)
         return float(np.sum((half * w).ravel() * g))
 
     def min_force(self, a: float, b: float) -> tuple[float, float]:
@@ -248,7 +292,7 @@ def _path(curve: _Curve, pieces: list[np.ndarray], head: list[float], tail: list
     """Concatenate branch samples, with separated states (F = 0, C = 0) at the Deltas ``head``
     before and ``tail`` after them."""
     c = np.concatenate(pieces)
-    d = guduru_delta(c, curve.xi1, curve.xi2)
+    d = curve.stage(c)
     f = guduru_force(c, curve.xi1, curve.xi2)
     z_head, z_tail = np.zeros(len(head)), np.zeros(len(tail))
     return CyclePath(
@@ -264,6 +308,7 @@ def analytic_cycle(
     delta_max: float = 1.0,
     c_max: float | None = None,
     points_per_period: int = 64,
+    compliance: float = 0.0,
 ) -> AnalyticCycle:
     """Quasi-static displacement-controlled approach to ``delta_max`` and retraction on Guduru's
     folded curve (A1, A2), zero-range (JKR) adhesion.
@@ -301,6 +346,13 @@ def analytic_cycle(
         the approach reaches ``delta_max``; an explicit value too small for that raises ValueError.
     points_per_period : int
         Grid points per ripple period (>= 16).
+    compliance : float
+        The stage's compliance ``1/K`` in units of ``(c_r^2 / R) / (3 pi R w)`` (>= 0; 0 is a
+        rigid stage). The stage position is then ``Delta + compliance F``: the cycle is traced,
+        and its ``delta`` reported, in stage positions, a state is stable iff the stage position
+        grows with ``C``, and ``dissipated_energy`` is the loop integral of ``F`` over the stage
+        position. A very soft stage tends to load control (the smooth sphere then detaches at
+        ``F = -1/2``, ``C = 2^(-1/3)``).
 
     Returns
     -------
@@ -317,6 +369,7 @@ def analytic_cycle(
     """
     xi1, xi2 = check_ripple(xi1, xi2)
     delta_max = check_value("delta_max", delta_max, *RANGES["delta_max"])
+    compliance = check_value("compliance", compliance, 0.0, math.inf, hi_in=False)
     if int(points_per_period) < 16:
         raise ValueError(f"points_per_period = {points_per_period!r} is outside [16, inf)")
     explicit = c_max is not None
@@ -326,7 +379,7 @@ def analytic_cycle(
         # JKR contact at delta_max plus room for ripple excursions (Kesari amplitude, offset).
         c_max = 1.5 * math.sqrt(delta_max + 1.0) + 4.0 * abs(xi2) * max(1.0, xi1) ** 0.25
     while True:
-        curve = _Curve(xi1, xi2, c_max, int(points_per_period))
+        curve = _Curve(xi1, xi2, c_max, int(points_per_period), compliance)
         try:
             app_c, ret_c, jumps, work, f_min, c_at_min, detach = _trace(curve, delta_max, 0.0)
             break

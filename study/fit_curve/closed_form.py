@@ -1,0 +1,173 @@
+"""The zero-range fit: w, E*, the displacement zero, the load offset (and the stage compliance)
+through Guduru's closed form (JKR's for a smooth sphere), branch by branch.
+
+Units contract: SI in and out (:mod:`study.fit_curve.model`); residuals in the record's load
+range.
+
+Steps: the first guesses (:mod:`study.fit_curve.start`); a grid over ``w`` and ``E*`` around
+them (ripples move the pull-off away from JKR's, and a least squares started on the wrong branch
+count stays there); then least squares with every row held on its branch
+(:mod:`study.fit_curve.branches`), the branches renewed from the fitted cycle until they no
+longer change; the 95% intervals of :mod:`study.fit_curve.lsq`. A contact-radius column, where
+the record has one, enters the misfit weighted by the ratio of the two columns' scatters met in a
+first, load-only pass.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from solver.reference.struve_table import tabulated_struve
+from study.fit_curve.branches import FREE, Dimless, assign, model_rows
+from study.fit_curve.data import Measurement
+from study.fit_curve.lsq import Solution, solve, wald_halfwidths
+from study.fit_curve.model import Geometry, Unknowns
+
+__all__ = ["StageFit", "fit_closed_form", "predict"]
+
+#: The grid search's factors on the first guesses of w and E*: a ripple moves the pull-off by up
+#: to a factor ~2 against JKR's (Kesari's envelope at alpha_J ~ 1), the modulus guess follows.
+W_FACTORS = np.geomspace(0.4, 2.5, 11)
+E_FACTORS = np.geomspace(0.25, 4.0, 11)
+#: Rounds of branch assignment and least squares before the fit gives up on a settled assignment.
+MAX_ROUNDS = 6
+#: Largest argument of the Struve functions tabulated for the fit (xi1 C, C up to ~10).
+STRUVE_Z_MAX = 2000.0
+
+
+@dataclass
+class StageFit:
+    """One model's fit: the values (SI), their 95% intervals, the misfit and what it cost."""
+
+    model: str
+    values: dict
+    intervals: dict
+    free: list
+    rms_n: float
+    converged: bool
+    message: str
+    cost_s: float
+    n_eval: int
+    branch: np.ndarray = field(repr=False)
+    extra: dict = field(default_factory=dict)
+
+
+def predict(m: Measurement, geom: Geometry, v: dict, branch: np.ndarray, c_max: float):
+    """``(load N, contact radius m)`` of every row of ``m`` for the values ``v`` on ``branch``."""
+    d = Dimless.of(geom, v)
+    F, C = model_rows(m, d, v["z0"], branch, c_max)
+    return F * d.force_unit + v["f0"], C * d.c_r
+
+
+def _residual_fn(m, geom, unk: Unknowns, branch, c_max, c_weight):
+    def fun(x):
+        v = unk.unpack(x)
+        f, c = predict(m, geom, v, branch, c_max)
+        r = (f - m.f) / unk.f_scale
+        if c_weight and m.c is not None:
+            r = np.concatenate([r, c_weight * (c - m.c) / unk.z_scale])
+        return r
+
+    return fun
+
+
+def _cost(m, geom, v) -> float:
+    d = Dimless.of(geom, v)
+    if not d.in_range():
+        return math.inf
+    try:
+        branch, cyc, _ = assign(m, d, v["z0"])
+    except ValueError:
+        return math.inf
+    f, _ = predict(m, geom, v, branch, cyc.c_max)
+    return float(np.sum((f - m.f) ** 2))
+
+
+def _grid(m, geom, guess, unk: Unknowns) -> dict:
+    best, best_cost = dict(guess), _cost(m, geom, guess)
+    for fw in W_FACTORS if "w" in unk.free else (1.0,):
+        for fe in E_FACTORS if "E" in unk.free else (1.0,):
+            v = dict(guess, w=guess["w"] * fw, E=guess["E"] * fe)
+            c = _cost(m, geom, v)
+            if c < best_cost:
+                best, best_cost = v, c
+    return best
+
+
+def _rounds(m, geom, unk: Unknowns, x, c_weight) -> tuple[Solution, np.ndarray, float]:
+    sol = None
+    for _ in range(MAX_ROUNDS):
+        v = unk.unpack(x)
+        branch, cyc, _ = assign(m, Dimless.of(geom, v), v["z0"])
+        c_max = 1.5 * cyc.c_max  # room for the fit to move the contact out
+        sol = solve(_residual_fn(m, geom, unk, branch, c_max, c_weight), x)
+        v_new = unk.unpack(sol.x)
+        new_branch, _, _ = assign(m, Dimless.of(geom, v_new), v_new["z0"])
+        x = sol.x
+        if np.array_equal(new_branch, branch):
+            return sol, branch, c_max
+    return sol, branch, c_max
+
+
+def fit_closed_form(m: Measurement, geom: Geometry, unk: Unknowns) -> StageFit:
+    """Fit the record ``m`` through Guduru's closed form (module docstring).
+
+    ``unk`` holds the first guesses (or fixed values) and which unknowns are free.
+    """
+    t0 = time.perf_counter()
+    with tabulated_struve(STRUVE_Z_MAX):
+        start = _grid(m, geom, unk.values, unk)
+        unk.values = start
+        x0 = unk.pack()
+        sol, branch, c_max = _rounds(m, geom, unk, x0, 0.0)
+        n_eval = sol.n_eval
+        c_weight = 0.0
+        if m.c is not None and sol.converged:
+            v = unk.unpack(sol.x)
+            f, c = predict(m, geom, v, branch, c_max)
+            rf = np.sqrt(np.mean(((f - m.f) / unk.f_scale) ** 2))
+            rc = np.sqrt(np.mean(((c - m.c) / unk.z_scale) ** 2))
+            c_weight = float(rf / rc) if rc > 0 else 0.0
+            if c_weight:
+                sol, branch, c_max = _rounds(m, geom, unk, sol.x, c_weight)
+                n_eval += sol.n_eval
+        values = unk.unpack(sol.x)
+        half = wald_halfwidths(sol)
+        f, _ = predict(m, geom, values, branch, c_max)
+        d = Dimless.of(geom, values)
+        cyc = d.cycle(float(np.max(d.level(m.z, values["z0"]))))
+    intervals = {n: unk.interval(n, xi, h) for n, xi, h in zip(unk.names, sol.x, half, strict=True)}
+    jumps = [
+        {
+            "direction": j.direction,
+            "z_m": values["z0"] + j.delta * d.delta_unit,
+            "load_before_n": j.force_before * d.force_unit + values["f0"],
+            "load_after_n": j.force_after * d.force_unit + values["f0"],
+        }
+        for j in cyc.jumps
+    ]
+    return StageFit(
+        model="jkr" if geom.smooth else "guduru",
+        values=values,
+        intervals=intervals,
+        free=unk.names,
+        rms_n=float(np.sqrt(np.mean((f - m.f) ** 2))),
+        converged=sol.converged,
+        message=sol.message,
+        cost_s=time.perf_counter() - t0,
+        n_eval=n_eval,
+        branch=branch,
+        extra={
+            "jumps": jumps,
+            "xi1": d.xi1,
+            "xi2": d.xi2,
+            "cycle": cyc,
+            "n_free_rows": int(np.sum(branch == FREE)),
+            "c_max": c_max,
+            "contact_radius_weight": c_weight,
+        },
+    )

@@ -1,0 +1,89 @@
+"""Least squares and its 95% intervals: the numerical core both models' fits share.
+
+Units contract: the scaled unknowns of :class:`study.fit_curve.model.Unknowns` in, SI intervals
+out (through :meth:`~study.fit_curve.model.Unknowns.interval`). Residuals are in units of the
+record's load scale.
+
+The intervals are Jacobian-based (Wald): ``cov = s^2 (J^T J)^-1`` with ``J`` the misfit's
+Jacobian at the optimum and ``s^2 = sum r^2 / (n - p)`` the residual variance, and a half-width of
+``t_{0.975, n-p} sqrt(cov_ii)`` in the scaled unknowns (``ln w``, ``ln E*``: intervals
+symmetric in the logarithm). This is honest where the misfit is close to quadratic over the
+interval, which the piecewise branch assignment makes it (no jump inside the misfit), the noise
+is independent between rows and the model holds; ``tests/test_fit_curve.py`` checks that the
+intervals cover the truth in most of 20 noisy replicates.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import optimize, stats
+
+__all__ = ["INTERVAL_METHOD", "Solution", "solve", "wald_halfwidths"]
+
+#: What the output says of its intervals.
+INTERVAL_METHOD = (
+    "Jacobian-based (Wald) 95% intervals: s^2 (J^T J)^-1 at the optimum with the residual "
+    "variance s^2 and Student's t on n - p degrees of freedom, in ln w and ln E*"
+)
+#: The least squares' stopping tolerances (relative change of the cost, the step, the gradient).
+TOL = 1e-10
+
+
+@dataclass
+class Solution:
+    """The optimum ``x`` (scaled), its residuals and Jacobian, and whether it converged."""
+
+    x: np.ndarray
+    residual: np.ndarray
+    jac: np.ndarray
+    converged: bool
+    message: str
+    n_eval: int
+
+
+def solve(fun, x0: np.ndarray) -> Solution:
+    """Minimise ``sum fun(x)^2`` from ``x0`` (trust-region reflective, 3-point Jacobian).
+
+    Examples
+    --------
+    >>> s = solve(lambda x: np.array([x[0] - 1.0, 2.0 * (x[1] + 3.0)]), np.zeros(2))
+    >>> np.round(s.x, 9).tolist(), s.converged
+    ([1.0, -3.0], True)
+    """
+    r = optimize.least_squares(
+        fun, np.asarray(x0, dtype=float), jac="3-point", method="trf", x_scale="jac",
+        ftol=TOL, xtol=TOL, gtol=TOL, max_nfev=400,
+    )  # fmt: skip
+    return Solution(r.x, r.fun, r.jac, bool(r.status > 0), r.message, int(r.nfev))
+
+
+def wald_halfwidths(sol: Solution) -> np.ndarray:
+    """The 95% half-widths of the scaled unknowns (module docstring); inf where the Jacobian
+    does not determine one (a flat direction: the data do not fix that unknown).
+
+    Examples
+    --------
+    A straight line through 4 points: ordinary least squares by hand gives slope 0.8, intercept
+    0.3, s^2 = 1.8 / 2, standard errors sqrt(0.9 (1/4 + 2.25/5)) = 0.7937 and sqrt(0.9 / 5) =
+    0.4243, times t_{0.975, 2} = 4.303:
+
+    >>> x = np.arange(4.0)
+    >>> s = solve(lambda p: p[0] + p[1] * x - np.array([0.0, 2.0, 1.0, 3.0]), np.zeros(2))
+    >>> np.round(wald_halfwidths(s), 3).tolist()
+    [3.415, 1.825]
+    """
+    n, p = sol.jac.shape
+    dof = n - p
+    if dof <= 0:
+        return np.full(p, np.inf)
+    s2 = float(np.sum(sol.residual**2)) / dof
+    jtj = sol.jac.T @ sol.jac
+    try:
+        cov = s2 * np.linalg.inv(jtj)
+    except np.linalg.LinAlgError:
+        return np.full(p, np.inf)
+    var = np.diag(cov)
+    half = stats.t.ppf(0.975, dof) * np.sqrt(np.where(var > 0, var, np.nan))
+    return np.where(np.isfinite(half), half, np.inf)
