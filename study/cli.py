@@ -46,6 +46,8 @@ COMMANDS = {
                "refit the model"),
     "phase-diagram": ("phase_diagram", "plot the surrogate's strengthening/weakening map over "
                       "(xi1, xi2), one panel per mu"),
+    "fit-curve": ("fit_curve", "fit w and E* (and the zero, load offset, stage compliance) to a "
+                  "measured load-displacement record"),
     "demo": ("demo", "run the demo study: sweep -> Zarr store -> GP surrogate -> phase-diagram "
              "PNG"),
     "bench": ("bench", "benchmarks: 'accuracy' draws error against wall time for every model "

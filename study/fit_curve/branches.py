@@ -104,9 +104,13 @@ def folds(d: Dimless, c_max: float) -> np.ndarray:
     return np.array(roots_of(slope, c, stage_slope(c, d.xi1, d.xi2, d.compliance)), dtype=float)
 
 
-def assign(m: Measurement, d: Dimless, z0: float) -> tuple[np.ndarray, AnalyticCycle, np.ndarray]:
+def assign(
+    m: Measurement, d: Dimless, z0: float, contact: np.ndarray | None = None
+) -> tuple[np.ndarray, AnalyticCycle, np.ndarray]:
     """``(branch, cycle, folds)``: each row's branch index (:data:`FREE` off the surface) on the
     cycle traced to the record's deepest point, that cycle and the folds the indices count.
+    With ``contact`` (the rows the record shows in contact) the record decides contact or
+    separation and the cycle only which branch (:func:`_as_recorded`).
 
     The branch of a row is where the traced path (approach or retraction, as the row's direction)
     stands at the row's stage position; branch ``b`` is the stretch between fold ``b - 1`` and
@@ -120,7 +124,30 @@ def assign(m: Measurement, d: Dimless, z0: float) -> tuple[np.ndarray, AnalyticC
     c[a] = np.interp(lv[a], cyc.approach.delta, cyc.approach.c)
     c[r] = np.interp(lv[r], cyc.retraction.delta[::-1], cyc.retraction.c[::-1])
     branch = np.where(c > 0.0, np.searchsorted(fl, c), FREE)
+    if contact is not None:
+        branch = _as_recorded(branch, contact, m)
     return branch, cyc, fl
+
+
+def _as_recorded(branch: np.ndarray, contact: np.ndarray, m: Measurement) -> np.ndarray:
+    """The branches with the record's own contact and separation: a row the record shows off
+    the surface is free; one it shows in contact that the cycle puts off it takes the branch of
+    its direction's nearest row in contact (a finite-range contact jumps in before, and comes off
+    after, the zero-range one: those rows lie on that branch's stretch the cycle skips)."""
+    out = np.where(contact, branch, FREE)
+    for sl in (m.approach_slice, m.retraction_slice):
+        seg = out[sl]  # a view: filled in place
+        known = np.nonzero(seg != FREE)[0]
+        want = np.nonzero(contact[sl] & (seg == FREE))[0]
+        if want.size == 0:
+            continue
+        if known.size == 0:
+            # the cycle has this direction off the surface everywhere: the last stable branch
+            seg[want] = int(np.max(branch)) if np.any(branch != FREE) else 1
+            continue
+        nearest = known[np.argmin(np.abs(known[None, :] - want[:, None]), axis=1)]
+        seg[want] = seg[nearest]
+    return out
 
 
 def _edges(fl: np.ndarray, c_max: float) -> np.ndarray:

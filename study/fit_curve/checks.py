@@ -19,7 +19,7 @@ import numpy as np
 from solver.status import FIT_LOAD_SCALE, FIT_NO_DETACHMENT, FIT_NON_MONOTONE, FIT_TOO_FEW, Flag
 from study.fit_curve.data import Measurement
 
-__all__ = ["MIN_APPROACH", "MIN_RETRACTION", "W_PLAUSIBLE", "baseline", "check"]
+__all__ = ["MIN_APPROACH", "MIN_RETRACTION", "W_PLAUSIBLE", "baseline", "check", "contact_rows"]
 
 #: Fewest retraction points a fit takes: the retraction carries the pull-off and the detachment,
 #: which fix w; with fewer than this the branches it crosses are sampled by a point or two.
@@ -32,6 +32,11 @@ W_PLAUSIBLE = (1e-4, 10.0)
 #: The retraction has detached when its last loads lie within this fraction of the load range
 #: from the approach's separated baseline (1% load noise is ~0.01 of the range).
 DETACH_TOL = 0.05
+#: A row is in contact once the approach's load has left the separated baseline by this share of
+#: the load range, and until the retraction's load last leaves it (between, the load may cross
+#: the baseline without the contact ending). A zero-range jump-in lands at 4/9 of JKR's
+#: 3 pi R w, about a third of a cycle to Delta = 1's range; 1% noise is 0.01.
+CONTACT_SHARE = 0.05
 
 
 def baseline(m: Measurement) -> tuple[float, float]:
@@ -47,6 +52,27 @@ def baseline(m: Measurement) -> tuple[float, float]:
     n = max(3, m.n_approach // 10)
     head = m.f[: min(n, m.n_approach)]
     return float(np.median(head)), float(np.std(head))
+
+
+def contact_rows(m: Measurement) -> np.ndarray:
+    """Which rows the record itself shows in contact (:data:`CONTACT_SHARE`).
+
+    Examples
+    --------
+    >>> from study.fit_curve.data import from_arrays
+    >>> contact_rows(from_arrays([0, 1, 2, 3, 2, 1, 0], [0.0, 0.0, -1.0, 5.0, 0.0, -2.0, 0.0])).tolist()
+    [False, False, True, True, True, True, False]
+    """
+    f0, _ = baseline(m)
+    off = np.abs(m.f - f0) > CONTACT_SHARE * float(np.ptp(m.f))
+    out = np.zeros(m.z.size, dtype=bool)
+    a = np.nonzero(off[m.approach_slice])[0]
+    if a.size:
+        out[a[0] : m.n_approach] = True
+    r = np.nonzero(off[m.retraction_slice])[0]
+    if r.size:
+        out[m.n_approach : m.n_approach + r[-1] + 1] = True
+    return out
 
 
 def _monotone(m: Measurement) -> None:

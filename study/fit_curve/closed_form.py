@@ -23,6 +23,7 @@ import numpy as np
 
 from solver.reference.struve_table import tabulated_struve
 from study.fit_curve.branches import FREE, Dimless, assign, model_rows
+from study.fit_curve.checks import contact_rows
 from study.fit_curve.data import Measurement
 from study.fit_curve.lsq import Solution, solve, wald_halfwidths
 from study.fit_curve.model import Geometry, Unknowns
@@ -80,7 +81,7 @@ def _cost(m, geom, v) -> float:
     if not d.in_range():
         return math.inf
     try:
-        branch, cyc, _ = assign(m, d, v["z0"])
+        branch, cyc, _ = assign(m, d, v["z0"], contact_rows(m))
     except ValueError:
         return math.inf
     f, _ = predict(m, geom, v, branch, cyc.c_max)
@@ -100,13 +101,14 @@ def _grid(m, geom, guess, unk: Unknowns) -> dict:
 
 def _rounds(m, geom, unk: Unknowns, x, c_weight) -> tuple[Solution, np.ndarray, float]:
     sol = None
+    contact = contact_rows(m)
     for _ in range(MAX_ROUNDS):
         v = unk.unpack(x)
-        branch, cyc, _ = assign(m, Dimless.of(geom, v), v["z0"])
+        branch, cyc, _ = assign(m, Dimless.of(geom, v), v["z0"], contact)
         c_max = 1.5 * cyc.c_max  # room for the fit to move the contact out
         sol = solve(_residual_fn(m, geom, unk, branch, c_max, c_weight), x)
         v_new = unk.unpack(sol.x)
-        new_branch, _, _ = assign(m, Dimless.of(geom, v_new), v_new["z0"])
+        new_branch, _, _ = assign(m, Dimless.of(geom, v_new), v_new["z0"], contact)
         x = sol.x
         if np.array_equal(new_branch, branch):
             return sol, branch, c_max
@@ -169,5 +171,13 @@ def fit_closed_form(m: Measurement, geom: Geometry, unk: Unknowns) -> StageFit:
             "n_free_rows": int(np.sum(branch == FREE)),
             "c_max": c_max,
             "contact_radius_weight": c_weight,
+            "f_model": f,
+            "curve": {
+                k: (
+                    values["z0"] + path.delta * d.delta_unit,
+                    path.force * d.force_unit + values["f0"],
+                )
+                for k, path in (("approach", cyc.approach), ("retraction", cyc.retraction))
+            },
         },
     )

@@ -15,12 +15,13 @@ intervals cover the truth in most of 20 noisy replicates.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 from scipy import optimize, stats
 
-__all__ = ["INTERVAL_METHOD", "Solution", "solve", "wald_halfwidths"]
+__all__ = ["INTERVAL_METHOD", "Solution", "solve", "wald_cov", "wald_halfwidths"]
 
 #: What the output says of its intervals.
 INTERVAL_METHOD = (
@@ -74,16 +75,32 @@ def wald_halfwidths(sol: Solution) -> np.ndarray:
     >>> np.round(wald_halfwidths(s), 3).tolist()
     [3.415, 1.825]
     """
-    n, p = sol.jac.shape
+    cov, t = wald_cov(sol.jac, sol.residual)
+    return t * _sd(np.diag(cov))
+
+
+def _sd(var: np.ndarray) -> np.ndarray:
+    sd = np.sqrt(np.where(var > 0, var, np.nan))
+    return np.where(np.isfinite(sd), sd, np.inf)
+
+
+def wald_cov(jac: np.ndarray, residual: np.ndarray) -> tuple[np.ndarray, float]:
+    """``(cov, t)``: the unknowns' covariance ``s^2 (J^T J)^-1`` and Student's 97.5% quantile on
+    ``n - p`` degrees of freedom (inf entries where ``J`` has a flat direction).
+
+    Examples
+    --------
+    >>> cov, t = wald_cov(np.array([[1.0], [1.0], [1.0]]), np.array([1.0, -1.0, 0.0]))
+    >>> float(cov[0, 0]), round(t, 3)  # the mean of 3 values: s^2 / n = 1 / 3, t_{0.975, 2}
+    (0.3333333333333333, 4.303)
+    """
+    n, p = jac.shape
     dof = n - p
     if dof <= 0:
-        return np.full(p, np.inf)
-    s2 = float(np.sum(sol.residual**2)) / dof
-    jtj = sol.jac.T @ sol.jac
+        return np.full((p, p), np.inf), math.inf
+    s2 = float(np.sum(residual**2)) / dof
     try:
-        cov = s2 * np.linalg.inv(jtj)
+        cov = s2 * np.linalg.inv(jac.T @ jac)
     except np.linalg.LinAlgError:
-        return np.full(p, np.inf)
-    var = np.diag(cov)
-    half = stats.t.ppf(0.975, dof) * np.sqrt(np.where(var > 0, var, np.nan))
-    return np.where(np.isfinite(half), half, np.inf)
+        return np.full((p, p), np.inf), float(stats.t.ppf(0.975, dof))
+    return cov, float(stats.t.ppf(0.975, dof))

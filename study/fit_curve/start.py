@@ -22,14 +22,12 @@ import numpy as np
 from scipy import optimize
 
 from solver.reference import jkr_delta, jkr_force
-from study.fit_curve.checks import baseline
+from study.fit_curve.checks import baseline, contact_rows
 from study.fit_curve.data import Measurement
 from study.fit_curve.model import Geometry
 
 __all__ = ["first_guess"]
 
-#: The approach has made contact where its load leaves the baseline by this share of the range.
-CONTACT_SHARE = 0.05
 #: Moduli (Pa) the JKR estimate of E* is looked for between: gels to metals.
 E_BRACKET = (1e2, 1e13)
 
@@ -48,10 +46,8 @@ def first_guess(m: Measurement, geom: Geometry) -> dict:
     (0.05, 1.0)
     """
     f0, _ = baseline(m)
-    span = float(np.ptp(m.f))
-    a = m.approach_slice
-    off = np.nonzero(np.abs(m.f[a] - f0) > CONTACT_SHARE * span)[0]
-    i = int(off[0]) if off.size else m.n_approach - 1
+    on = np.nonzero(contact_rows(m)[m.approach_slice])[0]
+    i = int(on[0]) if on.size else m.n_approach - 1
     z0 = float(m.z[i - 1] + m.z[i]) / 2.0 if i > 0 else float(m.z[0])
     dip = max(f0 - float(np.min(m.f[m.retraction_slice])), 1e-300)
     w = 2.0 * dip / (3.0 * math.pi * geom.radius_m)

@@ -1,0 +1,276 @@
+"""``fit_curve``: from a measured indentation record to w and E*, with the model the data need.
+
+Units contract: SI in and out (:mod:`study.fit_curve.model`).
+
+Model no more than the data need: the zero-range closed form first (JKR for a smooth sphere,
+Guduru's where his solution holds, :func:`solver.reference.guduru_validity`); the BEM only where
+conditions (12) and (13) both fail for the fitted ripple, where the closed form's misfit lies more
+than :data:`MISFIT_LIMIT` times above the record's noise, or for a one-directional waviness (no
+closed form). Each model tried is reported with its cost and misfit. The noise is the scatter of
+the separated rows before the jump-in and after the detachment (no model needed there: the rms
+of their successive differences over sqrt 2), floored at :data:`NOISE_FLOOR` of
+the load range.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from solver.params import RANGES
+from solver.reference import guduru_validity
+from solver.status import FIT_GUDURU_INVALID, FIT_MISFIT, FIT_NOT_CONVERGED, Flag
+from study.fit_curve.checks import check, contact_rows
+from study.fit_curve.closed_form import StageFit, fit_closed_form
+from study.fit_curve.data import Measurement, read_csv
+from study.fit_curve.lsq import INTERVAL_METHOD
+from study.fit_curve.model import DEFAULT_SPACING_M, NAMES, UNITS, Geometry, Unknowns
+from study.fit_curve.start import first_guess
+
+__all__ = ["MISFIT_LIMIT", "NOISE_FLOOR", "CurveFit", "fit_curve"]
+
+#: The closed form cannot explain a record whose rms misfit exceeds the noise by this factor
+#: (where it holds, the rms misfit of a fit is the noise: 0.95-1.04 of it measured on synthetic
+#: records, docs/fit-curve.md).
+MISFIT_LIMIT = 2.0
+#: The noise taken is at least this share of the load range (a noise-free record would
+#: otherwise send every fit with a rounding-level misfit to the BEM).
+NOISE_FLOOR = 1e-3
+#: The models a fit may be asked for.
+MODELS = ("auto", "closed", "bem")
+
+
+@dataclass
+class CurveFit:
+    """What ``fit_curve`` found: each unknown with its 95% interval, the misfit, the model used
+    and why, every model tried with its cost, the fitted jumps, and the warnings.
+
+    ``converged`` False: the numbers are NaN (never reported as valid) and ``message`` says why.
+    """
+
+    model: str
+    reason: str
+    parameters: dict
+    misfit: dict
+    converged: bool
+    message: str
+    stages: list
+    jumps: list
+    warnings: list
+    geometry: dict
+    interval_method: str = INTERVAL_METHOD
+    data: Measurement | None = field(default=None, repr=False)
+    fit: StageFit | None = field(default=None, repr=False)
+
+    def value(self, name: str) -> float:
+        return self.parameters[name]["value"]
+
+    def to_dict(self) -> dict:
+        """JSON-ready (no curves)."""
+        return {
+            "model": self.model,
+            "reason": self.reason,
+            "converged": self.converged,
+            "message": self.message,
+            "parameters": self.parameters,
+            "interval_method": self.interval_method,
+            "misfit": self.misfit,
+            "stages": self.stages,
+            "jumps": self.jumps,
+            "warnings": [Flag.from_any(w).to_dict() for w in self.warnings],
+            "geometry": self.geometry,
+        }
+
+
+def _noise(m: Measurement) -> float:
+    # the approach's rows before the record's contact: their successive differences, which a
+    # slow trend (the finite-range attraction before the jump-in) leaves alone
+    # and the retraction's after the detachment
+    on = np.nonzero(contact_rows(m))[0]
+    steps = []
+    if on.size:
+        steps = [np.diff(m.f[: on[0]]), np.diff(m.f[on[-1] + 1 :])]
+    d = np.concatenate([x for x in steps if x.size] or [np.zeros(0)])
+    spread = float(np.sqrt(np.mean(d**2) / 2.0)) if d.size >= 3 else 0.0
+    return max(spread, NOISE_FLOOR * float(np.ptp(m.f)))
+
+
+def _stage_record(s: StageFit, noise: float) -> dict:
+    return {
+        "model": s.model,
+        "converged": s.converged,
+        "cost_s": s.cost_s,
+        "rms_n": s.rms_n,
+        "misfit_over_noise": s.rms_n / noise,
+        "message": s.message,
+        **{k: s.extra[k] for k in ("xi1", "xi2", "mu", "n_bem_runs", "bem_time_s") if k in s.extra},
+    }
+
+
+def _parameters(s: StageFit, unk: Unknowns) -> dict:
+    out = {}
+    for n in NAMES:
+        if n not in s.values:
+            continue
+        lo, hi = s.intervals.get(n, (None, None))
+        free = n in s.free
+        out[n] = {
+            "value": s.values[n] if s.converged else math.nan,
+            "low": lo if free and s.converged else None,
+            "high": hi if free and s.converged else None,
+            "unit": UNITS[n],
+            "free": free,
+        }
+    return out
+
+
+def fit_curve(
+    data: Measurement | str | Path,
+    radius_m: float,
+    amplitude_m: float = 0.0,
+    wavelength_m: float = math.inf,
+    surface: str = "concentric",
+    spacing_m: float = DEFAULT_SPACING_M,
+    compliance_m_per_n: float = 0.0,
+    free_compliance: bool = False,
+    model: str = "auto",
+    mu_cap: bool = True,
+    **units,
+) -> CurveFit:
+    """Fit w, E*, the displacement zero and the load offset (and, if asked, the stage
+    compliance) to a measured record (module docstring).
+
+    Parameters
+    ----------
+    data : Measurement, or the path of a CSV (:func:`study.fit_curve.data.read_csv`; ``units``
+        passes its ``displacement_unit``, ``load_unit``, ``radius_unit``)
+    radius_m, amplitude_m, wavelength_m : float
+        Sphere radius; ripple amplitude (signed, negative a central trough) and wavelength
+        (``amplitude_m = 0`` or ``wavelength_m = inf``: a smooth sphere).
+    surface : "concentric" or "waviness"
+    spacing_m : float
+        The LJ spacing (enters only the BEM, through mu).
+    compliance_m_per_n, free_compliance :
+        The stage compliance 1/K (fixed at this value, or its start when free).
+    model : "auto", "closed" or "bem"
+        ``auto`` chooses (module docstring); the others force one.
+    mu_cap : bool
+        On the BEM path, a mu beyond the BEM's range is capped by the JKR-limit extrapolation
+        (:func:`study.fit_curve.bem.cap_mu`); False refuses such a record instead.
+
+    Examples
+    --------
+    A JKR record made from the closed form, 1% load noise (~2 s):
+
+    >>> from study.fit_curve.synthetic import closed_form_record
+    >>> m = closed_form_record(Geometry(1e-3), w=0.05, e=1e6, noise=0.01, seed=3)
+    >>> fit = fit_curve(m, radius_m=1e-3)
+    >>> fit.model, abs(fit.value("w") / 0.05 - 1) < 0.01, abs(fit.value("E") / 1e6 - 1) < 0.01
+    ('jkr', True, True)
+    """
+    if model not in MODELS:
+        raise ValueError(f"model = {model!r}: allowed {', '.join(MODELS)}")
+    geom = Geometry(radius_m, amplitude_m, wavelength_m, surface, spacing_m)
+    m = data if isinstance(data, Measurement) else read_csv(data, **units)
+    warnings: list = list(check(m, radius_m))
+    compliance = check_compliance(compliance_m_per_n)
+    guess = dict(first_guess(m, geom), compliance=compliance)
+    free = {"w", "E", "z0", "f0"} | ({"compliance"} if free_compliance else set())
+    unk = Unknowns(guess, free=free, z_scale=float(np.ptp(m.z)), f_scale=float(np.ptp(m.f)))
+    noise = _noise(m)
+    stages, chosen, reason = [], None, ""
+    closed = None
+    if surface == "waviness":
+        reason = "one-directional waviness: no closed form (Guduru's is for concentric ripples)"
+    elif model in ("auto", "closed"):
+        closed = fit_closed_form(m, geom, unk)
+        stages.append(_stage_record(closed, noise))
+        v = guduru_validity(*_ripple(closed))
+        ratio = closed.rms_n / noise
+        if model == "closed":
+            chosen, reason = closed, "closed form requested (model = closed)"
+        elif not closed.converged:
+            reason = f"the closed form's fit did not converge ({closed.message})"
+        elif not v.valid:
+            reason = f"the closed form cannot explain it: {v.reason}"
+            warnings.append(Flag(FIT_GUDURU_INVALID, reason))
+        elif ratio > MISFIT_LIMIT:
+            reason = (
+                f"the closed form cannot explain it: its rms misfit is {ratio:.1f} times the "
+                f"noise (limit {MISFIT_LIMIT:g})"
+            )
+            warnings.append(Flag(FIT_MISFIT, reason))
+        else:
+            chosen = closed
+            reason = (
+                f"closed form ({'JKR' if geom.smooth else 'Guduru'}): "
+                f"{'smooth sphere' if geom.smooth else v.reason}; rms misfit {ratio:.2f} of the noise"
+            )
+    if chosen is None:
+        chosen, why_mu = _bem(m, geom, unk, closed, mu_cap, warnings)
+        stages.append(_stage_record(chosen, noise) | {"mu_statement": why_mu})
+        reason = f"{reason}; BEM at {why_mu}" if reason else f"BEM requested; {why_mu}"
+    if not chosen.converged:
+        warnings.append(Flag(FIT_NOT_CONVERGED, f"{chosen.model} fit: {chosen.message}"))
+    return CurveFit(
+        model=chosen.model,
+        reason=reason,
+        parameters=_parameters(chosen, unk),
+        misfit={
+            "rms_n": chosen.rms_n,
+            "noise_n": noise,
+            "misfit_over_noise": chosen.rms_n / noise,
+            "noise_from": "the separated rows (rms successive difference / sqrt 2)",
+        },
+        converged=chosen.converged,
+        message=chosen.message,
+        stages=stages,
+        jumps=chosen.extra.get("jumps", []) if chosen.converged else [],
+        warnings=warnings,
+        geometry=geom.to_dict(),
+        data=m,
+        fit=chosen,
+    )
+
+
+def check_compliance(value: float) -> float:
+    """The stage compliance 1/K in m/N, checked (>= 0, finite)."""
+    from solver.params import check_value
+
+    return check_value("compliance", value, 0.0, math.inf, hi_in=False)
+
+
+def _ripple(s: StageFit) -> tuple[float, float]:
+    xi1, xi2 = s.extra.get("xi1", 0.0), s.extra.get("xi2", 0.0)
+    return min(xi1, RANGES["xi1"][1]), float(np.clip(xi2, *RANGES["xi2"][:2]))
+
+
+def _bem(m, geom, unk, closed, mu_cap, warnings):
+    from study.fit_curve.bem import cap_mu, fit_bem
+
+    # the first guesses start the BEM's search (the zero where the record jumps in), which
+    # also covers the closed form's ratio w / E*; no compliance on its path
+    other = closed.values if closed is not None and closed.converged else None
+    unk.values = dict(first_guess(m, geom), compliance=0.0)
+    unk.free.discard("compliance")
+    v = unk.values
+    p = geom.physical(v["w"], v["E"])
+    mu_hi = RANGES["mu"][1]
+    if p.mu <= mu_hi:
+        fit = fit_bem(m, geom, unk, None, other)
+        mu = fit.extra.get("mu", math.nan)
+        return fit, (
+            f"mu = {mu:.3g} from the stated spacing {geom.spacing_m:g} m and the fitted w / E* "
+            f"(inside the BEM's range, no cap)"
+        )
+    if not mu_cap:
+        raise ValueError(
+            f"spacing: mu = {p.mu:.3g} from the stated spacing lies beyond the BEM's (0, "
+            f"{mu_hi:g}]; allow the cap (mu_cap = True) or state a larger spacing"
+        )
+    mu, said, flags = cap_mu(p.xi1, p.xi2, geom.surface)
+    warnings.extend(flags)
+    return fit_bem(m, geom, unk, mu, other), said
