@@ -74,6 +74,10 @@ def table(d: dict) -> str:
     lines.append(f"intervals: {d['interval_method']}")
     for s in d["stages"]:
         extra = f", {s['n_bem_runs']} BEM runs" if "n_bem_runs" in s else ""
+        if s.get("contact_radius_weight"):
+            extra += (
+                f", contact radius column in the misfit (weight {s['contact_radius_weight']:.3g})"
+            )
         lines.append(
             f"tried {s['model']}: {s['cost_s']:.1f} s{extra}, rms misfit "
             f"{_fmt(s['misfit_over_noise'])} x noise"

@@ -106,7 +106,11 @@ def _stage_record(s: StageFit, noise: float) -> dict:
         "rms_n": s.rms_n,
         "misfit_over_noise": s.rms_n / noise,
         "message": s.message,
-        **{k: s.extra[k] for k in ("xi1", "xi2", "mu", "n_bem_runs", "bem_time_s") if k in s.extra},
+        **{
+            k: s.extra[k]
+            for k in ("xi1", "xi2", "mu", "n_bem_runs", "bem_time_s", "contact_radius_weight")
+            if k in s.extra
+        },
     }
 
 

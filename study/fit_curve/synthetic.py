@@ -46,13 +46,16 @@ def sample_cycle(app, ret, start: float, top: float, n: int):
     return np.concatenate([up, down]), np.concatenate([fa, fr]), np.concatenate([ca, cr])
 
 
-def _record(geom, w, e, z0, f0, lv, F, C, noise, seed, contact_radius, source) -> Measurement:
+def _record(geom, w, e, z0, f0, lv, F, C, noise, seed, contact_radius, source, c_noise=0.0):
     p = geom.physical(w, e)
     f = F * p.force_unit_n
     rng = np.random.default_rng(seed)
     f = f + noise * float(np.max(np.abs(f))) * rng.standard_normal(f.size) + f0
     z = z0 + lv * p.delta_unit_m
-    c = C * p.c_r_m if contact_radius else None
+    c = None
+    if contact_radius:
+        # a microscope's radius: its noise on the rows in contact, none off the surface
+        c = C * p.c_r_m + np.where(C > 0, c_noise * rng.standard_normal(C.size), 0.0)
     return from_arrays(z, f, c, source=source)
 
 
@@ -68,9 +71,11 @@ def closed_form_record(
     seed: int = 0,
     compliance: float = 0.0,
     contact_radius: bool = False,
+    c_noise_m: float = 0.0,
 ) -> Measurement:
     """A record of Guduru's zero-range cycle (JKR for a smooth ``geom``) to ``depth``
-    (``c_r^2 / R``), ``n`` rows each way, starting 0.2 below the detachment.
+    (``c_r^2 / R``), ``n`` rows each way, starting 0.2 below the detachment; with
+    ``contact_radius`` a contact-radius column (Gaussian noise ``c_noise_m``, metres).
 
     Examples
     --------
@@ -85,7 +90,9 @@ def closed_form_record(
     cy = analytic_cycle(p.xi1, p.xi2, depth, compliance=kappa)
     lv, F, C = sample_cycle(cy.approach, cy.retraction, cy.detach_delta - 0.2, depth, n)
     # the stage position of the spring's stretch is in the cycle's levels already
-    return _record(geom, w, e, z0, f0, lv, F, C, noise, seed, contact_radius, "closed form")
+    return _record(
+        geom, w, e, z0, f0, lv, F, C, noise, seed, contact_radius, "closed form", c_noise_m
+    )
 
 
 def bem_record(

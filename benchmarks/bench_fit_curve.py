@@ -1,0 +1,103 @@
+"""Cost of ``fit_curve``: the closed-form fit (goal: under 30 s on 2 cores) and the BEM fit
+(goal: under 10 minutes), each against one forward evaluation of its model in the same run.
+
+Run: ``python benchmarks/bench_fit_curve.py [--no-bem]`` (~3 min with the BEM case).
+
+Cases (synthetic records in SI, 150 rows each way, 1% load noise, study.fit_curve.synthetic):
+
+* ``jkr``: the smooth sphere's BEM cycle at mu = 10 (R = 1 um, w = 0.1 J/m^2, E* = 1 GPa);
+  baseline: one analytic cycle (JKR) of its scene;
+* ``a2``: Guduru's cycle on the seed's case A2's ripple (R = 1 mm, w = 0.05 J/m^2, E* = 1 MPa);
+  baseline: one analytic cycle of the ripple;
+* ``a4``: the BEM cycle of the seed's case A4 at mu = 1.6 (the closed form fails; the fit goes
+  to the BEM); baseline: one ``run_point`` of the true scene.
+
+Each line: the fit's wall time, the baseline's, their ratio, the errors of w and E*, the model
+used and (BEM) the number of BEM runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+from _common import machine
+
+from solver.params import seed_case
+from solver.reference import analytic_cycle
+from solver.run import run_point
+from study.fit_curve.fit import fit_curve
+from study.fit_curve.model import Geometry
+from study.fit_curve.synthetic import bem_record, closed_form_record, ripple_geometry
+
+R_AFM, W_AFM, E_AFM = 1e-6, 0.1, 1e9
+
+
+def _eps(mu: float) -> float:
+    return (R_AFM * W_AFM**2 / (E_AFM**2 * mu**3)) ** (1.0 / 3.0)
+
+
+def _timed(fn):
+    t0 = time.perf_counter()
+    out = fn()
+    return out, time.perf_counter() - t0
+
+
+def case_jkr():
+    geom = Geometry(R_AFM, spacing_m=_eps(10.0))
+    p = geom.physical(W_AFM, E_AFM)
+    res = run_point(p.scene(delta_max=1.0))
+    m = bem_record(geom, W_AFM, E_AFM, res, z0=5e-9, n=150, noise=0.01, seed=0)
+    _, base = _timed(lambda: analytic_cycle(0.0, 0.0, 1.0))
+    fit, t = _timed(lambda: fit_curve(m, radius_m=R_AFM, spacing_m=geom.spacing_m))
+    return "jkr", fit, t, base, W_AFM, E_AFM
+
+
+def case_a2():
+    s = seed_case("A2")
+    geom = ripple_geometry(s.xi1, s.xi2, 1e-3, 0.05, 1e6)
+    m = closed_form_record(geom, w=0.05, e=1e6, z0=1e-6, f0=1e-5, n=150, noise=0.01, seed=0)
+    _, base = _timed(lambda: analytic_cycle(s.xi1, s.xi2, 1.0))
+    kw = dict(radius_m=1e-3, amplitude_m=geom.amplitude_m, wavelength_m=geom.wavelength_m)
+    fit, t = _timed(lambda: fit_curve(m, **kw))
+    return "a2", fit, t, base, 0.05, 1e6
+
+
+def case_a4():
+    s = seed_case("A4")
+    eps = _eps(s.mu)
+    geom = ripple_geometry(s.xi1, s.xi2, R_AFM, W_AFM, E_AFM, spacing_m=eps)
+    scene = geom.physical(W_AFM, E_AFM).scene(delta_max=1.0)
+    res, base = _timed(lambda: run_point(scene))
+    m = bem_record(geom, W_AFM, E_AFM, res, z0=5e-9, n=150, noise=0.01, seed=0)
+    kw = dict(radius_m=R_AFM, amplitude_m=geom.amplitude_m, wavelength_m=geom.wavelength_m)
+    fit, t = _timed(lambda: fit_curve(m, spacing_m=eps, **kw))
+    return "a4", fit, t, base, W_AFM, E_AFM
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--no-bem", action="store_true", help="skip the BEM case (a4)")
+    args = ap.parse_args()
+    print(machine())
+    run_point({"xi1": 0.0, "xi2": 0.0, "mu": 1.0})  # the kernels' compilation, not timed
+    cases = [case_jkr, case_a2] + ([] if args.no_bem else [case_a4])
+    print(
+        f"{'case':<5}{'model':>7}{'fit s':>9}{'base s':>9}{'ratio':>9}{'dw %':>8}{'dE %':>8}  stages"
+    )
+    for case in cases:
+        name, fit, t, base, w, e = case()
+        stages = "; ".join(
+            f"{s['model']} {s['cost_s']:.1f} s"
+            + (f" ({s['n_bem_runs']} runs)" if "n_bem_runs" in s else "")
+            for s in fit.stages
+        )
+        print(
+            f"{name:<5}{fit.model:>7}{t:>9.2f}{base:>9.3f}{t / base:>9.0f}"
+            f"{100 * (fit.value('w') / w - 1):>8.2f}{100 * (fit.value('E') / e - 1):>8.2f}  {stages}"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
