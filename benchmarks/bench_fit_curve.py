@@ -1,7 +1,9 @@
 """Cost of ``fit_curve``: the closed-form fit (goal: under 30 s on 2 cores) and the BEM fit
 (goal: under 10 minutes), each against one forward evaluation of its model in the same run.
 
-Run: ``python benchmarks/bench_fit_curve.py [--no-bem]`` (~3 min with the BEM case).
+Run: ``python benchmarks/bench_fit_curve.py [--no-bem] [--coverage]`` (~2 min with the BEM case;
+``--coverage`` adds ~1 min: how often the 95% intervals cover the truth over 20 noisy JKR records
+and 10 of A2's ripple).
 
 Cases (synthetic records in SI, 150 rows each way, 1% load noise, study.fit_curve.synthetic):
 
@@ -75,9 +77,34 @@ def case_a4():
     return "a4", fit, t, base, W_AFM, E_AFM
 
 
+def coverage() -> None:
+    """How often the 95% intervals cover the truth, and the largest errors, over replicates."""
+    s = seed_case("A2")
+    a2 = ripple_geometry(s.xi1, s.xi2, 1e-3, 0.05, 1e6)
+    for name, geom, n, seed0, kw in (
+        ("jkr", Geometry(1e-3), 20, 100, dict(z0=1e-6, n=120)),
+        ("a2", a2, 10, 200, dict(z0=1e-6, f0=1e-5, n=150)),
+    ):
+        hits, worst = {"w": 0, "E": 0}, {"w": 0.0, "E": 0.0}
+        for seed in range(seed0, seed0 + n):
+            m = closed_form_record(geom, w=0.05, e=1e6, noise=0.01, seed=seed, **kw)
+            fit = fit_curve(
+                m, radius_m=1e-3, amplitude_m=geom.amplitude_m, wavelength_m=geom.wavelength_m
+            )
+            for k, t in (("w", 0.05), ("E", 1e6)):
+                p = fit.parameters[k]
+                hits[k] += p["low"] <= t <= p["high"]
+                worst[k] = max(worst[k], abs(p["value"] / t - 1.0))
+        print(
+            f"coverage {name}: w {hits['w']}/{n}, E* {hits['E']}/{n}; largest errors "
+            f"w {100 * worst['w']:.2f}%, E* {100 * worst['E']:.2f}%"
+        )
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--no-bem", action="store_true", help="skip the BEM case (a4)")
+    ap.add_argument("--coverage", action="store_true", help="also the intervals' coverage")
     args = ap.parse_args()
     print(machine())
     run_point({"xi1": 0.0, "xi2": 0.0, "mu": 1.0})  # the kernels' compilation, not timed
@@ -96,6 +123,8 @@ def main() -> int:
             f"{name:<5}{fit.model:>7}{t:>9.2f}{base:>9.3f}{t / base:>9.0f}"
             f"{100 * (fit.value('w') / w - 1):>8.2f}{100 * (fit.value('E') / e - 1):>8.2f}  {stages}"
         )
+    if args.coverage:
+        coverage()
     return 0
 
 

@@ -8,7 +8,9 @@ in the venv the README's first command makes.  Each figure comes from the packag
   ``ripple phase-diagram --mu 10 --guduru --dpi 110``;
 * ``work_precision.png`` (docs/studies.md): ``ripple bench accuracy --surrogate`` the demo's model;
 * ``failure_analytic.png`` (docs/studies.md): map (a) of :mod:`study.failure_maps` at ``mu = 1.6``,
-  ``refine = 0.5`` (notebook 03's cell, :func:`study.plots.plot_analytic_map`).
+  ``refine = 0.5`` (notebook 03's cell, :func:`study.plots.plot_analytic_map`);
+* ``fit_curve_example.png`` (README, docs/fit-curve.md): ``benchmarks/fit_curve_example.py``
+  (the example record and ``ripple fit-curve ... --plot``).
 
 What is in ``WORK`` is reused: a finished store is not swept again (``ripple demo`` and
 ``ripple sweep`` resume it), so a second run costs the fits and the drawing only.  Costs on a
@@ -29,7 +31,13 @@ from _common import machine
 
 ROOT = Path(__file__).resolve().parents[1]
 FIGURES = ROOT / "docs" / "figures"
-NAMES = ("phase_diagram", "phase_diagram_jkr", "work_precision", "failure_analytic")
+NAMES = (
+    "phase_diagram",
+    "phase_diagram_jkr",
+    "work_precision",
+    "failure_analytic",
+    "fit_curve_example",
+)
 
 
 def ripple(args: list[str], cwd: Path) -> float:
@@ -86,6 +94,11 @@ def main(argv=None) -> None:
         plot_analytic_map(amap, path=out)
         print(f"failure map (a): {time.perf_counter() - t0:.0f} s")
         done["failure_analytic"] = out
+    if "fit_curve_example" in args.only:
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, str(ROOT / "benchmarks" / "fit_curve_example.py")],
+                       cwd=ROOT, check=True)  # fmt: skip
+        print(f"fit-curve example: {time.perf_counter() - t0:.0f} s (drawn in place)")
     for name, src in done.items():
         shutil.copyfile(src, FIGURES / f"{name}.png")
         print(f"{FIGURES / f'{name}.png'} <- {src}")

@@ -9,6 +9,8 @@ The checks here are written independently of :func:`study.plots._axes.figure_leg
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from conftest import toy_dataset, toy_points
@@ -275,3 +277,23 @@ def test_one_colour_per_meaning():
     ]
     # the meanings one figure can show together are told apart
     assert len({mcolors.to_rgb(c) for c in meanings}) == len(meanings)
+
+
+def test_fit_curve_figure_legend_and_panels(caught, tmp_path):
+    # the README's example: data and fitted cycle on top, residuals below, all explained
+    png = tmp_path / "fit.png"
+    example = str(Path(__file__).resolve().parents[1] / "examples" / "fit_curve_a2.csv")
+    rc = main(["fit-curve", example, "--radius", "0.002", "--amplitude",
+               "-5.823e-07", "--wavelength", "0.0002158", "--plot", str(png)])  # fmt: skip
+    assert rc == 0 and png.stat().st_size > 0
+    (fig,) = caught
+    listed = check_legends(fig)
+    check_inside(fig)
+    assert {"measured, approach", "measured, retraction", "fitted Guduru, approach",
+            "fitted Guduru, retraction", "fitted jumps"} <= set(listed)  # fmt: skip
+    top, bot = fig.axes
+    # approach and retraction in their branches' colours, as in every figure
+    colours = {ln.get_label(): ln.get_color() for ln in top.lines}
+    assert colours["measured, approach"] == style.APPROACH
+    assert colours["fitted Guduru, retraction"] == style.RETRACTION
+    assert bot.get_ylabel().startswith("residual")

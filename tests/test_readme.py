@@ -32,3 +32,26 @@ def test_readme_run_figures():
     assert r.dissipated_energy == pytest.approx(0.0536, abs=5e-5)
     assert run_point(scene.smooth()).pull_off_force == pytest.approx(0.5248, abs=5e-5)
     assert analytic_cycle(scene.xi1, scene.xi2).pull_off_force == pytest.approx(0.5706, abs=5e-5)
+
+
+def test_readme_fit_curve_example():
+    # README ("Fitting a measured curve"): the shipped example file, fitted by the command the
+    # README prints, gives its quoted numbers (to half a unit of their last digit) and the
+    # truth (w = 0.05 J/m^2, E* = 1 MPa) lies inside the printed intervals.
+    from study.fit_curve.fit import fit_curve
+
+    cmd = re.search(
+        r"ripple fit-curve (\S+) --radius (\S+) --amplitude (\S+) \\\n\s+--wavelength (\S+)", README
+    )
+    path, r, a, lam = cmd.groups()
+    fit = fit_curve(ROOT / path, radius_m=float(r), amplitude_m=float(a), wavelength_m=float(lam))
+    assert fit.model == "guduru" and fit.converged
+    assert fit.value("w") == pytest.approx(0.05018, abs=5e-6)
+    assert fit.value("E") == pytest.approx(1.0014e6, abs=50.0)
+    w, e = fit.parameters["w"], fit.parameters["E"]
+    assert w["low"] == pytest.approx(0.04978, abs=5e-6) and w["high"] == pytest.approx(
+        0.05059, abs=5e-6
+    )
+    assert w["low"] < 0.05 < w["high"] and e["low"] < 1e6 < e["high"]
+    assert fit.misfit["misfit_over_noise"] == pytest.approx(1.09, abs=5e-3)
+    assert [round(j["z_m"] * 1e6, 3) for j in fit.jumps] == [3.002, -0.789]
