@@ -167,7 +167,22 @@ def fit_bem(
 ) -> StageFit:
     """Fit ``m`` through the BEM (module docstring); ``unk`` holds the start (the first guesses:
     the zero from the record's jump-in), ``other`` another start's values (the closed form's fit)
-    whose ratio the search also covers; ``mu_cap`` None fits at the stated spacing's mu."""
+    whose ratio the search also covers; ``mu_cap`` None fits at the stated spacing's mu.
+
+    Examples
+    --------
+    A smooth sphere's BEM record at mu = 1 (R = 1 um, w = 0.1 J/m^2, E* = 1 GPa; ~20 runs, 3 s):
+
+    >>> from solver.run import run_point
+    >>> from study.fit_curve.start import first_guess
+    >>> from study.fit_curve.synthetic import bem_record
+    >>> g = Geometry(1e-6, spacing_m=(1e-6 * 0.1**2 / 1e9**2) ** (1 / 3))
+    >>> m = bem_record(g, 0.1, 1e9, run_point(g.physical(0.1, 1e9).scene()), noise=0.01)
+    >>> u = Unknowns(first_guess(m, g), z_scale=float(np.ptp(m.z)), f_scale=float(np.ptp(m.f)))
+    >>> s = fit_bem(m, g, u, None)
+    >>> abs(s.values["w"] / 0.1 - 1) < 0.01, abs(s.values["E"] / 1e9 - 1) < 0.01, s.model
+    (True, True, 'bem')
+    """
     t0 = time.perf_counter()
     v0 = unk.values
     lnr0 = math.log(v0["w"] / v0["E"])
@@ -186,7 +201,7 @@ def fit_bem(
 
     # a coarse look first (the misfit in r has the steps of the BEM's jumps), widened while
     # its best point is an end, then Brent between the best point's neighbours
-    lo_r, hi_r = min(lnr0, *other_lnr), max(lnr0, *other_lnr)
+    lo_r, hi_r = min([lnr0, *other_lnr]), max([lnr0, *other_lnr])
     step = math.log(RATIO_SPAN) / 3.0
     coarse = list(np.arange(lo_r - 3 * step, hi_r + 3.5 * step, step))
     costs = [outer(x) for x in coarse]

@@ -115,6 +115,17 @@ def assign(
     The branch of a row is where the traced path (approach or retraction, as the row's direction)
     stands at the row's stage position; branch ``b`` is the stretch between fold ``b - 1`` and
     fold ``b``.
+
+    Examples
+    --------
+    JKR under a rigid stage: one fold (C = 18^(-1/3)); separated rows are free, touching rows on
+    the stable branch 1 beyond it:
+
+    >>> from study.fit_curve.data import from_arrays
+    >>> d = Dimless(0.0, 0.0, 1.0, 1.0, 1.0, 0.0)
+    >>> m = from_arrays([-0.5, 0.5, 1.0, -0.3, -0.5], [0.0] * 5)
+    >>> assign(m, d, 0.0)[0].tolist()
+    [-1, 1, 1, 1, -1]
     """
     lv = d.level(m.z, z0)
     cyc = d.cycle(float(np.max(lv)))

@@ -58,7 +58,22 @@ class StageFit:
 
 
 def predict(m: Measurement, geom: Geometry, v: dict, branch: np.ndarray, c_max: float):
-    """``(load N, contact radius m)`` of every row of ``m`` for the values ``v`` on ``branch``."""
+    """``(load N, contact radius m)`` of every row of ``m`` for the values ``v`` on ``branch``.
+
+    Examples
+    --------
+    The JKR record's own truth, each row on the branch its cycle puts it on, gives its loads:
+
+    >>> from study.fit_curve.branches import assign
+    >>> from study.fit_curve.synthetic import closed_form_record
+    >>> g, v = Geometry(1e-3), {"w": 0.05, "E": 1e6, "z0": 0.0, "f0": 0.0, "compliance": 0.0}
+    >>> m = closed_form_record(g, w=0.05, e=1e6)
+    >>> branch, cyc, _ = assign(m, Dimless.of(g, v), 0.0)
+    >>> f, c = predict(m, g, v, branch, cyc.c_max)
+    >>> # the record interpolates the cycle linearly: 1.5e-4 of the range at most, by the fold
+    >>> bool(np.max(np.abs(f - m.f)) < 1e-3 * np.ptp(m.f))
+    True
+    """
     d = Dimless.of(geom, v)
     F, C = model_rows(m, d, v["z0"], branch, c_max)
     return F * d.force_unit + v["f0"], C * d.c_r
@@ -119,6 +134,17 @@ def fit_closed_form(m: Measurement, geom: Geometry, unk: Unknowns) -> StageFit:
     """Fit the record ``m`` through Guduru's closed form (module docstring).
 
     ``unk`` holds the first guesses (or fixed values) and which unknowns are free.
+
+    Examples
+    --------
+    >>> from study.fit_curve.start import first_guess
+    >>> from study.fit_curve.synthetic import closed_form_record
+    >>> g = Geometry(1e-3)
+    >>> m = closed_form_record(g, w=0.05, e=1e6, noise=0.01, seed=5)
+    >>> u = Unknowns(first_guess(m, g), z_scale=float(np.ptp(m.z)), f_scale=float(np.ptp(m.f)))
+    >>> s = fit_closed_form(m, g, u)
+    >>> s.model, s.converged, bool(s.intervals["w"][0] < 0.05 < s.intervals["w"][1])
+    ('jkr', True, True)
     """
     t0 = time.perf_counter()
     with tabulated_struve(STRUVE_Z_MAX):

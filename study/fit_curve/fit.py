@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from solver.params import RANGES
+from solver.params import RANGES, check_value
 from solver.reference import guduru_validity
 from solver.status import FIT_GUDURU_INVALID, FIT_MISFIT, FIT_NOT_CONVERGED, Flag
 from study.fit_curve.checks import check, contact_rows
@@ -241,9 +241,15 @@ def fit_curve(
 
 
 def check_compliance(value: float) -> float:
-    """The stage compliance 1/K in m/N, checked (>= 0, finite)."""
-    from solver.params import check_value
+    """The stage compliance 1/K in m/N, checked (>= 0, finite).
 
+    Examples
+    --------
+    >>> check_compliance(-1.0)
+    Traceback (most recent call last):
+        ...
+    ValueError: compliance = -1 is outside the allowed range [0, inf)
+    """
     return check_value("compliance", value, 0.0, math.inf, hi_in=False)
 
 

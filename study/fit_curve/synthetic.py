@@ -108,7 +108,17 @@ def bem_record(
     contact_radius: bool = False,
 ) -> Measurement:
     """A record of a BEM run's cycle (``result`` of the scene of ``geom`` at ``(w, E*)``), ``n``
-    rows each way from 0.2 below its detachment to its deepest approach."""
+    rows each way from 0.2 below its detachment to its deepest approach.
+
+    Examples
+    --------
+    >>> from solver.run import run_point
+    >>> g = Geometry(1e-6, spacing_m=(1e-6 * 0.1**2 / 1e9**2) ** (1 / 3))  # mu = 1
+    >>> r = run_point(g.physical(0.1, 1e9).scene())
+    >>> m = bem_record(g, 0.1, 1e9, r, n=50)
+    >>> m.z.size, bool(np.isclose(-m.f.min(), r.pull_off_force * 3 * np.pi * 1e-6 * 0.1, rtol=0.05))
+    (99, True)
+    """
     app, ret = result.approach, result.retraction
 
     class _P:  # the BEM's branches as the sampler reads them (C: contact radius in c_r)
