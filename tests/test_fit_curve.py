@@ -199,3 +199,30 @@ def test_a4_like_scene_goes_to_the_bem():
     assert abs(_rel(fit, "w", W)) < 0.03 and abs(_rel(fit, "E", E)) < 0.03
     assert math.isclose(fit.stages[1]["mu"], s.mu, rel_tol=0.05)
     assert fit.stages[1]["cost_s"] < 600.0
+
+
+def test_unconverged_fit_reports_no_numbers(monkeypatch):
+    """A least squares that stops unconverged: the fit says so, its numbers are NaN, never
+    valid, and a warning carries the code."""
+    import study.fit_curve.closed_form as cf
+    from solver.status import FIT_NOT_CONVERGED
+    from study.fit_curve.lsq import solve
+
+    def stopped(fun, x0):
+        s = solve(fun, x0)
+        s.converged, s.message = False, "stopped by the test"
+        return s
+
+    monkeypatch.setattr(cf, "solve", stopped)
+    m = closed_form_record(Geometry(1e-3), w=0.05, e=1e6, noise=NOISE, seed=6)
+    fit = fit_curve(m, radius_m=1e-3, model="closed")
+    assert not fit.converged and fit.jumps == []
+    assert all(math.isnan(p["value"]) for p in fit.parameters.values() if p["free"])
+    assert FIT_NOT_CONVERGED in [w.code for w in fit.warnings]
+
+
+def test_waviness_has_no_closed_form():
+    m = closed_form_record(Geometry(1e-3), w=0.05, e=1e6, n=30)
+    with pytest.raises(ValueError, match="surface = 'waviness'"):
+        fit_curve(m, radius_m=1e-3, amplitude_m=1e-6, wavelength_m=1e-4, surface="waviness",
+                  model="closed")  # fmt: skip

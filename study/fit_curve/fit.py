@@ -178,6 +178,11 @@ def fit_curve(
     if model not in MODELS:
         raise ValueError(f"model = {model!r}: allowed {', '.join(MODELS)}")
     geom = Geometry(radius_m, amplitude_m, wavelength_m, surface, spacing_m)
+    if surface == "waviness" and model == "closed":
+        raise ValueError(
+            "model = 'closed' with surface = 'waviness': Guduru's closed form is for concentric "
+            "ripples; use model = 'auto' or 'bem' (the 2D BEM)"
+        )
     m = data if isinstance(data, Measurement) else read_csv(data, **units)
     warnings: list = list(check(m, radius_m))
     compliance = check_compliance(compliance_m_per_n)
