@@ -114,13 +114,14 @@ def test_many_jumps_a3_ripple():
 
 def test_stage_compliance_free():
     """A soft stage (its stretch at the pull-off a fifth of the record's travel) fitted free:
-    w, E* and 1/K back to 2%; held at 0 instead, the fit misses w by far more."""
+    w, E* back to 2% (measured 0.3%, 0.5%), 1/K inside its 95% interval (+-4.8%; measured
+    +1.9%) and to 5%; held at 0 instead, the fit misses E* by far more."""
     geom = Geometry(1e-3)
     s = 2e-3  # m/N: 0.1 um at the 50 uN pull-off against ~0.5 um of travel
     m = closed_form_record(geom, w=0.05, e=1e6, n=150, noise=NOISE, seed=2, compliance=s)
     free = fit_curve(m, radius_m=1e-3, free_compliance=True)
     assert abs(_rel(free, "w", 0.05)) < 0.02 and abs(_rel(free, "E", 1e6)) < 0.02
-    assert abs(_rel(free, "compliance", s)) < 0.02
+    assert _covers(free, "compliance", s) and abs(_rel(free, "compliance", s)) < 0.05
     rigid = fit_curve(m, radius_m=1e-3, model="closed")
     assert abs(_rel(rigid, "E", 1e6)) > 0.1
 

@@ -34,6 +34,8 @@ __all__ = ["StageFit", "fit_closed_form", "predict"]
 #: to a factor ~2 against JKR's (Kesari's envelope at alpha_J ~ 1), the modulus guess follows.
 W_FACTORS = np.geomspace(0.4, 2.5, 11)
 E_FACTORS = np.geomspace(0.25, 4.0, 11)
+#: Points a side of the finer grid about the coarse grid's best point.
+FINE_POINTS = 7
 #: Rounds of branch assignment and least squares before the fit gives up on a settled assignment.
 MAX_ROUNDS = 6
 #: Largest argument of the Struve functions tabulated for the fit (xi1 C, C up to ~10).
@@ -103,15 +105,28 @@ def _cost(m, geom, v) -> float:
     return float(np.sum((f - m.f) ** 2))
 
 
-def _grid(m, geom, guess, unk: Unknowns) -> dict:
-    best, best_cost = dict(guess), _cost(m, geom, guess)
-    for fw in W_FACTORS if "w" in unk.free else (1.0,):
-        for fe in E_FACTORS if "E" in unk.free else (1.0,):
-            v = dict(guess, w=guess["w"] * fw, E=guess["E"] * fe)
+def _search(m, geom, centre, unk: Unknowns, w_factors, e_factors, best, best_cost):
+    for fw in w_factors if "w" in unk.free else (1.0,):
+        for fe in e_factors if "E" in unk.free else (1.0,):
+            v = dict(centre, w=centre["w"] * fw, E=centre["E"] * fe)
             c = _cost(m, geom, v)
             if c < best_cost:
                 best, best_cost = v, c
-    return best
+    return best, best_cost
+
+
+def _grid(m, geom, guess, unk: Unknowns) -> dict:
+    best, cost = _search(m, geom, guess, unk, W_FACTORS, E_FACTORS, dict(guess),
+                         _cost(m, geom, guess))  # fmt: skip
+    # then a finer grid about the best point: on a ripple of many jumps the least squares keeps
+    # the branches it starts from, and a start 10% off in E* puts rows a branch away
+    return _search(m, geom, dict(best), unk, _fine(W_FACTORS), _fine(E_FACTORS), best, cost)[0]
+
+
+def _fine(factors: np.ndarray) -> np.ndarray:
+    """Seven factors spanning one step of ``factors`` each side of 1."""
+    step = math.log(factors[1] / factors[0])
+    return np.exp(np.linspace(-step, step, FINE_POINTS))
 
 
 def _rounds(m, geom, unk: Unknowns, x, c_weight) -> tuple[Solution, np.ndarray, float]:
@@ -150,9 +165,19 @@ def fit_closed_form(m: Measurement, geom: Geometry, unk: Unknowns) -> StageFit:
     with tabulated_struve(STRUVE_Z_MAX):
         start = _grid(m, geom, unk.values, unk)
         unk.values = start
+        n_eval = 0
+        if "compliance" in unk.free:
+            # the grid holds the compliance at its start, and E* makes up for a soft stage; the
+            # contact's unknowns are fitted first with it held, then all together (from the
+            # grid's point at once, the least squares slid the zero until rows sat on their
+            # branches' ends: 4000 times the truth's cost, E* 6% off; seed 2 of the test)
+            held = Unknowns(dict(start), unk.free - {"compliance"}, unk.z_scale, unk.f_scale)
+            sol, _, _ = _rounds(m, geom, held, held.pack(), 0.0)
+            n_eval += sol.n_eval
+            unk.values = held.unpack(sol.x)
         x0 = unk.pack()
         sol, branch, c_max = _rounds(m, geom, unk, x0, 0.0)
-        n_eval = sol.n_eval
+        n_eval += sol.n_eval
         c_weight = 0.0
         if m.c is not None and sol.converged:
             v = unk.unpack(sol.x)
