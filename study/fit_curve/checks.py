@@ -19,7 +19,17 @@ import numpy as np
 from solver.status import FIT_LOAD_SCALE, FIT_NO_DETACHMENT, FIT_NON_MONOTONE, FIT_TOO_FEW, Flag
 from study.fit_curve.data import Measurement
 
-__all__ = ["MIN_APPROACH", "MIN_RETRACTION", "W_PLAUSIBLE", "baseline", "check", "contact_rows"]
+__all__ = [
+    "MIN_APPROACH",
+    "MIN_RETRACTION",
+    "MISFIT_LIMIT",
+    "NOISE_FLOOR",
+    "W_PLAUSIBLE",
+    "baseline",
+    "check",
+    "contact_rows",
+    "noise_level",
+]
 
 #: Fewest retraction points a fit takes: the retraction carries the pull-off and the detachment,
 #: which fix w; with fewer than this the branches it crosses are sampled by a point or two.
@@ -32,6 +42,13 @@ W_PLAUSIBLE = (1e-4, 10.0)
 #: The retraction has detached when its last loads lie within this fraction of the load range
 #: from the approach's separated baseline (1% load noise is ~0.01 of the range).
 DETACH_TOL = 0.05
+#: The closed form cannot explain a record whose rms misfit exceeds the noise by this factor
+#: (where it holds, the rms misfit of a fit is the noise: 0.95-1.04 of it measured on synthetic
+#: records, docs/fit-curve.md).
+MISFIT_LIMIT = 2.0
+#: The noise taken is at least this share of the load range (a noise-free record would
+#: otherwise send every fit with a rounding-level misfit to the BEM).
+NOISE_FLOOR = 1e-3
 #: A row is in contact once the approach's load has left the separated baseline by this share of
 #: the load range, and until the retraction's load last leaves it (between, the load may cross
 #: the baseline without the contact ending). A zero-range jump-in lands at 4/9 of JKR's
@@ -52,6 +69,32 @@ def baseline(m: Measurement) -> tuple[float, float]:
     n = max(3, m.n_approach // 10)
     head = m.f[: min(n, m.n_approach)]
     return float(np.median(head)), float(np.std(head))
+
+
+def noise_level(m: Measurement) -> float:
+    """The record's load noise (N), read without a model: the rms of the successive differences
+    of the separated rows (before the jump-in, after the detachment) over sqrt 2, at least
+    :data:`NOISE_FLOOR` of the load range.
+
+    Examples
+    --------
+    >>> from study.fit_curve.data import from_arrays
+    >>> rng = np.random.default_rng(0)
+    >>> z = np.r_[np.linspace(0, 1, 200), np.linspace(1, 0, 200)[1:]]
+    >>> f = np.where(np.abs(z - 0.7) < 0.2, 10.0, 0.0) + 0.1 * rng.standard_normal(z.size)
+    >>> bool(0.08 < noise_level(from_arrays(z, f)) < 0.12)  # the 0.1 put in
+    True
+    """
+    # the approach's rows before the record's contact: their successive differences, which a
+    # slow trend (the finite-range attraction before the jump-in) leaves alone
+    # and the retraction's after the detachment
+    on = np.nonzero(contact_rows(m))[0]
+    steps = []
+    if on.size:
+        steps = [np.diff(m.f[: on[0]]), np.diff(m.f[on[-1] + 1 :])]
+    d = np.concatenate([x for x in steps if x.size] or [np.zeros(0)])
+    spread = float(np.sqrt(np.mean(d**2) / 2.0)) if d.size >= 3 else 0.0
+    return max(spread, NOISE_FLOOR * float(np.ptp(m.f)))
 
 
 def contact_rows(m: Measurement) -> np.ndarray:

@@ -23,7 +23,7 @@ import numpy as np
 
 from solver.reference.struve_table import tabulated_struve
 from study.fit_curve.branches import FREE, Dimless, assign, model_rows
-from study.fit_curve.checks import contact_rows
+from study.fit_curve.checks import MISFIT_LIMIT, contact_rows, noise_level
 from study.fit_curve.data import Measurement
 from study.fit_curve.lsq import Solution, solve, wald_halfwidths
 from study.fit_curve.model import Geometry, Unknowns
@@ -115,12 +115,36 @@ def _search(m, geom, centre, unk: Unknowns, w_factors, e_factors, best, best_cos
     return best, best_cost
 
 
-def _grid(m, geom, guess, unk: Unknowns) -> dict:
-    best, cost = _search(m, geom, guess, unk, W_FACTORS, E_FACTORS, dict(guess),
-                         _cost(m, geom, guess))  # fmt: skip
+def _grid(m, geom, guess, unk: Unknowns) -> list[dict]:
+    """The starts, best first: the fine grid's best, the coarse grid's, the first guesses."""
+    coarse, cost = _search(m, geom, guess, unk, W_FACTORS, E_FACTORS, dict(guess),
+                           _cost(m, geom, guess))  # fmt: skip
     # then a finer grid about the best point: on a ripple of many jumps the least squares keeps
     # the branches it starts from, and a start 10% off in E* puts rows a branch away
-    return _search(m, geom, dict(best), unk, _fine(W_FACTORS), _fine(E_FACTORS), best, cost)[0]
+    fine = _search(m, geom, dict(coarse), unk, _fine(W_FACTORS), _fine(E_FACTORS), coarse, cost)[0]
+    starts = [fine]
+    for s in (coarse, guess):
+        if all(s != t for t in starts):
+            starts.append(dict(s))
+    return starts
+
+
+def _from(m, geom, unk: Unknowns, start: dict):
+    """``(solution, branch, c_max, n_eval)`` of the rounds from ``start`` (``unk.values`` is
+    set to it)."""
+    unk.values = dict(start)
+    n_eval = 0
+    if "compliance" in unk.free:
+        # the grid holds the compliance at its start, and E* makes up for a soft stage; the
+        # contact's unknowns are fitted first with it held, then all together (from the grid's
+        # point at once, the least squares slid the zero until rows sat on their branches'
+        # ends: 4000 times the truth's cost, E* 6% off; seed 2 of the test)
+        held = Unknowns(dict(start), unk.free - {"compliance"}, unk.z_scale, unk.f_scale)
+        sol, _, _ = _rounds(m, geom, held, held.pack(), 0.0)
+        n_eval += sol.n_eval
+        unk.values = held.unpack(sol.x)
+    sol, branch, c_max = _rounds(m, geom, unk, unk.pack(), 0.0)
+    return sol, branch, c_max, n_eval + sol.n_eval
 
 
 def _fine(factors: np.ndarray) -> np.ndarray:
@@ -163,21 +187,21 @@ def fit_closed_form(m: Measurement, geom: Geometry, unk: Unknowns) -> StageFit:
     """
     t0 = time.perf_counter()
     with tabulated_struve(STRUVE_Z_MAX):
-        start = _grid(m, geom, unk.values, unk)
-        unk.values = start
-        n_eval = 0
-        if "compliance" in unk.free:
-            # the grid holds the compliance at its start, and E* makes up for a soft stage; the
-            # contact's unknowns are fitted first with it held, then all together (from the
-            # grid's point at once, the least squares slid the zero until rows sat on their
-            # branches' ends: 4000 times the truth's cost, E* 6% off; seed 2 of the test)
-            held = Unknowns(dict(start), unk.free - {"compliance"}, unk.z_scale, unk.f_scale)
-            sol, _, _ = _rounds(m, geom, held, held.pack(), 0.0)
-            n_eval += sol.n_eval
-            unk.values = held.unpack(sol.x)
-        x0 = unk.pack()
-        sol, branch, c_max = _rounds(m, geom, unk, x0, 0.0)
-        n_eval += sol.n_eval
+        limit = MISFIT_LIMIT * noise_level(m)
+        best, n_eval = None, 0
+        for start in _grid(m, geom, unk.values, unk):
+            # the next start only where this one's misfit says the closed form cannot explain
+            # the record: a least squares can stop with rows held at their branches' ends (A2,
+            # seed 202 of the coverage: 13 times the noise from the fine grid's start)
+            sol, branch, c_max, n = _from(m, geom, unk, start)
+            n_eval += n
+            f, _ = predict(m, geom, unk.unpack(sol.x), branch, c_max)
+            rms = float(np.sqrt(np.mean((f - m.f) ** 2)))
+            if best is None or rms < best[0]:
+                best = (rms, sol, branch, c_max, dict(unk.values))
+            if rms <= limit:
+                break
+        _, sol, branch, c_max, unk.values = best
         c_weight = 0.0
         if m.c is not None and sol.converged:
             v = unk.unpack(sol.x)

@@ -23,7 +23,7 @@ import numpy as np
 from solver.params import RANGES, check_value
 from solver.reference import guduru_validity
 from solver.status import FIT_GUDURU_INVALID, FIT_MISFIT, FIT_NOT_CONVERGED, Flag
-from study.fit_curve.checks import check, contact_rows
+from study.fit_curve.checks import MISFIT_LIMIT, NOISE_FLOOR, check, noise_level
 from study.fit_curve.closed_form import StageFit, fit_closed_form
 from study.fit_curve.data import Measurement, read_csv
 from study.fit_curve.lsq import INTERVAL_METHOD
@@ -32,13 +32,6 @@ from study.fit_curve.start import first_guess
 
 __all__ = ["MISFIT_LIMIT", "NOISE_FLOOR", "CurveFit", "fit_curve"]
 
-#: The closed form cannot explain a record whose rms misfit exceeds the noise by this factor
-#: (where it holds, the rms misfit of a fit is the noise: 0.95-1.04 of it measured on synthetic
-#: records, docs/fit-curve.md).
-MISFIT_LIMIT = 2.0
-#: The noise taken is at least this share of the load range (a noise-free record would
-#: otherwise send every fit with a rounding-level misfit to the BEM).
-NOISE_FLOOR = 1e-3
 #: The models a fit may be asked for.
 MODELS = ("auto", "closed", "bem")
 
@@ -83,19 +76,6 @@ class CurveFit:
             "warnings": [Flag.from_any(w).to_dict() for w in self.warnings],
             "geometry": self.geometry,
         }
-
-
-def _noise(m: Measurement) -> float:
-    # the approach's rows before the record's contact: their successive differences, which a
-    # slow trend (the finite-range attraction before the jump-in) leaves alone
-    # and the retraction's after the detachment
-    on = np.nonzero(contact_rows(m))[0]
-    steps = []
-    if on.size:
-        steps = [np.diff(m.f[: on[0]]), np.diff(m.f[on[-1] + 1 :])]
-    d = np.concatenate([x for x in steps if x.size] or [np.zeros(0)])
-    spread = float(np.sqrt(np.mean(d**2) / 2.0)) if d.size >= 3 else 0.0
-    return max(spread, NOISE_FLOOR * float(np.ptp(m.f)))
 
 
 def _stage_record(s: StageFit, noise: float) -> dict:
@@ -189,7 +169,7 @@ def fit_curve(
     guess = dict(first_guess(m, geom), compliance=compliance)
     free = {"w", "E", "z0", "f0"} | ({"compliance"} if free_compliance else set())
     unk = Unknowns(guess, free=free, z_scale=float(np.ptp(m.z)), f_scale=float(np.ptp(m.f)))
-    noise = _noise(m)
+    noise = noise_level(m)
     stages, chosen, reason = [], None, ""
     closed = None
     if surface == "waviness":
