@@ -158,15 +158,29 @@ def _rounds(m, geom, unk: Unknowns, x, c_weight) -> tuple[Solution, np.ndarray, 
     contact = contact_rows(m)
     for _ in range(MAX_ROUNDS):
         v = unk.unpack(x)
-        branch, cyc, _ = assign(m, Dimless.of(geom, v), v["z0"], contact)
+        try:
+            branch, cyc, _ = assign(m, Dimless.of(geom, v), v["z0"], contact)
+        except ValueError as exc:
+            return _outside(m, x, exc, sol), np.full(m.z.size, FREE), 1.0
         c_max = 1.5 * cyc.c_max  # room for the fit to move the contact out
         sol = solve(_residual_fn(m, geom, unk, branch, c_max, c_weight), x)
         v_new = unk.unpack(sol.x)
-        new_branch, _, _ = assign(m, Dimless.of(geom, v_new), v_new["z0"], contact)
+        try:
+            new_branch, _, _ = assign(m, Dimless.of(geom, v_new), v_new["z0"], contact)
+        except ValueError as exc:
+            return _outside(m, sol.x, exc, sol), branch, c_max
         x = sol.x
         if np.array_equal(new_branch, branch):
             return sol, branch, c_max
     return sol, branch, c_max
+
+
+def _outside(m, x, exc, sol) -> Solution:
+    """The unconverged solution of a fit whose ripple left the closed form's ranges."""
+    n = m.z.size
+    jac = sol.jac if sol is not None else np.zeros((n, len(x)))
+    return Solution(np.asarray(x), np.full(n, np.inf), jac, False,
+                    f"the fit left the closed form's range: {exc}", 0)  # fmt: skip
 
 
 def fit_closed_form(m: Measurement, geom: Geometry, unk: Unknowns) -> StageFit:
@@ -196,7 +210,7 @@ def fit_closed_form(m: Measurement, geom: Geometry, unk: Unknowns) -> StageFit:
             sol, branch, c_max, n = _from(m, geom, unk, start)
             n_eval += n
             f, _ = predict(m, geom, unk.unpack(sol.x), branch, c_max)
-            rms = float(np.sqrt(np.mean((f - m.f) ** 2)))
+            rms = float(np.sqrt(np.mean((f - m.f) ** 2))) if sol.converged else math.inf
             if best is None or rms < best[0]:
                 best = (rms, sol, branch, c_max, dict(unk.values))
             if rms <= limit:
@@ -216,7 +230,10 @@ def fit_closed_form(m: Measurement, geom: Geometry, unk: Unknowns) -> StageFit:
         half = wald_halfwidths(sol)
         f, _ = predict(m, geom, values, branch, c_max)
         d = Dimless.of(geom, values)
-        cyc = d.cycle(float(np.max(d.level(m.z, values["z0"]))))
+        try:
+            cyc = d.cycle(float(np.max(d.level(m.z, values["z0"]))))
+        except ValueError:
+            cyc = None  # an unconverged fit outside the closed form's ranges: no cycle to draw
     intervals = {n: unk.interval(n, xi, h) for n, xi, h in zip(unk.names, sol.x, half, strict=True)}
     jumps = [
         {
@@ -225,7 +242,7 @@ def fit_closed_form(m: Measurement, geom: Geometry, unk: Unknowns) -> StageFit:
             "load_before_n": j.force_before * d.force_unit + values["f0"],
             "load_after_n": j.force_after * d.force_unit + values["f0"],
         }
-        for j in cyc.jumps
+        for j in (cyc.jumps if cyc is not None else [])
     ]
     return StageFit(
         model="jkr" if geom.smooth else "guduru",
@@ -252,7 +269,9 @@ def fit_closed_form(m: Measurement, geom: Geometry, unk: Unknowns) -> StageFit:
                     values["z0"] + path.delta * d.delta_unit,
                     path.force * d.force_unit + values["f0"],
                 )
-                for k, path in (("approach", cyc.approach), ("retraction", cyc.retraction))
+                for k, path in (
+                    (("approach", cyc.approach), ("retraction", cyc.retraction)) if cyc else ()
+                )
             },
         },
     )
