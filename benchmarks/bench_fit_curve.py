@@ -3,7 +3,7 @@
 
 Run: ``python benchmarks/bench_fit_curve.py [--no-bem] [--coverage]`` (~2 min with the BEM case;
 ``--coverage`` adds ~1 min: how often the 95% intervals cover the truth over 20 noisy JKR records
-and 10 of A2's ripple).
+and 10 of A2's ripple; ``--fine`` ~1 min: Guduru fits of ripples with 6, 13 and 27 jumps).
 
 Cases (synthetic records in SI, 150 rows each way, 1% load noise, study.fit_curve.synthetic):
 
@@ -101,10 +101,26 @@ def coverage() -> None:
         )
 
 
+def fine_ripples() -> None:
+    """Guduru fits of ripples with many jumps (A3's, (50, 0.05), (100, 0.02)), model = closed."""
+    for xi1, xi2 in ((27.558, 0.0245), (50.0, 0.05), (100.0, 0.02)):
+        geom = ripple_geometry(xi1, xi2, 1e-3, 0.05, 1e6)
+        m = closed_form_record(geom, w=0.05, e=1e6, z0=1e-6, n=150, noise=0.01, seed=0)
+        kw = dict(radius_m=1e-3, amplitude_m=geom.amplitude_m, wavelength_m=geom.wavelength_m)
+        fit, t = _timed(lambda: fit_curve(m, model="closed", **kw))  # noqa: B023 (called at once)
+        n = analytic_cycle(xi1, xi2, 1.0).n_jumps
+        print(
+            f"fine ({xi1:g}, {xi2:g}): {t:.1f} s, dw {100 * (fit.value('w') / 0.05 - 1):.2f}%, "
+            f"dE* {100 * (fit.value('E') / 1e6 - 1):.2f}%, jumps {len(fit.jumps)} of {n}, misfit "
+            f"{fit.misfit['misfit_over_noise']:.2f} x the noise"
+        )
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--no-bem", action="store_true", help="skip the BEM case (a4)")
     ap.add_argument("--coverage", action="store_true", help="also the intervals' coverage")
+    ap.add_argument("--fine", action="store_true", help="also ripples of many jumps")
     args = ap.parse_args()
     print(machine())
     run_point({"xi1": 0.0, "xi2": 0.0, "mu": 1.0})  # the kernels' compilation, not timed
@@ -125,6 +141,8 @@ def main() -> int:
         )
     if args.coverage:
         coverage()
+    if args.fine:
+        fine_ripples()
     return 0
 
 
