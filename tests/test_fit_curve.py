@@ -182,7 +182,7 @@ def test_intervals_cover_in_most_replicates():
 def test_a4_like_scene_goes_to_the_bem():
     """A4's scene (partial contact: (12) and (13) fail) made by the BEM at mu = 1.6: the closed
     form's misfit is far above the noise, the fit says so and fits through the BEM (measured:
-    w -1.0%, E* -0.2%, 22 BEM runs, ~2 min)."""
+    w -1.0%, E* -0.2%, 22 BEM runs; 4-6 min, most of it the closed form's three starts)."""
     s = seed_case("A4")
     eps = spacing_for(s.mu)
     geom = ripple_geometry(s.xi1, s.xi2, R, W, E, spacing_m=eps)
