@@ -112,6 +112,8 @@ def test_many_jumps_a3_ripple():
     assert abs(_rel(fit, "w", 0.05)) < 0.01 and abs(_rel(fit, "E", 1e6)) < 0.01
 
 
+# slow (issue 31, the default suite's time: 3 s); the default suite keeps the rigid stage's fits
+@pytest.mark.slow
 def test_stage_compliance_free():
     """A soft stage (its stretch at the pull-off a fifth of the record's travel) fitted free:
     w, E* back to 2% (measured 0.3%, 0.5%), 1/K inside its 95% interval (+-4.8%; measured

@@ -34,6 +34,8 @@ def test_readme_run_figures():
     assert analytic_cycle(scene.xi1, scene.xi2).pull_off_force == pytest.approx(0.5706, abs=5e-5)
 
 
+# slow (issue 31, the default suite's time: 3.5 s, a closed-form fit of the example file)
+@pytest.mark.slow
 def test_readme_fit_curve_example():
     # README ("Fitting a measured curve"): the shipped example file, fitted by the command the
     # README prints, gives its quoted numbers (to half a unit of their last digit) and the

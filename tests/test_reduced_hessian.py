@@ -198,6 +198,9 @@ def test_active_set_preconditioner_inverts_its_hessian(rippled):
     assert n_tested > 20
 
 
+# slow (issue 31, the default suite's time: two cycles, 8 s); the default suite keeps the active
+# set's certificate and preconditioner checks above
+@pytest.mark.slow
 def test_active_set_factor_runs_the_same_cycle():
     """The dispatch: a cycle with every factor of the active set's kind (``N_ACTIVE = 0``) and
     with the prefix kind's gives the same pull-off and loop (Newton's steps are exact up to the
