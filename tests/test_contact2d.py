@@ -126,6 +126,9 @@ def test_the_2d_run_keeps_fields_and_draws_them(trough_run, tmp_path):
     assert (tmp_path / "run2d.png").stat().st_size > 0
 
 
+# slow (issue 31, the default suite's time on 2 cores: 2.6 s); the default suite keeps the 2D
+# run's fields and their figure (test_the_2d_run_keeps_fields_and_draws_them)
+@pytest.mark.slow
 def test_ripple_run_prints_the_contact_and_plots_the_fields(tmp_path, capsys):
     from study.cli import main
 

@@ -77,7 +77,10 @@ def _a2_record(seed, n=150):
     return geom, m
 
 
-@pytest.mark.parametrize("seed", [0, pytest.param(1, marks=pytest.mark.slow)])
+# slow (issue 31, the default suite's time: 3.2 s a seed); the default suite fits the A2 example
+# file with its jumps in tests/test_figures.py::test_fit_curve_figure_legend_and_panels
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [0, 1])
 def test_a2_ripple_whole_cycle(seed):
     geom, m = _a2_record(seed)
     fit = fit_curve(m, radius_m=1e-3, amplitude_m=geom.amplitude_m, wavelength_m=geom.wavelength_m)

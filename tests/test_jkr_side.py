@@ -256,6 +256,9 @@ def test_every_recorded_state_on_the_moving_mesh_is_a_stable_minimum(recorded_mi
     assert min(seen) > 0.0
 
 
+# slow (issue 31, the default suite's time on 2 cores: 2.5 s); the default suite keeps the JKR
+# side's monotone trend and mesh checks
+@pytest.mark.slow
 def test_jumps_release_the_energy_the_loop_dissipates():
     # Under displacement control the loop area is the energy the jumps released (each jump's drop
     # below its branch's continuation).  Two independent numbers: the trapezoid loop integral of

@@ -4,9 +4,10 @@ executed with nbclient) and as plain scripts (``python notebooks/NN_*.py``).
 Each runs on small settings (``RIPPLE_SMALL=1``) with ``MPLBACKEND=Agg``; figures go to a
 temporary ``RIPPLE_OUT``.  Measured on 2 shared cores, in a kernel: 01 ~10 s, 02 ~30-40 s (an
 80-point Dask sweep), 03 ~115 s; as scripts: 01 ~5 s, 02 ~18 s, 03 ~115 s.  Those above ~60 s are
-marked ``slow`` (CI runs the slow marker too), and so is 01's script run: the default suite
-keeps one run of a notebook, 01 in a kernel.  The kernel tests need the ``notebooks`` extra
-(skipped without jupytext/nbclient); the script tests need only IPython.
+marked ``slow`` (CI runs the slow marker too), and for the default suite's time (issue 31) so are
+01's runs: the default suite tests the notebooks' pieces (the seed cases, the figures).  The
+kernel tests need the ``notebooks`` extra (skipped without jupytext/nbclient); the script tests
+need only IPython.
 """
 
 from __future__ import annotations
@@ -97,8 +98,7 @@ def _written(out: Path) -> set[str]:
 @pytest.mark.parametrize(
     "name",
     [
-        # slow (issue 31, the default suite's time: 7 s on 2 cores): the default suite runs 01 in a
-        # kernel (test_01_seed_cases), the slow marker as a script too
+        # slow (issue 31, the default suite's time: 7 s on 2 cores)
         pytest.param("01_seed_cases.py", marks=pytest.mark.slow),
         # 02 sweeps on a local Dask cluster: as a script this used to fail ("Nanny failed to start");
         # slow (issue 31: 105 s of the default suite's ~12 min on a loaded 2-core box)
@@ -122,13 +122,15 @@ def _pngs(out: Path) -> list[Path]:
     return sorted(p for p in out.glob("*.png") if p.stat().st_size > 5_000)
 
 
+# slow (issue 31, the default suite's time on 2 cores: 7 s); CI runs every notebook under -m slow,
+# the default suite their pieces (the seed cases, the figures' tests)
+@pytest.mark.slow
 def test_01_seed_cases(tmp_path):
     run_notebook("01_seed_cases.py", tmp_path)
     assert {p.name for p in _pngs(tmp_path)} == {"seed_a.png", "seed_b.png", "seed_c.png"}
 
 
-# slow (issue 31: 89 s on a loaded 2-core box); test_01_seed_cases keeps a kernel run in the
-# default suite
+# slow (issue 31: 89 s on a loaded 2-core box)
 @pytest.mark.slow
 def test_02_phase_diagram(tmp_path):
     run_notebook("02_phase_diagram.py", tmp_path)

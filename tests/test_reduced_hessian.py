@@ -171,6 +171,9 @@ def test_newton_refuses_a_saddle(rippled):
 # --- the active-set factor (large meshes: reduced_hessian.N_ACTIVE) -----------------------------
 
 
+# slow (issue 31, the default suite's time on 2 cores: 4.3 s); the default suite keeps the active
+# set's certificate, which the preconditioner shares its factor with
+@pytest.mark.slow
 def test_active_set_preconditioner_inverts_its_hessian(rippled):
     # The factor is Woodbury's inverse of M_A = I + L^T W_A L (W on the annuli it keeps, scaled
     # by 1 / (1 - shift)); its products with L are in single precision, so the solve's relative

@@ -438,6 +438,9 @@ def _params(kernel):
     return [P(h.name, getattr(kernel, h.name)) for h in kernel.hyperparameters]
 
 
+# slow (issue 31, the default suite's time on 2 cores: 3.3 s); the default suite keeps the
+# prior fits with their report
+@pytest.mark.slow
 def test_a_prior_fit_without_the_report_still_calibrates():
     """cv_folds = 0 (refine's intermediate refits) skips the report, not the calibration: the
     spread is scaled by the factors of a DEFAULT_FOLDS-fold CV, the mean is what it would be."""
