@@ -92,6 +92,8 @@ def test_pin_and_restore_this_process():
     assert all(after[t] == before[t] for t in before if t in after)
 
 
+# slow (issue 31, the default suite's time on 2 cores: 2.4 s; CI runs -m slow too)
+@pytest.mark.slow
 @cluster
 @linux_2cpu
 @pytest.mark.timeout(120)

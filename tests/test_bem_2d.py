@@ -167,6 +167,8 @@ def test_bound_is_sufficient():
             assert np.linalg.eigvalsh(stiff + np.diag(w))[0] > 0
 
 
+# slow (issue 31, the default suite's time on 2 cores: 2.3 s; CI runs -m slow too)
+@pytest.mark.slow
 def test_newton_refuses_a_saddle_that_energy_descent_leaves():
     # Smooth sphere mu = 1 on a coarse grid, between jump-in and jump-out: Newton from the
     # midpoint of the two stable states fails (the CG/Lanczos checks), descent ends on a minimum.

@@ -65,6 +65,8 @@ def external_cluster(tmp_path_factory):
         procs.stop_all()
 
 
+# slow (issue 31, the default suite's time on 2 cores: 4.5 s with its cluster; CI runs -m slow too)
+@pytest.mark.slow
 def test_sweep_on_an_external_cluster(external_cluster, tmp_path):
     from distributed import Client
 

@@ -78,8 +78,7 @@ def tls_cluster(tmp_path_factory):
         procs.stop_all()
 
 
-# slow (issue 31, the default suite's time): a TLS cluster started and swept, 22 s on 2 cores;
-# the default suite keeps test_tls_settings_from_dasks_configuration
+# slow (issue 31, the default suite's time): a TLS cluster started and swept, 22 s on 2 cores
 @pytest.mark.slow
 @pytest.mark.timeout(300)
 def test_tls_cluster_runs_a_sweep_for_its_client_and_refuses_others(tls_cluster, tmp_path):
@@ -125,6 +124,8 @@ def test_tls_cluster_runs_a_sweep_for_its_client_and_refuses_others(tls_cluster,
     assert reply == b"" or isinstance(reply, OSError), reply
 
 
+# slow (issue 31, the default suite's time on 2 cores: 4.7 s with its TLS cluster; CI runs -m slow too)
+@pytest.mark.slow
 @pytest.mark.timeout(300)
 def test_tls_settings_from_dasks_configuration(tls_cluster, tmp_path):
     """The same sweep with the client's TLS files in a Dask config file instead of flags."""

@@ -264,6 +264,8 @@ def test_a_local_cluster_keeps_its_nanny_while_a_lost_worker_restarts():
         assert dask.config.get(key) == (kept if still_open else "0.2s")
 
 
+# slow (issue 31, the default suite's time on 2 cores: 3.8 s; CI runs -m slow too)
+@pytest.mark.slow
 @pytest.mark.timeout(120)
 def test_a_sweep_whose_cluster_has_no_worker_stops_as_no_progress_and_resumes(
     tmp_path, dask_client, monkeypatch, capsys

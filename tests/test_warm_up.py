@@ -51,6 +51,8 @@ def test_warm_up_runs_once_per_process():
     assert res["first"] > 0.0 and res["second"] == 0.0
 
 
+# slow (issue 31, the default suite's time on 2 cores: 4.1 s, two processes; CI runs -m slow too)
+@pytest.mark.slow
 def test_a_process_waits_while_another_holds_the_compile_lock():
     # this process plays the compiling worker: the child must not finish its warm-up before we
     # let go (it then loads the cache, warm here)
