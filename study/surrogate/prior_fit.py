@@ -134,10 +134,13 @@ def build_prior(
     # the Struve table's reach: z = xi1 C up to xi1_max times a generous bound of the cycle's
     # largest contact (c_max may grow 1.5x twice)
     z_max = max(float(np.max(np.abs(xi1))) * 2.25 * (1.5 * math.sqrt(delta_max + 1.0) + 4.0), 1.0)
-    # rows in pieces, on the machine's cores when the table is large (study.surrogate.parallel)
-    chunks = np.array_split(np.arange(u1.size), min(u1.size, 4 * max(1, fit_jobs())))
+    # rows in pieces, on the machine's cores when the table is large (study.surrogate.parallel):
+    # two per process (each piece builds its Struve table, ~0.16 s), one piece in this process
+    pooled = u1.size * u2.size >= PARALLEL_MIN_NODES
+    n_pieces = min(u1.size, 2 * fit_jobs()) if pooled else 1
+    chunks = np.array_split(np.arange(u1.size), n_pieces)
     pieces = [(xi1[c], xi2, zero2, u2, delta_max, fs_ref, z_max) for c in chunks if c.size]
-    done = run_pieces(_rows, pieces, pooled=u1.size * u2.size >= PARALLEL_MIN_NODES)
+    done = run_pieces(_rows, pieces, pooled=pooled)
     s_tab = np.concatenate([d[0] for d in done], axis=0)
     valid = np.concatenate([d[1] for d in done], axis=0)
     return {
