@@ -160,10 +160,17 @@ def solve(points: np.ndarray, smooth_mu: np.ndarray, workers: int = 1) -> dict:
             [r["pull_off_force"] if r["status"] == "done" else np.nan for r in sm]
         ),
         "time_s": np.array([float(r.get("wall_time_s", np.nan)) for r in pts]),
+        # the contact fraction at delta_max (nan where the run failed): which branch it is on
+        "cf_max": np.array(
+            [
+                r["curves"]["approach"]["contact_fraction"][-1] if g else np.nan
+                for r, g in zip(pts, ok, strict=True)
+            ]
+        ),
     }
 
 
-_KEYS = ("X", "fc", "wd", "ok", "smooth_mu", "smooth_fc", "time_s")
+_KEYS = ("X", "fc", "wd", "ok", "smooth_mu", "smooth_fc", "time_s", "cf_max")
 
 
 def data(cache: Path, n_test: int, box: str = "seed", workers: int = 1) -> dict[str, dict]:
@@ -210,7 +217,7 @@ def refine_data(
     g = d["grid"]
     pick = [np.unique(g["X"][:, j])[b["subgrid"][n]] for j, n in enumerate(("xi1", "xi2", "mu"))]
     rows = np.all([np.isin(g["X"][:, j], pick[j]) for j in range(3)], axis=0)
-    cur = {k: g[k][rows] for k in ("X", "fc", "wd", "ok", "time_s") if k in g}
+    cur = {k: g[k][rows] for k in ("X", "fc", "wd", "ok", "time_s", "cf_max") if k in g}
     cur["smooth_mu"], cur["smooth_fc"] = g["smooth_mu"], g["smooth_fc"]
     n0 = len(cur["X"])
     while len(cur["X"]) < n_runs:
@@ -222,7 +229,7 @@ def refine_data(
         q = min(batch, n_runs - len(cur["X"]))
         new = select_batch(model, q, bounds=b["bounds"], seed=0, start_index=len(cur["X"]) - n0)
         r = solve(new, new[:, 2], workers)
-        for k in ("X", "fc", "wd", "ok", "time_s"):
+        for k in ("X", "fc", "wd", "ok", "time_s", "cf_max"):
             if k in cur:
                 cur[k] = np.concatenate([cur[k], r[k]])
         cur["smooth_mu"] = np.concatenate([cur["smooth_mu"], r["smooth_mu"]])

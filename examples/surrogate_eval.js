@@ -71,7 +71,10 @@ function priorMean(model, name, u) {  // the physics prior's p (the page's "Prio
   let v2 = u[1];
   if (P.attenuation) {
     const a = P.attenuation.coefficients, L1 = Math.log(raw(0)), Lm = Math.log(raw(2)), s2 = model.inputs[1];
-    const g = Math.exp(-Math.exp(a[0] + a[1] * L1 + a[2] * Lm + a[3] * L1 * Lm));
+    let g = Math.exp(-Math.exp(a[0] + a[1] * L1 + a[2] * Lm + a[3] * L1 * Lm));
+    const x2 = Math.abs(raw(1));  // version 6: the flattening factor, 1 where xi2 = 0
+    if (P.attenuation.kind === "amplitude-loglog-flattening" && x2 > 0)
+      g *= Math.exp(-Math.exp(a[4] + a[5] * Math.log(raw(0) * x2 / raw(2))));
     v2 = (g * raw(1) - s2.lo) / s2.scale;
   }
   const loc = (n, x) => {

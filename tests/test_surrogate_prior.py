@@ -18,8 +18,15 @@ from conftest import TOY_BOUNDS, query_points, toy, toy_points, toy_smooth
 from study.surrogate import eval as ev
 from study.surrogate import fit_arrays, format_report, load
 from study.surrogate.inputs import InputSpec
-from study.surrogate.prior import ATTENUATION_KIND, attenuation, bilinear, feature, prior_mean
-from study.surrogate.prior_fit import build_prior, fit_attenuation, fit_residual_gp
+from study.surrogate.prior import (
+    ATTENUATION_KIND,
+    ATTENUATION_SIZES,
+    attenuation,
+    bilinear,
+    feature,
+    prior_mean,
+)
+from study.surrogate.prior_fit import ALL_NODES_KEY, build_prior, fit_attenuation, fit_residual_gp
 
 DATA = Path(__file__).parent / "data"
 NODES = (7, 5)
@@ -197,7 +204,10 @@ def test_model_file_is_version_4_and_round_trips(prior_model, tmp_path):
     obj = json.loads(path.read_text())
     assert obj["schema"]["version"] >= 4  # (version 4: the optional delta_max input)
     assert set(obj["prior"]["tables"]) == {"s_guduru"}
-    assert obj["prior"]["attenuation"]["kind"] == ATTENUATION_KIND
+    # either form: the AIC chooses (prior_fit.prior_shape); the toy's box has invalid nodes
+    assert obj["prior"]["attenuation"]["kind"] in ATTENUATION_SIZES
+    assert obj["prior"]["invalid_nodes"] in ("zero", "kept")
+    assert ALL_NODES_KEY not in obj["prior"]  # the all-node table is never written
     assert (
         "prior" in obj["targets"]["s"] and "prior" not in obj["targets"]["asinh_dissipated_energy"]
     )
@@ -346,7 +356,7 @@ def test_refinement_straddles_the_whole_mean_of_a_prior_model(prior_model, monke
 
 
 def test_each_fold_fits_the_attenuation_to_the_data_s(monkeypatch):
-    """The k-fold CV refits the attenuation per fold on that fold's own s = ln(F_c / F_c,smooth)
+    """The k-fold CV refits the attenuation (and the table's choice) per fold on that fold's own s = ln(F_c / F_c,smooth)
     (not on the GP's residual, which the fit's targets become): every call gets exactly the s
     of its rows (bit for bit: the same arithmetic)."""
     import study.surrogate.prior_fit as pf
@@ -356,13 +366,13 @@ def test_each_fold_fits_the_attenuation_to_the_data_s(monkeypatch):
     mus = np.geomspace(0.3, 10.0, 12)
     smooth = {"mu": mus, "pull_off_force": toy_smooth(mus)}
     seen = []
-    real = pf.fit_attenuation
+    real = pf.prior_shape  # (table and attenuation: fit_attenuation inside)
 
     def spy(prior, inputs, U, s):
         seen.append((np.array(U), np.array(s)))
         return real(prior, inputs, U, s)
 
-    monkeypatch.setattr(pf, "fit_attenuation", spy)
+    monkeypatch.setattr(pf, "prior_shape", spy)
     m = fit_arrays(X, fc, wd, smooth, prior="guduru", prior_nodes=(5, 5), n_restarts=0,
                    cv_folds=3, compare_plain=False)  # fmt: skip
     assert len(seen) == 1 + 3  # the model's own fit, then one per fold

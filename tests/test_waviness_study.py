@@ -164,7 +164,7 @@ def test_the_model_file_names_its_surface_and_refuses_another(tmp_path, capsys):
     assert "plain GP: the surface is waviness" in m.fit_options["prior_choice"]
     path = m.save(tmp_path / "w.json")
     obj = json.loads(path.read_text())
-    assert obj["schema"]["version"] == 5 and obj["surface"]["kind"] == "waviness"
+    assert obj["schema"]["version"] >= 5 and obj["surface"]["kind"] == "waviness"
     assert load(path).surface == m.surface
     check_query(ev.load(path), "waviness")  # the model's own surface is answered
     argv = ["query", "--surrogate", str(path), "--xi1", "5", "--xi2", "0.1", "--mu", "1.2"]

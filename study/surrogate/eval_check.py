@@ -1,4 +1,4 @@
-"""A surrogate model file, read and checked: what a reader of format versions 1 to 5 must refuse.
+"""A surrogate model file, read and checked: what a reader of format versions 1 to 6 must refuse.
 
 Part of the reference evaluator (:mod:`study.surrogate.eval`, which re-exports these names; the
 executable half of ``docs/surrogate-format.md``): the schema's name and versions, the one-line
@@ -37,7 +37,8 @@ SCHEMA_NAME = "ripple-adhesion-surrogate"
 #: Version 3 adds the physics prior: ``latent mean = GP mean + prior.prior_mean`` (docs, "Prior").
 #: Version 4 allows a fourth input, ``delta_max`` (docs, "Inputs"), and a file without the W_d GP
 #: (a study under load control, W_d null).  Version 5 names the surface (docs, "Surface").
-READABLE_VERSIONS = (1, 2, 3, 4, 5)
+#: Version 6 adds the prior's flattening attenuation (docs, "Prior", step 0).
+READABLE_VERSIONS = (1, 2, 3, 4, 5, 6)
 #: Version 2 added the ``LinearFactor`` kernel class and ``normalize_y = "scale"`` (the regime GP's
 #: smooth-sphere limit); version 1 files are a subset of version 2 and are still read.  Version 3
 #: added the physics prior (``prior`` and ``targets.<name>.prior``, :mod:`study.surrogate.prior`);
@@ -47,7 +48,11 @@ READABLE_VERSIONS = (1, 2, 3, 4, 5)
 #: Version 5 adds ``surface`` (concentric or straight ripples and the sphere's offset): a
 #: version-4 reader would answer a query about concentric ripples with a model of straight ones;
 #: a file without it (versions 1 to 4) describes concentric ripples under a centred sphere.
-SCHEMA_VERSION = 5
+#: Version 6 adds the attenuation kind ``amplitude-loglog-flattening`` (six coefficients: the
+#: contact that does not form on a strong ripple at low mu, :mod:`study.surrogate.prior`) and
+#: a table that may keep Guduru's s at the nodes where his solution is not valid
+#: (``prior.invalid_nodes``, which changes no formula); a version-5 reader refuses the kind.
+SCHEMA_VERSION = 6
 
 
 def _where(cond: bool, msg: str) -> None:
@@ -56,7 +61,7 @@ def _where(cond: bool, msg: str) -> None:
 
 
 def check(model: dict) -> dict:
-    """Refuse a model dict a reader of versions 1 to 5 must not evaluate; return it factored.
+    """Refuse a model dict a reader of versions 1 to 6 must not evaluate; return it factored.
 
     Checks the schema name and version, the three inputs (four from version 4), the shapes, the transform kinds, the
     kernel classes, and (as :func:`study.surrogate.load` does) that the stored ``alpha_``,
@@ -71,7 +76,7 @@ def check(model: dict) -> dict:
     --------
     >>> check({"schema": {"name": "ripple-adhesion-surrogate", "version": 9}})
     Traceback (most recent call last):
-    ValueError: schema version 9 is not supported (this code reads versions 1, 2, 3, 4, 5); refit the model or use a matching ripple-adhesion
+    ValueError: schema version 9 is not supported (this code reads versions 1, 2, 3, 4, 5, 6); refit the model or use a matching ripple-adhesion
     """
     _where(isinstance(model, dict), "not a surrogate model (top level is not an object)")
     schema = model.get("schema")

@@ -269,9 +269,10 @@ def fit_arrays(
             raise ValueError(f"prior = {prior!r} unknown; use 'guduru' or None")
         from study.surrogate.prior import basis
         from study.surrogate.prior_fit import (
+            ALL_NODES_KEY,
             DEFAULT_NODES,
             build_prior,
-            fit_attenuation,
+            prior_shape,
             target_prior_specs,
         )
 
@@ -281,10 +282,12 @@ def fit_arrays(
         s_data = Y["s"].copy()  # Y["s"] becomes the GP's residual below; the folds need s itself
 
         def prior_bases(rows: np.ndarray) -> tuple[dict, dict]:
-            """The prior block with the attenuation fitted to ``rows``, and the bases at all U."""
-            block = dict(table)
+            """The prior block with its table and attenuation chosen on ``rows``
+            (:func:`~study.surrogate.prior_fit.prior_shape`), and the bases at all U."""
             if specs[1].transform == "linear":  # the attenuation scales xi2 itself
-                block["attenuation"] = fit_attenuation(table, inputs_json, U[rows], s_data[rows])
+                block = prior_shape(table, inputs_json, U[rows], s_data[rows])
+            else:
+                block = {k: v for k, v in table.items() if k != ALL_NODES_KEY}
             view = {
                 "inputs": inputs_json,
                 "smooth_table": smooth.to_json(),

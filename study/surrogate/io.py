@@ -9,7 +9,8 @@ Format versions: version 2 added the ``LinearFactor`` kernel class and ``normali
 read (``tests/data/surrogate_v1.json`` was written by the version-1 code).  Version 3 added the
 physics prior (:mod:`study.surrogate.prior`: Guduru's cycle tabulated, the prior's coefficients);
 version 4 allowed a fourth input, ``delta_max``; version 5 names the surface the model describes
-(:mod:`study.surrogate.surface`); this code writes version 5 and reads 1 to 5.
+(:mod:`study.surrogate.surface`); version 6 the prior's flattening factor; this code writes
+version 6 and reads 1 to 6.
 Loading rebuilds each GP at its stored hyperparameters (``optimizer=None``) from the stored training data and checks
 that the stored weights reproduce the refit's mean.
 """

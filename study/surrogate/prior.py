@@ -13,6 +13,8 @@ The rule (``docs/surrogate-format.md``, "Prior", is the normative text)
 0. Version 4's ``prior.attenuation``: the table is read at the amplitude ``g xi2``, ``g =
    exp(-exp(a0 + a1 ln xi1 + a2 ln mu + a3 ln xi1 ln mu))`` (xi1, mu, xi2 from ``u`` by the
    inverse input maps), i.e. at ``u2 -> (g xi2 - lo) / scale``; without it at ``u2`` itself.
+   Version 6's kind ``amplitude-loglog-flattening`` has six coefficients: ``g`` as above times
+   ``exp(-exp(a4 + a5 ln(xi1 |xi2| / mu)))`` (the factor 1 at ``xi2 = 0``).
 1. ``v = table(u1, u2)``: bilinear interpolation on the nodes ``prior.u1`` x ``prior.u2``
    (unit-cube coordinates of xi1 and xi2, increasing), clamped to the end nodes outside them:
    the interval ``i`` with ``u1[i] <= u1 < u1[i+1]`` (the last interval at the upper end), ``t =
@@ -31,6 +33,16 @@ Guduru's at the smaller amplitude ``g xi2`` (g from 0.93 at xi1 = 2, mu = 2 to ~
 mu = 0.8, nearly independent of xi2), which a factor on s could not express (the regime's sign
 changes with the amplitude); the coefficients (fitted by generalised least squares) carry what
 is left, linear in the unit-cube mu, and the GP the rest.
+
+The second factor (version 6) is the contact that does not form.  On the DMT side of a strong
+ripple the Lennard-Jones strength ``sigma_0 = 16 w / (9 sqrt 3 eps)`` cannot hold the surface in
+the troughs against the pressure that flattens the ripple, ``p* = E* k A / 2``: the contact stays
+on the crests and the ripple's gain in F_c is lost (the BEM's s near 0, below Guduru's 1.3 at
+(28.5, 0.4, mu = 2)).  In Guduru units ``sigma_0 / p* = 2.52 mu / (xi1 |xi2|)``
+(docs/surrogate.md derives the constant), so the factor is a function of ``q = mu / (xi1
+|xi2|)``: ``exp(-(q_c / q)^p)`` with ``p = a5`` and ``q_c = exp(a4 / a5)``, near 1 for ``q >>
+q_c`` and near 0 below.  Both are fitted; on the ``jkr`` box's designs the edge lies at
+``sigma_0 / p*`` of about 1 (benchmarks/bench_prior.py).
 Where Guduru's solution is invalid (partial contact) the weight 0 at the nodes makes the prior
 fade to nothing over one table cell, so the GP alone models those scenes rather than trusting a
 wrong prior.  The xi2 nodes include xi2 = 0 where it lies in the box, so ``s_guduru`` (0 for a
@@ -46,7 +58,9 @@ import numpy as np
 from study import smooth_reference
 
 __all__ = [
+    "ATTENUATION_FLAT_KIND",
     "ATTENUATION_KIND",
+    "ATTENUATION_SIZES",
     "FEATURES",
     "OFFSETS",
     "PRIOR_KIND",
@@ -57,6 +71,7 @@ __all__ = [
     "check",
     "feature",
     "finite_array",
+    "flattening",
     "offset",
     "prior_mean",
     "unit_to_raw",
@@ -70,6 +85,10 @@ OFFSETS = ("none", "log_pull_off_smooth")
 #: ``prior.attenuation.kind`` (version 4): Guduru's table read at the attenuated amplitude
 #: ``g xi2``, ``g = exp(-exp(a . [1, ln xi1, ln mu, ln xi1 ln mu]))`` in (0, 1).
 ATTENUATION_KIND = "amplitude-loglog"
+#: the same times the flattening factor ``exp(-exp(a4 + a5 ln(xi1 |xi2| / mu)))`` (version 6)
+ATTENUATION_FLAT_KIND = "amplitude-loglog-flattening"
+#: coefficients per attenuation kind
+ATTENUATION_SIZES = {ATTENUATION_KIND: 4, ATTENUATION_FLAT_KIND: 6}
 
 
 def _locate(nodes: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -149,7 +168,33 @@ def attenuation(prior: Mapping, inputs: Sequence[Mapping], u: np.ndarray) -> np.
     if not att:
         return np.ones(len(u))
     a = np.asarray(att["coefficients"], dtype=float)
-    return np.exp(-np.exp(attenuation_terms(inputs, u) @ a))
+    with np.errstate(over="ignore"):  # exp(-exp(large)) is 0, as it should be
+        g = np.exp(-np.exp(attenuation_terms(inputs, u) @ a[:4]))
+    if att.get("kind") == ATTENUATION_FLAT_KIND:
+        g = g * flattening(a[4], a[5], inputs, u)
+    return g
+
+
+def flattening(a4: float, a5: float, inputs: Sequence[Mapping], u: np.ndarray) -> np.ndarray:
+    """The flattening factor ``exp(-exp(a4 + a5 ln(xi1 |xi2| / mu)))`` at ``u``; 1 at xi2 = 0.
+
+    Examples
+    --------
+    With ``a4 = -a5 ln 2`` the edge is ``q_c = 1 / 2``: the factor is ``exp(-1)`` where ``q = mu /
+    (xi1 |xi2|) = 1 / 2``:
+
+    >>> spec = {"lo": 0.0, "scale": 1.0, "transform": "linear"}
+    >>> u = np.array([[1.0, 0.5, 0.25], [1.0, 0.0, 0.25]])  # xi1 = 1, xi2 = 0.5 and 0, mu = 0.25
+    >>> np.round(flattening(-2.0 * np.log(2.0), 2.0, [spec] * 3, u), 4).tolist()
+    [0.3679, 1.0]
+    """
+    x2 = np.abs(unit_to_raw(inputs, u, 1))
+    x1, mu = unit_to_raw(inputs, u, 0), unit_to_raw(inputs, u, 2)
+    out = np.ones(len(u))
+    on = x2 > 0.0  # no ripple: nothing to flatten (and ln 0 avoided)
+    with np.errstate(over="ignore"):  # far below the edge the factor is 0, as it should be
+        out[on] = np.exp(-np.exp(a4 + a5 * np.log(x1[on] * x2[on] / mu[on])))
+    return out
 
 
 def feature(
@@ -276,12 +321,16 @@ def check(model: Mapping) -> None:
     if att is not None:
         if version < 4:
             raise ValueError("prior.attenuation needs schema version 4 or later")
-        if not isinstance(att, Mapping) or att.get("kind") != ATTENUATION_KIND:
-            kind = att.get("kind") if isinstance(att, Mapping) else att
-            raise ValueError(f"prior.attenuation.kind = {kind!r}, expected {ATTENUATION_KIND!r}")
+        kind = att.get("kind") if isinstance(att, Mapping) else att
+        if kind not in ATTENUATION_SIZES:
+            known = " or ".join(repr(k) for k in ATTENUATION_SIZES)
+            raise ValueError(f"prior.attenuation.kind = {kind!r}, expected {known}")
+        if kind == ATTENUATION_FLAT_KIND and version < 6:
+            raise ValueError(f"prior.attenuation.kind {kind!r} needs schema version 6 or later")
         a = finite_array(att.get("coefficients"), "prior.attenuation.coefficients", 1)
-        if a.size != 4:
-            raise ValueError(f"prior.attenuation.coefficients has {a.size} entries, expected 4")
+        if a.size != ATTENUATION_SIZES[kind]:
+            raise ValueError(f"prior.attenuation.coefficients has {a.size} entries, expected "
+                             f"{ATTENUATION_SIZES[kind]} ({kind})")  # fmt: skip
         if model.get("inputs", [{}, {}])[1].get("transform") != "linear":
             raise ValueError("prior.attenuation needs a linear xi2 input map")
     u1 = finite_array(p.get("u1"), "prior.u1", 1)

@@ -23,7 +23,13 @@ from sklearn.gaussian_process.kernels import Kernel
 from study.surrogate.gpr import fit_gpr, refit_fixed
 from study.surrogate.inputs import InputSpec
 from study.surrogate.parallel import PARALLEL_MIN_NODES, fit_jobs, run_pieces
-from study.surrogate.prior import ATTENUATION_KIND, PRIOR_KIND, feature
+from study.surrogate.prior import (
+    ATTENUATION_FLAT_KIND,
+    ATTENUATION_KIND,
+    ATTENUATION_SIZES,
+    PRIOR_KIND,
+    feature,
+)
 
 __all__ = [
     "ATTENUATION_START",
@@ -31,6 +37,7 @@ __all__ = [
     "build_prior",
     "fit_attenuation",
     "fit_residual_gp",
+    "prior_shape",
     "target_prior_specs",
 ]
 
@@ -61,21 +68,22 @@ def _nodes(spec: InputSpec, n: int, zero: float | None) -> np.ndarray:
 
 
 def _node(i, j, a, b, zero2, u2, valid, s_tab, delta_max, fs_ref) -> None:
-    """One node of the table: Guduru's s where his solution is valid, else weight 0."""
+    """One node of the table: Guduru's s wherever his cycle computes (``s_tab``, 0 where it
+    does not), and whether his full-contact solution is valid there (``valid``)."""
     from solver.reference import analytic_cycle, guduru_validity
 
     if zero2 is not None and u2[j] == zero2:
         valid[i, j] = True  # the smooth sphere: exactly no ripple effect
         return
     try:
-        ok = a > 0 and guduru_validity(a, b).valid
+        ok = a > 0
         if ok:
             fs = analytic_cycle(a, b, delta_max).pull_off_force
             ok = fs > 0 and math.isfinite(fs)
     except (ValueError, ArithmeticError):
         ok = False
     if ok:
-        valid[i, j] = True
+        valid[i, j] = guduru_validity(a, b).valid
         s_tab[i, j] = math.log(fs / fs_ref)
 
 
@@ -148,13 +156,32 @@ def build_prior(
         "delta_max": float(delta_max),
         "u1": u1.tolist(),
         "u2": u2.tolist(),
-        "tables": {"s_guduru": s_tab.tolist()},
+        "tables": {"s_guduru": np.where(valid, s_tab, 0.0).tolist()},
         "valid": valid.tolist(),
-        "interpolation": "bilinear in (u1, u2), clamped to the end nodes; 0 at invalid nodes",
+        "interpolation": INTERPOLATION["zero"],
+        # Guduru's s also at the nodes where his solution is not valid: prior_shape may keep it
+        # (never written to a file: prior_shape removes it)
+        ALL_NODES_KEY: s_tab.tolist(),
     }
 
 
-def fit_attenuation(prior: dict, inputs: list[dict], U: np.ndarray, s: np.ndarray) -> dict:
+#: ``prior.interpolation`` by what the table holds at the nodes where Guduru's full-contact
+#: solution is not valid (``prior.invalid_nodes``): 0 there, or his cycle's s kept.
+INTERPOLATION = {
+    "zero": "bilinear in (u1, u2), clamped to the end nodes; 0 at invalid nodes",
+    "kept": "bilinear in (u1, u2), clamped to the end nodes; Guduru's s at every node",
+}
+#: :func:`build_prior`'s table of Guduru's s at every node (before :func:`prior_shape` chooses)
+ALL_NODES_KEY = "_s_guduru_all_nodes"
+
+
+def fit_attenuation(
+    prior: dict,
+    inputs: list[dict],
+    U: np.ndarray,
+    s: np.ndarray,
+    kinds: tuple[str, ...] = (ATTENUATION_KIND,),
+) -> dict:
     """``prior.attenuation``: the amplitude factor ``g(xi1, mu)`` that best maps Guduru's table
     onto the solver's ``s`` (least squares of ``s - s_G(xi1, g xi2)``).
 
@@ -173,22 +200,95 @@ def fit_attenuation(prior: dict, inputs: list[dict], U: np.ndarray, s: np.ndarra
         The model's input maps (``InputSpec.to_json``).
     U, s : arrays
         Training inputs in the unit cube and their ``s = ln(F_c / F_c,smooth)``.
+    kinds : tuple of str
+        The forms to try (:data:`~study.surrogate.prior.ATTENUATION_SIZES`); with more than one,
+        the one of least AIC, ``n ln(RSS / n) + 2 k`` (``k`` coefficients), is kept: the
+        flattening factor only where the data ask for it.  The result's ``aic`` and ``rss``
+        say what it cost.
     """
-    from scipy.optimize import least_squares
-
     U = np.asarray(U, dtype=float)
     s = np.asarray(s, dtype=float)
     use = np.abs(U[:, 1] - float(-inputs[1]["lo"]) / float(inputs[1]["scale"])) > 1e-12
     Uu, su = U[use], s[use]
     if len(su) < 4:
         return {"kind": ATTENUATION_KIND, "coefficients": [-50.0, 0.0, 0.0, 0.0]}  # g = 1
+    fits = [_fit_kind(prior, inputs, Uu, su, kind) for kind in kinds]
+    return min(fits, key=lambda f: f["aic"])
+
+
+#: The flattening factor's starts: its edge ``q_c`` (in ``mu / (xi1 |xi2|)``) and steepness ``p``
+#: (``a4 = p ln q_c``, ``a5 = p``); the jkr box's designs put the edge at q ~ 0.4 (sigma_0 / p* ~ 1).
+#: The flattening factor's least steepness ``a5``: a factor that falls as q does, at least like
+#: ``exp(-q_c / q)`` (a contact that forms more easily at lower mu is not what the factor is for:
+#: unbounded, the seed corner's Sobol design took a5 = -0.31, a fudge of the amplitude).
+FLATTENING_MIN_STEEPNESS = 1.0
+FLATTENING_STARTS = tuple((p * math.log(q), p) for p in (2.0, 4.0, 8.0) for q in (0.25, 0.4, 0.7))
+
+
+def _fit_kind(prior: dict, inputs: list[dict], Uu: np.ndarray, su: np.ndarray, kind: str) -> dict:
+    """One attenuation form fitted by least squares (from each of its starts, the best kept)."""
+    from scipy.optimize import least_squares
 
     def resid(a):
-        p = {**prior, "attenuation": {"kind": ATTENUATION_KIND, "coefficients": a}}
+        p = {**prior, "attenuation": {"kind": kind, "coefficients": a}}
         return feature(p, "s_guduru", Uu, inputs) - su
 
-    res = least_squares(resid, np.array(ATTENUATION_START), method="trf", diff_step=1e-4)
-    return {"kind": ATTENUATION_KIND, "coefficients": [float(v) for v in res.x]}
+    starts = [np.array(ATTENUATION_START)]
+    lo = np.full(4, -np.inf)
+    if kind == ATTENUATION_FLAT_KIND:
+        starts = [np.array([*ATTENUATION_START, a4, a5]) for a4, a5 in FLATTENING_STARTS]
+        lo = np.array([*lo, -np.inf, FLATTENING_MIN_STEEPNESS])
+    best = min(
+        (least_squares(resid, a0, method="trf", diff_step=1e-4, bounds=(lo, np.inf))
+         for a0 in starts),
+        key=lambda r: r.cost,
+    )  # fmt: skip
+    n, rss = len(su), max(2.0 * float(best.cost), 1e-300)
+    return {
+        "kind": kind,
+        "coefficients": [float(v) for v in best.x],
+        "rss": rss,
+        "aic": n * math.log(rss / n) + 2 * len(best.x),
+    }
+
+
+#: How much lower (AIC units) the table zeroed at the invalid nodes must score to be kept instead
+#: of Guduru's s at every node (2: the conventional "substantially better" difference).
+AIC_MARGIN = 2.0
+
+
+def prior_shape(table: dict, inputs: list[dict], U: np.ndarray, s: np.ndarray) -> dict:
+    """The prior block a model keeps: which table (0 at the nodes where Guduru's full-contact
+    solution is not valid, or his s kept there) and which attenuation (:func:`fit_attenuation`,
+    by least AIC), fitted to the solver's ``s`` at ``U``; the table zeroed only where its AIC is
+    lower by more than :data:`AIC_MARGIN`.
+
+    Conditions (12)/(13) are zero-range criteria; at finite mu the BEM closes contacts they
+    call partial (the jkr box: s = 1.28 at (28.5, 0.4, mu = 10), Guduru 1.30, (13) failed), and
+    the flattening factor says where it does not.  Where neither the table's kept nodes nor the
+    factor lower the AIC (the seed's corner, where (12) or (13) holds at every node) the block
+    is the version-4 one.  The chosen block carries ``invalid_nodes`` ("zero" | "kept"), the
+    attenuation's ``aic``/``rss`` beside its coefficients, and never the all-node table.
+    """
+    base = {k: v for k, v in table.items() if k != ALL_NODES_KEY}
+    variants = {}
+    if ALL_NODES_KEY in table and np.any(~np.asarray(table["valid"], dtype=bool)):
+        variants["kept"] = {**base, "tables": {"s_guduru": table[ALL_NODES_KEY]}}
+    variants["zero"] = base
+    fits = {
+        name: fit_attenuation(block, inputs, U, s, kinds=tuple(ATTENUATION_SIZES))
+        for name, block in variants.items()
+    }
+    # Guduru's s is kept unless zeroing the invalid nodes is clearly better (AIC lower by more
+    # than AIC_MARGIN): a design with few runs where they differ cannot tell them apart (the jkr
+    # box's Sobol design: rms 0.024 either way), and at finite mu the BEM's contact closes where
+    # (12)/(13) say it does not (held-out (22.8, 0.386, 11.2): s = 1.35, Guduru's 1.12, 0 zeroed)
+    name = next(iter(variants))
+    if name == "kept" and fits["zero"]["aic"] < fits["kept"]["aic"] - AIC_MARGIN:
+        name = "zero"
+    block, att = variants[name], fits[name]
+    return {**block, "invalid_nodes": name, "interpolation": INTERPOLATION[name],
+            "attenuation": att}  # fmt: skip
 
 
 def target_prior_specs() -> dict[str, dict]:

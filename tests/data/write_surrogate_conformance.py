@@ -1,7 +1,7 @@
 """Write ``tests/data/surrogate-conformance.json``: inputs and the reference evaluator's outputs,
 for implementations of ``docs/surrogate-format.md`` in other languages.
 
-    python tests/data/write_surrogate_conformance.py
+    python tests/data/write_surrogate_conformance.py [--surfaces | --flattening]
 
 The file embeds two small model files written by the package (``surrogate_v2.json``: format 2
 with the regime GP's smooth-sphere limit, ``surrogate_v1.json``: format 1), a format-4 model with
@@ -250,11 +250,50 @@ def add_surfaces(conf: dict) -> dict:
     return {**conf, "about": ABOUT, "models": models}
 
 
+#: The format-6 entry's flattening factor: edge q_c = 0.5 in mu / (xi1 |xi2|), steepness 4,
+#: inside the physics-prior entry's box (q from 0.22 to infinity there), so cases fall on both
+#: sides of it.
+FLATTENING = (4.0 * np.log(0.5), 4.0)
+
+
+def flattening_model(prior_entry: dict) -> dict:
+    """A format-6 model: the physics-prior entry's file with the six-coefficient attenuation
+    (its four coefficients, then :data:`FLATTENING`) and Guduru's s kept at every node (the
+    numbers mean nothing; the file pins how the flattening factor is evaluated, including
+    xi2 = 0, where it is 1)."""
+    model = json.loads(json.dumps(prior_entry["model"]))
+    model["schema"]["version"] = 6
+    att = model["prior"]["attenuation"]
+    att["kind"] = "amplitude-loglog-flattening"
+    att["coefficients"] = [*att["coefficients"][:4], *FLATTENING]
+    model["prior"]["invalid_nodes"] = "kept"
+    return model
+
+
+def add_flattening(conf: dict) -> dict:
+    """The format-6 entry added to an existing file, every number already there kept."""
+    from study.surrogate.surface import read_surface
+
+    name = "physics prior with flattening (format 6)"
+    models = [m for m in conf["models"] if m["name"] != name]
+    prior_entry = next(m for m in models if m["name"] == "physics prior (format 4)")
+    model = flattening_model(prior_entry)
+    pts, refused = _queries(model)
+    P = np.array(pts).T
+    checked = ev.check(json.loads(json.dumps(model)))
+    cases = [ev.json_ready(r) for r in ev.records(ev.predict(checked, *P[:3]))]
+    models.append({"name": name, "model": model, "cases": cases, "refused": refused,
+                   "surface": read_surface(model), "surface_refused": _surface_refused(model)})  # fmt: skip
+    return {**conf, "models": models}
+
+
 if __name__ == "__main__":
     import sys
 
     if "--surfaces" in sys.argv:  # add the format-5 fields, keeping every number already there
         conf = add_surfaces(json.loads(OUT.read_text()))
+    elif "--flattening" in sys.argv:  # add the format-6 entry, keeping every number already there
+        conf = add_flattening(json.loads(OUT.read_text()))
     else:
         conf = build()
     OUT.write_text(json.dumps(conf, indent=1, allow_nan=False) + "\n", encoding="utf-8")
