@@ -83,8 +83,10 @@ function priorMean(model, name, u) {  // the physics prior's p (the page's "Prio
     const i = Math.max(0, Math.min(K - 1, n.filter((v) => v <= x).length - 1));
     return [i, Math.min(1, Math.max(0, (x - n[i]) / (n[i + 1] - n[i]))), i + 1];
   };
-  const [i, t, i1] = loc(P.u1, u[0]), [j, r, j1] = loc(P.u2, v2), T = P.tables[sp.feature];
-  const f = (1 - t) * (1 - r) * T[i][j] + t * (1 - r) * T[i1][j] + (1 - t) * r * T[i][j1] + t * r * T[i1][j1];
+  const wd = sp.feature === "asinh_wd_guduru";  // version 6: asinh of Guduru's loop area / the W_d scale
+  const [i, t, i1] = loc(P.u1, u[0]), [j, r, j1] = loc(P.u2, v2), T = P.tables[wd ? "wd_guduru" : sp.feature];
+  const v = (1 - t) * (1 - r) * T[i][j] + t * (1 - r) * T[i1][j] + (1 - t) * r * T[i][j1] + t * r * T[i1][j1];
+  const f = wd ? Math.asinh(v / model.targets[name].transform.scale) : v;
   const o = sp.offset === "log_pull_off_smooth" ? Math.log(smooth(model.smooth_table, raw(2))) : 0;
   return o + (sp.coefficients[0] + sp.coefficients[1] * u[2]) * f;
 }

@@ -110,7 +110,8 @@ def test_table_keeps_guduru_at_invalid_nodes_unless_zero_is_clearly_better(table
     follow Guduru there keep it ("kept"), data that are 0 there zero it, and the chosen block
     never carries the all-node table (it is not part of the format)."""
     valid = np.asarray(table["valid"])
-    kept, zero = np.asarray(table[ALL_NODES_KEY]), np.asarray(table["tables"]["s_guduru"])
+    kept = np.asarray(table[ALL_NODES_KEY]["s_guduru"])
+    zero = np.asarray(table["tables"]["s_guduru"])
     assert (~valid).any()
     np.testing.assert_array_equal(kept[valid], zero[valid])
     assert np.all(zero[~valid] == 0.0) and np.any(kept[~valid] != 0.0)
@@ -151,3 +152,90 @@ def test_a_version_5_reader_refuses_the_flattening_kind(table):
         with pytest.raises(ValueError, match=r"prior\.attenuation") as e:
             check(bad)
         assert msg in str(e.value)
+
+
+def test_wd_feature_is_asinh_of_the_loop_area_over_the_scale(table):
+    """``asinh_wd_guduru``: the loop-area table read bilinearly at the attenuated amplitude, then
+    ``asinh(v / scale)`` with the W_d transform's scale, written out here by hand (rtol 1e-13);
+    on the smooth-sphere row the table holds JKR's loop (0.2043 in 3 pi w c_r^2, docs/physics.md)."""
+    from solver.reference import analytic_cycle
+    from study.surrogate.prior import basis, bilinear
+
+    wd_tab = np.asarray(table["tables"]["wd_guduru"])
+    j0 = int(np.argmin(np.abs(np.asarray(table["u2"]))))  # xi2 = 0 is the first node here
+    jkr_loop = analytic_cycle(1.0, 0.0, 1.0).dissipated_energy
+    np.testing.assert_allclose(wd_tab[:, j0], jkr_loop, rtol=1e-12)
+    assert abs(jkr_loop - 0.2043) < 1e-4
+    scale = 0.05
+    a = [-2.0, 0.5, -1.0, 0.1, 4.0 * np.log(0.4), 4.0]
+    blk = {k: v for k, v in table.items() if k != ALL_NODES_KEY}
+    blk["attenuation"] = {"kind": ATTENUATION_FLAT_KIND, "coefficients": a}
+    model = {
+        "inputs": INPUTS,
+        "prior": blk,
+        "targets": {
+            "asinh_dissipated_energy": {
+                "transform": {"kind": "asinh", "scale": scale},
+                "prior": {"offset": "none", "feature": "asinh_wd_guduru"},
+            }
+        },
+    }
+    u = np.random.default_rng(9).uniform(0, 1, (30, 3))
+    g = attenuation(blk, INPUTS, u)
+    xi2 = SPECS[1].from_unit(u[:, 1]) * g
+    v = bilinear(blk["u1"], blk["u2"], wd_tab, u[:, 0], SPECS[1].to_unit(xi2))
+    o, H = basis(model, "asinh_dissipated_energy", u)
+    np.testing.assert_allclose(H[:, 0], np.arcsinh(v / scale), rtol=1e-13)
+    np.testing.assert_allclose(H[:, 1], u[:, 2] * np.arcsinh(v / scale), rtol=1e-13)
+    assert np.all(o == 0.0)
+
+
+def test_wd_prior_is_kept_only_where_it_tracks_the_data_and_helps(table, monkeypatch):
+    """choose_wd_prior on data that follow Guduru's loop area (plus 1% noise): kept, with a
+    k-fold error far below the GP's without it; on data unrelated to it (a smooth function of
+    mu alone): refused; on data that hold it but are dominated by another part (the seed
+    corner's case: folds that favour the prior, a prior that explains little of the variance):
+    refused by the R^2 rule, and kept once that rule is switched off (the guard)."""
+    import study.surrogate.prior_fit as pf
+    from study.surrogate import transforms as tt
+    from study.surrogate.kernels import dissipation_kernel
+    from study.surrogate.prior import basis
+
+    rng = np.random.default_rng(10)
+    u = rng.uniform(0, 1, (60, 3))
+    blk = {k: v for k, v in table.items() if k != ALL_NODES_KEY}
+    tr = {"kind": "asinh", "scale": 0.2}
+    model = {"inputs": INPUTS, "prior": blk, "targets": {"asinh_dissipated_energy": {
+        "transform": tr, "prior": {"offset": "none", "feature": "asinh_wd_guduru"}}}}  # fmt: skip
+    o, H = basis(model, "asinh_dissipated_energy", u)
+    kw = {"folds": 5, "kernel": dissipation_kernel(3), "n_restarts": 0, "seed": 0}
+    wd_follow = 0.2 * np.sinh(H[:, 0]) * (1.0 + 0.01 * rng.normal(size=60))
+    wd_other = 0.01 + 0.02 * SPECS[2].from_unit(u[:, 2])
+    for wd, want in ((wd_follow, True), (wd_other, False)):
+        y = tt.forward(tr, wd)
+        got = pf.choose_wd_prior(u, wd, y, (o, H), tr, **kw)
+        assert got["use"] is want, got
+    assert got["r2_prior_alone"] < pf.WD_PRIOR_R2
+    follow = pf.choose_wd_prior(u, wd_follow, tt.forward(tr, wd_follow), (o, H), tr, **kw)
+    assert follow["median_error_with"] < 0.5 * follow["median_error_without"]
+    y_mixed = H[:, 0] + 3.0 * np.sin(3.0 * u[:, 2])
+    mixed = pf.choose_wd_prior(u, 0.2 * np.sinh(y_mixed), y_mixed, (o, H), tr, **kw)
+    assert not mixed["use"] and mixed["r2_prior_alone"] < pf.WD_PRIOR_R2
+    assert mixed["median_error_with"] < 0.5 * mixed["median_error_without"]  # folds favour it
+    monkeypatch.setattr(pf, "WD_PRIOR_R2", -np.inf)
+    assert pf.choose_wd_prior(u, 0.2 * np.sinh(y_mixed), y_mixed, (o, H), tr, **kw)["use"]
+
+
+def test_a_version_5_reader_refuses_the_wd_feature(table):
+    """The W_d prior's feature in a version-5 file: refused with one line naming the target."""
+    model = {
+        "schema": {"name": ev.SCHEMA_NAME, "version": 5},
+        "inputs": INPUTS,
+        "targets": {"asinh_dissipated_energy": {"prior": {
+            "offset": "none", "feature": "asinh_wd_guduru", "coefficients": [1.0, 0.0]}}},
+        "prior": {k: v for k, v in table.items() if k != ALL_NODES_KEY},
+    }  # fmt: skip
+    with pytest.raises(ValueError, match="asinh_wd_guduru' needs schema version 6"):
+        check(model)
+    model["schema"]["version"] = 6
+    check(model)

@@ -272,3 +272,32 @@ def test_a_length_scale_below_the_grid_spacing_is_a_failed_fit():
     assert any("length scale of xi1 0.012 is below" in p for p in problems)
     cv["hyperparameters"]["log_pull_off_force"]["length_scales"] = [0.1, 0.8, 0.6]
     assert not any("length scale" in p for p in assess(cv)["problems"])
+
+
+def test_a_lower_bound_the_design_resolves_is_no_collapse():
+    """A length scale on a lower bound of 0.1 with the runs 0.25 apart (the physics-informed
+    GPs' bound, above a fifth of the spacing) is said as a missed goal, not a failed fit;
+    the same sign with the length scale at 0.012 (the collapsed plain fit of the jkr preset)
+    stays a failed fit."""
+    t = {"rmse": 0.01, "rmse_over_std": 0.05, "coverage95": 0.95, "max_abs_z": 2.5}
+
+    def cv(ls):
+        return {
+            "folds": 5,
+            "n_points": 100,
+            "targets": {"log_pull_off_force": t},
+            "design_spacing": {"xi1": 0.25, "xi2": 0.25, "mu": 0.33},
+            "hyperparameters": {
+                "log_pull_off_force": {
+                    "at_bound": ["k1__k2__length_scale[0] (lower)"],
+                    "length_scales": [ls, 0.5, 1.0],
+                }
+            },
+        }
+
+    q = assess(cv(0.1))
+    assert q["verdict"] == "misses goals" and not q["problems"]
+    assert any("xi1 at its lower bound (rougher" in m for m in q["misses"])
+    q = assess(cv(0.012))
+    assert q["verdict"] == "poor"
+    assert any("xi1 at its lower bound (each run" in p for p in q["problems"])

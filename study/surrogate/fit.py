@@ -83,6 +83,8 @@ __all__ = [
     "training_arrays",
 ]
 
+#: the W_d GP's name (its prior is chosen by its own folds)
+WD = "asinh_dissipated_energy"
 DEFAULT_RESTARTS = 5
 DEFAULT_SEED = 0
 DEFAULT_FOLDS = 5
@@ -160,9 +162,12 @@ def fit_arrays(
         about ``ln F_c,smooth(mu) + (c0 + c1 u_mu) s_G``, ``s`` about ``(c0 + c1 u_mu) s_G``
         with ``s_G = ln(F_c,G / F_c,G(smooth))`` read at the attenuated amplitude
         ``g(xi1, mu) xi2`` (the finite range's smoothing, fitted to the data's ``s`` by least
-        squares; format version 4), the coefficients by generalised least squares;
-        the W_d GP has no prior (Guduru's zero-range W_d made it worse: benchmarks/bench_prior.py)
-        but the rougher kernel of :func:`~study.surrogate.kernels.dissipation_kernel`; the
+        squares; format version 4, times the flattening factor where the AIC asks for it,
+        version 6), the coefficients by generalised least squares; the W_d GP gets Guduru's
+        loop area at the attenuated amplitude as its prior where its own k-fold errors say it
+        helps (:func:`~study.surrogate.prior_fit.choose_wd_prior`; ``fit_options["wd_prior"]``
+        says what was chosen), and the rougher kernel of
+        :func:`~study.surrogate.kernels.dissipation_kernel`; the
         ``ln F_c`` and ``s`` GPs' standard deviations grow with xi1 (``xi1_amplitude``,
         :data:`~study.surrogate.kernels.XI1_AMPLITUDE_OFFSET`), the ``s`` GP has a noise floor,
         and each GP's spread is scaled by the k-fold CV's factor
@@ -247,7 +252,7 @@ def fit_arrays(
     # kernel and normalisation per GP (None: default_kernel, normalize_y)
     zero_u = float(specs[1].to_unit(np.array(0.0))) if smooth_limit else None
     # the physics-informed surrogate: the prior's residual rougher at large xi1 (ln F_c and s,
-    # kernels.XI1_AMPLITUDE_OFFSET); its W_d GP has no prior but a rougher kernel (kernels.py)
+    # kernels.XI1_AMPLITUDE_OFFSET); its W_d GP a rougher kernel (kernels.py) and a prior where its folds keep it
     grow = prior is not None
     gp_setup: dict[str, tuple[Kernel | None, bool | str]] = {
         "log_pull_off_force": (
@@ -263,7 +268,7 @@ def fit_arrays(
             "scale" if smooth_limit else True,
         ),
     }
-    prior_block, target_priors, bases = None, {}, None
+    prior_block, target_priors, bases, wd_choice = None, {}, None, None
     if prior is not None:
         if prior != "guduru":
             raise ValueError(f"prior = {prior!r} unknown; use 'guduru' or None")
@@ -272,12 +277,14 @@ def fit_arrays(
             ALL_NODES_KEY,
             DEFAULT_NODES,
             build_prior,
+            choose_wd_prior,
             prior_shape,
             target_prior_specs,
         )
 
         table = build_prior(specs, delta_max, prior_nodes or DEFAULT_NODES)
-        target_priors = target_prior_specs()
+        # W_d's prior is a candidate until its own k-fold errors decide (choose_wd_prior)
+        target_priors = target_prior_specs(wd=has_wd)
         inputs_json = [s.to_json() for s in specs]
         s_data = Y["s"].copy()  # Y["s"] becomes the GP's residual below; the folds need s itself
 
@@ -288,6 +295,9 @@ def fit_arrays(
                 block = prior_shape(table, inputs_json, U[rows], s_data[rows])
             else:
                 block = {k: v for k, v in table.items() if k != ALL_NODES_KEY}
+            if WD not in target_priors:  # the loop-area table only where W_d's prior uses it
+                block = {**block, "tables": {k: v for k, v in block["tables"].items()
+                                             if k != "wd_guduru"}}  # fmt: skip
             view = {
                 "inputs": inputs_json,
                 "smooth_table": smooth.to_json(),
@@ -299,6 +309,15 @@ def fit_arrays(
             return block, {n: basis(view, n, U) for n in target_priors}
 
         prior_block, bases = prior_bases(np.arange(len(U)))
+        if has_wd:
+            wd_choice = choose_wd_prior(
+                U, wd, Y[WD], bases[WD], transforms[WD], folds=DEFAULT_FOLDS,
+                kernel=gp_setup[WD][0], n_restarts=n_restarts, seed=random_state,
+            )  # fmt: skip
+            if not wd_choice["use"]:
+                del target_priors[WD]
+                bases.pop(WD)
+                prior_block["tables"].pop("wd_guduru")
     Y_full = dict(Y)  # the targets themselves; Y becomes what each GP fits
     gps, at_bound, coefs = {}, {}, {}
     folds = cv_folds if cv_folds and cv_folds > 1 else (DEFAULT_FOLDS if bases is not None else 0)
@@ -393,6 +412,8 @@ def fit_arrays(
         "prior": prior,
         "delta_max": None if has_dm else float(delta_max),
     }
+    if wd_choice is not None:
+        fit_options["wd_prior"] = wd_choice
     return Surrogate(
         specs,
         transforms,

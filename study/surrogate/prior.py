@@ -6,7 +6,7 @@ Unit-cube inputs ``u`` (dimensionless, the model's input map); the tables hold G
 (JKR) displacement-controlled cycle at the model's ``delta_max``: ``s_guduru = ln(F_c,G(xi1, xi2)
 / F_c,G(smooth))`` (dimensionless; Guduru's regime variable), times the node's validity weight (1
 where Guduru's full-contact solution is valid, 0 where it is not).  A target's prior mean is in
-that GP's transformed space (``ln F_c`` and ``s`` have one; the W_d GP has none).
+that GP's transformed space (``ln F_c`` and ``s`` have one; the W_d GP one where the fit keeps it).
 
 The rule (``docs/surrogate-format.md``, "Prior", is the normative text)
 -----------------------------------------------------------------------
@@ -21,7 +21,9 @@ The rule (``docs/surrogate-format.md``, "Prior", is the normative text)
    (u1 - u1[i]) / (u1[i+1] - u1[i])`` clipped to [0, 1], the same in u2, and ``v = (1-t)(1-r)
    T[i][j] + t(1-r) T[i+1][j] + (1-t) r T[i][j+1] + t r T[i+1][j+1]``; an axis with one node is
    constant.
-2. The feature ``f``: ``s_guduru`` is ``v`` of the table ``tables.s_guduru``.
+2. The feature ``f``: ``s_guduru`` is ``v`` of the table ``tables.s_guduru``;
+   ``asinh_wd_guduru`` (version 6, the W_d GP's) is ``asinh(v / scale)`` of the table
+   ``tables.wd_guduru`` (Guduru's loop area, 3 pi w c_r^2), ``scale`` the W_d transform's.
 3. The offset ``o``: ``log_pull_off_smooth`` is ``ln F_c,smooth(mu)`` from the smooth table (mu
    from ``u3`` by the inverse input map), ``none`` is 0.
 4. The prior mean ``p(u) = o + (c0 + c1 u3) f``, ``c`` the target's ``prior.coefficients``; the
@@ -79,8 +81,9 @@ __all__ = [
 
 #: ``prior.kind`` of a model file: Guduru's displacement-controlled cycle (JKR limit).
 PRIOR_KIND = "guduru-cycle"
-#: feature name -> table it interpolates
-FEATURES = {"s_guduru": "s_guduru"}
+#: feature name -> table it interpolates.  ``asinh_wd_guduru`` (version 6, the W_d GP's) is
+#: ``asinh(v / scale)`` of the interpolated loop area ``v``, ``scale`` that GP's transform's.
+FEATURES = {"s_guduru": "s_guduru", "asinh_wd_guduru": "wd_guduru"}
 OFFSETS = ("none", "log_pull_off_smooth")
 #: ``prior.attenuation.kind`` (version 4): Guduru's table read at the attenuated amplitude
 #: ``g xi2``, ``g = exp(-exp(a . [1, ln xi1, ln mu, ln xi1 ln mu]))`` in (0, 1).
@@ -259,6 +262,8 @@ def basis(model: Mapping, target: str, u: np.ndarray) -> tuple[np.ndarray, np.nd
     """
     spec = model["targets"][target]["prior"]
     f = feature(model["prior"], spec["feature"], u, model["inputs"])
+    if spec["feature"] == "asinh_wd_guduru":  # Guduru's loop area in the W_d GP's own space
+        f = np.arcsinh(f / float(model["targets"][target]["transform"]["scale"]))
     return offset(model, spec["offset"], u), np.column_stack([f, u[:, 2] * f])
 
 
@@ -346,6 +351,8 @@ def check(model: Mapping) -> None:
         c = finite_array(spec.get("coefficients"), f"{where}.coefficients", 1)
         if c.size != 2:
             raise ValueError(f"{where}.coefficients has {c.size} entries, expected 2")
+        if spec["feature"] == "asinh_wd_guduru" and version < 6:
+            raise ValueError(f"{where}: feature 'asinh_wd_guduru' needs schema version 6 or later")
         tab = FEATURES[spec["feature"]]
         T = finite_array(p.get("tables", {}).get(tab), f"prior.tables.{tab}", 2)
         if T.shape != (u1.size, u2.size):

@@ -35,6 +35,7 @@ __all__ = [
     "ATTENUATION_START",
     "DEFAULT_NODES",
     "build_prior",
+    "choose_wd_prior",
     "fit_attenuation",
     "fit_residual_gp",
     "prior_shape",
@@ -67,38 +68,43 @@ def _nodes(spec: InputSpec, n: int, zero: float | None) -> np.ndarray:
     return np.concatenate([np.linspace(0.0, zero, k + 1), np.linspace(zero, u_max, n - k)[1:]])
 
 
-def _node(i, j, a, b, zero2, u2, valid, s_tab, delta_max, fs_ref) -> None:
-    """One node of the table: Guduru's s wherever his cycle computes (``s_tab``, 0 where it
-    does not), and whether his full-contact solution is valid there (``valid``)."""
+def _node(i, j, a, b, zero2, u2, valid, s_tab, wd_tab, delta_max, ref) -> None:
+    """One node of the tables: Guduru's s and loop area wherever his cycle computes (``s_tab``,
+    ``wd_tab``; 0 where it does not), and whether his full-contact solution is valid there."""
     from solver.reference import analytic_cycle, guduru_validity
 
+    fs_ref, wd_ref = ref
     if zero2 is not None and u2[j] == zero2:
-        valid[i, j] = True  # the smooth sphere: exactly no ripple effect
+        valid[i, j] = True  # the smooth sphere: exactly no ripple effect, JKR's loop
+        wd_tab[i, j] = wd_ref
         return
     try:
         ok = a > 0
         if ok:
-            fs = analytic_cycle(a, b, delta_max).pull_off_force
-            ok = fs > 0 and math.isfinite(fs)
+            cyc = analytic_cycle(a, b, delta_max)
+            fs, wd = cyc.pull_off_force, cyc.dissipated_energy
+            ok = fs > 0 and math.isfinite(fs) and math.isfinite(wd)
     except (ValueError, ArithmeticError):
         ok = False
     if ok:
         valid[i, j] = guduru_validity(a, b).valid
         s_tab[i, j] = math.log(fs / fs_ref)
+        wd_tab[i, j] = max(wd, 0.0)
 
 
-def _rows(xi1, xi2, zero2, u2, delta_max, fs_ref, z_max) -> tuple[np.ndarray, np.ndarray]:
-    """The table's rows at ``xi1`` (a piece of :func:`build_prior`'s work): ``(s, valid)``."""
+def _rows(xi1, xi2, zero2, u2, delta_max, ref, z_max) -> tuple[np.ndarray, ...]:
+    """The tables' rows at ``xi1`` (a piece of :func:`build_prior`'s work): ``(s, wd, valid)``."""
     from solver.reference.struve_table import tabulated_struve
 
     s_tab = np.zeros((len(xi1), len(xi2)))
+    wd_tab = np.zeros((len(xi1), len(xi2)))
     valid = np.zeros((len(xi1), len(xi2)), dtype=bool)
     # the Struve functions from one table (~1e-11, a ninth of the cost), one per process
     with tabulated_struve(z_max):
         for i, a in enumerate(xi1):
             for j, b in enumerate(xi2):
-                _node(i, j, float(a), float(b), zero2, u2, valid, s_tab, delta_max, fs_ref)
-    return s_tab, valid
+                _node(i, j, float(a), float(b), zero2, u2, valid, s_tab, wd_tab, delta_max, ref)
+    return s_tab, wd_tab, valid
 
 
 def build_prior(
@@ -118,7 +124,8 @@ def build_prior(
     Returns
     -------
     dict
-        ``kind, delta_max, u1, u2, tables {s_guduru}, valid, interpolation``.
+        ``kind, delta_max, u1, u2, tables {s_guduru, wd_guduru}, valid, interpolation`` (and
+        the all-node tables under :data:`ALL_NODES_KEY`, for :func:`prior_shape`).
 
     Examples
     --------
@@ -138,7 +145,8 @@ def build_prior(
     u2 = _nodes(s2, int(nodes[1]), zero2)
     xi1 = s1.from_unit(u1)
     xi2 = s2.from_unit(u2)
-    fs_ref = analytic_cycle(1.0, 0.0, delta_max).pull_off_force  # smooth sphere (JKR): 1/2
+    smooth = analytic_cycle(1.0, 0.0, delta_max)  # smooth sphere (JKR): F_c 1/2, its loop
+    ref = (smooth.pull_off_force, smooth.dissipated_energy)
     # the Struve table's reach: z = xi1 C up to xi1_max times a generous bound of the cycle's
     # largest contact (c_max may grow 1.5x twice)
     z_max = max(float(np.max(np.abs(xi1))) * 2.25 * (1.5 * math.sqrt(delta_max + 1.0) + 4.0), 1.0)
@@ -147,21 +155,23 @@ def build_prior(
     pooled = u1.size * u2.size >= PARALLEL_MIN_NODES
     n_pieces = min(u1.size, 2 * fit_jobs()) if pooled else 1
     chunks = np.array_split(np.arange(u1.size), n_pieces)
-    pieces = [(xi1[c], xi2, zero2, u2, delta_max, fs_ref, z_max) for c in chunks if c.size]
+    pieces = [(xi1[c], xi2, zero2, u2, delta_max, ref, z_max) for c in chunks if c.size]
     done = run_pieces(_rows, pieces, pooled=pooled)
-    s_tab = np.concatenate([d[0] for d in done], axis=0)
-    valid = np.concatenate([d[1] for d in done], axis=0)
+    s_tab, wd_tab, valid = (np.concatenate([d[k] for d in done], axis=0) for k in range(3))
     return {
         "kind": PRIOR_KIND,
         "delta_max": float(delta_max),
         "u1": u1.tolist(),
         "u2": u2.tolist(),
-        "tables": {"s_guduru": np.where(valid, s_tab, 0.0).tolist()},
+        "tables": {
+            "s_guduru": np.where(valid, s_tab, 0.0).tolist(),
+            "wd_guduru": np.where(valid, wd_tab, 0.0).tolist(),
+        },
         "valid": valid.tolist(),
         "interpolation": INTERPOLATION["zero"],
-        # Guduru's s also at the nodes where his solution is not valid: prior_shape may keep it
-        # (never written to a file: prior_shape removes it)
-        ALL_NODES_KEY: s_tab.tolist(),
+        # Guduru's s and loop area also at the nodes where his solution is not valid:
+        # prior_shape may keep them (never written to a file: prior_shape removes them)
+        ALL_NODES_KEY: {"s_guduru": s_tab.tolist(), "wd_guduru": wd_tab.tolist()},
     }
 
 
@@ -273,7 +283,7 @@ def prior_shape(table: dict, inputs: list[dict], U: np.ndarray, s: np.ndarray) -
     base = {k: v for k, v in table.items() if k != ALL_NODES_KEY}
     variants = {}
     if ALL_NODES_KEY in table and np.any(~np.asarray(table["valid"], dtype=bool)):
-        variants["kept"] = {**base, "tables": {"s_guduru": table[ALL_NODES_KEY]}}
+        variants["kept"] = {**base, "tables": dict(table[ALL_NODES_KEY])}
     variants["zero"] = base
     fits = {
         name: fit_attenuation(block, inputs, U, s, kinds=tuple(ATTENUATION_SIZES))
@@ -291,20 +301,91 @@ def prior_shape(table: dict, inputs: list[dict], U: np.ndarray, s: np.ndarray) -
             "attenuation": att}  # fmt: skip
 
 
-def target_prior_specs() -> dict[str, dict]:
-    """Per target with a prior: its offset and feature (the fit adds the coefficients).  The W_d
-    GP has none: Guduru's zero-range loop area (0.20 for the smooth sphere, where the BEM gives
-    0.001-0.04 over mu in [0.8, 2]) tracked the BEM's W_d too loosely, and the W_d errors grew
-    (benchmarks/bench_prior.py, 5 x 5 x 3 grid: median 9% plain, 15-18% with it).
+def target_prior_specs(wd: bool = False) -> dict[str, dict]:
+    """Per target with a prior: its offset and feature (the fit adds the coefficients).
+
+    ``wd``: the W_d GP's prior too, Guduru's loop area at the attenuated amplitude
+    (``asinh_wd_guduru``, version 6).  The fit asks for it and keeps it only where its own
+    k-fold W_d error says it helps (:func:`choose_wd_prior`): on the jkr box's designs the held-out
+    W_d median error fell from 9.3-10.3% to about 4% with it, in the seed's corner (mu 0.8-2,
+    where the BEM's W_d is 0.001-0.04 against Guduru's 0.2 for the smooth sphere) it rose from
+    4.2-7.6% to 6.0-9.7% (benchmarks/bench_prior.py).
 
     Examples
     --------
-    >>> sorted(target_prior_specs())  # W_d has no prior
-    ['log_pull_off_force', 's']
+    >>> sorted(target_prior_specs()), sorted(target_prior_specs(wd=True))
+    (['log_pull_off_force', 's'], ['asinh_dissipated_energy', 'log_pull_off_force', 's'])
     """
-    return {
+    out = {
         "log_pull_off_force": {"offset": "log_pull_off_smooth", "feature": "s_guduru"},
         "s": {"offset": "none", "feature": "s_guduru"},
+    }
+    if wd:
+        out["asinh_dissipated_energy"] = {"offset": "none", "feature": "asinh_wd_guduru"}
+    return out
+
+
+#: The W_d prior is kept where it lowers the k-fold median W_d error by at least this fraction
+#: (a tenth: the CV's own scatter between designs of equal size is a few per cent of the
+#: median; a prior that does not clearly help is not worth its table in the file) ...
+WD_PRIOR_GAIN = 0.1
+#: ... and where Guduru's loop area alone (its two coefficients by least squares) explains at
+#: least this share of the W_d target's variance: a prior that tracks the BEM's loop.  Measured
+#: (benchmarks/bench_prior.py's designs): the jkr box 0.84 (grid) and 0.90 (Sobol), the seed's
+#: corner 0.66 and 0.47, where the grid's folds still read a 36% gain (12.6% against 19.5%)
+#: that its held-out scenes did not show (W_d median 9.6% with the prior, 7.6% without).
+WD_PRIOR_R2 = 0.75
+
+
+def choose_wd_prior(
+    U: np.ndarray,
+    wd: np.ndarray,
+    y: np.ndarray,
+    basis_wd: tuple[np.ndarray, np.ndarray],
+    transform: dict,
+    *,
+    folds: int,
+    kernel: Kernel | None,
+    n_restarts: int,
+    seed: int,
+) -> dict:
+    """Does Guduru's loop area help the W_d GP?  It must track the data (``R^2`` of the prior
+    alone at least :data:`WD_PRIOR_R2`) and lower the error on the same k folds fitted with and
+    without it (by :data:`WD_PRIOR_GAIN`).
+
+    ``y`` is the W_d GP's target (``asinh(W_d / scale)``), ``basis_wd`` its prior's ``(o, H)`` at
+    every run (the attenuation fitted to all runs: a choice, not a score; the model's reported
+    CV refits it per fold).  Scored by the W_d median error relative to ``max(W_d, WD_FLOOR)``,
+    the goal's measure.  Returns ``{"use": bool, "median_error_with": .., "median_error_without":
+    .., "r2_prior_alone": .., "rule": str}``.
+    """
+    from sklearn.model_selection import KFold
+
+    from study.surrogate import transforms as tt
+    from study.surrogate.validation import WD_FLOOR, _fold_piece
+
+    o, H = basis_wd
+    c = np.linalg.lstsq(H, y - o, rcond=None)[0]
+    r2 = 1.0 - float(np.mean((y - o - H @ c) ** 2) / max(np.var(y), 1e-300))
+    pred = {True: np.empty(len(U)), False: np.empty(len(U))}
+    for train, test in KFold(n_splits=min(folds, len(U)), shuffle=True, random_state=seed).split(U):
+        for use in (True, False):
+            o_h = (o[train], H[train], o[test], H[test]) if use else None
+            m, _, _ = _fold_piece(U[train], y[train], U[test], o_h, kernel, True, n_restarts, seed)
+            pred[use][test] = m
+    err = {
+        use: float(np.median(np.abs(np.maximum(tt.inverse(transform, p), 0.0) - wd)
+                             / np.maximum(wd, WD_FLOOR)))
+        for use, p in pred.items()
+    }  # fmt: skip
+    return {
+        "use": r2 >= WD_PRIOR_R2 and err[True] <= (1.0 - WD_PRIOR_GAIN) * err[False],
+        "median_error_with": err[True],
+        "median_error_without": err[False],
+        "r2_prior_alone": r2,
+        "rule": f"kept where Guduru's loop area alone explains at least {WD_PRIOR_R2:g} of the "
+        f"W_d target's variance and its {folds}-fold W_d median error is at least "
+        f"{WD_PRIOR_GAIN:.0%} below the GP's without it",
     }
 
 

@@ -14,7 +14,10 @@ Two levels (:func:`assess`):
   ``rmse_over_std``; the leave-one-out catches what the folds do not: the plain fit on the ``jkr``
   preset put its xi1 length scale at 0.012, each run on its own and the GP back to its mean
   between them, while each fold's refit found another optimum), one whose k-fold median error is
-  no better than the physics prior alone, a length scale on its lower bound, a 95% coverage far
+  no better than the physics prior alone, a length scale on its lower bound where that bound is
+  below a fifth of the design's spacing (a bound the design resolves, the physics-informed GPs'
+  0.1, is said under ``misses goals``: the residual is rougher there than the runs resolve, and
+  the held-out figures of such fits are good: the jkr grid's 0.22% F_c median), a 95% coverage far
   from 0.95, a spread that could not be calibrated, or too few points to cross-validate.  ``ripple query`` and ``ripple phase-diagram`` warn on every answer.
 * ``misses goals``: the fit worked, but its k-fold figures miss one of :data:`GOALS` (the
   issue-25 goals, applied to the model's own cross-validation, which holds out a fifth of the
@@ -93,6 +96,10 @@ def _lower_bound_length_scales(at_bound: list[str]) -> list[str]:
     return out
 
 
+def _input_index(name: str) -> int:
+    return _INPUT_NAMES.index(name) if name in _INPUT_NAMES else len(_INPUT_NAMES)
+
+
 def assess(validation: Mapping[str, Any], training: Mapping[str, Any] | None = None) -> dict:
     """The verdict of one fit from its ``validation`` block.
 
@@ -148,10 +155,26 @@ def assess(validation: Mapping[str, Any], training: Mapping[str, Any] | None = N
                     "between them the GP falls back to its mean"
                 )
         low = _lower_bound_length_scales(list(h.get("at_bound", [])))
-        if low:
+        # a bound the design resolves (the physics-informed GPs' 0.1, kernels.S_LENGTH_SCALE_MIN,
+        # against spacings of 0.1-0.25) is no collapse: between runs the GP still correlates
+        # them; the residual is rougher there than the runs resolve, which the CV's spread says
+        rough = [
+            nm
+            for nm in low
+            if nm in spacing
+            and _input_index(nm) < len(h.get("length_scales") or [])
+            and h["length_scales"][_input_index(nm)] >= FAILED["below_spacing"] * spacing[nm]
+        ]
+        collapsed = [nm for nm in low if nm not in rough]
+        if collapsed:
             problems.append(
-                f"{LABELS.get(name, name)}: length scale of {', '.join(low)} at its lower bound "
-                "(each run fitted on its own; between runs the GP falls back to its mean)"
+                f"{LABELS.get(name, name)}: length scale of {', '.join(collapsed)} at its lower "
+                "bound (each run fitted on its own; between runs the GP falls back to its mean)"
+            )
+        if rough:
+            misses.append(
+                f"{LABELS.get(name, name)}: length scale of {', '.join(rough)} at its lower "
+                "bound (rougher there than the runs resolve; the k-fold CV calibrates the spread)"
             )
     lo_c, hi_c = FAILED["coverage"]
     g_lo, g_hi = GOALS["coverage"]

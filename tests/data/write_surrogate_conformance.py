@@ -256,17 +256,38 @@ def add_surfaces(conf: dict) -> dict:
 FLATTENING = (4.0 * np.log(0.5), 4.0)
 
 
+#: The format-6 entry's W_d prior coefficients (c0, c1): arbitrary, inside what fits give.
+WD_PRIOR = (0.9, 0.2)
+
+
 def flattening_model(prior_entry: dict) -> dict:
     """A format-6 model: the physics-prior entry's file with the six-coefficient attenuation
-    (its four coefficients, then :data:`FLATTENING`) and Guduru's s kept at every node (the
-    numbers mean nothing; the file pins how the flattening factor is evaluated, including
-    xi2 = 0, where it is 1)."""
+    (its four coefficients, then :data:`FLATTENING`), Guduru's s kept at every node, and a W_d
+    prior (Guduru's loop area at the table's nodes, coefficients :data:`WD_PRIOR`).  The
+    numbers mean nothing; the file pins how the flattening factor (including xi2 = 0, where it
+    is 1) and the ``asinh_wd_guduru`` feature are evaluated."""
+    from solver.reference import analytic_cycle
+    from study.surrogate.prior import unit_to_raw
+
     model = json.loads(json.dumps(prior_entry["model"]))
     model["schema"]["version"] = 6
-    att = model["prior"]["attenuation"]
+    P = model["prior"]
+    att = P["attenuation"]
     att["kind"] = "amplitude-loglog-flattening"
     att["coefficients"] = [*att["coefficients"][:4], *FLATTENING]
-    model["prior"]["invalid_nodes"] = "kept"
+    P["invalid_nodes"] = "kept"
+    u = np.array([[a, b, 0.0] for a in P["u1"] for b in P["u2"]])
+    xi1, xi2 = unit_to_raw(model["inputs"], u, 0), unit_to_raw(model["inputs"], u, 1)
+    wd = [
+        analytic_cycle(a, b, P["delta_max"]).dissipated_energy
+        for a, b in zip(xi1, xi2, strict=True)
+    ]
+    P["tables"]["wd_guduru"] = np.reshape(wd, (len(P["u1"]), len(P["u2"]))).tolist()
+    model["targets"]["asinh_dissipated_energy"]["prior"] = {
+        "offset": "none",
+        "feature": "asinh_wd_guduru",
+        "coefficients": list(WD_PRIOR),
+    }
     return model
 
 
