@@ -3,7 +3,9 @@
 
 Run: ``python benchmarks/bench_fit_curve.py [--no-bem] [--coverage]`` (~2 min with the BEM case;
 ``--coverage`` adds ~1 min: how often the 95% intervals cover the truth over 20 noisy JKR records
-and 10 of A2's ripple; ``--fine`` ~1 min: Guduru fits of ripples with 6, 13 and 27 jumps).
+and 10 of A2's ripple; ``--fine`` ~1 min: Guduru fits of ripples with 6, 13 and 27 jumps; ``--jkr-side`` ~2.5 min: the
+intervals' coverage over 10 BEM records at mu = 10 and 20, with and without the closed form's
+finite-range correction).
 
 Cases (synthetic records in SI, 150 rows each way, 1% load noise, study.fit_curve.synthetic):
 
@@ -21,6 +23,7 @@ used and (BEM) the number of BEM runs.
 from __future__ import annotations
 
 import argparse
+import math
 import time
 
 from _common import machine
@@ -101,6 +104,35 @@ def coverage() -> None:
         )
 
 
+def jkr_side() -> None:
+    """The JKR side made by the BEM (mu = 10, 20): coverage and errors over 10 seeds, with the
+    closed form's finite-range bias removed (study.fit_curve.finite_range) and, from the same
+    fits, without it (the value plus the bias the BEM measured, its interval moved back)."""
+    for mu in (10.0, 20.0):
+        geom = Geometry(R_AFM, spacing_m=_eps(mu))
+        res = run_point(geom.physical(W_AFM, E_AFM).scene(delta_max=1.0))
+        hits = {k: [0, 0] for k in ("w", "E")}
+        worst = {k: [0.0, 0.0] for k in ("w", "E")}
+        times = []
+        for seed in range(10):
+            m = bem_record(geom, W_AFM, E_AFM, res, z0=5e-9, f0=2e-9, n=150, noise=0.01, seed=seed)
+            fit, t = _timed(lambda: fit_curve(m, radius_m=R_AFM, spacing_m=geom.spacing_m))  # noqa: B023
+            times.append(t)
+            bias = fit.stages[-1].get("bias", {})
+            for k, truth in (("w", W_AFM), ("E", E_AFM)):
+                p = fit.parameters[k]
+                for j, back in enumerate((1.0, math.exp(bias.get(k, 0.0)))):
+                    hits[k][j] += p["low"] * back <= truth <= p["high"] * back
+                    worst[k][j] = max(worst[k][j], abs(p["value"] * back / truth - 1.0))
+        print(
+            f"jkr side mu = {mu:g}: corrected w {hits['w'][0]}/10, E* {hits['E'][0]}/10, largest "
+            f"errors w {100 * worst['w'][0]:.2f}%, E* {100 * worst['E'][0]:.2f}%; zero-range "
+            f"alone w {hits['w'][1]}/10, E* {hits['E'][1]}/10, largest errors "
+            f"w {100 * worst['w'][1]:.2f}%, E* {100 * worst['E'][1]:.2f}%; fit "
+            f"{min(times):.1f}-{max(times):.1f} s"
+        )
+
+
 def fine_ripples() -> None:
     """Guduru fits of ripples with many jumps (A3's, (50, 0.05), (100, 0.02)), model = closed."""
     for xi1, xi2 in ((27.558, 0.0245), (50.0, 0.05), (100.0, 0.02)):
@@ -121,6 +153,7 @@ def main() -> int:
     ap.add_argument("--no-bem", action="store_true", help="skip the BEM case (a4)")
     ap.add_argument("--coverage", action="store_true", help="also the intervals' coverage")
     ap.add_argument("--fine", action="store_true", help="also ripples of many jumps")
+    ap.add_argument("--jkr-side", action="store_true", help="also the JKR side's coverage (BEM)")
     args = ap.parse_args()
     print(machine())
     run_point({"xi1": 0.0, "xi2": 0.0, "mu": 1.0})  # the kernels' compilation, not timed
@@ -143,6 +176,8 @@ def main() -> int:
         coverage()
     if args.fine:
         fine_ripples()
+    if args.jkr_side:
+        jkr_side()
     return 0
 
 

@@ -195,3 +195,8 @@ FIT_MISFIT = "misfit_above_noise"
 FIT_NOT_CONVERGED = "fit_not_converged"
 #: The BEM's answer still moves with mu at the cap (the JKR-limit extrapolation).
 FIT_MU_MOVING = "mu_still_moving"
+#: The zero-range closed form's finite-range bias could not be removed, or was bounded and made
+#: part of the intervals (study.fit_curve.finite_range).
+FIT_FINITE_RANGE = "finite_range"
+#: A free unknown the record does not determine (no interval is reported for it).
+FIT_NOT_IDENTIFIABLE = "not_identifiable"

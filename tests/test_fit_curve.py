@@ -55,9 +55,10 @@ def test_jkr_side_bem_record_within_one_percent(mu, seed):
     m = bem_record(geom, W, E, res, z0=5e-9, f0=2e-9, n=150, noise=NOISE, seed=seed)
     fit = fit_curve(m, radius_m=R, spacing_m=geom.spacing_m)
     assert fit.model == "jkr" and fit.converged
-    # the goal: 1% (measured: |dw| <= 0.6%, |dE*| <= 0.5% at mu = 10; 0.3% at mu = 20). The
-    # record decides which rows touch (branches._as_recorded); from the zero-range cycle alone
-    # the finite range's earlier jump-in and detachment cost w 20% here.
+    # the goal: 1% (measured after the finite-range correction: |dw| <= 0.30%, |dE*| <= 0.29%
+    # over 10 seeds at mu = 10 and 20). The record decides which rows touch
+    # (branches._as_recorded); from the zero-range cycle alone the finite range's earlier jump-in
+    # and detachment cost w 20% here.
     assert abs(_rel(fit, "w", W)) < 0.01
     assert abs(_rel(fit, "E", E)) < 0.01
     # the closed form explains the record to its noise (measured 0.95-1.04 of the true noise;
@@ -65,9 +66,36 @@ def test_jkr_side_bem_record_within_one_percent(mu, seed):
     sigma = NOISE * float(np.max(np.abs(m.f - 2e-9)))
     assert fit.misfit["rms_n"] < 1.1 * sigma
     assert fit.misfit["misfit_over_noise"] < MISFIT_LIMIT
-    if mu == 20.0:
-        # at mu = 20 the finite range's bias (0.1%) lies well inside the intervals (0.4%)
-        assert _covers(fit, "w", W) and _covers(fit, "E", E)
+    # the intervals cover once the closed form's finite-range bias is removed through the BEM at
+    # the fit's mu (study.fit_curve.finite_range: one run)
+    assert _covers(fit, "w", W) and _covers(fit, "E", E)
+    bem = fit.stages[-1]
+    assert bem["n_bem_runs"] == 1 and math.isclose(bem["mu"], mu, rel_tol=0.05)
+    if (mu, seed) == (10.0, 0):
+        # the guard switched off: the zero-range value (the corrected one plus the bias) lies
+        # outside its own interval moved back by the bias (measured: w -0.63% against a
+        # half-width of 0.44%)
+        lo, hi = fit.parameters["w"]["low"], fit.parameters["w"]["high"]
+        back = math.exp(bem["bias"]["w"])
+        assert not lo * back <= W <= hi * back
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("mu", [10.0, 20.0])
+def test_jkr_side_intervals_cover(mu):
+    """The issue's goal on the JKR side: over 10 noisy BEM records at mu = 10 and at mu = 20,
+    w and E* within 1% and each 95% interval covering the truth in at least 9 (measured: 10 of
+    10 for each at both; without the finite-range correction w's covered 4 and 7 of 10, so this
+    fails with it switched off). ~30 s at mu = 10, ~100 s at mu = 20."""
+    geom, res = _jkr_side(mu)
+    hits = {"w": 0, "E": 0}
+    for seed in range(10):
+        m = bem_record(geom, W, E, res, z0=5e-9, f0=2e-9, n=150, noise=NOISE, seed=seed)
+        fit = fit_curve(m, radius_m=R, spacing_m=geom.spacing_m)
+        assert abs(_rel(fit, "w", W)) < 0.01 and abs(_rel(fit, "E", E)) < 0.01
+        hits["w"] += _covers(fit, "w", W)
+        hits["E"] += _covers(fit, "E", E)
+    assert hits["w"] >= 9 and hits["E"] >= 9, hits
 
 
 def _a2_record(seed, n=150):

@@ -37,7 +37,7 @@ from study.fit_curve.lsq import wald_cov
 from study.fit_curve.model import Geometry, Unknowns
 from study.jkr_limit import extrapolate_mu
 
-__all__ = ["MU_LADDER", "MU_TOL", "cap_mu", "fit_bem"]
+__all__ = ["MU_LADDER", "MU_TOL", "at_rows", "cap_mu", "compliant_path", "depth_of", "fit_bem"]
 
 #: The Tabor parameters tried, in order, when the stated spacing puts mu beyond the BEM's range.
 MU_LADDER = (4.0, 6.0, 8.0, 12.0, 16.0, 20.0)
@@ -125,13 +125,98 @@ class _Runs:
         p, res = self.run(lnr)
         if res is None or not res.converged:
             return None
-        lv = (self.m.z - z0) / p.delta_unit_m
-        F = np.empty(lv.size)
-        a, r = self.m.approach_slice, self.m.retraction_slice
-        app, ret = res.approach, res.retraction
-        F[a] = np.interp(lv[a], app.delta, app.force, left=0.0)
-        F[r] = np.interp(lv[r], ret.delta[::-1], ret.force[::-1], left=0.0)
-        return F
+        return at_rows(self.m, res, (self.m.z - z0) / p.delta_unit_m)[0]
+
+
+def at_rows(
+    m: Measurement, res, level: np.ndarray, kappa: float = 0.0
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(F, C)`` of a BEM cycle ``res`` at the rows' stage positions ``level`` (c_r^2 / R),
+    each row on its direction's path (approach or retraction), 0 before the path's start; with
+    a stage compliance ``kappa`` (Guduru units) the path the compliant stage walks
+    (:func:`compliant_path`).
+
+    Examples
+    --------
+    >>> from solver.run import run_point
+    >>> from study.fit_curve.data import from_arrays
+    >>> r = run_point({"xi1": 0.0, "xi2": 0.0, "mu": 1.0})
+    >>> lv = np.array([-5.0, 1.0, -5.0])
+    >>> F, C = at_rows(from_arrays(lv, [0.0, 1.0, 0.0]), r, lv)
+    >>> float(F[0]), bool(C[1] > 0)  # far off the surface: no load; at the turn: in contact
+    (0.0, True)
+    """
+    F, C = np.empty(level.size), np.empty(level.size)
+    for sl, b, up in (
+        (m.approach_slice, res.approach, True),
+        (m.retraction_slice, res.retraction, False),
+    ):
+        d, f, c = (np.asarray(x, dtype=float) for x in (b.delta, b.force, b.contact_radius))
+        if kappa:
+            d, f, c = compliant_path(d, f, c, kappa, up)
+        if not up:
+            d, f, c = d[::-1], f[::-1], c[::-1]
+        F[sl] = np.interp(level[sl], d, f, left=0.0)
+        C[sl] = np.interp(level[sl], d, c, left=0.0)
+    return F, C
+
+
+def compliant_path(d, f, c, kappa: float, up: bool):
+    """``(stage, F, C)``: the states a stage of compliance ``kappa`` walks along one direction
+    of a displacement-controlled path ``(d, f, c)`` (stage position ``d + kappa f``).
+
+    A state stable with the spring is stable under displacement control
+    (:mod:`solver.path.loading`), and the stage walks the displacement-controlled branches while
+    its position keeps growing (approach) or falling (retraction); where it turns, the state
+    jumps at fixed stage position to the path's next state there. So the walk keeps the path's
+    states at a new extreme of the stage position and inserts each landing, interpolated on the
+    path's segment that crosses the fold's position. Exact where each landing lies on the
+    displacement-controlled path (the jump's next branch as that path walks it: the landings of
+    a compliant stage lie beyond the rigid one's, checked in ``tests/test_fit_curve_bem.py``
+    against ``run_point`` with the stiffness ``1 / kappa``).
+
+    Examples
+    --------
+    A fold in the stage position: the walk jumps from 2 to the segment (1, 3) at 2:
+
+    >>> s, F, C = compliant_path(np.array([0.0, 2.0, 1.0, 3.0]), np.zeros(4), np.arange(4.0), 0.0, True)
+    >>> s.tolist(), C.tolist()
+    ([0.0, 2.0, 2.0, 3.0], [0.0, 1.0, 2.5, 3.0])
+    """
+    s = d + kappa * f
+    sign = 1.0 if up else -1.0
+    out = [0]
+    ext = s[0]
+    for i in range(1, s.size):
+        if sign * (s[i] - ext) <= 0.0:
+            continue
+        if i - 1 != out[-1]:
+            # the states from out[-1] on were passed by a jump at the fold's stage position:
+            # land on the segment (i - 1, i), which crosses it
+            t = (ext - s[i - 1]) / (s[i] - s[i - 1])
+            out.append((i - 1, t))
+        out.append(i)
+        ext = s[i]
+    ss, ff, cc = [], [], []
+    for k in out:
+        if isinstance(k, tuple):
+            i, t = k
+            ss.append(s[i] + t * (s[i + 1] - s[i]))
+            ff.append(f[i] + t * (f[i + 1] - f[i]))
+            cc.append(c[i] + t * (c[i + 1] - c[i]))
+        else:
+            ss.append(s[k])
+            ff.append(f[k])
+            cc.append(c[k])
+    return np.array(ss), np.array(ff), np.array(cc)
+
+
+def depth_of(m: Measurement, geom: Geometry, v: dict) -> float:
+    """The BEM cycle's depth (c_r^2 / R) that covers the record's deepest row for the values
+    ``v``, with room for the fit to move the zero (at least 0.2, at most the solver's largest)."""
+    p = geom.physical(v["w"], v["E"])
+    hi = RANGES["delta_max"][1]
+    return max(min(hi, 1.2 * float(np.max(m.z) - v["z0"]) / p.delta_unit_m + 0.2), 0.2)
 
 
 def _linear(F: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, float]:
@@ -187,10 +272,7 @@ def fit_bem(
     v0 = unk.values
     lnr0 = math.log(v0["w"] / v0["E"])
     other_lnr = [] if other is None else [math.log(other["w"] / other["E"])]
-    p0 = geom.physical(v0["w"], v0["E"])
-    hi = RANGES["delta_max"][1]
-    depth = min(hi, 1.2 * float(np.max(m.z) - v0["z0"]) / p0.delta_unit_m + 0.2)
-    runs = _Runs(m, geom, v0["E"], max(depth, 0.2), mu_cap)
+    runs = _Runs(m, geom, v0["E"], depth_of(m, geom, v0), mu_cap)
     best: dict = {}
 
     def outer(lnr: float) -> float:

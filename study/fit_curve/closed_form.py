@@ -183,10 +183,19 @@ def _outside(m, x, exc, sol) -> Solution:
                     f"the fit left the closed form's range: {exc}", 0)  # fmt: skip
 
 
-def fit_closed_form(m: Measurement, geom: Geometry, unk: Unknowns) -> StageFit:
+def fit_closed_form(
+    m: Measurement,
+    geom: Geometry,
+    unk: Unknowns,
+    from_start: bool = False,
+    c_weight: float | None = None,
+) -> StageFit:
     """Fit the record ``m`` through Guduru's closed form (module docstring).
 
-    ``unk`` holds the first guesses (or fixed values) and which unknowns are free.
+    ``unk`` holds the first guesses (or fixed values) and which unknowns are free;
+    ``from_start`` starts the least squares there alone (no grid: a start known to lie on the
+    record's branches, as the finite-range correction's, :mod:`study.fit_curve.finite_range`);
+    ``c_weight`` fixes the contact radius column's weight instead of measuring it.
 
     Examples
     --------
@@ -203,7 +212,7 @@ def fit_closed_form(m: Measurement, geom: Geometry, unk: Unknowns) -> StageFit:
     with tabulated_struve(STRUVE_Z_MAX):
         limit = MISFIT_LIMIT * noise_level(m)
         best, n_eval = None, 0
-        for start in _grid(m, geom, unk.values, unk):
+        for start in [dict(unk.values)] if from_start else _grid(m, geom, unk.values, unk):
             # the next start only where this one's misfit says the closed form cannot explain
             # the record: a least squares can stop with rows held at their branches' ends (A2,
             # seed 202 of the coverage: 13 times the noise from the fine grid's start)
@@ -216,16 +225,17 @@ def fit_closed_form(m: Measurement, geom: Geometry, unk: Unknowns) -> StageFit:
             if rms <= limit:
                 break
         _, sol, branch, c_max, unk.values = best
-        c_weight = 0.0
-        if m.c is not None and sol.converged:
+        if m.c is None or not sol.converged:
+            c_weight = 0.0
+        elif c_weight is None:
             v = unk.unpack(sol.x)
             f, c = predict(m, geom, v, branch, c_max)
             rf = np.sqrt(np.mean(((f - m.f) / unk.f_scale) ** 2))
             rc = np.sqrt(np.mean(((c - m.c) / unk.z_scale) ** 2))
             c_weight = float(rf / rc) if rc > 0 else 0.0
-            if c_weight:
-                sol, branch, c_max = _rounds(m, geom, unk, sol.x, c_weight)
-                n_eval += sol.n_eval
+        if c_weight:
+            sol, branch, c_max = _rounds(m, geom, unk, sol.x, c_weight)
+            n_eval += sol.n_eval
         values = unk.unpack(sol.x)
         half = wald_halfwidths(sol)
         f, _ = predict(m, geom, values, branch, c_max)

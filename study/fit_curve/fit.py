@@ -198,6 +198,13 @@ def fit_curve(
                 f"closed form ({'JKR' if geom.smooth else 'Guduru'}): "
                 f"{'smooth sphere' if geom.smooth else v.reason}; rms misfit {ratio:.2f} of the noise"
             )
+    if chosen is not None and chosen.converged:
+        from study.fit_curve.finite_range import correct_finite_range
+
+        chosen, said, flags = correct_finite_range(m, geom, chosen, unk)
+        stages.append(said | {"misfit_over_noise": chosen.rms_n / noise})
+        warnings.extend(flags)
+        reason = f"{reason}; {said['message']}"
     if chosen is None:
         chosen, why_mu = _bem(m, geom, unk, closed, mu_cap, warnings)
         stages.append(_stage_record(chosen, noise) | {"mu_statement": why_mu})

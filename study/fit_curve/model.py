@@ -141,6 +141,10 @@ class Unknowns:
             out[n] = self._from(n, float(xi))
         return out
 
+    def scaled(self, name: str, value: float) -> float:
+        """The least squares' variable of ``name`` at the SI ``value`` (module docstring)."""
+        return self._to(name, value)
+
     def interval(self, name: str, x: float, half: float) -> tuple[float, float]:
         """The SI interval of ``x +- half`` in the scaled variable of ``name``."""
         return self._from(name, x - half), self._from(name, x + half)
