@@ -13,7 +13,7 @@ import pytest
 from solver.params import seed_case
 from solver.reference import analytic_cycle
 from solver.run import run_point
-from solver.status import FIT_MISFIT, FIT_NAN
+from solver.status import FIT_MISFIT, FIT_NAN, FIT_NOT_IDENTIFIABLE
 from study.cli import main
 from study.fit_curve.fit import MISFIT_LIMIT, fit_curve
 from study.fit_curve.model import Geometry
@@ -260,3 +260,32 @@ def test_waviness_has_no_closed_form():
     with pytest.raises(ValueError, match="surface = 'waviness'"):
         fit_curve(m, radius_m=1e-3, amplitude_m=1e-6, wavelength_m=1e-4, surface="waviness",
                   model="closed")  # fmt: skip
+
+
+def test_free_spacing_on_the_closed_form_is_not_identifiable():
+    """A zero-range record explained by the closed form: a free LJ spacing gets no interval, the
+    output says why, and a warning carries the code."""
+    m = closed_form_record(Geometry(1e-3), w=0.05, e=1e6, noise=NOISE, seed=7)
+    fit = fit_curve(m, radius_m=1e-3, free_spacing=True)
+    sp = fit.parameters["spacing"]
+    assert fit.model == "jkr" and sp["free"] and not sp["identifiable"]
+    assert sp["low"] is None and sp["high"] is None and sp["note"].startswith("not identifiable")
+    assert FIT_NOT_IDENTIFIABLE in [w.code for w in fit.warnings]
+    assert "spacing" not in fit_curve(m, radius_m=1e-3).parameters  # held: not listed
+
+
+@pytest.mark.slow
+def test_free_spacing_round_trip_where_the_range_matters():
+    """A smooth sphere's BEM record at mu = 2 (eps = 1.08 nm), the spacing started 30% too large
+    (mu = 1.4): the fit through the BEM with eps free finds it inside its 95% interval and to
+    5% (measured -1.4%, interval +-4.2%), w and E* to 1% and covered (measured -0.33%, -0.27%),
+    in ~170 BEM runs (46 s)."""
+    true_eps = spacing_for(2.0)
+    geom, res = _jkr_side(2.0)
+    m = bem_record(geom, W, E, res, z0=5e-9, f0=2e-9, n=150, noise=NOISE, seed=0)
+    fit = fit_curve(m, radius_m=R, spacing_m=spacing_for(1.4), free_spacing=True, model="bem")
+    sp = fit.parameters["spacing"]
+    assert fit.model == "bem" and fit.converged and sp["identifiable"]
+    assert sp["low"] <= true_eps <= sp["high"] and abs(sp["value"] / true_eps - 1) < 0.05
+    for name, truth in (("w", W), ("E", E)):
+        assert _covers(fit, name, truth) and abs(_rel(fit, name, truth)) < 0.01

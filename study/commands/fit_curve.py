@@ -38,6 +38,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="stage compliance 1/K (m/N), fixed (default 0: a rigid stage)")  # fmt: skip
     p.add_argument("--free-compliance", action="store_true",
                    help="fit the stage compliance too (--compliance is then its start)")  # fmt: skip
+    p.add_argument("--free-spacing", action="store_true",
+                   help="fit the LJ spacing too (--spacing is then its start; the BEM alone can tell it)")  # fmt: skip
     p.add_argument("--model", choices=("auto", "closed", "bem"), default="auto",
                    help="auto (default): the closed form where it explains the record, else the BEM")  # fmt: skip
     p.add_argument("--no-mu-cap", action="store_true",
@@ -66,6 +68,8 @@ def table(d: dict) -> str:
             f"{name:<12}{_fmt(p['value']):>14}{_fmt(p['low']):>14}{_fmt(p['high']):>14}  "
             f"{p['unit']}{tag}"
         )
+        if p.get("note"):
+            lines.append(f"{'':<12}{name}: {p['note']}")
     mis = d["misfit"]
     lines.append(
         f"rms misfit {_fmt(mis['rms_n'])} N = {_fmt(mis['misfit_over_noise'])} x the noise "
@@ -122,6 +126,7 @@ def run(args) -> int:
         spacing_m=DEFAULT_SPACING_M if args.spacing is None else args.spacing,
         compliance_m_per_n=args.compliance,
         free_compliance=args.free_compliance,
+        free_spacing=args.free_spacing,
         model=args.model,
         mu_cap=not args.no_mu_cap,
         displacement_unit=args.displacement_unit,

@@ -1,17 +1,9 @@
-"""The BEM fit, for records the zero-range closed form cannot explain (partial contact, or a
-misfit far above the noise): w, E*, the displacement zero and the load offset through
-:func:`solver.run.run_point`.
+"""The BEM's side of a curve fit: its cycles per ratio ``r = w / E*`` (and mu), cached; a cycle
+at a record's rows, under a rigid or a compliant stage; and the capped mu of a sample whose
+stated spacing puts mu beyond the BEM's range. The fit itself: :mod:`study.fit_curve.bem_fit`.
 
-Units contract: SI in and out (:mod:`study.fit_curve.model`); inside, Guduru units.
-
-Few BEM runs. With the sphere, the ripple and the LJ spacing stated, w and E* enter the
-dimensionless scene ``(xi1, xi2, mu)`` and the approach scale ``c_r^2 / R`` only through their
-ratio ``r = w / E*`` (``c_r^3 = 9 pi R^2 r / 4``, ``mu^3 = R r^2 / eps^3``), and the load scale
-``3 pi R w`` through w alone. So one BEM cycle serves every ``(w, E*)`` of one ratio: for each
-ratio the load is linear in ``(w, f0)`` (a linear least squares) at each zero ``z0`` (a scalar
-search), and only the ratio needs BEM runs (a bounded scalar search on ``ln r``). The intervals
-are Jacobian-based (:mod:`study.fit_curve.lsq`) in ``(ln r, ln w, z0, f0)``, the ``ln r`` column
-from two more runs at ``r e^{+-h}``; ``ln E* = ln w - ln r``.
+Units contract: SI at the record (:mod:`study.fit_curve.model`); inside, Guduru units (stage
+positions in ``c_r^2 / R``, loads in ``3 pi R w``, contact radii in ``c_r``).
 
 The Tabor parameter. A real sample's mu (hundreds to thousands) lies beyond the BEM's 20; there
 the run is made at a capped mu, the smallest of :data:`MU_LADDER` whose pull-off lies within
@@ -26,33 +18,20 @@ import math
 import time
 
 import numpy as np
-from scipy import optimize
 
 from solver.params import RANGES, Scene
 from solver.run import run_point
 from solver.status import FIT_MU_MOVING, Flag
-from study.fit_curve.closed_form import StageFit
 from study.fit_curve.data import Measurement
-from study.fit_curve.lsq import wald_cov
-from study.fit_curve.model import Geometry, Unknowns
+from study.fit_curve.model import Geometry
 from study.jkr_limit import extrapolate_mu
 
-__all__ = ["MU_LADDER", "MU_TOL", "at_rows", "cap_mu", "compliant_path", "depth_of", "fit_bem"]
+__all__ = ["MU_LADDER", "MU_TOL", "at_rows", "cap_mu", "compliant_path", "depth_of"]
 
 #: The Tabor parameters tried, in order, when the stated spacing puts mu beyond the BEM's range.
 MU_LADDER = (4.0, 6.0, 8.0, 12.0, 16.0, 20.0)
 #: A mu "no longer moves" the answer when its pull-off lies within this share of the limit.
 MU_TOL = 0.01
-#: The coarse ratio grid reaches this factor beyond the starts' ratios, three steps each side.
-RATIO_SPAN = 2.0
-#: Relative tolerance of the ratio search (xatol on ln r).
-RATIO_TOL = 2e-3
-#: Widenings of the coarse ratio grid at most (each one step of ln(RATIO_SPAN) / 3).
-MAX_WIDEN = 6
-#: Step in ln r of the Jacobian's ratio column.
-RATIO_STEP = 0.01
-#: The zero is searched within this many approach units (c_r^2 / R) of its start.
-Z0_SPAN = 0.5
 
 
 def cap_mu(xi1: float, xi2: float, surface: str = "concentric") -> tuple[float, str, list[Flag]]:
@@ -94,22 +73,26 @@ def cap_mu(xi1: float, xi2: float, surface: str = "concentric") -> tuple[float, 
 
 
 class _Runs:
-    """The BEM cycles of one record's fit, one per ratio r, cached (module docstring)."""
+    """The BEM cycles of one record's fit, one per ratio r (and mu, where it is free), cached
+    (module docstring)."""
 
     def __init__(self, m: Measurement, geom: Geometry, e_ref: float, depth: float, mu_cap):
         self.m, self.geom, self.e_ref, self.depth, self.mu_cap = m, geom, e_ref, depth, mu_cap
-        self.cache: dict[float, tuple] = {}
+        self.cache: dict[tuple, tuple] = {}
         self.time_s = 0.0
 
-    def scales(self, lnr: float):
-        """``(physical scene at w = r E_ref, its mu)``: the ratio's scales."""
+    def scales(self, lnr: float, mu: float | None = None):
+        """``(physical scene at w = r E_ref, its mu)``: the ratio's scales; ``mu`` None: the
+        stated spacing's (or the cap)."""
         p = self.geom.physical(math.exp(lnr) * self.e_ref, self.e_ref)
-        return p, (p.mu if self.mu_cap is None else self.mu_cap)
+        if mu is None:
+            mu = p.mu if self.mu_cap is None else self.mu_cap
+        return p, mu
 
-    def run(self, lnr: float):
-        key = round(lnr, 12)
+    def run(self, lnr: float, mu: float | None = None):
+        p, mu = self.scales(lnr, mu)
+        key = (round(lnr, 12), round(mu, 12))
         if key not in self.cache:
-            p, mu = self.scales(lnr)
             t0 = time.perf_counter()
             try:
                 scene = Scene(p.xi1, p.xi2, mu, self.depth)
@@ -120,12 +103,14 @@ class _Runs:
             self.cache[key] = (p, res)
         return self.cache[key]
 
-    def loads(self, lnr: float, z0: float) -> np.ndarray | None:
-        """The BEM's dimensionless load at every row's stage position (None: no run)."""
-        p, res = self.run(lnr)
+    def rows(self, lnr: float, mu, z0: float, s_scale: float = 0.0):
+        """``(F, C in m)`` of the run at every row (None: no run); ``s_scale`` the stage
+        compliance times the load scale (m): the stage walks ``Delta + kappa F``."""
+        p, res = self.run(lnr, mu)
         if res is None or not res.converged:
             return None
-        return at_rows(self.m, res, (self.m.z - z0) / p.delta_unit_m)[0]
+        F, C = at_rows(self.m, res, (self.m.z - z0) / p.delta_unit_m, s_scale / p.delta_unit_m)
+        return F, C * p.c_r_m
 
 
 def at_rows(
@@ -138,7 +123,6 @@ def at_rows(
 
     Examples
     --------
-    >>> from solver.run import run_point
     >>> from study.fit_curve.data import from_arrays
     >>> r = run_point({"xi1": 0.0, "xi2": 0.0, "mu": 1.0})
     >>> lv = np.array([-5.0, 1.0, -5.0])
@@ -194,14 +178,14 @@ def compliant_path(d, f, c, kappa: float, up: bool):
             # the states from out[-1] on were passed by a jump at the fold's stage position:
             # land on the segment (i - 1, i), which crosses it
             t = (ext - s[i - 1]) / (s[i] - s[i - 1])
-            out.append((i - 1, t))
+            out.append((i - 1, t, ext))
         out.append(i)
         ext = s[i]
     ss, ff, cc = [], [], []
     for k in out:
         if isinstance(k, tuple):
-            i, t = k
-            ss.append(s[i] + t * (s[i + 1] - s[i]))
+            i, t, at = k
+            ss.append(at)  # the fold's stage position itself: the jump is at fixed stage
             ff.append(f[i] + t * (f[i + 1] - f[i]))
             cc.append(c[i] + t * (c[i + 1] - c[i]))
         else:
@@ -217,169 +201,3 @@ def depth_of(m: Measurement, geom: Geometry, v: dict) -> float:
     p = geom.physical(v["w"], v["E"])
     hi = RANGES["delta_max"][1]
     return max(min(hi, 1.2 * float(np.max(m.z) - v["z0"]) / p.delta_unit_m + 0.2), 0.2)
-
-
-def _linear(F: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, float]:
-    """``([scale, f0], sum r^2)`` of ``f = scale F + f0`` by linear least squares."""
-    a = np.column_stack([F, np.ones_like(F)])
-    coef, *_ = np.linalg.lstsq(a, f, rcond=None)
-    r = a @ coef - f
-    return coef, float(r @ r)
-
-
-def _inner(runs: _Runs, lnr: float, z0_start: float):
-    """``(cost, z0, scale, f0)``: the best zero and linear load for ratio ``exp(lnr)``."""
-    p, _ = runs.scales(lnr)
-    span = Z0_SPAN * p.delta_unit_m
-
-    def cost(z0: float) -> float:
-        F = runs.loads(lnr, z0)
-        return math.inf if F is None else _linear(F, runs.m.f)[1]
-
-    if runs.loads(lnr, z0_start) is None:
-        return math.inf, z0_start, math.nan, math.nan
-    grid = z0_start + span * np.linspace(-1.0, 1.0, 21)
-    k = int(np.argmin([cost(z) for z in grid]))
-    lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]
-    z0 = optimize.minimize_scalar(cost, bounds=(lo, hi), method="bounded",
-                                  options={"xatol": 1e-6 * span}).x  # fmt: skip
-    coef, c = _linear(runs.loads(lnr, z0), runs.m.f)
-    return c, float(z0), float(coef[0]), float(coef[1])
-
-
-def fit_bem(
-    m: Measurement, geom: Geometry, unk: Unknowns, mu_cap: float | None, other: dict | None = None
-) -> StageFit:
-    """Fit ``m`` through the BEM (module docstring); ``unk`` holds the start (the first guesses:
-    the zero from the record's jump-in), ``other`` another start's values (the closed form's fit)
-    whose ratio the search also covers; ``mu_cap`` None fits at the stated spacing's mu.
-
-    Examples
-    --------
-    A smooth sphere's BEM record at mu = 1 (R = 1 um, w = 0.1 J/m^2, E* = 1 GPa; ~20 runs, 3 s):
-
-    >>> from solver.run import run_point
-    >>> from study.fit_curve.start import first_guess
-    >>> from study.fit_curve.synthetic import bem_record
-    >>> g = Geometry(1e-6, spacing_m=(1e-6 * 0.1**2 / 1e9**2) ** (1 / 3))
-    >>> m = bem_record(g, 0.1, 1e9, run_point(g.physical(0.1, 1e9).scene()), noise=0.01)
-    >>> u = Unknowns(first_guess(m, g), z_scale=float(np.ptp(m.z)), f_scale=float(np.ptp(m.f)))
-    >>> s = fit_bem(m, g, u, None)
-    >>> abs(s.values["w"] / 0.1 - 1) < 0.01, abs(s.values["E"] / 1e9 - 1) < 0.01, s.model
-    (True, True, 'bem')
-    """
-    t0 = time.perf_counter()
-    v0 = unk.values
-    lnr0 = math.log(v0["w"] / v0["E"])
-    other_lnr = [] if other is None else [math.log(other["w"] / other["E"])]
-    runs = _Runs(m, geom, v0["E"], depth_of(m, geom, v0), mu_cap)
-    best: dict = {}
-
-    def outer(lnr: float) -> float:
-        c, z0, scale, f0 = _inner(runs, lnr, v0["z0"])
-        if c < best.get("cost", math.inf):
-            best.update(cost=c, lnr=lnr, z0=z0, scale=scale, f0=f0)
-        return c
-
-    # a coarse look first (the misfit in r has the steps of the BEM's jumps), widened while
-    # its best point is an end, then Brent between the best point's neighbours
-    lo_r, hi_r = min([lnr0, *other_lnr]), max([lnr0, *other_lnr])
-    step = math.log(RATIO_SPAN) / 3.0
-    coarse = list(np.arange(lo_r - 3 * step, hi_r + 3.5 * step, step))
-    costs = [outer(x) for x in coarse]
-    for _ in range(MAX_WIDEN):
-        k = int(np.argmin(costs))
-        if 0 < k < len(coarse) - 1:
-            break
-        x = coarse[0] - step if k == 0 else coarse[-1] + step
-        c = outer(x)
-        coarse, costs = ([x, *coarse], [c, *costs]) if k == 0 else ([*coarse, x], [*costs, c])
-    k = int(np.argmin(costs))
-    lo, hi_r = coarse[max(k - 1, 0)], coarse[min(k + 1, len(coarse) - 1)]
-    optimize.minimize_scalar(outer, bounds=(lo, hi_r), method="bounded",
-                             options={"xatol": RATIO_TOL})  # fmt: skip
-    converged = math.isfinite(best.get("cost", math.inf))
-    if not converged:
-        return _failed(unk, t0, runs, "no BEM run converged over the ratios searched")
-    lnr, z0, scale, f0 = best["lnr"], best["z0"], best["scale"], best["f0"]
-    p, mu = runs.scales(lnr)
-    w = scale / (3.0 * math.pi * geom.radius_m)
-    values = dict(v0, w=w, E=w / math.exp(lnr), z0=z0, f0=f0)
-    # Jacobian in (ln r, ln w, z0 / z_scale, f0 / f_scale): ln r by two more runs
-    zs, fs = unk.z_scale, unk.f_scale
-
-    def resid(lnr_, lnw, z0s, f0s):
-        F = runs.loads(lnr_, z0s * zs)
-        if F is None:
-            return None
-        return (math.exp(lnw) * 3.0 * math.pi * geom.radius_m * F + f0s * fs - m.f) / fs
-
-    x = np.array([lnr, math.log(w), z0 / zs, f0 / fs])
-    r0 = resid(*x)
-    cols = []
-    for j, h in enumerate((RATIO_STEP, 1e-6, 1e-6 * Z0_SPAN * p.delta_unit_m / zs, 1e-6)):
-        up, dn = x.copy(), x.copy()
-        up[j] += h
-        dn[j] -= h
-        ru, rd = resid(*up), resid(*dn)
-        cols.append(np.full(r0.size, np.nan) if ru is None or rd is None else (ru - rd) / (2 * h))
-    jac = np.column_stack(cols)
-    cov, t = wald_cov(jac, r0) if np.all(np.isfinite(jac)) else (np.full((4, 4), np.inf), math.inf)
-    var_e = cov[1, 1] + cov[0, 0] - 2.0 * cov[0, 1]
-    half = {
-        "w": t * math.sqrt(max(cov[1, 1], 0.0)),
-        "E": t * math.sqrt(max(var_e, 0.0)),
-        "z0": t * math.sqrt(max(cov[2, 2], 0.0)),
-        "f0": t * math.sqrt(max(cov[3, 3], 0.0)),
-    }
-    xs = {"w": math.log(w), "E": math.log(values["E"]), "z0": z0 / zs, "f0": f0 / fs}
-    intervals = {n: unk.interval(n, xs[n], half[n]) for n in ("w", "E", "z0", "f0")}
-    _, res = runs.run(lnr)
-    f_model = scale * runs.loads(lnr, z0) + f0
-    jumps = [
-        {
-            "direction": j.direction,
-            "z_m": z0 + j.delta * p.delta_unit_m,
-            "load_before_n": j.force_before * scale + f0,
-            "load_after_n": j.force_after * scale + f0,
-        }
-        for j in res.jumps
-    ]
-    return StageFit(
-        model="bem",
-        values=values,
-        intervals=intervals,
-        free=["w", "E", "z0", "f0"],
-        rms_n=float(np.sqrt(np.mean((f_model - m.f) ** 2))),
-        converged=True,
-        message=f"{len(runs.cache)} BEM runs at mu = {mu:g}",
-        cost_s=time.perf_counter() - t0,
-        n_eval=len(runs.cache),
-        branch=np.zeros(m.z.size, dtype=int),
-        extra={
-            "jumps": jumps,
-            "xi1": p.xi1,
-            "xi2": p.xi2,
-            "mu": mu,
-            "result": res,
-            "n_bem_runs": len(runs.cache),
-            "bem_time_s": runs.time_s,
-            "scale_n": scale,
-            "delta_unit_m": p.delta_unit_m,
-            "f_model": f_model,
-            "curve": {
-                k: (z0 + b.delta * p.delta_unit_m, b.force * scale + f0)
-                for k, b in (("approach", res.approach), ("retraction", res.retraction))
-            },
-        },
-    )
-
-
-def _failed(unk: Unknowns, t0: float, runs: _Runs, why: str) -> StageFit:
-    nan = dict.fromkeys(unk.values, math.nan)
-    return StageFit(
-        model="bem", values=nan, intervals={n: (math.nan, math.nan) for n in nan}, free=[],
-        rms_n=math.nan, converged=False, message=why, cost_s=time.perf_counter() - t0,
-        n_eval=len(runs.cache), branch=np.zeros(runs.m.z.size, dtype=int),
-        extra={"n_bem_runs": len(runs.cache), "bem_time_s": runs.time_s, "jumps": []},
-    )  # fmt: skip

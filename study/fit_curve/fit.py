@@ -22,7 +22,13 @@ import numpy as np
 
 from solver.params import RANGES, check_value
 from solver.reference import guduru_validity
-from solver.status import FIT_GUDURU_INVALID, FIT_MISFIT, FIT_NOT_CONVERGED, Flag
+from solver.status import (
+    FIT_GUDURU_INVALID,
+    FIT_MISFIT,
+    FIT_NOT_CONVERGED,
+    FIT_NOT_IDENTIFIABLE,
+    Flag,
+)
 from study.fit_curve.checks import MISFIT_LIMIT, NOISE_FLOOR, check, noise_level
 from study.fit_curve.closed_form import StageFit, fit_closed_form
 from study.fit_curve.data import Measurement, read_csv
@@ -120,6 +126,7 @@ def fit_curve(
     spacing_m: float = DEFAULT_SPACING_M,
     compliance_m_per_n: float = 0.0,
     free_compliance: bool = False,
+    free_spacing: bool = False,
     model: str = "auto",
     mu_cap: bool = True,
     **units,
@@ -139,6 +146,10 @@ def fit_curve(
         The LJ spacing (enters only the BEM, through mu).
     compliance_m_per_n, free_compliance :
         The stage compliance 1/K (fixed at this value, or its start when free).
+    free_spacing : bool
+        Fit the LJ spacing too (``spacing_m`` its start). It enters only mu, so only the BEM can
+        tell it: on the closed form's path, and where the best mu runs to the cap, the output's
+        ``spacing`` says "not identifiable" and gives no interval.
     model : "auto", "closed" or "bem"
         ``auto`` chooses (module docstring); the others force one.
     mu_cap : bool
@@ -206,15 +217,18 @@ def fit_curve(
         warnings.extend(flags)
         reason = f"{reason}; {said['message']}"
     if chosen is None:
-        chosen, why_mu = _bem(m, geom, unk, closed, mu_cap, warnings)
+        chosen, why_mu = _bem(m, geom, unk, closed, mu_cap, warnings, compliance, free_spacing)
         stages.append(_stage_record(chosen, noise) | {"mu_statement": why_mu})
         reason = f"{reason}; BEM at {why_mu}" if reason else f"BEM requested; {why_mu}"
     if not chosen.converged:
         warnings.append(Flag(FIT_NOT_CONVERGED, f"{chosen.model} fit: {chosen.message}"))
+    parameters = _parameters(chosen, unk) | _spacing(chosen, geom, free_spacing)
+    if free_spacing and not parameters["spacing"].get("identifiable", False):
+        warnings.append(Flag(FIT_NOT_IDENTIFIABLE, f"spacing: {parameters['spacing'].get('note')}"))
     return CurveFit(
         model=chosen.model,
         reason=reason,
-        parameters=_parameters(chosen, unk),
+        parameters=parameters,
         misfit={
             "rms_n": chosen.rms_n,
             "noise_n": noise,
@@ -250,19 +264,34 @@ def _ripple(s: StageFit) -> tuple[float, float]:
     return min(xi1, RANGES["xi1"][1]), float(np.clip(xi2, *RANGES["xi2"][:2]))
 
 
-def _bem(m, geom, unk, closed, mu_cap, warnings):
-    from study.fit_curve.bem import cap_mu, fit_bem
+def _spacing(s: StageFit, geom: Geometry, free: bool) -> dict:
+    """The free LJ spacing's entry of the parameters (none where it is held)."""
+    if not free:
+        return {}
+    out = {"value": geom.spacing_m, "low": None, "high": None, "unit": "m", "free": True}
+    if s.model != "bem":
+        out.update(identifiable=False, note="not identifiable: the zero-range closed form "
+                   "explains the record and no range enters it (the value is the stated start)")  # fmt: skip
+    else:
+        out.update(s.extra.get("spacing", {}))
+    if not s.converged:
+        out.update(value=math.nan, low=None, high=None)
+    return {"spacing": out}
+
+
+def _bem(m, geom, unk, closed, mu_cap, warnings, compliance, free_spacing):
+    from study.fit_curve.bem import cap_mu
+    from study.fit_curve.bem_fit import fit_bem
 
     # the first guesses start the BEM's search (the zero where the record jumps in), which
-    # also covers the closed form's ratio w / E*; no compliance on its path
+    # also covers the closed form's ratio w / E*; the compliance starts at its stated value
     other = closed.values if closed is not None and closed.converged else None
-    unk.values = dict(first_guess(m, geom), compliance=0.0)
-    unk.free.discard("compliance")
+    unk.values = dict(first_guess(m, geom), compliance=compliance)
     v = unk.values
     p = geom.physical(v["w"], v["E"])
     mu_hi = RANGES["mu"][1]
     if p.mu <= mu_hi:
-        fit = fit_bem(m, geom, unk, None, other)
+        fit = fit_bem(m, geom, unk, None, other, free_spacing)
         mu = fit.extra.get("mu", math.nan)
         return fit, (
             f"mu = {mu:.3g} from the stated spacing {geom.spacing_m:g} m and the fitted w / E* "
@@ -275,4 +304,6 @@ def _bem(m, geom, unk, closed, mu_cap, warnings):
         )
     mu, said, flags = cap_mu(p.xi1, p.xi2, geom.surface)
     warnings.extend(flags)
-    return fit_bem(m, geom, unk, mu, other), said
+    if free_spacing:
+        said = f"{said}; the free spacing's mu searched up to it"
+    return fit_bem(m, geom, unk, mu, other, free_spacing), said
