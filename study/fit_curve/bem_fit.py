@@ -114,8 +114,9 @@ class _Search:
         F, C = out
         return np.concatenate([(scale * F + f0 - self.m.f) / self.unk.f_scale, self.c_term(C)])
 
-    def inner(self, lnr: float, mu, z0_start: float, s_start: float) -> _Point:
-        """The best zero, load scale, offset (and compliance) at one run."""
+    def inner(self, lnr: float, mu, z0_start: float, s_start: float, warm=None) -> _Point:
+        """The best zero, load scale, offset (and compliance) at one run; ``warm`` (a nearby
+        ratio's best) is a second start of the compliant stage's least squares."""
         p, _ = self.runs.scales(lnr, mu)
         span = Z0_SPAN * p.delta_unit_m
         fs = self.unk.f_scale
@@ -147,15 +148,27 @@ class _Search:
             r = self.residual(lnr, mu, x[0] * zs, math.exp(x[1]), x[2] * fs, s)
             return np.full(self.m.z.size, 1e3) if r is None else r
 
-        x0 = [pt.z0 / zs, math.log(max(pt.scale, 1e-300)), pt.f0 / fs]
-        if s_fixed is None:
-            x0.append(s_start * fs / zs)
-        sol = solve(fun, np.array(x0))
-        x = sol.x
-        s = x[3] * zs / fs if s_fixed is None else s_fixed
-        r = self.residual(lnr, mu, x[0] * zs, math.exp(x[1]), x[2] * fs, s)
-        c = math.inf if r is None or not sol.converged else fs**2 * float(r @ r)
-        return _Point(c, lnr, mu, float(x[0] * zs), math.exp(x[1]), float(x[2] * fs), float(s))
+        out = _NONE
+        # two starts: the rigid stage's answer at this ratio, and the warm start's (the misfit
+        # in r is a narrow valley under a soft stage: from the rigid answer alone the least
+        # squares stopped at a zero and compliance that left the valley, 4.6 times the noise)
+        starts = [(pt.z0, pt.scale, pt.f0, s_start)]
+        if warm is not None and math.isfinite(warm.cost):
+            starts.append((warm.z0, warm.scale, warm.f0, warm.s))
+        for z0_, scale_, f0_, s_ in starts:
+            x0 = [z0_ / zs, math.log(max(scale_, 1e-300)), f0_ / fs]
+            if s_fixed is None:
+                x0.append(s_ * fs / zs)
+            sol = solve(fun, np.array(x0))
+            x = sol.x
+            s = x[3] * zs / fs if s_fixed is None else s_fixed
+            r = self.residual(lnr, mu, x[0] * zs, math.exp(x[1]), x[2] * fs, s)
+            c = math.inf if r is None or not sol.converged else fs**2 * float(r @ r)
+            if c < out.cost:
+                out = _Point(
+                    c, lnr, mu, float(x[0] * zs), math.exp(x[1]), float(x[2] * fs), float(s)
+                )
+        return out
 
     def ratio(self, mu, lnrs: list[float], z0: float, s: float, steps: int) -> _Point:
         """The best ratio at ``mu``: a coarse look ``steps`` steps beyond the starts' ratios (the
@@ -164,7 +177,7 @@ class _Search:
         best = [_NONE]
 
         def outer(lnr: float) -> float:
-            pt = self.inner(lnr, mu, z0, s)
+            pt = self.inner(lnr, mu, z0, s, best[0])
             if pt.cost < best[0].cost:
                 best[0] = pt
             return pt.cost

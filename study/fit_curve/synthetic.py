@@ -106,9 +106,12 @@ def bem_record(
     noise: float = 0.0,
     seed: int = 0,
     contact_radius: bool = False,
+    c_noise_m: float = 0.0,
 ) -> Measurement:
     """A record of a BEM run's cycle (``result`` of the scene of ``geom`` at ``(w, E*)``), ``n``
-    rows each way from 0.2 below its detachment to its deepest approach.
+    rows each way from 0.2 below its detachment to its deepest approach (the stage's positions
+    where the run had a stage spring); with ``contact_radius`` a contact-radius column (Gaussian
+    noise ``c_noise_m``, metres).
 
     Examples
     --------
@@ -121,15 +124,16 @@ def bem_record(
     """
     app, ret = result.approach, result.retraction
 
-    class _P:  # the BEM's branches as the sampler reads them (C: contact radius in c_r)
+    class _P:  # the BEM's branches as the sampler reads them (C: contact radius in c_r), at
+        # the stage's positions where the run had a stage spring
         def __init__(self, b):
-            self.delta, self.force, self.c = b.delta, b.force, b.contact_radius
+            self.delta = b.delta if b.stage is None else b.stage
+            self.force, self.c = b.force, b.contact_radius
 
-    detach = (
-        float(np.min(ret.delta[ret.contact_radius > 0])) if np.any(ret.contact_radius > 0) else 0.0
-    )
-    lv, F, C = sample_cycle(_P(app), _P(ret), detach - 0.2, float(np.max(app.delta)), n)
-    return _record(geom, w, e, z0, f0, lv, F, C, noise, seed, contact_radius, "BEM")
+    a, r = _P(app), _P(ret)
+    detach = float(np.min(r.delta[r.c > 0])) if np.any(r.c > 0) else 0.0
+    lv, F, C = sample_cycle(a, r, detach - 0.2, float(np.max(a.delta)), n)
+    return _record(geom, w, e, z0, f0, lv, F, C, noise, seed, contact_radius, "BEM", c_noise_m)
 
 
 def ripple_geometry(
