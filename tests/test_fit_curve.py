@@ -242,8 +242,8 @@ def test_unconverged_fit_reports_no_numbers(monkeypatch):
     from solver.status import FIT_NOT_CONVERGED
     from study.fit_curve.lsq import solve
 
-    def stopped(fun, x0):
-        s = solve(fun, x0)
+    def stopped(fun, x0, far_rms=None):
+        s = solve(fun, x0, far_rms)
         s.converged, s.message = False, "stopped by the test"
         return s
 

@@ -33,6 +33,12 @@ __all__ = ["FREE", "Dimless", "assign", "folds", "model_rows"]
 FREE = -1
 #: Grid points per ripple period where the folds are looked for (as the analytic cycle's).
 POINTS_PER_PERIOD = 64
+#: The folds' roots are refined to this relative width of their brackets (as the reference's
+#: brentq, xtol = rtol = 1e-14), in at most _ROOT_STEPS Illinois steps.
+ROOT_TOL = 1e-14
+_ROOT_STEPS = 100
+#: From this many brackets on the folds are refined together (:func:`sign_changes`).
+VECTOR_MIN = 24
 #: Bisection steps that put a row's C on its branch (to 2^-50 of the branch), then Newton's.
 _BISECT, _NEWTON = 50, 2
 #: The shallowest cycle traced, in c_r^2 / R: a candidate whose zero lies past the record's deepest
@@ -97,11 +103,59 @@ def folds(d: Dimless, c_max: float) -> np.ndarray:
     [0.381571]
     """
     c = sample_grid(d.xi1, c_max, POINTS_PER_PERIOD)
+    return sign_changes(
+        lambda x: stage_slope(x, d.xi1, d.xi2, d.compliance),
+        c,
+        stage_slope(c, d.xi1, d.xi2, d.compliance),
+    )
 
-    def slope(x: float) -> float:
-        return float(stage_slope(np.array([x]), d.xi1, d.xi2, d.compliance)[0])
 
-    return np.array(roots_of(slope, c, stage_slope(c, d.xi1, d.xi2, d.compliance)), dtype=float)
+def sign_changes(fun, c: np.ndarray, vals: np.ndarray) -> np.ndarray:
+    """The roots of ``fun`` (vectorized) in each interval of ``c`` where ``vals = fun(c)``
+    changes sign: from :data:`VECTOR_MIN` brackets on refined together by the Illinois rule
+    (regula falsi that halves the kept end's value when one end stays twice) to
+    :data:`ROOT_TOL`, below it one by one by :func:`solver.reference.guduru.roots_of`'s Brent.
+
+    The folds of a fine ripple are many (27 jumps on (100, 0.02): 126 folds to C = 4), and
+    refining each with a scalar Brent made two thirds of a closed-form fit's time: one
+    vectorized step serves every bracket (126 folds: 11 ms instead of 32 ms; the roots agree
+    to 2e-14). Illinois takes ~25 steps where Brent takes ~6 a root, so a few brackets are
+    faster one by one (11 folds: 8 ms against 17 ms).
+
+    Examples
+    --------
+    >>> c = np.linspace(0.0, 80.0, 4000)  # 25 roots of cos: refined together
+    >>> r = sign_changes(np.cos, c, np.cos(c))
+    >>> r.size, float(np.max(np.abs(r - (np.arange(25) + 0.5) * np.pi))) < 1e-12
+    (25, True)
+    >>> sign_changes(np.cos, c[:10], np.cos(c[:10])).tolist()  # no sign change
+    []
+    """
+    sg = np.sign(vals)
+    i = np.nonzero(sg[:-1] * sg[1:] < 0)[0]
+    if i.size < VECTOR_MIN:
+        return np.array(roots_of(lambda x: float(fun(np.array([x]))[0]), c, vals), dtype=float)
+    a, b, fa, fb = c[i].copy(), c[i + 1].copy(), vals[i].copy(), vals[i + 1].copy()
+    x = 0.5 * (a + b)
+    if i.size == 0:
+        return x
+    side = np.zeros(i.size)
+    for _ in range(_ROOT_STEPS):
+        last = x
+        x = (a * fb - b * fa) / (fb - fa)
+        x = np.where(np.isfinite(x) & (x > a) & (x < b), x, 0.5 * (a + b))
+        if np.all(np.abs(x - last) <= ROOT_TOL * np.maximum(1.0, np.abs(x))):
+            break
+        fx = fun(x)
+        keep_a = np.sign(fx) == np.sign(fb)  # the root lies in (a, x): x is the new b
+        fa = np.where(keep_a & (side == -1), 0.5 * fa, fa)
+        fb = np.where(~keep_a & (side == 1), 0.5 * fb, fb)
+        b, fb = np.where(keep_a, x, b), np.where(keep_a, fx, fb)
+        a, fa = np.where(keep_a, a, x), np.where(keep_a, fa, fx)
+        side = np.where(keep_a, -1, 1)
+        if np.all((b - a <= ROOT_TOL * np.maximum(1.0, np.abs(x))) | (fx == 0.0)):
+            break
+    return x
 
 
 def assign(

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -25,7 +25,7 @@ from solver.reference.struve_table import tabulated_struve
 from study.fit_curve.branches import FREE, Dimless, assign, model_rows
 from study.fit_curve.checks import MISFIT_LIMIT, contact_rows, noise_level
 from study.fit_curve.data import Measurement
-from study.fit_curve.lsq import Solution, solve, wald_halfwidths
+from study.fit_curve.lsq import STOPPED, Solution, interval_jacobian, solve, wald_halfwidths
 from study.fit_curve.model import Geometry, Unknowns
 
 __all__ = ["StageFit", "fit_closed_form", "predict"]
@@ -38,6 +38,9 @@ E_FACTORS = np.geomspace(0.25, 4.0, 11)
 FINE_POINTS = 7
 #: Rounds of branch assignment and least squares before the fit gives up on a settled assignment.
 MAX_ROUNDS = 6
+#: A start stops early where its misfit settles above this many times the misfit limit
+#: (:func:`study.fit_curve.lsq.solve`'s ``far_rms``): clearly far above the noise.
+FAR = 2.0
 #: Largest argument of the Struve functions tabulated for the fit (xi1 C, C up to ~10).
 STRUVE_Z_MAX = 2000.0
 
@@ -129,7 +132,7 @@ def _grid(m, geom, guess, unk: Unknowns) -> list[dict]:
     return starts
 
 
-def _from(m, geom, unk: Unknowns, start: dict):
+def _from(m, geom, unk: Unknowns, start: dict, far_rms: float | None = None):
     """``(solution, branch, c_max, n_eval)`` of the rounds from ``start`` (``unk.values`` is
     set to it)."""
     unk.values = dict(start)
@@ -140,10 +143,10 @@ def _from(m, geom, unk: Unknowns, start: dict):
         # point at once, the least squares slid the zero until rows sat on their branches'
         # ends: 4000 times the truth's cost, E* 6% off; seed 2 of the test)
         held = Unknowns(dict(start), unk.free - {"compliance"}, unk.z_scale, unk.f_scale)
-        sol, _, _ = _rounds(m, geom, held, held.pack(), 0.0)
+        sol, _, _ = _rounds(m, geom, held, held.pack(), 0.0, far_rms)
         n_eval += sol.n_eval
         unk.values = held.unpack(sol.x)
-    sol, branch, c_max = _rounds(m, geom, unk, unk.pack(), 0.0)
+    sol, branch, c_max = _rounds(m, geom, unk, unk.pack(), 0.0, far_rms)
     return sol, branch, c_max, n_eval + sol.n_eval
 
 
@@ -153,7 +156,9 @@ def _fine(factors: np.ndarray) -> np.ndarray:
     return np.exp(np.linspace(-step, step, FINE_POINTS))
 
 
-def _rounds(m, geom, unk: Unknowns, x, c_weight) -> tuple[Solution, np.ndarray, float]:
+def _rounds(
+    m, geom, unk: Unknowns, x, c_weight, far_rms: float | None = None
+) -> tuple[Solution, np.ndarray, float]:
     sol = None
     contact = contact_rows(m)
     for _ in range(MAX_ROUNDS):
@@ -163,7 +168,9 @@ def _rounds(m, geom, unk: Unknowns, x, c_weight) -> tuple[Solution, np.ndarray, 
         except ValueError as exc:
             return _outside(m, x, exc, sol), np.full(m.z.size, FREE), 1.0
         c_max = 1.5 * cyc.c_max  # room for the fit to move the contact out
-        sol = solve(_residual_fn(m, geom, unk, branch, c_max, c_weight), x)
+        sol = solve(_residual_fn(m, geom, unk, branch, c_max, c_weight), x, far_rms)
+        if sol.message.startswith(STOPPED):
+            return sol, branch, c_max  # its misfit floor lies far above the noise
         v_new = unk.unpack(sol.x)
         try:
             new_branch, _, _ = assign(m, Dimless.of(geom, v_new), v_new["z0"], contact)
@@ -216,13 +223,19 @@ def fit_closed_form(
             # the next start only where this one's misfit says the closed form cannot explain
             # the record: a least squares can stop with rows held at their branches' ends (A2,
             # seed 202 of the coverage: 13 times the noise from the fine grid's start)
-            sol, branch, c_max, n = _from(m, geom, unk, start)
+            # ... and a start stops early once its misfit settles far above the noise (FAR
+            # times the limit): A4's three starts cost 235 s before the BEM that way
+            sol, branch, c_max, n = _from(m, geom, unk, start, FAR * limit / unk.f_scale)
             n_eval += n
+            stopped = sol.message.startswith(STOPPED)
             f, _ = predict(m, geom, unk.unpack(sol.x), branch, c_max)
-            rms = float(np.sqrt(np.mean((f - m.f) ** 2))) if sol.converged else math.inf
-            if best is None or rms < best[0]:
-                best = (rms, sol, branch, c_max, dict(unk.values))
-            if rms <= limit:
+            ok = sol.converged or stopped
+            rms = float(np.sqrt(np.mean((f - m.f) ** 2))) if ok else math.inf
+            # a converged start before any stopped one, the lower misfit first
+            key = (not sol.converged, rms)
+            if best is None or key < best[0]:
+                best = (key, sol, branch, c_max, dict(unk.values))
+            if sol.converged and rms <= limit:
                 break
         _, sol, branch, c_max, unk.values = best
         if m.c is None or not sol.converged:
@@ -237,6 +250,9 @@ def fit_closed_form(
             sol, branch, c_max = _rounds(m, geom, unk, sol.x, c_weight)
             n_eval += sol.n_eval
         values = unk.unpack(sol.x)
+        if sol.converged:
+            fun = _residual_fn(m, geom, unk, branch, c_max, c_weight)
+            sol = replace(sol, jac=interval_jacobian(fun, sol.x))
         half = wald_halfwidths(sol)
         f, _ = predict(m, geom, values, branch, c_max)
         d = Dimless.of(geom, values)

@@ -18,11 +18,14 @@ and 3 of 10 seeds; docs/fit-curve.md).
   moved with it. This is the parametric bootstrap's bias correction: ``b`` changes slowly with
   the values, so ``b`` at the fit stands for ``b`` at the truth up to second order in the fit's
   error (its own error is the difference, measured in the coverage of docs/fit-curve.md).
-* ``mu`` beyond the BEM's range: the pull-off at the cap ladder's mu (:data:`MU_LADDER`,
-  :func:`study.jkr_limit.extrapolate_mu`) says how far the pull-off at the fit's mu lies from the
-  zero-range limit, ``|v_k - v_inf| (mu_k / mu)^q`` from the largest mu run. Within
+* ``mu`` beyond the BEM's range: the smooth sphere's pull-off over the cap ladder's mu
+  (:data:`MU_LADDER`, :func:`study.jkr_limit.extrapolate_mu`) says how far the pull-off at the
+  fit's mu lies from the zero-range limit (for a ripple too, said so in the output: its own
+  ladder costs minutes on a fine ripple, 196 s on (100, 0.02), and A2's shift at mu = 12, 0.50%,
+  is the smooth sphere's 0.53%), ``|v_k - v_inf| (mu_k / mu)^q`` from the largest mu run (the ladder
+  climbed from three rungs until the shift is within the tolerance). Within
   :data:`FRACTION` of the ``w`` interval's half-width the closed form stands (a real sample: mu
-  of hundreds to thousands, four runs); beyond it the ``w`` and ``E*`` half-widths grow by that
+  of hundreds to thousands, three runs); beyond it the ``w`` and ``E*`` half-widths grow by that
   share (the model's error made part of the interval, warning ``finite_range``).
 """
 
@@ -48,8 +51,11 @@ __all__ = ["FRACTION", "correct_finite_range", "pull_off_shift"]
 #: of the w interval's half-width (a bias of a quarter of the half-width costs a 95% interval
 #: ~2% of its coverage).
 FRACTION = 0.25
+#: Rungs of the ladder a shift is first estimated from (the power law through three values: a
+#: fine ripple's runs cost seconds each, (100, 0.02) 4 s at mu = 4); more only where needed.
+LADDER_START = 3
 #: Significant digits of the ripple ``(xi1, xi2)`` whose ladder is kept for the process (a
-#: ladder costs four runs or more, 3-4 s at mu <= 12, and fits of one sample share it).
+#: ladder costs three runs or more, 2-3 s at mu <= 8 on A2, and fits of one sample share it).
 LADDER_DIGITS = 3
 
 
@@ -57,16 +63,17 @@ def _round(x: float) -> float:
     return float(f"{x:.{LADDER_DIGITS}g}")
 
 
-@functools.lru_cache(maxsize=64)
+@functools.lru_cache(maxsize=256)
+def _pull_off(xi1: float, xi2: float, mu: float) -> float | None:
+    """The BEM's pull-off of one rung (None: the run did not converge), kept for the process."""
+    r = run_point({"xi1": xi1, "xi2": xi2, "mu": mu})
+    return r.pull_off_force if r.converged else None
+
+
 def _ladder(xi1: float, xi2: float, n: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
     """The converged pull-offs of the first ``n`` rungs of :data:`MU_LADDER`."""
-    mus, fcs = [], []
-    for mu in MU_LADDER[:n]:
-        r = run_point({"xi1": xi1, "xi2": xi2, "mu": mu})
-        if r.converged:
-            mus.append(mu)
-            fcs.append(r.pull_off_force)
-    return tuple(mus), tuple(fcs)
+    pts = [(mu, _pull_off(xi1, xi2, mu)) for mu in MU_LADDER[:n]]
+    return tuple(mu for mu, f in pts if f is not None), tuple(f for _, f in pts if f is not None)
 
 
 def pull_off_shift(xi1: float, xi2: float, mu: float, tol: float) -> tuple[float, str]:
@@ -76,7 +83,7 @@ def pull_off_shift(xi1: float, xi2: float, mu: float, tol: float) -> tuple[float
 
     Examples
     --------
-    A smooth sphere at mu = 1000 (four runs, ~3.5 s): far inside a 0.1% tolerance:
+    A smooth sphere at mu = 1000 (three runs, ~2 s): far inside a 0.1% tolerance:
 
     >>> s, said = pull_off_shift(0.0, 0.0, 1000.0, 1e-3)
     >>> bool(s < 1e-4), said.startswith("the pull-off at mu = 1000")
@@ -84,9 +91,9 @@ def pull_off_shift(xi1: float, xi2: float, mu: float, tol: float) -> tuple[float
     """
     xi1, xi2 = _round(xi1), _round(xi2)
     shift, said = math.nan, "no power law in mu fits the ladder's pull-offs"
-    for n in range(4, len(MU_LADDER) + 1):
+    for n in range(LADDER_START, len(MU_LADDER) + 1):
         mus, fcs = _ladder(xi1, xi2, n)
-        if len(mus) < 4:
+        if len(mus) < 3:
             continue
         try:
             ex = extrapolate_mu(mus, fcs)
@@ -125,10 +132,14 @@ def correct_finite_range(
     stage = {"model": "bem (finite-range bias)", "converged": True, "rms_n": fit.rms_n,
              "message": "", "mu": p.mu, "n_bem_runs": 0}  # fmt: skip
     rel_w = _half(unk, fit, "w")
+    misses = _pull_off.cache_info().misses
     if p.mu > RANGES["mu"][1]:
         tol = FRACTION * rel_w
-        shift, said = pull_off_shift(p.xi1, p.xi2, p.mu, tol)
+        shift, said = pull_off_shift(0.0, 0.0, p.mu, tol)
+        if not geom.smooth:
+            said += " (the smooth sphere's ladder: a ripple's own costs up to minutes)"
         stage["cost_s"] = time.perf_counter() - t0
+        stage["n_bem_runs"] = _pull_off.cache_info().misses - misses
         if shift <= tol:
             stage["message"] = f"closed form stands: {said}, within {FRACTION:g} of w's interval"
             return fit, stage, []

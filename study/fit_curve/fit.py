@@ -32,7 +32,7 @@ from solver.status import (
 from study.fit_curve.checks import MISFIT_LIMIT, NOISE_FLOOR, check, noise_level
 from study.fit_curve.closed_form import StageFit, fit_closed_form
 from study.fit_curve.data import Measurement, read_csv
-from study.fit_curve.lsq import INTERVAL_METHOD
+from study.fit_curve.lsq import INTERVAL_METHOD, STOPPED
 from study.fit_curve.model import DEFAULT_SPACING_M, NAMES, UNITS, Geometry, Unknowns
 from study.fit_curve.start import first_guess
 
@@ -192,6 +192,12 @@ def fit_curve(
         ratio = closed.rms_n / noise
         if model == "closed":
             chosen, reason = closed, "closed form requested (model = closed)"
+        elif not closed.converged and closed.message.startswith(STOPPED):
+            reason = (
+                f"the closed form cannot explain it: every start's misfit settled far above "
+                f"the noise (best {ratio:.1f} times it; {closed.message})"
+            )
+            warnings.append(Flag(FIT_MISFIT, reason))
         elif not closed.converged:
             reason = f"the closed form's fit did not converge ({closed.message})"
         elif not v.valid:

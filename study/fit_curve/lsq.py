@@ -21,7 +21,14 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import optimize, stats
 
-__all__ = ["INTERVAL_METHOD", "Solution", "solve", "wald_cov", "wald_halfwidths"]
+__all__ = [
+    "INTERVAL_METHOD",
+    "Solution",
+    "interval_jacobian",
+    "solve",
+    "wald_cov",
+    "wald_halfwidths",
+]
 
 #: What the output says of its intervals.
 INTERVAL_METHOD = (
@@ -30,6 +37,15 @@ INTERVAL_METHOD = (
 )
 #: The least squares' stopping tolerances (relative change of the cost, the step, the gradient).
 TOL = 1e-10
+#: A start stops early (:func:`solve`'s ``far_rms``) once an iteration after the first
+#: STALL_AFTER lowers the cost by less than STALL of itself.
+STALL_AFTER = 3
+STALL = 0.05
+#: How a stopped start's message begins.
+STOPPED = "stopped early"
+#: Step of the intervals' Jacobian in the scaled unknowns (:func:`interval_jacobian`): a quarter
+#: of a 1%-noise record's half-width in ln w.
+JAC_STEP = 1e-3
 
 
 @dataclass
@@ -44,20 +60,77 @@ class Solution:
     n_eval: int
 
 
-def solve(fun, x0: np.ndarray) -> Solution:
+def solve(fun, x0: np.ndarray, far_rms: float | None = None) -> Solution:
     """Minimise ``sum fun(x)^2`` from ``x0`` (trust-region reflective, 3-point Jacobian).
+
+    With ``far_rms`` the search stops early once its misfit floor is clear: after
+    :data:`STALL_AFTER` iterations, an iteration that lowers the cost by less than
+    :data:`STALL` of itself while the rms residual still exceeds ``far_rms``. Such a start
+    cannot come down to the noise at that pace (it would take tens of iterations more); its
+    solution is not converged and its message starts with "stopped" (:data:`STOPPED`).
 
     Examples
     --------
     >>> s = solve(lambda x: np.array([x[0] - 1.0, 2.0 * (x[1] + 3.0)]), np.zeros(2))
     >>> np.round(s.x, 9).tolist(), s.converged
     ([1.0, -3.0], True)
+
+    A misfit whose floor (rms 1) lies far above ``far_rms`` = 0.1 stops when it stalls:
+
+    >>> f = lambda x: np.array([x[0] - 1.0, 1.0 + 1e-3 * x[0] ** 2, 1.0 + x[1] ** 4])
+    >>> s = solve(f, np.array([3.0, 3.0]), far_rms=0.1)
+    >>> s.converged, s.message.startswith(STOPPED)
+    (False, True)
     """
+    costs: list[float] = []
+
+    def stall(intermediate_result):
+        costs.append(float(intermediate_result.cost))
+        if far_rms is None or len(costs) <= STALL_AFTER:
+            return
+        rms = math.sqrt(2.0 * costs[-1] / n_res[0])
+        if rms > far_rms and costs[-2] - costs[-1] < STALL * costs[-1]:
+            raise StopIteration
+
+    x0 = np.asarray(x0, dtype=float)
+    n_res = [np.asarray(fun(x0)).size]
     r = optimize.least_squares(
-        fun, np.asarray(x0, dtype=float), jac="3-point", method="trf", x_scale="jac",
-        ftol=TOL, xtol=TOL, gtol=TOL, max_nfev=400,
+        fun, x0, jac="3-point", method="trf", x_scale="jac",
+        ftol=TOL, xtol=TOL, gtol=TOL, max_nfev=400, callback=stall,
     )  # fmt: skip
+    if r.status == -2:
+        rms = math.sqrt(2.0 * float(r.cost) / n_res[0])
+        msg = f"{STOPPED} after {len(costs)} iterations: rms {rms:.3g} settled above {far_rms:.3g}"
+        return Solution(r.x, r.fun, r.jac, False, msg, int(r.nfev))
     return Solution(r.x, r.fun, r.jac, bool(r.status > 0), r.message, int(r.nfev))
+
+
+def interval_jacobian(fun, x: np.ndarray, h: float = JAC_STEP) -> np.ndarray:
+    """The misfit's central-difference Jacobian at ``x`` with the step ``h`` in the scaled
+    unknowns, for the intervals.
+
+    The least squares' own Jacobian takes steps of ~6e-6 (the 3-point rule's cube root of the
+    machine epsilon). On a ripple of tens of folds some rows lie a hair from their branch's fold,
+    where the load goes as the square root of the distance to it: over such a step their slope
+    is without bound, and on (100, 0.02)'s 27 jumps the intervals came out +-0.0001% (w and
+    E*) against errors of 0.25%. A step of :data:`JAC_STEP` (a quarter of a 1%-noise record's
+    ~0.4% half-width in ln w) measures the misfit's slope over the interval itself: there the
+    half-widths settle (w 1.57% and 1.44%, E* 0.431% and 0.431% at 1e-3 and 3e-3; 0.0012% and
+    0.0009% at 1e-4), and on a smooth misfit the step does not matter.
+
+    Examples
+    --------
+    >>> interval_jacobian(lambda x: np.array([2.0 * x[0], x[0] ** 2]), np.array([1.0])).ravel().tolist()
+    [2.0, 2.0]
+    """
+    x = np.asarray(x, dtype=float)
+    cols = []
+    for j in range(x.size):
+        up, dn = x.copy(), x.copy()
+        up[j] += h
+        dn[j] -= h
+        cols.append((np.asarray(fun(up)) - np.asarray(fun(dn))) / (2.0 * h))
+    return np.column_stack(cols)
 
 
 def wald_halfwidths(sol: Solution) -> np.ndarray:
