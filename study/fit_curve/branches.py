@@ -93,7 +93,7 @@ class Dimless:
         return analytic_cycle(self.xi1, self.xi2, depth, compliance=self.compliance)
 
 
-def folds(d: Dimless, c_max: float) -> np.ndarray:
+def folds(d: Dimless, c_max: float, together: bool = False) -> np.ndarray:
     """The folds of the stage position along ``0 < C <= c_max``, ascending.
 
     Examples
@@ -103,11 +103,11 @@ def folds(d: Dimless, c_max: float) -> np.ndarray:
     [0.381571]
     """
     c = sample_grid(d.xi1, c_max, POINTS_PER_PERIOD)
-    return sign_changes(
-        lambda x: stage_slope(x, d.xi1, d.xi2, d.compliance),
-        c,
-        stage_slope(c, d.xi1, d.xi2, d.compliance),
-    )
+    slope = stage_slope(c, d.xi1, d.xi2, d.compliance)
+    if together:
+        return sign_changes(lambda x: stage_slope(x, d.xi1, d.xi2, d.compliance), c, slope)
+    one = lambda x: float(stage_slope(np.array([x]), d.xi1, d.xi2, d.compliance)[0])  # noqa: E731
+    return np.array(roots_of(one, c, slope), dtype=float)
 
 
 def sign_changes(fun, c: np.ndarray, vals: np.ndarray) -> np.ndarray:
@@ -159,7 +159,11 @@ def sign_changes(fun, c: np.ndarray, vals: np.ndarray) -> np.ndarray:
 
 
 def assign(
-    m: Measurement, d: Dimless, z0: float, contact: np.ndarray | None = None
+    m: Measurement,
+    d: Dimless,
+    z0: float,
+    contact: np.ndarray | None = None,
+    together: bool = False,
 ) -> tuple[np.ndarray, AnalyticCycle, np.ndarray]:
     """``(branch, cycle, folds)``: each row's branch index (:data:`FREE` off the surface) on the
     cycle traced to the record's deepest point, that cycle and the folds the indices count.
@@ -183,7 +187,7 @@ def assign(
     """
     lv = d.level(m.z, z0)
     cyc = d.cycle(float(np.max(lv)))
-    fl = folds(d, cyc.c_max)
+    fl = folds(d, cyc.c_max, together)
     c = np.empty(lv.size)
     a, r = m.approach_slice, m.retraction_slice
     c[a] = np.interp(lv[a], cyc.approach.delta, cyc.approach.c)
@@ -220,7 +224,7 @@ def _edges(fl: np.ndarray, c_max: float) -> np.ndarray:
 
 
 def model_rows(
-    m: Measurement, d: Dimless, z0: float, branch: np.ndarray, c_max: float
+    m: Measurement, d: Dimless, z0: float, branch: np.ndarray, c_max: float, together: bool = False
 ) -> tuple[np.ndarray, np.ndarray]:
     """``(F, C)`` of each row on its branch at its stage position (both 0 for a free row).
 
@@ -237,7 +241,7 @@ def model_rows(
     [1.0, 0.5]
     """
     lv = d.level(m.z, z0)
-    edges = _edges(folds(d, c_max), c_max)
+    edges = _edges(folds(d, c_max, together), c_max)
     F = np.zeros(lv.size)
     C = np.zeros(lv.size)
     on = branch != FREE

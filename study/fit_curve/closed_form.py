@@ -62,7 +62,9 @@ class StageFit:
     extra: dict = field(default_factory=dict)
 
 
-def predict(m: Measurement, geom: Geometry, v: dict, branch: np.ndarray, c_max: float):
+def predict(
+    m: Measurement, geom: Geometry, v: dict, branch: np.ndarray, c_max: float, together=False
+):
     """``(load N, contact radius m)`` of every row of ``m`` for the values ``v`` on ``branch``.
 
     Examples
@@ -80,7 +82,7 @@ def predict(m: Measurement, geom: Geometry, v: dict, branch: np.ndarray, c_max: 
     True
     """
     d = Dimless.of(geom, v)
-    F, C = model_rows(m, d, v["z0"], branch, c_max)
+    F, C = model_rows(m, d, v["z0"], branch, c_max, together)
     return F * d.force_unit + v["f0"], C * d.c_r
 
 
@@ -101,10 +103,13 @@ def _cost(m, geom, v) -> float:
     if not d.in_range():
         return math.inf
     try:
-        branch, cyc, _ = assign(m, d, v["z0"], contact_rows(m))
+        # the grid's folds refined together (branches.sign_changes): the least squares' own
+        # stay Brent's, whose path on a fine ripple's rugged misfit they would move by rounding
+        # ((50, 0.05) then ended 3.8 times the noise instead of 1.7)
+        branch, cyc, _ = assign(m, d, v["z0"], contact_rows(m), together=True)
     except ValueError:
         return math.inf
-    f, _ = predict(m, geom, v, branch, cyc.c_max)
+    f, _ = predict(m, geom, v, branch, cyc.c_max, together=True)
     return float(np.sum((f - m.f) ** 2))
 
 
@@ -168,9 +173,10 @@ def _rounds(
         except ValueError as exc:
             return _outside(m, x, exc, sol), np.full(m.z.size, FREE), 1.0
         c_max = 1.5 * cyc.c_max  # room for the fit to move the contact out
+        # a round whose least squares stops early (its floor far above the noise, on these
+        # branches) still renews the branches: the next round may come down ((50, 0.05): the
+        # second round's floor 5.7 times the noise, the start's end 1.7)
         sol = solve(_residual_fn(m, geom, unk, branch, c_max, c_weight), x, far_rms)
-        if sol.message.startswith(STOPPED):
-            return sol, branch, c_max  # its misfit floor lies far above the noise
         v_new = unk.unpack(sol.x)
         try:
             new_branch, _, _ = assign(m, Dimless.of(geom, v_new), v_new["z0"], contact)
