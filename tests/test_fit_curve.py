@@ -55,7 +55,7 @@ def test_jkr_side_bem_record_within_one_percent(mu, seed):
     m = bem_record(geom, W, E, res, z0=5e-9, f0=2e-9, n=150, noise=NOISE, seed=seed)
     fit = fit_curve(m, radius_m=R, spacing_m=geom.spacing_m)
     assert fit.model == "jkr" and fit.converged
-    # the goal: 1% (measured after the finite-range correction: |dw| <= 0.30%, |dE*| <= 0.29%
+    # the goal: 1% (measured after the finite-range correction: |dw| <= 0.30%, |dE*| <= 0.28%
     # over 10 seeds at mu = 10 and 20). The record decides which rows touch
     # (branches._as_recorded); from the zero-range cycle alone the finite range's earlier jump-in
     # and detachment cost w 20% here.
@@ -215,7 +215,8 @@ def test_intervals_cover_in_most_replicates():
 def test_a4_like_scene_goes_to_the_bem():
     """A4's scene (partial contact: (12) and (13) fail) made by the BEM at mu = 1.6: the closed
     form's misfit is far above the noise, the fit says so and fits through the BEM (measured:
-    w -1.0%, E* -0.2%, 22 BEM runs; 4-6 min, most of it the closed form's three starts)."""
+    w -1.0%, E* -0.2%, 16 BEM runs; ~80 s, most of it the closed form's three starts, each
+    stopped once its misfit settled far above the noise: 235 s before they stopped early)."""
     s = seed_case("A4")
     eps = spacing_for(s.mu)
     geom = ripple_geometry(s.xi1, s.xi2, R, W, E, spacing_m=eps)

@@ -7,9 +7,9 @@ variables (``ln w``, ``ln E*``, ``z0 / z_scale``, ...) for the shifts; mu dimens
 The closed form is zero-range, a measured contact is not: with the stated LJ spacing ``eps``
 the fitted ``(w, E*)`` put the contact at the Tabor parameter ``mu = (R r^2 / eps^3)^(1/3)``
 (``r = w / E*``), and there the zero-range model's answer is off by the finite range's share
-(smooth sphere, 1% noise, 150 rows each way: ``w`` -0.45% at mu = 10, -0.28% at mu = 20, as
-large as the 95% interval's half-width of ~0.42%, so that the intervals missed the truth in 6
-and 3 of 10 seeds; docs/fit-curve.md).
+(smooth sphere, 1% noise, 150 rows each way: as large as the 95% interval's half-width of
+~0.42%, so that the intervals covered w in 4 of 10 seeds at mu = 10 and 7 at mu = 20;
+``benchmarks/bench_fit_curve.py --jkr-side``, docs/fit-curve.md).
 
 * ``mu`` inside the BEM's range: the bias is measured, not modelled. One BEM cycle at the fit's
   own values (its scene at that mu), sampled without noise at the record's own rows, is fitted
