@@ -26,7 +26,7 @@ from study.fit_curve.data import Measurement
 from study.fit_curve.model import Geometry
 from study.jkr_limit import extrapolate_mu
 
-__all__ = ["MU_LADDER", "MU_TOL", "at_rows", "cap_mu", "compliant_path", "depth_of"]
+__all__ = ["MU_LADDER", "MU_TOL", "Runs", "at_rows", "cap_mu", "compliant_path", "depth_of"]
 
 #: The Tabor parameters tried, in order, when the stated spacing puts mu beyond the BEM's range.
 MU_LADDER = (4.0, 6.0, 8.0, 12.0, 16.0, 20.0)
@@ -72,7 +72,7 @@ def cap_mu(xi1: float, xi2: float, surface: str = "concentric") -> tuple[float, 
     return top, said, [Flag(FIT_MU_MOVING, said)]
 
 
-class _Runs:
+class Runs:
     """The BEM cycles of one record's fit, one per ratio r (and mu, where it is free), cached
     (module docstring)."""
 

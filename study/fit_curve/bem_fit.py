@@ -42,7 +42,7 @@ import numpy as np
 from scipy import optimize
 
 from solver.params import RANGES
-from study.fit_curve.bem import _Runs, depth_of
+from study.fit_curve.bem import Runs, depth_of
 from study.fit_curve.closed_form import StageFit
 from study.fit_curve.data import Measurement
 from study.fit_curve.lsq import solve, wald_cov
@@ -95,7 +95,7 @@ def _linear(F: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, float]:
 class _Search:
     """The searches of one record's BEM fit over its runs (module docstring)."""
 
-    def __init__(self, runs: _Runs, unk: Unknowns, free_s: bool, s0: float):
+    def __init__(self, runs: Runs, unk: Unknowns, free_s: bool, s0: float):
         self.runs, self.m, self.unk = runs, runs.m, unk
         self.free_s, self.s0 = free_s, s0
         self.c_weight = 0.0
@@ -266,7 +266,7 @@ def fit_bem(
     v0 = unk.values
     lnr0 = math.log(v0["w"] / v0["E"])
     lnrs = [lnr0] + ([] if other is None else [math.log(other["w"] / other["E"])])
-    runs = _Runs(m, geom, v0["E"], depth_of(m, geom, v0), mu_cap)
+    runs = Runs(m, geom, v0["E"], depth_of(m, geom, v0), mu_cap)
     free_s = "compliance" in unk.free
     search = _Search(runs, unk, free_s, v0["compliance"])
     mu_hi = RANGES["mu"][1]
@@ -431,7 +431,7 @@ def _compliant_jumps(res, p, best: _Point, kappa: float) -> list[dict]:
     return out
 
 
-def _failed(unk: Unknowns, t0: float, runs: _Runs, why: str) -> StageFit:
+def _failed(unk: Unknowns, t0: float, runs: Runs, why: str) -> StageFit:
     nan = dict.fromkeys(unk.values, math.nan)
     return StageFit(
         model="bem", values=nan, intervals={n: (math.nan, math.nan) for n in nan}, free=[],
