@@ -32,8 +32,9 @@ __all__ = [
 
 #: What the output says of its intervals.
 INTERVAL_METHOD = (
-    "Jacobian-based (Wald) 95% intervals: s^2 (J^T J)^-1 at the optimum with the residual "
-    "variance s^2 and Student's t on n - p degrees of freedom, in ln w and ln E*"
+    "Jacobian-based (Wald) 95% intervals: s^2 (J^T J)^-1 at the optimum (J by central "
+    "differences over a step of 1e-3 in the scaled unknowns on the closed form) with the "
+    "residual variance s^2 and Student's t on n - p degrees of freedom, in ln w and ln E*"
 )
 #: The least squares' stopping tolerances (relative change of the cost, the step, the gradient).
 TOL = 1e-10
