@@ -9,7 +9,8 @@ than :data:`MISFIT_LIMIT` times above the record's noise, or for a one-direction
 closed form). Each model tried is reported with its cost and misfit. The noise is the scatter of
 the separated rows before the jump-in and after the detachment (no model needed there: the rms
 of their successive differences over sqrt 2), floored at :data:`NOISE_FLOOR` of
-the load range.
+the load range. A closed-form fit that is kept has its finite-range bias at the stated spacing
+measured through the BEM and removed, or bounded (:mod:`study.fit_curve.finite_range`).
 """
 
 from __future__ import annotations
@@ -299,6 +300,8 @@ def _bem(m, geom, unk, closed, mu_cap, warnings, compliance, free_spacing):
     if p.mu <= mu_hi:
         fit = fit_bem(m, geom, unk, None, other, free_spacing)
         mu = fit.extra.get("mu", math.nan)
+        if free_spacing:
+            return fit, f"mu = {mu:.3g} fitted with the spacing (started from {geom.spacing_m:g} m)"
         return fit, (
             f"mu = {mu:.3g} from the stated spacing {geom.spacing_m:g} m and the fitted w / E* "
             f"(inside the BEM's range, no cap)"
