@@ -13,7 +13,7 @@ import pytest
 from solver.params import seed_case
 from solver.reference import analytic_cycle
 from solver.run import run_point
-from solver.status import FIT_MISFIT, FIT_NAN
+from solver.status import FIT_MISFIT, FIT_NAN, FIT_NOT_IDENTIFIABLE
 from study.cli import main
 from study.fit_curve.fit import MISFIT_LIMIT, fit_curve
 from study.fit_curve.model import Geometry
@@ -55,9 +55,10 @@ def test_jkr_side_bem_record_within_one_percent(mu, seed):
     m = bem_record(geom, W, E, res, z0=5e-9, f0=2e-9, n=150, noise=NOISE, seed=seed)
     fit = fit_curve(m, radius_m=R, spacing_m=geom.spacing_m)
     assert fit.model == "jkr" and fit.converged
-    # the goal: 1% (measured: |dw| <= 0.6%, |dE*| <= 0.5% at mu = 10; 0.3% at mu = 20). The
-    # record decides which rows touch (branches._as_recorded); from the zero-range cycle alone
-    # the finite range's earlier jump-in and detachment cost w 20% here.
+    # the goal: 1% (measured after the finite-range correction: |dw| <= 0.30%, |dE*| <= 0.28%
+    # over 10 seeds at mu = 10 and 20). The record decides which rows touch
+    # (branches._as_recorded); from the zero-range cycle alone the finite range's earlier jump-in
+    # and detachment cost w 20% here.
     assert abs(_rel(fit, "w", W)) < 0.01
     assert abs(_rel(fit, "E", E)) < 0.01
     # the closed form explains the record to its noise (measured 0.95-1.04 of the true noise;
@@ -65,9 +66,36 @@ def test_jkr_side_bem_record_within_one_percent(mu, seed):
     sigma = NOISE * float(np.max(np.abs(m.f - 2e-9)))
     assert fit.misfit["rms_n"] < 1.1 * sigma
     assert fit.misfit["misfit_over_noise"] < MISFIT_LIMIT
-    if mu == 20.0:
-        # at mu = 20 the finite range's bias (0.1%) lies well inside the intervals (0.4%)
-        assert _covers(fit, "w", W) and _covers(fit, "E", E)
+    # the intervals cover once the closed form's finite-range bias is removed through the BEM at
+    # the fit's mu (study.fit_curve.finite_range: one run)
+    assert _covers(fit, "w", W) and _covers(fit, "E", E)
+    bem = fit.stages[-1]
+    assert bem["n_bem_runs"] == 1 and math.isclose(bem["mu"], mu, rel_tol=0.05)
+    if (mu, seed) == (10.0, 0):
+        # the guard switched off: the zero-range value (the corrected one plus the bias) lies
+        # outside its own interval moved back by the bias (measured: w -0.63% against a
+        # half-width of 0.44%)
+        lo, hi = fit.parameters["w"]["low"], fit.parameters["w"]["high"]
+        back = math.exp(bem["bias"]["w"])
+        assert not lo * back <= W <= hi * back
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("mu", [10.0, 20.0])
+def test_jkr_side_intervals_cover(mu):
+    """The issue's goal on the JKR side: over 10 noisy BEM records at mu = 10 and at mu = 20,
+    w and E* within 1% and each 95% interval covering the truth in at least 9 (measured: 10 of
+    10 for each at both; without the finite-range correction w's covered 4 and 7 of 10, so this
+    fails with it switched off). ~30 s at mu = 10, ~100 s at mu = 20."""
+    geom, res = _jkr_side(mu)
+    hits = {"w": 0, "E": 0}
+    for seed in range(10):
+        m = bem_record(geom, W, E, res, z0=5e-9, f0=2e-9, n=150, noise=NOISE, seed=seed)
+        fit = fit_curve(m, radius_m=R, spacing_m=geom.spacing_m)
+        assert abs(_rel(fit, "w", W)) < 0.01 and abs(_rel(fit, "E", E)) < 0.01
+        hits["w"] += _covers(fit, "w", W)
+        hits["E"] += _covers(fit, "E", E)
+    assert hits["w"] >= 9 and hits["E"] >= 9, hits
 
 
 def _a2_record(seed, n=150):
@@ -187,7 +215,8 @@ def test_intervals_cover_in_most_replicates():
 def test_a4_like_scene_goes_to_the_bem():
     """A4's scene (partial contact: (12) and (13) fail) made by the BEM at mu = 1.6: the closed
     form's misfit is far above the noise, the fit says so and fits through the BEM (measured:
-    w -1.0%, E* -0.2%, 22 BEM runs; 4-6 min, most of it the closed form's three starts)."""
+    w -1.0%, E* -0.2%, 16 BEM runs; ~80 s, most of it the closed form's three starts, each
+    stopped once its misfit settled far above the noise: 235 s before they stopped early)."""
     s = seed_case("A4")
     eps = spacing_for(s.mu)
     geom = ripple_geometry(s.xi1, s.xi2, R, W, E, spacing_m=eps)
@@ -214,8 +243,8 @@ def test_unconverged_fit_reports_no_numbers(monkeypatch):
     from solver.status import FIT_NOT_CONVERGED
     from study.fit_curve.lsq import solve
 
-    def stopped(fun, x0):
-        s = solve(fun, x0)
+    def stopped(fun, x0, far_rms=None):
+        s = solve(fun, x0, far_rms)
         s.converged, s.message = False, "stopped by the test"
         return s
 
@@ -232,3 +261,32 @@ def test_waviness_has_no_closed_form():
     with pytest.raises(ValueError, match="surface = 'waviness'"):
         fit_curve(m, radius_m=1e-3, amplitude_m=1e-6, wavelength_m=1e-4, surface="waviness",
                   model="closed")  # fmt: skip
+
+
+def test_free_spacing_on_the_closed_form_is_not_identifiable():
+    """A zero-range record explained by the closed form: a free LJ spacing gets no interval, the
+    output says why, and a warning carries the code."""
+    m = closed_form_record(Geometry(1e-3), w=0.05, e=1e6, noise=NOISE, seed=7)
+    fit = fit_curve(m, radius_m=1e-3, free_spacing=True)
+    sp = fit.parameters["spacing"]
+    assert fit.model == "jkr" and sp["free"] and not sp["identifiable"]
+    assert sp["low"] is None and sp["high"] is None and sp["note"].startswith("not identifiable")
+    assert FIT_NOT_IDENTIFIABLE in [w.code for w in fit.warnings]
+    assert "spacing" not in fit_curve(m, radius_m=1e-3).parameters  # held: not listed
+
+
+@pytest.mark.slow
+def test_free_spacing_round_trip_where_the_range_matters():
+    """A smooth sphere's BEM record at mu = 2 (eps = 1.08 nm), the spacing started 30% too large
+    (mu = 1.4): the fit through the BEM with eps free finds it inside its 95% interval and to
+    5% (measured -1.4%, interval +-4.2%), w and E* to 1% and covered (measured -0.33%, -0.27%),
+    in ~170 BEM runs (46 s)."""
+    true_eps = spacing_for(2.0)
+    geom, res = _jkr_side(2.0)
+    m = bem_record(geom, W, E, res, z0=5e-9, f0=2e-9, n=150, noise=NOISE, seed=0)
+    fit = fit_curve(m, radius_m=R, spacing_m=spacing_for(1.4), free_spacing=True, model="bem")
+    sp = fit.parameters["spacing"]
+    assert fit.model == "bem" and fit.converged and sp["identifiable"]
+    assert sp["low"] <= true_eps <= sp["high"] and abs(sp["value"] / true_eps - 1) < 0.05
+    for name, truth in (("w", W), ("E", E)):
+        assert _covers(fit, name, truth) and abs(_rel(fit, name, truth)) < 0.01

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -25,7 +25,7 @@ from solver.reference.struve_table import tabulated_struve
 from study.fit_curve.branches import FREE, Dimless, assign, model_rows
 from study.fit_curve.checks import MISFIT_LIMIT, contact_rows, noise_level
 from study.fit_curve.data import Measurement
-from study.fit_curve.lsq import Solution, solve, wald_halfwidths
+from study.fit_curve.lsq import STOPPED, Solution, interval_jacobian, solve, wald_halfwidths
 from study.fit_curve.model import Geometry, Unknowns
 
 __all__ = ["StageFit", "fit_closed_form", "predict"]
@@ -38,6 +38,9 @@ E_FACTORS = np.geomspace(0.25, 4.0, 11)
 FINE_POINTS = 7
 #: Rounds of branch assignment and least squares before the fit gives up on a settled assignment.
 MAX_ROUNDS = 6
+#: A start stops early where its misfit settles above this many times the misfit limit
+#: (:func:`study.fit_curve.lsq.solve`'s ``far_rms``): clearly far above the noise.
+FAR = 2.0
 #: Largest argument of the Struve functions tabulated for the fit (xi1 C, C up to ~10).
 STRUVE_Z_MAX = 2000.0
 
@@ -59,7 +62,9 @@ class StageFit:
     extra: dict = field(default_factory=dict)
 
 
-def predict(m: Measurement, geom: Geometry, v: dict, branch: np.ndarray, c_max: float):
+def predict(
+    m: Measurement, geom: Geometry, v: dict, branch: np.ndarray, c_max: float, together=False
+):
     """``(load N, contact radius m)`` of every row of ``m`` for the values ``v`` on ``branch``.
 
     Examples
@@ -77,7 +82,7 @@ def predict(m: Measurement, geom: Geometry, v: dict, branch: np.ndarray, c_max: 
     True
     """
     d = Dimless.of(geom, v)
-    F, C = model_rows(m, d, v["z0"], branch, c_max)
+    F, C = model_rows(m, d, v["z0"], branch, c_max, together)
     return F * d.force_unit + v["f0"], C * d.c_r
 
 
@@ -98,10 +103,13 @@ def _cost(m, geom, v) -> float:
     if not d.in_range():
         return math.inf
     try:
-        branch, cyc, _ = assign(m, d, v["z0"], contact_rows(m))
+        # the grid's folds refined together (branches.sign_changes): the least squares' own
+        # stay Brent's, whose path on a fine ripple's rugged misfit they would move by rounding
+        # ((50, 0.05) then ended 3.8 times the noise instead of 1.7)
+        branch, cyc, _ = assign(m, d, v["z0"], contact_rows(m), together=True)
     except ValueError:
         return math.inf
-    f, _ = predict(m, geom, v, branch, cyc.c_max)
+    f, _ = predict(m, geom, v, branch, cyc.c_max, together=True)
     return float(np.sum((f - m.f) ** 2))
 
 
@@ -129,7 +137,7 @@ def _grid(m, geom, guess, unk: Unknowns) -> list[dict]:
     return starts
 
 
-def _from(m, geom, unk: Unknowns, start: dict):
+def _from(m, geom, unk: Unknowns, start: dict, far_rms: float | None = None):
     """``(solution, branch, c_max, n_eval)`` of the rounds from ``start`` (``unk.values`` is
     set to it)."""
     unk.values = dict(start)
@@ -140,10 +148,10 @@ def _from(m, geom, unk: Unknowns, start: dict):
         # point at once, the least squares slid the zero until rows sat on their branches'
         # ends: 4000 times the truth's cost, E* 6% off; seed 2 of the test)
         held = Unknowns(dict(start), unk.free - {"compliance"}, unk.z_scale, unk.f_scale)
-        sol, _, _ = _rounds(m, geom, held, held.pack(), 0.0)
+        sol, _, _ = _rounds(m, geom, held, held.pack(), 0.0, far_rms)
         n_eval += sol.n_eval
         unk.values = held.unpack(sol.x)
-    sol, branch, c_max = _rounds(m, geom, unk, unk.pack(), 0.0)
+    sol, branch, c_max = _rounds(m, geom, unk, unk.pack(), 0.0, far_rms)
     return sol, branch, c_max, n_eval + sol.n_eval
 
 
@@ -153,7 +161,9 @@ def _fine(factors: np.ndarray) -> np.ndarray:
     return np.exp(np.linspace(-step, step, FINE_POINTS))
 
 
-def _rounds(m, geom, unk: Unknowns, x, c_weight) -> tuple[Solution, np.ndarray, float]:
+def _rounds(
+    m, geom, unk: Unknowns, x, c_weight, far_rms: float | None = None
+) -> tuple[Solution, np.ndarray, float]:
     sol = None
     contact = contact_rows(m)
     for _ in range(MAX_ROUNDS):
@@ -163,7 +173,10 @@ def _rounds(m, geom, unk: Unknowns, x, c_weight) -> tuple[Solution, np.ndarray, 
         except ValueError as exc:
             return _outside(m, x, exc, sol), np.full(m.z.size, FREE), 1.0
         c_max = 1.5 * cyc.c_max  # room for the fit to move the contact out
-        sol = solve(_residual_fn(m, geom, unk, branch, c_max, c_weight), x)
+        # a round whose least squares stops early (its floor far above the noise, on these
+        # branches) still renews the branches: the next round may come down ((50, 0.05): the
+        # second round's floor 5.7 times the noise, the start's end 1.7)
+        sol = solve(_residual_fn(m, geom, unk, branch, c_max, c_weight), x, far_rms)
         v_new = unk.unpack(sol.x)
         try:
             new_branch, _, _ = assign(m, Dimless.of(geom, v_new), v_new["z0"], contact)
@@ -183,10 +196,19 @@ def _outside(m, x, exc, sol) -> Solution:
                     f"the fit left the closed form's range: {exc}", 0)  # fmt: skip
 
 
-def fit_closed_form(m: Measurement, geom: Geometry, unk: Unknowns) -> StageFit:
+def fit_closed_form(
+    m: Measurement,
+    geom: Geometry,
+    unk: Unknowns,
+    from_start: bool = False,
+    c_weight: float | None = None,
+) -> StageFit:
     """Fit the record ``m`` through Guduru's closed form (module docstring).
 
-    ``unk`` holds the first guesses (or fixed values) and which unknowns are free.
+    ``unk`` holds the first guesses (or fixed values) and which unknowns are free;
+    ``from_start`` starts the least squares there alone (no grid: a start known to lie on the
+    record's branches, as the finite-range correction's, :mod:`study.fit_curve.finite_range`);
+    ``c_weight`` fixes the contact radius column's weight instead of measuring it.
 
     Examples
     --------
@@ -203,30 +225,40 @@ def fit_closed_form(m: Measurement, geom: Geometry, unk: Unknowns) -> StageFit:
     with tabulated_struve(STRUVE_Z_MAX):
         limit = MISFIT_LIMIT * noise_level(m)
         best, n_eval = None, 0
-        for start in _grid(m, geom, unk.values, unk):
+        for start in [dict(unk.values)] if from_start else _grid(m, geom, unk.values, unk):
             # the next start only where this one's misfit says the closed form cannot explain
             # the record: a least squares can stop with rows held at their branches' ends (A2,
             # seed 202 of the coverage: 13 times the noise from the fine grid's start)
-            sol, branch, c_max, n = _from(m, geom, unk, start)
+            # ... and a start stops early once its misfit settles far above the noise (FAR
+            # times the limit): A4's three starts cost 235 s before the BEM that way
+            sol, branch, c_max, n = _from(m, geom, unk, start, FAR * limit / unk.f_scale)
             n_eval += n
+            stopped = sol.message.startswith(STOPPED)
             f, _ = predict(m, geom, unk.unpack(sol.x), branch, c_max)
-            rms = float(np.sqrt(np.mean((f - m.f) ** 2))) if sol.converged else math.inf
-            if best is None or rms < best[0]:
-                best = (rms, sol, branch, c_max, dict(unk.values))
-            if rms <= limit:
+            ok = sol.converged or stopped
+            rms = float(np.sqrt(np.mean((f - m.f) ** 2))) if ok else math.inf
+            # a converged start before any stopped one, the lower misfit first
+            key = (not sol.converged, rms)
+            if best is None or key < best[0]:
+                best = (key, sol, branch, c_max, dict(unk.values))
+            if sol.converged and rms <= limit:
                 break
         _, sol, branch, c_max, unk.values = best
-        c_weight = 0.0
-        if m.c is not None and sol.converged:
+        if m.c is None or not sol.converged:
+            c_weight = 0.0
+        elif c_weight is None:
             v = unk.unpack(sol.x)
             f, c = predict(m, geom, v, branch, c_max)
             rf = np.sqrt(np.mean(((f - m.f) / unk.f_scale) ** 2))
             rc = np.sqrt(np.mean(((c - m.c) / unk.z_scale) ** 2))
             c_weight = float(rf / rc) if rc > 0 else 0.0
-            if c_weight:
-                sol, branch, c_max = _rounds(m, geom, unk, sol.x, c_weight)
-                n_eval += sol.n_eval
+        if c_weight:
+            sol, branch, c_max = _rounds(m, geom, unk, sol.x, c_weight)
+            n_eval += sol.n_eval
         values = unk.unpack(sol.x)
+        if sol.converged:
+            fun = _residual_fn(m, geom, unk, branch, c_max, c_weight)
+            sol = replace(sol, jac=interval_jacobian(fun, sol.x))
         half = wald_halfwidths(sol)
         f, _ = predict(m, geom, values, branch, c_max)
         d = Dimless.of(geom, values)

@@ -9,7 +9,8 @@ than :data:`MISFIT_LIMIT` times above the record's noise, or for a one-direction
 closed form). Each model tried is reported with its cost and misfit. The noise is the scatter of
 the separated rows before the jump-in and after the detachment (no model needed there: the rms
 of their successive differences over sqrt 2), floored at :data:`NOISE_FLOOR` of
-the load range.
+the load range. A closed-form fit that is kept has its finite-range bias at the stated spacing
+measured through the BEM and removed, or bounded (:mod:`study.fit_curve.finite_range`).
 """
 
 from __future__ import annotations
@@ -22,11 +23,17 @@ import numpy as np
 
 from solver.params import RANGES, check_value
 from solver.reference import guduru_validity
-from solver.status import FIT_GUDURU_INVALID, FIT_MISFIT, FIT_NOT_CONVERGED, Flag
+from solver.status import (
+    FIT_GUDURU_INVALID,
+    FIT_MISFIT,
+    FIT_NOT_CONVERGED,
+    FIT_NOT_IDENTIFIABLE,
+    Flag,
+)
 from study.fit_curve.checks import MISFIT_LIMIT, NOISE_FLOOR, check, noise_level
 from study.fit_curve.closed_form import StageFit, fit_closed_form
 from study.fit_curve.data import Measurement, read_csv
-from study.fit_curve.lsq import INTERVAL_METHOD
+from study.fit_curve.lsq import INTERVAL_METHOD, STOPPED
 from study.fit_curve.model import DEFAULT_SPACING_M, NAMES, UNITS, Geometry, Unknowns
 from study.fit_curve.start import first_guess
 
@@ -120,6 +127,7 @@ def fit_curve(
     spacing_m: float = DEFAULT_SPACING_M,
     compliance_m_per_n: float = 0.0,
     free_compliance: bool = False,
+    free_spacing: bool = False,
     model: str = "auto",
     mu_cap: bool = True,
     **units,
@@ -139,6 +147,10 @@ def fit_curve(
         The LJ spacing (enters only the BEM, through mu).
     compliance_m_per_n, free_compliance :
         The stage compliance 1/K (fixed at this value, or its start when free).
+    free_spacing : bool
+        Fit the LJ spacing too (``spacing_m`` its start). It enters only mu, so only the BEM can
+        tell it: on the closed form's path, and where the best mu runs to the cap, the output's
+        ``spacing`` says "not identifiable" and gives no interval.
     model : "auto", "closed" or "bem"
         ``auto`` chooses (module docstring); the others force one.
     mu_cap : bool
@@ -181,6 +193,12 @@ def fit_curve(
         ratio = closed.rms_n / noise
         if model == "closed":
             chosen, reason = closed, "closed form requested (model = closed)"
+        elif not closed.converged and closed.message.startswith(STOPPED):
+            reason = (
+                f"the closed form cannot explain it: every start's misfit settled far above "
+                f"the noise (best {ratio:.1f} times it; {closed.message})"
+            )
+            warnings.append(Flag(FIT_MISFIT, reason))
         elif not closed.converged:
             reason = f"the closed form's fit did not converge ({closed.message})"
         elif not v.valid:
@@ -198,16 +216,26 @@ def fit_curve(
                 f"closed form ({'JKR' if geom.smooth else 'Guduru'}): "
                 f"{'smooth sphere' if geom.smooth else v.reason}; rms misfit {ratio:.2f} of the noise"
             )
+    if chosen is not None and chosen.converged:
+        from study.fit_curve.finite_range import correct_finite_range
+
+        chosen, said, flags = correct_finite_range(m, geom, chosen, unk)
+        stages.append(said | {"misfit_over_noise": chosen.rms_n / noise})
+        warnings.extend(flags)
+        reason = f"{reason}; {said['message']}"
     if chosen is None:
-        chosen, why_mu = _bem(m, geom, unk, closed, mu_cap, warnings)
+        chosen, why_mu = _bem(m, geom, unk, closed, mu_cap, warnings, compliance, free_spacing)
         stages.append(_stage_record(chosen, noise) | {"mu_statement": why_mu})
         reason = f"{reason}; BEM at {why_mu}" if reason else f"BEM requested; {why_mu}"
     if not chosen.converged:
         warnings.append(Flag(FIT_NOT_CONVERGED, f"{chosen.model} fit: {chosen.message}"))
+    parameters = _parameters(chosen, unk) | _spacing(chosen, geom, free_spacing)
+    if free_spacing and not parameters["spacing"].get("identifiable", False):
+        warnings.append(Flag(FIT_NOT_IDENTIFIABLE, f"spacing: {parameters['spacing'].get('note')}"))
     return CurveFit(
         model=chosen.model,
         reason=reason,
-        parameters=_parameters(chosen, unk),
+        parameters=parameters,
         misfit={
             "rms_n": chosen.rms_n,
             "noise_n": noise,
@@ -243,20 +271,37 @@ def _ripple(s: StageFit) -> tuple[float, float]:
     return min(xi1, RANGES["xi1"][1]), float(np.clip(xi2, *RANGES["xi2"][:2]))
 
 
-def _bem(m, geom, unk, closed, mu_cap, warnings):
-    from study.fit_curve.bem import cap_mu, fit_bem
+def _spacing(s: StageFit, geom: Geometry, free: bool) -> dict:
+    """The free LJ spacing's entry of the parameters (none where it is held)."""
+    if not free:
+        return {}
+    out = {"value": geom.spacing_m, "low": None, "high": None, "unit": "m", "free": True}
+    if s.model != "bem":
+        out.update(identifiable=False, note="not identifiable: the zero-range closed form "
+                   "explains the record and no range enters it (the value is the stated start)")  # fmt: skip
+    else:
+        out.update(s.extra.get("spacing", {}))
+    if not s.converged:
+        out.update(value=math.nan, low=None, high=None)
+    return {"spacing": out}
+
+
+def _bem(m, geom, unk, closed, mu_cap, warnings, compliance, free_spacing):
+    from study.fit_curve.bem import cap_mu
+    from study.fit_curve.bem_fit import fit_bem
 
     # the first guesses start the BEM's search (the zero where the record jumps in), which
-    # also covers the closed form's ratio w / E*; no compliance on its path
+    # also covers the closed form's ratio w / E*; the compliance starts at its stated value
     other = closed.values if closed is not None and closed.converged else None
-    unk.values = dict(first_guess(m, geom), compliance=0.0)
-    unk.free.discard("compliance")
+    unk.values = dict(first_guess(m, geom), compliance=compliance)
     v = unk.values
     p = geom.physical(v["w"], v["E"])
     mu_hi = RANGES["mu"][1]
     if p.mu <= mu_hi:
-        fit = fit_bem(m, geom, unk, None, other)
+        fit = fit_bem(m, geom, unk, None, other, free_spacing)
         mu = fit.extra.get("mu", math.nan)
+        if free_spacing:
+            return fit, f"mu = {mu:.3g} fitted with the spacing (started from {geom.spacing_m:g} m)"
         return fit, (
             f"mu = {mu:.3g} from the stated spacing {geom.spacing_m:g} m and the fitted w / E* "
             f"(inside the BEM's range, no cap)"
@@ -268,4 +313,6 @@ def _bem(m, geom, unk, closed, mu_cap, warnings):
         )
     mu, said, flags = cap_mu(p.xi1, p.xi2, geom.surface)
     warnings.extend(flags)
-    return fit_bem(m, geom, unk, mu, other), said
+    if free_spacing:
+        said = f"{said}; the free spacing's mu searched up to it"
+    return fit_bem(m, geom, unk, mu, other, free_spacing), said
