@@ -106,3 +106,17 @@ def test_demo_rerun_on_a_finished_demo_does_nothing_and_says_so(tmp_path, capsys
     again = capsys.readouterr().out
     assert "is finished (4 done, 0 failed, 2 smooth references): nothing to run" in again
     assert "not refitted" in again and "not redrawn" in again
+
+
+def test_a_new_model_format_refits(monkeypatch):
+    """The digest holds the model file's format version: a model written by a reader of
+    another format (format 6 added the prior's flattening factor) is not current, even where the
+    package's version number has not moved (the guard: the same store and settings, only
+    SCHEMA_VERSION changed, give another digest)."""
+    import study.surrogate.eval_check as ec
+    from study.surrogate.digest import fit_digest
+
+    ds = toy_dataset(toy_points(8))
+    a = fit_digest(ds, SETTINGS)
+    monkeypatch.setattr(ec, "SCHEMA_VERSION", ec.SCHEMA_VERSION - 1)
+    assert fit_digest(ds, SETTINGS) != a

@@ -368,9 +368,9 @@ def test_each_fold_fits_the_attenuation_to_the_data_s(monkeypatch):
     seen = []
     real = pf.prior_shape  # (table and attenuation: fit_attenuation inside)
 
-    def spy(prior, inputs, U, s):
+    def spy(prior, inputs, U, s, like=None):
         seen.append((np.array(U), np.array(s)))
-        return real(prior, inputs, U, s)
+        return real(prior, inputs, U, s, like=like)
 
     monkeypatch.setattr(pf, "prior_shape", spy)
     m = fit_arrays(X, fc, wd, smooth, prior="guduru", prior_nodes=(5, 5), n_restarts=0,

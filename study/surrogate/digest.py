@@ -6,8 +6,8 @@ No units: a hex digest of the numbers as stored.
 The digest hashes every per-point and smooth-reference column of the store's point view
 (:func:`study.store.open_store` with ``grid=False``: coordinates, status, results, messages; not
 the curves, which the fit does not read), the store's spec and solver settings, the arguments of
-the fit (``where``, ``prior``, ``n_restarts``...) and the versions of the package and of the
-libraries the fit runs on.  A point that
+the fit (``where``, ``prior``, ``n_restarts``...), the versions of the package and of the
+libraries the fit runs on, and the model file's format version.  A point that
 finishes, fails, is appended or is rerun changes it; so does another fit setting or another
 release of the code.  The whole store is hashed even where ``where`` fits a part of it: a change
 outside that part costs a refit, never a stale model.  ``ripple demo`` refits only when the model
@@ -75,8 +75,13 @@ def fit_digest(ds, settings: Mapping[str, Any]) -> str:
         h.update(f"{name}:{col.dtype.kind}:{col.shape}\n".encode())
         h.update(_column_bytes(col))
     attrs = {k: ds.attrs.get(k) for k in ("spec", "settings")}
+    from study.surrogate.eval_check import SCHEMA_VERSION
+
     v = versions()  # (a new release of the package or of the GP's libraries refits)
     code = {k: v.get(k) for k in ("solver", "scikit-learn", "numpy", "scipy")}
+    # a new model-file format refits too: its fit is another model (format 6: the flattening
+    # factor), even where the package's version number has not moved yet
+    code["model_format"] = SCHEMA_VERSION
     h.update(json.dumps([attrs, dict(settings), code], sort_keys=True, default=str).encode())
     return h.hexdigest()
 

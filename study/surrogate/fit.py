@@ -288,11 +288,12 @@ def fit_arrays(
         inputs_json = [s.to_json() for s in specs]
         s_data = Y["s"].copy()  # Y["s"] becomes the GP's residual below; the folds need s itself
 
-        def prior_bases(rows: np.ndarray) -> tuple[dict, dict]:
+        def prior_bases(rows: np.ndarray, like: dict | None = None) -> tuple[dict, dict]:
             """The prior block with its table and attenuation chosen on ``rows``
-            (:func:`~study.surrogate.prior_fit.prior_shape`), and the bases at all U."""
+            (:func:`~study.surrogate.prior_fit.prior_shape`; ``like``: the full fit's block,
+            whose choice a fold keeps), and the bases at all U."""
             if specs[1].transform == "linear":  # the attenuation scales xi2 itself
-                block = prior_shape(table, inputs_json, U[rows], s_data[rows])
+                block = prior_shape(table, inputs_json, U[rows], s_data[rows], like=like)
             else:
                 block = {k: v for k, v in table.items() if k != ALL_NODES_KEY}
             if WD not in target_priors:  # the loop-area table only where W_d's prior uses it
@@ -357,7 +358,9 @@ def fit_arrays(
             "wd_transform": transforms.get("asinh_dissipated_energy"),
         }
         # with a prior, each fold fits the attenuation to its own training part
-        fold_priors = None if bases is None else (lambda rows: prior_bases(rows)[1])
+        # (each fold refits the full fit's attenuation, its table and form kept: prior_shape)
+        like = prior_block if prior_block and "invalid_nodes" in prior_block else None
+        fold_priors = None if bases is None else (lambda rows: prior_bases(rows, like)[1])
         cv = cross_validate(*cv_args, gp_setup=gp_setup, priors=fold_priors, **cv_kw)
         full.result()
         if cv_folds and cv_folds > 1:

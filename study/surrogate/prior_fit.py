@@ -191,6 +191,7 @@ def fit_attenuation(
     U: np.ndarray,
     s: np.ndarray,
     kinds: tuple[str, ...] = (ATTENUATION_KIND,),
+    start: list[float] | None = None,
 ) -> dict:
     """``prior.attenuation``: the amplitude factor ``g(xi1, mu)`` that best maps Guduru's table
     onto the solver's ``s`` (least squares of ``s - s_G(xi1, g xi2)``).
@@ -215,6 +216,9 @@ def fit_attenuation(
         the one of least AIC, ``n ln(RSS / n) + 2 k`` (``k`` coefficients), is kept: the
         flattening factor only where the data ask for it.  The result's ``aic`` and ``rss``
         say what it cost.
+    start : list of float, optional
+        Coefficients to start the (single) kind from, one least squares: a k-fold CV's refit of
+        the full fit's attenuation.
     """
     U = np.asarray(U, dtype=float)
     s = np.asarray(s, dtype=float)
@@ -222,7 +226,10 @@ def fit_attenuation(
     Uu, su = U[use], s[use]
     if len(su) < 4:
         return {"kind": ATTENUATION_KIND, "coefficients": [-50.0, 0.0, 0.0, 0.0]}  # g = 1
-    fits = [_fit_kind(prior, inputs, Uu, su, kind) for kind in kinds]
+    fits: list[dict] = []
+    for kind in kinds:  # (the four-coefficient fit first: the flattening starts from it)
+        four = next((f["coefficients"] for f in fits if f["kind"] == ATTENUATION_KIND), None)
+        fits.append(_fit_kind(prior, inputs, Uu, su, kind, start=start, four=four))
     return min(fits, key=lambda f: f["aic"])
 
 
@@ -232,11 +239,23 @@ def fit_attenuation(
 #: ``exp(-q_c / q)`` (a contact that forms more easily at lower mu is not what the factor is for:
 #: unbounded, the seed corner's Sobol design took a5 = -0.31, a fudge of the amplitude).
 FLATTENING_MIN_STEEPNESS = 1.0
-FLATTENING_STARTS = tuple((p * math.log(q), p) for p in (2.0, 4.0, 8.0) for q in (0.25, 0.4, 0.7))
+FLATTENING_STARTS = tuple((4.0 * math.log(q), 4.0) for q in (0.25, 0.4, 0.7))
 
 
-def _fit_kind(prior: dict, inputs: list[dict], Uu: np.ndarray, su: np.ndarray, kind: str) -> dict:
-    """One attenuation form fitted by least squares (from each of its starts, the best kept)."""
+def _fit_kind(
+    prior: dict,
+    inputs: list[dict],
+    Uu: np.ndarray,
+    su: np.ndarray,
+    kind: str,
+    start: list[float] | None = None,
+    four: list[float] | None = None,
+) -> dict:
+    """One attenuation form fitted by least squares (from each of its starts, the best kept):
+    ``start`` alone where given; else the flattening form from each of
+    :data:`FLATTENING_STARTS` after ``four`` (the four-coefficient fit's coefficients, so that the
+    two extra coefficients are the only new ones), the four-coefficient form from
+    :data:`ATTENUATION_START`."""
     from scipy.optimize import least_squares
 
     def resid(a):
@@ -246,8 +265,11 @@ def _fit_kind(prior: dict, inputs: list[dict], Uu: np.ndarray, su: np.ndarray, k
     starts = [np.array(ATTENUATION_START)]
     lo = np.full(4, -np.inf)
     if kind == ATTENUATION_FLAT_KIND:
-        starts = [np.array([*ATTENUATION_START, a4, a5]) for a4, a5 in FLATTENING_STARTS]
+        head = list(four) if four is not None else list(ATTENUATION_START)
+        starts = [np.array([*head, a4, a5]) for a4, a5 in FLATTENING_STARTS]
         lo = np.array([*lo, -np.inf, FLATTENING_MIN_STEEPNESS])
+    if start is not None:
+        starts = [np.clip(np.array(start, dtype=float), lo, np.inf)]
     best = min(
         (least_squares(resid, a0, method="trf", diff_step=1e-4, bounds=(lo, np.inf))
          for a0 in starts),
@@ -267,7 +289,9 @@ def _fit_kind(prior: dict, inputs: list[dict], Uu: np.ndarray, su: np.ndarray, k
 AIC_MARGIN = 2.0
 
 
-def prior_shape(table: dict, inputs: list[dict], U: np.ndarray, s: np.ndarray) -> dict:
+def prior_shape(
+    table: dict, inputs: list[dict], U: np.ndarray, s: np.ndarray, like: dict | None = None
+) -> dict:
     """The prior block a model keeps: which table (0 at the nodes where Guduru's full-contact
     solution is not valid, or his s kept there) and which attenuation (:func:`fit_attenuation`,
     by least AIC), fitted to the solver's ``s`` at ``U``; the table zeroed only where its AIC is
@@ -279,12 +303,24 @@ def prior_shape(table: dict, inputs: list[dict], U: np.ndarray, s: np.ndarray) -
     factor lower the AIC (the seed's corner, where (12) or (13) holds at every node) the block
     is the version-4 one.  The chosen block carries ``invalid_nodes`` ("zero" | "kept"), the
     attenuation's ``aic``/``rss`` beside its coefficients, and never the all-node table.
+
+    ``like``: a block this function returned (the full fit's): its table and attenuation kind
+    are kept and only its coefficients refitted, from its own (one least squares): how each fold
+    of the k-fold CV refits the prior to its training part (the choice of table and form made
+    once, on all runs, as the GPs' kernels are).
     """
     base = {k: v for k, v in table.items() if k != ALL_NODES_KEY}
     variants = {}
     if ALL_NODES_KEY in table and np.any(~np.asarray(table["valid"], dtype=bool)):
         variants["kept"] = {**base, "tables": dict(table[ALL_NODES_KEY])}
     variants["zero"] = base
+    if like is not None:
+        name, att0 = like["invalid_nodes"], like["attenuation"]
+        block = variants[name]
+        att = fit_attenuation(block, inputs, U, s, kinds=(att0["kind"],),
+                              start=att0["coefficients"])  # fmt: skip
+        return {**block, "invalid_nodes": name, "interpolation": INTERPOLATION[name],
+                "attenuation": att}  # fmt: skip
     fits = {
         name: fit_attenuation(block, inputs, U, s, kinds=tuple(ATTENUATION_SIZES))
         for name, block in variants.items()
