@@ -195,7 +195,8 @@ def test_wd_prior_is_kept_only_where_it_tracks_the_data_and_helps(table, monkeyp
     k-fold error far below the GP's without it; on data unrelated to it (a smooth function of
     mu alone): refused; on data that hold it but are dominated by another part (the seed
     corner's case: folds that favour the prior, a prior that explains little of the variance):
-    refused by the R^2 rule, and kept once that rule is switched off (the guard)."""
+    refused by the R^2 rule (its folds not run), and kept once that rule is switched off (the
+    guard: the folds then favour it)."""
     import study.surrogate.prior_fit as pf
     from study.surrogate import transforms as tt
     from study.surrogate.kernels import dissipation_kernel
@@ -221,9 +222,10 @@ def test_wd_prior_is_kept_only_where_it_tracks_the_data_and_helps(table, monkeyp
     y_mixed = H[:, 0] + 3.0 * np.sin(3.0 * u[:, 2])
     mixed = pf.choose_wd_prior(u, 0.2 * np.sinh(y_mixed), y_mixed, (o, H), tr, **kw)
     assert not mixed["use"] and mixed["r2_prior_alone"] < pf.WD_PRIOR_R2
-    assert mixed["median_error_with"] < 0.5 * mixed["median_error_without"]  # folds favour it
+    assert mixed["median_error_with"] is None  # the share decided: the folds were not run
     monkeypatch.setattr(pf, "WD_PRIOR_R2", -np.inf)
-    assert pf.choose_wd_prior(u, 0.2 * np.sinh(y_mixed), y_mixed, (o, H), tr, **kw)["use"]
+    off = pf.choose_wd_prior(u, 0.2 * np.sinh(y_mixed), y_mixed, (o, H), tr, **kw)
+    assert off["use"] and off["median_error_with"] < 0.5 * off["median_error_without"]
 
 
 def test_a_version_5_reader_refuses_the_wd_feature(table):

@@ -22,7 +22,7 @@ from sklearn.gaussian_process.kernels import Kernel
 
 from study.surrogate.gpr import fit_gpr, refit_fixed
 from study.surrogate.inputs import InputSpec
-from study.surrogate.parallel import PARALLEL_MIN_NODES, fit_jobs, run_pieces
+from study.surrogate.parallel import PARALLEL_MIN_NODES, PARALLEL_MIN_POINTS, fit_jobs, run_pieces
 from study.surrogate.prior import (
     ATTENUATION_FLAT_KIND,
     ATTENUATION_KIND,
@@ -393,7 +393,8 @@ def choose_wd_prior(
     every run (the attenuation fitted to all runs: a choice, not a score; the model's reported
     CV refits it per fold).  Scored by the W_d median error relative to ``max(W_d, WD_FLOOR)``,
     the goal's measure.  Returns ``{"use": bool, "median_error_with": .., "median_error_without":
-    .., "r2_prior_alone": .., "rule": str}``.
+    .., "r2_prior_alone": .., "rule": str}`` (the errors None where the share alone refuses: the
+    folds are then not run).
     """
     from sklearn.model_selection import KFold
 
@@ -403,12 +404,25 @@ def choose_wd_prior(
     o, H = basis_wd
     c = np.linalg.lstsq(H, y - o, rcond=None)[0]
     r2 = 1.0 - float(np.mean((y - o - H @ c) ** 2) / max(np.var(y), 1e-300))
+    rule = (
+        f"kept where Guduru's loop area alone explains at least {WD_PRIOR_R2:g} of the W_d "
+        f"target's variance and its {folds}-fold W_d median error is at least "
+        f"{WD_PRIOR_GAIN:.0%} below the GP's without it"
+    )
+    if r2 < WD_PRIOR_R2:  # the folds could not change the answer: not run (the demo: 39 s)
+        return {"use": False, "median_error_with": None, "median_error_without": None,
+                "r2_prior_alone": r2, "rule": rule}  # fmt: skip
     pred = {True: np.empty(len(U)), False: np.empty(len(U))}
+    pieces, where = [], []
     for train, test in KFold(n_splits=min(folds, len(U)), shuffle=True, random_state=seed).split(U):
         for use in (True, False):
             o_h = (o[train], H[train], o[test], H[test]) if use else None
-            m, _, _ = _fold_piece(U[train], y[train], U[test], o_h, kernel, True, n_restarts, seed)
-            pred[use][test] = m
+            pieces.append((U[train], y[train], U[test], o_h, kernel, True, n_restarts, seed))
+            where.append((use, test))
+    # the folds' GP fits on the machine's cores, as the model's own CV's (study.surrogate.parallel)
+    done = run_pieces(_fold_piece, pieces, pooled=len(U) >= PARALLEL_MIN_POINTS)
+    for (use, test), (m, _, _) in zip(where, done, strict=True):
+        pred[use][test] = m
     err = {
         use: float(np.median(np.abs(np.maximum(tt.inverse(transform, p), 0.0) - wd)
                              / np.maximum(wd, WD_FLOOR)))
@@ -419,9 +433,7 @@ def choose_wd_prior(
         "median_error_with": err[True],
         "median_error_without": err[False],
         "r2_prior_alone": r2,
-        "rule": f"kept where Guduru's loop area alone explains at least {WD_PRIOR_R2:g} of the "
-        f"W_d target's variance and its {folds}-fold W_d median error is at least "
-        f"{WD_PRIOR_GAIN:.0%} below the GP's without it",
+        "rule": rule,
     }
 
 
