@@ -223,12 +223,18 @@ def test_smooth_reference_from_store(tmp_path):
 
 
 def test_defer_sigint_finishes_the_block():
-    done = []
-    with pytest.raises(KeyboardInterrupt), defer_sigint():
-        os.kill(os.getpid(), signal.SIGINT)
-        done.append(1)  # still runs: the interrupt waits for the block's end
-    assert done == [1]
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    # Python's own handler first: a process started with SIGINT ignored (a background job of a
+    # non-interactive shell, `cmd &`) inherits SIG_IGN, and the block would then see no signal
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        done = []
+        with pytest.raises(KeyboardInterrupt), defer_sigint():
+            os.kill(os.getpid(), signal.SIGINT)
+            done.append(1)  # still runs: the interrupt waits for the block's end
+        assert done == [1]
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # given back
+    finally:
+        signal.signal(signal.SIGINT, before)
 
 
 def test_an_old_layout_is_refused_and_left_alone(tmp_path):
