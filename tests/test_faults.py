@@ -315,6 +315,11 @@ def _with_callback(cb):
 # --- everything at once (slow) -------------------------------------------------------------------
 
 
+#: How long the forty-point soak's record loop waits for the killer's last kills (12 kills at
+#: 0.3-1.5 s, each on a worker up for 2 s: ~25 s at worst).
+KILLS_WAIT_S = 30.0
+
+
 class Killer(threading.Thread):
     """SIGKILLs a random worker process of ``cluster`` every 0.3-1.5 s, ``n`` times, then stops: a
     worker the scheduler knows (past its start-up, which a kill could leave its nanny unable to
@@ -403,7 +408,14 @@ def test_forty_points_under_random_kills_a_hang_a_killer_and_a_full_disk(
     def watch(rec):
         got.append((rec["kind"], rec["index"]))
         # the disk fills late, once the kills have landed (or, at the latest, 4 tasks before the
-        # end, so that it always fills: then a shortfall of kills fails the test below, clearly)
+        # end, so that it always fills: then a shortfall of kills fails the test below, clearly).
+        # On a quiet machine the sweep may outrun the killer (7 of 12 kills by then, once): the
+        # record loop waits for the rest, up to KILLS_WAIT_S, while the workers go on with the
+        # queued tasks and the killer with them
+        if len(got) == 30:
+            t0 = time.monotonic()
+            while len(killer.kills) < killer.n and time.monotonic() - t0 < KILLS_WAIT_S:
+                time.sleep(0.1)
         disk.armed = len(got) >= 38 or (len(got) >= 28 and len(killer.kills) >= killer.n)
 
     path = tmp_path / "disturbed.zarr"
