@@ -23,7 +23,6 @@ from study.surrogate.prior import (
     flattening,
 )
 from study.surrogate.prior_fit import (
-    AIC_MARGIN,
     ALL_NODES_KEY,
     build_prior,
     fit_attenuation,
@@ -125,7 +124,6 @@ def test_table_keeps_guduru_at_invalid_nodes_unless_zero_is_clearly_better(table
         got = prior_shape(table, INPUTS, u, s)
         assert got["invalid_nodes"] == name, name
         assert ALL_NODES_KEY not in got
-    assert AIC_MARGIN > 0
 
 
 def test_a_version_5_reader_refuses_the_flattening_kind(table):

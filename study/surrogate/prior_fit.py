@@ -299,9 +299,9 @@ def prior_shape(
 
     Conditions (12)/(13) are zero-range criteria; at finite mu the BEM closes contacts they
     call partial (the jkr box: s = 1.28 at (28.5, 0.4, mu = 10), Guduru 1.30, (13) failed), and
-    the flattening factor says where it does not.  Where neither the table's kept nodes nor the
-    factor lower the AIC (the seed's corner, where (12) or (13) holds at every node) the block
-    is the version-4 one.  The chosen block carries ``invalid_nodes`` ("zero" | "kept"), the
+    the flattening factor says where it does not.  A box without invalid nodes (the seed's
+    corner, where (12) or (13) holds at every node) has one table only; there and elsewhere the
+    four-coefficient attenuation stays unless the flattening form lowers the AIC.  The chosen block carries ``invalid_nodes`` ("zero" | "kept"), the
     attenuation's ``aic``/``rss`` beside its coefficients, and never the all-node table.
 
     ``like``: a block this function returned (the full fit's): its table and attenuation kind
