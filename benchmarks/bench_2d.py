@@ -5,9 +5,10 @@ Run: ``python benchmarks/bench_2d.py [--repeat 3] [--sizes 64 128 256] [--target
 [--no-cycle] [--no-operator] [--straight-mu 1 2 3] [--check-mu 1]``.
 
 Part 0 (issue 26): straight ripples (xi1 3.27, xi2 0.2) at each ``--straight-mu``: the 2D cycle
-on the automatic grid against the radial cycle of the same (xi1, xi2, mu), interleaved in this
-process; its grid, steps, FFT and CG counts, and F_c against the grid refined 2x and a domain
-1.5x larger.
+on the automatic grid (the mirror-symmetric quarter of an even grid: the scene is centred)
+against the radial cycle of the same (xi1, xi2, mu), interleaved in this process; its grid,
+steps, operator applications ("FFTs") and CG iterations, and F_c against the grid refined 2x and
+a domain 1.5x larger (grids of the same parity).
 
 Part 1: for each grid ``n`` the time of ``FreeFFTOperator.apply`` (copy into the padded buffer,
 ``rfft2``, multiply by the kernel's transform, ``irfft2``, crop) against a bare
@@ -106,9 +107,10 @@ def bench_cycle(target: float, repeat: int) -> None:
         print(f"a model does not reach F_c error {target:.2%} on these grids: {pick}")
 
 
-def _odd_at_least(x: float) -> int:
+def _same_parity_at_least(x: float, like: int) -> int:
+    """The smallest cell count >= x with the parity of ``like`` (the mirror path's grids are even)."""
     n = math.ceil(x)
-    return n if n % 2 else n + 1
+    return n if n % 2 == like % 2 else n + 1
 
 
 def bench_straight(mus, repeat: int, check=(1.0,)) -> None:
@@ -133,7 +135,11 @@ def bench_straight(mus, repeat: int, check=(1.0,)) -> None:
         if mu in check:  # the references cost 4-10x the run (refined 2x: 4x the cells)
             fine = run_point(s2, Settings(refine=2.0))
             big = run_point(
-                s2, Settings(grid_h=res["grid_h"], grid_n=_odd_at_least(1.5 * res["grid_n"]))
+                s2,
+                Settings(
+                    grid_h=res["grid_h"],
+                    grid_n=_same_parity_at_least(1.5 * res["grid_n"], res["grid_n"]),
+                ),
             )
             err_h = r.pull_off_force / fine.pull_off_force - 1.0
             err_l = r.pull_off_force / big.pull_off_force - 1.0

@@ -62,10 +62,22 @@ def _odd(cells: float) -> int:
     return n if n % 2 else n + 1
 
 
+def _even(cells: float) -> int:
+    """The even cell count >= ``cells`` (at least 6): the mirror-symmetric quarter's grids
+    (:mod:`solver.substrate.mirror2d`), whose symmetry axes run between cells.  On straight
+    ripples (3.27, 0.2, mu = 1, h = 0.24) the even grid's F_c is +0.06% and its W_d -0.8% from
+    the grid refined 2x, the odd grid's -0.24% and -1.7%; on the concentric check scenes the odd
+    grid is the closer to the radial solver (smooth sphere W_d -0.44% against -1.25%), which is
+    why they keep it."""
+    n = max(6, math.ceil(cells - 1e-9))
+    return n if n % 2 == 0 else n + 1
+
+
 @dataclass(frozen=True)
 class Grid2D:
     """The 2D grid a scene gets: ``n x n`` square cells of side ``h`` centred on the sphere axis
-    (automatic grids have odd ``n``: a cell centred on the axis).
+    (automatic grids have odd ``n``, a cell centred on the axis, except on the mirror-symmetric
+    quarter, whose grids are even).
 
     ``warnings`` lists what the grid cannot resolve (they go into the result); ``reasons`` says
     where each number came from.
@@ -94,6 +106,7 @@ class Grid2D:
         s: Settings,
         wavelength: float | None = None,
         amplitude: float | None = None,
+        even: bool = False,
     ) -> Grid2D:
         """Automatic grid (overridable by ``s.grid_n`` / ``s.grid_h``).
 
@@ -105,7 +118,10 @@ class Grid2D:
             Shortest surface wavelength to resolve (units sqrt(R eps)); default the scene's ripple.
         amplitude : float, optional
             Surface amplitude (units eps) that widens the contact; default ``|A_hat|``.
+        even : bool
+            Automatic cell counts even (the mirror-symmetric quarter), else odd.
         """
+        count = _even if even else _odd
         ref = s.refine
         d_coh = LJ.cohesive_zone(scene.mu)
         wl = scene.wavelength if wavelength is None else wavelength
@@ -136,21 +152,21 @@ class Grid2D:
             reasons["grid"] = "override (grid_n, grid_h)"
         elif s.grid_h is not None:
             h = s.grid_h
-            n = _odd(side_auto / h)
+            n = count(side_auto / h)
             reasons["grid"] = "override grid_h; n from the automatic domain side"
         elif s.grid_n is not None:
             n = s.grid_n
             h = side_auto / n
             reasons["grid"] = "override grid_n; h from the automatic domain side"
         else:
-            n = _odd(side_auto / h_auto)
+            n = count(side_auto / h_auto)
             h = h_auto
             reasons["grid"] = (
                 f"h: {key}, refine {ref:g}; side: max({DOMAIN_PER_CONTACT_DIAMETER:g} contact "
                 "diameters, force range)"
             )
             if n > s.max_grid_n:
-                n = s.max_grid_n - (1 - s.max_grid_n % 2)
+                n = s.max_grid_n - (s.max_grid_n % 2 if even else 1 - s.max_grid_n % 2)
                 h = side_auto / n
                 warnings.append(
                     Flag(

@@ -258,12 +258,40 @@ def run_axisym(scene: Scene, settings: Settings, reason: str, t0: float, progres
     return result
 
 
+def _mirror(scene2d: Scene2D, settings: Settings) -> str:
+    """Why the 2D run uses the mirror-symmetric quarter (``Settings.symmetry``), "" where it does
+    not; raises ValueError where ``symmetry = "mirror"`` cannot hold."""
+    ox, oy = scene2d.offset
+    # (straight ripples do not vary along Y: an offset along them changes nothing)
+    symmetric = (scene2d.surface == "concentric" and ox == oy == 0.0) or (
+        scene2d.surface == "waviness" and ox == 0.0
+    )
+    odd_n = settings.grid_n is not None and settings.grid_n % 2 == 1
+    if settings.symmetry == "mirror":
+        if not symmetric:
+            raise ValueError(
+                f"symmetry = 'mirror' needs a scene symmetric in X and Y (concentric ripples "
+                f"with offset (0, 0), straight ones with offset_x = 0); this one is "
+                f"{scene2d.surface} at offset {scene2d.offset}: use symmetry = 'auto' or 'none'"
+            )
+        if odd_n:
+            raise ValueError(
+                f"symmetry = 'mirror' needs an even grid_n (the mirrors run between cells); "
+                f"got grid_n = {settings.grid_n}"
+            )
+        return "mirror (asked)"
+    if settings.symmetry == "auto" and symmetric and scene2d.surface == "waviness" and not odd_n:
+        return "mirror (auto: a centred sphere on straight ripples)"
+    return ""
+
+
 def _run_2d(scene2d: Scene2D, settings: Settings, reason: str, t0: float, progress) -> Result:
     from solver.system.system2d import System2D
 
     scene = scene2d.scene
     wl, amp = scene2d.length_scales()
-    grid = Grid2D.choose(scene, settings, wavelength=wl, amplitude=amp)
+    mirror = _mirror(scene2d, settings)
+    grid = Grid2D.choose(scene, settings, wavelength=wl, amplitude=amp, even=bool(mirror))
     res = settings.resolve(scene)
     auto = Settings(refine=settings.refine).resolve(scene)
     warnings = [*grid.warnings, *coarse_step_flags(res, auto)]
@@ -275,13 +303,15 @@ def _run_2d(scene2d: Scene2D, settings: Settings, reason: str, t0: float, progre
             )
         )
     resolution = grid.record(res, scene2d.surface, scene2d.offset, wl)
+    resolution["symmetry"] = "mirror" if mirror else "none"
+    resolution["reasons"]["symmetry"] = mirror or f"whole grid (symmetry = '{settings.symmetry}')"
     if grid.n > settings.max_grid_n:
         return refused(
             scene, MODEL_2D, reason, f"grid of {grid.n} x {grid.n} cells exceeds max_grid_n = "
             f"{settings.max_grid_n}; raise max_grid_n or coarsen grid_h", warnings, resolution, t0,
         )  # fmt: skip
     with single_thread():
-        system = System2D.build(scene2d, grid, settings.fft_workers)
+        system = System2D.build(scene2d, grid, settings.fft_workers, mirror=bool(mirror))
         # Start outside the jump-in distance (as Resolution.choose), from the grid's lowest gap.
         if settings.d_start is None:
             d_start = Resolution.start_below(float(system.g0.min()), scene.mu)

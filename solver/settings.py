@@ -24,7 +24,7 @@ from solver.resolution import (
 )
 
 __all__ = [
-    "BRANCHES", "MESHES", "MODELS", "Grid2D", "Resolution", "Settings", "coarse_step_flags",
+    "BRANCHES", "MESHES", "MODELS", "SYMMETRIES", "Grid2D", "Resolution", "Settings", "coarse_step_flags",
     "elements_per_zone", "jkr_contact_radius", "resolution_flags",
 ]  # fmt: skip
 
@@ -35,6 +35,8 @@ MODELS = ("auto", "axisym", "2d")
 BRANCHES = ("stable", "all")
 #: Allowed values of ``Settings.mesh``.
 MESHES = ("auto", "uniform", "adaptive")
+#: Allowed values of ``Settings.symmetry`` (the 2D grid's mirror-symmetric quarter).
+SYMMETRIES = ("auto", "mirror", "none")
 
 
 @dataclass(frozen=True)
@@ -91,6 +93,11 @@ class Settings:
     branches : str
         ``"stable"`` (default): the states the instrument visits; ``"all"``: the whole equilibrium
         curve as well, unstable branches included (:mod:`solver.path.curve`).
+    symmetry : str
+        2D grid: ``"auto"`` (default: a sphere centred on straight ripples runs on the quarter
+        ``X, Y > 0`` of an even grid, :mod:`solver.substrate.mirror2d`; every other scene on the
+        whole grid), ``"mirror"`` (the quarter for any scene symmetric in X and Y, concentric
+        ripples too; an odd ``grid_n`` or an asymmetric scene is refused) or ``"none"``.
 
     Examples
     --------
@@ -124,6 +131,7 @@ class Settings:
     mesh: str = "auto"
     stiffness: float = math.inf
     branches: str = "stable"
+    symmetry: str = "auto"
 
     def __post_init__(self):
         for name in ("d_rho", "rho_fine", "rho_max", "d_d"):
@@ -156,6 +164,8 @@ class Settings:
         object.__setattr__(self, "stiffness", k)
         if self.branches not in BRANCHES:
             raise ValueError(f"branches = {self.branches!r} is not one of {', '.join(BRANCHES)}")
+        if self.symmetry not in SYMMETRIES:
+            raise ValueError(f"symmetry = {self.symmetry!r} is not one of {', '.join(SYMMETRIES)}")
         if self.grid_n is not None:
             check_value("grid_n", self.grid_n, 4, 4096)
             object.__setattr__(self, "grid_n", int(self.grid_n))
@@ -175,6 +185,8 @@ class Settings:
             del d["stiffness"]
         if self.branches == "stable":
             del d["branches"]
+        if self.symmetry == "auto":
+            del d["symmetry"]
         return d
 
     @classmethod

@@ -158,15 +158,6 @@ def test_stability_checks_agree_with_dense_eigenvalues():
             assert neg, "CG must meet the negative curvature"
 
 
-def test_bound_is_sufficient():
-    # the Perron-Frobenius bound certifies weak attraction and never an unstable state
-    assert _small_system(0.1)[0].stable_by_bound(_small_system(0.1)[2] / 0.16)
-    for scale in (0.05, 0.2, 0.5, 1.0, 5.0):
-        s, stiff, w = _small_system(scale)
-        if s.stable_by_bound(w / s.area):
-            assert np.linalg.eigvalsh(stiff + np.diag(w))[0] > 0
-
-
 # slow (issue 31, the default suite's time on 2 cores: 2.3 s; CI runs -m slow too)
 @pytest.mark.slow
 def test_newton_refuses_a_saddle_that_energy_descent_leaves():
@@ -188,7 +179,7 @@ def test_newton_refuses_a_saddle_that_energy_descent_leaves():
     assert info == 0
     near = s.minimize(q_guess, d, 1e-8, 500)
     assert abs(near.force - far.force) > 0.05, "two stable states coexist at this D"
-    # Both are minima by a check independent of the solver's (Perron-Frobenius bound or Lanczos):
+    # Both are minima by a check independent of the solver's (the M-matrix test or Lanczos):
     # the dense Hessian S + diag(A P') on this 33^2 grid (1089 unknowns, half a second) has a
     # positive lowest eigenvalue (measured 2.2e-3 and 2.1e-3: small, the soft far-field modes).
     cf_dense = s.op.dense()
@@ -197,8 +188,9 @@ def test_newton_refuses_a_saddle_that_energy_descent_leaves():
         hess = stiff + np.diag(s.area * st.dp)
         assert np.linalg.eigvalsh(0.5 * (hess + hess.T))[0] > 0.0
         if math.isnan(st.min_eig):
-            # NaN means the bound certified the state without Lanczos: then the bound must hold
-            assert s.stable_by_bound(st.dp)
+            # NaN means the M-matrix test on the tangent certified the state without Lanczos
+            w = s.area * st.dp
+            assert s.certified(w, s.tangent(st))
         else:
             # Lanczos's value is the lowest Ritz value of (S + W) v = lambda S v, i.e. of
             # I + C_f W: an upper bound of the dense lowest eigenvalue (Rayleigh-Ritz), and the
@@ -506,18 +498,22 @@ def _partial_contact_check(h, tol_fc, tol_wd):
 STRAIGHT = Scene2D.waviness(Scene(3.27, 0.2, 1.0, delta_max=0.3))
 
 
-def _odd(x: float) -> int:
-    return int(x) // 2 * 2 + 1
+def _like(x: float, n: int) -> int:
+    """The cell count near ``x`` with the parity of ``n`` (a centred sphere on straight ripples
+    runs on the quarter of an even grid; an odd one would be another discretization)."""
+    return int(x) // 2 * 2 + n % 2
 
 
 # slow (issue 31, the default suite's time): a convergence check, two 2D cycles (9 s)
 @pytest.mark.slow
 def test_straight_ripples_converged_in_the_domain():
     # The automatic grid against one 1.5x larger at the same h: the domain holds the contact
-    # and its force range.  Measured F_c -0.02% (W_d +1.1%: the small loop, 0.0025, sums two
-    # nearly equal curves); 0.1% and 3% leave a margin.
+    # and its force range.  Measured F_c -0.02% (W_d +1.2%: the small loop, 0.0025, sums two
+    # nearly equal curves), on even grids (44^2 and 66^2, the mirror-symmetric quarter; -0.02%
+    # and +1.1% on odd ones before it); 0.1% and 3% leave a margin.
     r = cached(STRAIGHT)
-    big = cached(STRAIGHT, grid_h=r.resolution["grid_h"], grid_n=_odd(1.5 * r.resolution["grid_n"]))
+    n = r.resolution["grid_n"]
+    big = cached(STRAIGHT, grid_h=r.resolution["grid_h"], grid_n=_like(1.5 * n, n))
     assert r.converged and big.converged
     assert r.pull_off_force == pytest.approx(big.pull_off_force, rel=1e-3)
     assert r.dissipated_energy == pytest.approx(big.dissipated_energy, rel=3e-2)
@@ -526,8 +522,9 @@ def test_straight_ripples_converged_in_the_domain():
 @pytest.mark.slow
 def test_straight_ripples_converged_in_h():
     # The automatic grid (h = 0.24, 3 cells per cohesive zone) against the grid refined 2x
-    # (h = 0.12, 101^2 cells, and half the displacement step): issue 26's goal is F_c within
-    # 0.5%.  Measured -0.24% (delta_max 1: -0.24% too, bench_2d.py); W_d -0.5%: 2%.
+    # (h = 0.12, 100^2 cells, and half the displacement step): issue 26's goal is F_c within
+    # 0.5%.  Measured +0.06%, W_d +0.44% (even grids, the mirror-symmetric quarter; odd ones:
+    # -0.24% and -0.5%; delta_max 1: +0.06%, bench_2d.py); 0.5% and 2%.
     r = cached(STRAIGHT)
     fine = cached(STRAIGHT, refine=2.0)
     assert r.converged and fine.converged

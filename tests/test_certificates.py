@@ -6,6 +6,7 @@ certificate at the converged state is rarely the one that refuses.  Here each gu
 unstable state directly; "known to be unstable" is decided independently of the solver, by a dense
 eigen-decomposition of the Hessian ``S + diag(A P')``.  Each test fails with its guard switched
 off (checked by hand: ``AxisymSystem._certified`` not raising, ``stable_by_bound`` returning True,
+``System2D.certified`` returning True,
 the active block's tail shift set to 0 (either kind of factor), ``System2D._accept`` accepting, the spring's
 ``StageFollower.slope`` returning a positive number, ``PathFollower._off_branch`` returning False).
 """
@@ -148,7 +149,7 @@ def test_active_set_certificate_counts_the_tail_it_leaves_out():
 
 
 def test_2d_certificate_refuses_an_indefinite_hessian():
-    """The 2D grid's certificate (Perron-Frobenius bound, else Lanczos) on the undeformed surface
+    """The 2D grid's certificate (the M-matrix test, else Lanczos) on the undeformed surface
     at a rigid gap of 1.3 at its lowest, where the LJ law's negative stiffness (P' < 0 beyond
     H = 3^(1/6)) over the central cells outweighs the elastic stiffness: not an equilibrium, but
     a Hessian known to be indefinite, which a state's certificate must refuse."""
@@ -163,11 +164,58 @@ def test_2d_certificate_refuses_an_indefinite_hessian():
     hess = stiff + np.diag(system.area * dp)
     # measured -0.015; dense on 225 cells, independent of the FFT operator's Lanczos
     assert np.linalg.eigvalsh(0.5 * (hess + hess.T))[0] < -0.005
-    assert not system.stable_by_bound(dp)
+    # The M-matrix test cannot pass on an indefinite Z-matrix, whatever vector it is handed:
+    # the tangent's, none (the flat punch alone) or random non-negative ones.
+    w = system.area * dp
+    _du, dq_tangent, _neg = system.solve(w, -w, rtol=1e-3)
+    rng = np.random.default_rng(3)
+    for dq in (dq_tangent, np.zeros(system.n), *rng.uniform(0.0, 0.05, (3, system.n))):
+        assert not system.certified(w, dq)
     assert system.lowest_eigenvalue(dp)[0] < 0.0
     with pytest.raises(NotConverged) as exc:
         system._accept(x, u, d, 1, 0.0)
     assert exc.value.code == UNSTABLE
+
+
+@pytest.mark.parametrize("n", [5, 9, 16, 24, 33])
+def test_the_grid_stiffness_is_a_z_matrix(n):
+    """What the 2D certificate rests on (``System2D.certified``): ``S = C_f^-1`` has negative
+    off-diagonal entries, so ``S + diag(w)`` is a Z-matrix for every ``w``.  Dense inverses on
+    grids of 5^2 to 33^2 cells (the sign does not depend on h or mu, which only scale C_f).
+    Measured: the entry nearest to 0, relative to the diagonal, is -3e-3 (5^2) ... -7e-6
+    (33^2), falling like the continuum's -1/r^3; the largest -0.21 (nearest neighbours).  The
+    flat punch ``S 1`` is positive on every cell (it is the certificate's base vector)."""
+    from solver.substrate.fft2d import FreeFFTOperator
+
+    op = FreeFFTOperator(n, 0.24, 1.0)
+    cf = op.dense()
+    stiff = np.linalg.inv(0.5 * (cf + cf.T))
+    off = stiff[~np.eye(n * n, dtype=bool)]
+    # a round-off margin of 1e-9 of the diagonal: the inverse's error is ~cond * 1e-16 ~ 1e-14
+    assert off.max() < -1e-9 * np.diag(stiff).min()
+    assert (stiff.sum(axis=1) > 0.0).all()
+
+
+def test_the_2d_certificate_passes_at_stable_states_and_proves_them():
+    """Random diagonal springs ``w`` on a 10^2 grid, from weak to strong attraction: where the
+    tangent's M-matrix test passes the dense Hessian is positive definite, and it does pass at
+    the weakly attractive and the contact-like (stiff, mostly repulsive) ones."""
+    from solver.substrate.fft2d import FreeFFTOperator
+
+    n = 10
+    op = FreeFFTOperator(n, 0.4, 1.0)
+    system = System2D(op, np.full(n * n, 2.0))
+    cf = op.dense()
+    stiff = np.linalg.inv(0.5 * (cf + cf.T))
+    rng = np.random.default_rng(1)
+    passed = {}
+    for label, mean, spread in (("weak", 0.0, 0.1), ("contact", 6.0, 6.5), ("strong", 0.0, 5.0)):
+        w = (mean + spread * rng.uniform(-1.0, 1.0, n * n)) * op.area
+        _du, dq, _neg = system.solve(w, -w, rtol=1e-3)
+        passed[label] = system.certified(w, dq)
+        if passed[label]:
+            assert np.linalg.eigvalsh(stiff + np.diag(w))[0] > 0.0
+    assert passed["weak"] and passed["contact"]
 
 
 def test_stage_spring_certificate_refuses_a_state_unstable_with_the_spring():

@@ -70,13 +70,14 @@ class GridFollower(PathFollower):
             "d": float(st.d),
             "force": float(st.force),
             "x": self.x.copy(),
-            "pressure": np.array(st.p, float).reshape(self.n, self.n),
-            "gap": np.array(st.h, float).reshape(self.n, self.n),
+            "pressure": np.array(self.sys.op.unfold(st.p)).reshape(self.n, self.n),
+            "gap": np.array(self.sys.op.unfold(st.h)).reshape(self.n, self.n),
         }
 
     def _record(self, track: Track, st, direction: str):
         super()._record(track, st, direction)
-        self.contacts[direction].append(contact_metrics(st.h, self.cell, self.c_r))
+        h = self.sys.op.unfold(st.h)  # the whole grid's (the mirror path's unknowns: a quarter)
+        self.contacts[direction].append(contact_metrics(h, self.cell, self.c_r))
         for dp in self.pressure_at:
             if st.d == dp:
                 self._keep(f"{direction}@{dp:g}", st, direction)

@@ -118,10 +118,32 @@ class FreeFFTOperator:
         self.kernel = kern
         self.kernel_hat = sfft.rfft2(kern, workers=self.workers)
 
+    #: cells of the grid each unknown stands for (:class:`~solver.substrate.mirror2d.MirrorFFTOperator`: 4)
+    multiplicity = 1
+
     @property
     def size(self) -> int:
-        """Number of cells ``n^2``."""
+        """Number of cells ``n^2`` (the unknowns)."""
         return self.n * self.n
+
+    @property
+    def self_compliance(self) -> float:
+        """``C_f`` of a cell on itself."""
+        return float(self.kernel[0, 0])
+
+    def reduce(self, field: np.ndarray) -> np.ndarray:
+        """A field on the ``n x n`` grid as the operator's unknowns (flat; here the whole grid)."""
+        return np.ascontiguousarray(np.asarray(field, float).ravel())
+
+    def unfold(self, a: np.ndarray) -> np.ndarray:
+        """The unknowns ``a`` as a flat field on the whole ``n x n`` grid (here ``a`` itself)."""
+        return np.asarray(a, float).ravel()
+
+    def block(self, cells: np.ndarray) -> np.ndarray:
+        """The dense block ``C_f[cells, cells]`` (flat cell indices), a new array."""
+        ix, iy = np.divmod(np.asarray(cells), self.n)
+        m = self.pad
+        return self.kernel[(ix[:, None] - ix[None, :]) % m, (iy[:, None] - iy[None, :]) % m]
 
     def coordinates(self) -> tuple[np.ndarray, np.ndarray]:
         """Cell-centre coordinates ``(X, Y)`` as ``n x n`` arrays (``X`` varies along axis 0)."""

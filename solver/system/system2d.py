@@ -29,8 +29,11 @@ is ``M = S + P^T W_c P`` (the stiffness plus the contact cells' springs), applie
 cells (a few hundred) kept along the path while the contact set barely moves: 3x fewer
 iterations at two FFTs each.  The S-images stay exact (``S M^-1 r = r - P^T v``).  The Newton
 iteration stops on its update, or on the update's rate once within ``RATE_STOP_SPAN tol``
-(:func:`_remaining`), and the stability check's Lanczos starts from the last state's soft mode
-and stops once the lowest Ritz value's sign is settled.
+(:func:`_remaining`); its later solves are only as exact as the next update needs (a forcing
+term, FORCING: 7% fewer FFTs on the straight-ripple cycle, F_c moved by 3e-10).  A scene
+symmetric in X and Y runs on a quarter of the grid (``op`` a
+:class:`~solver.substrate.mirror2d.MirrorFFTOperator`): the unknowns are its cells, each standing
+for four (``op.multiplicity``), and what is measured (contact, fields) is unfolded first.
 
 Stability
 ---------
@@ -39,16 +42,21 @@ under displacement control.  Two checks, both on the exact operator:
 
 * CG stops as soon as a direction has ``p^T (S + W) p <= 0``: a proof of instability (a Rayleigh
   quotient), so Newton fails and the path follower bisects towards the fold.
-* Every accepted state is certified: first by a Perron-Frobenius bound on the attractive part of
-  ``W`` (:meth:`System2D.stable_by_bound`, one FFT, sufficient, holds away from folds); where it
-  does not hold, by a Lanczos run (``lanczos_steps`` steps, full reorthogonalization, in
-  the S-inner product in which ``J = I + C_f W`` is self-adjoint) on ``J``, whose eigenvalues are
-  those of ``(S + W) v = lambda S v``: positive iff the Hessian is positive definite.  The start
-  vector mixes the tangent's right-hand side ``A P'`` (the contact's breathing mode, which is what
-  goes soft at a fold) with a fixed random vector (so non-symmetric modes are not missed by
-  symmetry).  The smallest Ritz value is an upper bound of the smallest eigenvalue; it is negative
-  only for an unstable state, and for the isolated lowest eigenvalue near a fold it converges in a
-  few tens of steps.  A state is accepted if it is positive; the value is kept (``State2D.min_eig``).
+* Every accepted state is proved stable by an M-matrix test (:meth:`System2D.certified`): ``S``
+  is a Z-matrix (negative off-diagonal entries, ``tests/test_certificates.py``), so
+  ``S + W`` is one too, and it is positive definite iff some ``v >= 0`` has ``(S + W) v > 0``
+  entrywise.  The path's tangent gives that ``v`` at no extra solve: ``v = 1 + du/dD`` solves
+  ``(S + W) v = S 1``, the flat punch's positive nodal forces; the test costs one FFT.  It holds
+  at every state the straight-ripple cycle (3.27, 0.2, mu = 1) accepts, up to the smallest step
+  before each fold.  Where it does not hold, a Lanczos run (``lanczos_steps`` steps, full
+  reorthogonalization, in the S-inner product in which ``J = I + C_f W`` is self-adjoint) on
+  ``J``, whose eigenvalues are those of ``(S + W) v = lambda S v`` (positive iff the Hessian is
+  positive definite), decides from the tangent's right-hand side ``A P'`` (the contact's
+  breathing mode) mixed with a fixed random vector and the last state's soft mode; its lowest
+  Ritz value, an upper bound of the lowest eigenvalue, is kept (``State2D.min_eig``).  The lowest
+  mode of an irreducible Z-matrix is its positive Perron vector: on a mirror-symmetric scene it
+  is symmetric, so the quarter grid's test (:mod:`solver.substrate.mirror2d`) proves the whole
+  grid's states stable against every mode.
 
 Far field
 ---------
@@ -67,11 +75,13 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import eigh_tridiagonal
 from scipy.linalg.lapack import dpotrf, dpotrs
+from scipy.sparse.linalg import LinearOperator, cg
 
 from solver.interaction.kernel import lj_all
 from solver.settings import Grid2D
 from solver.status import GAP_CLOSED, INDEFINITE, MAX_ITER, UNSTABLE, NotConverged
 from solver.substrate.fft2d import FreeFFTOperator
+from solver.substrate.mirror2d import MirrorFFTOperator, is_mirror_symmetric
 from solver.surface import GAP_OFFSET, Scene2D, grid_gap
 from solver.system.descent import backtrack, step_limit
 from solver.system.far_field import FarField
@@ -95,10 +105,25 @@ PRECOND_REUSE = 0.05
 LANCZOS_MIN_STEPS = 8
 LANCZOS_CHECK_EVERY = 4
 LANCZOS_SETTLED = 0.1
-#: Relative CG tolerance of the path's tangent (the predictor).
+#: Relative CG tolerance of the path's tangent (the predictor, and the certificate's vector).
 TANGENT_RTOL = 1e-3
+#: The M-matrix certificate (:meth:`System2D.certified`): computed entries count as positive
+#: beyond CERT_MARGIN of their scale (one FFT application's round-off is ~1e-15 of it).
+CERT_MARGIN = 1e-10
+#: ... and where the tangent at TANGENT_RTOL fails it, it is solved on to this tolerance (relative
+#: to its residual there) before Lanczos decides.
+CERT_RTOL = 1e-3
+#: The flat punch ``S 1`` (:meth:`System2D.flat_punch`): CG on ``C_f`` (condition number ~ grid_n)
+#: to this relative residual; any accuracy serves the certificate, which checks its own products.
+PUNCH_RTOL = 1e-10
+PUNCH_MAXITER = 2000
 #: Newton may stop on the rate estimate (:func:`_remaining`) once its update is below this many tol.
 RATE_STOP_SPAN = 100.0
+#: Newton's later CG tolerances (a forcing term): the next update is expected at ``rtol res``
+#: (the last update ``res`` solved to ``rtol``), and solving it to FORCING tol over that leaves
+#: an error below FORCING tol; never looser than FORCING_MAX nor tighter than ``cg_rtol``.
+FORCING = 0.1
+FORCING_MAX = 0.1
 
 
 def _remaining(res: float, prev: float) -> float:
@@ -168,11 +193,28 @@ class System2D:
     """
 
     @classmethod
-    def build(cls, scene2d: Scene2D, grid: Grid2D, workers: int = 1) -> System2D:
-        """The 2D system of a scene on a grid: FFT operator, gap and rigid far field."""
-        op = FreeFFTOperator(grid.n, grid.h, scene2d.scene.mu, workers=workers)
+    def build(
+        cls, scene2d: Scene2D, grid: Grid2D, workers: int = 1, mirror: bool = False
+    ) -> System2D:
+        """The 2D system of a scene on a grid: FFT operator, gap and rigid far field.
+
+        ``mirror``: the unknowns are the quarter ``X, Y > 0`` of the grid
+        (:class:`~solver.substrate.mirror2d.MirrorFFTOperator`); the grid must be even and the
+        scene's gap symmetric under ``X -> -X`` and ``Y -> -Y`` (a centred sphere on concentric or
+        straight ripples), else ValueError."""
+        mu = scene2d.scene.mu
+        if mirror:
+            op = MirrorFFTOperator(grid.n, grid.h, mu, workers=workers)
+        else:
+            op = FreeFFTOperator(grid.n, grid.h, mu, workers=workers)
         xx, yy = op.coordinates()
         g0 = grid_gap(scene2d, xx, yy)
+        if mirror and not is_mirror_symmetric(g0):
+            raise ValueError(
+                f"the mirror-symmetric quarter grid needs a scene symmetric in X and Y; "
+                f"{scene2d.surface} ripples with the sphere at offset {tuple(scene2d.offset)} are "
+                f"not: run it on the whole grid (symmetry = 'none')"
+            )
         # Far field: the sphere over the plane at the mean surface height of the grid's border
         # cells (the ripple's mean for ripples, the map's rim for a map); P there is ~1e-3 of the
         # contact's.
@@ -183,11 +225,11 @@ class System2D:
         )
         level = float(np.mean(rim - GAP_OFFSET - 0.5 * rim_rho2))
         far = FarField(0.5 * grid.n * grid.h, lambda rho: GAP_OFFSET + 0.5 * rho**2 + level)
-        return cls(op, g0, far)
+        return cls(op, op.reduce(g0), far)
 
     def __init__(
         self,
-        op: FreeFFTOperator,
+        op: FreeFFTOperator | MirrorFFTOperator,
         g0: np.ndarray,
         far: FarField | None = None,
         cg_rtol: float = 1e-3,
@@ -204,7 +246,9 @@ class System2D:
         self.cg_rtol = float(cg_rtol)
         self.cg_maxiter = int(cg_maxiter)
         self.lanczos_steps = int(lanczos_steps)
-        xx, yy = op.coordinates()
+        #: cells each unknown stands for: grid sums (energy, force) are this many times theirs
+        self.mult = op.multiplicity
+        xx, yy = op.coordinates()  # the whole grid's: what is measured is measured on it
         self.xc = xx.ravel()
         self.yc = yy.ravel()
         self.rc = np.hypot(self.xc, self.yc)
@@ -214,8 +258,9 @@ class System2D:
         self.n_cg = 0
         self.n_precond = 0
         self._pre = None
+        self._punch = None  # S 1, once (flat_punch)
         self._soft_mode = None  # the last certified state's lowest mode (its S-image, unit norm)
-        self._c_self = float(op.kernel[0, 0])
+        self._c_self = op.self_compliance
 
     # --- pieces -------------------------------------------------------------------------------
     def displacement(self, x: np.ndarray) -> np.ndarray:
@@ -244,25 +289,34 @@ class System2D:
         if np.any(h <= 0.0):
             return math.inf
         _p, _dp, psi = self.law(h)
-        return 0.5 * float(x @ u) + self.area * float(np.sum(psi)) + self._far(d)[0]
+        return self._grid_energy(x, u, psi) + self._far(d)[0]
+
+    def _grid_energy(self, x, u, psi) -> float:
+        return self.mult * (0.5 * float(x @ u) + self.area * float(np.sum(psi)))
 
     def force(self, p: np.ndarray, d: float) -> float:
-        return FORCE_PER_P * self.area * float(np.sum(p)) + self._far(d)[1]
+        return self.mult * FORCE_PER_P * self.area * float(np.sum(p)) + self._far(d)[1]
 
     def state(self, x, u, d, iterations=0, residual=0.0, min_eig=math.nan) -> State2D:
         h = self.gap(u, d)
         p, dp, psi = self.law(h)
-        e = 0.5 * float(x @ u) + self.area * float(np.sum(psi)) + self._far(d)[0]
+        e = self._grid_energy(x, u, psi) + self._far(d)[0]
         return State2D(
             d, x, u, h, p, self.force(p, d), e, dp, iterations, residual, min_eig, self.n_cg
         )
 
     # --- linear algebra -----------------------------------------------------------------------
     def solve(
-        self, w: np.ndarray, b: np.ndarray, shift: float = 0.0, rtol: float | None = None
+        self,
+        w: np.ndarray,
+        b: np.ndarray,
+        shift: float = 0.0,
+        rtol: float | None = None,
+        start: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> tuple[np.ndarray, np.ndarray, bool]:
         """Solve ``((1 + shift) S + diag(w)) du = b`` by CG preconditioned with ``C_f`` (plus the
-        contact cells' springs, :meth:`_contact_preconditioner`, where ``shift`` is 0).
+        contact cells' springs, :meth:`_contact_preconditioner`, where ``shift`` is 0), from
+        ``start = (du0, S du0)`` if given (``rtol`` then relative to that start's residual).
 
         Returns
         -------
@@ -274,9 +328,14 @@ class System2D:
         """
         rtol = self.cg_rtol if rtol is None else rtol
         pre = self._contact_preconditioner(w) if shift == 0.0 else None
-        x = np.zeros(self.n)
-        sx = np.zeros(self.n)
-        r = b.copy()
+        c = 1.0 + shift
+        if start is None:
+            x = np.zeros(self.n)
+            sx = np.zeros(self.n)
+            r = b.copy()
+        else:
+            x, sx = start[0].copy(), start[1].copy()
+            r = b - (c * sx + w * x)
         z, sz = self._precondition(r, pre)
         rz = float(r @ z)
         if rz <= 0.0:
@@ -284,7 +343,6 @@ class System2D:
         stop = rtol**2 * rz
         p = z
         sp = sz
-        c = 1.0 + shift
         for _ in range(self.cg_maxiter):
             self.n_cg += 1
             ap = c * sp + w * p
@@ -334,11 +392,7 @@ class System2D:
             changed = np.setxor1d(old[0], cells, assume_unique=True).size
             if changed <= PRECOND_REUSE * old[0].size:
                 return old
-        n, m = self.op.n, self.op.pad
-        ix, iy = np.divmod(cells, n)
-        dx = (ix[:, None] - ix[None, :]) % m
-        dy = (iy[:, None] - iy[None, :]) % m
-        ccc = self.op.kernel[dx, dy]
+        ccc = self.op.block(cells)
         ccc[np.diag_indices_from(ccc)] += 1.0 / w[cells]
         factor, info = dpotrf(ccc, lower=1, clean=0, overwrite_a=1)
         if info != 0:  # W_c^-1 + C_cc is positive definite: only round-off can fail it
@@ -406,33 +460,70 @@ class System2D:
         return float(theta[0]), float(beta_last * abs(y0[-1])), y0 @ vs[:m], y0 @ svs[:m]
 
     # --- Newton (continuation corrector) ------------------------------------------------------
-    def stable_by_bound(self, dp: np.ndarray, margin: float = 0.05) -> bool:
-        """A sufficient condition for ``S + W`` positive definite, at the cost of one FFT.
+    def flat_punch(self) -> np.ndarray:
+        """``S 1``: the nodal forces that press the whole grid down by a unit displacement (a flat
+        punch), by CG on ``C_f`` once per system.  Positive on every cell (the punch's pressure,
+        singular at its rim); the certificate's base vector (:meth:`certified`)."""
+        if self._punch is None:
+            cf = LinearOperator((self.n, self.n), matvec=self.displacement, dtype=float)
+            self._punch, _info = cg(cf, np.ones(self.n), rtol=PUNCH_RTOL, maxiter=PUNCH_MAXITER)
+        return self._punch
 
-        With ``W = W+ - W-``, ``S + W`` is congruent to ``I + C_f^(1/2) W C_f^(1/2)``, which
-        dominates ``I - C_f^(1/2) W- C_f^(1/2)``; that is positive definite if the spectral radius
-        of the non-negative matrix ``W-^(1/2) C_f W-^(1/2)`` is below 1, and its largest row sum
-        bounds that radius (Perron-Frobenius; ``C_f`` has positive entries).  It holds whenever the
-        attraction is weak against the elastic stiffness; near a fold it fails and Lanczos decides.
-        """
-        wn = np.sqrt(np.maximum(-self.area * dp, 0.0))
-        if not wn.any():
-            return True
-        return float(np.max(wn * self.displacement(wn))) < 1.0 - margin
+    def certified(self, w: np.ndarray, dq: np.ndarray) -> bool:
+        """Whether ``S + diag(w)`` is proved positive definite by the M-matrix test on the
+        candidate ``y = S 1 + dq`` (one FFT).
+
+        ``S = C_f^-1`` is a Z-matrix (every off-diagonal entry negative: the discrete fractional
+        Laplacian of the half-space, measured on grids of 5^2 to 64^2 cells by
+        ``tests/test_certificates.py``), so ``A = S + diag(w)`` is one whatever ``w`` is.  A
+        Z-matrix with a vector ``v >= 0`` such that ``A v > 0`` (entrywise) is a nonsingular
+        M-matrix (Berman and Plemmons, Nonnegative Matrices, ch. 6, condition I27), and a
+        symmetric one is positive definite.  With ``v = C_f y`` both sides are computed exactly
+        (``A v = y + w v``), so any ``y`` may be tried.  The tangent's ``dq = S du/dD`` makes
+        ``v = 1 + du/dD = A^-1 S 1`` (to the tangent's CG tolerance), which is positive at every
+        stable state (the inverse of an irreducible M-matrix is positive and ``S 1 > 0``): the
+        test then holds with ``A v = S 1`` less the CG's residual.  It proves stability against
+        every mode, symmetric or not (the lowest mode of an irreducible Z-matrix is its Perron
+        vector, positive).  A product counts as positive beyond CERT_MARGIN of its scale (the
+        FFT's round-off)."""
+        y = self.flat_punch() + dq
+        v = self.displacement(y)
+        av = y + w * v
+        vmax = float(np.max(np.abs(v)))
+        scale = float(np.max(np.abs(y))) + float(np.max(np.abs(w))) * vmax
+        return bool(np.min(v) > CERT_MARGIN * vmax and np.min(av) > CERT_MARGIN * scale)
 
     def _accept(self, x, u, d, it, res) -> State2D:
+        """The state at ``x`` once its Hessian is proved positive definite: the tangent's CG
+        (which the path's predictor needs anyway) meets no negative curvature and the M-matrix
+        test passes on it (:meth:`certified`); where that test fails, Lanczos decides (its
+        lowest Ritz value kept as ``min_eig``)."""
         h = self.gap(u, d)
         _p, dp, _ = self.law(h)
-        if self.stable_by_bound(dp):
-            return self.state(x, u, d, it, res, math.nan)
-        lam, _resid, v, sv = self._lanczos(dp, early=True)
-        self._soft_mode = sv / max(float(np.linalg.norm(sv)), 1e-300)
-        if not lam > 0.0:
-            self._unstable_mode = (v, sv)
-            raise NotConverged(
-                UNSTABLE, f"converged to an unstable state (lowest eigenvalue {lam:.3g})"
-            )
-        return self.state(x, u, d, it, res, lam)
+        w = self.area * dp
+        du, dq, negative = self.solve(w, -w, rtol=TANGENT_RTOL)
+        ok = not negative and self.certified(w, dq)
+        if not ok and not negative:
+            # The CG's residual exceeds the flat punch's smallest nodal forces (the middle of
+            # the grid): solved further, the tangent certifies most such states for a fraction
+            # of a Lanczos run (straight ripples at mu = 1.5: 77 of the 87 such states).
+            du, dq, negative = self.solve(w, -w, rtol=CERT_RTOL, start=(du, dq))
+            ok = not negative and self.certified(w, dq)
+        if negative:
+            raise NotConverged(UNSTABLE, "converged to an unstable state (negative curvature)")
+        if ok:
+            st = self.state(x, u, d, it, res, math.nan)
+        else:
+            lam, _resid, v, sv = self._lanczos(dp, early=True)
+            self._soft_mode = sv / max(float(np.linalg.norm(sv)), 1e-300)
+            if not lam > 0.0:
+                self._unstable_mode = (v, sv)
+                raise NotConverged(
+                    UNSTABLE, f"converged to an unstable state (lowest eigenvalue {lam:.3g})"
+                )
+            st = self.state(x, u, d, it, res, lam)
+        st._tangent = dq
+        return st
 
     def newton(
         self, x0: np.ndarray, d: float, tol: float, max_iter: int, chol: None = None
@@ -451,13 +542,14 @@ class System2D:
         x = np.array(x0, float)
         u = self.displacement(x)
         res = prev = math.inf
+        rtol = self.cg_rtol
         for it in range(1, max_iter + 1):
             h = self.gap(u, d)
             if h.min() <= 0.0:
                 raise NotConverged(GAP_CLOSED, "gap closed")
             p, dp, _ = self.law(h)
             grad = x - self.area * p
-            du, dq, negative = self.solve(self.area * dp, -grad)
+            du, dq, negative = self.solve(self.area * dp, -grad, rtol=rtol)
             if negative:
                 raise NotConverged(INDEFINITE, "Hessian indefinite")
             alpha = step_limit(h, du)
@@ -467,12 +559,18 @@ class System2D:
             # Converged: the update is below tol, or (within RATE_STOP_SPAN tol) the rate of the
             # last two updates says that what is left is (one iteration fewer in most steps).
             # Only that close: near a fold two updates can shrink by chance (measured: accepting
-            # from 1e-5 moved the force before a jump by 5e-4 and W_d by 1%).
+            # from 1e-5 moved the force before a jump by 5e-4 and W_d by 1%).  What is left is the
+            # rate's estimate, or the CG's own inexactness where that is larger.
             if alpha == 1.0 and (
-                res < tol or (res < RATE_STOP_SPAN * tol and _remaining(res, prev) < tol)
+                res < tol
+                or (res < RATE_STOP_SPAN * tol and max(_remaining(res, prev), rtol * res) < tol)
             ):
                 return self._accept(x, u, d, it, res)
             prev = res if alpha == 1.0 else math.inf
+            if alpha == 1.0:
+                rtol = min(FORCING_MAX, max(self.cg_rtol, FORCING * tol / (rtol * res)))
+            else:  # a damped step: no rate to go on
+                rtol = self.cg_rtol
         raise NotConverged(
             MAX_ITER, f"no convergence in {max_iter} Newton iterations (last update {res:.2e})"
         )
@@ -549,8 +647,8 @@ class System2D:
 
     # --- what the path follower records -------------------------------------------------------
     def contact_mask(self, h: np.ndarray) -> np.ndarray:
-        """Cells within the repulsive range (H <= 1)."""
-        return h <= 1.0
+        """Cells of the whole grid within the repulsive range (H <= 1), ``h`` the unknowns'."""
+        return self.op.unfold(h) <= 1.0
 
     def contact_measures(self, h: np.ndarray) -> tuple[float, float]:
         """Equivalent contact radius ``sqrt(A_c / pi)`` (``A_c``: area of cells with H <= 1) and
@@ -575,7 +673,7 @@ class System2D:
         """Pressure profiles through the sphere axis along X (``rho``, ``pressure``) and along Y
         (``pressure_y``); with an even grid the two central rows are averaged."""
         n = self.op.n
-        g = p.reshape(n, n)
+        g = self.op.unfold(p).reshape(n, n)
         mid = (n - 1) // 2, n // 2
         along_x = 0.5 * (g[:, mid[0]] + g[:, mid[1]])
         along_y = 0.5 * (g[mid[0], :] + g[mid[1], :])
