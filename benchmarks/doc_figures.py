@@ -6,6 +6,9 @@ in the venv the README's first command makes.  Each figure comes from the packag
 * ``phase_diagram.png`` (README): ``ripple demo --out WORK/demo``'s ``phase-diagram.png``;
 * ``phase_diagram_jkr.png`` (docs/surrogate.md): ``ripple sweep --preset jkr``, ``ripple fit``,
   ``ripple phase-diagram --mu 10 --guduru --dpi 110``;
+* ``phase_diagram_waviness.png`` (README, docs/2d.md): ``ripple sweep --preset waviness``,
+  ``ripple fit``, ``ripple phase-diagram --mu 1 1.5 2`` (straight ripples beside the demo's
+  concentric ones);
 * ``work_precision.png`` (docs/studies.md): ``ripple bench accuracy --surrogate`` the demo's model;
 * ``failure_analytic.png`` (docs/studies.md): map (a) of :mod:`study.failure_maps` at ``mu = 1.6``,
   ``refine = 0.5`` (notebook 03's cell, :func:`study.plots.plot_analytic_map`);
@@ -14,7 +17,8 @@ in the venv the README's first command makes.  Each figure comes from the packag
 
 What is in ``WORK`` is reused: a finished store is not swept again (``ripple demo`` and
 ``ripple sweep`` resume it), so a second run costs the fits and the drawing only.  Costs on a
-quiet 2-core machine: the jkr sweep about 6 minutes, the demo about 2, the bench about 1.  Prints
+quiet 2-core machine: the jkr sweep about 6 minutes, the waviness one about 15, the
+demo about 2, the bench about 1.  Prints
 each command, its wall time and the machine.  Look at every picture before committing it.
 """
 
@@ -34,6 +38,7 @@ FIGURES = ROOT / "docs" / "figures"
 NAMES = (
     "phase_diagram",
     "phase_diagram_jkr",
+    "phase_diagram_waviness",
     "work_precision",
     "failure_analytic",
     "fit_curve_example",
@@ -78,6 +83,16 @@ def main(argv=None) -> None:
                     "--out", "phase_jkr.png", "--dpi", "110"], work)  # fmt: skip
         print(f"jkr phase diagram: {t:.0f} s")
         done["phase_diagram_jkr"] = work / "phase_jkr.png"
+    if "phase_diagram_waviness" in args.only:
+        t = ripple(["sweep", "--preset", "waviness", "--store", "waviness.zarr", "--workers",
+                    "2", "--no-progress"], work)  # fmt: skip
+        print(f"waviness sweep: {t:.0f} s")
+        t = ripple(["fit", "--store", "waviness.zarr", "--out", "waviness-model.json"], work)
+        print(f"waviness fit: {t:.0f} s")
+        t = ripple(["phase-diagram", "--surrogate", "waviness-model.json", "--mu", "1", "1.5",
+                    "2", "--out", "phase_waviness.png"], work)  # fmt: skip
+        print(f"waviness phase diagram: {t:.0f} s")
+        done["phase_diagram_waviness"] = work / "phase_waviness.png"
     if "work_precision" in args.only:
         t = ripple(["bench", "accuracy", "--surrogate", str(demo_dir / "model.json"), "--out",
                     "bench", "--quiet"], work)  # fmt: skip

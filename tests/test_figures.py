@@ -203,6 +203,27 @@ def test_phase_figure_with_guduru_legend_matches(toy_model_file):
         plt.close(fig)
 
 
+def test_phase_figure_of_straight_ripples_has_no_concentric_conditions(toy_model_file):
+    # (12) and (13) are the concentric ripple's (Guduru's closed form): a model of straight
+    # ripples is drawn without them and without the legend title that explains them, and its
+    # legend still matches what is drawn.
+    import copy
+
+    model, _ = toy_model_file
+    wavy = copy.copy(model)
+    wavy.surface = {"kind": "waviness", "offset": [0.0, 0.0]}
+    for m, concentric in ((model, True), (wavy, False)):
+        fig = phase_figure(m, [2.0], n_grid=16)
+        try:
+            listed = check_legends(fig)
+            has = any(lab in listed for lab in (style.LABEL_12_HIGH, style.LABEL_13))
+            assert has == concentric, listed
+            titles = [lg.get_title().get_text() for lg in fig.legends]
+            assert (style.GUDURU_HOLDS in titles) == concentric
+        finally:
+            plt.close(fig)
+
+
 def test_phase_panel_at_a_mu_no_run_had_says_interpolated(toy_model_file):
     model, _ = toy_model_file
     ran = float(model.X_raw[0, 2])

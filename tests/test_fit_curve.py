@@ -263,6 +263,34 @@ def test_waviness_has_no_closed_form():
                   model="closed")  # fmt: skip
 
 
+@pytest.mark.slow
+def test_waviness_record_fits_through_the_2d_bem():
+    """Straight ripples under a centred sphere (xi1 3.27, xi2 0.2, mu = 1), the record made by
+    the 2D BEM (the mirror-symmetric quarter of its grid): `--surface waviness` has no closed
+    form, so the fit goes straight to the 2D BEM and finds w and E* within 3% (the BEM's own
+    model: the ratio search's tolerance and the noise, as for A4), in under 10 minutes.
+    Measured: w -0.09%, E* -0.20% (each inside its interval), misfit 0.72 times the noise, the
+    fit 132 s on the 2-core AMD EPYC (one record run: 1.8 s)."""
+    import dataclasses
+
+    eps = spacing_for(1.0)
+    geom = dataclasses.replace(
+        ripple_geometry(3.27, 0.2, R, W, E, spacing_m=eps), surface="waviness"
+    )
+    scene = geom.physical(W, E).scene(delta_max=1.0)
+    res = run_point(dict(scene.to_dict(), surface="waviness"))
+    assert res.model == "2d" and res.resolution["symmetry"] == "mirror"
+    m = bem_record(geom, W, E, res, z0=5e-9, n=150, noise=NOISE, seed=0)
+    fit = fit_curve(
+        m, radius_m=R, amplitude_m=geom.amplitude_m, wavelength_m=geom.wavelength_m,
+        spacing_m=eps, surface="waviness",
+    )  # fmt: skip
+    assert fit.model == "bem" and fit.converged
+    assert fit.misfit["misfit_over_noise"] < 1.5
+    assert abs(_rel(fit, "w", W)) < 0.03 and abs(_rel(fit, "E", E)) < 0.03
+    assert fit.stages[-1]["cost_s"] < 600.0
+
+
 def test_free_spacing_on_the_closed_form_is_not_identifiable():
     """A zero-range record explained by the closed form: a free LJ spacing gets no interval, the
     output says why, and a warning carries the code."""

@@ -263,6 +263,10 @@ def phase_figure(
     mesh = None
     band = "95% band: 0.025 < P(strengthening) < 0.975"
     boundary = "BEM (its GP): P(strengthening) = 0.5"
+    # Conditions (12) and (13) are the concentric ripple's (Guduru's solution): not drawn over a
+    # model of another surface (straight ripples have no such closed form).
+    surface = getattr(model, "surface", None)
+    concentric = surface is None or surface.get("kind", "concentric") == "concentric"
     for ax, p in zip(axes, panels, strict=True):
         G1, G2 = np.meshgrid(p.xi1, p.xi2)
         x1, x2 = p.xi1, p.xi2
@@ -290,12 +294,12 @@ def phase_figure(
             (BETA_STAR, LABEL_12_HIGH, "--"),
         ):
             c = monotonicity_curve(xs, beta)
-            if np.any((c >= ylo) & (c <= yhi)):
+            if concentric and np.any((c >= ylo) & (c <= yhi)):
                 ax.plot(xs, c, color=COND12, lw=1.3, ls=ls, label=lab)
         j = jump_curve(xs)
         lab = LABEL_13
         for sign in (1.0, -1.0):
-            if np.any((sign * j >= ylo) & (sign * j <= yhi)):
+            if concentric and np.any((sign * j >= ylo) & (sign * j <= yhi)):
                 ax.plot(xs, sign * j, color=COND13, lw=1.3, ls="-.", label=lab)
         if p.train_xi1.size:
             ax.scatter(
@@ -325,7 +329,7 @@ def phase_figure(
     handles, labels = figure_legend_entries(fig, _PROXIES)
     fig.legend(
         handles, labels, loc="lower center", ncol=ncol, fontsize=8, frameon=False,
-        title=GUDURU_HOLDS,
+        title=GUDURU_HOLDS if concentric else None,
         title_fontsize=8,
     )  # fmt: skip
     head = figure_title(getattr(model, "surface", None))  # (the model's surface, format 5)
