@@ -177,13 +177,14 @@ def test_2d_certificate_refuses_an_indefinite_hessian():
     assert exc.value.code == UNSTABLE
 
 
-@pytest.mark.parametrize("n", [5, 9, 16, 24, 33])
+@pytest.mark.parametrize("n", [5, 9, 16, 24, 33, pytest.param(64, marks=pytest.mark.slow)])
 def test_the_grid_stiffness_is_a_z_matrix(n):
     """What the 2D certificate rests on (``System2D.certified``): ``S = C_f^-1`` has negative
     off-diagonal entries, so ``S + diag(w)`` is a Z-matrix for every ``w``.  Dense inverses on
-    grids of 5^2 to 33^2 cells (the sign does not depend on h or mu, which only scale C_f).
-    Measured: the entry nearest to 0, relative to the diagonal, is -3e-3 (5^2) ... -7e-6
-    (33^2), falling like the continuum's -1/r^3; the largest -0.21 (nearest neighbours).  The
+    grids of 5^2 to 64^2 cells (the sign does not depend on h or mu, which only scale C_f).
+    Measured: the entry nearest to 0, relative to the diagonal, is -3e-3 (5^2) ... -7.5e-6
+    (33^2) ... -1.0e-6 (64^2, slow: a 4096^2 inverse), falling like the continuum's -1/r^3; the
+    largest -0.21 (nearest neighbours).  The
     flat punch ``S 1`` is positive on every cell (it is the certificate's base vector)."""
     from solver.substrate.fft2d import FreeFFTOperator
 

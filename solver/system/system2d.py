@@ -474,8 +474,10 @@ class System2D:
         candidate ``y = S 1 + dq`` (one FFT).
 
         ``S = C_f^-1`` is a Z-matrix (every off-diagonal entry negative: the discrete fractional
-        Laplacian of the half-space, measured on grids of 5^2 to 64^2 cells by
-        ``tests/test_certificates.py``), so ``A = S + diag(w)`` is one whatever ``w`` is.  A
+        Laplacian of the half-space; measured on dense inverses of 5^2 to 64^2 grids by
+        ``tests/test_certificates.py``, the sign independent of h and mu, the entry nearest 0
+        falling like the continuum's -1/r^3; a measured property, not proved for every grid),
+        so ``A = S + diag(w)`` is one whatever ``w`` is.  A
         Z-matrix with a vector ``v >= 0`` such that ``A v > 0`` (entrywise) is a nonsingular
         M-matrix (Berman and Plemmons, Nonnegative Matrices, ch. 6, condition I27), and a
         symmetric one is positive definite.  With ``v = C_f y`` both sides are computed exactly
