@@ -291,7 +291,10 @@ def _run_2d(scene2d: Scene2D, settings: Settings, reason: str, t0: float, progre
     scene = scene2d.scene
     wl, amp = scene2d.length_scales()
     mirror = _mirror(scene2d, settings)
-    grid = Grid2D.choose(scene, settings, wavelength=wl, amplitude=amp, even=bool(mirror))
+    # Straight ripples get even grids whether or not the sphere sits on a crest, so that the
+    # points of an offset axis share one discretization with its centred point (the quarter's).
+    even = bool(mirror) or (scene2d.surface == "waviness" and settings.symmetry == "auto")
+    grid = Grid2D.choose(scene, settings, wavelength=wl, amplitude=amp, even=even)
     res = settings.resolve(scene)
     auto = Settings(refine=settings.refine).resolve(scene)
     warnings = [*grid.warnings, *coarse_step_flags(res, auto)]

@@ -99,6 +99,12 @@ def test_the_automatic_choice():
     scene = Scene(3.27, 0.2, 1.0)
     grid = Grid2D.choose(scene, Settings(), even=True)
     assert grid.n % 2 == 0 and Grid2D.choose(scene, Settings()).n % 2 == 1
+    # the sphere off a crest: the whole grid, but an even one like the centred point's, so that
+    # the points of an offset axis share one discretization
+    off = run_point(
+        Scene2D.waviness(scene.with_(delta_max=0.3), offset=0.3), Settings(grid_h=0.5, d_d=0.2)
+    )
+    assert off.resolution["symmetry"] == "none" and off.resolution["grid_n"] % 2 == 0
     with pytest.raises(ValueError, match="symmetry = 'half' is not one of auto, mirror, none"):
         Settings(symmetry="half")
     assert "symmetry" not in Settings().to_dict()  # old records' settings stay as they were
