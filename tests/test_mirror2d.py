@@ -25,9 +25,12 @@ def test_quarter_operator_is_the_whole_grid_operator_on_symmetric_fields(n):
     ref = full.apply(q)
     assert np.max(np.abs(quarter.unfold(quarter.apply(a)) - ref)) < 1e-13 * np.max(np.abs(ref))
     # with threads it takes scipy.fft's normalized DCTs, with one scipy.fftpack's: the same
+    # pocketfft kernels, the normalization applied at another place (round-off, as above)
     threaded = MirrorFFTOperator(n, 0.3, 1.3, workers=2)
     assert np.max(np.abs(threaded.apply(a) - quarter.apply(a))) < 1e-13 * np.max(np.abs(ref))
     # its dense matrix: the whole grid's summed over each cell's four mirror images, symmetric
+    # (block sums four kernel values per entry, the DCT round-off is the apply's: 1e-13; the
+    # transpose sums the same four values in another order: a few ulp, 1e-15)
     if quarter.size <= 400:
         dense = quarter.dense()
         e = np.eye(quarter.size)

@@ -28,6 +28,7 @@ which the mirrors map to itself, so a symmetric certificate proves the whole gri
 from __future__ import annotations
 
 import math
+from functools import partial
 
 import numpy as np
 import scipy.fft as sfft
@@ -92,11 +93,23 @@ class MirrorFFTOperator:
             sfft.rfft2(kern, workers=workers).real[: self._n_dct, : self._n_dct]
         )
         self._buf = np.zeros((self._n_dct, self._n_dct))
-        # One worker: scipy.fftpack's DCTs, the same pocketfft kernels without scipy.fft's
-        # dispatch (7 us a call: 16% of an application at n = 54); its inverse DCT is
-        # unnormalized, so the kernel carries the 1 / (2N)^2.
-        self._legacy = workers == 1
-        self._hat_legacy = self.kernel_hat / (2.0 * self._n_dct) ** 2
+        # The transforms, chosen once.  One worker: scipy.fftpack's DCTs, the same pocketfft
+        # kernels without scipy.fft's dispatch (7 us a call: 16% of an application at n = 54);
+        # its inverse DCT is unnormalized, so the kernel it multiplies carries the 1 / (2N)^2.
+        if workers == 1:
+            self._dct, self._idct = fftpack.dct, fftpack.idct
+            self._dctn, self._idctn = fftpack.dctn, fftpack.idctn
+            self._hat = self.kernel_hat / (2.0 * self._n_dct) ** 2
+        else:
+            self._dct, self._idct = (
+                partial(sfft.dct, workers=workers),
+                partial(sfft.idct, workers=workers),
+            )
+            self._dctn, self._idctn = (
+                partial(sfft.dctn, workers=workers),
+                partial(sfft.idctn, workers=workers),
+            )
+            self._hat = self.kernel_hat
 
     @property
     def size(self) -> int:
@@ -127,39 +140,20 @@ class MirrorFFTOperator:
     def apply(self, q: np.ndarray) -> np.ndarray:
         """``u = C q`` on the quarter (flat ``c^2`` or ``c x c``; same shape out): one DCT pair."""
         q = np.asarray(q, float)
-        c, big, wk = self.c, self._n_dct, self.workers
-        if self._legacy:
-            return self._apply_legacy(q)
-        if big >= PRUNE_FROM:
-            # the rows beyond the quarter are zero on the way in and not wanted on the way out
-            spec = sfft.dct(q.reshape(c, c), type=2, n=big, axis=1, workers=wk)
-            spec = sfft.dct(spec, type=2, n=big, axis=0, workers=wk, overwrite_x=True)
-            spec *= self.kernel_hat
-            rows = sfft.idct(spec, type=2, axis=0, workers=wk, overwrite_x=True)[:c]
-            out = sfft.idct(rows, type=2, axis=1, workers=wk)[:, :c]
-        else:
-            buf = self._buf
-            buf[:c, :c] = q.reshape(c, c)
-            spec = sfft.dctn(buf, type=2, workers=wk)
-            spec *= self.kernel_hat
-            out = sfft.idctn(spec, type=2, workers=wk, overwrite_x=True)[:c, :c]
-        return np.ascontiguousarray(out).reshape(q.shape)
-
-    def _apply_legacy(self, q: np.ndarray) -> np.ndarray:
-        """:meth:`apply` by scipy.fftpack (one thread)."""
         c, big = self.c, self._n_dct
         if big >= PRUNE_FROM:
-            spec = fftpack.dct(q.reshape(c, c), type=2, n=big, axis=1)
-            spec = fftpack.dct(spec, type=2, axis=0, n=big, overwrite_x=True)
-            spec *= self._hat_legacy
-            rows = fftpack.idct(spec, type=2, axis=0, overwrite_x=True)[:c]
-            out = fftpack.idct(rows, type=2, axis=1)[:, :c]
+            # the rows beyond the quarter are zero on the way in and not wanted on the way out
+            spec = self._dct(q.reshape(c, c), type=2, n=big, axis=1)
+            spec = self._dct(spec, type=2, n=big, axis=0, overwrite_x=True)
+            spec *= self._hat
+            rows = self._idct(spec, type=2, axis=0, overwrite_x=True)[:c]
+            out = self._idct(rows, type=2, axis=1)[:, :c]
         else:
             buf = self._buf
             buf[:c, :c] = q.reshape(c, c)
-            spec = fftpack.dctn(buf, type=2)
-            spec *= self._hat_legacy
-            out = fftpack.idctn(spec, type=2, overwrite_x=True)[:c, :c]
+            spec = self._dctn(buf, type=2)
+            spec *= self._hat
+            out = self._idctn(spec, type=2, overwrite_x=True)[:c, :c]
         return np.ascontiguousarray(out).reshape(q.shape)
 
     def block(self, cells: np.ndarray) -> np.ndarray:

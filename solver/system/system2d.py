@@ -507,8 +507,8 @@ class System2D:
         ok = not negative and self.certified(w, dq)
         if not ok and not negative:
             # The CG's residual exceeds the flat punch's smallest nodal forces (the middle of
-            # the grid): solved further, the tangent certifies most such states for a fraction
-            # of a Lanczos run (straight ripples at mu = 1.5: 77 of the 87 such states).
+            # the grid): solved further, the tangent certifies such states for a fraction of a
+            # Lanczos run (straight ripples at mu = 1.5: all 97 such states of 543).
             du, dq, negative = self.solve(w, -w, rtol=CERT_RTOL, start=(du, dq))
             ok = not negative and self.certified(w, dq)
         if negative:
