@@ -3,6 +3,8 @@ of Guduru cycles uses: their error against scipy and what they change in a cycle
 
 from __future__ import annotations
 
+import contextlib
+
 import numpy as np
 import pytest
 
@@ -60,3 +62,35 @@ def test_bad_table_arguments_are_refused():
     for z_max, step in ((0.0, 0.01), (float("inf"), 0.01), (10.0, 0.0), (10.0, 1.0)):
         with pytest.raises(ValueError, match=r"z_max|step"):
             StruveTable(z_max, step)
+
+
+@pytest.mark.parametrize("table", [False, True])
+def test_scalar_twins_give_the_vectorized_numbers(table):
+    """brentq's scalar calls run Guduru's functions on floats (solver.reference.guduru.scalar_fn,
+    cycle.stage_*_fn, StruveTable.scalar): the same operations in the same order as the
+    vectorized functions, so the same numbers bit for bit (a fine ripple's fit path hangs on
+    its folds' last bits: docs/fit-curve.md). The loads take ``C**3`` through libm's pow on a
+    float and numpy's power on an array: equal to 1 ulp (asserted at 4e-16 relative)."""
+    from solver.reference import cycle
+
+    rng = np.random.default_rng(3)
+    cases = [(0.0, 0.0, 0.0), (5.0, 0.02, 0.0), (100.0, 0.02, 0.3), (27.558, 0.0245, 1.5)]
+    exact = (guduru.guduru_delta, guduru.guduru_ddelta_dc, guduru.guduru_dforce_dc)
+    loads = (guduru.guduru_force, guduru.guduru_hertz_force)
+    with tabulated_struve(2000.0) if table else contextlib.nullcontext():
+        for xi1, xi2, k in cases:
+            cs = rng.uniform(1e-3, 4.0, 50)
+            for f in exact:
+                one = guduru.scalar_fn(f, xi1, xi2)
+                assert [one(c) for c in cs] == f(cs, xi1, xi2).tolist(), f.__name__
+            for f in loads:
+                one = guduru.scalar_fn(f, xi1, xi2)
+                np.testing.assert_allclose([one(c) for c in cs], f(cs, xi1, xi2), rtol=4e-16,
+                                           atol=4e-16)  # fmt: skip
+            pos, slope = cycle.stage_position_fn(xi1, xi2, k), cycle.stage_slope_fn(xi1, xi2, k)
+            want = cycle.stage_position(cs, xi1, xi2, k)
+            if k == 0.0:
+                assert [pos(c) for c in cs] == want.tolist()
+            else:  # the compliance's load term takes C**3 (1 ulp of the load)
+                np.testing.assert_allclose([pos(c) for c in cs], want, rtol=1e-15, atol=1e-15)
+            assert [slope(c) for c in cs] == cycle.stage_slope(cs, xi1, xi2, k).tolist()

@@ -8,6 +8,7 @@ Dissipated energy ``W_d`` (loop integral of ``F dDelta``) in units of ``3 pi w c
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -34,7 +35,9 @@ __all__ = [
     "CyclePath",
     "analytic_cycle",
     "stage_position",
+    "stage_position_fn",
     "stage_slope",
+    "stage_slope_fn",
 ]
 
 
@@ -142,6 +145,37 @@ def stage_slope(c, xi1: float, xi2: float, compliance: float = 0.0):
     return d + compliance * guduru_dforce_dc(c, xi1, xi2)
 
 
+def stage_position_fn(xi1: float, xi2: float, compliance: float = 0.0) -> Callable[[float], float]:
+    """:func:`stage_position` as a function of one float ``C`` (for brentq; the same numbers).
+
+    Examples
+    --------
+    >>> stage_position_fn(5.0, 0.02, 0.1)(1.3) == float(stage_position(np.array([1.3]), 5.0, 0.02, 0.1)[0])
+    True
+    """
+    return _on_stage(guduru_delta, guduru_force, xi1, xi2, compliance)
+
+
+def stage_slope_fn(xi1: float, xi2: float, compliance: float = 0.0) -> Callable[[float], float]:
+    """:func:`stage_slope` as a function of one float ``C`` (for brentq; the same numbers).
+
+    Examples
+    --------
+    >>> stage_slope_fn(5.0, 0.02, 0.1)(1.3) == float(stage_slope(np.array([1.3]), 5.0, 0.02, 0.1)[0])
+    True
+    """
+    return _on_stage(guduru_ddelta_dc, guduru_dforce_dc, xi1, xi2, compliance)
+
+
+def _on_stage(sphere, load, xi1: float, xi2: float, compliance: float):
+    # the sphere's term plus the spring's (compliance times the load's), on floats
+    d = scalar_fn(sphere, xi1, xi2)
+    if compliance == 0.0:
+        return d
+    f = scalar_fn(load, xi1, xi2)
+    return lambda c: d(c) + compliance * f(c)
+
+
 class _Curve:
     """Guduru's curve sampled on a grid, with its folds (zeros of dDelta/dC) located exactly."""
 
@@ -152,9 +186,9 @@ class _Curve:
         self.c = sample_grid(xi1, c_max, points_per_period)
         self.delta = self.stage(self.c)
         self.force = guduru_force(self.c, xi1, xi2)
-        self.d_fun = scalar_fn(lambda c, a, b: self.stage(c), xi1, xi2)
+        self.d_fun = stage_position_fn(xi1, xi2, compliance)
         self.f_fun = scalar_fn(guduru_force, xi1, xi2)
-        self.dd_fun = scalar_fn(lambda c, a, b: self.dstage_dc(c), xi1, xi2)
+        self.dd_fun = stage_slope_fn(xi1, xi2, compliance)
         self.df_fun = scalar_fn(guduru_dforce_dc, xi1, xi2)
         self.folds = np.array(roots_of(self.dd_fun, self.c, self.dstage_dc(self.c)), dtype=float)
 

@@ -17,7 +17,7 @@ import numpy as np
 from scipy import optimize
 
 from solver.params import RANGES, Condition, check_value, jump_to_contact, monotonicity
-from solver.reference.jkr import jkr_delta
+from solver.reference.jkr import jkr_delta_of
 from solver.reference.struve import struve_safe
 
 __all__ = [
@@ -48,6 +48,60 @@ def _struve01(C, xi1):
     return z, struve_safe(0, z), struve_safe(1, z)
 
 
+def _struve01_float(c: float, xi1: float) -> tuple[float, float, float]:
+    # _struve01 of one float, in floats: the table's own scalar path where it applies (the
+    # numbers _struve01 gives a one-element array), else that array path itself
+    z = xi1 * c
+    table = STRUVE01
+    if table is not None and abs(z) < table.z_max:
+        h0, h1 = table.scalar(z)
+        return z, h0, h1
+    _, h0, h1 = _struve01(np.array([c]), xi1)
+    return z, float(h0[0]), float(h1[0])
+
+
+# Each of Guduru's functions has one body, written for either kind of argument: arrays with
+# (np.sqrt, _struve01), one float with (math.sqrt, _struve01_float) for brentq, whose scalar
+# calls are most of a fine ripple's cycle and fit (a one-element array costs ~10x the arithmetic).
+# The same operations in the same order: the same numbers to the last bit.
+_ARRAY = (np.sqrt, _struve01)
+_FLOAT = (math.sqrt, _struve01_float)
+
+
+def _delta(C, xi1, xi2, sqrt, struve):
+    if xi2 == 0.0:
+        return jkr_delta_of(C, sqrt)
+    _, h0, _ = struve(C, xi1)
+    return jkr_delta_of(C, sqrt) + (2.0 / 3.0) * xi1 * xi2 * C * h0
+
+
+def _hertz_force(C, xi1, xi2, sqrt, struve):
+    if xi2 == 0.0:
+        return C**3
+    z, h0, h1 = struve(C, xi1)
+    return C**3 + xi2 * C * (z * h0 - h1)
+
+
+def _force(C, xi1, xi2, sqrt, struve):
+    return _hertz_force(C, xi1, xi2, sqrt, struve) - sqrt(2.0 * C**3)
+
+
+def _ddelta_dc(C, xi1, xi2, sqrt, struve):
+    base = 2.0 * C - sqrt(2.0 / C) / 3.0
+    if xi2 == 0.0:
+        return base
+    z, h0, h1 = struve(C, xi1)
+    return base + (2.0 / 3.0) * xi1 * xi2 * (h0 + z * (2.0 / math.pi - h1))
+
+
+def _dforce_dc(C, xi1, xi2, sqrt, struve):
+    base = 3.0 * (C * C) - 3.0 * sqrt(0.5 * C)
+    if xi2 == 0.0:
+        return base
+    z, h0, h1 = struve(C, xi1)
+    return base + xi1 * xi2 * C * (h0 + z * (2.0 / math.pi - h1))
+
+
 def guduru_delta(C, xi1: float, xi2: float):
     """Approach on the equilibrium curve, seed (A1):
     ``Delta = C^2 - (2/3) sqrt(2 C) + (2/3) xi1 xi2 C H0(xi1 C)``.
@@ -57,11 +111,7 @@ def guduru_delta(C, xi1: float, xi2: float):
     >>> round(float(guduru_delta(np.array([1.0]), 0.0, 0.0)[0]), 6)  # JKR: 1 - (2/3) sqrt 2
     0.057191
     """
-    C = np.asarray(C, dtype=float)
-    if xi2 == 0.0:
-        return jkr_delta(C)
-    _, h0, _ = _struve01(C, xi1)
-    return jkr_delta(C) + (2.0 / 3.0) * xi1 * xi2 * C * h0
+    return _delta(np.asarray(C, dtype=float), xi1, xi2, *_ARRAY)
 
 
 def guduru_hertz_force(C, xi1: float, xi2: float):
@@ -77,11 +127,7 @@ def guduru_hertz_force(C, xi1: float, xi2: float):
     >>> float(guduru_hertz_force(np.array([1.0]), 0.0, 0.0)[0])  # Hertz: C^3
     1.0
     """
-    C = np.asarray(C, dtype=float)
-    if xi2 == 0.0:
-        return C**3
-    z, h0, h1 = _struve01(C, xi1)
-    return C**3 + xi2 * C * (z * h0 - h1)
+    return _hertz_force(np.asarray(C, dtype=float), xi1, xi2, *_ARRAY)
 
 
 def guduru_force(C, xi1: float, xi2: float):
@@ -92,8 +138,7 @@ def guduru_force(C, xi1: float, xi2: float):
     >>> round(float(guduru_force(np.array([1.0]), 0.0, 0.0)[0]), 6)  # 1 - sqrt 2
     -0.414214
     """
-    C = np.asarray(C, dtype=float)
-    return guduru_hertz_force(C, xi1, xi2) - np.sqrt(2.0 * C**3)
+    return _force(np.asarray(C, dtype=float), xi1, xi2, *_ARRAY)
 
 
 def guduru_ddelta_dc(C, xi1: float, xi2: float):
@@ -108,12 +153,7 @@ def guduru_ddelta_dc(C, xi1: float, xi2: float):
     >>> round(float(guduru_ddelta_dc(c, 5.0, 0.02)[0]), 6) == round(float((guduru_delta(c + 1e-6, 5.0, 0.02) - guduru_delta(c - 1e-6, 5.0, 0.02))[0] / 2e-6), 6)
     True
     """
-    C = np.asarray(C, dtype=float)
-    base = 2.0 * C - np.sqrt(2.0 / C) / 3.0
-    if xi2 == 0.0:
-        return base
-    z, h0, h1 = _struve01(C, xi1)
-    return base + (2.0 / 3.0) * xi1 * xi2 * (h0 + z * (2.0 / math.pi - h1))
+    return _ddelta_dc(np.asarray(C, dtype=float), xi1, xi2, *_ARRAY)
 
 
 def guduru_dforce_dc(C, xi1: float, xi2: float):
@@ -130,12 +170,7 @@ def guduru_dforce_dc(C, xi1: float, xi2: float):
     >>> bool(abs(guduru_dforce_dc(1.0, 5.0, 0.02) - slope) < 1e-6)
     True
     """
-    C = np.asarray(C, dtype=float)
-    base = 3.0 * C**2 - 3.0 * np.sqrt(0.5 * C)
-    if xi2 == 0.0:
-        return base
-    z, h0, h1 = _struve01(C, xi1)
-    return base + xi1 * xi2 * C * (h0 + z * (2.0 / math.pi - h1))
+    return _dforce_dc(np.asarray(C, dtype=float), xi1, xi2, *_ARRAY)
 
 
 def energy_release_rate(C, F, xi1: float, xi2: float):
@@ -255,15 +290,32 @@ def roots_of(fun, c: np.ndarray, vals: np.ndarray) -> list[float]:
     return [optimize.brentq(fun, c[i], c[i + 1], xtol=1e-14, rtol=1e-14) for i in idx]
 
 
+#: Guduru's vectorized functions and their one bodies (:func:`scalar_fn` runs them on floats).
+_BODIES = {
+    guduru_delta: _delta,
+    guduru_hertz_force: _hertz_force,
+    guduru_force: _force,
+    guduru_ddelta_dc: _ddelta_dc,
+    guduru_dforce_dc: _dforce_dc,
+}
+
+
 def scalar_fn(f, xi1, xi2):
-    """``f(C, xi1, xi2)`` (vectorized in ``C``) as a function of a scalar ``C`` (for brentq).
+    """``f(C, xi1, xi2)`` (vectorized in ``C``) as a function of a float ``C`` (for brentq):
+    Guduru's own functions through their bodies on floats (the same numbers, ~10x faster than
+    a one-element array), any other ``f`` through a one-element array.
 
     Examples
     --------
     >>> f = scalar_fn(guduru_hertz_force, 0.0, 0.0)
     >>> f(2.0)
     8.0
+    >>> scalar_fn(guduru_ddelta_dc, 5.0, 0.02)(1.3) == float(guduru_ddelta_dc(np.array([1.3]), 5.0, 0.02)[0])
+    True
     """
+    body = _BODIES.get(f)
+    if body is not None:
+        return lambda c: float(body(float(c), xi1, xi2, *_FLOAT))
     return lambda c: float(f(np.array([c]), xi1, xi2)[0])
 
 

@@ -30,5 +30,17 @@ def jkr_delta(C):
     >>> float(jkr_delta(2.0))  # 4 - 4/3
     2.666666666666667
     """
-    C = np.asarray(C, dtype=float)
-    return C**2 - (2.0 / 3.0) * np.sqrt(2.0 * C)
+    return jkr_delta_of(np.asarray(C, dtype=float), np.sqrt)
+
+
+def jkr_delta_of(C, sqrt):
+    """:func:`jkr_delta`'s one body, with ``sqrt`` for the argument's kind: ``np.sqrt`` on
+    arrays, ``math.sqrt`` on a float (brentq's calls: the same numbers, no array overhead).
+
+    Examples
+    --------
+    >>> import math
+    >>> jkr_delta_of(2.0, math.sqrt) == float(jkr_delta(2.0))
+    True
+    """
+    return C * C - (2.0 / 3.0) * sqrt(2.0 * C)

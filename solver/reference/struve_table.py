@@ -51,33 +51,39 @@ class StruveTable:
         self.step = float(step)
         self.z = np.arange(n) * self.step
         self.z_max = float(self.z[-1])
-        self.h0 = struve_safe(0, self.z)  # numpy arrays; _scalar reads them as floats
+        self.h0 = struve_safe(0, self.z)  # numpy arrays; scalar() reads them as lists
         self.h1 = struve_safe(1, self.z)
         self.d0 = 2.0 / math.pi - self.h1
         # H_1 ~ 2 z^2 / (3 pi) at small z, so H_1 / z -> 0 and H_1'(0) = 0
         with np.errstate(invalid="ignore", divide="ignore"):
             self.d1 = np.where(self.z > 0, self.h0 - self.h1 / self.z, 0.0)
+        # each grid point's (H_0, H_0', H_1, H_1') in one row: the vectorized path gathers rows
+        self._packed = np.stack([self.h0, self.d0, self.h1, self.d1], axis=-1)
+        self._lists: tuple[list[float], ...] | None = None  # for scalar(), made on first use
 
-    def _hermite(self, v, d, i, t):
-        h = self.step
-        t2, t3 = t * t, t * t * t
-        return (
-            (2 * t3 - 3 * t2 + 1) * v[i]
-            + (t3 - 2 * t2 + t) * h * d[i]
-            + (-2 * t3 + 3 * t2) * v[i + 1]
-            + (t3 - t2) * h * d[i + 1]
-        )
+    def scalar(self, z: float) -> tuple[float, float]:
+        """``(H_0(z), H_1(z))`` of one float with ``|z| < z_max``: the arithmetic of
+        :meth:`__call__` on Python floats (the table read as lists: a numpy element costs more
+        than the interpolation), so the same numbers to the last bit at a tenth of the cost.
 
-    def _scalar(self, z: float) -> tuple[float, float]:
+        Examples
+        --------
+        >>> t = StruveTable(20.0)
+        >>> t.scalar(3.7) == tuple(float(v[0]) for v in t(np.array([3.7, 4.0])))
+        True
+        """
+        if self._lists is None:
+            self._lists = (self.h0.tolist(), self.d0.tolist(), self.h1.tolist(), self.d1.tolist())
+        v0, d0, v1, d1 = self._lists
         a = abs(z)
         i = int(a / self.step)
         t = a / self.step - i
         h = self.step
         t2, t3 = t * t, t * t * t
-        w = (2 * t3 - 3 * t2 + 1, (t3 - 2 * t2 + t) * h, -2 * t3 + 3 * t2, (t3 - t2) * h)
-        h0 = w[0] * self.h0[i] + w[1] * self.d0[i] + w[2] * self.h0[i + 1] + w[3] * self.d0[i + 1]
-        h1 = w[0] * self.h1[i] + w[1] * self.d1[i] + w[2] * self.h1[i + 1] + w[3] * self.d1[i + 1]
-        return (float(h0) if z >= 0 else -float(h0)), float(h1)
+        w0, w1, w2, w3 = 2 * t3 - 3 * t2 + 1, (t3 - 2 * t2 + t) * h, -2 * t3 + 3 * t2, (t3 - t2) * h
+        h0 = w0 * v0[i] + w1 * d0[i] + w2 * v0[i + 1] + w3 * d0[i + 1]
+        h1 = w0 * v1[i] + w1 * d1[i] + w2 * v1[i + 1] + w3 * d1[i + 1]
+        return (h0 if z >= 0 else -h0), h1
 
     def __call__(self, z) -> tuple[np.ndarray, np.ndarray]:
         """``(H_0(z), H_1(z))`` with the shape of ``z``; negative ``z`` by the functions' parity
@@ -85,15 +91,22 @@ class StruveTable:
         z = np.asarray(z, dtype=float)
         if z.size == 1 and abs(float(z.flat[0])) < self.z_max:
             # brentq's scalar calls, most of a cycle's: plain floats, no array overhead
-            v = self._scalar(float(z.flat[0]))
+            v = self.scalar(float(z.flat[0]))
             return np.full(z.shape, v[0]), np.full(z.shape, v[1])
         a = np.abs(z)
         inside = a <= self.z_max
-        i = np.minimum((np.where(inside, a, 0.0) / self.step).astype(int), len(self.z) - 2)
-        t = np.where(inside, a, 0.0) / self.step - i
-        h0 = self._hermite(self.h0, self.d0, i, t)
-        h1 = self._hermite(self.h1, self.d1, i, t)
-        if not np.all(inside):
+        every = bool(np.all(inside))
+        u = (a if every else np.where(inside, a, 0.0)) / self.step
+        i = np.minimum(u.astype(int), len(self.z) - 2)
+        t = u - i
+        # cubic Hermite weights, shared by both functions; one gather of each end's four values
+        h = self.step
+        t2, t3 = t * t, t * t * t
+        w0, w1, w2, w3 = 2 * t3 - 3 * t2 + 1, (t3 - 2 * t2 + t) * h, -2 * t3 + 3 * t2, (t3 - t2) * h
+        lo, hi = self._packed[i], self._packed[i + 1]
+        h0 = w0 * lo[..., 0] + w1 * lo[..., 1] + w2 * hi[..., 0] + w3 * hi[..., 1]
+        h1 = w0 * lo[..., 2] + w1 * lo[..., 3] + w2 * hi[..., 2] + w3 * hi[..., 3]
+        if not every:
             out = ~inside
             h0 = np.where(out, 0.0, h0)
             h1 = np.where(out, 0.0, h1)

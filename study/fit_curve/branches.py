@@ -22,7 +22,7 @@ import numpy as np
 
 from solver.params import RANGES
 from solver.reference import AnalyticCycle, analytic_cycle, guduru_force
-from solver.reference.cycle import stage_position, stage_slope
+from solver.reference.cycle import stage_position, stage_slope, stage_slope_fn
 from solver.reference.guduru import roots_of, sample_grid
 from study.fit_curve.data import Measurement
 from study.fit_curve.model import Geometry
@@ -105,16 +105,17 @@ def folds(d: Dimless, c_max: float, together: bool = False) -> np.ndarray:
     c = sample_grid(d.xi1, c_max, POINTS_PER_PERIOD)
     slope = stage_slope(c, d.xi1, d.xi2, d.compliance)
     if together:
-        return sign_changes(lambda x: stage_slope(x, d.xi1, d.xi2, d.compliance), c, slope)
-    one = lambda x: float(stage_slope(np.array([x]), d.xi1, d.xi2, d.compliance)[0])  # noqa: E731
-    return np.array(roots_of(one, c, slope), dtype=float)
+        vec = lambda x: stage_slope(x, d.xi1, d.xi2, d.compliance)  # noqa: E731
+        return sign_changes(vec, c, slope, stage_slope_fn(d.xi1, d.xi2, d.compliance))
+    return np.array(roots_of(stage_slope_fn(d.xi1, d.xi2, d.compliance), c, slope), dtype=float)
 
 
-def sign_changes(fun, c: np.ndarray, vals: np.ndarray) -> np.ndarray:
+def sign_changes(fun, c: np.ndarray, vals: np.ndarray, scalar=None) -> np.ndarray:
     """The roots of ``fun`` (vectorized) in each interval of ``c`` where ``vals = fun(c)``
     changes sign: from :data:`VECTOR_MIN` brackets on refined together by the Illinois rule
     (regula falsi that halves the kept end's value when one end stays twice) to
-    :data:`ROOT_TOL`, below it one by one by :func:`solver.reference.guduru.roots_of`'s Brent.
+    :data:`ROOT_TOL`, below it one by one by :func:`solver.reference.guduru.roots_of`'s Brent
+    on ``scalar`` (``fun`` of one float; by default ``fun`` on a one-element array).
 
     The folds of a fine ripple are many (27 jumps on (100, 0.02): 126 folds to C = 4), and
     refining each with a scalar Brent made two thirds of a closed-form fit's time: one
@@ -134,7 +135,8 @@ def sign_changes(fun, c: np.ndarray, vals: np.ndarray) -> np.ndarray:
     sg = np.sign(vals)
     i = np.nonzero(sg[:-1] * sg[1:] < 0)[0]
     if i.size < VECTOR_MIN:
-        return np.array(roots_of(lambda x: float(fun(np.array([x]))[0]), c, vals), dtype=float)
+        one = scalar if scalar is not None else (lambda x: float(fun(np.array([x]))[0]))
+        return np.array(roots_of(one, c, vals), dtype=float)
     a, b, fa, fb = c[i].copy(), c[i + 1].copy(), vals[i].copy(), vals[i + 1].copy()
     x = 0.5 * (a + b)
     if i.size == 0:
