@@ -74,7 +74,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.linalg import eigh_tridiagonal
-from scipy.linalg.lapack import dpotrf, dpotrs
+from scipy.linalg.blas import dsymv
+from scipy.linalg.lapack import dpotrf, dpotri, dpotrs
 from scipy.sparse.linalg import LinearOperator, cg
 
 from solver.interaction.kernel import lj_all
@@ -99,6 +100,11 @@ from solver.units import FORCE_PER_P
 PRECOND_STIFF = 0.1
 PRECOND_MAX_CELLS = 1500
 PRECOND_REUSE = 0.05
+#: A factor used this many times is inverted (:class:`_CellSprings`): a Cholesky solve (two
+#: triangular ones, 3.3 ms on 1450 cells, one core of the AMD EPYC) against a symmetric product
+#: with the inverse (0.64 ms), which costs 1.7 factorizations (121 ms): it pays from ~45 uses on,
+#: and on straight ripples at mu = 2 a factor serves ~86 CG iterations.
+INVERT_AFTER = 24
 #: The acceptance check's Lanczos: at least LANCZOS_MIN_STEPS steps, then a convergence check
 #: every LANCZOS_CHECK_EVERY steps, stopping when the lowest Ritz pair's residual bound is below
 #: LANCZOS_SETTLED of its value.
@@ -124,6 +130,62 @@ RATE_STOP_SPAN = 100.0
 #: an error below FORCING tol; never looser than FORCING_MAX nor tighter than ``cg_rtol``.
 FORCING = 0.1
 FORCING_MAX = 0.1
+
+
+def _widening(f: np.ndarray, g: np.ndarray) -> float | None:
+    """The ``b >= 0`` that makes ``f + b g > 0`` on every cell (the middle of the feasible
+    interval; twice its lower end where it is unbounded), or None where none does: a cell with
+    ``f <= 0`` asks ``b > -f / g`` of a ``g > 0``, one with ``g < 0`` asks ``b < f / -g``.
+
+    Examples
+    --------
+    >>> _widening(np.array([-1.0, 2.0]), np.array([1.0, -1.0]))  # 1 < b < 2
+    1.5
+    >>> _widening(np.array([-1.0, 0.5]), np.array([1.0, -1.0])) is None  # b > 1 and b < 0.5
+    True
+    """
+    if np.any((f <= 0.0) & (g <= 0.0)):
+        return None
+    up = g > 0.0
+    need = up & (f <= 0.0)
+    lo = float(np.max(-f[need] / g[need])) if np.any(need) else 0.0
+    down = g < 0.0
+    hi = float(np.min(f[down] / -g[down])) if np.any(down) else math.inf
+    if not lo < hi:
+        return None
+    if math.isfinite(hi):
+        return 0.5 * (lo + hi)
+    return 2.0 * lo if lo > 0.0 else float(np.max(np.abs(f)) / max(float(np.max(g)), 1e-300))
+
+
+class _CellSprings:
+    """The contact preconditioner's ``(W_c^-1 + C_cc)^-1`` on its ``cells``: by the Cholesky
+    ``factor``, and from INVERT_AFTER uses on by the explicit inverse (``dpotri``: its lower
+    triangle, read by ``dsymv``); the two agree to round-off (1e-15 relative on 1450 cells).
+
+    Examples
+    --------
+    >>> a = np.array([[4.0, 1.0], [1.0, 3.0]])
+    >>> springs = _CellSprings(np.arange(2), dpotrf(a, lower=1)[0])
+    >>> bool(np.allclose([springs.solve(np.array([1.0, 2.0])) for _ in range(INVERT_AFTER + 1)][-1],
+    ...                  np.linalg.solve(a, [1.0, 2.0])))
+    True
+    """
+
+    def __init__(self, cells: np.ndarray, factor: np.ndarray):
+        self.cells, self.factor = cells, factor
+        self.uses = 0
+        self.inverse: np.ndarray | None = None
+
+    def solve(self, y: np.ndarray) -> np.ndarray:
+        self.uses += 1
+        if self.inverse is None and self.uses > INVERT_AFTER:
+            inv, info = dpotri(self.factor, lower=1)
+            if info == 0:
+                self.inverse = inv
+        if self.inverse is not None:
+            return dsymv(1.0, self.inverse, y, lower=1)
+        return dpotrs(self.factor, y, lower=1)[0]
 
 
 def _remaining(res: float, prev: float) -> float:
@@ -365,15 +427,14 @@ class System2D:
 
     def _precondition(self, r: np.ndarray, pre) -> tuple[np.ndarray, np.ndarray]:
         """``z = M^-1 r`` and its S-image ``S z``.  Without ``pre``: ``M = S`` (``z = C_f r``,
-        ``S z = r``).  With ``pre = (cells, factor)``: ``M = S + P^T W_c P``, the stiffness plus
+        ``S z = r``).  With ``pre`` (:class:`_CellSprings`): ``M = S + P^T W_c P``, the stiffness plus
         the contact cells' own springs, by Woodbury,
         ``M^-1 = C_f - C_f P^T (W_c^-1 + C_cc)^-1 P C_f``, so ``S z = r - P^T v``."""
         y = self.displacement(r)
         if pre is None:
             return y, r.copy()  # a copy: the caller updates r in place
-        cells, factor = pre
         v = np.zeros(self.n)
-        v[cells] = dpotrs(factor, y[cells], lower=1)[0]
+        v[pre.cells] = pre.solve(y[pre.cells])
         return y - self.displacement(v), r - v
 
     def _contact_preconditioner(self, w: np.ndarray):
@@ -389,15 +450,15 @@ class System2D:
             # Reuse while the stiff set moved by at most PRECOND_REUSE of its cells: cells that
             # joined it are then preconditioned by C_f alone (a few CG iterations more), cells
             # that left keep their old spring (M stays positive definite).
-            changed = np.setxor1d(old[0], cells, assume_unique=True).size
-            if changed <= PRECOND_REUSE * old[0].size:
+            changed = np.setxor1d(old.cells, cells, assume_unique=True).size
+            if changed <= PRECOND_REUSE * old.cells.size:
                 return old
         ccc = self.op.block(cells)
         ccc[np.diag_indices_from(ccc)] += 1.0 / w[cells]
         factor, info = dpotrf(ccc, lower=1, clean=0, overwrite_a=1)
         if info != 0:  # W_c^-1 + C_cc is positive definite: only round-off can fail it
             return None
-        self._pre = (cells, factor)
+        self._pre = _CellSprings(cells, factor)
         self.n_precond += 1
         return self._pre
 
@@ -471,7 +532,7 @@ class System2D:
 
     def certified(self, w: np.ndarray, dq: np.ndarray) -> bool:
         """Whether ``S + diag(w)`` is proved positive definite by the M-matrix test on the
-        candidate ``y = S 1 + dq`` (one FFT).
+        candidates ``v = C_f (S 1 + dq)`` and ``v + b v_z`` (one FFT, two where the first fails).
 
         ``S = C_f^-1`` is a Z-matrix (every off-diagonal entry negative: the discrete fractional
         Laplacian of the half-space; measured on dense inverses of 5^2 to 64^2 grids by
@@ -482,15 +543,37 @@ class System2D:
         M-matrix (Berman and Plemmons, Nonnegative Matrices, ch. 6, condition I27), and a
         symmetric one is positive definite.  With ``v = C_f y`` both sides are computed exactly
         (``A v = y + w v``), so any ``y`` may be tried.  The tangent's ``dq = S du/dD`` makes
-        ``v = 1 + du/dD = A^-1 S 1`` (to the tangent's CG tolerance), which is positive at every
-        stable state (the inverse of an irreducible M-matrix is positive and ``S 1 > 0``): the
-        test then holds with ``A v = S 1`` less the CG's residual.  It proves stability against
+        ``v(0) = 1 + du/dD = A^-1 S 1`` (to the tangent's CG tolerance), which is positive at
+        every stable state (the inverse of an irreducible M-matrix is positive and ``S 1 > 0``):
+        the test then holds with ``A v = S 1`` less the CG's residual.  Where that residual
+        exceeds the flat punch's nodal forces (smallest mid-grid), ``b v_z`` is added, ``v_z =
+        C_f y_z`` for a unit force on each cell that failed (positive; ``A v_z = y_z + w v_z``,
+        one FFT more): ``A (v + b v_z)`` is affine in ``b`` on every cell, so the ``b`` that
+        makes all of them positive, if one exists, is found in closed form (:func:`_widening`;
+        on straight ripples at mu = 2 it leaves 43 of the 138 states the tangent alone did not certify,
+        each of which would otherwise take a further CG solve).  It proves stability against
         every mode, symmetric or not (the lowest mode of an irreducible Z-matrix is its Perron
         vector, positive).  A product counts as positive beyond CERT_MARGIN of its scale (the
         FFT's round-off)."""
         y = self.flat_punch() + dq
         v = self.displacement(y)
         av = y + w * v
+        if self._passes(v, y, av, w):
+            return True
+        # The cells that failed, loaded by a unit force each: ``v_z = C_f y_z`` is positive,
+        # ``A v_z = y_z + w v_z`` lifts them (one FFT more, against a further CG solve)
+        yz = (av <= CERT_MARGIN * float(np.max(np.abs(av)))).astype(float)
+        if not np.any(yz):
+            return False
+        vz = self.displacement(yz)
+        avz = yz + w * vz
+        b = _widening(av, avz)
+        if b is None:
+            return False
+        return self._passes(v + b * vz, y + b * yz, av + b * avz, w)
+
+    @staticmethod
+    def _passes(v, y, av, w) -> bool:
         vmax = float(np.max(np.abs(v)))
         scale = float(np.max(np.abs(y))) + float(np.max(np.abs(w))) * vmax
         return bool(np.min(v) > CERT_MARGIN * vmax and np.min(av) > CERT_MARGIN * scale)
