@@ -113,6 +113,11 @@ def _same_parity_at_least(x: float, like: int) -> int:
     return n if n % 2 == like % 2 else n + 1
 
 
+def _pct(x: float) -> str:
+    """A signed percentage, or a dash for a row that was not checked."""
+    return "-" if math.isnan(x) else f"{x:+.2%}"
+
+
 def bench_straight(mus, repeat: int, check=(1.0,)) -> None:
     """Straight ripples (xi1 3.27, xi2 0.2) on the automatic 2D grid against the radial cycle of
     the same (xi1, xi2, mu) in this process, with F_c against the grid refined 2x and a 1.5x
@@ -147,7 +152,7 @@ def bench_straight(mus, repeat: int, check=(1.0,)) -> None:
         print(
             f"{mu:>4g} {grid:>9} {res['grid_h']:>6.3f} {r.n_steps:>5} {res['n_fft']:>6} "
             f"{res['n_cg']:>6} {t_rad:>8.3f} {t_2d:>7.2f} {t_2d / t_rad:>5.1f}x "
-            f"{r.pull_off_force:>8.5f} {err_h:>+8.2%} {err_l:>+8.2%}",
+            f"{r.pull_off_force:>8.5f} {_pct(err_h):>8} {_pct(err_l):>8}",
             flush=True,
         )
 

@@ -237,6 +237,28 @@ def test_defer_sigint_finishes_the_block():
         signal.signal(signal.SIGINT, before)
 
 
+def test_defer_sigint_keeps_an_ignored_sigint_ignored_and_calls_a_callers_handler():
+    # A sweep under nohup (SIGINT ignored) must not die of a Ctrl-C sent to its group because a
+    # store write was in progress; a caller's own handler gets the signal after the block.
+    before = signal.getsignal(signal.SIGINT)
+    try:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        done = []
+        with defer_sigint():
+            os.kill(os.getpid(), signal.SIGINT)
+            done.append(1)
+        assert done == [1]  # no KeyboardInterrupt: the signal stays ignored
+        assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+        got = []
+        signal.signal(signal.SIGINT, lambda signum, frame: got.append(signum))
+        with defer_sigint():
+            os.kill(os.getpid(), signal.SIGINT)
+            assert got == []  # held back inside the block
+        assert got == [signal.SIGINT]
+    finally:
+        signal.signal(signal.SIGINT, before)
+
+
 def test_an_old_layout_is_refused_and_left_alone(tmp_path):
     # A schema-1 store (one array per curve field) is not resumed or misread: a clear message,
     # and nothing in it changes.
