@@ -2,13 +2,16 @@
 axisymmetric solver on seed case A2 at equal pull-off error.
 
 Run: ``python benchmarks/bench_2d.py [--repeat 3] [--sizes 64 128 256] [--target 0.005]
-[--no-cycle] [--no-operator] [--straight-mu 1 2 3] [--check-mu 1]``.
+[--no-cycle] [--no-operator] [--straight-mu 1 2 3] [--check-mu 1] [--solves]``.
 
 Part 0 (issue 26): straight ripples (xi1 3.27, xi2 0.2) at each ``--straight-mu``: the 2D cycle
 on the automatic grid (the mirror-symmetric quarter of an even grid: the scene is centred)
 against the radial cycle of the same (xi1, xi2, mu), interleaved in this process; its grid,
 steps, operator applications ("FFTs") and CG iterations, and F_c against the grid refined 2x and
 a domain 1.5x larger (grids of the same parity).
+
+``--solves``: the contact preconditioner's solve on 500-1450 cells, a Cholesky factor's against
+its explicit inverse's, and the uses after which inverting it pays back (``INVERT_AFTER``).
 
 Part 1: for each grid ``n`` the time of ``FreeFFTOperator.apply`` (copy into the padded buffer,
 ``rfft2``, multiply by the kernel's transform, ``irfft2``, crop) against a bare
@@ -123,7 +126,8 @@ def bench_straight(mus, repeat: int, check=(1.0,)) -> None:
     the same (xi1, xi2, mu) in this process, with F_c against the grid refined 2x and a 1.5x
     larger domain (issue 26's goal: <= 15x at mu = 1, F_c within 0.5%)."""
     print(
-        f"{'mu':>4} {'grid':>9} {'h':>6} {'steps':>5} {'FFTs':>6} {'CG':>6} {'radial s':>8} "
+        f"{'mu':>4} {'grid':>9} {'h':>6} {'steps':>5} {'FFTs':>6} {'CG':>6} {'factors':>7} "
+        f"{'radial s':>8} "
         f"{'2d s':>7} {'ratio':>6} {'F_c':>8} {'err 2h':>8} {'err 1.5L':>8}"
     )
     for mu in mus:
@@ -151,9 +155,38 @@ def bench_straight(mus, repeat: int, check=(1.0,)) -> None:
         grid = f"{res['grid_n']}^2"
         print(
             f"{mu:>4g} {grid:>9} {res['grid_h']:>6.3f} {r.n_steps:>5} {res['n_fft']:>6} "
-            f"{res['n_cg']:>6} {t_rad:>8.3f} {t_2d:>7.2f} {t_2d / t_rad:>5.1f}x "
+            f"{res['n_cg']:>6} {res['n_precond']:>7} {t_rad:>8.3f} {t_2d:>7.2f} "
+            f"{t_2d / t_rad:>5.1f}x "
             f"{r.pull_off_force:>8.5f} {_pct(err_h):>8} {_pct(err_l):>8}",
             flush=True,
+        )
+
+
+def bench_solves(repeat: int, sizes=(500, 1000, 1450)) -> None:
+    """The contact preconditioner's ``(W_c^-1 + C_cc)^-1 y`` on ``k`` cells (System2D's
+    ``_CellSprings``): a Cholesky solve (``dpotrs``, two triangular solves) against a symmetric
+    product with the explicit inverse (``dsymv``), and what the inverse costs (``dpotri``, in
+    factorizations ``dpotrf``): the uses after which inverting pays back."""
+    from scipy.linalg.blas import dsymv
+    from scipy.linalg.lapack import dpotrf, dpotri, dpotrs
+
+    print(
+        f"{'k':>5} {'potrf ms':>9} {'potri ms':>9} {'potrs ms':>9} {'symv ms':>8} {'uses to pay':>11}"
+    )
+    rng = np.random.default_rng(0)
+    for k in sizes:
+        a = rng.standard_normal((k, k))
+        a = a @ a.T / k + np.eye(k)
+        y = rng.standard_normal(k)
+        fac = dpotrf(a, lower=1)[0]
+        inv = dpotri(fac, lower=1)[0]
+        t_f = best(lambda a=a: dpotrf(a, lower=1), repeat, 3)
+        t_i = best(lambda f=fac: dpotri(f, lower=1), repeat, 3)
+        t_s = best(lambda f=fac, y=y: dpotrs(f, y, lower=1), repeat, 30)
+        t_v = best(lambda i=inv, y=y: dsymv(1.0, i, y, lower=1), repeat, 30)
+        print(
+            f"{k:>5} {1e3 * t_f:>9.1f} {1e3 * t_i:>9.1f} {1e3 * t_s:>9.3f} {1e3 * t_v:>8.3f} "
+            f"{t_i / (t_s - t_v):>11.0f}"
         )
 
 
@@ -172,12 +205,18 @@ def main(argv=None):
         "--check-mu", type=float, nargs="*", default=[1.0],
         help="rows whose F_c is checked against 2x finer and 1.5x larger grids",
     )  # fmt: skip
+    ap.add_argument(
+        "--solves", action="store_true",
+        help="also the contact preconditioner's solve: Cholesky against the explicit inverse",
+    )  # fmt: skip
     args = ap.parse_args(argv)
     print(f"machine: {machine()}; BLAS/numba/FFT threads pinned to 1")
     if not args.no_operator:
         bench_operator(args.sizes, args.repeat)
     if args.straight_mu:
         bench_straight(args.straight_mu, args.repeat, tuple(args.check_mu))
+    if args.solves:
+        bench_solves(args.repeat)
     if not args.no_cycle:
         bench_cycle(args.target, args.repeat)
 

@@ -228,7 +228,8 @@ def test_the_widened_2d_certificate_proves_what_the_tangent_alone_cannot():
     (``System2D.certified``, :func:`solver.system.system2d._widening`) then certifies some of
     them. On 10^2 grids with random springs and loose tangents (rtol 1e-2 to 1e-1): every
     state it passes has a positive lowest eigenvalue (dense), and it passes states the first
-    candidate alone does not (measured: 48 of the 189 definite ones of 300 draws)."""
+    candidate alone does not (of this test's 66 definite draws the first candidate certifies 47,
+    the widened one 19 more)."""
     n, op, system, stiff = _small_grid()
     rng = np.random.default_rng(1)
     widened = 0

@@ -91,6 +91,6 @@ def test_scalar_twins_give_the_vectorized_numbers(table):
             want = cycle.stage_position(cs, xi1, xi2, k)
             if k == 0.0:
                 assert [pos(c) for c in cs] == want.tolist()
-            else:  # the compliance's load term takes C**3 (1 ulp of the load)
+            else:  # the spring's term takes the load's C**3 (1 ulp of it): a few ulp of the sum
                 np.testing.assert_allclose([pos(c) for c in cs], want, rtol=1e-15, atol=1e-15)
             assert [slope(c) for c in cs] == cycle.stage_slope(cs, xi1, xi2, k).tolist()

@@ -62,7 +62,8 @@ def _struve01_float(c: float, xi1: float) -> tuple[float, float, float]:
 
 # Each of Guduru's functions has one body, written for either kind of argument: arrays with
 # (np.sqrt, _struve01), one float with (math.sqrt, _struve01_float) for brentq, whose scalar
-# calls are most of a fine ripple's cycle and fit (a one-element array costs ~10x the arithmetic).
+# calls are most of a fine ripple's cycle and fit (through a one-element array a call of the
+# stage slope costs an order of magnitude more: ~20 us against ~2 us on the AMD EPYC).
 # The same operations in the same order: the same numbers to the last bit.
 _ARRAY = (np.sqrt, _struve01)
 _FLOAT = (math.sqrt, _struve01_float)
@@ -302,8 +303,8 @@ _BODIES = {
 
 def scalar_fn(f, xi1, xi2):
     """``f(C, xi1, xi2)`` (vectorized in ``C``) as a function of a float ``C`` (for brentq):
-    Guduru's own functions through their bodies on floats (the same numbers, ~10x faster than
-    a one-element array), any other ``f`` through a one-element array.
+    Guduru's own functions through their bodies on floats (the same numbers, an order of
+    magnitude faster than a one-element array), any other ``f`` through a one-element array.
 
     Examples
     --------

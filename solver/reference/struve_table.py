@@ -64,7 +64,7 @@ class StruveTable:
     def scalar(self, z: float) -> tuple[float, float]:
         """``(H_0(z), H_1(z))`` of one float with ``|z| < z_max``: the arithmetic of
         :meth:`__call__` on Python floats (the table read as lists: a numpy element costs more
-        than the interpolation), so the same numbers to the last bit at a tenth of the cost.
+        than the interpolation), so the same numbers to the last bit at about half the cost.
 
         Examples
         --------

@@ -101,9 +101,11 @@ PRECOND_STIFF = 0.1
 PRECOND_MAX_CELLS = 1500
 PRECOND_REUSE = 0.05
 #: A factor used this many times is inverted (:class:`_CellSprings`): a Cholesky solve (two
-#: triangular ones, 3.3 ms on 1450 cells, one core of the AMD EPYC) against a symmetric product
-#: with the inverse (0.64 ms), which costs 1.7 factorizations (121 ms): it pays from ~45 uses on,
-#: and on straight ripples at mu = 2 a factor serves ~86 CG iterations.
+#: triangular ones, 2.0 ms on 1450 cells, one core of the AMD EPYC) against a symmetric product
+#: with the inverse (0.18 ms), which costs ~1.3 factorizations (39 ms) and pays back after 21-33
+#: further uses (500-1450 cells, ``benchmarks/bench_2d.py --solves``); on straight ripples at
+#: mu = 2 a factor serves ~72 CG iterations (9777 over 136 factors). A factor that has lasted
+#: this long is taken to last (a choice, not tuned).
 INVERT_AFTER = 24
 #: The acceptance check's Lanczos: at least LANCZOS_MIN_STEPS steps, then a convergence check
 #: every LANCZOS_CHECK_EVERY steps, stopping when the lowest Ritz pair's residual bound is below
@@ -161,7 +163,7 @@ def _widening(f: np.ndarray, g: np.ndarray) -> float | None:
 class _CellSprings:
     """The contact preconditioner's ``(W_c^-1 + C_cc)^-1`` on its ``cells``: by the Cholesky
     ``factor``, and from INVERT_AFTER uses on by the explicit inverse (``dpotri``: its lower
-    triangle, read by ``dsymv``); the two agree to round-off (1e-15 relative on 1450 cells).
+    triangle, read by ``dsymv``); the two agree to round-off.
 
     Examples
     --------
@@ -550,8 +552,8 @@ class System2D:
         C_f y_z`` for a unit force on each cell that failed (positive; ``A v_z = y_z + w v_z``,
         one FFT more): ``A (v + b v_z)`` is affine in ``b`` on every cell, so the ``b`` that
         makes all of them positive, if one exists, is found in closed form (:func:`_widening`;
-        on straight ripples at mu = 2 it leaves 43 of the 138 states the tangent alone did not certify,
-        each of which would otherwise take a further CG solve).  It proves stability against
+        each state it certifies saves the further CG solve of :meth:`_accept`: 7% fewer FFTs on
+        the straight-ripple cycle at mu = 2, ``benchmarks/bench_2d.py``).  It proves stability against
         every mode, symmetric or not (the lowest mode of an irreducible Z-matrix is its Perron
         vector, positive).  A product counts as positive beyond CERT_MARGIN of its scale (the
         FFT's round-off)."""
