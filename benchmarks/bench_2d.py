@@ -2,13 +2,19 @@
 axisymmetric solver on seed case A2 at equal pull-off error.
 
 Run: ``python benchmarks/bench_2d.py [--repeat 3] [--sizes 64 128 256] [--target 0.005]
-[--no-cycle] [--no-operator] [--straight-mu 1 2 3] [--check-mu 1] [--solves]``.
+[--no-cycle] [--no-operator] [--straight-mu 1 2 3] [--check-mu 1] [--solves]
+[--cells 24.66:0.05:1 24.66:0.4:1.5]``.
 
 Part 0 (issue 26): straight ripples (xi1 3.27, xi2 0.2) at each ``--straight-mu``: the 2D cycle
 on the automatic grid (the mirror-symmetric quarter of an even grid: the scene is centred)
 against the radial cycle of the same (xi1, xi2, mu), interleaved in this process; its grid,
 steps, operator applications ("FFTs") and CG iterations, and F_c against the grid refined 2x and
 a domain 1.5x larger (grids of the same parity).
+
+``--cells XI1:XI2:MU ...``: short straight ripples on the automatic grid, whose cells are
+rectangles (fine across the crests, the cohesive zone's size along them: ``solver/grid2d.py``),
+against square cells of the same side across the crests on the same domain (``grid_h``), and
+where asked (``--cells-check``) against the automatic grid refined 2x: time, cells, F_c and W_d.
 
 ``--solves``: the contact preconditioner's solve on 500-1450 cells, a Cholesky factor's against
 its explicit inverse's, and the uses after which inverting it pays back (``INVERT_AFTER``).
@@ -152,12 +158,48 @@ def bench_straight(mus, repeat: int, check=(1.0,)) -> None:
             )
             err_h = r.pull_off_force / fine.pull_off_force - 1.0
             err_l = r.pull_off_force / big.pull_off_force - 1.0
-        grid = f"{res['grid_n']}^2"
+        grid = (
+            f"{res['grid_n']}^2"
+            if res["grid_ny"] == res["grid_n"]
+            else (f"{res['grid_n']}x{res['grid_ny']}")
+        )
         print(
             f"{mu:>4g} {grid:>9} {res['grid_h']:>6.3f} {r.n_steps:>5} {res['n_fft']:>6} "
             f"{res['n_cg']:>6} {res['n_precond']:>7} {t_rad:>8.3f} {t_2d:>7.2f} "
             f"{t_2d / t_rad:>5.1f}x "
             f"{r.pull_off_force:>8.5f} {_pct(err_h):>8} {_pct(err_l):>8}",
+            flush=True,
+        )
+
+
+def bench_cells(points, repeat: int, check: bool) -> None:
+    """Rectangular cells on short straight ripples against square cells of the same side across
+    the crests, on the same domain, interleaved; F_c of the rectangles against the squares (and
+    against the grid refined 2x with ``check``), both W_d (a loop near zero: no percentage)."""
+    print(
+        f"{'xi1':>6} {'xi2':>5} {'mu':>4} {'rect grid':>10} {'square':>8} {'rect s':>7} "
+        f"{'square s':>8} {'speed-up':>8} {'F_c':>8} {'dF_c sq':>8} {'dF_c 2h':>8} "
+        f"{'W_d rect':>9} {'W_d sq':>9}"
+    )
+    for xi1, xi2, mu in points:
+        s2 = Scene2D.waviness(Scene(xi1, xi2, mu))
+        r = run_point(s2, Settings())  # (also warms the numba kernels)
+        res = r.resolution
+        square = Settings(grid_h=res["grid_h"], grid_n=res["grid_n"])
+        t_r, t_s = np.inf, np.inf
+        for _ in range(repeat):  # interleaved: both see the same machine load
+            dt, r = timed(s2, Settings(), 1)
+            t_r = min(t_r, dt)
+            dt, sq = timed(s2, square, 1)
+            t_s = min(t_s, dt)
+        err_h = math.nan
+        if check:
+            err_h = r.pull_off_force / run_point(s2, Settings(refine=2.0)).pull_off_force - 1.0
+        print(
+            f"{xi1:>6g} {xi2:>5g} {mu:>4g} {res['grid_n']:>4}x{res['grid_ny']:<5} "
+            f"{res['grid_n']:>6}^2 {t_r:>7.2f} {t_s:>8.2f} {t_s / t_r:>7.1f}x "
+            f"{r.pull_off_force:>8.5f} {_pct(r.pull_off_force / sq.pull_off_force - 1.0):>8} "
+            f"{_pct(err_h):>8} {r.dissipated_energy:>9.2e} {sq.dissipated_energy:>9.2e}",
             flush=True,
         )
 
@@ -209,12 +251,20 @@ def main(argv=None):
         "--solves", action="store_true",
         help="also the contact preconditioner's solve: Cholesky against the explicit inverse",
     )  # fmt: skip
+    ap.add_argument(
+        "--cells", nargs="*", default=[], metavar="XI1:XI2:MU",
+        help="short straight ripples: rectangular cells against square ones",
+    )  # fmt: skip
+    ap.add_argument("--cells-check", action="store_true", help="--cells rows against 2x finer")
     args = ap.parse_args(argv)
     print(f"machine: {machine()}; BLAS/numba/FFT threads pinned to 1")
     if not args.no_operator:
         bench_operator(args.sizes, args.repeat)
     if args.straight_mu:
         bench_straight(args.straight_mu, args.repeat, tuple(args.check_mu))
+    if args.cells:
+        points = [tuple(float(v) for v in c.split(":")) for c in args.cells]
+        bench_cells(points, args.repeat, args.cells_check)
     if args.solves:
         bench_solves(args.repeat)
     if not args.no_cycle:

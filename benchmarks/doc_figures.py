@@ -17,7 +17,7 @@ in the venv the README's first command makes.  Each figure comes from the packag
 
 What is in ``WORK`` is reused: a finished store is not swept again (``ripple demo`` and
 ``ripple sweep`` resume it), so a second run costs the fits and the drawing only.  Costs on a
-quiet 2-core machine: the jkr sweep about 6 minutes, the waviness one about 15, the
+quiet 2-core machine: the jkr sweep about 6 minutes, the waviness one about 8, the
 demo about 2, the bench about 1.  Prints
 each command, its wall time and the machine.  Look at every picture before committing it.
 """

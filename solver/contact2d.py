@@ -2,8 +2,9 @@
 
 Units contract
 --------------
-In: a gap field ``H`` in eps on the 2D grid's ``n x n`` square cells of side ``cell`` (units
-sqrt(R eps)), ``X`` along axis 0 (:meth:`solver.substrate.fft2d.FreeFFTOperator.coordinates`).
+In: a gap field ``H`` in eps on the 2D grid's ``nx x ny`` cells of sides ``cell = (hx, hy)``
+(units sqrt(R eps); one number: square cells), ``X`` along axis 0
+(:meth:`solver.substrate.fft2d.FreeFFTOperator.coordinates`).
 Out (:class:`Contact2D`): area in ``c_r^2`` and extents in ``c_r`` when a ``c_r`` (in sqrt(R eps))
 is given, as the record's contact radius (:mod:`solver.result`); in sqrt(R eps) units otherwise.
 
@@ -22,7 +23,7 @@ Separate contact patches are the connected components of the contact mask
 (:func:`scipy.ndimage.label`) with 8-connectivity: cells touching at a corner belong to one patch.
 A patch split only diagonally is a lattice artefact of the edge (the gap there is within a cell's
 error of ``CONTACT_GAP``), while physically separate patches (one per ripple crest, the seed's
-partial contact of A3/A4) are separated by a trough many cells wide (the grid has >= 12 cells
+partial contact of A3/A4) are separated by a trough many cells wide (the grid has about 10 cells
 per ripple wavelength, :mod:`solver.grid2d`).  Extents are those of the bounding box of all
 contact cells (each cell counted whole): across the ripples along ``X`` (waviness ``U(X)`` varies
 along ``X``, its crests run along ``Y``) and along them in ``Y``.
@@ -72,15 +73,16 @@ def contact_mask(h: np.ndarray) -> np.ndarray:
     return np.asarray(h) <= CONTACT_GAP
 
 
-def contact_metrics(h: np.ndarray, cell: float, c_r: float | None = None) -> Contact2D:
+def contact_metrics(h: np.ndarray, cell, c_r: float | None = None) -> Contact2D:
     """Area, extents along X and Y, and number of separate patches of the contact ``H <= 1``.
 
     Parameters
     ----------
     h : ndarray
-        Gap field in eps, ``n x n`` or flat of length ``n^2`` (``X`` along axis 0).
-    cell : float
-        Cell side in sqrt(R eps) (> 0).
+        Gap field in eps, ``nx x ny``, or flat of length ``n^2`` for a square grid (``X`` along
+        axis 0).
+    cell : float or (float, float)
+        Cell sides ``(hx, hy)`` in sqrt(R eps) (> 0; one number: square cells).
     c_r : float, optional
         The JKR radius in sqrt(R eps): the lengths are then in ``c_r`` and the area in ``c_r^2``.
 
@@ -92,7 +94,7 @@ def contact_metrics(h: np.ndarray, cell: float, c_r: float | None = None) -> Con
     Raises
     ------
     ValueError
-        ``h`` not square (flat length not a square) or ``cell`` / ``c_r`` not > 0.
+        ``h`` flat of a length that is not a square, not 2D, or ``cell`` / ``c_r`` not > 0.
 
     Examples
     --------
@@ -102,8 +104,9 @@ def contact_metrics(h: np.ndarray, cell: float, c_r: float | None = None) -> Con
     """
     from scipy import ndimage  # (only 2D runs pay for scipy.ndimage's import)
 
-    if not (math.isfinite(cell) and cell > 0.0):
-        raise ValueError(f"cell = {cell!r} must be a cell side > 0 (units sqrt(R eps))")
+    cells = (cell, cell) if np.ndim(cell) == 0 else tuple(cell)
+    if len(cells) != 2 or not all(math.isfinite(c) and c > 0.0 for c in cells):
+        raise ValueError(f"cell = {cell!r} must be a cell side > 0 or two (units sqrt(R eps))")
     if c_r is not None and not (math.isfinite(c_r) and c_r > 0.0):
         raise ValueError(f"c_r = {c_r!r} must be > 0 (units sqrt(R eps))")
     m = contact_mask(h)
@@ -112,18 +115,18 @@ def contact_metrics(h: np.ndarray, cell: float, c_r: float | None = None) -> Con
         if n * n != m.size:
             raise ValueError(f"h: a flat gap field of {m.size} cells is not an n x n grid")
         m = m.reshape(n, n)
-    if m.ndim != 2 or m.shape[0] != m.shape[1]:
-        raise ValueError(f"h: the gap field must be an n x n grid, got shape {m.shape}")
+    if m.ndim != 2:
+        raise ValueError(f"h: the gap field must be an nx x ny grid, got shape {m.shape}")
     scale = 1.0 if c_r is None else 1.0 / c_r
     if not m.any():
         return Contact2D(0.0, 0.0, 0.0, 0)
     _, n_patches = ndimage.label(m, structure=_CONNECTIVITY)
     ix = np.flatnonzero(m.any(axis=1))
     iy = np.flatnonzero(m.any(axis=0))
-    length = cell * scale
+    lx, ly = cells[0] * scale, cells[1] * scale
     return Contact2D(
-        area=float(np.count_nonzero(m)) * length**2,
-        extent_x=float(ix[-1] - ix[0] + 1) * length,
-        extent_y=float(iy[-1] - iy[0] + 1) * length,
+        area=float(np.count_nonzero(m)) * lx * ly,
+        extent_x=float(ix[-1] - ix[0] + 1) * lx,
+        extent_y=float(iy[-1] - iy[0] + 1) * ly,
         n_patches=int(n_patches),
     )

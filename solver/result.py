@@ -168,8 +168,8 @@ class Result:
     resolution: dict = field(default_factory=dict)
     model_reason: str = ""
     #: label -> {"direction", "d", "rho", "pressure"}; on the 2D grid (model "2d") the profiles
-    #: through the sphere axis: "rho" the signed X of the cells, "pressure" along X and
-    #: "pressure_y" along Y
+    #: through the sphere axis: "rho" the signed X of the cells, "pressure" along X, "rho_y"
+    #: the signed Y and "pressure_y" along Y
     pressures: dict = field(default_factory=dict)
     #: the failure's code (solver.status) when ``status == "failed"``, else ""
     code: str = ""

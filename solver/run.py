@@ -294,7 +294,10 @@ def _run_2d(scene2d: Scene2D, settings: Settings, reason: str, t0: float, progre
     # Straight ripples get even grids whether or not the sphere sits on a crest, so that the
     # points of an offset axis share one discretization with its centred point (the quarter's).
     even = bool(mirror) or (scene2d.surface == "waviness" and settings.symmetry == "auto")
-    grid = Grid2D.choose(scene, settings, wavelength=wl, amplitude=amp, even=even)
+    grid = Grid2D.choose(
+        scene, settings, wavelength=wl, amplitude=amp, even=even,
+        ripple_along_x=scene2d.surface == "waviness",
+    )  # fmt: skip
     res = settings.resolve(scene)
     auto = Settings(refine=settings.refine).resolve(scene)
     warnings = [*grid.warnings, *coarse_step_flags(res, auto)]
@@ -308,10 +311,11 @@ def _run_2d(scene2d: Scene2D, settings: Settings, reason: str, t0: float, progre
     resolution = grid.record(res, scene2d.surface, scene2d.offset, wl)
     resolution["symmetry"] = "mirror" if mirror else "none"
     resolution["reasons"]["symmetry"] = mirror or f"whole grid (symmetry = '{settings.symmetry}')"
-    if grid.n > settings.max_grid_n:
+    if grid.cells > settings.max_grid_n**2:
         return refused(
-            scene, MODEL_2D, reason, f"grid of {grid.n} x {grid.n} cells exceeds max_grid_n = "
-            f"{settings.max_grid_n}; raise max_grid_n or coarsen grid_h", warnings, resolution, t0,
+            scene, MODEL_2D, reason, f"grid of {grid.n} x {grid.ny} cells exceeds max_grid_n = "
+            f"{settings.max_grid_n} ({settings.max_grid_n**2} cells); raise max_grid_n or coarsen "
+            "grid_h", warnings, resolution, t0,
         )  # fmt: skip
     with single_thread():
         system = System2D.build(scene2d, grid, settings.fft_workers, mirror=bool(mirror))
@@ -322,8 +326,8 @@ def _run_2d(scene2d: Scene2D, settings: Settings, reason: str, t0: float, progre
         resolution["d_start"] = res.d_start
         sched = schedule(res, settings.pressure_at)
         follower = GridFollower(
-            system, sched, settings, res.d_min_step, progress=progress, n=grid.n, cell=grid.h,
-            x=system.op.x, c_r=scene.c_r,
+            system, sched, settings, res.d_min_step, progress=progress, mu=scene.mu,
+            shape=grid.shape, cell=grid.spacing, x=system.op.x, y=system.op.y, c_r=scene.c_r,
         )  # fmt: skip
         out = follower.run()
     resolution["n_fft"] = system.n_apply

@@ -76,10 +76,12 @@ class Settings:
         the 2D grid), ``"axisym"`` or ``"2d"`` (a concentric scene on the 2D grid, e.g. to
         validate it).
     grid_n, grid_h : int, float, optional
-        2D grid: cells per side and cell side (units sqrt(R eps)); default from the scene
-        (:meth:`Grid2D.choose`).  Given one, the other follows from the automatic domain side.
+        2D grid: cells per side and cell side (units sqrt(R eps)); square cells, default from
+        the scene (:meth:`Grid2D.choose`: rectangles on straight ripples, fine across the
+        crests).  Given one, the other follows from the automatic domain side.
     max_grid_n : int
-        Largest automatic 2D grid; beyond it the spacing is coarsened and the result warns.
+        Largest automatic 2D grid, ``max_grid_n^2`` cells (a square one's side); beyond it the
+        spacing is coarsened on both axes and the result warns.
     fft_workers : int
         Threads of ``scipy.fft`` in the 2D operator.
     mesh : str

@@ -177,21 +177,30 @@ def test_2d_certificate_refuses_an_indefinite_hessian():
     assert exc.value.code == UNSTABLE
 
 
-@pytest.mark.parametrize("n", [5, 9, 16, 24, 33, pytest.param(64, marks=pytest.mark.slow)])
-def test_the_grid_stiffness_is_a_z_matrix(n):
+@pytest.mark.parametrize(
+    ("n", "h"),
+    [(5, 0.24), (9, 0.24), (16, 0.24), (24, 0.24), (33, 0.24), ((24, 8), (0.05, 0.24)),
+     ((40, 8), (0.024, 0.24)), ((60, 6), (0.02, 0.24)), ((30, 12), (0.1, 0.24)),
+     pytest.param(64, 0.24, marks=pytest.mark.slow),
+     pytest.param((64, 32), (0.0341, 0.0868), marks=pytest.mark.slow)],
+)  # fmt: skip
+def test_the_grid_stiffness_is_a_z_matrix(n, h):
     """What the 2D certificate rests on (``System2D.certified``): ``S = C_f^-1`` has negative
     off-diagonal entries, so ``S + diag(w)`` is a Z-matrix for every ``w``.  Dense inverses on
-    grids of 5^2 to 64^2 cells (the sign does not depend on h or mu, which only scale C_f).
-    Measured: the entry nearest to 0, relative to the diagonal, is -3e-3 (5^2) ... -7.5e-6
-    (33^2) ... -1.0e-6 (64^2, slow: a 4096^2 inverse), falling like the continuum's -1/r^3; the
-    largest -0.21 (nearest neighbours).  The
-    flat punch ``S 1`` is positive on every cell (it is the certificate's base vector)."""
+    grids of 5^2 to 64^2 square cells (the sign does not depend on h or mu, which only scale
+    C_f), and on the rectangular cells of straight ripples, aspect 2.4 to 12 (the sign depends
+    on the aspect only).  Measured: the entry nearest to 0, relative to the diagonal, is -3e-3
+    (5^2) ... -7.5e-6 (33^2) ... -1.0e-6 (64^2, slow: a 4096^2 inverse), falling like the
+    continuum's -1/r^3; the largest -0.21 (nearest neighbours); on the rectangles -6.7e-5
+    (24 x 8, aspect 4.8) ... -1.6e-5 (60 x 6, aspect 12) ... -2.4e-6 (64 x 32, aspect 2.5,
+    slow).  The flat punch ``S 1`` is positive on every cell (it is the certificate's base
+    vector)."""
     from solver.substrate.fft2d import FreeFFTOperator
 
-    op = FreeFFTOperator(n, 0.24, 1.0)
+    op = FreeFFTOperator(n, h, 1.0)
     cf = op.dense()
     stiff = np.linalg.inv(0.5 * (cf + cf.T))
-    off = stiff[~np.eye(n * n, dtype=bool)]
+    off = stiff[~np.eye(op.size, dtype=bool)]
     # a round-off margin of 1e-9 of the diagonal: the inverse's error is ~cond * 1e-16 ~ 1e-14
     assert off.max() < -1e-9 * np.diag(stiff).min()
     assert (stiff.sum(axis=1) > 0.0).all()

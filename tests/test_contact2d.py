@@ -48,12 +48,22 @@ def test_no_contact_is_zero_and_lengths_scale_with_c_r():
     assert (c.area, c.extent_x, c.extent_y) == (3 * 0.0625, 0.75, 0.25)
 
 
+def test_rectangular_cells_count_their_own_sides():
+    # Straight ripples' cells are rectangles (solver/grid2d.py): hx across the crests, hy along.
+    h = np.full((8, 3), 2.0)
+    h[2:5, 0:2] = 0.5  # 3 cells along X by 2 along Y
+    c = contact_metrics(h, cell=(0.1, 0.4))
+    assert c.n_patches == 1 and c.area == pytest.approx(6 * 0.1 * 0.4, rel=1e-15)
+    assert (c.extent_x, c.extent_y) == (pytest.approx(0.3, rel=1e-15), 0.8)
+
+
 @pytest.mark.parametrize(
     ("h", "kw", "name"),
     [
         (np.ones(10), {"cell": 1.0}, "h"),
-        (np.ones((3, 4)), {"cell": 1.0}, "h"),
+        (np.ones((2, 2, 2)), {"cell": 1.0}, "h"),
         (np.ones((3, 3)), {"cell": 0.0}, "cell"),
+        (np.ones((3, 4)), {"cell": (1.0, -0.5)}, "cell"),
         (np.ones((3, 3)), {"cell": 1.0, "c_r": -1.0}, "c_r"),
     ],
 )

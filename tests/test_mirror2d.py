@@ -13,20 +13,24 @@ from solver.surface import Scene2D
 from solver.system.system2d import System2D
 
 
-@pytest.mark.parametrize("n", [2, 8, 20, 32, 202])
-def test_quarter_operator_is_the_whole_grid_operator_on_symmetric_fields(n):
+@pytest.mark.parametrize(
+    ("n", "h"), [(2, 0.3), (8, 0.3), (20, 0.3), (32, 0.3), (202, 0.3), ((24, 8), (0.1, 0.35)),
+                 ((220, 46), (0.05, 0.24))],
+)  # fmt: skip
+def test_quarter_operator_is_the_whole_grid_operator_on_symmetric_fields(n, h):
     # The DCT-II convolution and the zero-padded FFT one sum the same kernel values: round-off
-    # (1e-15 of the largest displacement, measured 9e-16 at n = 54) separates them.
-    full, quarter = FreeFFTOperator(n, 0.3, 1.3), MirrorFFTOperator(n, 0.3, 1.3)
-    a = np.random.default_rng(n).standard_normal(quarter.size)
+    # (1e-15 of the largest displacement, measured 9e-16 at n = 54) separates them.  Square
+    # grids, and the rectangular cells of straight ripples (nx != ny, hx != hy, PRUNE_FROM on X).
+    full, quarter = FreeFFTOperator(n, h, 1.3), MirrorFFTOperator(n, h, 1.3)
+    a = np.random.default_rng(full.nx).standard_normal(quarter.size)
     q = quarter.unfold(a)
-    assert is_mirror_symmetric(q.reshape(n, n))
+    assert is_mirror_symmetric(q.reshape(full.shape))
     assert np.array_equal(quarter.reduce(q), a)
     ref = full.apply(q)
     assert np.max(np.abs(quarter.unfold(quarter.apply(a)) - ref)) < 1e-13 * np.max(np.abs(ref))
     # with threads it takes scipy.fft's normalized DCTs, with one scipy.fftpack's: the same
     # pocketfft kernels, the normalization applied at another place (round-off, as above)
-    threaded = MirrorFFTOperator(n, 0.3, 1.3, workers=2)
+    threaded = MirrorFFTOperator(n, h, 1.3, workers=2)
     assert np.max(np.abs(threaded.apply(a) - quarter.apply(a))) < 1e-13 * np.max(np.abs(ref))
     # its dense matrix: the whole grid's summed over each cell's four mirror images, symmetric
     # (block sums four kernel values per entry, the DCT round-off is the apply's: 1e-13; the

@@ -1,10 +1,10 @@
 """What a 2D run records beyond the path's own track: each state's contact, and whole fields.
 
 Units contract: in, the 2D system's states (:class:`solver.system.system2d.State2D`: ``H`` in eps,
-``P`` in 8 w / (3 eps), flat ``n^2`` arrays, ``X`` along axis 0); out, the record's
+``P`` in 8 w / (3 eps), flat ``nx ny`` arrays, ``X`` along axis 0); out, the record's
 (:mod:`solver.result`): contact area in ``c_r^2``, extents in ``c_r``
-(:mod:`solver.contact2d`), fields ``P`` and ``H`` as ``n x n`` arrays on cell centres ``x`` in
-sqrt(R eps).
+(:mod:`solver.contact2d`), fields ``P`` and ``H`` as ``nx x ny`` arrays on cell centres ``x``,
+``y`` in sqrt(R eps).
 
 :class:`GridFollower` is :class:`~solver.path.follower.PathFollower` unchanged (the same steps,
 the same records) that also measures the contact of every state it records, and keeps the whole
@@ -35,10 +35,10 @@ class GridFollower(PathFollower):
     ----------
     *args, **kwargs
         Those of :class:`~solver.path.follower.PathFollower`.
-    n, cell : int, float
-        The grid: ``n x n`` cells of side ``cell`` (sqrt(R eps)).
-    x : ndarray
-        The cells' centre coordinates along one side (sqrt(R eps)).
+    shape, cell : (int, int), (float, float)
+        The grid: ``nx x ny`` cells of ``hx x hy`` (sqrt(R eps); one number each: square).
+    x, y : ndarray
+        The cells' centre coordinates along X and along Y (sqrt(R eps); ``y`` default ``x``).
     c_r : float
         The JKR radius in sqrt(R eps) (the contact's units).
 
@@ -51,15 +51,19 @@ class GridFollower(PathFollower):
     >>> from solver.system.system2d import System2D
     >>> scene = Scene(0.0, 0.0, 1.0, delta_max=0.1); s = Settings(grid_n=11, grid_h=0.5, d_d=0.2)
     >>> sysm = System2D.build(Scene2D(scene), Grid2D.choose(scene, s)); res = s.resolve(scene)
-    >>> f = GridFollower(sysm, schedule(res), s, res.d_min_step, n=11, cell=0.5, x=sysm.op.x, c_r=scene.c_r)
+    >>> f = GridFollower(sysm, schedule(res), s, res.d_min_step, shape=11, cell=0.5, x=sysm.op.x, c_r=scene.c_r)
     >>> out = f.run()
     >>> len(f.contacts["approach"]) == len(out.approach.d), sorted(f.fields)
     (True, ['deepest', 'pull-off'])
     """
 
-    def __init__(self, *args, n: int, cell: float, x: np.ndarray, c_r: float, **kw):
+    def __init__(self, *args, shape, cell, x: np.ndarray, c_r: float, y=None, **kw):
         super().__init__(*args, **kw)
-        self.n, self.cell, self.x, self.c_r = n, cell, np.asarray(x), c_r
+        self.shape = (shape, shape) if np.ndim(shape) == 0 else tuple(shape)
+        self.cell = (cell, cell) if np.ndim(cell) == 0 else tuple(cell)
+        self.x = np.asarray(x)
+        self.y = self.x if y is None else np.asarray(y)
+        self.c_r = c_r
         self.contacts: dict[str, list[Contact2D]] = {"approach": [], "retraction": []}
         self.fields: dict[str, dict] = {}
         self._d_end = float(self.schedule[-1])
@@ -70,14 +74,17 @@ class GridFollower(PathFollower):
             "d": float(st.d),
             "force": float(st.force),
             "x": self.x.copy(),
-            "pressure": np.array(self.sys.op.unfold(st.p)).reshape(self.n, self.n),
-            "gap": np.array(self.sys.op.unfold(st.h)).reshape(self.n, self.n),
+            "y": self.y.copy(),
+            "pressure": np.array(self.sys.op.unfold(st.p)).reshape(self.shape),
+            "gap": np.array(self.sys.op.unfold(st.h)).reshape(self.shape),
         }
 
     def _record(self, track: Track, st, direction: str):
         super()._record(track, st, direction)
         h = self.sys.op.unfold(st.h)  # the whole grid's (the mirror path's unknowns: a quarter)
-        self.contacts[direction].append(contact_metrics(h, self.cell, self.c_r))
+        self.contacts[direction].append(
+            contact_metrics(np.reshape(h, self.shape), self.cell, self.c_r)
+        )
         for dp in self.pressure_at:
             if st.d == dp:
                 self._keep(f"{direction}@{dp:g}", st, direction)

@@ -34,7 +34,7 @@ import numpy as np
 import scipy.fft as sfft
 import scipy.fftpack as fftpack
 
-from solver.substrate.fft2d import FreeFFTOperator, love_square
+from solver.substrate.fft2d import FreeFFTOperator, _pair, love_square
 
 __all__ = ["MirrorFFTOperator", "is_mirror_symmetric"]
 
@@ -45,7 +45,7 @@ PRUNE_FROM = 100
 
 
 class MirrorFFTOperator:
-    """``C_f`` on the quarter ``X, Y > 0`` of an even ``n x n`` grid, for mirror-symmetric fields.
+    """``C_f`` on the quarter ``X, Y > 0`` of an even ``nx x ny`` grid, for mirror-symmetric fields.
 
     Same interface as :class:`~solver.substrate.fft2d.FreeFFTOperator` (``apply``, ``size``,
     ``coordinates``, ``reduce``/``unfold``, ``block``), with ``multiplicity`` 4: sums over the grid
@@ -53,8 +53,8 @@ class MirrorFFTOperator:
 
     Parameters
     ----------
-    n : int
-        Cells per side of the whole grid (even, >= 2).
+    n : int or (int, int)
+        Cells along X and Y of the whole grid (each even, >= 2).
     h, mu, workers
         As :class:`~solver.substrate.fft2d.FreeFFTOperator`.
 
@@ -70,36 +70,41 @@ class MirrorFFTOperator:
 
     multiplicity = 4
 
-    def __init__(self, n: int, h: float, mu: float, workers: int = 1):
-        if int(n) < 2 or int(n) % 2:
+    def __init__(self, n, h, mu: float, workers: int = 1):
+        nx, ny = _pair(n, "grid_n")
+        if any(int(k) != k or int(k) < 2 or int(k) % 2 for k in (nx, ny)):
             raise ValueError(
                 f"grid_n = {n!r} must be an even integer >= 2 for the mirror-symmetric quarter"
             )
-        self.full = FreeFFTOperator(int(n), h, mu, workers)
-        self.n, self.h, self.mu, self.workers = self.full.n, self.full.h, self.full.mu, workers
-        self.area, self.x, self.coef = self.full.area, self.full.x, self.full.coef
-        self.c = self.n // 2
-        # the period 2N, N >= n (5-smooth: 216 for n = 202 runs 15% faster than 210)
-        big = 2 * sfft.next_fast_len(self.n, real=True)
-        k = np.arange(big)
-        off = np.where(k <= big // 2, k, k - big)
-        kern = love_square(off[:, None] * self.h, off[None, :] * self.h, 0.5 * self.h)
+        self.full = FreeFFTOperator((int(nx), int(ny)), h, mu, workers)
+        full = self.full
+        self.nx, self.ny, self.hx, self.hy = full.nx, full.ny, full.hx, full.hy
+        self.shape, self.spacing, self.mu, self.workers = full.shape, full.spacing, full.mu, workers
+        self.area, self.x, self.y, self.coef = full.area, full.x, full.y, full.coef
+        self.cx, self.cy = self.nx // 2, self.ny // 2
+        # per axis the period 2N, N >= n (5-smooth: 216 for n = 202 runs 15% faster than 210)
+        offs, self._n_dct = [], []
+        for k_n, step in zip(self.shape, self.spacing, strict=True):
+            big = 2 * sfft.next_fast_len(k_n, real=True)
+            k = np.arange(big)
+            off = np.where(k <= big // 2, k, k - big)
+            offs.append((off * step, np.abs(off) > k_n - 1))  # offsets no pair of cells has
+            self._n_dct.append(big // 2)
+        (ox, far_x), (oy, far_y) = offs
+        kern = love_square(ox[:, None], oy[None, :], 0.5 * self.hx, 0.5 * self.hy)
         kern *= self.coef / self.area
-        far = np.abs(off) > self.n - 1  # offsets no pair of cells has
-        kern[far, :] = 0.0
-        kern[:, far] = 0.0
-        self._n_dct = big // 2
-        self.kernel_hat = np.ascontiguousarray(
-            sfft.rfft2(kern, workers=workers).real[: self._n_dct, : self._n_dct]
-        )
-        self._buf = np.zeros((self._n_dct, self._n_dct))
+        kern[far_x, :] = 0.0
+        kern[:, far_y] = 0.0
+        ndx, ndy = self._n_dct
+        self.kernel_hat = np.ascontiguousarray(sfft.rfft2(kern, workers=workers).real[:ndx, :ndy])
+        self._buf = np.zeros((ndx, ndy))
         # The transforms, chosen once.  One worker: scipy.fftpack's DCTs, the same pocketfft
         # kernels without scipy.fft's dispatch (7 us a call: 16% of an application at n = 54);
-        # its inverse DCT is unnormalized, so the kernel it multiplies carries the 1 / (2N)^2.
+        # its inverse DCT is unnormalized, so the kernel it multiplies carries the 1 / (4 N_x N_y).
         if workers == 1:
             self._dct, self._idct = fftpack.dct, fftpack.idct
             self._dctn, self._idctn = fftpack.dctn, fftpack.idctn
-            self._hat = self.kernel_hat / (2.0 * self._n_dct) ** 2
+            self._hat = self.kernel_hat / (4.0 * ndx * ndy)
         else:
             self._dct, self._idct = (
                 partial(sfft.dct, workers=workers),
@@ -112,9 +117,24 @@ class MirrorFFTOperator:
             self._hat = self.kernel_hat
 
     @property
+    def square(self) -> bool:
+        """Whether the whole grid is square with square cells."""
+        return self.full.square
+
+    @property
+    def n(self) -> int:
+        """Cells per side of the whole grid (square grids)."""
+        return self.full.n
+
+    @property
+    def h(self) -> float:
+        """Cell side (square cells)."""
+        return self.full.h
+
+    @property
     def size(self) -> int:
-        """Number of unknowns ``(n / 2)^2``."""
-        return self.c * self.c
+        """Number of unknowns ``(nx / 2) (ny / 2)``."""
+        return self.cx * self.cy
 
     @property
     def self_compliance(self) -> float:
@@ -122,53 +142,81 @@ class MirrorFFTOperator:
         return self.full.self_compliance
 
     def coordinates(self) -> tuple[np.ndarray, np.ndarray]:
-        """Cell-centre coordinates ``(X, Y)`` of the whole grid (``n x n``, ``X`` along axis 0)."""
+        """Cell-centre coordinates ``(X, Y)`` of the whole grid (``nx x ny``, ``X`` along axis 0)."""
         return self.full.coordinates()
 
     def reduce(self, field: np.ndarray) -> np.ndarray:
-        """The quarter ``X, Y > 0`` of a field on the ``n x n`` grid (flat, ``c^2``)."""
-        g = np.asarray(field, float).reshape(self.n, self.n)
-        return np.ascontiguousarray(g[self.c :, self.c :]).ravel()
+        """The quarter ``X, Y > 0`` of a field on the ``nx x ny`` grid (flat, ``cx cy``)."""
+        g = np.asarray(field, float).reshape(self.nx, self.ny)
+        return np.ascontiguousarray(g[self.cx :, self.cy :]).ravel()
 
     def unfold(self, a: np.ndarray) -> np.ndarray:
-        """The symmetric field on the whole grid (flat, ``n^2``) whose quarter is ``a``."""
-        q = np.asarray(a, float).reshape(self.c, self.c)
+        """The symmetric field on the whole grid (flat, ``nx ny``) whose quarter is ``a``."""
+        q = np.asarray(a, float).reshape(self.cx, self.cy)
         top = np.concatenate([q[::-1, ::-1], q[::-1, :]], axis=1)
         bottom = np.concatenate([q[:, ::-1], q], axis=1)
         return np.concatenate([top, bottom], axis=0).ravel()
 
     def apply(self, q: np.ndarray) -> np.ndarray:
-        """``u = C q`` on the quarter (flat ``c^2`` or ``c x c``; same shape out): one DCT pair."""
+        """``u = C q`` on the quarter (flat ``cx cy`` or ``cx x cy``; same shape out): one DCT pair."""
         q = np.asarray(q, float)
-        c, big = self.c, self._n_dct
-        if big >= PRUNE_FROM:
+        cx, cy = self.cx, self.cy
+        ndx, ndy = self._n_dct
+        if max(ndx, ndy) >= PRUNE_FROM:
             # the rows beyond the quarter are zero on the way in and not wanted on the way out
-            spec = self._dct(q.reshape(c, c), type=2, n=big, axis=1)
-            spec = self._dct(spec, type=2, n=big, axis=0, overwrite_x=True)
+            spec = self._dct(q.reshape(cx, cy), type=2, n=ndy, axis=1)
+            spec = self._dct(spec, type=2, n=ndx, axis=0, overwrite_x=True)
             spec *= self._hat
-            rows = self._idct(spec, type=2, axis=0, overwrite_x=True)[:c]
-            out = self._idct(rows, type=2, axis=1)[:, :c]
+            rows = self._idct(spec, type=2, axis=0, overwrite_x=True)[:cx]
+            out = self._idct(rows, type=2, axis=1)[:, :cy]
         else:
             buf = self._buf
-            buf[:c, :c] = q.reshape(c, c)
+            buf[:cx, :cy] = q.reshape(cx, cy)
             spec = self._dctn(buf, type=2)
             spec *= self._hat
-            out = self._idctn(spec, type=2, overwrite_x=True)[:c, :c]
+            out = self._idctn(spec, type=2, overwrite_x=True)[:cx, :cy]
         return np.ascontiguousarray(out).reshape(q.shape)
+
+    @property
+    def lattice(self) -> tuple[int, int]:
+        """The unknowns' lattice, the quarter's ``(nx / 2, ny / 2)`` (:mod:`solver.substrate.blocks2d`)."""
+        return (self.cx, self.cy)
+
+    def coarse_block(self, blocks: np.ndarray, bx: int, by: int) -> np.ndarray:
+        """``Z^T C Z`` of the quarter's operator on ``blocks`` of ``bx x by`` quarter cells:
+        each entry the coarse kernel summed over a block's four mirror images (a whole block's
+        mirror image is a whole block of the mirrored lattice: block ``A`` -> ``-A - 1``).
+
+        Examples
+        --------
+        >>> op = MirrorFFTOperator((12, 8), (0.1, 0.3), 1.0)
+        >>> z = np.zeros((24, 2)); z[[0, 1, 4, 5], 0] = 1.0; z[[18, 19, 22, 23], 1] = 1.0
+        >>> bool(np.allclose(op.coarse_block(np.array([0, 5]), 2, 2), z.T @ op.dense() @ z))
+        True
+        """
+        kx, ky = self.cx // bx, self.cy // by
+        kc = self.full._coarse(bx, by, (2 * kx - 1, 2 * ky - 1))
+        a, b = np.divmod(np.asarray(blocks), ky)
+        mx, my = kc.shape
+        dx = ((a[:, None] - a[None, :]) % mx, (a[:, None] + a[None, :] + 1) % mx)
+        dy = ((b[:, None] - b[None, :]) % my, (b[:, None] + b[None, :] + 1) % my)
+        return sum(kc[ix, iy] for ix in dx for iy in dy)
 
     def block(self, cells: np.ndarray) -> np.ndarray:
         """The dense block of the quarter's operator on ``cells`` (flat quarter indices): each
         entry the sum of the kernel over a cell's four mirror images."""
-        a, b = np.divmod(np.asarray(cells), self.c)
-        m, kern = self.full.pad, self.full.kernel
-        dx = ((a[:, None] - a[None, :]) % m, (a[:, None] + a[None, :] + 1) % m)
-        dy = ((b[:, None] - b[None, :]) % m, (b[:, None] + b[None, :] + 1) % m)
+        a, b = np.divmod(np.asarray(cells), self.cy)
+        (mx, my), kern = self.full.pads, self.full.kernel
+        dx = ((a[:, None] - a[None, :]) % mx, (a[:, None] + a[None, :] + 1) % mx)
+        dy = ((b[:, None] - b[None, :]) % my, (b[:, None] + b[None, :] + 1) % my)
         return sum(kern[ix, iy] for ix in dx for iy in dy)
 
     def dense(self) -> np.ndarray:
-        """The ``c^2 x c^2`` matrix of the quarter's operator (small grids only)."""
+        """The ``size x size`` matrix of the quarter's operator (small grids only)."""
         if self.size > 4096:
-            raise ValueError(f"dense(): grid_n = {self.n} is too large ((n/2)^2 <= 4096 allowed)")
+            raise ValueError(
+                f"dense(): a quarter of {self.cx} x {self.cy} cells is too large (4096 allowed)"
+            )
         return self.block(np.arange(self.size))
 
 

@@ -81,6 +81,7 @@ from scipy.sparse.linalg import LinearOperator, cg
 from solver.interaction.kernel import lj_all
 from solver.settings import Grid2D
 from solver.status import GAP_CLOSED, INDEFINITE, MAX_ITER, UNSTABLE, NotConverged
+from solver.substrate.blocks2d import block_ids, block_sums, spread
 from solver.substrate.fft2d import FreeFFTOperator
 from solver.substrate.mirror2d import MirrorFFTOperator, is_mirror_symmetric
 from solver.surface import GAP_OFFSET, Scene2D, grid_gap
@@ -100,6 +101,11 @@ from solver.units import FORCE_PER_P
 PRECOND_STIFF = 0.1
 PRECOND_MAX_CELLS = 1500
 PRECOND_REUSE = 0.05
+#: Beyond PRECOND_MAX_CELLS stiff cells, springs on blocks of cells instead (at most
+#: PRECOND_MAX_CELLS blocks: :meth:`System2D._block_preconditioner`); False: C_f alone there.
+#: Measured on short straight ripples at mu = 2 (50, 0.05; 330 x 130 cells, ~6000 stiff ones on
+#: the quarter): see docs/2d.md.
+PRECOND_BLOCKS = True
 #: A factor used this many times is inverted (:class:`_CellSprings`): a Cholesky solve (two
 #: triangular ones, 2.0 ms on 1450 cells, one core of the AMD EPYC) against a symmetric product
 #: with the inverse (0.18 ms), which costs ~1.3 factorizations (39 ms) and pays back after 21-33
@@ -179,6 +185,16 @@ class _CellSprings:
         self.uses = 0
         self.inverse: np.ndarray | None = None
 
+    def gather(self, y: np.ndarray) -> np.ndarray:
+        """``P y``: the field on the springs' cells."""
+        return y[self.cells]
+
+    def spread(self, v: np.ndarray, size: int) -> np.ndarray:
+        """``P^T v``: the springs' values on the whole field (``size`` unknowns)."""
+        out = np.zeros(size)
+        out[self.cells] = v
+        return out
+
     def solve(self, y: np.ndarray) -> np.ndarray:
         self.uses += 1
         if self.inverse is None and self.uses > INVERT_AFTER:
@@ -188,6 +204,22 @@ class _CellSprings:
         if self.inverse is not None:
             return dsymv(1.0, self.inverse, y, lower=1)
         return dpotrs(self.factor, y, lower=1)[0]
+
+
+class _BlockSprings(_CellSprings):
+    """:class:`_CellSprings` on blocks of ``bx x by`` cells (:mod:`solver.substrate.blocks2d`):
+    the factor of ``D^-1 + Z^T C_f Z``, ``Z`` the blocks' indicator, ``D`` one spring per block
+    acting on its cells' sum.  ``cells`` holds the block indices."""
+
+    def __init__(self, blocks: np.ndarray, factor: np.ndarray, lattice, bx: int, by: int):
+        super().__init__(blocks, factor)
+        self.lattice, self.bx, self.by = lattice, bx, by
+
+    def gather(self, y: np.ndarray) -> np.ndarray:
+        return block_sums(y, self.lattice, self.bx, self.by)[self.cells]
+
+    def spread(self, v: np.ndarray, size: int) -> np.ndarray:
+        return spread(v, self.cells, self.lattice, self.bx, self.by)
 
 
 def _remaining(res: float, prev: float) -> float:
@@ -268,9 +300,9 @@ class System2D:
         straight ripples), else ValueError."""
         mu = scene2d.scene.mu
         if mirror:
-            op = MirrorFFTOperator(grid.n, grid.h, mu, workers=workers)
+            op = MirrorFFTOperator(grid.shape, grid.spacing, mu, workers=workers)
         else:
-            op = FreeFFTOperator(grid.n, grid.h, mu, workers=workers)
+            op = FreeFFTOperator(grid.shape, grid.spacing, mu, workers=workers)
         xx, yy = op.coordinates()
         g0 = grid_gap(scene2d, xx, yy)
         if mirror and not is_mirror_symmetric(g0):
@@ -288,7 +320,7 @@ class System2D:
             + np.concatenate([yy[0], yy[-1], yy[1:-1, 0], yy[1:-1, -1]]) ** 2
         )
         level = float(np.mean(rim - GAP_OFFSET - 0.5 * rim_rho2))
-        far = FarField(0.5 * grid.n * grid.h, lambda rho: GAP_OFFSET + 0.5 * rho**2 + level)
+        far = FarField(0.5 * grid.side, lambda rho: GAP_OFFSET + 0.5 * rho**2 + level)
         return cls(op, op.reduce(g0), far)
 
     def __init__(
@@ -435,19 +467,23 @@ class System2D:
         y = self.displacement(r)
         if pre is None:
             return y, r.copy()  # a copy: the caller updates r in place
-        v = np.zeros(self.n)
-        v[pre.cells] = pre.solve(y[pre.cells])
+        v = pre.spread(pre.solve(pre.gather(y)), self.n)
         return y - self.displacement(v), r - v
 
     def _contact_preconditioner(self, w: np.ndarray):
         """The factor of ``W_c^-1 + C_cc`` on the cells whose spring ``w`` is stiff against the
         cell's own compliance (``w C_ii > PRECOND_STIFF``), kept while that set moves by at most
         PRECOND_REUSE of its cells (stale springs only slow CG a little; the preconditioner stays
-        positive definite); None where no cell is stiff or more than PRECOND_MAX_CELLS are."""
+        positive definite); where more than PRECOND_MAX_CELLS are, springs on blocks of cells
+        (:meth:`_block_preconditioner`); None where no cell is stiff."""
         cells = np.flatnonzero(w * self._c_self > PRECOND_STIFF)
-        if cells.size == 0 or cells.size > PRECOND_MAX_CELLS:
+        if cells.size == 0:
             return None
+        if cells.size > PRECOND_MAX_CELLS:
+            return self._block_preconditioner(w, cells) if PRECOND_BLOCKS else None
         old = self._pre
+        if isinstance(old, _BlockSprings):
+            old = None
         if old is not None:
             # Reuse while the stiff set moved by at most PRECOND_REUSE of its cells: cells that
             # joined it are then preconditioned by C_f alone (a few CG iterations more), cells
@@ -461,6 +497,54 @@ class System2D:
         if info != 0:  # W_c^-1 + C_cc is positive definite: only round-off can fail it
             return None
         self._pre = _CellSprings(cells, factor)
+        self.n_precond += 1
+        return self._pre
+
+    def _block_preconditioner(self, w: np.ndarray, cells: np.ndarray):
+        """Where more than PRECOND_MAX_CELLS cells are stiff: springs on blocks of cells
+        (:class:`_BlockSprings`), ``M = S + Z D Z^T``, the blocks the fewest of about square
+        shape that number at most PRECOND_MAX_CELLS, one spring per block, ``d = 1 / sum 1/w``
+        over its cells (below).  M is positive definite for any ``d >= 0``; kept while the blocks
+        move by at most PRECOND_REUSE of them.  None where no whole block is stiff."""
+        lattice = self.op.lattice
+        hx, hy = self.op.spacing
+        aspect = max(hx, hy) / min(hx, hy)
+        for k in range(1, 64):
+            # block sides k cells along the coarser axis, k * aspect along the finer one
+            kf = max(1, round(k * aspect))
+            bx, by = (kf, k) if hx < hy else (k, kf)
+            if bx * by < 2:
+                continue
+            blocks = np.unique(block_ids(cells, lattice, bx, by))
+            blocks = blocks[blocks >= 0]
+            if blocks.size <= PRECOND_MAX_CELLS:
+                break
+        else:
+            return None
+        # One spring per block, its cells' springs in series, d = 1 / sum_a 1/w: by
+        # Cauchy-Schwarz d (sum_a u)^2 <= sum_a w u^2 for every u, so the block springs never
+        # exceed the cells' own (Z D Z^T <= diag(w) on these cells), and a displacement uniform
+        # over a block of equal springs feels them exactly (d |a|^2 = w |a|).  Blocks with a
+        # cell whose spring is not positive get none.
+        pos = w > 0.0
+        soft = block_sums((~pos).astype(float), lattice, bx, by)[blocks]
+        inv = block_sums(np.where(pos, 1.0 / np.where(pos, w, 1.0), 0.0), lattice, bx, by)
+        keep = soft == 0.0
+        blocks = blocks[keep]
+        d = 1.0 / inv[blocks]
+        if blocks.size == 0:
+            return None
+        old = self._pre
+        if isinstance(old, _BlockSprings) and (old.bx, old.by) == (bx, by):
+            changed = np.setxor1d(old.cells, blocks, assume_unique=True).size
+            if changed <= PRECOND_REUSE * old.cells.size:
+                return old
+        czz = self.op.coarse_block(blocks, bx, by)
+        czz[np.diag_indices_from(czz)] += 1.0 / d
+        factor, info = dpotrf(czz, lower=1, clean=0, overwrite_a=1)
+        if info != 0:  # D^-1 + Z^T C_f Z is positive definite: only round-off can fail it
+            return None
+        self._pre = _BlockSprings(blocks, factor, lattice, bx, by)
         self.n_precond += 1
         return self._pre
 
@@ -745,7 +829,7 @@ class System2D:
         if not np.any(m):
             return 0.0, 0.0
         a_c = self.area * float(np.count_nonzero(m))
-        r_out = float(np.max(self.rc[m])) + 0.5 * self.op.h
+        r_out = float(np.max(self.rc[m])) + 0.5 * max(self.op.hx, self.op.hy)
         return math.sqrt(a_c / math.pi), min(1.0, a_c / (math.pi * r_out**2))
 
     def contact_extents(self, h: np.ndarray) -> tuple[float, float]:
@@ -754,14 +838,17 @@ class System2D:
         if not np.any(m):
             return 0.0, 0.0
         xs, ys = self.xc[m], self.yc[m]
-        return float(np.ptp(xs)) + self.op.h, float(np.ptp(ys)) + self.op.h
+        return float(np.ptp(xs)) + self.op.hx, float(np.ptp(ys)) + self.op.hy
 
     def pressure_snapshot(self, p: np.ndarray) -> dict:
         """Pressure profiles through the sphere axis along X (``rho``, ``pressure``) and along Y
         (``pressure_y``); with an even grid the two central rows are averaged."""
-        n = self.op.n
-        g = self.op.unfold(p).reshape(n, n)
-        mid = (n - 1) // 2, n // 2
-        along_x = 0.5 * (g[:, mid[0]] + g[:, mid[1]])
-        along_y = 0.5 * (g[mid[0], :] + g[mid[1], :])
-        return {"rho": self.op.x.copy(), "pressure": along_x, "pressure_y": along_y}
+        nx, ny = self.op.shape
+        g = self.op.unfold(p).reshape(nx, ny)
+        mx, my = ((nx - 1) // 2, nx // 2), ((ny - 1) // 2, ny // 2)
+        along_x = 0.5 * (g[:, my[0]] + g[:, my[1]])
+        along_y = 0.5 * (g[mx[0], :] + g[mx[1], :])
+        return {
+            "rho": self.op.x.copy(), "pressure": along_x, "rho_y": self.op.y.copy(),
+            "pressure_y": along_y,
+        }  # fmt: skip

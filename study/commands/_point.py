@@ -256,9 +256,11 @@ def emit(result, args, extra: dict | None = None) -> int:
                   f"{len(c.info.get('folds', []))} folds, {c.info.get('wall_time_s', 0):.2f} s")  # fmt: skip
         r = result.resolution
         if result.model == "2d":
-            print(f"resolution       {r.get('grid_n')} x {r.get('grid_n')} cells, h = "
-                  f"{r.get('grid_h', 0):.4g}, side = {r.get('grid_side', 0):.4g}, "
-                  f"dD = {r.get('d_d', 0):.4g}")  # fmt: skip
+            ny, hx = r.get("grid_ny", r.get("grid_n")), r.get("grid_h", 0)
+            hy = r.get("grid_hy", hx)
+            cell = f"h = {hx:.4g}" if hy == hx else f"h = {hx:.4g} x {hy:.4g}"
+            print(f"resolution       {r.get('grid_n')} x {ny} cells, {cell}, side = "
+                  f"{r.get('grid_side', 0):.4g}, dD = {r.get('d_d', 0):.4g}")  # fmt: skip
             app = result.approach
             if app.contact_area is not None and len(app):
                 # the deepest state (solver.contact2d: H <= 1), c_r units

@@ -52,20 +52,22 @@ def plot_field(ax, label: str, snap: dict, waviness: bool = True):
     from matplotlib.colors import TwoSlopeNorm
 
     x, p, g = snap["x"], snap["pressure"], snap["gap"]
-    h = float(x[1] - x[0])
-    lo, hi = float(x[0] - 0.5 * h), float(x[-1] + 0.5 * h)
+    y = snap.get("y", x)  # (square grids' fields may hold x alone)
+    hx, hy = float(x[1] - x[0]), float(y[1] - y[0])
+    lo, hi = float(x[0] - 0.5 * hx), float(x[-1] + 0.5 * hx)
+    lo_y, hi_y = float(y[0] - 0.5 * hy), float(y[-1] + 0.5 * hy)
     pmax = float(np.max(p))
     vmin = min(float(np.min(p)), -1e-9)
     norm = TwoSlopeNorm(vcenter=0.0, vmin=vmin, vmax=max(pmax, 1e-9))
-    # P[i, j] is at X = x[i], Y = x[j]: transposed, X runs along the image's width
-    im = ax.imshow(p.T, origin="lower", extent=(lo, hi, lo, hi), cmap="RdBu_r", norm=norm)
+    # P[i, j] is at X = x[i], Y = y[j]: transposed, X runs along the image's width
+    im = ax.imshow(p.T, origin="lower", extent=(lo, hi, lo_y, hi_y), cmap="RdBu_r", norm=norm)
     if np.any(g <= CONTACT_GAP) and np.any(g > CONTACT_GAP):
-        ax.contour(x, x, g.T, levels=[CONTACT_GAP], colors="k", linewidths=0.7)
+        ax.contour(x, y, g.T, levels=[CONTACT_GAP], colors="k", linewidths=0.7)
     act = np.abs(p) > VIEW_SHARE * max(pmax, 1e-12)
     if act.any():
         ix, iy = np.flatnonzero(act.any(axis=1)), np.flatnonzero(act.any(axis=0))
-        r = max(abs(x[ix[0]]), abs(x[ix[-1]]), abs(x[iy[0]]), abs(x[iy[-1]])) + h
-        r = min(1.1 * r, hi)
+        r = max(abs(x[ix[0]]) + hx, abs(x[ix[-1]]) + hx, abs(y[iy[0]]) + hy, abs(y[iy[-1]]) + hy)
+        r = min(1.1 * r, hi, hi_y)
         ax.set_xlim(-r, r)
         ax.set_ylim(-r, r)
     ax.set_aspect("equal")
