@@ -208,7 +208,7 @@ class Grid2D:
                 k = math.sqrt(n * ny / cap)
                 while n * ny > cap:
                     n = count(side_auto / (h_auto * k))
-                    ny = count(n * (side_auto / n) / (hy_auto * k))
+                    ny = count(side_auto / (hy_auto * k))
                     k *= 1.002
                 h = side_auto / n
                 warnings.append(

@@ -155,7 +155,6 @@ class FreeFFTOperator:
         kern *= self.coef / self.area
         kern[unused_x, :] = 0.0  # offsets no pair of cells has
         kern[:, unused_y] = 0.0
-        self._shape = pads
         self.kernel = kern
         self.kernel_hat = sfft.rfft2(kern, workers=self.workers)
 
