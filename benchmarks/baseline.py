@@ -43,9 +43,12 @@ class DenseLUSystem:
     def __getattr__(self, name):  # the wrapped system's energy, descent, measures, mesh
         return getattr(self.base, name)
 
-    def newton(self, u0: np.ndarray, d: float, tol: float, max_iter: int, chol=None) -> State:
+    def newton(
+        self, u0: np.ndarray, d: float, tol: float, max_iter: int, chol=None, bounds=None
+    ) -> State:
         """Dense Newton on ``H = g0 - D - C P(H)`` with numpy LU at every iteration; stability is
-        then checked by one Cholesky of the Hessian.  ``chol`` is ignored (nothing is reused)."""
+        then checked by one Cholesky of the Hessian.  ``chol`` and ``bounds`` are ignored
+        (nothing is reused; the follower tests the converged state)."""
         b = self.base
         c = b.op.compliance * b.area[None, :]
         h = b.gap(u0, d)

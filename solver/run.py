@@ -285,19 +285,34 @@ def _mirror(scene2d: Scene2D, settings: Settings) -> str:
     return ""
 
 
-def _run_2d(scene2d: Scene2D, settings: Settings, reason: str, t0: float, progress) -> Result:
-    from solver.system.system2d import System2D
+def grid_for(scene2d: Scene2D, settings: Settings) -> tuple[Grid2D, str]:
+    """The 2D grid a scene runs on and its symmetry (:func:`_mirror`: a reason, or "").
 
-    scene = scene2d.scene
+    Examples
+    --------
+    >>> from solver.params import Scene
+    >>> grid, mirror = grid_for(Scene2D.waviness(Scene(3.27, 0.2, 1.0)), Settings())
+    >>> grid.shape, bool(mirror)
+    ((48, 48), True)
+    """
     wl, amp = scene2d.length_scales()
     mirror = _mirror(scene2d, settings)
     # Straight ripples get even grids whether or not the sphere sits on a crest, so that the
     # points of an offset axis share one discretization with its centred point (the quarter's).
     even = bool(mirror) or (scene2d.surface == "waviness" and settings.symmetry == "auto")
     grid = Grid2D.choose(
-        scene, settings, wavelength=wl, amplitude=amp, even=even,
+        scene2d.scene, settings, wavelength=wl, amplitude=amp, even=even,
         ripple_along_x=scene2d.surface == "waviness",
     )  # fmt: skip
+    return grid, mirror
+
+
+def _run_2d(scene2d: Scene2D, settings: Settings, reason: str, t0: float, progress) -> Result:
+    from solver.system.system2d import System2D
+
+    scene = scene2d.scene
+    wl, _amp = scene2d.length_scales()
+    grid, mirror = grid_for(scene2d, settings)
     res = settings.resolve(scene)
     auto = Settings(refine=settings.refine).resolve(scene)
     warnings = [*grid.warnings, *coarse_step_flags(res, auto)]

@@ -31,6 +31,9 @@ MAX_ITER = "max_iterations"
 STALLED = "stalled"
 #: Newton converged to a state that is not a minimum.
 UNSTABLE = "unstable"
+#: Newton was bound to end farther from the continuation's prediction than its branch allows (the
+#: path follower's branch test, decided before the iteration ends).
+OFF_BRANCH = "off_branch"
 #: The tangent's linear solve failed.
 TANGENT_FAILED = "tangent_failed"
 #: The run did not converge (the result's failure; its message says where and why).

@@ -272,6 +272,68 @@ def test_newton_refuses_a_saddle_that_energy_descent_leaves():
         s.newton(0.5 * (far.x + near.x), d, 1e-8, 200)
 
 
+def test_bounded_newton_gives_up_only_on_states_out_of_bounds():
+    # System2D.newton(bounds=...) may give up early, but only where the converged state would
+    # lie out of bounds: bounds around the state Newton converges to leave it unchanged (the
+    # same state), bounds it cannot meet end it with code off_branch before it
+    # converges (fewer operator applications than the unbounded solve).
+    scene = Scene(0.0, 0.0, 1.0, delta_max=0.3)
+    s = System2D.build(Scene2D(scene), Grid2D.choose(scene, Settings(grid_h=0.3)))
+    d = -1.5
+    free = s.minimize(np.zeros(s.n), d, 1e-9, 500)  # separated, close to the jump-in
+    x0 = free.x
+    n0 = s.n_apply
+    ref = s.newton(x0, d - 0.05, 1e-9, 50)
+    cost = s.n_apply - n0
+    # within bounds, and as tight as 1e-4 around the answer: the same state, to 10x Newton's
+    # tolerance (the guard only reads the iterates; the system's kept contact preconditioner
+    # makes the second solve's round-off differ).  Its first update moves u by 0.065 and ends
+    # 0.024 from the answer: a guard that trusted a rate before two updates gave up there.
+    same = s.newton(x0, d - 0.05, 1e-9, 50, bounds=[(ref.u, 1e-4), (free.u, 10.0)])
+    assert np.max(np.abs(same.u - ref.u)) < 1e-8
+    # out of bounds by far more than Newton's last updates: refused, and sooner
+    n0 = s.n_apply
+    with pytest.raises(NotConverged) as err:
+        s.newton(x0, d - 0.05, 1e-9, 50, bounds=[(ref.u + 1e-2, 1e-3)])
+    assert err.value.code == status.OFF_BRANCH
+    assert s.n_apply - n0 < cost
+
+
+def test_the_followers_early_refusals_change_no_decision(monkeypatch):
+    # The path follower passes its branch and step tests to the 2D Newton as bounds; the run
+    # with them takes the same steps to the same states as the run without (F_c, W_d bitwise,
+    # the step count), with fewer operator applications: straight ripples at mu = 1 on the
+    # automatic grid (58 x 50 cells), whose path refuses steps for both reasons (measured: 8
+    # for the step test, 5 off the branch).
+    scene = {"xi1": 6.0615, "xi2": 0.2, "mu": 1.0, "surface": "waviness"}
+    fired = []
+    newton = System2D.newton
+
+    def counted(self, *a, bounds=None, **kw):
+        try:
+            return newton(self, *a, bounds=bounds, **kw)
+        except NotConverged as exc:
+            fired.append(exc.code)
+            raise
+
+    monkeypatch.setattr(System2D, "newton", counted)
+    guarded = run_point(scene)
+    assert fired.count(status.OFF_BRANCH) > 0  # the bounds were used
+
+    def ignore_bounds(self, *a, bounds=None, **kw):
+        return newton(self, *a, **kw)
+
+    monkeypatch.setattr(System2D, "newton", ignore_bounds)
+    plain = run_point(scene)
+    assert plain.converged and guarded.converged
+    assert plain.n_steps == guarded.n_steps and plain.n_jumps == guarded.n_jumps
+    # The accepted states agree to Newton's tolerance, not bitwise: the contact preconditioner
+    # kept from a refused solve serves later ones, and the refused solves end elsewhere.
+    assert guarded.pull_off_force == pytest.approx(plain.pull_off_force, rel=1e-8)
+    assert guarded.dissipated_energy == pytest.approx(plain.dissipated_energy, rel=1e-5)
+    assert guarded.resolution["n_fft"] < plain.resolution["n_fft"]
+
+
 def test_every_recorded_2d_state_is_a_stable_minimum(monkeypatch):
     # Independent of the solver's checks (CG curvature, bound, Lanczos): the dense Hessian
     # S + diag(A P') of every recorded state on a small grid is positive definite.  The coarse

@@ -293,9 +293,21 @@ class PathFollower:
         if pred is None:
             return None
         x_pred, u_pred, move, t = pred
+        # What the tests below refuse whatever the energy says: farther from the prediction
+        # than the branch allows, and (a step longer than ENERGY_STEPS smallest ones) a faster
+        # move than MOVE_PER_D.  The 2D system gives up as soon as its iteration is bound to
+        # end there (refused solves cost 2-5x an accepted step's there: docs/2d.md).
+        bounds = [
+            (u_pred, (BRANCH_REL if self.remesher is None else BRANCH_REL_ENERGY) * move
+             + BRANCH_ABS)
+        ]  # fmt: skip
+        if abs(d - cur.d) > ENERGY_STEPS * self.d_min:
+            bounds.append((cur.u, self.move_per_d * abs(d - cur.d) + JUMP_ABS))
         try:
             # (the radial system reuses the last Hessian factor; the 2D one has none)
-            new = self.sys.newton(x_pred, d, self.s.tol, self.s.max_iter, chol=cur.chol)
+            new = self.sys.newton(
+                x_pred, d, self.s.tol, self.s.max_iter, chol=cur.chol, bounds=bounds
+            )
         except NotConverged:
             return None
         if self._off_branch(cur, new, u_pred, move):

@@ -245,8 +245,10 @@ class AxisymSystem:
         tol: float,
         max_iter: int,
         chol: ActiveFactor | None = None,
+        bounds: list[tuple[np.ndarray, float]] | None = None,
     ) -> State:
-        """Newton from ``u0`` to a stable equilibrium at ``d``.
+        """Newton from ``u0`` to a stable equilibrium at ``d`` (``bounds``, the protocol's early
+        refusal, are not used: the radial Newton converges in a few iterations from any start).
 
         The iteration runs in ``z = L^-1 u`` (:mod:`solver.system.reduced_hessian`), where the Hessian is
         ``M = I + L^T W L`` and only the contact and cohesive zone's block needs a factorization.

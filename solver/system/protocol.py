@@ -40,10 +40,19 @@ class System(Protocol):
     n: int
 
     def newton(
-        self, x0: np.ndarray, d: float, tol: float, max_iter: int, chol: Any = None
+        self,
+        x0: np.ndarray,
+        d: float,
+        tol: float,
+        max_iter: int,
+        chol: Any = None,
+        bounds: list[tuple[np.ndarray, float]] | None = None,
     ) -> SystemState:
         """Newton from ``x0`` to a stable equilibrium at ``d``; raises
-        :class:`solver.status.NotConverged` (with its code) otherwise."""
+        :class:`solver.status.NotConverged` (with its code) otherwise.  ``bounds``, pairs
+        ``(u_ref, limit)``: a system may give up early (code ``off_branch``) once its iteration
+        is bound to end farther than ``limit`` (max norm, eps) from a displacement ``u_ref``
+        (the caller refuses such a state anyway)."""
         ...
 
     def tangent(self, s: SystemState) -> np.ndarray:

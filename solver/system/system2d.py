@@ -80,7 +80,7 @@ from scipy.sparse.linalg import LinearOperator, cg
 
 from solver.interaction.kernel import lj_all
 from solver.settings import Grid2D
-from solver.status import GAP_CLOSED, INDEFINITE, MAX_ITER, UNSTABLE, NotConverged
+from solver.status import GAP_CLOSED, INDEFINITE, MAX_ITER, OFF_BRANCH, UNSTABLE, NotConverged
 from solver.substrate.blocks2d import block_ids, block_sums, spread
 from solver.substrate.fft2d import FreeFFTOperator
 from solver.substrate.mirror2d import MirrorFFTOperator, is_mirror_symmetric
@@ -697,18 +697,32 @@ class System2D:
         return st
 
     def newton(
-        self, x0: np.ndarray, d: float, tol: float, max_iter: int, chol: None = None
+        self,
+        x0: np.ndarray,
+        d: float,
+        tol: float,
+        max_iter: int,
+        chol: None = None,
+        bounds: list[tuple[np.ndarray, float]] | None = None,
     ) -> State2D:
         """Newton from the unknown ``x0`` (nodal forces); succeeds only on a stable state.
 
         ``chol`` is accepted for the path follower's interface (the radial system reuses its
-        Hessian factor); there is no factorization in 2D and it is ignored.
+        Hessian factor); there is no factorization in 2D and it is ignored.  ``bounds``, pairs
+        ``(u_ref, limit)``: the iteration gives up as soon as it is bound to end farther than
+        ``limit`` from some ``u_ref`` (max norm): once two full updates converge at a rate
+        (:func:`_remaining`), what is left to travel is below the rate's tail (or the CG's
+        inexactness), so an iterate farther than ``limit`` plus that cannot come back within
+        ``limit``.  The path follower refuses such converged states anyway (its branch and step
+        tests); deciding it early saves the iterations, and the stability check, of states it
+        would throw away.
 
         Raises
         ------
         NotConverged
             When CG meets negative curvature, a gap closes, the Lanczos check finds the converged
-            state unstable, or ``max_iter`` is reached.
+            state unstable, ``max_iter`` is reached, or (``bounds``) the iteration is bound to
+            end out of bounds.
         """
         x = np.array(x0, float)
         u = self.displacement(x)
@@ -727,6 +741,16 @@ class System2D:
             x = x + alpha * dq
             u = self.displacement(x)  # re-synchronize u = C_f q (no drift from the recurrences)
             res = float(np.max(np.abs(alpha * du)))
+            if bounds and alpha == 1.0:
+                # (no rate before the second full update: nothing bounds what is left)
+                tail = max(_remaining(res, prev), rtol * res) if prev < math.inf else math.inf
+                for u_ref, limit in bounds:
+                    dev = float(np.max(np.abs(u - u_ref)))
+                    if dev - tail > limit:
+                        raise NotConverged(
+                            OFF_BRANCH,
+                            f"bound to end {dev:.3g} from a reference ({limit:.3g} allowed)",
+                        )
             # Converged: the update is below tol, or (within RATE_STOP_SPAN tol) the rate of the
             # last two updates says that what is left is (one iteration fewer in most steps).
             # Only that close: near a fold two updates can shrink by chance (measured: accepting

@@ -39,7 +39,7 @@ from study.sweep.loop import (
     zero_counts,
 )
 from study.sweep.summary import summary
-from study.sweep.tasks import new_run_id, task_list
+from study.sweep.tasks import heaviest_first, new_run_id, task_list
 
 #: Smooth-reference table size when mu is sampled (log-spaced over the spec's mu range).
 N_SMOOTH_TABLE = 10
@@ -108,7 +108,9 @@ def _run_tasks(
 ) -> dict:
     lease.set_run(run_id, mode)  # ripple status names the run writing now (refine: each batch)
     writer = StoreWriter(path, lease=lease)
-    tasks = task_list(writer, select_points, select_smooth)
+    tasks = heaviest_first(
+        task_list(writer, select_points, select_smooth), dict(writer.root.attrs["settings"])
+    )
     owned = None
     if not tasks:  # nothing to do: no cluster to start
         return summary(path, {"run_id": run_id, "workers": 0}, zero_counts())

@@ -119,3 +119,73 @@ def task_list(writer, select_points, select_smooth) -> list[tuple]:
             geometry = {"surface": surface, "offset": list(off)}
         tasks.append(("point", int(i), *map(float, row[:3]), dm, k, geometry))
     return tasks
+
+
+#: :func:`expected_seconds`' rough cost laws ``t0 (n / n0)^power``, by eye from single-core runs on
+#: the 2-core AMD EPYC (default settings).  The radial cycle, ``n`` the annuli of the scene's
+#: uniform fine mesh (``Resolution.uniform_edges``; the moving mesh holds fewer): ~0.1 s at 167
+#: (mu = 1, d_rho = 0.12), ~200 s at 6750 ((50, 0.4), mu = 10).  The 2D cycle, ``n`` the grid's
+#: unknowns: ~1.3 s at 576 (straight ripples 3.27, 0.2, mu = 1: a 48^2 grid's quarter), 14 s at
+#: 4624, 55 s at 10725 (mu = 2).  Only their order matters: it sets which points start first.
+RADIAL_COST = (0.1, 167, 2.0)
+GRID_COST = (1.3, 576, 1.3)
+
+
+def expected_seconds(task: tuple, settings: dict) -> float:
+    """A rough single-core time of one point task (:data:`RADIAL_COST`, :data:`GRID_COST`) from
+    the size of the mesh or grid it will run on; 0 for a scene that cannot be sized (the worker
+    reports why).  What :func:`heaviest_first` orders by.
+
+    Examples
+    --------
+    >>> from solver.settings import Settings
+    >>> wavy = {"surface": "waviness", "offset": [0.0, 0.0]}
+    >>> small = expected_seconds(("point", 0, 3.27, 0.2, 1.0, 1.0, None, wavy), Settings().to_dict())
+    >>> large = expected_seconds(("point", 1, 6.06, 0.2, 2.0, 1.0, None, wavy), Settings().to_dict())
+    >>> 1.0 < small < 2.0, large > 5 * small
+    (True, True)
+    """
+    from solver.params import Scene
+    from solver.run import MODEL_2D, as_scene, choose_model, grid_for
+    from solver.settings import Settings
+
+    _kind, _i, xi1, xi2, mu, dm, _k, geometry = task
+    try:
+        params = Scene(xi1, xi2, mu, dm).to_dict()
+        if geometry is not None:
+            params |= {"surface": geometry["surface"], "offset": tuple(geometry["offset"])}
+        s = Settings.from_dict(settings)
+        scene, scene2d = as_scene(params)
+        if choose_model(scene2d, s)[0] == MODEL_2D:
+            grid, mirror = grid_for(scene2d, s)
+            t0, n0, power = GRID_COST
+            n = grid.cells / (4 if mirror else 1)
+        else:
+            t0, n0, power = RADIAL_COST
+            n = s.resolve(scene).uniform_edges().size - 1
+    except (ValueError, TypeError, KeyError):
+        return 0.0
+    return t0 * (n / n0) ** power
+
+
+def heaviest_first(tasks: list[tuple], settings: dict) -> list[tuple]:
+    """The tasks with the smooth references first (as :func:`task_list` gives them) and the
+    points by :func:`expected_seconds`, longest first (ties in their order): the longest-first
+    rule keeps the last wave from waiting on one long point (the ``waviness`` preset on 2
+    workers: its measured times scheduled in index order end 20 s after the same times
+    longest first, 445 s against 425 s).
+
+    Examples
+    --------
+    >>> from solver.settings import Settings
+    >>> t = [("smooth", 0, 0.0, 0.0, 1.0, 1.0, None, None),
+    ...      ("point", 0, 3.0, 0.05, 1.0, 1.0, None, None),
+    ...      ("point", 1, 12.0, 0.05, 10.0, 1.0, None, None)]
+    >>> [(k, i) for k, i, *_ in heaviest_first(t, Settings().to_dict())]
+    [('smooth', 0), ('point', 1), ('point', 0)]
+    """
+    smooth = [t for t in tasks if t[0] != "point"]
+    points = [t for t in tasks if t[0] == "point"]
+    cost = [expected_seconds(t, settings) for t in points]
+    order = sorted(range(len(points)), key=lambda j: -cost[j])
+    return smooth + [points[j] for j in order]
