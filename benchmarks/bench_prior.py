@@ -68,6 +68,10 @@ BOXES = {
     },
 }
 DELTA_MAX = 1.0
+#: A held-out run is in full contact at delta_max where its contact fraction there (``cf_max``)
+#: is at least this (the score splits F_c errors by it: the JKR box's worst errors are all on
+#: the partial-contact branch, issue 25's diagnostic).
+FULL_CF = 0.9
 #: issue 17's goals (seed corner) and issue 25's (both boxes, the default fit); coverage is a band
 GOALS = {
     "fc_median": 0.005,
@@ -262,6 +266,14 @@ def score(model, test: dict) -> dict:
                      "max_abs_z": float(np.max(np.abs(z)))}  # fmt: skip
     rippled = X[:, 1] != 0.0
     i = int(np.argmax(fe))
+    # F_c errors by the held-out run's own branch at delta_max (full contact: cf_max >= FULL_CF)
+    branch = {}
+    if "cf_max" in test:
+        full = np.asarray(test["cf_max"]) >= FULL_CF
+        for name, m in (("full", full), ("partial", ~full)):
+            if np.any(m):
+                branch[name] = {"n": int(m.sum()), "fc_median": float(np.median(fe[m])),
+                                "fc_worst": float(np.max(fe[m]))}  # fmt: skip
     return {
         "n_test": len(X),
         "fc_median": float(np.median(fe)),
@@ -272,6 +284,7 @@ def score(model, test: dict) -> dict:
         "wd_worst_abs": float(np.max(wde)),
         "calibration": cal,
         "z_worst": float(max(v["max_abs_z"] for v in cal.values())),
+        "by_branch": branch,
     }
 
 
@@ -390,6 +403,12 @@ def format_tables(res: dict) -> str:
                 lines.append(f"  verdict ({label}): {q['verdict']}"
                              + (f": {q['problems'][0]}" if q["problems"] else ""))  # fmt: skip
         lines.append(f"  worst F_c scene (prior): {row['prior']['fc_worst_at']}")
+        for br, v in row["prior"].get("by_branch", {}).items():
+            w = row["plain"]["by_branch"][br]
+            lines.append(f"  F_c by branch, {br} contact at delta_max (cf_max "
+                         f"{'>=' if br == 'full' else '<'} {FULL_CF}, {v['n']} scenes): median "
+                         f"{w['fc_median']:.2%} | {v['fc_median']:.2%}, worst {w['fc_worst']:.2%}"
+                         f" | {v['fc_worst']:.2%} (plain | prior)")  # fmt: skip
         te = row["prior"]["table_vs_direct"]
         lines.append(f"  prior table vs direct Guduru s at the scenes: max {te['max_abs']:.4f}, "
                      f"rms {te['rms']:.4f}")  # fmt: skip

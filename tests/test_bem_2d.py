@@ -65,7 +65,8 @@ def test_love_formula_on_rectangles():
 
 @pytest.mark.parametrize(("n", "h"), [(7, 0.3), (12, 0.3), ((9, 4), (0.1, 0.4))])
 def test_fft_application_equals_dense_sum(n, h):
-    # Same kernel values summed directly: only FFT round-off separates them (1e-12 relative).
+    # The kernel summed directly (dense() reads it at the absolute offsets, the FFT at signed
+    # ones: Love's formula is even, so only round-off separates them, 1e-12 relative).
     op = FreeFFTOperator(n, h, 1.3)
     q = np.random.default_rng(op.nx).standard_normal(op.size)
     dense = op.dense()

@@ -210,11 +210,26 @@ class FreeFFTOperator:
         """The unknowns ``a`` as a flat field on the whole ``nx x ny`` grid (here ``a`` itself)."""
         return np.asarray(a, float).ravel()
 
+    def offset_table(self) -> np.ndarray:
+        """The kernel at the offsets ``(i, j) >= 0`` of two cells, flat (``i ny + j``): ``C_f`` is
+        even in the offset (Love's formula), so these serve every pair (formed once)."""
+        table = self.__dict__.get("_offset_table")
+        if table is None:
+            table = np.ascontiguousarray(self.kernel[: self.nx, : self.ny]).ravel()
+            self.__dict__["_offset_table"] = table
+        return table
+
     def block(self, cells: np.ndarray) -> np.ndarray:
-        """The dense block ``C_f[cells, cells]`` (flat cell indices), a new array."""
-        ix, iy = np.divmod(np.asarray(cells), self.ny)
-        mx, my = self.pads
-        return self.kernel[(ix[:, None] - ix[None, :]) % mx, (iy[:, None] - iy[None, :]) % my]
+        """The dense block ``C_f[cells, cells]`` (flat cell indices), a new array: one gather
+        from :meth:`offset_table` by the pairs' absolute offsets (the contact preconditioner's
+        build; 2-2.4x faster than indexing the padded kernel by wrapped offsets at 500-1500
+        cells, the same entries to 1e-15 of the largest: the kernel at a negative offset is
+        Love's formula evaluated there)."""
+        ix, iy = np.divmod(np.asarray(cells, dtype=np.intp), self.ny)
+        dx = np.abs(ix[:, None] - ix[None, :])
+        dx *= self.ny
+        dx += np.abs(iy[:, None] - iy[None, :])
+        return self.offset_table()[dx]
 
     def coordinates(self) -> tuple[np.ndarray, np.ndarray]:
         """Cell-centre coordinates ``(X, Y)`` as ``nx x ny`` arrays (``X`` varies along axis 0)."""

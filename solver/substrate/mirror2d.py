@@ -204,12 +204,20 @@ class MirrorFFTOperator:
 
     def block(self, cells: np.ndarray) -> np.ndarray:
         """The dense block of the quarter's operator on ``cells`` (flat quarter indices): each
-        entry the sum of the kernel over a cell's four mirror images."""
-        a, b = np.divmod(np.asarray(cells), self.cy)
-        (mx, my), kern = self.full.pads, self.full.kernel
-        dx = ((a[:, None] - a[None, :]) % mx, (a[:, None] + a[None, :] + 1) % mx)
-        dy = ((b[:, None] - b[None, :]) % my, (b[:, None] + b[None, :] + 1) % my)
-        return sum(kern[ix, iy] for ix in dx for iy in dy)
+        entry the sum of the kernel over a cell's four mirror images, gathered from the whole
+        grid's :meth:`~solver.substrate.fft2d.FreeFFTOperator.offset_table` (a mirrored offset
+        ``a_i + a_j + 1`` is at most ``nx - 1``)."""
+        a, b = np.divmod(np.asarray(cells, dtype=np.intp), self.cy)
+        table, ny = self.full.offset_table(), self.ny
+        xm = np.abs(a[:, None] - a[None, :]) * ny
+        xp = (a[:, None] + a[None, :] + 1) * ny
+        ym = np.abs(b[:, None] - b[None, :])
+        yp = b[:, None] + b[None, :] + 1
+        out = table[xm + ym]
+        out += table[xm + yp]
+        out += table[xp + ym]
+        out += table[xp + yp]
+        return out
 
     def dense(self) -> np.ndarray:
         """The ``size x size`` matrix of the quarter's operator (small grids only)."""

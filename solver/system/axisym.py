@@ -23,6 +23,7 @@ from functools import cached_property
 import numpy as np
 import scipy.linalg as sl
 
+from solver.contact2d import CONTACT_GAP, contact_mask
 from solver.interaction.kernel import lj_all
 from solver.params import Scene
 from solver.path.transport import TRANSPORT_ZONES, edge_positions, edge_velocities, predict_gap
@@ -113,8 +114,9 @@ class State:
 
 def contact_measures(rho: np.ndarray, area: np.ndarray, h: np.ndarray) -> tuple[float, float]:
     """Contact radius: the outermost radius where the surfaces are within the repulsive range
-    (H <= 1), interpolated linearly between collocation points; contact fraction: the share of the
-    disc inside that radius where H <= 1 (partial contact in the ripple troughs lowers it).
+    (H <= CONTACT_GAP = 1, :mod:`solver.contact2d`), interpolated linearly between collocation
+    points; contact fraction: the share of the disc inside that radius where H <= 1 (partial
+    contact in the ripple troughs lowers it).
 
     Examples
     --------
@@ -123,13 +125,13 @@ def contact_measures(rho: np.ndarray, area: np.ndarray, h: np.ndarray) -> tuple[
     >>> rc, round(float(frac), 4)
     (1.5, 0.2829)
     """
-    inside = np.flatnonzero(h <= 1.0)
+    inside = np.flatnonzero(contact_mask(h))
     if inside.size == 0:
         return 0.0, 0.0
     i = inside[-1]
     if i + 1 < rho.size:
         h0, h1 = h[i], h[i + 1]
-        rc = rho[i] + (rho[i + 1] - rho[i]) * (1.0 - h0) / (h1 - h0)
+        rc = rho[i] + (rho[i + 1] - rho[i]) * (CONTACT_GAP - h0) / (h1 - h0)
     else:
         rc = rho[i]
     disc = np.pi * rc**2

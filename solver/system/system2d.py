@@ -78,6 +78,7 @@ from scipy.linalg.blas import dsymv
 from scipy.linalg.lapack import dpotrf, dpotri, dpotrs
 from scipy.sparse.linalg import LinearOperator, cg
 
+from solver.contact2d import contact_mask
 from solver.interaction.kernel import lj_all
 from solver.settings import Grid2D
 from solver.status import GAP_CLOSED, INDEFINITE, MAX_ITER, OFF_BRANCH, UNSTABLE, NotConverged
@@ -842,8 +843,9 @@ class System2D:
 
     # --- what the path follower records -------------------------------------------------------
     def contact_mask(self, h: np.ndarray) -> np.ndarray:
-        """Cells of the whole grid within the repulsive range (H <= 1), ``h`` the unknowns'."""
-        return self.op.unfold(h) <= 1.0
+        """Cells of the whole grid within the repulsive range (:func:`solver.contact2d.contact_mask`,
+        H <= 1), ``h`` the unknowns'."""
+        return contact_mask(self.op.unfold(h))
 
     def contact_measures(self, h: np.ndarray) -> tuple[float, float]:
         """Equivalent contact radius ``sqrt(A_c / pi)`` (``A_c``: area of cells with H <= 1) and
