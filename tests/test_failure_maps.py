@@ -125,8 +125,13 @@ def test_refinement_map_tiny():
     assert not m.needs_refinement(1.0).any()
     # Coarser is worse (or equal within the reference's own noise, 1e-4).
     assert np.all(m.change(0.5) + 1e-4 >= m.change(1.0))
-    # The cost model is a positive power law; it reproduces the fitted runs within its rms error.
-    assert m.cost is not None and m.cost.a > 0 and m.cost.p > 0
+    # A cost model is fitted to all six runs and reproduces them within its rms error.  Its
+    # exponent's sign is not asserted: runs of 0.05-0.3 s are dominated by fixed costs, the
+    # process's first ones by its warm-up (this test alone in a fresh process read p = -0.32
+    # and, beside a CI run, -0.06; it passed p > 0 inside the whole suite); the power law's fit
+    # on exact times is fit_cost_model's doctest.
+    assert m.cost is not None and m.cost.n_fit == 6
+    assert m.cost.a > 0 and math.isfinite(m.cost.p)
     assert m.cost.rms_log_error < math.log(3.0)
     assert "cost model" in m.table()
 
