@@ -171,9 +171,9 @@ def expected_seconds(task: tuple, settings: dict) -> float:
 def heaviest_first(tasks: list[tuple], settings: dict) -> list[tuple]:
     """The tasks with the smooth references first (as :func:`task_list` gives them) and the
     points by :func:`expected_seconds`, longest first (ties in their order): the longest-first
-    rule keeps the last wave from waiting on one long point (the ``waviness`` preset on 2
-    workers: its measured times scheduled in index order end 20 s after the same times
-    longest first, 445 s against 425 s).
+    rule keeps the last wave from waiting on one long point (the ``waviness`` preset's
+    measured times, each point given in turn to the less busy of 2 workers: 445 s in index
+    order, 425 s longest first).
 
     Examples
     --------
