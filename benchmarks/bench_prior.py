@@ -28,6 +28,11 @@ Run::
 
     python benchmarks/bench_prior.py [--box seed|jkr] [--n-test 128] [--cache PATH.npz]
                                      [--refine PATH.npz] [--folds 5] [--workers 2] [--json]
+                                     [--n-runs N] [--branch-mix M [M ...]]
+
+``--n-runs``: the Sobol and refine designs' size (default the box's, its grid's; the jkr goal
+allows 150); ``--branch-mix``: the prior's branch mixes offered to the fit
+(``study.surrogate.prior_fit.BRANCH_MIX``, default 0 alone; one value fixes it).
 
 Measured figures (with their commands and machines): docs/benchmarks.md,
 "The physics-informed surrogate".
@@ -187,7 +192,7 @@ def data(cache: Path, n_test: int, box: str = "seed", workers: int = 1) -> dict[
         out = {k: {f: z[f"{k}__{f}"] for f in _KEYS if f"{k}__{f}" in z}
                for k in ("grid", "sobol", "test")}  # fmt: skip
         if len(out["test"]["X"]) == n_test:
-            return out
+            return _sobol_runs(out, cache, box, workers)
     out = {}
     for name, spec in (("grid", grid_spec(box)), ("sobol", sobol_spec(box))):
         sp = SweepSpec.from_dict(spec)
@@ -200,6 +205,32 @@ def data(cache: Path, n_test: int, box: str = "seed", workers: int = 1) -> dict[
     print(f"test: {time.perf_counter() - t0:.0f} s", file=sys.stderr)
     np.savez(cache, **{f"{k}__{f}": v for k, d in out.items() for f, v in d.items()})
     return out
+
+
+def _sobol_runs(d: dict[str, dict], cache: Path, box: str, workers: int) -> dict[str, dict]:
+    """The cached data with the Sobol design at the box's ``n_runs`` (``--n-runs``): a
+    scrambled Sobol sequence's first points do not depend on how many are drawn, so a longer
+    design solves only its new points (and a shorter one is the cached design's head)."""
+    from study.spec import SweepSpec
+
+    sob, n = d["sobol"], BOXES[box]["n_runs"]
+    have = len(sob["X"])
+    if have == n:
+        return d
+    P = SweepSpec.from_dict(sobol_spec(box)).points()
+    m = min(have, n)
+    if not np.allclose(P[:m], sob["X"][:m]):
+        raise ValueError(f"{cache}: its Sobol design is not this box's (first {m} points differ)")
+    cur = {k: (v if k in ("smooth_mu", "smooth_fc") else v[:m]) for k, v in sob.items()}
+    if n > have:
+        t0 = time.perf_counter()
+        r = solve(P[have:], np.zeros(0), workers)  # (the design's smooth table is cached)
+        print(f"sobol: {n - have} more runs, {time.perf_counter() - t0:.0f} s", file=sys.stderr)
+        cur = {k: (v if k in ("smooth_mu", "smooth_fc") else np.concatenate([v, r[k]]))
+               for k, v in cur.items()}  # fmt: skip
+        d = {**d, "sobol": cur}
+        np.savez(cache, **{f"{k}__{f}": v for k, dd in d.items() for f, v in dd.items()})
+    return {**d, "sobol": cur}
 
 
 def refine_data(
@@ -438,9 +469,25 @@ def main(argv=None) -> int:
         help="seed: issue 17's corner; jkr: the jkr preset's box (issue 25)",
     )
     ap.add_argument("--workers", type=int, default=1, help="solver processes for new runs")
+    ap.add_argument(
+        "--n-runs", type=int, default=None,
+        help="runs of the Sobol and refine designs (default: the box's, equal to its grid); "
+             "a longer Sobol design than the cache's solves only its new points",
+    )  # fmt: skip
+    ap.add_argument(
+        "--branch-mix", type=float, nargs="+", default=None,
+        help="the prior's branch mixes to offer (study.surrogate.prior_fit.BRANCH_MIX; "
+             "default 0 only)",
+    )  # fmt: skip
     ap.add_argument("--data-only", action="store_true")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
+    if args.n_runs is not None:
+        BOXES[args.box]["n_runs"] = args.n_runs
+    if args.branch_mix is not None:
+        from study.surrogate import prior_fit
+
+        prior_fit.BRANCH_MIX = tuple(args.branch_mix)
     d = data(args.cache, args.n_test, args.box, args.workers)
     if args.refine is not None:
         d["refine"] = refine_data(d, args.refine, args.box, workers=args.workers)

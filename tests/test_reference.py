@@ -533,6 +533,44 @@ def test_cycle_matches_brute_force_simulation(case):
     assert n1 == n2 == cy.n_jumps  # same sequence of instabilities
 
 
+def _brute_outermost_pull_off(xi1, xi2, delta_max, c_max, h, step=1e-4):
+    """Independent: the outermost grid node where the contact neither grows nor shrinks at
+    delta_max (Delta_eq(C_k) <= delta_max < Delta_eq(C_k+1)), then Delta stepped down by
+    ``step`` with _brute_cycle's shrinking rule; ``-min F`` on the way."""
+    c = np.arange(h, c_max, h)
+    d = guduru_delta(c, xi1, xi2)
+    f = guduru_force(c, xi1, xi2)
+    k = int(np.nonzero((d[:-1] <= delta_max) & (d[1:] > delta_max))[0][-1])
+    f_min = f[k]
+    for D in np.arange(delta_max, -3.0, -step):
+        while k is not None and d[k] > D:
+            k = k - 1 if k > 0 else None
+        if k is None:
+            break
+        f_min = min(f_min, f[k])
+    return -min(f_min, 0.0)
+
+
+@pytest.mark.parametrize("xi1, xi2", [(22.78, 0.386), (13.73, 0.392), (5.0, 0.2)])
+def test_outermost_branch_pull_off_matches_brute_force(xi1, xi2):
+    """``pull_off_outermost`` (the retraction from the largest stable contact at delta_max, the
+    branch mix's other end in the surrogate's prior) against an independent grid simulation
+    (abs 1e-4: a node of the flat minimum, as the pull-off above); at (22.78, 0.386) the curve has
+    four stable states at delta_max = 1 and the outermost's pull-off is far above Guduru's (2.07
+    against 1.54, s 1.42 against 1.12); at (5, 0.2) one, and the two are the same number."""
+    cy = analytic_cycle(xi1, xi2, delta_max=1.0, outermost=True)
+    h = min(2e-3, 2 * math.pi / xi1 / 500)
+    want = _brute_outermost_pull_off(xi1, xi2, 1.0, cy.c_max, h)
+    assert cy.pull_off_outermost == pytest.approx(want, abs=1e-4)
+    if xi1 == 5.0:
+        assert cy.pull_off_outermost == cy.pull_off_force
+    else:
+        assert cy.pull_off_outermost > cy.pull_off_force + 0.1
+    smooth = analytic_cycle(0.0, 0.0, 1.0, outermost=True)
+    assert smooth.pull_off_outermost == smooth.pull_off_force  # JKR: one stable state
+    assert math.isnan(analytic_cycle(xi1, xi2, 1.0).pull_off_outermost)  # only when asked
+
+
 def test_ripple_cycle_pull_off_equals_load_control_for_valid_cases():
     # For A2 and A3 the displacement-controlled path passes the global force
     # minimum on a stable branch, so both protocols give the same F_c (same brentq root: 1e-10).

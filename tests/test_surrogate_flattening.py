@@ -24,7 +24,10 @@ from study.surrogate.prior import (
 )
 from study.surrogate.prior_fit import (
     ALL_NODES_KEY,
+    BRANCH_MIX,
+    OUTERMOST_KEY,
     build_prior,
+    file_block,
     fit_attenuation,
     prior_shape,
 )
@@ -36,6 +39,8 @@ SPECS = [
     InputSpec("mu", "log10", np.log10(2.0), np.log10(20.0)),
 ]
 INPUTS = [s.to_json() for s in SPECS]
+#: The mixes the branch-mix test offers (bench_prior.py --branch-mix offers the same)
+MIXES = (0.0, 0.25, 0.5, 0.75, 1.0)
 
 
 @pytest.fixture(scope="module")
@@ -104,10 +109,12 @@ def test_aic_takes_the_flattening_where_contact_is_lost_and_finds_its_edge(table
     assert abs(np.exp(c[4] / c[5]) / 0.4 - 1.0) < 0.15
 
 
-def test_table_keeps_guduru_at_invalid_nodes_unless_zero_is_clearly_better(table):
-    """build_prior's all-node table differs from the zeroed one only at invalid nodes; data that
-    follow Guduru there keep it ("kept"), data that are 0 there zero it, and the chosen block
-    never carries the all-node table (it is not part of the format)."""
+def test_table_keeps_guduru_at_invalid_nodes(table):
+    """build_prior's all-node table differs from the zeroed one only at invalid nodes; the chosen
+    block keeps Guduru's s there even where the data are 0 there (a table zeroed by the
+    zero-range criteria is mu-independent, the flattening factor is not: prior_shape's
+    docstring has the held-out 69-75% errors the zeroed table made), and it never carries the
+    all-node tables (not part of the format)."""
     valid = np.asarray(table["valid"])
     kept = np.asarray(table[ALL_NODES_KEY]["s_guduru"])
     zero = np.asarray(table["tables"]["s_guduru"])
@@ -117,13 +124,41 @@ def test_table_keeps_guduru_at_invalid_nodes_unless_zero_is_clearly_better(table
     rng = np.random.default_rng(8)
     u = rng.uniform(0, 1, (60, 3))
     u[:30, 0], u[:30, 1] = rng.uniform(0.8, 1.0, 30), rng.uniform(0.75, 1.0, 30)  # the corner
-    for name, tab in (("kept", kept), ("zero", zero)):
-        blk = {**table, "tables": {"s_guduru": tab.tolist()}}
-        blk.pop(ALL_NODES_KEY)
-        s = feature(blk, "s_guduru", u, INPUTS)  # g = 1: the table itself
-        got = prior_shape(table, INPUTS, u, s)
-        assert got["invalid_nodes"] == name, name
-        assert ALL_NODES_KEY not in got
+    blk = {**file_block(table), "tables": {"s_guduru": zero.tolist()}}
+    s = feature(blk, "s_guduru", u, INPUTS)  # g = 1: the zeroed table itself
+    got = prior_shape(table, INPUTS, u, s)
+    assert got["invalid_nodes"] == "kept"
+    assert np.any(np.asarray(got["tables"]["s_guduru"])[~valid] != 0.0)
+    assert ALL_NODES_KEY not in got and OUTERMOST_KEY not in got
+
+
+@pytest.fixture(scope="module")
+def table_out():
+    return build_prior(SPECS, 1.0, (9, 5), outermost=True)
+
+
+def test_branch_mix_is_the_one_the_data_follow(table_out):
+    """Data made from the table mixed towards the outermost branch at m = 0.5 (1% noise, g = 1):
+    prior_shape's AIC picks m = 0.5 of BRANCH_MIX; data from Guduru's table itself pick 0 (its
+    extra coefficient costs AIC 2); the block's table is the mixed one.  The outermost table
+    differs from Guduru's at some nodes of this box (several stable states at delta_max); by
+    default (BRANCH_MIX = (0,)) the mix stays 0 and the table Guduru's."""
+    table = table_out
+    s_in = np.asarray(table[ALL_NODES_KEY]["s_guduru"])
+    s_out = np.asarray(table[OUTERMOST_KEY])
+    assert np.any(s_out - s_in > 0.05)
+    rng = np.random.default_rng(11)
+    u = rng.uniform(0, 1, (80, 3))
+    u[:40, 0], u[:40, 1] = rng.uniform(0.6, 1.0, 40), rng.uniform(0.6, 1.0, 40)  # many rings
+    for m in (0.5, 0.0):
+        tab = s_in + m * (s_out - s_in)
+        blk = {**file_block(table), "tables": {"s_guduru": tab.tolist()}}
+        s = feature(blk, "s_guduru", u, INPUTS) + rng.normal(0.0, 0.01, len(u))
+        got = prior_shape(table, INPUTS, u, s, mixes=MIXES)
+        assert got["branch_mix"] == m, m
+        np.testing.assert_allclose(got["tables"]["s_guduru"], tab, rtol=0, atol=1e-12)
+        assert OUTERMOST_KEY not in got
+    assert prior_shape(table, INPUTS, u, s)["branch_mix"] == 0.0 and BRANCH_MIX == (0.0,)
 
 
 def test_a_version_5_reader_refuses_the_flattening_kind(table):
@@ -136,7 +171,7 @@ def test_a_version_5_reader_refuses_the_flattening_kind(table):
         "targets": {
             "s": {"prior": {"offset": "none", "feature": "s_guduru", "coefficients": [1.0, 0.0]}}
         },
-        "prior": {k: v for k, v in table.items() if k != ALL_NODES_KEY}
+        "prior": file_block(table)
         | {"attenuation": {"kind": ATTENUATION_FLAT_KIND, "coefficients": a}},
     }
     check(model)  # version 6: read
@@ -166,7 +201,7 @@ def test_wd_feature_is_asinh_of_the_loop_area_over_the_scale(table):
     assert abs(jkr_loop - 0.2043) < 1e-4
     scale = 0.05
     a = [-2.0, 0.5, -1.0, 0.1, 4.0 * np.log(0.4), 4.0]
-    blk = {k: v for k, v in table.items() if k != ALL_NODES_KEY}
+    blk = file_block(table)
     blk["attenuation"] = {"kind": ATTENUATION_FLAT_KIND, "coefficients": a}
     model = {
         "inputs": INPUTS,
@@ -202,7 +237,7 @@ def test_wd_prior_is_kept_only_where_it_tracks_the_data_and_helps(table, monkeyp
 
     rng = np.random.default_rng(10)
     u = rng.uniform(0, 1, (60, 3))
-    blk = {k: v for k, v in table.items() if k != ALL_NODES_KEY}
+    blk = file_block(table)
     tr = {"kind": "asinh", "scale": 0.2}
     model = {"inputs": INPUTS, "prior": blk, "targets": {"asinh_dissipated_energy": {
         "transform": tr, "prior": {"offset": "none", "feature": "asinh_wd_guduru"}}}}  # fmt: skip
@@ -233,7 +268,7 @@ def test_a_version_5_reader_refuses_the_wd_feature(table):
         "inputs": INPUTS,
         "targets": {"asinh_dissipated_energy": {"prior": {
             "offset": "none", "feature": "asinh_wd_guduru", "coefficients": [1.0, 0.0]}}},
-        "prior": {k: v for k, v in table.items() if k != ALL_NODES_KEY},
+        "prior": file_block(table),
     }  # fmt: skip
     with pytest.raises(ValueError, match="asinh_wd_guduru' needs schema version 6"):
         check(model)

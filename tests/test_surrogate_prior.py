@@ -26,7 +26,13 @@ from study.surrogate.prior import (
     feature,
     prior_mean,
 )
-from study.surrogate.prior_fit import ALL_NODES_KEY, build_prior, fit_attenuation, fit_residual_gp
+from study.surrogate.prior_fit import (
+    ALL_NODES_KEY,
+    OUTERMOST_KEY,
+    build_prior,
+    fit_attenuation,
+    fit_residual_gp,
+)
 
 DATA = Path(__file__).parent / "data"
 NODES = (7, 5)
@@ -207,7 +213,8 @@ def test_model_file_is_version_4_and_round_trips(prior_model, tmp_path):
     # either form: the AIC chooses (prior_fit.prior_shape); the toy's box has invalid nodes
     assert obj["prior"]["attenuation"]["kind"] in ATTENUATION_SIZES
     assert obj["prior"]["invalid_nodes"] in ("zero", "kept")
-    assert ALL_NODES_KEY not in obj["prior"]  # the all-node table is never written
+    assert ALL_NODES_KEY not in obj["prior"]  # the all-node tables are never written
+    assert OUTERMOST_KEY not in obj["prior"]
     assert (
         "prior" in obj["targets"]["s"] and "prior" not in obj["targets"]["asinh_dissipated_energy"]
     )
@@ -240,6 +247,24 @@ def test_prior_model_keeps_the_smooth_sphere_limit(prior_model):
     p = prior_model.predict(xi1, 0.0, 2.0)
     assert np.all(p.s == 0.0)
     assert np.all(p.p_strengthening == 0.5)
+
+
+def test_prior_model_pull_off_is_the_smooth_sphere_times_exp_s(prior_model):
+    """The physics-informed ln F_c GP is the s GP's (the same kernel, normalisation and
+    residual: ln F_c - ln F_c,smooth(mu) - prior = s - prior), so F_c = F_c,smooth(mu) exp(s)
+    at every query, mean and spread alike (rtol 1e-9: the same GP fitted twice from the same
+    numbers by the same deterministic optimizer), and the regime read from F_c is the s GP's.
+    On the jkr box's grid / Sobol designs the tie took the held-out F_c median error from 0.22 /
+    0.22% to 0.15 / 0.14% (benchmarks/bench_prior.py, docs/benchmarks.md)."""
+    q = query_points(200, pad=0.0)
+    p = prior_model.predict(*q)
+    fs = prior_model.smooth(q[2])
+    np.testing.assert_allclose(p.pull_off_force, fs * np.exp(p.s), rtol=1e-9)
+    U = prior_model.to_unit(np.column_stack(q))
+    _, sd_f = prior_model.predict_latent(U, "log_pull_off_force")
+    _, sd_s = prior_model.predict_latent(U, "s")
+    np.testing.assert_allclose(sd_f, sd_s, rtol=1e-9)
+    assert str(prior_model.gps["log_pull_off_force"].kernel_) == str(prior_model.gps["s"].kernel_)
 
 
 def test_prior_mean_is_zero_without_a_prior():

@@ -95,6 +95,13 @@ class AnalyticCycle:
     dissipated_energy: float
     detach_delta: float
     validity: Validity = field(repr=False)
+    #: ``-min F`` on the retraction from the *outermost* stable state at ``delta_max`` (the
+    #: largest contact radius where Guduru's curve is stable at that approach) instead of the
+    #: state the approach's fold jumps reach: the other end of what a finite-range contact may
+    #: hold at ``delta_max`` (:func:`_outermost_pull_off`); ``pull_off_force`` where the curve
+    #: has one stable state there.  Only with ``analytic_cycle(..., outermost=True)`` (a sixth of
+    #: the cycle's cost), else nan.
+    pull_off_outermost: float = math.nan
 
     @property
     def n_jumps(self) -> int:
@@ -322,6 +329,47 @@ def _trace(curve: _Curve, delta_max: float, delta_in: float):
     return app_c, ret_c, jumps, work, f_min, c_at_min, detach
 
 
+def _retraction_min(curve: _Curve, c_top: float) -> float:
+    """``min F`` along the retraction from the stable state ``c_top`` (the rule of
+    :func:`_trace`'s retraction: down each branch, at its lower fold to the next down-crossing or
+    off)."""
+    f_min, c_cur = math.inf, c_top
+    while True:
+        lo, _ = curve.branch(c_cur)
+        f_min = min(f_min, curve.min_force(lo, c_cur)[0])
+        c_next = curve.cross_down(lo, curve.d_fun(lo))
+        if c_next is None:
+            return f_min
+        c_cur = c_next
+
+
+def _outermost_pull_off(curve: _Curve, delta_max: float) -> float:
+    """``-min F`` on the retraction from the outermost stable state at ``delta_max``.
+
+    Guduru's approach (:func:`analytic_cycle`) jumps at each fold, the latest moment a zero-range
+    contact may: at ``delta_max`` it sits on the innermost branch it can reach.  Where the curve
+    is multi-valued there (several stable contact radii at that approach, strong ripples with
+    many rings), a finite-range contact snaps the next rings in before the fold and may end on an
+    outer branch; the BEM at mu = 10 lands between the two (s = 1.354 at (22.78, 0.386, mu =
+    11.2) between the innermost branch's 1.124 and the outermost's 1.420).  So the pull-off from
+    the outermost branch is the bracket's other end (:mod:`study.surrogate.prior_fit` mixes
+    the two).  The stable states at ``delta_max`` are the crossings of ``Delta(C) = delta_max``
+    on the curve's grid where ``dDelta/dC > 0``.
+    """
+    d = curve.delta - delta_max
+    idx = np.nonzero(np.sign(d[:-1]) != np.sign(d[1:]))[0]
+    c_top = math.nan
+    for i in idx[::-1]:  # outermost first
+        c = optimize.brentq(lambda x: curve.d_fun(x) - delta_max, curve.c[i], curve.c[i + 1],
+                            xtol=1e-14)  # fmt: skip
+        if curve.dd_fun(c) > 0.0:
+            c_top = c
+            break
+    if not math.isfinite(c_top):
+        return math.nan
+    return -min(_retraction_min(curve, c_top), 0.0)
+
+
 def _path(curve: _Curve, pieces: list[np.ndarray], head: list[float], tail: list[float]):
     """Concatenate branch samples, with separated states (F = 0, C = 0) at the Deltas ``head``
     before and ``tail`` after them."""
@@ -343,6 +391,7 @@ def analytic_cycle(
     c_max: float | None = None,
     points_per_period: int = 64,
     compliance: float = 0.0,
+    outermost: bool = False,
 ) -> AnalyticCycle:
     """Quasi-static displacement-controlled approach to ``delta_max`` and retraction on Guduru's
     folded curve (A1, A2), zero-range (JKR) adhesion.
@@ -387,6 +436,9 @@ def analytic_cycle(
         grows with ``C``, and ``dissipated_energy`` is the loop integral of ``F`` over the stage
         position. A very soft stage tends to load control (the smooth sphere then detaches at
         ``F = -1/2``, ``C = 2^(-1/3)``).
+    outermost : bool
+        Also compute ``pull_off_outermost``, the pull-off from the outermost stable state at
+        ``delta_max`` (:func:`_outermost_pull_off`).
 
     Returns
     -------
@@ -400,6 +452,9 @@ def analytic_cycle(
     >>> c = analytic_cycle(0.0, 0.0)  # the smooth sphere: JKR
     >>> round(c.pull_off_force, 4)
     0.5
+    >>> c = analytic_cycle(22.78, 0.386, outermost=True)  # four stable states at delta_max = 1
+    >>> round(c.pull_off_force, 3), round(c.pull_off_outermost, 3)
+    (1.538, 2.067)
     """
     xi1, xi2 = check_ripple(xi1, xi2)
     delta_max = check_value("delta_max", delta_max, *RANGES["delta_max"])
@@ -440,4 +495,5 @@ def analytic_cycle(
         dissipated_energy=work,
         detach_delta=detach,
         validity=guduru_validity(xi1, xi2),
+        pull_off_outermost=_outermost_pull_off(curve, delta_max) if outermost else math.nan,
     )

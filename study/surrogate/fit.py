@@ -52,7 +52,6 @@ from study.surrogate import transforms as tt
 from study.surrogate.gpr import fit_gpr, scale_std
 from study.surrogate.inputs import choose_input_specs
 from study.surrogate.kernels import (
-    default_kernel,
     dissipation_kernel,
     matern_length_scales,
     regime_kernel,
@@ -167,10 +166,12 @@ def fit_arrays(
         loop area at the attenuated amplitude as its prior where its own k-fold errors say it
         helps (:func:`~study.surrogate.prior_fit.choose_wd_prior`; ``fit_options["wd_prior"]``
         says what was chosen), and the rougher kernel of
-        :func:`~study.surrogate.kernels.dissipation_kernel`; the
-        ``ln F_c`` and ``s`` GPs' standard deviations grow with xi1 (``xi1_amplitude``,
-        :data:`~study.surrogate.kernels.XI1_AMPLITUDE_OFFSET`), the ``s`` GP has a noise floor,
-        and each GP's spread is scaled by the k-fold CV's factor
+        :func:`~study.surrogate.kernels.dissipation_kernel`; the ``ln F_c`` GP is the ``s``
+        GP's kernel and normalisation fitted to the same residual (``ln F_c - ln
+        F_c,smooth(mu)`` is ``s``), so ``F_c = F_c,smooth(mu) exp(s)`` with the ``s`` GP's
+        spread; their standard deviations grow with xi1 (``xi1_amplitude``,
+        :data:`~study.surrogate.kernels.XI1_AMPLITUDE_OFFSET`), they have a noise floor, and
+        each GP's spread is scaled by the k-fold CV's factor
         (:func:`~study.surrogate.validation.std_scales`; the mean unchanged).
         None: the plain GPs.
     delta_max : float
@@ -252,12 +253,17 @@ def fit_arrays(
     # kernel and normalisation per GP (None: default_kernel, normalize_y)
     zero_u = float(specs[1].to_unit(np.array(0.0))) if smooth_limit else None
     # the physics-informed surrogate: the prior's residual rougher at large xi1 (ln F_c and s,
-    # kernels.XI1_AMPLITUDE_OFFSET); its W_d GP a rougher kernel (kernels.py) and a prior where its folds keep it
+    # kernels.XI1_AMPLITUDE_OFFSET); its W_d GP a rougher kernel (kernels.py) and a prior where
+    # its folds keep it.  Its ln F_c GP is the s GP's setup: both fit the same residual (the
+    # offset ln F_c,smooth(mu) is what turns s into ln F_c), so they come out the same GP and F_c
+    # = F_c,smooth exp(s): on the jkr box's 128 held-out scenes F_c median 0.15 / 0.14% on its
+    # grid / Sobol designs (0.22 / 0.22% with a default_kernel GP of its own, fitted apart,
+    # which could also contradict the s GP's regime; bench_prior.py, docs/benchmarks.md)
     grow = prior is not None
     gp_setup: dict[str, tuple[Kernel | None, bool | str]] = {
         "log_pull_off_force": (
-            default_kernel(X.shape[1], xi1_amplitude=True) if grow else None,
-            True,
+            regime_kernel(zero_u, X.shape[1], xi1_amplitude=True) if grow else None,
+            ("scale" if smooth_limit else True) if grow else True,
         ),
         "asinh_dissipated_energy": (
             None if prior is None else dissipation_kernel(X.shape[1]),
@@ -274,10 +280,10 @@ def fit_arrays(
             raise ValueError(f"prior = {prior!r} unknown; use 'guduru' or None")
         from study.surrogate.prior import basis
         from study.surrogate.prior_fit import (
-            ALL_NODES_KEY,
             DEFAULT_NODES,
             build_prior,
             choose_wd_prior,
+            file_block,
             prior_shape,
             target_prior_specs,
         )
@@ -295,7 +301,7 @@ def fit_arrays(
             if specs[1].transform == "linear":  # the attenuation scales xi2 itself
                 block = prior_shape(table, inputs_json, U[rows], s_data[rows], like=like)
             else:
-                block = {k: v for k, v in table.items() if k != ALL_NODES_KEY}
+                block = file_block(table)
             if WD not in target_priors:  # the loop-area table only where W_d's prior uses it
                 block = {**block, "tables": {k: v for k, v in block["tables"].items()
                                              if k != "wd_guduru"}}  # fmt: skip

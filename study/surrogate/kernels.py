@@ -13,7 +13,7 @@ target (``normalize_y``, or the RMS for the regime GP).
   carried by the fixed factor :class:`LinearFactor` and length scales bounded below by
   :data:`S_LENGTH_SCALE_MIN`.
 * ``xi1_amplitude=True`` (:func:`default_kernel`, :func:`regime_kernel`; the physics-informed
-  surrogate's ``ln F_c`` and ``s`` GPs): the Matern term times the fixed
+  surrogate's ``s`` GP, whose kernel its ``ln F_c`` GP shares): the Matern term times the fixed
   ``LinearFactor(0, -XI1_AMPLITUDE_OFFSET)``, a standard deviation growing with xi1.
 * :func:`kernel_to_spec` / :func:`kernel_from_spec`: the JSON tree of a (fitted) kernel, the
   format of ``docs/surrogate-format.md``.

@@ -33,9 +33,11 @@ from study.surrogate.prior import (
 
 __all__ = [
     "ATTENUATION_START",
+    "BRANCH_MIX",
     "DEFAULT_NODES",
     "build_prior",
     "choose_wd_prior",
+    "file_block",
     "fit_attenuation",
     "fit_residual_gp",
     "prior_shape",
@@ -68,9 +70,11 @@ def _nodes(spec: InputSpec, n: int, zero: float | None) -> np.ndarray:
     return np.concatenate([np.linspace(0.0, zero, k + 1), np.linspace(zero, u_max, n - k)[1:]])
 
 
-def _node(i, j, a, b, zero2, u2, valid, s_tab, wd_tab, delta_max, ref) -> None:
+def _node(i, j, a, b, zero2, u2, valid, s_tab, wd_tab, delta_max, ref, out_tab) -> None:
     """One node of the tables: Guduru's s and loop area wherever his cycle computes (``s_tab``,
-    ``wd_tab``; 0 where it does not), and whether his full-contact solution is valid there."""
+    ``wd_tab``; 0 where it does not), whether his full-contact solution is valid there, and with
+    ``out_tab`` (not None) the s of the retraction from the outermost stable state at
+    ``delta_max`` (the branch mix's other end)."""
     from solver.reference import analytic_cycle, guduru_validity
 
     fs_ref, wd_ref = ref
@@ -81,7 +85,7 @@ def _node(i, j, a, b, zero2, u2, valid, s_tab, wd_tab, delta_max, ref) -> None:
     try:
         ok = a > 0
         if ok:
-            cyc = analytic_cycle(a, b, delta_max)
+            cyc = analytic_cycle(a, b, delta_max, outermost=out_tab is not None)
             fs, wd = cyc.pull_off_force, cyc.dissipated_energy
             ok = fs > 0 and math.isfinite(fs) and math.isfinite(wd)
     except (ValueError, ArithmeticError):
@@ -90,25 +94,33 @@ def _node(i, j, a, b, zero2, u2, valid, s_tab, wd_tab, delta_max, ref) -> None:
         valid[i, j] = guduru_validity(a, b).valid
         s_tab[i, j] = math.log(fs / fs_ref)
         wd_tab[i, j] = max(wd, 0.0)
+        if out_tab is not None:
+            fo = cyc.pull_off_outermost
+            out_tab[i, j] = math.log(fo / fs_ref) if fo > 0 and math.isfinite(fo) else s_tab[i, j]
 
 
-def _rows(xi1, xi2, zero2, u2, delta_max, ref, z_max) -> tuple[np.ndarray, ...]:
+def _rows(xi1, xi2, zero2, u2, delta_max, ref, z_max, outermost) -> tuple[np.ndarray, ...]:
     """The tables' rows at ``xi1`` (a piece of :func:`build_prior`'s work): ``(s, wd, valid)``."""
     from solver.reference.struve_table import tabulated_struve
 
     s_tab = np.zeros((len(xi1), len(xi2)))
     wd_tab = np.zeros((len(xi1), len(xi2)))
+    out_tab = np.zeros((len(xi1), len(xi2))) if outermost else None
     valid = np.zeros((len(xi1), len(xi2)), dtype=bool)
     # the Struve functions from one table (~1e-11, a ninth of the cost), one per process
     with tabulated_struve(z_max):
         for i, a in enumerate(xi1):
             for j, b in enumerate(xi2):
-                _node(i, j, float(a), float(b), zero2, u2, valid, s_tab, wd_tab, delta_max, ref)
-    return s_tab, wd_tab, valid
+                _node(i, j, float(a), float(b), zero2, u2, valid, s_tab, wd_tab, delta_max, ref,
+                      out_tab)  # fmt: skip
+    return s_tab, wd_tab, valid, (s_tab if out_tab is None else out_tab)
 
 
 def build_prior(
-    specs: list[InputSpec], delta_max: float, nodes: tuple[int, int] = DEFAULT_NODES
+    specs: list[InputSpec],
+    delta_max: float,
+    nodes: tuple[int, int] = DEFAULT_NODES,
+    outermost: bool | None = None,
 ) -> dict:
     """The ``prior`` block of a model file: Guduru's cycle at the table's nodes.
 
@@ -120,6 +132,9 @@ def build_prior(
         Deepest approach of the cycle (Guduru units), the study's.
     nodes : (int, int)
         Nodes in xi1 and xi2.
+    outermost : bool, optional
+        Also tabulate the outermost branch's s (:data:`BRANCH_MIX`'s other end, a sixth more
+        work); default: where :data:`BRANCH_MIX` holds a mix above 0.
 
     Returns
     -------
@@ -155,9 +170,12 @@ def build_prior(
     pooled = u1.size * u2.size >= PARALLEL_MIN_NODES
     n_pieces = min(u1.size, 2 * fit_jobs()) if pooled else 1
     chunks = np.array_split(np.arange(u1.size), n_pieces)
-    pieces = [(xi1[c], xi2, zero2, u2, delta_max, ref, z_max) for c in chunks if c.size]
+    if outermost is None:
+        outermost = any(m > 0 for m in BRANCH_MIX)
+    pieces = [(xi1[c], xi2, zero2, u2, delta_max, ref, z_max, outermost) for c in chunks if c.size]
     done = run_pieces(_rows, pieces, pooled=pooled)
-    s_tab, wd_tab, valid = (np.concatenate([d[k] for d in done], axis=0) for k in range(3))
+    s_tab, wd_tab, valid, out_tab = (np.concatenate([d[k] for d in done], axis=0)
+                                     for k in range(4))  # fmt: skip
     return {
         "kind": PRIOR_KIND,
         "delta_max": float(delta_max),
@@ -169,9 +187,11 @@ def build_prior(
         },
         "valid": valid.tolist(),
         "interpolation": INTERPOLATION["zero"],
-        # Guduru's s and loop area also at the nodes where his solution is not valid:
-        # prior_shape may keep them (never written to a file: prior_shape removes them)
+        # Guduru's s and loop area also at the nodes where his solution is not valid, and the
+        # outermost branch's s at every node: prior_shape may keep or mix them (never written to
+        # a file: prior_shape removes them)
         ALL_NODES_KEY: {"s_guduru": s_tab.tolist(), "wd_guduru": wd_tab.tolist()},
+        **({OUTERMOST_KEY: out_tab.tolist()} if outermost else {}),
     }
 
 
@@ -183,6 +203,24 @@ INTERPOLATION = {
 }
 #: :func:`build_prior`'s table of Guduru's s at every node (before :func:`prior_shape` chooses)
 ALL_NODES_KEY = "_s_guduru_all_nodes"
+#: ... and its table of the outermost branch's s at every node (:data:`BRANCH_MIX`)
+OUTERMOST_KEY = "_s_outermost_all_nodes"
+#: The branch mixes :func:`prior_shape` tries (by least AIC; a mix above 0 counts as one more
+#: coefficient): the table then holds ``s_in + m (s_out - s_in)``, with ``s_in`` Guduru's cycle
+#: (the approach's jumps at the folds: the innermost branch it reaches at delta_max) and
+#: ``s_out`` the retraction from the outermost stable state at delta_max
+#: (:attr:`solver.reference.cycle.AnalyticCycle.pull_off_outermost`); the two differ only where
+#: the curve has several stable states there (strong ripples, many rings).  A finite-range
+#: contact snaps rings in before the fold and lands between them: of the jkr box's 81 held-out
+#: scenes with mu >= 5, the 5 with a bracket wider than 0.02 in s have their BEM s at 0.78,
+#: -0.05, 0.72, 0.34 and 0.79 of the way out.  Only 0 by default: one mix for the whole box
+#: lowers the worst errors and raises the medians (``python benchmarks/bench_prior.py --box jkr
+#: --n-runs 150 --branch-mix 0.75`` against the default, held-out F_c median / worst: grid
+#: 0.24 / 25.8% against 0.15 / 25.6%, Sobol 0.10 / 9.5% against 0.13 / 22.9%, refine 0.82 /
+#: 8.6% against 0.47 / 10.8%; docs/benchmarks.md), as where the BEM lands depends on mu and xi1
+#: (the mix that fits grows with the ripple's k l); a mix that varies over the box would need a
+#: second table in the model file.
+BRANCH_MIX: tuple[float, ...] = (0.0,)
 
 
 def fit_attenuation(
@@ -284,57 +322,76 @@ def _fit_kind(
     }
 
 
-#: How much lower (AIC units) the table zeroed at the invalid nodes must score to be kept instead
-#: of Guduru's s at every node (2: the conventional "substantially better" difference).
-AIC_MARGIN = 2.0
+def file_block(table: dict) -> dict:
+    """The prior block without :func:`build_prior`'s private all-node tables (what a file may
+    hold).
+
+    Examples
+    --------
+    >>> file_block({"kind": "guduru-cycle", ALL_NODES_KEY: {}, OUTERMOST_KEY: []})
+    {'kind': 'guduru-cycle'}
+    """
+    return {k: v for k, v in table.items() if k not in (ALL_NODES_KEY, OUTERMOST_KEY)}
 
 
 def prior_shape(
-    table: dict, inputs: list[dict], U: np.ndarray, s: np.ndarray, like: dict | None = None
+    table: dict,
+    inputs: list[dict],
+    U: np.ndarray,
+    s: np.ndarray,
+    like: dict | None = None,
+    mixes: tuple[float, ...] | None = None,
 ) -> dict:
-    """The prior block a model keeps: which table (0 at the nodes where Guduru's full-contact
-    solution is not valid, or his s kept there) and which attenuation (:func:`fit_attenuation`,
-    by least AIC), fitted to the solver's ``s`` at ``U``; the table zeroed only where its AIC is
-    lower by more than :data:`AIC_MARGIN`.
+    """The prior block a model keeps: Guduru's s at every node, mixed towards the outermost
+    branch's where the table has it (``mixes``, default :data:`BRANCH_MIX`), and the
+    attenuation (:func:`fit_attenuation`), both chosen by least AIC on the solver's ``s`` at
+    ``U`` (a mix above 0 counts as one more coefficient).
 
-    Conditions (12)/(13) are zero-range criteria; at finite mu the BEM closes contacts they
-    call partial (the jkr box: s = 1.28 at (28.5, 0.4, mu = 10), Guduru 1.30, (13) failed), and
-    the flattening factor says where it does not.  A box without invalid nodes (the seed's
-    corner, where (12) or (13) holds at every node) has one table only; there and elsewhere the
-    four-coefficient attenuation stays unless the flattening form lowers the AIC.  The chosen block carries ``invalid_nodes`` ("zero" | "kept"), the
-    attenuation's ``aic``/``rss`` beside its coefficients, and never the all-node table.
+    Guduru's s is kept also at the nodes where his full-contact solution is not valid
+    (``invalid_nodes: "kept"``; a box without such nodes, the seed's corner, writes ``"zero"``,
+    the two tables being one there).  Conditions (12)/(13) are zero-range criteria of the
+    (xi1, xi2) plane, while whether the troughs close depends on mu: at finite mu the BEM closes
+    contacts they call partial (s = 1.28 at (28.5, 0.4, mu = 10), Guduru 1.30, (13) failed), and
+    the flattening factor says, with mu, where it does not.  The table zeroed there, which the
+    AIC chose while it was offered (margin 2), put a mu-independent 0 where the BEM's s is 1.35
+    at mu = 11 and -0.11 at mu = 2.2 in the same cell: held-out F_c errors of 75% at (22.8,
+    0.386, 11.2) on the jkr box's Sobol design, 69% with 150 Sobol runs (the zeroed table's AIC
+    -1209 against -1195 kept, both mixed), so it is no longer offered.  The four-coefficient
+    attenuation stays unless the flattening form lowers the AIC.  The chosen block carries
+    ``invalid_nodes``, ``branch_mix``, the attenuation's ``aic``/``rss`` beside its
+    coefficients, and never the all-node tables.
 
-    ``like``: a block this function returned (the full fit's): its table and attenuation kind
-    are kept and only its coefficients refitted, from its own (one least squares): how each fold
-    of the k-fold CV refits the prior to its training part (the choice of table and form made
-    once, on all runs, as the GPs' kernels are).
+    ``like``: a block this function returned (the full fit's): its mix and attenuation kind are
+    kept and only its coefficients refitted, from its own (one least squares): how each fold of
+    the k-fold CV refits the prior to its training part (the choices made once, on all runs, as
+    the GPs' kernels are).
     """
-    base = {k: v for k, v in table.items() if k != ALL_NODES_KEY}
-    variants = {}
-    if ALL_NODES_KEY in table and np.any(~np.asarray(table["valid"], dtype=bool)):
-        variants["kept"] = {**base, "tables": dict(table[ALL_NODES_KEY])}
-    variants["zero"] = base
+    valid = np.asarray(table["valid"], dtype=bool)
+    name = "kept" if ALL_NODES_KEY in table and np.any(~valid) else "zero"
+    block = file_block(table)
+    if name == "kept":
+        block["tables"] = dict(table[ALL_NODES_KEY])
+    s_in = np.asarray(block["tables"]["s_guduru"], dtype=float)
+    s_out = np.asarray(table.get(OUTERMOST_KEY, s_in), dtype=float)
+    mixes = tuple(BRANCH_MIX if mixes is None else mixes)
+    if OUTERMOST_KEY not in table or not np.any(s_out != s_in):
+        mixes = (0.0,)
+
+    def mixed(m: float) -> dict:
+        tab = s_in + m * (s_out - s_in) if m else s_in
+        return {**block, "tables": {**block["tables"], "s_guduru": tab.tolist()}}
+
     if like is not None:
-        name, att0 = like["invalid_nodes"], like["attenuation"]
-        block = variants[name]
-        att = fit_attenuation(block, inputs, U, s, kinds=(att0["kind"],),
+        m, att0 = float(like.get("branch_mix", 0.0)), like["attenuation"]
+        att = fit_attenuation(mixed(m), inputs, U, s, kinds=(att0["kind"],),
                               start=att0["coefficients"])  # fmt: skip
-        return {**block, "invalid_nodes": name, "interpolation": INTERPOLATION[name],
-                "attenuation": att}  # fmt: skip
-    fits = {
-        name: fit_attenuation(block, inputs, U, s, kinds=tuple(ATTENUATION_SIZES))
-        for name, block in variants.items()
-    }
-    # Guduru's s is kept unless zeroing the invalid nodes is clearly better (AIC lower by more
-    # than AIC_MARGIN): a design with few runs where they differ cannot tell them apart (the jkr
-    # box's Sobol design: rms 0.024 either way), and at finite mu the BEM's contact closes where
-    # (12)/(13) say it does not (held-out (22.8, 0.386, 11.2): s = 1.35, Guduru's 1.12, 0 zeroed)
-    name = next(iter(variants))
-    if name == "kept" and fits["zero"]["aic"] < fits["kept"]["aic"] - AIC_MARGIN:
-        name = "zero"
-    block, att = variants[name], fits[name]
-    return {**block, "invalid_nodes": name, "interpolation": INTERPOLATION[name],
-            "attenuation": att}  # fmt: skip
+    else:
+        fits = [(fit_attenuation(mixed(m), inputs, U, s, kinds=tuple(ATTENUATION_SIZES)), m)
+                for m in mixes]  # fmt: skip
+        # (a fit of fewer than 4 runs has no AIC: g = 1, the same for every mix)
+        att, m = min(fits, key=lambda f: f[0].get("aic", math.inf) + (2.0 if f[1] else 0.0))
+    return {**mixed(m), "invalid_nodes": name, "interpolation": INTERPOLATION[name],
+            "branch_mix": m, "attenuation": att}  # fmt: skip
 
 
 def target_prior_specs(wd: bool = False) -> dict[str, dict]:
