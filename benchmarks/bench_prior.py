@@ -28,11 +28,13 @@ Run::
 
     python benchmarks/bench_prior.py [--box seed|jkr] [--n-test 128] [--cache PATH.npz]
                                      [--refine PATH.npz] [--folds 5] [--workers 2] [--json]
-                                     [--n-runs N] [--branch-mix M [M ...]]
+                                     [--n-runs N] [--branch-mix M [M ...]] [--branches]
 
 ``--n-runs``: the Sobol and refine designs' size (default the box's, its grid's; the jkr goal
 allows 150); ``--branch-mix``: the prior's branch mixes offered to the fit
-(``study.surrogate.prior_fit.BRANCH_MIX``, default 0 alone; one value fixes it).
+(``study.surrogate.prior_fit.BRANCH_MIX``, default 0 alone; one value fixes it);
+``--branches``: where each run's s lies between Guduru's inner and outer branch at delta_max
+(:func:`branch_positions`), then stop.
 
 Measured figures (with their commands and machines): docs/benchmarks.md,
 "The physics-informed surrogate".
@@ -319,6 +321,35 @@ def score(model, test: dict) -> dict:
     }
 
 
+def branch_positions(d: dict[str, dict], mu_min: float = 5.0, gap: float = 0.02) -> list[dict]:
+    """Where the solver's s lies between Guduru's two branches at delta_max, per run with ``mu >=
+    mu_min`` whose bracket is wider than ``gap``: ``w = (s - s_in) / (s_out - s_in)`` (0: the
+    innermost branch, Guduru's cycle; 1: the outermost stable state,
+    ``analytic_cycle(..., outermost=True)``; amplitudes unattenuated), beside ``k l = 0.7455 xi1
+    mu^-3/2`` (docs/surrogate.md, "Which branch")."""
+    from solver.reference import analytic_cycle
+    from solver.reference.struve_table import tabulated_struve
+    from study.smooth_reference import pull_off_force
+
+    out = []
+    with tabulated_struve(3000.0):
+        for name in ("grid", "sobol", "test"):
+            g = d[name]
+            fs = (g["smooth_fc"] if name == "test" else
+                  pull_off_force(g["smooth_mu"], g["smooth_fc"], g["X"][:, 2], outside="clamp"))  # fmt: skip
+            for (a, b, m), f, f0 in zip(g["X"], g["fc"], fs, strict=True):
+                if m < mu_min or b == 0.0 or not np.isfinite(f):
+                    continue
+                c = analytic_cycle(a, b, DELTA_MAX, outermost=True)
+                s_in = np.log(c.pull_off_force / 0.5)
+                s_out = np.log(c.pull_off_outermost / 0.5)
+                if s_out - s_in > gap:
+                    out.append({"set": name, "xi1": a, "xi2": b, "mu": m,
+                                "kl": 0.7455 * a * m**-1.5,
+                                "w": (np.log(f / f0) - s_in) / (s_out - s_in)})  # fmt: skip
+    return sorted(out, key=lambda r: r["kl"])
+
+
 def bench_queries(model, n: int = 10_000, repeat: int = 5, box: str = "seed") -> dict:
     """10^4 points through ``Surrogate.predict`` (all three GPs, mean and std), best of 5."""
     X = test_points(n, seed=0, box=box)
@@ -480,6 +511,10 @@ def main(argv=None) -> int:
              "default 0 only)",
     )  # fmt: skip
     ap.add_argument("--data-only", action="store_true")
+    ap.add_argument(
+        "--branches", action="store_true",
+        help="print where each run's s lies between Guduru's branches at delta_max, and stop",
+    )  # fmt: skip
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
     if args.n_runs is not None:
@@ -491,6 +526,11 @@ def main(argv=None) -> int:
     d = data(args.cache, args.n_test, args.box, args.workers)
     if args.refine is not None:
         d["refine"] = refine_data(d, args.refine, args.box, workers=args.workers)
+    if args.branches:
+        for r in branch_positions(d):
+            print(f"{r['set']:>5} xi1 {r['xi1']:6.2f} xi2 {r['xi2']:5.3f} mu {r['mu']:5.2f}  "
+                  f"k l {r['kl']:.2f}  w {r['w']:+.2f}")  # fmt: skip
+        return 0
     if args.data_only:
         for k, v in d.items():
             print(k, len(v["X"]), int(v["ok"].sum()), "ok", file=sys.stderr)

@@ -218,8 +218,8 @@ OUTERMOST_KEY = "_s_outermost_all_nodes"
 #: --n-runs 150 --branch-mix 0.75`` against the default, held-out F_c median / worst: grid
 #: 0.24 / 25.8% against 0.15 / 25.6%, Sobol 0.10 / 9.5% against 0.13 / 22.9%, refine 0.82 /
 #: 8.6% against 0.47 / 10.8%; docs/benchmarks.md), as where the BEM lands depends on mu and xi1
-#: (the mix that fits grows with the ripple's k l); a mix that varies over the box would need a
-#: second table in the model file.
+#: (near 0 below k l = 0.3, mostly 0.72-0.89 above: ``bench_prior.py --branches``); a mix that
+#: varies over the box would need a second table in the model file.
 BRANCH_MIX: tuple[float, ...] = (0.0,)
 
 
