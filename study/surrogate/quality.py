@@ -223,6 +223,7 @@ def assess(validation: Mapping[str, Any], training: Mapping[str, Any] | None = N
         ok = v <= GOALS[goal] if better == "<=" else v >= GOALS[goal]
         if not ok:
             misses.append(f"{label} {fmt.format(v)} (goal {better} {fmt.format(GOALS[goal])})")
+    problems, misses = _one_gp(problems), _one_gp(misses)
     verdict = "poor" if problems else ("misses goals" if misses else "good")
     return {
         "verdict": verdict,
@@ -232,6 +233,31 @@ def assess(validation: Mapping[str, Any], training: Mapping[str, Any] | None = N
         "goals": {k: list(v) if isinstance(v, tuple) else v for k, v in GOALS.items()},
         "failed_if": {k: list(v) if isinstance(v, tuple) else v for k, v in FAILED.items()},
     }
+
+
+def _one_gp(lines: list[str]) -> list[str]:
+    """``lines`` with each ln F_c line whose twin for s says the same merged into one: the
+    physics-informed model's ln F_c GP is its s GP (``study.surrogate.fit``), so their k-fold
+    figures agree and the report would print them twice.
+
+    Examples
+    --------
+    >>> _one_gp(["ln F_c: worst |z| 7.20 (goal <= 4)", "regime s: worst |z| 7.20 (goal <= 4)"])
+    ['ln F_c and regime s (one GP): worst |z| 7.20 (goal <= 4)']
+    >>> _one_gp(["ln F_c: worst |z| 5.00 (goal <= 4)", "regime s: worst |z| 7.20 (goal <= 4)"])
+    ['ln F_c: worst |z| 5.00 (goal <= 4)', 'regime s: worst |z| 7.20 (goal <= 4)']
+    """
+    a, b = LABELS["log_pull_off_force"] + ": ", LABELS["s"] + ": "
+    twins = {line[len(b) :] for line in lines if line.startswith(b)}
+    merged = {line[len(a) :] for line in lines if line.startswith(a) and line[len(a) :] in twins}
+    out = []
+    for line in lines:
+        if line.startswith(b) and line[len(b) :] in merged:
+            continue
+        if line.startswith(a) and line[len(a) :] in merged:
+            line = f"{a[:-2]} and {b[:-2]} (one GP): {line[len(a) :]}"
+        out.append(line)
+    return out
 
 
 def summary_line(quality: Mapping[str, Any] | None) -> str | None:
