@@ -327,6 +327,7 @@ def branch_positions(d: dict[str, dict], mu_min: float = 5.0, gap: float = 0.02)
     innermost branch, Guduru's cycle; 1: the outermost stable state,
     ``analytic_cycle(..., outermost=True)``; amplitudes unattenuated), beside ``k l = 0.7455 xi1
     mu^-3/2`` (docs/surrogate.md, "Which branch")."""
+    from solver.interaction import COHESIVE_ZONE
     from solver.reference import analytic_cycle
     from solver.reference.struve_table import tabulated_struve
     from study.smooth_reference import pull_off_force
@@ -345,7 +346,7 @@ def branch_positions(d: dict[str, dict], mu_min: float = 5.0, gap: float = 0.02)
                 s_out = np.log(c.pull_off_outermost / 0.5)
                 if s_out - s_in > gap:
                     out.append({"set": name, "xi1": a, "xi2": b, "mu": m,
-                                "kl": 0.7455 * a * m**-1.5,
+                                "kl": COHESIVE_ZONE * a * m**-1.5,
                                 "w": (np.log(f / f0) - s_in) / (s_out - s_in)})  # fmt: skip
     return sorted(out, key=lambda r: r["kl"])
 

@@ -308,38 +308,33 @@ def _trace(curve: _Curve, delta_max: float, delta_in: float):
     # fixed Delta to the next down-crossing, or to zero (detachment, F = 0 afterwards).
     ret_c: list[np.ndarray] = []
     f_min, c_at_min = math.inf, math.nan
-    c_cur = c_top
-    while True:
-        lo, _ = curve.branch(c_cur)
+    for lo, c_cur, d_fold, c_next in _retraction(curve, c_top):
         ret_c.append(curve.samples(lo, c_cur)[::-1])
         work -= curve.work(lo, c_cur)
         fm, cm = curve.min_force(lo, c_cur)
         if fm < f_min:
             f_min, c_at_min = fm, cm
-        d_fold = curve.d_fun(lo)
-        c_next = curve.cross_down(lo, d_fold)
         f_after = curve.f_fun(c_next) if c_next is not None else 0.0
         jumps.append(
             AnalyticJump("retraction", d_fold, curve.f_fun(lo), f_after, lo, c_next or 0.0)
         )
-        if c_next is None:
-            detach = d_fold
-            break
-        c_cur = c_next
+    detach = d_fold  # the last branch's lower fold: the contact shrank to zero there
     return app_c, ret_c, jumps, work, f_min, c_at_min, detach
 
 
-def _retraction_min(curve: _Curve, c_top: float) -> float:
-    """``min F`` along the retraction from the stable state ``c_top`` (the rule of
-    :func:`_trace`'s retraction: down each branch, at its lower fold to the next down-crossing or
-    off)."""
-    f_min, c_cur = math.inf, c_top
+def _retraction(curve: _Curve, c_top: float):
+    """The retraction's branches from the stable state ``c_top``, in order: ``(lo, c, d_fold,
+    c_next)`` for the branch followed down from ``c`` to its lower fold ``lo`` at ``Delta =
+    d_fold``, where the contact jumps at fixed Delta to the next down-crossing ``c_next`` or, at
+    the last one (``c_next`` None), detaches."""
+    c_cur = c_top
     while True:
         lo, _ = curve.branch(c_cur)
-        f_min = min(f_min, curve.min_force(lo, c_cur)[0])
-        c_next = curve.cross_down(lo, curve.d_fun(lo))
+        d_fold = curve.d_fun(lo)
+        c_next = curve.cross_down(lo, d_fold)
+        yield lo, c_cur, d_fold, c_next
         if c_next is None:
-            return f_min
+            return
         c_cur = c_next
 
 
@@ -367,7 +362,8 @@ def _outermost_pull_off(curve: _Curve, delta_max: float) -> float:
             break
     if not math.isfinite(c_top):
         return math.nan
-    return -min(_retraction_min(curve, c_top), 0.0)
+    f_min = min(curve.min_force(lo, c)[0] for lo, c, _, _ in _retraction(curve, c_top))
+    return -min(f_min, 0.0)
 
 
 def _path(curve: _Curve, pieces: list[np.ndarray], head: list[float], tail: list[float]):

@@ -20,6 +20,7 @@ import numpy as np
 from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import Kernel
 
+from solver.interaction import COHESIVE_ZONE
 from study.surrogate.gpr import fit_gpr, refit_fixed
 from study.surrogate.inputs import InputSpec
 from study.surrogate.parallel import PARALLEL_MIN_NODES, PARALLEL_MIN_POINTS, fit_jobs, run_pieces
@@ -53,7 +54,7 @@ DEFAULT_NODES = (65, 33)
 #: The attenuation's start: ``-ln g = 0.1 k l(mu)`` with ``k l = 0.7455 xi1 mu^-3/2`` (the ripple
 #: wavenumber times the interaction range, docs/physics.md), the size the BEM's s shows at
 #: k l ~ 0.5-12 (g ~ 0.93 at 0.5 down to ~0.2 at 12 on the benchmark's designs).
-ATTENUATION_START = (math.log(0.1 * 0.7455), 1.0, -1.5, 0.0)
+ATTENUATION_START = (math.log(0.1 * COHESIVE_ZONE), 1.0, -1.5, 0.0)
 #: A column of H counts as absent (coefficient 0) below this RMS.
 _H_TINY = 1e-12
 
@@ -113,7 +114,7 @@ def _rows(xi1, xi2, zero2, u2, delta_max, ref, z_max, outermost) -> tuple[np.nda
             for j, b in enumerate(xi2):
                 _node(i, j, float(a), float(b), zero2, u2, valid, s_tab, wd_tab, delta_max, ref,
                       out_tab)  # fmt: skip
-    return s_tab, wd_tab, valid, (s_tab if out_tab is None else out_tab)
+    return s_tab, wd_tab, valid, out_tab
 
 
 def build_prior(
@@ -174,8 +175,8 @@ def build_prior(
         outermost = any(m > 0 for m in BRANCH_MIX)
     pieces = [(xi1[c], xi2, zero2, u2, delta_max, ref, z_max, outermost) for c in chunks if c.size]
     done = run_pieces(_rows, pieces, pooled=pooled)
-    s_tab, wd_tab, valid, out_tab = (np.concatenate([d[k] for d in done], axis=0)
-                                     for k in range(4))  # fmt: skip
+    s_tab, wd_tab, valid = (np.concatenate([d[k] for d in done], axis=0) for k in range(3))
+    out_tab = np.concatenate([d[3] for d in done], axis=0) if outermost else None
     return {
         "kind": PRIOR_KIND,
         "delta_max": float(delta_max),
