@@ -165,7 +165,10 @@ def test_block_preconditioner_is_the_inverse_of_stiffness_plus_block_springs(mon
     # preconditioner is exactly M^-1, M = S + Z D Z^T (dense inverse: round-off, 1e-9 of the
     # largest entry at this conditioning), positive definite; CG with it solves (S + W) du = b
     # as the dense solve does, in fewer iterations than C_f alone (measured 37 against 48 on
-    # the whole grid, 22 against 39 on the quarter, at rtol 1e-10; bound 0.8x).
+    # the whole grid, 22 against 39 on the quarter, at rtol 1e-10; on another host of the same
+    # class, 2026-12-24 17:40 UTC, 37 against 46 and 22 against 39: the plain count moves by a
+    # few iterations with the round-off of the FFTs at rtol 1e-10; bound 0.85x, well below the
+    # 1.0x of a preconditioner that does not help).
     from solver.substrate.blocks2d import block_sums
     from solver.substrate.mirror2d import MirrorFFTOperator
 
@@ -206,7 +209,7 @@ def test_block_preconditioner_is_the_inverse_of_stiffness_plus_block_springs(mon
         assert not neg
         assert np.max(np.abs(du - ref)) < 1e-7 * np.max(np.abs(ref))
         counts[name] = fresh.n_cg
-    assert counts["blocks"] < 0.8 * counts["plain"], counts
+    assert counts["blocks"] < 0.85 * counts["plain"], counts
 
 
 def test_stability_checks_agree_with_dense_eigenvalues():

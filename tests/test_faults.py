@@ -228,6 +228,59 @@ def test_a_full_disk_stops_the_sweep_in_one_line_and_the_same_command_resumes(
     np.testing.assert_array_equal(b["run_id"][done], a["run_id"][done])
 
 
+def _broken_transfer(monkeypatch):
+    """The first point record's result raises what a broken transfer through the scheduler does
+    (CI, 3fb5f21: ``ConnectionPool.gather`` to a just-killed scheduler, the client still
+    "running"); returns the list its one hit lands in."""
+    from distributed.comm.core import CommClosedError
+
+    from study.sweep import loop
+
+    real, hit = loop.unpack_record, []
+
+    def unpack(payload):
+        rec = real(payload)
+        if rec["kind"] == "point" and not hit:
+            hit.append(rec["index"])
+            raise CommClosedError("in <TCP (closed) ConnectionPool.gather>: ConnectionResetError")
+        return rec
+
+    monkeypatch.setattr(loop, "unpack_record", unpack)
+    return hit
+
+
+@pytest.mark.timeout(120)
+@pytest.mark.parametrize("scheduler_answers", [True, False])
+def test_a_broken_transfer_is_the_clusters_failure_never_the_points(
+    tmp_path, dask_client, monkeypatch, capsys, scheduler_answers
+):
+    """A comm error on a result is never stored as the point's task error: the point is rerun
+    while the scheduler answers a probe, and stays pending (the sweep stops as scheduler_lost)
+    when it does not."""
+    from solver.status import SCHEDULER_LOST
+    from study.cli import main
+
+    hit = _broken_transfer(monkeypatch)
+    if not scheduler_answers:
+        monkeypatch.setattr("study.sweep.loop._scheduler_answers", lambda client: False)
+    spec = tmp_path / "small.toml"
+    spec.write_text("[axes]\nxi1 = [4.0]\nxi2 = [0.0, 0.05]\nmu = [1.0]\n[solver]\nrefine = 0.5\n")
+    path = tmp_path / "comm.zarr"
+    cmd = ["sweep", str(spec), "--store", str(path), "--no-progress"]
+    rc = main([*cmd, "--scheduler", dask_client.scheduler.address])
+    err = capsys.readouterr().err.strip().splitlines()
+    a = _arrays(path)
+    assert len(hit) == 1 and FAILED not in a["status"], (a["code"], err)
+    if scheduler_answers:
+        assert rc == 0 and np.all(a["status"] == DONE)
+        # rerun once under a new key: one result written for each point
+        assert store_summary(path)["provenance"]["runs"][-1]["resubmitted"] == 1
+        assert a["attempts"].tolist() == [1, 1]
+    else:
+        assert rc == 3 and err[-1].startswith(f"ripple sweep: stopped ({SCHEDULER_LOST})")
+        assert a["status"][hit[0]] == PENDING
+
+
 @pytest.mark.timeout(120)
 def test_a_local_cluster_keeps_its_nanny_while_a_lost_worker_restarts():
     """The cause of the old soak hang, on its own: Dask's cluster manager closes a nanny for good

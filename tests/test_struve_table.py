@@ -70,7 +70,10 @@ def test_scalar_twins_give_the_vectorized_numbers(table):
     cycle.stage_*_fn, StruveTable.scalar): the same operations in the same order as the
     vectorized functions, so the same numbers bit for bit (a fine ripple's fit path hangs on
     its folds' last bits: docs/fit-curve.md). The loads take ``C**3`` through libm's pow on a
-    float and numpy's power on an array: equal to 1 ulp (asserted at 4e-16 relative)."""
+    float and numpy's power on an array: equal to 1 ulp of ``C**3``, which the load's sum keeps
+    as an absolute error (asserted at 2 ulp of its largest term, ``C**3``, ``sqrt(2 C**3)`` or
+    the load: a load of 0.031 from terms near 2.5 differed by 4.4e-16 on one host, 1 ulp of
+    2.5; 4e-16 relative to the load, as first asserted, held on another host only by chance)."""
     from solver.reference import cycle
 
     rng = np.random.default_rng(3)
@@ -85,8 +88,9 @@ def test_scalar_twins_give_the_vectorized_numbers(table):
                 assert [one(c) for c in cs] == f(cs, xi1, xi2).tolist(), f.__name__
             for f in loads:
                 one = guduru.scalar_fn(f, xi1, xi2)
-                np.testing.assert_allclose([one(c) for c in cs], f(cs, xi1, xi2), rtol=4e-16,
-                                           atol=4e-16)  # fmt: skip
+                got, want = np.array([one(c) for c in cs]), f(cs, xi1, xi2)
+                term = np.maximum.reduce([cs**3, np.sqrt(2.0 * cs**3), np.abs(want)])
+                assert np.all(np.abs(got - want) <= 2.0 * np.spacing(term)), f.__name__
             pos, slope = cycle.stage_position_fn(xi1, xi2, k), cycle.stage_slope_fn(xi1, xi2, k)
             want = cycle.stage_position(cs, xi1, xi2, k)
             if k == 0.0:

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import os
 import threading
+from contextlib import contextmanager
 from typing import Any
 
 from solver.threads import THREAD_ENV
@@ -282,6 +283,42 @@ def _pin_local(client, cluster, worker_cpus: list[int], client_cpus: list[int]) 
 
 #: Dask's loggers that report, with a traceback, the reconnection a closing client gives up on.
 _RECONNECT_LOGGERS = ("distributed.client", "distributed.utils")
+#: Dask's loggers that chat (INFO) about a comm that closed: a lost scheduler printed "Batched Comm
+#: Closed" above the sweep's one-line stop (CI, 3fb5f21).  Their warnings still show.
+COMM_LOGGERS = ("distributed.batched",)
+
+
+@contextmanager
+def quiet_logs(names, level: int | None = None):
+    """Dask's loggers ``names`` disabled (``level`` None) or raised to ``level`` inside the block,
+    then given back as they were.
+
+    Examples
+    --------
+    >>> import logging
+    >>> from study.sweep.client import quiet_logs
+    >>> log = logging.getLogger("distributed.batched")
+    >>> before = log.level
+    >>> with quiet_logs(["distributed.batched"], logging.WARNING):
+    ...     log.isEnabledFor(logging.INFO)
+    False
+    >>> log.level == before
+    True
+    """
+    import logging
+
+    logs = [logging.getLogger(n) for n in names]
+    was = [(log.disabled, log.level) for log in logs]
+    for log in logs:
+        if level is None:
+            log.disabled = True
+        else:
+            log.setLevel(max(level, log.getEffectiveLevel()))
+    try:
+        yield
+    finally:
+        for log, (disabled, lvl) in zip(logs, was, strict=True):
+            log.disabled, log.level = disabled, lvl
 
 
 def close_client(client, cluster, *, scheduler_lost: bool = False) -> None:
@@ -306,17 +343,10 @@ def close_client(client, cluster, *, scheduler_lost: bool = False) -> None:
     >>> logging.getLogger("distributed.client").disabled
     False
     """
-    import logging
-
-    quiet = [logging.getLogger(n) for n in _RECONNECT_LOGGERS] if scheduler_lost else []
-    was = [log.disabled for log in quiet]
-    for log in quiet:
-        log.disabled = True
     try:
-        client.close()
+        with quiet_logs(_RECONNECT_LOGGERS if scheduler_lost else ()):
+            client.close()
     finally:
-        for log, w in zip(quiet, was, strict=True):
-            log.disabled = w
         if cluster is not None:
             try:
                 cluster.close()

@@ -11,7 +11,9 @@ Units contract: times in seconds; records carry the solver's units unchanged (se
   killed the process solving it (:func:`study.workers.solve_point_isolated`).
 * A point whose worker process is lost (``KilledWorker``) is resubmitted under a new key until it
   has lost ``max_worker_losses`` workers; then it is stored as failed with code ``worker_lost``.
-  The rest of the sweep goes on either way.
+  The rest of the sweep goes on either way.  A broken transfer of a result (a comm error) is
+  charged the same way while the scheduler still answers (:data:`SCHEDULER_PROBE_S`): it is the
+  cluster's failure, never the point's, and is never stored as a task error.
 * A full disk (ENOSPC) or a lost scheduler stops the loop with :class:`SweepStopped`: what was
   written stays written (a batch cut short by ENOSPC never reached its ``status`` write, so its
   points stay pending), nothing more is submitted, and the same command resumes.
@@ -129,8 +131,35 @@ def disk_full(exc: BaseException) -> bool:
     return isinstance(exc, OSError) and exc.errno in _NO_SPACE
 
 
+#: Seconds a comm error's probe waits for the scheduler to answer before the sweep calls it lost.
+#: The client notices a dead scheduler only when its own connection breaks: a result's transfer
+#: through the scheduler can fail first (``CommClosedError`` from ``ConnectionPool.gather``, the
+#: client still "running"); that point was then stored as a task error (CI, 3fb5f21).
+SCHEDULER_PROBE_S = 5.0
+
+
+def _comm_error(exc: BaseException) -> bool:
+    """Whether ``exc`` is a broken connection (Dask's ``CommClosedError``, or an ``OSError``:
+    refused, reset, timed out), not a task's own error (those come back as records)."""
+    from distributed.comm.core import CommClosedError
+
+    return isinstance(exc, (CommClosedError, OSError))
+
+
+def _scheduler_answers(client, timeout_s: float = SCHEDULER_PROBE_S) -> bool:
+    try:
+        client.sync(client.scheduler.identity, callback_timeout=timeout_s)
+    except Exception:
+        return False
+    return True
+
+
 def _scheduler_gone(client, exc: BaseException) -> bool:
-    return client.status != "running" or "scheduler-connection-lost" in str(exc)
+    """Whether ``exc`` (raised by a future's result) means the scheduler is gone: the client
+    says so, or the error is a comm error and the scheduler does not answer a probe."""
+    if client.status != "running" or "scheduler-connection-lost" in str(exc):
+        return True
+    return _comm_error(exc) and not _scheduler_answers(client)
 
 
 def _lost(counts: dict, detail: str) -> SweepStopped:
@@ -365,27 +394,31 @@ def execute(
                 if _scheduler_gone(client, exc):
                     raise _lost(counts, client.scheduler.address) from None
                 continue  # cancelled, not run: stays pending
-            except KilledWorker:
-                fut.release()
-                n = losses[task[:2]] = losses.get(task[:2], 0) + losses_per_error
-                if n < options.max_worker_losses:
-                    counts["resubmitted"] += 1
-                    again.append((task, attempt + 1))
-                    submit_next()
-                    continue
-                rec = failed_record(
-                    task,
-                    run_id,
-                    WORKER_LOST,
-                    f"its worker process was lost {n} times while it ran "
-                    f"(max_worker_losses = {options.max_worker_losses}); not rerun",
-                )
             except Exception as exc:
-                if _scheduler_gone(client, exc):
+                killed = isinstance(exc, KilledWorker)
+                if not killed and _scheduler_gone(client, exc):
                     raise _lost(counts, f"{type(exc).__name__}: {exc}") from exc
-                rec = failed_record(
-                    task, run_id, TASK_ERROR, f"task error: {type(exc).__name__}: {exc}"
-                )
+                if not (killed or _comm_error(exc)):
+                    rec = failed_record(
+                        task, run_id, TASK_ERROR, f"task error: {type(exc).__name__}: {exc}"
+                    )
+                else:  # the cluster lost the task or its result: charged as a lost worker
+                    fut.release()
+                    n = losses[task[:2]] = losses.get(task[:2], 0) + (
+                        losses_per_error if killed else 1
+                    )
+                    if n < options.max_worker_losses:
+                        counts["resubmitted"] += 1
+                        again.append((task, attempt + 1))
+                        submit_next()
+                        continue
+                    rec = failed_record(
+                        task,
+                        run_id,
+                        WORKER_LOST,
+                        f"its worker process was lost {n} times while it ran "
+                        f"(max_worker_losses = {options.max_worker_losses}); not rerun",
+                    )
             t_last = time.perf_counter()
             fut.release()
             del fut  # drop the reference so the result leaves the worker's memory

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import logging
 import sys
 import warnings
 from collections.abc import Callable, Iterator
@@ -29,7 +30,13 @@ from study.store import lease as _lease
 from study.store.provenance import now_iso
 from study.store.schema import FAILED, PENDING, open_group, point_axes, reference_delta_max
 from study.store.writer import StoreWriter, consolidated_on_exit, create_store
-from study.sweep.client import close_client, losses_per_error, start_client
+from study.sweep.client import (
+    COMM_LOGGERS,
+    close_client,
+    losses_per_error,
+    quiet_logs,
+    start_client,
+)
 from study.sweep.loop import (
     DEFAULT_OPTIONS,
     RunOptions,
@@ -136,18 +143,20 @@ def _run_tasks(
     per_error = losses_per_error(client)
     try:
         try:
-            execute(
-                writer,
-                tasks,
-                client,
-                run_id,
-                progress=progress,
-                callback=callback,
-                window=window,
-                options=options,
-                losses_per_error=per_error,
-                counts=counts,
-            )
+            # the sweep says in one line what stopped it: Dask's INFO on a closed comm is noise
+            with quiet_logs(COMM_LOGGERS, logging.WARNING):
+                execute(
+                    writer,
+                    tasks,
+                    client,
+                    run_id,
+                    progress=progress,
+                    callback=callback,
+                    window=window,
+                    options=options,
+                    losses_per_error=per_error,
+                    counts=counts,
+                )
         finally:
             try:
                 _close_run(writer, run, counts)
