@@ -150,12 +150,13 @@ def test_tls_settings_from_dasks_configuration(tls_cluster, tmp_path):
 def test_a_lost_scheduler_stops_the_sweep_in_one_line_and_the_same_command_resumes(tmp_path):
     port = free_port()
     addr = f"tcp://127.0.0.1:{port}"
-    # 80 points of ~0.2 s on one worker: the first batch is written after 5 s (FLUSH_S), the
-    # kill follows it, and seconds of the sweep are still to go
-    n = 80
+    # 160 points of ~0.1-0.2 s on one worker: the first batch is written after 5 s (FLUSH_S),
+    # the kill follows it, and seconds of the sweep are still to go (80 points left only 6 of
+    # them on a faster host, 2026-12-24: too close to the end)
+    n = 160
     spec = tmp_path / "eighty.toml"
     spec.write_text(
-        "[axes]\nxi1 = { min = 3.0, max = 8.0, num = 10 }\nxi2 = [0.0, 0.02, 0.05, 0.08]\n"
+        "[axes]\nxi1 = { min = 3.0, max = 8.0, num = 20 }\nxi2 = [0.0, 0.02, 0.05, 0.08]\n"
         "mu = [1.0, 1.5]\n[solver]\nrefine = 0.5\n"
     )
     store = tmp_path / "lost.zarr"

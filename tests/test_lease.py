@@ -521,10 +521,14 @@ def test_sweep_takes_over_the_lease_of_a_killed_client(tmp_path, dask_client):
 @pytest.mark.slow
 @pytest.mark.timeout(300)
 def test_a_killed_sweep_stays_on_record_and_its_lease_is_taken_over(tmp_path, dask_client):
-    spec = tmp_path / "s.toml"  # 24 points: still running when the first batch is on disk
+    # 96 points: still running when the first batch is on disk (FLUSH_S, 5 s, after the start).
+    # 24 points were too few on a faster host (CI at 1744112): the first batch was the last, and
+    # the run's record was complete before the kill reached it
+    n = 96
+    spec = tmp_path / "s.toml"
     spec.write_text(
-        "[axes]\nxi1 = [4.0, 8.0]\nxi2 = [0.02, 0.05, 0.1]\nmu = [1.0, 1.5, 2.0, 2.5]\n"
-        "[run]\ndelta_max = 1.0\n[solver]\nrefine = 0.5\n"
+        "[axes]\nxi1 = { min = 4.0, max = 12.0, num = 8 }\nxi2 = [0.02, 0.05, 0.1]\n"
+        "mu = [1.0, 1.5, 2.0, 2.5]\n[run]\ndelta_max = 1.0\n[solver]\nrefine = 0.5\n"
     )
     path = tmp_path / "s.zarr"
     # its own session, so that the kill below reaches its cluster's processes too
@@ -557,10 +561,10 @@ def test_a_killed_sweep_stays_on_record_and_its_lease_is_taken_over(tmp_path, da
     said: list[str] = []
     s = run_sweep(spec, path, client=dask_client, progress=False, log=said.append)
     assert len(said) == 1 and "is gone" in said[0] and killed[0]["run_id"] in said[0]
-    assert s["counts"]["done"] == 24 and s["run_done"] == 24 - kept.sum()
+    assert s["counts"]["done"] == n and s["run_done"] == n - kept.sum()
     g = zarr.open_group(str(path), mode="r")
     runs = g.attrs["provenance"]["runs"]
     assert len(runs) == 2 and runs[0]["run_id"] == killed[0]["run_id"]
-    assert runs[0]["finished"] is None and runs[1]["done"] == 24 - kept.sum()
+    assert runs[0]["finished"] is None and runs[1]["done"] == n - kept.sum()
     assert np.all(g["attempts"][:] == 1)  # the points kept were not recomputed
     assert set(g["run_id"][:].tolist()) <= {r["run_id"] for r in runs}
