@@ -28,13 +28,13 @@ Run::
 
     python benchmarks/bench_prior.py [--box seed|jkr] [--n-test 128] [--cache PATH.npz]
                                      [--refine PATH.npz] [--folds 5] [--workers 2] [--json]
-                                     [--n-runs N] [--branch-mix M [M ...]] [--branches]
+                                     [--n-runs N] [--kappas K [K ...]] [--depths]
 
 ``--n-runs``: the Sobol and refine designs' size (default the box's, its grid's; the jkr goal
-allows 150); ``--branch-mix``: the prior's branch mixes offered to the fit
-(``study.surrogate.prior_fit.BRANCH_MIX``, default 0 alone; one value fixes it);
-``--branches``: where each run's s lies between Guduru's inner and outer branch at delta_max
-(:func:`branch_positions`), then stop.
+allows 150); ``--kappas``: the prior's depth shifts offered to the fit
+(``study.surrogate.prior_fit.DEPTH_KAPPAS``; ``--kappas 0`` turns the shift off, one value above
+0 fixes it); ``--depths``: the solver's s against Guduru's at ``delta_max + kappa / mu``
+(:func:`depth_errors`), then stop.
 
 Measured figures (with their commands and machines): docs/benchmarks.md,
 "The physics-informed surrogate".
@@ -321,34 +321,49 @@ def score(model, test: dict) -> dict:
     }
 
 
-def branch_positions(d: dict[str, dict], mu_min: float = 5.0, gap: float = 0.02) -> list[dict]:
-    """Where the solver's s lies between Guduru's two branches at delta_max, per run with ``mu >=
-    mu_min`` whose bracket is wider than ``gap``: ``w = (s - s_in) / (s_out - s_in)`` (0: the
-    innermost branch, Guduru's cycle; 1: the outermost stable state,
-    ``analytic_cycle(..., outermost=True)``; amplitudes unattenuated), beside ``k l = 0.7455 xi1
-    mu^-3/2`` (docs/surrogate.md, "Which branch")."""
+def depth_errors(d: dict[str, dict], mu_min: float = 4.0, big: float = 0.1) -> dict:
+    """The depth shift's evidence (``--depths``): per run with ``mu >= mu_min`` and ``q = mu /
+    (xi1 xi2) > 0.6`` (away from the flattening edge), the solver's s against Guduru's at
+    ``delta_max + kappa / mu`` (the amplitude attenuated by ``exp(-0.1 k l)``, the attenuation's
+    start), for each kappa of :data:`study.surrogate.prior_fit.DEPTH_KAPPAS`: the rms error, the
+    runs off by more than ``big`` from the median error, and the runs whose branch the shift
+    changes at kappa = 1."""
     from solver.interaction import COHESIVE_ZONE
-    from solver.reference import analytic_cycle
+    from solver.reference.cycle import pull_off_at_depths
     from solver.reference.struve_table import tabulated_struve
     from study.smooth_reference import pull_off_force
+    from study.surrogate.prior_fit import DEPTH_KAPPAS
 
-    out = []
+    rows = []
+    for name in ("grid", "sobol", "test"):
+        g = d[name]
+        fs = (g["smooth_fc"] if name == "test" else
+              pull_off_force(g["smooth_mu"], g["smooth_fc"], g["X"][:, 2], outside="clamp"))  # fmt: skip
+        for (a, b, m), f, f0 in zip(g["X"], g["fc"], fs, strict=True):
+            if m >= mu_min and b > 0.0 and np.isfinite(f) and m / (a * b) > 0.6:
+                rows.append((a, b, m, np.log(f / f0)))
+    X = np.array([r[:3] for r in rows])
+    s = np.array([r[3] for r in rows])
+    kappas = np.array(DEPTH_KAPPAS)
+    S = np.empty((len(X), len(kappas)))
     with tabulated_struve(3000.0):
-        for name in ("grid", "sobol", "test"):
-            g = d[name]
-            fs = (g["smooth_fc"] if name == "test" else
-                  pull_off_force(g["smooth_mu"], g["smooth_fc"], g["X"][:, 2], outside="clamp"))  # fmt: skip
-            for (a, b, m), f, f0 in zip(g["X"], g["fc"], fs, strict=True):
-                if m < mu_min or b == 0.0 or not np.isfinite(f):
-                    continue
-                c = analytic_cycle(a, b, DELTA_MAX, outermost=True)
-                s_in = np.log(c.pull_off_force / 0.5)
-                s_out = np.log(c.pull_off_outermost / 0.5)
-                if s_out - s_in > gap:
-                    out.append({"set": name, "xi1": a, "xi2": b, "mu": m,
-                                "kl": COHESIVE_ZONE * a * m**-1.5,
-                                "w": (np.log(f / f0) - s_in) / (s_out - s_in)})  # fmt: skip
-    return sorted(out, key=lambda r: r["kl"])
+        for i, (a, b, m) in enumerate(X):
+            g = np.exp(-0.1 * COHESIVE_ZONE * a * m**-1.5)
+            S[i] = np.log(pull_off_at_depths(a, g * b, DELTA_MAX + kappas / m) / 0.5)
+    e = S - s[:, None]
+    out = {"n": len(X), "kappa": {}}
+    for c, k in enumerate(kappas):
+        out["kappa"][float(k)] = {
+            "rms": float(np.sqrt(np.mean(e[:, c] ** 2))),
+            "n_big": int(np.sum(np.abs(e[:, c] - np.median(e[:, c])) > big)),
+        }
+    one = int(np.flatnonzero(kappas == 1.0)[0]) if 1.0 in kappas else len(kappas) - 1
+    out["changed"] = [
+        {"xi1": X[i, 0], "xi2": X[i, 1], "mu": X[i, 2], "s": s[i], "err0": e[i, 0],
+         "err1": e[i, one]}
+        for i in np.flatnonzero(np.abs(e[:, 0] - e[:, one]) > 0.02)
+    ]  # fmt: skip
+    return out
 
 
 def bench_queries(model, n: int = 10_000, repeat: int = 5, box: str = "seed") -> dict:
@@ -363,8 +378,9 @@ def bench_queries(model, n: int = 10_000, repeat: int = 5, box: str = "seed") ->
 
 
 def table_error(model, test: dict) -> dict:
-    """The tabulated s_G (bilinear) against Guduru's cycle computed at the held-out scenes (at
-    the attenuated amplitude the model reads the table at)."""
+    """The tabulated s_G (bilinear; trilinear with the depth shift) against Guduru's cycle
+    computed at the held-out scenes (at the attenuated amplitude the model reads the table at,
+    and at the depth ``delta_max + kappa / mu`` of its layers: the interpolation's error)."""
     from solver.reference import analytic_cycle
     from study.surrogate.prior import attenuation, feature
 
@@ -373,10 +389,11 @@ def table_error(model, test: dict) -> dict:
     inputs = [s.to_json() for s in model.inputs]
     tab = feature(model.prior, "s_guduru", U, inputs)
     g = attenuation(model.prior, inputs, U)  # the table is read at the amplitude g xi2
+    kappa = (model.prior.get("depth") or {}).get("kappa", 0.0)
     ref = analytic_cycle(1.0, 0.0, DELTA_MAX).pull_off_force
     direct = np.array(
-        [np.log(analytic_cycle(a, gi * b, DELTA_MAX).pull_off_force / ref)
-         for (a, b, _), gi in zip(X, g, strict=True)]
+        [np.log(analytic_cycle(a, gi * b, min(DELTA_MAX + kappa / m, 5.0)).pull_off_force / ref)
+         for (a, b, m), gi in zip(X, g, strict=True)]
     )  # fmt: skip
     e = np.abs(tab - direct)
     return {"max_abs": float(e.max()), "rms": float(np.sqrt(np.mean(e**2)))}
@@ -403,6 +420,7 @@ def compare(d: dict[str, dict], folds: int, nodes) -> dict:
                     k: v["coefficients"] for k, v in model.target_priors.items()
                 }
                 row[label]["attenuation"] = model.prior.get("attenuation")
+                row[label]["depth_kappa"] = (model.prior.get("depth") or {}).get("kappa", 0.0)
                 row[label]["table_vs_direct"] = table_error(model, d["test"])
                 row["queries_prior"] = bench_queries(model)
             else:
@@ -465,7 +483,10 @@ def format_tables(res: dict) -> str:
             if q:
                 lines.append(f"  verdict ({label}): {q['verdict']}"
                              + (f": {q['problems'][0]}" if q["problems"] else ""))  # fmt: skip
-        lines.append(f"  worst F_c scene (prior): {row['prior']['fc_worst_at']}")
+        lines.append(
+            f"  worst F_c scene (prior): {row['prior']['fc_worst_at']}; depth shift kappa "
+            f"{row['prior'].get('depth_kappa', 0.0):g}"
+        )
         for br, v in row["prior"].get("by_branch", {}).items():
             w = row["plain"]["by_branch"][br]
             lines.append(f"  F_c by branch, {br} contact at delta_max (cf_max "
@@ -507,30 +528,34 @@ def main(argv=None) -> int:
              "a longer Sobol design than the cache's solves only its new points",
     )  # fmt: skip
     ap.add_argument(
-        "--branch-mix", type=float, nargs="+", default=None,
-        help="the prior's branch mixes to offer (study.surrogate.prior_fit.BRANCH_MIX; "
-             "default 0 only)",
+        "--kappas", type=float, nargs="+", default=None,
+        help="the depth shifts offered to the fit (study.surrogate.prior_fit.DEPTH_KAPPAS; "
+             "0 alone turns the shift off)",
     )  # fmt: skip
     ap.add_argument("--data-only", action="store_true")
     ap.add_argument(
-        "--branches", action="store_true",
-        help="print where each run's s lies between Guduru's branches at delta_max, and stop",
+        "--depths", action="store_true",
+        help="print the solver's s against Guduru's at the depth shifts (depth_errors), and stop",
     )  # fmt: skip
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
     if args.n_runs is not None:
         BOXES[args.box]["n_runs"] = args.n_runs
-    if args.branch_mix is not None:
+    if args.kappas is not None:
         from study.surrogate import prior_fit
 
-        prior_fit.BRANCH_MIX = tuple(args.branch_mix)
+        prior_fit.DEPTH_KAPPAS = tuple(args.kappas)
     d = data(args.cache, args.n_test, args.box, args.workers)
     if args.refine is not None:
         d["refine"] = refine_data(d, args.refine, args.box, workers=args.workers)
-    if args.branches:
-        for r in branch_positions(d):
-            print(f"{r['set']:>5} xi1 {r['xi1']:6.2f} xi2 {r['xi2']:5.3f} mu {r['mu']:5.2f}  "
-                  f"k l {r['kl']:.2f}  w {r['w']:+.2f}")  # fmt: skip
+    if args.depths:
+        r = depth_errors(d)
+        print(f"{r['n']} runs (mu >= 4, q > 0.6): s against Guduru's at delta_max + kappa / mu")
+        for k, v in r["kappa"].items():
+            print(f"  kappa {k:4.2f}: rms {v['rms']:.4f}, {v['n_big']} off by > 0.1")
+        for c in r["changed"]:
+            print(f"  branch changed at kappa 1: ({c['xi1']:.2f}, {c['xi2']:.3f}, mu {c['mu']:.2f}) "
+                  f"s {c['s']:+.3f}, error {c['err0']:+.3f} -> {c['err1']:+.3f}")  # fmt: skip
         return 0
     if args.data_only:
         for k, v in d.items():

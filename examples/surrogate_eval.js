@@ -85,7 +85,13 @@ function priorMean(model, name, u) {  // the physics prior's p (the page's "Prio
   };
   const wd = sp.feature === "asinh_wd_guduru";  // version 6: asinh of Guduru's loop area / the W_d scale
   const [i, t, i1] = loc(P.u1, u[0]), [j, r, j1] = loc(P.u2, v2), T = P.tables[wd ? "wd_guduru" : sp.feature];
-  const v = (1 - t) * (1 - r) * T[i][j] + t * (1 - r) * T[i1][j] + (1 - t) * r * T[i][j1] + t * r * T[i1][j1];
+  const at = (l) => (A) => (l === null ? A : A[l]);  // version 7: the s table's layer l (a mu node)
+  const bi = (g) => (1 - t) * (1 - r) * g(T[i][j]) + t * (1 - r) * g(T[i1][j]) + (1 - t) * r * g(T[i][j1]) + t * r * g(T[i1][j1]);
+  let v;
+  if (Array.isArray(T[0][0])) {  // trilinear: the two layers around u3, linear between them
+    const [k, w, k1] = loc(P.u3, u[2]);
+    v = (1 - w) * bi(at(k)) + w * bi(at(k1));
+  } else v = bi(at(null));
   const f = wd ? Math.asinh(v / model.targets[name].transform.scale) : v;
   const o = sp.offset === "log_pull_off_smooth" ? Math.log(smooth(model.smooth_table, raw(2))) : 0;
   return o + (sp.coefficients[0] + sp.coefficients[1] * u[2]) * f;

@@ -629,3 +629,21 @@ def test_cycle_summary_is_json_ready():
 def test_cycle_validation(kwargs, pattern):
     with pytest.raises(ValueError, match=pattern):
         analytic_cycle(**kwargs)
+
+
+def test_pull_off_at_depths_is_the_cycle_at_each_depth():
+    """One walk of the approach for many depths gives each depth's analytic_cycle pull-off (the
+    same branches and retractions; the two curves' grids differ with c_max, their folds and
+    minima are refined by brentq to 1e-14: 1e-12 relative), on random ripples of both signs."""
+    from solver.reference.cycle import pull_off_at_depths
+
+    rng = np.random.default_rng(25)
+    depths = np.array([0.3, 0.9, 1.0, 1.1, 1.25, 1.6, 2.5, 3.0])
+    for _ in range(12):
+        xi1 = float(np.exp(rng.uniform(np.log(2.0), np.log(30.0))))
+        xi2 = float(rng.uniform(-0.3, 0.4))
+        got = pull_off_at_depths(xi1, xi2, depths)
+        want = np.array([analytic_cycle(xi1, xi2, d).pull_off_force for d in depths])
+        np.testing.assert_allclose(got, want, rtol=1e-12, err_msg=f"{xi1}, {xi2}")
+    with pytest.raises(ValueError, match="delta_max"):
+        pull_off_at_depths(5.0, 0.1, [1.0, 6.0])

@@ -24,8 +24,8 @@ from study.surrogate.prior import (
 )
 from study.surrogate.prior_fit import (
     ALL_NODES_KEY,
-    BRANCH_MIX,
-    OUTERMOST_KEY,
+    DEPTH_KAPPAS,
+    DEPTH_KEY,
     build_prior,
     file_block,
     fit_attenuation,
@@ -39,8 +39,6 @@ SPECS = [
     InputSpec("mu", "log10", np.log10(2.0), np.log10(20.0)),
 ]
 INPUTS = [s.to_json() for s in SPECS]
-#: The mixes the branch-mix test offers (bench_prior.py --branch-mix offers the same)
-MIXES = (0.0, 0.25, 0.5, 0.75, 1.0)
 
 
 @pytest.fixture(scope="module")
@@ -129,36 +127,52 @@ def test_table_keeps_guduru_at_invalid_nodes(table):
     got = prior_shape(table, INPUTS, u, s)
     assert got["invalid_nodes"] == "kept"
     assert np.any(np.asarray(got["tables"]["s_guduru"])[~valid] != 0.0)
-    assert ALL_NODES_KEY not in got and OUTERMOST_KEY not in got
+    assert ALL_NODES_KEY not in got and DEPTH_KEY not in got
 
 
-@pytest.fixture(scope="module")
-def table_out():
-    return build_prior(SPECS, 1.0, (9, 5), outermost=True)
+def test_depth_shift_layers_are_guduru_at_the_deeper_approach(table):
+    """The depth shift's layer at mu node l is Guduru's cycle at delta_max + kappa / mu_l (the
+    pull-off from one approach walk against analytic_cycle at that depth: 1e-10, the table's
+    Struve functions being tabulated, ~1e-11, and the check's exact); the table steps where the
+    held branch changes."""
+    from solver.reference import analytic_cycle
+
+    deep = table[DEPTH_KEY]
+    assert deep["kappas"] == [k for k in DEPTH_KAPPAS if k > 0]
+    S = np.asarray(deep["s"])
+    u1, u2, u3 = np.asarray(table["u1"]), np.asarray(table["u2"]), np.asarray(deep["u3"])
+    mu = SPECS[2].from_unit(u3)
+    ref = analytic_cycle(1.0, 0.0, 1.0).pull_off_force
+    nk, nl = S.shape[2:]
+    for i, j, c, l in ((8, 4, 1 % nk, 0), (6, 3, 0, nl - 1), (7, 4, nk - 1, nl // 2)):
+        xi1, xi2 = float(SPECS[0].from_unit(u1[i])), float(SPECS[1].from_unit(u2[j]))
+        kappa = deep["kappas"][c]
+        want = np.log(analytic_cycle(xi1, xi2, 1.0 + kappa / mu[l]).pull_off_force / ref)
+        assert abs(S[i, j, c, l] - want) < 1e-10, (i, j, c, l)
+    # on this box's strong ripples the deeper approach reaches other branches
+    assert np.max(np.abs(S[:, :, -1, 0] - np.asarray(table[ALL_NODES_KEY]["s_guduru"]))) > 0.05
 
 
-def test_branch_mix_is_the_one_the_data_follow(table_out):
-    """Data made from the table mixed towards the outermost branch at m = 0.5 (1% noise, g = 1):
-    prior_shape's AIC picks m = 0.5 of BRANCH_MIX; data from Guduru's table itself pick 0 (its
-    extra coefficient costs AIC 2); the block's table is the mixed one.  The outermost table
-    differs from Guduru's at some nodes of this box (several stable states at delta_max); by
-    default (BRANCH_MIX = (0,)) the mix stays 0 and the table Guduru's."""
-    table = table_out
-    s_in = np.asarray(table[ALL_NODES_KEY]["s_guduru"])
-    s_out = np.asarray(table[OUTERMOST_KEY])
-    assert np.any(s_out - s_in > 0.05)
+def test_depth_shift_is_the_one_the_data_follow(table):
+    """Data made from the table at kappa = 1 (1% noise, g = 1): prior_shape's AIC picks kappa
+    = 1 of DEPTH_KAPPAS and writes its layers on u3; data from Guduru's table at delta_max pick
+    0 (its extra coefficient costs AIC 2) and a two-dimensional table.  A file with the layers
+    reads them trilinearly (feature: the layer's own value at a node)."""
     rng = np.random.default_rng(11)
     u = rng.uniform(0, 1, (80, 3))
     u[:40, 0], u[:40, 1] = rng.uniform(0.6, 1.0, 40), rng.uniform(0.6, 1.0, 40)  # many rings
-    for m in (0.5, 0.0):
-        tab = s_in + m * (s_out - s_in)
-        blk = {**file_block(table), "tables": {"s_guduru": tab.tolist()}}
+    for kappa in (1.0, 0.0):
+        blk = prior_shape(table, INPUTS, u[:1], np.zeros(1), kappas=(kappa,))
         s = feature(blk, "s_guduru", u, INPUTS) + rng.normal(0.0, 0.01, len(u))
-        got = prior_shape(table, INPUTS, u, s, mixes=MIXES)
-        assert got["branch_mix"] == m, m
-        np.testing.assert_allclose(got["tables"]["s_guduru"], tab, rtol=0, atol=1e-12)
-        assert OUTERMOST_KEY not in got
-    assert prior_shape(table, INPUTS, u, s)["branch_mix"] == 0.0 and BRANCH_MIX == (0.0,)
+        got = prior_shape(table, INPUTS, u, s)
+        assert got["depth"]["kappa"] == kappa, kappa
+        assert np.ndim(got["tables"]["s_guduru"]) == (3 if kappa else 2)
+        assert ("u3" in got) == bool(kappa) and DEPTH_KEY not in got
+    blk = prior_shape(table, INPUTS, u[:1], np.zeros(1), kappas=(1.0,))
+    T = np.asarray(blk["tables"]["s_guduru"])
+    at = np.array([[blk["u1"][8], blk["u2"][4], blk["u3"][5]]])
+    no_att = {**blk, "attenuation": None}
+    assert feature(no_att, "s_guduru", at, INPUTS)[0] == T[8, 4, 5]
 
 
 def test_a_version_5_reader_refuses_the_flattening_kind(table):

@@ -28,7 +28,7 @@ from study.surrogate.prior import (
 )
 from study.surrogate.prior_fit import (
     ALL_NODES_KEY,
-    OUTERMOST_KEY,
+    DEPTH_KEY,
     build_prior,
     fit_attenuation,
     fit_residual_gp,
@@ -214,7 +214,7 @@ def test_model_file_is_version_4_and_round_trips(prior_model, tmp_path):
     assert obj["prior"]["attenuation"]["kind"] in ATTENUATION_SIZES
     assert obj["prior"]["invalid_nodes"] in ("zero", "kept")
     assert ALL_NODES_KEY not in obj["prior"]  # the all-node tables are never written
-    assert OUTERMOST_KEY not in obj["prior"]
+    assert DEPTH_KEY not in obj["prior"]
     assert (
         "prior" in obj["targets"]["s"] and "prior" not in obj["targets"]["asinh_dissipated_energy"]
     )

@@ -34,6 +34,7 @@ __all__ = [
     "AnalyticJump",
     "CyclePath",
     "analytic_cycle",
+    "pull_off_at_depths",
     "stage_position",
     "stage_position_fn",
     "stage_slope",
@@ -493,3 +494,107 @@ def analytic_cycle(
         validity=guduru_validity(xi1, xi2),
         pull_off_outermost=_outermost_pull_off(curve, delta_max) if outermost else math.nan,
     )
+
+
+def pull_off_at_depths(xi1: float, xi2: float, deltas) -> np.ndarray:
+    """Pull-off force of Guduru's cycle (:func:`analytic_cycle`) for each deepest approach in
+    ``deltas``, from one walk of the approach: each branch's retraction is traced once.
+
+    The approach jumps at the folds, so the branch the contact holds at ``delta_max`` changes
+    only where ``delta_max`` passes a fold's Delta: the pull-off is a staircase in ``delta_max``
+    (a finite-range contact, which snaps rings in before the fold, holds at ``delta_max`` the
+    branch this cycle reaches deeper: :mod:`study.surrogate.prior_fit`, the depth shift).
+
+    Parameters
+    ----------
+    xi1, xi2 : float
+        Ripple wavenumber and amplitude.
+    deltas : array_like
+        Deepest approaches, each in ``(0, 5]``.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``-min F`` on each retraction (positive), as ``analytic_cycle(xi1, xi2, d).pull_off_force``.
+
+    Examples
+    --------
+    >>> from solver.reference import analytic_cycle
+    >>> f = pull_off_at_depths(20.0, 0.386, [1.0, 1.3])
+    >>> [round(float(v), 4) for v in f], round(analytic_cycle(20.0, 0.386, 1.3).pull_off_force, 4)
+    ([1.6593, 1.9459], 1.9459)
+    """
+    xi1, xi2 = check_ripple(xi1, xi2)
+    d = np.asarray(deltas, dtype=float)
+    for v in d.ravel():
+        check_value("delta_max", float(v), *RANGES["delta_max"])
+    d_top = float(np.max(d))
+    c_max = 1.5 * math.sqrt(d_top + 1.0) + 4.0 * abs(xi2) * max(1.0, xi1) ** 0.25
+    while True:
+        curve = _Curve(xi1, xi2, c_max, 64)
+        try:
+            branches = _approach_branches(curve, d)
+            break
+        except _NeedLargerGrid:
+            if c_max > 1e3:
+                raise ValueError(
+                    f"the approach does not reach delta_max = {d_top:g} on the curve (xi1 = "
+                    f"{xi1:g}, xi2 = {xi2:g})"
+                ) from None
+            c_max *= 1.5
+    out = np.empty(d.shape)
+    for c_land, top, levels in branches:
+        lo, _ = curve.branch(c_land)
+        rest = list(_retraction(curve, c_land))[1:]  # the retraction below the branch's fold
+        f_below = min((curve.min_force(a, c)[0] for a, c, _, _ in rest), default=math.inf)
+
+        def f_min(level: float, lo=lo, c_land=c_land, top=top) -> float:
+            c_top = optimize.brentq(lambda x: curve.d_fun(x) - level, c_land, top, xtol=1e-14)
+            return curve.min_force(lo, c_top)[0]
+
+        # min F over [lo, c_top] can only fall as c_top grows: where the shallowest and the
+        # deepest level on the branch give the same minimum, every level between gives it too
+        ks = sorted(levels, key=lambda k: d.flat[k])
+        first, last = f_min(float(d.flat[ks[0]])), f_min(float(d.flat[ks[-1]]))
+        for n, k in enumerate(ks):
+            f = (
+                first
+                if n == 0 or first == last
+                else last
+                if n == len(ks) - 1
+                else (f_min(float(d.flat[k])))
+            )
+            out.flat[k] = -min(f, f_below, 0.0)
+    return out
+
+
+def _approach_branches(curve: _Curve, deltas: np.ndarray) -> list[tuple[float, float, list[int]]]:
+    """Guduru's approach (``_trace``'s rule) walked once to the deepest of ``deltas``: the
+    branches it holds them on, ``(c_land, top, levels)`` with ``levels`` the flat indices of the
+    ``deltas`` reached between the landing ``c_land`` and the branch's upper end ``top``."""
+    order = np.argsort(deltas, axis=None)
+    flat = deltas.ravel()
+    out: list[tuple[float, float, list[int]]] = []
+    c_land = curve.cross_up(0.0, 0.0)
+    if c_land is None:
+        raise _NeedLargerGrid
+    k = 0
+    while k < len(order):
+        _, hi = curve.branch(c_land)
+        top = min(hi, curve.c_max)
+        d_top = curve.d_fun(top)
+        levels = []
+        while k < len(order) and d_top >= flat[order[k]]:
+            levels.append(int(order[k]))
+            k += 1
+        if levels:
+            out.append((c_land, top, levels))
+        if k == len(order):
+            break
+        if not math.isfinite(hi):
+            raise _NeedLargerGrid
+        c_next = curve.cross_up(hi, curve.d_fun(hi))
+        if c_next is None:
+            raise _NeedLargerGrid
+        c_land = c_next
+    return out

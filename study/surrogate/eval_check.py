@@ -37,8 +37,9 @@ SCHEMA_NAME = "ripple-adhesion-surrogate"
 #: Version 3 adds the physics prior: ``latent mean = GP mean + prior.prior_mean`` (docs, "Prior").
 #: Version 4 allows a fourth input, ``delta_max`` (docs, "Inputs"), and a file without the W_d GP
 #: (a study under load control, W_d null).  Version 5 names the surface (docs, "Surface").
-#: Version 6 adds the prior's flattening attenuation (docs, "Prior", step 0).
-READABLE_VERSIONS = (1, 2, 3, 4, 5, 6)
+#: Version 6 adds the prior's flattening attenuation (docs, "Prior", step 0).  Version 7 lets the
+#: prior's s table have a third axis, mu (docs, "Prior", step 1: the depth shift).
+READABLE_VERSIONS = (1, 2, 3, 4, 5, 6, 7)
 #: Version 2 added the ``LinearFactor`` kernel class and ``normalize_y = "scale"`` (the regime GP's
 #: smooth-sphere limit); version 1 files are a subset of version 2 and are still read.  Version 3
 #: added the physics prior (``prior`` and ``targets.<name>.prior``, :mod:`study.surrogate.prior`);
@@ -52,7 +53,10 @@ READABLE_VERSIONS = (1, 2, 3, 4, 5, 6)
 #: contact that does not form on a strong ripple at low mu, :mod:`study.surrogate.prior`) and
 #: a table that may keep Guduru's s at the nodes where his solution is not valid
 #: (``prior.invalid_nodes``, which changes no formula); a version-5 reader refuses the kind.
-SCHEMA_VERSION = 6
+#: Version 7 allows ``prior.u3`` and an s table ``T[i][j][l]`` with a layer per mu node (the
+#: branch a finite-range contact holds at delta_max, read trilinearly); a version-6 reader
+#: refuses a three-dimensional table (its shape check).
+SCHEMA_VERSION = 7
 
 
 def _where(cond: bool, msg: str) -> None:
@@ -76,7 +80,7 @@ def check(model: dict) -> dict:
     --------
     >>> check({"schema": {"name": "ripple-adhesion-surrogate", "version": 9}})
     Traceback (most recent call last):
-    ValueError: schema version 9 is not supported (this code reads versions 1, 2, 3, 4, 5, 6); refit the model or use a matching ripple-adhesion
+    ValueError: schema version 9 is not supported (this code reads versions 1, 2, 3, 4, 5, 6, 7); refit the model or use a matching ripple-adhesion
     """
     _where(isinstance(model, dict), "not a surrogate model (top level is not an object)")
     schema = model.get("schema")

@@ -162,7 +162,9 @@ def fit_arrays(
         with ``s_G = ln(F_c,G / F_c,G(smooth))`` read at the attenuated amplitude
         ``g(xi1, mu) xi2`` (the finite range's smoothing, fitted to the data's ``s`` by least
         squares; format version 4, times the flattening factor where the AIC asks for it,
-        version 6), the coefficients by generalised least squares; the W_d GP gets Guduru's
+        version 6; ``s_G`` taken at ``delta_max + kappa / mu``, the branch a finite-range
+        contact holds, where the AIC asks for a depth shift, version 7), the coefficients by
+        generalised least squares; the W_d GP gets Guduru's
         loop area at the attenuated amplitude as its prior where its own k-fold errors say it
         helps (:func:`~study.surrogate.prior_fit.choose_wd_prior`; ``fit_options["wd_prior"]``
         says what was chosen), and the rougher kernel of

@@ -9,8 +9,8 @@ Format versions: version 2 added the ``LinearFactor`` kernel class and ``normali
 read (``tests/data/surrogate_v1.json`` was written by the version-1 code).  Version 3 added the
 physics prior (:mod:`study.surrogate.prior`: Guduru's cycle tabulated, the prior's coefficients);
 version 4 allowed a fourth input, ``delta_max``; version 5 names the surface the model describes
-(:mod:`study.surrogate.surface`); version 6 the prior's flattening factor; this code writes
-version 6 and reads 1 to 6.
+(:mod:`study.surrogate.surface`); version 6 the prior's flattening factor; version 7 the s
+table's mu axis (the depth shift); this code writes version 7 and reads 1 to 7.
 Loading rebuilds each GP at its stored hyperparameters (``optimizer=None``) from the stored training data and checks
 that the stored weights reproduce the refit's mean.
 """

@@ -1,4 +1,4 @@
-"""The physics prior of a model file (format versions 3, 4): Guduru's cycle tabulated, numpy only.
+"""The physics prior of a model file (format versions 3-7): Guduru's cycle tabulated, numpy only.
 
 Units contract
 --------------
@@ -20,7 +20,9 @@ The rule (``docs/surrogate-format.md``, "Prior", is the normative text)
    the interval ``i`` with ``u1[i] <= u1 < u1[i+1]`` (the last interval at the upper end), ``t =
    (u1 - u1[i]) / (u1[i+1] - u1[i])`` clipped to [0, 1], the same in u2, and ``v = (1-t)(1-r)
    T[i][j] + t(1-r) T[i+1][j] + (1-t) r T[i][j+1] + t r T[i+1][j+1]``; an axis with one node is
-   constant.
+   constant.  Version 7: a table with a third axis (``T[i][j][l]``, on ``prior.u3``, the unit
+   coordinate of mu) is read the same way in ``(u1, u2)`` on its two layers ``l``, ``l + 1``
+   around ``u3`` (located and clamped as above, fraction ``w``): ``v = (1 - w) v_l + w v_(l+1)``.
 2. The feature ``f``: ``s_guduru`` is ``v`` of the table ``tables.s_guduru``;
    ``asinh_wd_guduru`` (version 6, the W_d GP's) is ``asinh(v / scale)`` of the table
    ``tables.wd_guduru`` (Guduru's loop area, 3 pi w c_r^2), ``scale`` the W_d transform's.
@@ -45,6 +47,13 @@ on the crests and the ripple's gain in F_c is lost (the BEM's s near 0, below Gu
 |xi2|)``: ``exp(-(q_c / q)^p)`` with ``p = a5`` and ``q_c = exp(a4 / a5)``, near 1 for ``q >>
 q_c`` and near 0 below.  Both are fitted; on the ``jkr`` box's designs the edge lies at
 ``sigma_0 / p*`` of about 1 (benchmarks/bench_prior.py).
+The depth shift (version 7, the s table's third axis) is the branch the contact holds at
+``delta_max``.  Guduru's approach jumps to the next ring at each fold, the latest moment a
+zero-range contact may; a finite-range one snaps the ring in earlier, when the sphere is still
+about a range away, and so holds at ``delta_max`` the branch his cycle reaches only at ``delta_max
++ kappa / mu`` (a fixed gap in LJ spacings, ``kappa / DELTA_PER_D`` eps: Delta = 0.2716 D / mu):
+the s table's layer at mu is his cycle's s at that depth (``kappa`` fitted,
+:mod:`study.surrogate.prior_fit`).
 Where Guduru's solution is invalid (partial contact) the weight 0 at the nodes makes the prior
 fade to nothing over one table cell, so the GP alone models those scenes rather than trusting a
 wrong prior.  The xi2 nodes include xi2 = 0 where it lies in the box, so ``s_guduru`` (0 for a
@@ -63,6 +72,7 @@ __all__ = [
     "ATTENUATION_FLAT_KIND",
     "ATTENUATION_KIND",
     "ATTENUATION_SIZES",
+    "DEPTH_KIND",
     "FEATURES",
     "OFFSETS",
     "PRIOR_KIND",
@@ -76,6 +86,7 @@ __all__ = [
     "flattening",
     "offset",
     "prior_mean",
+    "trilinear",
     "unit_to_raw",
 ]
 
@@ -92,6 +103,9 @@ ATTENUATION_KIND = "amplitude-loglog"
 ATTENUATION_FLAT_KIND = "amplitude-loglog-flattening"
 #: coefficients per attenuation kind
 ATTENUATION_SIZES = {ATTENUATION_KIND: 4, ATTENUATION_FLAT_KIND: 6}
+#: ``prior.depth.kind`` (version 7, informative: how the s table's mu axis was made): its layer
+#: at mu holds Guduru's s at the approach ``delta_max + kappa / mu`` (``prior.depth.kappa``).
+DEPTH_KIND = "tabor-inverse"
 
 
 def _locate(nodes: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -225,7 +239,46 @@ def feature(
         if s2["transform"] != "linear":
             raise ValueError("prior.attenuation needs a linear xi2 input map")
         u2 = (xi2 - float(s2["lo"])) / float(s2["scale"])
-    return bilinear(prior["u1"], prior["u2"], prior["tables"][FEATURES[name]], u[:, 0], u2)
+    T = prior["tables"][FEATURES[name]]
+    if np.ndim(T) == 3:  # version 7: a layer per mu node (the depth shift)
+        return trilinear(prior["u1"], prior["u2"], prior["u3"], T, u[:, 0], u2, u[:, 2])
+    return bilinear(prior["u1"], prior["u2"], T, u[:, 0], u2)
+
+
+def trilinear(u1_nodes, u2_nodes, u3_nodes, table, u1, u2, u3) -> np.ndarray:
+    """:func:`bilinear` in ``(u1, u2)`` on the two layers of ``table[i][j][l]`` around ``u3``
+    (on ``u3_nodes``), linear between them; clamped like it (version 7's s table).
+
+    Examples
+    --------
+    Two layers, 0 and 2 everywhere: halfway between them, 1.
+
+    >>> T = [[[0.0, 2.0], [0.0, 2.0]], [[0.0, 2.0], [0.0, 2.0]]]
+    >>> float(trilinear([0, 1], [0, 1], [0, 1], T, 0.3, 0.7, 0.5))
+    1.0
+    """
+    n1 = np.asarray(u1_nodes, dtype=float)
+    n2 = np.asarray(u2_nodes, dtype=float)
+    n3 = np.asarray(u3_nodes, dtype=float)
+    T = np.asarray(table, dtype=float).reshape(n1.size, n2.size, n3.size)
+    u1, u2 = np.asarray(u1, dtype=float), np.asarray(u2, dtype=float)
+    u3 = np.broadcast_to(np.asarray(u3, dtype=float), np.broadcast(u1, u2).shape)
+    i, t = _locate(n1, u1)
+    j, r = _locate(n2, u2)
+    k, w = _locate(n3, u3)
+    i1 = np.minimum(i + 1, n1.size - 1)
+    j1 = np.minimum(j + 1, n2.size - 1)
+    k1 = np.minimum(k + 1, n3.size - 1)
+
+    def layer(kk):
+        return (
+            (1 - t) * (1 - r) * T[i, j, kk]
+            + t * (1 - r) * T[i1, j, kk]
+            + (1 - t) * r * T[i, j1, kk]
+            + t * r * T[i1, j1, kk]
+        )
+
+    return (1 - w) * layer(k) + w * layer(k1)
 
 
 def offset(model: Mapping, name: str, u: np.ndarray) -> np.ndarray:
@@ -338,6 +391,19 @@ def check(model: Mapping) -> None:
                              f"{ATTENUATION_SIZES[kind]} ({kind})")  # fmt: skip
         if model.get("inputs", [{}, {}])[1].get("transform") != "linear":
             raise ValueError("prior.attenuation needs a linear xi2 input map")
+    depth = p.get("depth")
+    if depth is not None:
+        if version < 7:
+            raise ValueError("prior.depth needs schema version 7 or later")
+        kappa = depth.get("kappa") if isinstance(depth, Mapping) else None
+        if not isinstance(depth, Mapping) or depth.get("kind") != DEPTH_KIND:
+            raise ValueError(f"prior.depth.kind must be {DEPTH_KIND!r}")
+        if (
+            isinstance(kappa, bool)
+            or not isinstance(kappa, (int, float))
+            or not 0 <= kappa < np.inf
+        ):
+            raise ValueError(f"prior.depth.kappa = {kappa!r} must be a number >= 0")
     u1 = finite_array(p.get("u1"), "prior.u1", 1)
     u2 = finite_array(p.get("u2"), "prior.u2", 1)
     for nm, u in (("u1", u1), ("u2", u2)):
@@ -354,7 +420,16 @@ def check(model: Mapping) -> None:
         if spec["feature"] == "asinh_wd_guduru" and version < 6:
             raise ValueError(f"{where}: feature 'asinh_wd_guduru' needs schema version 6 or later")
         tab = FEATURES[spec["feature"]]
-        T = finite_array(p.get("tables", {}).get(tab), f"prior.tables.{tab}", 2)
-        if T.shape != (u1.size, u2.size):
-            raise ValueError(f"prior.tables.{tab} has shape {T.shape}, expected "
-                             f"{(u1.size, u2.size)}")  # fmt: skip
+        raw = p.get("tables", {}).get(tab)
+        layered = tab == "s_guduru" and np.ndim(raw) == 3
+        if layered and version < 7:
+            raise ValueError(f"prior.tables.{tab} with a mu axis needs schema version 7 or later")
+        T = finite_array(raw, f"prior.tables.{tab}", 3 if layered else 2)
+        want = (u1.size, u2.size)
+        if layered:
+            u3 = finite_array(p.get("u3"), "prior.u3", 1)
+            if u3.size < 1 or np.any(np.diff(u3) <= 0):
+                raise ValueError("prior.u3 must be a non-empty increasing list of nodes")
+            want = (*want, u3.size)
+        if T.shape != want:
+            raise ValueError(f"prior.tables.{tab} has shape {T.shape}, expected {want}")

@@ -28,14 +28,15 @@ from study.surrogate.prior import (
     ATTENUATION_FLAT_KIND,
     ATTENUATION_KIND,
     ATTENUATION_SIZES,
+    DEPTH_KIND,
     PRIOR_KIND,
     feature,
 )
 
 __all__ = [
     "ATTENUATION_START",
-    "BRANCH_MIX",
     "DEFAULT_NODES",
+    "DEPTH_KAPPAS",
     "build_prior",
     "choose_wd_prior",
     "file_block",
@@ -71,12 +72,13 @@ def _nodes(spec: InputSpec, n: int, zero: float | None) -> np.ndarray:
     return np.concatenate([np.linspace(0.0, zero, k + 1), np.linspace(zero, u_max, n - k)[1:]])
 
 
-def _node(i, j, a, b, zero2, u2, valid, s_tab, wd_tab, delta_max, ref, out_tab) -> None:
+def _node(i, j, a, b, zero2, u2, valid, s_tab, wd_tab, delta_max, ref, depths, d_tab) -> None:
     """One node of the tables: Guduru's s and loop area wherever his cycle computes (``s_tab``,
-    ``wd_tab``; 0 where it does not), whether his full-contact solution is valid there, and with
-    ``out_tab`` (not None) the s of the retraction from the outermost stable state at
-    ``delta_max`` (the branch mix's other end)."""
+    ``wd_tab``; 0 where it does not), whether his full-contact solution is valid there, and his
+    s at the deeper approaches ``depths`` (``d_tab[i, j]``, the depth shift's layers; one walk of
+    the approach, :func:`solver.reference.cycle.pull_off_at_depths`)."""
     from solver.reference import analytic_cycle, guduru_validity
+    from solver.reference.cycle import pull_off_at_depths
 
     fs_ref, wd_ref = ref
     if zero2 is not None and u2[j] == zero2:
@@ -86,7 +88,7 @@ def _node(i, j, a, b, zero2, u2, valid, s_tab, wd_tab, delta_max, ref, out_tab) 
     try:
         ok = a > 0
         if ok:
-            cyc = analytic_cycle(a, b, delta_max, outermost=out_tab is not None)
+            cyc = analytic_cycle(a, b, delta_max)
             fs, wd = cyc.pull_off_force, cyc.dissipated_energy
             ok = fs > 0 and math.isfinite(fs) and math.isfinite(wd)
     except (ValueError, ArithmeticError):
@@ -95,33 +97,38 @@ def _node(i, j, a, b, zero2, u2, valid, s_tab, wd_tab, delta_max, ref, out_tab) 
         valid[i, j] = guduru_validity(a, b).valid
         s_tab[i, j] = math.log(fs / fs_ref)
         wd_tab[i, j] = max(wd, 0.0)
-        if out_tab is not None:
-            fo = cyc.pull_off_outermost
-            out_tab[i, j] = math.log(fo / fs_ref) if fo > 0 and math.isfinite(fo) else s_tab[i, j]
+        if depths.size:
+            try:
+                f = pull_off_at_depths(a, b, depths)
+                good = (f > 0) & np.isfinite(f)
+                d_tab[i, j] = np.where(good, np.log(np.where(good, f, 1.0) / fs_ref), s_tab[i, j])
+            except (ValueError, ArithmeticError):
+                d_tab[i, j] = s_tab[i, j]
 
 
-def _rows(xi1, xi2, zero2, u2, delta_max, ref, z_max, outermost) -> tuple[np.ndarray, ...]:
-    """The tables' rows at ``xi1`` (a piece of :func:`build_prior`'s work): ``(s, wd, valid)``."""
+def _rows(xi1, xi2, zero2, u2, delta_max, ref, z_max, depths) -> tuple[np.ndarray, ...]:
+    """The tables' rows at ``xi1`` (a piece of :func:`build_prior`'s work): ``(s, wd, valid,
+    s at depths)``."""
     from solver.reference.struve_table import tabulated_struve
 
     s_tab = np.zeros((len(xi1), len(xi2)))
     wd_tab = np.zeros((len(xi1), len(xi2)))
-    out_tab = np.zeros((len(xi1), len(xi2))) if outermost else None
+    d_tab = np.zeros((len(xi1), len(xi2), *depths.shape))
     valid = np.zeros((len(xi1), len(xi2)), dtype=bool)
     # the Struve functions from one table (~1e-11, a ninth of the cost), one per process
     with tabulated_struve(z_max):
         for i, a in enumerate(xi1):
             for j, b in enumerate(xi2):
                 _node(i, j, float(a), float(b), zero2, u2, valid, s_tab, wd_tab, delta_max, ref,
-                      out_tab)  # fmt: skip
-    return s_tab, wd_tab, valid, out_tab
+                      depths, d_tab)  # fmt: skip
+    return s_tab, wd_tab, valid, d_tab
 
 
 def build_prior(
     specs: list[InputSpec],
     delta_max: float,
     nodes: tuple[int, int] = DEFAULT_NODES,
-    outermost: bool | None = None,
+    depth: bool = True,
 ) -> dict:
     """The ``prior`` block of a model file: Guduru's cycle at the table's nodes.
 
@@ -133,15 +140,17 @@ def build_prior(
         Deepest approach of the cycle (Guduru units), the study's.
     nodes : (int, int)
         Nodes in xi1 and xi2.
-    outermost : bool, optional
-        Also tabulate the outermost branch's s (:data:`BRANCH_MIX`'s other end, a sixth more
-        work); default: where :data:`BRANCH_MIX` holds a mix above 0.
+    depth : bool
+        Also tabulate Guduru's s at the deeper approaches of the depth shift (``delta_max +
+        kappa / mu`` for each ``kappa > 0`` of :data:`DEPTH_KAPPAS` and :data:`DEPTH_NODES` mu
+        nodes; about twice the work), for :func:`prior_shape` to choose from.
 
     Returns
     -------
     dict
         ``kind, delta_max, u1, u2, tables {s_guduru, wd_guduru}, valid, interpolation`` (and
-        the all-node tables under :data:`ALL_NODES_KEY`, for :func:`prior_shape`).
+        the all-node and depth tables under :data:`ALL_NODES_KEY`, :data:`DEPTH_KEY`, for
+        :func:`prior_shape`).
 
     Examples
     --------
@@ -149,7 +158,7 @@ def build_prior(
 
     >>> from study.surrogate.inputs import InputSpec
     >>> specs = [InputSpec("xi1", "log10", math.log10(2), math.log10(8)), InputSpec("xi2", "linear", -0.2, 0.2), InputSpec("mu", "linear", 1.0, 2.0)]
-    >>> prior = build_prior(specs, 1.0, nodes=(3, 3))
+    >>> prior = build_prior(specs, 1.0, nodes=(3, 3), depth=False)
     >>> np.shape(prior["tables"]["s_guduru"]), [row[1] for row in prior["tables"]["s_guduru"]]
     ((3, 3), [0.0, 0.0, 0.0])
     """
@@ -161,23 +170,30 @@ def build_prior(
     u2 = _nodes(s2, int(nodes[1]), zero2)
     xi1 = s1.from_unit(u1)
     xi2 = s2.from_unit(u2)
+    kappas = np.array([k for k in DEPTH_KAPPAS if k > 0.0]) if depth and len(specs) > 2 else []
+    u3 = _nodes(specs[2], DEPTH_NODES, None) if len(kappas) else np.zeros(0)
+    mu3 = specs[2].from_unit(u3) if len(kappas) else np.zeros(0)
+    # (kappa, mu node) -> depth; capped at the cycle's range (delta_max <= 5)
+    depths = (
+        np.minimum(delta_max + np.outer(kappas, 1.0 / mu3), DELTA_CAP)
+        if len(kappas)
+        else (np.zeros((0, 0)))
+    )
     smooth = analytic_cycle(1.0, 0.0, delta_max)  # smooth sphere (JKR): F_c 1/2, its loop
     ref = (smooth.pull_off_force, smooth.dissipated_energy)
     # the Struve table's reach: z = xi1 C up to xi1_max times a generous bound of the cycle's
     # largest contact (c_max may grow 1.5x twice)
-    z_max = max(float(np.max(np.abs(xi1))) * 2.25 * (1.5 * math.sqrt(delta_max + 1.0) + 4.0), 1.0)
+    d_top = max(delta_max, float(np.max(depths)) if depths.size else 0.0)
+    z_max = max(float(np.max(np.abs(xi1))) * 2.25 * (1.5 * math.sqrt(d_top + 1.0) + 4.0), 1.0)
     # rows in pieces, on the machine's cores when the table is large (study.surrogate.parallel):
     # two per process (each piece builds its Struve table, ~0.16 s), one piece in this process
     pooled = u1.size * u2.size >= PARALLEL_MIN_NODES
     n_pieces = min(u1.size, 2 * fit_jobs()) if pooled else 1
     chunks = np.array_split(np.arange(u1.size), n_pieces)
-    if outermost is None:
-        outermost = any(m > 0 for m in BRANCH_MIX)
-    pieces = [(xi1[c], xi2, zero2, u2, delta_max, ref, z_max, outermost) for c in chunks if c.size]
+    pieces = [(xi1[c], xi2, zero2, u2, delta_max, ref, z_max, depths) for c in chunks if c.size]
     done = run_pieces(_rows, pieces, pooled=pooled)
-    s_tab, wd_tab, valid = (np.concatenate([d[k] for d in done], axis=0) for k in range(3))
-    out_tab = np.concatenate([d[3] for d in done], axis=0) if outermost else None
-    return {
+    s_tab, wd_tab, valid, d_tab = (np.concatenate([d[k] for d in done], axis=0) for k in range(4))
+    out = {
         "kind": PRIOR_KIND,
         "delta_max": float(delta_max),
         "u1": u1.tolist(),
@@ -188,12 +204,14 @@ def build_prior(
         },
         "valid": valid.tolist(),
         "interpolation": INTERPOLATION["zero"],
-        # Guduru's s and loop area also at the nodes where his solution is not valid, and the
-        # outermost branch's s at every node: prior_shape may keep or mix them (never written to
-        # a file: prior_shape removes them)
+        # Guduru's s and loop area also at the nodes where his solution is not valid: prior_shape
+        # may keep them (never written to a file: prior_shape removes them)
         ALL_NODES_KEY: {"s_guduru": s_tab.tolist(), "wd_guduru": wd_tab.tolist()},
-        **({OUTERMOST_KEY: out_tab.tolist()} if outermost else {}),
     }
+    if len(kappas):
+        # s at (node i, node j, kappa c, mu node l), every node (prior_shape zeroes the invalid)
+        out[DEPTH_KEY] = {"kappas": kappas.tolist(), "u3": u3.tolist(), "s": d_tab}
+    return out
 
 
 #: ``prior.interpolation`` by what the table holds at the nodes where Guduru's full-contact
@@ -202,26 +220,37 @@ INTERPOLATION = {
     "zero": "bilinear in (u1, u2), clamped to the end nodes; 0 at invalid nodes",
     "kept": "bilinear in (u1, u2), clamped to the end nodes; Guduru's s at every node",
 }
+#: ... for an s table with a mu axis (the depth shift, version 7)
+INTERPOLATION_DEPTH = {
+    "zero": "trilinear in (u1, u2, u3), clamped to the end nodes; 0 at invalid nodes",
+    "kept": "trilinear in (u1, u2, u3), clamped to the end nodes; Guduru's s at every node",
+}
 #: :func:`build_prior`'s table of Guduru's s at every node (before :func:`prior_shape` chooses)
 ALL_NODES_KEY = "_s_guduru_all_nodes"
-#: ... and its table of the outermost branch's s at every node (:data:`BRANCH_MIX`)
-OUTERMOST_KEY = "_s_outermost_all_nodes"
-#: The branch mixes :func:`prior_shape` tries (by least AIC; a mix above 0 counts as one more
-#: coefficient): the table then holds ``s_in + m (s_out - s_in)``, with ``s_in`` Guduru's cycle
-#: (the approach's jumps at the folds: the innermost branch it reaches at delta_max) and
-#: ``s_out`` the retraction from the outermost stable state at delta_max
-#: (:attr:`solver.reference.cycle.AnalyticCycle.pull_off_outermost`); the two differ only where
-#: the curve has several stable states there (strong ripples, many rings).  A finite-range
-#: contact snaps rings in before the fold and lands between them: of the jkr box's 81 held-out
-#: scenes with mu >= 5, the 5 with a bracket wider than 0.02 in s have their BEM s at 0.78,
-#: -0.05, 0.72, 0.34 and 0.79 of the way out.  Only 0 by default: one mix for the whole box
-#: lowers the worst errors and raises the medians (``python benchmarks/bench_prior.py --box jkr
-#: --n-runs 150 --branch-mix 0.75`` against the default, held-out F_c median / worst: grid
-#: 0.24 / 25.8% against 0.15 / 25.6%, Sobol 0.10 / 9.5% against 0.13 / 22.9%, refine 0.82 /
-#: 8.6% against 0.47 / 10.8%; docs/benchmarks.md), as where the BEM lands depends on mu and xi1
-#: (near 0 below k l = 0.3, mostly 0.72-0.89 above: ``bench_prior.py --branches``); a mix that
-#: varies over the box would need a second table in the model file.
-BRANCH_MIX: tuple[float, ...] = (0.0,)
+#: ... and its tables of the depth shift's s, per kappa (:data:`DEPTH_KAPPAS`) and mu node
+DEPTH_KEY = "_s_guduru_depths"
+#: The depth shifts :func:`prior_shape` tries, by least AIC (a shift above 0 counts as one more
+#: coefficient): the s table's layer at mu holds Guduru's s at ``delta_max + kappa / mu``
+#: (:mod:`study.surrogate.prior`, "The depth shift").  Guduru's approach jumps to the next ring
+#: at each fold, the latest a zero-range contact may; a finite-range contact snaps it in while
+#: the sphere is still about a range away, and so holds a branch his cycle reaches deeper.  On
+#: the jkr box's 258 grid, Sobol (150) and held-out runs at mu >= 4 away from the flattening edge
+#: (2026-12-24, ``python benchmarks/bench_prior.py --box jkr --n-runs 150 --depths --kappas 0
+#: 0.5 1 1.5 2 3``): the three runs whose s
+#: sat 0.07-0.26 below Guduru's at delta_max, (22.78, 0.386, 11.16), (20.31, 0.340, 8.92) and
+#: (13.61, 0.352, 5.84), come to 0.02-0.04 of his s at kappa = 1 (a gap of kappa / DELTA_PER_D
+#: = 3.7 eps), and no run moves away; kappa = 0 keeps the cycle's own depth.  This replaces the
+#: branch mix (a fixed fraction of the way to the outermost branch), which one number for the
+#: whole box could not fit.
+#: (0.5 to 2 scored alike there, 3 worse: rms 0.025, 0.025, 0.024, 0.024, 0.027 against 0.031.)
+#: Each depth costs the table ~0.2 ms a node (a root and a minimum on the curve; the cycle itself
+#: 3-8 ms): 4 shifts of 17 nodes made the table 3x slower, these 3 x 9 about 1.5x.
+DEPTH_KAPPAS: tuple[float, ...] = (0.0, 0.5, 1.0, 2.0)
+#: mu nodes of the depth shift's layers (linear in the model's unit mu; a branch's step in s is
+#: then spread over one node spacing: 1/8 of the box in u3)
+DEPTH_NODES = 9
+#: Deepest approach tabulated (the analytic cycle's range)
+DELTA_CAP = 5.0
 
 
 def fit_attenuation(
@@ -324,15 +353,15 @@ def _fit_kind(
 
 
 def file_block(table: dict) -> dict:
-    """The prior block without :func:`build_prior`'s private all-node tables (what a file may
-    hold).
+    """The prior block without :func:`build_prior`'s private all-node and depth tables (what a
+    file may hold).
 
     Examples
     --------
-    >>> file_block({"kind": "guduru-cycle", ALL_NODES_KEY: {}, OUTERMOST_KEY: []})
+    >>> file_block({"kind": "guduru-cycle", ALL_NODES_KEY: {}, DEPTH_KEY: {}})
     {'kind': 'guduru-cycle'}
     """
-    return {k: v for k, v in table.items() if k not in (ALL_NODES_KEY, OUTERMOST_KEY)}
+    return {k: v for k, v in table.items() if k not in (ALL_NODES_KEY, DEPTH_KEY)}
 
 
 def prior_shape(
@@ -341,12 +370,12 @@ def prior_shape(
     U: np.ndarray,
     s: np.ndarray,
     like: dict | None = None,
-    mixes: tuple[float, ...] | None = None,
+    kappas: tuple[float, ...] | None = None,
 ) -> dict:
-    """The prior block a model keeps: Guduru's s at every node, mixed towards the outermost
-    branch's where the table has it (``mixes``, default :data:`BRANCH_MIX`), and the
-    attenuation (:func:`fit_attenuation`), both chosen by least AIC on the solver's ``s`` at
-    ``U`` (a mix above 0 counts as one more coefficient).
+    """The prior block a model keeps: Guduru's s at every node, at the depth shift (``kappas``,
+    default :data:`DEPTH_KAPPAS`, where the table has them), and the attenuation
+    (:func:`fit_attenuation`), all chosen by least AIC on the solver's ``s`` at ``U`` (a shift
+    above 0 counts as one more coefficient; every form and start at every shift).
 
     Guduru's s is kept also at the nodes where his full-contact solution is not valid
     (``invalid_nodes: "kept"``; a box without such nodes, the seed's corner, writes ``"zero"``,
@@ -356,43 +385,56 @@ def prior_shape(
     the flattening factor says, with mu, where it does not.  The table zeroed there, which the
     AIC chose while it was offered (margin 2), put a mu-independent 0 where the BEM's s is 1.35
     at mu = 11 and -0.11 at mu = 2.2 in the same cell: held-out F_c errors of 75% at (22.8,
-    0.386, 11.2) on the jkr box's Sobol design, 69% with 150 Sobol runs (the zeroed table's AIC
-    -1209 against -1195 kept, both mixed), so it is no longer offered.  The four-coefficient
-    attenuation stays unless the flattening form lowers the AIC.  The chosen block carries
-    ``invalid_nodes``, ``branch_mix``, the attenuation's ``aic``/``rss`` beside its
-    coefficients, and never the all-node tables.
+    0.386, 11.2) on the jkr box's Sobol design, 69% with 150 Sobol runs, so it is no longer
+    offered.  The four-coefficient attenuation stays unless the flattening form lowers the AIC.
+    The chosen block carries ``invalid_nodes``, ``depth`` (its ``kappa``; with ``kappa > 0`` the
+    s table has a mu axis on ``u3``), the attenuation's ``aic``/``rss`` beside its coefficients,
+    and never the private tables.
 
-    ``like``: a block this function returned (the full fit's): its mix and attenuation kind are
-    kept and only its coefficients refitted, from its own (one least squares): how each fold of
-    the k-fold CV refits the prior to its training part (the choices made once, on all runs, as
-    the GPs' kernels are).
+    ``like``: a block this function returned (the full fit's): its depth shift and attenuation
+    kind are kept and only its coefficients refitted, from its own (one least squares): how each
+    fold of the k-fold CV refits the prior to its training part (the choices made once, on all
+    runs, as the GPs' kernels are).
     """
     valid = np.asarray(table["valid"], dtype=bool)
     name = "kept" if ALL_NODES_KEY in table and np.any(~valid) else "zero"
     block = file_block(table)
     if name == "kept":
         block["tables"] = dict(table[ALL_NODES_KEY])
-    s_in = np.asarray(block["tables"]["s_guduru"], dtype=float)
-    s_out = np.asarray(table.get(OUTERMOST_KEY, s_in), dtype=float)
-    mixes = tuple(BRANCH_MIX if mixes is None else mixes)
-    if OUTERMOST_KEY not in table or not np.any(s_out != s_in):
-        mixes = (0.0,)
+    deep = table.get(DEPTH_KEY)
+    offered = [0.0, *(deep["kappas"] if deep else [])]
+    kappas = tuple(offered if kappas is None else kappas)
+    if not all(k in offered for k in kappas):
+        raise ValueError(f"kappas = {kappas} not all in the table's {offered}")
 
-    def mixed(m: float) -> dict:
-        tab = s_in + m * (s_out - s_in) if m else s_in
-        return {**block, "tables": {**block["tables"], "s_guduru": tab.tolist()}}
+    def shifted(kappa: float) -> dict:
+        if not kappa:
+            return {**block, "depth": {"kind": DEPTH_KIND, "kappa": 0.0}}
+        layers = np.asarray(deep["s"])[:, :, deep["kappas"].index(kappa), :]
+        if name == "zero":
+            layers = np.where(valid[:, :, None], layers, 0.0)
+        return {
+            **block,
+            "u3": list(deep["u3"]),
+            "tables": {**block["tables"], "s_guduru": layers.tolist()},
+            "depth": {"kind": DEPTH_KIND, "kappa": float(kappa)},
+        }
 
     if like is not None:
-        m, att0 = float(like.get("branch_mix", 0.0)), like["attenuation"]
-        att = fit_attenuation(mixed(m), inputs, U, s, kinds=(att0["kind"],),
+        kappa, att0 = float(like.get("depth", {}).get("kappa", 0.0)), like["attenuation"]
+        att = fit_attenuation(shifted(kappa), inputs, U, s, kinds=(att0["kind"],),
                               start=att0["coefficients"])  # fmt: skip
     else:
-        fits = [(fit_attenuation(mixed(m), inputs, U, s, kinds=tuple(ATTENUATION_SIZES)), m)
-                for m in mixes]  # fmt: skip
-        # (a fit of fewer than 4 runs has no AIC: g = 1, the same for every mix)
-        att, m = min(fits, key=lambda f: f[0].get("aic", math.inf) + (2.0 if f[1] else 0.0))
-    return {**mixed(m), "invalid_nodes": name, "interpolation": INTERPOLATION[name],
-            "branch_mix": m, "attenuation": att}  # fmt: skip
+        # every form and start at every shift (~1 s each on 150 runs).  A cheaper search, the
+        # first shift's form refitted from its coefficients at the others, found lower AICs in
+        # other local optima of the flattening edge and did worse on held-out scenes (jkr box,
+        # refine 150: F_c worst 17% against 10%)
+        fits = [(fit_attenuation(shifted(k), inputs, U, s, kinds=tuple(ATTENUATION_SIZES)), k)
+                for k in kappas]  # fmt: skip
+        # (a fit of fewer than 4 runs has no AIC: g = 1, the same for every shift)
+        att, kappa = min(fits, key=lambda f: f[0].get("aic", math.inf) + (2.0 if f[1] else 0.0))
+    interp = (INTERPOLATION_DEPTH if kappa else INTERPOLATION)[name]
+    return {**shifted(kappa), "invalid_nodes": name, "interpolation": interp, "attenuation": att}
 
 
 def target_prior_specs(wd: bool = False) -> dict[str, dict]:

@@ -47,6 +47,12 @@ def _side_by_side(v: dict, plain: dict, model: Surrogate) -> list[str]:
         lines.append(
             f"  prior of {name}: {tp['offset']} + ({c[0]:.4g} + {c[1]:.4g} u_mu) {tp['feature']}"
         )
+    kappa = (pr.get("depth") or {}).get("kappa", 0.0)
+    if kappa:  # the depth shift (format 7): which branch the s table reads
+        lines.append(
+            f"  s_guduru at delta_max + {kappa:g} / mu (the depth shift: the branch a "
+            "finite-range contact holds at delta_max)"
+        )
     return lines
 
 

@@ -1,7 +1,7 @@
 """Write ``tests/data/surrogate-conformance.json``: inputs and the reference evaluator's outputs,
 for implementations of ``docs/surrogate-format.md`` in other languages.
 
-    python tests/data/write_surrogate_conformance.py [--surfaces | --flattening]
+    python tests/data/write_surrogate_conformance.py [--surfaces | --flattening | --depth]
 
 The file embeds two small model files written by the package (``surrogate_v2.json``: format 2
 with the regime GP's smooth-sphere limit, ``surrogate_v1.json``: format 1), a format-4 model with
@@ -291,14 +291,13 @@ def flattening_model(prior_entry: dict) -> dict:
     return model
 
 
-def add_flattening(conf: dict) -> dict:
-    """The format-6 entry added to an existing file, every number already there kept."""
+def _add_entry(conf: dict, name: str, base: str, make) -> dict:
+    """The entry ``name``, ``make(entry base)``'s model with its cases, added to an existing file,
+    every number already there kept."""
     from study.surrogate.surface import read_surface
 
-    name = "physics prior with flattening (format 6)"
     models = [m for m in conf["models"] if m["name"] != name]
-    prior_entry = next(m for m in models if m["name"] == "physics prior (format 4)")
-    model = flattening_model(prior_entry)
+    model = make(next(m for m in models if m["name"] == base))
     pts, refused = _queries(model)
     P = np.array(pts).T
     checked = ev.check(json.loads(json.dumps(model)))
@@ -308,6 +307,54 @@ def add_flattening(conf: dict) -> dict:
     return {**conf, "models": models}
 
 
+def add_flattening(conf: dict) -> dict:
+    """The format-6 entry added to an existing file, every number already there kept."""
+    return _add_entry(conf, "physics prior with flattening (format 6)",
+                      "physics prior (format 4)", flattening_model)  # fmt: skip
+
+
+#: The format-7 entry's depth shift and its mu nodes (unit coordinates).
+DEPTH_KAPPA, DEPTH_U3 = 1.0, (0.0, 0.25, 0.5, 0.75, 1.0)
+
+
+def depth_model(flat_entry: dict) -> dict:
+    """A format-7 model: the format-6 entry's file with the s table given a mu axis (Guduru's s
+    at ``delta_max + kappa / mu`` on :data:`DEPTH_U3`, kappa :data:`DEPTH_KAPPA`; the depth
+    shift), each layer scaled by ``1 + 0.2 u3`` so that the read between layers shows (this box's
+    ripples are weak: the deeper approach alone changes s by 1e-12).  The numbers mean nothing;
+    the file pins the trilinear read, clamping in u3 included (its queries reach beyond the box)."""
+    from solver.reference import analytic_cycle
+    from solver.reference.cycle import pull_off_at_depths
+    from study.surrogate.prior import unit_to_raw
+
+    model = json.loads(json.dumps(flat_entry["model"]))
+    model["schema"]["version"] = 7
+    P = model["prior"]
+    n1, n2 = len(P["u1"]), len(P["u2"])
+    u = np.array([[a, b, 0.0] for a in P["u1"] for b in P["u2"]])
+    xi1, xi2 = unit_to_raw(model["inputs"], u, 0), unit_to_raw(model["inputs"], u, 1)
+    u3 = np.array([[0.0, 0.0, c] for c in DEPTH_U3])
+    mu = unit_to_raw(model["inputs"], u3, 2)
+    ref = analytic_cycle(1.0, 0.0, P["delta_max"]).pull_off_force
+    depths = np.minimum(P["delta_max"] + DEPTH_KAPPA / mu, 5.0)
+    layers = [
+        np.log(pull_off_at_depths(a, b, depths) / ref) * (1.0 + 0.2 * np.array(DEPTH_U3))
+        if b != 0.0
+        else np.zeros(len(mu))
+        for a, b in zip(xi1, xi2, strict=True)
+    ]
+    P["tables"]["s_guduru"] = np.reshape(layers, (n1, n2, len(mu))).tolist()
+    P["u3"] = list(DEPTH_U3)
+    P["depth"] = {"kind": "tabor-inverse", "kappa": DEPTH_KAPPA}
+    return model
+
+
+def add_depth(conf: dict) -> dict:
+    """The format-7 entry added to an existing file, every number already there kept."""
+    return _add_entry(conf, "physics prior with depth shift (format 7)",
+                      "physics prior with flattening (format 6)", depth_model)  # fmt: skip
+
+
 if __name__ == "__main__":
     import sys
 
@@ -315,6 +362,8 @@ if __name__ == "__main__":
         conf = add_surfaces(json.loads(OUT.read_text()))
     elif "--flattening" in sys.argv:  # add the format-6 entry, keeping every number already there
         conf = add_flattening(json.loads(OUT.read_text()))
+    elif "--depth" in sys.argv:  # add the format-7 entry, keeping every number already there
+        conf = add_depth(json.loads(OUT.read_text()))
     else:
         conf = build()
     OUT.write_text(json.dumps(conf, indent=1, allow_nan=False) + "\n", encoding="utf-8")
