@@ -201,6 +201,38 @@ def test_a_version_5_reader_refuses_the_flattening_kind(table):
         assert msg in str(e.value)
 
 
+def test_a_version_6_reader_refuses_the_depth_layers(table):
+    """An s table with a mu axis (format 7) is read in a version-7 file and refused, in one line
+    naming what is wrong, in a version-6 one, without ``prior.u3``, with a layer count that is
+    not u3's, and with a depth block of another kind or a kappa that is not a number >= 0."""
+    blk = prior_shape(table, INPUTS, np.zeros((1, 3)), np.zeros(1), kappas=(1.0,))
+    model = {
+        "schema": {"name": ev.SCHEMA_NAME, "version": 7},
+        "inputs": INPUTS,
+        "targets": {
+            "s": {"prior": {"offset": "none", "feature": "s_guduru", "coefficients": [1.0, 0.0]}}
+        },
+        "prior": blk,
+    }
+    check(model)  # version 7: read
+
+    def bad(change):
+        m = json.loads(json.dumps(model))
+        change(m)
+        return m
+
+    cases = (
+        (bad(lambda m: m["schema"].update(version=6)), r"version 7"),
+        (bad(lambda m: m["prior"].pop("u3")), r"prior\.u3"),
+        (bad(lambda m: m["prior"].update(u3=m["prior"]["u3"][:-1])), r"shape"),
+        (bad(lambda m: m["prior"]["depth"].update(kind="linear-mu")), r"prior\.depth\.kind"),
+        (bad(lambda m: m["prior"]["depth"].update(kappa=-1.0)), r"prior\.depth\.kappa"),
+    )
+    for m, msg in cases:
+        with pytest.raises(ValueError, match=msg):
+            check(m)
+
+
 def test_wd_feature_is_asinh_of_the_loop_area_over_the_scale(table):
     """``asinh_wd_guduru``: the loop-area table read bilinearly at the attenuated amplitude, then
     ``asinh(v / scale)`` with the W_d transform's scale, written out here by hand (rtol 1e-13);
