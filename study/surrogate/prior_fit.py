@@ -210,7 +210,7 @@ def build_prior(
     }
     if len(kappas):
         # s at (node i, node j, kappa c, mu node l), every node (prior_shape zeroes the invalid)
-        out[DEPTH_KEY] = {"kappas": kappas.tolist(), "u3": u3.tolist(), "s": d_tab}
+        out[DEPTH_KEY] = {"kappas": kappas.tolist(), "u3": u3.tolist(), "s": d_tab.tolist()}
     return out
 
 
