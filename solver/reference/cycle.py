@@ -280,30 +280,21 @@ def _trace(curve: _Curve, delta_max: float, delta_in: float):
     jumps: list[AnalyticJump] = []
     app_c: list[np.ndarray] = []
     work = 0.0
-    c_land = curve.cross_up(0.0, delta_in)
-    if c_land is None:
-        raise _NeedLargerGrid
-    jumps.append(AnalyticJump("approach", delta_in, 0.0, curve.f_fun(c_land), 0.0, c_land))
-    while True:
-        _, hi = curve.branch(c_land)
-        top = min(hi, curve.c_max)
+    fold = None  # the upper fold the contact last jumped from
+    for c_land, hi, top in _approach(curve, delta_in):
+        if fold is None:
+            jumps.append(AnalyticJump("approach", delta_in, 0.0, curve.f_fun(c_land), 0.0, c_land))
+        else:
+            jumps.append(AnalyticJump("approach", curve.d_fun(fold), curve.f_fun(fold),
+                                      curve.f_fun(c_land), fold, c_land))  # fmt: skip
         if curve.d_fun(top) >= delta_max:
             c_top = optimize.brentq(lambda x: curve.d_fun(x) - delta_max, c_land, top, xtol=1e-14)
             app_c.append(curve.samples(c_land, c_top))
             work += curve.work(c_land, c_top)
             break
-        if not math.isfinite(hi):
-            raise _NeedLargerGrid
         app_c.append(curve.samples(c_land, hi))
         work += curve.work(c_land, hi)
-        d_fold = curve.d_fun(hi)
-        c_next = curve.cross_up(hi, d_fold)
-        if c_next is None:
-            raise _NeedLargerGrid
-        jumps.append(
-            AnalyticJump("approach", d_fold, curve.f_fun(hi), curve.f_fun(c_next), hi, c_next)
-        )
-        c_land = c_next
+        fold = hi
 
     # Retraction from the top: down the stable branch; at its lower fold the contact shrinks at
     # fixed Delta to the next down-crossing, or to zero (detachment, F = 0 afterwards).
@@ -321,6 +312,49 @@ def _trace(curve: _Curve, delta_max: float, delta_in: float):
         )
     detach = d_fold  # the last branch's lower fold: the contact shrank to zero there
     return app_c, ret_c, jumps, work, f_min, c_at_min, detach
+
+
+def _approach(curve: _Curve, delta_in: float):
+    """The approach's branches, in order, for as long as the caller asks: ``(c_land, hi, top)``
+    for the branch the contact lands on at ``c_land`` (the first up-crossing at ``delta_in``,
+    then the one at each upper fold's Delta), its upper fold ``hi`` (``inf`` beyond the grid's
+    last) and its end on the grid ``top``; raises ``_NeedLargerGrid`` where the grid ends first."""
+    c_land = curve.cross_up(0.0, delta_in)
+    if c_land is None:
+        raise _NeedLargerGrid
+    while True:
+        _, hi = curve.branch(c_land)
+        yield c_land, hi, min(hi, curve.c_max)
+        if not math.isfinite(hi):
+            raise _NeedLargerGrid
+        c_next = curve.cross_up(hi, curve.d_fun(hi))
+        if c_next is None:
+            raise _NeedLargerGrid
+        c_land = c_next
+
+
+def _default_c_max(xi1: float, xi2: float, delta_max: float) -> float:
+    """The curve's first reach: the JKR contact at ``delta_max`` plus room for ripple excursions
+    (Kesari amplitude, offset)."""
+    return 1.5 * math.sqrt(delta_max + 1.0) + 4.0 * abs(xi2) * max(1.0, xi1) ** 0.25
+
+
+def _on_curve(walk, xi1, xi2, delta_max, c_max=None, points_per_period=64, compliance=0.0):
+    """``(curve, walk(curve))`` on the first curve whose grid the walk does not run off (the
+    reach grown 1.5x at a time from :func:`_default_c_max`; a given ``c_max`` is not grown)."""
+    explicit = c_max is not None
+    c_max = c_max if explicit else _default_c_max(xi1, xi2, delta_max)
+    while True:
+        curve = _Curve(xi1, xi2, c_max, int(points_per_period), compliance)
+        try:
+            return curve, walk(curve)
+        except _NeedLargerGrid:
+            if explicit or c_max > 1e3:
+                raise ValueError(
+                    f"c_max = {c_max:g} is too small: the approach does not reach delta_max = "
+                    f"{delta_max:g} on the curve (xi1 = {xi1:g}, xi2 = {xi2:g})"
+                ) from None
+            c_max *= 1.5
 
 
 def _retraction(curve: _Curve, c_top: float):
@@ -458,24 +492,11 @@ def analytic_cycle(
     compliance = check_value("compliance", compliance, 0.0, math.inf, hi_in=False)
     if int(points_per_period) < 16:
         raise ValueError(f"points_per_period = {points_per_period!r} is outside [16, inf)")
-    explicit = c_max is not None
-    if explicit:
+    if c_max is not None:
         c_max = check_value("c_max", c_max, 0.0, 1e3, lo_in=False)
-    else:
-        # JKR contact at delta_max plus room for ripple excursions (Kesari amplitude, offset).
-        c_max = 1.5 * math.sqrt(delta_max + 1.0) + 4.0 * abs(xi2) * max(1.0, xi1) ** 0.25
-    while True:
-        curve = _Curve(xi1, xi2, c_max, int(points_per_period), compliance)
-        try:
-            app_c, ret_c, jumps, work, f_min, c_at_min, detach = _trace(curve, delta_max, 0.0)
-            break
-        except _NeedLargerGrid:
-            if explicit or c_max > 1e3:
-                raise ValueError(
-                    f"c_max = {c_max:g} is too small: the approach does not reach delta_max = "
-                    f"{delta_max:g} on the curve (xi1 = {xi1:g}, xi2 = {xi2:g})"
-                ) from None
-            c_max *= 1.5
+    curve, traced = _on_curve(lambda c: _trace(c, delta_max, 0.0), xi1, xi2, delta_max, c_max,
+                              points_per_period, compliance)  # fmt: skip
+    app_c, ret_c, jumps, work, f_min, c_at_min, detach = traced
     d_start = min(detach, 0.0) - 0.1
     approach = _path(curve, app_c, [d_start, 0.0], [])
     retraction = _path(curve, ret_c, [], [detach, d_start])
@@ -528,20 +549,7 @@ def pull_off_at_depths(xi1: float, xi2: float, deltas) -> np.ndarray:
     d = np.asarray(deltas, dtype=float)
     for v in d.ravel():
         check_value("delta_max", float(v), *RANGES["delta_max"])
-    d_top = float(np.max(d))
-    c_max = 1.5 * math.sqrt(d_top + 1.0) + 4.0 * abs(xi2) * max(1.0, xi1) ** 0.25
-    while True:
-        curve = _Curve(xi1, xi2, c_max, 64)
-        try:
-            branches = _approach_branches(curve, d)
-            break
-        except _NeedLargerGrid:
-            if c_max > 1e3:
-                raise ValueError(
-                    f"the approach does not reach delta_max = {d_top:g} on the curve (xi1 = "
-                    f"{xi1:g}, xi2 = {xi2:g})"
-                ) from None
-            c_max *= 1.5
+    curve, branches = _on_curve(lambda c: _approach_branches(c, d), xi1, xi2, float(np.max(d)))
     out = np.empty(d.shape)
     for c_land, top, levels in branches:
         lo, _ = curve.branch(c_land)
@@ -557,31 +565,25 @@ def pull_off_at_depths(xi1: float, xi2: float, deltas) -> np.ndarray:
         ks = sorted(levels, key=lambda k: d.flat[k])
         first, last = f_min(float(d.flat[ks[0]])), f_min(float(d.flat[ks[-1]]))
         for n, k in enumerate(ks):
-            f = (
-                first
-                if n == 0 or first == last
-                else last
-                if n == len(ks) - 1
-                else (f_min(float(d.flat[k])))
-            )
+            if n == 0 or first == last:
+                f = first
+            elif n == len(ks) - 1:
+                f = last
+            else:
+                f = f_min(float(d.flat[k]))
             out.flat[k] = -min(f, f_below, 0.0)
     return out
 
 
 def _approach_branches(curve: _Curve, deltas: np.ndarray) -> list[tuple[float, float, list[int]]]:
-    """Guduru's approach (``_trace``'s rule) walked once to the deepest of ``deltas``: the
+    """Guduru's approach (:func:`_approach`, ``_trace``'s walk) to the deepest of ``deltas``: the
     branches it holds them on, ``(c_land, top, levels)`` with ``levels`` the flat indices of the
-    ``deltas`` reached between the landing ``c_land`` and the branch's upper end ``top``."""
+    ``deltas`` reached between the landing ``c_land`` and the branch's end ``top``."""
     order = np.argsort(deltas, axis=None)
     flat = deltas.ravel()
     out: list[tuple[float, float, list[int]]] = []
-    c_land = curve.cross_up(0.0, 0.0)
-    if c_land is None:
-        raise _NeedLargerGrid
     k = 0
-    while k < len(order):
-        _, hi = curve.branch(c_land)
-        top = min(hi, curve.c_max)
+    for c_land, _, top in _approach(curve, 0.0):
         d_top = curve.d_fun(top)
         levels = []
         while k < len(order) and d_top >= flat[order[k]]:
@@ -590,11 +592,5 @@ def _approach_branches(curve: _Curve, deltas: np.ndarray) -> list[tuple[float, f
         if levels:
             out.append((c_land, top, levels))
         if k == len(order):
-            break
-        if not math.isfinite(hi):
-            raise _NeedLargerGrid
-        c_next = curve.cross_up(hi, curve.d_fun(hi))
-        if c_next is None:
-            raise _NeedLargerGrid
-        c_land = c_next
-    return out
+            return out
+    return out  # (not reached: the walk ends by returning or raising)

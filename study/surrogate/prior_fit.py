@@ -143,7 +143,8 @@ def build_prior(
     depth : bool
         Also tabulate Guduru's s at the deeper approaches of the depth shift (``delta_max +
         kappa / mu`` for each ``kappa > 0`` of :data:`DEPTH_KAPPAS` and :data:`DEPTH_NODES` mu
-        nodes; about twice the work), for :func:`prior_shape` to choose from.
+        nodes, from the same walk of each node's approach), for :func:`prior_shape` to choose
+        from.
 
     Returns
     -------
@@ -174,11 +175,7 @@ def build_prior(
     u3 = _nodes(specs[2], DEPTH_NODES, None) if len(kappas) else np.zeros(0)
     mu3 = specs[2].from_unit(u3) if len(kappas) else np.zeros(0)
     # (kappa, mu node) -> depth; capped at the cycle's range (delta_max <= 5)
-    depths = (
-        np.minimum(delta_max + np.outer(kappas, 1.0 / mu3), DELTA_CAP)
-        if len(kappas)
-        else (np.zeros((0, 0)))
-    )
+    depths = np.minimum(delta_max + np.outer(kappas, 1.0 / mu3), DELTA_CAP)  # (0, 0) if none
     smooth = analytic_cycle(1.0, 0.0, delta_max)  # smooth sphere (JKR): F_c 1/2, its loop
     ref = (smooth.pull_off_force, smooth.dissipated_energy)
     # the Struve table's reach: z = xi1 C up to xi1_max times a generous bound of the cycle's
@@ -236,15 +233,15 @@ DEPTH_KEY = "_s_guduru_depths"
 #: the sphere is still about a range away, and so holds a branch his cycle reaches deeper.  On
 #: the jkr box's 258 grid, Sobol (150) and held-out runs at mu >= 4 away from the flattening edge
 #: (2026-12-24, ``python benchmarks/bench_prior.py --box jkr --n-runs 150 --depths --kappas 0
-#: 0.5 1 1.5 2 3``): the three runs whose s
-#: sat 0.07-0.26 below Guduru's at delta_max, (22.78, 0.386, 11.16), (20.31, 0.340, 8.92) and
-#: (13.61, 0.352, 5.84), come to 0.02-0.04 of his s at kappa = 1 (a gap of kappa / DELTA_PER_D
-#: = 3.7 eps), and no run moves away; kappa = 0 keeps the cycle's own depth.  This replaces the
-#: branch mix (a fixed fraction of the way to the outermost branch), which one number for the
-#: whole box could not fit.
-#: (0.5 to 2 scored alike there, 3 worse: rms 0.025, 0.025, 0.024, 0.024, 0.027 against 0.031.)
-#: Each depth costs the table ~0.2 ms a node (a root and a minimum on the curve; the cycle itself
-#: 3-8 ms): 4 shifts of 17 nodes made the table 3x slower, these 3 x 9 about 1.5x.
+#: 0.5 1 1.5 2 3``): the three runs whose s sat 0.07-0.26 below Guduru's at delta_max, (22.78,
+#: 0.386, 11.16), (20.31, 0.340, 8.92) and (13.61, 0.352, 5.84), come to 0.02-0.04 of his s at
+#: kappa = 1 (a gap of kappa / DELTA_PER_D = 3.7 eps), and no run moves away; kappa = 0 keeps the
+#: cycle's own depth; 0.5 to 2 score alike, 3 worse (rms 0.025, 0.025, 0.024, 0.024, 0.027
+#: against 0.031 at 0).  This replaces the branch mix (a fixed fraction of the way to the
+#: outermost branch), which one number for the whole box could not fit.  The layers cost the
+#: table little: a branch's pull-off is traced once for all its depths
+#: (:func:`solver.reference.cycle.pull_off_at_depths`); the jkr box's 65 x 33 table took 4.5 s
+#: with them and 4.6 s without (same minute, 2 cores).
 DEPTH_KAPPAS: tuple[float, ...] = (0.0, 0.5, 1.0, 2.0)
 #: mu nodes of the depth shift's layers (linear in the model's unit mu; a branch's step in s is
 #: then spread over one node spacing: 1/8 of the box in u3)
