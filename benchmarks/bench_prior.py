@@ -28,13 +28,14 @@ Run::
 
     python benchmarks/bench_prior.py [--box seed|jkr] [--n-test 128] [--cache PATH.npz]
                                      [--refine PATH.npz] [--folds 5] [--workers 2] [--json]
-                                     [--n-runs N] [--kappas K [K ...]] [--depths]
+                                     [--n-runs N] [--kappas K [K ...]] [--depths] [--edge]
 
 ``--n-runs``: the Sobol and refine designs' size (default the box's, its grid's; the jkr goal
 allows 150); ``--kappas``: the prior's depth shifts offered to the fit
 (``study.surrogate.prior_fit.DEPTH_KAPPAS``; ``--kappas 0`` turns the shift off, one value above
 0 fixes it); ``--depths``: the solver's s against Guduru's at ``delta_max + kappa / mu``
-(:func:`depth_errors`), then stop.
+(:func:`depth_errors`), then stop; ``--edge``: where the troughs stop closing, by band of mu
+(:func:`edge_factors`), then stop.
 
 Measured figures (with their commands and machines): docs/benchmarks.md,
 "The physics-informed surrogate".
@@ -366,6 +367,74 @@ def depth_errors(d: dict[str, dict], mu_min: float = 4.0, big: float = 0.1) -> d
     return out
 
 
+#: The flattening edge's bands of mu (``--edge``): where the contact stops closing the troughs.
+EDGE_MU_BANDS = ((2.0, 2.3), (2.3, 2.8), (2.8, 3.6), (3.6, 5.0), (5.0, 8.0))
+
+
+def edge_factors(d: dict[str, dict], xi2_min: float = 0.1, mu_max: float = 8.0) -> dict:
+    """The flattening edge's evidence (``--edge``): per run (every design and the held-out
+    scenes, duplicates once) with ``xi2 >= xi2_min`` and ``mu <= mu_max``, the amplitude factor
+    ``g`` whose Guduru s at ``(xi1, g xi2)`` (delta_max, no depth shift) is nearest the solver's s
+    (on 41 steps of 0.025); the smooth trend ``g4 = exp(-exp(c . [1, ln xi1, ln mu, ln xi1 ln
+    mu]))`` (the four-coefficient attenuation) fitted to the runs far from the edge (``q = mu /
+    (xi1 xi2) > 1.5``, ``g`` inside (0.05, 1)); the flattening factor ``f = g / g4``.  Per band of
+    :data:`EDGE_MU_BANDS` (runs with ``q < 1.5`` whose s is matched within 0.03): the largest q
+    still flattened (``f < 0.5``), the smallest q holding the ripple, and the width of the
+    transition (the ln q range of ``0.1 < f < 0.9``); and the share of those runs that one
+    threshold on ``q``, or on Johnson's ``xi1 xi2^2`` (his ripple parameter, the JKR limit's),
+    puts on their side of the edge (``split``)."""
+    from solver.reference.cycle import pull_off_at_depths
+    from solver.reference.struve_table import tabulated_struve
+    from study.smooth_reference import pull_off_force
+
+    rows = {}
+    for name in [k for k in ("grid", "sobol", "refine", "test") if k in d]:
+        g = d[name]
+        fs = (g["smooth_fc"] if name == "test" else
+              pull_off_force(g["smooth_mu"], g["smooth_fc"], g["X"][:, 2], outside="clamp"))  # fmt: skip
+        for (a, b, m), f, f0 in zip(g["X"], g["fc"], fs, strict=True):
+            if b >= xi2_min and m <= mu_max and np.isfinite(f):
+                rows[(round(a, 6), round(b, 6), round(m, 6))] = np.log(f / f0)
+    X = np.array(list(rows))
+    s = np.array(list(rows.values()))
+    steps = np.linspace(0.0, 1.0, 41)
+    G, E = np.empty(len(X)), np.empty(len(X))
+    with tabulated_struve(3000.0):
+        for i, (a, b, _m) in enumerate(X):
+            sg = np.array([np.log(pull_off_at_depths(a, t * b, [DELTA_MAX])[0] / 0.5) if t else 0.0
+                           for t in steps])  # fmt: skip
+            k = int(np.argmin(np.abs(sg - s[i])))
+            G[i], E[i] = steps[k], abs(sg[k] - s[i])
+    xi1, xi2, mu = X.T
+    q = mu / (xi1 * xi2)
+    l1, lm = np.log(xi1), np.log(mu)
+    A = np.column_stack([np.ones_like(l1), l1, lm, l1 * lm])
+    far = (E < 0.03) & (q > 1.5) & (G > 0.05) & (G < 0.999)
+    c, *_ = np.linalg.lstsq(A[far], np.log(-np.log(G[far])), rcond=None)
+    f = G / np.exp(-np.exp(A @ c))
+    bands = []
+    for lo, hi in EDGE_MU_BANDS:
+        b = (mu >= lo) & (mu < hi) & (q < 1.5) & (E < 0.03)
+        flat, held, mid = b & (f < 0.5), b & (f >= 0.5), b & (f > 0.1) & (f < 0.9)
+        bands.append({
+            "mu": (lo, hi), "n": int(b.sum()),
+            "q_flattened_max": float(q[flat].max()) if flat.any() else None,
+            "q_held_min": float(q[held].min()) if held.any() else None,
+            "width_ln_q": float(np.ptp(np.log(q[mid]))) if mid.sum() > 1 else None,
+            "n_transition": int(mid.sum()),
+        })  # fmt: skip
+    # how well one variable puts the runs near the edge on their side of it (one threshold, the
+    # best): the DMT side's q against Johnson's parameter of the ripple, alpha^-2 = xi1 xi2^2
+    near = (q < 1.5) & (E < 0.03)
+    flat = f[near] < 0.5
+    split = {}
+    for name, v in (("q", np.log(q)), ("xi1 xi2^2", -np.log(xi1 * xi2**2))):
+        vv = v[near]
+        split[name] = max(float(np.mean((vv <= t) == flat)) for t in np.unique(vv))
+    return {"n": len(X), "n_far": int(far.sum()), "trend": c.tolist(), "bands": bands,
+            "n_near": int(near.sum()), "split": split}  # fmt: skip
+
+
 def bench_queries(model, n: int = 10_000, repeat: int = 5, box: str = "seed") -> dict:
     """10^4 points through ``Surrogate.predict`` (all three GPs, mean and std), best of 5."""
     X = test_points(n, seed=0, box=box)
@@ -537,6 +606,10 @@ def main(argv=None) -> int:
         "--depths", action="store_true",
         help="print the solver's s against Guduru's at the depth shifts (depth_errors), and stop",
     )  # fmt: skip
+    ap.add_argument(
+        "--edge", action="store_true",
+        help="print where the troughs stop closing, by band of mu (edge_factors), and stop",
+    )  # fmt: skip
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
     if args.n_runs is not None:
@@ -556,6 +629,19 @@ def main(argv=None) -> int:
         for c in r["changed"]:
             print(f"  branch changed at kappa 1: ({c['xi1']:.2f}, {c['xi2']:.3f}, mu {c['mu']:.2f}) "
                   f"s {c['s']:+.3f}, error {c['err0']:+.3f} -> {c['err1']:+.3f}")  # fmt: skip
+        return 0
+    if args.edge:
+        r = edge_factors(d)
+        print(
+            f"{r['n']} runs (xi2 >= 0.1, mu <= 8); smooth trend from {r['n_far']} runs at q > 1.5"
+        )
+        for b in r["bands"]:
+            fmt = lambda v: "-" if v is None else f"{v:.3f}"  # noqa: E731
+            print(f"  mu [{b['mu'][0]:g}, {b['mu'][1]:g}): {b['n']:3d} runs; flattened (f < 0.5) up "
+                  f"to q {fmt(b['q_flattened_max'])}, ripple held from q {fmt(b['q_held_min'])}; "
+                  f"{b['n_transition']} in 0.1 < f < 0.9 over ln q {fmt(b['width_ln_q'])}")  # fmt: skip
+        print(f"  one threshold on the {r['n_near']} runs at q < 1.5, right side of the edge: "
+              + ", ".join(f"{k} {v:.3f}" for k, v in r["split"].items()))  # fmt: skip
         return 0
     if args.data_only:
         for k, v in d.items():

@@ -1,0 +1,54 @@
+"""The flattening edge's diagnostic (``benchmarks/bench_prior.py --edge``) on solver-free data.
+
+Each scene's "solver" s is Guduru's s at a known amplitude factor (a smooth trend times a
+flattening factor, both on the diagnostic's 0.025 steps), so :func:`edge_factors` must find that
+factor again and put each scene on the side of the edge it was made on.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+# the diagnostic lives with the benchmark that prints it
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+from bench_prior import DELTA_MAX, edge_factors
+
+from solver.reference.cycle import pull_off_at_depths
+
+
+def _scenes():
+    """(xi1, xi2, mu, amplitude factor): far from the edge (q > 1.5) a trend near 0.9; near it
+    (q < 1.5, mu in [2, 2.3)) the ripple held (0.9) above q = 0.45 and flattened (0.05) below."""
+    far = [(3.0, 0.1, 2.0), (4.0, 0.1, 3.0), (5.0, 0.12, 5.0), (6.0, 0.15, 7.0), (3.5, 0.2, 6.0),
+           (4.5, 0.14, 4.0)]  # fmt: skip
+    near = [(8.0, 0.3, 2.1), (10.0, 0.35, 2.2), (15.0, 0.35, 2.05), (18.0, 0.3, 2.2),
+            (20.0, 0.35, 2.25)]  # fmt: skip
+    rows = [(*x, 0.9) for x in far]
+    rows += [(a, b, m, 0.9 if m / (a * b) > 0.45 else 0.05) for a, b, m in near]
+    return rows
+
+
+def test_the_edge_diagnostic_finds_the_amplitude_factor_and_the_edge_it_was_made_with():
+    rows = _scenes()
+    X = np.array([r[:3] for r in rows])
+    g = np.array([r[3] for r in rows])
+    # s = ln(F_G(xi1, g xi2) / F_G(smooth)); the smooth sphere's Guduru pull-off is 0.5
+    fc = np.array([pull_off_at_depths(a, t * b, [DELTA_MAX])[0]
+                   for (a, b, _m), t in zip(X, g, strict=True)])  # fmt: skip
+    d = {"test": {"X": X, "fc": fc, "smooth_fc": np.full(len(X), 0.5)}}
+    r = edge_factors(d)
+    assert r["n"] == len(rows)
+    assert r["n_far"] == 6  # every far scene feeds the trend (its factor inside (0.05, 1))
+    band = r["bands"][0]  # mu in [2, 2.3): the near scenes
+    assert band["n"] == 5
+    q = X[6:, 2] / (X[6:, 0] * X[6:, 1])
+    flat = g[6:] < 0.5
+    # the sides of the edge are the ones the scenes were made on (exact: the factors lie on the
+    # diagnostic's steps, so each scene's own factor matches its s to round-off)
+    assert band["q_flattened_max"] == float(q[flat].max())
+    assert band["q_held_min"] == float(q[~flat].min())
+    assert all(b["n"] == 0 for b in r["bands"][1:])
+    assert r["n_near"] == 5 and r["split"]["q"] == 1.0  # made on q's side of the edge
