@@ -13,7 +13,13 @@ Maugis's own units in :mod:`solver.reference.maugis`.
 """
 
 from solver.reference import guduru
-from solver.reference.cycle import AnalyticCycle, AnalyticJump, CyclePath, analytic_cycle
+from solver.reference.cycle import (
+    AnalyticCycle,
+    AnalyticJump,
+    CyclePath,
+    analytic_cycle,
+    pull_off_at_depths,
+)
 from solver.reference.guduru import *  # noqa: F403 (its __all__, listed once there)
 from solver.reference.jkr import jkr_delta, jkr_force
 from solver.reference.kesari import Envelope, kesari_envelope
@@ -28,6 +34,7 @@ __all__ = [
     "jkr_delta",
     "jkr_force",
     "kesari_envelope",
+    "pull_off_at_depths",
     "struve_safe",
     *guduru.__all__,
 ]
