@@ -322,6 +322,25 @@ def score(model, test: dict) -> dict:
     }
 
 
+#: Guduru's pull-off of the smooth sphere, JKR's 1/2 (3 pi R w), at any delta_max: his s is
+#: ln(F_c,G / GUDURU_SMOOTH)
+GUDURU_SMOOTH = 0.5
+
+
+def _runs_s(d: dict[str, dict], name: str):
+    """``(X_row, s)`` for each solved run of the data set ``name`` (``s = ln(F_c /
+    F_c,smooth)``: for the held-out scenes against the solver's smooth run at each one's own mu,
+    for a design against its smooth table read at the run's mu)."""
+    from study.smooth_reference import pull_off_force
+
+    g = d[name]
+    fs = (g["smooth_fc"] if name == "test" else
+          pull_off_force(g["smooth_mu"], g["smooth_fc"], g["X"][:, 2], outside="clamp"))  # fmt: skip
+    for x, f, f0 in zip(g["X"], g["fc"], fs, strict=True):
+        if np.isfinite(f):
+            yield tuple(float(v) for v in x), float(np.log(f / f0))
+
+
 def depth_errors(d: dict[str, dict], mu_min: float = 4.0, big: float = 0.1) -> dict:
     """The depth shift's evidence (``--depths``): per run with ``mu >= mu_min`` and ``q = mu /
     (xi1 xi2) > 0.6`` (away from the flattening edge), the solver's s against Guduru's at
@@ -332,17 +351,10 @@ def depth_errors(d: dict[str, dict], mu_min: float = 4.0, big: float = 0.1) -> d
     from solver.interaction import COHESIVE_ZONE
     from solver.reference.cycle import pull_off_at_depths
     from solver.reference.struve_table import tabulated_struve
-    from study.smooth_reference import pull_off_force
     from study.surrogate.prior_fit import DEPTH_KAPPAS
 
-    rows = []
-    for name in ("grid", "sobol", "test"):
-        g = d[name]
-        fs = (g["smooth_fc"] if name == "test" else
-              pull_off_force(g["smooth_mu"], g["smooth_fc"], g["X"][:, 2], outside="clamp"))  # fmt: skip
-        for (a, b, m), f, f0 in zip(g["X"], g["fc"], fs, strict=True):
-            if m >= mu_min and b > 0.0 and np.isfinite(f) and m / (a * b) > 0.6:
-                rows.append((a, b, m, np.log(f / f0)))
+    rows = [(a, b, m, s) for name in ("grid", "sobol", "test") for (a, b, m), s in _runs_s(d, name)
+            if m >= mu_min and b > 0.0 and m / (a * b) > 0.6]  # fmt: skip
     X = np.array([r[:3] for r in rows])
     s = np.array([r[3] for r in rows])
     kappas = np.array(DEPTH_KAPPAS)
@@ -350,7 +362,7 @@ def depth_errors(d: dict[str, dict], mu_min: float = 4.0, big: float = 0.1) -> d
     with tabulated_struve(3000.0):
         for i, (a, b, m) in enumerate(X):
             g = np.exp(-0.1 * COHESIVE_ZONE * a * m**-1.5)
-            S[i] = np.log(pull_off_at_depths(a, g * b, DELTA_MAX + kappas / m) / 0.5)
+            S[i] = np.log(pull_off_at_depths(a, g * b, DELTA_MAX + kappas / m) / GUDURU_SMOOTH)
     e = S - s[:, None]
     out = {"n": len(X), "kappa": {}}
     for c, k in enumerate(kappas):
@@ -385,24 +397,21 @@ def edge_factors(d: dict[str, dict], xi2_min: float = 0.1, mu_max: float = 8.0) 
     puts on their side of the edge (``split``)."""
     from solver.reference.cycle import pull_off_at_depths
     from solver.reference.struve_table import tabulated_struve
-    from study.smooth_reference import pull_off_force
 
-    rows = {}
-    for name in [k for k in ("grid", "sobol", "refine", "test") if k in d]:
-        g = d[name]
-        fs = (g["smooth_fc"] if name == "test" else
-              pull_off_force(g["smooth_mu"], g["smooth_fc"], g["X"][:, 2], outside="clamp"))  # fmt: skip
-        for (a, b, m), f, f0 in zip(g["X"], g["fc"], fs, strict=True):
-            if b >= xi2_min and m <= mu_max and np.isfinite(f):
-                rows[(round(a, 6), round(b, 6), round(m, 6))] = np.log(f / f0)
+    rows = {
+        (round(a, 6), round(b, 6), round(m, 6)): s
+        for name in ("grid", "sobol", "refine", "test") if name in d
+        for (a, b, m), s in _runs_s(d, name)
+        if b >= xi2_min and m <= mu_max
+    }  # fmt: skip
     X = np.array(list(rows))
     s = np.array(list(rows.values()))
     steps = np.linspace(0.0, 1.0, 41)
     G, E = np.empty(len(X)), np.empty(len(X))
     with tabulated_struve(3000.0):
         for i, (a, b, _m) in enumerate(X):
-            sg = np.array([np.log(pull_off_at_depths(a, t * b, [DELTA_MAX])[0] / 0.5) if t else 0.0
-                           for t in steps])  # fmt: skip
+            sg = np.array([np.log(pull_off_at_depths(a, t * b, [DELTA_MAX])[0] / GUDURU_SMOOTH)
+                           if t else 0.0 for t in steps])  # fmt: skip
             k = int(np.argmin(np.abs(sg - s[i])))
             G[i], E[i] = steps[k], abs(sg[k] - s[i])
     xi1, xi2, mu = X.T
