@@ -13,6 +13,8 @@ function k(n, a, b) {  // kernel tree between two unit-cube points; same: a and 
     case "Product": return k(n.k1, a, b) * k(n.k2, a, b);
     case "ConstantKernel": return n.constant_value;
     case "WhiteKernel": return a === b ? n.noise_level : 0;
+    case "AmplitudeWhite":  // version 8: noise_level * gain ** |u_dim - zero|
+      return a === b ? n.noise_level * Math.exp(Math.abs(a[n.dim] - n.zero) * Math.log(n.gain)) : 0;
     case "LinearFactor": return (a[n.dim] - n.zero) * (b[n.dim] - n.zero);
     case "RBF": case "Matern": {
       const ls = Array.isArray(n.length_scale) ? n.length_scale : [0, 1, 2].map(() => n.length_scale);

@@ -17,6 +17,8 @@ from study.surrogate import (
     kernel_to_spec,
     regime_kernel,
 )
+from study.surrogate.eval_kernels import kernel_auto, kernel_cross, kernel_diag
+from study.surrogate.kernels import AmplitudeWhite, dissipation_kernel
 
 
 def test_linear_factor_spec_round_trip():
@@ -67,6 +69,14 @@ KERNELS = {
         k1__k2__length_scale=np.array([0.204, 0.45, 1.48]),
         k2__noise_level=1e-10,
     ),
+    # the W_d GP's growing noise, at its defaults and as the jkr box's Sobol design fitted it
+    "dissipation_growing": dissipation_kernel(amplitude_zero=ZERO_U),
+    "dissipation_growing_fitted_like": dissipation_kernel(amplitude_zero=ZERO_U).set_params(
+        k1__k1__constant_value=1.84**2,
+        k1__k2__length_scale=np.array([0.417, 0.837, 1.65]),
+        k2__noise_level=1.2e-3,
+        k2__gain=2649.0,
+    ),
 }
 #: the kernels with a WhiteKernel term: k(X) and k(X, X) differ by its noise on the diagonal
 WITH_WHITE = {
@@ -75,6 +85,8 @@ WITH_WHITE = {
     "default",
     "regime_fitted_like",
     "default_fitted_like",
+    "dissipation_growing",
+    "dissipation_growing_fitted_like",
 }
 
 
@@ -130,8 +142,9 @@ def test_kernel_auto_and_cross_covariance_agree(name, X):
     white = k(X) - k(X, X)
     if name in WITH_WHITE:
         # scikit-learn's convention: the white noise belongs to k(X) only, not to k(X, Y)
-        noise = next(v for p, v in k.get_params().items() if p.endswith("noise_level"))
-        np.testing.assert_allclose(white, noise * np.eye(len(X)), rtol=1e-10, atol=1e-14)
+        # (a growing noise's level at each point: its own diag, which the next test pins)
+        noise = k.k2.diag(X)
+        np.testing.assert_allclose(white, np.diag(noise), rtol=1e-10, atol=1e-14)
     else:
         np.testing.assert_allclose(white, 0.0, atol=1e-14)
     # the factor (x_1 - zero)(y_1 - zero) depends on where x and y are, not only on x - y
@@ -170,3 +183,52 @@ def test_linear_factor_has_no_hyperparameters():
     assert repr(k) == "LinearFactor(dim=1, zero=0.37)"
     with pytest.raises(ValueError, match="Gradient"):
         k(np.ones((2, 3)), np.ones((2, 3)), eval_gradient=True)
+
+
+def test_amplitude_white_is_white_kernel_at_unit_gain_and_grows_by_its_gain():
+    """Gain 1: the WhiteKernel's matrix exactly; gain g: the level times g at a unit-cube distance
+    1 from the plane, either side, and the same at the plane whatever the other inputs (exp and
+    log: round-off only, 1e-12)."""
+    from sklearn.gaussian_process.kernels import WhiteKernel
+
+    X = np.random.default_rng(5).random((6, 3))
+    np.testing.assert_array_equal(AmplitudeWhite(0.3, 1.0, 1, ZERO_U)(X), WhiteKernel(0.3)(X))
+    k = AmplitudeWhite(1e-4, 500.0, dim=1, zero=0.5)
+    at, above, below, elsewhere = k.diag(
+        np.array([[0.2, 0.5, 0.7], [0.2, 1.5, 0.7], [0.9, -0.5, 0.1], [0.9, 0.5, 0.1]])
+    )
+    assert at == elsewhere == pytest.approx(1e-4, rel=1e-12)
+    assert above / at == pytest.approx(500.0, rel=1e-12) and below == pytest.approx(
+        above, rel=1e-12
+    )
+    assert k.n_dims == 2 and k.is_stationary() is False
+
+
+@pytest.mark.parametrize("name", ["dissipation_growing", "dissipation_growing_fitted_like"])
+def test_the_numpy_evaluator_reads_the_growing_noise_as_scikit_learn(name, X):
+    """The model file's kernel tree evaluated without scikit-learn (study.surrogate.eval_kernels,
+    the format page's rule) gives scikit-learn's matrices: the same formula in another order of
+    operations, so equal to round-off (1e-12 relative)."""
+    k = KERNELS[name]
+    spec = json.loads(json.dumps(kernel_to_spec(k)))
+    Y = np.random.default_rng(6).random((4, 3))
+    np.testing.assert_allclose(kernel_auto(spec, X), k(X), rtol=1e-12, atol=0)
+    np.testing.assert_allclose(kernel_cross(spec, Y, X), k(Y, X), rtol=1e-12, atol=0)
+    np.testing.assert_allclose(kernel_diag(spec, Y), k.diag(Y), rtol=1e-12, atol=0)
+
+
+@pytest.mark.parametrize(
+    "change",
+    [
+        {"gain": -3.0},
+        {"gain": 0.0},
+        {"gain": "2"},
+        {"gain": float("inf")},
+        {"dim": 3},
+        {"dim": True},
+    ],
+)
+def test_a_growing_noise_with_a_bad_gain_or_input_is_refused(change):
+    spec = {**kernel_to_spec(AmplitudeWhite(1e-3, 30.0, 1, 0.5)), **change}
+    with pytest.raises(ValueError, match=r"gain|dim"):
+        kernel_from_spec(spec)

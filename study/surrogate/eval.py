@@ -15,14 +15,15 @@ from the Cholesky factor ``L`` of the training covariance (the WhiteKernel's noi
 diagonal, and in ``k(u, u)``), recomputed here from the stored kernel and training inputs.
 :func:`predict` returns every quantity ``ripple query`` prints, with the key names it prints.
 It is short on purpose so that it can be rewritten in another language line by line.
-It reads format versions 1 to 7 (version 2 adds the ``LinearFactor`` kernel class and stores
+It reads format versions 1 to 8 (version 2 adds the ``LinearFactor`` kernel class and stores
 ``y_mean = 0`` for the regime GP, which the formulas above need no change for; version 3 adds the
 physics prior's mean, :mod:`study.surrogate.prior`; version 4 a fourth input, ``delta_max``, where
 the study's preload varies: one more column of ``u`` and of ``X_train``, nothing else changes;
 version 5 names the surface the model describes, :mod:`study.surrogate.surface`, which changes
 no number but which queries it answers; version 6 the prior's flattening factor, a second
 factor of the amplitude in :mod:`study.surrogate.prior`; version 7 a mu axis of the prior's s
-table, read trilinearly there).  The inverse
+table, read trilinearly there; version 8 the kernel class ``AmplitudeWhite``, a noise level
+``noise_level * gain ** |u_dim - zero|`` in place of the WhiteKernel's one).  The inverse
 target transforms are the table of :mod:`study.surrogate.transforms` and the smooth-sphere
 reference the rule of :mod:`study.smooth_reference`, both numpy only, the same ones the fit uses;
 importing this module imports neither scikit-learn nor scipy.  The kernel tree ``k`` is evaluated

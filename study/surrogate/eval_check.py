@@ -26,6 +26,7 @@ __all__ = [
     "SCHEMA_NAME",
     "SCHEMA_VERSION",
     "check",
+    "check_kernel_version",
     "load",
     "read_checked",
     "read_model_file",
@@ -38,8 +39,10 @@ SCHEMA_NAME = "ripple-adhesion-surrogate"
 #: Version 4 allows a fourth input, ``delta_max`` (docs, "Inputs"), and a file without the W_d GP
 #: (a study under load control, W_d null).  Version 5 names the surface (docs, "Surface").
 #: Version 6 adds the prior's flattening attenuation (docs, "Prior", step 0).  Version 7 lets the
-#: prior's s table have a third axis, mu (docs, "Prior", step 1: the depth shift).
-READABLE_VERSIONS = (1, 2, 3, 4, 5, 6, 7)
+#: prior's s table have a third axis, mu (docs, "Prior", step 1: the depth shift).  Version 8
+#: adds the kernel class ``AmplitudeWhite`` (docs, "Kernel tree": a noise level growing with the
+#: ripple's amplitude, the W_d GP's where its k-fold error asks for it).
+READABLE_VERSIONS = (1, 2, 3, 4, 5, 6, 7, 8)
 #: Version 2 added the ``LinearFactor`` kernel class and ``normalize_y = "scale"`` (the regime GP's
 #: smooth-sphere limit); version 1 files are a subset of version 2 and are still read.  Version 3
 #: added the physics prior (``prior`` and ``targets.<name>.prior``, :mod:`study.surrogate.prior`);
@@ -55,8 +58,10 @@ READABLE_VERSIONS = (1, 2, 3, 4, 5, 6, 7)
 #: (``prior.invalid_nodes``, which changes no formula); a version-5 reader refuses the kind.
 #: Version 7 allows ``prior.u3`` and an s table ``T[i][j][l]`` with a layer per mu node (the
 #: branch a finite-range contact holds at delta_max, read trilinearly); a version-6 reader
-#: refuses a three-dimensional table (its shape check).
-SCHEMA_VERSION = 7
+#: refuses a three-dimensional table (its shape check).  Version 8 allows the kernel class
+#: ``AmplitudeWhite`` (:class:`study.surrogate.kernels.AmplitudeWhite`); a version-7 reader
+#: refuses the class (its whitelist), and this reader refuses it in a file of an older version.
+SCHEMA_VERSION = 8
 
 
 def _where(cond: bool, msg: str) -> None:
@@ -64,8 +69,29 @@ def _where(cond: bool, msg: str) -> None:
         raise ValueError(msg)
 
 
+def _classes(node) -> set[str]:
+    """The kernel classes of a stored kernel tree (a malformed node: none; factoring refuses it)."""
+    if not isinstance(node, dict):
+        return set()
+    return {str(node.get("class"))} | _classes(node.get("k1")) | _classes(node.get("k2"))
+
+
+def check_kernel_version(node, version: int, where: str) -> None:
+    """Refuse a kernel class newer than the file's version (one rule, both loaders): version 8's
+    ``AmplitudeWhite``.
+
+    >>> check_kernel_version({"class": "AmplitudeWhite"}, 7, "targets.x")
+    Traceback (most recent call last):
+    ValueError: targets.x: the kernel class AmplitudeWhite needs version 8 or later
+    """
+    _where(
+        version >= 8 or "AmplitudeWhite" not in _classes(node),
+        f"{where}: the kernel class AmplitudeWhite needs version 8 or later",
+    )
+
+
 def check(model: dict) -> dict:
-    """Refuse a model dict a reader of versions 1 to 6 must not evaluate; return it factored.
+    """Refuse a model dict a reader of versions 1 to 8 must not evaluate; return it factored.
 
     Checks the schema name and version, the three inputs (four from version 4), the shapes, the transform kinds, the
     kernel classes, and (as :func:`study.surrogate.load` does) that the stored ``alpha_``,
@@ -80,7 +106,7 @@ def check(model: dict) -> dict:
     --------
     >>> check({"schema": {"name": "ripple-adhesion-surrogate", "version": 9}})
     Traceback (most recent call last):
-    ValueError: schema version 9 is not supported (this code reads versions 1, 2, 3, 4, 5, 6, 7); refit the model or use a matching ripple-adhesion
+    ValueError: schema version 9 is not supported (this code reads versions 1, 2, 3, 4, 5, 6, 7, 8); refit the model or use a matching ripple-adhesion
     """
     _where(isinstance(model, dict), "not a surrogate model (top level is not an object)")
     schema = model.get("schema")
@@ -129,6 +155,7 @@ def check(model: dict) -> dict:
         gp = model["targets"][tname]
         for key in ("output", "transform", "kernel", "y_mean", "y_std", "y_train", "alpha_"):
             _where(key in gp, f"missing '{key}' in targets.{tname}")
+        check_kernel_version(gp["kernel"], version, f"targets.{tname}")
         y = np.asarray(gp["y_train"], dtype=float)
         a = np.asarray(gp["alpha_"], dtype=float)
         _where(

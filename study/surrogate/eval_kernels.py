@@ -3,7 +3,8 @@
 Part of the reference evaluator (:mod:`study.surrogate.eval`, the executable half of
 ``docs/surrogate-format.md``): a kernel node is the JSON object the model file stores (``class``
 and its hyperparameters; classes ``Sum``, ``Product``, ``ConstantKernel``, ``WhiteKernel``,
-``Matern`` (nu 0.5, 1.5, 2.5, inf), ``RBF``, ``LinearFactor``); anything else is refused.
+``AmplitudeWhite``, ``Matern`` (nu 0.5, 1.5, 2.5, inf), ``RBF``, ``LinearFactor``); anything
+else is refused.
 
 :func:`cholesky` and :func:`factor`: a GP's training covariance ``K(U, U) + nugget I`` and its
 Cholesky factor, made once per model dict.
@@ -68,7 +69,7 @@ def kernel_cross(node: dict, u: np.ndarray, U: np.ndarray) -> np.ndarray:
     cls = node["class"]
     if cls == "ConstantKernel":
         return np.full((len(u), len(U)), float(node["constant_value"]))
-    if cls == "WhiteKernel":
+    if cls in ("WhiteKernel", "AmplitudeWhite"):
         # White noise is uncorrelated between a query and the training points: it adds nothing to
         # the cross-covariance (scikit-learn's convention for k(X, Y) with Y given).
         return np.zeros((len(u), len(U)))
@@ -95,7 +96,22 @@ def kernel_auto(node: dict, U: np.ndarray) -> np.ndarray:
         # k(X) of a white-noise kernel is noise_level * I: it counts between a training point and
         # itself (the training covariance, the prior variance), never across points.
         return float(node["noise_level"]) * np.eye(len(U))
+    if node["class"] == "AmplitudeWhite":
+        return np.diag(_amplitude_level(node, U))
     return kernel_cross(node, U, U)
+
+
+def _amplitude_level(node: dict, u: np.ndarray) -> np.ndarray:
+    """``AmplitudeWhite``'s noise level at the points ``u`` (version 8):
+    ``noise_level * gain ** |u_dim - zero|``.
+
+    >>> _amplitude_level({"noise_level": 0.01, "gain": 100.0, "dim": 1, "zero": 0.2}, np.array([[0.9, 0.7]])).round(6).tolist()
+    [0.1]
+    """
+    gain, d = float(node["gain"]), int(node["dim"])
+    if not gain > 0 or not 0 <= d < u.shape[1]:
+        raise ValueError(f"AmplitudeWhite: gain {gain!r} must be > 0 and dim {d!r} an input index")
+    return float(node["noise_level"]) * np.exp(np.abs(u[:, d] - float(node["zero"])) * np.log(gain))
 
 
 def kernel_diag(node: dict, u: np.ndarray) -> np.ndarray:
@@ -112,6 +128,8 @@ def kernel_diag(node: dict, u: np.ndarray) -> np.ndarray:
         return np.full(len(u), float(node["constant_value"]))
     if cls == "WhiteKernel":
         return np.full(len(u), float(node["noise_level"]))
+    if cls == "AmplitudeWhite":
+        return _amplitude_level(node, u)
     if cls in ("Matern", "RBF"):
         _matern_or_rbf(node, u[:1], u[:1])  # rejects an unsupported nu like kernel_cross
         return np.ones(len(u))

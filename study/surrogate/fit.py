@@ -69,6 +69,7 @@ from study.surrogate.validation import (
     leave_one_out,
     std_scales,
 )
+from study.surrogate.wd_noise import choose_wd_noise
 
 __all__ = [
     "DEFAULT_FOLDS",
@@ -168,7 +169,10 @@ def fit_arrays(
         loop area at the attenuated amplitude as its prior where its own k-fold errors say it
         helps (:func:`~study.surrogate.prior_fit.choose_wd_prior`; ``fit_options["wd_prior"]``
         says what was chosen), and the rougher kernel of
-        :func:`~study.surrogate.kernels.dissipation_kernel`; the ``ln F_c`` GP is the ``s``
+        :func:`~study.surrogate.kernels.dissipation_kernel`, its noise level one for the box or
+        growing with the ripple's amplitude as its k-fold RMSE decides
+        (:func:`~study.surrogate.wd_noise.choose_wd_noise`; ``fit_options["wd_noise"]``, format
+        version 8 where it grows); the ``ln F_c`` GP is the ``s``
         GP's kernel and normalisation fitted to the same residual (``ln F_c - ln
         F_c,smooth(mu)`` is ``s``), so ``F_c = F_c,smooth(mu) exp(s)`` with the ``s`` GP's
         spread; their standard deviations grow with xi1 (``xi1_amplitude``,
@@ -276,7 +280,7 @@ def fit_arrays(
             "scale" if smooth_limit else True,
         ),
     }
-    prior_block, target_priors, bases, wd_choice = None, {}, None, None
+    prior_block, target_priors, bases, wd_choice, noise_choice = None, {}, None, None, None
     if prior is not None:
         if prior != "guduru":
             raise ValueError(f"prior = {prior!r} unknown; use 'guduru' or None")
@@ -327,6 +331,14 @@ def fit_arrays(
                 del target_priors[WD]
                 bases.pop(WD)
                 prior_block["tables"].pop("wd_guduru")
+        if has_wd and zero_u is not None:
+            # and then its noise: one level, or one growing with the amplitude (wd_noise.py)
+            noise_choice = choose_wd_noise(
+                U, Y[WD], bases.get(WD), zero_u, folds=DEFAULT_FOLDS, n_restarts=n_restarts,
+                seed=random_state,
+            )  # fmt: skip
+            if noise_choice["growing"]:
+                gp_setup[WD] = (dissipation_kernel(X.shape[1], amplitude_zero=zero_u), True)
     Y_full = dict(Y)  # the targets themselves; Y becomes what each GP fits
     gps, at_bound, coefs = {}, {}, {}
     folds = cv_folds if cv_folds and cv_folds > 1 else (DEFAULT_FOLDS if bases is not None else 0)
@@ -425,6 +437,8 @@ def fit_arrays(
     }
     if wd_choice is not None:
         fit_options["wd_prior"] = wd_choice
+    if noise_choice is not None:
+        fit_options["wd_noise"] = noise_choice
     return Surrogate(
         specs,
         transforms,

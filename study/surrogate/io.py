@@ -10,7 +10,8 @@ read (``tests/data/surrogate_v1.json`` was written by the version-1 code).  Vers
 physics prior (:mod:`study.surrogate.prior`: Guduru's cycle tabulated, the prior's coefficients);
 version 4 allowed a fourth input, ``delta_max``; version 5 names the surface the model describes
 (:mod:`study.surrogate.surface`); version 6 the prior's flattening factor; version 7 the s
-table's mu axis (the depth shift); this code writes version 7 and reads 1 to 7.
+table's mu axis (the depth shift); version 8 the kernel class ``AmplitudeWhite`` (the W_d
+GP's noise growing with the ripple's amplitude); this code writes version 8 and reads 1 to 8.
 Loading rebuilds each GP at its stored hyperparameters (``optimizer=None``) from the stored training data and checks
 that the stored weights reproduce the refit's mean.
 """
@@ -24,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from study.surrogate.eval import READABLE_VERSIONS, SCHEMA_NAME, SCHEMA_VERSION, read_checked
+from study.surrogate.eval_check import check_kernel_version
 from study.surrogate.gpr import gp_normalisation, make_gpr
 from study.surrogate.inputs import InputSpec, input_names
 from study.surrogate.kernels import kernel_from_spec
@@ -108,7 +110,8 @@ def from_json(obj: Mapping) -> Surrogate:
         tr = _req(t, "transform", f"targets.{name}")
         if tr.get("kind") not in KINDS:
             raise ValueError(f"targets.{name}.transform kind {tr.get('kind')!r} unknown")
-        kernel = kernel_from_spec(_req(t, "kernel", f"targets.{name}"))
+        check_kernel_version(_req(t, "kernel", f"targets.{name}"), version, f"targets.{name}")
+        kernel = kernel_from_spec(t["kernel"])
         nugget = float(t.get("nugget", 1e-10))
         norm = t.get("normalize_y", True)
         if norm is not True and norm != "scale":

@@ -8,7 +8,8 @@ target (``normalize_y``, or the RMS for the regime GP).
 * :func:`default_kernel`: ``ConstantKernel * Matern(nu=2.5, ARD) + WhiteKernel`` for ``ln F_c``
   and ``asinh(W_d / scale)``.
 * :func:`dissipation_kernel`: the same with ``nu = 1.5``, for the physics-informed
-  surrogate's W_d GP.
+  surrogate's W_d GP; with ``amplitude_zero`` its white noise is :class:`AmplitudeWhite`'s, a
+  level that grows exponentially with the ripple's amplitude (format version 8).
 * :func:`regime_kernel`: the regime GP ``s``'s, with the smooth-sphere limit ``s(xi1, 0, mu) = 0``
   carried by the fixed factor :class:`LinearFactor` and length scales bounded below by
   :data:`S_LENGTH_SCALE_MIN`.
@@ -29,6 +30,7 @@ import numpy as np
 from sklearn.gaussian_process.kernels import (
     RBF,
     ConstantKernel,
+    Hyperparameter,
     Kernel,
     Matern,
     Product,
@@ -42,6 +44,7 @@ __all__ = [
     "S_LENGTH_SCALE_MIN",
     "S_PRIOR_NOISE_MIN",
     "XI1_AMPLITUDE_OFFSET",
+    "AmplitudeWhite",
     "LinearFactor",
     "default_kernel",
     "dissipation_kernel",
@@ -119,8 +122,13 @@ def default_kernel(n_dim: int = 3, xi1_amplitude: bool = False) -> Kernel:
     return _core(n_dim, ls_min, 2.5, xi1_amplitude) + WhiteKernel(1e-6, (1e-10, 1e-1))
 
 
-def dissipation_kernel(n_dim: int = 3) -> Kernel:
+def dissipation_kernel(n_dim: int = 3, amplitude_zero: float | None = None) -> Kernel:
     """:func:`default_kernel` with ``nu = 1.5``: the W_d GP of the physics-informed surrogate.
+
+    ``amplitude_zero`` (the unit-cube xi2 of the smooth sphere): the white noise is
+    :class:`AmplitudeWhite`'s, a level growing (or falling) exponentially with the ripple's
+    amplitude ``|xi2|``, instead of one level for the whole box; which of the two a model keeps
+    its k-fold error decides (:func:`study.surrogate.wd_noise.choose_wd_noise`).
 
     W_d changes fast (in a sweep, almost by jumps) where the number of instabilities on the
     cycle changes, which a twice-differentiable Matern 5/2 smooths into overconfident
@@ -133,8 +141,103 @@ def dissipation_kernel(n_dim: int = 3) -> Kernel:
     --------
     >>> dissipation_kernel().k1.k2.nu
     1.5
+    >>> dissipation_kernel(3, amplitude_zero=0.5).k2
+    AmplitudeWhite(noise_level=1e-06, gain=1, dim=1, zero=0.5)
     """
-    return _core(n_dim, 1e-2, 1.5, False) + WhiteKernel(1e-6, (1e-10, 1e-1))
+    core = _core(n_dim, 1e-2, 1.5, False)
+    if amplitude_zero is not None:
+        return core + AmplitudeWhite(1e-6, 1.0, 1, float(amplitude_zero), gain_bounds=GAIN_BOUNDS)
+    return core + WhiteKernel(1e-6, (1e-10, 1e-1))
+
+
+#: Bounds of :class:`AmplitudeWhite`'s gain, the factor by which the noise variance changes from
+#: the smooth sphere to a unit-cube distance 1 in xi2.  The W_d fits of the jkr box's designs
+#: (xi2 in [0, 0.4]) chose 1825 and 2650 on its Sobol designs (100, 150 runs), 930 on its grid,
+#: 420 and the upper bound on its refine designs (these three kept one level: wd_noise.py), and
+#: the upper bound on three of the five where it was 1e3: the loop area jumps with
+#: the rings that snap in and out, which the smooth sphere does not have.  Below 1 the noise
+#: would fall with the amplitude (benchmarks/bench_prior.py).
+GAIN_BOUNDS = (1e-2, 1e5)
+
+
+class AmplitudeWhite(Kernel):
+    """White noise whose level grows exponentially with the distance from a plane: the ripple's
+    amplitude from the smooth sphere (a heteroscedastic nugget).
+
+    ``k(u, u) = noise_level * gain ** |u[dim] - zero|`` on the diagonal of a training covariance
+    (and a query's prior variance), 0 between distinct points, as :class:`WhiteKernel` (which it
+    is at ``gain = 1``).  The W_d GP uses it with ``dim = 1`` (xi2) and ``zero`` the unit-cube
+    coordinate of ``xi2 = 0``: the loop area jumps with every ring that snaps in or out, jumps
+    that grow with the ripple and that the smooth sphere does not have
+    (:mod:`study.surrogate.wd_noise`).  Two hyperparameters, fitted by the marginal likelihood
+    like the others; ``dim`` and ``zero`` are fixed, as :class:`LinearFactor`'s.
+
+    Examples
+    --------
+    The level on the smooth sphere's plane and a unit distance from it, either side:
+
+    >>> k = AmplitudeWhite(0.01, 100.0, dim=1, zero=0.5)
+    >>> k.diag(np.array([[0.3, 0.5], [0.3, 1.5], [0.3, -0.5]])).round(12).tolist()
+    [0.01, 1.0, 1.0]
+    >>> k(np.array([[0.0, 0.0]]), np.array([[0.0, 0.0]])).tolist()  # between two calls: no noise
+    [[0.0]]
+    """
+
+    def __init__(
+        self, noise_level: float = 1e-6, gain: float = 1.0, dim: int = 1, zero: float = 0.0,
+        noise_level_bounds=(1e-10, 1e-1), gain_bounds=GAIN_BOUNDS,
+    ):  # fmt: skip
+        self.noise_level = noise_level
+        self.gain = gain
+        self.dim = dim
+        self.zero = zero
+        self.noise_level_bounds = noise_level_bounds
+        self.gain_bounds = gain_bounds
+
+    @property
+    def hyperparameter_noise_level(self) -> Hyperparameter:
+        return Hyperparameter("noise_level", "numeric", self.noise_level_bounds)
+
+    @property
+    def hyperparameter_gain(self) -> Hyperparameter:
+        return Hyperparameter("gain", "numeric", self.gain_bounds)
+
+    def _distance(self, X) -> np.ndarray:
+        return np.abs(np.atleast_2d(X)[:, self.dim] - self.zero)
+
+    def _level(self, X) -> np.ndarray:
+        return self.noise_level * np.exp(self._distance(X) * math.log(self.gain))
+
+    def __call__(self, X, Y=None, eval_gradient=False):
+        X = np.atleast_2d(X)
+        if Y is not None:
+            if eval_gradient:
+                raise ValueError("Gradient can only be evaluated when Y is None.")
+            return np.zeros((len(X), len(np.atleast_2d(Y))))
+        level = self._level(X)
+        K = np.diag(level)
+        if not eval_gradient:
+            return K
+        # d/d ln(gain) = diag(|u_dim - zero| level), d/d ln(noise_level) = K: scikit-learn's
+        # gradients are with respect to the log of each free hyperparameter, in the order of
+        # theta (the hyperparameters by name: gain, then noise_level)
+        grads = []
+        if not self.hyperparameter_gain.fixed:
+            grads.append(np.diag(self._distance(X) * level))
+        if not self.hyperparameter_noise_level.fixed:
+            grads.append(K)
+        G = np.stack(grads, axis=-1) if grads else np.empty((len(X), len(X), 0))
+        return K, G
+
+    def diag(self, X) -> np.ndarray:
+        return self._level(X)
+
+    def is_stationary(self) -> bool:
+        return False
+
+    def __repr__(self) -> str:
+        return (f"AmplitudeWhite(noise_level={self.noise_level:.4g}, gain={self.gain:.4g}, "
+                f"dim={self.dim}, zero={self.zero:.4g})")  # fmt: skip
 
 
 class LinearFactor(Kernel):
@@ -238,7 +341,7 @@ def kernel_to_spec(k: Kernel) -> dict:
     """A JSON-ready tree of the whitelisted kernel classes with their (fitted) parameters.
 
     Raises ``ValueError`` for any class outside Sum, Product, ConstantKernel, Matern, WhiteKernel,
-    RBF, LinearFactor.  ``type(...) is`` rather than ``isinstance`` because Matern subclasses RBF.
+    RBF, LinearFactor, AmplitudeWhite.  ``type(...) is`` rather than ``isinstance`` because Matern subclasses RBF.
 
     Examples
     --------
@@ -262,6 +365,16 @@ def kernel_to_spec(k: Kernel) -> dict:
             "class": "WhiteKernel",
             "noise_level": float(k.noise_level),
             "noise_level_bounds": _bounds_to_json(k.noise_level_bounds),
+        }
+    if t is AmplitudeWhite:
+        return {
+            "class": "AmplitudeWhite",
+            "noise_level": float(k.noise_level),
+            "noise_level_bounds": _bounds_to_json(k.noise_level_bounds),
+            "gain": float(k.gain),
+            "gain_bounds": _bounds_to_json(k.gain_bounds),
+            "dim": int(k.dim),
+            "zero": float(k.zero),
         }
     if t is Matern:
         nu = float(k.nu)
@@ -317,6 +430,16 @@ def kernel_from_spec(node: Any) -> Kernel:
         )
     if cls == "WhiteKernel":
         return WhiteKernel(_num(node, "noise_level"), _bounds_from_json(node["noise_level_bounds"]))
+    if cls == "AmplitudeWhite":
+        gain, dim = _num(node, "gain"), node["dim"]
+        if gain <= 0:
+            raise ValueError(f"AmplitudeWhite.gain = {gain!r} must be > 0")
+        if isinstance(dim, bool) or not isinstance(dim, int) or not 0 <= dim < len(INPUTS):
+            raise ValueError(f"AmplitudeWhite.dim = {dim!r} must be an input index 0..2")
+        return AmplitudeWhite(
+            _num(node, "noise_level"), gain, dim, _num(node, "zero"),
+            _bounds_from_json(node["noise_level_bounds"]), _bounds_from_json(node["gain_bounds"]),
+        )  # fmt: skip
     if cls == "LinearFactor":
         dim = node["dim"]
         if isinstance(dim, bool) or not isinstance(dim, int) or not 0 <= dim < len(INPUTS):

@@ -97,6 +97,14 @@ def format_report(model: Surrogate) -> str:
             for s, (lo, hi) in zip(model.inputs, model.bounds.values(), strict=True)
         ),
     ]
+    noise = model.fit_options.get("wd_noise")
+    if noise:  # the physics-informed W_d GP's noise (study.surrogate.wd_noise)
+        lines.append(
+            "W_d noise: "
+            + ("growing with the ripple's amplitude" if noise["growing"] else "one level")
+            + f" (k-fold RMSE {noise['rmse_growing']:.3g} growing, {noise['rmse_single']:.3g} "
+            "one level)"
+        )
     if "asinh_dissipated_energy" not in model.gps:
         lines.append(
             "W_d: no GP (null at every point: a study under load control); W_d answers null"

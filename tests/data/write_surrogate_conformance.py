@@ -1,7 +1,7 @@
 """Write ``tests/data/surrogate-conformance.json``: inputs and the reference evaluator's outputs,
 for implementations of ``docs/surrogate-format.md`` in other languages.
 
-    python tests/data/write_surrogate_conformance.py [--surfaces | --flattening | --depth]
+    python tests/data/write_surrogate_conformance.py [--surfaces | --flattening | --depth | --noise]
 
 The file embeds two small model files written by the package (``surrogate_v2.json``: format 2
 with the regime GP's smooth-sphere limit, ``surrogate_v1.json``: format 1), a format-4 model with
@@ -355,6 +355,49 @@ def add_depth(conf: dict) -> dict:
                       "physics prior with flattening (format 6)", depth_model)  # fmt: skip
 
 
+#: The format-8 entry's growing noise: its level, gain and plane (xi2's unit coordinate 0.5, near
+#: where this box puts xi2 = 0, 0.499; the numbers mean nothing).
+NOISE_LEVEL, NOISE_GAIN, NOISE_ZERO = 0.05, 300.0, 0.5
+
+
+def _white_to_amplitude(node: dict) -> dict:
+    """The kernel tree with its WhiteKernel node replaced by an AmplitudeWhite one."""
+    if node["class"] == "WhiteKernel":
+        return {"class": "AmplitudeWhite", "noise_level": NOISE_LEVEL,
+                "noise_level_bounds": [1e-10, 0.1], "gain": NOISE_GAIN,
+                "gain_bounds": [1e-2, 1e5], "dim": 1, "zero": NOISE_ZERO}  # fmt: skip
+    if node["class"] in ("Sum", "Product"):
+        return {**node, "k1": _white_to_amplitude(node["k1"]),
+                "k2": _white_to_amplitude(node["k2"])}  # fmt: skip
+    return node
+
+
+def noise_model(depth_entry: dict) -> dict:
+    """A format-8 model: the format-7 entry's file with its W_d GP's white noise a
+    ``AmplitudeWhite`` (:data:`NOISE_LEVEL`, :data:`NOISE_GAIN`, :data:`NOISE_ZERO`) and that GP's weights ``alpha_``
+    solved again for it (the normalisation is the data's, unchanged).  The numbers mean nothing;
+    the file pins how the growing noise enters the training covariance and a query's variance."""
+    from study.surrogate.eval_kernels import kernel_auto
+
+    model = json.loads(json.dumps(depth_entry["model"]))
+    model["schema"]["version"] = 8
+    gp = model["targets"]["asinh_dissipated_energy"]
+    gp["kernel"] = _white_to_amplitude(gp["kernel"])
+    U = np.asarray(model["X_train"], dtype=float)
+    K = kernel_auto(gp["kernel"], U)
+    K[np.diag_indices_from(K)] += float(gp.get("nugget", 1e-10))
+    y = (np.asarray(gp["y_train"], dtype=float) - gp["y_mean"]) / gp["y_std"]
+    gp["alpha_"] = np.linalg.solve(K, y).tolist()
+    gp.pop("log_marginal_likelihood", None)  # (informative; no longer this kernel's)
+    return model
+
+
+def add_noise(conf: dict) -> dict:
+    """The format-8 entry added to an existing file, every number already there kept."""
+    return _add_entry(conf, "growing W_d noise (format 8)",
+                      "physics prior with depth shift (format 7)", noise_model)  # fmt: skip
+
+
 if __name__ == "__main__":
     import sys
 
@@ -364,6 +407,8 @@ if __name__ == "__main__":
         conf = add_flattening(json.loads(OUT.read_text()))
     elif "--depth" in sys.argv:  # add the format-7 entry, keeping every number already there
         conf = add_depth(json.loads(OUT.read_text()))
+    elif "--noise" in sys.argv:  # add the format-8 entry, keeping every number already there
+        conf = add_noise(json.loads(OUT.read_text()))
     else:
         conf = build()
     OUT.write_text(json.dumps(conf, indent=1, allow_nan=False) + "\n", encoding="utf-8")
