@@ -29,13 +29,15 @@ Run::
     python benchmarks/bench_prior.py [--box seed|jkr] [--n-test 128] [--cache PATH.npz]
                                      [--refine PATH.npz] [--folds 5] [--workers 2] [--json]
                                      [--n-runs N] [--kappas K [K ...]] [--depths] [--edge]
+    python benchmarks/bench_prior.py --compact RUN.json[:DESIGNS] [...]
 
 ``--n-runs``: the Sobol and refine designs' size (default the box's, its grid's; the jkr goal
 allows 150); ``--kappas``: the prior's depth shifts offered to the fit
 (``study.surrogate.prior_fit.DEPTH_KAPPAS``; ``--kappas 0`` turns the shift off, one value above
 0 fixes it); ``--depths``: the solver's s against Guduru's at ``delta_max + kappa / mu``
 (:func:`depth_errors`), then stop; ``--edge``: where the troughs stop closing, by band of mu
-(:func:`edge_factors`), then stop.
+(:func:`edge_factors`), then stop; ``--compact``: the side-by-side table of
+docs/benchmarks.md from earlier ``--json`` outputs, then stop.
 
 Measured figures (with their commands and machines): docs/benchmarks.md,
 "The physics-informed surrogate".
@@ -499,6 +501,7 @@ def compare(d: dict[str, dict], folds: int, nodes) -> dict:
                 }
                 row[label]["attenuation"] = model.prior.get("attenuation")
                 row[label]["depth_kappa"] = (model.prior.get("depth") or {}).get("kappa", 0.0)
+                row[label]["wd_noise"] = model.fit_options.get("wd_noise")
                 row[label]["table_vs_direct"] = table_error(model, d["test"])
                 row["queries_prior"] = bench_queries(model)
             else:
@@ -537,6 +540,54 @@ SCORE_ROWS = {
 }
 
 
+def _noise_kind(noise: dict | None) -> str:
+    """The W_d GP's noise a prior fit kept (study.surrogate.wd_noise), in the tables' words."""
+    if not noise:
+        return "-"
+    return "growing" if noise["growing"] else "one level"
+
+
+#: The compact table's rows (docs/benchmarks.md): label, score key, format
+COMPACT_ROWS = (
+    ("F_c median error", "fc_median", "{:.2%}"),
+    ("F_c worst error", "fc_worst", "{:.1%}"),
+    ("regime right", "regime", "{:.3f}"),
+    ("W_d median error", "wd_median", "{:.1%}"),
+    ("worst |z|", "z_worst", "{:.2f}"),
+)
+
+
+def format_compact(columns: list[tuple[str, dict]]) -> str:
+    """The plain and prior scores of several designs side by side (docs/benchmarks.md's tables),
+    from ``--json`` outputs: ``columns`` is ``[(design, res["designs"][design]), ...]``."""
+    heads = [f"{n} ({d['n_runs']} runs)" for n, d in columns]
+    lines = [
+        " " * 23 + "".join(f"{h:<18}" for h in heads),
+        " " * 23 + "".join(f"{'plain':>7} {'prior':>7}   " for _ in columns) + "goal",
+    ]
+    for label, key, fmt in COMPACT_ROWS:
+        cells = "".join(
+            f"{fmt.format(d['plain'][key]):>7} {fmt.format(d['prior'][key]):>7}   "
+            for _, d in columns
+        )
+        lines.append(f"{label:<23}{cells}{fmt.format(GOALS[key])}")
+    names = {"log_pull_off_force": "ln F_c", "asinh_dissipated_energy": "asinh W_d", "s": "s"}
+    for name, short in names.items():
+        cells = "".join(
+            f"{d['plain']['calibration'][name]['coverage95']:>7.3f} "
+            f"{d['prior']['calibration'][name]['coverage95']:>7.3f}   "
+            for _, d in columns
+        )
+        lines.append(
+            f"{'cover95 ' + short:<23}{cells}{GOALS['cover_lo']:.2f}-{GOALS['cover_hi']:.2f}"
+        )
+    cells = "".join(f"{'':>7} {d['prior'].get('depth_kappa', 0.0):>7g}   " for _, d in columns)
+    lines.append(f"{'depth shift kappa':<23}{cells}")
+    cells = "".join(f"{_noise_kind(d['prior'].get('wd_noise')):>15}   " for _, d in columns)
+    lines.append(f"{'W_d noise':<23}{cells}")
+    return "\n".join(line.rstrip() for line in lines)
+
+
 def format_tables(res: dict) -> str:
     lines = []
     for design, row in res["designs"].items():
@@ -565,6 +616,10 @@ def format_tables(res: dict) -> str:
             f"  worst F_c scene (prior): {row['prior']['fc_worst_at']}; depth shift kappa "
             f"{row['prior'].get('depth_kappa', 0.0):g}"
         )
+        if noise := row["prior"].get("wd_noise"):
+            lines.append(f"  W_d noise (prior): {_noise_kind(noise)} (k-fold RMSE "
+                         f"{noise['rmse_growing']:.4f} growing, {noise['rmse_single']:.4f} one "
+                         "level)")  # fmt: skip
         for br, v in row["prior"].get("by_branch", {}).items():
             w = row["plain"]["by_branch"][br]
             lines.append(f"  F_c by branch, {br} contact at delta_max (cf_max "
@@ -620,7 +675,21 @@ def main(argv=None) -> int:
         help="print where the troughs stop closing, by band of mu (edge_factors), and stop",
     )  # fmt: skip
     ap.add_argument("--json", action="store_true")
+    ap.add_argument(
+        "--compact", nargs="+", metavar="JSON:DESIGNS", default=None,
+        help="print docs/benchmarks.md's side-by-side table from --json outputs (e.g. "
+             "jkr100.json:grid,sobol,refine jkr150.json:sobol,refine), and stop",
+    )  # fmt: skip
     args = ap.parse_args(argv)
+    if args.compact:
+        columns = []
+        for arg in args.compact:
+            path, _, designs = arg.partition(":")
+            res = json.loads(Path(path).read_text())
+            names = designs.split(",") if designs else list(res["designs"])
+            columns += [(n, res["designs"][n]) for n in names]
+        print(format_compact(columns))
+        return 0
     if args.n_runs is not None:
         BOXES[args.box]["n_runs"] = args.n_runs
     if args.kappas is not None:

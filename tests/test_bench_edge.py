@@ -52,3 +52,25 @@ def test_the_edge_diagnostic_finds_the_amplitude_factor_and_the_edge_it_was_made
     assert band["q_held_min"] == float(q[~flat].min())
     assert all(b["n"] == 0 for b in r["bands"][1:])
     assert r["n_near"] == 5 and r["split"]["q"] == 1.0  # made on q's side of the edge
+
+
+def test_the_compact_table_prints_each_designs_scores_and_its_w_d_noise():
+    """``bench_prior.py --compact`` (docs/benchmarks.md's side-by-side tables) prints the numbers
+    of the ``--json`` output it is given, in their columns, and each prior fit's W_d noise."""
+    from bench_prior import format_compact
+
+    def fit(fc, z, noise):
+        cal = {n: {"coverage95": 0.95, "max_abs_z": z} for n in
+               ("log_pull_off_force", "asinh_dissipated_energy", "s")}  # fmt: skip
+        return {"fc_median": fc, "fc_worst": 10 * fc, "regime": 0.99, "wd_median": 0.05,
+                "z_worst": z, "calibration": cal, "depth_kappa": 1.0, "wd_noise": noise}  # fmt: skip
+
+    grow = {"growing": True, "rmse_single": 0.1, "rmse_growing": 0.08}
+    cols = [("grid", {"n_runs": 100, "plain": fit(0.2, 7.5, None), "prior": fit(0.0015, 4.9, None)}),
+            ("sobol", {"n_runs": 150, "plain": fit(0.0135, 5.5, None), "prior": fit(0.0012, 4.46, grow)})]  # fmt: skip
+    lines = format_compact(cols).splitlines()
+    assert "grid (100 runs)" in lines[0] and "sobol (150 runs)" in lines[0]
+    row = dict((ln[:23].strip(), ln[23:].split()) for ln in lines[2:])
+    assert row["F_c median error"] == ["20.00%", "0.15%", "1.35%", "0.12%", "0.50%"]
+    assert row["worst |z|"] == ["7.50", "4.90", "5.50", "4.46", "4.00"]
+    assert row["W_d noise"] == ["-", "growing"]
