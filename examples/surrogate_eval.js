@@ -99,7 +99,13 @@ function priorMean(model, name, u) {  // the physics prior's p (the page's "Prio
   return o + (sp.coefficients[0] + sp.coefficients[1] * u[2]) * f;
 }
 
+const SCHEMA = "ripple-adhesion-surrogate", VERSIONS = [1, 2, 3, 4, 5, 6, 7, 8];
+
 function predict(model, xi1, xi2, mu, delta_max) {
+  // docs, "Top level": a reader checks the schema's name and version and refuses anything else
+  const sc = model.schema || {};
+  if (sc.name !== SCHEMA) throw new Error(`schema name is ${JSON.stringify(sc.name)}, expected "${SCHEMA}"`);
+  if (!VERSIONS.includes(sc.version)) throw new Error(`schema version ${sc.version} is not supported (this code reads versions ${VERSIONS.join(", ")})`);
   const n = model.inputs.length, x = [xi1, xi2, mu, delta_max].slice(0, n), u = [], outside = [];
   if (n === 4 && delta_max === undefined) throw new Error("delta_max is an input of this model");
   // the physical range of any query (docs, "Refused queries"): xi1 >= 0, mu > 0

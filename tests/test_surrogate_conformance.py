@@ -124,3 +124,38 @@ def test_javascript_evaluator_written_from_the_page():
         assert got["surface"] == entry["surface"], entry["name"]
         for msg, r in zip(got["surface_refused"], entry["surface_refused"], strict=True):
             assert msg is not None and msg.startswith(r["error"]), (msg, r)
+
+
+@pytest.mark.skipif(shutil.which("node") is None, reason="node (JavaScript) is not on this machine")
+@pytest.mark.parametrize(
+    ("schema", "error"),
+    [
+        ({"name": "ripple-adhesion-surrogate", "version": 9}, "schema version 9 is not supported"),
+        ({"name": "another-format", "version": 8}, "schema name is"),
+        (None, "schema name is|missing 'schema'"),
+    ],
+)
+def test_javascript_evaluator_refuses_another_schema(schema, error):
+    """The page's rule ("Top level"): a reader refuses a schema name or version it does not
+    know; the JavaScript evaluator, as the numpy one (``ev.check``), before any number."""
+    model = json.loads(json.dumps(CONF["models"][-1]["model"]))
+    if schema is None:
+        del model["schema"]
+    else:
+        model["schema"] = schema
+    c = CONF["models"][-1]["cases"][0]
+    driver = (
+        "const {predict} = require(process.argv[1]);"
+        "const m = JSON.parse(process.argv[2]);"
+        "try { predict(m, ...JSON.parse(process.argv[3])); console.log('answered'); }"
+        "catch (e) { console.log(e.message); }"
+    )
+    out = subprocess.run(
+        ["node", "-e", driver, str(REPO / "examples" / "surrogate_eval.js"), json.dumps(model),
+         json.dumps([c["xi1"], c["xi2"], c["mu"]])],
+        capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    assert re.match(error, out.stdout), out.stdout
+    with pytest.raises(ValueError, match=error):
+        ev.check(model)
