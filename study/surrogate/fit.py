@@ -323,9 +323,11 @@ def fit_arrays(
 
         prior_block, bases = prior_bases(np.arange(len(U)))
         if has_wd:
+            wd_means: dict = {}  # the one-level folds' means, for the noise's choice below
             wd_choice = choose_wd_prior(
                 U, wd, Y[WD], bases[WD], transforms[WD], folds=DEFAULT_FOLDS,
                 kernel=gp_setup[WD][0], n_restarts=n_restarts, seed=random_state,
+                means_out=wd_means,
             )  # fmt: skip
             if not wd_choice["use"]:
                 del target_priors[WD]
@@ -335,7 +337,7 @@ def fit_arrays(
             # and then its noise: one level, or one growing with the amplitude (wd_noise.py)
             noise_choice = choose_wd_noise(
                 U, Y[WD], bases.get(WD), zero_u, folds=DEFAULT_FOLDS, n_restarts=n_restarts,
-                seed=random_state,
+                seed=random_state, single=wd_means.get(WD in bases),
             )  # fmt: skip
             if noise_choice["growing"]:
                 gp_setup[WD] = (dissipation_kernel(X.shape[1], amplitude_zero=zero_u), True)

@@ -146,7 +146,7 @@ def dissipation_kernel(n_dim: int = 3, amplitude_zero: float | None = None) -> K
     """
     core = _core(n_dim, 1e-2, 1.5, False)
     if amplitude_zero is not None:
-        return core + AmplitudeWhite(1e-6, 1.0, 1, float(amplitude_zero), gain_bounds=GAIN_BOUNDS)
+        return core + AmplitudeWhite(1e-6, 1.0, 1, float(amplitude_zero))
     return core + WhiteKernel(1e-6, (1e-10, 1e-1))
 
 

@@ -23,7 +23,7 @@ from sklearn.gaussian_process.kernels import Kernel
 from solver.interaction import COHESIVE_ZONE
 from study.surrogate.gpr import fit_gpr, refit_fixed
 from study.surrogate.inputs import InputSpec
-from study.surrogate.parallel import PARALLEL_MIN_NODES, PARALLEL_MIN_POINTS, fit_jobs, run_pieces
+from study.surrogate.parallel import PARALLEL_MIN_NODES, fit_jobs, run_pieces
 from study.surrogate.prior import (
     ATTENUATION_FLAT_KIND,
     ATTENUATION_KIND,
@@ -481,6 +481,7 @@ def choose_wd_prior(
     kernel: Kernel | None,
     n_restarts: int,
     seed: int,
+    means_out: dict | None = None,
 ) -> dict:
     """Does Guduru's loop area help the W_d GP?  It must track the data (``R^2`` of the prior
     alone at least :data:`WD_PRIOR_R2`) and lower the error on the same k folds fitted with and
@@ -491,12 +492,12 @@ def choose_wd_prior(
     CV refits it per fold).  Scored by the W_d median error relative to ``max(W_d, WD_FLOOR)``,
     the goal's measure.  Returns ``{"use": bool, "median_error_with": .., "median_error_without":
     .., "r2_prior_alone": .., "rule": str}`` (the errors None where the share alone refuses: the
-    folds are then not run).
+    folds are then not run).  ``means_out``: filled with the folds' held-out means, ``{True:
+    with the prior, False: without}``, where they ran (the noise's choice reuses them,
+    :func:`study.surrogate.wd_noise.choose_wd_noise`).
     """
-    from sklearn.model_selection import KFold
-
     from study.surrogate import transforms as tt
-    from study.surrogate.validation import WD_FLOOR, _fold_piece
+    from study.surrogate.validation import WD_FLOOR, kfold_means
 
     o, H = basis_wd
     c = np.linalg.lstsq(H, y - o, rcond=None)[0]
@@ -509,17 +510,12 @@ def choose_wd_prior(
     if r2 < WD_PRIOR_R2:  # the folds could not change the answer: not run (the demo: 39 s)
         return {"use": False, "median_error_with": None, "median_error_without": None,
                 "r2_prior_alone": r2, "rule": rule}  # fmt: skip
-    pred = {True: np.empty(len(U)), False: np.empty(len(U))}
-    pieces, where = [], []
-    for train, test in KFold(n_splits=min(folds, len(U)), shuffle=True, random_state=seed).split(U):
-        for use in (True, False):
-            o_h = (o[train], H[train], o[test], H[test]) if use else None
-            pieces.append((U[train], y[train], U[test], o_h, kernel, True, n_restarts, seed))
-            where.append((use, test))
-    # the folds' GP fits on the machine's cores, as the model's own CV's (study.surrogate.parallel)
-    done = run_pieces(_fold_piece, pieces, pooled=len(U) >= PARALLEL_MIN_POINTS)
-    for (use, test), (m, _, _) in zip(where, done, strict=True):
-        pred[use][test] = m
+    with_prior, without = kfold_means(
+        U, y, [(kernel, basis_wd), (kernel, None)], folds=folds, n_restarts=n_restarts, seed=seed
+    )
+    pred = {True: with_prior, False: without}
+    if means_out is not None:
+        means_out.update(pred)
     err = {
         use: float(np.median(np.abs(np.maximum(tt.inverse(transform, p), 0.0) - wd)
                              / np.maximum(wd, WD_FLOOR)))

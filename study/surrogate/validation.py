@@ -26,6 +26,7 @@ __all__ = [
     "WD_FLOOR",
     "cross_validate",
     "design_spacing",
+    "kfold_means",
     "leave_one_out",
     "std_scales",
 ]
@@ -151,6 +152,42 @@ def _fold_piece(U_train, y_train, U_test, o_h, kernel, normalize, n_restarts, se
     m, sd = gp.predict(U_test, return_std=True)
     prior_alone = o_te + H_te @ c
     return m + prior_alone, sd, prior_alone
+
+
+def kfold_means(
+    U: np.ndarray,
+    y: np.ndarray,
+    setups: list[tuple[Kernel | None, tuple[np.ndarray, np.ndarray] | None]],
+    *,
+    folds: int,
+    n_restarts: int,
+    seed: int,
+) -> list[np.ndarray]:
+    """Each setup's k-fold held-out mean of one target (``normalize_y``): ``setups`` is a list of
+    ``(kernel, basis)``, ``basis = (o, H)`` a prior's offset and basis at every run (the residual
+    GP and the prior's coefficients fitted to each fold's training part) or None.  The same folds
+    (``seed``) for every setup; the fits on the machine's cores, as :func:`cross_validate`'s.
+
+    Examples
+    --------
+    >>> U = np.linspace(0.0, 1.0, 10)[:, None]
+    >>> (m,) = kfold_means(U, np.sin(3 * U[:, 0]), [(None, None)], folds=5, n_restarts=0, seed=0)
+    >>> m.shape
+    (10,)
+    """
+    from sklearn.model_selection import KFold
+
+    means = [np.empty(len(U)) for _ in setups]
+    pieces, where = [], []
+    for train, test in KFold(n_splits=min(folds, len(U)), shuffle=True, random_state=seed).split(U):
+        for i, (kernel, basis) in enumerate(setups):
+            o_h = None if basis is None else tuple(a[r] for r in (train, test) for a in basis)
+            pieces.append((U[train], y[train], U[test], o_h, kernel, True, n_restarts, seed))
+            where.append((i, test))
+    done = run_pieces(_fold_piece, pieces, pooled=len(U) >= PARALLEL_MIN_POINTS)
+    for (i, test), (m, _, _) in zip(where, done, strict=True):
+        means[i][test] = m
+    return means
 
 
 def cross_validate(

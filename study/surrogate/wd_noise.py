@@ -17,10 +17,8 @@ docs/benchmarks.md ("The W_d GP's noise", benchmarks/bench_prior.py).
 from __future__ import annotations
 
 import numpy as np
-from sklearn.model_selection import KFold
 
 from study.surrogate.kernels import dissipation_kernel
-from study.surrogate.parallel import PARALLEL_MIN_POINTS, run_pieces
 
 __all__ = ["WD_NOISE_GAIN", "choose_wd_noise"]
 
@@ -42,6 +40,7 @@ def choose_wd_noise(
     folds: int,
     n_restarts: int,
     seed: int,
+    single: np.ndarray | None = None,
 ) -> dict:
     """The W_d GP's noise by its k-fold RMSE: ``{"growing": bool, "rmse_single": ..,
     "rmse_growing": .., "rule": str}``.
@@ -50,7 +49,8 @@ def choose_wd_noise(
     prior (each fold fits the residual GP and the coefficients to its own training part), else
     None; ``zero``: the unit-cube xi2 of the smooth sphere.  Both kernels are
     :func:`~study.surrogate.kernels.dissipation_kernel`'s, on the same folds (``seed``) as the
-    model's own CV.
+    model's own CV; ``single``: the one level's held-out means on those folds where they are
+    known (:func:`~study.surrogate.prior_fit.choose_wd_prior`'s ``means_out``), not fitted again.
 
     Examples
     --------
@@ -63,23 +63,13 @@ def choose_wd_noise(
     >>> choose_wd_noise(U, y, None, 0.0, folds=5, n_restarts=1, seed=0)["growing"]
     True
     """
-    from study.surrogate.validation import _fold_piece
+    from study.surrogate.validation import kfold_means
 
-    kernels = {g: dissipation_kernel(U.shape[1], zero if g else None) for g in (False, True)}
-    pred = {g: np.empty(len(U)) for g in kernels}
-    pieces, where = [], []
-    kf = KFold(n_splits=min(folds, len(U)), shuffle=True, random_state=seed)
-    for train, test in kf.split(U):
-        o_h = (
-            None if basis is None else tuple(a[rows] for rows in (train, test) for a in basis)
-        )  # (o_train, H_train, o_test, H_test)
-        for g, k in kernels.items():
-            pieces.append((U[train], y[train], U[test], o_h, k, True, n_restarts, seed))
-            where.append((g, test))
-    # the folds' GP fits on the machine's cores, as the model's own CV's (study.surrogate.parallel)
-    done = run_pieces(_fold_piece, pieces, pooled=len(U) >= PARALLEL_MIN_POINTS)
-    for (g, test), (m, _, _) in zip(where, done, strict=True):
-        pred[g][test] = m
+    setups = [(dissipation_kernel(U.shape[1], zero), basis)]
+    if single is None:  # (else the W_d prior's choice ran the one-level folds already)
+        setups.append((dissipation_kernel(U.shape[1]), basis))
+    means = kfold_means(U, y, setups, folds=folds, n_restarts=n_restarts, seed=seed)
+    pred = {True: means[0], False: means[1] if single is None else single}
     rmse = {g: float(np.sqrt(np.mean((p - y) ** 2))) for g, p in pred.items()}
     return {
         "growing": rmse[True] <= (1.0 - WD_NOISE_GAIN) * rmse[False],
