@@ -302,6 +302,16 @@ def score(model, test: dict) -> dict:
                      "max_abs_z": float(np.max(np.abs(z)))}  # fmt: skip
     rippled = X[:, 1] != 0.0
     i = int(np.argmax(fe))
+    # the scenes over the worst-error goal: (xi1, xi2, mu, signed error, contact fraction at
+    # delta_max or None, unit-cube distance to the nearest training run), the largest first
+    cf = test.get("cf_max")
+    U_train = np.asarray(model.X_train, dtype=float)
+    over = [
+        [*(round(float(v), 4) for v in X[k]), round(float((p.pull_off_force[k] - fc[k]) / fc[k]), 4),
+         None if cf is None else round(float(cf[k]), 3),
+         round(float(np.min(np.linalg.norm(U_train[:, :U.shape[1]] - U[k], axis=1))), 3)]
+        for k in np.argsort(-fe) if fe[k] > GOALS["fc_worst"]
+    ]  # fmt: skip
     # F_c errors by the held-out run's own branch at delta_max (full contact: cf_max >= FULL_CF)
     branch = {}
     if "cf_max" in test:
@@ -315,6 +325,11 @@ def score(model, test: dict) -> dict:
         "fc_median": float(np.median(fe)),
         "fc_worst": float(fe[i]),
         "fc_worst_at": [round(float(v), 4) for v in X[i]],
+        # the worst of 128 scenes is one or two ring events (benchmarks/bench_events.py): how
+        # many scenes miss the worst-error goal, and the error all but 5% of them stay within
+        "fc_over": int(np.sum(fe > GOALS["fc_worst"])),
+        "fc_over_at": over,
+        "fc_p95": float(np.quantile(fe, 0.95)),
         "regime": float(np.mean((p.s > 0)[rippled] == (s_true > 0)[rippled])),
         "wd_median": float(np.median(wdr)),
         "wd_worst_abs": float(np.max(wde)),
@@ -551,6 +566,8 @@ def _noise_kind(noise: dict | None) -> str:
 COMPACT_ROWS = (
     ("F_c median error", "fc_median", "{:.2%}"),
     ("F_c worst error", "fc_worst", "{:.1%}"),
+    ("F_c error, 95th pct", "fc_p95", "{:.2%}"),
+    ("scenes over 3%", "fc_over", "{:d}"),
     ("regime right", "regime", "{:.3f}"),
     ("W_d median error", "wd_median", "{:.1%}"),
     ("worst |z|", "z_worst", "{:.2f}"),
@@ -565,12 +582,16 @@ def format_compact(columns: list[tuple[str, dict]]) -> str:
         " " * 23 + "".join(f"{h:<18}" for h in heads),
         " " * 23 + "".join(f"{'plain':>7} {'prior':>7}   " for _ in columns) + "goal",
     ]
+
+    def cell(v, fmt: str) -> str:  # (a row an older --json output lacks: "-")
+        return "-" if v is None else fmt.format(v)
+
     for label, key, fmt in COMPACT_ROWS:
         cells = "".join(
-            f"{fmt.format(d['plain'][key]):>7} {fmt.format(d['prior'][key]):>7}   "
+            f"{cell(d['plain'].get(key), fmt):>7} {cell(d['prior'].get(key), fmt):>7}   "
             for _, d in columns
         )
-        lines.append(f"{label:<23}{cells}{fmt.format(GOALS[key])}")
+        lines.append(f"{label:<23}{cells}{cell(GOALS.get(key), fmt) if key in GOALS else ''}")
     names = {"log_pull_off_force": "ln F_c", "asinh_dissipated_energy": "asinh W_d", "s": "s"}
     for name, short in names.items():
         cells = "".join(
@@ -616,6 +637,10 @@ def format_tables(res: dict) -> str:
             f"  worst F_c scene (prior): {row['prior']['fc_worst_at']}; depth shift kappa "
             f"{row['prior'].get('depth_kappa', 0.0):g}"
         )
+        if over := row["prior"].get("fc_over_at"):
+            lines.append(f"  F_c over {GOALS['fc_worst']:.0%} (prior; contact fraction at delta_max, unit-cube distance): "
+                         + "; ".join(f"({a:g}, {b:g}, {m:g}) {e:+.1%} cf {c} nearest run {r}"
+                                     for a, b, m, e, c, r in over))  # fmt: skip
         if noise := row["prior"].get("wd_noise"):
             lines.append(f"  W_d noise (prior): {_noise_kind(noise)} (k-fold RMSE "
                          f"{noise['rmse_growing']:.4f} growing, {noise['rmse_single']:.4f} one "

@@ -66,7 +66,8 @@ def test_the_compact_table_prints_each_designs_scores_and_its_w_d_noise():
                 "z_worst": z, "calibration": cal, "depth_kappa": 1.0, "wd_noise": noise}  # fmt: skip
 
     grow = {"growing": True, "rmse_single": 0.1, "rmse_growing": 0.08}
-    cols = [("grid", {"n_runs": 100, "plain": fit(0.2, 7.5, None), "prior": fit(0.0015, 4.9, None)}),
+    newer = {**fit(0.0015, 4.9, None), "fc_p95": 0.0123, "fc_over": 2}  # since fc_p95 / fc_over
+    cols = [("grid", {"n_runs": 100, "plain": fit(0.2, 7.5, None), "prior": newer}),
             ("sobol", {"n_runs": 150, "plain": fit(0.0135, 5.5, None), "prior": fit(0.0012, 4.46, grow)})]  # fmt: skip
     lines = format_compact(cols).splitlines()
     assert "grid (100 runs)" in lines[0] and "sobol (150 runs)" in lines[0]
@@ -74,3 +75,6 @@ def test_the_compact_table_prints_each_designs_scores_and_its_w_d_noise():
     assert row["F_c median error"] == ["20.00%", "0.15%", "1.35%", "0.12%", "0.50%"]
     assert row["worst |z|"] == ["7.50", "4.90", "5.50", "4.46", "4.00"]
     assert row["W_d noise"] == ["-", "growing"]
+    # rows an older output lacks read "-"; these rows have no goal column
+    assert row["F_c error, 95th pct"] == ["-", "1.23%", "-", "-"]
+    assert row["scenes over 3%"] == ["-", "2", "-", "-"]
