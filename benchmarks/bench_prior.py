@@ -494,9 +494,30 @@ def table_error(model, test: dict) -> dict:
     return {"max_abs": float(e.max()), "rms": float(np.sqrt(np.mean(e**2)))}
 
 
+def _timed_wd_noise() -> list[float]:
+    """Time each call of the fit's W_d noise choice (``study.surrogate.wd_noise``) from now on:
+    the seconds are appended to the list returned (the bench's ``wd_noise_s``)."""
+    import study.surrogate.fit as fit_module
+
+    real = getattr(fit_module.choose_wd_noise, "__wrapped__", fit_module.choose_wd_noise)
+    spent: list[float] = []
+
+    def timed(*args, **kwargs):
+        t0 = time.perf_counter()
+        try:
+            return real(*args, **kwargs)
+        finally:
+            spent.append(time.perf_counter() - t0)
+
+    timed.__wrapped__ = real
+    fit_module.choose_wd_noise = timed
+    return spent
+
+
 def compare(d: dict[str, dict], folds: int, nodes) -> dict:
     from study.surrogate import fit_arrays
 
+    noise_s = _timed_wd_noise()
     out = {}
     for design in [k for k in ("grid", "sobol", "refine") if k in d]:
         g = d[design]
@@ -504,6 +525,7 @@ def compare(d: dict[str, dict], folds: int, nodes) -> dict:
         smooth = {"mu": g["smooth_mu"], "pull_off_force": g["smooth_fc"]}
         row = {"n_runs": int(ok.sum())}
         for label, prior in (("plain", None), ("prior", "guduru")):
+            noise_s.clear()
             t0 = time.perf_counter()
             model = fit_arrays(g["X"][ok], g["fc"][ok], g["wd"][ok], smooth, cv_folds=folds,
                                prior=prior, delta_max=DELTA_MAX, prior_nodes=nodes,
@@ -517,6 +539,8 @@ def compare(d: dict[str, dict], folds: int, nodes) -> dict:
                 row[label]["attenuation"] = model.prior.get("attenuation")
                 row[label]["depth_kappa"] = (model.prior.get("depth") or {}).get("kappa", 0.0)
                 row[label]["wd_noise"] = model.fit_options.get("wd_noise")
+                # the noise's choice within fit_s (made once per fit: the k-fold CV keeps it)
+                row[label]["wd_noise_s"] = float(sum(noise_s))
                 row[label]["table_vs_direct"] = table_error(model, d["test"])
                 row["queries_prior"] = bench_queries(model)
             else:

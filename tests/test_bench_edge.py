@@ -78,3 +78,25 @@ def test_the_compact_table_prints_each_designs_scores_and_its_w_d_noise():
     # rows an older output lacks read "-"; these rows have no goal column
     assert row["F_c error, 95th pct"] == ["-", "1.23%", "-", "-"]
     assert row["scenes over 3%"] == ["-", "2", "-", "-"]
+
+
+def test_the_bench_times_the_w_d_noise_choice_and_passes_its_answer_through(monkeypatch):
+    """``wd_noise_s`` in ``bench_prior.py --json``: the wrapper the bench puts around the fit's
+    W_d noise choice returns the choice's own answer and records one duration per call."""
+    from bench_prior import _timed_wd_noise
+
+    import study.surrogate.fit as fit_module
+
+    real = fit_module.choose_wd_noise
+    monkeypatch.setattr(fit_module, "choose_wd_noise", real)  # restored after the test
+    spent = _timed_wd_noise()
+    rng = np.random.default_rng(0)
+    U = rng.uniform(0.0, 1.0, (30, 2))
+    y = np.sin(3.0 * U[:, 0]) + 0.01 * rng.standard_normal(30)
+    kw = {"folds": 5, "n_restarts": 0, "seed": 0}
+    assert fit_module.choose_wd_noise(U, y, None, 0.0, **kw) == real(U, y, None, 0.0, **kw)
+    assert len(spent) == 1 and spent[0] > 0.0
+    # wrapping again wraps the real choice, not the wrapper (one record per call, not two)
+    spent2 = _timed_wd_noise()
+    fit_module.choose_wd_noise(U, y, None, 0.0, **kw)
+    assert len(spent2) == 1 and len(spent) == 1
