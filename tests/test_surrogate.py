@@ -91,9 +91,18 @@ def test_validation_report(toy_model):
         # The toy is smooth: a 67-point GP predicts held-out points to a few % of the spread.
         assert r["rmse_over_std"] < 0.1
     assert v["pull_off_force_median_rel_error"] < 0.02
+    # quantiles of the same held-out errors: ordered exactly (np.quantile interpolates between
+    # order statistics, so the 95th lies between the median and the largest)
+    assert (
+        v["pull_off_force_median_rel_error"]
+        <= v["pull_off_force_q95_rel_error"]
+        <= v["pull_off_force_max_rel_error"]
+    )
     assert v["regime_accuracy"] >= 0.9
     text = format_report(toy_model)
     assert "5 excluded" in text and "cover95" in text and "regime" in text
+    q95 = f"95% of held-out runs within {v['pull_off_force_q95_rel_error']:.3%}"
+    assert q95 in text and f"worst {v['pull_off_force_max_rel_error']:.3%}" in text
 
 
 def test_predict_broadcasts_and_flags_extrapolation(toy_model):

@@ -7,9 +7,28 @@ median relative error and the regime accuracy as fractions; input bounds in orig
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 from study.surrogate.model import Surrogate
 
 __all__ = ["format_report"]
+
+
+def _spread_of_errors(*reports: Mapping) -> str:
+    """``"; 95% of held-out runs within A | B, worst C | D"`` from validation reports (one per
+    column), or "" where a report predates ``pull_off_force_q95_rel_error``.
+
+    Examples
+    --------
+    >>> v = {"pull_off_force_q95_rel_error": 0.012, "pull_off_force_max_rel_error": 0.2}
+    >>> _spread_of_errors(v)
+    '; 95% of held-out runs within 1.200%, worst 20.000%'
+    """
+    if any("pull_off_force_q95_rel_error" not in r for r in reports):
+        return ""
+    q95 = " | ".join(f"{r['pull_off_force_q95_rel_error']:.3%}" for r in reports)
+    worst = " | ".join(f"{r['pull_off_force_max_rel_error']:.3%}" for r in reports)
+    return f"; 95% of held-out runs within {q95}, worst {worst}"
 
 
 def _side_by_side(v: dict, plain: dict, model: Surrogate) -> list[str]:
@@ -34,7 +53,7 @@ def _side_by_side(v: dict, plain: dict, model: Surrogate) -> list[str]:
         lines.append(row)
     lines.append(
         f"  pull-off force: median relative error {v['pull_off_force_median_rel_error']:.3%} | "
-        f"{plain['pull_off_force_median_rel_error']:.3%}"
+        f"{plain['pull_off_force_median_rel_error']:.3%}" + _spread_of_errors(v, plain)
     )
     if v.get("regime_accuracy") is not None:
         lines.append(
@@ -120,6 +139,7 @@ def format_report(model: Surrogate) -> str:
             )
         lines.append(
             f"  pull-off force: median relative error {v['pull_off_force_median_rel_error']:.3%}"
+            + _spread_of_errors(v)
         )
         if v.get("regime_accuracy") is not None:
             lines.append(

@@ -279,6 +279,9 @@ def cross_validate(
     fc_err = np.abs(fc_pred - fc) / fc
     out["pull_off_force_median_rel_error"] = float(np.median(fc_err))
     out["pull_off_force_max_rel_error"] = float(np.max(fc_err))
+    # The worst of a few dozen held-out runs is often one ring event (benchmarks/bench_events.py):
+    # the error all but 5% of them stay within says how the rest fare.
+    out["pull_off_force_q95_rel_error"] = float(np.quantile(fc_err, 0.95))
     if wd_transform is not None and "asinh_dissipated_energy" in pred:
         from study.surrogate import transforms as tt
 
