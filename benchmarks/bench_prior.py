@@ -26,11 +26,13 @@ transformed space).  The solver runs are cached in ``--cache`` (an .npz), so a r
 
 Run::
 
-    python benchmarks/bench_prior.py [--box seed|jkr] [--n-test 128] [--cache PATH.npz]
+    python benchmarks/bench_prior.py [--box seed|jkr|demo] [--n-test 128] [--cache PATH.npz]
                                      [--refine PATH.npz] [--folds 5] [--workers 2] [--json]
                                      [--n-runs N] [--kappas K [K ...]] [--depths] [--edge]
     python benchmarks/bench_prior.py --compact RUN.json[:DESIGNS] [...]
 
+``--box``: the seed's corner (the designs above), the ``jkr`` preset's box (issue 25) or the
+demo study's (its 252-run grid and a Sobol design of as many; no refine design);
 ``--n-runs``: the Sobol and refine designs' size (default the box's, its grid's; the jkr goal
 allows 150); ``--kappas``: the prior's depth shifts offered to the fit
 (``study.surrogate.prior_fit.DEPTH_KAPPAS``; ``--kappas 0`` turns the shift off, one value above
@@ -67,6 +69,15 @@ BOXES = {
         "grid": {"xi1": 5, "xi2": 5, "mu": 3},
         "n_runs": 75,
         "subgrid": {"xi1": [0, 2, 4], "xi2": [0, 2, 4], "mu": [0, 1, 2]},
+    },
+    "demo": {
+        # the demo study's box and grid (study/presets/demo.toml: 12 x 7 x 3, 252 runs); no
+        # refine design here (26 refits of 50-250 runs: too long for a bench)
+        "bounds": {"xi1": (3.0, 50.0), "xi2": (0.0, 0.4), "mu": (1.0, 2.0)},
+        "log": ("xi1", "mu"),
+        "grid": {"xi1": 12, "xi2": [0.0, 0.025, 0.05, 0.1, 0.2, 0.3, 0.4], "mu": [1.0, 1.5, 2.0]},
+        "n_runs": 252,
+        "subgrid": {"xi1": [0, 4, 8, 11], "xi2": [0, 2, 4, 6], "mu": [0, 1, 2]},
     },
     "jkr": {
         "bounds": {"xi1": (3.0, 28.5), "xi2": (0.0, 0.4), "mu": (2.0, 20.0)},
@@ -701,7 +712,7 @@ def main(argv=None) -> int:
         "--box",
         choices=sorted(BOXES),
         default="seed",
-        help="seed: issue 17's corner; jkr: the jkr preset's box (issue 25)",
+        help="seed: issue 17's corner; jkr: the jkr preset's box (issue 25); demo: the demo study's",
     )
     ap.add_argument("--workers", type=int, default=1, help="solver processes for new runs")
     ap.add_argument(
@@ -739,6 +750,8 @@ def main(argv=None) -> int:
             columns += [(n, res["designs"][n]) for n in names]
         print(format_compact(columns))
         return 0
+    if args.refine is not None and args.box == "demo":
+        ap.error("--refine: the demo box has no refine design (26 refits of 50-250 runs)")
     if args.n_runs is not None:
         BOXES[args.box]["n_runs"] = args.n_runs
     if args.kappas is not None:

@@ -100,3 +100,19 @@ def test_the_bench_times_the_w_d_noise_choice_and_passes_its_answer_through(monk
     spent2 = _timed_wd_noise()
     fit_module.choose_wd_noise(U, y, None, 0.0, **kw)
     assert len(spent2) == 1 and len(spent) == 1
+
+
+def test_the_demo_box_is_the_demo_studys_grid():
+    """``bench_prior.py --box demo`` scores designs of the demo study's box: its grid is the
+    preset's own (the same 252 points, to round-off of the log spacing), its bounds the preset's."""
+    from bench_prior import BOXES, grid_spec
+
+    from study.spec import SweepSpec, load_preset
+
+    ours = SweepSpec.from_dict(grid_spec("demo")).points()
+    demo = load_preset("demo").points()
+    assert ours.shape == demo.shape == (252, 3)
+    order = lambda p: p[np.lexsort(p.T[::-1])]  # noqa: E731
+    np.testing.assert_allclose(order(ours), order(demo), rtol=1e-12)
+    for j, name in enumerate(("xi1", "xi2", "mu")):
+        assert BOXES["demo"]["bounds"][name] == (demo[:, j].min(), demo[:, j].max())
