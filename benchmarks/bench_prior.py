@@ -316,11 +316,10 @@ def score(model, test: dict) -> dict:
     # the scenes over the worst-error goal: (xi1, xi2, mu, signed error, contact fraction at
     # delta_max or None, unit-cube distance to the nearest training run), the largest first
     cf = test.get("cf_max")
-    U_train = np.asarray(model.X_train, dtype=float)
     over = [
         [*(round(float(v), 4) for v in X[k]), round(float((p.pull_off_force[k] - fc[k]) / fc[k]), 4),
          None if cf is None else round(float(cf[k]), 3),
-         round(float(np.min(np.linalg.norm(U_train[:, :U.shape[1]] - U[k], axis=1))), 3)]
+         round(float(np.min(np.linalg.norm(model.X_train - U[k], axis=1))), 3)]
         for k in np.argsort(-fe) if fe[k] > GOALS["fc_worst"]
     ]  # fmt: skip
     # F_c errors by the held-out run's own branch at delta_max (full contact: cf_max >= FULL_CF)
@@ -602,7 +601,7 @@ COMPACT_ROWS = (
     ("F_c median error", "fc_median", "{:.2%}"),
     ("F_c worst error", "fc_worst", "{:.1%}"),
     ("F_c error, 95th pct", "fc_p95", "{:.2%}"),
-    ("scenes over 3%", "fc_over", "{:d}"),
+    (f"scenes over {GOALS['fc_worst']:.0%}", "fc_over", "{:d}"),
     ("regime right", "regime", "{:.3f}"),
     ("W_d median error", "wd_median", "{:.1%}"),
     ("worst |z|", "z_worst", "{:.2f}"),
@@ -626,7 +625,7 @@ def format_compact(columns: list[tuple[str, dict]]) -> str:
             f"{cell(d['plain'].get(key), fmt):>7} {cell(d['prior'].get(key), fmt):>7}   "
             for _, d in columns
         )
-        lines.append(f"{label:<23}{cells}{cell(GOALS.get(key), fmt) if key in GOALS else ''}")
+        lines.append(f"{label:<23}{cells}{fmt.format(GOALS[key]) if key in GOALS else ''}")
     names = {"log_pull_off_force": "ln F_c", "asinh_dissipated_energy": "asinh W_d", "s": "s"}
     for name, short in names.items():
         cells = "".join(

@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 # the diagnostic lives with the benchmark that prints it
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
@@ -116,3 +117,17 @@ def test_the_demo_box_is_the_demo_studys_grid():
     np.testing.assert_allclose(order(ours), order(demo), rtol=1e-12)
     for j, name in enumerate(("xi1", "xi2", "mu")):
         assert BOXES["demo"]["bounds"][name] == (demo[:, j].min(), demo[:, j].max())
+
+
+def test_the_demo_box_refuses_a_refine_design(monkeypatch):
+    """``--box demo --refine``: refused in one argparse line (exit 2) before any solver run (the
+    data step is replaced by one that fails, so the test fails fast without the refusal)."""
+    import bench_prior
+
+    def reached(*_a, **_k):
+        raise AssertionError("--box demo --refine reached the solver runs")
+
+    monkeypatch.setattr(bench_prior, "data", reached)
+    with pytest.raises(SystemExit) as e:
+        bench_prior.main(["--box", "demo", "--refine", "unused.npz"])
+    assert e.value.code == 2
