@@ -1,18 +1,18 @@
 """Cost of many ring contacts on the JKR side: seconds against xi1 at xi2 = 0.4, mu = 2, 10, 20.
 
 Run: ``python benchmarks/bench_rings.py [--xi1 10 20 30 50] [--mu 2 10 20] [--dense-max 30]
-[--n-active N]``.
+[--n-hodlr N] [--n-active N]``.
 
 A strong ripple (xi2 = 0.4) holds more ring contacts the larger xi1, each with a fine zone of its
 own at both edges, so the moving mesh's largest size (annuli) grows with xi1.  For each (xi1, mu)
 the bench runs the full cycle at automatic settings and prints the largest mesh, steps, seconds
 (wall clock), cpu s (the process' CPU time, which a shared machine's other jobs disturb less),
 F_c and W_d; then the fitted exponent ``p`` of ``seconds ~ annuli^p`` per mu (least squares over
-the points run).  Up to ``--dense-max`` in xi1 it also runs the same point with the prefix factor
-only (the dense path every mesh took before the active-set factor: ``N_ACTIVE`` set out of
-reach), in the same process and interleaved, and prints the time ratios (dense / active, wall
-and CPU) and the relative differences of F_c and W_d.  One thread per process; the machine is
-printed first.
+the points run).  Up to ``--dense-max`` in xi1 it also runs the same point on the dense path only
+(the active-set and prefix factors on every mesh, as before the compressed stiffness:
+``compressed.N_HODLR`` set out of reach), in the same process and interleaved, and prints the
+time ratios (dense / default, wall and CPU) and the relative differences of F_c and W_d.  One
+thread per process; the machine is printed first.
 """
 
 from __future__ import annotations
@@ -22,12 +22,14 @@ import math
 import sys
 import time
 
+import numpy as np
 from _common import machine
 from bench_mu import fit_exponent
 
 from solver.params import Scene
 from solver.run import run_point
-from solver.system import reduced_hessian
+from solver.system import compressed, reduced_hessian
+from solver.system.hodlr import Hodlr
 
 XI1 = (10.0, 20.0, 30.0, 50.0)
 MUS = (2.0, 10.0, 20.0)
@@ -35,16 +37,16 @@ XI2 = 0.4
 
 
 def run(xi1: float, mu: float, dense: bool):
-    """One cycle and its CPU seconds; ``dense``: with the prefix factor on every mesh."""
-    saved = reduced_hessian.N_ACTIVE
+    """One cycle and its CPU seconds; ``dense``: with the dense factors on every mesh."""
+    saved = compressed.N_HODLR
     try:
         if dense:
-            reduced_hessian.N_ACTIVE = sys.maxsize
+            compressed.N_HODLR = sys.maxsize
         t0 = time.process_time()
         r = run_point(Scene(xi1, XI2, mu))
         return r, time.process_time() - t0
     finally:
-        reduced_hessian.N_ACTIVE = saved
+        compressed.N_HODLR = saved
 
 
 def rel(a: float, b: float) -> float:
@@ -57,14 +59,25 @@ def main(argv=None) -> int:
     ap.add_argument("--mu", nargs="*", type=float, default=list(MUS))
     ap.add_argument("--dense-max", type=float, default=30.0, help="dense reference up to this xi1")
     ap.add_argument(
+        "--n-hodlr", type=int, default=None,
+        help="the compressed stiffness from this many annuli on (default: compressed.N_HODLR)",
+    )  # fmt: skip
+    ap.add_argument(
         "--n-active", type=int, default=None,
-        help="the active set's factor from this many annuli on (default: reduced_hessian.N_ACTIVE)",
+        help="the dense path's active-set factor from this many annuli on (default: "
+        "reduced_hessian.N_ACTIVE)",
     )  # fmt: skip
     args = ap.parse_args(argv)
+    if args.n_hodlr is not None:
+        compressed.N_HODLR = args.n_hodlr
     if args.n_active is not None:
         reduced_hessian.N_ACTIVE = args.n_active
-    print(f"machine: {machine()}; xi2 = {XI2}; N_ACTIVE = {reduced_hessian.N_ACTIVE}")
+    print(f"machine: {machine()}; xi2 = {XI2}; N_HODLR = {compressed.N_HODLR}; "
+          f"N_ACTIVE = {reduced_hessian.N_ACTIVE}")  # fmt: skip
     run_point(Scene(0.0, 0.0, 1.0))  # compile the kernels outside the timings
+    Hodlr.compress(2.0 * np.eye(4), 1e-12, leaf=1).factor(np.zeros(4)).solve(
+        np.ones(4)
+    )  # (its own)
     print(f"{'mu':>4} {'xi1':>5} {'annuli':>6} {'steps':>6} {'seconds':>8} {'cpu s':>8} {'F_c':>9} "
           f"{'W_d':>9} | {'dense s':>8} {'cpu s':>8} {'ratio':>6} {'cpu':>6} {'dF_c':>9} "
           f"{'dW_d':>9}  status")  # fmt: skip

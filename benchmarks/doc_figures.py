@@ -4,7 +4,7 @@ Run: ``python benchmarks/doc_figures.py [--work DIR] [--only NAME ...]`` from th
 in the venv the README's first command makes.  Each figure comes from the package's commands:
 
 * ``phase_diagram.png`` (README): ``ripple demo --out WORK/demo``'s ``phase-diagram.png``;
-* ``phase_diagram_jkr.png`` (docs/surrogate.md): ``ripple sweep --preset jkr``, ``ripple fit``,
+* ``phase_diagram_jkr.png`` (docs/surrogate.md): ``ripple sweep --preset jkr-narrow``, ``ripple fit``,
   ``ripple phase-diagram --mu 10 --guduru --dpi 110``;
 * ``phase_diagram_waviness.png`` (README, docs/2d.md): ``ripple sweep --preset waviness``,
   ``ripple fit``, ``ripple phase-diagram --mu 1 1.5 2`` (straight ripples beside the demo's
@@ -17,7 +17,7 @@ in the venv the README's first command makes.  Each figure comes from the packag
 
 What is in ``WORK`` is reused: a finished store is not swept again (``ripple demo`` and
 ``ripple sweep`` resume it), so a second run costs the fits and the drawing only.  Costs on a
-quiet 2-core machine: the jkr sweep about 6 minutes, the waviness one about 8, the
+quiet 2-core machine: the jkr-narrow sweep about 2 minutes, the waviness one about 8, the
 demo about 2, the bench about 1.  Prints
 each command, its wall time and the machine.  Look at every picture before committing it.
 """
@@ -74,7 +74,7 @@ def main(argv=None) -> None:
     if "phase_diagram" in args.only:
         done["phase_diagram"] = demo_dir / "phase-diagram.png"
     if "phase_diagram_jkr" in args.only:
-        t = ripple(["sweep", "--preset", "jkr", "--store", "jkr.zarr", "--workers", "2",
+        t = ripple(["sweep", "--preset", "jkr-narrow", "--store", "jkr.zarr", "--workers", "2",
                     "--no-progress"], work)  # fmt: skip
         print(f"jkr sweep: {t:.0f} s")
         t = ripple(["fit", "--store", "jkr.zarr", "--out", "jkr-model.json"], work)

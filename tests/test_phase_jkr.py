@@ -41,9 +41,9 @@ def test_jkr_preset_parses_and_spans_the_jkr_side():
     # log-spaced in mu: consecutive ratios within a factor 1.2 of each other
     r = mu[1:] / mu[:-1]
     assert r.max() / r.min() < 1.2
-    # the demo's ripples: the same xi2 range and xi1 from the demo's start to 28.5 (the preset's
-    # comment: (50, 0.4) alone would take 11 min at mu = 20, three times the rest)
-    assert ax["xi1"].min() == demo["xi1"].min() and 28.0 < ax["xi1"].max() < demo["xi1"].max()
+    # the demo's ripples: the same xi2 and xi1 ranges (xi1 stopped at 28.5 while (50, 0.4) took
+    # 7-11 min at mu = 20 on the dense path; the compressed stiffness of issue 29 reaches 50)
+    assert ax["xi1"].min() == demo["xi1"].min() and ax["xi1"].max() == demo["xi1"].max()
     assert (ax["xi2"].min(), ax["xi2"].max()) == (demo["xi2"].min(), demo["xi2"].max())
     # xi2 = 0 included: the smooth sphere at each mu, the regime's zero
     assert 0.0 in ax["xi2"]
@@ -114,7 +114,7 @@ def test_phase_diagram_command_guduru_flag(toy_model, tmp_path, capsys):
 
 
 def test_a_log_spaced_axis_of_the_spec_is_a_log_input_of_the_fit():
-    # The jkr preset's xi1 spans 3 to 28.5, under the range rule's factor 10 that would keep it
+    # The jkr preset's xi1 spanned 3 to 28.5, under the range rule's factor 10 that would keep it
     # linear; its spec spaces it logarithmically, and so does the fit (on a linear input the ln F_c
     # GP's xi1 length scale sat at its lower bound and the map showed stripes between columns).
     from study.surrogate.fit import _spec_log_axes

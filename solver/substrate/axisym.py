@@ -10,19 +10,23 @@ radius ``r`` (docs/physics.md §1.4), piecewise-constant pressure on annuli ``[b
 collocation at the annulus midpoints.
 
 Why a dense matrix and not a fast transform: a concentric scene needs at most a few hundred to a
-couple of thousand annuli; at that size the dense compliance (and its Cholesky factor ``L``, which
-:mod:`solver.system.reduced_hessian` turns into Newton's coordinates) is built once per run in
-milliseconds, a mat-vec with it costs microseconds, and what a step costs is the factorization of
-the contact zone's block of the Hessian (the stability certificate), which a fast transform would
-not lower.
+few thousand annuli; at that size the dense compliance (and its Cholesky factor ``L``, which
+:mod:`solver.system.reduced_hessian` turns into Newton's coordinates) is built once per mesh, a
+mat-vec with it costs micro- to milliseconds, and what a step costs is the factorization of the
+Hessian (the stability certificate), which a fast transform would not lower.  On large meshes
+(many ring contacts on the JKR side) that factorization is the compressed stiffness' instead
+(:mod:`solver.system.compressed`), and a new mesh copies the compliance's entries between the
+annuli it shares with a recent one (:data:`REUSE_MIN`).
 """
 
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass, field
 from functools import cached_property
 
+import numba
 import numpy as np
 import scipy.linalg as sl
 from scipy.special import ellipe, ellipk
@@ -70,6 +74,76 @@ def radial_mesh(d_rho: float, rho_fine: float, rho_max: float, growth: float = 1
     return np.asarray(edges)
 
 
+#: From this many annuli on, a new mesh's compliance takes the entries between the annuli it
+#: shares with one of the last large meshes built in this thread (the moving mesh changes a few
+#: fine zones per remesh; a jump's finer mesh alternates with the path's): the same arithmetic on
+#: the same numbers, so the matrix is the one computed anew, to the bit.  The elliptic integrals
+#: of all pairs took 16-18 s of a 126 s cycle at (50, 0.4, mu = 20).
+REUSE_MIN = 400
+#: How many of the last large meshes' ``(mu, edges, compliance)`` a thread keeps for that (two:
+#: the path's and a jump's; at 3566 annuli each holds 100 MB).
+REUSE_KEEP = 2
+_LAST = threading.local()
+
+
+def _shared_annuli(old: np.ndarray, edges: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For each annulus of ``edges``: its index in the mesh ``old`` and whether ``old`` has it."""
+    k = np.minimum(np.searchsorted(old, edges[:-1]), old.size - 2)
+    return k, (old[k] == edges[:-1]) & (old[k + 1] == edges[1:])
+
+
+def _compliance(edges: np.ndarray, rho: np.ndarray, area: np.ndarray, mu: float) -> np.ndarray:
+    """``Cf_ij = (c_ij / A_j + c_ji / A_i) / 2`` with ``c_ij = coef (Gdisc(rho_i, b_(j+1)) -
+    Gdisc(rho_i, b_j))`` (the class docstring); entries between annuli that a kept mesh of the
+    same mu also has are copied from it, the rest computed."""
+    coef = 8.0 * mu**1.5 / (3.0 * math.pi)
+    n = rho.size
+    kept = getattr(_LAST, "meshes", [])
+    best = None
+    if n >= REUSE_MIN:
+        for m_mu, old, old_cf in kept:
+            if m_mu == mu:
+                k, same = _shared_annuli(old, edges)
+                if best is None or same.sum() > best[1].sum():
+                    best = (k, same, old_cf)
+    if best is None or not best[1].any():
+        g = disc_integral(rho[:, None], edges[None, :])
+        c = coef * (g[:, 1:] - g[:, :-1])
+        cf = c / area[None, :]
+        cf = 0.5 * (cf + cf.T)
+    else:
+        k, same, old_cf = best
+        keep, fresh = np.flatnonzero(same), np.flatnonzero(~same)
+        cf = np.empty((n, n))
+        cf[np.ix_(keep, keep)] = old_cf[np.ix_(k[keep], k[keep])]
+        if fresh.size:
+            g_row = disc_integral(rho[fresh, None], edges[None, :])  # c_ij, i fresh
+            c_row = coef * (g_row[:, 1:] - g_row[:, :-1])
+            g_lo = disc_integral(rho[:, None], edges[None, fresh])  # c_ji, i fresh
+            g_hi = disc_integral(rho[:, None], edges[None, fresh + 1])
+            c_col = coef * (g_hi - g_lo)
+            rows = 0.5 * (c_row / area[None, :] + (c_col / area[fresh][None, :]).T)
+            cf[fresh, :] = rows
+            cf[:, fresh] = rows.T
+    if n >= REUSE_MIN:
+        _LAST.meshes = [(mu, edges.copy(), cf), *kept][:REUSE_KEEP]
+    return cf
+
+
+@numba.njit(cache=True, nogil=True)
+def _mirror_upper(a: np.ndarray) -> np.ndarray:
+    """``a`` made symmetric in place from its upper triangle (blocked: both triangles' reads and
+    writes stay within cache-sized tiles)."""
+    n = a.shape[0]
+    tile = 64
+    for i0 in range(0, n, tile):
+        for j0 in range(0, i0 + 1, tile):
+            for i in range(i0, min(i0 + tile, n)):
+                for j in range(j0, min(j0 + tile, i)):
+                    a[i, j] = a[j, i]
+    return a
+
+
 @dataclass
 class AxisymOperator:
     """The discretized half-space: mesh, compliance and stiffness.
@@ -101,11 +175,7 @@ class AxisymOperator:
         edges = np.asarray(edges, float)
         rho = 0.5 * (edges[1:] + edges[:-1])
         area = math.pi * (edges[1:] ** 2 - edges[:-1] ** 2)
-        g = disc_integral(rho[:, None], edges[None, :])
-        coef = 8.0 * mu**1.5 / (3.0 * math.pi)
-        c = coef * (g[:, 1:] - g[:, :-1])
-        cf = c / area[None, :]
-        cf = 0.5 * (cf + cf.T)
+        cf = _compliance(edges, rho, area, mu)
         chol, info = sl.lapack.dpotrf(cf, lower=0, clean=1, overwrite_a=0)
         if info != 0:
             raise RuntimeError(f"compliance matrix not positive definite (dpotrf info={info})")
@@ -114,7 +184,10 @@ class AxisymOperator:
     @cached_property
     def stiffness(self) -> np.ndarray:
         inv, _info = sl.lapack.dpotri(self.chol_upper, lower=0)
-        return np.triu(inv) + np.triu(inv, 1).T
+        # dpotri's array is column-major: the mirrored matrix, symmetric, is read through its
+        # transpose, row-major as np.triu's sum was (the products' rounding stays as it was).
+        # (np.triu's temporaries took 0.2 s at 3566 annuli.)
+        return _mirror_upper(inv).T
 
     @property
     def n(self) -> int:

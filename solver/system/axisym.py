@@ -12,6 +12,9 @@ total energy (in units of (8w/3) R eps) is
 stability is checked at every accepted state, never assumed.  Newton runs in the coordinates
 ``z = L^-1 u`` of the compliance's Cholesky factor, where only the contact and cohesive zone's block
 of the Hessian needs factorizing (:mod:`solver.system.reduced_hessian`, with the rigorous tail bound).
+From :data:`solver.system.compressed.N_HODLR` annuli on (many ring contacts, nearly every annulus
+in a zone) Newton, the tangent, the descents' steps and the certificate work in ``u`` with the
+compressed stiffness' factorization instead (:mod:`solver.system.compressed`).
 """
 
 from __future__ import annotations
@@ -42,7 +45,9 @@ from solver.status import (
 )
 from solver.substrate.axisym import AxisymOperator
 from solver.surface import initial_gap
+from solver.system import compressed
 from solver.system import reduced_kernels as kern
+from solver.system.compressed import CompressedSteps
 from solver.system.descent import (
     backtrack,
     first_possible_shift,
@@ -139,7 +144,7 @@ def contact_measures(rho: np.ndarray, area: np.ndarray, h: np.ndarray) -> tuple[
     return float(rc), min(1.0, frac)
 
 
-class AxisymSystem:
+class AxisymSystem(CompressedSteps):
     """Substrate + interaction + undeformed gap: the energy and its derivatives at fixed D.
 
     Implements :class:`solver.system.protocol.System` on the radial mesh.
@@ -186,6 +191,8 @@ class AxisymSystem:
         self.compliance = op.compliance
         self.prefix = CompliancePrefix(self.compliance, op.chol_upper.T)
         self.prefix.remember = transport is not None  # the moving mesh (solver.path.remesh)
+        #: large meshes work in u with the compressed stiffness (solver.system.compressed)
+        self.compressed = self.n >= compressed.N_HODLR
 
     @property
     def stiff(self) -> np.ndarray:
@@ -268,6 +275,8 @@ class AxisymSystem:
             When an iterate has an indefinite Hessian (no stable state near ``u0``), a gap closes,
             the converged state is unstable, or ``max_iter`` is reached.
         """
+        if self.compressed:
+            return self._newton_u(u0, d, tol, max_iter, chol)
         pre = self.prefix
         u = np.array(u0, dtype=float)
         # A predicted start may close gaps ahead of a fast-moving edge (the tangent is linear in
@@ -316,10 +325,14 @@ class AxisymSystem:
             raise NotConverged(GAP_CLOSED, "gap closed")
         p, dp, psi = self.law(h)
         if fac is None or not self.stable_by_bound(dp):
-            fac = self.prefix.factor(self.area * dp, certify=True)
-            if fac is None:
-                raise NotConverged(UNSTABLE, "converged to an unstable state")
+            if self.compressed:
+                fac = self._certify_u(self.area * dp)
+            else:
+                fac = self.prefix.factor(self.area * dp, certify=True)
+                if fac is None:
+                    raise NotConverged(UNSTABLE, "converged to an unstable state")
         # (stable by the bound: the last factor is kept to precondition the next steps)
+        z = self.prefix.to_z(u) if z is None else z
         e = 0.5 * float(z @ z) + float(self.area @ psi)  # u^T S u = z^T z
         return State(d, u, h, p, self.force(p), e, fac, dp, iterations, residual, self.op.rho)
 
@@ -362,6 +375,8 @@ class AxisymSystem:
         gradients preconditioned with the state's active factor solve it to round-off in a few
         iterations; a factor too old for that is rebuilt at the state first.
         """
+        if self.compressed:
+            return self._tangent_u(s)
         pre = self.prefix
         w = self.area * s.dp
         b = -pre.lt(w)
@@ -401,26 +416,8 @@ class AxisymSystem:
             step, fac = self._convex_step(pre, dp, grad, fac)
             shifted = False
             if step is None:
-                hess = self.hessian(dp)
                 tau = 1e-6 * self.scale if tau is None else tau
-                # Factorizations that provably fail are not tried: without a factor the active
-                # set's factorization proved the Hessian indefinite (it fails only where the
-                # exact test does), and a shift below first_possible_shift's leaves a negative
-                # eigenvalue (provably_indefinite; at (30, 0.4, mu = 10) 414 of the descents'
-                # 606 dense factorizations failed).  The shifts and steps stay as they were.
-                chol, info = (None, 1)
-                if fac is not None and not provably_indefinite(hess, soft):
-                    chol, info = _potrf(hess, lower=0, clean=0, overwrite_a=0)
-                shifted = info != 0
-                while info != 0:
-                    # Not convex here: shift until positive definite (a trust-region-like step).
-                    tau = first_possible_shift(hess, soft, tau)
-                    a = hess.copy()
-                    a[self.diag_idx] += tau
-                    chol, info = _potrf(a, lower=0, clean=0, overwrite_a=1)
-                    if info != 0:
-                        tau *= 4.0
-                step, _ = _potrs(chol, -grad, lower=0)
+                step, tau, shifted = self._shifted_step(dp, grad, tau, soft, fac)
                 if shifted:
                     soft = step  # (along the lowest mode, which the shifted step magnifies)
             alpha = step_limit(h, step)
@@ -449,6 +446,36 @@ class AxisymSystem:
                 # more; a full step, less.
                 tau = tau * 4.0 if alpha < 0.25 else max(tau / 2.0, 1e-6 * self.scale)
         raise NotConverged(MAX_ITER, f"energy descent did not converge in {max_iter} iterations")
+
+    def _shifted_step(
+        self, dp: np.ndarray, grad: np.ndarray, tau: float, soft: np.ndarray | None,
+        fac: ActiveFactor | None,
+    ) -> tuple[np.ndarray, float, bool]:  # fmt: skip
+        """The descent's step where the convex one is not taken: ``-(S + W)^-1 grad`` if the
+        dense Hessian factorizes, else ``-(S + W + tau I)^-1 grad`` with the first shift (of
+        ``tau, 4 tau, ...``) that does; returns ``(step, tau, shifted)``."""
+        if self.compressed:
+            return self._shifted_step_u(dp, grad, tau, fac)
+        hess = self.hessian(dp)
+        # Factorizations that provably fail are not tried: without a factor the active
+        # set's factorization proved the Hessian indefinite (it fails only where the
+        # exact test does), and a shift below first_possible_shift's leaves a negative
+        # eigenvalue (provably_indefinite; at (30, 0.4, mu = 10) 414 of the descents'
+        # 606 dense factorizations failed).  The shifts and steps stay as they were.
+        chol, info = (None, 1)
+        if fac is not None and not provably_indefinite(hess, soft):
+            chol, info = _potrf(hess, lower=0, clean=0, overwrite_a=0)
+        shifted = info != 0
+        while info != 0:
+            # Not convex here: shift until positive definite (a trust-region-like step).
+            tau = first_possible_shift(hess, soft, tau)
+            a = hess.copy()
+            a[self.diag_idx] += tau
+            chol, info = _potrf(a, lower=0, clean=0, overwrite_a=1)
+            if info != 0:
+                tau *= 4.0
+        step, _ = _potrs(chol, -grad, lower=0)
+        return step, tau, shifted
 
     def _translate(
         self, u: np.ndarray, d: float, e: float, step: np.ndarray
@@ -487,6 +514,8 @@ class AxisymSystem:
         """The Newton step ``-Hess^-1 grad`` if the Hessian is positive definite (by conjugate
         gradients in ``z``, preconditioned with ``fac`` while a few iterations do, else with a
         fresh active factor), else None; and the factor to keep."""
+        if self.compressed:
+            return self._convex_step_u(dp, grad, fac)
         w = self.area * dp
         b = -pre.lt(grad)
         dz, status = (None, SLOW) if fac is None else pre.solve_hess(w, b, fac, 1e-10, INNER_MAX)
