@@ -119,6 +119,6 @@ def test_compliance_reuse_is_the_matrix_computed_anew(monkeypatch):
     monkeypatch.setattr(sa._LAST, "meshes", [], raising=False)
     sa.AxisymOperator.build(edges, 10.0)  # the mesh it shares annuli with
     reused = sa.AxisymOperator.build(moved, 10.0).compliance
-    k, same = sa._shared_annuli(edges, moved)
+    _k, same = sa._shared_annuli(edges, moved)
     assert 0 < int(same.sum()) < same.size  # both kinds of entry were exercised
     assert np.array_equal(reused, fresh)
