@@ -23,7 +23,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """
     parser.add_argument("spec", nargs="?", help="sweep spec (TOML); or use --preset")
     parser.add_argument(
-        "--preset", help="a built-in spec instead of a file (demo, small, tiny, jkr, waviness)"
+        "--preset",
+        help="a built-in spec instead of a file (demo, small, tiny, jkr, jkr-narrow, waviness)",
     )
     parser.add_argument("--store", required=True, help="Zarr store directory (created or resumed)")
     parser.add_argument(
