@@ -122,3 +122,27 @@ def test_compliance_reuse_is_the_matrix_computed_anew(monkeypatch):
     _k, same = sa._shared_annuli(edges, moved)
     assert 0 < int(same.sum()) < same.size  # both kinds of entry were exercised
     assert np.array_equal(reused, fresh)
+
+
+def test_certificate_falls_back_to_the_dense_decision(monkeypatch):
+    """Within the compression's error of a fold the compressed certificate cannot decide; the
+    dense (exact) certificate does (``CompressedSteps._certify_u``): a Hessian ``S - c I`` just
+    positive definite (``lambda_min = margin / 10``, far above the dense factorization's rounding,
+    ~1e-13 here) is accepted although the compressed certificate fails, and one just indefinite
+    is refused.  Fails with the fallback switched off (the compressed failure taken as final)."""
+    from solver.status import UNSTABLE, NotConverged
+    from solver.surface import initial_gap
+    from solver.system.axisym import AxisymSystem
+
+    monkeypatch.setattr(compressed, "N_HODLR", 100)
+    op = AxisymOperator.build(radial_mesh(0.02, 10.0, 14.0, 1.05), 10.0)
+    system = AxisymSystem(op, initial_gap(Scene(0.0, 0.0, 10.0), op.rho))
+    assert system.compressed
+    h = system.hodlr
+    lam = float(np.linalg.eigvalsh(system.stiff)[0])
+    w = np.full(system.n, -(lam - 0.1 * h.margin(np.full(system.n, lam))))
+    assert h.factor(w, certify=True) is None  # (Weyl: lambda_min(S~) <= lambda_min(S) + err)
+    assert system._certify_u(w) is not None
+    with pytest.raises(NotConverged) as info:
+        system._certify_u(np.full(system.n, -lam * (1.0 + 1e-6)))
+    assert info.value.code == UNSTABLE

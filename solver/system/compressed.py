@@ -174,10 +174,8 @@ class CompressedSteps:
         # Within the compression's error of a fold: the exact (dense active-set) test decides.
         if self.prefix.factor(w, certify=True) is None:
             raise NotConverged(UNSTABLE, "converged to an unstable state")
-        fac = self.hodlr.factor(w)
-        if fac is None:  # (compressed and exact disagree within err: keep a shifted preconditioner)
-            fac = self.hodlr.factor(w + 2.0 * self.hodlr.err)
-        return fac
+        # (where compressed and exact disagree within err, a shifted factor preconditions)
+        return self.hodlr.factor(w) or self.hodlr.factor(w + 2.0 * self.hodlr.err)
 
     def _tangent_u(self, s) -> np.ndarray:
         """:meth:`AxisymSystem.tangent` on a large mesh: ``(S + W) t = -w``."""
@@ -189,7 +187,9 @@ class CompressedSteps:
             (None, SLOW) if fac is None else self._pcg_u(w, -w, fac, TANGENT_RTOL, INNER_MAX)
         )
         if status != OK:
-            s.chol = self.hodlr.factor(w)
+            # (a state the dense certificate proved stable may lie within the compression's
+            # error of a fold: a factor shifted by that error still preconditions)
+            s.chol = self.hodlr.factor(w) or self.hodlr.factor(w + 2.0 * self.hodlr.err)
             if s.chol is None:
                 raise NotConverged(TANGENT_FAILED, "tangent solve failed (indefinite)")
             t, status = self._pcg_u(w, -w, s.chol, TANGENT_RTOL, FRESH_MAX)
