@@ -35,7 +35,10 @@ def test_error_bound_holds(tol):
     small (the 1D geometry's off-diagonal blocks)."""
     s, lam = stiffness()
     h = Hodlr.compress(s, tol * lam, leaf=32)
+    # (1e-6: the rounding of the two norms, each computed to ~1e-15 relative of its own size)
     assert np.linalg.norm(s - dense_of(h), 2) <= h.err * (1.0 + 1e-6)
+    # measured 8-16 on the 2041-annulus mesh of (50, 0.4, mu = 10) at 1e-4; at 30 the factor's
+    # cost, ~r^2, would be four times that and the compression no longer worth it
     assert max(r for _size, r in h.ranks()) <= 30
 
 

@@ -396,7 +396,9 @@ class AxisymSystem(CompressedSteps):
         Marquardt), with a backtracking line search on the energy; the shift goes to zero as the
         iterate reaches a minimum.  Unshifted steps come from the active factor and conjugate
         gradients where they can (a descent direction is required), shifted ones from the dense
-        Cholesky; the converged state is certified like Newton's (:meth:`state`).
+        Cholesky (on large meshes both from the compressed factorization,
+        :mod:`solver.system.compressed`); the converged state is certified like Newton's
+        (:meth:`state`).
         """
         u = u0.copy()
         e = self.energy(u, d)
@@ -455,7 +457,7 @@ class AxisymSystem(CompressedSteps):
         dense Hessian factorizes, else ``-(S + W + tau I)^-1 grad`` with the first shift (of
         ``tau, 4 tau, ...``) that does; returns ``(step, tau, shifted)``."""
         if self.compressed:
-            return self._shifted_step_u(dp, grad, tau, fac)
+            return self._shifted_step_u(dp, grad, tau)
         hess = self.hessian(dp)
         # Factorizations that provably fail are not tried: without a factor the active
         # set's factorization proved the Hessian indefinite (it fails only where the

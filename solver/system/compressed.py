@@ -85,6 +85,8 @@ class CompressedSteps:
         ``(None, SLOW)`` when ``max_iter`` iterations do not reach ``rtol``; ``(None,
         INDEFINITE)`` on a direction of non-positive curvature (``S + W`` is then not positive
         definite)."""
+        # (scipy's cg would not report a direction of non-positive curvature, the proof of
+        # indefiniteness that Newton and the descents act on: reduced_kernels.pcg's loop, in u)
         x = np.zeros_like(b)
         r = b.copy()
         y = fac.solve(r)
@@ -110,10 +112,11 @@ class CompressedSteps:
     def _newton_u(self, u0: np.ndarray, d: float, tol: float, max_iter: int, chol) -> object:
         """:meth:`AxisymSystem.newton` on a large mesh (module docstring).
 
-        The steps solve with a factor directly: the last one (``chol``, the previous state's, at
-        the start) while a step shrinks the update by :data:`SLOW_CONTRACTION` or more (a chord
-        iteration: a solve costs a tenth of a factorization), else a fresh one at the iterate.
-        A fresh factor's error (the compression's, ~5e-5 of the step at a stable state, ``err /
+        The steps solve with a factor directly: a fresh one at the start (``chol``, the previous
+        state's factor, is not used: as a chord's first factor, at another D, it moved W_d by 1e-4
+        at (50, 0.4, mu = 10), a different path near the jumps), then the same one while a step
+        shrinks the update by :data:`SLOW_CONTRACTION` or more (a chord iteration: a solve costs a
+        twentieth of a factorization), else a fresh one at the iterate.  A fresh factor's error (the compression's, ~5e-5 of the step at a stable state, ``err /
         lambda_min(S + W)``) slows Newton's quadratic convergence by as little, and the gradient
         is exact, so the fixed point is the dense operator's.  Where a fresh factor's steps
         contract slowly all the same (a state near a fold, where ``lambda_min`` approaches
@@ -174,7 +177,12 @@ class CompressedSteps:
         # Within the compression's error of a fold: the exact (dense active-set) test decides.
         if self.prefix.factor(w, certify=True) is None:
             raise NotConverged(UNSTABLE, "converged to an unstable state")
-        # (where compressed and exact disagree within err, a shifted factor preconditions)
+        return self._preconditioner(w)
+
+    def _preconditioner(self, w: np.ndarray) -> HodlrFactor | None:
+        """The factor of ``S~ + W``, or of ``S~ + W + 2 err I`` where that fails: a state the dense
+        certificate proved stable may lie within the compression's error of a fold, and a factor
+        shifted by that error still preconditions."""
         return self.hodlr.factor(w) or self.hodlr.factor(w + 2.0 * self.hodlr.err)
 
     def _tangent_u(self, s) -> np.ndarray:
@@ -187,9 +195,7 @@ class CompressedSteps:
             (None, SLOW) if fac is None else self._pcg_u(w, -w, fac, TANGENT_RTOL, INNER_MAX)
         )
         if status != OK:
-            # (a state the dense certificate proved stable may lie within the compression's
-            # error of a fold: a factor shifted by that error still preconditions)
-            s.chol = self.hodlr.factor(w) or self.hodlr.factor(w + 2.0 * self.hodlr.err)
+            s.chol = self._preconditioner(w)
             if s.chol is None:
                 raise NotConverged(TANGENT_FAILED, "tangent solve failed (indefinite)")
             t, status = self._pcg_u(w, -w, s.chol, TANGENT_RTOL, FRESH_MAX)
@@ -214,7 +220,7 @@ class CompressedSteps:
         return (step if float(grad @ step) < 0.0 else None), fac
 
     def _shifted_step_u(
-        self, dp: np.ndarray, grad: np.ndarray, tau: float, fac: HodlrFactor | None
+        self, dp: np.ndarray, grad: np.ndarray, tau: float
     ) -> tuple[np.ndarray, float, bool]:
         """The descent's shifted step (:meth:`AxisymSystem._shifted_step`) from the compressed
         factorization of ``S~ + W + tau I``: the first of ``tau, 4 tau, ...`` that factorizes

@@ -9,10 +9,11 @@ in a contact or a cohesive zone, so the dense active-set factorization of the He
 ``k^3 / 3`` with ``k`` close to the mesh (issue 29: 729 factorizations of ~1900 unknowns, 32 s of
 an 81 s cycle at (50, 0.4, mu = 10)).  The annuli are in radial order, a one-dimensional geometry,
 and ``S = Cf^-1``'s block between two halves of an index range is numerically of low rank
-(measured on that scene's 2041-annulus mesh: rank 12-16 at an error of 1e-4 of ``lambda_min(S)``,
-for blocks of 64 to 1020 annuli); the interaction's Hessian ``diag(A P'(H))`` only touches the
-leaves.  So the stiffness is compressed once per mesh (:meth:`Hodlr.compress`) and every Hessian
-``S + diag(d)`` is factorized in ``O(n r^2 log n)`` (:meth:`Hodlr.factor`), whatever the weights.
+(measured on that scene's 2041-annulus mesh: rank 8-16 at an error of 1e-4 of ``lambda_min(S)``'s
+lower bound, for blocks of 64 to 1020 annuli); the interaction's Hessian ``diag(A P'(H))`` only
+touches the leaves.  So the stiffness is compressed once per mesh (:meth:`Hodlr.compress`) and
+every Hessian ``S + diag(d)`` is factorized in ``O(n r^2 log^2 n)`` (:meth:`Hodlr.factor`),
+whatever the weights.
 
 The factorization is the recursive Woodbury form: a node's matrix is ``D + U C U^T`` with ``D``
 its two children's block diagonal, ``U = diag(X, Y)`` the off-diagonal block's bases
@@ -109,6 +110,18 @@ def _chol(a) -> bool:
             for k in range(j):
                 t -= a[i, k] * a[j, k]
             a[i, j] = t / s
+    return True
+
+
+@numba.njit(cache=True, nogil=True)
+def _chol_lower(a) -> bool:
+    """:func:`_chol`, and the upper triangle zeroed (the node factors enter products whole)."""
+    if not _chol(a):
+        return False
+    n = a.shape[0]
+    for i in range(n):
+        for j in range(i + 1, n):
+            a[i, j] = 0.0
     return True
 
 
@@ -228,21 +241,15 @@ def _factor(tree, bufs, bbuf, d, fac) -> bool:
         p1 = np.dot(xt, y1)
         p2 = np.dot(yt, y2)
         c1[:, :] = 0.5 * (p1 + p1.T)
-        if not _chol(c1):
+        if not _chol_lower(c1):
             return False
-        for a in range(r):  # the upper triangle is not part of the factor
-            for b_ in range(a + 1, r):
-                c1[a, b_] = 0.0
         gm = np.dot(np.ascontiguousarray(c1.T), np.dot(p2, c1))
         for a in range(r):
             for b_ in range(r):
                 cg[a, b_] = -0.5 * (gm[a, b_] + gm[b_, a])
             cg[a, a] += 1.0
-        if not _chol(cg):
+        if not _chol_lower(cg):
             return False
-        for a in range(r):
-            for b_ in range(a + 1, r):
-                cg[a, b_] = 0.0
     return True
 
 
