@@ -123,8 +123,17 @@ def test_compliance_reuse_is_the_matrix_computed_anew(monkeypatch):
     sa.AxisymOperator.build(edges, 10.0)  # the mesh it shares annuli with
     reused = sa.AxisymOperator.build(moved, 10.0).compliance
     _k, same = sa._shared_annuli(edges, moved)
-    assert 0 < int(same.sum()) < same.size  # both kinds of entry were exercised
+    # both kinds of entry were exercised: copied, and fresh rows (fewer than half: above that
+    # the whole matrix is computed, :func:`solver.substrate.axisym._compliance`)
+    assert 0 < 2 * int((~same).sum()) < same.size
     assert np.array_equal(reused, fresh)
+    # most annuli new: the whole matrix anew, the same numbers
+    monkeypatch.setattr(sa._LAST, "meshes", [], raising=False)
+    sa.AxisymOperator.build(edges, 10.0)
+    shifted = edges * (1.0 + 1e-3)
+    whole = sa.AxisymOperator.build(shifted, 10.0).compliance
+    monkeypatch.setattr(sa, "REUSE_MIN", 10**9)
+    assert np.array_equal(whole, sa.AxisymOperator.build(shifted, 10.0).compliance)
 
 
 def test_certificate_falls_back_to_the_dense_decision(monkeypatch):

@@ -31,6 +31,20 @@ def test_disc_integral_limits():
     assert disc_integral(200.0, 1.0) == pytest.approx(math.pi / 200.0, rel=1e-4)  # (a/r)^2 terms
 
 
+def test_compiled_disc_integral_is_the_vectorized_one():
+    """Large meshes' compliance calls scipy.special's own E(m) and K(m) from compiled loops
+    (cython_special, the functions behind the ufuncs), so it equals :func:`disc_integral` to the
+    bit: inside, outside, on the rim, at the centre and for the empty disc."""
+    from solver.substrate.axisym import _disc_flat
+
+    rng = np.random.default_rng(3)
+    r = np.concatenate([rng.uniform(0.0, 4.0, 3000), [0.0, 1.5, 2.0, 0.0]])
+    a = np.concatenate([rng.uniform(0.0, 4.0, 3000), [1.0, 1.5, 0.0, 0.0]])
+    out = np.empty_like(r)
+    _disc_flat(r, a, out)
+    assert np.array_equal(out, disc_integral(r, a))
+
+
 def test_compliance_symmetric_and_stiffness_is_its_inverse():
     op = AxisymOperator.build(radial_mesh(0.05, 3.0, 15.0), mu=2.0)
     assert np.array_equal(op.compliance, op.compliance.T)

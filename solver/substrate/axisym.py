@@ -21,6 +21,7 @@ annuli it shares with a recent one (:data:`REUSE_MIN`).
 
 from __future__ import annotations
 
+import ctypes
 import math
 import threading
 from dataclasses import dataclass, field
@@ -29,13 +30,16 @@ from functools import cached_property
 import numba
 import numpy as np
 import scipy.linalg as sl
+from numba.extending import get_cython_function_address
 from scipy.special import ellipe, ellipk
 
 from solver.units import FORCE_PER_P
 
 
 def disc_integral(r: np.ndarray, a: np.ndarray) -> np.ndarray:
-    """Integral of dA'/|x - x'| over a uniform disc of radius ``a`` at radius ``r`` (broadcasts).
+    """Integral of dA'/|x - x'| over a uniform disc of radius ``a`` at radius ``r`` (broadcasts):
+    ``4 a E((r/a)^2)`` inside, ``4 r [E(m) - (1 - m) K(m)]`` with ``m = (a/r)^2`` outside, ``4 a`` on
+    the rim (docs/physics.md §1.4).
 
     Examples
     --------
@@ -56,6 +60,103 @@ def disc_integral(r: np.ndarray, a: np.ndarray) -> np.ndarray:
     return out
 
 
+# Large meshes' compliance (from REUSE_MIN annuli on) is assembled by compiled loops that call
+# scipy.special's E(m) and K(m) themselves (scipy.special.cython_special, the functions behind
+# the ufuncs: the same numbers as disc_integral to the bit, tested).  The ufuncs' masks, gathers
+# and temporaries made the n^2 integrals cost 1.3 s at 3000 annuli against 0.2 s compiled
+# (measured; at 189 annuli the two are within 20%).  A ctypes address is this process's, so
+# numba cannot cache these kernels: they compile (~0.8 s) in the first process that builds a
+# large mesh, which is why small meshes keep the vectorized form.
+_DOUBLE_FN = ctypes.CFUNCTYPE(ctypes.c_double, ctypes.c_double)
+_ellipe = _DOUBLE_FN(get_cython_function_address("scipy.special.cython_special", "ellipe"))
+_ellipk = _DOUBLE_FN(get_cython_function_address("scipy.special.cython_special", "ellipk"))
+
+
+@numba.njit(nogil=True)
+def _disc(r: float, a: float) -> float:
+    """:func:`disc_integral` of one radius and one disc, compiled."""
+    if r < a:
+        return 4.0 * a * _ellipe((r / a) ** 2)
+    if r > a:
+        m = (a / r) ** 2
+        return 4.0 * r * (_ellipe(m) - (1.0 - m) * _ellipk(m))
+    return 4.0 * a if a > 0.0 else 0.0
+
+
+@numba.njit(nogil=True)
+def _disc_flat(r: np.ndarray, a: np.ndarray, out: np.ndarray) -> None:
+    """``out[k] = _disc(r[k], a[k])`` (the test of the compiled form against :func:`disc_integral`)."""
+    for k in range(r.size):
+        out[k] = _disc(r[k], a[k])
+
+
+@numba.njit(nogil=True)
+def _compliance_full(
+    rho: np.ndarray, edges: np.ndarray, area: np.ndarray, coef: float
+) -> np.ndarray:
+    """``Cf_ij = (c_ij / A_j + c_ji / A_i) / 2`` of every pair (:func:`_compliance`)."""
+    n = rho.size
+    cf = np.empty((n, n))
+    g = np.empty(n + 1)
+    for i in range(n):
+        for j in range(n + 1):
+            g[j] = _disc(rho[i], edges[j])
+        for j in range(n):
+            cf[i, j] = coef * (g[j + 1] - g[j]) / area[j]
+    tile = 64  # (the transpose's reads within cache-sized tiles)
+    for i0 in range(0, n, tile):
+        for j0 in range(i0, n, tile):
+            for i in range(i0, min(i0 + tile, n)):
+                for j in range(max(j0, i + 1), min(j0 + tile, n)):
+                    v = 0.5 * (cf[i, j] + cf[j, i])
+                    cf[i, j] = v
+                    cf[j, i] = v
+    return cf
+
+
+@numba.njit(nogil=True)
+def _compliance_rows(
+    rho: np.ndarray, edges: np.ndarray, area: np.ndarray, coef: float, fresh: np.ndarray,
+    cf: np.ndarray,
+) -> None:  # fmt: skip
+    """The rows and columns ``fresh`` of ``Cf`` (:func:`_compliance_full`'s entries), in place:
+    ``Gdisc(rho_f, b_j)`` along each fresh row, and ``Gdisc(rho_j, b_e)`` once for each edge
+    ``e`` of a fresh annulus (two fresh neighbours share one), about ``2 n`` integrals a row."""
+    n = rho.size
+    col = np.full(n + 1, -1)  # an edge's row in the table
+    m = 0
+    for f in fresh:
+        for e in (f, f + 1):
+            if col[e] < 0:
+                col[e] = m
+                m += 1
+    tab = np.empty((m, n))
+    for e in range(n + 1):
+        if col[e] >= 0:
+            for j in range(n):
+                tab[col[e], j] = _disc(rho[j], edges[e])
+    g = np.empty(n + 1)
+    for f in fresh:
+        for j in range(n + 1):
+            g[j] = _disc(rho[f], edges[j])
+        lo, hi, a_f = tab[col[f]], tab[col[f + 1]], area[f]
+        for j in range(n):
+            c_fj = coef * (g[j + 1] - g[j])
+            c_jf = coef * (hi[j] - lo[j])
+            v = 0.5 * (c_fj / area[j] + c_jf / a_f)
+            cf[f, j] = v
+            cf[j, f] = v
+
+
+@numba.njit(nogil=True)
+def _gather(old: np.ndarray, k: np.ndarray, keep: np.ndarray, cf: np.ndarray) -> None:
+    """``cf[keep, keep] = old[k[keep], k[keep]]``."""
+    for a in keep:
+        ka = k[a]
+        for b in keep:
+            cf[a, b] = old[ka, k[b]]
+
+
 def radial_mesh(d_rho: float, rho_fine: float, rho_max: float, growth: float = 1.08) -> np.ndarray:
     """Annulus edges: uniform spacing ``d_rho`` to ``rho_fine``, then a geometric tail to ``rho_max``.
 
@@ -74,11 +175,12 @@ def radial_mesh(d_rho: float, rho_fine: float, rho_max: float, growth: float = 1
     return np.asarray(edges)
 
 
-#: From this many annuli on, a new mesh's compliance takes the entries between the annuli it
-#: shares with one of the last large meshes built in this thread (the moving mesh changes a few
-#: fine zones per remesh; a jump's finer mesh alternates with the path's): the same arithmetic on
-#: the same numbers, so the matrix is the one computed anew, to the bit.  The elliptic integrals
-#: of all pairs took 16-18 s of a 126 s cycle at (50, 0.4, mu = 20).
+#: From this many annuli on, a new mesh's compliance is assembled by the compiled loops and takes
+#: the entries between the annuli it shares with one of the last large meshes built in this
+#: thread (the moving mesh changes a few fine zones per remesh; a jump's finer mesh alternates
+#: with the path's), where fewer than half are new: the same arithmetic on the same numbers, so
+#: the matrix is the one computed anew, to the bit.  The elliptic integrals of all pairs took
+#: 16-18 s of a 126 s cycle at (50, 0.4, mu = 20) in the vectorized form.
 REUSE_MIN = 400
 #: How many of the last large meshes' ``(mu, edges, compliance)`` a thread keeps for that (two:
 #: the path's and a jump's; at 3566 annuli each holds 100 MB).
@@ -98,35 +200,27 @@ def _compliance(edges: np.ndarray, rho: np.ndarray, area: np.ndarray, mu: float)
     same mu also has are copied from it, the rest computed."""
     coef = 8.0 * mu**1.5 / (3.0 * math.pi)
     n = rho.size
-    kept = getattr(_LAST, "meshes", [])
-    best = None
-    if n >= REUSE_MIN:
-        for m_mu, old, old_cf in kept:
-            if m_mu == mu:
-                k, same = _shared_annuli(old, edges)
-                if best is None or same.sum() > best[1].sum():
-                    best = (k, same, old_cf)
-    if best is None or not best[1].any():
+    if n < REUSE_MIN:
         g = disc_integral(rho[:, None], edges[None, :])
         c = coef * (g[:, 1:] - g[:, :-1])
         cf = c / area[None, :]
-        cf = 0.5 * (cf + cf.T)
+        return 0.5 * (cf + cf.T)
+    kept = getattr(_LAST, "meshes", [])
+    best = None
+    for m_mu, old, old_cf in kept:
+        if m_mu == mu:
+            k, same = _shared_annuli(old, edges)
+            if best is None or same.sum() > best[1].sum():
+                best = (k, same, old_cf)
+    # (a fresh row costs about twice a row of the whole matrix: copying pays below half fresh)
+    if best is None or 2 * int((~best[1]).sum()) >= n:
+        cf = _compliance_full(rho, edges, area, coef)
     else:
         k, same, old_cf = best
-        keep, fresh = np.flatnonzero(same), np.flatnonzero(~same)
         cf = np.empty((n, n))
-        cf[np.ix_(keep, keep)] = old_cf[np.ix_(k[keep], k[keep])]
-        if fresh.size:
-            g_row = disc_integral(rho[fresh, None], edges[None, :])  # c_ij, i fresh
-            c_row = coef * (g_row[:, 1:] - g_row[:, :-1])
-            g_lo = disc_integral(rho[:, None], edges[None, fresh])  # c_ji, i fresh
-            g_hi = disc_integral(rho[:, None], edges[None, fresh + 1])
-            c_col = coef * (g_hi - g_lo)
-            rows = 0.5 * (c_row / area[None, :] + (c_col / area[fresh][None, :]).T)
-            cf[fresh, :] = rows
-            cf[:, fresh] = rows.T
-    if n >= REUSE_MIN:
-        _LAST.meshes = [(mu, edges.copy(), cf), *kept][:REUSE_KEEP]
+        _gather(old_cf, k, np.flatnonzero(same), cf)
+        _compliance_rows(rho, edges, area, coef, np.flatnonzero(~same), cf)
+    _LAST.meshes = [(mu, edges.copy(), cf), *kept][:REUSE_KEEP]
     return cf
 
 

@@ -231,8 +231,15 @@ class AxisymSystem(CompressedSteps):
         if np.any(h <= 0.0):
             return math.inf
         _p, _dp, psi = self.law(h)
-        z = self.prefix.to_z(u)
-        return 0.5 * float(z @ z) + float(self.area @ psi)  # u^T S u = z^T z
+        return self._elastic(u) + float(self.area @ psi)
+
+    def _elastic(self, u: np.ndarray, z: np.ndarray | None = None) -> float:
+        """``u^T S u / 2``: ``z^T z / 2`` with ``z = L^-1 u`` (``z`` if given); on a large mesh
+        from the symmetric product with ``S`` (its path never forms ``L`` column-major)."""
+        if z is None and self.compressed:
+            return 0.5 * float(u @ self.stiff_mv(u))
+        z = self.prefix.to_z(u) if z is None else z
+        return 0.5 * float(z @ z)
 
     def force(self, p: np.ndarray) -> float:
         return self.op.force(p)
@@ -244,7 +251,7 @@ class AxisymSystem(CompressedSteps):
 
     def state(self, u, d, iterations=0, residual=0.0) -> State:
         """The state at ``u``, its stability proved (:meth:`_certified`)."""
-        return self._certified(u, self.prefix.to_z(u), d, None, iterations, residual)
+        return self._certified(u, None, d, None, iterations, residual)
 
     # --- Newton (continuation corrector) ------------------------------------------------------
     def newton(
@@ -332,8 +339,7 @@ class AxisymSystem(CompressedSteps):
                 if fac is None:
                     raise NotConverged(UNSTABLE, "converged to an unstable state")
         # (stable by the bound: the last factor is kept to precondition the next steps)
-        z = self.prefix.to_z(u) if z is None else z
-        e = 0.5 * float(z @ z) + float(self.area @ psi)  # u^T S u = z^T z
+        e = self._elastic(u, z) + float(self.area @ psi)
         return State(d, u, h, p, self.force(p), e, fac, dp, iterations, residual, self.op.rho)
 
     def stable_by_bound(self, dp: np.ndarray, margin: float = 0.05) -> bool:
@@ -412,7 +418,9 @@ class AxisymSystem(CompressedSteps):
         for it in range(1, max_iter + 1):
             h = self.gap(u, d)
             p, dp, _ = self.law(h)
-            grad = pre.lt_solve(pre.to_z(u)) - self.area * p  # S u - A P
+            # S u - A P (a large mesh: one symmetric product instead of two triangular solves)
+            su = self.stiff_mv(u) if self.compressed else pre.lt_solve(pre.to_z(u))
+            grad = su - self.area * p
             # Where the Hessian is positive definite, the Newton step in z = L^-1 u from the active
             # factor and conjugate gradients (cheap); where not, the shifted dense factorization.
             step, fac = self._convex_step(pre, dp, grad, fac)

@@ -37,6 +37,7 @@ rows of ``L`` than the prefix block's, which is why small meshes keep the prefix
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 import scipy.linalg as sl
@@ -113,10 +114,7 @@ class CompliancePrefix:
 
     def __init__(self, compliance: np.ndarray, lower: np.ndarray | None = None):
         """``lower``: ``L`` if already known (the operator's factor, transposed)."""
-        if lower is None:
-            lower = np.linalg.cholesky(compliance)
-        self.lower = np.asfortranarray(lower)
-        self.lower32 = self.lower.astype(np.float32, order="F")  # inner solves only
+        self._lower = lower
         self.cf = compliance  # (a reference: the active-set factor gathers its blocks)
         self.cf_diag = np.ascontiguousarray(np.diag(compliance))
         self.n = compliance.shape[0]
@@ -128,6 +126,19 @@ class CompliancePrefix:
         #: whether the hint moves (the moving mesh, whose edge's soft mode is systematic); on a
         #: uniform mesh a fold's small tail would stay for the rest of the run (A3: +12% time)
         self.remember = False
+
+    @cached_property
+    def lower(self) -> np.ndarray:
+        """``L``, column-major (formed on first use: a large mesh's compressed path never needs
+        it, and its copy took 1.4-4.3 s of a 90 s cycle at (50, 0.4, mu = 20))."""
+        lower = np.linalg.cholesky(self.cf) if self._lower is None else self._lower
+        return np.asfortranarray(lower)
+
+    @cached_property
+    def lower32(self) -> np.ndarray:
+        """``L`` in single precision: the inner solves only (formed on first use: a large mesh's
+        compressed path never needs it)."""
+        return self.lower.astype(np.float32, order="F")
 
     # --- coordinates ----------------------------------------------------------------------------
     def to_u(self, z: np.ndarray) -> np.ndarray:
