@@ -158,3 +158,22 @@ def test_certificate_falls_back_to_the_dense_decision(monkeypatch):
     with pytest.raises(NotConverged) as info:
         system._certify_u(np.full(system.n, -lam * (1.0 + 1e-6)))
     assert info.value.code == UNSTABLE
+
+
+def test_kept_stiffness_product_is_never_stale():
+    """``stiff_mv`` keeps its last product for a repeated ``u`` (the line search's energy, then
+    the gradient): after ``u`` changes in place, or the returned array is written to, it must
+    still return ``S u`` (dsymv against the dense product: rounding of sums of ~700 terms,
+    1e-12 relative to ``|S| |u|``)."""
+    from solver.surface import initial_gap
+    from solver.system.axisym import AxisymSystem
+
+    op = AxisymOperator.build(radial_mesh(0.02, 12.0, 14.0, 1.05), 10.0)
+    system = AxisymSystem(op, initial_gap(Scene(0.0, 0.0, 10.0), op.rho))
+    u = np.linspace(0.0, 1.0, system.n)
+    scale = float(np.abs(system.stiff).sum(axis=1).max()) * float(np.abs(u).max())
+    first = system.stiff_mv(u)
+    first[:] = 0.0  # the caller's array is its own
+    assert np.max(np.abs(system.stiff_mv(u) - system.stiff @ u)) < 1e-12 * scale
+    u *= 2.0  # in place, as Newton's update
+    assert np.max(np.abs(system.stiff_mv(u) - system.stiff @ u)) < 1e-12 * scale

@@ -196,8 +196,9 @@ def _shared_annuli(old: np.ndarray, edges: np.ndarray) -> tuple[np.ndarray, np.n
 
 def _compliance(edges: np.ndarray, rho: np.ndarray, area: np.ndarray, mu: float) -> np.ndarray:
     """``Cf_ij = (c_ij / A_j + c_ji / A_i) / 2`` with ``c_ij = coef (Gdisc(rho_i, b_(j+1)) -
-    Gdisc(rho_i, b_j))`` (the class docstring); entries between annuli that a kept mesh of the
-    same mu also has are copied from it, the rest computed."""
+    Gdisc(rho_i, b_j))`` (the class docstring): vectorized below :data:`REUSE_MIN` annuli; from
+    it on compiled, the entries between annuli that a kept mesh of the same mu also has copied
+    from it where fewer than half are new, the rest computed."""
     coef = 8.0 * mu**1.5 / (3.0 * math.pi)
     n = rho.size
     if n < REUSE_MIN:

@@ -79,8 +79,18 @@ class CompressedSteps:
     def stiff_mv(self, u: np.ndarray) -> np.ndarray:
         """``S u`` in double precision from ``S``'s upper triangle (a symmetric product reads
         half the matrix: 2.5 against 4.0 ms for a general one at 3566 annuli, measured; the
-        operator's ``S`` is the transpose of a column-major array, so no copy is made)."""
-        return dsymv(1.0, self.stiff.T, u, lower=0)
+        operator's ``S`` is the transpose of a column-major array, so no copy is made).
+
+        The last product is kept: the descent's line search takes the energy at the iterate
+        whose gradient the next iteration forms, and Newton's gradient at the converged state
+        is the certified state's energy's product (the same ``u`` to the bit: the same numbers
+        returned, one product instead of two)."""
+        last = self.__dict__.get("_su_last")
+        if last is not None and np.array_equal(last[0], u):
+            return last[1].copy()
+        su = dsymv(1.0, self.stiff.T, u, lower=0)
+        self._su_last = (np.array(u, dtype=float), su)
+        return su.copy()
 
     def _hess_mv(self, w: np.ndarray, v: np.ndarray) -> np.ndarray:
         return ssymv(1.0, self.stiff32, v.astype(np.float32), lower=0).astype(float) + w * v
