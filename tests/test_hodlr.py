@@ -177,3 +177,30 @@ def test_kept_stiffness_product_is_never_stale():
     assert np.max(np.abs(system.stiff_mv(u) - system.stiff @ u)) < 1e-12 * scale
     u *= 2.0  # in place, as Newton's update
     assert np.max(np.abs(system.stiff_mv(u) - system.stiff @ u)) < 1e-12 * scale
+
+
+def test_window_energy_is_the_energy_of_the_moved_state():
+    """The descent's edge moves on a large mesh change ``u`` on a window only, and their energy is
+    the base's plus the window's terms (``axisym._WindowEnergy``): it must be the full energy of
+    the moved state (both sums of ~10^3 terms of either sign, rounding ~1e-13 relative to the
+    elastic energy's scale ``|u| |S| |u|``), whatever the window, and infinite where a gap closes."""
+    import math
+
+    from solver.surface import initial_gap
+    from solver.system.axisym import AxisymSystem, _WindowEnergy
+
+    op = AxisymOperator.build(radial_mesh(0.02, 12.0, 14.0, 1.05), 10.0)
+    system = AxisymSystem(op, initial_gap(Scene(0.0, 0.0, 10.0), op.rho))
+    assert system.compressed
+    d = -2.0
+    u_b = system.g0 - d - 1.5  # the gap 1.5 everywhere: every annulus attracted
+    near = _WindowEnergy(system, u_b, d)
+    rng = np.random.default_rng(0)
+    scale = float(np.abs(u_b) @ (np.abs(system.stiff) @ np.abs(u_b)))
+    for i0, i1 in [(0, 40), (200, 330), (system.n - 50, system.n)]:
+        u = u_b.copy()
+        u[i0:i1] += 0.2 * rng.standard_normal(i1 - i0)
+        assert abs(near.energy(u, i0, i1) - system.energy(u, d)) < 1e-13 * scale
+    u = u_b.copy()
+    u[10:20] += 10.0  # through the wall
+    assert near.energy(u, 10, 20) == math.inf == system.energy(u, d)

@@ -88,6 +88,54 @@ def test_two_meshes_of_overlapping_zones_share_their_fine_nodes():
     assert shared.size >= 25
 
 
+def test_a_state_carried_to_shifted_coarse_nodes_has_not_moved_on_a_curved_ripple():
+    """The remesh's "moved" must not read a linear interpolant's error as a move: the ripple's
+    profile is in the gap where the surface is open and in the displacement where it is in
+    contact, and on coarse nodes either interpolated alone exceeds ``REMESH_CLOSE`` in one of the
+    two (what made every step near a crest at (50, 0.4, mu = 20) a jump, and interpolating the
+    displacement alone tripled the jumps at (20, 0.4, mu = 20))."""
+    from types import SimpleNamespace
+
+    from solver.path.remesh import REMESH_CLOSE, _moved
+    from solver.surface import initial_gap
+
+    scene = Scene(50.0, 0.4, 20.0)
+    # the graded parts' spacing there (0.09), the second mesh's nodes half a spacing off
+    rho_a, rho_b = np.arange(0.0, 10.0, 0.09), np.arange(0.045, 10.0, 0.09)
+
+    def states(field, d):
+        """The same physical state on both meshes: ``field(rho, g0) -> (u, h)``."""
+        out = []
+        for rho in (rho_a, rho_b):
+            g = initial_gap(scene, rho) - d
+            u, h = field(rho, g)
+            out.append(SimpleNamespace(rho=rho, u=u, h=h))
+        return out
+
+    def smooth_u(rho, g):  # open: a smooth elastic field, the gap carries the ripple
+        u = 20.0 / (1.0 + 0.05 * rho**2)
+        return u, g - u
+
+    def flat_gap(rho, g):  # in contact: the gap flat, the displacement carries the ripple
+        h = 1.0 + 0.01 * rho
+        return g - h, h
+
+    for field, d in ((smooth_u, -20.0), (flat_gap, -20.0)):
+        old, new = states(field, d)
+        assert np.any((old.h > 1.0) & (old.h < 10.0))  # within the comparison's force range
+        # the same state: only the smooth field's interpolation error (f'' dr^2 / 8 < 1e-2 eps)
+        assert _moved(old, rho_b, new) < 0.1 * REMESH_CLOSE
+    # either interpolant alone: the profile's curvature reads as a jump in one regime
+    old, new = states(smooth_u, -20.0)
+    assert (
+        np.max(np.abs(np.interp(rho_a, rho_b, new.h) - old.h) / np.maximum(old.h, 1.0))
+        > REMESH_CLOSE
+    )
+    old, new = states(flat_gap, -20.0)
+    by_u = old.h + old.u - np.interp(rho_a, rho_b, new.u)
+    assert np.max(np.abs(by_u - old.h) / np.maximum(old.h, 1.0)) > REMESH_CLOSE
+
+
 def test_the_margin_goes_ahead_of_an_edge_whose_direction_is_known():
     # The edge travels away from its trailing side, so the zone there needs only the trailing
     # margin; the full margin goes ahead.  Exact up to the lattice's rounding (one element).
@@ -358,3 +406,38 @@ def test_jkr_side_within_the_issue_precision_of_refine_2(mu, scene):
     assert all(j.dissipated_energy > 0.0 for j in a.jumps)
     released = sum(j.dissipated_energy for j in a.jumps)
     assert released == pytest.approx(a.dissipated_energy, rel=5e-3)
+
+
+def test_a_state_carried_onto_a_refused_steps_mesh_is_the_same_state():
+    """A step refused after a rebuild leaves the bisection on the rebuilt mesh
+    (:meth:`solver.path.remesh.Remesher.carry`): the step's start, solved there, must be the same
+    physical state (within ``REMESH_CLOSE``, on that very mesh, its energy offset the two
+    discretizations' difference, 2e-4 here against the loop's 0.13), and one whose edge the
+    mesh's fine zones miss is refused."""
+    from solver.path.remesh import REMESH_CLOSE, Remesher
+    from solver.settings import Settings
+
+    scene, s = Scene(0.0, 0.0, 10.0), Settings()
+    res = s.resolve(scene)
+    transport = TRANSPORT_ZONES * res.cohesive_zone
+    make = lambda e: AxisymSystem.build(scene, e, transport)  # noqa: E731
+    edges, zone = res.start_edges()
+    system = make(edges)
+    remesher = Remesher(res.mesh_plan(), make, zone, s.tol, s.max_iter, s.max_descent_iter)
+    st = system.minimize(np.zeros(system.n), 0.0, s.tol, s.max_descent_iter)  # in contact
+    for _ in range(16):  # as the follower settles a state: meshes until one resolves it
+        if remesher.fit(system, st) == FITS:
+            break
+        out = remesher.rebuild(system, st, after_jump=True)
+        remesher.accept(out)
+        system, st = out.system, out.state
+    assert remesher.fit(system, st) == FITS
+    ahead = system.newton(st.u, st.d + 0.05, s.tol, s.max_iter)  # a later state of the branch
+    out = remesher.rebuild(system, ahead, after_jump=False)
+    back = remesher.carry(out, st)
+    assert back is not None and back.system is out.system and back.state.d == st.d
+    assert back.moved <= REMESH_CLOSE
+    assert abs(back.energy_offset) < 1e-3
+    # the same solve judged against fine zones that miss its edge: not resolved there, refused
+    elsewhere = replace(out, zone=[(lo + 1.0, hi + 1.0, h) for lo, hi, h in out.zone])
+    assert remesher.carry(elsewhere, st) is None

@@ -45,6 +45,40 @@ def test_compiled_disc_integral_is_the_vectorized_one():
     assert np.array_equal(out, disc_integral(r, a))
 
 
+def test_compiled_compliance_is_the_vectorized_one():
+    """Every mesh's compliance is assembled by the compiled loops; on a moving mesh's shape (a
+    fine zone on its lattice, graded parts, the geometric tail) it must equal the vectorized form
+    of the class docstring, ``(c_ij / A_j + c_ji / A_i) / 2`` from :func:`disc_integral`, to
+    the bit (the same arithmetic on the same E(m), K(m))."""
+    from solver.params import Scene
+    from solver.settings import Settings
+
+    plan = Settings().resolve(Scene(0.0, 0.0, 10.0)).mesh_plan()
+    edges, _zone = plan.edges([(6.0, 6.05)])
+    op = AxisymOperator.build(edges, 10.0)
+    g = disc_integral(op.rho[:, None], edges[None, :])
+    cf = 8.0 * 10.0**1.5 / (3.0 * math.pi) * (g[:, 1:] - g[:, :-1]) / op.area[None, :]
+    assert 100 < op.n < 400  # (below the large meshes' entry reuse)
+    assert np.array_equal(op.compliance, 0.5 * (cf + cf.T))
+
+
+def test_compiled_assembly_is_cached_across_processes():
+    """The elliptic integrals are bound by name, not by a process's address, so numba caches the
+    compiled assembly: a second process loads it instead of compiling (0.8 s a process when it
+    held a ctypes pointer)."""
+    import subprocess
+    import sys
+
+    code = (
+        "from solver.substrate.axisym import AxisymOperator, _compliance_full, radial_mesh\n"
+        "AxisymOperator.build(radial_mesh(0.1, 2.0, 5.0), 1.0)\n"
+        "print(sum(_compliance_full.stats.cache_hits.values()))\n"
+    )
+    runs = [subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                           check=True) for _ in range(2)]  # fmt: skip
+    assert int(runs[1].stdout.split()[-1]) >= 1
+
+
 def test_compliance_symmetric_and_stiffness_is_its_inverse():
     op = AxisymOperator.build(radial_mesh(0.05, 3.0, 15.0), mu=2.0)
     assert np.array_equal(op.compliance, op.compliance.T)

@@ -105,6 +105,9 @@ class PathFollower:
         self._prev: tuple[float, np.ndarray] | None = None
         self._history: list[SystemState] = []  # the states before ``cur`` on this branch (two)
         self._remesh: RemeshOutcome | None = None  # the new mesh the last accepted step asks for
+        #: ``cur`` carried onto the mesh of a step refused after a rebuild (:meth:`_check_mesh`):
+        #: the bisection goes on from it
+        self._restart: SystemState | None = None
 
     # --- recording ----------------------------------------------------------------------------
     def _record(self, track: Track, st: SystemState, direction: str):
@@ -230,6 +233,12 @@ class PathFollower:
             return False, None
         out = self.remesher.rebuild(self.sys, new, after_jump=False)
         if out.moved > REMESH_CLOSE and long_step:
+            # The bisection's next probes lie between cur and the refused state: cur goes on on
+            # the new mesh where that holds it (else each probe built a mesh of its own: at
+            # (50, 0.4, mu = 20) six in a row, 6.4 s of a 72 s cycle).
+            back = self.remesher.carry(out, cur)
+            if back is not None:
+                self._restart = self._switch(back)
             return False, None
         return True, out
 
@@ -374,6 +383,9 @@ class PathFollower:
                 targets.pop()
                 self._record(track, cur, direction)
                 continue
+            if self._restart is not None:
+                # the same state, on the new mesh (a tangent of the old one's is no predictor)
+                cur, self._restart, self._prev = self._restart, None, None
             if abs(d - cur.d) > 1.000001 * self.d_min:
                 self.n_bisect += 1
                 targets.append(0.5 * (cur.d + d))

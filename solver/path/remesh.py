@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from solver.path.adaptive_mesh import MeshPlan, Zone, refinement_set
+from solver.path.adaptive_mesh import OUTSIDE, MeshPlan, Zone, refinement_set
 from solver.status import NotConverged
 from solver.system.axisym import AxisymSystem, State
 
@@ -117,18 +117,34 @@ class Remesher:
                 new = new_sys.newton(u0, st.d, self.tol, self.max_iter)
             except NotConverged:
                 pass  # e.g. the carried state is close to a fold of the new discretization
-            if (
-                new is not None
-                and _moved(np.interp(rho, new_sys.op.rho, new.h), st.h) > REMESH_CLOSE
-            ):
+            if new is not None and _moved(st, new_sys.op.rho, new) > REMESH_CLOSE:
                 new = None
         if new is None:
             new = new_sys.minimize(u0, st.d, self.tol, self.max_descent_iter)
         offset = st.energy - new_sys.energy(u0, st.d)
         # Compared on the old nodes: the new mesh is the finer one where the state varies, so
-        # interpolating its gap there adds no error of the old mesh's coarse elements.
-        back = np.interp(rho, new_sys.op.rho, new.h)
-        return RemeshOutcome(new_sys, new, offset, _moved(back, st.h), zone)
+        # interpolating it there adds no error of the old mesh's coarse elements.
+        return RemeshOutcome(new_sys, new, offset, _moved(st, new_sys.op.rho, new), zone)
+
+    def carry(self, out: RemeshOutcome, st: State) -> RemeshOutcome | None:
+        """``st`` solved again on ``out``'s mesh (Newton from the carried gap, at ``st.d``), or
+        None where that mesh does not resolve it or holds no state near it.
+
+        A step refused after a rebuild (the new mesh's branch ended within it: its state moved)
+        leaves the bisection's next probes between ``st`` and the refused state, whose edges
+        ``out``'s mesh already resolves: carried onto it, ``st`` lets them run there without a
+        mesh of their own each."""
+        sys_new = out.system
+        rho = sys_new.op.rho
+        u0 = sys_new.g0 - st.d - np.interp(rho, st.rho, st.h)
+        try:
+            new = sys_new.newton(u0, st.d, self.tol, self.max_iter)
+        except NotConverged:
+            return None
+        moved = _moved(st, rho, new)
+        if moved > REMESH_CLOSE or self.plan.fit(out.zone, refinement_set(rho, new.h)) == OUTSIDE:
+            return None
+        return RemeshOutcome(sys_new, new, st.energy - sys_new.energy(u0, st.d), moved, out.zone)
 
     def accept(self, out: RemeshOutcome) -> None:
         """The path goes on on ``out``'s mesh."""
@@ -137,10 +153,25 @@ class Remesher:
         self.max_nodes = max(self.max_nodes, out.system.n)
 
 
-def _moved(h: np.ndarray, h0: np.ndarray) -> float:
-    """How far a state moved from another: the largest gap change relative to the gap, where
-    either gap is within the force range (H < :data:`H_FAR`)."""
-    near = np.minimum(h, h0) < H_FAR
+def _moved(st: State, rho: np.ndarray, new: State) -> float:
+    """How far ``new`` (a state on the mesh ``rho``) moved from ``st``: the largest gap change on
+    ``st``'s nodes relative to the gap, where either gap is within the force range (H <
+    :data:`H_FAR`).
+
+    Between coarse nodes a linear interpolant misses the curvature of what it interpolates, and
+    the ripple's profile is in the gap where the surface is open and in the displacement where
+    it is in contact (the gap flat there): the gap interpolated read 0.06-0.08 at a crest 5 eps off
+    contact at (50, 0.4, mu = 20), on elements of 0.09 (every step there refused as a jump, in
+    series of 6-7 rebuilds down to the smallest step), the displacement interpolated as much
+    inside the contacts (3x the jumps at (20, 0.4, mu = 20)).  So each node takes the smaller of
+    the two changes: a true move shows in both (the smooth field's error is ~1e-3 eps), an
+    interpolant's artefact in one.  Where the meshes share nodes (the fine zones) both are exact.
+    """
+    h0 = st.h
+    by_gap = np.interp(st.rho, rho, new.h)
+    by_u = h0 + st.u - np.interp(st.rho, rho, new.u)  # (g0 - D, exact on either mesh)
+    near = np.minimum(np.minimum(by_gap, by_u), h0) < H_FAR
     if not near.any():
         return 0.0
-    return float(np.max(np.abs(h[near] - h0[near]) / np.maximum(h0[near], 1.0)))
+    change = np.minimum(np.abs(by_gap[near] - h0[near]), np.abs(by_u[near] - h0[near]))
+    return float(np.max(change / np.maximum(h0[near], 1.0)))

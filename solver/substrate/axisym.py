@@ -21,15 +21,16 @@ annuli it shares with a recent one (:data:`REUSE_MIN`).
 
 from __future__ import annotations
 
-import ctypes
 import math
 import threading
 from dataclasses import dataclass, field
 from functools import cached_property
 
+import llvmlite.binding as llvm
 import numba
 import numpy as np
 import scipy.linalg as sl
+from numba import types
 from numba.extending import get_cython_function_address
 from scipy.special import ellipe, ellipk
 
@@ -60,19 +61,21 @@ def disc_integral(r: np.ndarray, a: np.ndarray) -> np.ndarray:
     return out
 
 
-# Large meshes' compliance (from REUSE_MIN annuli on) is assembled by compiled loops that call
-# scipy.special's E(m) and K(m) themselves (scipy.special.cython_special, the functions behind
-# the ufuncs: the same numbers as disc_integral to the bit, tested).  The ufuncs' masks, gathers
-# and temporaries made the n^2 integrals cost 1.3 s at 3000 annuli against 0.2 s compiled
-# (measured; at 189 annuli the two are within 20%).  A ctypes address is this process's, so
-# numba cannot cache these kernels: they compile (~0.8 s) in the first process that builds a
-# large mesh, which is why small meshes keep the vectorized form.
-_DOUBLE_FN = ctypes.CFUNCTYPE(ctypes.c_double, ctypes.c_double)
-_ellipe = _DOUBLE_FN(get_cython_function_address("scipy.special.cython_special", "ellipe"))
-_ellipk = _DOUBLE_FN(get_cython_function_address("scipy.special.cython_special", "ellipk"))
+# The compliance is assembled by compiled loops that call scipy.special's E(m) and K(m) themselves
+# (scipy.special.cython_special, the functions behind the ufuncs: the same numbers as
+# disc_integral to the bit, tested).  The ufuncs' masks, gathers and temporaries made the n^2
+# integrals cost 1.3 s at 3000 annuli against 0.2 s compiled, and 1.8 against 0.7 ms at 186
+# (measured).  The functions are bound by name, the name given this process's address when the
+# module is imported, so the compiled loops hold no address and numba caches them (a ctypes
+# pointer held one: a 0.8 s compile in every process).
+_ELLIPE, _ELLIPK = "ripple_adhesion_ellipe", "ripple_adhesion_ellipk"
+llvm.add_symbol(_ELLIPE, get_cython_function_address("scipy.special.cython_special", "ellipe"))
+llvm.add_symbol(_ELLIPK, get_cython_function_address("scipy.special.cython_special", "ellipk"))
+_ellipe = types.ExternalFunction(_ELLIPE, types.float64(types.float64))
+_ellipk = types.ExternalFunction(_ELLIPK, types.float64(types.float64))
 
 
-@numba.njit(nogil=True)
+@numba.njit(cache=True, nogil=True)
 def _disc(r: float, a: float) -> float:
     """:func:`disc_integral` of one radius and one disc, compiled."""
     if r < a:
@@ -83,14 +86,14 @@ def _disc(r: float, a: float) -> float:
     return 4.0 * a if a > 0.0 else 0.0
 
 
-@numba.njit(nogil=True)
+@numba.njit(cache=True, nogil=True)
 def _disc_flat(r: np.ndarray, a: np.ndarray, out: np.ndarray) -> None:
     """``out[k] = _disc(r[k], a[k])`` (the test of the compiled form against :func:`disc_integral`)."""
     for k in range(r.size):
         out[k] = _disc(r[k], a[k])
 
 
-@numba.njit(nogil=True)
+@numba.njit(cache=True, nogil=True)
 def _compliance_full(
     rho: np.ndarray, edges: np.ndarray, area: np.ndarray, coef: float
 ) -> np.ndarray:
@@ -114,7 +117,7 @@ def _compliance_full(
     return cf
 
 
-@numba.njit(nogil=True)
+@numba.njit(cache=True, nogil=True)
 def _compliance_rows(
     rho: np.ndarray, edges: np.ndarray, area: np.ndarray, coef: float, fresh: np.ndarray,
     cf: np.ndarray,
@@ -148,7 +151,7 @@ def _compliance_rows(
             cf[j, f] = v
 
 
-@numba.njit(nogil=True)
+@numba.njit(cache=True, nogil=True)
 def _gather(old: np.ndarray, k: np.ndarray, keep: np.ndarray, cf: np.ndarray) -> None:
     """``cf[keep, keep] = old[k[keep], k[keep]]``."""
     for a in keep:
@@ -175,7 +178,7 @@ def radial_mesh(d_rho: float, rho_fine: float, rho_max: float, growth: float = 1
     return np.asarray(edges)
 
 
-#: From this many annuli on, a new mesh's compliance is assembled by the compiled loops and takes
+#: From this many annuli on, a new mesh's compliance takes
 #: the entries between the annuli it shares with one of the last large meshes built in this
 #: thread (the moving mesh changes a few fine zones per remesh; a jump's finer mesh alternates
 #: with the path's), where fewer than half are new: the same arithmetic on the same numbers, so
@@ -196,16 +199,13 @@ def _shared_annuli(old: np.ndarray, edges: np.ndarray) -> tuple[np.ndarray, np.n
 
 def _compliance(edges: np.ndarray, rho: np.ndarray, area: np.ndarray, mu: float) -> np.ndarray:
     """``Cf_ij = (c_ij / A_j + c_ji / A_i) / 2`` with ``c_ij = coef (Gdisc(rho_i, b_(j+1)) -
-    Gdisc(rho_i, b_j))`` (the class docstring): vectorized below :data:`REUSE_MIN` annuli; from
-    it on compiled, the entries between annuli that a kept mesh of the same mu also has copied
-    from it where fewer than half are new, the rest computed."""
+    Gdisc(rho_i, b_j))`` (the class docstring), compiled; from :data:`REUSE_MIN` annuli on, the
+    entries between annuli that a kept mesh of the same mu also has copied from it where fewer
+    than half are new, the rest computed."""
     coef = 8.0 * mu**1.5 / (3.0 * math.pi)
     n = rho.size
     if n < REUSE_MIN:
-        g = disc_integral(rho[:, None], edges[None, :])
-        c = coef * (g[:, 1:] - g[:, :-1])
-        cf = c / area[None, :]
-        return 0.5 * (cf + cf.T)
+        return _compliance_full(rho, edges, area, coef)
     kept = getattr(_LAST, "meshes", [])
     best = None
     for m_mu, old, old_cf in kept:

@@ -507,12 +507,27 @@ class AxisymSystem(CompressedSteps):
             if v == 0.0:
                 continue
             w = min(self.transport, 0.5 * rho_e)
+            u_b = u if best_u is None else best_u
             base = h if best_u is None else self.gap(best_u, d)
+            near = _WindowEnergy(self, u_b, d) if self.compressed else None
             for k in TRANSLATE_ZONES:
                 s = math.copysign(k * zone, v)
                 taper = np.clip(1.0 - np.abs(rho - rho_e - s) / w, 0.0, 1.0)
-                u_t = self.g0 - d - np.interp(np.clip(rho - s * taper, rho[0], rho[-1]), rho, base)
-                e_t = self.energy(u_t, d)
+                src = np.clip(rho - s * taper, rho[0], rho[-1])  # where each node's gap comes from
+                if near is None:
+                    u_t = self.g0 - d - np.interp(src, rho, base)
+                    e_t = self.energy(u_t, d)
+                else:
+                    # A large mesh: only the window moves (u elsewhere kept to the bit), and
+                    # its energy is the base's plus the window's terms (~12 energies a call,
+                    # each a product with S: 3.5 s of a 72 s cycle at (50, 0.4, mu = 20)).
+                    win = np.flatnonzero(taper)
+                    if win.size == 0:
+                        break
+                    i0, i1 = int(win[0]), int(win[-1]) + 1
+                    u_t = u_b.copy()
+                    u_t[i0:i1] = self.g0[i0:i1] - d - np.interp(src[i0:i1], rho, base)
+                    e_t = near.energy(u_t, i0, i1)
                 if not e_t < best_e:
                     break
                 best_u, best_e = u_t, e_t
@@ -539,3 +554,33 @@ class AxisymSystem(CompressedSteps):
         step = pre.to_u(dz)
         # CG need not meet a direction of negative curvature: take only a descent direction
         return (step if float(grad @ step) < 0.0 else None), fac
+
+
+class _WindowEnergy:
+    """The energy of states that differ from a base state ``u_b`` only on a window of annuli
+    ``i0:i1`` (:meth:`AxisymSystem._translate` on a large mesh): with ``u = u_b + t``,
+
+        u^T S u / 2 = u_b^T S u_b / 2 + t^T (S u_b) + t^T S_ww t / 2,
+
+    one product with ``S`` for the base (kept by :meth:`CompressedSteps.stiff_mv` where the
+    descent has just formed it) and the window's block for each state; the interaction's part
+    is summed over every annulus as always."""
+
+    def __init__(self, system: AxisymSystem, u_b: np.ndarray, d: float):
+        self.system, self.u_b, self.d = system, u_b, d
+        self.su_b = system.stiff_mv(u_b)
+        self.elastic_b = 0.5 * float(u_b @ self.su_b)
+
+    def energy(self, u: np.ndarray, i0: int, i1: int) -> float:
+        """:meth:`AxisymSystem.energy` of ``u`` (equal to ``u_b`` outside ``i0:i1``)."""
+        sys_ = self.system
+        h = sys_.gap(u, self.d)
+        if np.any(h <= 0.0):
+            return math.inf
+        _p, _dp, psi = sys_.law(h)
+        t = u[i0:i1] - self.u_b[i0:i1]
+        elastic = (
+            self.elastic_b + float(t @ self.su_b[i0:i1])
+            + 0.5 * float(t @ (sys_.stiff[i0:i1, i0:i1] @ t))
+        )  # fmt: skip
+        return elastic + float(sys_.area @ psi)

@@ -224,17 +224,20 @@ class CompressedSteps:
         self, dp: np.ndarray, grad: np.ndarray, fac: HodlrFactor | None
     ) -> tuple[np.ndarray | None, HodlrFactor | None]:
         """The descent's Newton step where ``S + W`` is positive definite (else None), and the
-        factor to keep."""
+        factor to keep.
+
+        The factor is fresh at every iterate (``fac``, the last one's, is not tried, unlike on
+        the dense path): at (30, 0.4, mu = 20) it preconditioned the step within
+        :data:`INNER_MAX` iterations 124 times of 737, and its 613 failures cost 4291 products
+        with ``S`` (1.3 s of a 17.7 s cycle) against the 124 fresh factors it saved."""
         w = self.area * dp
-        step, status = (None, SLOW) if fac is None else self._pcg_u(w, -grad, fac, 1e-10, INNER_MAX)
-        if status == SLOW:
-            fac = self.hodlr.factor(w)
-            if fac is None:
-                return None, None
-            step, status = self._pcg_u(w, -grad, fac, 1e-10, FRESH_MAX)
+        fresh = self.hodlr.factor(w)
+        if fresh is None:
+            return None, None
+        step, status = self._pcg_u(w, -grad, fresh, 1e-10, FRESH_MAX)
         if status != OK:
-            return None, fac
-        return (step if float(grad @ step) < 0.0 else None), fac
+            return None, fresh
+        return (step if float(grad @ step) < 0.0 else None), fresh
 
     def _shifted_step_u(
         self, dp: np.ndarray, grad: np.ndarray, tau: float
