@@ -109,8 +109,7 @@ class Remesher:
         edges, zone = self.plan.edges(rs, lead, coarsen)
         new_sys = self.make_system(edges)
         new_sys.prefix.tail_hint = dict(system.prefix.tail_hint)  # the same state's soft mode
-        h0 = np.interp(new_sys.op.rho, rho, st.h)
-        u0 = new_sys.g0 - st.d - h0
+        u0 = _carried(st, new_sys)
         new = None
         if not after_jump:
             try:
@@ -136,7 +135,7 @@ class Remesher:
         mesh of their own each."""
         sys_new = out.system
         rho = sys_new.op.rho
-        u0 = sys_new.g0 - st.d - np.interp(rho, st.rho, st.h)
+        u0 = _carried(st, sys_new)
         try:
             new = sys_new.newton(u0, st.d, self.tol, self.max_iter)
         except NotConverged:
@@ -151,6 +150,12 @@ class Remesher:
         self.zone = out.zone
         self.n_remesh += 1
         self.max_nodes = max(self.max_nodes, out.system.n)
+
+
+def _carried(st: State, system: AxisymSystem) -> np.ndarray:
+    """``st`` carried onto ``system``'s mesh: its gap interpolated (positive gaps stay positive),
+    as the displacement there."""
+    return system.g0 - st.d - np.interp(system.op.rho, st.rho, st.h)
 
 
 def _moved(st: State, rho: np.ndarray, new: State) -> float:
