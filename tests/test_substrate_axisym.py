@@ -32,9 +32,9 @@ def test_disc_integral_limits():
 
 
 def test_compiled_disc_integral_is_the_vectorized_one():
-    """Large meshes' compliance calls scipy.special's own E(m) and K(m) from compiled loops
-    (cython_special, the functions behind the ufuncs), so it equals :func:`disc_integral` to the
-    bit: inside, outside, on the rim, at the centre and for the empty disc."""
+    """The compiled loops evaluate E(m) and K(m) with the polynomials scipy.special's ufuncs use
+    (Cephes), so they equal :func:`disc_integral` to the bit: inside, outside, on the rim, at the
+    centre and for the empty disc."""
     from solver.substrate.axisym import _disc_flat
 
     rng = np.random.default_rng(3)
@@ -43,6 +43,30 @@ def test_compiled_disc_integral_is_the_vectorized_one():
     out = np.empty_like(r)
     _disc_flat(r, a, out)
     assert np.array_equal(out, disc_integral(r, a))
+
+
+def test_compiled_elliptic_integrals_are_scipys_to_the_bit():
+    """E(1 - x) and K(1 - x) as the compiled loops form them (one logarithm for both) equal
+    scipy.special.ellipe and ellipk bit for bit over [0, 1): uniform m, m within 1e-15 of 1
+    (the logarithmic end, where adjacent annuli see each other), K's small-x branch and m = 0."""
+    import numba
+    from scipy.special import ellipe, ellipk
+
+    from solver.substrate.axisym import _ellipe_log, _ellipk_log
+
+    @numba.njit
+    def both(m, e, k):
+        for i in range(m.size):
+            x = 1.0 - m[i]
+            e[i] = _ellipe_log(x, math.log(x))
+            k[i] = _ellipk_log(x, math.log(x))
+
+    rng = np.random.default_rng(5)
+    m = np.concatenate([rng.random(20000), 1.0 - 10.0 ** -rng.uniform(0.0, 15.0, 20000),
+                        [0.0, 0.5, 1.0 - 2.0**-53]])  # fmt: skip
+    e, k = np.empty_like(m), np.empty_like(m)
+    both(m, e, k)
+    assert np.array_equal(e, ellipe(m)) and np.array_equal(k, ellipk(m))
 
 
 def test_compiled_compliance_is_the_vectorized_one():
@@ -63,9 +87,9 @@ def test_compiled_compliance_is_the_vectorized_one():
 
 
 def test_compiled_assembly_is_cached_across_processes():
-    """The elliptic integrals are bound by name, not by a process's address, so numba caches the
-    compiled assembly: a second process loads it instead of compiling (0.8 s a process when it
-    held a ctypes pointer)."""
+    """The compiled assembly holds no process's address (the elliptic integrals are its own), so
+    numba caches it: a second process loads it instead of compiling (0.8 s a process when it
+    held a ctypes pointer to scipy's functions)."""
     import subprocess
     import sys
 

@@ -26,12 +26,9 @@ import threading
 from dataclasses import dataclass, field
 from functools import cached_property
 
-import llvmlite.binding as llvm
 import numba
 import numpy as np
 import scipy.linalg as sl
-from numba import types
-from numba.extending import get_cython_function_address
 from scipy.special import ellipe, ellipk
 
 from solver.units import FORCE_PER_P
@@ -61,28 +58,75 @@ def disc_integral(r: np.ndarray, a: np.ndarray) -> np.ndarray:
     return out
 
 
-# The compliance is assembled by compiled loops that call scipy.special's E(m) and K(m) themselves
-# (scipy.special.cython_special, the functions behind the ufuncs: the same numbers as
-# disc_integral to the bit, tested).  The ufuncs' masks, gathers and temporaries made the n^2
-# integrals cost 1.3 s at 3000 annuli against 0.2 s compiled, and 1.8 against 0.7 ms at 186
-# (measured).  The functions are bound by name, the name given this process's address when the
-# module is imported, so the compiled loops hold no address and numba caches them (a ctypes
-# pointer held one: a 0.8 s compile in every process).
-_ELLIPE, _ELLIPK = "ripple_adhesion_ellipe", "ripple_adhesion_ellipk"
-llvm.add_symbol(_ELLIPE, get_cython_function_address("scipy.special.cython_special", "ellipe"))
-llvm.add_symbol(_ELLIPK, get_cython_function_address("scipy.special.cython_special", "ellipk"))
-_ellipe = types.ExternalFunction(_ELLIPE, types.float64(types.float64))
-_ellipk = types.ExternalFunction(_ELLIPK, types.float64(types.float64))
+# The compliance is assembled by compiled loops that evaluate E(m) and K(m) themselves, with the
+# polynomial approximations of Cephes (S. L. Moshier) that scipy.special's ellipe and ellipk use:
+# the same coefficients, the same Horner order and the same libm log, so the same numbers to the
+# bit (tested against the ufuncs).  The ufuncs' masks, gathers and temporaries made the n^2
+# integrals cost 1.3 s at 3000 annuli against 0.2 s compiled; compiled here (no call into scipy),
+# a disc seen from outside takes one logarithm for both integrals.
+#: E(m) = P(x) - x log(x) Q(x), x = 1 - m (Cephes ellpe; relative error 2e-16 on [0, 1])
+_E_P = np.array([
+    1.53552577301013293365e-4, 2.50888492163602060990e-3, 8.68786816565889628429e-3,
+    1.07350949056076193403e-2, 7.77395492516787092951e-3, 7.58395289413514708519e-3,
+    1.15688436810574127319e-2, 2.18317996015557253103e-2, 5.68051945617860553470e-2,
+    4.43147180560990850618e-1, 1.00000000000000000299e0,
+])  # fmt: skip
+_E_Q = np.array([
+    3.27954898576485872656e-5, 1.00962792679356715133e-3, 6.50609489976927491433e-3,
+    1.68862163993311317300e-2, 2.61769742454493659583e-2, 3.34833904888224918614e-2,
+    4.27180926518931511717e-2, 5.85936634471101055642e-2, 9.37499997197644278445e-2,
+    2.49999999999888314361e-1,
+])  # fmt: skip
+#: K(m) = P(x) - log(x) Q(x), x = 1 - m > machine epsilon (Cephes ellpk), else log(4) - log(x) / 2
+_K_P = np.array([
+    1.37982864606273237150e-4, 2.28025724005875567385e-3, 7.97404013220415179367e-3,
+    9.85821379021226008714e-3, 6.87489687449949877925e-3, 6.18901033637687613229e-3,
+    8.79078273952743772254e-3, 1.49380448916805252718e-2, 3.08851465246711995998e-2,
+    9.65735902811690126535e-2, 1.38629436111989062502e0,
+])  # fmt: skip
+_K_Q = np.array([
+    2.94078955048598507511e-5, 9.14184723865917226571e-4, 5.94058303753167793257e-3,
+    1.54850516649762399335e-2, 2.39089602715924892727e-2, 3.01204715227604046988e-2,
+    3.73774314173823228969e-2, 4.88280347570998239232e-2, 7.03124996963957469739e-2,
+    1.24999999999870820058e-1, 4.99999999999999999821e-1,
+])  # fmt: skip
+_K_SMALL = 1.1102230246251565e-16  # Cephes' MACHEP
+_LOG4 = 1.3862943611198906188
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _horner(c: np.ndarray, x: float) -> float:
+    a = c[0]
+    for i in range(1, c.size):
+        a = a * x + c[i]
+    return a
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _ellipe_log(x: float, log_x: float) -> float:
+    """E(1 - x), given ``log(x)``."""
+    return _horner(_E_P, x) - log_x * (x * _horner(_E_Q, x))
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _ellipk_log(x: float, log_x: float) -> float:
+    """K(1 - x), given ``log(x)``."""
+    if x > _K_SMALL:
+        return _horner(_K_P, x) - log_x * _horner(_K_Q, x)
+    return _LOG4 - 0.5 * log_x
 
 
 @numba.njit(cache=True, nogil=True)
 def _disc(r: float, a: float) -> float:
     """:func:`disc_integral` of one radius and one disc, compiled."""
     if r < a:
-        return 4.0 * a * _ellipe((r / a) ** 2)
+        x = 1.0 - (r / a) ** 2
+        return 4.0 * a * _ellipe_log(x, math.log(x))
     if r > a:
         m = (a / r) ** 2
-        return 4.0 * r * (_ellipe(m) - (1.0 - m) * _ellipk(m))
+        x = 1.0 - m
+        log_x = math.log(x)
+        return 4.0 * r * (_ellipe_log(x, log_x) - (1.0 - m) * _ellipk_log(x, log_x))
     return 4.0 * a if a > 0.0 else 0.0
 
 
