@@ -18,7 +18,17 @@ import pytest
 
 from solver import status
 from solver.params import Scene, seed_case
-from solver.path.adaptive_mesh import FITS, H_HI, H_LO, OUTSIDE, REMESH, MeshPlan, refinement_set
+from solver.path.adaptive_mesh import (
+    FITS,
+    H_HI,
+    H_LO,
+    OUTSIDE,
+    REMESH,
+    SET_ELEMENTS,
+    SETTLE_SET_ELEMENTS,
+    MeshPlan,
+    refinement_set,
+)
 from solver.path.transport import TRANSPORT_ZONES, edge_positions, predict_gap
 from solver.reference import analytic_cycle, guduru_pull_off_load_control
 from solver.run import run_point
@@ -182,6 +192,22 @@ def test_wide_refinement_intervals_get_a_coarser_zone_first():
     assert math.log2(h_wide / PLAN.h_fine) == round(math.log2(h_wide / PLAN.h_fine))
     _, zones = PLAN.edges([(3.0, 4.0)])
     assert PLAN.fit(zones, [(3.5, 3.53)]) == REMESH  # narrower now: asks for the fine spacing
+
+
+def test_a_jumps_meshes_lay_wide_bands_on_more_elements_and_still_fit_the_path():
+    """The meshes that settle a jump give a wide interval SETTLE_SET_ELEMENTS elements (a power of
+    two finer than the path's SET_ELEMENTS: the lattices still nest), and a mesh laid so holds
+    the interval as the path's own fit asks (its spacing is no coarser)."""
+    h_path = PLAN.zone_spacing(3.0, 4.0)
+    h_settle = PLAN.zone_spacing(3.0, 4.0, SETTLE_SET_ELEMENTS)
+    assert SETTLE_SET_ELEMENTS > SET_ELEMENTS
+    assert h_settle == h_path * SET_ELEMENTS / SETTLE_SET_ELEMENTS  # (both powers of two here)
+    assert h_settle <= 1.0 / SETTLE_SET_ELEMENTS
+    _, zones = PLAN.edges([(3.0, 4.0)], elements=SETTLE_SET_ELEMENTS)
+    assert zones[0][2] == h_settle
+    assert PLAN.fit(zones, [(3.0, 4.0)]) == FITS
+    # a narrow edge gets the fine spacing either way
+    assert PLAN.zone_spacing(5.0, 5.06, SETTLE_SET_ELEMENTS) == PLAN.h_fine
 
 
 # --- the transport predictor -------------------------------------------------------------------

@@ -88,6 +88,12 @@ def refinement_set(rho: np.ndarray, h: np.ndarray) -> list[tuple[float, float]]:
 #: smooth approach before contact, or an edge that a jump left on coarse elements) gets a coarser
 #: one first, and the fine spacing once a descent on that mesh has narrowed it.
 SET_ELEMENTS = 16
+#: ... and on the meshes that settle a jump (:meth:`solver.path.remesh.Remesher.rebuild` after a
+#: jump), this many: a ring about to snap into contact holds a wide band (0.27 sqrt(R eps) at
+#: (50, 0.4, mu = 20)), whose new edges 16 elements left on elements of four cohesive zones, and
+#: the chain refined them in halvings, a mesh and a descent each; at 32 the first descent carries
+#: them further (55 meshes against 60 in that cycle, F_c and W_d the same to six digits).
+SETTLE_SET_ELEMENTS = 32
 
 #: A fine zone: ``(lo, hi, h)``, the interval and its element size.
 Zone = tuple[float, float, float]
@@ -161,18 +167,27 @@ class MeshPlan:
             h = np.minimum(h, hz + self.grading * dist)
         return h
 
-    def zone_spacing(self, lo: float, hi: float) -> float:
+    def zone_spacing(self, lo: float, hi: float, elements: int = SET_ELEMENTS) -> float:
         """Element size for a refinement interval: ``h_fine``, or for an interval wider than
-        ``SET_ELEMENTS`` fine elements its width over ``SET_ELEMENTS`` (rounded down to ``h_fine``
-        times a power of two, so that the zones' lattices nest)."""
-        want = (hi - lo) / SET_ELEMENTS
+        ``elements`` fine elements its width over ``elements`` (rounded down to ``h_fine``
+        times a power of two, so that the zones' lattices nest).
+
+        Examples
+        --------
+        >>> from solver.params import Scene
+        >>> from solver.settings import Settings
+        >>> plan = Settings().resolve(Scene(0.0, 0.0, 10.0)).mesh_plan()
+        >>> plan.zone_spacing(1.0, 1.5) == 2 * plan.zone_spacing(1.0, 1.5, 2 * SET_ELEMENTS)
+        True
+        """
+        want = (hi - lo) / elements
         if want <= self.h_fine:
             return self.h_fine
         return self.h_fine * 2.0 ** math.floor(math.log2(min(want, self.h_cap) / self.h_fine))
 
     def edges(
         self, refine_set: list[tuple[float, float]], lead: list[int] | None = None,
-        coarsen: float = 1.0,
+        coarsen: float = 1.0, elements: int = SET_ELEMENTS,
     ) -> tuple[np.ndarray, list[Zone]]:  # fmt: skip
         """Annulus edges for a refinement set, and the fine zones they hold.
 
@@ -186,10 +201,11 @@ class MeshPlan:
         behind (where the edge has been, the band has already passed).  ``coarsen`` multiplies
         the zones' spacing (a power of two, up to the coarse spacing): a mesh for a state still
         on its way (a jump's descent), on which the edge crosses more ground per iteration.
+        ``elements``: the fewest elements a refinement interval gets (:meth:`zone_spacing`).
         """
         zones = []
         for k, (lo, hi) in enumerate(refine_set):
-            h = min(self.zone_spacing(lo, hi) * coarsen, max(self.h_cap, self.h_fine))
+            h = min(self.zone_spacing(lo, hi, elements) * coarsen, max(self.h_cap, self.h_fine))
             side = lead[k] if lead is not None else 0
             behind = self.margin if self.trailing is None or side == 0 else self.trailing
             m_lo, m_hi = (behind, self.margin) if side > 0 else (self.margin, behind)

@@ -30,7 +30,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from solver.path.adaptive_mesh import OUTSIDE, MeshPlan, Zone, refinement_set
+from solver.path.adaptive_mesh import (
+    OUTSIDE,
+    SET_ELEMENTS,
+    SETTLE_SET_ELEMENTS,
+    MeshPlan,
+    Zone,
+    refinement_set,
+)
 from solver.status import NotConverged
 from solver.system.axisym import AxisymSystem, State
 
@@ -106,7 +113,9 @@ class Remesher:
         # On a branch the edge keeps the direction that brought it near the zone's boundary;
         # after a jump nothing is known of where it goes next.
         lead = None if after_jump else self.plan.lead(self.zone, rs)
-        edges, zone = self.plan.edges(rs, lead, coarsen)
+        # (a jump's wide bands get finer elements: SETTLE_SET_ELEMENTS)
+        elements = SETTLE_SET_ELEMENTS if after_jump else SET_ELEMENTS
+        edges, zone = self.plan.edges(rs, lead, coarsen, elements)
         new_sys = self.make_system(edges)
         new_sys.prefix.tail_hint = dict(system.prefix.tail_hint)  # the same state's soft mode
         u0 = _carried(st, new_sys)
