@@ -14,8 +14,9 @@ by up to 1.5x within minutes, and one slow spell on the largest point moved ``p`
 cycle is deterministic, so the rounds must record the same F_c and W_d (checked, the status
 says otherwise).  Up to ``--dense-max`` in xi1 it also runs the same point on the dense path only
 (the active-set and prefix factors on every mesh, as before the compressed stiffness:
-``compressed.N_HODLR`` set out of reach), in the same process and interleaved, and prints the
-time ratios (dense / default, wall and CPU) and the relative differences of F_c and W_d.  One
+``compressed.N_HODLR`` set out of reach), once, in the same process after the rounds, and prints
+the time ratios (dense / default's best, wall and CPU) and the relative differences of F_c and
+W_d.  One
 thread per process; the machine is printed first.
 """
 
