@@ -92,7 +92,7 @@ SET_ELEMENTS = 16
 #: jump), this many: a ring about to snap into contact holds a wide band (0.27 sqrt(R eps) at
 #: (50, 0.4, mu = 20)), whose new edges 16 elements left on elements of four cohesive zones, and
 #: the chain refined them in halvings, a mesh and a descent each; at 32 the first descent carries
-#: them further (55 meshes against 60 in that cycle, F_c and W_d the same to six digits).
+#: them further (55 remeshes against 60 in that cycle, F_c and W_d the same to 1e-14).
 SETTLE_SET_ELEMENTS = 32
 
 #: A fine zone: ``(lo, hi, h)``, the interval and its element size.
